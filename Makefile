@@ -1,0 +1,35 @@
+# Two commands do all the set-up on a fresh machine with Python 3 and make:
+#   make reproduce   venv + install + every analysis figure and its data (analyses/out/)
+#   make test        venv + install + the test suite
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed-stamp
+FIGURES := $(sort $(wildcard analyses/fig*.py))
+
+.PHONY: install test reproduce benchmark lint clean
+
+$(BIN)/python:
+	$(PYTHON) -m venv $(VENV)
+
+$(STAMP): pyproject.toml | $(BIN)/python
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e ".[test]"
+	touch $(STAMP)
+
+install: $(STAMP)
+
+test: install
+	$(BIN)/python -m pytest
+
+reproduce: install
+	@set -e; for f in $(FIGURES); do echo "== $$f"; MPLBACKEND=Agg $(BIN)/python $$f; done
+
+benchmark: install
+	@set -e; for f in $(sort $(wildcard analyses/benchmark_*.py)); do echo "== $$f"; $(BIN)/python $$f; done
+
+lint: install
+	$(BIN)/ruff check .
+
+clean:
+	rm -rf $(VENV) analyses/out

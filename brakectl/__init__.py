@@ -1,0 +1,38 @@
+"""brakectl: disc-brake squeal and its coupling with a helical gear drive, as control systems.
+
+The public API is re-exported here; see the README for the vocabulary (speed, growth
+rate, critical speed) and ``docs/model.md`` for the equations.
+"""
+
+from importlib.metadata import PackageNotFoundError, version
+
+from brakectl.brake import brake_family, brake_matrices, brake_system, contact_direction
+from brakectl.family import SpeedFamily
+from brakectl.paramfile import load_params, parse_angle, save_params
+from brakectl.params import BrakeParams, Params, preset
+from brakectl.pole_map import PoleMap, pole_map, track_branches
+from brakectl.root_locus import contact_locus, contact_loop
+
+try:
+    __version__ = version("brakectl")
+except PackageNotFoundError:  # running from a source tree that is not installed
+    __version__ = "0+unknown"
+
+__all__ = [
+    "BrakeParams",
+    "Params",
+    "PoleMap",
+    "SpeedFamily",
+    "brake_family",
+    "brake_matrices",
+    "brake_system",
+    "contact_direction",
+    "contact_locus",
+    "contact_loop",
+    "load_params",
+    "parse_angle",
+    "pole_map",
+    "preset",
+    "save_params",
+    "track_branches",
+]

@@ -1,0 +1,110 @@
+"""Speed-dependent quadratic eigenvalue models.
+
+Every linear model brakectl analyses is a member of the family
+
+    lambda^2 M + lambda C(speed) + K(speed),
+    C(speed) = C0 + C1 / speed + speed G,    K(speed) = K0 + speed^2 K2,
+
+of any size ``n``: ``C1 / speed`` is friction-direction damping, ``speed G`` the
+gyroscopic coupling, ``speed^2 K2`` centrifugal stiffening. The paper's 2-DOF brake is
+one instance (:func:`brakectl.brake_family`); a finite-element-reduced brake is another.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+def check_speed(speed) -> np.ndarray:
+    """``speed`` as a float array, or a ``ValueError`` saying why it is not a valid speed."""
+    try:
+        s = np.asarray(speed, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"speed must be a number in rad/s, got {speed!r}") from None
+    if s.size == 0:
+        raise ValueError("speed: no speeds given")
+    if not np.all(np.isfinite(s)):
+        raise ValueError(f"speed must be finite, got {speed!r}")
+    if np.any(s <= 0):
+        bad = s[s <= 0].flat[0]
+        raise ValueError(
+            f"speed = {bad:g} rad/s is not > 0; the brake model is singular at standstill "
+            "(its friction damping term divides by the speed)"
+        )
+    return s
+
+
+@dataclass(frozen=True, eq=False)
+class SpeedFamily:
+    """Matrices of ``lambda^2 M + lambda (C0 + C1/speed + speed G) + K0 + speed^2 K2``.
+
+    Attributes
+    ----------
+    M, C0, C1, G, K0, K2 : ndarray, shape (n, n)
+        Mass, speed-independent damping, friction-direction damping (times speed),
+        gyroscopic matrix (per rad/s), stiffness and centrifugal stiffness (per (rad/s)^2).
+    dofs : tuple of str
+        Names of the ``n`` degrees of freedom.
+    """
+
+    M: np.ndarray
+    C0: np.ndarray
+    C1: np.ndarray
+    G: np.ndarray
+    K0: np.ndarray
+    K2: np.ndarray
+    dofs: tuple[str, ...]
+
+    def __post_init__(self):
+        n = len(self.dofs)
+        for name in ("M", "C0", "C1", "G", "K0", "K2"):
+            a = np.asarray(getattr(self, name), dtype=float)
+            if a.shape != (n, n):
+                raise ValueError(f"{name} must have shape ({n}, {n}), got {a.shape}")
+            if not np.all(np.isfinite(a)):
+                raise ValueError(f"{name} has non-finite entries")
+            a.setflags(write=False)
+            object.__setattr__(self, name, a)
+
+    @property
+    def n(self) -> int:
+        """Number of degrees of freedom."""
+        return len(self.dofs)
+
+    def damping(self, speed) -> np.ndarray:
+        """``C(speed)``, shape (n, n), or (len(speed), n, n) for an array of speeds."""
+        s = check_speed(speed)[..., None, None]
+        return self.C0 + self.C1 / s + s * self.G
+
+    def stiffness(self, speed) -> np.ndarray:
+        """``K(speed)``, shape (n, n), or (len(speed), n, n) for an array of speeds."""
+        s = check_speed(speed)[..., None, None]
+        return self.K0 + s**2 * self.K2
+
+    def matrices(self, speed: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(M, C, K)`` at one speed."""
+        return self.M.copy(), self.damping(speed), self.stiffness(speed)
+
+    def state_matrix(self, speed) -> np.ndarray:
+        """First-order ``A = [[0, I], [-M^-1 K, -M^-1 C]]``; batched over an array of speeds.
+
+        Built from pre-factored ``M^-1`` products, so a grid of speeds costs a few
+        broadcast multiply-adds instead of one solve per speed.
+        """
+        s = check_speed(speed)
+        n = self.n
+        Minv = np.linalg.inv(self.M)
+        sb = s[..., None, None]
+        MK = -(Minv @ self.K0) - sb**2 * (Minv @ self.K2)
+        MC = -(Minv @ self.C0) - (Minv @ self.C1) / sb - sb * (Minv @ self.G)
+        A = np.zeros(s.shape + (2 * n, 2 * n))
+        A[..., :n, n:] = np.eye(n)
+        A[..., n:, :n] = MK
+        A[..., n:, n:] = MC
+        return A
+
+    def poles(self, speed) -> np.ndarray:
+        """Eigenvalues of ``A(speed)``: shape (2n,), or (len(speed), 2n) for an array."""
+        return np.linalg.eigvals(self.state_matrix(speed))

@@ -1,0 +1,136 @@
+"""Parameter files (TOML): reading, writing and angle strings with units.
+
+A parameter file has a top-level ``model = "four_contact" | "two_contact"`` and one
+table per subsystem (``[brake]``, ...). Keys left out take the ``paper`` preset's
+values; an unknown key is an error that names it. Angles (fields in rad) take a
+number in radians or a string with a unit: ``alpha = "30 deg"``.
+
+Examples
+--------
+>>> import brakectl, tempfile, pathlib
+>>> path = pathlib.Path(tempfile.mkdtemp()) / "p.toml"
+>>> brakectl.save_params(brakectl.preset("paper").with_value("mu", 0.5), path)
+>>> brakectl.load_params(path).brake.mu
+0.5
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import re
+import tomllib
+from pathlib import Path
+
+import tomli_w
+
+from brakectl.params import Params, preset
+
+_ANGLE = re.compile(
+    r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(deg|degree|degrees|°|rad)?\s*$"
+)
+
+
+def parse_angle(value: float | str, what: str = "angle") -> float:
+    """An angle in radians from a number (radians) or a string such as ``"30 deg"``.
+
+    Examples
+    --------
+    >>> round(parse_angle("90 deg"), 12) == round(math.pi / 2, 12)
+    True
+    >>> parse_angle(0.5)
+    0.5
+    """
+    if isinstance(value, bool):
+        raise ValueError(
+            f"{what} must be an angle (radians or a string like '30 deg'), got {value!r}"
+        )
+    if isinstance(value, (int, float)):
+        return float(value)
+    if isinstance(value, str):
+        m = _ANGLE.match(value)
+        if m:
+            number = float(m.group(1))
+            unit = m.group(2) or "rad"
+            return math.radians(number) if unit != "rad" else number
+    raise ValueError(
+        f"{what} = {value!r} is not an angle; give radians or a number with a unit, like '30 deg'"
+    )
+
+
+def params_from_dict(data: dict, source: str = "parameters") -> Params:
+    """Build :class:`Params` from a parsed parameter file (missing keys: ``paper``)."""
+    base = preset("paper")
+    if not isinstance(data, dict):
+        raise ValueError(f"{source}: expected a table of parameters")
+    known_top = {"model", *base.tables}
+    for key in data:
+        if key not in known_top:
+            raise ValueError(
+                f"{source}: unknown key {key!r}; expected 'model' or a table among "
+                f"{', '.join(f'[{t}]' for t in base.tables)}"
+            )
+    model = data.get("model", base.model)
+    if not isinstance(model, str):
+        raise ValueError(f"{source}: model must be a string, got {model!r}")
+    tables = {}
+    for table, default in base.tables.items():
+        given = data.get(table, {})
+        if not isinstance(given, dict):
+            raise ValueError(f"{source}: [{table}] must be a table, got {given!r}")
+        fields = {f.name: f for f in dataclasses.fields(default)}
+        values = {}
+        for key, value in given.items():
+            if key not in fields:
+                raise ValueError(
+                    f"{source}: unknown key {key!r} in [{table}]; known keys: {', '.join(fields)}"
+                )
+            if fields[key].metadata.get("unit") == "rad":
+                value = parse_angle(value, f"{table}.{key}")
+            values[key] = value
+        try:
+            tables[table] = dataclasses.replace(default, **values)
+        except ValueError as exc:
+            raise ValueError(f"{source}: {exc}") from None
+    try:
+        return Params(model=model, **tables)
+    except ValueError as exc:
+        raise ValueError(f"{source}: {exc}") from None
+
+
+def load_params(path: str | Path) -> Params:
+    """Read a TOML parameter file.
+
+    Raises
+    ------
+    ValueError
+        If the file is missing, is not valid TOML, has an unknown key or a value out
+        of range; the message names the problem.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ValueError(f"parameter file {str(path)!r} does not exist") from None
+    except IsADirectoryError:
+        raise ValueError(f"parameter file {str(path)!r} is a directory") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ValueError(f"parameter file {str(path)!r} cannot be read: {exc}") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"parameter file {str(path)!r} is not valid TOML: {exc}") from None
+    return params_from_dict(data, source=str(path))
+
+
+def params_to_dict(params: Params) -> dict:
+    """The parameter-file form of ``params`` (angles in radians, every key written)."""
+    out: dict = {"model": params.model}
+    for table, obj in params.tables.items():
+        out[table] = {f.name: getattr(obj, f.name) for f in dataclasses.fields(obj)}
+    return out
+
+
+def save_params(params: Params, path: str | Path) -> None:
+    """Write ``params`` as a TOML parameter file; :func:`load_params` reads it back exactly."""
+    Path(path).write_text(tomli_w.dumps(params_to_dict(params)), encoding="utf-8")

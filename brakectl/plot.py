@@ -1,0 +1,124 @@
+"""All plotting of brakectl (the only module that imports matplotlib).
+
+Every function takes ``ax=`` (a new figure when ``None``) and returns the axes it drew
+on. One figure style (:data:`RC`, :data:`PALETTE`) serves all of them: sizes for an A4
+page, the Okabe-Ito colour-blind-safe palette, labelled axes with units.
+"""
+
+from __future__ import annotations
+
+import contextlib
+
+import matplotlib as mpl
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.collections import LineCollection
+from matplotlib.colors import LogNorm
+
+PALETTE = ("#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9", "#F0E442",
+           "#000000")
+"""Okabe-Ito colours (colour-blind safe), blue first."""
+
+A4_WIDTH = 6.3
+"""Text width of an A4 page with 2.5 cm margins, inches."""
+
+RC = {
+    "figure.figsize": (A4_WIDTH, 0.62 * A4_WIDTH),
+    "figure.dpi": 100,
+    "savefig.dpi": 300,
+    "savefig.bbox": "tight",
+    "font.size": 9,
+    "axes.titlesize": 9,
+    "axes.labelsize": 9,
+    "legend.fontsize": 8,
+    "xtick.labelsize": 8,
+    "ytick.labelsize": 8,
+    "axes.grid": True,
+    "grid.alpha": 0.3,
+    "lines.linewidth": 1.3,
+    "axes.prop_cycle": mpl.cycler(color=PALETTE),
+}
+"""Matplotlib settings of the brakectl figure style."""
+
+SPEED_CMAP = "viridis"
+
+
+@contextlib.contextmanager
+def style():
+    """Context in which matplotlib uses the brakectl figure style."""
+    with mpl.rc_context(RC):
+        yield
+
+
+def _axes(ax, figsize=None):
+    if ax is not None:
+        return ax
+    with style():
+        _, ax = plt.subplots(figsize=figsize)
+    return ax
+
+
+def save(fig, stem, formats=("png",)) -> list[str]:
+    """Save ``fig`` as ``stem.png`` (300 dpi) and any of ``svg``/``pdf``; returns the paths."""
+    paths = []
+    with style():
+        for fmt in formats:
+            path = f"{stem}.{fmt}"
+            fig.savefig(path)
+            paths.append(path)
+    return paths
+
+
+def plot_pole_map(pole_map, ax=None, *, upper=True, arrows=3, colorbar=True, mark_crossing=True):
+    """Root locus over speed: growth rate (1/s) against frequency (Hz), coloured by speed.
+
+    Parameters
+    ----------
+    pole_map : PoleMap
+    ax : matplotlib Axes, optional
+    upper : bool
+        Show only the upper half-plane (poles with positive frequency).
+    arrows : int
+        Arrowheads per branch in the direction of increasing speed.
+    colorbar : bool
+        Add a colour bar of the speed (rad/s, log scale).
+    mark_crossing : bool
+        Mark where a branch crosses into the right half-plane.
+    """
+    with style():
+        ax = _axes(ax)
+        s = pole_map.speeds
+        norm = LogNorm(vmin=s.min(), vmax=s.max()) if s.min() > 0 and s.max() > s.min() else None
+        lc = None
+        crossing_label = "crossing into Re > 0"
+        for j in range(pole_map.poles.shape[1]):
+            p = pole_map.poles[:, j]
+            if upper and np.median(p.imag) < 0:
+                continue
+            x, y = p.real, p.imag / (2 * np.pi)
+            pts = np.column_stack([x, y])[:, None, :]
+            segs = np.concatenate([pts[:-1], pts[1:]], axis=1)
+            lc = LineCollection(segs, cmap=SPEED_CMAP, norm=norm, linewidth=2.0)
+            lc.set_array(0.5 * (s[:-1] + s[1:]))
+            ax.add_collection(lc)
+            for i in np.linspace(0, len(s) - 2, arrows + 2)[1:-1].astype(int):
+                ax.annotate("", xy=(x[i + 1], y[i + 1]), xytext=(x[i], y[i]),
+                            arrowprops=dict(arrowstyle="-|>", color="k", lw=0.8,
+                                            mutation_scale=10))
+            if mark_crossing:
+                idx = np.nonzero((x[:-1] <= 0) & (x[1:] > 0))[0]
+                for i in idx:
+                    t = -x[i] / (x[i + 1] - x[i])
+                    ax.plot(0.0, y[i] + t * (y[i + 1] - y[i]), "o", mfc="none", mec=PALETTE[1],
+                            ms=8, mew=1.5, label=crossing_label)
+                    crossing_label = None
+        ax.axvline(0.0, color="0.3", lw=0.8, ls="--")
+        ax.autoscale_view()
+        ax.set_xlabel("growth rate Re(λ) (1/s)")
+        ax.set_ylabel("frequency Im(λ)/2π (Hz)")
+        if colorbar and lc is not None:
+            cb = ax.figure.colorbar(lc, ax=ax, pad=0.02)
+            cb.set_label("disc speed Ω (rad/s)")
+        if crossing_label is None:
+            ax.legend(loc="best")
+    return ax

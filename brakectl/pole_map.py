@@ -1,0 +1,119 @@
+"""Poles of the brake over a grid of disc speeds (root locus in speed, paper Fig. 6).
+
+All speeds go through one batched eigenvalue call; the poles are then re-ordered so
+that column ``j`` is one continuous branch in speed (not sorted by value or index).
+
+Examples
+--------
+>>> import numpy as np, brakectl
+>>> pm = brakectl.pole_map(brakectl.preset("paper"), np.linspace(1, 20, 200))
+>>> pm.poles.shape
+(200, 4)
+>>> bool(pm.growth_rate[-1] > 0)   # unstable at 20 rad/s
+True
+"""
+
+from __future__ import annotations
+
+import csv
+import itertools
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+from brakectl.brake import brake_family
+from brakectl.family import check_speed
+from brakectl.params import Params
+
+_MAX_ENUMERATED = 6  # up to this many poles, assignments are enumerated in one batch
+
+
+def track_branches(values: np.ndarray) -> np.ndarray:
+    """Re-order each row of ``values`` (steps x m, complex) so columns are continuous.
+
+    Consecutive rows are matched by the assignment that minimises the total distance
+    between matched values. For ``m <= 6`` every permutation is scored for every step at
+    once (no Python loop over the expensive part); for larger ``m`` each step solves a
+    linear assignment problem.
+    """
+    values = np.asarray(values)
+    steps, m = values.shape
+    if steps < 2:
+        return values.copy()
+    dist = np.abs(values[:-1, :, None] - values[1:, None, :])  # (steps-1, m, m)
+    if m <= _MAX_ENUMERATED:
+        perms = np.array(list(itertools.permutations(range(m))))  # (m!, m)
+        cost = dist[:, np.arange(m)[None, :], perms].sum(axis=-1)  # (steps-1, m!)
+        step_perm = perms[np.argmin(cost, axis=1)]  # column a of row i -> column p[a] of i+1
+    else:
+        step_perm = np.array([linear_sum_assignment(d)[1] for d in dist])
+    order = np.empty((steps, m), dtype=int)
+    order[0] = np.arange(m)
+    for i in range(steps - 1):
+        order[i + 1] = step_perm[i][order[i]]
+    return np.take_along_axis(values, order, axis=1)
+
+
+@dataclass(frozen=True, eq=False)
+class PoleMap:
+    """Poles over disc speed.
+
+    Attributes
+    ----------
+    speeds : ndarray, shape (n,)
+        Disc speeds (rad/s), increasing.
+    poles : ndarray, shape (n, 4), complex
+        Poles (1/s); column ``j`` is one branch followed continuously in speed.
+    params : Params
+        The parameters they were computed with.
+    """
+
+    speeds: np.ndarray
+    poles: np.ndarray
+    params: Params
+
+    @property
+    def growth_rate(self) -> np.ndarray:
+        """Largest real part at each speed (1/s); > 0 means squeal."""
+        return self.poles.real.max(axis=1)
+
+    @property
+    def frequency_hz(self) -> np.ndarray:
+        """Imaginary parts of the poles in Hz, same shape as ``poles``."""
+        return self.poles.imag / (2 * np.pi)
+
+    def plot(self, ax=None, **kwargs):
+        """Root locus over speed (upper half-plane); see :func:`brakectl.plot.plot_pole_map`."""
+        from brakectl.plot import plot_pole_map
+
+        return plot_pole_map(self, ax=ax, **kwargs)
+
+    def to_csv(self, path: str | Path) -> None:
+        """Write one row per (speed, branch): ``speed, branch, re, im, frequency_hz``."""
+        with open(path, "w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(["speed_rad_s", "branch", "re_1_s", "im_rad_s", "frequency_hz"])
+            for s, row in zip(self.speeds, self.poles, strict=True):
+                for j, p in enumerate(row):
+                    w.writerow([repr(float(s)), j, repr(p.real), repr(p.imag),
+                                repr(p.imag / (2 * np.pi))])
+
+
+def pole_map(params: Params, speeds) -> PoleMap:
+    """Poles of the brake at every speed of ``speeds`` (rad/s, all > 0).
+
+    Parameters
+    ----------
+    params : Params
+    speeds : array_like
+        Disc speeds; sorted increasing before the branches are tracked.
+
+    Returns
+    -------
+    PoleMap
+    """
+    s = np.sort(np.atleast_1d(check_speed(speeds)).ravel())
+    poles = brake_family(params).poles(s)
+    return PoleMap(speeds=s, poles=track_branches(poles), params=params)

@@ -1,0 +1,71 @@
+"""Root loci in contact stiffness ``k`` and contact damping ``d`` (python-control).
+
+Both enter the brake as a rank-one feedback: the pads push back on the disc with the
+moments ``b * (k q1 + d q1')`` (``b`` from :func:`brakectl.brake.contact_direction`).
+With the contact parameter set to zero the brake is a single-input plant with the
+input ``f`` along ``b`` and the output ``q1`` (for ``k``) or ``q1_dot`` (for ``d``);
+negative feedback ``f = -g y`` with gain ``g`` closes it. ``control.root_locus_map``
+then gives the poles over ``g``.
+
+Examples
+--------
+>>> import brakectl
+>>> locus = brakectl.contact_locus(brakectl.preset("paper"), 5.0, "k", [1e6, 6e6])
+>>> locus.loci.shape
+(2, 4)
+"""
+
+from __future__ import annotations
+
+import control as ct
+import numpy as np
+
+from brakectl.brake import brake_family, contact_direction, named_ss
+from brakectl.family import check_speed
+from brakectl.params import Params
+
+CONTACT_GAINS = {"k": "q1", "d": "q1_dot"}
+"""Contact parameter -> the state it feeds back."""
+
+
+def contact_loop(params: Params, speed: float, name: str) -> ct.StateSpace:
+    """Open loop of the brake with contact parameter ``name`` (``"k"`` or ``"d"``) cut.
+
+    The plant has input ``f`` (N m per unit gain, along the contact direction) and
+    output ``q1`` (``name="k"``) or ``q1_dot`` (``name="d"``); ``control.feedback(plant,
+    g)`` is the brake with ``name = g``.
+    """
+    if name not in CONTACT_GAINS:
+        raise ValueError(f"contact gain must be 'k' or 'd', got {name!r}")
+    speed = float(check_speed(speed))
+    fam = brake_family(params, **{name: 0.0})
+    A = fam.state_matrix(speed)
+    B = np.concatenate([np.zeros(2), np.linalg.solve(fam.M, contact_direction(params))])[:, None]
+    C = np.zeros((1, 4))
+    C[0, 0 if name == "k" else 2] = 1.0
+    return named_ss(A, B, C, np.zeros((1, 1)), fam.dofs, ["f"], [CONTACT_GAINS[name]],
+                    f"brake_{name}_loop")
+
+
+def contact_locus(params: Params, speed: float, name: str, gains) -> ct.PoleZeroData:
+    """Closed-loop poles over contact stiffness or damping values ``gains``.
+
+    Parameters
+    ----------
+    params : Params
+    speed : float
+        Disc speed (rad/s > 0).
+    name : {"k", "d"}
+        Contact stiffness (N/m) or contact damping (N s/m).
+    gains : array_like
+        Values of the parameter (>= 0).
+
+    Returns
+    -------
+    control.PoleZeroData
+        ``.loci`` has shape (len(gains), 4); ``.plot()`` draws the locus.
+    """
+    g = np.atleast_1d(np.asarray(gains, dtype=float))
+    if not np.all(np.isfinite(g)) or np.any(g < 0):
+        raise ValueError(f"{name} values must be finite and >= 0, got {gains!r}")
+    return ct.root_locus_map(contact_loop(params, speed, name), g)
