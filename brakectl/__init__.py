@@ -12,6 +12,7 @@ from brakectl.paramfile import load_params, parse_angle, save_params
 from brakectl.params import BrakeParams, Params, preset
 from brakectl.pole_map import PoleMap, pole_map, track_branches
 from brakectl.root_locus import contact_locus, contact_loop
+from brakectl.stability_map import StabilityMap, stability_map
 
 try:
     __version__ = version("brakectl")
@@ -23,6 +24,7 @@ __all__ = [
     "Params",
     "PoleMap",
     "SpeedFamily",
+    "StabilityMap",
     "brake_family",
     "brake_matrices",
     "brake_system",
@@ -34,5 +36,6 @@ __all__ = [
     "pole_map",
     "preset",
     "save_params",
+    "stability_map",
     "track_branches",
 ]

@@ -13,7 +13,7 @@ import matplotlib as mpl
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.collections import LineCollection
-from matplotlib.colors import LogNorm
+from matplotlib.colors import LogNorm, Normalize, TwoSlopeNorm
 
 PALETTE = ("#0072B2", "#D55E00", "#009E73", "#CC79A7", "#E69F00", "#56B4E9", "#F0E442",
            "#000000")
@@ -122,3 +122,74 @@ def plot_pole_map(pole_map, ax=None, *, upper=True, arrows=3, colorbar=True, mar
         if crossing_label is None:
             ax.legend(loc="best")
     return ax
+
+
+GROWTH_CMAP = "RdBu_r"
+"""Diverging colour map of growth rates: blue stable, red squeal, white at zero."""
+
+
+def _is_geometric(x) -> bool:
+    x = np.asarray(x, dtype=float)
+    if x.size < 3 or np.any(x <= 0):
+        return False
+    r = np.diff(np.log(x))
+    return bool(np.allclose(r, r[0], rtol=1e-6)) and not np.allclose(np.diff(x), x[1] - x[0])
+
+
+def _growth_norm(g):
+    lo, hi = float(np.nanmin(g)), float(np.nanmax(g))
+    if lo < 0 < hi:
+        return TwoSlopeNorm(vcenter=0.0, vmin=lo, vmax=hi)
+    m = max(abs(lo), abs(hi), 1e-12)
+    return Normalize(vmin=-m, vmax=m)
+
+
+def plot_stability_map(stability_map, ax=None, *, boundary=None, colorbar=True):
+    """Growth rate (1/s) of the least stable mode over parameter value x disc speed.
+
+    The map is drawn with a diverging colour map centred at zero (blue: stable, red:
+    squeal), the zero contour as a black line and, optionally, a certified stability
+    boundary on top. Axes are logarithmic where the grid is geometric.
+
+    Parameters
+    ----------
+    stability_map : StabilityMap
+    ax : matplotlib Axes, optional
+    boundary : object with ``.plot(ax=...)``, optional
+        A stability boundary in the same parameter (``brakectl.stability_boundary``);
+        drawn with its own ``plot`` on these axes.
+    colorbar : bool
+        Add a colour bar of the growth rate.
+
+    Returns
+    -------
+    matplotlib Axes
+    """
+    sm = stability_map
+    with style():
+        ax = _axes(ax)
+        g = sm.growth_rate.T  # rows: speeds, columns: values
+        mesh = ax.pcolormesh(sm.values, sm.speeds, g, shading="nearest", cmap=GROWTH_CMAP,
+                             norm=_growth_norm(g), rasterized=True)
+        if np.nanmin(g) < 0 < np.nanmax(g):
+            ax.contour(sm.values, sm.speeds, g, levels=[0.0], colors="k", linewidths=1.2)
+            ax.plot([], [], color="k", lw=1.2, label="zero contour of the map")
+        if _is_geometric(sm.speeds):
+            ax.set_yscale("log")
+        if _is_geometric(sm.values):
+            ax.set_xscale("log")
+        unit = "" if sm.unit == "-" else f" ({sm.unit})"
+        ax.set_xlabel(f"{sm.name}{unit}")
+        ax.set_ylabel("disc speed Ω (rad/s)")
+        ax.grid(False)
+        if boundary is not None:
+            xlim, ylim = ax.get_xlim(), ax.get_ylim()
+            boundary.plot(ax=ax)
+            ax.set_xlim(xlim)
+            ax.set_ylim(ylim)
+        if colorbar:
+            cb = ax.figure.colorbar(mesh, ax=ax, pad=0.02)
+            cb.set_label("growth rate max Re(λ) (1/s)")
+        ax.legend(loc="upper left")
+    return ax
+
