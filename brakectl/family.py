@@ -12,6 +12,8 @@ one instance (:func:`brakectl.brake_family`); a finite-element-reduced brake is 
 
 from __future__ import annotations
 
+import os
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -34,6 +36,31 @@ def check_speed(speed) -> np.ndarray:
             "(its friction damping term divides by the speed)"
         )
     return s
+
+
+_MIN_EIG_WORK = 32_000
+"""Eigenvalue work (matrices x size^3) per thread below which a thread does not pay."""
+
+
+def batched_eigvals(A: np.ndarray) -> np.ndarray:
+    """``np.linalg.eigvals`` of a stack of matrices, split over the CPUs for large stacks.
+
+    LAPACK releases the GIL, so chunks of the stack run in parallel threads; each chunk
+    is the same LAPACK call as in one batched ``np.linalg.eigvals``, so the eigenvalues
+    are identical. Small stacks (< about 500 4x4 matrices per CPU) stay in one call.
+    """
+    A = np.asarray(A)
+    if A.ndim < 3:
+        return np.linalg.eigvals(A)
+    size = A.shape[-1]
+    stack = A.reshape(-1, size, size)
+    workers = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    parts = min(workers or 1, len(stack) * size**3 // _MIN_EIG_WORK)
+    if parts < 2:
+        return np.linalg.eigvals(A)
+    with ThreadPoolExecutor(parts) as pool:
+        chunks = list(pool.map(np.linalg.eigvals, np.array_split(stack, parts)))
+    return np.concatenate(chunks).reshape(A.shape[:-1])
 
 
 @dataclass(frozen=True, eq=False)
@@ -105,6 +132,17 @@ class SpeedFamily:
         A[..., n:, n:] = MC
         return A
 
+    def state_matrix_derivative(self, speed: float) -> np.ndarray:
+        """``dA/dspeed`` at one speed: ``[[0, 0], [-M^-1 K'(s), -M^-1 C'(s)]]``."""
+        s = float(check_speed(speed))
+        n = self.n
+        dK = 2 * s * self.K2
+        dC = -self.C1 / s**2 + self.G
+        dA = np.zeros((2 * n, 2 * n))
+        dA[n:, :n] = -np.linalg.solve(self.M, dK)
+        dA[n:, n:] = -np.linalg.solve(self.M, dC)
+        return dA
+
     def poles(self, speed) -> np.ndarray:
         """Eigenvalues of ``A(speed)``: shape (2n,), or (len(speed), 2n) for an array."""
-        return np.linalg.eigvals(self.state_matrix(speed))
+        return batched_eigvals(self.state_matrix(speed))

@@ -1,0 +1,408 @@
+"""Critical speeds: every crossing of an eigenvalue through the imaginary axis in a range.
+
+Two stages, both certified:
+
+1. **Bracketing.** For a 2-DOF model the Hurwitz determinant ``D3(s)`` is a rational
+   function of the speed (:mod:`brakectl.hurwitz`): crossings of a pair ``+-i omega`` are
+   exactly the sign changes of the polynomial ``s^6 D3(s)`` with ``a1/a3 > 0``, so its
+   real roots give an exact count. For larger models an adaptive eigenvalue scan tracks
+   every branch with its derivative along speed and refines an interval until no branch
+   can reach the axis inside it (see :func:`_scan`).
+2. **Solving.** Each bracket seeds the CasADi Newton problem of :mod:`brakectl.crossing`
+   in ``(speed, omega, v)``. A root is returned only after verification: it lies in its
+   bracket, ``i omega`` is an eigenvalue of ``A(speed)``, and the real part of that
+   eigenvalue changes sign across it (Hurwitz determinant or eigenvalues on both sides).
+
+Examples
+--------
+>>> import brakectl
+>>> cs = brakectl.critical_speeds(brakectl.preset("paper"), speed_range=(0.01, 1e4))
+>>> [(round(c.speed, 3), c.direction) for c in cs.crossings]
+[(6.658, 'destabilising')]
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+from scipy.optimize import brentq, linear_sum_assignment
+
+from brakectl.brake import brake_family
+from brakectl.crossing import CrossingSolution, eigenvalue_slope, solve_crossing
+from brakectl.family import SpeedFamily, check_speed
+from brakectl.hurwitz import characteristic_coefficients, hurwitz_numerator, real_roots
+from brakectl.params import Params
+
+DESTABILISING = "destabilising"
+STABILISING = "stabilising"
+DEFAULT_RANGE = (0.01, 1e4)
+
+
+class CertificationError(RuntimeError):
+    """A crossing could not be solved and verified; nothing unverified is returned."""
+
+
+@dataclass(frozen=True)
+class Crossing:
+    """An eigenvalue crossing the imaginary axis as the speed increases.
+
+    Attributes
+    ----------
+    speed : float
+        Disc speed of the crossing (rad/s).
+    direction : {"destabilising", "stabilising"}
+        Whether the eigenvalue moves into (``destabilising``) or out of the right
+        half-plane with increasing speed.
+    frequency_hz : float
+        Frequency of the crossing mode ``omega / 2 pi`` (Hz); 0 for a divergence.
+    growth_slope : float
+        ``d Re(lambda) / d speed`` at the crossing (1/s per rad/s).
+    """
+
+    speed: float
+    direction: str
+    frequency_hz: float
+    growth_slope: float
+
+    def to_dict(self) -> dict:
+        return {"speed": self.speed, "direction": self.direction,
+                "frequency_hz": self.frequency_hz}
+
+
+@dataclass(frozen=True, eq=False)
+class CriticalSpeeds:
+    """Every crossing in ``speed_range``, in increasing speed.
+
+    Attributes
+    ----------
+    crossings : tuple of Crossing
+    speed_range : (float, float)
+    unstable_poles : (int, int)
+        Number of poles with positive real part at the two ends of the range.
+    method : {"hurwitz", "scan"}
+        How the brackets were found.
+    family : SpeedFamily
+        The model that was analysed.
+    """
+
+    crossings: tuple[Crossing, ...]
+    speed_range: tuple[float, float]
+    unstable_poles: tuple[int, int]
+    method: str
+    family: SpeedFamily
+
+    @property
+    def critical_speed(self) -> float | None:
+        """Lowest speed at which the model loses stability in the range (``None``: never)."""
+        if self.unstable_poles[0] > 0:
+            return float(self.speed_range[0])
+        first = [c.speed for c in self.crossings if c.direction == DESTABILISING]
+        return first[0] if first else None
+
+    @property
+    def summary(self) -> str:
+        """One sentence: the crossings, or plainly that there is none in range."""
+        lo, hi = self.speed_range
+        if not self.crossings:
+            state = "unstable" if self.unstable_poles[0] else "stable"
+            return f"no crossing in {lo:g}..{hi:g} rad/s: {state} throughout the range"
+        parts = [f"{c.direction} at {c.speed:.10g} rad/s ({c.frequency_hz:.6g} Hz)"
+                 for c in self.crossings]
+        return "; ".join(parts)
+
+    def to_dict(self) -> dict:
+        """``{"crossings": [...], "speed_range": [lo, hi], "summary": ...}`` (JSON-ready)."""
+        return {"crossings": [c.to_dict() for c in self.crossings],
+                "speed_range": [float(x) for x in self.speed_range],
+                "summary": self.summary}
+
+    def plot(self, ax=None, **kwargs):
+        """Largest growth rate over the range with the crossings marked."""
+        from brakectl.plot import plot_critical_speeds
+
+        return plot_critical_speeds(self, ax=ax, **kwargs)
+
+
+def model_family(model: Params | SpeedFamily) -> SpeedFamily:
+    """The speed family of ``model`` (a :class:`Params` or already a :class:`SpeedFamily`)."""
+    if isinstance(model, SpeedFamily):
+        return model
+    if isinstance(model, Params):
+        return brake_family(model)
+    raise ValueError(f"expected Params or SpeedFamily, got {type(model).__name__}")
+
+
+def check_range(speed_range) -> tuple[float, float]:
+    """A valid ``(lo, hi)`` speed range, or a ``ValueError`` saying what is wrong."""
+    try:
+        lo, hi = (float(x) for x in speed_range)
+    except (TypeError, ValueError):
+        raise ValueError(f"speed range must be two numbers (lo, hi), got {speed_range!r}") from None
+    check_speed([lo, hi])
+    if not lo < hi:
+        raise ValueError(f"speed range must have lo < hi, got {lo:g}..{hi:g}")
+    return lo, hi
+
+
+def _unstable_count(family: SpeedFamily, s: float) -> int:
+    return int(np.sum(family.poles(s).real > 0))
+
+
+def _crossing_from(family: SpeedFamily, sol: CrossingSolution) -> Crossing:
+    slope = eigenvalue_slope(family, 1j * sol.omega, sol.speed).real
+    return Crossing(speed=sol.speed, direction=DESTABILISING if slope > 0 else STABILISING,
+                    frequency_hz=sol.omega / (2 * math.pi), growth_slope=slope)
+
+
+def _verify_sides(family, sol: CrossingSolution, bracket, sign_fn) -> bool:
+    """The real part of the crossing eigenvalue changes sign across ``sol.speed``.
+
+    ``sign_fn(s)`` is the sign of a certificate function (Hurwitz determinant) or ``None``
+    to use the eigenvalue nearest ``i omega`` directly.
+    """
+    a, b = bracket
+    s = sol.speed
+    d = min(1e-6 * s, 0.5 * (s - a), 0.5 * (b - s))
+    if d <= 0:
+        return False
+    if sign_fn is not None:
+        return sign_fn(s - d) * sign_fn(s + d) < 0
+    re = []
+    for x in (s - d, s + d):
+        p = family.poles(x)
+        re.append(p[np.argmin(np.abs(p - 1j * sol.omega))].real)
+    return re[0] * re[1] < 0
+
+
+def _verified(family, sol, bracket, sign_fn) -> bool:
+    if sol is None or not bracket[0] <= sol.speed <= bracket[1]:
+        return False
+    p = family.poles(sol.speed)
+    near = np.min(np.abs(p - 1j * sol.omega))
+    if near > 1e-7 * max(sol.omega, 1.0):
+        return False
+    return _verify_sides(family, sol, bracket, sign_fn)
+
+
+def _solve_in_bracket(family, bracket, guess, omega_of, sign_fn, v0=None) -> Crossing:
+    """Newton from ``guess``; on failure bisect the sign certificate and retry."""
+    a, b = bracket
+    s0 = guess
+    for _ in range(8):
+        sol = solve_crossing(family, s0, omega_of(s0), v0)
+        if _verified(family, sol, bracket, sign_fn):
+            return _crossing_from(family, sol)
+        # shrink the bracket around the sign change and start again from its middle
+        for _ in range(6):
+            m = 0.5 * (a + b)
+            if sign_fn(a) * sign_fn(m) <= 0:
+                b = m
+            else:
+                a = m
+        s0, v0 = 0.5 * (a + b), None
+    raise CertificationError(
+        f"could not solve and verify the crossing in {bracket[0]:.10g}..{bracket[1]:.10g} rad/s"
+    )
+
+
+# --- 2-DOF: exact brackets from the Hurwitz determinant --------------------------------
+
+
+def _hurwitz_crossings(family: SpeedFamily, lo: float, hi: float) -> list[Crossing]:
+    coeffs = characteristic_coefficients(family)
+    P = hurwitz_numerator(family)
+
+    def sign_p(s):
+        return np.sign(P(s))
+
+    def omega_sq(s):
+        return coeffs[1](s) / coeffs[3](s)
+
+    out = []
+    cands = real_roots(P, lo, hi)
+    pts = np.concatenate([[lo], 0.5 * (cands[1:] + cands[:-1]), [hi]]) if len(cands) else []
+    for i, c in enumerate(cands):
+        a, b = pts[i], pts[i + 1]
+        if sign_p(a) * sign_p(b) >= 0:
+            continue  # a touching (double) root or a spurious one: no sign change
+        if omega_sq(c) <= 0:
+            continue  # D3 = 0 from a pair of real roots +-a, not a crossing
+        out.append(_solve_in_bracket(family, (a, b), c, lambda s: math.sqrt(abs(omega_sq(s))),
+                                     sign_p))
+    out.extend(_divergences(family, lo, hi))
+    return out
+
+
+def _divergences(family, lo, hi) -> list[Crossing]:
+    """Real eigenvalues through 0 (``det K(s) = 0``); ``K`` is constant for every brake."""
+    if not np.any(family.K2):
+        return []
+    grid = np.geomspace(lo, hi, 400)
+    dets = np.linalg.det(family.stiffness(grid))
+    out = []
+    for i in np.flatnonzero(np.sign(dets[:-1]) * np.sign(dets[1:]) < 0):
+        s = brentq(lambda x: np.linalg.det(family.stiffness(x)), grid[i], grid[i + 1],
+                   xtol=1e-14, rtol=1e-14)
+        slope = eigenvalue_slope(family, 0.0, s).real
+        out.append(Crossing(speed=s, direction=DESTABILISING if slope > 0 else STABILISING,
+                            frequency_hz=0.0, growth_slope=slope))
+    return out
+
+
+# --- any size: adaptive eigenvalue scan with derivatives along speed -------------------
+
+
+@dataclass
+class _Sample:
+    s: float
+    w: np.ndarray  # eigenvalues of A(s)
+    d: np.ndarray  # d w / d s
+    vr: np.ndarray  # right eigenvectors (columns)
+
+
+def _sample(family: SpeedFamily, s: float) -> _Sample:
+    A = family.state_matrix(s)
+    dA = family.state_matrix_derivative(s)
+    w, vl, vr = scipy.linalg.eig(A, left=True, right=True)
+    d = np.sum(vl.conj() * (dA @ vr), axis=0) / np.sum(vl.conj() * vr, axis=0)
+    return _Sample(s, w, d, vr)
+
+
+def _match(sa: _Sample, sb: _Sample) -> np.ndarray | None:
+    """Index ``perm`` with ``sb.w[perm[j]]`` the continuation of ``sa.w[j]``, or ``None``.
+
+    First-order predictions from both ends must land on one eigenvalue each, closer to it
+    than a third of its distance to any other eigenvalue.
+    """
+    h = sb.s - sa.s
+    fwd = sa.w + h * sa.d
+    cost = np.abs(fwd[:, None] - sb.w[None, :])
+    _, perm = linear_sum_assignment(cost)
+    gaps = np.abs(sb.w[:, None] - sb.w[None, :]) + np.diag(np.full(len(sb.w), np.inf))
+    gap_b = gaps.min(axis=1)[perm]
+    back = sb.w[perm] - h * sb.d[perm]
+    gaps_a = np.abs(sa.w[:, None] - sa.w[None, :]) + np.diag(np.full(len(sa.w), np.inf))
+    ok = (np.abs(fwd - sb.w[perm]) < gap_b / 3) & (np.abs(back - sa.w) < gaps_a.min(axis=1) / 3)
+    return perm if np.all(ok) else None
+
+
+def _scan(family: SpeedFamily, lo: float, hi: float, per_decade: int = 8,
+          max_samples: int = 20000):
+    """Brackets ``(sa, sb, j, perm)`` where tracked branch ``j`` changes the sign of Re.
+
+    An interval ``[a, b]`` is accepted when the branches can be matched unambiguously
+    from both ends by first-order prediction and every branch whose real part keeps its
+    sign stays clear of the axis by more than twice the largest rate of change seen
+    (``min |Re| > 2 h max(|Re w'(a)|, |Re w'(b)|, |secant|)``). Otherwise it is bisected.
+    A branch that changes sign gives a bracket (an odd number of crossings; the solver
+    then verifies one and the count at the ends is checked against the crossings).
+    """
+    n_init = max(2, int(math.ceil(per_decade * math.log10(hi / lo))) + 1)
+    grid = np.geomspace(lo, hi, n_init)
+    samples = [_sample(family, s) for s in grid]
+    stack = list(zip(samples[:-1], samples[1:], strict=True))
+    brackets = []
+    count = len(samples)
+    while stack:
+        sa, sb = stack.pop()
+        perm = _match(sa, sb)
+        h = sb.s - sa.s
+        ok = perm is not None
+        if ok:
+            ra, rb = sa.w.real, sb.w[perm].real
+            rate = np.maximum.reduce([np.abs(sa.d.real), np.abs(sb.d[perm].real),
+                                      np.abs(rb - ra) / h])
+            same = ra * rb > 0
+            clear = np.minimum(np.abs(ra), np.abs(rb)) > 2 * h * rate
+            ok = np.all(clear | ~same)
+        if ok:
+            for j in np.flatnonzero(~same & (sa.w.imag >= 0)):
+                brackets.append((sa, sb, j, perm))
+            continue
+        if h < 1e-12 * sb.s:
+            raise CertificationError(
+                f"cannot certify the scan near {sa.s:.10g} rad/s: an eigenvalue stays on "
+                "the imaginary axis or branches cannot be told apart"
+            )
+        count += 1
+        if count > max_samples:
+            raise CertificationError(f"scan needed more than {max_samples} eigenvalue samples")
+        m = math.sqrt(sa.s * sb.s) if sb.s > 2 * sa.s else 0.5 * (sa.s + sb.s)
+        sm = _sample(family, m)
+        stack.extend([(sa, sm), (sm, sb)])
+    return sorted(brackets, key=lambda br: br[0].s), count
+
+
+def _scan_crossings(family: SpeedFamily, lo: float, hi: float) -> list[Crossing]:
+    out = []
+    brackets, _ = _scan(family, lo, hi)
+    for sa, sb, j, perm in brackets:
+        wa, wb = sa.w[j], sb.w[perm[j]]
+        t = wa.real / (wa.real - wb.real)
+        guess = sa.s + t * (sb.s - sa.s)
+        omega = abs((1 - t) * wa.imag + t * wb.imag)
+        n = family.n
+        v0 = sa.vr[:n, j] if t < 0.5 else sb.vr[:n, perm[j]]
+
+        def sign_re(s, omega=omega):
+            p = family.poles(s)
+            return np.sign(p[np.argmin(np.abs(p - 1j * omega))].real)
+
+        if omega < 1e-9 * max(1.0, np.abs(sa.w).max()):
+            continue  # a real eigenvalue through 0: handled by _divergences
+        out.append(_solve_in_bracket(family, (sa.s, sb.s), guess, lambda s, w=omega: w,
+                                     sign_re, v0))
+    out.extend(_divergences(family, lo, hi))
+    return out
+
+
+def critical_speeds(model: Params | SpeedFamily, speed_range=DEFAULT_RANGE, *,
+                    method: str = "auto") -> CriticalSpeeds:
+    """Every crossing of an eigenvalue through the imaginary axis in ``speed_range``.
+
+    Parameters
+    ----------
+    model : Params or SpeedFamily
+        The brake parameters, or any speed family (e.g. a finite-element-reduced brake).
+    speed_range : (float, float)
+        ``(lo, hi)`` in rad/s, ``0 < lo < hi``.
+    method : {"auto", "hurwitz", "scan"}
+        ``auto`` uses the exact Hurwitz count for 2-DOF models, the adaptive scan else.
+
+    Returns
+    -------
+    CriticalSpeeds
+        Each crossing with speed, direction and frequency; ``summary`` says plainly
+        when there is none in range.
+
+    Raises
+    ------
+    ValueError
+        For an invalid range or model.
+    CertificationError
+        If a crossing cannot be solved and verified.
+    """
+    family = model_family(model)
+    lo, hi = check_range(speed_range)
+    if method == "auto":
+        method = "hurwitz" if family.n == 2 else "scan"
+    if method == "hurwitz":
+        crossings = _hurwitz_crossings(family, lo, hi)
+    elif method == "scan":
+        crossings = _scan_crossings(family, lo, hi)
+    else:
+        raise ValueError(f"method must be 'auto', 'hurwitz' or 'scan', got {method!r}")
+    crossings.sort(key=lambda c: c.speed)
+    ends = (_unstable_count(family, lo), _unstable_count(family, hi))
+    net = sum((2 if c.frequency_hz > 0 else 1) * (1 if c.direction == DESTABILISING else -1)
+              for c in crossings)
+    if ends[0] + net != ends[1]:
+        raise CertificationError(
+            f"crossings found ({len(crossings)}) do not account for the unstable poles at the "
+            f"range ends ({ends[0]} at {lo:g}, {ends[1]} at {hi:g} rad/s)"
+        )
+    return CriticalSpeeds(crossings=tuple(crossings), speed_range=(lo, hi),
+                          unstable_poles=ends, method=method, family=family)
