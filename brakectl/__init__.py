@@ -7,9 +7,18 @@ rate, critical speed) and ``docs/model.md`` for the equations.
 from importlib.metadata import PackageNotFoundError, version
 
 from brakectl.brake import brake_family, brake_matrices, brake_system, contact_direction
+from brakectl.coupled import (
+    CoupledMatrices,
+    coupled_matrices,
+    linear_matrices,
+    mesh_vector,
+    static_equilibrium,
+)
 from brakectl.family import SpeedFamily
+from brakectl.mesh_stiffness import MeshStiffness, mesh_stiffness
+from brakectl.modal import ModalTable, modal_table
 from brakectl.paramfile import load_params, parse_angle, save_params
-from brakectl.params import BrakeParams, Params, preset
+from brakectl.params import BrakeParams, GearParams, InitialParams, LoadParams, Params, preset
 from brakectl.pole_map import PoleMap, pole_map, track_branches
 from brakectl.root_locus import contact_locus, contact_loop
 from brakectl.stability_map import StabilityMap, stability_map
@@ -20,6 +29,18 @@ except PackageNotFoundError:  # running from a source tree that is not installed
     __version__ = "0+unknown"
 
 __all__ = [
+    "CoupledMatrices",
+    "GearParams",
+    "InitialParams",
+    "LoadParams",
+    "MeshStiffness",
+    "ModalTable",
+    "coupled_matrices",
+    "linear_matrices",
+    "mesh_stiffness",
+    "mesh_vector",
+    "modal_table",
+    "static_equilibrium",
     "BrakeParams",
     "Params",
     "PoleMap",

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -55,15 +56,16 @@ def _validate(obj: Any, table: str) -> None:
         if "range" not in f.metadata:
             continue
         value = getattr(obj, f.name)
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ValueError(
-                f"{table}.{f.name} must be a number ({f.metadata['unit']}), got {value!r}"
-            )
-        value = float(value)
-        object.__setattr__(obj, f.name, value)
         lo, hi, lo_open, hi_open = f.metadata["range"]
         allowed = _range_text(lo, hi, lo_open, hi_open)
         unit = "" if f.metadata["unit"] == "-" else f.metadata["unit"]
+        if isinstance(value, bool) or not isinstance(value, numbers.Real):
+            raise ValueError(
+                f"{table}.{f.name} must be a number {allowed} {unit}".rstrip()
+                + f", got {value!r}"
+            )
+        value = float(value)
+        object.__setattr__(obj, f.name, value)
         if not math.isfinite(value):
             raise ValueError(
                 f"{table}.{f.name} = {value!r} is not finite; {f.metadata['doc']} "
@@ -109,6 +111,117 @@ class BrakeParams:
         _validate(self, "brake")
 
 
+_ZETA_BEARING = 0.05
+"""Damping ratio behind the default bearing damping ``C_y = 2 zeta sqrt(k_y m_b)``."""
+
+_ZETA_MESH = 0.05
+"""Damping ratio behind the default mesh damping ``c_m = 2 zeta sqrt(k_mean m_eq)``."""
+
+_CHAARI = "source: Chaari et al. 2012 (Shock and Vibration 19(4)), same research group"
+
+
+def _mesh_damping_default() -> float:
+    """``c_m`` of model spec section 3 at the paper values (about 419 N s/m)."""
+    k_mean = 0.6 * 2.0e8 + 0.4 * 1.0e8
+    m_eq = 1.0 / (0.025**2 / 2.6e-4 + 0.055**2 / 4.5e-4)
+    return 2 * _ZETA_MESH * math.sqrt(k_mean * m_eq)
+
+
+@dataclass(frozen=True)
+class GearParams:
+    """Helical gear stage coupled with the brake (paper section 5, Table 3; spec section 3).
+
+    Field names are the spec's symbols. The damping defaults ``C_y1``, ``C_y2`` and ``c_m``
+    are *numbers*: the spec's formulas ``2 zeta sqrt(k_y m_b)`` and
+    ``2 zeta_m sqrt(k_mean m_eq)`` (``zeta = zeta_m = 0.05``) evaluated once at the paper
+    values. They do not follow a change of ``k_y1``, ``m_b1``, ``k_min``, ... ; a parameter
+    file that changes those should set the damping too.
+    """
+
+    m_b1: float = _f(1.8, "kg", "mass of bearing block 1", 0.0, lo_open=True, origin=_CHAARI)
+    m_b2: float = _f(2.5, "kg", "mass of bearing block 2", 0.0, lo_open=True, origin=_CHAARI)
+    I_M: float = _f(4.3e-3, "kg m^2", "motor inertia", 0.0, lo_open=True, origin=_CHAARI)
+    I_P: float = _f(2.6e-4, "kg m^2", "pinion inertia", 0.0, lo_open=True)
+    I_R: float = _f(4.5e-4, "kg m^2", "wheel inertia", 0.0, lo_open=True)
+    R_p: float = _f(0.025, "m", "pinion base radius", 0.0, lo_open=True)
+    R_r: float = _f(0.055, "m", "wheel base radius", 0.0, lo_open=True)
+    Z_p: float = _f(20, "-", "number of pinion teeth", 1.0)
+    Z_r: float = _f(40, "-", "number of wheel teeth", 1.0)
+    k_y1: float = _f(1e8, "N/m", "stiffness of bearing 1", 0.0, lo_open=True, origin=_CHAARI)
+    k_y2: float = _f(1e8, "N/m", "stiffness of bearing 2", 0.0, lo_open=True, origin=_CHAARI)
+    C_y1: float = _f(
+        2 * _ZETA_BEARING * math.sqrt(1e8 * 1.8), "N s/m", "damping of bearing 1", 0.0,
+        origin="assumption: 2 zeta sqrt(k_y1 m_b1), zeta = 0.05, at the paper values",
+    )
+    C_y2: float = _f(
+        2 * _ZETA_BEARING * math.sqrt(1e8 * 2.5), "N s/m", "damping of bearing 2", 0.0,
+        origin="assumption: 2 zeta sqrt(k_y2 m_b2), zeta = 0.05, at the paper values",
+    )
+    C_p1: float = _f(0.005, "N m s/rad", "torsional bearing damping, motor and pinion", 0.0)
+    C_p2: float = _f(0.005, "N m s/rad", "torsional bearing damping, wheel and disc", 0.0)
+    k_s1: float = _f(1e5, "N m/rad", "torsional stiffness of shaft 1 (motor-pinion)", 0.0,
+                     lo_open=True)
+    k_s2: float = _f(1e5, "N m/rad", "torsional stiffness of shaft 2 (wheel-disc)", 0.0,
+                     lo_open=True)
+    C_s1: float = _f(0.005, "N m s/rad", "torsional damping of shaft 1", 0.0)
+    C_s2: float = _f(0.005, "N m s/rad", "torsional damping of shaft 2", 0.0)
+    c_m: float = _f(
+        _mesh_damping_default(), "N s/m", "mesh damping", 0.0,
+        origin="assumption: 2 zeta_m sqrt(k_mean m_eq), zeta_m = 0.05, "
+        "m_eq = 1/(R_p^2/I_P + R_r^2/I_R), at the paper values (the paper's 0.01 has no "
+        "usable unit)",
+    )
+    beta: float = _f(math.radians(20), "rad", "helix angle", 0.0, math.pi / 2, hi_open=True)
+    alpha_g: float = _f(math.radians(20), "rad", "pressure angle", 0.0, math.pi / 2,
+                        lo_open=True, hi_open=True)
+    epsilon: float = _f(1.6, "-", "contact ratio", 1.0, 2.0)
+    k_min: float = _f(1e8, "N/m", "mesh stiffness, one tooth pair in contact", 0.0,
+                      lo_open=True,
+                      origin="assumption: inside the published range for this gear size")
+    k_max: float = _f(2e8, "N/m", "mesh stiffness, two tooth pairs in contact", 0.0,
+                      lo_open=True,
+                      origin="assumption: inside the published range for this gear size")
+    cst: float = _f(0.5, "-", "pad guide factor 1 - l0/z of eq. 31", 0.0,
+                    origin="assumption: eq. 31 leaves l0 and z unknown")
+
+    def __post_init__(self):
+        _validate(self, "gear")
+        for name in ("Z_p", "Z_r"):
+            value = getattr(self, name)
+            if value != round(value):
+                raise ValueError(f"gear.{name} = {value!r} is not a whole number of teeth")
+        if self.k_min > self.k_max:
+            raise ValueError(
+                f"gear.k_min = {self.k_min:g} N/m exceeds gear.k_max = {self.k_max:g} N/m; "
+                "one tooth pair cannot be stiffer than two"
+            )
+
+
+@dataclass(frozen=True)
+class LoadParams:
+    """Torques driving the coupled model (spec section 3; the paper prints none).
+
+    The motor torque ``T_m`` acts on theta_M; the brake drag ``T_L = T_m R_r / R_p`` on q3
+    balances it (the sign that keeps the load orthogonal to the rigid-body mode).
+    """
+
+    T_m: float = _f(20.0, "N m", "motor torque", origin="assumption (model spec section 3)")
+
+    def __post_init__(self):
+        _validate(self, "load")
+
+
+@dataclass(frozen=True)
+class InitialParams:
+    """Initial state of a time response beyond the static equilibrium (spec section 3)."""
+
+    q1: float = _f(1e-5, "rad", "initial disc tilt q1(0) that seeds squeal", -math.pi / 2,
+                   math.pi / 2, origin="assumption (model spec section 3)")
+
+    def __post_init__(self):
+        _validate(self, "initial")
+
+
 @dataclass(frozen=True)
 class Params:
     """All parameters of a brakectl model; what every analysis function takes.
@@ -120,10 +233,19 @@ class Params:
         model) or one per disc face (von Wagner et al. 2007; ``alpha`` is unused).
     brake : BrakeParams
         The disc brake.
+    gear : GearParams
+        The helical gear stage of the coupled model.
+    load : LoadParams
+        Torques driving the coupled model.
+    initial : InitialParams
+        Initial disc tilt of a time response.
     """
 
     model: str = "four_contact"
     brake: BrakeParams = field(default_factory=BrakeParams)
+    gear: GearParams = field(default_factory=GearParams)
+    load: LoadParams = field(default_factory=LoadParams)
+    initial: InitialParams = field(default_factory=InitialParams)
 
     def __post_init__(self):
         if self.model not in MODELS:
@@ -132,11 +254,18 @@ class Params:
             )
         if not isinstance(self.brake, BrakeParams):
             raise ValueError(f"brake must be a BrakeParams, got {type(self.brake).__name__}")
+        for name, cls in (("gear", GearParams), ("load", LoadParams),
+                          ("initial", InitialParams)):
+            if not isinstance(getattr(self, name), cls):
+                raise ValueError(
+                    f"{name} must be a {cls.__name__}, got {type(getattr(self, name)).__name__}"
+                )
 
     @property
     def tables(self) -> dict[str, Any]:
         """The parameter tables by their name in a parameter file."""
-        return {"brake": self.brake}
+        return {"brake": self.brake, "gear": self.gear, "load": self.load,
+                "initial": self.initial}
 
     def table_of(self, name: str) -> str:
         """The table (``"brake"``, ...) that holds the numeric field ``name``."""
