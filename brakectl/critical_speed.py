@@ -24,7 +24,7 @@ Examples
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg
@@ -60,12 +60,15 @@ class Crossing:
         Frequency of the crossing mode ``omega / 2 pi`` (Hz); 0 for a divergence.
     growth_slope : float
         ``d Re(lambda) / d speed`` at the crossing (1/s per rad/s).
+    mode_shape : ndarray, complex
+        Right eigenvector ``v`` of the crossing mode (normalised, unit length).
     """
 
     speed: float
     direction: str
     frequency_hz: float
     growth_slope: float
+    mode_shape: np.ndarray = field(default=None, repr=False, compare=False)
 
     def to_dict(self) -> dict:
         return {"speed": self.speed, "direction": self.direction,
@@ -154,7 +157,8 @@ def _unstable_count(family: SpeedFamily, s: float) -> int:
 def _crossing_from(family: SpeedFamily, sol: CrossingSolution) -> Crossing:
     slope = eigenvalue_slope(family, 1j * sol.omega, sol.speed).real
     return Crossing(speed=sol.speed, direction=DESTABILISING if slope > 0 else STABILISING,
-                    frequency_hz=sol.omega / (2 * math.pi), growth_slope=slope)
+                    frequency_hz=sol.omega / (2 * math.pi), growth_slope=slope,
+                    mode_shape=sol.v / np.linalg.norm(sol.v))
 
 
 def _verify_sides(family, sol: CrossingSolution, bracket, sign_fn) -> bool:
@@ -211,7 +215,14 @@ def _solve_in_bracket(family, bracket, guess, omega_of, sign_fn, v0=None) -> Cro
 # --- 2-DOF: exact brackets from the Hurwitz determinant --------------------------------
 
 
-def _hurwitz_crossings(family: SpeedFamily, lo: float, hi: float) -> list[Crossing]:
+def _warm_start(previous, a, b):
+    """The previous point's crossing inside ``[a, b]`` (continuation), if exactly one."""
+    inside = [c for c in previous if a <= c.speed <= b]
+    return inside[0] if len(inside) == 1 else None
+
+
+def _hurwitz_crossings(family: SpeedFamily, lo: float, hi: float,
+                       previous: tuple[Crossing, ...] = ()) -> list[Crossing]:
     coeffs = characteristic_coefficients(family)
     P = hurwitz_numerator(family)
 
@@ -230,6 +241,12 @@ def _hurwitz_crossings(family: SpeedFamily, lo: float, hi: float) -> list[Crossi
             continue  # a touching (double) root or a spurious one: no sign change
         if omega_sq(c) <= 0:
             continue  # D3 = 0 from a pair of real roots +-a, not a crossing
+        warm = _warm_start(previous, a, b)
+        if warm is not None:  # continuation: start from the neighbouring solution
+            out.append(_solve_in_bracket(family, (a, b), warm.speed,
+                                         lambda s, w=warm: 2 * math.pi * w.frequency_hz,
+                                         sign_p, warm.mode_shape))
+            continue
         out.append(_solve_in_bracket(family, (a, b), c, lambda s: math.sqrt(abs(omega_sq(s))),
                                      sign_p))
     out.extend(_divergences(family, lo, hi))
@@ -360,7 +377,8 @@ def _scan_crossings(family: SpeedFamily, lo: float, hi: float) -> list[Crossing]
 
 
 def critical_speeds(model: Params | SpeedFamily, speed_range=DEFAULT_RANGE, *,
-                    method: str = "auto") -> CriticalSpeeds:
+                    method: str = "auto", previous: CriticalSpeeds | None = None
+                    ) -> CriticalSpeeds:
     """Every crossing of an eigenvalue through the imaginary axis in ``speed_range``.
 
     Parameters
@@ -371,6 +389,10 @@ def critical_speeds(model: Params | SpeedFamily, speed_range=DEFAULT_RANGE, *,
         ``(lo, hi)`` in rad/s, ``0 < lo < hi``.
     method : {"auto", "hurwitz", "scan"}
         ``auto`` uses the exact Hurwitz count for 2-DOF models, the adaptive scan else.
+    previous : CriticalSpeeds, optional
+        The result at a neighbouring parameter value: a bracket that holds one of its
+        crossings starts Newton from that solution (continuation). The brackets and
+        the verification are the same as without it.
 
     Returns
     -------
@@ -390,7 +412,8 @@ def critical_speeds(model: Params | SpeedFamily, speed_range=DEFAULT_RANGE, *,
     if method == "auto":
         method = "hurwitz" if family.n == 2 else "scan"
     if method == "hurwitz":
-        crossings = _hurwitz_crossings(family, lo, hi)
+        crossings = _hurwitz_crossings(family, lo, hi,
+                                       previous.crossings if previous is not None else ())
     elif method == "scan":
         crossings = _scan_crossings(family, lo, hi)
     else:

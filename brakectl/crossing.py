@@ -32,7 +32,7 @@ from brakectl.family import SpeedFamily
 _ABSTOL = 1e-14
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def crossing_rootfinder(n: int) -> ca.Function:
     """CasADi Newton rootfinder ``(x0, p) -> x`` for an ``n``-DOF crossing (built once)."""
     x = ca.SX.sym("x", 2 * n + 2)
