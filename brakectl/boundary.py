@@ -105,19 +105,24 @@ class StabilityBoundary:
         """What was found at ``values[i]``, in words."""
         return self.results[i].summary
 
+    CSV_HEADER = ("branch", "speed_rad_s", "direction", "frequency_hz", "status")
+
+    def rows(self):
+        """CSV rows ``[value, branch, speed, direction, frequency_hz, status]``: one per
+        crossing, and one with an empty speed and the reason where a value has none."""
+        for v, r, ids in zip(self.values, self.results, self.branch_ids, strict=True):
+            if not r.crossings:
+                yield [repr(float(v)), "", "", "", "", r.summary]
+            for c, b in zip(r.crossings, ids, strict=True):
+                yield [repr(float(v)), b, repr(c.speed), c.direction, repr(c.frequency_hz),
+                       "crossing"]
+
     def to_csv(self, path: str | Path) -> None:
-        """One row per crossing: value, branch, speed, direction, frequency; a row with an
-        empty speed and the reason where a value has no crossing in range."""
+        """Write :meth:`rows` under a header naming the varied parameter."""
         with open(path, "w", newline="") as fh:
             w = csv.writer(fh)
-            w.writerow([self.name, "branch", "speed_rad_s", "direction", "frequency_hz",
-                        "status"])
-            for v, r, ids in zip(self.values, self.results, self.branch_ids, strict=True):
-                if not r.crossings:
-                    w.writerow([repr(float(v)), "", "", "", "", r.summary])
-                for c, b in zip(r.crossings, ids, strict=True):
-                    w.writerow([repr(float(v)), b, repr(c.speed), c.direction,
-                                repr(c.frequency_hz), "crossing"])
+            w.writerow([self.name, *self.CSV_HEADER])
+            w.writerows(self.rows())
 
     def to_dict(self) -> dict:
         """JSON-ready: ``{"name", "speed_range", "points": [{"value", "crossings", ...}]}``."""

@@ -14,6 +14,7 @@ import sys
 import numpy as np
 
 from brakectl import __version__
+from brakectl.critical_speed import DEFAULT_RANGE, CertificationError, check_range
 from brakectl.family import check_speed
 from brakectl.paramfile import load_params, parse_angle
 from brakectl.params import PRESETS, Params, preset
@@ -59,9 +60,9 @@ def _add_params_options(p: argparse.ArgumentParser, alpha: bool = True) -> None:
                        help="override the phase angle alpha (radians or e.g. 30deg)")
 
 
-def _params(args) -> Params:
+def _params(args, override_alpha: bool = True) -> Params:
     params = load_params(args.params) if args.params else preset(args.preset or "paper")
-    if getattr(args, "alpha", None) is not None:
+    if override_alpha and getattr(args, "alpha", None) is not None:
         params = params.with_value("alpha", args.alpha)
     return params
 
@@ -90,6 +91,123 @@ def _cmd_poles(args) -> int:
     return 0
 
 
+def _range(text: str) -> tuple[float, float]:
+    try:
+        lo, hi = (float(x) for x in text.split(":"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"range {text!r} is not LO:HI in rad/s (e.g. 0.01:1e4)") from None
+    try:
+        check_range((lo, hi))
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+    return lo, hi
+
+
+def _angles(text: str) -> list[float]:
+    return [_angle(part) for part in text.split(",") if part.strip()] or [_angle(text)]
+
+
+def _vary(text: str) -> tuple[str, str, str, int]:
+    name, sep, spec = text.partition("=")
+    parts = spec.split(":")
+    if not sep or not name.strip() or len(parts) != 3:
+        raise argparse.ArgumentTypeError(f"--vary {text!r} is not NAME=LO:HI:N (e.g. k=1e5:1e8:60)")
+    try:
+        n = int(parts[2])
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--vary {text!r}: N must be a whole number") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"--vary {text!r}: N must be >= 1")
+    return name.strip(), parts[0], parts[1], n
+
+
+def _cmd_critical_speed(args) -> int:
+    from brakectl.critical_speed import critical_speeds
+
+    params = _params(args)
+    result = critical_speeds(params, args.range)
+    if args.json:
+        print(json.dumps(result.to_dict()))
+        return 0
+    lo, hi = result.speed_range
+    print(f"crossings of the {params.model.replace('_', '-')} brake in {lo:g}..{hi:g} rad/s")
+    if result.crossings:
+        print(f"{'speed (rad/s)':>20} {'direction':>15} {'frequency (Hz)':>15}")
+        for c in result.crossings:
+            print(f"{c.speed:20.12g} {c.direction:>15} {c.frequency_hz:15.8g}")
+    print(result.summary)
+    return 0
+
+
+def _grid(params: Params, name: str, lo: str, hi: str, n: int, log: bool) -> np.ndarray:
+    from brakectl.params import field_info
+
+    unit = field_info(params, name)["unit"]  # unknown name -> ValueError
+    conv = (lambda t: parse_angle(t, name)) if unit == "rad" else float
+    try:
+        a, b = conv(lo), conv(hi)
+    except ValueError:
+        raise ValueError(f"--vary {name}: {lo!r}:{hi!r} are not numbers ({unit})") from None
+    if log:
+        if a <= 0 or b <= 0:
+            raise ValueError(f"--vary {name} with --log needs LO and HI > 0")
+        return np.geomspace(a, b, n)
+    return np.linspace(a, b, n)
+
+
+def _cmd_boundary(args) -> int:
+    import csv
+
+    from brakectl.boundary import StabilityBoundary, stability_boundary
+
+    params = _params(args, override_alpha=False)
+    name, lo, hi, n = args.vary
+    values = _grid(params, name, lo, hi, n, args.log)
+    if name == "alpha" and args.alpha is not None:
+        raise ValueError("--alpha cannot be combined with --vary alpha=...")
+    alphas = args.alpha if args.alpha is not None else [params.brake.alpha]
+    bases = [params.with_value("alpha", a) for a in alphas]
+    for b in bases:  # validate every parameter set before any work is done
+        for v in values:
+            b.with_value(name, v)
+    out = None
+    if args.csv:
+        try:
+            out = open(args.csv, "w", newline="")  # fail now, not after the computation
+        except OSError as exc:
+            raise ValueError(f"cannot write --csv {args.csv!r}: {exc.strerror}") from None
+    results = [stability_boundary(b, name, values, args.range) for b in bases]
+    if out is not None:
+        with out:
+            w = csv.writer(out)
+            if name == "alpha":
+                w.writerow([name, *StabilityBoundary.CSV_HEADER])
+                w.writerows(results[0].rows())
+            else:
+                w.writerow(["alpha_rad", name, *StabilityBoundary.CSV_HEADER])
+                for a, r in zip(alphas, results, strict=True):
+                    w.writerows([repr(a), *row] for row in r.rows())
+        print(f"wrote {args.csv}", file=sys.stderr)
+        return 0
+    if args.json:
+        print(json.dumps({"name": name, "boundaries": [
+            dict(alpha=a, **r.to_dict()) for a, r in zip(alphas, results, strict=True)]}))
+        return 0
+    for a, r in zip(alphas, results, strict=True):
+        print(f"critical speed over {name} (alpha = {np.degrees(a):.6g} deg, "
+              f"range {r.speed_range[0]:g}..{r.speed_range[1]:g} rad/s)")
+        print(f"{name:>14} {'speed (rad/s)':>18} {'direction':>15} {'frequency (Hz)':>15}")
+        for v, res in zip(r.values, r.results, strict=True):
+            if not res.crossings:
+                print(f"{v:14.6g}   {res.summary}")
+            for c in res.crossings:
+                print(f"{v:14.6g} {c.speed:18.10g} {c.direction:>15} {c.frequency_hz:15.8g}")
+        for e in r.events:
+            print(f"  note: {e}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="brakectl",
@@ -104,6 +222,31 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--speed", type=_speed, required=True, help="disc speed (rad/s, > 0)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_cmd_poles)
+
+    p = sub.add_parser("critical-speed",
+                       help="every crossing of an eigenvalue through the imaginary axis")
+    _add_params_options(p)
+    p.add_argument("--range", type=_range, default=DEFAULT_RANGE, metavar="LO:HI",
+                   help="disc speed range in rad/s (default 0.01:1e4)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=_cmd_critical_speed)
+
+    p = sub.add_parser("boundary", help="critical speeds as a function of a second parameter")
+    src = p.add_mutually_exclusive_group()
+    src.add_argument("--params", metavar="FILE", help="TOML parameter file")
+    src.add_argument("--preset", choices=sorted(PRESETS), default=None,
+                     help="built-in parameter set (default: paper)")
+    p.add_argument("--vary", type=_vary, required=True, metavar="NAME=LO:HI:N",
+                   help="parameter and its grid, e.g. k=1e5:1e8:60 (angles: alpha=10deg:90deg:30)")
+    p.add_argument("--log", action="store_true", help="geometric instead of linear grid")
+    p.add_argument("--alpha", type=_angles, metavar="A1[,A2...]",
+                   help="one boundary per phase angle, e.g. 30deg,45deg")
+    p.add_argument("--range", type=_range, default=DEFAULT_RANGE, metavar="LO:HI",
+                   help="disc speed range in rad/s (default 0.01:1e4)")
+    out = p.add_mutually_exclusive_group()
+    out.add_argument("--json", action="store_true", help="print one JSON object")
+    out.add_argument("--csv", metavar="PATH", help="write the boundary as CSV")
+    p.set_defaults(func=_cmd_boundary)
     return parser
 
 
@@ -121,6 +264,9 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as exc:
         print(f"brakectl: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
+    except CertificationError as exc:
+        print(f"brakectl: uncertified result, nothing reported: {exc}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print("brakectl: interrupted", file=sys.stderr)
         return 130

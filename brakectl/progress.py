@@ -39,7 +39,8 @@ def progress(iterable: Iterable | None = None, *, total: int | None = None,
     Returns
     -------
     tqdm.tqdm
-        Iterable and context manager; disabled (no output) when stderr is not a terminal.
+        Iterable and context manager; disabled (no output) when stderr is not a terminal,
+        and drawn only once the work has taken more than a second.
     """
-    return tqdm(iterable, total=total, desc=desc, unit=unit, leave=False,
+    return tqdm(iterable, total=total, desc=desc, unit=unit, leave=False, delay=1.0,
                 disable=not sys.stderr.isatty(), file=sys.stderr)
