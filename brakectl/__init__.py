@@ -20,6 +20,7 @@ from brakectl.modal import ModalTable, modal_table
 from brakectl.paramfile import load_params, parse_angle, save_params
 from brakectl.params import BrakeParams, GearParams, InitialParams, LoadParams, Params, preset
 from brakectl.pole_map import PoleMap, pole_map, track_branches
+from brakectl.report import ReportSettings, build_report
 from brakectl.root_locus import contact_locus, contact_loop
 from brakectl.stability_map import StabilityMap, stability_map
 
@@ -44,11 +45,13 @@ __all__ = [
     "BrakeParams",
     "Params",
     "PoleMap",
+    "ReportSettings",
     "SpeedFamily",
     "StabilityMap",
     "brake_family",
     "brake_matrices",
     "brake_system",
+    "build_report",
     "contact_direction",
     "contact_locus",
     "contact_loop",

@@ -8,6 +8,7 @@ page, the Okabe-Ito colour-blind-safe palette, labelled axes with units.
 from __future__ import annotations
 
 import contextlib
+import io
 
 import matplotlib as mpl
 import matplotlib.pyplot as plt
@@ -193,3 +194,88 @@ def plot_stability_map(stability_map, ax=None, *, boundary=None, colorbar=True):
         ax.legend(loc="upper left")
     return ax
 
+
+
+def figure_svg_pdf(draw, width, height) -> tuple[str, bytes]:
+    """Draw a figure of ``width`` x ``height`` inches and return it as SVG text and PDF bytes.
+
+    ``draw(fig)`` fills a new constrained-layout figure in the brakectl style (it is
+    drawn once, so both forms show the same thing); the figure is closed afterwards.
+    Text is embedded as Type 3 font subsets in the PDF and as paths in the SVG, so
+    neither needs fonts where it is opened.
+    """
+    with style(), mpl.rc_context({"pdf.fonttype": 3, "svg.fonttype": "path"}):
+        fig = plt.figure(figsize=(width, height), layout="constrained")
+        try:
+            draw(fig)
+            svg, pdf = io.StringIO(), io.BytesIO()
+            fig.savefig(svg, format="svg", bbox_inches=None)
+            fig.savefig(pdf, format="pdf", bbox_inches=None)
+        finally:
+            plt.close(fig)
+    return svg.getvalue(), pdf.getvalue()
+
+
+def page_pdf(width, height, items) -> bytes:
+    """One PDF page of ``width`` x ``height`` inches with text and rules, as bytes.
+
+    Parameters
+    ----------
+    width, height : float
+        Page size (inches).
+    items : iterable of tuple
+        ``("text", x, y, string, size_pt, weight, style, family)`` with ``(x, y)`` the
+        top-left corner of the text in inches from the page's top-left corner, or
+        ``("rule", x0, x1, y, width_pt)`` for a horizontal line.
+    """
+    with style(), mpl.rc_context({"pdf.fonttype": 3}):
+        fig = plt.figure(figsize=(width, height))
+        try:
+            for item in items:
+                if item[0] == "text":
+                    _, x, y, text, size, weight, fstyle, family = item
+                    fig.text(x / width, 1 - y / height, text, fontsize=size, fontweight=weight,
+                             fontstyle=fstyle, family=family, ha="left", va="top")
+                elif item[0] == "rule":
+                    _, x0, x1, y, lw = item
+                    fig.add_artist(mpl.lines.Line2D([x0 / width, x1 / width],
+                                                    [1 - y / height] * 2, lw=lw, color="0.6"))
+                else:
+                    raise ValueError(f"unknown page item {item[0]!r}")
+            out = io.BytesIO()
+            fig.savefig(out, format="pdf", bbox_inches=None)
+        finally:
+            plt.close(fig)
+    return out.getvalue()
+
+
+def plot_root_loci(pole_maps, titles, fig=None):
+    """Root loci over speed side by side (two columns), one shared speed colour bar.
+
+    Parameters
+    ----------
+    pole_maps : sequence of PoleMap
+        Computed over the same speeds (e.g. one per alpha, paper Fig. 6-a).
+    titles : sequence of str
+        Panel titles.
+    fig : matplotlib Figure or SubFigure, optional
+
+    Returns
+    -------
+    ndarray of Axes
+    """
+    with style():
+        if fig is None:
+            fig = plt.figure(figsize=(A4_WIDTH, 0.8 * A4_WIDTH), layout="constrained")
+        rows = (len(pole_maps) + 1) // 2
+        axes = np.atleast_1d(fig.subplots(rows, 2, squeeze=False)).ravel()
+        for ax, pm, title in zip(axes, pole_maps, titles, strict=False):
+            pm.plot(ax=ax, colorbar=False, arrows=2)
+            ax.set_title(title)
+        for ax in axes[len(pole_maps):]:
+            ax.set_visible(False)
+        s = pole_maps[0].speeds
+        sm = mpl.cm.ScalarMappable(norm=LogNorm(vmin=s.min(), vmax=s.max()), cmap=SPEED_CMAP)
+        cb = fig.colorbar(sm, ax=axes[: len(pole_maps)].tolist(), pad=0.02, shrink=0.8)
+        cb.set_label("disc speed Ω (rad/s)")
+    return axes
