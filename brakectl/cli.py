@@ -208,6 +208,25 @@ def _cmd_boundary(args) -> int:
     return 0
 
 
+def _cmd_report(args) -> int:
+    from pathlib import Path
+
+    from brakectl.report import ReportSettings, build_report
+
+    params = _params(args)
+    out = Path(args.out).resolve()
+    settings = ReportSettings.quick() if args.quick else ReportSettings()
+    source = args.params or f"preset {args.preset or 'paper'}"
+    try:
+        folder = build_report(params, out.parent, settings=settings, source=source,
+                              name=out.name)
+    except OSError as exc:
+        raise UsageError(f"brakectl report: cannot write {str(out)!r}: "
+                         f"{exc.strerror or exc}") from None
+    print(f"wrote {folder / 'report.html'} and {folder / 'report.pdf'}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="brakectl",
@@ -247,6 +266,14 @@ def build_parser() -> argparse.ArgumentParser:
     out.add_argument("--json", action="store_true", help="print one JSON object")
     out.add_argument("--csv", metavar="PATH", help="write the boundary as CSV")
     p.set_defaults(func=_cmd_boundary)
+
+    p = sub.add_parser("report", help="engineering report (HTML and PDF) of a brake design")
+    _add_params_options(p, alpha=False)
+    p.add_argument("--out", metavar="DIR", default="report",
+                   help="report folder to write report.html and report.pdf to (default: report)")
+    p.add_argument("--quick", action="store_true",
+                   help="coarser grids and shorter simulations (a fast preview)")
+    p.set_defaults(func=_cmd_report)
     return parser
 
 
