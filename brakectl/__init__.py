@@ -22,6 +22,7 @@ from brakectl.params import BrakeParams, GearParams, InitialParams, LoadParams, 
 from brakectl.pole_map import PoleMap, pole_map, track_branches
 from brakectl.report import ReportSettings, build_report
 from brakectl.root_locus import contact_locus, contact_loop
+from brakectl.simulate import SimulationError, SimulationResult, Spectrum, simulate
 from brakectl.stability_map import StabilityMap, stability_map
 
 try:
@@ -42,6 +43,10 @@ __all__ = [
     "mesh_vector",
     "modal_table",
     "static_equilibrium",
+    "SimulationError",
+    "SimulationResult",
+    "Spectrum",
+    "simulate",
     "BrakeParams",
     "Params",
     "PoleMap",

@@ -1,0 +1,474 @@
+"""Time response of the coupled nonlinear brake-gear model, integrated with CasADi.
+
+The right-hand side ``x' = f(x, p, k)`` of spec section 3 (``x = [q, q']``, brake rows with
+``W = speed + q3'``) is built once per process as a CasADi ``SX`` graph with the model data
+``p`` (matrix entries, speed, torques) and the mesh stiffness ``k`` as symbolic inputs, so a
+sweep over parameters or speeds never rebuilds it. Time is cut at every output sample, at
+every mesh-stiffness switch and so that no piece is longer than ``max_step``; on each piece
+``k`` is constant and one fixed-order (14) Gragg-Bulirsch-Stoer extrapolation step advances
+the state, so a switch always falls on a step boundary and is handled exactly. The pieces
+are chained by ``Function.mapaccum`` in chunks of :data:`CHUNK`: one call into CasADi per
+chunk. The step function is compiled to C once per machine when a C compiler is found
+(cached in ``~/.cache/brakectl``); otherwise CasADi's virtual machine runs it (about ten
+times slower, same results).
+
+Examples
+--------
+>>> import brakectl
+>>> res = brakectl.simulate(brakectl.preset("paper"), speed=4.0, duration=0.01)
+>>> res.q.shape, res.state_names[5]
+((201, 8), 'q1')
+"""
+
+from __future__ import annotations
+
+import csv
+import functools
+import hashlib
+import io
+import math
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from brakectl.coupled import (
+    BRAKE,
+    DOFS,
+    I_Q3,
+    CoupledMatrices,
+    coupled_matrices,
+    static_equilibrium,
+)
+from brakectl.family import check_speed
+from brakectl.mesh_stiffness import MeshStiffness, mesh_stiffness
+from brakectl.params import Params
+
+PATTERN = tuple(sorted(
+    ((0, 0), (1, 1), (2, 2), (2, 3), (3, 2), (3, 3), (4, 4), (4, 7), (7, 4), (7, 7),
+     (5, 5), (5, 6), (6, 5), (6, 6)),
+    key=lambda rc: (rc[1], rc[0]),
+))
+"""Structural nonzeros of ``K_s`` and ``C_s`` (column-major, CasADi's storage order)."""
+
+N_DATA = 8 + 2 * len(PATTERN) + 8 + 4 + 8
+"""Length of the model-data vector ``p``: 1/M, K_s, C_s, L, (c_m, C1, I_D3, speed), F."""
+
+CHUNK = 2000
+"""Pieces (output samples plus switches) integrated per call into CasADi."""
+
+
+class SimulationError(ValueError):
+    """The time response stopped early: the integrator failed or the disc speed reached 0.
+
+    Attributes
+    ----------
+    time : float
+        Simulated time (s) at which it stopped.
+    reason : str
+    partial : SimulationResult
+        What was computed up to the last valid sample.
+    """
+
+    def __init__(self, message: str, time: float, reason: str, partial: SimulationResult):
+        super().__init__(message)
+        self.time = time
+        self.reason = reason
+        self.partial = partial
+
+
+def model_data(cm: CoupledMatrices, speed: float) -> np.ndarray:
+    """The numeric model-data vector ``p`` the CasADi right-hand side takes."""
+    rows, cols = zip(*PATTERN, strict=True)
+    for name, mat in (("K_s", cm.K_s), ("C_s", cm.C_s)):
+        outside = mat.copy()
+        outside[rows, cols] = 0.0
+        if np.any(outside):
+            raise ValueError(f"{name} has entries outside the coupled model's pattern")
+    return np.concatenate([
+        1.0 / np.diag(cm.M), cm.K_s[rows, cols], cm.C_s[rows, cols], cm.L,
+        [cm.c_m, cm.C1[5, 5], cm.G[5, 6], speed], cm.F,
+    ])
+
+
+@functools.cache
+def _functions() -> tuple[ca.Function, ca.Function]:
+    """``rhs(x, p, k)`` and one extrapolation step ``step(x0, p, k, h)`` (built once)."""
+    x = ca.SX.sym("x", 16)
+    p = ca.SX.sym("p", N_DATA)
+    k = ca.SX.sym("k")
+    h = ca.SX.sym("h")
+    n = len(PATTERN)
+    minv = p[0:8]
+    rows, cols = zip(*PATTERN, strict=True)
+    sp = ca.Sparsity.triplet(8, 8, list(rows), list(cols))
+    Ks = ca.SX(sp, p[8:8 + n])
+    Cs = ca.SX(sp, p[8 + n:8 + 2 * n])
+    L = p[8 + 2 * n:16 + 2 * n]
+    c_m, c1, i_d3, speed = (p[16 + 2 * n + i] for i in range(4))
+    F = p[20 + 2 * n:28 + 2 * n]
+
+    def f(xx):
+        q, v = xx[:8], xx[8:]
+        W = speed + v[I_Q3]
+        mesh = k * ca.dot(L, q) + c_m * ca.dot(L, v)
+        brake = ca.vertcat(0, 0, 0, 0, 0, c1 / W * v[5] + W * i_d3 * v[6],
+                           -W * i_d3 * v[5], 0)
+        force = F - ca.mtimes(Ks, q) - ca.mtimes(Cs, v) - L * mesh - brake
+        return ca.vertcat(v, minv * force)
+
+    rhs = ca.Function("coupled_rhs", [x, p, k], [f(x)], ["x", "p", "k"], ["xdot"])
+    step = ca.Function("coupled_step", [x, p, k, h], [_extrapolation_step(f, x, h)],
+                       ["x0", "p", "k", "h"], ["xf"])
+    return rhs, step
+
+
+SEQUENCE = (2, 4, 6, 8, 10, 12, 14)
+"""Midpoint substeps of the Gragg-Bulirsch-Stoer extrapolation (order 2 len = 14)."""
+
+
+def _extrapolation_step(f, x, h):
+    """One step of Gragg-Bulirsch-Stoer extrapolation (fixed order 14, no step control).
+
+    Gragg's modified midpoint rule with ``n`` substeps has an error expansion in even
+    powers of ``h / n``; Aitken-Neville extrapolation of the results for the ``n`` of
+    :data:`SEQUENCE` to ``h / n -> 0`` removes its first six terms. 50 evaluations of
+    ``f`` per step (``f(x)`` is shared).
+    """
+    f0 = f(x)
+    rows = []
+    for i, n in enumerate(SEQUENCE):
+        hs = h / n
+        z_prev, z = x, x + hs * f0
+        for _ in range(n - 1):
+            z_prev, z = z, z_prev + 2 * hs * f(z)
+        row = [z]
+        for j in range(1, i + 1):
+            ratio = (n / SEQUENCE[i - j]) ** 2
+            row.append(row[j - 1] + (row[j - 1] - rows[i - 1][j - 1]) / (ratio - 1))
+        rows.append(row)
+    return rows[-1][-1]
+
+
+def _compiled(fn: ca.Function) -> ca.Function:
+    """``fn`` compiled to C and loaded, cached on disk by a hash of its source; ``fn``
+    itself when no C compiler works (the results are the same, only slower)."""
+    cc = shutil.which(os.environ.get("CC", "cc")) or shutil.which("gcc")
+    if cc is None:
+        return fn
+    gen = ca.CodeGenerator(f"{fn.name()}.c", {"with_header": False})
+    gen.add(fn)
+    source = gen.dump()
+    key = hashlib.sha256((source + cc).encode()).hexdigest()[:16]
+    root = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "brakectl"
+    lib = root / f"{fn.name()}-{key}.so"
+    try:
+        if not lib.exists():
+            root.mkdir(parents=True, exist_ok=True)
+            with tempfile.TemporaryDirectory(dir=root) as tmp:
+                c_file, so_file = Path(tmp) / "f.c", Path(tmp) / "f.so"
+                c_file.write_text(source, encoding="utf-8")
+                done = subprocess.run([cc, "-O2", "-shared", "-fPIC", "-o", str(so_file),
+                                       str(c_file)], capture_output=True, check=False)
+                if done.returncode != 0:
+                    return fn
+                os.replace(so_file, lib)
+        return ca.external(fn.name(), str(lib))
+    except (OSError, RuntimeError):
+        return fn
+
+
+@functools.cache
+def _chunk_function() -> ca.Function:
+    """:data:`CHUNK` steps chained: ``(x0, p, k[1 x CHUNK], h[1 x CHUNK]) -> x[16 x CHUNK]``."""
+    return _compiled(_functions()[1]).mapaccum("coupled_chunk", CHUNK)
+
+
+def coupled_rhs() -> ca.Function:
+    """The CasADi right-hand side ``xdot = rhs(x, p, k)`` of the coupled model.
+
+    ``p`` is :func:`model_data` of the matrices at a speed; ``k`` the mesh stiffness (N/m).
+
+    Examples
+    --------
+    >>> import brakectl, numpy as np
+    >>> from brakectl.simulate import coupled_rhs, model_data
+    >>> p = model_data(brakectl.coupled_matrices(brakectl.preset("paper")), 4.0)
+    >>> xdot = coupled_rhs()(np.zeros(16), p, 1.6e8)
+    >>> round(float(xdot[8 + 2]), 6)   # T_m / I_M on the motor
+    4651.162791
+    """
+    return _functions()[0]
+
+
+@dataclass(frozen=True, eq=False)
+class Spectrum:
+    """One-sided amplitude spectrum of a signal (Hann window, amplitude-corrected).
+
+    A sinusoid of amplitude ``a`` at a bin frequency shows as a peak of height ``a``.
+    """
+
+    frequency_hz: np.ndarray
+    amplitude: np.ndarray
+    signal: str
+    unit: str
+
+    def plot(self, ax=None, **kwargs):
+        """Amplitude against frequency (see :func:`brakectl.plot.plot_spectrum`)."""
+        from brakectl.plot import plot_spectrum
+
+        return plot_spectrum(self, ax=ax, **kwargs)
+
+
+_UNITS = {"y1": "m", "y2": "m"}
+
+
+@dataclass(frozen=True, eq=False)
+class SimulationResult:
+    """A time response of the coupled model.
+
+    Attributes
+    ----------
+    t : ndarray (n,)
+        Time (s), uniform.
+    q, q_dot : ndarray (n, 8)
+        Coordinates and velocities in the order of :data:`brakectl.coupled.DOFS`
+        (rotations: deviations from the nominal rotation).
+    params : Params
+    speed : float
+        Nominal disc speed (rad/s).
+    mesh : MeshStiffness
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    q_dot: np.ndarray
+    params: Params
+    speed: float
+    mesh: MeshStiffness
+
+    state_names = DOFS
+
+    def state(self, name: str) -> np.ndarray:
+        """One coordinate (``"q1"``) or velocity (``"q1_dot"``) as an array."""
+        base = name.removesuffix("_dot")
+        if base not in DOFS:
+            known = ", ".join([*DOFS, *(f"{d}_dot" for d in DOFS)])
+            raise ValueError(f"unknown state {name!r}; states are: {known}")
+        i = DOFS.index(base)
+        return self.q_dot[:, i] if name.endswith("_dot") else self.q[:, i]
+
+    @property
+    def outputs(self) -> dict[str, np.ndarray]:
+        """Absolute angular velocities (rad/s) and the mesh force (N).
+
+        ``motor_speed``, ``pinion_speed`` (nominal ``speed R_r / R_p`` plus deviation),
+        ``wheel_speed``, ``disc_speed`` (``W = speed + q3'``) and ``mesh_force``
+        ``k(t) L q + c_m L q'``.
+        """
+        g = self.params.gear
+        pin = self.speed * g.R_r / g.R_p
+        cm = coupled_matrices(self.params)
+        return {
+            "motor_speed": pin + self.q_dot[:, 2],
+            "pinion_speed": pin + self.q_dot[:, 3],
+            "wheel_speed": self.speed + self.q_dot[:, 4],
+            "disc_speed": self.speed + self.q_dot[:, I_Q3],
+            "mesh_force": self.mesh.k(self.t) * (self.q @ cm.L) + cm.c_m * (self.q_dot @ cm.L),
+        }
+
+    def signal(self, name: str) -> np.ndarray:
+        """A state (see :meth:`state`) or an output (see :attr:`outputs`) by name."""
+        outputs = self.outputs
+        return outputs[name] if name in outputs else self.state(name)
+
+    def spectrum(self, name: str, start: float = 0.0) -> Spectrum:
+        """Amplitude spectrum of signal ``name`` from time ``start`` (s) on (mean removed).
+
+        Examples
+        --------
+        >>> import brakectl
+        >>> res = brakectl.simulate(brakectl.preset("paper"), 12.0, 0.05)
+        >>> sp = res.spectrum("theta_P_dot")
+        >>> float(sp.frequency_hz[1]) > 0
+        True
+        """
+        x = self.signal(name)[self.t >= start]
+        if x.size < 4:
+            raise ValueError(f"spectrum: fewer than 4 samples after start = {start:g} s")
+        dt = self.t[1] - self.t[0]
+        w = np.hanning(x.size)
+        amp = 2 * np.abs(np.fft.rfft((x - x.mean()) * w)) / w.sum()
+        freq = np.fft.rfftfreq(x.size, dt)
+        unit = _UNITS.get(name, "N" if name == "mesh_force" else
+                          "rad/s" if name.endswith(("_dot", "_speed")) else "rad")
+        return Spectrum(frequency_hz=freq, amplitude=amp, signal=name, unit=unit)
+
+    def to_csv(self, path=None) -> str:
+        """Columns ``t``, the eight coordinates and their velocities (suffix ``_dot``).
+
+        Written to ``path`` when given; returns the text.
+        """
+        buf = io.StringIO()
+        w = csv.writer(buf, lineterminator="\n")
+        w.writerow(["t", *DOFS, *(f"{d}_dot" for d in DOFS)])
+        for row in np.column_stack([self.t, self.q, self.q_dot]):
+            w.writerow([repr(float(v)) for v in row])
+        text = buf.getvalue()
+        if path is not None:
+            with open(path, "w", encoding="utf-8") as fh:
+                fh.write(text)
+        return text
+
+    def plot(self, names=("theta_M_dot", "q3_dot", "q1"), ax=None):
+        """Time signals of the named states/outputs (see :func:`brakectl.plot.plot_response`)."""
+        from brakectl.plot import plot_response
+
+        return plot_response(self, names=names, ax=ax)
+
+
+def initial_state(params: Params) -> np.ndarray:
+    """``x(0)``: static equilibrium under ``k_mean`` and the torques, ``theta_M = 0``, the
+    disc tilt ``q1(0)`` of ``params.initial``, velocities zero (spec section 3)."""
+    q = static_equilibrium(params)
+    q[BRAKE.start] += params.initial.q1
+    return np.concatenate([q, np.zeros(8)])
+
+
+def _pieces(mesh: MeshStiffness, t_out: np.ndarray, per_sample: int):
+    """Piece ends (samples, ``per_sample - 1`` points between samples, switches), the
+    stiffness on each piece and the index of each output sample among the piece ends."""
+    dt = t_out[1] - t_out[0]
+    fine = np.arange((t_out.size - 1) * per_sample + 1) * (dt / per_sample)
+    tol = 1e-9 * dt
+    switches = mesh.switching_times(t_out[-1])
+    # a switch within rounding of a grid point is that grid point
+    nearest = np.rint(switches / (dt / per_sample)) * (dt / per_sample)
+    switches = switches[np.abs(switches - nearest) > tol]
+    cuts = np.union1d(fine, switches)
+    k = mesh.k(0.5 * (cuts[:-1] + cuts[1:]))
+    idx = np.searchsorted(cuts, t_out - tol)
+    return cuts, k, idx
+
+
+def simulate(params: Params, speed: float, duration: float, *, sample_rate: float = 20000.0,
+             max_step: float = 5e-5, progress: bool | None = None) -> SimulationResult:
+    """Time response of the coupled nonlinear model (spec section 3).
+
+    Parameters
+    ----------
+    params : Params
+    speed : float
+        Nominal disc speed Omega (rad/s > 0).
+    duration : float
+        Simulated time (s > 0).
+    sample_rate : float
+        Output samples per second (Hz).
+    max_step : float
+        Longest integration step (s). The default 50 us, with the paper preset's fastest
+        mode at 6.5 kHz, gives about 1e-6 relative error (see ``analyses/README.md``);
+        halve it for about 1e-10. Stiffer parameters need a shorter step.
+    progress : bool, optional
+        Show a progress bar; default: only when stderr is a terminal.
+
+    Returns
+    -------
+    SimulationResult
+
+    Raises
+    ------
+    ValueError
+        On bad arguments.
+    SimulationError
+        If the state stops being finite or the disc speed ``speed + q3'`` reaches 0; it
+        carries the time, the reason and the partial result.
+
+    Examples
+    --------
+    >>> import brakectl
+    >>> res = brakectl.simulate(brakectl.preset("paper"), 12.0, 0.02)
+    >>> round(float(res.t[-1]), 6)
+    0.02
+    """
+    speed = float(check_speed(speed))
+    duration = _positive(duration, "duration", "s")
+    sample_rate = _positive(sample_rate, "sample_rate", "Hz")
+    max_step = _positive(max_step, "max_step", "s")
+    n_out = int(math.floor(duration * sample_rate + 1e-9)) + 1
+    if n_out < 2:
+        raise ValueError(
+            f"duration = {duration:g} s is shorter than one sample (1/{sample_rate:g} s)"
+        )
+    t_out = np.arange(n_out) / sample_rate
+    mesh = mesh_stiffness(params, speed)
+    p = model_data(coupled_matrices(params), speed)
+    cuts, k, idx = _pieces(mesh, t_out, math.ceil(1.0 / (sample_rate * max_step) - 1e-9))
+    h = np.diff(cuts)
+    chunk = _chunk_function()
+
+    n = h.size
+    n_chunks = -(-n // CHUNK)
+    X = np.empty((n + 1, 16))
+    X[0] = initial_state(params)
+    if progress is None:
+        progress = sys.stderr.isatty()
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=n_chunks, desc="simulate", unit="chunk", leave=False)
+    try:
+        for c in range(n_chunks):
+            a, b = c * CHUNK, min((c + 1) * CHUNK, n)
+            kk = np.full(CHUNK, k[a] if a < n else mesh.k_min)
+            hh = np.zeros(CHUNK)
+            kk[: b - a], hh[: b - a] = k[a:b], h[a:b]
+            out = np.asarray(chunk(X[a], p, kk[None, :], hh[None, :])).T[: b - a]
+            X[a + 1 : b + 1] = out
+            bad = ~np.all(np.isfinite(out), axis=1) | (speed + out[:, 8 + I_Q3] <= 0)
+            if np.any(bad):
+                _stop(X, a + int(np.argmax(bad)) + 1, cuts, idx, params, speed, mesh)
+            if bar is not None:
+                bar.update(1)
+    finally:
+        if bar is not None:
+            bar.close()
+    Xo = X[idx]
+    return SimulationResult(t=t_out, q=Xo[:, :8], q_dot=Xo[:, 8:], params=params, speed=speed,
+                            mesh=mesh)
+
+
+def _stop(X, j, cuts, idx, params, speed, mesh):
+    """Raise :class:`SimulationError` for the first bad piece end ``j`` (index into cuts)."""
+    w_prev = speed + X[j - 1, 8 + I_Q3]
+    finite = np.all(np.isfinite(X[j]))
+    w = speed + X[j, 8 + I_Q3] if finite else math.nan
+    if finite and w <= 0:
+        # disc speed crossed zero inside the piece: locate by linear interpolation
+        time = cuts[j - 1] + (cuts[j] - cuts[j - 1]) * w_prev / (w_prev - w)
+        reason = "the disc speed speed + q3' reached 0 (the model is singular at standstill)"
+    else:
+        time = float(cuts[j])
+        reason = "the state became non-finite (integrator failure or unbounded growth)"
+    good = idx[cuts[idx] < cuts[j]] if np.any(cuts[idx] < cuts[j]) else idx[:1]
+    Xg = X[good]
+    partial = SimulationResult(t=cuts[good], q=Xg[:, :8], q_dot=Xg[:, 8:], params=params,
+                               speed=speed, mesh=mesh)
+    raise SimulationError(f"simulation stopped at t = {time:.6g} s: {reason}", time=float(time),
+                          reason=reason, partial=partial)
+
+
+def _positive(value, name: str, unit: str) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number ({unit}), got {value!r}") from None
+    if not math.isfinite(v) or v <= 0:
+        raise ValueError(f"{name} = {value!r} must be a finite number > 0 ({unit})")
+    return v
