@@ -86,7 +86,10 @@ def params_from_dict(data: dict, source: str = "parameters") -> Params:
                     f"{source}: unknown key {key!r} in [{table}]; known keys: {', '.join(fields)}"
                 )
             if fields[key].metadata.get("unit") == "rad":
-                value = parse_angle(value, f"{table}.{key}")
+                try:
+                    value = parse_angle(value, f"{table}.{key}")
+                except ValueError as exc:
+                    raise ValueError(f"{source}: {exc}") from None
             values[key] = value
         try:
             tables[table] = dataclasses.replace(default, **values)
