@@ -97,8 +97,8 @@ class PoleMap:
             w.writerow(["speed_rad_s", "branch", "re_1_s", "im_rad_s", "frequency_hz"])
             for s, row in zip(self.speeds, self.poles, strict=True):
                 for j, p in enumerate(row):
-                    w.writerow([repr(float(s)), j, repr(p.real), repr(p.imag),
-                                repr(p.imag / (2 * np.pi))])
+                    w.writerow([repr(float(s)), j, repr(float(p.real)), repr(float(p.imag)),
+                                repr(float(p.imag) / (2 * np.pi))])
 
 
 def pole_map(params: Params, speeds) -> PoleMap:
