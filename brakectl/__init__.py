@@ -14,6 +14,7 @@ from brakectl.coupled import (
     mesh_vector,
     static_equilibrium,
 )
+from brakectl.coupled_system import coupled_subsystems, coupled_system
 from brakectl.family import SpeedFamily
 from brakectl.mesh_stiffness import MeshStiffness, mesh_stiffness
 from brakectl.modal import ModalTable, modal_table
@@ -43,6 +44,8 @@ __all__ = [
     "mesh_vector",
     "modal_table",
     "static_equilibrium",
+    "coupled_subsystems",
+    "coupled_system",
     "SimulationError",
     "SimulationResult",
     "Spectrum",

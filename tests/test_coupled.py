@@ -1,0 +1,146 @@
+"""Coupled brake-gear model: mesh stiffness, matrices, python-control subsystems."""
+
+from __future__ import annotations
+
+import math
+
+import control as ct
+import numpy as np
+import pytest
+
+import brakectl
+from brakectl.coupled import DRIVETRAIN, coupled_matrices, static_equilibrium
+from brakectl.coupled_system import coupled_system, nonlinear_brake_system, state_order
+
+SPEED = 12.0
+
+
+def _equilibrium_state(params, sys):
+    x = np.zeros(16)
+    x[state_order(sys)[:8]] = static_equilibrium(params)
+    return x
+
+
+def _torques(params):
+    g = params.gear
+    return np.array([params.load.T_m, params.load.T_m * g.R_r / g.R_p])
+
+
+# ---------------------------------------------------------------- mesh stiffness
+
+@pytest.mark.parametrize("speed", [0.7, 4.0, 12.0, 55.0])
+def test_mesh_period_and_mean_closed_form(paper, speed):
+    ms = brakectl.mesh_stiffness(paper, speed)
+    period = 2 * math.pi / (20 * speed * 0.055 / 0.025)  # 2 pi / (Z_p Omega R_r / R_p)
+    assert ms.period == pytest.approx(period, rel=1e-14)
+    assert ms.frequency_hz == pytest.approx(1 / period, rel=1e-14)
+    # time average over 7 periods on a fine midpoint grid
+    n = 700_000
+    t = (np.arange(n) + 0.5) * (7 * period / n)
+    assert np.mean(ms.k(t)) == pytest.approx(0.6 * 2e8 + 0.4 * 1e8, rel=1e-5)
+    assert ms.k_mean == pytest.approx(1.6e8, rel=1e-15)
+
+
+def test_mesh_wave_shape_two_pair_first(paper):
+    ms = brakectl.mesh_stiffness(paper, SPEED)
+    T = ms.period
+    assert ms.k(0.0) == 2e8 and ms.k(0.59 * T) == 2e8
+    assert ms.k(0.61 * T) == 1e8 and ms.k(0.99 * T) == 1e8 and ms.k(T) == 2e8
+    sw = ms.switching_times(3 * T + 1e-9)
+    assert sw == pytest.approx([0.6 * T, T, 1.6 * T, 2 * T, 2.6 * T, 3 * T], rel=1e-12)
+
+
+# ---------------------------------------------------------------- matrices
+
+def test_matrices_entries_from_spec(paper):
+    g, b = paper.gear, paper.brake
+    M, C, K = brakectl.linear_matrices(paper, SPEED)
+    cb, ca_ = math.cos(g.beta), math.cos(g.alpha_g)
+    L = np.array([cb * ca_, -cb * ca_, 0, g.R_p * cb, g.R_r * cb, 0, 0, 0])
+    km = 1.6e8
+    assert np.diag(M) == pytest.approx([1.8, 2.5, 4.3e-3, 2.6e-4, 4.5e-4, 0.16, 0.16, 0.32])
+    assert K[1, 1] == pytest.approx(g.k_y2 + 4 * b.k * g.cst + km * L[1] ** 2)
+    assert C[1, 1] == pytest.approx(g.C_y2 + 4 * b.d * g.cst + g.c_m * L[1] ** 2)
+    assert K[4, 7] == -g.k_s2 and K[7, 4] == -g.k_s2
+    assert K[2, 3] == -g.k_s1 and C[2, 2] == pytest.approx(g.C_s1 + g.C_p1)
+    assert C[7, 7] == pytest.approx(g.C_s2 + g.C_p2)
+    # mesh damping c_m L^T L: same sign convention as the mesh stiffness
+    assert C[3, 4] == pytest.approx(g.c_m * g.R_p * g.R_r * cb**2)
+    assert K[3, 4] == pytest.approx(km * g.R_p * g.R_r * cb**2)
+    # brake rows are the 2-DOF brake at the nominal speed, uncoupled from the drivetrain
+    Mb, Cb, Kb = brakectl.brake_matrices(paper, SPEED)
+    assert C[5:7, 5:7] == pytest.approx(Cb, rel=1e-14)
+    assert K[5:7, 5:7] == pytest.approx(Kb, rel=1e-14)
+    assert not np.any(K[5:7, list(DRIVETRAIN)]) and not np.any(C[list(DRIVETRAIN), 5:7])
+
+
+def test_static_equilibrium_solves_k_q_f(paper):
+    cm = coupled_matrices(paper)
+    q = static_equilibrium(paper)
+    K = cm.stiffness(1.6e8)
+    assert np.abs(K @ q - cm.F).max() <= 1e-9 * np.abs(cm.F).max()
+    assert q[2] == 0.0
+    # the pinion row: s2 k delta = k_s1 (theta_M - theta_P) = T_m
+    assert 1.6e8 * (cm.L @ q) * cm.L[3] == pytest.approx(paper.load.T_m, rel=1e-9)
+
+
+def test_load_is_orthogonal_to_rigid_body_mode(paper):
+    cm = coupled_matrices(paper)
+    K = cm.stiffness(1.6e8)
+    w, v = np.linalg.eigh(K[np.ix_(DRIVETRAIN, DRIVETRAIN)])
+    rigid = v[:, np.argmin(np.abs(w))]
+    assert abs(rigid @ cm.F[list(DRIVETRAIN)]) <= 1e-9 * np.abs(cm.F).max()
+
+
+# ---------------------------------------------------------------- python-control blocks
+
+def test_interconnected_linearisation_equals_assembled_matrices(paper):
+    k_mean = 1.6e8
+    sys = coupled_system(paper, SPEED, k=k_mean)
+    order = state_order(sys)
+    lin = ct.linearize(sys, _equilibrium_state(paper, sys), _torques(paper))
+    A = lin.A[np.ix_(order, order)]
+    expected = coupled_matrices(paper).state_matrix(SPEED, k_mean)
+    scale = np.abs(expected).max(axis=1, keepdims=True)
+    assert np.abs(A - expected).max(axis=None) <= 1e-9 * scale.max()
+    assert np.all(np.abs(A - expected) <= 1e-9 * scale)
+    # B: the torques enter theta_M_dot and q3_dot rows
+    B = lin.B[order]
+    cm = coupled_matrices(paper)
+    assert B[8 + 2, 0] == pytest.approx(1 / cm.M[2, 2]) and B[8 + 7, 1] == pytest.approx(
+        1 / cm.M[7, 7])
+    assert np.count_nonzero(B) == 2
+
+
+def test_equilibrium_is_at_rest_in_interconnected_system(paper):
+    sys = coupled_system(paper, SPEED, k=1.6e8)
+    xdot = sys.dynamics(0.0, _equilibrium_state(paper, sys), _torques(paper))
+    # accelerations vanish up to rounding of forces of order k * delta ~ 1e3 N
+    assert np.abs(xdot).max() <= 1e-6
+
+
+def test_nonlinear_brake_block_linearises_to_brake_system(paper):
+    nl = nonlinear_brake_system(paper, SPEED)
+    lin = ct.linearize(nl, np.zeros(4), [0.0])
+    assert lin.A == pytest.approx(brakectl.brake_system(paper, SPEED).A, rel=1e-9, abs=1e-9)
+
+
+def test_nonlinear_brake_block_uses_actual_disc_speed(paper):
+    nl = nonlinear_brake_system(paper, SPEED)
+    x = np.array([1e-4, -2e-4, 0.3, 0.2])
+    at_w = brakectl.brake_system(paper, SPEED + 1.5).A @ x
+    assert nl.dynamics(0.0, x, [1.5]) == pytest.approx(at_w, rel=1e-12)
+
+
+def test_gear_block_is_time_varying(paper):
+    sys = coupled_system(paper, SPEED)
+    x = _equilibrium_state(paper, sys)
+    T = brakectl.mesh_stiffness(paper, SPEED).period
+    a = sys.dynamics(0.1 * T, x, _torques(paper))  # two pairs: k_max
+    b = sys.dynamics(0.9 * T, x, _torques(paper))  # one pair: k_min
+    cm = coupled_matrices(paper)
+    q = static_equilibrium(paper)
+    order = state_order(sys)
+    for xdot, k in ((a, 2e8), (b, 1e8)):
+        expected = (cm.F - cm.stiffness(k) @ q) / np.diag(cm.M)
+        assert xdot[order[8:]] == pytest.approx(expected, rel=1e-9, abs=1e-6)
