@@ -24,6 +24,8 @@ test: install
 
 reproduce: install
 	@set -e; for f in $(FIGURES); do echo "== $$f"; MPLBACKEND=Agg $(BIN)/python $$f; done
+	@echo "== report of the paper preset -> analyses/out/report/"
+	MPLBACKEND=Agg $(BIN)/brakectl report --preset paper --out analyses/out/report
 
 benchmark: install
 	@set -e; for f in $(sort $(wildcard analyses/benchmark_*.py)); do echo "== $$f"; $(BIN)/python $$f; done

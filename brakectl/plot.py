@@ -184,10 +184,12 @@ def plot_stability_map(stability_map, ax=None, *, boundary=None, colorbar=True):
         ax.set_ylabel("disc speed Ω (rad/s)")
         ax.grid(False)
         if boundary is not None:
-            xlim, ylim = ax.get_xlim(), ax.get_ylim()
-            boundary.plot(ax=ax)
-            ax.set_xlim(xlim)
-            ax.set_ylim(ylim)
+            keep = (ax.get_xscale(), ax.get_yscale(), ax.get_xlim(), ax.get_ylim(),
+                    ax.get_xlabel(), ax.get_ylabel())
+            boundary.plot(ax=ax, label="certified boundary", color="#E69F00")
+            ax.set_xscale(keep[0])
+            ax.set_yscale(keep[1])
+            ax.set(xlim=keep[2], ylim=keep[3], xlabel=keep[4], ylabel=keep[5])
         if colorbar:
             cb = ax.figure.colorbar(mesh, ax=ax, pad=0.02)
             cb.set_label("growth rate max Re(λ) (1/s)")
@@ -204,13 +206,14 @@ def figure_svg_pdf(draw, width, height) -> tuple[str, bytes]:
     Text is embedded as Type 3 font subsets in the PDF and as paths in the SVG, so
     neither needs fonts where it is opened.
     """
-    with style(), mpl.rc_context({"pdf.fonttype": 3, "svg.fonttype": "path"}):
+    with style(), mpl.rc_context({"pdf.fonttype": 3, "svg.fonttype": "path",
+                                  "savefig.bbox": "standard"}):
         fig = plt.figure(figsize=(width, height), layout="constrained")
         try:
             draw(fig)
             svg, pdf = io.StringIO(), io.BytesIO()
-            fig.savefig(svg, format="svg", bbox_inches=None)
-            fig.savefig(pdf, format="pdf", bbox_inches=None)
+            fig.savefig(svg, format="svg")
+            fig.savefig(pdf, format="pdf")
         finally:
             plt.close(fig)
     return svg.getvalue(), pdf.getvalue()
@@ -228,7 +231,7 @@ def page_pdf(width, height, items) -> bytes:
         top-left corner of the text in inches from the page's top-left corner, or
         ``("rule", x0, x1, y, width_pt)`` for a horizontal line.
     """
-    with style(), mpl.rc_context({"pdf.fonttype": 3}):
+    with style(), mpl.rc_context({"pdf.fonttype": 3, "savefig.bbox": "standard"}):
         fig = plt.figure(figsize=(width, height))
         try:
             for item in items:
@@ -243,7 +246,7 @@ def page_pdf(width, height, items) -> bytes:
                 else:
                     raise ValueError(f"unknown page item {item[0]!r}")
             out = io.BytesIO()
-            fig.savefig(out, format="pdf", bbox_inches=None)
+            fig.savefig(out, format="pdf")
         finally:
             plt.close(fig)
     return out.getvalue()
@@ -278,4 +281,86 @@ def plot_root_loci(pole_maps, titles, fig=None):
         sm = mpl.cm.ScalarMappable(norm=LogNorm(vmin=s.min(), vmax=s.max()), cmap=SPEED_CMAP)
         cb = fig.colorbar(sm, ax=axes[: len(pole_maps)].tolist(), pad=0.02, shrink=0.8)
         cb.set_label("disc speed Ω (rad/s)")
+    return axes
+
+
+
+def plot_boundaries(curves, fig=None):
+    """Stability boundaries in a grid, one panel per parameter, one curve per label.
+
+    Parameters
+    ----------
+    curves : dict
+        ``{parameter name: {label: StabilityBoundary}}`` (e.g. one boundary per alpha).
+    fig : matplotlib Figure or SubFigure, optional
+
+    Returns
+    -------
+    ndarray of Axes
+    """
+    with style():
+        if fig is None:
+            fig = plt.figure(figsize=(A4_WIDTH, 0.8 * A4_WIDTH), layout="constrained")
+        rows = (len(curves) + 1) // 2
+        axes = np.atleast_1d(fig.subplots(rows, 2, squeeze=False)).ravel()
+        for ax, (name, by_label) in zip(axes, curves.items(), strict=False):
+            for i, (label, b) in enumerate(by_label.items()):
+                b.plot(ax=ax, label=str(label), color=PALETTE[i % len(PALETTE)], markers=False)
+            ax.set_title(f"critical speed against {name}")
+        for ax in axes[len(curves):]:
+            ax.set_visible(False)
+    return axes
+
+
+RESPONSE_PANELS = (("theta_M_dot", "q3_dot"), ("theta_P_dot", "theta_R_dot"), ("y1", "y2"))
+"""Signal pairs of the response figure: motor and disc, pinion and wheel, bearings."""
+
+
+def plot_response_report(result, fig=None, *, panels=RESPONSE_PANELS, squeal_hz=None,
+                         harmonics=3):
+    """Time signals (left) and amplitude spectra (right) of a coupled time response.
+
+    Parameters
+    ----------
+    result : SimulationResult
+    fig : matplotlib Figure or SubFigure, optional
+    panels : sequence of tuple of str
+        Signals drawn together in one row (state or output names of the result).
+    squeal_hz : float, optional
+        Squeal frequency to mark on the spectra (Hz).
+    harmonics : int
+        Number of mesh-frequency harmonics marked on the spectra.
+
+    Returns
+    -------
+    ndarray of Axes, shape (len(panels), 2)
+    """
+    with style():
+        if fig is None:
+            fig = plt.figure(figsize=(A4_WIDTH, 0.95 * A4_WIDTH), layout="constrained")
+        axes = fig.subplots(len(panels), 2, squeeze=False)
+        f_mesh = result.mesh.frequency_hz
+        for (ax_t, ax_f), names in zip(axes, panels, strict=True):
+            unit = ""
+            for i, name in enumerate(names):
+                colour = PALETTE[i % len(PALETTE)]
+                ax_t.plot(result.t, result.signal(name), color=colour, lw=0.9, label=name)
+                sp = result.spectrum(name)
+                unit = sp.unit
+                ax_f.semilogy(sp.frequency_hz[1:], sp.amplitude[1:], color=colour, lw=0.9,
+                              label=name)
+            ax_t.set_ylabel(f"deviation ({unit})")
+            ax_f.set_ylabel(f"amplitude ({unit})")
+            for h in range(1, harmonics + 1):
+                ax_f.axvline(h * f_mesh, color="0.4", ls=":", lw=0.8,
+                             label=f"mesh frequency {f_mesh:.0f} Hz, harmonics" if h == 1
+                             else None)
+            if squeal_hz is not None:
+                ax_f.axvline(squeal_hz, color=PALETTE[1], ls="--", lw=0.9,
+                             label=f"squeal {squeal_hz:.0f} Hz")
+            ax_f.set_xlim(0, max(4 * f_mesh, 1.3 * (squeal_hz or 0)))
+            ax_t.legend(loc="upper right", fontsize=7)
+            ax_f.legend(loc="upper right", fontsize=6)
+        axes[-1, 0].set_xlabel("time t (s)")
+        axes[-1, 1].set_xlabel("frequency (Hz)")
     return axes

@@ -3,8 +3,7 @@
 Each section is produced by its own small function (``SECTIONS``) from the parameters
 and :class:`ReportSettings`; each figure is drawn once and kept as SVG (inlined in the
 HTML page) and as vector PDF (placed on the A4 pages by :mod:`brakectl.report_pdf`), so
-both files say the same. An analysis that this installation lacks is not skipped: its
-section says so in a visible note.
+both files say the same.
 
 The files are written atomically: everything is built in a temporary folder inside
 the output folder, which is renamed to ``report`` only when complete (a previous
@@ -33,14 +32,17 @@ from pathlib import Path
 
 import numpy as np
 
+from brakectl.boundary import stability_boundary
 from brakectl.comparison import ALPHAS, paper_comparison
 from brakectl.critical_speed import critical_speeds
-from brakectl.document import Document, Figure, Note, Paragraph, Section, Table, to_html
+from brakectl.document import Document, Figure, Paragraph, Section, Table, to_html
+from brakectl.modal import modal_table
 from brakectl.params import Params
-from brakectl.plot import figure_svg_pdf, plot_root_loci
+from brakectl.plot import figure_svg_pdf, plot_boundaries, plot_response_report, plot_root_loci
 from brakectl.pole_map import pole_map
 from brakectl.progress import progress
 from brakectl.report_pdf import to_pdf
+from brakectl.simulate import simulate
 from brakectl.stability_map import stability_map
 
 ALPHA_NAMES = {ALPHAS[0]: "π/6", ALPHAS[1]: "π/4", ALPHAS[2]: "π/3", ALPHAS[3]: "π/2"}
@@ -95,18 +97,6 @@ class ReportSettings:
         """Coarser grids and shorter simulations (tests, previews)."""
         return cls(locus_speeds=(0.5, 50.0, 120), map_speeds=(1.0, 30.0, 100),
                    map_mu=(0.05, 0.8, 61), boundary_points=11, duration=0.05)
-
-
-def _api(name: str):
-    """A public brakectl function, or ``None`` when this installation lacks it."""
-    import brakectl
-
-    return getattr(brakectl, name, None)
-
-
-def _missing(name: str, issue: int) -> Note:
-    return Note(f"Not available: this installation of brakectl has no {name} "
-                f"(issue {issue}), so this section has no results.")
 
 
 def _figure(draw: Callable, width: float, height: float, caption: str) -> Figure:
@@ -223,19 +213,14 @@ def section_stability_map(params: Params, settings: ReportSettings, ctx: dict) -
     blocks = [Paragraph(f"Growth rate max Re(λ) of the least stable mode on a {nm} x {ns} grid "
                         f"(mu {m_lo:g}..{m_hi:g}, speed {s_lo:g}..{s_hi:g} rad/s); red: squeal. "
                         "The black line is the zero contour of the map.")]
-    stability_boundary = _api("stability_boundary")
-    boundary = None
-    if stability_boundary is None:
-        blocks.append(_missing("stability_boundary", 3))
-    else:
-        boundary = stability_boundary(params, "mu", sm.values[:: max(1, nm // 25)],
-                                      settings.speed_range)
-        dev = _boundary_deviation(sm, boundary)
-        step = 100 * (np.log(s_hi / s_lo) / (ns - 1))
-        blocks.append(Paragraph(
-            "The certified stability boundary (critical speeds solved and verified at each "
-            f"mu) is drawn on top: it lies on the zero contour of the map within {100 * dev:.3f} "
-            f"% of the speed (the map's speed step is {step:.2f} %)."))
+    boundary = stability_boundary(params, "mu", sm.values[:: max(1, nm // 25)],
+                                  settings.speed_range, show_progress=False)
+    dev = _boundary_deviation(sm, boundary)
+    step = 100 * (np.log(s_hi / s_lo) / (ns - 1))
+    blocks.append(Paragraph(
+        "The certified stability boundary (critical speeds solved and verified at each "
+        f"mu) is drawn on top: it lies on the zero contour of the map within {100 * dev:.3f} "
+        f"% of the speed (the map's speed step is {step:.2f} %)."))
     blocks.append(_figure(lambda f: sm.plot(ax=f.subplots(), boundary=boundary), 6.3, 3.9,
                           "Stability map over friction coefficient and disc speed."))
     return Section("stability-map", "Stability map (speed x friction)", blocks)
@@ -243,18 +228,14 @@ def section_stability_map(params: Params, settings: ReportSettings, ctx: dict) -
 
 def section_boundaries(params: Params, settings: ReportSettings, ctx: dict) -> Section:
     """Critical speed against k, d, d_t and mu (paper Figs. 7-10) for each alpha."""
-    stability_boundary = _api("stability_boundary")
     title = "Stability boundaries"
-    if stability_boundary is None:
-        return Section("boundaries", title, [_missing("stability_boundary", 3)])
-    from brakectl.plot import plot_boundaries
-
     curves = {}
     for name, (lo, hi, log) in BOUNDARY_VALUES.items():
         n = settings.boundary_points
         values = np.geomspace(lo, hi, n) if log else np.linspace(lo, hi, n)
-        curves[name] = {a: stability_boundary(params.with_value("alpha", a), name, values,
-                                              settings.speed_range) for a in _alphas(params)}
+        curves[name] = {f"α = {_alpha_text(a)}": stability_boundary(
+            params.with_value("alpha", a), name, values, settings.speed_range,
+            show_progress=False) for a in _alphas(params)}
     ranges = "; ".join(f"{k} {lo:g}..{hi:g}" for k, (lo, hi, _) in BOUNDARY_VALUES.items())
     return Section("boundaries", title, [
         Paragraph(f"Critical speed(s) against one parameter at a time, one curve per alpha "
@@ -276,9 +257,6 @@ def _operating_speeds(params: Params, settings: ReportSettings, ctx: dict) -> li
 def section_modal_table(params: Params, settings: ReportSettings, ctx: dict) -> Section:
     """Modes of the coupled brake-gear model at the lower operating point."""
     title = "Modes of the coupled system"
-    modal_table = _api("modal_table")
-    if modal_table is None:
-        return Section("modal-table", title, [_missing("modal_table", 4)])
     speed = _operating_speeds(params, settings, ctx)[0]
     t = modal_table(params, speed)
     ctx["modal_frequencies_hz"] = t.frequency_hz
@@ -299,17 +277,16 @@ def section_modal_table(params: Params, settings: ReportSettings, ctx: dict) -> 
 def section_time_responses(params: Params, settings: ReportSettings, ctx: dict) -> Section:
     """Time responses and spectra below and above the critical speed."""
     title = "Time responses and spectra"
-    simulate = _api("simulate")
-    if simulate is None:
-        return Section("time-responses", title, [_missing("simulate", 4)])
-    from brakectl.plot import plot_response_report
-
     blocks = [Paragraph(f"Coupled model from the static equilibrium with a small disc tilt, "
                         f"{settings.duration:g} s of simulated time at two operating points.")]
+    crossing = critical_speeds(params, settings.speed_range).crossings
+    squeal_hz = crossing[0].frequency_hz if crossing else None
     for speed, where in zip(_operating_speeds(params, settings, ctx), ("below", "above"),
                             strict=True):
-        result = simulate(params, speed, settings.duration)
-        blocks.append(_figure(lambda f, r=result: plot_response_report(r, fig=f), 6.3, 6.0,
+        result = simulate(params, speed, settings.duration, progress=False)
+        blocks.append(_figure(lambda f, r=result: plot_response_report(r, fig=f,
+                                                                       squeal_hz=squeal_hz),
+                              6.3, 6.0,
                               f"Speed {speed:.4g} rad/s ({where} the critical speed): time "
                               "signals and amplitude spectra."))
     return Section("time-responses", title, blocks)
