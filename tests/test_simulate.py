@@ -1,0 +1,179 @@
+"""Time responses of the coupled model against independent solutions.
+
+(a) constant mesh stiffness: the drivetrain stays at its equilibrium, so ``q3' = 0`` and
+    ``W = speed`` exactly; the nonlinear brake rows then are the linear 2-DOF brake, and
+    the tilts must equal ``expm(A_brake t) x0``.
+(b) rectangular wave: the drivetrain (all but q1, q2) is linear and piecewise constant, so
+    it must equal the product of matrix exponentials over the constant-stiffness pieces.
+(c) the CasADi result equals ``control.input_output_response`` of the interconnected
+    python-control system (a different integrator, a different assembly).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+
+import control as ct
+import numpy as np
+import pytest
+from scipy.linalg import expm
+
+import brakectl
+from brakectl.coupled import DRIVETRAIN, coupled_matrices, static_equilibrium
+from brakectl.coupled_system import coupled_system, state_order
+from brakectl.simulate import SimulationResult
+
+
+def _rel_error(actual, expected):
+    """Largest error of each column relative to that column's excursion from t = 0."""
+    amp = np.abs(expected - expected[0]).max(axis=0)
+    amp = np.where(amp > 0, amp, np.abs(expected).max(axis=0))
+    return np.abs(actual - expected).max(axis=0) / amp
+
+
+def test_a_constant_stiffness_tilts_equal_matrix_exponential(paper):
+    params = paper.with_value("k_min", 1.6e8).with_value("k_max", 1.6e8)
+    speed = 4.0
+    res = brakectl.simulate(params, speed, 0.04)
+    A = brakectl.brake_system(params, speed).A
+    x0 = np.array([params.initial.q1, 0.0, 0.0, 0.0])
+    expected = np.array([expm(A * t) @ x0 for t in res.t])
+    actual = np.column_stack([res.q[:, 5:7], res.q_dot[:, 5:7]])
+    err = np.abs(actual - expected).max(axis=0) / np.abs(expected).max(axis=0)
+    assert err.max() <= 1e-6, err
+    # and the drivetrain never left its equilibrium (so W = speed throughout)
+    assert np.abs(res.q_dot[:, 7]).max() <= 1e-9
+    assert np.abs(res.q[:, 3] - static_equilibrium(params)[3]).max() <= 1e-12
+
+
+def _drivetrain_expm(params, speed, t_out):
+    """Drivetrain states at ``t_out`` from products of matrix exponentials."""
+    cm = coupled_matrices(params)
+    ms = brakectl.mesh_stiffness(params, speed)
+    idx = [*DRIVETRAIN, *(8 + i for i in DRIVETRAIN)]
+    b = cm.input_vector()[idx]
+
+    def augmented(k):
+        A = cm.state_matrix(speed, k)[np.ix_(idx, idx)]
+        return np.block([[A, b[:, None]], [np.zeros((1, 13))]])
+
+    x = np.concatenate([static_equilibrium(params), np.zeros(8)])[idx]
+    z = np.append(x, 1.0)
+    edges = np.concatenate([[0.0], ms.switching_times(t_out[-1]), [t_out[-1] + 1.0]])
+    out = []
+    for a, e in zip(edges[:-1], edges[1:], strict=True):
+        Aug = augmented(float(ms.k(0.5 * (a + min(e, t_out[-1] + 1e-3)))))
+        inside = t_out[(t_out >= a) & (t_out < e)]
+        out.extend(expm(Aug * (t - a)) @ z for t in inside)
+        z = expm(Aug * (e - a)) @ z
+    return np.array(out)[:, :12]
+
+
+def test_b_rectangular_wave_drivetrain_equals_expm_product(paper):
+    speed = 12.0
+    # half the default step: error about 1e-10, far below the bound (default: about 8e-7)
+    res = brakectl.simulate(paper, speed, 0.03, max_step=2.5e-5)
+    expected = _drivetrain_expm(paper, speed, res.t)
+    actual = np.column_stack([res.q[:, list(DRIVETRAIN)], res.q_dot[:, list(DRIVETRAIN)]])
+    err = _rel_error(actual, expected)
+    assert err.max() <= 1e-6, err
+    # the wave really switched inside the horizon
+    assert brakectl.mesh_stiffness(paper, speed).switching_times(0.03).size >= 4
+
+
+@pytest.mark.slow  # about 7 s: python-control's interconnected right-hand side in Python
+def test_c_casadi_equals_python_control_response(paper):
+    speed = 40.0  # mesh period 3.6 ms: one stiffness switch (2.1 ms) in the horizon
+    duration = 0.0025
+    res = brakectl.simulate(paper, speed, duration)
+    sys = coupled_system(paper, speed)
+    order = state_order(sys)
+    x0 = np.zeros(16)
+    x0[order] = np.concatenate([static_equilibrium(paper), np.zeros(8)])
+    x0[order[5]] += paper.initial.q1
+    g = paper.gear
+    u = np.array([paper.load.T_m, paper.load.T_m * g.R_r / g.R_p])
+    resp = ct.input_output_response(
+        sys, res.t, np.tile(u[:, None], (1, res.t.size)), x0, solve_ivp_method="DOP853",
+        solve_ivp_kwargs={"rtol": 1e-10, "atol": 1e-16})
+    expected = resp.outputs.T
+    actual = np.column_stack([res.q, res.q_dot])
+    assert list(resp.output_labels[:8]) == list(res.state_names)
+    err = _rel_error(actual, expected)
+    assert err.max() <= 1e-6, err
+
+
+def test_initial_state_is_equilibrium_plus_tilt(paper):
+    res = brakectl.simulate(paper, 4.0, 0.001)
+    q0 = static_equilibrium(paper)
+    q0[5] += 1e-5
+    assert res.q[0] == pytest.approx(q0, rel=1e-15, abs=0)
+    assert not np.any(res.q_dot[0])
+
+
+def test_disc_speed_reaching_zero_is_an_error_with_partial_result(paper):
+    params = paper.with_value("T_m", 1e3)
+    with pytest.raises(brakectl.SimulationError, match="disc speed") as info:
+        brakectl.simulate(params, 0.01, 0.05)
+    err = info.value
+    assert isinstance(err, ValueError)
+    assert 0 < err.time < 0.05
+    part = err.partial
+    assert part.t.size >= 1 and part.t[-1] <= err.time
+    assert np.all(0.01 + part.q_dot[:, 7] > 0)
+
+
+@pytest.mark.parametrize("kwargs, words", [
+    ({"duration": 0.0}, "duration"), ({"duration": -1.0}, "duration"),
+    ({"duration": float("nan")}, "duration"), ({"speed": 0.0}, "speed"),
+    ({"sample_rate": 0.0}, "sample_rate"), ({"max_step": -1e-5}, "max_step"),
+    ({"duration": 1e-6}, "shorter than one sample"),
+], ids=lambda v: str(v) if isinstance(v, str) else None)
+def test_bad_arguments(paper, kwargs, words):
+    args = {"speed": 4.0, "duration": 0.01, **kwargs}
+    with pytest.raises(ValueError, match=words):
+        brakectl.simulate(paper, **args)
+
+
+def test_csv_columns_and_values(paper, tmp_path):
+    res = brakectl.simulate(paper, 4.0, 0.002)
+    path = tmp_path / "r.csv"
+    res.to_csv(path)
+    rows = list(csv.reader(io.StringIO(path.read_text())))
+    dofs = ["y1", "y2", "theta_M", "theta_P", "theta_R", "q1", "q2", "q3"]
+    assert rows[0] == ["t", *dofs, *(f"{d}_dot" for d in dofs)]
+    assert len(rows) == res.t.size + 1
+    assert float(rows[-1][6]) == res.q[-1, 5] and float(rows[-1][-1]) == res.q_dot[-1, 7]
+
+
+def test_spectrum_of_a_known_sinusoid(paper):
+    fs, n = 20000.0, 4000
+    t = np.arange(n) / fs
+    f0, a = 250.0, 3e-3  # 250 Hz is bin 50 at 5 Hz resolution
+    q_dot = np.zeros((n, 8))
+    q_dot[:, 3] = 1.0 + a * np.sin(2 * np.pi * f0 * t)
+    res = SimulationResult(t=t, q=np.zeros((n, 8)), q_dot=q_dot, params=paper, speed=4.0,
+                           mesh=brakectl.mesh_stiffness(paper, 4.0))
+    sp = res.spectrum("theta_P_dot")
+    i = int(np.argmax(sp.amplitude))
+    assert sp.frequency_hz[i] == pytest.approx(f0)
+    assert sp.amplitude[i] == pytest.approx(a, rel=2e-3)
+    assert sp.unit == "rad/s"
+
+
+def test_outputs_are_absolute_speeds(paper):
+    res = brakectl.simulate(paper, 12.0, 0.002)
+    out = res.outputs
+    assert out["disc_speed"] == pytest.approx(12.0 + res.q_dot[:, 7])
+    assert out["motor_speed"][0] == pytest.approx(12.0 * 0.055 / 0.025)
+
+
+def test_sweep_reuses_the_built_functions(paper):
+    from brakectl.simulate import _chunk_function
+
+    brakectl.simulate(paper, 4.0, 0.001)
+    before = _chunk_function.cache_info()
+    brakectl.simulate(paper.with_value("mu", 0.4), 9.0, 0.001)
+    after = _chunk_function.cache_info()
+    assert after.misses == before.misses and after.hits > before.hits
