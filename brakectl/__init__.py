@@ -6,6 +6,7 @@ rate, critical speed) and ``docs/model.md`` for the equations.
 
 from importlib.metadata import PackageNotFoundError, version
 
+from brakectl.boundary import StabilityBoundary, stability_boundary
 from brakectl.brake import brake_family, brake_matrices, brake_system, contact_direction
 from brakectl.coupled import (
     CoupledMatrices,
@@ -15,6 +16,7 @@ from brakectl.coupled import (
     static_equilibrium,
 )
 from brakectl.coupled_system import coupled_subsystems, coupled_system
+from brakectl.critical_speed import CertificationError, CriticalSpeeds, Crossing, critical_speeds
 from brakectl.family import SpeedFamily
 from brakectl.mesh_stiffness import MeshStiffness, mesh_stiffness
 from brakectl.modal import ModalTable, modal_table
@@ -32,7 +34,10 @@ except PackageNotFoundError:  # running from a source tree that is not installed
     __version__ = "0+unknown"
 
 __all__ = [
+    "CertificationError",
     "CoupledMatrices",
+    "CriticalSpeeds",
+    "Crossing",
     "GearParams",
     "InitialParams",
     "LoadParams",
@@ -55,6 +60,7 @@ __all__ = [
     "PoleMap",
     "ReportSettings",
     "SpeedFamily",
+    "StabilityBoundary",
     "StabilityMap",
     "brake_family",
     "brake_matrices",
@@ -63,11 +69,13 @@ __all__ = [
     "contact_direction",
     "contact_locus",
     "contact_loop",
+    "critical_speeds",
     "load_params",
     "parse_angle",
     "pole_map",
     "preset",
     "save_params",
+    "stability_boundary",
     "stability_map",
     "track_branches",
 ]

@@ -19,12 +19,38 @@ Examples
 from __future__ import annotations
 
 import csv
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from brakectl.critical_speed import DEFAULT_RANGE, CriticalSpeeds, check_range, critical_speeds
+from brakectl.brake import brake_family
+from brakectl.critical_speed import (
+    DEFAULT_RANGE,
+    DESTABILISING,
+    STABILISING,
+    CertificationError,
+    CriticalSpeeds,
+    Crossing,
+    certified_result,
+    check_range,
+    critical_speeds,
+    divergences,
+    hurwitz_brackets,
+)
+from brakectl.crossing import (
+    RESIDUAL_TOL,
+    continuation_solver,
+    crossing_residual,
+    eigenvalue_slope,
+    null_vectors,
+    pack_parameters,
+    qep_matrix,
+    residual_scale,
+    unpack_solution,
+)
+from brakectl.hurwitz import characteristic_coefficients, family_arrays, hurwitz_numerator, polyval
 from brakectl.params import Params, field_info
 from brakectl.progress import progress
 
@@ -140,24 +166,132 @@ class StabilityBoundary:
         return plot_boundary(self, ax=ax, **kwargs)
 
 
+def _join(prev, cur) -> list[int]:
+    """For each item of ``cur`` the index of the ``prev`` item it continues, or -1.
+
+    Items are ``(speed, kind)``; an item continues the nearest unused one of the same
+    kind (nearest in log-speed).
+    """
+    out = [-1] * len(cur)
+    taken = set()
+    pairs = sorted((abs(math.log(c[0] / p[0])), i, k) for i, c in enumerate(cur)
+                   for k, p in enumerate(prev) if c[1] == p[1])
+    for _, i, k in pairs:
+        if out[i] == -1 and k not in taken:
+            out[i] = k
+            taken.add(k)
+    return out
+
+
 def _assign_branches(prev_c, prev_ids, cur_c, next_id: int) -> tuple[tuple[int, ...], int]:
     """Continue a branch when the direction matches and the speed is the nearest one."""
-    ids = [-1] * len(cur_c)
-    taken = set()
-    pairs = sorted(
-        ((abs(np.log(c.speed / p.speed)), i, k)
-         for i, c in enumerate(cur_c) for k, p in enumerate(prev_c)
-         if c.direction == p.direction),
-    )
-    for _, i, k in pairs:
-        if ids[i] == -1 and k not in taken:
-            ids[i] = prev_ids[k]
-            taken.add(k)
-    for i in range(len(ids)):
-        if ids[i] == -1:
-            ids[i] = next_id
+    link = _join([(c.speed, c.direction) for c in prev_c], [(c.speed, c.direction) for c in cur_c])
+    ids = []
+    for k in link:
+        if k == -1:
+            ids.append(next_id)
             next_id += 1
+        else:
+            ids.append(prev_ids[k])
     return tuple(ids), next_id
+
+
+def _runs(brackets) -> list[list[tuple[int, int]]]:
+    """Chains ``[(value index, bracket index), ...]`` of brackets at consecutive values."""
+    runs, open_runs = [], {}
+    prev = []
+    for i, br in enumerate(brackets):
+        cur = [(b.speed, b.kind) for b in br]
+        link = _join(prev, cur)
+        new_open = {}
+        for j, k in enumerate(link):
+            run = open_runs.get(k) if k != -1 else None
+            if run is None:
+                run = []
+                runs.append(run)
+            run.append((i, j))
+            new_open[j] = run
+        open_runs, prev = new_open, cur
+    return runs
+
+
+def _state_matrices(mats, speeds) -> np.ndarray:
+    M, C0, C1, G, K0, K2 = mats
+    s = speeds[:, None, None]
+    n = M.shape[-1]
+    A = np.zeros((len(speeds), 2 * n, 2 * n))
+    A[:, :n, n:] = np.eye(n)
+    A[:, n:, :n] = -np.linalg.solve(M, K0 + s**2 * K2)
+    A[:, n:, n:] = -np.linalg.solve(M, C0 + C1 / s + s * G)
+    return A
+
+
+def _continuation_2dof(families, lo, hi) -> list[CriticalSpeeds]:
+    """Certified crossings at every member of ``families`` (2-DOF), batched.
+
+    Brackets come from each member's Hurwitz polynomial; brackets at consecutive values
+    are chained into runs, and each run is one CasADi ``mapaccum`` call in which every
+    Newton solve starts from the previous value's solution (continuation). Solutions are
+    verified in one batch (in bracket, residual, ``i omega`` an eigenvalue, sign change of
+    the Hurwitz determinant across the speed); a member with any failure is redone by
+    :func:`brakectl.critical_speeds` on its own.
+    """
+    m = len(families)
+    mats = family_arrays(families)
+    A = characteristic_coefficients(families)
+    P = hurwitz_numerator(families)
+    brackets = hurwitz_brackets(P, A, lo, hi)
+    found: list[list[Crossing]] = [[] for _ in range(m)]
+    failed = set()
+    for run in _runs(brackets):
+        rows = np.array([i for i, _ in run])
+        sub = tuple(x[rows] for x in mats)
+        a, b, s0, w0 = np.array([brackets[i][j][:4] for i, j in run]).T
+        v0, _ = null_vectors(qep_matrix(tuple(x[0] for x in sub), 1j * w0[0], s0[0]))
+        big = np.argmax(np.abs(v0))
+        v0 = v0 / v0[big]  # normalise on the largest entry, v_big = 1, for the whole run
+        c = np.zeros((len(run), 2), dtype=complex)
+        c[:, big] = 1.0
+        scale = residual_scale(sub, s0, w0)
+        x0 = np.concatenate([[s0[0], w0[0]], v0.real, v0.imag])
+        length = 1 << (len(run) - 1).bit_length()  # few distinct solver lengths: pad
+        pad = np.r_[np.arange(len(run)), np.full(length - len(run), len(run) - 1)]
+        X = np.asarray(continuation_solver(2, length)(
+            x0, pack_parameters(sub, c, scale)[:, pad], np.vstack([s0, w0])[:, pad]))
+        X = X[:, : len(run)]
+        s, w, v = unpack_solution(X, 2)
+        w = np.abs(w)
+        with np.errstate(all="ignore"):
+            ok = np.all(np.isfinite(X), axis=0) & (s > a) & (s < b)
+            ok &= crossing_residual(sub, s, w, v, scale) <= RESIDUAL_TOL
+            poles = np.linalg.eigvals(_state_matrices(sub, np.where(ok, s, s0)))
+            ok &= np.min(np.abs(poles - 1j * w[:, None]), axis=1) <= 1e-7 * np.maximum(w, 1.0)
+            d = np.minimum.reduce([1e-6 * s, 0.5 * (s - a), 0.5 * (b - s)])
+            sides = np.sign(polyval(P[rows], np.column_stack([s - d, s + d])))
+            ok &= (d > 0) & (sides[:, 0] * sides[:, 1] < 0)
+            slope = eigenvalue_slope(sub, 1j * w, s).real
+        for k, (i, _) in enumerate(run):
+            if not ok[k]:
+                failed.add(i)
+                continue
+            found[i].append(Crossing(
+                speed=float(s[k]), direction=DESTABILISING if slope[k] > 0 else STABILISING,
+                frequency_hz=float(w[k] / (2 * math.pi)), growth_slope=float(slope[k]),
+                mode_shape=v[k] / np.linalg.norm(v[k])))
+    ends = np.sum(np.linalg.eigvals(np.concatenate([
+        _state_matrices(mats, np.full(m, lo)), _state_matrices(mats, np.full(m, hi))])).real > 0,
+        axis=1).reshape(2, m)
+    out = []
+    for i, fam in enumerate(families):
+        result = None
+        if i not in failed:
+            try:
+                result = certified_result(fam, found[i] + divergences(fam, lo, hi), (lo, hi),
+                                          "hurwitz", ends=(ends[0, i], ends[1, i]))
+            except CertificationError:
+                result = None
+        out.append(result if result is not None else critical_speeds(fam, (lo, hi)))
+    return out
 
 
 def stability_boundary(params: Params, name: str, values, speed_range=DEFAULT_RANGE, *,
@@ -189,16 +323,15 @@ def stability_boundary(params: Params, name: str, values, speed_range=DEFAULT_RA
         raise ValueError(f"values of {name} must be finite, got {values!r}")
     lo, hi = check_range(speed_range)
     variants = [params.with_value(name, v) for v in vals]  # validates every value first
-    results, branch_ids = [], []
-    prev, prev_ids, next_id = None, (), 0
     bar = progress(variants, desc=f"boundary over {name}", unit="pt") if show_progress \
         else variants
-    for p in bar:
-        r = critical_speeds(p, (lo, hi), previous=prev)
-        ids, next_id = _assign_branches(prev.crossings if prev else (), prev_ids,
-                                        r.crossings, next_id)
-        results.append(r)
+    families = [brake_family(p) for p in bar]
+    results = _continuation_2dof(families, lo, hi)
+    branch_ids = []
+    prev, prev_ids, next_id = (), (), 0
+    for r in results:
+        ids, next_id = _assign_branches(prev, prev_ids, r.crossings, next_id)
         branch_ids.append(ids)
-        prev, prev_ids = r, ids
+        prev, prev_ids = r.crossings, ids
     return StabilityBoundary(name=name, values=vals, results=tuple(results),
                              branch_ids=tuple(branch_ids), params=params)

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 import scipy.linalg
@@ -33,7 +34,7 @@ from scipy.optimize import brentq, linear_sum_assignment
 from brakectl.brake import brake_family
 from brakectl.crossing import CrossingSolution, eigenvalue_slope, solve_crossing
 from brakectl.family import SpeedFamily, check_speed
-from brakectl.hurwitz import characteristic_coefficients, hurwitz_numerator, real_roots
+from brakectl.hurwitz import characteristic_coefficients, hurwitz_numerator, polyval, real_roots
 from brakectl.params import Params
 
 DESTABILISING = "destabilising"
@@ -155,7 +156,7 @@ def _unstable_count(family: SpeedFamily, s: float) -> int:
 
 
 def _crossing_from(family: SpeedFamily, sol: CrossingSolution) -> Crossing:
-    slope = eigenvalue_slope(family, 1j * sol.omega, sol.speed).real
+    slope = float(eigenvalue_slope(family, 1j * sol.omega, sol.speed).real)
     return Crossing(speed=sol.speed, direction=DESTABILISING if slope > 0 else STABILISING,
                     frequency_hz=sol.omega / (2 * math.pi), growth_slope=slope,
                     mode_shape=sol.v / np.linalg.norm(sol.v))
@@ -215,45 +216,66 @@ def _solve_in_bracket(family, bracket, guess, omega_of, sign_fn, v0=None) -> Cro
 # --- 2-DOF: exact brackets from the Hurwitz determinant --------------------------------
 
 
-def _warm_start(previous, a, b):
-    """The previous point's crossing inside ``[a, b]`` (continuation), if exactly one."""
-    inside = [c for c in previous if a <= c.speed <= b]
-    return inside[0] if len(inside) == 1 else None
+class Bracket(NamedTuple):
+    """A speed interval ``[lo, hi]`` that holds exactly one crossing of a pair ``+-i omega``.
+
+    ``speed`` and ``omega`` are the starting guesses; ``kind`` is the sign of the Hurwitz
+    determinant above the crossing (+1: stable above, -1: unstable above, for one mode).
+    """
+
+    lo: float
+    hi: float
+    speed: float
+    omega: float
+    kind: int
 
 
-def _hurwitz_crossings(family: SpeedFamily, lo: float, hi: float,
-                       previous: tuple[Crossing, ...] = ()) -> list[Crossing]:
-    coeffs = characteristic_coefficients(family)
+def hurwitz_brackets(P: np.ndarray, A: np.ndarray, lo: float, hi: float) -> list[list[Bracket]]:
+    """Every crossing of a pair ``+-i omega`` in ``[lo, hi]``, bracketed, for ``m`` models.
+
+    ``P`` (m, L) are the coefficients of ``s^6 D3`` and ``A`` (m, 5, 7) those of
+    ``s^2 a_k`` (:mod:`brakectl.hurwitz`); one list per model. Each candidate root of ``P``
+    gets the bracket between the midpoints to its neighbours (or the range ends); it is a
+    crossing iff ``P`` changes sign across the bracket and ``omega^2 = a1/a3 > 0`` there
+    (else ``D3 = 0`` comes from a pair of real roots ``+-a``). A double root (touching, no
+    sign change) is no crossing.
+    """
+    roots = real_roots(P, lo, hi)
+    k = max((len(r) for r in roots), default=0)
+    if k == 0:
+        return [[] for _ in roots]
+    cands = np.full((len(roots), k), np.sqrt(lo * hi))  # padding, never used
+    for i, r in enumerate(roots):
+        cands[i, : len(r)] = r
+    pts = np.concatenate([np.full((len(roots), 1), lo), 0.5 * (cands[:, 1:] + cands[:, :-1]),
+                          np.full((len(roots), 1), hi)], axis=1)
+    for i, r in enumerate(roots):
+        pts[i, len(r)] = hi
+    signs = np.sign(polyval(P, pts))
+    w2 = polyval(A[:, 1], cands) / polyval(A[:, 3], cands)
+    return [[Bracket(pts[i, j], pts[i, j + 1], cands[i, j], math.sqrt(w2[i, j]),
+                     int(signs[i, j + 1]))
+             for j in range(len(r)) if signs[i, j] * signs[i, j + 1] < 0 and w2[i, j] > 0]
+            for i, r in enumerate(roots)]
+
+
+def _hurwitz_crossings(family: SpeedFamily, lo: float, hi: float) -> list[Crossing]:
+    A = characteristic_coefficients(family)
     P = hurwitz_numerator(family)
 
     def sign_p(s):
-        return np.sign(P(s))
+        return np.sign(polyval(P, s))
 
-    def omega_sq(s):
-        return coeffs[1](s) / coeffs[3](s)
+    def omega_of(s):
+        return math.sqrt(abs(polyval(A[1], s) / polyval(A[3], s)))
 
-    out = []
-    cands = real_roots(P, lo, hi)
-    pts = np.concatenate([[lo], 0.5 * (cands[1:] + cands[:-1]), [hi]]) if len(cands) else []
-    for i, c in enumerate(cands):
-        a, b = pts[i], pts[i + 1]
-        if sign_p(a) * sign_p(b) >= 0:
-            continue  # a touching (double) root or a spurious one: no sign change
-        if omega_sq(c) <= 0:
-            continue  # D3 = 0 from a pair of real roots +-a, not a crossing
-        warm = _warm_start(previous, a, b)
-        if warm is not None:  # continuation: start from the neighbouring solution
-            out.append(_solve_in_bracket(family, (a, b), warm.speed,
-                                         lambda s, w=warm: 2 * math.pi * w.frequency_hz,
-                                         sign_p, warm.mode_shape))
-            continue
-        out.append(_solve_in_bracket(family, (a, b), c, lambda s: math.sqrt(abs(omega_sq(s))),
-                                     sign_p))
-    out.extend(_divergences(family, lo, hi))
+    out = [_solve_in_bracket(family, (br.lo, br.hi), br.speed, omega_of, sign_p)
+           for br in hurwitz_brackets(P[None], A[None], lo, hi)[0]]
+    out.extend(divergences(family, lo, hi))
     return out
 
 
-def _divergences(family, lo, hi) -> list[Crossing]:
+def divergences(family, lo, hi) -> list[Crossing]:
     """Real eigenvalues through 0 (``det K(s) = 0``); ``K`` is constant for every brake."""
     if not np.any(family.K2):
         return []
@@ -263,7 +285,7 @@ def _divergences(family, lo, hi) -> list[Crossing]:
     for i in np.flatnonzero(np.sign(dets[:-1]) * np.sign(dets[1:]) < 0):
         s = brentq(lambda x: np.linalg.det(family.stiffness(x)), grid[i], grid[i + 1],
                    xtol=1e-14, rtol=1e-14)
-        slope = eigenvalue_slope(family, 0.0, s).real
+        slope = float(eigenvalue_slope(family, 0.0, s).real)
         out.append(Crossing(speed=s, direction=DESTABILISING if slope > 0 else STABILISING,
                             frequency_hz=0.0, growth_slope=slope))
     return out
@@ -372,13 +394,12 @@ def _scan_crossings(family: SpeedFamily, lo: float, hi: float) -> list[Crossing]
             continue  # a real eigenvalue through 0: handled by _divergences
         out.append(_solve_in_bracket(family, (sa.s, sb.s), guess, lambda s, w=omega: w,
                                      sign_re, v0))
-    out.extend(_divergences(family, lo, hi))
+    out.extend(divergences(family, lo, hi))
     return out
 
 
 def critical_speeds(model: Params | SpeedFamily, speed_range=DEFAULT_RANGE, *,
-                    method: str = "auto", previous: CriticalSpeeds | None = None
-                    ) -> CriticalSpeeds:
+                    method: str = "auto") -> CriticalSpeeds:
     """Every crossing of an eigenvalue through the imaginary axis in ``speed_range``.
 
     Parameters
@@ -389,10 +410,6 @@ def critical_speeds(model: Params | SpeedFamily, speed_range=DEFAULT_RANGE, *,
         ``(lo, hi)`` in rad/s, ``0 < lo < hi``.
     method : {"auto", "hurwitz", "scan"}
         ``auto`` uses the exact Hurwitz count for 2-DOF models, the adaptive scan else.
-    previous : CriticalSpeeds, optional
-        The result at a neighbouring parameter value: a bracket that holds one of its
-        crossings starts Newton from that solution (continuation). The brackets and
-        the verification are the same as without it.
 
     Returns
     -------
@@ -412,14 +429,25 @@ def critical_speeds(model: Params | SpeedFamily, speed_range=DEFAULT_RANGE, *,
     if method == "auto":
         method = "hurwitz" if family.n == 2 else "scan"
     if method == "hurwitz":
-        crossings = _hurwitz_crossings(family, lo, hi,
-                                       previous.crossings if previous is not None else ())
+        crossings = _hurwitz_crossings(family, lo, hi)
     elif method == "scan":
         crossings = _scan_crossings(family, lo, hi)
     else:
         raise ValueError(f"method must be 'auto', 'hurwitz' or 'scan', got {method!r}")
-    crossings.sort(key=lambda c: c.speed)
-    ends = (_unstable_count(family, lo), _unstable_count(family, hi))
+    return certified_result(family, crossings, (lo, hi), method)
+
+
+def certified_result(family: SpeedFamily, crossings, speed_range, method: str,
+                     ends: tuple[int, int] | None = None) -> CriticalSpeeds:
+    """Sort the crossings and check they account for the unstable poles at the range ends.
+
+    The net count of crossings (a pair for an oscillatory crossing, one for a divergence,
+    signed by direction) must turn the unstable-pole count at ``lo`` into the one at ``hi``.
+    """
+    lo, hi = speed_range
+    crossings = sorted(crossings, key=lambda c: c.speed)
+    if ends is None:
+        ends = (_unstable_count(family, lo), _unstable_count(family, hi))
     net = sum((2 if c.frequency_hz > 0 else 1) * (1 if c.direction == DESTABILISING else -1)
               for c in crossings)
     if ends[0] + net != ends[1]:
@@ -428,4 +456,5 @@ def critical_speeds(model: Params | SpeedFamily, speed_range=DEFAULT_RANGE, *,
             f"range ends ({ends[0]} at {lo:g}, {ends[1]} at {hi:g} rad/s)"
         )
     return CriticalSpeeds(crossings=tuple(crossings), speed_range=(lo, hi),
-                          unstable_poles=ends, method=method, family=family)
+                          unstable_poles=tuple(int(e) for e in ends), method=method,
+                          family=family)

@@ -30,6 +30,8 @@ import numpy as np
 from brakectl.family import SpeedFamily
 
 _ABSTOL = 1e-14
+RESIDUAL_TOL = 1e-13
+"""A solution is accepted only with a scaled residual below this."""
 
 
 @functools.cache
@@ -57,6 +59,22 @@ def crossing_rootfinder(n: int) -> ca.Function:
     return ca.rootfinder("crossing", "newton", g, opts)
 
 
+@functools.cache
+def continuation_solver(n: int, length: int) -> ca.Function:
+    """``length`` chained Newton solves ``(x0, P, S) -> X`` (built once per length).
+
+    Step ``i`` starts from the previous solution's mode shape ``v`` with the predicted
+    speed and frequency ``S[:, i]`` (predictor), and corrects with Newton on the crossing
+    equations with parameters ``P[:, i]`` — continuation along a boundary in one call.
+    """
+    rf = crossing_rootfinder(n)
+    x = ca.MX.sym("x", 2 * n + 2)
+    p = ca.MX.sym("p", rf.size1_in(1))
+    guess = ca.MX.sym("guess", 2)
+    step = ca.Function("continuation_step", [x, p, guess], [rf(ca.vertcat(guess, x[2:]), p)])
+    return step.mapaccum("crossing_continuation", length)
+
+
 @dataclass(frozen=True)
 class CrossingSolution:
     """A solved crossing: speed (rad/s), frequency ``omega`` (rad/s), mode shape ``v``."""
@@ -67,15 +85,66 @@ class CrossingSolution:
     residual: float
 
 
-def qep_matrix(family: SpeedFamily, lam: complex, speed: float) -> np.ndarray:
-    """``Q(lambda, s) = lambda^2 M + lambda C(s) + K(s)``."""
-    return lam**2 * family.M + lam * family.damping(speed) + family.stiffness(speed)
+def qep_matrix(mats, lam, speed) -> np.ndarray:
+    """``Q(lambda, s) = lambda^2 M + lambda C(s) + K(s)``; batched over leading axes.
+
+    ``mats`` is ``(M, C0, C1, G, K0, K2)`` (see :func:`brakectl.hurwitz.family_arrays`) or a
+    :class:`SpeedFamily`.
+    """
+    M, C0, C1, G, K0, K2 = _arrays(mats)
+    lam = np.asarray(lam)[..., None, None]
+    s = np.asarray(speed, dtype=float)[..., None, None]
+    return lam**2 * M + lam * (C0 + C1 / s + s * G) + K0 + s**2 * K2
 
 
-def _null_vector(Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Right and left singular vectors of the smallest singular value of ``Q``."""
+def _arrays(mats):
+    if isinstance(mats, SpeedFamily):
+        return mats.M, mats.C0, mats.C1, mats.G, mats.K0, mats.K2
+    return mats
+
+
+def null_vectors(Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Right and left singular vectors of the smallest singular value (batched)."""
     U, _, Vh = np.linalg.svd(Q)
-    return Vh[-1].conj(), U[:, -1]
+    return Vh[..., -1, :].conj(), U[..., :, -1]
+
+
+def residual_scale(mats, speed, omega) -> np.ndarray:
+    """Size of the terms of ``Q(i omega, s)``: divides the residual rows (batched)."""
+    M, C0, C1, G, K0, K2 = _arrays(mats)
+    s = np.asarray(speed, dtype=float)[..., None, None]
+    big = np.abs(np.asarray(omega, dtype=float))
+    k = np.abs(K0 + s**2 * K2).max(axis=(-2, -1))
+    c = np.abs(C0 + C1 / s + s * G).max(axis=(-2, -1))
+    return np.maximum.reduce([k, big**2 * np.abs(M).max(axis=(-2, -1)), big * c])
+
+
+def pack_parameters(mats, c, scale) -> np.ndarray:
+    """CasADi parameter vector(s): the six matrices column-major, ``Re c``, ``Im c``, scale.
+
+    With batched ``mats`` (each (m, n, n)), ``c`` (m, n) and ``scale`` (m,) the result has
+    one column per member, shape (6 n^2 + 2 n + 1, m).
+    """
+    mats = _arrays(mats)
+    batch = mats[0].shape[:-2]
+    cols = [np.swapaxes(m, -1, -2).reshape(batch + (-1,)) for m in mats]
+    c = np.asarray(c, dtype=complex)
+    p = np.concatenate(cols + [c.real, c.imag, np.asarray(scale, dtype=float)[..., None]],
+                       axis=-1)
+    return p.T
+
+
+def crossing_residual(mats, speed, omega, v, scale) -> np.ndarray:
+    """``|Q(i omega, s) v| / (scale |v|)`` (batched)."""
+    Q = qep_matrix(mats, 1j * np.asarray(omega), speed)
+    r = np.linalg.norm(np.einsum("...ij,...j->...i", Q, v), axis=-1)
+    return r / (np.asarray(scale) * np.linalg.norm(v, axis=-1))
+
+
+def unpack_solution(x: np.ndarray, n: int):
+    """``(speed, omega, v)`` from solver output (2n + 2,) or (2n + 2, m)."""
+    x = np.asarray(x)
+    return x[0], x[1], (x[2 : 2 + n] + 1j * x[2 + n :]).T
 
 
 def solve_crossing(family: SpeedFamily, speed0: float, omega0: float,
@@ -88,37 +157,35 @@ def solve_crossing(family: SpeedFamily, speed0: float, omega0: float,
     """
     n = family.n
     if v0 is None:
-        v0, _ = _null_vector(qep_matrix(family, 1j * omega0, speed0))
+        v0, _ = null_vectors(qep_matrix(family, 1j * omega0, speed0))
     v0 = np.asarray(v0, dtype=complex)
-    v0 = v0 / np.linalg.norm(v0)
-    c = v0  # c^H v0 = 1, |v| = O(1)
-    scale = max(np.abs(family.stiffness(speed0)).max(), omega0**2 * np.abs(family.M).max(),
-                abs(omega0) * np.abs(family.damping(speed0)).max())
-    p = np.concatenate([np.ravel(m, order="F") for m in
-                        (family.M, family.C0, family.C1, family.G, family.K0, family.K2)]
-                       + [c.real, c.imag, [scale]])
+    v0 = v0 / np.linalg.norm(v0)  # c = v0: c^H v0 = 1 and |v| = O(1)
+    scale = residual_scale(family, speed0, omega0)
     x0 = np.concatenate([[speed0, omega0], v0.real, v0.imag])
-    x = np.asarray(crossing_rootfinder(n)(x0, p)).ravel()
-    s, w = float(x[0]), float(x[1])
-    v = x[2 : 2 + n] + 1j * x[2 + n :]
+    x = np.asarray(crossing_rootfinder(n)(x0, pack_parameters(family, v0, scale))).ravel()
+    s, w, v = unpack_solution(x, n)
+    s, w = float(s), float(w)
     if not (np.all(np.isfinite(x)) and s > 0):
         return None
-    Q = qep_matrix(family, 1j * w, s)
-    residual = float(np.linalg.norm(Q @ v) / (scale * np.linalg.norm(v)))
-    if residual > 1e-13:
+    residual = float(crossing_residual(family, s, w, v, scale))
+    if residual > RESIDUAL_TOL:
         return None
     return CrossingSolution(speed=s, omega=abs(w), v=v if w >= 0 else v.conj(),
                             residual=residual)
 
 
-def eigenvalue_slope(family: SpeedFamily, lam: complex, speed: float) -> complex:
-    """``d lambda / d s`` of the simple eigenvalue ``lam`` at speed ``s``.
+def eigenvalue_slope(mats, lam, speed) -> np.ndarray:
+    """``d lambda / d s`` of the simple eigenvalue ``lam`` at speed ``s`` (batched).
 
     From first-order perturbation of ``Q(lambda(s), s) v = 0`` with right and left null
     vectors ``v``, ``u``: ``d lambda / d s = -(u^H dQ/ds v) / (u^H dQ/dlambda v)``.
     """
-    Q = qep_matrix(family, lam, speed)
-    v, u = _null_vector(Q)
-    dQ_ds = lam * (-family.C1 / speed**2 + family.G) + 2 * speed * family.K2
-    dQ_dl = 2 * lam * family.M + family.damping(speed)
-    return complex(-(u.conj() @ dQ_ds @ v) / (u.conj() @ dQ_dl @ v))
+    M, C0, C1, G, K0, K2 = _arrays(mats)
+    v, u = null_vectors(qep_matrix(mats, lam, speed))
+    lam = np.asarray(lam)[..., None, None]
+    s = np.asarray(speed, dtype=float)[..., None, None]
+    dQ_ds = lam * (-C1 / s**2 + G) + 2 * s * K2
+    dQ_dl = 2 * lam * M + C0 + C1 / s + s * G
+    num = np.einsum("...i,...ij,...j->...", u.conj(), dQ_ds, v)
+    den = np.einsum("...i,...ij,...j->...", u.conj(), dQ_dl, v)
+    return -num / den
