@@ -70,57 +70,137 @@ def save(fig, stem, formats=("png",)) -> list[str]:
     return paths
 
 
-def plot_pole_map(pole_map, ax=None, *, upper=True, arrows=3, colorbar=True, mark_crossing=True):
+def subplots(nrows=1, ncols=1, **kwargs):
+    """``(fig, axes)`` of ``plt.subplots`` in the brakectl style, constrained layout."""
+    with style():
+        kwargs.setdefault("layout", "constrained")
+        return plt.subplots(nrows, ncols, **kwargs)
+
+
+def speed_norm(speeds) -> LogNorm:
+    """Colour normalisation of disc speeds (log scale) shared by the pole-map plots."""
+    s = np.asarray(speeds, dtype=float)
+    lo, hi = float(s.min()), float(s.max())
+    return LogNorm(vmin=lo, vmax=hi if hi > lo else lo * 1.001)
+
+
+def speed_colorbar(speeds, ax):
+    """A colour bar of disc speed (rad/s) for the pole-map plots on ``ax`` (one or many).
+
+    Returns
+    -------
+    matplotlib Colorbar
+    """
+    axes = np.atleast_1d(ax).ravel().tolist()
+    with style():
+        mappable = mpl.cm.ScalarMappable(norm=speed_norm(speeds), cmap=SPEED_CMAP)
+        cb = axes[0].figure.colorbar(mappable, ax=axes, pad=0.02, aspect=30)
+        cb.set_label("disc speed Ω (rad/s)")
+    return cb
+
+
+def _crossings(x, y, s):
+    """Zero crossings of ``x`` along a branch: ``(speed, y, +1 entering / -1 leaving)``."""
+    out = []
+    for i in np.nonzero((x[:-1] <= 0) != (x[1:] <= 0))[0]:
+        t = -x[i] / (x[i + 1] - x[i])
+        out.append((s[i] + t * (s[i + 1] - s[i]), y[i] + t * (y[i + 1] - y[i]),
+                    1 if x[i + 1] > 0 else -1))
+    return out
+
+
+def _arrow_indices(x, y, scale, count):
+    """``count`` indices spread evenly along the (axis-scaled) arc length of a branch."""
+    step = np.hypot(np.diff(x) / scale[0], np.diff(y) / scale[1])
+    arc = np.concatenate([[0.0], np.cumsum(step)])
+    if count < 1 or arc[-1] == 0:
+        return []
+    targets = arc[-1] * (np.arange(count) + 0.5) / count
+    return np.clip(np.searchsorted(arc, targets), 0, len(x) - 2).tolist()
+
+
+def plot_pole_map(pole_map, ax=None, *, upper=True, arrows=3, colorbar=True, mark_crossing=True,
+                  legend=True):
     """Root locus over speed: growth rate (1/s) against frequency (Hz), coloured by speed.
+
+    Each branch is a line coloured by disc speed (log scale, :func:`speed_norm`) with
+    arrowheads pointing towards increasing speed. Where a branch crosses the imaginary
+    axis the crossing is marked and labelled with its speed (interpolated linearly
+    between grid points): a filled marker where it enters the right half-plane (squeal
+    sets in), an open one where it leaves it.
 
     Parameters
     ----------
     pole_map : PoleMap
     ax : matplotlib Axes, optional
     upper : bool
-        Show only the upper half-plane (poles with positive frequency).
+        Show only the upper half-plane (branches with positive frequency).
     arrows : int
-        Arrowheads per branch in the direction of increasing speed.
+        Arrowheads per branch, spread along its length.
     colorbar : bool
-        Add a colour bar of the speed (rad/s, log scale).
+        Add a colour bar of the speed (rad/s); use :func:`speed_colorbar` to share one
+        between several axes.
     mark_crossing : bool
-        Mark where a branch crosses into the right half-plane.
+        Mark and label where a branch crosses into (or out of) the right half-plane.
+    legend : bool
+        Add a legend of the crossing markers.
+
+    Returns
+    -------
+    matplotlib Axes
+
+    Examples
+    --------
+    >>> import numpy as np, brakectl
+    >>> pm = brakectl.pole_map(brakectl.preset("paper"), np.geomspace(1, 100, 300))
+    >>> ax = pm.plot()
+    >>> ax.get_xlabel()
+    'growth rate Re(λ) (1/s)'
     """
     with style():
         ax = _axes(ax)
         s = pole_map.speeds
-        norm = LogNorm(vmin=s.min(), vmax=s.max()) if s.min() > 0 and s.max() > s.min() else None
+        norm = speed_norm(s)
+        poles = pole_map.poles
+        keep = [j for j in range(poles.shape[1])
+                if not (upper and np.median(poles[:, j].imag) < 0)]
+        shown = poles[:, keep]
+        scale = (np.ptp(shown.real) or 1.0, np.ptp(shown.imag / (2 * np.pi)) or 1.0)
+        labels = {1: "enters Re λ > 0 (squeal)", -1: "leaves Re λ > 0"}
         lc = None
-        crossing_label = "crossing into Re > 0"
-        for j in range(pole_map.poles.shape[1]):
-            p = pole_map.poles[:, j]
-            if upper and np.median(p.imag) < 0:
-                continue
+        for j in keep:
+            p = poles[:, j]
             x, y = p.real, p.imag / (2 * np.pi)
             pts = np.column_stack([x, y])[:, None, :]
             segs = np.concatenate([pts[:-1], pts[1:]], axis=1)
-            lc = LineCollection(segs, cmap=SPEED_CMAP, norm=norm, linewidth=2.0)
-            lc.set_array(0.5 * (s[:-1] + s[1:]))
+            lc = LineCollection(segs, cmap=SPEED_CMAP, norm=norm, linewidth=2.0,
+                                capstyle="round")
+            lc.set_array(np.sqrt(s[:-1] * s[1:]))
             ax.add_collection(lc)
-            for i in np.linspace(0, len(s) - 2, arrows + 2)[1:-1].astype(int):
+            ax.plot(x, y, lw=0)  # invisible twin: lets legend(loc="best") avoid the branch
+            for i in _arrow_indices(x, y, scale, arrows):
                 ax.annotate("", xy=(x[i + 1], y[i + 1]), xytext=(x[i], y[i]),
                             arrowprops=dict(arrowstyle="-|>", color="k", lw=0.8,
-                                            mutation_scale=10))
-            if mark_crossing:
-                idx = np.nonzero((x[:-1] <= 0) & (x[1:] > 0))[0]
-                for i in idx:
-                    t = -x[i] / (x[i + 1] - x[i])
-                    ax.plot(0.0, y[i] + t * (y[i + 1] - y[i]), "o", mfc="none", mec=PALETTE[1],
-                            ms=8, mew=1.5, label=crossing_label)
-                    crossing_label = None
-        ax.axvline(0.0, color="0.3", lw=0.8, ls="--")
+                                            mutation_scale=11, shrinkA=0, shrinkB=0))
+            if not mark_crossing:
+                continue
+            for speed, freq, direction in _crossings(x, y, s):
+                ax.plot(0.0, freq, "o", ms=7, mew=1.5, mec=PALETTE[1], zorder=5,
+                        mfc=PALETTE[1] if direction > 0 else "white",
+                        label=labels.pop(direction, None))
+                ax.annotate(f"Ω = {speed:#.3g} rad/s", (0.0, freq), xytext=(-6, 7),
+                            textcoords="offset points", ha="right", va="bottom",
+                            fontsize=8, color=PALETTE[1],
+                            bbox=dict(boxstyle="round,pad=0.15", fc="white", ec="none",
+                                      alpha=0.8))
+        ax.axvline(0.0, color="0.3", lw=0.8, ls="--", zorder=1)
         ax.autoscale_view()
         ax.set_xlabel("growth rate Re(λ) (1/s)")
         ax.set_ylabel("frequency Im(λ)/2π (Hz)")
+        ax.ticklabel_format(axis="y", useOffset=False, style="plain")
         if colorbar and lc is not None:
-            cb = ax.figure.colorbar(lc, ax=ax, pad=0.02)
-            cb.set_label("disc speed Ω (rad/s)")
-        if crossing_label is None:
+            speed_colorbar(s, ax)
+        if legend and len(labels) < 2:
             ax.legend(loc="best")
     return ax
 
@@ -195,7 +275,6 @@ def plot_stability_map(stability_map, ax=None, *, boundary=None, colorbar=True):
             cb.set_label("growth rate max Re(λ) (1/s)")
         ax.legend(loc="upper left")
     return ax
-
 
 
 def figure_svg_pdf(draw, width, height) -> tuple[str, bytes]:
@@ -285,6 +364,90 @@ def plot_root_loci(pole_maps, titles, fig=None):
 
 
 
+def plot_critical_speeds(critical, ax=None, *, n=600):
+    """Largest growth rate (1/s) over the speed range, with each certified crossing marked.
+
+    Parameters
+    ----------
+    critical : CriticalSpeeds
+    ax : matplotlib Axes, optional
+    n : int
+        Number of log-spaced speeds for the growth-rate curve (for the eye only: the
+        crossings come from the certified solver, not from this curve).
+    """
+    lo, hi = critical.speed_range
+    s = np.geomspace(lo, hi, n)
+    g = critical.family.poles(s).real.max(axis=1)
+    with style():
+        ax = _axes(ax)
+        ax.plot(s, g, color=PALETTE[0], label="largest growth rate")
+        ax.axhline(0.0, color="0.3", lw=0.8, ls="--")
+        for c in critical.crossings:
+            colour = PALETTE[1] if c.direction == "destabilising" else PALETTE[2]
+            ax.axvline(c.speed, color=colour, lw=1.0, ls=":")
+            ax.plot(c.speed, 0.0, "o", color=colour,
+                    label=f"{c.direction} {c.speed:.4g} rad/s, {c.frequency_hz:.0f} Hz")
+        ax.set_xscale("log")
+        ax.set_yscale("symlog", linthresh=max(1e-3, float(np.percentile(np.abs(g), 10))))
+        ax.set_xlabel("disc speed Ω (rad/s)")
+        ax.set_ylabel("growth rate max Re(λ) (1/s)")
+        ax.legend(loc="best")
+    return ax
+
+
+def plot_boundary(boundary, ax=None, *, label=None, color=None, markers=True):
+    """Crossing speed against the varied parameter, one line per branch.
+
+    Destabilising branches are solid, stabilising (re-stabilising) ones dashed. A line
+    is drawn only between neighbouring values that both have the branch: gaps stay
+    gaps. Axes are logarithmic where the values (speeds) span more than a decade.
+
+    Parameters
+    ----------
+    boundary : StabilityBoundary
+    ax : matplotlib Axes, optional
+    label : str, optional
+        Legend label of the destabilising branches (e.g. ``"α = π/6"``).
+    color : colour, optional
+    markers : bool
+        Mark every computed point.
+    """
+    from brakectl.params import field_info
+
+    b = boundary
+    with style():
+        ax = _axes(ax)
+        colour = color or PALETTE[0]
+        index = {float(v): i for i, v in enumerate(b.values)}
+        first = {"destabilising": True, "stabilising": True}
+        for j in range(b.n_branches):
+            vs, ss = b.branch(j)
+            direction = b.branch_direction(j)
+            # break the line where the branch skips a value of the grid
+            pos = np.array([index[float(v)] for v in vs])
+            runs = np.split(np.arange(len(vs)), np.flatnonzero(np.diff(pos) > 1) + 1)
+            for run in runs:
+                lab = None
+                if first[direction]:
+                    lab = (label or "critical speed") if direction == "destabilising" else \
+                        "re-stabilising speed" + (f" ({label})" if label else "")
+                    first[direction] = False
+                ax.plot(vs[run], ss[run], ls="-" if direction == "destabilising" else "--",
+                        marker="." if markers else None, ms=3, color=colour, label=lab)
+        vals = np.asarray(b.values, dtype=float)
+        if np.all(vals > 0) and vals.max() / vals.min() > 10:
+            ax.set_xscale("log")
+        speeds = [c.speed for r in b.results for c in r.crossings]
+        if speeds and max(speeds) / min(speeds) > 10:
+            ax.set_yscale("log")
+        unit = field_info(b.params, b.name)["unit"]
+        ax.set_xlabel(f"{b.name}" + ("" if unit == "-" else f" ({unit})"))
+        ax.set_ylabel("critical speed Ω (rad/s)")
+        if any(first[k] is False for k in first):
+            ax.legend(loc="best")
+    return ax
+
+
 def plot_boundaries(curves, fig=None):
     """Stability boundaries in a grid, one panel per parameter, one curve per label.
 
@@ -364,3 +527,186 @@ def plot_response_report(result, fig=None, *, panels=RESPONSE_PANELS, squeal_hz=
         axes[-1, 0].set_xlabel("time t (s)")
         axes[-1, 1].set_xlabel("frequency (Hz)")
     return axes
+
+
+def boundary_legend(ax, entries, *, restabilising=True, extra=(), **kwargs):
+    """A legend for several stability boundaries drawn on one axes.
+
+    One colour entry per boundary, then the line-style key shared by all of them
+    (:func:`plot_boundary`: solid destabilising, dashed re-stabilising).
+
+    Parameters
+    ----------
+    ax : matplotlib Axes
+    entries : sequence of (str, colour)
+        Label and colour of each boundary (e.g. ``("α = π/6", PALETTE[0])``).
+    restabilising : bool
+        Add the dashed re-stabilising key.
+    extra : sequence of matplotlib Artist
+        More handles (with labels) appended at the end.
+    **kwargs
+        Passed to ``ax.legend`` (``loc``, ``ncols``, ...).
+
+    Returns
+    -------
+    matplotlib Legend
+    """
+    from matplotlib.lines import Line2D
+
+    handles = [Line2D([], [], color=c, lw=2.0, label=lab) for lab, c in entries]
+    handles.append(Line2D([], [], color="0.25", ls="-", label="critical speed (destabilising)"))
+    if restabilising:
+        handles.append(Line2D([], [], color="0.25", ls="--", label="re-stabilising speed"))
+    handles.extend(extra)
+    with style():
+        return ax.legend(handles=handles, **kwargs)
+
+
+def shade_no_crossing(boundary, ax=None, *, color="0.9", text=True, fontsize=7):
+    """Shade each run of values of ``boundary`` with no crossing in its speed range.
+
+    A run is shaded from its first to its last computed value, never beyond (the state
+    between the last value with a crossing and the first without is not known from the
+    grid). Each run is labelled *stable throughout* or *unstable throughout* with the
+    speed range that was searched.
+
+    Parameters
+    ----------
+    boundary : StabilityBoundary
+    ax : matplotlib Axes, optional
+    color : colour
+        Fill of a stable run; an unstable run is filled in a light red.
+    text : bool
+        Write the state inside each run.
+    fontsize : float
+
+    Returns
+    -------
+    list of (float, float, str)
+        ``(first value, last value, "stable" | "unstable")`` of each run.
+    """
+    b = boundary
+    lo, hi = b.speed_range
+    runs, start = [], None
+    for i, r in enumerate(b.results):
+        empty = not r.crossings
+        state = "unstable" if r.unstable_poles[0] else "stable"
+        if empty and (start is None or state != runs[-1][2]):
+            runs.append([b.values[i], b.values[i], state])
+            start = i
+        elif empty:
+            runs[-1][1] = b.values[i]
+        else:
+            start = None
+    with style():
+        ax = _axes(ax)
+        for v0, v1, state in runs:
+            ax.axvspan(v0, v1, color=color if state == "stable" else "#F4CCCC", lw=0, zorder=0)
+            if text:
+                log = ax.get_xscale() == "log"
+                mid = float(np.sqrt(v0 * v1)) if log else 0.5 * (v0 + v1)
+                ax.text(mid, 0.5, f"no crossing in\n{lo:g}–{hi:g} rad/s:\n{state}\nthroughout",
+                        transform=ax.get_xaxis_transform(), ha="center", va="center",
+                        fontsize=fontsize, color="0.3")
+    return [tuple(run) for run in runs]
+
+
+def degree_ticks(ax, axis="x", step=30.0, minor=None):
+    """Label an axis whose data are angles in rad in degrees (ticks every ``step``°).
+
+    The data stay in rad; only the tick positions and labels change.
+
+    Parameters
+    ----------
+    ax : matplotlib Axes
+    axis : {"x", "y"}
+    step : float
+        Major tick spacing (degrees).
+    minor : float, optional
+        Minor tick spacing (degrees).
+    """
+    from matplotlib.ticker import FuncFormatter, MultipleLocator
+
+    target = ax.xaxis if axis == "x" else ax.yaxis
+    target.set_major_locator(MultipleLocator(np.radians(step)))
+    if minor:
+        target.set_minor_locator(MultipleLocator(np.radians(minor)))
+    target.set_major_formatter(FuncFormatter(lambda x, _: f"{np.degrees(x):.0f}°"))
+    return ax
+
+
+def plot_mesh_stiffness(mesh, ax=None, *, periods=3.0, n=4000):
+    """The rectangular mesh-stiffness wave k(t) over ``periods`` mesh periods (paper Fig. 13).
+
+    Parameters
+    ----------
+    mesh : MeshStiffness
+    ax : matplotlib Axes, optional
+    periods : float
+        Length of the plotted interval in mesh periods.
+    n : int
+        Samples of the curve (the jumps are drawn vertical).
+    """
+    with style():
+        ax = _axes(ax)
+        t_end = periods * mesh.period
+        t = np.union1d(np.linspace(0.0, t_end, n), mesh.switching_times(t_end))
+        # sample just before each switch too, so each jump is a vertical edge
+        t = np.union1d(t, mesh.switching_times(t_end) - 1e-12 * t_end)
+        ax.plot(t * 1e3, mesh.k(t) / 1e6, color=PALETTE[0], label="k(t)")
+        ax.axhline(mesh.k_mean / 1e6, color=PALETTE[1], ls="--", lw=1.0,
+                   label=f"mean {mesh.k_mean / 1e6:.0f} MN/m")
+        ax.set_xlabel("time t (ms)")
+        ax.set_ylabel("mesh stiffness (MN/m)")
+        span = mesh.k_max - mesh.k_min
+        ax.set_ylim((mesh.k_min - 0.25 * span - 1) / 1e6, (mesh.k_max + 0.35 * span + 1) / 1e6)
+        ax.set_title(f"speed {mesh.speed:g} rad/s: period {mesh.period * 1e3:.3g} ms, "
+                     f"mesh frequency {mesh.frequency_hz:.1f} Hz")
+        ax.legend(loc="upper right")
+    return ax
+
+
+def plot_spectrum(spectrum, ax=None, *, label=None, color=None, fmax=None, log=True):
+    """Amplitude spectrum (:class:`brakectl.simulate.Spectrum`) against frequency (Hz)."""
+    with style():
+        ax = _axes(ax)
+        f, a = spectrum.frequency_hz[1:], spectrum.amplitude[1:]
+        (ax.semilogy if log else ax.plot)(f, a, color=color, lw=0.9,
+                                          label=label or spectrum.signal)
+        ax.set_xlabel("frequency (Hz)")
+        ax.set_ylabel(f"amplitude ({spectrum.unit})")
+        if fmax is not None:
+            ax.set_xlim(0, fmax)
+    return ax
+
+
+def plot_response(result, names=("theta_M_dot", "q3_dot", "q1"), ax=None):
+    """Time signals of a :class:`brakectl.simulate.SimulationResult`, one line per name."""
+    with style():
+        ax = _axes(ax)
+        for i, name in enumerate(names):
+            ax.plot(result.t, result.signal(name), color=PALETTE[i % len(PALETTE)], lw=0.9,
+                    label=name)
+        ax.set_xlabel("time t (s)")
+        ax.set_ylabel("signal (SI units)")
+        ax.legend(loc="upper right")
+    return ax
+
+
+def plot_modal_table(table, ax=None):
+    """Kinetic-energy share of each DOF in each mode (stacked bars), labelled in Hz."""
+    from brakectl.coupled import DOFS
+
+    with style():
+        ax = _axes(ax)
+        x = np.arange(len(table.frequency_hz))
+        bottom = np.zeros(x.size)
+        for j, dof in enumerate(DOFS):
+            ax.bar(x, table.energy_share[:, j], bottom=bottom, color=PALETTE[j % len(PALETTE)],
+                   label=dof, width=0.7)
+            bottom += table.energy_share[:, j]
+        ax.set_xticks(x, [f"{f:.0f}" for f in table.frequency_hz])
+        ax.set_xlabel("mode frequency (Hz)")
+        ax.set_ylabel("kinetic-energy share")
+        ax.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=7)
+    return ax
