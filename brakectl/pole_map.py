@@ -16,6 +16,7 @@ True
 from __future__ import annotations
 
 import csv
+import functools
 import itertools
 from dataclasses import dataclass
 from pathlib import Path
@@ -36,24 +37,57 @@ def track_branches(values: np.ndarray) -> np.ndarray:
     Consecutive rows are matched by the assignment that minimises the total distance
     between matched values. For ``m <= 6`` every permutation is scored for every step at
     once (no Python loop over the expensive part); for larger ``m`` each step solves a
-    linear assignment problem.
+    linear assignment problem. The step assignments are then composed into one order
+    per row by a vectorised prefix scan.
     """
     values = np.asarray(values)
     steps, m = values.shape
     if steps < 2:
         return values.copy()
     dist = np.abs(values[:-1, :, None] - values[1:, None, :])  # (steps-1, m, m)
+    order = np.empty((steps, m), dtype=np.intp)
+    order[0] = np.arange(m)
     if m <= _MAX_ENUMERATED:
-        perms = np.array(list(itertools.permutations(range(m))))  # (m!, m)
+        perms, table = _permutations(m)
         cost = dist[:, np.arange(m)[None, :], perms].sum(axis=-1)  # (steps-1, m!)
-        step_perm = perms[np.argmin(cost, axis=1)]  # column a of row i -> column p[a] of i+1
+        step = np.argmin(cost, axis=1)  # column a of row i -> column perms[step[i]][a] of i+1
+        order[1:] = perms[_compose_prefix(step, lambda p, q: table[p, q])]
     else:
         step_perm = np.array([linear_sum_assignment(d)[1] for d in dist])
-    order = np.empty((steps, m), dtype=int)
-    order[0] = np.arange(m)
-    for i in range(steps - 1):
-        order[i + 1] = step_perm[i][order[i]]
+        order[1:] = _compose_prefix(step_perm, lambda p, q: np.take_along_axis(p, q, axis=1))
     return np.take_along_axis(values, order, axis=1)
+
+
+@functools.lru_cache(maxsize=_MAX_ENUMERATED)
+def _permutations(m: int) -> tuple[np.ndarray, np.ndarray]:
+    """The ``m!`` permutations of ``range(m)`` and their composition table.
+
+    ``perms[table[p, q]]`` is ``perms[p][perms[q]]`` (apply ``perms[q]``, then
+    ``perms[p]``).
+    """
+    perms = np.array(list(itertools.permutations(range(m))), dtype=np.intp)  # (m!, m)
+    weights = m ** np.arange(m - 1, -1, -1)
+    codes = perms @ weights  # increasing: permutations() is lexicographic
+    table = np.searchsorted(codes, perms[:, perms] @ weights)
+    perms.setflags(write=False)
+    table.setflags(write=False)
+    return perms, table
+
+
+def _compose_prefix(items: np.ndarray, compose) -> np.ndarray:
+    """Prefix compositions ``S_i = P_i o P_(i-1) o ... o P_0`` of ``items`` (``P_i``).
+
+    ``compose(p, q)`` composes arrays of permutations elementwise (``q`` first).
+    Composition is associative, so ``ceil(log2(len(items)))`` vectorised doubling passes
+    (a Hillis-Steele scan) replace a Python loop over the steps; the integers are the
+    same as the loop's.
+    """
+    out = items.copy()
+    d = 1
+    while d < len(out):
+        out[d:] = compose(out[d:], out[:-d])
+        d *= 2
+    return out
 
 
 @dataclass(frozen=True, eq=False)

@@ -1,0 +1,160 @@
+"""Benchmark: ``brakectl.pole_map`` against the loop a user would write with python-control.
+
+For each grid size, in one run and on the same speed grid (``paper`` preset):
+
+- ``loop``: per speed, build ``A`` with numpy from the brake matrices (assembled once),
+  then ``control.ss(A, B, C, D)`` and ``control.poles`` -- the cheapest loop over
+  python-control objects;
+- ``loop_bm``: the same with ``M, C, K = brakectl.brake_matrices(params, speed)`` per
+  speed, as a user of the package would most likely write it;
+- ``pole_map``: ``brakectl.pole_map(params, speeds)`` (batched eigenvalues, split over
+  the CPUs for large grids, plus branch tracking, which the loops do not do);
+- ``pole_map_1cpu``: the same computation in one thread (``np.linalg.eigvals`` of the
+  batched state matrices, then ``brakectl.track_branches``).
+
+Each timing is the best over interleaved rounds (each contender once per round, at
+least 3 rounds and at least 2 s), so background load hits all contenders alike; the
+1-minute load average is printed, as timings on a busy machine are not comparable.
+Prints a table with the throughput ratios and writes it to
+``analyses/out/benchmark_poles.csv``. Timings are never asserted anywhere.
+
+Run: ``make benchmark`` or ``.venv/bin/python analyses/benchmark_poles.py [N ...]``.
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+import platform
+import sys
+import time
+from pathlib import Path
+
+import control as ct
+import numpy as np
+
+import brakectl
+
+OUT = Path(__file__).resolve().parent / "out"
+GRIDS = (200, 2000, 20000)
+SPEEDS = (1.0, 100.0)  # rad/s, geometric grid as in Fig. 6
+
+
+def loop_poles(params, speeds):
+    """Poles per speed from a python-control object, ``A`` built with numpy per speed."""
+    fam = brakectl.brake_family(params)
+    n = fam.n
+    Minv = np.linalg.inv(fam.M)
+    B = np.vstack([np.zeros((n, n)), Minv])
+    C = np.hstack([np.eye(n), np.zeros((n, n))])
+    D = np.zeros((n, n))
+    Z, eye = np.zeros((n, n)), np.eye(n)
+    out = np.empty((len(speeds), 2 * n), dtype=complex)
+    for i, s in enumerate(speeds):
+        damping = fam.C0 + fam.C1 / s + s * fam.G
+        stiffness = fam.K0 + s**2 * fam.K2
+        A = np.block([[Z, eye], [-Minv @ stiffness, -Minv @ damping]])
+        out[i] = ct.poles(ct.ss(A, B, C, D))
+    return out
+
+
+def loop_poles_brake_matrices(params, speeds):
+    """The same loop with ``brakectl.brake_matrices`` called per speed."""
+    out = np.empty((len(speeds), 4), dtype=complex)
+    for i, s in enumerate(speeds):
+        M, Cs, K = brakectl.brake_matrices(params, s)
+        A = np.block([[np.zeros((2, 2)), np.eye(2)],
+                      [-np.linalg.solve(M, K), -np.linalg.solve(M, Cs)]])
+        B = np.vstack([np.zeros((2, 2)), np.linalg.inv(M)])
+        C = np.hstack([np.eye(2), np.zeros((2, 2))])
+        out[i] = ct.poles(ct.ss(A, B, C, np.zeros((2, 2))))
+    return out
+
+
+def pole_map_one_cpu(params, speeds):
+    """``pole_map``'s computation without the thread split of the eigenvalue call."""
+    fam = brakectl.brake_family(params)
+    return brakectl.track_branches(np.linalg.eigvals(fam.state_matrix(speeds)))
+
+
+def best_times(fns, min_rounds=3, min_total=2.0, max_rounds=30):
+    """Best wall and CPU time of each of ``fns`` over interleaved rounds.
+
+    Each round calls every function once, so background load hits all of them alike; at
+    least ``min_rounds`` rounds, more until ``min_total`` seconds have passed. The CPU
+    time is the process's (all threads), which preemption by other processes does not
+    inflate. Returns ``(wall, cpu, rounds)``.
+    """
+    wall, cpu = [np.inf] * len(fns), [np.inf] * len(fns)
+    rounds, t_start = 0, time.perf_counter()
+    while rounds < min_rounds or (time.perf_counter() - t_start < min_total
+                                  and rounds < max_rounds):
+        for k, fn in enumerate(fns):
+            t0, c0 = time.perf_counter(), time.process_time()
+            fn()
+            wall[k] = min(wall[k], time.perf_counter() - t0)
+            cpu[k] = min(cpu[k], time.process_time() - c0)
+        rounds += 1
+    return wall, cpu, rounds
+
+
+def max_set_difference(a, b):
+    """Largest distance between the pole sets of ``a`` and ``b``, row by row (1/s).
+
+    The brake's poles are two conjugate pairs with distinct frequencies, so sorting
+    each row by imaginary part pairs them up.
+    """
+    sa = np.take_along_axis(a, np.argsort(a.imag, axis=1), axis=1)
+    sb = np.take_along_axis(b, np.argsort(b.imag, axis=1), axis=1)
+    return float(np.max(np.abs(sa - sb)))
+
+
+COLUMNS = ("n_speeds", "loop_ms", "loop_brake_matrices_ms", "pole_map_ms", "pole_map_1cpu_ms",
+           "loop_cpu_ms", "pole_map_1cpu_cpu_ms", "ratio_wall", "ratio_wall_brake_matrices",
+           "ratio_wall_1cpu", "ratio_cpu_1cpu", "max_pole_difference_1_s", "rounds",
+           "load_avg_1min")
+
+
+def main(grids=GRIDS):
+    params = brakectl.preset("paper")
+    cpus = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    print(f"brakectl {brakectl.__version__}, numpy {np.__version__}, control {ct.__version__}, "
+          f"Python {platform.python_version()}, {cpus} CPUs, "
+          f"OPENBLAS_CORETYPE={os.environ.get('OPENBLAS_CORETYPE', '(unset)')}")
+    print(f"speed grid: geometric, {SPEEDS[0]:g} to {SPEEDS[1]:g} rad/s, paper preset; "
+          "best of interleaved rounds")
+    brakectl.pole_map(params, np.geomspace(*SPEEDS, 50))  # warm-up: imports, caches
+    print(f"{'N':>6} {'loop ms':>9} {'loop_bm ms':>10} {'pole_map ms':>11} {'1cpu ms':>9}  "
+          f"{'loop/pole_map':>13} {'loop_bm/pole_map':>16} {'loop/1cpu':>9} "
+          f"{'cpu loop/1cpu':>13} {'max|diff| 1/s':>13} {'rounds':>6} {'load':>5}")
+    rows = []
+    for n in grids:
+        speeds = np.geomspace(*SPEEDS, n)
+        wall, cpu, rounds = best_times([
+            lambda s=speeds: loop_poles(params, s),
+            lambda s=speeds: loop_poles_brake_matrices(params, s),
+            lambda s=speeds: brakectl.pole_map(params, s),
+            lambda s=speeds: pole_map_one_cpu(params, s),
+        ])
+        t_loop, t_bm, t_pm, t_1 = wall
+        diff = max_set_difference(loop_poles(params, speeds),
+                                  brakectl.pole_map(params, speeds).poles)
+        load = os.getloadavg()[0]
+        row = dict(zip(COLUMNS, (
+            n, 1e3 * t_loop, 1e3 * t_bm, 1e3 * t_pm, 1e3 * t_1, 1e3 * cpu[0], 1e3 * cpu[3],
+            t_loop / t_pm, t_bm / t_pm, t_loop / t_1, cpu[0] / cpu[3], diff, rounds,
+            round(load, 2)), strict=True))
+        rows.append(row)
+        print(f"{n:>6d} {1e3 * t_loop:>9.4g} {1e3 * t_bm:>10.4g} {1e3 * t_pm:>11.3g} "
+              f"{1e3 * t_1:>9.3g}  {t_loop / t_pm:>13.1f} {t_bm / t_pm:>16.1f} "
+              f"{t_loop / t_1:>9.1f} {cpu[0] / cpu[3]:>13.1f} {diff:>13.2g} {rounds:>6d} "
+              f"{load:>5.2f}", flush=True)
+    OUT.mkdir(parents=True, exist_ok=True)
+    with open(OUT / "benchmark_poles.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=COLUMNS)
+        w.writeheader()
+        w.writerows(rows)
+    print(f"wrote {OUT / 'benchmark_poles.csv'}")
+
+if __name__ == "__main__":
+    main(tuple(int(a) for a in sys.argv[1:]) or GRIDS)
