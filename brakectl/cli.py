@@ -227,6 +227,58 @@ def _cmd_report(args) -> int:
     return 0
 
 
+def _positive(what: str, unit: str):
+    """An argparse type: a finite number > 0 (``what`` in ``unit``)."""
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{what} {text!r} is not a number ({unit})") from None
+        if not np.isfinite(value) or value <= 0:
+            raise argparse.ArgumentTypeError(f"{what} = {text} {unit} must be a finite number > 0")
+        return value
+
+    return parse
+
+
+def _cmd_modes(args) -> int:
+    from brakectl.modal import modal_table
+
+    table = modal_table(_params(args), args.speed)
+    if args.json:
+        print(json.dumps({"speed": args.speed, **table.to_dict()}))
+        return 0
+    print(f"modes of the coupled brake-gear model at speed {args.speed:g} rad/s, "
+          f"mean mesh stiffness {table.k:.4g} N/m")
+    print(f"{'mode':>4} {'frequency (Hz)':>15} {'damping ratio':>14} {'dominant DOF':>13}")
+    for i, (f, z, d) in enumerate(zip(table.frequency_hz, table.damping_ratio,
+                                      table.dominant_dof, strict=True)):
+        zeta = "rigid body" if np.isnan(z) else f"{z:.4g}"
+        print(f"{i + 1:4d} {f:15.6g} {zeta:>14} {d:>13}")
+    return 0
+
+
+def _cmd_simulate(args) -> int:
+    from pathlib import Path
+
+    from brakectl.simulate import simulate
+
+    out = Path(args.out)
+    if out.is_dir() or not out.parent.is_dir():
+        raise UsageError(f"brakectl simulate: cannot write {str(out)!r}: "
+                         "no such folder or it is a folder")
+    params = _params(args)
+    result = simulate(params, args.speed, args.duration, sample_rate=args.sample_rate)
+    try:
+        result.to_csv(out)
+    except OSError as exc:
+        raise UsageError(f"brakectl simulate: cannot write {str(out)!r}: "
+                         f"{exc.strerror or exc}") from None
+    print(f"wrote {out} ({result.t.size} samples, {result.t[-1]:g} s)")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="brakectl",
@@ -274,6 +326,23 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quick", action="store_true",
                    help="coarser grids and shorter simulations (a fast preview)")
     p.set_defaults(func=_cmd_report)
+
+    p = sub.add_parser("modes", help="modes of the coupled brake-gear model (paper Table 4)")
+    _add_params_options(p)
+    p.add_argument("--speed", type=_speed, required=True, help="disc speed (rad/s, > 0)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=_cmd_modes)
+
+    p = sub.add_parser("simulate", help="time response of the coupled brake-gear model (CSV)")
+    _add_params_options(p)
+    p.add_argument("--speed", type=_speed, required=True, help="disc speed (rad/s, > 0)")
+    p.add_argument("--duration", type=_positive("duration", "s"), required=True,
+                   help="simulated time (s, > 0)")
+    p.add_argument("--sample-rate", type=_positive("sample rate", "Hz"), default=20000.0,
+                   metavar="HZ", help="output samples per second (default 20000)")
+    p.add_argument("--out", metavar="PATH.csv", required=True,
+                   help="CSV file: t, the eight coordinates and their velocities (_dot)")
+    p.set_defaults(func=_cmd_simulate)
     return parser
 
 

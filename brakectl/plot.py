@@ -659,10 +659,10 @@ def plot_mesh_stiffness(mesh, ax=None, *, periods=3.0, n=4000):
         ax.set_xlabel("time t (ms)")
         ax.set_ylabel("mesh stiffness (MN/m)")
         span = mesh.k_max - mesh.k_min
-        ax.set_ylim((mesh.k_min - 0.25 * span - 1) / 1e6, (mesh.k_max + 0.35 * span + 1) / 1e6)
+        ax.set_ylim((mesh.k_min - 0.25 * span - 1) / 1e6, (mesh.k_max + 0.6 * span + 1) / 1e6)
         ax.set_title(f"speed {mesh.speed:g} rad/s: period {mesh.period * 1e3:.3g} ms, "
                      f"mesh frequency {mesh.frequency_hz:.1f} Hz")
-        ax.legend(loc="upper right")
+        ax.legend(loc="upper center", ncol=2)
     return ax
 
 
@@ -709,4 +709,52 @@ def plot_modal_table(table, ax=None):
         ax.set_xlabel("mode frequency (Hz)")
         ax.set_ylabel("kinetic-energy share")
         ax.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=7)
+    return ax
+
+
+def plot_boundary_overlay(boundaries, labels, ax=None, *, colors=None, markers=False,
+                          **legend):
+    """Several stability boundaries on one axes, one colour each, with a shared legend.
+
+    Each is drawn by :func:`plot_boundary` (solid destabilising, dashed re-stabilising,
+    gaps kept); the legend (:func:`boundary_legend`) names the colours once and the line
+    styles once.
+
+    Parameters
+    ----------
+    boundaries : sequence of StabilityBoundary
+        Over the same parameter.
+    labels : sequence of str
+        One per boundary (e.g. ``"α = π/6"``).
+    ax : matplotlib Axes, optional
+    colors : sequence of colours, optional
+        Default: :data:`PALETTE` in order.
+    markers : bool
+        Mark every computed point.
+    **legend
+        Passed to :func:`boundary_legend` (``loc``, ``extra``, ...).
+
+    Returns
+    -------
+    matplotlib Axes
+
+    Examples
+    --------
+    >>> import numpy as np, brakectl
+    >>> p = brakectl.preset("paper")
+    >>> bs = [brakectl.stability_boundary(p.with_value("alpha", a), "d", np.linspace(0, 50, 6),
+    ...                                   show_progress=False) for a in (0.5, 1.0)]
+    >>> ax = plot_boundary_overlay(bs, ["α = 0.5 rad", "α = 1 rad"])
+    >>> [t.get_text() for t in ax.get_legend().get_texts()]
+    ['α = 0.5 rad', 'α = 1 rad', 'critical speed (destabilising)']
+    """
+    colors = list(colors) if colors is not None else list(PALETTE)
+    with style():
+        ax = _axes(ax)
+        for b, lab, c in zip(boundaries, labels, colors, strict=False):
+            plot_boundary(b, ax=ax, color=c, markers=markers, label=lab)
+        restab = any(b.branch_direction(j) == "stabilising"
+                     for b in boundaries for j in range(b.n_branches))
+        boundary_legend(ax, list(zip(labels, colors, strict=False)), restabilising=restab,
+                        **legend)
     return ax

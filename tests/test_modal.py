@@ -1,0 +1,87 @@
+"""Modal table of the coupled model against an independent eigen solver, and the CLI."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+import scipy.linalg
+
+import brakectl
+from brakectl.cli import main
+
+
+@pytest.mark.parametrize("speed", [4.0, 12.0])
+def test_modal_table_matches_pencil_eigenvalues(paper, speed):
+    M, C, K = brakectl.linear_matrices(paper, speed)
+    n = 8
+    # generalized eigenproblem of the (M, C, K) pencil, first companion form (QZ)
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-K, -C]])
+    B = np.block([[np.eye(n), np.zeros((n, n))], [np.zeros((n, n)), M]])
+    ev = scipy.linalg.eig(A, B, right=False)
+    upper = ev[ev.imag > 1e-6 * np.abs(ev).max()]
+    upper = upper[np.argsort(upper.imag)]
+    table = brakectl.modal_table(paper, speed)
+    assert table.frequency_hz[1:] == pytest.approx(upper.imag / (2 * np.pi), rel=1e-9)
+    zeta = -upper.real / np.abs(upper)
+    assert table.damping_ratio[1:] == pytest.approx(zeta, rel=1e-6, abs=1e-12)
+    assert table.frequency_hz[0] == 0.0 and math.isnan(table.damping_ratio[0])
+    # the real pair of the pencil: 0 (rigid body) and a damped companion
+    real = np.sort(np.abs(ev[np.abs(ev.imag) <= 1e-6 * np.abs(ev).max()]))
+    assert real.size == 2 and real[0] <= 1e-6
+
+
+def test_disc_tilt_modes_near_kt_over_id(paper):
+    table = brakectl.modal_table(paper, 4.0)
+    f_tilt = math.sqrt(1.88e7 / 0.16) / (2 * math.pi)  # 1725 Hz, spec section 3
+    tilts = [f for f, d in zip(table.frequency_hz, table.dominant_dof, strict=True)
+             if d in ("q1", "q2")]
+    assert len(tilts) == 2
+    assert tilts == pytest.approx([f_tilt, f_tilt], rel=0.02)
+    assert np.allclose(table.energy_share.sum(axis=1), 1.0)
+
+
+def test_unstable_brake_shows_negative_damping(paper):
+    above = brakectl.modal_table(paper, 12.0)  # above the critical speed 6.658 rad/s
+    below = brakectl.modal_table(paper, 4.0)
+    assert np.nanmin(above.damping_ratio) < 0 < np.nanmin(below.damping_ratio)
+
+
+def test_modal_csv(paper, tmp_path):
+    text = brakectl.modal_table(paper, 4.0).to_csv(tmp_path / "m.csv")
+    lines = text.splitlines()
+    assert lines[0].startswith("mode,frequency_hz,damping_ratio,dominant_dof,share_y1")
+    assert len(lines) == 9 and (tmp_path / "m.csv").read_text() == text
+
+
+def test_cli_modes_json(capsys, write_toml):
+    path = write_toml("[gear]\nk_min = 1.6e8\nk_max = 1.6e8\n")
+    assert main(["modes", "--params", str(path), "--speed", "4", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    modes = out["modes"]
+    assert len(modes) == 8 and set(modes[0]) == {"frequency_hz", "damping_ratio",
+                                                 "dominant_dof"}
+    assert modes[0]["frequency_hz"] == 0.0 and modes[0]["damping_ratio"] is None
+    assert any(m["dominant_dof"] == "q1" for m in modes)
+
+
+def test_cli_simulate_writes_csv(tmp_path):
+    out = tmp_path / "r.csv"
+    assert main(["simulate", "--speed", "12", "--duration", "0.005", "--out", str(out)]) == 0
+    header = out.read_text().splitlines()[0].split(",")
+    assert header[0] == "t" and header[-1] == "q3_dot" and len(header) == 17
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["simulate", "--speed", "12", "--duration", "0", "--out", "x.csv"], "duration"),
+    (["simulate", "--speed", "12", "--duration", "1", "--out", "/no/such/dir/x.csv"],
+     "cannot write"),
+    (["simulate", "--speed", "-1", "--duration", "1", "--out", "x.csv"], "speed"),
+    (["modes", "--speed", "0"], "speed"),
+], ids=["duration", "unwritable", "speed", "modes-speed"])
+def test_cli_bad_input_exit_2(argv, words, capsys):
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert words in err and err.count("\n") == 1
