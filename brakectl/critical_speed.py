@@ -300,21 +300,44 @@ class _Sample:
     w: np.ndarray  # eigenvalues of A(s)
     d: np.ndarray  # d w / d s
     vr: np.ndarray  # right eigenvectors (columns)
+    kappa: np.ndarray  # eigenvalue condition numbers |y| |z| / |y^H z|
 
 
 def _sample(family: SpeedFamily, s: float) -> _Sample:
     A = family.state_matrix(s)
     dA = family.state_matrix_derivative(s)
     w, vl, vr = scipy.linalg.eig(A, left=True, right=True)
-    d = np.sum(vl.conj() * (dA @ vr), axis=0) / np.sum(vl.conj() * vr, axis=0)
-    return _Sample(s, w, d, vr)
+    yz = np.sum(vl.conj() * vr, axis=0)
+    d = np.sum(vl.conj() * (dA @ vr), axis=0) / yz
+    kappa = np.linalg.norm(vl, axis=0) * np.linalg.norm(vr, axis=0) / np.abs(yz)
+    return _Sample(s, w, d, vr, kappa)
 
 
-def _match(sa: _Sample, sb: _Sample) -> np.ndarray | None:
-    """Index ``perm`` with ``sb.w[perm[j]]`` the continuation of ``sa.w[j]``, or ``None``.
+@dataclass(frozen=True)
+class _Increments:
+    """Norms of the speed-dependent parts of ``A``: ``|A(s) - A(a)|`` over ``[a, b]`` is at
+    most ``c1 (1/a - 1/b) + g (b - a) + k2 (b^2 - a^2)``."""
 
-    First-order predictions from both ends must land on one eigenvalue each, closer to it
-    than a third of its distance to any other eigenvalue.
+    c1: float
+    g: float
+    k2: float
+
+    @classmethod
+    def of(cls, family: SpeedFamily) -> _Increments:
+        def norm(X):
+            return float(np.linalg.norm(np.linalg.solve(family.M, X), 2))
+
+        return cls(norm(family.C1), norm(family.G), norm(family.K2))
+
+    def bound(self, a: float, b: float) -> float:
+        return self.c1 * (1 / a - 1 / b) + self.g * (b - a) + self.k2 * (b * b - a * a)
+
+
+def _match(sa: _Sample, sb: _Sample) -> tuple[np.ndarray, np.ndarray]:
+    """``perm`` with ``sb.w[perm[j]]`` the continuation of ``sa.w[j]``, and which are sure.
+
+    A match is sure when the first-order predictions from both ends land on one
+    eigenvalue each, closer to it than a third of its distance to any other eigenvalue.
     """
     h = sb.s - sa.s
     fwd = sa.w + h * sa.d
@@ -324,40 +347,49 @@ def _match(sa: _Sample, sb: _Sample) -> np.ndarray | None:
     gap_b = gaps.min(axis=1)[perm]
     back = sb.w[perm] - h * sb.d[perm]
     gaps_a = np.abs(sa.w[:, None] - sa.w[None, :]) + np.diag(np.full(len(sa.w), np.inf))
-    ok = (np.abs(fwd - sb.w[perm]) < gap_b / 3) & (np.abs(back - sa.w) < gaps_a.min(axis=1) / 3)
-    return perm if np.all(ok) else None
+    sure = (np.abs(fwd - sb.w[perm]) < gap_b / 3) & (np.abs(back - sa.w) < gaps_a.min(axis=1) / 3)
+    return perm, sure
 
 
 def _scan(family: SpeedFamily, lo: float, hi: float, per_decade: int = 8,
           max_samples: int = 20000):
     """Brackets ``(sa, sb, j, perm)`` where tracked branch ``j`` changes the sign of Re.
 
-    An interval ``[a, b]`` is accepted when the branches can be matched unambiguously
-    from both ends by first-order prediction and every branch whose real part keeps its
-    sign stays clear of the axis by more than twice the largest rate of change seen
-    (``min |Re| > 2 h max(|Re w'(a)|, |Re w'(b)|, |secant|)``). Otherwise it is bisected.
-    A branch that changes sign gives a bracket (an odd number of crossings; the solver
-    then verifies one and the count at the ends is checked against the crossings).
+    An interval ``[a, b]`` is accepted when every eigenvalue ``j`` of ``A(a)`` is either
+
+    * matched surely to one of ``A(b)`` (first-order predictions from both ends agree)
+      and, if its real part keeps its sign, stays clear of the axis by more than twice
+      the largest rate of change seen: ``min |Re| > 2 h max(|Re w'(a)|, |Re w'(b)|,
+      |secant|)``; or
+    * clear of the axis by more than twice its first-order perturbation bound
+      ``kappa_j |A(s) - A(a)|`` from both ends, whatever the matching (this covers
+      eigenvalues that collide, e.g. real pairs turning complex, where derivatives and
+      identities break down).
+
+    Otherwise it is bisected. A surely matched branch that changes sign gives a bracket
+    (an odd number of crossings; the solver then verifies one and the net count of
+    crossings must explain the unstable poles at the range ends).
     """
     n_init = max(2, int(math.ceil(per_decade * math.log10(hi / lo))) + 1)
     grid = np.geomspace(lo, hi, n_init)
     samples = [_sample(family, s) for s in grid]
+    incr = _Increments.of(family)
     stack = list(zip(samples[:-1], samples[1:], strict=True))
     brackets = []
     count = len(samples)
     while stack:
         sa, sb = stack.pop()
-        perm = _match(sa, sb)
+        perm, sure = _match(sa, sb)
         h = sb.s - sa.s
-        ok = perm is not None
-        if ok:
-            ra, rb = sa.w.real, sb.w[perm].real
-            rate = np.maximum.reduce([np.abs(sa.d.real), np.abs(sb.d[perm].real),
-                                      np.abs(rb - ra) / h])
-            same = ra * rb > 0
-            clear = np.minimum(np.abs(ra), np.abs(rb)) > 2 * h * rate
-            ok = np.all(clear | ~same)
-        if ok:
+        ra, rb = sa.w.real, sb.w[perm].real
+        rate = np.maximum.reduce([np.abs(sa.d.real), np.abs(sb.d[perm].real),
+                                  np.abs(rb - ra) / h])
+        same = ra * rb > 0
+        clear = np.minimum(np.abs(ra), np.abs(rb)) > 2 * h * rate
+        dA = incr.bound(sa.s, sb.s)
+        robust = (np.abs(ra) > 2 * sa.kappa * dA) & (np.abs(rb) > 2 * sb.kappa[perm] * dA) & same
+        ok = (sure & (clear | ~same)) | robust
+        if np.all(ok):
             for j in np.flatnonzero(~same & (sa.w.imag >= 0)):
                 brackets.append((sa, sb, j, perm))
             continue
