@@ -276,15 +276,31 @@ def _hurwitz_crossings(family: SpeedFamily, lo: float, hi: float) -> list[Crossi
 
 
 def divergences(family, lo, hi) -> list[Crossing]:
-    """Real eigenvalues through 0 (``det K(s) = 0``); ``K`` is constant for every brake."""
+    """Real eigenvalues through 0: speeds where ``det K(s) = 0``, ``K(s) = K0 + s^2 K2``.
+
+    Every such ``s^2`` is an eigenvalue of the pencil ``K0 v = -s^2 K2 v``, so all are found
+    at once however close two lie (a grid of ``det K`` signs misses a pair between two
+    samples, e.g. a narrow stable window). Each real one in range is kept where ``det K``
+    changes sign across it and polished by ``brentq``. ``K`` is constant for every brake.
+    """
     if not np.any(family.K2):
         return []
-    grid = np.geomspace(lo, hi, 400)
-    dets = np.linalg.det(family.stiffness(grid))
+    t = scipy.linalg.eigvals(family.K0, -family.K2)
+    t = t[np.isfinite(t)]
+    cands = np.sqrt(np.sort(t.real[(np.abs(t.imag) <= 1e-6 * np.abs(t)) & (t.real > 0)]))
+    cands = cands[(cands >= lo) & (cands <= hi)]
+
+    def det(x):
+        return np.linalg.det(family.stiffness(x))
+
     out = []
-    for i in np.flatnonzero(np.sign(dets[:-1]) * np.sign(dets[1:]) < 0):
-        s = brentq(lambda x: np.linalg.det(family.stiffness(x)), grid[i], grid[i + 1],
-                   xtol=1e-14, rtol=1e-14)
+    for i, s0 in enumerate(cands):
+        others = np.abs(np.delete(cands, i) - s0)
+        d = min(1e-6 * s0, others.min() / 3 if len(others) else math.inf)
+        a, b = max(lo, s0 - d), min(hi, s0 + d)
+        if not det(a) * det(b) < 0:
+            continue  # a touching (double) root or a near-real complex pair: no crossing
+        s = brentq(det, a, b, xtol=1e-14, rtol=1e-14)
         slope = float(eigenvalue_slope(family, 0.0, s).real)
         out.append(Crossing(speed=s, direction=DESTABILISING if slope > 0 else STABILISING,
                             frequency_hz=0.0, growth_slope=slope))

@@ -29,7 +29,11 @@ import numpy as np
 
 from brakectl.family import SpeedFamily
 
-_ABSTOL = 1e-14
+_ABSTOL = 1e-20
+"""Newton stops on the step size (``_ABSTOL_STEP``), practically never on the residual: next
+to a fold (two crossings about to merge) a scaled residual of 1e-14 still leaves the speed
+1e-8 off, so a seed from the polynomial root must not be accepted as it is."""
+_ABSTOL_STEP = 1e-12
 RESIDUAL_TOL = 1e-13
 """A solution is accepted only with a scaled residual below this."""
 
@@ -55,7 +59,8 @@ def crossing_rootfinder(n: int) -> ca.Function:
         ca.dot(cr, vi) - ca.dot(ci, vr),
     )
     g = ca.Function("crossing_residual", [x, p], [res])
-    opts = {"abstol": _ABSTOL, "abstolStep": 1e-15, "max_iter": 50, "error_on_fail": False}
+    opts = {"abstol": _ABSTOL, "abstolStep": _ABSTOL_STEP, "max_iter": 50,
+            "error_on_fail": False}
     return ca.rootfinder("crossing", "newton", g, opts)
 
 
