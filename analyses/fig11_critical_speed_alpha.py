@@ -37,10 +37,11 @@ def main() -> None:
     b, transitions = bs.refined_boundary(brakectl.preset("paper"), NAME, grid)
     two = brakectl.stability_boundary(brakectl.preset("two_contact"), NAME, grid, bs.SPEED_RANGE,
                                       show_progress=False)
-    ref = {c for c in two.critical_speed}
-    if len(ref) != 1 or None in ref:
-        raise RuntimeError(f"two-contact critical speed should not depend on alpha: {ref}")
-    (ref,) = ref
+    speeds = two.critical_speed
+    ref = speeds[0]
+    if None in speeds or max(abs(s - ref) for s in speeds) > 1e-10 * ref:  # engine accuracy
+        raise RuntimeError(f"two-contact critical speed should not depend on alpha: "
+                           f"{sorted(set(speeds), key=str)[:4]}")
     fig, ax = plot.subplots(figsize=(plot.A4_WIDTH, 0.62 * plot.A4_WIDTH))
     with plot.style():
         ax.set_yscale("log")
