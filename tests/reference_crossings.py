@@ -270,3 +270,32 @@ def reference_critical_speed(values, model="four_contact", lo=0.01, hi=1e4) -> f
     first = [c.speed for c in reference_crossings(values, model, lo, hi)
              if c.direction == DESTABILISING]
     return first[0] if first else None
+
+
+@functools.cache
+def _fold(items: tuple, model: str, name: str, a: float, b: float, lo: float, hi: float):
+    base = dict(items)
+
+    def count(x):
+        return len(reference_crossings(dict(base, **{name: x}), model, lo, hi))
+
+    n_a, n_b = count(a), count(b)
+    assert n_a != n_b, (name, a, b, n_a, n_b)
+    while b - a > 4e-16 * abs(b):
+        m = 0.5 * (a + b)
+        if count(m) == n_a:
+            a = m
+        else:
+            b = m
+    return a, b
+
+
+def fold_value(values: dict, model: str, name: str, a: float, b: float,
+               lo: float = 0.01, hi: float = 1e4) -> tuple[float, float]:
+    """Where the number of crossings in ``[lo, hi]`` changes between ``name = a`` and ``b``.
+
+    Bisection on the reference count, to float resolution: ``(a', b')`` adjacent values
+    with the count at ``a`` and at ``b`` respectively.
+    """
+    items = tuple(sorted((k, float(values[k])) for k in BRAKE_KEYS))
+    return _fold(items, model, name, float(a), float(b), float(lo), float(hi))

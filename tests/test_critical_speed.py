@@ -11,7 +11,6 @@
 
 from __future__ import annotations
 
-import functools
 import math
 
 import numpy as np
@@ -21,6 +20,7 @@ from reference_crossings import (
     BRAKE_KEYS,
     DESTABILISING,
     STABILISING,
+    fold_value,
     reference_critical_speed,
     reference_crossings,
     unstable_count,
@@ -235,28 +235,13 @@ def test_crossing_next_to_range_end(spec, case, index, rel, end, inside):
 # -- close to a fold: two crossings about to merge (a branch appears) --------------------
 
 
-@functools.cache
-def _fold_stiffness(items: tuple) -> float:
-    base = dict(items)
-    a, b = 2.0e5, 3.0e5
-    assert not reference_crossings(dict(base, k=a), "four_contact", *RANGE)
-    assert len(reference_crossings(dict(base, k=b), "four_contact", *RANGE)) == 2
-    while b - a > 4e-16 * b:
-        m = 0.5 * (a + b)
-        if reference_crossings(dict(base, k=m), "four_contact", *RANGE):
-            b = m
-        else:
-            a = m
-    return b
-
-
 @pytest.fixture
 def fold(spec):
     """The contact stiffness at which two crossings appear for the paper preset (alpha = pi/6).
 
     Found by bisection on the reference count (0 below, 2 above), to float resolution.
     """
-    return spec.TABLE1, _fold_stiffness(tuple(sorted(spec.TABLE1.items())))
+    return spec.TABLE1, fold_value(spec.TABLE1, "four_contact", "k", 2.0e5, 3.0e5)[1]
 
 
 @pytest.mark.parametrize("offset", [1e-8, 1e-6, 1e-5, 1e-3])
