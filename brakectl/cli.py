@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 
 import numpy as np
@@ -171,15 +172,19 @@ def _cmd_boundary(args) -> int:
     for b in bases:  # validate every parameter set before any work is done
         for v in values:
             b.with_value(name, v)
-    out = None
     if args.csv:
+        # fail now, not after the computation; an existing file keeps its content and a
+        # new one is not left behind (empty) if the computation fails
         try:
-            out = open(args.csv, "w", newline="")  # fail now, not after the computation
+            existed = os.path.exists(args.csv)
+            open(args.csv, "a").close()
+            if not existed:
+                os.remove(args.csv)
         except OSError as exc:
             raise ValueError(f"cannot write --csv {args.csv!r}: {exc.strerror}") from None
     results = [stability_boundary(b, name, values, args.range) for b in bases]
-    if out is not None:
-        with out:
+    if args.csv:
+        with open(args.csv, "w", newline="") as out:
             w = csv.writer(out)
             if name == "alpha":
                 w.writerow([name, *StabilityBoundary.CSV_HEADER])
