@@ -12,8 +12,8 @@ For each grid size, in one run and on the same speed grid (``paper`` preset):
 - ``pole_map_1cpu``: the same computation in one thread (``np.linalg.eigvals`` of the
   batched state matrices, then ``brakectl.track_branches``).
 
-Each timing is the best over interleaved rounds (each contender once per round, at
-least 3 rounds and at least 2 s), so background load hits all contenders alike; the
+Each timing is the best over interleaved rounds (each contender for at least 0.2 s per
+round, at least 3 rounds and 2 s), so background load hits all contenders alike; the
 1-minute load average is printed, as timings on a busy machine are not comparable.
 Prints a table with the throughput ratios and writes it to
 ``analyses/out/benchmark_poles.csv``. Timings are never asserted anywhere.
@@ -77,23 +77,30 @@ def pole_map_one_cpu(params, speeds):
     return brakectl.track_branches(np.linalg.eigvals(fam.state_matrix(speeds)))
 
 
-def best_times(fns, min_rounds=3, min_total=2.0, max_rounds=30):
+def best_times(fns, min_rounds=3, min_total=2.0, max_rounds=30, per_round=0.2):
     """Best wall and CPU time of each of ``fns`` over interleaved rounds.
 
-    Each round calls every function once, so background load hits all of them alike; at
-    least ``min_rounds`` rounds, more until ``min_total`` seconds have passed. The CPU
-    time is the process's (all threads), which preemption by other processes does not
-    inflate. Returns ``(wall, cpu, rounds)``.
+    Each round calls every function in turn, repeatedly until it has had ``per_round``
+    seconds (at least once), so background load hits all of them alike and a fast
+    function gets as many samples as ``timeit`` would give it. At least ``min_rounds``
+    rounds, more until ``min_total`` seconds have passed. The CPU time is the process's
+    (all threads), which preemption by other processes does not inflate. Returns
+    ``(wall, cpu, rounds)``.
     """
     wall, cpu = [np.inf] * len(fns), [np.inf] * len(fns)
     rounds, t_start = 0, time.perf_counter()
     while rounds < min_rounds or (time.perf_counter() - t_start < min_total
                                   and rounds < max_rounds):
         for k, fn in enumerate(fns):
-            t0, c0 = time.perf_counter(), time.process_time()
-            fn()
-            wall[k] = min(wall[k], time.perf_counter() - t0)
-            cpu[k] = min(cpu[k], time.process_time() - c0)
+            t_fn = time.perf_counter()
+            while True:
+                t0, c0 = time.perf_counter(), time.process_time()
+                fn()
+                t1 = time.perf_counter()
+                wall[k] = min(wall[k], t1 - t0)
+                cpu[k] = min(cpu[k], time.process_time() - c0)
+                if t1 - t_fn >= per_round:
+                    break
         rounds += 1
     return wall, cpu, rounds
 
