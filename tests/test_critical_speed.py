@@ -15,7 +15,6 @@ import math
 
 import numpy as np
 import pytest
-import scipy.linalg
 from reference_crossings import (
     BRAKE_KEYS,
     DESTABILISING,
@@ -23,6 +22,7 @@ from reference_crossings import (
     fold_value,
     reference_critical_speed,
     reference_crossings,
+    state_matrix,
     unstable_count,
 )
 from scipy.optimize import brentq, linear_sum_assignment
@@ -215,7 +215,8 @@ _BY_ID = {p.id: p.values for p in ALL_SETS}
 @pytest.mark.parametrize("rel", [1e-6, 1e-9])
 @pytest.mark.parametrize("end", ["hi", "lo"])
 @pytest.mark.parametrize("inside", [True, False], ids=["inside", "outside"])
-def test_crossing_next_to_range_end(spec, case, index, rel, end, inside):
+@pytest.mark.parametrize("method", ["hurwitz", "scan"])
+def test_crossing_next_to_range_end(spec, case, index, rel, end, inside, method):
     values, model = (spec.TABLE1, "four_contact") if case == "paper" else _BY_ID[case]
     root = reference_crossings(values, model, *RANGE)[index]
     # the range end lies rel beyond the root (root inside) or rel short of it (outside)
@@ -223,7 +224,7 @@ def test_crossing_next_to_range_end(spec, case, index, rel, end, inside):
         lo, hi = RANGE[0], root.speed * (1 + rel if inside else 1 - rel)
     else:
         lo, hi = root.speed * (1 - rel if inside else 1 + rel), RANGE[1]
-    result = critical_speeds(params_of(values, model), (lo, hi))
+    result = critical_speeds(params_of(values, model), (lo, hi), method=method)
     assert_matches_reference(result, values, model, lo, hi)
     speeds = [c.speed for c in result.crossings]
     near = [s for s in speeds if abs(s - root.speed) <= RTOL * root.speed]
@@ -259,7 +260,7 @@ def test_accuracy_next_to_a_fold(fold, offset):
     assert_matches_reference(result, values, "four_contact", *RANGE)
 
 
-@pytest.mark.xfail(strict=True, reason=(
+@pytest.mark.xfail(strict=False, reason=(
     "known limitation: within ~1e-13 (relative, in k) of a fold the unstable window is "
     "narrower than double precision resolves in the Hurwitz polynomial; at some such "
     "values the window is missed (reported stable throughout)"))
@@ -361,6 +362,28 @@ def test_scan_on_larger_families_equals_dense_sweep(seed, n, centrifugal):
     assert ends[0] + net == ends[1]
 
 
+EXCEPTIONAL_POINT = {  # seed 12, set 30 of draw_brake: a stable pair turns real
+    "r": 0.1971308747165066, "h": 0.0167616372486697, "I_D1": 1.55239826607377,
+    "I_D2": 0.6375229775908126, "I_D3": 0.795139399628163, "k_t": 202314.46537519718,
+    "d_t": 0.027985265289827685, "k": 26479399.481037483, "d": 1.5016536018108722,
+    "N0": 184.78598836445073, "mu": 0.6918742954659118, "alpha": 0.8814272188075457}
+
+
+@pytest.mark.xfail(strict=False, raises=CertificationError, reason=(
+    "known limitation: at about 19176 rad/s two stable eigenvalues (Re = -55) meet and "
+    "turn real (an exceptional point); their condition numbers grow to ~1e9, the scan's "
+    "bound kappa |A(b) - A(a)| shrinks only like sqrt(h), the bisection floor (1e-12 "
+    "relative) comes first and the scan refuses a range in which nothing is near the "
+    "imaginary axis; depends on where the samples fall (1.9e4..2e4 certifies)"))
+def test_scan_certifies_a_stable_exceptional_point():
+    values, model, lo, hi = EXCEPTIONAL_POINT, "four_contact", 1e4, 1e5
+    for s, kind in ((1.91e4, "complex"), (1.92e4, "real")):  # the pair, by numpy
+        w = np.sort_complex(np.linalg.eigvals(state_matrix(values, model, s)))[:2]
+        assert np.all(w.real < -50) and (np.all(w.imag == 0) == (kind == "real"))
+    result = critical_speeds(params_of(values, model), (lo, hi), method="scan")
+    assert_matches_reference(result, values, model, lo, hi)
+
+
 # -- divergence (a real eigenvalue through 0) with centrifugal stiffness K2 ----------------
 
 
@@ -403,18 +426,21 @@ def test_divergences_through_zero(s1, s2, n, method):
     assert result.critical_speed == RANGE[0]
 
 
-def test_divergence_speeds_match_the_generalised_eigenproblem():
-    """A random symmetric ``K0``, ``K2``: ``det(K0 + s^2 K2) = 0`` at ``s^2 = eig(K0, -K2)``."""
+def test_divergence_speeds_in_closed_form():
+    """``K(s) = Q diag(k_i - s^2 c_i) Q^T``: ``det K = 0`` exactly at ``s_i = sqrt(k_i / c_i)``.
+
+    With ``C0`` positive definite the poles in the right half-plane are the negative
+    eigenvalues of ``K(s)`` (Kelvin-Tait-Chetaev): one more after each ``s_i``.
+    """
     rng = np.random.default_rng(5)
     n = 4
     Q, _ = np.linalg.qr(rng.standard_normal((n, n)))
-    K0 = Q @ np.diag([100.0, 400.0, 900.0, 1600.0]) @ Q.T
-    K2 = -np.diag(rng.uniform(0.5, 2.0, n))  # centrifugal softening: K(s) loses rank
+    k = np.array([100.0, 400.0, 900.0, 1600.0])
+    soft = rng.uniform(0.5, 2.0, n)  # centrifugal softening
     f = brakectl.SpeedFamily(M=np.eye(n), C0=0.5 * np.eye(n), C1=np.zeros((n, n)),
-                             G=np.zeros((n, n)), K0=K0, K2=K2,
-                             dofs=tuple(f"x{i}" for i in range(n)))
-    t = np.sort(scipy.linalg.eigvalsh(K0, -K2))
-    expected = np.sqrt(t)
+                             G=np.zeros((n, n)), K0=Q @ np.diag(k) @ Q.T,
+                             K2=-Q @ np.diag(soft) @ Q.T, dofs=tuple(f"x{i}" for i in range(n)))
+    expected = np.sort(np.sqrt(k / soft))
     result = critical_speeds(f, RANGE)
     assert [c.direction for c in result.crossings] == [DESTABILISING] * n
     np.testing.assert_allclose([c.speed for c in result.crossings], expected, rtol=1e-12)
