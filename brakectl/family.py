@@ -87,10 +87,10 @@ class SpeedFamily:
     def __post_init__(self):
         n = len(self.dofs)
         for name in ("M", "C0", "C1", "G", "K0", "K2"):
-            a = np.asarray(getattr(self, name), dtype=float)
+            a = np.array(getattr(self, name), dtype=float)  # a private, read-only copy
             if a.shape != (n, n):
                 raise ValueError(f"{name} must have shape ({n}, {n}), got {a.shape}")
-            if not np.all(np.isfinite(a)):
+            if not np.isfinite(a).all():
                 raise ValueError(f"{name} has non-finite entries")
             a.setflags(write=False)
             object.__setattr__(self, name, a)

@@ -57,27 +57,24 @@ def _validate(obj: Any, table: str) -> None:
             continue
         value = getattr(obj, f.name)
         lo, hi, lo_open, hi_open = f.metadata["range"]
-        allowed = _range_text(lo, hi, lo_open, hi_open)
-        unit = "" if f.metadata["unit"] == "-" else f.metadata["unit"]
         if isinstance(value, bool) or not isinstance(value, numbers.Real):
-            raise ValueError(
-                f"{table}.{f.name} must be a number {allowed} {unit}".rstrip()
-                + f", got {value!r}"
-            )
+            raise ValueError(f"{table}.{f.name} must be a number {_allowed(f)}, got {value!r}")
         value = float(value)
         object.__setattr__(obj, f.name, value)
         if not math.isfinite(value):
-            raise ValueError(
-                f"{table}.{f.name} = {value!r} is not finite; {f.metadata['doc']} "
-                f"must be {allowed} {unit}".rstrip()
-            )
+            raise ValueError(f"{table}.{f.name} = {value!r} is not finite; "
+                             f"{f.metadata['doc']} must be {_allowed(f)}")
         below = value <= lo if lo_open else value < lo
         above = value >= hi if hi_open else value > hi
         if below or above:
-            raise ValueError(
-                f"{table}.{f.name} = {value!r} is out of range; {f.metadata['doc']} "
-                f"must be {allowed} {unit}".rstrip()
-            )
+            raise ValueError(f"{table}.{f.name} = {value!r} is out of range; "
+                             f"{f.metadata['doc']} must be {_allowed(f)}")
+
+
+def _allowed(f: dataclasses.Field) -> str:
+    """The allowed range of a field with its unit, e.g. ``>= 0 N/m`` (for messages only)."""
+    unit = "" if f.metadata["unit"] == "-" else f.metadata["unit"]
+    return f"{_range_text(*f.metadata['range'])} {unit}".rstrip()
 
 
 @dataclass(frozen=True)
