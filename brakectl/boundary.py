@@ -166,6 +166,10 @@ class StabilityBoundary:
         return plot_boundary(self, ax=ax, **kwargs)
 
 
+_CHUNK = 256
+"""Values per batch of :func:`_continuation_2dof` (the progress bar moves per batch)."""
+
+
 def _join(prev, cur) -> list[int]:
     """For each item of ``cur`` the index of the ``prev`` item it continues, or -1.
 
@@ -323,10 +327,13 @@ def stability_boundary(params: Params, name: str, values, speed_range=DEFAULT_RA
         raise ValueError(f"values of {name} must be finite, got {values!r}")
     lo, hi = check_range(speed_range)
     variants = [params.with_value(name, v) for v in vals]  # validates every value first
-    bar = progress(variants, desc=f"boundary over {name}", unit="pt") if show_progress \
-        else variants
-    families = [brake_family(p) for p in bar]
-    results = _continuation_2dof(families, lo, hi)
+    results: list[CriticalSpeeds] = []
+    with progress(total=len(variants), desc=f"boundary over {name}", unit="pt",
+                  disable=not show_progress) as bar:
+        for start in range(0, len(variants), _CHUNK):
+            chunk = [brake_family(p) for p in variants[start : start + _CHUNK]]
+            results.extend(_continuation_2dof(chunk, lo, hi))
+            bar.update(len(chunk))
     branch_ids = []
     prev, prev_ids, next_id = (), (), 0
     for r in results:

@@ -18,7 +18,7 @@ Examples
 >>> from brakectl.hurwitz import hurwitz_numerator, polyval
 >>> P = hurwitz_numerator(brakectl.brake_family(brakectl.preset("paper")))
 >>> bool(polyval(P, 5.0) > 0), bool(polyval(P, 8.0) < 0)   # stable at 5, not at 8 rad/s
-(True, False)
+(True, True)
 """
 
 from __future__ import annotations

@@ -22,7 +22,7 @@ from tqdm import tqdm
 
 
 def progress(iterable: Iterable | None = None, *, total: int | None = None,
-             desc: str | None = None, unit: str = "it") -> tqdm:
+             desc: str | None = None, unit: str = "it", disable: bool = False) -> tqdm:
     """A tqdm bar over ``iterable`` (or a manual one of ``total`` steps), terminal only.
 
     Parameters
@@ -35,6 +35,8 @@ def progress(iterable: Iterable | None = None, *, total: int | None = None,
         Label in front of the bar.
     unit : str
         Name of one step.
+    disable : bool
+        Never show the bar (e.g. when the caller runs inside a larger job).
 
     Returns
     -------
@@ -43,4 +45,4 @@ def progress(iterable: Iterable | None = None, *, total: int | None = None,
         and drawn only once the work has taken more than a second.
     """
     return tqdm(iterable, total=total, desc=desc, unit=unit, leave=False, delay=1.0,
-                disable=not sys.stderr.isatty(), file=sys.stderr)
+                disable=disable or not sys.stderr.isatty(), file=sys.stderr)
