@@ -349,6 +349,23 @@ class _Increments:
         return self.c1 * (1 / a - 1 / b) + self.g * (b - a) + self.k2 * (b * b - a * a)
 
 
+def _axis_free(A: np.ndarray, eps: float) -> bool:
+    """True when no matrix within 2-norm distance ``eps`` of ``A`` has an eigenvalue on the
+    imaginary axis (``min_omega sigma_min(i omega I - A) > eps``).
+
+    Byers' test: the distance is ``<= eps`` iff the Hamiltonian ``[[A, -eps I],
+    [eps I, -A^H]]`` has an eigenvalue on the imaginary axis (Byers 1988, SIAM J. Sci.
+    Stat. Comput. 9(5)). An eigenvalue counts as imaginary within a rounding margin, so
+    the test errs on the side of "not free".
+    """
+    n = A.shape[0]
+    eye = np.eye(n)
+    H = np.block([[A, -eps * eye], [eps * eye, -A.conj().T]])
+    mu = np.linalg.eigvals(H)
+    margin = 1e3 * np.finfo(float).eps * np.linalg.norm(H, 1)
+    return not np.any(np.abs(mu.real) <= margin)
+
+
 def _match(sa: _Sample, sb: _Sample) -> tuple[np.ndarray, np.ndarray]:
     """``perm`` with ``sb.w[perm[j]]`` the continuation of ``sa.w[j]``, and which are sure.
 
@@ -382,6 +399,11 @@ def _scan(family: SpeedFamily, lo: float, hi: float, per_decade: int = 8,
       eigenvalues that collide, e.g. real pairs turning complex, where derivatives and
       identities break down).
 
+    Failing that, an interval in which every real part keeps its sign is still accepted
+    when Byers' test shows that the distance of ``A(a)`` to the nearest matrix with an
+    imaginary eigenvalue exceeds the bound on ``|A(s) - A(a)|`` over ``[a, b]`` (exact,
+    not first order: no eigenvalue can be on the axis anywhere in the interval; this
+    certifies intervals around exceptional points, where ``kappa`` is unbounded).
     Otherwise it is bisected. A surely matched branch that changes sign gives a bracket
     (an odd number of crossings; the solver then verifies one and the net count of
     crossings must explain the unstable poles at the range ends).
@@ -405,6 +427,9 @@ def _scan(family: SpeedFamily, lo: float, hi: float, per_decade: int = 8,
         dA = incr.bound(sa.s, sb.s)
         robust = (np.abs(ra) > 2 * sa.kappa * dA) & (np.abs(rb) > 2 * sb.kappa[perm] * dA) & same
         ok = (sure & (clear | ~same)) | robust
+        if not np.all(ok) and np.all(same) and _axis_free(family.state_matrix(sa.s),
+                                                          1.01 * dA):
+            continue  # no eigenvalue can reach the axis anywhere in [a, b]
         if np.all(ok):
             for j in np.flatnonzero(~same & (sa.w.imag >= 0)):
                 brackets.append((sa, sb, j, perm))

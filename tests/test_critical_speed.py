@@ -369,12 +369,9 @@ EXCEPTIONAL_POINT = {  # seed 12, set 30 of draw_brake: a stable pair turns real
     "N0": 184.78598836445073, "mu": 0.6918742954659118, "alpha": 0.8814272188075457}
 
 
-@pytest.mark.xfail(strict=False, raises=CertificationError, reason=(
-    "known limitation: at about 19176 rad/s two stable eigenvalues (Re = -55) meet and "
-    "turn real (an exceptional point); their condition numbers grow to ~1e9, the scan's "
-    "bound kappa |A(b) - A(a)| shrinks only like sqrt(h), the bisection floor (1e-12 "
-    "relative) comes first and the scan refuses a range in which nothing is near the "
-    "imaginary axis; depends on where the samples fall (1.9e4..2e4 certifies)"))
+# At about 19176 rad/s two stable eigenvalues (Re = -55) meet and turn real (an exceptional
+# point): their condition numbers grow without bound, so only the scan's Byers test (distance
+# to the imaginary axis larger than the change of A over the interval) can certify the range.
 def test_scan_certifies_a_stable_exceptional_point():
     values, model, lo, hi = EXCEPTIONAL_POINT, "four_contact", 1e4, 1e5
     for s, kind in ((1.91e4, "complex"), (1.92e4, "real")):  # the pair, by numpy
