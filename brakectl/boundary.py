@@ -1,11 +1,12 @@
 """Stability boundaries: critical speeds as a function of a second parameter.
 
-The parameter steps through ``values``; at each value the certified crossings of
-:func:`brakectl.critical_speeds` are computed with Newton warm-started from the previous
-value's solutions (continuation). Crossings of neighbouring values are joined into
-branches by direction and nearest speed. Where a branch appears or disappears, or no
-crossing lies in the range, the result says so at that value — there is no silent NaN
-and no interpolation across a gap.
+The parameter steps through ``values``. All values are bracketed at once from their
+Hurwitz polynomials (:mod:`brakectl.hurwitz`); brackets of neighbouring values are chained
+into branches, and each branch is one CasADi ``mapaccum`` call in which every Newton solve
+starts from the previous value's mode shape (continuation). Every solution is verified as
+in :func:`brakectl.critical_speeds` (a value with any failure is redone by it alone).
+Where a branch appears or disappears, or no crossing lies in the range, the result says so
+at that value — there is no silent NaN and no interpolation across a gap.
 
 Examples
 --------
@@ -50,6 +51,7 @@ from brakectl.crossing import (
     residual_scale,
     unpack_solution,
 )
+from brakectl.family import state_matrices
 from brakectl.hurwitz import characteristic_coefficients, family_arrays, hurwitz_numerator, polyval
 from brakectl.params import Params, field_info
 from brakectl.progress import progress
@@ -219,17 +221,6 @@ def _runs(brackets) -> list[list[tuple[int, int]]]:
     return runs
 
 
-def _state_matrices(mats, speeds) -> np.ndarray:
-    M, C0, C1, G, K0, K2 = mats
-    s = speeds[:, None, None]
-    n = M.shape[-1]
-    A = np.zeros((len(speeds), 2 * n, 2 * n))
-    A[:, :n, n:] = np.eye(n)
-    A[:, n:, :n] = -np.linalg.solve(M, K0 + s**2 * K2)
-    A[:, n:, n:] = -np.linalg.solve(M, C0 + C1 / s + s * G)
-    return A
-
-
 def _continuation_2dof(families, lo, hi) -> list[CriticalSpeeds]:
     """Certified crossings at every member of ``families`` (2-DOF), batched.
 
@@ -268,7 +259,7 @@ def _continuation_2dof(families, lo, hi) -> list[CriticalSpeeds]:
         with np.errstate(all="ignore"):
             ok = np.all(np.isfinite(X), axis=0) & (s > a) & (s < b)
             ok &= crossing_residual(sub, s, w, v, scale) <= RESIDUAL_TOL
-            poles = np.linalg.eigvals(_state_matrices(sub, np.where(ok, s, s0)))
+            poles = np.linalg.eigvals(state_matrices(sub, np.where(ok, s, s0)))
             ok &= np.min(np.abs(poles - 1j * w[:, None]), axis=1) <= 1e-7 * np.maximum(w, 1.0)
             d = np.minimum.reduce([1e-6 * s, 0.5 * (s - a), 0.5 * (b - s)])
             sides = np.sign(polyval(P[rows], np.column_stack([s - d, s + d])))
@@ -283,7 +274,7 @@ def _continuation_2dof(families, lo, hi) -> list[CriticalSpeeds]:
                 frequency_hz=float(w[k] / (2 * math.pi)), growth_slope=float(slope[k]),
                 mode_shape=v[k] / np.linalg.norm(v[k])))
     ends = np.sum(np.linalg.eigvals(np.concatenate([
-        _state_matrices(mats, np.full(m, lo)), _state_matrices(mats, np.full(m, hi))])).real > 0,
+        state_matrices(mats, np.full(m, lo)), state_matrices(mats, np.full(m, hi))])).real > 0,
         axis=1).reshape(2, m)
     out = []
     for i, fam in enumerate(families):

@@ -63,6 +63,26 @@ def batched_eigvals(A: np.ndarray) -> np.ndarray:
     return np.concatenate(chunks).reshape(A.shape[:-1])
 
 
+def state_matrices(mats, speeds) -> np.ndarray:
+    """``A(s) = [[0, I], [-M^-1 K(s), -M^-1 C(s)]]`` for matrices ``mats = (M, C0, C1, G, K0,
+    K2)`` (each (..., n, n)) and speeds broadcast against their leading axes.
+
+    Built from the ``M^-1`` products, so a grid of speeds costs a few broadcast
+    multiply-adds instead of one solve per speed.
+    """
+    M, C0, C1, G, K0, K2 = mats
+    s = np.asarray(speeds, dtype=float)[..., None, None]
+    n = M.shape[-1]
+    Minv = np.linalg.inv(M)
+    MK = -(Minv @ K0) - s**2 * (Minv @ K2)
+    MC = -(Minv @ C0) - (Minv @ C1) / s - s * (Minv @ G)
+    A = np.zeros(np.broadcast_shapes(MK.shape, MC.shape)[:-2] + (2 * n, 2 * n))
+    A[..., :n, n:] = np.eye(n)
+    A[..., n:, :n] = MK
+    A[..., n:, n:] = MC
+    return A
+
+
 @dataclass(frozen=True, eq=False)
 class SpeedFamily:
     """Matrices of ``lambda^2 M + lambda (C0 + C1/speed + speed G) + K0 + speed^2 K2``.
@@ -115,22 +135,9 @@ class SpeedFamily:
         return self.M.copy(), self.damping(speed), self.stiffness(speed)
 
     def state_matrix(self, speed) -> np.ndarray:
-        """First-order ``A = [[0, I], [-M^-1 K, -M^-1 C]]``; batched over an array of speeds.
-
-        Built from pre-factored ``M^-1`` products, so a grid of speeds costs a few
-        broadcast multiply-adds instead of one solve per speed.
-        """
-        s = check_speed(speed)
-        n = self.n
-        Minv = np.linalg.inv(self.M)
-        sb = s[..., None, None]
-        MK = -(Minv @ self.K0) - sb**2 * (Minv @ self.K2)
-        MC = -(Minv @ self.C0) - (Minv @ self.C1) / sb - sb * (Minv @ self.G)
-        A = np.zeros(s.shape + (2 * n, 2 * n))
-        A[..., :n, n:] = np.eye(n)
-        A[..., n:, :n] = MK
-        A[..., n:, n:] = MC
-        return A
+        """First-order ``A = [[0, I], [-M^-1 K, -M^-1 C]]``; batched over an array of speeds."""
+        return state_matrices((self.M, self.C0, self.C1, self.G, self.K0, self.K2),
+                              check_speed(speed))
 
     def state_matrix_derivative(self, speed: float) -> np.ndarray:
         """``dA/dspeed`` at one speed: ``[[0, 0], [-M^-1 K'(s), -M^-1 C'(s)]]``."""
