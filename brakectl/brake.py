@@ -1,4 +1,4 @@
-"""The 2-DOF wobbling-disc brake (paper section 3, eq. 28; model spec section 1).
+"""The 2-DOF wobbling-disc brake (paper section 3, eq. 28; docs/model.md).
 
 Degrees of freedom are the disc tilts ``q1, q2`` (rad); the disc spins at ``speed``
 (rad/s). ``M q'' + C(speed) q' + K q = u`` with ``u`` external moments on q1, q2.

@@ -117,6 +117,6 @@ def paper_comparison(params: Params, speed_range=(0.01, 1e4),
             "eigenfrequencies " + ", ".join(f"{x:.0f}" for x in f) + " Hz; with Table 1 the "
             "disc-tilt modes sit near sqrt(k_t/I_D1)/2pi = "
             f"{math.sqrt(params.brake.k_t / params.brake.I_D1) / (2 * math.pi):.0f} Hz, so "
-            "Table 4 cannot be matched as printed (model spec section 3)",
+            "Table 4 cannot be matched as printed (docs/model.md)",
             "differs"))
     return rows

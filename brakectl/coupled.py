@@ -1,4 +1,4 @@
-"""The brake coupled with a helical gear stage: 8-DOF matrices (paper section 5; spec section 3).
+"""The brake coupled with a helical gear stage: 8-DOF matrices (paper section 5; docs/model.md).
 
 Degrees of freedom ``q = [y1, y2, theta_M, theta_P, theta_R, q1, q2, q3]``: the two
 bearing-block displacements (m), motor, pinion and wheel rotation, the disc tilts and the
@@ -117,7 +117,7 @@ class CoupledMatrices:
 
 
 def coupled_matrices(params: Params) -> CoupledMatrices:
-    """Assemble the coupled model's matrices from spec section 3.
+    """Assemble the coupled model's matrices as written in docs/model.md.
 
     Examples
     --------

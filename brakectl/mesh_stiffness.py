@@ -1,4 +1,4 @@
-"""Time-varying mesh stiffness of the helical gear stage (paper Fig. 13; spec section 3).
+"""Time-varying mesh stiffness of the helical gear stage (paper Fig. 13; docs/model.md).
 
 A rectangular wave of period ``T_mesh = 2 pi / (Z_p Omega_p)``, ``Omega_p = Omega R_r / R_p``
 (the pinion speed from the base radii; the tooth count ``Z_p`` sets the mesh frequency).

@@ -118,7 +118,7 @@ _CHAARI = "source: Chaari et al. 2012 (Shock and Vibration 19(4)), same research
 
 
 def _mesh_damping_default() -> float:
-    """``c_m`` of model spec section 3 at the paper values (about 419 N s/m)."""
+    """``c_m`` of docs/model.md at the paper values (about 419 N s/m)."""
     k_mean = 0.6 * 2.0e8 + 0.4 * 1.0e8
     m_eq = 1.0 / (0.025**2 / 2.6e-4 + 0.055**2 / 4.5e-4)
     return 2 * _ZETA_MESH * math.sqrt(k_mean * m_eq)
@@ -126,10 +126,10 @@ def _mesh_damping_default() -> float:
 
 @dataclass(frozen=True)
 class GearParams:
-    """Helical gear stage coupled with the brake (paper section 5, Table 3; spec section 3).
+    """Helical gear stage coupled with the brake (paper section 5, Table 3; docs/model.md).
 
-    Field names are the spec's symbols. The damping defaults ``C_y1``, ``C_y2`` and ``c_m``
-    are *numbers*: the spec's formulas ``2 zeta sqrt(k_y m_b)`` and
+    Field names are the symbols of docs/model.md. The damping defaults ``C_y1``, ``C_y2``
+    and ``c_m`` are *numbers*: the formulas of docs/model.md ``2 zeta sqrt(k_y m_b)`` and
     ``2 zeta_m sqrt(k_mean m_eq)`` (``zeta = zeta_m = 0.05``) evaluated once at the paper
     values. They do not follow a change of ``k_y1``, ``m_b1``, ``k_min``, ... ; a parameter
     file that changes those should set the damping too.
@@ -196,13 +196,13 @@ class GearParams:
 
 @dataclass(frozen=True)
 class LoadParams:
-    """Torques driving the coupled model (spec section 3; the paper prints none).
+    """Torques driving the coupled model (docs/model.md; the paper prints none).
 
     The motor torque ``T_m`` acts on theta_M; the brake drag ``T_L = T_m R_r / R_p`` on q3
     balances it (the sign that keeps the load orthogonal to the rigid-body mode).
     """
 
-    T_m: float = _f(20.0, "N m", "motor torque", origin="assumption (model spec section 3)")
+    T_m: float = _f(20.0, "N m", "motor torque", origin="assumption (docs/model.md)")
 
     def __post_init__(self):
         _validate(self, "load")
@@ -210,10 +210,10 @@ class LoadParams:
 
 @dataclass(frozen=True)
 class InitialParams:
-    """Initial state of a time response beyond the static equilibrium (spec section 3)."""
+    """Initial state of a time response beyond the static equilibrium (docs/model.md)."""
 
     q1: float = _f(1e-5, "rad", "initial disc tilt q1(0) that seeds squeal", -math.pi / 2,
-                   math.pi / 2, origin="assumption (model spec section 3)")
+                   math.pi / 2, origin="assumption (docs/model.md)")
 
     def __post_init__(self):
         _validate(self, "initial")

@@ -1,6 +1,6 @@
 """Time response of the coupled nonlinear brake-gear model, integrated with CasADi.
 
-The right-hand side ``x' = f(x, p, k)`` of spec section 3 (``x = [q, q']``, brake rows with
+The right-hand side ``x' = f(x, p, k)`` of docs/model.md (``x = [q, q']``, brake rows with
 ``W = speed + q3'``) is built once per process as a CasADi ``SX`` graph with the model data
 ``p`` (matrix entries, speed, torques) and the mesh stiffness ``k`` as symbolic inputs, so a
 sweep over parameters or speeds never rebuilds it. Time is cut at every output sample, at
@@ -335,7 +335,7 @@ class SimulationResult:
 
 def initial_state(params: Params) -> np.ndarray:
     """``x(0)``: static equilibrium under ``k_mean`` and the torques, ``theta_M = 0``, the
-    disc tilt ``q1(0)`` of ``params.initial``, velocities zero (spec section 3)."""
+    disc tilt ``q1(0)`` of ``params.initial``, velocities zero (docs/model.md)."""
     q = static_equilibrium(params)
     q[BRAKE.start] += params.initial.q1
     return np.concatenate([q, np.zeros(8)])
@@ -359,7 +359,7 @@ def _pieces(mesh: MeshStiffness, t_out: np.ndarray, per_sample: int):
 
 def simulate(params: Params, speed: float, duration: float, *, sample_rate: float = 20000.0,
              max_step: float = 5e-5, progress: bool | None = None) -> SimulationResult:
-    """Time response of the coupled nonlinear model (spec section 3).
+    """Time response of the coupled nonlinear model (docs/model.md).
 
     Parameters
     ----------
