@@ -26,6 +26,8 @@ from brakectl.critical_speed import critical_speeds
 from brakectl.params import Params
 
 ALPHAS = (math.pi / 6, math.pi / 4, math.pi / 3, math.pi / 2)
+TREND_TOL = 0.01
+"""A step against a claimed trend smaller than this (relative) still counts as the trend."""
 TABLE4_HZ = (0.0, 94.0, 545.0, 580.0, 598.0, 729.0, 846.0, 2078.0)
 """Eigenfrequencies of the coupled system as printed in the paper's Table 4 (Hz)."""
 
@@ -65,8 +67,11 @@ def _trend(params, name, values, speed_range, stabilising: bool, claim, source):
     crit = [_crit(params.with_value(name, v), speed_range) for v in values]
     text = ", ".join(f"{name} = {v:.3g}: {_speed_text(c)}" for v, c in zip(values, crit,
                                                                         strict=True))
-    rising = all(b >= a for a, b in zip(crit, crit[1:], strict=False)) and crit[-1] > crit[0]
-    falling = all(b <= a for a, b in zip(crit, crit[1:], strict=False)) and crit[-1] < crit[0]
+    # a trend holds when no step goes against it by more than TREND_TOL (a flat tail, such
+    # as the critical speed over k above 1e7 N/m, which wiggles by 0.05 %, does not count)
+    steps = list(zip(crit, crit[1:], strict=False))
+    rising = all(b >= a * (1 - TREND_TOL) for a, b in steps) and crit[-1] > crit[0]
+    falling = all(b <= a * (1 + TREND_TOL) for a, b in steps) and crit[-1] < crit[0]
     ok = rising if stabilising else falling
     word = "rises" if rising else "falls" if falling else "is not monotonic"
     return ClaimCheck(source, claim, f"critical speed {word}: {text}",
