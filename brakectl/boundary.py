@@ -235,7 +235,7 @@ def _continuation_2dof(families, lo, hi) -> list[CriticalSpeeds]:
     mats = family_arrays(families)
     A = characteristic_coefficients(families)
     P = hurwitz_numerator(families)
-    brackets = hurwitz_brackets(P, A, lo, hi)
+    brackets, touches = hurwitz_brackets(P, A, lo, hi)
     found: list[list[Crossing]] = [[] for _ in range(m)]
     failed = set()
     for run in _runs(brackets):
@@ -282,7 +282,8 @@ def _continuation_2dof(families, lo, hi) -> list[CriticalSpeeds]:
         if i not in failed:
             try:
                 result = certified_result(fam, found[i] + divergences(fam, lo, hi), (lo, hi),
-                                          "hurwitz", ends=(ends[0, i], ends[1, i]))
+                                          "hurwitz", ends=(ends[0, i], ends[1, i]),
+                                          checkpoints=touches[i])
             except CertificationError:
                 result = None
         out.append(result if result is not None else critical_speeds(fam, (lo, hi)))

@@ -230,20 +230,27 @@ class Bracket(NamedTuple):
     kind: int
 
 
-def hurwitz_brackets(P: np.ndarray, A: np.ndarray, lo: float, hi: float) -> list[list[Bracket]]:
+def hurwitz_brackets(P: np.ndarray, A: np.ndarray, lo: float, hi: float
+                     ) -> tuple[list[list[Bracket]], list[list[float]]]:
     """Every crossing of a pair ``+-i omega`` in ``[lo, hi]``, bracketed, for ``m`` models.
 
     ``P`` (m, L) are the coefficients of ``s^6 D3`` and ``A`` (m, 5, 7) those of
-    ``s^2 a_k`` (:mod:`brakectl.hurwitz`); one list per model. Each candidate root of ``P``
-    gets the bracket between the midpoints to its neighbours (or the range ends); it is a
-    crossing iff ``P`` changes sign across the bracket and ``omega^2 = a1/a3 > 0`` there
-    (else ``D3 = 0`` comes from a pair of real roots ``+-a``). A double root (touching, no
-    sign change) is no crossing.
+    ``s^2 a_k`` (:mod:`brakectl.hurwitz`). Each candidate root of ``P`` gets the bracket
+    between the midpoints to its neighbours (or the range ends); it is a crossing iff ``P``
+    changes sign across the bracket and ``omega^2 = a1/a3 > 0`` there (else ``D3 = 0``
+    comes from a pair of real roots ``+-a``). A double root (touching, no sign change) is
+    no crossing — but in floating point it may also be two crossings closer together than
+    the polynomial resolves, so those speeds are returned as *touches*, to be checked
+    against the eigenvalues (:func:`certified_result`).
+
+    Returns
+    -------
+    brackets, touches : list (one per model) of lists of Bracket, and of speeds
     """
     roots = real_roots(P, lo, hi)
     k = max((len(r) for r in roots), default=0)
     if k == 0:
-        return [[] for _ in roots]
+        return [[] for _ in roots], [[] for _ in roots]
     cands = np.full((len(roots), k), np.sqrt(lo * hi))  # padding, never used
     for i, r in enumerate(roots):
         cands[i, : len(r)] = r
@@ -253,13 +260,17 @@ def hurwitz_brackets(P: np.ndarray, A: np.ndarray, lo: float, hi: float) -> list
         pts[i, len(r)] = hi
     signs = np.sign(polyval(P, pts))
     w2 = polyval(A[:, 1], cands) / polyval(A[:, 3], cands)
-    return [[Bracket(pts[i, j], pts[i, j + 1], cands[i, j], math.sqrt(w2[i, j]),
-                     int(signs[i, j + 1]))
-             for j in range(len(r)) if signs[i, j] * signs[i, j + 1] < 0 and w2[i, j] > 0]
-            for i, r in enumerate(roots)]
+    crossing = (signs[:, :-1] * signs[:, 1:] < 0) & (w2 > 0)
+    brackets = [[Bracket(pts[i, j], pts[i, j + 1], cands[i, j], math.sqrt(w2[i, j]),
+                         int(signs[i, j + 1])) for j in range(len(r)) if crossing[i, j]]
+                for i, r in enumerate(roots)]
+    touches = [[float(cands[i, j]) for j in range(len(r)) if not crossing[i, j] and w2[i, j] > 0]
+               for i, r in enumerate(roots)]
+    return brackets, touches
 
 
-def _hurwitz_crossings(family: SpeedFamily, lo: float, hi: float) -> list[Crossing]:
+def _hurwitz_crossings(family: SpeedFamily, lo: float, hi: float
+                       ) -> tuple[list[Crossing], list[float]]:
     A = characteristic_coefficients(family)
     P = hurwitz_numerator(family)
 
@@ -269,10 +280,11 @@ def _hurwitz_crossings(family: SpeedFamily, lo: float, hi: float) -> list[Crossi
     def omega_of(s):
         return math.sqrt(abs(polyval(A[1], s) / polyval(A[3], s)))
 
+    brackets, touches = hurwitz_brackets(P[None], A[None], lo, hi)
     out = [_solve_in_bracket(family, (br.lo, br.hi), br.speed, omega_of, sign_p)
-           for br in hurwitz_brackets(P[None], A[None], lo, hi)[0]]
+           for br in brackets[0]]
     out.extend(divergences(family, lo, hi))
-    return out
+    return out, touches[0]
 
 
 def divergences(family, lo, hi) -> list[Crossing]:
@@ -501,33 +513,47 @@ def critical_speeds(model: Params | SpeedFamily, speed_range=DEFAULT_RANGE, *,
     lo, hi = check_range(speed_range)
     if method == "auto":
         method = "hurwitz" if family.n == 2 else "scan"
+    checkpoints: list[float] = []
     if method == "hurwitz":
-        crossings = _hurwitz_crossings(family, lo, hi)
+        crossings, checkpoints = _hurwitz_crossings(family, lo, hi)
     elif method == "scan":
         crossings = _scan_crossings(family, lo, hi)
     else:
         raise ValueError(f"method must be 'auto', 'hurwitz' or 'scan', got {method!r}")
-    return certified_result(family, crossings, (lo, hi), method)
+    return certified_result(family, crossings, (lo, hi), method, checkpoints=checkpoints)
+
+
+def _signed(c: Crossing) -> int:
+    """Change of the unstable-pole count at a crossing (a pair unless a divergence)."""
+    return (2 if c.frequency_hz > 0 else 1) * (1 if c.direction == DESTABILISING else -1)
 
 
 def certified_result(family: SpeedFamily, crossings, speed_range, method: str,
-                     ends: tuple[int, int] | None = None) -> CriticalSpeeds:
-    """Sort the crossings and check they account for the unstable poles at the range ends.
+                     ends: tuple[int, int] | None = None, checkpoints=()) -> CriticalSpeeds:
+    """Sort the crossings and check they account for the unstable poles.
 
     The net count of crossings (a pair for an oscillatory crossing, one for a divergence,
-    signed by direction) must turn the unstable-pole count at ``lo`` into the one at ``hi``.
+    signed by direction) must turn the unstable-pole count at ``lo`` into the one at ``hi``,
+    and give the count of the eigenvalues at every speed of ``checkpoints`` (e.g. the
+    Hurwitz polynomial's touching roots, where two crossings could hide).
     """
     lo, hi = speed_range
     crossings = sorted(crossings, key=lambda c: c.speed)
     if ends is None:
         ends = (_unstable_count(family, lo), _unstable_count(family, hi))
-    net = sum((2 if c.frequency_hz > 0 else 1) * (1 if c.direction == DESTABILISING else -1)
-              for c in crossings)
-    if ends[0] + net != ends[1]:
+    if ends[0] + sum(map(_signed, crossings)) != ends[1]:
         raise CertificationError(
             f"crossings found ({len(crossings)}) do not account for the unstable poles at the "
             f"range ends ({ends[0]} at {lo:g}, {ends[1]} at {hi:g} rad/s)"
         )
+    for s in checkpoints:
+        expected = ends[0] + sum(_signed(c) for c in crossings if c.speed < s)
+        if _unstable_count(family, s) != expected:
+            raise CertificationError(
+                f"near {s:.10g} rad/s the Hurwitz determinant only touches zero but the "
+                "eigenvalues show an unstable window there: two crossings closer together "
+                "than double precision resolves"
+            )
     return CriticalSpeeds(crossings=tuple(crossings), speed_range=(lo, hi),
                           unstable_poles=tuple(int(e) for e in ends), method=method,
                           family=family)
