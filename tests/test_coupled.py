@@ -144,3 +144,96 @@ def test_gear_block_is_time_varying(paper):
     for xdot, k in ((a, 2e8), (b, 1e8)):
         expected = (cm.F - cm.stiffness(k) @ q) / np.diag(cm.M)
         assert xdot[order[8:]] == pytest.approx(expected, rel=1e-9, abs=1e-6)
+
+
+# ---------------------------------------------------------------- independent transcription
+
+ODD_GEAR = {
+    "m_b1": 1.37, "m_b2": 2.91, "I_M": 3.7e-3, "I_P": 2.3e-4, "I_R": 5.1e-4, "R_p": 0.027,
+    "R_r": 0.061, "k_y1": 1.3e8, "k_y2": 0.8e8, "C_y1": 1100.0, "C_y2": 1700.0,
+    "C_p1": 0.004, "C_p2": 0.009, "k_s1": 1.1e5, "k_s2": 0.7e5, "C_s1": 0.003, "C_s2": 0.008,
+    "c_m": 350.0, "beta": 0.31, "alpha_g": 0.37, "epsilon": 1.45, "k_min": 0.9e8,
+    "k_max": 2.3e8, "cst": 0.63,
+}
+"""Every gear value distinct and away from the preset, so a swapped symbol or sign shows."""
+
+
+def _spec_coupled(params, spec, W, k):
+    """``M, C(W), K(k), F`` typed entry by entry from spec section 3 (no brakectl matrices).
+
+    The brake block is the conftest transcription of spec section 1 at disc speed ``W``.
+    """
+    g, b, T_m = params.gear, params.brake, params.load.T_m
+    s1 = math.cos(g.beta) * math.cos(g.alpha_g)
+    s2, s3 = g.R_p * math.cos(g.beta), g.R_r * math.cos(g.beta)
+    L = np.array([s1, -s1, 0, s2, s3, 0, 0, 0])
+    M = np.diag([g.m_b1, g.m_b2, g.I_M, g.I_P, g.I_R, b.I_D1, b.I_D2, b.I_D3])
+    C, K = np.zeros((8, 8)), np.zeros((8, 8))
+    K[0, 0], C[0, 0] = g.k_y1, g.C_y1
+    K[1, 1], C[1, 1] = g.k_y2 + 4 * b.k * g.cst, g.C_y2 + 4 * b.d * g.cst
+    K[2, 2], K[2, 3], K[3, 2], K[3, 3] = g.k_s1, -g.k_s1, -g.k_s1, g.k_s1
+    K[4, 4], K[4, 7], K[7, 4], K[7, 7] = g.k_s2, -g.k_s2, -g.k_s2, g.k_s2
+    C[2, 2], C[2, 3], C[3, 2], C[3, 3] = g.C_s1 + g.C_p1, -g.C_s1, -g.C_s1, g.C_s1 + g.C_p1
+    C[4, 4], C[4, 7], C[7, 4], C[7, 7] = g.C_s2 + g.C_p2, -g.C_s2, -g.C_s2, g.C_s2 + g.C_p2
+    values = {f: getattr(b, f) for f in spec.TABLE1}
+    _, Cb, Kb = spec.matrices(values, W, params.model)
+    C[5:7, 5:7], K[5:7, 5:7] = np.array(Cb), np.array(Kb)
+    C += g.c_m * np.outer(L, L)
+    K += k * np.outer(L, L)
+    F = np.zeros(8)
+    F[2], F[7] = T_m, T_m * g.R_r / g.R_p
+    return M, C, K, F
+
+
+def _odd_params(spec, model):
+    return brakectl.Params(model=model, brake=brakectl.BrakeParams(**spec.ODD),
+                           gear=brakectl.GearParams(**ODD_GEAR),
+                           load=brakectl.LoadParams(T_m=13.0))
+
+
+@pytest.mark.parametrize("model", ["four_contact", "two_contact"])
+def test_matrices_equal_independent_transcription(spec, model):
+    params = _odd_params(spec, model)
+    cm = coupled_matrices(params)
+    for W, k in ((0.7, ODD_GEAR["k_min"]), (9.0, ODD_GEAR["k_max"]), (31.0, 1.7e8)):
+        M, C, K, F = _spec_coupled(params, spec, W, k)
+        assert np.abs(cm.damping(W) - C).max() <= 1e-14 * np.abs(C).max()
+        assert np.abs(cm.stiffness(k) - K).max() <= 1e-14 * np.abs(K).max()
+        assert np.array_equal(cm.M, M) and np.array_equal(cm.F, F)
+
+
+@pytest.mark.parametrize("model", ["four_contact", "two_contact"])
+def test_casadi_rhs_uses_actual_disc_speed(spec, model):
+    """The CasADi right-hand side at states with q3' far from 0: every brake term takes
+    ``W = speed + q3'`` (a nominal-speed ``C1 / speed`` would be far off at speed 0.8)."""
+    from brakectl.simulate import coupled_rhs, model_data
+
+    params = _odd_params(spec, model)
+    speed = 0.8
+    rhs = coupled_rhs()
+    p = model_data(coupled_matrices(params), speed)
+    rng = np.random.default_rng(7)
+    for k, q3_dot in ((ODD_GEAR["k_min"], -0.55), (ODD_GEAR["k_max"], 1.9), (1.2e8, 0.0)):
+        x = np.concatenate([rng.normal(scale=1e-6, size=8), rng.normal(scale=1e-3, size=8)])
+        x[15] = q3_dot
+        M, C, K, F = _spec_coupled(params, spec, speed + q3_dot, k)
+        expected = np.concatenate([x[8:], np.linalg.solve(M, F - K @ x[:8] - C @ x[8:])])
+        got = np.asarray(rhs(x, p, k)).ravel()
+        assert np.abs(got - expected).max() <= 1e-12 * np.abs(expected).max()
+
+
+def test_static_equilibrium_equals_independent_solution(spec):
+    """``K q = F`` with ``theta_M = 0`` imposed by a Lagrange multiplier (which must be 0:
+    the load is orthogonal to the rigid-body rotation); y1, y2 signs follow ``L``."""
+    params = _odd_params(spec, "four_contact")
+    g = params.gear
+    k_mean = (g.epsilon - 1) * g.k_max + (2 - g.epsilon) * g.k_min
+    _, _, K, F = _spec_coupled(params, spec, 5.0, k_mean)
+    e = np.zeros(8)
+    e[2] = 1.0
+    sol = np.linalg.solve(np.block([[K, e[:, None]], [e[None, :], np.zeros((1, 1))]]),
+                          np.append(F, 0.0))
+    assert abs(sol[8]) <= 1e-9 * np.abs(F).max()
+    q = static_equilibrium(params)
+    assert np.abs(q - sol[:8]).max() <= 1e-9 * np.abs(sol[:8]).max()
+    assert q[0] < 0 < q[1]  # mesh force s1 k delta pushes block 1 down, block 2 up
