@@ -267,19 +267,27 @@ def _cmd_modes(args) -> int:
 def _cmd_simulate(args) -> int:
     from pathlib import Path
 
-    from brakectl.simulate import simulate
+    from brakectl.simulate import SimulationError, simulate
 
     out = Path(args.out)
     if out.is_dir() or not out.parent.is_dir():
         raise UsageError(f"brakectl simulate: cannot write {str(out)!r}: "
                          "no such folder or it is a folder")
     params = _params(args)
-    result = simulate(params, args.speed, args.duration, sample_rate=args.sample_rate)
+    stopped = None
+    try:
+        result = simulate(params, args.speed, args.duration, sample_rate=args.sample_rate)
+    except SimulationError as exc:  # keep what was computed up to the stop
+        stopped, result = exc, exc.partial
     try:
         result.to_csv(out)
     except OSError as exc:
         raise UsageError(f"brakectl simulate: cannot write {str(out)!r}: "
                          f"{exc.strerror or exc}") from None
+    if stopped is not None:
+        print(f"brakectl simulate: {stopped}; wrote the {result.t.size} samples up to "
+              f"t = {result.t[-1]:g} s to {out}", file=sys.stderr)
+        return 1
     print(f"wrote {out} ({result.t.size} samples, {result.t[-1]:g} s)")
     return 0
 

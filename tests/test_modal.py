@@ -85,3 +85,19 @@ def test_cli_bad_input_exit_2(argv, words, capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert words in err and err.count("\n") == 1
+
+
+def test_cli_simulate_keeps_partial_result_when_disc_stops(tmp_path, write_toml, capsys):
+    path = write_toml("[load]\nT_m = 1e3\n")
+    with pytest.raises(brakectl.SimulationError) as info:
+        brakectl.simulate(brakectl.load_params(path), 0.01, 0.05)
+    part = info.value.partial
+    out = tmp_path / "r.csv"
+    argv = ["simulate", "--params", str(path), "--speed", "0.01", "--duration", "0.05",
+            "--out", str(out)]
+    assert main(argv) == 1
+    err = capsys.readouterr().err
+    assert "disc speed" in err and f"{info.value.time:.6g}" in err and err.count("\n") == 1
+    rows = np.loadtxt(out, delimiter=",", skiprows=1, ndmin=2)
+    assert rows.shape == (part.t.size, 17) and rows[-1, 0] == part.t[-1] < 0.05
+    assert np.array_equal(rows[:, 1:9], part.q) and np.all(0.01 + rows[:, -1] > 0)
