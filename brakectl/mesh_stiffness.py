@@ -69,10 +69,20 @@ class MeshStiffness:
         return 1.0 / self.period
 
     def k(self, t):
-        """Mesh stiffness at time(s) ``t`` (s); vectorised. At a switch the new value holds."""
+        """Mesh stiffness at time(s) ``t`` (s); vectorised. At a switch the new value holds.
+
+        The switches are the floating-point instants ``n * T`` and ``n * T + a``
+        (``a`` = :attr:`two_pair_duration`) that :meth:`switching_times` returns; ``t`` is
+        compared with exactly those numbers (not through ``t mod T``, whose rounding puts
+        about half of them on the old side), so ``k`` is ``k_max`` from ``n * T`` on and
+        ``k_min`` from ``n * T + a`` on, and one ulp before a switch the old value holds.
+        """
         t = np.asarray(t, dtype=float)
-        phase = np.mod(t, self.period)
-        return np.where(phase < self.two_pair_duration, self.k_max, self.k_min)
+        T = self.period
+        n = np.floor(t / T)
+        # t / T may round across an integer: step n so that n T <= t < (n + 1) T in floats
+        n = n + (t >= (n + 1.0) * T) - (t < n * T)
+        return np.where(t < n * T + self.two_pair_duration, self.k_max, self.k_min)
 
     def switching_times(self, t_end: float, t_start: float = 0.0) -> np.ndarray:
         """Instants in ``(t_start, t_end)`` where the stiffness jumps, sorted.

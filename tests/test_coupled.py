@@ -50,6 +50,28 @@ def test_mesh_wave_shape_two_pair_first(paper):
     assert sw == pytest.approx([0.6 * T, T, 1.6 * T, 2 * T, 2.6 * T, 3 * T], rel=1e-12)
 
 
+@pytest.mark.parametrize("speed, epsilon, t_start", [
+    (4.0, 1.6, 0.0), (12.0, 1.6, 0.0), (7.3, 1.37, 0.0), (55.0, 1.91, 0.0),
+    (12.0, 1.6, 1000.0), (0.37, 1.23, 5000.0),
+], ids=lambda v: f"{v:g}")
+def test_mesh_new_value_holds_at_every_switching_instant(paper, speed, epsilon, t_start):
+    from fractions import Fraction
+
+    ms = brakectl.mesh_stiffness(paper.with_value("epsilon", epsilon), speed)
+    T = Fraction(ms.period)
+    sw = ms.switching_times(t_start + 400 * ms.period, t_start)
+    assert sw.size >= 799
+    # which kind of switch each instant is, in exact rational arithmetic: within 1e-9
+    # periods of a whole number of periods it starts a period (two pairs: k_max follows)
+    starts = np.array([abs(Fraction(s) / T - round(Fraction(s) / T)) < 1e-9 for s in sw])
+    assert np.all(starts[1:] != starts[:-1])  # the two kinds alternate
+    new = np.where(starts, 2e8, 1e8)
+    assert np.array_equal(ms.k(sw), new)
+    assert all(ms.k(float(s)) == v for s, v in zip(sw[:50], new[:50], strict=True))
+    # one ulp before a switch the old value still holds
+    assert np.array_equal(ms.k(np.nextafter(sw, -np.inf)), np.where(starts, 1e8, 2e8))
+
+
 # ---------------------------------------------------------------- matrices
 
 def test_matrices_entries_from_spec(paper):
