@@ -41,6 +41,7 @@ import numpy as np
 from brakectl.coupled import (
     BRAKE,
     DOFS,
+    DRIVETRAIN,
     I_Q3,
     CoupledMatrices,
     coupled_matrices,
@@ -65,7 +66,7 @@ CHUNK = 2000
 
 
 class SimulationError(ValueError):
-    """The time response stopped early: the integrator failed or the disc speed reached 0.
+    """The time response stopped early: the integration diverged or the disc speed reached 0.
 
     Attributes
     ----------
@@ -131,6 +132,24 @@ def _functions() -> tuple[ca.Function, ca.Function]:
 
 SEQUENCE = (2, 4, 6, 8, 10, 12, 14)
 """Midpoint substeps of the Gragg-Bulirsch-Stoer extrapolation (order 2 len = 14)."""
+
+STEP_LIMIT = 3.0
+"""Largest ``h |lambda|`` admitted for the fixed-order step (an accuracy limit).
+
+On ``y' = lambda y`` one step multiplies ``y`` by a polynomial ``R(z)`` of degree 14 in
+``z = h lambda``. In the left half-disc ``|z| <= 3`` it differs from ``exp(z)`` by at most
+1.1e-5 (worst on the imaginary axis; 2.5e-8 at ``|z| = 2``, 8e-4 at 4) and ``|R(z)|`` stays
+below ``1 + 3.5e-6``. The step stays stable, with a growing phase error, up to ``|z|`` = 6.3
+on the imaginary axis and blows up beyond (``|R(16 i)|`` = 6e5), but the per-step error
+adds up over the life of a lightly damped mode: with ``k_max = 5e10`` (fastest mode
+106 kHz, excited at every stiffness switch) the drivetrain is off by 5e-4 of its excursion
+at ``h |lambda| = 3`` and by 2 % at 4. The paper preset's default step has
+``h |lambda| = 2.2`` (7.1 kHz at ``k_max``).
+"""
+
+DIVERGED = 1e-2
+"""A step whose result moves by more than this share of its drivetrain increment when
+redone as two half steps has diverged (a resolved step: about 1e-7)."""
 
 
 def _extrapolation_step(f, x, h):
@@ -341,6 +360,22 @@ def initial_state(params: Params) -> np.ndarray:
     return np.concatenate([q, np.zeros(8)])
 
 
+def _check_step(cm: CoupledMatrices, speed: float, mesh: MeshStiffness, h: float,
+                max_step: float) -> None:
+    """ValueError unless ``h |lambda| <= STEP_LIMIT`` for every eigenvalue ``lambda`` of the
+    model linearised at ``W = speed`` and at ``k_min`` and ``k_max``."""
+    fastest, k = max((float(np.abs(np.linalg.eigvals(cm.state_matrix(speed, kk))).max()), kk)
+                     for kk in (mesh.k_min, mesh.k_max))
+    if h * fastest > STEP_LIMIT * (1 + 1e-12):
+        raise ValueError(
+            f"max_step = {max_step:g} s is too long for this model: its fastest mode "
+            f"(linearised at k = {k:g} N/m) has |lambda|/2pi = {fastest / (2 * math.pi):.4g} "
+            f"Hz and a step of {h:g} s gives h |lambda| = {h * fastest:.3g}, beyond the "
+            f"integrator's accuracy limit {STEP_LIMIT:g}; use max_step <= "
+            f"{STEP_LIMIT / fastest:.3g} s"
+        )
+
+
 def _pieces(mesh: MeshStiffness, t_out: np.ndarray, per_sample: int):
     """Piece ends (samples, ``per_sample - 1`` points between samples, switches), the
     stiffness on each piece and the index of each output sample among the piece ends."""
@@ -373,7 +408,11 @@ def simulate(params: Params, speed: float, duration: float, *, sample_rate: floa
     max_step : float
         Longest integration step (s). The default 50 us, with the paper preset's fastest
         mode at 6.5 kHz, gives about 1e-6 relative error (see ``analyses/README.md``);
-        halve it for about 1e-10. Stiffer parameters need a shorter step.
+        halve it for about 1e-10. Stiffer parameters need a shorter step: before
+        integrating, the step is checked against the fastest eigenvalue ``lambda`` of the
+        model linearised at ``W = speed`` and at ``k_min`` and ``k_max``; it must satisfy
+        ``h |lambda| <= 3`` (:data:`STEP_LIMIT`, an accuracy limit of the fixed-order step:
+        per-step error at most 1.1e-5 of the fastest mode; stability ends near 6.3).
     progress : bool, optional
         Show a progress bar; default: only when stderr is a terminal.
 
@@ -384,10 +423,13 @@ def simulate(params: Params, speed: float, duration: float, *, sample_rate: floa
     Raises
     ------
     ValueError
-        On bad arguments.
+        On bad arguments, or when ``max_step`` is too long for the model's fastest mode
+        (the message names the mode's frequency and the longest admissible ``max_step``).
     SimulationError
-        If the state stops being finite or the disc speed ``speed + q3'`` reaches 0; it
-        carries the time, the reason and the partial result.
+        If the integration diverges (a step is non-finite, or redone as two half steps
+        its drivetrain result differs by more than 1 % of its change: "integration
+        diverged at t = ...", the start of the first such step) or the disc speed
+        ``speed + q3'`` reaches 0; it carries the time, the reason and the partial result.
 
     Examples
     --------
@@ -407,8 +449,11 @@ def simulate(params: Params, speed: float, duration: float, *, sample_rate: floa
         )
     t_out = np.arange(n_out) / sample_rate
     mesh = mesh_stiffness(params, speed)
-    p = model_data(coupled_matrices(params), speed)
-    cuts, k, idx = _pieces(mesh, t_out, math.ceil(1.0 / (sample_rate * max_step) - 1e-9))
+    cm = coupled_matrices(params)
+    per_sample = math.ceil(1.0 / (sample_rate * max_step) - 1e-9)
+    _check_step(cm, speed, mesh, 1.0 / (sample_rate * per_sample), max_step)
+    p = model_data(cm, speed)
+    cuts, k, idx = _pieces(mesh, t_out, per_sample)
     h = np.diff(cuts)
     chunk = _chunk_function()
 
@@ -433,7 +478,7 @@ def simulate(params: Params, speed: float, duration: float, *, sample_rate: floa
             X[a + 1 : b + 1] = out
             bad = ~np.all(np.isfinite(out), axis=1) | (speed + out[:, 8 + I_Q3] <= 0)
             if np.any(bad):
-                _stop(X, a + int(np.argmax(bad)) + 1, cuts, idx, params, speed, mesh)
+                _stop(X, a + int(np.argmax(bad)) + 1, cuts, k, idx, p, params, speed, mesh)
             if bar is not None:
                 bar.update(1)
     finally:
@@ -444,24 +489,69 @@ def simulate(params: Params, speed: float, duration: float, *, sample_rate: floa
                             mesh=mesh)
 
 
-def _stop(X, j, cuts, idx, params, speed, mesh):
+def _stop(X, j, cuts, k, idx, p, params, speed, mesh):
     """Raise :class:`SimulationError` for the first bad piece end ``j`` (index into cuts)."""
-    w_prev = speed + X[j - 1, 8 + I_Q3]
-    finite = np.all(np.isfinite(X[j]))
-    w = speed + X[j, 8 + I_Q3] if finite else math.nan
-    if finite and w <= 0:
+    # excursion[m] = max |X[:lo + m + 1] - X[0]|: the scale of the halving test at lo + m + 1
+    lo = max(0, j - CHUNK - 1)
+    excursion = np.maximum.accumulate(np.abs(X[lo:j] - X[0]), axis=0)
+    excursion = np.maximum(excursion, np.abs(X[: lo + 1] - X[0]).max(axis=0))
+
+    def halving(i):
+        return _halving_change(X[i - 1], float(cuts[i] - cuts[i - 1]), float(k[i - 1]), p,
+                               excursion[i - 1 - lo])
+
+    ratio = halving(j)
+    if ratio > DIVERGED or not np.all(np.isfinite(X[j])):
+        # where the divergence began: the earliest of the unresolved pieces before j
+        # (looked for over at most CHUNK pieces)
+        i = j
+        while i > max(1, lo + 1):
+            before = halving(i - 1)
+            if before <= DIVERGED:
+                break
+            i, ratio = i - 1, before
+        time = float(cuts[i - 1])
+        change = "a non-finite amount" if not math.isfinite(ratio) else f"{100 * ratio:.3g} %"
+        reason = (f"the step to t = {cuts[i]:.6g} s is unresolved (redone as two half steps "
+                  f"its drivetrain result differs by {change} of its change; disc speed "
+                  f"there {speed + X[i - 1, 8 + I_Q3]:.4g} rad/s): reduce max_step")
+        message = f"integration diverged at t = {time:.6g} s: {reason}"
+        last = cuts[i - 1]
+    else:
         # disc speed crossed zero inside the piece: locate by linear interpolation
+        w_prev, w = speed + X[j - 1, 8 + I_Q3], speed + X[j, 8 + I_Q3]
         time = cuts[j - 1] + (cuts[j] - cuts[j - 1]) * w_prev / (w_prev - w)
         reason = "the disc speed speed + q3' reached 0 (the model is singular at standstill)"
-    else:
-        time = float(cuts[j])
-        reason = "the state became non-finite (integrator failure or unbounded growth)"
-    good = idx[cuts[idx] < cuts[j]] if np.any(cuts[idx] < cuts[j]) else idx[:1]
+        message = f"simulation stopped at t = {time:.6g} s: {reason}"
+        last = np.nextafter(cuts[j], -np.inf)
+    good = idx[cuts[idx] <= last] if np.any(cuts[idx] <= last) else idx[:1]
     Xg = X[good]
     partial = SimulationResult(t=cuts[good], q=Xg[:, :8], q_dot=Xg[:, 8:], params=params,
                                speed=speed, mesh=mesh)
-    raise SimulationError(f"simulation stopped at t = {time:.6g} s: {reason}", time=float(time),
-                          reason=reason, partial=partial)
+    raise SimulationError(message, time=float(time), reason=reason, partial=partial)
+
+
+_DRIVE = np.array([*DRIVETRAIN, *(8 + i for i in DRIVETRAIN)])
+"""Drivetrain coordinates and velocities in the state vector (they are linear in ``x``)."""
+
+
+def _halving_change(x0, h, k, p, excursion) -> float:
+    """How far one step of length ``h`` from ``x0`` moves when redone as two half steps,
+    as a share of its change: ``max_i |full_i - half_i| / s_i`` over the drivetrain, ``s_i``
+    the larger of the step's change and ``excursion`` (the state's largest excursion from
+    ``x(0)`` before the step). Inf for a non-finite result. About 1e-7 for a resolved
+    step, 1 or more for a diverged one. The brake tilts are left out: near standstill their
+    damping ``C1 / W`` is stiff and the tilts go wrong while the disc speed is still right."""
+    step = _functions()[1]
+    full = np.asarray(step(x0, p, k, h)).ravel()
+    half = np.asarray(step(step(x0, p, k, h / 2), p, k, h / 2)).ravel()
+    if not (np.all(np.isfinite(full)) and np.all(np.isfinite(half))):
+        return math.inf
+    d = np.abs(full - half)[_DRIVE]
+    scale = np.maximum(np.abs(half - x0)[_DRIVE], excursion[_DRIVE])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r = np.where(d > 0, d / scale, 0.0)
+    return float(np.max(r))
 
 
 def _positive(value, name: str, unit: str) -> float:

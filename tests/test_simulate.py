@@ -12,11 +12,15 @@
 from __future__ import annotations
 
 import csv
+import importlib
 import io
+import math
+import re
 
 import control as ct
 import numpy as np
 import pytest
+import scipy.linalg
 from scipy.linalg import expm
 
 import brakectl
@@ -122,6 +126,72 @@ def test_disc_speed_reaching_zero_is_an_error_with_partial_result(paper):
     part = err.partial
     assert part.t.size >= 1 and part.t[-1] <= err.time
     assert np.all(0.01 + part.q_dot[:, 7] > 0)
+    assert "diverged" not in str(err)
+
+
+def _fastest_eigenvalue(params, speed, k):
+    """Largest |lambda| of the linearised pencil (QZ on the first companion form)."""
+    M, C, K = brakectl.linear_matrices(params, speed, k)
+    n = M.shape[0]
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-K, -C]])
+    B = np.block([[np.eye(n), np.zeros((n, n))], [np.zeros((n, n)), M]])
+    return float(np.abs(scipy.linalg.eig(A, B, right=False)).max())
+
+
+def test_step_too_long_for_the_fastest_mode_is_refused_before_integrating(paper, monkeypatch):
+    sim = importlib.import_module("brakectl.simulate")  # the module, not the function
+
+    stiff = paper.with_value("k_max", 5e10)  # fastest mode ~106 kHz: h |lambda| = 33 at 50 us
+    lam = _fastest_eigenvalue(stiff, 4.0, 5e10)
+
+    def never(*_):
+        raise AssertionError("integrated although the step is too long")
+
+    monkeypatch.setattr(sim, "_chunk_function", never)
+    with pytest.raises(ValueError, match="too long") as info:
+        brakectl.simulate(stiff, 4.0, 0.01)
+    assert not isinstance(info.value, brakectl.SimulationError)
+    msg = str(info.value)
+    freq = float(re.search(r"\|lambda\|/2pi = ([0-9.e+-]+) Hz", msg).group(1))
+    admissible = float(re.search(r"max_step <= ([0-9.e+-]+) s", msg).group(1))
+    assert freq == pytest.approx(lam / (2 * np.pi), rel=1e-3)
+    assert admissible == pytest.approx(3.0 / lam, rel=2e-3)
+
+
+def test_step_limit_is_h_lambda_3_and_accurate_there(paper):
+    speed, k_max = 12.0, 5e10
+    stiff = paper.with_value("k_max", k_max)
+    limit = 3.0 / _fastest_eigenvalue(stiff, speed, k_max)
+    # one step per sample, so the step is exactly max_step
+    with pytest.raises(ValueError, match="too long"):
+        brakectl.simulate(stiff, speed, 1e-3, sample_rate=1 / (1.01 * limit),
+                          max_step=1.01 * limit)
+    h = 0.99 * limit
+    res = brakectl.simulate(stiff, speed, 0.004, sample_rate=1 / h, max_step=h)
+    # at the limit the per-step error is at most 1.1e-5 of the fastest mode (STEP_LIMIT),
+    # which adds up over its life to about 5e-4 of the excursion
+    every = slice(None, None, 5)  # every 5th sample: fewer matrix exponentials
+    expected = _drivetrain_expm(stiff, speed, res.t[every])
+    actual = np.column_stack([res.q[every][:, list(DRIVETRAIN)],
+                              res.q_dot[every][:, list(DRIVETRAIN)]])
+    err = _rel_error(actual, expected)
+    assert 1e-5 < err.max() <= 2e-3, err  # 1.3x the limit: 2e-2
+
+
+def test_diverging_integration_is_reported_as_divergence_not_as_disc_stop(paper, monkeypatch):
+    sim = importlib.import_module("brakectl.simulate")  # the module, not the function
+
+    monkeypatch.setattr(sim, "STEP_LIMIT", math.inf)  # let the unstable step through
+    stiff = paper.with_value("k_max", 5e10)
+    with pytest.raises(brakectl.SimulationError) as info:
+        brakectl.simulate(stiff, 4.0, 0.01)
+    err = info.value
+    assert str(err).startswith("integration diverged at t = 0 s")
+    assert "disc speed speed + q3' reached 0" not in str(err)
+    # the first step (h |lambda| = 33) is already unresolved: only x(0) is kept
+    assert err.time == 0.0 and err.partial.t.tolist() == [0.0]
+    assert err.partial.q[0] == pytest.approx(static_equilibrium(stiff) + 1e-5 * np.eye(8)[5],
+                                             rel=1e-12, abs=0)
 
 
 @pytest.mark.parametrize("kwargs, words", [
