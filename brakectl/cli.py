@@ -270,13 +270,24 @@ def _cmd_simulate(args) -> int:
     from brakectl.simulate import SimulationError, simulate
 
     out = Path(args.out)
-    if out.is_dir() or not out.parent.is_dir():
+    # fail now, not after the run: open for appending (an existing file keeps its content)
+    # and remove the file again if this created it
+    try:
+        if out.is_dir() or not out.parent.is_dir():
+            raise UsageError(f"brakectl simulate: cannot write {str(out)!r}: "
+                             "no such folder or it is a folder")
+        existed = out.exists()
+        open(out, "a", encoding="utf-8").close()
+        if not existed:
+            out.unlink()
+    except OSError as exc:
         raise UsageError(f"brakectl simulate: cannot write {str(out)!r}: "
-                         "no such folder or it is a folder")
+                         f"{exc.strerror or exc}") from None
     params = _params(args)
     stopped = None
     try:
-        result = simulate(params, args.speed, args.duration, sample_rate=args.sample_rate)
+        result = simulate(params, args.speed, args.duration, sample_rate=args.sample_rate,
+                          max_step=args.max_step)
     except SimulationError as exc:  # keep what was computed up to the stop
         stopped, result = exc, exc.partial
     try:
@@ -353,6 +364,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="simulated time (s, > 0)")
     p.add_argument("--sample-rate", type=_positive("sample rate", "Hz"), default=20000.0,
                    metavar="HZ", help="output samples per second (default 20000)")
+    p.add_argument("--max-step", type=_positive("max step", "s"), default=5e-5, metavar="S",
+                   help="longest integration step (s, default 5e-5); stiffer parameters "
+                   "need a shorter one (the error names the longest admissible)")
     p.add_argument("--out", metavar="PATH.csv", required=True,
                    help="CSV file: t, the eight coordinates and their velocities (_dot)")
     p.set_defaults(func=_cmd_simulate)

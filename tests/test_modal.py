@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import importlib
 import json
 import math
+import os
+import re
 
 import numpy as np
 import pytest
@@ -101,3 +104,51 @@ def test_cli_simulate_keeps_partial_result_when_disc_stops(tmp_path, write_toml,
     rows = np.loadtxt(out, delimiter=",", skiprows=1, ndmin=2)
     assert rows.shape == (part.t.size, 17) and rows[-1, 0] == part.t[-1] < 0.05
     assert np.array_equal(rows[:, 1:9], part.q) and np.all(0.01 + rows[:, -1] > 0)
+
+
+def _no_simulation(monkeypatch):
+    """Make any call of ``brakectl.simulate.simulate`` fail the test."""
+    def never(*_, **__):
+        raise AssertionError("simulated although --out cannot be written")
+
+    monkeypatch.setattr(importlib.import_module("brakectl.simulate"), "simulate", never)
+
+
+def test_cli_simulate_checks_out_is_writable_before_integrating(tmp_path, monkeypatch, capsys):
+    _no_simulation(monkeypatch)
+    out = tmp_path / ("x" * 300 + ".csv")  # the folder exists, the name is too long
+    argv = ["simulate", "--speed", "12", "--duration", "0.005", "--out", str(out)]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "cannot write" in err and "too long" in err and err.count("\n") == 1
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root may write read-only files")
+def test_cli_simulate_read_only_out_fails_before_integrating(tmp_path, monkeypatch, capsys):
+    _no_simulation(monkeypatch)
+    out = tmp_path / "r.csv"
+    out.write_text("keep\n")
+    out.chmod(0o444)
+    argv = ["simulate", "--speed", "12", "--duration", "0.005", "--out", str(out)]
+    assert main(argv) == 2
+    assert "cannot write" in capsys.readouterr().err and out.read_text() == "keep\n"
+
+
+def test_cli_simulate_check_keeps_existing_file_and_leaves_no_new_one(tmp_path, write_toml,
+                                                                      capsys):
+    stiff = write_toml("[gear]\nk_max = 5e10\n")  # too stiff for the default step
+    old, new = tmp_path / "old.csv", tmp_path / "new.csv"
+    old.write_text("keep\n")
+    for out in (old, new):
+        argv = ["simulate", "--params", str(stiff), "--speed", "12", "--duration", "0.002",
+                "--out", str(out)]
+        assert main(argv) == 2
+        err = capsys.readouterr().err
+        assert "too long" in err and err.count("\n") == 1
+    assert old.read_text() == "keep\n" and not new.exists()
+    # the message names the longest admissible step; with it the run goes through
+    step = re.search(r"max_step <= ([0-9.e+-]+) s", err).group(1)
+    argv = ["simulate", "--params", str(stiff), "--speed", "12", "--duration", "0.002",
+            "--max-step", step, "--out", str(new)]
+    assert main(argv) == 0
+    assert np.loadtxt(new, delimiter=",", skiprows=1).shape == (41, 17)
