@@ -172,7 +172,7 @@ def _cmd_boundary(args) -> int:
     for b in bases:  # validate every parameter set before any work is done
         for v in values:
             b.with_value(name, v)
-    if args.csv:
+    if args.csv is not None:  # '' too: an empty path is an error, not "no --csv"
         # fail now, not after the computation; an existing file keeps its content and a
         # new one is not left behind (empty) if the computation fails
         try:
@@ -183,7 +183,7 @@ def _cmd_boundary(args) -> int:
         except OSError as exc:
             raise ValueError(f"cannot write --csv {args.csv!r}: {exc.strerror}") from None
     results = [stability_boundary(b, name, values, args.range) for b in bases]
-    if args.csv:
+    if args.csv is not None:
         with open(args.csv, "w", newline="") as out:
             w = csv.writer(out)
             if name == "alpha":
@@ -197,10 +197,12 @@ def _cmd_boundary(args) -> int:
         return 0
     if args.json:
         print(json.dumps({"name": name, "boundaries": [
-            dict(alpha=a, **r.to_dict()) for a, r in zip(alphas, results, strict=True)]}))
+            dict(alpha=None if name == "alpha" else a, **r.to_dict())
+            for a, r in zip(alphas, results, strict=True)]}))
         return 0
     for a, r in zip(alphas, results, strict=True):
-        print(f"critical speed over {name} (alpha = {np.degrees(a):.6g} deg, "
+        fixed = "" if name == "alpha" else f"alpha = {np.degrees(a):.6g} deg, "
+        print(f"critical speed over {name} ({fixed}"
               f"range {r.speed_range[0]:g}..{r.speed_range[1]:g} rad/s)")
         print(f"{name:>14} {'speed (rad/s)':>18} {'direction':>15} {'frequency (Hz)':>15}")
         for v, res in zip(r.values, r.results, strict=True):

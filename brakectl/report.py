@@ -7,7 +7,9 @@ both files say the same.
 
 The files are written atomically: everything is built in a temporary folder inside
 the output folder, which is renamed to ``report`` only when complete (a previous
-report is replaced in one step), so a half-written report never looks complete.
+report is replaced in one step), so a half-written report never looks complete. A
+folder that already holds other files (``brakectl report --out .``) is the user's: only
+``report.html`` and ``report.pdf`` are renamed into it and nothing else is touched.
 
 Examples
 --------
@@ -344,6 +346,9 @@ def report_document(params: Params, settings: ReportSettings | None = None,
     return Document("Disc-brake squeal report", subtitle, sections)
 
 
+_REPORT_FILES = ("report.html", "report.pdf")
+
+
 def _check_writable(out_dir: Path) -> None:
     if out_dir.exists() and not out_dir.is_dir():
         raise ValueError(f"output folder {str(out_dir)!r} is a file")
@@ -380,20 +385,29 @@ def build_report(params: Params, out_dir: str | Path, *, settings: ReportSetting
     Raises
     ------
     ValueError
-        If ``out_dir`` cannot be created or written.
+        If ``out_dir`` cannot be created or written, or ``out_dir / name`` is a file.
     """
     out_dir = Path(out_dir)
     _check_writable(out_dir)
-    doc = report_document(params, settings, source)
     target = out_dir / name
-    tmp = Path(tempfile.mkdtemp(prefix=f".{name}-", dir=out_dir))
+    if target.exists() and not target.is_dir():
+        raise ValueError(f"report folder {str(target)!r} is a file")
+    doc = report_document(params, settings, source)
+    # a folder that holds anything but a previous report belongs to the user (e.g. --out .):
+    # then only the two files are renamed into it, one by one, and nothing else is touched
+    into = target.is_dir() and any(p.name not in _REPORT_FILES for p in target.iterdir())
+    tmp = Path(tempfile.mkdtemp(prefix=f".{name}-", dir=target if into else out_dir))
     try:
         umask = os.umask(0)
         os.umask(umask)
         os.chmod(tmp, 0o777 & ~umask)
         (tmp / "report.html").write_text(to_html(doc), encoding="utf-8")
         (tmp / "report.pdf").write_bytes(to_pdf(doc))
-        if target.exists():
+        if into:
+            for f in _REPORT_FILES:
+                os.replace(tmp / f, target / f)
+            tmp.rmdir()
+        elif target.exists():
             old = Path(tempfile.mkdtemp(prefix=f".{name}-old-", dir=out_dir))
             os.rename(target, old / name)
             os.rename(tmp, target)
