@@ -1,19 +1,22 @@
 """Figs. 14-16: time responses of the brake coupled with the helical gear stage.
 
-Rows: motor and disc angular velocity (Fig. 14), pinion and wheel angular velocity
-(Fig. 15), bearing displacements (Fig. 16); left the time signal (deviation from the
-nominal rotation), right the amplitude spectrum (Hann window, from t = 0.5 s on, after the
-start-up transient of the 247 Hz motor mode has decayed) with the mesh frequency, its
-harmonics and, when the brake is unstable, the squeal frequency.
+One figure per operating point, one row per signal group: motor and disc angular velocity
+(paper Fig. 14), pinion and wheel angular velocity (Fig. 15), bearing displacements
+(Fig. 16), and the disc tilt q1, the only place the squeal shows (the tilts do not act
+back on the drivetrain). Per row: the whole 2 s run as an envelope (deviation from the
+nominal rotation; coordinates about the static equilibrium), a zoom on its last two mesh
+periods (two-pair parts shaded; the tilt: its last 8 cycles) and the amplitude spectrum
+(Hann window, from t = 0.5 s on, after the start-up transient of the 247 Hz motor mode
+has decayed; 10 Hz - 3.5 kHz, log-log) with the first mesh harmonics ticked, the largest
+peaks labelled and, on the tilt at 12 rad/s, the squeal frequency.
 
 Two operating points around the brake's critical speed 6.658 rad/s (paper preset,
 alpha = pi/6): 4 rad/s (0.6 x critical; stable, mesh frequency 28 Hz) and 12 rad/s
-(1.8 x critical; unstable, mesh frequency 84 Hz). Far enough from the crossing that the
-brake is clearly stable or unstable, close enough that the mesh harmonics stay below the
-drivetrain modes. 2 s of simulated time each (0.5 Hz resolution).
+(1.8 x critical; unstable, mesh frequency 84 Hz). 2 s each (0.67 Hz resolution).
 
 Writes ``analyses/out/fig14_16_speed<S>.png`` and ``fig14_16_speed<S>.csv`` (the full time
-response, :meth:`SimulationResult.to_csv`), and ``fig14_16_peaks.csv``.
+response, :meth:`SimulationResult.to_csv`), and ``fig14_16_peaks.csv`` (the three largest
+spectral peaks of every signal in the plotted range FMIN-FMAX, with their mesh order).
 """
 
 from __future__ import annotations
@@ -30,7 +33,10 @@ OUT = Path(__file__).resolve().parent / "out"
 SPEEDS = (4.0, 12.0)  # rad/s: below and above the critical speed 6.658 rad/s
 DURATION = 2.0  # s
 SPECTRUM_START = 0.5  # s
-FMAX = 2200.0  # Hz, above the disc-tilt modes near 1725-1743 Hz
+FMIN, FMAX = 10.0, 3500.0  # Hz: the mesh frequency up to above the 3.0 kHz pinion mode
+TITLES = ("Fig. 14: motor angular velocity", "Fig. 14: disc angular velocity",
+          "Fig. 15: pinion and wheel angular velocity", "Fig. 16: bearing displacements",
+          "disc tilt q1: the brake mode, where squeal shows")
 
 
 def squeal_frequency(params, speed):
@@ -49,34 +55,32 @@ def main() -> None:
         squeal = squeal_frequency(params, speed)
         res.to_csv(OUT / f"fig14_16_speed{speed:g}.csv")
         with plot.style():
-            fig = plot.plt.figure(figsize=(plot.A4_WIDTH, 0.95 * plot.A4_WIDTH),
-                                  layout="constrained")
-            axes = plot.plot_response_report(res, fig=fig, squeal_hz=squeal, harmonics=4)
-            for ax_t, ax_f in axes:
-                ax_f.cla()
-                for i, name in enumerate(n.get_label() for n in ax_t.get_lines()):
-                    sp = res.spectrum(name, start=SPECTRUM_START)
-                    plot.plot_spectrum(sp, ax=ax_f, color=plot.PALETTE[i], fmax=FMAX)
-                    j = np.argmax(sp.amplitude[1:]) + 1
-                    peaks.append((speed, name, float(sp.frequency_hz[j]), float(sp.amplitude[j])))
-                f_mesh = res.mesh.frequency_hz
-                for h in range(1, int(FMAX / f_mesh) + 1):
-                    ax_f.axvline(h * f_mesh, color="0.6", ls=":", lw=0.6,
-                                 label=f"mesh {f_mesh:.1f} Hz and harmonics" if h == 1 else None)
-                if squeal is not None:
-                    ax_f.axvline(squeal, color=plot.PALETTE[1], ls="--", lw=1.0,
-                                 label=f"squeal {squeal:.0f} Hz")
-                ax_f.legend(loc="upper right", fontsize=6)
-            state = "unstable (squeal)" if squeal else "stable brake"
-            fig.suptitle(f"disc speed {speed:g} rad/s: {state}", fontsize=9)
+            fig = plot.plt.figure(figsize=(plot.A4_WIDTH, 8.6), layout="constrained")
+            plot.plot_response_report(res, fig=fig, titles=TITLES, squeal_hz=squeal,
+                                      spectrum_start=SPECTRUM_START, frange=(FMIN, FMAX))
+            state = (f"brake unstable, squeal {squeal:.0f} Hz" if squeal
+                     else "brake stable")
+            fig.suptitle(f"Disc speed {speed:g} rad/s ({speed / 6.658:.1f} x critical): "
+                         f"{state}; mesh frequency $f_m$ = {res.mesh.frequency_hz:.2f} Hz",
+                         fontsize=9)
             plot.save(fig, str(OUT / f"fig14_16_speed{speed:g}"))
-        print(f"speed {speed:g} rad/s: mesh {res.mesh.frequency_hz:.3f} Hz, squeal "
+            plot.plt.close(fig)
+        f_mesh = res.mesh.frequency_hz
+        for names in plot.RESPONSE_PANELS:
+            for name in names:
+                sp = res.spectrum(name, start=SPECTRUM_START)
+                for rank, (f, a) in enumerate(zip(*sp.peaks(3, FMIN, FMAX), strict=True)):
+                    n = round(f / f_mesh)
+                    order = n if abs(f - n * f_mesh) <= 1.5 * sp.frequency_hz[1] else ""
+                    peaks.append((speed, name, rank + 1, float(f), float(a), sp.unit, order))
+        print(f"speed {speed:g} rad/s: mesh {f_mesh:.3f} Hz, squeal "
               f"{'none' if squeal is None else f'{squeal:.1f} Hz'}, max |q1| "
               f"{np.abs(res.q[:, 5]).max():.3g} rad, q1 at end {res.q[-1, 5]:.3g} rad")
     with open(OUT / "fig14_16_peaks.csv", "w", newline="", encoding="utf-8") as fh:
         w = csv.writer(fh)
-        w.writerow(["speed_rad_s", "signal", "peak_frequency_hz", "peak_amplitude"])
-        w.writerows(peaks)
+        w.writerow(["speed_rad_s", "signal", "rank", "peak_frequency_hz", "peak_amplitude",
+                    "unit", "mesh_order", "range_hz"])
+        w.writerows([*row, f"{FMIN:g}-{FMAX:g}"] for row in peaks)
     for row in peaks:
         print("  peak", *row)
 

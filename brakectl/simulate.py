@@ -244,6 +244,30 @@ class Spectrum:
 
         return plot_spectrum(self, ax=ax, **kwargs)
 
+    def peaks(self, count: int = 3, fmin: float = 0.0, fmax: float | None = None):
+        """The ``count`` largest local maxima with ``fmin <= f <= fmax`` (Hz), largest first.
+
+        Returns
+        -------
+        frequency_hz, amplitude : ndarray
+            Bin frequencies and heights of the peaks.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from brakectl.simulate import Spectrum
+        >>> sp = Spectrum(np.arange(6.0), np.array([9, 1, 3, 2, 5, 4.0]), "x", "m")
+        >>> sp.peaks(2)[0].tolist()
+        [4.0, 2.0]
+        """
+        f, a = self.frequency_hz, self.amplitude
+        inner = np.arange(1, a.size - 1)
+        is_peak = (a[inner] > a[inner - 1]) & (a[inner] >= a[inner + 1])
+        i = inner[is_peak & (f[inner] >= fmin) & (f[inner] <= (np.inf if fmax is None
+                                                                 else fmax))]
+        i = i[np.argsort(a[i], kind="stable")[::-1][:count]]
+        return f[i], a[i]
+
 
 _UNITS = {"y1": "m", "y2": "m"}
 

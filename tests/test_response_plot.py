@@ -1,0 +1,102 @@
+"""The response figure (paper Figs. 14-16) and its pieces, on signals of known content.
+
+The result is synthetic: sinusoids of chosen frequencies and amplitudes on top of the static
+equilibrium, so what the figure must show (peaks, their mesh orders, the zoom window, the
+squeal marker) is known without running the model.
+"""
+
+from __future__ import annotations
+
+import matplotlib.pyplot as plt  # Agg: tests/conftest.py sets MPLBACKEND
+import numpy as np
+import pytest
+
+import brakectl
+from brakectl import plot
+from brakectl.coupled import static_equilibrium
+from brakectl.simulate import SimulationResult, Spectrum
+
+FS, N = 20000.0, 20000  # 1 s: 1 Hz bins
+SPEED = 12.0
+
+
+def _synthetic(paper):
+    t = np.arange(N) / FS
+    mesh = brakectl.mesh_stiffness(paper, SPEED)
+    fm = mesh.frequency_hz
+    q = np.tile(static_equilibrium(paper), (N, 1))
+    q_dot = np.zeros((N, 8))
+    for j in range(8):  # every velocity carries something (log axes need positive values)
+        q_dot[:, j] = 1e-3 * np.sin(2 * np.pi * 37.0 * (j + 1) * t)
+    q_dot[:, 2] += 0.5 * np.sin(2 * np.pi * 3 * fm * t) + 0.05 * np.sin(2 * np.pi * 1000.0 * t)
+    q[:, 0] += 1e-6 * np.sin(2 * np.pi * fm * t) + 1e-9 * np.sin(2 * np.pi * 500 * t)
+    q[:, 1] += 2e-6 * np.sin(2 * np.pi * 2 * fm * t) + 1e-9 * np.sin(2 * np.pi * 700 * t)
+    q[:, 5] += 1e-5 * np.sin(2 * np.pi * 1700.0 * t)
+    return SimulationResult(t=t, q=q, q_dot=q_dot, params=paper, speed=SPEED, mesh=mesh)
+
+
+def test_spectrum_peaks_of_known_sinusoids():
+    t = np.arange(N) / FS
+    x = 3 * np.sin(2 * np.pi * 120 * t) + 2 * np.sin(2 * np.pi * 800 * t) + np.cos(
+        2 * np.pi * 2500 * t)
+    w = np.hanning(N)
+    sp = Spectrum(np.fft.rfftfreq(N, 1 / FS), 2 * np.abs(np.fft.rfft(x * w)) / w.sum(), "x", "m")
+    f, a = sp.peaks(3)
+    assert f.tolist() == [120.0, 800.0, 2500.0]
+    assert a == pytest.approx([3, 2, 1], rel=1e-6)
+    f, _ = sp.peaks(3, fmin=200.0, fmax=1000.0)
+    assert f.tolist() == [800.0]
+
+
+def test_envelope_edges_are_the_extremes_of_each_stretch():
+    t = np.arange(4000) / FS
+    x = (1 + 20 * t) * np.sin(2 * np.pi * 310 * t)
+    _, ax = plt.subplots()
+    hi, lo = plot.plot_envelope(t, x, ax=ax, bins=10, fill=False)
+    chunks = x.reshape(10, 400)
+    assert np.array_equal(hi.get_ydata()[:-1], chunks.max(axis=1))
+    assert np.array_equal(lo.get_ydata()[:-1], chunks.min(axis=1))
+    band = plot.plot_envelope(t, x, ax=ax, bins=10)
+    ys = band.get_paths()[0].vertices[:, 1]
+    assert ys.max() == x.max() and ys.min() == x.min()
+    plt.close(ax.figure)
+
+
+def _texts(ax):
+    return [c.get_text() for c in ax.texts]
+
+
+def test_response_report_marks_what_the_signals_contain(paper):
+    res = _synthetic(paper)
+    fm = res.mesh.frequency_hz
+    squeal = 1700.0
+    fig = plt.figure(figsize=(plot.A4_WIDTH, 8.6), layout="constrained")
+    axes = plot.plot_response_report(res, fig=fig, squeal_hz=squeal, frange=(10.0, 3500.0))
+    assert axes.shape == (len(plot.RESPONSE_PANELS), 3)
+    rows = [names for names in plot.RESPONSE_PANELS]
+    motor, bearings, tilt = (rows.index(("theta_M_dot",)), rows.index(("y1", "y2")),
+                             rows.index(("q1",)))
+    # the motor spectrum: the 3 f_m line as a mesh order, 1000 Hz (no harmonic) by frequency
+    labels = [s.replace("\n", " ") for s in _texts(axes[motor, 2])]
+    assert f"$3f_m$ {3 * fm:.0f} Hz" in labels and "1000 Hz" in labels
+    # mesh harmonic ticks at f_m, 2 f_m, 3 f_m on every drivetrain spectrum, none on the tilt
+    for r, names in enumerate(rows):
+        tops = axes[r, 2].child_axes
+        if names == ("q1",):
+            assert not tops
+        else:
+            assert tops[0].get_xticks() == pytest.approx([fm, 2 * fm, 3 * fm])
+    # the squeal marker on the tilt spectrum only, on its peak
+    for r in range(len(rows)):
+        at_squeal = [ln for ln in axes[r, 2].get_lines()
+                     if list(ln.get_xdata()) == [squeal, squeal]]
+        assert bool(at_squeal) == (r == tilt)
+    assert "squeal 1700 Hz" in _texts(axes[tilt, 2])
+    # zoom: two mesh periods for the drivetrain, eight 1700 Hz cycles for the tilt
+    assert axes[motor, 1].get_xlim()[1] == pytest.approx(2e3 / fm, rel=1e-3)
+    assert axes[tilt, 1].get_xlim()[1] == pytest.approx(8e3 / 1700.0, rel=1e-3)
+    # bearings in µm about the static equilibrium
+    y1 = axes[bearings, 1].get_lines()[0].get_ydata()
+    assert axes[bearings, 0].get_ylabel() == "µm"
+    assert np.abs(y1).max() == pytest.approx(1.0, rel=1e-2)
+    plt.close(fig)
