@@ -286,9 +286,10 @@ def section_time_responses(params: Params, settings: ReportSettings, ctx: dict) 
     for speed, where in zip(_operating_speeds(params, settings, ctx), ("below", "above"),
                             strict=True):
         result = simulate(params, speed, settings.duration, progress=False)
-        blocks.append(_figure(lambda f, r=result: plot_response_report(r, fig=f,
-                                                                       squeal_hz=squeal_hz),
-                              6.3, 6.0,
+        blocks.append(_figure(lambda f, r=result: plot_response_report(
+                                  r, fig=f, squeal_hz=squeal_hz,
+                                  spectrum_start=0.5 * settings.duration),
+                              6.3, 8.2,
                               f"Speed {speed:.4g} rad/s ({where} the critical speed): time "
                               "signals and amplitude spectra."))
     return Section("time-responses", title, blocks)
