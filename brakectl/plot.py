@@ -331,6 +331,17 @@ def page_pdf(width, height, items) -> bytes:
     return out.getvalue()
 
 
+def _two_column_grid(fig, count):
+    """``count`` panels in two columns on ``fig`` (a new A4-wide figure when ``None``);
+    unused cells are hidden. Returns the figure and the flat array of all axes."""
+    if fig is None:
+        fig = plt.figure(figsize=(A4_WIDTH, 0.8 * A4_WIDTH), layout="constrained")
+    axes = np.atleast_1d(fig.subplots((count + 1) // 2, 2, squeeze=False)).ravel()
+    for ax in axes[count:]:
+        ax.set_visible(False)
+    return fig, axes
+
+
 def plot_root_loci(pole_maps, titles, fig=None):
     """Root loci over speed side by side (two columns), one shared speed colour bar.
 
@@ -347,15 +358,10 @@ def plot_root_loci(pole_maps, titles, fig=None):
     ndarray of Axes
     """
     with style():
-        if fig is None:
-            fig = plt.figure(figsize=(A4_WIDTH, 0.8 * A4_WIDTH), layout="constrained")
-        rows = (len(pole_maps) + 1) // 2
-        axes = np.atleast_1d(fig.subplots(rows, 2, squeeze=False)).ravel()
+        fig, axes = _two_column_grid(fig, len(pole_maps))
         for ax, pm, title in zip(axes, pole_maps, titles, strict=False):
             pm.plot(ax=ax, colorbar=False, arrows=2)
             ax.set_title(title)
-        for ax in axes[len(pole_maps):]:
-            ax.set_visible(False)
         s = pole_maps[0].speeds
         sm = mpl.cm.ScalarMappable(norm=LogNorm(vmin=s.min(), vmax=s.max()), cmap=SPEED_CMAP)
         cb = fig.colorbar(sm, ax=axes[: len(pole_maps)].tolist(), pad=0.02, shrink=0.8)
@@ -462,16 +468,11 @@ def plot_boundaries(curves, fig=None):
     ndarray of Axes
     """
     with style():
-        if fig is None:
-            fig = plt.figure(figsize=(A4_WIDTH, 0.8 * A4_WIDTH), layout="constrained")
-        rows = (len(curves) + 1) // 2
-        axes = np.atleast_1d(fig.subplots(rows, 2, squeeze=False)).ravel()
+        fig, axes = _two_column_grid(fig, len(curves))
         for ax, (name, by_label) in zip(axes, curves.items(), strict=False):
             for i, (label, b) in enumerate(by_label.items()):
                 b.plot(ax=ax, label=str(label), color=PALETTE[i % len(PALETTE)], markers=False)
             ax.set_title(f"critical speed against {name}")
-        for ax in axes[len(curves):]:
-            ax.set_visible(False)
     return axes
 
 
