@@ -4,12 +4,19 @@ Same problem for both: the paper preset at 12 rad/s (above the critical speed, b
 squealing), 1 s of simulated time, 20 kHz output, the rectangular mesh-stiffness wave
 (168 switches). What a user would write with scipy: DOP853 with a numpy right-hand side,
 restarted at every stiffness switch (an adaptive step across the jump would be wrong),
-dense output at the sample times. Accuracy of each is measured against a tight reference
-(``simulate`` with a quarter of the default step, which agrees with DOP853 at rtol 1e-13 to
-5e-11 on 0.05 s; see ``analyses/README.md``): the largest error of each of the 16 states
-relative to its excursion. The solve_ivp tolerance is lowered until its error is at most
-the CasADi error (matched accuracy), then both are timed (best of 3 for CasADi, after one
-warm-up call that builds and compiles the functions).
+dense output at the sample times.
+
+Accuracy of each is measured against a reference independent of brakectl's integrator:
+``solve_ivp`` DOP853 at rtol 1e-12, restarted exactly at every switching instant, with its
+own numpy right-hand side written here from the full matrices of
+``brakectl.coupled_matrices`` (``M q'' = F - (K_s + k L L^T) q - (C_s + c_m L L^T + C1/W +
+W G) q'``, ``W = speed + q3'``) and an absolute tolerance per state of 1e-2 rtol times the
+state's excursion (from a pilot run at rtol 1e-6). It is checked to be converged: rerun at
+rtol 1e-11, the two must differ by less than 1 % of the smallest error being measured.
+The error of a run is the largest error of any of the 16 states relative to that state's
+excursion in the reference. The contender's solve_ivp tolerance is lowered until its error
+is at most the CasADi error (matched accuracy); both are timed (best of 3 for CasADi, after
+one warm-up call that builds and compiles the functions). About 3 min on 2 cores.
 
 Run: ``.venv/bin/python analyses/benchmark_simulate.py``; prints the ratio.
 """
@@ -22,7 +29,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 import brakectl
-from brakectl.coupled import coupled_matrices
+from brakectl.coupled import I_Q3, coupled_matrices
 from brakectl.simulate import initial_state
 
 SPEED, DURATION, RATE = 12.0, 1.0, 20000.0
@@ -62,40 +69,105 @@ def scipy_simulate(params, speed, t_out, rtol):
     return np.vstack(out)
 
 
+def reference(params, speed, t_out, rtol, atol):
+    """Independent reference: DOP853 restarted exactly at every switch, right-hand side
+    from the full matrices (``C1 / W`` and ``W G`` as matrices); states at ``t_out``."""
+    cm = coupled_matrices(params)
+    ms = brakectl.mesh_stiffness(params, speed)
+    minv = 1.0 / np.diag(cm.M)
+    LL = np.outer(cm.L, cm.L)
+    D0 = minv[:, None] * (cm.C_s + cm.c_m * LL)
+    D1, DG = minv[:, None] * cm.C1, minv[:, None] * cm.G
+    f0 = minv * cm.F
+    K = {k: minv[:, None] * (cm.K_s + k * LL) for k in (ms.k_min, ms.k_max)}
+
+    def rhs(t, x, Kk):
+        q, v = x[:8], x[8:]
+        W = speed + v[I_Q3]
+        return np.concatenate([v, f0 - Kk @ q - D0 @ v - (D1 @ v) / W - W * (DG @ v)])
+
+    T, a2 = ms.period, ms.two_pair_duration
+    n = np.arange(int(np.ceil(t_out[-1] / T)) + 1)
+    switches = np.sort(np.concatenate([n * T, n * T + a2]))
+    edges = np.concatenate([[0.0], switches[(switches > 0) & (switches < t_out[-1])],
+                            [t_out[-1]]])
+    x = initial_state(params)
+    out = []
+    for a, b in zip(edges[:-1], edges[1:], strict=True):
+        mid = 0.5 * (a + b)
+        Kk = K[ms.k_max if mid - T * np.floor(mid / T) < a2 else ms.k_min]
+        sol = solve_ivp(rhs, (a, b), x, method="DOP853", rtol=rtol, atol=atol,
+                        dense_output=True, args=(Kk,))
+        if not sol.success:
+            raise RuntimeError(f"reference failed on [{a:g}, {b:g}] s: {sol.message}")
+        inside = t_out[(t_out >= a) & (t_out < b)]
+        if inside.size:
+            out.append(sol.sol(inside).T)
+        x = sol.y[:, -1]
+    out.append(x[None, :])
+    return np.vstack(out)
+
+
+def excursion(X):
+    return np.abs(X - X[0]).max(axis=0)
+
+
 def error(X, ref):
-    amp = np.abs(ref - ref[0]).max(axis=0)
-    return float((np.abs(X - ref).max(axis=0) / amp).max())
+    return float((np.abs(X - ref).max(axis=0) / excursion(ref)).max())
 
 
 def main() -> None:
     params = brakectl.preset("paper")
+    t_out = np.arange(int(round(DURATION * RATE)) + 1) / RATE
+
+    t0 = time.perf_counter()
+    pilot = reference(params, SPEED, t_out, 1e-6, np.full(16, 1e-12))
+    atol_scale = 1e-2 * excursion(pilot)
+    print(f"reference pilot (rtol 1e-6, for the per-state atol): "
+          f"{time.perf_counter() - t0:.1f} s", flush=True)
+    refs = {}
+    for rtol in (1e-11, 1e-12):
+        t0 = time.perf_counter()
+        refs[rtol] = reference(params, SPEED, t_out, rtol, rtol * atol_scale)
+        print(f"reference DOP853 rtol {rtol:g}: {time.perf_counter() - t0:.1f} s", flush=True)
+    ref = refs[1e-12]
+    e_ref = error(refs[1e-11], ref)
+    print(f"reference converged? rtol 1e-11 vs 1e-12 differ by {e_ref:.1e} of the excursion")
+
     t0 = time.perf_counter()
     brakectl.simulate(params, SPEED, 0.001)
     print(f"first call (build + compile or load the CasADi functions): "
           f"{time.perf_counter() - t0:.2f} s")
-    ref_res = brakectl.simulate(params, SPEED, DURATION, sample_rate=RATE, max_step=1.25e-5)
-    ref = np.column_stack([ref_res.q, ref_res.q_dot])
-    t_out = ref_res.t
-
     times = []
     for _ in range(3):
         t0 = time.perf_counter()
         res = brakectl.simulate(params, SPEED, DURATION, sample_rate=RATE)
         times.append(time.perf_counter() - t0)
     t_casadi = min(times)
+    if not np.allclose(res.t, t_out, rtol=0, atol=1e-12):
+        raise RuntimeError("simulate's sample times differ from the reference's")
     e_casadi = error(np.column_stack([res.q, res.q_dot]), ref)
-    print(f"CasADi simulate (default 50 us step): {t_casadi:.3f} s, error {e_casadi:.2e}")
+    print(f"CasADi simulate (default 50 us step): {t_casadi:.3f} s, error {e_casadi:.2e}",
+          flush=True)
+    if e_ref > 1e-2 * e_casadi:
+        raise RuntimeError(f"the reference is not converged well enough ({e_ref:.1e} "
+                           f"against errors of {e_casadi:.1e})")
 
     for rtol in (1e-7, 1e-8, 1e-9, 1e-10):
         t0 = time.perf_counter()
         X = scipy_simulate(params, SPEED, t_out, rtol)
         t_scipy = time.perf_counter() - t0
         e_scipy = error(X, ref)
-        print(f"solve_ivp DOP853 rtol {rtol:g}: {t_scipy:.2f} s, error {e_scipy:.2e}")
+        print(f"solve_ivp DOP853 rtol {rtol:g}: {t_scipy:.2f} s, error {e_scipy:.2e}",
+              flush=True)
         if e_scipy <= e_casadi:
             break
+    if e_ref > 1e-2 * e_scipy:
+        raise RuntimeError(f"the reference is not converged well enough ({e_ref:.1e} "
+                           f"against errors of {e_scipy:.1e})")
     print(f"speed-up at matched accuracy: {t_scipy / t_casadi:.0f}x "
-          f"(CasADi error {e_casadi:.1e}, solve_ivp error {e_scipy:.1e})")
+          f"(CasADi error {e_casadi:.1e}, solve_ivp error {e_scipy:.1e}, "
+          f"reference converged to {e_ref:.0e})")
 
 
 if __name__ == "__main__":
