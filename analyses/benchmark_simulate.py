@@ -55,12 +55,19 @@ def scipy_simulate(params, speed, t_out, rtol):
 
     edges = np.concatenate([[0.0], ms.switching_times(t_out[-1]), [t_out[-1]]])
     x = initial_state(params)
+    atol = rtol * 1e-3 * np.maximum(np.abs(x), 1e-6)
+    return _piecewise(rhs, x, edges, lambda mid: K[float(ms.k(mid))], t_out, rtol, atol)
+
+
+def _piecewise(rhs, x, edges, stiffness_at, t_out, rtol, atol, check=False):
+    """DOP853 on each constant-stiffness segment ``[edges[i], edges[i+1]]``, restarted at
+    every switch with the stiffness ``stiffness_at(midpoint)``; states at ``t_out``."""
     out = []
-    scale = np.maximum(np.abs(x), 1e-6)
     for a, b in zip(edges[:-1], edges[1:], strict=True):
-        Kk = K[float(ms.k(0.5 * (a + b)))]
-        sol = solve_ivp(rhs, (a, b), x, method="DOP853", rtol=rtol, atol=rtol * 1e-3 * scale,
-                        dense_output=True, args=(Kk,))
+        sol = solve_ivp(rhs, (a, b), x, method="DOP853", rtol=rtol, atol=atol,
+                        dense_output=True, args=(stiffness_at(0.5 * (a + b)),))
+        if check and not sol.success:
+            raise RuntimeError(f"reference failed on [{a:g}, {b:g}] s: {sol.message}")
         inside = t_out[(t_out >= a) & (t_out < b)]
         if inside.size:
             out.append(sol.sol(inside).T)
@@ -91,21 +98,11 @@ def reference(params, speed, t_out, rtol, atol):
     switches = np.sort(np.concatenate([n * T, n * T + a2]))
     edges = np.concatenate([[0.0], switches[(switches > 0) & (switches < t_out[-1])],
                             [t_out[-1]]])
-    x = initial_state(params)
-    out = []
-    for a, b in zip(edges[:-1], edges[1:], strict=True):
-        mid = 0.5 * (a + b)
-        Kk = K[ms.k_max if mid - T * np.floor(mid / T) < a2 else ms.k_min]
-        sol = solve_ivp(rhs, (a, b), x, method="DOP853", rtol=rtol, atol=atol,
-                        dense_output=True, args=(Kk,))
-        if not sol.success:
-            raise RuntimeError(f"reference failed on [{a:g}, {b:g}] s: {sol.message}")
-        inside = t_out[(t_out >= a) & (t_out < b)]
-        if inside.size:
-            out.append(sol.sol(inside).T)
-        x = sol.y[:, -1]
-    out.append(x[None, :])
-    return np.vstack(out)
+    def stiffness_at(mid):  # own phase rule, not brakectl's k(t)
+        return K[ms.k_max if mid - T * np.floor(mid / T) < a2 else ms.k_min]
+
+    return _piecewise(rhs, initial_state(params), edges, stiffness_at, t_out, rtol, atol,
+                      check=True)
 
 
 def excursion(X):
