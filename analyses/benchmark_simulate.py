@@ -29,8 +29,8 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 import brakectl
-from brakectl.coupled import I_Q3, coupled_matrices
-from brakectl.simulate import initial_state
+from brakectl.dynamics.simulation import initial_state
+from brakectl.models.coupled import I_Q3, coupled_matrices
 
 SPEED, DURATION, RATE = 12.0, 1.0, 20000.0
 

@@ -236,6 +236,7 @@ def overlay_figure(number, name, values, *, symbol, unit, quantity, two_contact=
     from matplotlib.lines import Line2D
 
     from brakectl import plot
+    from brakectl.plot.boundaries import plot_boundary_overlay
 
     base = brakectl.preset("paper")
     nominal = base.value(name)
@@ -267,7 +268,7 @@ def overlay_figure(number, name, values, *, symbol, unit, quantity, two_contact=
                             f"{lo:g}–{hi:g} rad/s (stable throughout)"))
     with plot.style():
         ax.set_yscale("log")
-        plot.plot_boundary_overlay(curves, labels, ax=ax, colors=colours, extra=extra)
+        plot_boundary_overlay(curves, labels, ax=ax, colors=colours, extra=extra)
         leg = ax.get_legend()
         handles = leg.legend_handles
         leg.remove()

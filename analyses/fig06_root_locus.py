@@ -29,6 +29,7 @@ import numpy as np
 
 import brakectl
 from brakectl import plot
+from brakectl.plot.style import speed_colorbar
 
 OUT = Path(__file__).resolve().parent / "out"
 SPEEDS = np.geomspace(1.0, 100.0, 2000)  # rad/s
@@ -87,7 +88,7 @@ def figure_6a() -> list[tuple]:
     for ax in axes[:, 1]:
         ax.set_ylabel("")
     axes[0, 0].legend(loc="center right")  # the empty band between the branches
-    plot.speed_colorbar(SPEEDS, ax=axes)
+    speed_colorbar(SPEEDS, ax=axes)
     fig.suptitle("Fig. 6-a  Poles of the four-contact brake over disc speed, upper half-plane\n"
                  f"{RANGE_TEXT}; arrows: increasing speed", fontsize=9)
     plot.save(fig, OUT / "fig06a_root_locus")

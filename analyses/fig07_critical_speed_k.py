@@ -23,6 +23,7 @@ from matplotlib.patches import Patch
 
 import brakectl
 from brakectl import plot
+from brakectl.plot.boundaries import shade_no_crossing
 
 NAME = "k"
 VALUES = np.geomspace(1e5, 1e8, 91)  # N/m
@@ -46,7 +47,7 @@ def main() -> None:
             ax.set_xscale("log")
             ax.set_yscale("log")
             b.plot(ax=ax, color=colour, markers=False)
-            plot.shade_no_crossing(b, ax=ax, text=False)
+            shade_no_crossing(b, ax=ax, text=False)
             ax.axvline(nominal, color="0.4", lw=0.8, ls=":")
             cs = bs.value_at(b, nominal).critical_speed
             ax.plot(nominal, cs, "o", ms=4, color=colour)

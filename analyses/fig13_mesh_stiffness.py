@@ -17,6 +17,7 @@ import numpy as np
 
 import brakectl
 from brakectl import plot
+from brakectl.plot.responses import plot_mesh_stiffness
 
 OUT = Path(__file__).resolve().parent / "out"
 SPEEDS = (4.0, 12.0)  # rad/s, the operating points of Figs. 14-16
@@ -31,7 +32,7 @@ def main() -> None:
         rows = []
         for ax, speed in zip(axes, SPEEDS, strict=True):
             ms = brakectl.mesh_stiffness(params, speed)
-            plot.plot_mesh_stiffness(ms, ax=ax)
+            plot_mesh_stiffness(ms, ax=ax)
             t = np.linspace(0.0, 3 * ms.period, 601)
             rows += [(speed, float(ti), float(ki)) for ti, ki in zip(t, ms.k(t), strict=True)]
             print(f"speed {speed:g} rad/s: period {ms.period * 1e3:.4f} ms, mesh frequency "

@@ -28,6 +28,7 @@ import numpy as np
 
 import brakectl
 from brakectl import plot
+from brakectl.plot.responses import RESPONSE_PANELS, plot_response_report
 
 OUT = Path(__file__).resolve().parent / "out"
 SPEEDS = (4.0, 12.0)  # rad/s: below and above the critical speed 6.658 rad/s
@@ -56,7 +57,7 @@ def main() -> None:
         res.to_csv(OUT / f"fig14_16_speed{speed:g}.csv")
         with plot.style():
             fig = plot.plt.figure(figsize=(plot.A4_WIDTH, 8.6), layout="constrained")
-            plot.plot_response_report(res, fig=fig, titles=TITLES, squeal_hz=squeal,
+            plot_response_report(res, fig=fig, titles=TITLES, squeal_hz=squeal,
                                       spectrum_start=SPECTRUM_START, frange=(FMIN, FMAX))
             state = (f"brake unstable, squeal {squeal:.0f} Hz" if squeal
                      else "brake stable")
@@ -66,7 +67,7 @@ def main() -> None:
             plot.save(fig, str(OUT / f"fig14_16_speed{speed:g}"))
             plot.plt.close(fig)
         f_mesh = res.mesh.frequency_hz
-        for names in plot.RESPONSE_PANELS:
+        for names in RESPONSE_PANELS:
             for name in names:
                 sp = res.spectrum(name, start=SPECTRUM_START)
                 for rank, (f, a) in enumerate(zip(*sp.peaks(3, FMIN, FMAX), strict=True)):

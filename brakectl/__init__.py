@@ -1,81 +1,54 @@
 """brakectl: disc-brake squeal and its coupling with a helical gear drive, as control systems.
 
 The public API is re-exported here; see the README for the vocabulary (speed, growth
-rate, critical speed) and ``docs/model.md`` for the equations.
+rate, critical speed), ``docs/model.md`` for the equations and ``docs/architecture.md`` for
+the map of the package. Names are loaded when first used (as numpy and xarray load their
+submodules), so ``import brakectl`` costs no python-control, CasADi or matplotlib import.
 """
 
+from importlib import import_module
 from importlib.metadata import PackageNotFoundError, version
-
-from brakectl.boundary import StabilityBoundary, stability_boundary
-from brakectl.brake import brake_family, brake_matrices, brake_system, contact_direction
-from brakectl.coupled import (
-    CoupledMatrices,
-    coupled_matrices,
-    linear_matrices,
-    mesh_vector,
-    static_equilibrium,
-)
-from brakectl.coupled_system import coupled_subsystems, coupled_system
-from brakectl.critical_speed import CertificationError, CriticalSpeeds, Crossing, critical_speeds
-from brakectl.family import SpeedFamily
-from brakectl.mesh_stiffness import MeshStiffness, mesh_stiffness
-from brakectl.modal import ModalTable, modal_table
-from brakectl.paramfile import load_params, parse_angle, save_params
-from brakectl.params import BrakeParams, GearParams, InitialParams, LoadParams, Params, preset
-from brakectl.pole_map import PoleMap, pole_map, track_branches
-from brakectl.report import ReportSettings, build_report
-from brakectl.root_locus import contact_locus, contact_loop
-from brakectl.simulate import SimulationError, SimulationResult, Spectrum, simulate
-from brakectl.stability_map import StabilityMap, stability_map
 
 try:
     __version__ = version("brakectl")
 except PackageNotFoundError:  # running from a source tree that is not installed
     __version__ = "0+unknown"
 
-__all__ = [
-    "CertificationError",
-    "CoupledMatrices",
-    "CriticalSpeeds",
-    "Crossing",
-    "GearParams",
-    "InitialParams",
-    "LoadParams",
-    "MeshStiffness",
-    "ModalTable",
-    "coupled_matrices",
-    "linear_matrices",
-    "mesh_stiffness",
-    "mesh_vector",
-    "modal_table",
-    "static_equilibrium",
-    "coupled_subsystems",
-    "coupled_system",
-    "SimulationError",
-    "SimulationResult",
-    "Spectrum",
-    "simulate",
-    "BrakeParams",
-    "Params",
-    "PoleMap",
-    "ReportSettings",
-    "SpeedFamily",
-    "StabilityBoundary",
-    "StabilityMap",
-    "brake_family",
-    "brake_matrices",
-    "brake_system",
-    "build_report",
-    "contact_direction",
-    "contact_locus",
-    "contact_loop",
-    "critical_speeds",
-    "load_params",
-    "parse_angle",
-    "pole_map",
-    "preset",
-    "save_params",
-    "stability_boundary",
-    "stability_map",
-    "track_branches",
-]
+_PUBLIC = {
+    "brakectl.models.params": ("BrakeParams", "GearParams", "InitialParams", "LoadParams",
+                               "Params", "preset"),
+    "brakectl.models.paramfile": ("load_params", "parse_angle", "save_params"),
+    "brakectl.models.family": ("SpeedFamily",),
+    "brakectl.models.brake": ("brake_family", "brake_matrices", "brake_system",
+                              "contact_direction"),
+    "brakectl.models.coupled": ("CoupledMatrices", "coupled_matrices", "linear_matrices",
+                                "mesh_vector", "static_equilibrium"),
+    "brakectl.models.coupled_system": ("coupled_subsystems", "coupled_system"),
+    "brakectl.models.mesh_stiffness": ("MeshStiffness", "mesh_stiffness"),
+    "brakectl.stability.certification": ("CertificationError",),
+    "brakectl.stability.critical_speed": ("CriticalSpeeds", "Crossing", "critical_speeds"),
+    "brakectl.stability.boundary": ("StabilityBoundary", "stability_boundary"),
+    "brakectl.stability.stability_map": ("StabilityMap", "stability_map"),
+    "brakectl.stability.pole_map": ("PoleMap", "pole_map", "track_branches"),
+    "brakectl.stability.root_locus": ("contact_locus", "contact_loop"),
+    "brakectl.stability.modal": ("ModalTable", "modal_table"),
+    "brakectl.dynamics.simulation": ("SimulationError", "SimulationResult", "Spectrum",
+                                     "simulate"),
+    "brakectl.report.build": ("ReportSettings", "build_report"),
+}
+_WHERE = {name: module for module, names in _PUBLIC.items() for name in names}
+
+__all__ = sorted(_WHERE)
+
+
+def __getattr__(name: str):
+    module = _WHERE.get(name)
+    if module is None:
+        raise AttributeError(f"module 'brakectl' has no attribute {name!r}")
+    value = getattr(import_module(module), name)
+    globals()[name] = value  # later look-ups skip this function
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))

@@ -25,7 +25,7 @@ from reference_crossings import (
 )
 
 import brakectl
-from brakectl.boundary import StabilityBoundary, stability_boundary
+from brakectl.stability.boundary import StabilityBoundary, stability_boundary
 
 RANGE = (0.01, 1e4)
 RTOL = 1e-10

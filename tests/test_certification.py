@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import brakectl
-from brakectl.critical_speed import CertificationError, certified_result, critical_speeds
+from brakectl.stability.critical_speed import CertificationError, certified_result, critical_speeds
 
 
 @pytest.fixture

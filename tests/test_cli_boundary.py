@@ -19,9 +19,9 @@ import numpy as np
 import pytest
 from reference_crossings import reference_crossings
 
-import brakectl.boundary
+import brakectl.stability.boundary
 from brakectl.cli import main
-from brakectl.critical_speed import CertificationError
+from brakectl.stability.critical_speed import CertificationError
 
 RANGE = (0.01, 1e4)
 RTOL = 1e-10
@@ -64,7 +64,7 @@ def no_computation(monkeypatch):
     def refuse(*args, **kwargs):
         raise AssertionError("the boundary was computed before the input was rejected")
 
-    monkeypatch.setattr(brakectl.boundary, "stability_boundary", refuse)
+    monkeypatch.setattr(brakectl.stability.boundary, "stability_boundary", refuse)
 
 
 # -- critical-speed --json ------------------------------------------------------------------
@@ -293,7 +293,7 @@ def test_failed_computation_leaves_no_csv(capsys, tmp_path, monkeypatch):
     def uncertified(*args, **kwargs):
         raise CertificationError("could not solve and verify the crossing in 1..2 rad/s")
 
-    monkeypatch.setattr(brakectl.boundary, "stability_boundary", uncertified)
+    monkeypatch.setattr(brakectl.stability.boundary, "stability_boundary", uncertified)
     path = tmp_path / "out.csv"
     rc, out, err = _run(capsys, ["boundary", "--vary", "k=1e5:1e6:3", "--csv", str(path)])
     assert rc == 1 and out == ""
@@ -305,7 +305,7 @@ def test_failed_computation_keeps_an_existing_csv(capsys, tmp_path, monkeypatch)
     def uncertified(*args, **kwargs):
         raise CertificationError("could not solve and verify the crossing in 1..2 rad/s")
 
-    monkeypatch.setattr(brakectl.boundary, "stability_boundary", uncertified)
+    monkeypatch.setattr(brakectl.stability.boundary, "stability_boundary", uncertified)
     path = tmp_path / "out.csv"
     path.write_text("k,previous run\n", encoding="utf-8")
     rc, _, _ = _run(capsys, ["boundary", "--vary", "k=1e5:1e6:3", "--csv", str(path)])

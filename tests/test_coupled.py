@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 import brakectl
-from brakectl.coupled import DRIVETRAIN, coupled_matrices, static_equilibrium
-from brakectl.coupled_system import coupled_system, nonlinear_brake_system, state_order
+from brakectl.models.coupled import DRIVETRAIN, coupled_matrices, static_equilibrium
+from brakectl.models.coupled_system import coupled_system, nonlinear_brake_system, state_order
 
 SPEED = 12.0
 
@@ -228,7 +228,7 @@ def test_matrices_equal_independent_transcription(spec, model):
 def test_casadi_rhs_uses_actual_disc_speed(spec, model):
     """The CasADi right-hand side at states with q3' far from 0: every brake term takes
     ``W = speed + q3'`` (a nominal-speed ``C1 / speed`` would be far off at speed 0.8)."""
-    from brakectl.simulate import coupled_rhs, model_data
+    from brakectl.dynamics.simulation import coupled_rhs, model_data
 
     params = _odd_params(spec, model)
     speed = 0.8

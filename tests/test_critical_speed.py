@@ -28,7 +28,7 @@ from reference_crossings import (
 from scipy.optimize import brentq, linear_sum_assignment
 
 import brakectl
-from brakectl.critical_speed import CertificationError, critical_speeds
+from brakectl.stability.critical_speed import CertificationError, critical_speeds
 
 RANGE = (0.01, 1e4)
 RTOL = 1e-10

@@ -8,8 +8,8 @@ import math
 import pytest
 
 import brakectl
-from brakectl.paramfile import load_params, save_params
-from brakectl.params import field_info
+from brakectl.models.paramfile import load_params, save_params
+from brakectl.models.params import field_info
 
 SPEC_GEAR = {
     "m_b1": 1.8, "m_b2": 2.5, "I_M": 4.3e-3, "I_P": 2.6e-4, "I_R": 4.5e-4, "R_p": 0.025,

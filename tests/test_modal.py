@@ -111,7 +111,7 @@ def _no_simulation(monkeypatch):
     def never(*_, **__):
         raise AssertionError("simulated although --out cannot be written")
 
-    monkeypatch.setattr(importlib.import_module("brakectl.simulate"), "simulate", never)
+    monkeypatch.setattr(importlib.import_module("brakectl.dynamics.simulation"), "simulate", never)
 
 
 def test_cli_simulate_checks_out_is_writable_before_integrating(tmp_path, monkeypatch, capsys):

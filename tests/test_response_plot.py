@@ -13,8 +13,9 @@ import pytest
 
 import brakectl
 from brakectl import plot
-from brakectl.coupled import static_equilibrium
-from brakectl.simulate import SimulationResult, Spectrum
+from brakectl.dynamics.simulation import SimulationResult, Spectrum
+from brakectl.models.coupled import static_equilibrium
+from brakectl.plot.responses import RESPONSE_PANELS, plot_envelope, plot_response_report
 
 FS, N = 20000.0, 20000  # 1 s: 1 Hz bins
 SPEED = 12.0
@@ -52,11 +53,11 @@ def test_envelope_edges_are_the_extremes_of_each_stretch():
     t = np.arange(4000) / FS
     x = (1 + 20 * t) * np.sin(2 * np.pi * 310 * t)
     _, ax = plt.subplots()
-    hi, lo = plot.plot_envelope(t, x, ax=ax, bins=10, fill=False)
+    hi, lo = plot_envelope(t, x, ax=ax, bins=10, fill=False)
     chunks = x.reshape(10, 400)
     assert np.array_equal(hi.get_ydata()[:-1], chunks.max(axis=1))
     assert np.array_equal(lo.get_ydata()[:-1], chunks.min(axis=1))
-    band = plot.plot_envelope(t, x, ax=ax, bins=10)
+    band = plot_envelope(t, x, ax=ax, bins=10)
     ys = band.get_paths()[0].vertices[:, 1]
     assert ys.max() == x.max() and ys.min() == x.min()
     plt.close(ax.figure)
@@ -71,9 +72,9 @@ def test_response_report_marks_what_the_signals_contain(paper):
     fm = res.mesh.frequency_hz
     squeal = 1700.0
     fig = plt.figure(figsize=(plot.A4_WIDTH, 8.6), layout="constrained")
-    axes = plot.plot_response_report(res, fig=fig, squeal_hz=squeal, frange=(10.0, 3500.0))
-    assert axes.shape == (len(plot.RESPONSE_PANELS), 3)
-    rows = [names for names in plot.RESPONSE_PANELS]
+    axes = plot_response_report(res, fig=fig, squeal_hz=squeal, frange=(10.0, 3500.0))
+    assert axes.shape == (len(RESPONSE_PANELS), 3)
+    rows = [names for names in RESPONSE_PANELS]
     motor, bearings, tilt = (rows.index(("theta_M_dot",)), rows.index(("y1", "y2")),
                              rows.index(("q1",)))
     # the motor spectrum: the 3 f_m line as a mesh order, 1000 Hz (no harmonic) by frequency

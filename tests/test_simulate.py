@@ -24,9 +24,9 @@ import scipy.linalg
 from scipy.linalg import expm
 
 import brakectl
-from brakectl.coupled import DRIVETRAIN, coupled_matrices, static_equilibrium
-from brakectl.coupled_system import coupled_system, state_order
-from brakectl.simulate import SimulationResult
+from brakectl.dynamics.simulation import SimulationResult
+from brakectl.models.coupled import DRIVETRAIN, coupled_matrices, static_equilibrium
+from brakectl.models.coupled_system import coupled_system, state_order
 
 
 def _rel_error(actual, expected):
@@ -139,7 +139,7 @@ def _fastest_eigenvalue(params, speed, k):
 
 
 def test_step_too_long_for_the_fastest_mode_is_refused_before_integrating(paper, monkeypatch):
-    sim = importlib.import_module("brakectl.simulate")  # the module, not the function
+    sim = importlib.import_module("brakectl.dynamics.simulation")  # the module, not the function
 
     stiff = paper.with_value("k_max", 5e10)  # fastest mode ~106 kHz: h |lambda| = 33 at 50 us
     lam = _fastest_eigenvalue(stiff, 4.0, 5e10)
@@ -179,7 +179,7 @@ def test_step_limit_is_h_lambda_3_and_accurate_there(paper):
 
 
 def test_diverging_integration_is_reported_as_divergence_not_as_disc_stop(paper, monkeypatch):
-    sim = importlib.import_module("brakectl.simulate")  # the module, not the function
+    sim = importlib.import_module("brakectl.dynamics.simulation")  # the module, not the function
 
     monkeypatch.setattr(sim, "STEP_LIMIT", math.inf)  # let the unstable step through
     stiff = paper.with_value("k_max", 5e10)
@@ -240,7 +240,7 @@ def test_outputs_are_absolute_speeds(paper):
 
 
 def test_sweep_reuses_the_built_functions(paper):
-    from brakectl.simulate import _chunk_function
+    from brakectl.dynamics.simulation import _chunk_function
 
     brakectl.simulate(paper, 4.0, 0.001)
     before = _chunk_function.cache_info()

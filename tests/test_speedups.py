@@ -16,7 +16,7 @@ import pytest
 from scipy.optimize import linear_sum_assignment
 
 import brakectl
-from brakectl.family import batched_eigvals
+from brakectl.models.family import batched_eigvals
 
 
 def _reference_tracking(values):

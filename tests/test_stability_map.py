@@ -11,7 +11,7 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 import brakectl  # noqa: E402
-from brakectl.stability_map import stability_map  # noqa: E402
+from brakectl.stability.stability_map import stability_map  # noqa: E402
 
 PAPER = brakectl.preset("paper")
 

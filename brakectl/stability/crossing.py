@@ -12,7 +12,7 @@ parameter, so a sweep over parameter sets never rebuilds it.
 Examples
 --------
 >>> import brakectl
->>> from brakectl.crossing import solve_crossing
+>>> from brakectl.stability.crossing import solve_crossing
 >>> fam = brakectl.brake_family(brakectl.preset("paper"))
 >>> sol = solve_crossing(fam, 6.6, 10948.0)
 >>> round(sol.speed, 3)
@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from brakectl.family import SpeedFamily
+from brakectl.models.family import SpeedFamily
 
 _ABSTOL = 1e-20
 """Newton stops on the step size (``_ABSTOL_STEP``), practically never on the residual: next
@@ -93,8 +93,8 @@ class CrossingSolution:
 def qep_matrix(mats, lam, speed) -> np.ndarray:
     """``Q(lambda, s) = lambda^2 M + lambda C(s) + K(s)``; batched over leading axes.
 
-    ``mats`` is ``(M, C0, C1, G, K0, K2)`` (see :func:`brakectl.hurwitz.family_arrays`) or a
-    :class:`SpeedFamily`.
+    ``mats`` is ``(M, C0, C1, G, K0, K2)`` (see
+    :func:`brakectl.stability.hurwitz.family_arrays`) or a :class:`SpeedFamily`.
     """
     M, C0, C1, G, K0, K2 = _arrays(mats)
     lam = np.asarray(lam)[..., None, None]

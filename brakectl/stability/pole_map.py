@@ -24,9 +24,9 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from brakectl.brake import brake_family
-from brakectl.family import check_speed
-from brakectl.params import Params
+from brakectl.models.brake import brake_family
+from brakectl.models.family import check_speed
+from brakectl.models.params import Params
 
 _MAX_ENUMERATED = 6  # up to this many poles, assignments are enumerated in one batch
 
@@ -120,7 +120,7 @@ class PoleMap:
 
     def plot(self, ax=None, **kwargs):
         """Root locus over speed (upper half-plane); see :func:`brakectl.plot.plot_pole_map`."""
-        from brakectl.plot import plot_pole_map
+        from brakectl.plot.poles import plot_pole_map
 
         return plot_pole_map(self, ax=ax, **kwargs)
 

@@ -2,7 +2,7 @@
 
 Each section is produced by its own small function (``SECTIONS``) from the parameters
 and :class:`ReportSettings`; each figure is drawn once and kept as SVG (inlined in the
-HTML page) and as vector PDF (placed on the A4 pages by :mod:`brakectl.report_pdf`), so
+HTML page) and as vector PDF (placed on the A4 pages by :mod:`brakectl.report.pdf`), so
 both files say the same.
 
 The files are written atomically: everything is built in a temporary folder inside
@@ -34,18 +34,21 @@ from pathlib import Path
 
 import numpy as np
 
-from brakectl.boundary import stability_boundary
-from brakectl.comparison import ALPHAS, paper_comparison
-from brakectl.critical_speed import critical_speeds
-from brakectl.document import Document, Figure, Paragraph, Section, Table, to_html
-from brakectl.modal import modal_table
-from brakectl.params import Params
-from brakectl.plot import figure_svg_pdf, plot_boundaries, plot_response_report, plot_root_loci
-from brakectl.pole_map import pole_map
+from brakectl.dynamics.simulation import simulate
+from brakectl.models.params import Params
+from brakectl.plot.boundaries import plot_boundaries
+from brakectl.plot.poles import plot_root_loci
+from brakectl.plot.responses import plot_response_report
+from brakectl.plot.vector import figure_svg_pdf
 from brakectl.progress import progress
-from brakectl.report_pdf import to_pdf
-from brakectl.simulate import simulate
-from brakectl.stability_map import stability_map
+from brakectl.report.comparison import ALPHAS, paper_comparison
+from brakectl.report.document import Document, Figure, Paragraph, Section, Table, to_html
+from brakectl.report.pdf import to_pdf
+from brakectl.stability.boundary import stability_boundary
+from brakectl.stability.critical_speed import critical_speeds
+from brakectl.stability.modal import modal_table
+from brakectl.stability.pole_map import pole_map
+from brakectl.stability.stability_map import stability_map
 
 ALPHA_NAMES = {ALPHAS[0]: "π/6", ALPHAS[1]: "π/4", ALPHAS[2]: "π/3", ALPHAS[3]: "π/2"}
 BOUNDARY_VALUES = {  # parameter -> (lo, hi, log): the ranges of Figs. 7-10

@@ -18,8 +18,8 @@ import math
 import control as ct
 import numpy as np
 
-from brakectl.family import SpeedFamily, check_speed
-from brakectl.params import Params
+from brakectl.models.family import SpeedFamily, check_speed
+from brakectl.models.params import Params
 
 DOFS = ("q1", "q2")
 STATES = ("q1", "q2", "q1_dot", "q2_dot")

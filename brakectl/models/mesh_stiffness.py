@@ -22,8 +22,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from brakectl.family import check_speed
-from brakectl.params import Params
+from brakectl.models.family import check_speed
+from brakectl.models.params import Params
 
 
 @dataclass(frozen=True)

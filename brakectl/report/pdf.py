@@ -1,4 +1,4 @@
-"""The PDF form of a :class:`~brakectl.document.Document`: A4 pages, vector figures.
+"""The PDF form of a :class:`~brakectl.report.document.Document`: A4 pages, vector figures.
 
 Route: pure Python, no system packages. The text and tables of each page are typeset
 by a small flow layout (this module) and drawn as one matplotlib PDF page
@@ -18,8 +18,8 @@ from dataclasses import dataclass, field
 
 from pypdf import PdfReader, PdfWriter, Transformation
 
-from brakectl.document import Document, Figure, Note, Paragraph, Table
-from brakectl.plot import page_pdf
+from brakectl.plot.vector import page_pdf
+from brakectl.report.document import Document, Figure, Note, Paragraph, Table
 
 PAGE_W, PAGE_H = 8.27, 11.69  # A4, inches
 LEFT, RIGHT, TOP, BOTTOM = 0.85, 0.85, 0.8, 0.9

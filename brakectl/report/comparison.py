@@ -9,7 +9,7 @@ the verdict follows from the numbers.
 Examples
 --------
 >>> import brakectl
->>> from brakectl.comparison import paper_comparison
+>>> from brakectl.report.comparison import paper_comparison
 >>> rows = paper_comparison(brakectl.preset("paper"))
 >>> rows[0].source, rows[0].verdict
 ('Fig. 7, 11', 'reproduced')
@@ -22,8 +22,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from brakectl.critical_speed import critical_speeds
-from brakectl.params import Params
+from brakectl.models.params import Params
+from brakectl.stability.critical_speed import critical_speeds
 
 ALPHAS = (math.pi / 6, math.pi / 4, math.pi / 3, math.pi / 2)
 TREND_TOL = 0.01

@@ -26,11 +26,11 @@ from __future__ import annotations
 import control as ct
 import numpy as np
 
-from brakectl.brake import brake_family
-from brakectl.coupled import DOFS, mesh_vector
-from brakectl.family import check_speed
-from brakectl.mesh_stiffness import mesh_stiffness
-from brakectl.params import Params
+from brakectl.models.brake import brake_family
+from brakectl.models.coupled import DOFS, mesh_vector
+from brakectl.models.family import check_speed
+from brakectl.models.mesh_stiffness import mesh_stiffness
+from brakectl.models.params import Params
 
 OUTPUTS = (*DOFS, *(f"{q}_dot" for q in DOFS))
 """Outputs of the coupled system: every coordinate and velocity."""

@@ -8,7 +8,7 @@ disc rotation (rad; rotations are deviations from the nominal rotation). The equ
 
 with ``C(W) = C_s + c_m L^T L + C1/W + W G``: ``C1`` the brake's friction-direction damping
 and ``G`` its gyroscopic matrix, both acting on the tilts only. Linearised about ``q3' = 0``
-the brake rows are exactly the 2-DOF brake of :mod:`brakectl.brake`.
+the brake rows are exactly the 2-DOF brake of :mod:`brakectl.models.brake`.
 
 Examples
 --------
@@ -25,10 +25,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from brakectl.brake import brake_family
-from brakectl.family import check_speed
-from brakectl.mesh_stiffness import mesh_stiffness
-from brakectl.params import Params
+from brakectl.models.brake import brake_family
+from brakectl.models.family import check_speed
+from brakectl.models.mesh_stiffness import mesh_stiffness
+from brakectl.models.params import Params
 
 DOFS = ("y1", "y2", "theta_M", "theta_P", "theta_R", "q1", "q2", "q3")
 """Degrees of freedom of the coupled model, in matrix order."""

@@ -24,9 +24,9 @@ from pathlib import Path
 
 import numpy as np
 
-from brakectl.brake import brake_family
-from brakectl.family import check_speed
-from brakectl.params import Params, field_info
+from brakectl.models.brake import brake_family
+from brakectl.models.family import check_speed
+from brakectl.models.params import Params, field_info
 from brakectl.progress import progress
 
 
@@ -96,7 +96,7 @@ class StabilityMap:
 
     def plot(self, ax=None, boundary=None, **kwargs):
         """Filled map of the growth rate; see :func:`brakectl.plot.plot_stability_map`."""
-        from brakectl.plot import plot_stability_map
+        from brakectl.plot.boundaries import plot_stability_map
 
         return plot_stability_map(self, ax=ax, boundary=boundary, **kwargs)
 

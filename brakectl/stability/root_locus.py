@@ -1,7 +1,7 @@
 """Root loci in contact stiffness ``k`` and contact damping ``d`` (python-control).
 
 Both enter the brake as a rank-one feedback: the pads push back on the disc with the
-moments ``b * (k q1 + d q1')`` (``b`` from :func:`brakectl.brake.contact_direction`).
+moments ``b * (k q1 + d q1')`` (``b`` from :func:`brakectl.models.brake.contact_direction`).
 With the contact parameter set to zero the brake is a single-input plant with the
 input ``f`` along ``b`` and the output ``q1`` (for ``k``) or ``q1_dot`` (for ``d``);
 negative feedback ``f = -g y`` with gain ``g`` closes it. ``control.root_locus_map``
@@ -20,9 +20,9 @@ from __future__ import annotations
 import control as ct
 import numpy as np
 
-from brakectl.brake import brake_family, contact_direction, named_ss
-from brakectl.family import check_speed
-from brakectl.params import Params
+from brakectl.models.brake import brake_family, contact_direction, named_ss
+from brakectl.models.family import check_speed
+from brakectl.models.params import Params
 
 CONTACT_GAINS = {"k": "q1", "d": "q1_dot"}
 """Contact parameter -> the state it feeds back."""

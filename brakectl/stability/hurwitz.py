@@ -1,6 +1,6 @@
 """Characteristic polynomial and Hurwitz determinant of a 2-DOF speed family.
 
-For a 2-DOF member of :class:`~brakectl.family.SpeedFamily`,
+For a 2-DOF member of :class:`~brakectl.models.family.SpeedFamily`,
 ``det(lambda^2 M + lambda C(s) + K(s)) = a4 lambda^4 + ... + a0`` with every ``a_k`` a
 Laurent polynomial in the speed ``s`` (``C`` holds ``1/s`` and ``s`` terms, ``K`` an
 ``s^2`` term). ``A_k(s) = s^2 a_k(s)`` are ordinary polynomials, computed here exactly
@@ -15,7 +15,7 @@ cross the imaginary axis only where ``a0 = 0`` (through ``lambda = 0``) or ``D3 
 Examples
 --------
 >>> import brakectl
->>> from brakectl.hurwitz import hurwitz_numerator, polyval
+>>> from brakectl.stability.hurwitz import hurwitz_numerator, polyval
 >>> P = hurwitz_numerator(brakectl.brake_family(brakectl.preset("paper")))
 >>> bool(polyval(P, 5.0) > 0), bool(polyval(P, 8.0) < 0)   # stable at 5, not at 8 rad/s
 (True, True)
@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from brakectl.family import SpeedFamily
+from brakectl.models.family import SpeedFamily
 
 
 def _pmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:

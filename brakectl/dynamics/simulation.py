@@ -38,7 +38,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from brakectl.coupled import (
+from brakectl.models.coupled import (
     BRAKE,
     DOFS,
     DRIVETRAIN,
@@ -47,9 +47,9 @@ from brakectl.coupled import (
     coupled_matrices,
     static_equilibrium,
 )
-from brakectl.family import check_speed
-from brakectl.mesh_stiffness import MeshStiffness, mesh_stiffness
-from brakectl.params import Params
+from brakectl.models.family import check_speed
+from brakectl.models.mesh_stiffness import MeshStiffness, mesh_stiffness
+from brakectl.models.params import Params
 
 PATTERN = tuple(sorted(
     ((0, 0), (1, 1), (2, 2), (2, 3), (3, 2), (3, 3), (4, 4), (4, 7), (7, 4), (7, 7),
@@ -217,7 +217,7 @@ def coupled_rhs() -> ca.Function:
     Examples
     --------
     >>> import brakectl, numpy as np
-    >>> from brakectl.simulate import coupled_rhs, model_data
+    >>> from brakectl.dynamics.simulation import coupled_rhs, model_data
     >>> p = model_data(brakectl.coupled_matrices(brakectl.preset("paper")), 4.0)
     >>> xdot = coupled_rhs()(np.zeros(16), p, 1.6e8)
     >>> round(float(xdot[8 + 2]), 6)   # T_m / I_M on the motor
@@ -240,7 +240,7 @@ class Spectrum:
 
     def plot(self, ax=None, **kwargs):
         """Amplitude against frequency (see :func:`brakectl.plot.plot_spectrum`)."""
-        from brakectl.plot import plot_spectrum
+        from brakectl.plot.responses import plot_spectrum
 
         return plot_spectrum(self, ax=ax, **kwargs)
 
@@ -255,7 +255,7 @@ class Spectrum:
         Examples
         --------
         >>> import numpy as np
-        >>> from brakectl.simulate import Spectrum
+        >>> from brakectl.dynamics.simulation import Spectrum
         >>> sp = Spectrum(np.arange(6.0), np.array([9, 1, 3, 2, 5, 4.0]), "x", "m")
         >>> sp.peaks(2)[0].tolist()
         [4.0, 2.0]
@@ -281,7 +281,7 @@ class SimulationResult:
     t : ndarray (n,)
         Time (s), uniform.
     q, q_dot : ndarray (n, 8)
-        Coordinates and velocities in the order of :data:`brakectl.coupled.DOFS`
+        Coordinates and velocities in the order of :data:`brakectl.models.coupled.DOFS`
         (rotations: deviations from the nominal rotation).
     params : Params
     speed : float
@@ -371,7 +371,7 @@ class SimulationResult:
 
     def plot(self, names=("theta_M_dot", "q3_dot", "q1"), ax=None):
         """Time signals of the named states/outputs (see :func:`brakectl.plot.plot_response`)."""
-        from brakectl.plot import plot_response
+        from brakectl.plot.responses import plot_response
 
         return plot_response(self, names=names, ax=ax)
 

@@ -4,7 +4,7 @@ A report is a title and a list of :class:`Section`; a section holds blocks:
 :class:`Paragraph`, :class:`Table`, :class:`Figure` (drawn once, kept as SVG for the
 HTML page and as PDF for the PDF file) and :class:`Note` (a visible remark, e.g. that
 an analysis is not available in this version). The same blocks feed
-:func:`to_html` and :func:`brakectl.report_pdf.to_pdf`, so both files say the same.
+:func:`to_html` and :func:`brakectl.report.pdf.to_pdf`, so both files say the same.
 
 Examples
 --------

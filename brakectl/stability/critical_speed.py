@@ -3,12 +3,12 @@
 Two stages, both certified:
 
 1. **Bracketing.** For a 2-DOF model the Hurwitz determinant ``D3(s)`` is a rational
-   function of the speed (:mod:`brakectl.hurwitz`): crossings of a pair ``+-i omega`` are
+   function of the speed (:mod:`brakectl.stability.hurwitz`): crossings of a pair ``+-i omega`` are
    exactly the sign changes of the polynomial ``s^6 D3(s)`` with ``a1/a3 > 0``, so its
    real roots give an exact count. For larger models an adaptive eigenvalue scan tracks
    every branch with its derivative along speed and refines an interval until no branch
    can reach the axis inside it (see :func:`_scan`).
-2. **Solving.** Each bracket seeds the CasADi Newton problem of :mod:`brakectl.crossing`
+2. **Solving.** Each bracket seeds the CasADi Newton problem of :mod:`brakectl.stability.crossing`
    in ``(speed, omega, v)``. A root is returned only after verification: it lies in its
    bracket, ``i omega`` is an eigenvalue of ``A(speed)``, and the real part of that
    eigenvalue changes sign across it (Hurwitz determinant or eigenvalues on both sides).
@@ -31,21 +31,21 @@ import numpy as np
 import scipy.linalg
 from scipy.optimize import brentq, linear_sum_assignment
 
-from brakectl.brake import brake_family
-from brakectl.crossing import CrossingSolution, eigenvalue_slope, solve_crossing
-from brakectl.family import SpeedFamily, check_speed
-from brakectl.hurwitz import characteristic_coefficients, hurwitz_numerator, polyval, real_roots
-from brakectl.params import Params
+from brakectl.models.brake import brake_family
+from brakectl.models.family import SpeedFamily
+from brakectl.models.params import Params
+from brakectl.stability.certification import CertificationError
+from brakectl.stability.crossing import CrossingSolution, eigenvalue_slope, solve_crossing
+from brakectl.stability.hurwitz import (
+    characteristic_coefficients,
+    hurwitz_numerator,
+    polyval,
+    real_roots,
+)
+from brakectl.stability.range import DEFAULT_RANGE, check_range
 
 DESTABILISING = "destabilising"
 STABILISING = "stabilising"
-DEFAULT_RANGE = (0.01, 1e4)
-
-
-class CertificationError(RuntimeError):
-    """A crossing could not be solved and verified; nothing unverified is returned."""
-
-
 @dataclass(frozen=True)
 class Crossing:
     """An eigenvalue crossing the imaginary axis as the speed increases.
@@ -125,7 +125,7 @@ class CriticalSpeeds:
 
     def plot(self, ax=None, **kwargs):
         """Largest growth rate over the range with the crossings marked."""
-        from brakectl.plot import plot_critical_speeds
+        from brakectl.plot.boundaries import plot_critical_speeds
 
         return plot_critical_speeds(self, ax=ax, **kwargs)
 
@@ -137,18 +137,6 @@ def model_family(model: Params | SpeedFamily) -> SpeedFamily:
     if isinstance(model, Params):
         return brake_family(model)
     raise ValueError(f"expected Params or SpeedFamily, got {type(model).__name__}")
-
-
-def check_range(speed_range) -> tuple[float, float]:
-    """A valid ``(lo, hi)`` speed range, or a ``ValueError`` saying what is wrong."""
-    try:
-        lo, hi = (float(x) for x in speed_range)
-    except (TypeError, ValueError):
-        raise ValueError(f"speed range must be two numbers (lo, hi), got {speed_range!r}") from None
-    check_speed([lo, hi])
-    if not lo < hi:
-        raise ValueError(f"speed range must have lo < hi, got {lo:g}..{hi:g}")
-    return lo, hi
 
 
 def _unstable_count(family: SpeedFamily, s: float) -> int:
@@ -235,7 +223,7 @@ def hurwitz_brackets(P: np.ndarray, A: np.ndarray, lo: float, hi: float
     """Every crossing of a pair ``+-i omega`` in ``[lo, hi]``, bracketed, for ``m`` models.
 
     ``P`` (m, L) are the coefficients of ``s^6 D3`` and ``A`` (m, 5, 7) those of
-    ``s^2 a_k`` (:mod:`brakectl.hurwitz`). Each candidate root of ``P`` gets the bracket
+    ``s^2 a_k`` (:mod:`brakectl.stability.hurwitz`). Each candidate root of ``P`` gets the bracket
     between the midpoints to its neighbours (or the range ends); it is a crossing iff ``P``
     changes sign across the bracket and ``omega^2 = a1/a3 > 0`` there (else ``D3 = 0``
     comes from a pair of real roots ``+-a``). A double root (touching, no sign change) is

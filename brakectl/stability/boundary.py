@@ -1,7 +1,7 @@
 """Stability boundaries: critical speeds as a function of a second parameter.
 
 The parameter steps through ``values``. All values are bracketed at once from their
-Hurwitz polynomials (:mod:`brakectl.hurwitz`); brackets of neighbouring values are chained
+Hurwitz polynomials (:mod:`brakectl.stability.hurwitz`); brackets of neighbouring values are chained
 into branches, and each branch is one CasADi ``mapaccum`` call in which every Newton solve
 starts from the previous value's mode shape (continuation). Every solution is verified as
 in :func:`brakectl.critical_speeds` (a value with any failure is redone by it alone).
@@ -26,8 +26,11 @@ from pathlib import Path
 
 import numpy as np
 
-from brakectl.brake import brake_family
-from brakectl.critical_speed import (
+from brakectl.models.brake import brake_family
+from brakectl.models.family import state_matrices
+from brakectl.models.params import Params, field_info
+from brakectl.progress import progress
+from brakectl.stability.critical_speed import (
     DEFAULT_RANGE,
     DESTABILISING,
     STABILISING,
@@ -40,7 +43,7 @@ from brakectl.critical_speed import (
     divergences,
     hurwitz_brackets,
 )
-from brakectl.crossing import (
+from brakectl.stability.crossing import (
     RESIDUAL_TOL,
     continuation_solver,
     crossing_residual,
@@ -51,10 +54,12 @@ from brakectl.crossing import (
     residual_scale,
     unpack_solution,
 )
-from brakectl.family import state_matrices
-from brakectl.hurwitz import characteristic_coefficients, family_arrays, hurwitz_numerator, polyval
-from brakectl.params import Params, field_info
-from brakectl.progress import progress
+from brakectl.stability.hurwitz import (
+    characteristic_coefficients,
+    family_arrays,
+    hurwitz_numerator,
+    polyval,
+)
 
 
 @dataclass(frozen=True, eq=False)
@@ -163,7 +168,7 @@ class StabilityBoundary:
 
     def plot(self, ax=None, **kwargs):
         """Critical speed(s) against the parameter; see :func:`brakectl.plot.plot_boundary`."""
-        from brakectl.plot import plot_boundary
+        from brakectl.plot.boundaries import plot_boundary
 
         return plot_boundary(self, ax=ax, **kwargs)
 

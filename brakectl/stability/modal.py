@@ -17,10 +17,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from brakectl.coupled import DOFS, coupled_matrices
-from brakectl.family import check_speed
-from brakectl.mesh_stiffness import mesh_stiffness
-from brakectl.params import Params
+from brakectl.models.coupled import DOFS, coupled_matrices
+from brakectl.models.family import check_speed
+from brakectl.models.mesh_stiffness import mesh_stiffness
+from brakectl.models.params import Params
 
 
 @dataclass(frozen=True, eq=False)
@@ -83,7 +83,7 @@ class ModalTable:
 
     def plot(self, ax=None):
         """Bar chart of each mode's kinetic-energy share by DOF (see :mod:`brakectl.plot`)."""
-        from brakectl.plot import plot_modal_table
+        from brakectl.plot.poles import plot_modal_table
 
         return plot_modal_table(self, ax=ax)
 

@@ -24,7 +24,7 @@ from pathlib import Path
 
 import tomli_w
 
-from brakectl.params import Params, preset
+from brakectl.models.params import Params, preset
 
 _ANGLE = re.compile(
     r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(deg|degree|degrees|°|rad)?\s*$"

@@ -1,0 +1,60 @@
+"""The ``brakectl`` command line.
+
+Every sub-command reads a parameter file (``--params FILE``) or a preset (``--preset``,
+default ``paper``). Bad input ends with exit status 2 and one line on stderr naming the
+problem, never a traceback. ``--json`` prints exactly one JSON object on stdout. Each
+sub-command lives in the module of its concept and adds itself through ``register(sub)``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from brakectl import __version__
+from brakectl.cli import coupled, report, stability
+from brakectl.cli.arguments import EXIT_USAGE, Parser, UsageError
+from brakectl.stability.certification import CertificationError
+
+COMMANDS = (stability, report, coupled)
+"""Modules whose ``register(sub)`` adds their sub-commands, in the order of ``--help``."""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = Parser(
+        prog="brakectl",
+        description="Disc-brake squeal and its coupling with a helical gear drive: poles, "
+        "critical speeds, stability boundaries.",
+    )
+    parser.add_argument("--version", action="version", version=f"brakectl {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
+
+    for module in COMMANDS:
+        module.register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+        if args.command is None:
+            parser.print_help()
+            return EXIT_USAGE
+        return args.func(args)
+    except UsageError as exc:
+        print(exc, file=sys.stderr)
+        return EXIT_USAGE
+    except ValueError as exc:
+        print(f"brakectl: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except CertificationError as exc:
+        print(f"brakectl: uncertified result, nothing reported: {exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("brakectl: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,105 @@
+"""Argument types and the parameter options shared by the sub-commands."""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+from brakectl.models.family import check_speed
+from brakectl.models.paramfile import load_params, parse_angle
+from brakectl.models.params import PRESETS, Params, preset
+from brakectl.stability.range import check_range
+
+EXIT_USAGE = 2
+
+
+class UsageError(Exception):
+    """Bad input on the command line: reported in one line, exit status 2."""
+
+
+class Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, no usage dump
+        raise UsageError(f"{self.prog}: error: {message}")
+
+
+def speed_arg(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"speed {text!r} is not a number (rad/s)") from None
+    try:
+        check_speed(value)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+    return value
+
+
+def angle_arg(text: str) -> float:
+    try:
+        return parse_angle(text.strip(), "alpha")
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def range_arg(text: str) -> tuple[float, float]:
+    try:
+        lo, hi = (float(x) for x in text.split(":"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"range {text!r} is not LO:HI in rad/s (e.g. 0.01:1e4)") from None
+    try:
+        check_range((lo, hi))
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+    return lo, hi
+
+
+def angles_arg(text: str) -> list[float]:
+    return [angle_arg(part) for part in text.split(",") if part.strip()] or [angle_arg(text)]
+
+
+def vary_arg(text: str) -> tuple[str, str, str, int]:
+    name, sep, spec = text.partition("=")
+    parts = spec.split(":")
+    if not sep or not name.strip() or len(parts) != 3:
+        raise argparse.ArgumentTypeError(f"--vary {text!r} is not NAME=LO:HI:N (e.g. k=1e5:1e8:60)")
+    try:
+        n = int(parts[2])
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--vary {text!r}: N must be a whole number") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"--vary {text!r}: N must be >= 1")
+    return name.strip(), parts[0], parts[1], n
+
+
+def positive_arg(what: str, unit: str):
+    """An argparse type: a finite number > 0 (``what`` in ``unit``)."""
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{what} {text!r} is not a number ({unit})") from None
+        if not np.isfinite(value) or value <= 0:
+            raise argparse.ArgumentTypeError(f"{what} = {text} {unit} must be a finite number > 0")
+        return value
+
+    return parse
+
+
+def add_params_options(p: argparse.ArgumentParser, alpha: bool = True) -> None:
+    src = p.add_mutually_exclusive_group()
+    src.add_argument("--params", metavar="FILE", help="TOML parameter file")
+    src.add_argument("--preset", choices=sorted(PRESETS), default=None,
+                     help="built-in parameter set (default: paper)")
+    if alpha:
+        p.add_argument("--alpha", type=angle_arg, metavar="ANGLE",
+                       help="override the phase angle alpha (radians or e.g. 30deg)")
+
+
+def params_from(args, override_alpha: bool = True) -> Params:
+    params = load_params(args.params) if args.params else preset(args.preset or "paper")
+    if override_alpha and getattr(args, "alpha", None) is not None:
+        params = params.with_value("alpha", args.alpha)
+    return params

@@ -1,0 +1,94 @@
+"""``modes`` and ``simulate``: the coupled brake-gear model."""
+
+from __future__ import annotations
+
+import json
+import sys
+
+import numpy as np
+
+from brakectl.cli.arguments import (
+    UsageError,
+    add_params_options,
+    params_from,
+    positive_arg,
+    speed_arg,
+)
+
+
+def _cmd_modes(args) -> int:
+    from brakectl.stability.modal import modal_table
+
+    table = modal_table(params_from(args), args.speed)
+    if args.json:
+        print(json.dumps({"speed": args.speed, **table.to_dict()}))
+        return 0
+    print(f"modes of the coupled brake-gear model at speed {args.speed:g} rad/s, "
+          f"mean mesh stiffness {table.k:.4g} N/m")
+    print(f"{'mode':>4} {'frequency (Hz)':>15} {'damping ratio':>14} {'dominant DOF':>13}")
+    for i, (f, z, d) in enumerate(zip(table.frequency_hz, table.damping_ratio,
+                                      table.dominant_dof, strict=True)):
+        zeta = "rigid body" if np.isnan(z) else f"{z:.4g}"
+        print(f"{i + 1:4d} {f:15.6g} {zeta:>14} {d:>13}")
+    return 0
+
+
+def _cmd_simulate(args) -> int:
+    from pathlib import Path
+
+    from brakectl.dynamics.simulation import SimulationError, simulate
+
+    out = Path(args.out)
+    # fail now, not after the run: open for appending (an existing file keeps its content)
+    # and remove the file again if this created it
+    try:
+        if out.is_dir() or not out.parent.is_dir():
+            raise UsageError(f"brakectl simulate: cannot write {str(out)!r}: "
+                             "no such folder or it is a folder")
+        existed = out.exists()
+        open(out, "a", encoding="utf-8").close()
+        if not existed:
+            out.unlink()
+    except OSError as exc:
+        raise UsageError(f"brakectl simulate: cannot write {str(out)!r}: "
+                         f"{exc.strerror or exc}") from None
+    params = params_from(args)
+    stopped = None
+    try:
+        result = simulate(params, args.speed, args.duration, sample_rate=args.sample_rate,
+                          max_step=args.max_step)
+    except SimulationError as exc:  # keep what was computed up to the stop
+        stopped, result = exc, exc.partial
+    try:
+        result.to_csv(out)
+    except OSError as exc:
+        raise UsageError(f"brakectl simulate: cannot write {str(out)!r}: "
+                         f"{exc.strerror or exc}") from None
+    if stopped is not None:
+        print(f"brakectl simulate: {stopped}; wrote the {result.t.size} samples up to "
+              f"t = {result.t[-1]:g} s to {out}", file=sys.stderr)
+        return 1
+    print(f"wrote {out} ({result.t.size} samples, {result.t[-1]:g} s)")
+    return 0
+
+
+def register(sub) -> None:
+    p = sub.add_parser("modes", help="modes of the coupled brake-gear model (paper Table 4)")
+    add_params_options(p)
+    p.add_argument("--speed", type=speed_arg, required=True, help="disc speed (rad/s, > 0)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=_cmd_modes)
+
+    p = sub.add_parser("simulate", help="time response of the coupled brake-gear model (CSV)")
+    add_params_options(p)
+    p.add_argument("--speed", type=speed_arg, required=True, help="disc speed (rad/s, > 0)")
+    p.add_argument("--duration", type=positive_arg("duration", "s"), required=True,
+                   help="simulated time (s, > 0)")
+    p.add_argument("--sample-rate", type=positive_arg("sample rate", "Hz"), default=20000.0,
+                   metavar="HZ", help="output samples per second (default 20000)")
+    p.add_argument("--max-step", type=positive_arg("max step", "s"), default=5e-5, metavar="S",
+                   help="longest integration step (s, default 5e-5); stiffer parameters "
+                   "need a shorter one (the error names the longest admissible)")
+    p.add_argument("--out", metavar="PATH.csv", required=True,
+                   help="CSV file: t, the eight coordinates and their velocities (_dot)")
+    p.set_defaults(func=_cmd_simulate)

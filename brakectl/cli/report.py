@@ -1,0 +1,34 @@
+"""``report``: the engineering report of one brake design."""
+
+from __future__ import annotations
+
+from brakectl.cli.arguments import UsageError, add_params_options, params_from
+
+
+def _cmd_report(args) -> int:
+    from pathlib import Path
+
+    from brakectl.report.build import ReportSettings, build_report
+
+    params = params_from(args)
+    out = Path(args.out).resolve()
+    settings = ReportSettings.quick() if args.quick else ReportSettings()
+    source = args.params or f"preset {args.preset or 'paper'}"
+    try:
+        folder = build_report(params, out.parent, settings=settings, source=source,
+                              name=out.name)
+    except OSError as exc:
+        raise UsageError(f"brakectl report: cannot write {str(out)!r}: "
+                         f"{exc.strerror or exc}") from None
+    print(f"wrote {folder / 'report.html'} and {folder / 'report.pdf'}")
+    return 0
+
+
+def register(sub) -> None:
+    p = sub.add_parser("report", help="engineering report (HTML and PDF) of a brake design")
+    add_params_options(p, alpha=False)
+    p.add_argument("--out", metavar="DIR", default="report",
+                   help="report folder to write report.html and report.pdf to (default: report)")
+    p.add_argument("--quick", action="store_true",
+                   help="coarser grids and shorter simulations (a fast preview)")
+    p.set_defaults(func=_cmd_report)

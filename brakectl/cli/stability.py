@@ -1,0 +1,170 @@
+"""``poles``, ``critical-speed`` and ``boundary``: stability of the brake."""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+
+import numpy as np
+
+from brakectl.cli.arguments import (
+    add_params_options,
+    angles_arg,
+    params_from,
+    range_arg,
+    speed_arg,
+    vary_arg,
+)
+from brakectl.models.paramfile import parse_angle
+from brakectl.models.params import PRESETS, Params
+from brakectl.stability.range import DEFAULT_RANGE
+
+
+def _cmd_poles(args) -> int:
+    import control as ct
+
+    from brakectl.models.brake import brake_system
+
+    params = params_from(args)
+    poles = ct.poles(brake_system(params, args.speed))
+    poles = sorted(poles, key=lambda z: (-z.imag, -z.real))
+    if args.json:
+        out = {"speed": args.speed,
+               "poles": [{"re": float(z.real), "im": float(z.imag)} for z in poles]}
+        print(json.dumps(out))
+        return 0
+    print(f"poles of the {params.model.replace('_', '-')} brake at speed {args.speed:g} rad/s")
+    header = ("growth rate (1/s)", "Im (rad/s)", "frequency (Hz)", "damping ratio")
+    print(" ".join(f"{h:>{w}}" for h, w in zip(header, (18, 14, 15, 14), strict=True)))
+    for z in poles:
+        zeta = -z.real / abs(z) if abs(z) > 0 else float("nan")
+        print(f"{z.real:18.6g} {z.imag:14.8g} {z.imag / (2 * np.pi):15.8g} {zeta:14.4g}")
+    unstable = sum(z.real > 0 for z in poles)
+    print("stable" if unstable == 0 else f"unstable: {unstable} poles with growth rate > 0")
+    return 0
+
+
+def _cmd_critical_speed(args) -> int:
+    from brakectl.stability.critical_speed import critical_speeds
+
+    params = params_from(args)
+    result = critical_speeds(params, args.range)
+    if args.json:
+        print(json.dumps(result.to_dict()))
+        return 0
+    lo, hi = result.speed_range
+    print(f"crossings of the {params.model.replace('_', '-')} brake in {lo:g}..{hi:g} rad/s")
+    if result.crossings:
+        print(f"{'speed (rad/s)':>20} {'direction':>15} {'frequency (Hz)':>15}")
+        for c in result.crossings:
+            print(f"{c.speed:20.12g} {c.direction:>15} {c.frequency_hz:15.8g}")
+    print(result.summary)
+    return 0
+
+
+def _grid(params: Params, name: str, lo: str, hi: str, n: int, log: bool) -> np.ndarray:
+    from brakectl.models.params import field_info
+
+    unit = field_info(params, name)["unit"]  # unknown name -> ValueError
+    conv = (lambda t: parse_angle(t, name)) if unit == "rad" else float
+    try:
+        a, b = conv(lo), conv(hi)
+    except ValueError:
+        raise ValueError(f"--vary {name}: {lo!r}:{hi!r} are not numbers ({unit})") from None
+    if log:
+        if a <= 0 or b <= 0:
+            raise ValueError(f"--vary {name} with --log needs LO and HI > 0")
+        return np.geomspace(a, b, n)
+    return np.linspace(a, b, n)
+
+
+def _cmd_boundary(args) -> int:
+    import csv
+
+    from brakectl.stability.boundary import StabilityBoundary, stability_boundary
+
+    params = params_from(args, override_alpha=False)
+    name, lo, hi, n = args.vary
+    values = _grid(params, name, lo, hi, n, args.log)
+    if name == "alpha" and args.alpha is not None:
+        raise ValueError("--alpha cannot be combined with --vary alpha=...")
+    alphas = args.alpha if args.alpha is not None else [params.brake.alpha]
+    bases = [params.with_value("alpha", a) for a in alphas]
+    for b in bases:  # validate every parameter set before any work is done
+        for v in values:
+            b.with_value(name, v)
+    if args.csv is not None:  # '' too: an empty path is an error, not "no --csv"
+        # fail now, not after the computation; an existing file keeps its content and a
+        # new one is not left behind (empty) if the computation fails
+        try:
+            existed = os.path.exists(args.csv)
+            open(args.csv, "a").close()
+            if not existed:
+                os.remove(args.csv)
+        except OSError as exc:
+            raise ValueError(f"cannot write --csv {args.csv!r}: {exc.strerror}") from None
+    results = [stability_boundary(b, name, values, args.range) for b in bases]
+    if args.csv is not None:
+        with open(args.csv, "w", newline="") as out:
+            w = csv.writer(out)
+            if name == "alpha":
+                w.writerow([name, *StabilityBoundary.CSV_HEADER])
+                w.writerows(results[0].rows())
+            else:
+                w.writerow(["alpha_rad", name, *StabilityBoundary.CSV_HEADER])
+                for a, r in zip(alphas, results, strict=True):
+                    w.writerows([repr(a), *row] for row in r.rows())
+        print(f"wrote {args.csv}", file=sys.stderr)
+        return 0
+    if args.json:
+        print(json.dumps({"name": name, "boundaries": [
+            dict(alpha=None if name == "alpha" else a, **r.to_dict())
+            for a, r in zip(alphas, results, strict=True)]}))
+        return 0
+    for a, r in zip(alphas, results, strict=True):
+        fixed = "" if name == "alpha" else f"alpha = {np.degrees(a):.6g} deg, "
+        print(f"critical speed over {name} ({fixed}"
+              f"range {r.speed_range[0]:g}..{r.speed_range[1]:g} rad/s)")
+        print(f"{name:>14} {'speed (rad/s)':>18} {'direction':>15} {'frequency (Hz)':>15}")
+        for v, res in zip(r.values, r.results, strict=True):
+            if not res.crossings:
+                print(f"{v:14.6g}   {res.summary}")
+            for c in res.crossings:
+                print(f"{v:14.6g} {c.speed:18.10g} {c.direction:>15} {c.frequency_hz:15.8g}")
+        for e in r.events:
+            print(f"  note: {e}")
+    return 0
+
+
+def register(sub) -> None:
+    p = sub.add_parser("poles", help="poles of the brake at one disc speed")
+    add_params_options(p)
+    p.add_argument("--speed", type=speed_arg, required=True, help="disc speed (rad/s, > 0)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=_cmd_poles)
+
+    p = sub.add_parser("critical-speed",
+                       help="every crossing of an eigenvalue through the imaginary axis")
+    add_params_options(p)
+    p.add_argument("--range", type=range_arg, default=DEFAULT_RANGE, metavar="LO:HI",
+                   help="disc speed range in rad/s (default 0.01:1e4)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=_cmd_critical_speed)
+
+    p = sub.add_parser("boundary", help="critical speeds as a function of a second parameter")
+    src = p.add_mutually_exclusive_group()
+    src.add_argument("--params", metavar="FILE", help="TOML parameter file")
+    src.add_argument("--preset", choices=sorted(PRESETS), default=None,
+                     help="built-in parameter set (default: paper)")
+    p.add_argument("--vary", type=vary_arg, required=True, metavar="NAME=LO:HI:N",
+                   help="parameter and its grid, e.g. k=1e5:1e8:60 (angles: alpha=10deg:90deg:30)")
+    p.add_argument("--log", action="store_true", help="geometric instead of linear grid")
+    p.add_argument("--alpha", type=angles_arg, metavar="A1[,A2...]",
+                   help="one boundary per phase angle, e.g. 30deg,45deg")
+    p.add_argument("--range", type=range_arg, default=DEFAULT_RANGE, metavar="LO:HI",
+                   help="disc speed range in rad/s (default 0.01:1e4)")
+    out = p.add_mutually_exclusive_group()
+    out.add_argument("--json", action="store_true", help="print one JSON object")
+    out.add_argument("--csv", metavar="PATH", help="write the boundary as CSV")
+    p.set_defaults(func=_cmd_boundary)

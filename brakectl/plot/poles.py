@@ -1,0 +1,170 @@
+"""Pole maps (root loci over speed) and modal tables."""
+
+from __future__ import annotations
+
+import matplotlib as mpl
+import numpy as np
+from matplotlib.collections import LineCollection
+from matplotlib.colors import LogNorm
+
+from brakectl.plot.style import (
+    PALETTE,
+    SPEED_CMAP,
+    get_axes,
+    speed_colorbar,
+    speed_norm,
+    style,
+    two_column_grid,
+)
+
+
+def _crossings(x, y, s):
+    """Zero crossings of ``x`` along a branch: ``(speed, y, +1 entering / -1 leaving)``."""
+    out = []
+    for i in np.nonzero((x[:-1] <= 0) != (x[1:] <= 0))[0]:
+        t = -x[i] / (x[i + 1] - x[i])
+        out.append((s[i] + t * (s[i + 1] - s[i]), y[i] + t * (y[i + 1] - y[i]),
+                    1 if x[i + 1] > 0 else -1))
+    return out
+
+
+def _arrow_indices(x, y, scale, count):
+    """``count`` indices spread evenly along the (axis-scaled) arc length of a branch."""
+    step = np.hypot(np.diff(x) / scale[0], np.diff(y) / scale[1])
+    arc = np.concatenate([[0.0], np.cumsum(step)])
+    if count < 1 or arc[-1] == 0:
+        return []
+    targets = arc[-1] * (np.arange(count) + 0.5) / count
+    return np.clip(np.searchsorted(arc, targets), 0, len(x) - 2).tolist()
+
+
+def plot_pole_map(pole_map, ax=None, *, upper=True, arrows=3, colorbar=True, mark_crossing=True,
+                  legend=True):
+    """Root locus over speed: growth rate (1/s) against frequency (Hz), coloured by speed.
+
+    Each branch is a line coloured by disc speed (log scale, :func:`speed_norm`) with
+    arrowheads pointing towards increasing speed. Where a branch crosses the imaginary
+    axis the crossing is marked and labelled with its speed (interpolated linearly
+    between grid points): a filled marker where it enters the right half-plane (squeal
+    sets in), an open one where it leaves it.
+
+    Parameters
+    ----------
+    pole_map : PoleMap
+    ax : matplotlib Axes, optional
+    upper : bool
+        Show only the upper half-plane (branches with positive frequency).
+    arrows : int
+        Arrowheads per branch, spread along its length.
+    colorbar : bool
+        Add a colour bar of the speed (rad/s); use :func:`speed_colorbar` to share one
+        between several axes.
+    mark_crossing : bool
+        Mark and label where a branch crosses into (or out of) the right half-plane.
+    legend : bool
+        Add a legend of the crossing markers.
+
+    Returns
+    -------
+    matplotlib Axes
+
+    Examples
+    --------
+    >>> import numpy as np, brakectl
+    >>> pm = brakectl.pole_map(brakectl.preset("paper"), np.geomspace(1, 100, 300))
+    >>> ax = pm.plot()
+    >>> ax.get_xlabel()
+    'growth rate Re(λ) (1/s)'
+    """
+    with style():
+        ax = get_axes(ax)
+        s = pole_map.speeds
+        norm = speed_norm(s)
+        poles = pole_map.poles
+        keep = [j for j in range(poles.shape[1])
+                if not (upper and np.median(poles[:, j].imag) < 0)]
+        shown = poles[:, keep]
+        scale = (np.ptp(shown.real) or 1.0, np.ptp(shown.imag / (2 * np.pi)) or 1.0)
+        labels = {1: "enters Re λ > 0 (squeal)", -1: "leaves Re λ > 0"}
+        lc = None
+        for j in keep:
+            p = poles[:, j]
+            x, y = p.real, p.imag / (2 * np.pi)
+            pts = np.column_stack([x, y])[:, None, :]
+            segs = np.concatenate([pts[:-1], pts[1:]], axis=1)
+            lc = LineCollection(segs, cmap=SPEED_CMAP, norm=norm, linewidth=2.0,
+                                capstyle="round")
+            lc.set_array(np.sqrt(s[:-1] * s[1:]))
+            ax.add_collection(lc)
+            ax.plot(x, y, lw=0)  # invisible twin: lets legend(loc="best") avoid the branch
+            for i in _arrow_indices(x, y, scale, arrows):
+                ax.annotate("", xy=(x[i + 1], y[i + 1]), xytext=(x[i], y[i]),
+                            arrowprops=dict(arrowstyle="-|>", color="k", lw=0.8,
+                                            mutation_scale=11, shrinkA=0, shrinkB=0))
+            if not mark_crossing:
+                continue
+            for speed, freq, direction in _crossings(x, y, s):
+                ax.plot(0.0, freq, "o", ms=7, mew=1.5, mec=PALETTE[1], zorder=5,
+                        mfc=PALETTE[1] if direction > 0 else "white",
+                        label=labels.pop(direction, None))
+                ax.annotate(f"Ω = {speed:#.3g} rad/s", (0.0, freq), xytext=(-6, 7),
+                            textcoords="offset points", ha="right", va="bottom",
+                            fontsize=8, color=PALETTE[1],
+                            bbox=dict(boxstyle="round,pad=0.15", fc="white", ec="none",
+                                      alpha=0.8))
+        ax.axvline(0.0, color="0.3", lw=0.8, ls="--", zorder=1)
+        ax.autoscale_view()
+        ax.set_xlabel("growth rate Re(λ) (1/s)")
+        ax.set_ylabel("frequency Im(λ)/2π (Hz)")
+        ax.ticklabel_format(axis="y", useOffset=False, style="plain")
+        if colorbar and lc is not None:
+            speed_colorbar(s, ax)
+        if legend and len(labels) < 2:
+            ax.legend(loc="best")
+    return ax
+
+
+def plot_root_loci(pole_maps, titles, fig=None):
+    """Root loci over speed side by side (two columns), one shared speed colour bar.
+
+    Parameters
+    ----------
+    pole_maps : sequence of PoleMap
+        Computed over the same speeds (e.g. one per alpha, paper Fig. 6-a).
+    titles : sequence of str
+        Panel titles.
+    fig : matplotlib Figure or SubFigure, optional
+
+    Returns
+    -------
+    ndarray of Axes
+    """
+    with style():
+        fig, axes = two_column_grid(fig, len(pole_maps))
+        for ax, pm, title in zip(axes, pole_maps, titles, strict=False):
+            pm.plot(ax=ax, colorbar=False, arrows=2)
+            ax.set_title(title)
+        s = pole_maps[0].speeds
+        sm = mpl.cm.ScalarMappable(norm=LogNorm(vmin=s.min(), vmax=s.max()), cmap=SPEED_CMAP)
+        cb = fig.colorbar(sm, ax=axes[: len(pole_maps)].tolist(), pad=0.02, shrink=0.8)
+        cb.set_label("disc speed Ω (rad/s)")
+    return axes
+
+
+def plot_modal_table(table, ax=None):
+    """Kinetic-energy share of each DOF in each mode (stacked bars), labelled in Hz."""
+    from brakectl.models.coupled import DOFS
+
+    with style():
+        ax = get_axes(ax)
+        x = np.arange(len(table.frequency_hz))
+        bottom = np.zeros(x.size)
+        for j, dof in enumerate(DOFS):
+            ax.bar(x, table.energy_share[:, j], bottom=bottom, color=PALETTE[j % len(PALETTE)],
+                   label=dof, width=0.7)
+            bottom += table.energy_share[:, j]
+        ax.set_xticks(x, [f"{f:.0f}" for f in table.frequency_hz])
+        ax.set_xlabel("mode frequency (Hz)")
+        ax.set_ylabel("kinetic-energy share")
+        ax.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=7)
+    return ax
