@@ -22,12 +22,11 @@ from brakectl.stability.range import DEFAULT_RANGE
 
 
 def _cmd_poles(args) -> int:
-    import control as ct
-
-    from brakectl.models.brake import brake_system
+    from brakectl.models.brake import brake_family
 
     params = params_from(args)
-    poles = ct.poles(brake_system(params, args.speed))
+    # the eigenvalues of brake_system's A, without paying for importing python-control
+    poles = brake_family(params).poles(args.speed)
     poles = sorted(poles, key=lambda z: (-z.imag, -z.real))
     if args.json:
         out = {"speed": args.speed,

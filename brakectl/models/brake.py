@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import math
 
-import control as ct
 import numpy as np
 
 from brakectl.models.family import SpeedFamily, check_speed
@@ -88,13 +87,15 @@ def brake_matrices(params: Params, speed: float) -> tuple[np.ndarray, np.ndarray
     return brake_family(params).matrices(speed)
 
 
-def named_ss(A, B, C, D, dofs, inputs, outputs, name: str) -> ct.StateSpace:
+def named_ss(A, B, C, D, dofs, inputs, outputs, name: str):
     """A ``control.StateSpace`` with states named ``q..., q..._dot`` after ``dofs``."""
+    import control as ct  # python-control only where a control object is returned
+
     states = [*dofs, *(f"{q}_dot" for q in dofs)]
     return ct.ss(A, B, C, D, states=states, inputs=list(inputs), outputs=list(outputs), name=name)
 
 
-def brake_system(params: Params, speed: float) -> ct.StateSpace:
+def brake_system(params: Params, speed: float):
     """The brake at disc speed ``speed`` as a ``control.StateSpace``.
 
     States ``q1, q2, q1_dot, q2_dot``; inputs the external moments ``M1, M2`` (N m) on

@@ -29,7 +29,6 @@ from typing import NamedTuple
 
 import numpy as np
 import scipy.linalg
-from scipy.optimize import brentq, linear_sum_assignment
 
 from brakectl.models.brake import brake_family
 from brakectl.models.family import SpeedFamily
@@ -285,6 +284,8 @@ def divergences(family, lo, hi) -> list[Crossing]:
     """
     if not np.any(family.K2):
         return []
+    from scipy.optimize import brentq  # scipy.optimize costs ~0.2 s to import: only here
+
     t = scipy.linalg.eigvals(family.K0, -family.K2)
     t = t[np.isfinite(t)]
     cands = np.sqrt(np.sort(t.real[(np.abs(t.imag) <= 1e-6 * np.abs(t)) & (t.real > 0)]))
@@ -375,6 +376,8 @@ def _match(sa: _Sample, sb: _Sample) -> tuple[np.ndarray, np.ndarray]:
     h = sb.s - sa.s
     fwd = sa.w + h * sa.d
     cost = np.abs(fwd[:, None] - sb.w[None, :])
+    from scipy.optimize import linear_sum_assignment  # not on the 2-DOF (Hurwitz) path
+
     _, perm = linear_sum_assignment(cost)
     gaps = np.abs(sb.w[:, None] - sb.w[None, :]) + np.diag(np.full(len(sb.w), np.inf))
     gap_b = gaps.min(axis=1)[perm]

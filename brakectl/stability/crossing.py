@@ -23,11 +23,14 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-import casadi as ca
 import numpy as np
 
 from brakectl.models.family import SpeedFamily
+
+if TYPE_CHECKING:
+    import casadi as ca
 
 _ABSTOL = 1e-20
 """Newton stops on the step size (``_ABSTOL_STEP``), practically never on the residual: next
@@ -41,6 +44,8 @@ RESIDUAL_TOL = 1e-13
 @functools.cache
 def crossing_rootfinder(n: int) -> ca.Function:
     """CasADi Newton rootfinder ``(x0, p) -> x`` for an ``n``-DOF crossing (built once)."""
+    import casadi as ca  # imported where a crossing is first solved, not with the module
+
     x = ca.SX.sym("x", 2 * n + 2)
     p = ca.SX.sym("p", 6 * n * n + 2 * n + 1)
     s, w = x[0], x[1]
@@ -72,6 +77,8 @@ def continuation_solver(n: int, length: int) -> ca.Function:
     speed and frequency ``S[:, i]`` (predictor), and corrects with Newton on the crossing
     equations with parameters ``P[:, i]`` — continuation along a boundary in one call.
     """
+    import casadi as ca
+
     rf = crossing_rootfinder(n)
     x = ca.MX.sym("x", 2 * n + 2)
     p = ca.MX.sym("p", rf.size1_in(1))
