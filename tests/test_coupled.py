@@ -80,14 +80,18 @@ def test_matrices_entries_from_spec(paper):
     cb, ca_ = math.cos(g.beta), math.cos(g.alpha_g)
     L = np.array([cb * ca_, -cb * ca_, 0, g.R_p * cb, g.R_r * cb, 0, 0, 0])
     km = 1.6e8
+    # damping from spec section 3's formulas at zeta = 0.05: 2 zeta sqrt(k_y2 m_b2) and
+    # 2 zeta_m sqrt(k_mean m_eq), m_eq = 1/(R_p^2/I_P + R_r^2/I_R)
+    C_y2 = 2 * 0.05 * math.sqrt(1e8 * 2.5)
+    c_m = 2 * 0.05 * math.sqrt(km / (0.025**2 / 2.6e-4 + 0.055**2 / 4.5e-4))
     assert np.diag(M) == pytest.approx([1.8, 2.5, 4.3e-3, 2.6e-4, 4.5e-4, 0.16, 0.16, 0.32])
     assert K[1, 1] == pytest.approx(g.k_y2 + 4 * b.k * g.cst + km * L[1] ** 2)
-    assert C[1, 1] == pytest.approx(g.C_y2 + 4 * b.d * g.cst + g.c_m * L[1] ** 2)
+    assert C[1, 1] == pytest.approx(C_y2 + 4 * b.d * g.cst + c_m * L[1] ** 2)
     assert K[4, 7] == -g.k_s2 and K[7, 4] == -g.k_s2
     assert K[2, 3] == -g.k_s1 and C[2, 2] == pytest.approx(g.C_s1 + g.C_p1)
     assert C[7, 7] == pytest.approx(g.C_s2 + g.C_p2)
     # mesh damping c_m L^T L: same sign convention as the mesh stiffness
-    assert C[3, 4] == pytest.approx(g.c_m * g.R_p * g.R_r * cb**2)
+    assert C[3, 4] == pytest.approx(c_m * g.R_p * g.R_r * cb**2)
     assert K[3, 4] == pytest.approx(km * g.R_p * g.R_r * cb**2)
     # brake rows are the 2-DOF brake at the nominal speed, uncoupled from the drivetrain
     Mb, Cb, Kb = brakectl.brake_matrices(paper, SPEED)

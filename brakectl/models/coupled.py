@@ -133,9 +133,9 @@ def coupled_matrices(params: Params) -> CoupledMatrices:
     K = np.zeros((8, 8))
     C = np.zeros((8, 8))
     K[0, 0] = g.k_y1
-    C[0, 0] = g.C_y1
+    C[0, 0] = g.damping("C_y1")
     K[1, 1] = g.k_y2 + 4 * b.k * g.cst
-    C[1, 1] = g.C_y2 + 4 * b.d * g.cst
+    C[1, 1] = g.damping("C_y2") + 4 * b.d * g.cst
     for i, j, ks, cs in ((2, 3, g.k_s1, g.C_s1), (4, 7, g.k_s2, g.C_s2)):
         K[np.ix_([i, j], [i, j])] += ks * np.array([[1.0, -1.0], [-1.0, 1.0]])
         C[np.ix_([i, j], [i, j])] += cs * np.array([[1.0, -1.0], [-1.0, 1.0]])
@@ -151,8 +151,8 @@ def coupled_matrices(params: Params) -> CoupledMatrices:
     F = np.zeros(8)
     F[2] = params.load.T_m
     F[I_Q3] = params.load.T_m * g.R_r / g.R_p
-    return CoupledMatrices(M=M, C_s=C, K_s=K, L=mesh_vector(params), c_m=g.c_m, C1=C1, G=G,
-                           F=F)
+    return CoupledMatrices(M=M, C_s=C, K_s=K, L=mesh_vector(params), c_m=g.damping("c_m"),
+                           C1=C1, G=G, F=F)
 
 
 def linear_matrices(params: Params, speed: float, k: float | None = None):

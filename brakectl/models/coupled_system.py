@@ -68,11 +68,12 @@ def gear_system(params: Params, speed: float, k: float | None = None) -> ct.Nonl
     s1, s2, s3 = L[0], L[3], L[4]
     wave = mesh_stiffness(params, speed)
     k_of_t = wave.k if k is None else (lambda t: k)
+    c_m = g.damping("c_m")
 
     def force(t, x, u):
         delta = s1 * u[0] - s1 * u[1] + s2 * x[0] + s3 * x[1]
         ddelta = s1 * u[2] - s1 * u[3] + s2 * x[2] + s3 * x[3]
-        return float(k_of_t(t)) * delta + g.c_m * ddelta
+        return float(k_of_t(t)) * delta + c_m * ddelta
 
     def update(t, x, u, params_):
         f = force(t, x, u)
@@ -119,7 +120,8 @@ def coupled_subsystems(params: Params, speed: float, k: float | None = None) -> 
     g, b = params.gear, params.brake
     bearings = _mass_block(
         "bearings", [g.m_b1, g.m_b2], np.diag([g.k_y1, g.k_y2 + 4 * b.k * g.cst]),
-        np.diag([g.C_y1, g.C_y2 + 4 * b.d * g.cst]), ["y1", "y2"], ["F_y1", "F_y2"], np.eye(2))
+        np.diag([g.damping("C_y1"), g.damping("C_y2") + 4 * b.d * g.cst]), ["y1", "y2"],
+        ["F_y1", "F_y2"], np.eye(2))
     motor = _mass_block("motor", [g.I_M], [[0.0]], [[g.C_p1]], ["theta_M"],
                         ["T_m", "T_s1_M"], [[1.0, 1.0]])
     disc = _mass_block("disc", [b.I_D3], [[0.0]], [[g.C_p2]], ["q3"], ["T_L", "T_s2_D"],

@@ -127,10 +127,15 @@ def load_params(path: str | Path) -> Params:
 
 
 def params_to_dict(params: Params) -> dict:
-    """The parameter-file form of ``params`` (angles in radians, every key written)."""
+    """The parameter-file form of ``params`` (angles in radians).
+
+    Every key is written except a damping coefficient left to be derived from its damping
+    ratio (``None``): the ratio is written, so the file derives it again when read.
+    """
     out: dict = {"model": params.model}
     for table, obj in params.tables.items():
-        out[table] = {f.name: getattr(obj, f.name) for f in dataclasses.fields(obj)}
+        out[table] = {f.name: getattr(obj, f.name) for f in dataclasses.fields(obj)
+                      if getattr(obj, f.name) is not None}
     return out
 
 

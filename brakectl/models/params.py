@@ -56,6 +56,8 @@ def _validate(obj: Any, table: str) -> None:
         if "range" not in f.metadata:
             continue
         value = getattr(obj, f.name)
+        if value is None and "ratio" in f.metadata:
+            continue  # derived from its damping ratio
         lo, hi, lo_open, hi_open = f.metadata["range"]
         if isinstance(value, bool) or not isinstance(value, numbers.Real):
             raise ValueError(f"{table}.{f.name} must be a number {_allowed(f)}, got {value!r}")
@@ -108,31 +110,48 @@ class BrakeParams:
         _validate(self, "brake")
 
 
-_ZETA_BEARING = 0.05
-"""Damping ratio behind the default bearing damping ``C_y = 2 zeta sqrt(k_y m_b)``."""
-
-_ZETA_MESH = 0.05
-"""Damping ratio behind the default mesh damping ``c_m = 2 zeta sqrt(k_mean m_eq)``."""
-
 _CHAARI = "source: Chaari et al. 2012 (Shock and Vibration 19(4)), same research group"
 
 
-def _mesh_damping_default() -> float:
-    """``c_m`` of docs/model.md at the paper values (about 419 N s/m)."""
-    k_mean = 0.6 * 2.0e8 + 0.4 * 1.0e8
-    m_eq = 1.0 / (0.025**2 / 2.6e-4 + 0.055**2 / 4.5e-4)
-    return 2 * _ZETA_MESH * math.sqrt(k_mean * m_eq)
+def _derived(unit, doc, ratio, formula):
+    """A damping coefficient: ``None`` (derived from the damping ratio ``ratio`` by
+    ``formula``) unless the user sets a number, which is then used as it is."""
+    return field(
+        default=None,
+        metadata={
+            "unit": unit,
+            "doc": doc,
+            "range": (0.0, INF, False, False),
+            "origin": f"assumption: {formula} from the damping ratio {ratio}, unless set",
+            "ratio": ratio,
+            "formula": formula,
+        },
+    )
+
+
+DERIVED_DAMPING = {"C_y1": "zeta_y1", "C_y2": "zeta_y2", "c_m": "zeta_m"}
+"""Damping coefficients derived from a damping ratio unless set, and their ratio fields."""
 
 
 @dataclass(frozen=True)
 class GearParams:
     """Helical gear stage coupled with the brake (paper section 5, Table 3; docs/model.md).
 
-    Field names are the symbols of docs/model.md. The damping defaults ``C_y1``, ``C_y2``
-    and ``c_m`` are *numbers*: the formulas of docs/model.md ``2 zeta sqrt(k_y m_b)`` and
-    ``2 zeta_m sqrt(k_mean m_eq)`` (``zeta = zeta_m = 0.05``) evaluated once at the paper
-    values. They do not follow a change of ``k_y1``, ``m_b1``, ``k_min``, ... ; a parameter
-    file that changes those should set the damping too.
+    Field names are the symbols of docs/model.md. The bearing and mesh damping ``C_y1``,
+    ``C_y2`` and ``c_m`` are ``None`` by default: they are then derived from the damping
+    ratios the spec assumes, ``C_yi = 2 zeta_yi sqrt(k_yi m_bi)`` and ``c_m = 2 zeta_m
+    sqrt(k_mean m_eq)`` (:meth:`damping`), so they follow a change of ``k_y1``, ``m_b1``,
+    ``k_min``, ... A number set for a coefficient is used as it is (its ratio is then unused).
+
+    Examples
+    --------
+    >>> g = GearParams()
+    >>> round(g.damping("C_y1"), 2), g.C_y1 is None
+    (1341.64, True)
+    >>> round(GearParams(k_y1=4e8).damping("C_y1"), 2)   # twice sqrt(k_y1): twice C_y1
+    2683.28
+    >>> GearParams(C_y1=1000.0).damping("C_y1")
+    1000.0
     """
 
     m_b1: float = _f(1.8, "kg", "mass of bearing block 1", 0.0, lo_open=True, origin=_CHAARI)
@@ -146,14 +165,14 @@ class GearParams:
     Z_r: float = _f(40, "-", "number of wheel teeth", 1.0)
     k_y1: float = _f(1e8, "N/m", "stiffness of bearing 1", 0.0, lo_open=True, origin=_CHAARI)
     k_y2: float = _f(1e8, "N/m", "stiffness of bearing 2", 0.0, lo_open=True, origin=_CHAARI)
-    C_y1: float = _f(
-        2 * _ZETA_BEARING * math.sqrt(1e8 * 1.8), "N s/m", "damping of bearing 1", 0.0,
-        origin="assumption: 2 zeta sqrt(k_y1 m_b1), zeta = 0.05, at the paper values",
-    )
-    C_y2: float = _f(
-        2 * _ZETA_BEARING * math.sqrt(1e8 * 2.5), "N s/m", "damping of bearing 2", 0.0,
-        origin="assumption: 2 zeta sqrt(k_y2 m_b2), zeta = 0.05, at the paper values",
-    )
+    zeta_y1: float = _f(0.05, "-", "damping ratio of bearing 1", 0.0,
+                        origin="assumption (model spec section 3)")
+    zeta_y2: float = _f(0.05, "-", "damping ratio of bearing 2", 0.0,
+                        origin="assumption (model spec section 3)")
+    C_y1: float | None = _derived("N s/m", "damping of bearing 1", "zeta_y1",
+                                  "2 zeta_y1 sqrt(k_y1 m_b1)")
+    C_y2: float | None = _derived("N s/m", "damping of bearing 2", "zeta_y2",
+                                  "2 zeta_y2 sqrt(k_y2 m_b2)")
     C_p1: float = _f(0.005, "N m s/rad", "torsional bearing damping, motor and pinion", 0.0)
     C_p2: float = _f(0.005, "N m s/rad", "torsional bearing damping, wheel and disc", 0.0)
     k_s1: float = _f(1e5, "N m/rad", "torsional stiffness of shaft 1 (motor-pinion)", 0.0,
@@ -162,12 +181,11 @@ class GearParams:
                      lo_open=True)
     C_s1: float = _f(0.005, "N m s/rad", "torsional damping of shaft 1", 0.0)
     C_s2: float = _f(0.005, "N m s/rad", "torsional damping of shaft 2", 0.0)
-    c_m: float = _f(
-        _mesh_damping_default(), "N s/m", "mesh damping", 0.0,
-        origin="assumption: 2 zeta_m sqrt(k_mean m_eq), zeta_m = 0.05, "
-        "m_eq = 1/(R_p^2/I_P + R_r^2/I_R), at the paper values (the paper's 0.01 has no "
-        "usable unit)",
-    )
+    zeta_m: float = _f(0.05, "-", "mesh damping ratio", 0.0,
+                       origin="assumption (model spec section 3; the paper's c_m = 0.01 "
+                       "has no usable unit)")
+    c_m: float | None = _derived("N s/m", "mesh damping", "zeta_m",
+                                 "2 zeta_m sqrt(k_mean m_eq), m_eq = 1/(R_p^2/I_P + R_r^2/I_R)")
     beta: float = _f(math.radians(20), "rad", "helix angle", 0.0, math.pi / 2, hi_open=True)
     alpha_g: float = _f(math.radians(20), "rad", "pressure angle", 0.0, math.pi / 2,
                         lo_open=True, hi_open=True)
@@ -192,6 +210,35 @@ class GearParams:
                 f"gear.k_min = {self.k_min:g} N/m exceeds gear.k_max = {self.k_max:g} N/m; "
                 "one tooth pair cannot be stiffer than two"
             )
+
+    @property
+    def k_mean(self) -> float:
+        """Mean mesh stiffness ``(epsilon - 1) k_max + (2 - epsilon) k_min`` (N/m)."""
+        return (self.epsilon - 1.0) * self.k_max + (2.0 - self.epsilon) * self.k_min
+
+    @property
+    def m_eq(self) -> float:
+        """Equivalent mesh mass ``1 / (R_p^2 / I_P + R_r^2 / I_R)`` (kg)."""
+        return 1.0 / (self.R_p**2 / self.I_P + self.R_r**2 / self.I_R)
+
+    def damping(self, name: str) -> float:
+        """The coefficient ``name`` (``"C_y1"``, ``"C_y2"`` or ``"c_m"``) in N s/m: the
+        value set, or else derived from its damping ratio."""
+        value = getattr(self, name)
+        if value is not None:
+            return value
+        stiffness, mass = {"C_y1": (self.k_y1, self.m_b1), "C_y2": (self.k_y2, self.m_b2),
+                           "c_m": (self.k_mean, self.m_eq)}[name]
+        return 2.0 * getattr(self, DERIVED_DAMPING[name]) * math.sqrt(stiffness * mass)
+
+    def damping_origin(self, name: str) -> str:
+        """Where the coefficient ``name`` comes from: set by the user, or derived (how)."""
+        if getattr(self, name) is not None:
+            return "set by the user"
+        f = next(f for f in dataclasses.fields(self) if f.name == name)
+        ratio = DERIVED_DAMPING[name]
+        return (f"assumption: derived from the damping ratio {ratio} = "
+                f"{getattr(self, ratio):g} as {f.metadata['formula']}")
 
 
 @dataclass(frozen=True)
@@ -273,8 +320,10 @@ class Params:
         raise ValueError(f"unknown parameter {name!r}; numeric parameters are: {known}")
 
     def value(self, name: str) -> float:
-        """The value of the numeric field ``name`` in whichever table holds it."""
-        return getattr(self.tables[self.table_of(name)], name)
+        """The value of the numeric field ``name`` in whichever table holds it (a derived
+        damping coefficient: the derived value, see :meth:`GearParams.damping`)."""
+        table = self.tables[self.table_of(name)]
+        return table.damping(name) if name in DERIVED_DAMPING else getattr(table, name)
 
     def with_value(self, name: str, value: float) -> Params:
         """A copy with the numeric field ``name`` set to ``value`` (validated)."""

@@ -35,7 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from brakectl.dynamics.simulation import simulate
-from brakectl.models.params import Params
+from brakectl.models.params import DERIVED_DAMPING, Params
 from brakectl.plot.boundaries import plot_boundaries
 from brakectl.plot.poles import plot_root_loci
 from brakectl.plot.responses import plot_response_report
@@ -142,14 +142,19 @@ def section_parameters(params: Params, settings: ReportSettings, ctx: dict) -> S
     for table, obj in params.tables.items():
         for f in dataclasses.fields(obj):
             md = f.metadata
-            rows.append((f"{table}.{f.name}", _value_text(getattr(obj, f.name), md["unit"]),
-                         md["unit"], md["doc"], _origin(md.get("origin", "paper"))))
-    n = {k: sum(r[4].startswith(k) for r in rows) for k in ("paper", "cited", "assumption")}
+            origin = obj.damping_origin(f.name) if f.name in DERIVED_DAMPING else md.get("origin", "paper")
+            rows.append((f"{table}.{f.name}", _value_text(params.value(f.name), md["unit"]),
+                         md["unit"], md["doc"], _origin(origin)))
+    n = {k: sum(r[4].startswith(k) for r in rows)
+         for k in ("paper", "cited", "assumption", "set by the user")}
+    user = f", {n['set by the user']} set by the user" if n["set by the user"] else ""
     return Section("parameters", "Parameters", [
         Paragraph(f"Brake model: {params.model.replace('_', '-')}. All values in SI units "
                   f"(angles in rad). Of {len(rows)} parameters, {n['paper']} come from the "
-                  f"paper, {n['cited']} from a cited source and {n['assumption']} are "
-                  "assumptions of this project."),
+                  f"paper, {n['cited']} from a cited source, {n['assumption']} are "
+                  f"assumptions of this project{user}. The bearing and mesh damping "
+                  "coefficients C_y1, C_y2, c_m are derived from their damping ratios "
+                  "unless set."),
         Table(("parameter", "value", "unit", "meaning", "origin"), tuple(rows),
               "Parameters of this report."),
     ])
