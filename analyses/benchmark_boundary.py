@@ -129,7 +129,7 @@ def main() -> None:
     for name, values in cases:
         brakectl.stability_boundary(params, name, values[:4], RANGE)  # build CasADi once
         t = time.perf_counter()
-        b = brakectl.stability_boundary(params, name, values, RANGE, show_progress=False)
+        b = brakectl.stability_boundary(params, name, values, RANGE, progress=False)
         t_ours = time.perf_counter() - t
         t = time.perf_counter()
         dense = [dense_sweep(brakectl.brake_family(params.with_value(name, v))) for v in values]

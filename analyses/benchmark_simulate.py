@@ -141,9 +141,9 @@ def main() -> None:
         res = brakectl.simulate(params, SPEED, DURATION, sample_rate=RATE)
         times.append(time.perf_counter() - t0)
     t_casadi = min(times)
-    if not np.allclose(res.t, t_out, rtol=0, atol=1e-12):
+    if not np.allclose(res.time, t_out, rtol=0, atol=1e-12):
         raise RuntimeError("simulate's sample times differ from the reference's")
-    e_casadi = error(np.column_stack([res.q, res.q_dot]), ref)
+    e_casadi = error(res.states.T, ref)
     print(f"CasADi simulate (default 50 us step): {t_casadi:.3f} s, error {e_casadi:.2e}",
           flush=True)
     if e_ref > 1e-2 * e_casadi:

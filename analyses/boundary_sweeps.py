@@ -81,7 +81,7 @@ def _change(ra, rb, speed_range) -> str:
 
 
 def _one(params, name, value, speed_range):
-    b = brakectl.stability_boundary(params, name, [value], speed_range, show_progress=False)
+    b = brakectl.stability_boundary(params, name, [value], speed_range, progress=False)
     return b.results[0]
 
 
@@ -119,7 +119,7 @@ def refined_boundary(params, name, values, *, log=False, speed_range=SPEED_RANGE
     (StabilityBoundary, list of Transition)
     """
     vals = np.unique(np.asarray(values, dtype=float))
-    coarse = brakectl.stability_boundary(params, name, vals, speed_range, show_progress=False)
+    coarse = brakectl.stability_boundary(params, name, vals, speed_range, progress=False)
     fwd = np.log if log else (lambda x: x)
     inv = np.exp if log else (lambda x: x)
     transitions, extra = [], []
@@ -137,7 +137,7 @@ def refined_boundary(params, name, values, *, log=False, speed_range=SPEED_RANGE
     if not extra:
         return coarse, transitions
     grid = np.unique(np.concatenate([vals, extra]))
-    fine = brakectl.stability_boundary(params, name, grid, speed_range, show_progress=False)
+    fine = brakectl.stability_boundary(params, name, grid, speed_range, progress=False)
     return fine, transitions
 
 

@@ -36,7 +36,7 @@ def main() -> None:
     grid = np.r_[VALUES, list(bs.ALPHAS.values())]
     b, transitions = bs.refined_boundary(brakectl.preset("paper"), NAME, grid)
     two = brakectl.stability_boundary(brakectl.preset("two_contact"), NAME, grid, bs.SPEED_RANGE,
-                                      show_progress=False)
+                                      progress=False)
     speeds = two.critical_speed
     ref = speeds[0]
     if None in speeds or max(abs(s - ref) for s in speeds) > 1e-10 * ref:  # engine accuracy

@@ -76,7 +76,7 @@ def main() -> None:
                     peaks.append((speed, name, rank + 1, float(f), float(a), sp.unit, order))
         print(f"speed {speed:g} rad/s: mesh {f_mesh:.3f} Hz, squeal "
               f"{'none' if squeal is None else f'{squeal:.1f} Hz'}, max |q1| "
-              f"{np.abs(res.q[:, 5]).max():.3g} rad, q1 at end {res.q[-1, 5]:.3g} rad")
+              f"{np.abs(res.state('q1')).max():.3g} rad, q1 at end {res.state('q1')[-1]:.3g} rad")
     with open(OUT / "fig14_16_peaks.csv", "w", newline="", encoding="utf-8") as fh:
         w = csv.writer(fh)
         w.writerow(["speed_rad_s", "signal", "rank", "peak_frequency_hz", "peak_amplitude",

@@ -22,7 +22,7 @@ from tqdm import tqdm
 
 
 def progress(iterable: Iterable | None = None, *, total: int | None = None,
-             desc: str | None = None, unit: str = "it", disable: bool = False) -> tqdm:
+             desc: str | None = None, unit: str = "it", show: bool | None = None) -> tqdm:
     """A tqdm bar over ``iterable`` (or a manual one of ``total`` steps), terminal only.
 
     Parameters
@@ -35,14 +35,16 @@ def progress(iterable: Iterable | None = None, *, total: int | None = None,
         Label in front of the bar.
     unit : str
         Name of one step.
-    disable : bool
-        Never show the bar (e.g. when the caller runs inside a larger job).
+    show : bool, optional
+        ``None`` (default): a bar only when stderr is a terminal; ``True``: always;
+        ``False``: never (e.g. when the caller runs inside a larger job). Every public
+        function with a bar takes this as its ``progress`` argument.
 
     Returns
     -------
     tqdm.tqdm
-        Iterable and context manager; disabled (no output) when stderr is not a terminal,
-        and drawn only once the work has taken more than a second.
+        Iterable and context manager; drawn only once the work has taken more than a
+        second.
     """
     return tqdm(iterable, total=total, desc=desc, unit=unit, leave=False, delay=1.0,
-                disable=disable or not sys.stderr.isatty(), file=sys.stderr)
+                disable=not (sys.stderr.isatty() if show is None else show), file=sys.stderr)

@@ -56,7 +56,7 @@ def summary_text(values, model, lo, hi) -> str:
 @pytest.fixture(scope="module")
 def boundaries():
     """Each sweep computed once (the tests below read different parts of it)."""
-    return {key: stability_boundary(base_params(m), name, vals, RANGE, show_progress=False)
+    return {key: stability_boundary(base_params(m), name, vals, RANGE, progress=False)
             for key, (m, name, vals) in SWEEPS.items()}
 
 
@@ -99,7 +99,7 @@ def test_points_next_to_a_fold(spec):
     """Values 1e-8 .. 1e-3 (relative) past the k where two crossings appear: still 1e-10."""
     k_fold = fold_value(spec.TABLE1, "four_contact", "k", 2.0e5, 3.0e5)[1]
     values = k_fold * (1 + np.array([1e-8, 1e-6, 1e-5, 1e-4, 1e-3]))
-    b = stability_boundary(base_params("four_contact"), "k", values, RANGE, show_progress=False)
+    b = stability_boundary(base_params("four_contact"), "k", values, RANGE, progress=False)
     for v, r in zip(values, b.results, strict=True):
         ref = reference_crossings(dict(spec.TABLE1, k=float(v)), "four_contact", *RANGE)
         assert [c.direction for c in ref] == [DESTABILISING, STABILISING]
@@ -248,7 +248,7 @@ def test_plot_draws_exactly_the_crossings(boundaries):
         "d_t-negative", "r-zero", "unknown-name", "not-numeric", "empty", "nan", "2-d"])
 def test_bad_values_raise_value_error_naming_them(name, values, needles):
     with pytest.raises(ValueError) as info:
-        stability_boundary(brakectl.preset("paper"), name, values, RANGE, show_progress=False)
+        stability_boundary(brakectl.preset("paper"), name, values, RANGE, progress=False)
     for needle in needles:
         assert needle in str(info.value), str(info.value)
 
@@ -257,7 +257,7 @@ def test_bad_values_raise_value_error_naming_them(name, values, needles):
 def test_bad_speed_range_raises_value_error(speed_range):
     with pytest.raises(ValueError, match="speed"):
         stability_boundary(brakectl.preset("paper"), "k", [1e6], speed_range,
-                           show_progress=False)
+                           progress=False)
 
 
 def test_result_type_and_range(boundaries):

@@ -53,10 +53,10 @@ def test_unstable_brake_shows_negative_damping(paper):
 
 
 def test_modal_csv(paper, tmp_path):
-    text = brakectl.modal_table(paper, 4.0).to_csv(tmp_path / "m.csv")
-    lines = text.splitlines()
+    assert brakectl.modal_table(paper, 4.0).to_csv(tmp_path / "m.csv") is None
+    lines = (tmp_path / "m.csv").read_text().splitlines()
     assert lines[0].startswith("mode,frequency_hz,damping_ratio,dominant_dof,share_y1")
-    assert len(lines) == 9 and (tmp_path / "m.csv").read_text() == text
+    assert len(lines) == 9
 
 
 def test_cli_modes_json(capsys, write_toml):
@@ -102,8 +102,8 @@ def test_cli_simulate_keeps_partial_result_when_disc_stops(tmp_path, write_toml,
     err = capsys.readouterr().err
     assert "disc speed" in err and f"{info.value.time:.6g}" in err and err.count("\n") == 1
     rows = np.loadtxt(out, delimiter=",", skiprows=1, ndmin=2)
-    assert rows.shape == (part.t.size, 17) and rows[-1, 0] == part.t[-1] < 0.05
-    assert np.array_equal(rows[:, 1:9], part.q) and np.all(0.01 + rows[:, -1] > 0)
+    assert rows.shape == (part.time.size, 17) and rows[-1, 0] == part.time[-1] < 0.05
+    assert np.array_equal(rows[:, 1:9], part.states[:8].T) and np.all(0.01 + rows[:, -1] > 0)
 
 
 def _no_simulation(monkeypatch):

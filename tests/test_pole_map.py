@@ -22,7 +22,7 @@ CASE_IDS = [*ALPHAS, "two-contact"]
 
 def _crossing(pm: brakectl.PoleMap) -> float:
     """First speed where the growth rate turns positive, by linear interpolation."""
-    g = pm.growth_rate
+    g = pm.growth_rate.max(axis=1)
     (idx,) = np.nonzero((g[:-1] < 0) & (g[1:] > 0))
     assert idx.size == 1, idx
     i = idx[0]
@@ -39,7 +39,8 @@ def test_shape_speeds_and_params(paper):
     assert pm.poles.shape == (25, 4)
     assert np.iscomplexobj(pm.poles)
     np.testing.assert_array_equal(pm.speeds, speeds)
-    assert pm.params == paper
+    assert pm.model == paper
+    assert pm.growth_rate.shape == pm.frequency_hz.shape == (25, 4)
 
 
 @pytest.mark.parametrize(("model", "which"), [("four_contact", "TABLE1"), ("four_contact", "ODD"),
@@ -52,7 +53,7 @@ def test_poles_at_each_speed_are_the_quartic_roots(spec, model, which):
     for s, row in zip(pm.speeds, pm.poles, strict=True):
         roots = spec.roots(values, s, model)
         spec.assert_same_poles(row, roots, rtol=1e-11)
-        assert pm.growth_rate[list(pm.speeds).index(s)] == pytest.approx(
+        assert pm.growth_rate[list(pm.speeds).index(s)].max() == pytest.approx(
             roots.real.max(), abs=1e-8)
     np.testing.assert_allclose(pm.frequency_hz, pm.poles.imag / (2 * np.pi), rtol=1e-15)
 
@@ -132,8 +133,8 @@ def test_growth_rate_changes_sign_at_hurwitz_critical_speed(spec, model, alpha):
     wc = spec.critical_speed(values, model)
     params = spec.params(values, model)
     pm = brakectl.pole_map(params, wc * np.array([0.5, 0.99, 0.999, 1.001, 1.01, 2.0]))
-    assert np.all(pm.growth_rate[:3] < 0)
-    assert np.all(pm.growth_rate[3:] > 0)
+    assert np.all(pm.growth_rate[:3].max(axis=1) < 0)
+    assert np.all(pm.growth_rate[3:].max(axis=1) > 0)
     # exactly one conjugate pair is unstable above the crossing, as the quartic says
     roots = spec.roots(values, wc * 1.01, model)
     assert np.sum(pm.poles[4].real > 0) == np.sum(roots.real > 0) == 2
@@ -156,7 +157,7 @@ def test_stable_below_and_unstable_above_over_a_wide_range(spec, paper):
     speeds = np.concatenate([np.geomspace(0.01, wc * 0.999, 40), np.geomspace(wc * 1.001, 1e4, 40)])
     pm = brakectl.pole_map(paper, speeds)
     expected_stable = np.array([spec.hurwitz_stable(spec.TABLE1, s) for s in pm.speeds])
-    np.testing.assert_array_equal(pm.growth_rate < 0, expected_stable)
+    np.testing.assert_array_equal(pm.growth_rate.max(axis=1) < 0, expected_stable)
     assert expected_stable[:40].all() and not expected_stable[40:].any()
 
 

@@ -42,13 +42,13 @@ def test_a_constant_stiffness_tilts_equal_matrix_exponential(paper):
     res = brakectl.simulate(params, speed, 0.04)
     A = brakectl.brake_system(params, speed).A
     x0 = np.array([params.initial.q1, 0.0, 0.0, 0.0])
-    expected = np.array([expm(A * t) @ x0 for t in res.t])
-    actual = np.column_stack([res.q[:, 5:7], res.q_dot[:, 5:7]])
+    expected = np.array([expm(A * t) @ x0 for t in res.time])
+    actual = np.vstack([res.states[5:7], res.states[13:15]]).T
     err = np.abs(actual - expected).max(axis=0) / np.abs(expected).max(axis=0)
     assert err.max() <= 1e-6, err
     # and the drivetrain never left its equilibrium (so W = speed throughout)
-    assert np.abs(res.q_dot[:, 7]).max() <= 1e-9
-    assert np.abs(res.q[:, 3] - static_equilibrium(params)[3]).max() <= 1e-12
+    assert np.abs(res.state("q3_dot")).max() <= 1e-9
+    assert np.abs(res.states[3] - static_equilibrium(params)[3]).max() <= 1e-12
 
 
 def _drivetrain_expm(params, speed, t_out):
@@ -78,8 +78,8 @@ def test_b_rectangular_wave_drivetrain_equals_expm_product(paper):
     speed = 12.0
     # half the default step: error about 1e-10, far below the bound (default: about 8e-7)
     res = brakectl.simulate(paper, speed, 0.03, max_step=2.5e-5)
-    expected = _drivetrain_expm(paper, speed, res.t)
-    actual = np.column_stack([res.q[:, list(DRIVETRAIN)], res.q_dot[:, list(DRIVETRAIN)]])
+    expected = _drivetrain_expm(paper, speed, res.time)
+    actual = res.states[[*DRIVETRAIN, *(8 + i for i in DRIVETRAIN)]].T
     err = _rel_error(actual, expected)
     assert err.max() <= 1e-6, err
     # the wave really switched inside the horizon
@@ -99,11 +99,11 @@ def test_c_casadi_equals_python_control_response(paper):
     g = paper.gear
     u = np.array([paper.load.T_m, paper.load.T_m * g.R_r / g.R_p])
     resp = ct.input_output_response(
-        sys, res.t, np.tile(u[:, None], (1, res.t.size)), x0, solve_ivp_method="DOP853",
+        sys, res.time, np.tile(u[:, None], (1, res.time.size)), x0, solve_ivp_method="DOP853",
         solve_ivp_kwargs={"rtol": 1e-10, "atol": 1e-16})
     expected = resp.outputs.T
-    actual = np.column_stack([res.q, res.q_dot])
-    assert list(resp.output_labels[:8]) == list(res.state_names)
+    actual = res.states.T
+    assert list(resp.output_labels[:8]) == list(res.state_labels[:8])
     err = _rel_error(actual, expected)
     assert err.max() <= 1e-6, err
 
@@ -112,8 +112,8 @@ def test_initial_state_is_equilibrium_plus_tilt(paper):
     res = brakectl.simulate(paper, 4.0, 0.001)
     q0 = static_equilibrium(paper)
     q0[5] += 1e-5
-    assert res.q[0] == pytest.approx(q0, rel=1e-15, abs=0)
-    assert not np.any(res.q_dot[0])
+    assert res.states[:8, 0] == pytest.approx(q0, rel=1e-15, abs=0)
+    assert not np.any(res.states[8:, 0])
 
 
 def test_disc_speed_reaching_zero_is_an_error_with_partial_result(paper):
@@ -124,8 +124,8 @@ def test_disc_speed_reaching_zero_is_an_error_with_partial_result(paper):
     assert isinstance(err, ValueError)
     assert 0 < err.time < 0.05
     part = err.partial
-    assert part.t.size >= 1 and part.t[-1] <= err.time
-    assert np.all(0.01 + part.q_dot[:, 7] > 0)
+    assert part.time.size >= 1 and part.time[-1] <= err.time
+    assert np.all(0.01 + part.state("q3_dot") > 0)
     assert "diverged" not in str(err)
 
 
@@ -171,9 +171,8 @@ def test_step_limit_is_h_lambda_3_and_accurate_there(paper):
     # at the limit the per-step error is at most 1.1e-5 of the fastest mode (STEP_LIMIT),
     # which adds up over its life to about 5e-4 of the excursion
     every = slice(None, None, 5)  # every 5th sample: fewer matrix exponentials
-    expected = _drivetrain_expm(stiff, speed, res.t[every])
-    actual = np.column_stack([res.q[every][:, list(DRIVETRAIN)],
-                              res.q_dot[every][:, list(DRIVETRAIN)]])
+    expected = _drivetrain_expm(stiff, speed, res.time[every])
+    actual = res.states[[*DRIVETRAIN, *(8 + i for i in DRIVETRAIN)]][:, every].T
     err = _rel_error(actual, expected)
     assert 1e-5 < err.max() <= 2e-3, err  # 1.3x the limit: 2e-2
 
@@ -189,9 +188,9 @@ def test_diverging_integration_is_reported_as_divergence_not_as_disc_stop(paper,
     assert str(err).startswith("integration diverged at t = 0 s")
     assert "disc speed speed + q3' reached 0" not in str(err)
     # the first step (h |lambda| = 33) is already unresolved: only x(0) is kept
-    assert err.time == 0.0 and err.partial.t.tolist() == [0.0]
-    assert err.partial.q[0] == pytest.approx(static_equilibrium(stiff) + 1e-5 * np.eye(8)[5],
-                                             rel=1e-12, abs=0)
+    assert err.time == 0.0 and err.partial.time.tolist() == [0.0]
+    q0 = static_equilibrium(stiff) + 1e-5 * np.eye(8)[5]
+    assert err.partial.states[:8, 0] == pytest.approx(q0, rel=1e-12, abs=0)
 
 
 @pytest.mark.parametrize("kwargs, words", [
@@ -213,17 +212,17 @@ def test_csv_columns_and_values(paper, tmp_path):
     rows = list(csv.reader(io.StringIO(path.read_text())))
     dofs = ["y1", "y2", "theta_M", "theta_P", "theta_R", "q1", "q2", "q3"]
     assert rows[0] == ["t", *dofs, *(f"{d}_dot" for d in dofs)]
-    assert len(rows) == res.t.size + 1
-    assert float(rows[-1][6]) == res.q[-1, 5] and float(rows[-1][-1]) == res.q_dot[-1, 7]
+    assert len(rows) == res.time.size + 1
+    assert float(rows[-1][6]) == res.states[5, -1] and float(rows[-1][-1]) == res.states[15, -1]
 
 
 def test_spectrum_of_a_known_sinusoid(paper):
     fs, n = 20000.0, 4000
     t = np.arange(n) / fs
     f0, a = 250.0, 3e-3  # 250 Hz is bin 50 at 5 Hz resolution
-    q_dot = np.zeros((n, 8))
-    q_dot[:, 3] = 1.0 + a * np.sin(2 * np.pi * f0 * t)
-    res = SimulationResult(t=t, q=np.zeros((n, 8)), q_dot=q_dot, params=paper, speed=4.0,
+    states = np.zeros((16, n))
+    states[8 + 3] = 1.0 + a * np.sin(2 * np.pi * f0 * t)
+    res = SimulationResult(time=t, states=states, model=paper, speed=4.0,
                            mesh=brakectl.mesh_stiffness(paper, 4.0))
     sp = res.spectrum("theta_P_dot")
     i = int(np.argmax(sp.amplitude))
@@ -234,9 +233,10 @@ def test_spectrum_of_a_known_sinusoid(paper):
 
 def test_outputs_are_absolute_speeds(paper):
     res = brakectl.simulate(paper, 12.0, 0.002)
-    out = res.outputs
-    assert out["disc_speed"] == pytest.approx(12.0 + res.q_dot[:, 7])
+    out = dict(zip(res.output_labels, res.outputs, strict=True))
+    assert out["disc_speed"] == pytest.approx(12.0 + res.state("q3_dot"))
     assert out["motor_speed"][0] == pytest.approx(12.0 * 0.055 / 0.025)
+    assert res.signal("disc_speed") == pytest.approx(out["disc_speed"])
 
 
 def test_sweep_reuses_the_built_functions(paper):

@@ -100,6 +100,9 @@ def add_params_options(p: argparse.ArgumentParser, alpha: bool = True) -> None:
 
 def params_from(args, override_alpha: bool = True) -> Params:
     params = load_params(args.params) if args.params else preset(args.preset or "paper")
+    if getattr(args, "alpha", None) is not None and params.model == "two_contact":
+        raise ValueError("--alpha: the two_contact model has no phase angle (one contact "
+                         "per disc face), so --alpha would change nothing")
     if override_alpha and getattr(args, "alpha", None) is not None:
         params = params.with_value("alpha", args.alpha)
     return params

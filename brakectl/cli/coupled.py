@@ -65,10 +65,10 @@ def _cmd_simulate(args) -> int:
         raise UsageError(f"brakectl simulate: cannot write {str(out)!r}: "
                          f"{exc.strerror or exc}") from None
     if stopped is not None:
-        print(f"brakectl simulate: {stopped}; wrote the {result.t.size} samples up to "
-              f"t = {result.t[-1]:g} s to {out}", file=sys.stderr)
+        print(f"brakectl simulate: {stopped}; wrote the {result.time.size} samples up to "
+              f"t = {result.time[-1]:g} s to {out}", file=sys.stderr)
         return 1
-    print(f"wrote {out} ({result.t.size} samples, {result.t[-1]:g} s)")
+    print(f"wrote {out} ({result.time.size} samples, {result.time[-1]:g} s)")
     return 0
 
 

@@ -81,10 +81,12 @@ def _grid(params: Params, name: str, lo: str, hi: str, n: int, log: bool) -> np.
 def _cmd_boundary(args) -> int:
     import csv
 
+    from brakectl.models.brake import check_brake_parameter
     from brakectl.stability.boundary import StabilityBoundary, stability_boundary
 
     params = params_from(args, override_alpha=False)
     name, lo, hi, n = args.vary
+    check_brake_parameter(params, name)  # T_m, Z_p, ...: refused with the reason
     values = _grid(params, name, lo, hi, n, args.log)
     if name == "alpha" and args.alpha is not None:
         raise ValueError("--alpha cannot be combined with --vary alpha=...")

@@ -16,8 +16,8 @@ Examples
 --------
 >>> import brakectl
 >>> res = brakectl.simulate(brakectl.preset("paper"), speed=4.0, duration=0.01)
->>> res.q.shape, res.state_names[5]
-((201, 8), 'q1')
+>>> res.states.shape, res.state_labels[5]
+((16, 201), 'q1')
 """
 
 from __future__ import annotations
@@ -25,7 +25,6 @@ from __future__ import annotations
 import csv
 import functools
 import hashlib
-import io
 import math
 import os
 import shutil
@@ -50,6 +49,7 @@ from brakectl.models.coupled import (
 from brakectl.models.family import check_speed
 from brakectl.models.mesh_stiffness import MeshStiffness, mesh_stiffness
 from brakectl.models.params import Params
+from brakectl.results import describe_model
 
 PATTERN = tuple(sorted(
     ((0, 0), (1, 1), (2, 2), (2, 3), (3, 2), (3, 3), (4, 4), (4, 7), (7, 4), (7, 7),
@@ -272,64 +272,93 @@ class Spectrum:
 _UNITS = {"y1": "m", "y2": "m"}
 
 
-@dataclass(frozen=True, eq=False)
+_OUTPUTS = ("motor_speed", "pinion_speed", "wheel_speed", "disc_speed", "mesh_force")
+
+
+@dataclass(frozen=True, eq=False, repr=False)
 class SimulationResult:
-    """A time response of the coupled model.
+    """A time response of the coupled model, named as python-control's ``TimeResponseData``.
 
     Attributes
     ----------
-    t : ndarray (n,)
+    time : ndarray (n,)
         Time (s), uniform.
-    q, q_dot : ndarray (n, 8)
-        Coordinates and velocities in the order of :data:`brakectl.models.coupled.DOFS`
-        (rotations: deviations from the nominal rotation).
-    params : Params
+    states : ndarray (16, n)
+        One row per state of :attr:`state_labels`: the eight coordinates in the order of
+        :data:`brakectl.models.coupled.DOFS` (rotations: deviations from the nominal
+        rotation), then their velocities (``q1_dot``, ...).
+    model : Params
     speed : float
         Nominal disc speed (rad/s).
     mesh : MeshStiffness
+
+    Examples
+    --------
+    >>> import brakectl
+    >>> res = brakectl.simulate(brakectl.preset("paper"), 12.0, 0.01)
+    >>> res.states.shape, res.outputs.shape, res.output_labels[3]
+    ((16, 201), (5, 201), 'disc_speed')
+    >>> list(res.to_pandas().columns[:3])
+    ['time', 'y1', 'y2']
     """
 
-    t: np.ndarray
-    q: np.ndarray
-    q_dot: np.ndarray
-    params: Params
+    time: np.ndarray
+    states: np.ndarray
+    model: Params
     speed: float
     mesh: MeshStiffness
 
-    state_names = DOFS
+    state_labels = (*DOFS, *(f"{d}_dot" for d in DOFS))
+    output_labels = _OUTPUTS
+
+    def __repr__(self) -> str:
+        return (f"SimulationResult({self.time.size} samples, 0..{self.time[-1]:.6g} s, "
+                f"speed {self.speed:g} rad/s, model={describe_model(self.model)})")
 
     def state(self, name: str) -> np.ndarray:
         """One coordinate (``"q1"``) or velocity (``"q1_dot"``) as an array."""
-        base = name.removesuffix("_dot")
-        if base not in DOFS:
-            known = ", ".join([*DOFS, *(f"{d}_dot" for d in DOFS)])
-            raise ValueError(f"unknown state {name!r}; states are: {known}")
-        i = DOFS.index(base)
-        return self.q_dot[:, i] if name.endswith("_dot") else self.q[:, i]
+        if name not in self.state_labels:
+            raise ValueError(f"unknown state {name!r}; states are: {', '.join(self.state_labels)}")
+        return self.states[self.state_labels.index(name)]
 
     @property
-    def outputs(self) -> dict[str, np.ndarray]:
-        """Absolute angular velocities (rad/s) and the mesh force (N).
+    def outputs(self) -> np.ndarray:
+        """Outputs (5, n), one row per :attr:`output_labels`: absolute angular velocities
+        (rad/s) and the mesh force (N).
 
         ``motor_speed``, ``pinion_speed`` (nominal ``speed R_r / R_p`` plus deviation),
         ``wheel_speed``, ``disc_speed`` (``W = speed + q3'``) and ``mesh_force``
         ``k(t) L q + c_m L q'``.
         """
-        g = self.params.gear
+        g = self.model.gear
         pin = self.speed * g.R_r / g.R_p
-        cm = coupled_matrices(self.params)
-        return {
-            "motor_speed": pin + self.q_dot[:, 2],
-            "pinion_speed": pin + self.q_dot[:, 3],
-            "wheel_speed": self.speed + self.q_dot[:, 4],
-            "disc_speed": self.speed + self.q_dot[:, I_Q3],
-            "mesh_force": self.mesh.k(self.t) * (self.q @ cm.L) + cm.c_m * (self.q_dot @ cm.L),
-        }
+        cm = coupled_matrices(self.model)
+        q, v = self.states[:8], self.states[8:]
+        return np.vstack([pin + v[2], pin + v[3], self.speed + v[4], self.speed + v[I_Q3],
+                          self.mesh.k(self.time) * (cm.L @ q) + cm.c_m * (cm.L @ v)])
+
+    def to_pandas(self):
+        """A ``pandas.DataFrame``: column ``time``, then every state and output by label."""
+        import pandas as pd
+
+        data = {"time": self.time, **dict(zip(self.state_labels, self.states, strict=True)),
+                **dict(zip(self.output_labels, self.outputs, strict=True))}
+        return pd.DataFrame(data)
+
+    def to_dict(self) -> dict:
+        """JSON-ready: ``{"speed", "time": [...], "states": {label: [...]}, "outputs":
+        {label: [...]}}``."""
+        return {"speed": self.speed, "time": self.time.tolist(),
+                "states": {k: v.tolist() for k, v in zip(self.state_labels, self.states,
+                                                         strict=True)},
+                "outputs": {k: v.tolist() for k, v in zip(self.output_labels, self.outputs,
+                                                          strict=True)}}
 
     def signal(self, name: str) -> np.ndarray:
         """A state (see :meth:`state`) or an output (see :attr:`outputs`) by name."""
-        outputs = self.outputs
-        return outputs[name] if name in outputs else self.state(name)
+        if name in self.output_labels:
+            return self.outputs[self.output_labels.index(name)]
+        return self.state(name)
 
     def spectrum(self, name: str, start: float = 0.0) -> Spectrum:
         """Amplitude spectrum of signal ``name`` from time ``start`` (s) on (mean removed).
@@ -342,10 +371,10 @@ class SimulationResult:
         >>> float(sp.frequency_hz[1]) > 0
         True
         """
-        x = self.signal(name)[self.t >= start]
+        x = self.signal(name)[self.time >= start]
         if x.size < 4:
             raise ValueError(f"spectrum: fewer than 4 samples after start = {start:g} s")
-        dt = self.t[1] - self.t[0]
+        dt = self.time[1] - self.time[0]
         w = np.hanning(x.size)
         amp = 2 * np.abs(np.fft.rfft((x - x.mean()) * w)) / w.sum()
         freq = np.fft.rfftfreq(x.size, dt)
@@ -353,21 +382,13 @@ class SimulationResult:
                           "rad/s" if name.endswith(("_dot", "_speed")) else "rad")
         return Spectrum(frequency_hz=freq, amplitude=amp, signal=name, unit=unit)
 
-    def to_csv(self, path=None) -> str:
-        """Columns ``t``, the eight coordinates and their velocities (suffix ``_dot``).
-
-        Written to ``path`` when given; returns the text.
-        """
-        buf = io.StringIO()
-        w = csv.writer(buf, lineterminator="\n")
-        w.writerow(["t", *DOFS, *(f"{d}_dot" for d in DOFS)])
-        for row in np.column_stack([self.t, self.q, self.q_dot]):
-            w.writerow([repr(float(v)) for v in row])
-        text = buf.getvalue()
-        if path is not None:
-            with open(path, "w", encoding="utf-8") as fh:
-                fh.write(text)
-        return text
+    def to_csv(self, path: str | Path) -> None:
+        """Write columns ``t``, the eight coordinates and their velocities (suffix ``_dot``)."""
+        with open(path, "w", newline="", encoding="utf-8") as fh:
+            w = csv.writer(fh, lineterminator="\n")
+            w.writerow(["t", *self.state_labels])
+            w.writerows([repr(float(v)) for v in row]
+                        for row in np.column_stack([self.time, self.states.T]))
 
     def plot(self, names=("theta_M_dot", "q3_dot", "q1"), ax=None):
         """Time signals of the named states/outputs (see :func:`brakectl.plot.plot_response`)."""
@@ -459,7 +480,7 @@ def simulate(params: Params, speed: float, duration: float, *, sample_rate: floa
     --------
     >>> import brakectl
     >>> res = brakectl.simulate(brakectl.preset("paper"), 12.0, 0.02)
-    >>> round(float(res.t[-1]), 6)
+    >>> round(float(res.time[-1]), 6)
     0.02
     """
     speed = float(check_speed(speed))
@@ -509,8 +530,7 @@ def simulate(params: Params, speed: float, duration: float, *, sample_rate: floa
         if bar is not None:
             bar.close()
     Xo = X[idx]
-    return SimulationResult(t=t_out, q=Xo[:, :8], q_dot=Xo[:, 8:], params=params, speed=speed,
-                            mesh=mesh)
+    return SimulationResult(time=t_out, states=Xo.T, model=params, speed=speed, mesh=mesh)
 
 
 def _stop(X, j, cuts, k, idx, p, params, speed, mesh):
@@ -550,8 +570,8 @@ def _stop(X, j, cuts, k, idx, p, params, speed, mesh):
         last = np.nextafter(cuts[j], -np.inf)
     good = idx[cuts[idx] <= last] if np.any(cuts[idx] <= last) else idx[:1]
     Xg = X[good]
-    partial = SimulationResult(t=cuts[good], q=Xg[:, :8], q_dot=Xg[:, 8:], params=params,
-                               speed=speed, mesh=mesh)
+    partial = SimulationResult(time=cuts[good], states=Xg.T, model=params, speed=speed,
+                               mesh=mesh)
     raise SimulationError(message, time=float(time), reason=reason, partial=partial)
 
 

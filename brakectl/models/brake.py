@@ -46,6 +46,24 @@ def contact_direction(params: Params) -> np.ndarray:
     return np.array([2 * b.r**2 * c, -2 * b.r * (b.mu * b.h + b.r * s)])
 
 
+def check_brake_parameter(params: Params, name: str) -> None:
+    """``ValueError`` (naming the reason) unless varying ``name`` can change the brake.
+
+    The brake (and so its poles, crossings, boundaries and maps) depends only on the
+    ``[brake]`` table; ``alpha`` is unused by the two-contact model. A gear, load or
+    initial-state parameter (``T_m``, ``Z_p``, ``q1``, ...) belongs to the coupled model.
+    """
+    table = params.table_of(name)  # unknown name -> ValueError naming the known ones
+    if table != "brake":
+        raise ValueError(
+            f"{name} is a [{table}] parameter of the coupled brake-gear model: the brake's "
+            "stability does not depend on it; vary a [brake] parameter"
+        )
+    if name == "alpha" and params.model == "two_contact":
+        raise ValueError("alpha is unused by the two_contact model (one contact per disc "
+                         "face): varying it changes nothing")
+
+
 def brake_family(params: Params, *, k: float | None = None, d: float | None = None) -> SpeedFamily:
     """The brake as a :class:`SpeedFamily` (``K2 = 0``).
 

@@ -84,7 +84,7 @@ def plot_critical_speeds(critical, ax=None, *, n=600):
     """
     lo, hi = critical.speed_range
     s = np.geomspace(lo, hi, n)
-    g = critical.family.poles(s).real.max(axis=1)
+    g = critical.growth_rate(s)
     with style():
         ax = get_axes(ax)
         ax.plot(s, g, color=PALETTE[0], label="largest growth rate")
@@ -147,7 +147,7 @@ def plot_boundary(boundary, ax=None, *, label=None, color=None, markers=True):
         speeds = [c.speed for r in b.results for c in r.crossings]
         if speeds and max(speeds) / min(speeds) > 10:
             ax.set_yscale("log")
-        unit = field_info(b.params, b.name)["unit"]
+        unit = field_info(b.model, b.name)["unit"]
         ax.set_xlabel(f"{b.name}" + ("" if unit == "-" else f" ({unit})"))
         ax.set_ylabel("critical speed Ω (rad/s)")
         if any(first[k] is False for k in first):
@@ -290,7 +290,7 @@ def plot_boundary_overlay(boundaries, labels, ax=None, *, colors=None, markers=F
     >>> import numpy as np, brakectl
     >>> p = brakectl.preset("paper")
     >>> bs = [brakectl.stability_boundary(p.with_value("alpha", a), "d", np.linspace(0, 50, 6),
-    ...                                   show_progress=False) for a in (0.5, 1.0)]
+    ...                                   progress=False) for a in (0.5, 1.0)]
     >>> ax = plot_boundary_overlay(bs, ["α = 0.5 rad", "α = 1 rad"])
     >>> [t.get_text() for t in ax.get_legend().get_texts()]
     ['α = 0.5 rad', 'α = 1 rad', 'critical speed (destabilising)']

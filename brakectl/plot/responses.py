@@ -37,7 +37,7 @@ def _deviation(result, name):
 
     x = result.signal(name)
     if name in DOFS:
-        x = x - static_equilibrium(result.params)[DOFS.index(name)]
+        x = x - static_equilibrium(result.model)[DOFS.index(name)]
     return x
 
 
@@ -185,7 +185,7 @@ def plot_response_report(result, fig=None, *, panels=RESPONSE_PANELS, titles=Non
     """
     mesh = result.mesh
     f_mesh = mesh.frequency_hz
-    t = result.t
+    t = result.time
     fmin, fmax = frange[0], frange[1] or 0.5 / (t[1] - t[0])
     with style(), mpl.rc_context({"axes.titlesize": 8, "axes.labelsize": 7.5,
                                   "xtick.labelsize": 7, "ytick.labelsize": 7,
@@ -345,7 +345,7 @@ def plot_response(result, names=("theta_M_dot", "q3_dot", "q1"), ax=None):
     with style():
         ax = get_axes(ax)
         for i, name in enumerate(names):
-            ax.plot(result.t, result.signal(name), color=PALETTE[i % len(PALETTE)], lw=0.9,
+            ax.plot(result.time, result.signal(name), color=PALETTE[i % len(PALETTE)], lw=0.9,
                     label=name)
         ax.set_xlabel("time t (s)")
         ax.set_ylabel("signal (SI units)")

@@ -142,7 +142,8 @@ def section_parameters(params: Params, settings: ReportSettings, ctx: dict) -> S
     for table, obj in params.tables.items():
         for f in dataclasses.fields(obj):
             md = f.metadata
-            origin = obj.damping_origin(f.name) if f.name in DERIVED_DAMPING else md.get("origin", "paper")
+            origin = (obj.damping_origin(f.name) if f.name in DERIVED_DAMPING
+                      else md.get("origin", "paper"))
             rows.append((f"{table}.{f.name}", _value_text(params.value(f.name), md["unit"]),
                          md["unit"], md["doc"], _origin(origin)))
     n = {k: sum(r[4].startswith(k) for r in rows)
@@ -219,12 +220,13 @@ def section_stability_map(params: Params, settings: ReportSettings, ctx: dict) -
     """Growth rate over speed x mu with the certified boundary on it."""
     s_lo, s_hi, ns = settings.map_speeds
     m_lo, m_hi, nm = settings.map_mu
-    sm = stability_map(params, np.geomspace(s_lo, s_hi, ns), "mu", np.linspace(m_lo, m_hi, nm))
+    sm = stability_map(params, "mu", np.linspace(m_lo, m_hi, nm), np.geomspace(s_lo, s_hi, ns),
+                       progress=False)
     blocks = [Paragraph(f"Growth rate max Re(λ) of the least stable mode on a {nm} x {ns} grid "
                         f"(mu {m_lo:g}..{m_hi:g}, speed {s_lo:g}..{s_hi:g} rad/s); red: squeal. "
                         "The black line is the zero contour of the map.")]
     boundary = stability_boundary(params, "mu", sm.values[:: max(1, nm // 25)],
-                                  settings.speed_range, show_progress=False)
+                                  settings.speed_range, progress=False)
     dev = _boundary_deviation(sm, boundary)
     step = 100 * (np.log(s_hi / s_lo) / (ns - 1))
     blocks.append(Paragraph(
@@ -245,7 +247,7 @@ def section_boundaries(params: Params, settings: ReportSettings, ctx: dict) -> S
         values = np.geomspace(lo, hi, n) if log else np.linspace(lo, hi, n)
         curves[name] = {f"α = {_alpha_text(a)}": stability_boundary(
             params.with_value("alpha", a), name, values, settings.speed_range,
-            show_progress=False) for a in _alphas(params)}
+            progress=False) for a in _alphas(params)}
     ranges = "; ".join(f"{k} {lo:g}..{hi:g}" for k, (lo, hi, _) in BOUNDARY_VALUES.items())
     return Section("boundaries", title, [
         Paragraph(f"Critical speed(s) against one parameter at a time, one curve per alpha "

@@ -26,10 +26,11 @@ from pathlib import Path
 
 import numpy as np
 
-from brakectl.models.brake import brake_family
+from brakectl.models.brake import brake_family, check_brake_parameter
 from brakectl.models.family import state_matrices
-from brakectl.models.params import Params, field_info
-from brakectl.progress import progress
+from brakectl.models.params import Params
+from brakectl.progress import progress as progress_bar
+from brakectl.results import ResultSequence, describe_model
 from brakectl.stability.critical_speed import (
     DEFAULT_RANGE,
     DESTABILISING,
@@ -63,8 +64,11 @@ from brakectl.stability.hurwitz import (
 
 
 @dataclass(frozen=True, eq=False)
-class StabilityBoundary:
-    """Crossing speeds over a second parameter.
+class StabilityBoundary(ResultSequence):
+    """Crossing speeds over a second parameter; a sequence of its points.
+
+    ``len(b)`` is the number of values, ``b[i]`` the :class:`CriticalSpeeds` at
+    ``b.values[i]``, ``for cs in b`` goes over them in order.
 
     Attributes
     ----------
@@ -76,7 +80,7 @@ class StabilityBoundary:
         The certified crossings at each value.
     branch_ids : tuple of tuple of int
         For each value, the branch number of each of its crossings (same order).
-    params : Params
+    model : Params
         The base parameters (``name`` replaced by each value in turn).
     """
 
@@ -84,7 +88,19 @@ class StabilityBoundary:
     values: np.ndarray
     results: tuple[CriticalSpeeds, ...]
     branch_ids: tuple[tuple[int, ...], ...]
-    params: Params
+    model: Params
+
+    def _items(self) -> tuple:
+        return self.results
+
+    def __repr__(self) -> str:
+        lo, hi = self.speed_range
+        crit = [c for c in self.critical_speed if c is not None]
+        span = (f"critical speed {min(crit):.4g}..{max(crit):.4g} rad/s" if crit
+                else "no destabilising crossing")
+        return (f"StabilityBoundary({self.name} = {self.values.min():.4g}..."
+                f"{self.values.max():.4g}, {len(self.values)} points, {self.n_branches} "
+                f"branches, {span} in {lo:g}..{hi:g} rad/s, model={describe_model(self.model)})")
 
     @property
     def speed_range(self) -> tuple[float, float]:
@@ -226,7 +242,7 @@ def _runs(brackets) -> list[list[tuple[int, int]]]:
     return runs
 
 
-def _continuation_2dof(families, lo, hi) -> list[CriticalSpeeds]:
+def _continuation_2dof(families, lo, hi, models=None) -> list[CriticalSpeeds]:
     """Certified crossings at every member of ``families`` (2-DOF), batched.
 
     Brackets come from each member's Hurwitz polynomial; brackets at consecutive values
@@ -234,9 +250,11 @@ def _continuation_2dof(families, lo, hi) -> list[CriticalSpeeds]:
     Newton solve starts from the previous value's solution (continuation). Solutions are
     verified in one batch (in bracket, residual, ``i omega`` an eigenvalue, sign change of
     the Hurwitz determinant across the speed); a member with any failure is redone by
-    :func:`brakectl.critical_speeds` on its own.
+    :func:`brakectl.critical_speeds` on its own. ``models`` (default ``families``) are what
+    each result names as analysed.
     """
     m = len(families)
+    models = families if models is None else models
     mats = family_arrays(families)
     A = characteristic_coefficients(families)
     P = hurwitz_numerator(families)
@@ -288,15 +306,15 @@ def _continuation_2dof(families, lo, hi) -> list[CriticalSpeeds]:
             try:
                 result = certified_result(fam, found[i] + divergences(fam, lo, hi), (lo, hi),
                                           "hurwitz", ends=(ends[0, i], ends[1, i]),
-                                          checkpoints=touches[i])
+                                          checkpoints=touches[i], model=models[i])
             except CertificationError:
                 result = None
-        out.append(result if result is not None else critical_speeds(fam, (lo, hi)))
+        out.append(result if result is not None else critical_speeds(models[i], (lo, hi)))
     return out
 
 
 def stability_boundary(params: Params, name: str, values, speed_range=DEFAULT_RANGE, *,
-                       show_progress: bool = True) -> StabilityBoundary:
+                       progress: bool | None = None) -> StabilityBoundary:
     """Crossing speeds in ``speed_range`` for each value of parameter ``name``.
 
     Parameters
@@ -309,14 +327,14 @@ def stability_boundary(params: Params, name: str, values, speed_range=DEFAULT_RA
         Values of ``name`` (in the units of the field; ``alpha`` in rad), visited in order.
     speed_range : (float, float)
         Disc speed range (rad/s).
-    show_progress : bool
-        Show a progress bar (on a terminal only).
+    progress : bool, optional
+        Show a progress bar; default: only when stderr is a terminal.
 
     Returns
     -------
     StabilityBoundary
     """
-    field_info(params, name)  # unknown name -> ValueError naming the known ones
+    check_brake_parameter(params, name)  # unknown, or cannot change the brake: ValueError
     vals = np.atleast_1d(np.asarray(values, dtype=float))
     if vals.ndim != 1 or vals.size == 0:
         raise ValueError(f"values of {name} must be a non-empty 1-D list of numbers")
@@ -325,11 +343,12 @@ def stability_boundary(params: Params, name: str, values, speed_range=DEFAULT_RA
     lo, hi = check_range(speed_range)
     variants = [params.with_value(name, v) for v in vals]  # validates every value first
     results: list[CriticalSpeeds] = []
-    with progress(total=len(variants), desc=f"boundary over {name}", unit="pt",
-                  disable=not show_progress) as bar:
+    with progress_bar(total=len(variants), desc=f"boundary over {name}", unit="pt",
+                      show=progress) as bar:
         for start in range(0, len(variants), _CHUNK):
-            chunk = [brake_family(p) for p in variants[start : start + _CHUNK]]
-            results.extend(_continuation_2dof(chunk, lo, hi))
+            models = variants[start : start + _CHUNK]
+            chunk = [brake_family(p) for p in models]
+            results.extend(_continuation_2dof(chunk, lo, hi, models))
             bar.update(len(chunk))
     branch_ids = []
     prev, prev_ids, next_id = (), (), 0
@@ -338,4 +357,4 @@ def stability_boundary(params: Params, name: str, values, speed_range=DEFAULT_RA
         branch_ids.append(ids)
         prev, prev_ids = r.crossings, ids
     return StabilityBoundary(name=name, values=vals, results=tuple(results),
-                             branch_ids=tuple(branch_ids), params=params)
+                             branch_ids=tuple(branch_ids), model=params)

@@ -23,8 +23,10 @@ Examples
 
 from __future__ import annotations
 
+import csv
 import math
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
@@ -33,6 +35,7 @@ import scipy.linalg
 from brakectl.models.brake import brake_family
 from brakectl.models.family import SpeedFamily
 from brakectl.models.params import Params
+from brakectl.results import ResultSequence, describe_model
 from brakectl.stability.certification import CertificationError
 from brakectl.stability.crossing import CrossingSolution, eigenvalue_slope, solve_crossing
 from brakectl.stability.hurwitz import (
@@ -76,8 +79,11 @@ class Crossing:
 
 
 @dataclass(frozen=True, eq=False)
-class CriticalSpeeds:
-    """Every crossing in ``speed_range``, in increasing speed.
+class CriticalSpeeds(ResultSequence):
+    """Every crossing in ``speed_range``, in increasing speed; a sequence of them.
+
+    ``len(cs)``, ``cs[0]``, ``for c in cs`` go over the crossings (like python-control's
+    response lists); an empty result (no crossing) is falsy.
 
     Attributes
     ----------
@@ -87,15 +93,51 @@ class CriticalSpeeds:
         Number of poles with positive real part at the two ends of the range.
     method : {"hurwitz", "scan"}
         How the brackets were found.
-    family : SpeedFamily
+    model : Params or SpeedFamily
         The model that was analysed.
+
+    Examples
+    --------
+    >>> import brakectl
+    >>> cs = brakectl.critical_speeds(brakectl.preset("paper"))
+    >>> len(cs), round(cs[0].speed, 3)
+    (1, 6.658)
+    >>> cs
+    CriticalSpeeds(destabilising at 6.658 rad/s (1 crossing in 0.01..10000 rad/s), \
+model=Params(four_contact))
     """
 
     crossings: tuple[Crossing, ...]
     speed_range: tuple[float, float]
     unstable_poles: tuple[int, int]
     method: str
-    family: SpeedFamily
+    model: Params | SpeedFamily
+
+    def _items(self) -> tuple:
+        return self.crossings
+
+    def __repr__(self) -> str:
+        lo, hi = self.speed_range
+        n = len(self.crossings)
+        what = ", ".join(f"{c.direction} at {c.speed:.4g} rad/s" for c in self.crossings[:3])
+        what += ", ..." if n > 3 else ""
+        count = f"{n} crossing{'s' if n != 1 else ''} in {lo:g}..{hi:g} rad/s"
+        body = f"{what} ({count})" if n else f"{count}: {self.summary.split(': ')[-1]}"
+        return f"CriticalSpeeds({body}, model={describe_model(self.model)})"
+
+    def growth_rate(self, speeds) -> np.ndarray:
+        """Largest real part of the poles (1/s) at each of ``speeds`` (rad/s)."""
+        return model_family(self.model).poles(np.asarray(speeds, dtype=float)).real.max(axis=-1)
+
+    CSV_HEADER = ("speed_rad_s", "direction", "frequency_hz", "growth_slope")
+
+    def to_csv(self, path: str | Path) -> None:
+        """Write one row per crossing under :attr:`CSV_HEADER`."""
+        with open(path, "w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(self.CSV_HEADER)
+            w.writerows([repr(c.speed), c.direction, repr(c.frequency_hz), repr(c.growth_slope)]
+                        for c in self.crossings)
 
     @property
     def critical_speed(self) -> float | None:
@@ -511,7 +553,8 @@ def critical_speeds(model: Params | SpeedFamily, speed_range=DEFAULT_RANGE, *,
         crossings = _scan_crossings(family, lo, hi)
     else:
         raise ValueError(f"method must be 'auto', 'hurwitz' or 'scan', got {method!r}")
-    return certified_result(family, crossings, (lo, hi), method, checkpoints=checkpoints)
+    return certified_result(family, crossings, (lo, hi), method, checkpoints=checkpoints,
+                            model=model)
 
 
 def _signed(c: Crossing) -> int:
@@ -520,13 +563,15 @@ def _signed(c: Crossing) -> int:
 
 
 def certified_result(family: SpeedFamily, crossings, speed_range, method: str,
-                     ends: tuple[int, int] | None = None, checkpoints=()) -> CriticalSpeeds:
+                     ends: tuple[int, int] | None = None, checkpoints=(),
+                     model=None) -> CriticalSpeeds:
     """Sort the crossings and check they account for the unstable poles.
 
     The net count of crossings (a pair for an oscillatory crossing, one for a divergence,
     signed by direction) must turn the unstable-pole count at ``lo`` into the one at ``hi``,
     and give the count of the eigenvalues at every speed of ``checkpoints`` (e.g. the
-    Hurwitz polynomial's touching roots, where two crossings could hide).
+    Hurwitz polynomial's touching roots, where two crossings could hide). ``model`` is what
+    the result names as analysed (default ``family``).
     """
     lo, hi = speed_range
     crossings = sorted(crossings, key=lambda c: c.speed)
@@ -547,4 +592,4 @@ def certified_result(family: SpeedFamily, crossings, speed_range, method: str,
             )
     return CriticalSpeeds(crossings=tuple(crossings), speed_range=(lo, hi),
                           unstable_poles=tuple(int(e) for e in ends), method=method,
-                          family=family)
+                          model=family if model is None else model)

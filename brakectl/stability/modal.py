@@ -11,9 +11,10 @@ Examples
 from __future__ import annotations
 
 import csv
-import io
 import math
 from dataclasses import dataclass
+from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -21,11 +22,24 @@ from brakectl.models.coupled import DOFS, coupled_matrices
 from brakectl.models.family import check_speed
 from brakectl.models.mesh_stiffness import mesh_stiffness
 from brakectl.models.params import Params
+from brakectl.results import ResultSequence, describe_model
 
 
-@dataclass(frozen=True, eq=False)
-class ModalTable:
+class Mode(NamedTuple):
+    """One row of a :class:`ModalTable`."""
+
+    frequency_hz: float
+    damping_ratio: float
+    dominant_dof: str
+    eigenvalue: complex
+    energy_share: np.ndarray
+
+
+@dataclass(frozen=True, eq=False, repr=False)
+class ModalTable(ResultSequence):
     """Frequencies, damping ratios and dominant DOFs of the coupled model's modes.
+
+    A sequence of :class:`Mode` rows: ``len(t)``, ``t[0].frequency_hz``, ``for m in t``.
 
     Attributes
     ----------
@@ -44,6 +58,8 @@ class ModalTable:
         The DOF holding most kinetic energy ``M_ii |phi_i|^2`` of the mode shape.
     energy_share : ndarray (n_modes, 8)
         Kinetic-energy share of each DOF in each mode (rows sum to 1).
+    model : Params
+        The parameters of the coupled model.
     """
 
     speed: float
@@ -53,6 +69,18 @@ class ModalTable:
     damping_ratio: np.ndarray
     dominant_dof: tuple[str, ...]
     energy_share: np.ndarray
+    model: Params
+
+    def _items(self) -> tuple:
+        return tuple(Mode(float(f), float(z), d, complex(e), sh) for f, z, d, e, sh in zip(
+            self.frequency_hz, self.damping_ratio, self.dominant_dof, self.eigenvalues,
+            self.energy_share, strict=True))
+
+    def __repr__(self) -> str:
+        growing = int(np.sum(self.damping_ratio < 0))
+        return (f"ModalTable({len(self.frequency_hz)} modes at speed {self.speed:g} rad/s, "
+                f"{self.frequency_hz.max():.4g} Hz highest, {growing} growing, "
+                f"model={describe_model(self.model)})")
 
     def to_dict(self) -> dict:
         """``{"modes": [{"frequency_hz", "damping_ratio", "dominant_dof"}, ...]}`` (NaN: None)."""
@@ -64,22 +92,20 @@ class ModalTable:
                           "dominant_dof": d})
         return {"modes": modes}
 
-    def to_csv(self, path=None) -> str:
-        """The table as CSV (columns mode, frequency_hz, damping_ratio, dominant_dof and the
-        energy share of each DOF); written to ``path`` when given. Returns the text."""
-        buf = io.StringIO()
-        w = csv.writer(buf, lineterminator="\n")
+    def to_csv(self, path: str | Path) -> None:
+        """Write the table as CSV: columns mode, frequency_hz, damping_ratio, dominant_dof
+        and the energy share of each DOF."""
+        with open(path, "w", newline="", encoding="utf-8") as fh:
+            self._write_csv(fh)
+
+    def _write_csv(self, fh) -> None:
+        w = csv.writer(fh, lineterminator="\n")
         w.writerow(["mode", "frequency_hz", "damping_ratio", "dominant_dof",
                     *(f"share_{q}" for q in DOFS)])
         for i, (f, z, d) in enumerate(zip(self.frequency_hz, self.damping_ratio,
                                           self.dominant_dof, strict=True)):
             w.writerow([i + 1, f"{f:.6g}", "" if math.isnan(z) else f"{z:.6g}", d,
                         *(f"{s:.4f}" for s in self.energy_share[i])])
-        text = buf.getvalue()
-        if path is not None:
-            with open(path, "w", encoding="utf-8") as fh:
-                fh.write(text)
-        return text
 
     def plot(self, ax=None):
         """Bar chart of each mode's kinetic-energy share by DOF (see :mod:`brakectl.plot`)."""
@@ -154,4 +180,5 @@ def modal_table(params: Params, speed: float) -> ModalTable:
         damping_ratio=np.array([r[2] for r in rows]),
         dominant_dof=tuple(DOFS[int(np.argmax(s))] for s in share),
         energy_share=share,
+        model=params,
     )

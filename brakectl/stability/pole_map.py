@@ -9,7 +9,7 @@ Examples
 >>> pm = brakectl.pole_map(brakectl.preset("paper"), np.linspace(1, 20, 200))
 >>> pm.poles.shape
 (200, 4)
->>> bool(pm.growth_rate[-1] > 0)   # unstable at 20 rad/s
+>>> bool(pm.growth_rate[-1].max() > 0)   # unstable at 20 rad/s
 True
 """
 
@@ -27,6 +27,7 @@ from scipy.optimize import linear_sum_assignment
 from brakectl.models.brake import brake_family
 from brakectl.models.family import check_speed
 from brakectl.models.params import Params
+from brakectl.results import describe_model
 
 _MAX_ENUMERATED = 6  # up to this many poles, assignments are enumerated in one batch
 
@@ -90,7 +91,7 @@ def _compose_prefix(items: np.ndarray, compose) -> np.ndarray:
     return out
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, repr=False)
 class PoleMap:
     """Poles over disc speed.
 
@@ -100,18 +101,29 @@ class PoleMap:
         Disc speeds (rad/s), increasing.
     poles : ndarray, shape (n, 4), complex
         Poles (1/s); column ``j`` is one branch followed continuously in speed.
-    params : Params
+    model : Params
         The parameters they were computed with.
+
+    ``growth_rate`` and ``frequency_hz`` have the shape of ``poles``: one column per
+    branch (the least stable mode at each speed: ``growth_rate.max(axis=1)``).
     """
 
     speeds: np.ndarray
     poles: np.ndarray
-    params: Params
+    model: Params
+
+    def __repr__(self) -> str:
+        unstable = self.speeds[self.growth_rate.max(axis=1) > 0]
+        where = (f"unstable from {unstable[0]:.4g} rad/s" if unstable.size else
+                 "stable throughout")
+        return (f"PoleMap({self.speeds.size} speeds {self.speeds[0]:.4g}..{self.speeds[-1]:.4g}"
+                f" rad/s x {self.poles.shape[1]} poles, {where}, "
+                f"model={describe_model(self.model)})")
 
     @property
     def growth_rate(self) -> np.ndarray:
-        """Largest real part at each speed (1/s); > 0 means squeal."""
-        return self.poles.real.max(axis=1)
+        """Real parts of the poles (1/s), same shape as ``poles``; > 0 means squeal."""
+        return self.poles.real
 
     @property
     def frequency_hz(self) -> np.ndarray:
@@ -123,6 +135,13 @@ class PoleMap:
         from brakectl.plot.poles import plot_pole_map
 
         return plot_pole_map(self, ax=ax, **kwargs)
+
+    def to_dict(self) -> dict:
+        """JSON-ready: ``{"speeds": [...], "poles": [[{"re", "im"}, ...], ...]}`` (one row
+        per speed, one entry per branch)."""
+        return {"speeds": self.speeds.tolist(),
+                "poles": [[{"re": float(p.real), "im": float(p.imag)} for p in row]
+                          for row in self.poles]}
 
     def to_csv(self, path: str | Path) -> None:
         """Write one row per (speed, branch): ``speed, branch, re, im, frequency_hz``."""
@@ -150,4 +169,4 @@ def pole_map(params: Params, speeds) -> PoleMap:
     """
     s = np.sort(np.atleast_1d(check_speed(speeds)).ravel())
     poles = brake_family(params).poles(s)
-    return PoleMap(speeds=s, poles=track_branches(poles), params=params)
+    return PoleMap(speeds=s, poles=track_branches(poles), model=params)

@@ -8,8 +8,8 @@ problems in one call).
 Examples
 --------
 >>> import numpy as np, brakectl
->>> sm = brakectl.stability_map(brakectl.preset("paper"), np.geomspace(1, 30, 50),
-...                             "mu", np.linspace(0.1, 0.5, 20))
+>>> sm = brakectl.stability_map(brakectl.preset("paper"), "mu", np.linspace(0.1, 0.5, 20),
+...                             np.geomspace(1, 30, 50))
 >>> sm.growth_rate.shape            # (values, speeds)
 (20, 50)
 >>> bool(sm.growth_rate[-1, -1] > 0)  # mu = 0.5 at 30 rad/s squeals
@@ -24,10 +24,11 @@ from pathlib import Path
 
 import numpy as np
 
-from brakectl.models.brake import brake_family
+from brakectl.models.brake import brake_family, check_brake_parameter
 from brakectl.models.family import check_speed
 from brakectl.models.params import Params, field_info
-from brakectl.progress import progress
+from brakectl.progress import progress as progress_bar
+from brakectl.results import describe_model
 
 
 def _grid_axis(values, what: str) -> np.ndarray:
@@ -44,7 +45,7 @@ def _grid_axis(values, what: str) -> np.ndarray:
     return v
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, repr=False)
 class StabilityMap:
     """Least stable mode of the brake over a grid of disc speeds and parameter values.
 
@@ -60,7 +61,7 @@ class StabilityMap:
         Largest real part of the poles (1/s); > 0 means squeal.
     frequency_hz : ndarray, shape (n_values, n_speeds)
         Frequency ``|Im lambda| / 2 pi`` (Hz) of the pole with that real part.
-    params : Params
+    model : Params
         The parameters of every other field.
     """
 
@@ -69,12 +70,26 @@ class StabilityMap:
     values: np.ndarray
     growth_rate: np.ndarray
     frequency_hz: np.ndarray
-    params: Params
+    model: Params
+
+    def __repr__(self) -> str:
+        unstable = float(np.mean(self.growth_rate > 0))
+        return (f"StabilityMap({self.name} = {self.values[0]:.4g}..{self.values[-1]:.4g} "
+                f"({self.values.size} values) x speed {self.speeds[0]:.4g}.."
+                f"{self.speeds[-1]:.4g} rad/s ({self.speeds.size}), {unstable:.0%} of the "
+                f"grid unstable, model={describe_model(self.model)})")
 
     @property
     def unit(self) -> str:
         """SI unit of the varied parameter."""
-        return field_info(self.params, self.name)["unit"]
+        return field_info(self.model, self.name)["unit"]
+
+    def to_dict(self) -> dict:
+        """JSON-ready: ``{"name", "unit", "values", "speeds", "growth_rate",
+        "frequency_hz"}``; the two grids as lists of rows, one row per value."""
+        return {"name": self.name, "unit": self.unit, "values": self.values.tolist(),
+                "speeds": self.speeds.tolist(), "growth_rate": self.growth_rate.tolist(),
+                "frequency_hz": self.frequency_hz.tolist()}
 
     def zero_crossings(self) -> list[np.ndarray]:
         """Speeds where the growth rate changes sign, per value (linear interpolation).
@@ -111,20 +126,23 @@ class StabilityMap:
                     w.writerow([repr(float(v)), repr(float(s)), repr(float(g)), repr(float(f))])
 
 
-def stability_map(params: Params, speeds, name: str, values) -> StabilityMap:
-    """Growth rate and frequency of the least stable mode on a speed x ``name`` grid.
+def stability_map(params: Params, name: str, values, speeds, *,
+                  progress: bool | None = None) -> StabilityMap:
+    """Growth rate and frequency of the least stable mode on a ``name`` x speed grid.
 
     Parameters
     ----------
     params : Params
         Values of every parameter but ``name``.
-    speeds : array_like
-        Disc speeds (rad/s, all > 0, strictly increasing, at least 2).
     name : str
-        A numeric parameter (``"mu"``, ``"k"``, ``"d"``, ``"alpha"``, ...).
+        A numeric parameter of the brake (``"mu"``, ``"k"``, ``"d"``, ``"alpha"``, ...).
     values : array_like
         Its values (SI units, strictly increasing, at least 2); each is validated like
         a parameter-file entry.
+    speeds : array_like
+        Disc speeds (rad/s, all > 0, strictly increasing, at least 2).
+    progress : bool, optional
+        Show a progress bar; default: only when stderr is a terminal.
 
     Returns
     -------
@@ -138,15 +156,19 @@ def stability_map(params: Params, speeds, name: str, values) -> StabilityMap:
     Examples
     --------
     >>> import numpy as np, brakectl
-    >>> sm = brakectl.stability_map(brakectl.preset("paper"), [5.0, 8.0], "mu", [0.2, 0.3])
+    >>> sm = brakectl.stability_map(brakectl.preset("paper"), "mu", [0.2, 0.3], [5.0, 8.0])
     >>> (sm.growth_rate[1] > 0).tolist()   # mu = 0.3: stable at 5, squeal at 8 rad/s
     [False, True]
     """
+    if not isinstance(name, str):
+        raise ValueError(f"stability_map(model, name, values, speeds): name must be a "
+                         f"parameter name, got {type(name).__name__}")
     s = _grid_axis(check_speed(speeds), "speeds")
-    params.table_of(name)  # unknown name -> ValueError naming the known ones
+    check_brake_parameter(params, name)  # unknown, or cannot change the brake: ValueError
     v = _grid_axis(values, f"values of {name}")
     A = np.empty((v.size, s.size, 4, 4))
-    for i, value in enumerate(progress(v, desc=f"stability map ({name})", unit="value")):
+    for i, value in enumerate(progress_bar(v, desc=f"stability map ({name})", unit="value",
+                                           show=progress)):
         A[i] = brake_family(params.with_value(name, float(value))).state_matrix(s)
     poles = np.linalg.eigvals(A)  # (n_values, n_speeds, 4), one batched call
     j = np.argmax(poles.real, axis=-1)[..., None]
@@ -157,5 +179,5 @@ def stability_map(params: Params, speeds, name: str, values) -> StabilityMap:
         values=v,
         growth_rate=least.real,
         frequency_hz=np.abs(least.imag) / (2 * np.pi),
-        params=params,
+        model=params,
     )

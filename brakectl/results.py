@@ -1,0 +1,35 @@
+"""What every result object shares: a short description of its model, and the sequence
+behaviour of a result that is a list of things (crossings, boundary points, modes).
+
+Results are frozen dataclasses with ``.model`` (the :class:`~brakectl.Params` or speed
+family that was analysed), ``to_dict()``, ``to_csv(path)`` where tabular (writes, returns
+``None``), ``.plot(ax=None)`` and a one-line ``repr`` that never prints arrays or the model.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+
+def describe_model(model) -> str:
+    """A few words for a repr: ``Params(four_contact)``, ``SpeedFamily(n=8)``."""
+    kind = getattr(model, "model", None)
+    if isinstance(kind, str):
+        return f"Params({kind})"
+    n = getattr(model, "n", None)
+    return f"{type(model).__name__}(n={n})" if n is not None else type(model).__name__
+
+
+class ResultSequence(Sequence):
+    """``len``, indexing, slicing and iteration over :meth:`_items` (a tuple)."""
+
+    __slots__ = ()
+
+    def _items(self) -> tuple:
+        raise NotImplementedError
+
+    def __len__(self) -> int:
+        return len(self._items())
+
+    def __getitem__(self, index):
+        return self._items()[index]
