@@ -25,7 +25,7 @@ test: install
 reproduce: install
 	@set -e; for f in $(FIGURES); do echo "== $$f"; MPLBACKEND=Agg $(BIN)/python $$f; done
 	@echo "== report of the paper preset -> analyses/out/report/"
-	MPLBACKEND=Agg $(BIN)/brakectl report --preset paper --out analyses/out/report
+	mkdir -p analyses/out && MPLBACKEND=Agg $(BIN)/brakectl report --preset paper --out analyses/out/report
 
 benchmark: install
 	@set -e; for f in $(sort $(wildcard analyses/benchmark_*.py)); do echo "== $$f"; $(BIN)/python $$f; done

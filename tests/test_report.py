@@ -44,9 +44,10 @@ PROBE = """
 
 @pytest.fixture(scope="session")
 def report(tmp_path_factory):
-    out = tmp_path_factory.mktemp("out")
+    out = tmp_path_factory.mktemp("out") / "report"
     folder = build_report(brakectl.preset("paper"), out, settings=ReportSettings.quick(),
                           source="preset paper")
+    assert folder == out.resolve()  # the folder given is the report folder, as --out DIR
     return folder
 
 
@@ -146,7 +147,7 @@ def test_failed_build_leaves_no_report(tmp_path, monkeypatch):
     monkeypatch.setattr("brakectl.report.build.to_pdf", boom)
     monkeypatch.setattr("brakectl.report.build.SECTIONS", SECTIONS[:1])
     with pytest.raises(RuntimeError, match="disk full"):
-        build_report(brakectl.preset("paper"), tmp_path)
+        build_report(brakectl.preset("paper"), tmp_path / "report")
     assert [p.name for p in tmp_path.iterdir()] == ["report"]
     assert [p.name for p in previous.iterdir()] == ["report.html"]
     assert (previous / "report.html").read_text() == "old"

@@ -9,12 +9,16 @@ sub-command lives in the module of its concept and adds itself through ``registe
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 from brakectl import __version__
 from brakectl.cli import coupled, report, stability
 from brakectl.cli.arguments import EXIT_USAGE, Parser, UsageError
 from brakectl.stability.certification import CertificationError
+
+EXIT_BROKEN_PIPE = 141
+"""Exit status when stdout's reader has closed the pipe, as for a process ended by SIGPIPE."""
 
 COMMANDS = (stability, report, coupled)
 """Modules whose ``register(sub)`` adds their sub-commands, in the order of ``--help``."""
@@ -41,7 +45,15 @@ def main(argv: list[str] | None = None) -> int:
         if args.command is None:
             parser.print_help()
             return EXIT_USAGE
-        return args.func(args)
+        status = args.func(args)
+        sys.stdout.flush()  # a closed pipe shows here, not at interpreter exit
+        return status
+    except BrokenPipeError:
+        # the reader went away (``brakectl ... --json | head``): what it read was all it
+        # wanted; leave quietly with the shell's status for a closed pipe (128 + SIGPIPE)
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return EXIT_BROKEN_PIPE
     except UsageError as exc:
         print(exc, file=sys.stderr)
         return EXIT_USAGE

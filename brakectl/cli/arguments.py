@@ -6,10 +6,9 @@ import argparse
 
 import numpy as np
 
-from brakectl.models.family import check_speed
 from brakectl.models.paramfile import load_params, parse_angle
 from brakectl.models.params import PRESETS, Params, preset
-from brakectl.stability.range import check_range
+from brakectl.stability.range import check_range, check_speed_limits
 
 EXIT_USAGE = 2
 
@@ -29,7 +28,7 @@ def speed_arg(text: str) -> float:
     except ValueError:
         raise argparse.ArgumentTypeError(f"speed {text!r} is not a number (rad/s)") from None
     try:
-        check_speed(value)
+        check_speed_limits(value)
     except ValueError as exc:
         raise argparse.ArgumentTypeError(str(exc)) from None
     return value

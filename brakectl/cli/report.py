@@ -15,8 +15,7 @@ def _cmd_report(args) -> int:
     settings = ReportSettings.quick() if args.quick else ReportSettings()
     source = args.params or f"preset {args.preset or 'paper'}"
     try:
-        folder = build_report(params, out.parent, settings=settings, source=source,
-                              name=out.name)
+        folder = build_report(params, out, settings=settings, source=source)
     except OSError as exc:
         raise UsageError(f"brakectl report: cannot write {str(out)!r}: "
                          f"{exc.strerror or exc}") from None

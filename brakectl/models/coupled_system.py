@@ -27,7 +27,7 @@ import control as ct
 import numpy as np
 
 from brakectl.models.brake import brake_family
-from brakectl.models.coupled import DOFS, mesh_vector
+from brakectl.models.coupled import DOFS, linear_matrices, mesh_vector
 from brakectl.models.family import check_speed
 from brakectl.models.mesh_stiffness import mesh_stiffness
 from brakectl.models.params import Params
@@ -152,6 +152,49 @@ def coupled_system(params: Params, speed: float, k: float | None = None) -> ct.I
     return ct.interconnect(coupled_subsystems(params, speed, k), inplist=["T_m", "T_L"],
                            inputs=["T_m", "T_L"], outlist=list(OUTPUTS), outputs=list(OUTPUTS),
                            name="coupled")
+
+
+def coupled_state_space(params: Params, speed: float, k: float | None = None) -> ct.StateSpace:
+    """The coupled model linearised about ``q3' = 0`` as a ``control.StateSpace``.
+
+    :func:`coupled_system` is a nonlinear interconnection (the disc speed ``W = speed +
+    q3'`` multiplies the brake's velocities, and ``k(t)`` varies), so ``control.poles``
+    does not apply to it. This is its linearisation at a constant mesh stiffness, built
+    from :func:`brakectl.linear_matrices`: the same as python-control's own
+    ``coupled_system(params, speed, k=k).linearize(x0, u0)`` about the static equilibrium,
+    but exact and with states named after the coordinates.
+
+    Parameters
+    ----------
+    params : Params
+    speed : float
+        Disc speed Omega (rad/s > 0).
+    k : float, optional
+        Mesh stiffness (N/m); default the mean stiffness ``k_mean``.
+
+    Returns
+    -------
+    control.StateSpace
+        States ``y1, ..., q3, y1_dot, ..., q3_dot``; inputs ``T_m`` (on theta_M) and ``T_L``
+        (on q3), N m; outputs every coordinate and velocity (:data:`OUTPUTS`).
+
+    Examples
+    --------
+    >>> import control as ct, brakectl
+    >>> sys = brakectl.coupled_state_space(brakectl.preset("paper"), 12.0)
+    >>> bool(max(ct.poles(sys).real) > 0)   # squeal above the critical speed 6.658 rad/s
+    True
+    """
+    M, C, K = linear_matrices(params, speed, k)
+    n = len(DOFS)
+    Minv = np.linalg.inv(M)
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ K, -Minv @ C]])
+    force = np.zeros((n, 2))
+    force[DOFS.index("theta_M"), 0] = 1.0
+    force[DOFS.index("q3"), 1] = 1.0
+    B = np.vstack([np.zeros((n, 2)), Minv @ force])
+    return ct.ss(A, B, np.eye(2 * n), np.zeros((2 * n, 2)), states=list(OUTPUTS),
+                 inputs=["T_m", "T_L"], outputs=list(OUTPUTS), name="coupled_linear")
 
 
 def state_order(sys: ct.InterconnectedSystem) -> np.ndarray:

@@ -14,7 +14,7 @@ folder that already holds other files (``brakectl report --out .``) is the user'
 Examples
 --------
 >>> import brakectl, tempfile
->>> out = brakectl.build_report(brakectl.preset("paper"), tempfile.mkdtemp(),
+>>> out = brakectl.build_report(brakectl.preset("paper"), tempfile.mkdtemp() + "/report",
 ...                             settings=brakectl.ReportSettings.quick())  # doctest: +SKIP
 >>> sorted(p.name for p in out.iterdir())  # doctest: +SKIP
 ['report.html', 'report.pdf']
@@ -120,8 +120,8 @@ def _alphas(params: Params) -> list[float]:
 
 
 def _origin(origin: str) -> str:
-    if origin == "paper":
-        return "paper"
+    if origin in ("paper", "set by the user"):
+        return origin
     if origin.startswith("assumption"):
         return origin
     if origin.startswith("source"):
@@ -361,32 +361,29 @@ _REPORT_FILES = ("report.html", "report.pdf")
 
 
 def _check_writable(out_dir: Path) -> None:
-    if out_dir.exists() and not out_dir.is_dir():
-        raise ValueError(f"output folder {str(out_dir)!r} is a file")
-    try:
-        out_dir.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ValueError(f"output folder {str(out_dir)!r} cannot be created: "
-                         f"{exc.strerror}") from None
+    """The parent of the report folder: it must exist (never created silently)."""
+    if not out_dir.exists():
+        raise ValueError(f"cannot write the report: folder {str(out_dir)!r} does not exist")
+    if not out_dir.is_dir():
+        raise ValueError(f"cannot write the report: {str(out_dir)!r} is a file")
     if not os.access(out_dir, os.W_OK | os.X_OK):
-        raise ValueError(f"output folder {str(out_dir)!r} is not writable")
+        raise ValueError(f"cannot write the report: folder {str(out_dir)!r} is not writable")
 
 
-def build_report(params: Params, out_dir: str | Path, *, settings: ReportSettings | None = None,
-                 source: str = "", name: str = "report") -> Path:
-    """Write ``<out_dir>/<name>/report.html`` and ``report.pdf``; returns that folder.
+def build_report(params: Params, folder: str | Path, *, settings: ReportSettings | None = None,
+                 source: str = "") -> Path:
+    """Write ``<folder>/report.html`` and ``<folder>/report.pdf``; returns the folder.
 
     Parameters
     ----------
     params : Params
-    out_dir : str or Path
-        Created if missing. The report goes to its sub-folder ``name``.
+    folder : str or Path
+        The report folder (as ``brakectl report --out DIR``). Created if missing; its
+        parent must exist. Other files in it are kept.
     settings : ReportSettings, optional
         Grids and durations; :meth:`ReportSettings.quick` for a fast preview.
     source : str
         Where the parameters came from (shown under the title).
-    name : str
-        Name of the report folder.
 
     Returns
     -------
@@ -396,11 +393,12 @@ def build_report(params: Params, out_dir: str | Path, *, settings: ReportSetting
     Raises
     ------
     ValueError
-        If ``out_dir`` cannot be created or written, or ``out_dir / name`` is a file.
+        If the parent of ``folder`` does not exist or cannot be written, or ``folder`` is
+        a file.
     """
-    out_dir = Path(out_dir)
+    target = Path(folder).resolve()
+    out_dir, name = target.parent, target.name
     _check_writable(out_dir)
-    target = out_dir / name
     if target.exists() and not target.is_dir():
         raise ValueError(f"report folder {str(target)!r} is a file")
     doc = report_document(params, settings, source)

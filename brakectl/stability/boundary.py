@@ -39,6 +39,7 @@ from brakectl.stability.critical_speed import (
     CriticalSpeeds,
     Crossing,
     certified_result,
+    check_damped,
     check_range,
     critical_speeds,
     divergences,
@@ -348,6 +349,8 @@ def stability_boundary(params: Params, name: str, values, speed_range=DEFAULT_RA
         for start in range(0, len(variants), _CHUNK):
             models = variants[start : start + _CHUNK]
             chunk = [brake_family(p) for p in models]
+            for v, fam in zip(vals[start : start + _CHUNK], chunk, strict=True):
+                check_damped(fam, where=f"at {name} = {v:g}: ")
             results.extend(_continuation_2dof(chunk, lo, hi, models))
             bar.update(len(chunk))
     branch_ids = []

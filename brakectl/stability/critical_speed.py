@@ -180,6 +180,21 @@ def model_family(model: Params | SpeedFamily) -> SpeedFamily:
     raise ValueError(f"expected Params or SpeedFamily, got {type(model).__name__}")
 
 
+def check_damped(family: SpeedFamily, where: str = "") -> None:
+    """``CertificationError`` for a model without damping (``C0 = C1 = 0``).
+
+    With ``C(s) = s G`` alone (gyroscopic, skew) the characteristic polynomial is even in
+    ``lambda``: the poles are symmetric about the imaginary axis, so the model is at best
+    marginally stable, its poles on the axis over whole speed intervals, and no crossing
+    is isolated -- a count would be decided by rounding.
+    """
+    if not (np.any(family.C0) or np.any(family.C1)):
+        raise CertificationError(
+            f"{where}the model has no damping (C0 = C1 = 0): it is at best marginally stable, "
+            "with poles on the imaginary axis over whole speed intervals, so no crossing is "
+            "isolated; give it damping (d, d_t) or friction (mu and N0 > 0)")
+
+
 def _unstable_count(family: SpeedFamily, s: float) -> int:
     return int(np.sum(family.poles(s).real > 0))
 
@@ -544,15 +559,20 @@ def critical_speeds(model: Params | SpeedFamily, speed_range=DEFAULT_RANGE, *,
     """
     family = model_family(model)
     lo, hi = check_range(speed_range)
+    check_damped(family)
     if method == "auto":
         method = "hurwitz" if family.n == 2 else "scan"
-    checkpoints: list[float] = []
-    if method == "hurwitz":
-        crossings, checkpoints = _hurwitz_crossings(family, lo, hi)
-    elif method == "scan":
-        crossings = _scan_crossings(family, lo, hi)
-    else:
+    if method not in ("hurwitz", "scan"):
         raise ValueError(f"method must be 'auto', 'hurwitz' or 'scan', got {method!r}")
+    checkpoints: list[float] = []
+    try:
+        if method == "hurwitz":
+            crossings, checkpoints = _hurwitz_crossings(family, lo, hi)
+        else:
+            crossings = _scan_crossings(family, lo, hi)
+    except np.linalg.LinAlgError as exc:  # e.g. an SVD of a non-finite Newton iterate
+        raise CertificationError(f"a linear-algebra step failed ({exc}) in {lo:g}..{hi:g} "
+                                 "rad/s: no crossing could be verified") from None
     return certified_result(family, crossings, (lo, hi), method, checkpoints=checkpoints,
                             model=model)
 
