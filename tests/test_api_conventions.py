@@ -135,6 +135,26 @@ def test_to_csv_writes_and_returns_none(results, name, tmp_path):
     assert len(rows) >= 2 and all(len(r) == len(rows[0]) for r in rows)
 
 
+def test_spectrum_and_mesh_stiffness_follow_the_convention(results, tmp_path):
+    sp = results["simulation"].spectrum("q1")
+    assert len(repr(sp)) < 120 and "array(" not in repr(sp)
+    assert sp.to_dict()["amplitude"] == sp.amplitude.tolist()
+    assert sp.to_csv(tmp_path / "s.csv") is None
+    rows = list(csv.reader((tmp_path / "s.csv").read_text().splitlines()))
+    assert rows[0] == ["frequency_hz", "amplitude_rad"] and len(rows) == sp.amplitude.size + 1
+    ms = brakectl.mesh_stiffness(brakectl.preset("paper"), 12.0)
+    # spec section 3: k_mean = (epsilon - 1) k_max + (2 - epsilon) k_min = 1.6e8 N/m
+    assert json.loads(json.dumps(ms.to_dict()))["k_mean"] == pytest.approx(1.6e8, rel=1e-15)
+
+
+def test_no_public_name_is_shadowed_by_a_module():
+    import types
+
+    # brakectl.simulate was once both a function and a module; every public name is an object
+    for name in brakectl.__all__:
+        assert not isinstance(getattr(brakectl, name), types.ModuleType), name
+
+
 def test_critical_speeds_csv_values(results, tmp_path):
     cs = results["critical"]
     cs.to_csv(tmp_path / "c.csv")

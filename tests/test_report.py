@@ -164,8 +164,9 @@ def test_cli_writes_report(tmp_path, monkeypatch, capsys):
 @pytest.mark.parametrize("args, match", [
     (["--params", "{missing}"], "does not exist"),
     (["--params", "{bad}"], "not valid TOML"),
-    (["--out", "{file}/sub/report"], "cannot be created"),
-], ids=["missing-file", "invalid-file", "unwritable-out"])
+    (["--out", "{file}/sub/report"], "does not exist"),  # missing parents are not created
+    (["--out", "{file}/report"], "is a file"),
+], ids=["missing-file", "invalid-file", "missing-parent-out", "parent-is-a-file-out"])
 def test_cli_bad_input(tmp_path, capsys, args, match):
     bad = tmp_path / "bad.toml"
     bad.write_text("model = \n")

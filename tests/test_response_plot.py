@@ -33,7 +33,8 @@ def _synthetic(paper):
     q[:, 0] += 1e-6 * np.sin(2 * np.pi * fm * t) + 1e-9 * np.sin(2 * np.pi * 500 * t)
     q[:, 1] += 2e-6 * np.sin(2 * np.pi * 2 * fm * t) + 1e-9 * np.sin(2 * np.pi * 700 * t)
     q[:, 5] += 1e-5 * np.sin(2 * np.pi * 1700.0 * t)
-    return SimulationResult(t=t, q=q, q_dot=q_dot, params=paper, speed=SPEED, mesh=mesh)
+    return SimulationResult(time=t, states=np.hstack([q, q_dot]).T, model=paper, speed=SPEED,
+                            mesh=mesh)
 
 
 def test_spectrum_peaks_of_known_sinusoids():

@@ -226,7 +226,7 @@ def coupled_rhs() -> ca.Function:
     return _functions()[0]
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, repr=False)
 class Spectrum:
     """One-sided amplitude spectrum of a signal (Hann window, amplitude-corrected).
 
@@ -237,6 +237,25 @@ class Spectrum:
     amplitude: np.ndarray
     signal: str
     unit: str
+
+    def __repr__(self) -> str:
+        f, a = self.peaks(1)
+        top = f", largest peak {a[0]:.3g} {self.unit} at {f[0]:.6g} Hz" if f.size else ""
+        return (f"Spectrum({self.signal}: {self.frequency_hz.size} bins to "
+                f"{self.frequency_hz[-1]:.6g} Hz{top})")
+
+    def to_dict(self) -> dict:
+        """JSON-ready: ``{"signal", "unit", "frequency_hz": [...], "amplitude": [...]}``."""
+        return {"signal": self.signal, "unit": self.unit,
+                "frequency_hz": self.frequency_hz.tolist(), "amplitude": self.amplitude.tolist()}
+
+    def to_csv(self, path: str | Path) -> None:
+        """Write columns ``frequency_hz`` and ``amplitude_<unit>``."""
+        with open(path, "w", newline="", encoding="utf-8") as fh:
+            w = csv.writer(fh, lineterminator="\n")
+            w.writerow(["frequency_hz", f"amplitude_{self.unit.replace('/', '_')}"])
+            w.writerows([repr(float(f)), repr(float(x))]
+                        for f, x in zip(self.frequency_hz, self.amplitude, strict=True))
 
     def plot(self, ax=None, **kwargs):
         """Amplitude against frequency (see :func:`brakectl.plot.plot_spectrum`)."""

@@ -84,6 +84,12 @@ class MeshStiffness:
         n = n + (t >= (n + 1.0) * T) - (t < n * T)
         return np.where(t < n * T + self.two_pair_duration, self.k_max, self.k_min)
 
+    def to_dict(self) -> dict:
+        """JSON-ready: the fields with ``k_mean`` and ``frequency_hz``."""
+        return {"speed": self.speed, "period": self.period, "k_min": self.k_min,
+                "k_max": self.k_max, "epsilon": self.epsilon, "k_mean": self.k_mean,
+                "frequency_hz": self.frequency_hz}
+
     def switching_times(self, t_end: float, t_start: float = 0.0) -> np.ndarray:
         """Instants in ``(t_start, t_end)`` where the stiffness jumps, sorted.
 
