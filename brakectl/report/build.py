@@ -40,7 +40,7 @@ from brakectl.plot.boundaries import plot_boundaries
 from brakectl.plot.poles import plot_root_loci
 from brakectl.plot.responses import plot_response_report
 from brakectl.plot.vector import figure_svg_pdf
-from brakectl.progress import progress
+from brakectl.progress import progress as progress_bar
 from brakectl.report.comparison import ALPHAS, paper_comparison
 from brakectl.report.document import Document, Figure, Paragraph, Section, Table, to_html
 from brakectl.report.pdf import to_pdf
@@ -332,7 +332,7 @@ SECTIONS = (
 
 
 def report_document(params: Params, settings: ReportSettings | None = None,
-                    source: str = "") -> Document:
+                    source: str = "", *, progress: bool | None = None) -> Document:
     """Compute every section of the report of ``params``.
 
     Parameters
@@ -341,6 +341,8 @@ def report_document(params: Params, settings: ReportSettings | None = None,
     settings : ReportSettings, optional
     source : str
         Where the parameters came from (shown under the title).
+    progress : bool, optional
+        Show a progress bar over the sections; default: only when stderr is a terminal.
 
     Returns
     -------
@@ -351,7 +353,7 @@ def report_document(params: Params, settings: ReportSettings | None = None,
     settings = settings or ReportSettings()
     ctx: dict = {}
     sections = [fn(params, settings, ctx)
-                for fn in progress(SECTIONS, desc="report", unit="section")]
+                for fn in progress_bar(SECTIONS, desc="report", unit="section", show=progress)]
     date = datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d")
     subtitle = (f"Parameters: {source or params.model}. brakectl {__version__}, built {date}.")
     return Document("Disc-brake squeal report", subtitle, sections)
@@ -371,7 +373,7 @@ def _check_writable(out_dir: Path) -> None:
 
 
 def build_report(params: Params, folder: str | Path, *, settings: ReportSettings | None = None,
-                 source: str = "") -> Path:
+                 source: str = "", progress: bool | None = None) -> Path:
     """Write ``<folder>/report.html`` and ``<folder>/report.pdf``; returns the folder.
 
     Parameters
@@ -384,6 +386,8 @@ def build_report(params: Params, folder: str | Path, *, settings: ReportSettings
         Grids and durations; :meth:`ReportSettings.quick` for a fast preview.
     source : str
         Where the parameters came from (shown under the title).
+    progress : bool, optional
+        Show a progress bar; default: only when stderr is a terminal.
 
     Returns
     -------
@@ -401,7 +405,7 @@ def build_report(params: Params, folder: str | Path, *, settings: ReportSettings
     _check_writable(out_dir)
     if target.exists() and not target.is_dir():
         raise ValueError(f"report folder {str(target)!r} is a file")
-    doc = report_document(params, settings, source)
+    doc = report_document(params, settings, source, progress=progress)
     # a folder that holds anything but a previous report belongs to the user (e.g. --out .):
     # then only the two files are renamed into it, one by one, and nothing else is touched
     into = target.is_dir() and any(p.name not in _REPORT_FILES for p in target.iterdir())
