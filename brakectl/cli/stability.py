@@ -22,12 +22,11 @@ from brakectl.stability.range import DEFAULT_RANGE
 
 
 def _cmd_poles(args) -> int:
-    import control as ct
-
-    from brakectl.models.brake import brake_system
+    from brakectl.models.brake import brake_family
 
     params = params_from(args)
-    poles = ct.poles(brake_system(params, args.speed))
+    # the eigenvalues of brake_system's A, without paying for importing python-control
+    poles = brake_family(params).poles(args.speed)
     poles = sorted(poles, key=lambda z: (-z.imag, -z.real))
     if args.json:
         out = {"speed": args.speed,
@@ -82,10 +81,12 @@ def _grid(params: Params, name: str, lo: str, hi: str, n: int, log: bool) -> np.
 def _cmd_boundary(args) -> int:
     import csv
 
+    from brakectl.models.brake import check_brake_parameter
     from brakectl.stability.boundary import StabilityBoundary, stability_boundary
 
     params = params_from(args, override_alpha=False)
     name, lo, hi, n = args.vary
+    check_brake_parameter(params, name)  # T_m, Z_p, ...: refused with the reason
     values = _grid(params, name, lo, hi, n, args.log)
     if name == "alpha" and args.alpha is not None:
         raise ValueError("--alpha cannot be combined with --vary alpha=...")

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import math
 
-import control as ct
 import numpy as np
 
 from brakectl.models.family import SpeedFamily, check_speed
@@ -45,6 +44,24 @@ def contact_direction(params: Params) -> np.ndarray:
     b = params.brake
     c, s = _geometry(params)
     return np.array([2 * b.r**2 * c, -2 * b.r * (b.mu * b.h + b.r * s)])
+
+
+def check_brake_parameter(params: Params, name: str) -> None:
+    """``ValueError`` (naming the reason) unless varying ``name`` can change the brake.
+
+    The brake (and so its poles, crossings, boundaries and maps) depends only on the
+    ``[brake]`` table; ``alpha`` is unused by the two-contact model. A gear, load or
+    initial-state parameter (``T_m``, ``Z_p``, ``q1``, ...) belongs to the coupled model.
+    """
+    table = params.table_of(name)  # unknown name -> ValueError naming the known ones
+    if table != "brake":
+        raise ValueError(
+            f"{name} is a [{table}] parameter of the coupled brake-gear model: the brake's "
+            "stability does not depend on it; vary a [brake] parameter"
+        )
+    if name == "alpha" and params.model == "two_contact":
+        raise ValueError("alpha is unused by the two_contact model (one contact per disc "
+                         "face): varying it changes nothing")
 
 
 def brake_family(params: Params, *, k: float | None = None, d: float | None = None) -> SpeedFamily:
@@ -88,13 +105,15 @@ def brake_matrices(params: Params, speed: float) -> tuple[np.ndarray, np.ndarray
     return brake_family(params).matrices(speed)
 
 
-def named_ss(A, B, C, D, dofs, inputs, outputs, name: str) -> ct.StateSpace:
+def named_ss(A, B, C, D, dofs, inputs, outputs, name: str):
     """A ``control.StateSpace`` with states named ``q..., q..._dot`` after ``dofs``."""
+    import control as ct  # python-control only where a control object is returned
+
     states = [*dofs, *(f"{q}_dot" for q in dofs)]
     return ct.ss(A, B, C, D, states=states, inputs=list(inputs), outputs=list(outputs), name=name)
 
 
-def brake_system(params: Params, speed: float) -> ct.StateSpace:
+def brake_system(params: Params, speed: float):
     """The brake at disc speed ``speed`` as a ``control.StateSpace``.
 
     States ``q1, q2, q1_dot, q2_dot``; inputs the external moments ``M1, M2`` (N m) on

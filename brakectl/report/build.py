@@ -14,7 +14,7 @@ folder that already holds other files (``brakectl report --out .``) is the user'
 Examples
 --------
 >>> import brakectl, tempfile
->>> out = brakectl.build_report(brakectl.preset("paper"), tempfile.mkdtemp(),
+>>> out = brakectl.build_report(brakectl.preset("paper"), tempfile.mkdtemp() + "/report",
 ...                             settings=brakectl.ReportSettings.quick())  # doctest: +SKIP
 >>> sorted(p.name for p in out.iterdir())  # doctest: +SKIP
 ['report.html', 'report.pdf']
@@ -35,12 +35,12 @@ from pathlib import Path
 import numpy as np
 
 from brakectl.dynamics.simulation import simulate
-from brakectl.models.params import Params
+from brakectl.models.params import DERIVED_DAMPING, Params
 from brakectl.plot.boundaries import plot_boundaries
 from brakectl.plot.poles import plot_root_loci
 from brakectl.plot.responses import plot_response_report
 from brakectl.plot.vector import figure_svg_pdf
-from brakectl.progress import progress
+from brakectl.progress import progress as progress_bar
 from brakectl.report.comparison import ALPHAS, paper_comparison
 from brakectl.report.document import Document, Figure, Paragraph, Section, Table, to_html
 from brakectl.report.pdf import to_pdf
@@ -120,8 +120,8 @@ def _alphas(params: Params) -> list[float]:
 
 
 def _origin(origin: str) -> str:
-    if origin == "paper":
-        return "paper"
+    if origin in ("paper", "set by the user"):
+        return origin
     if origin.startswith("assumption"):
         return origin
     if origin.startswith("source"):
@@ -142,14 +142,20 @@ def section_parameters(params: Params, settings: ReportSettings, ctx: dict) -> S
     for table, obj in params.tables.items():
         for f in dataclasses.fields(obj):
             md = f.metadata
-            rows.append((f"{table}.{f.name}", _value_text(getattr(obj, f.name), md["unit"]),
-                         md["unit"], md["doc"], _origin(md.get("origin", "paper"))))
-    n = {k: sum(r[4].startswith(k) for r in rows) for k in ("paper", "cited", "assumption")}
+            origin = (obj.damping_origin(f.name) if f.name in DERIVED_DAMPING
+                      else md.get("origin", "paper"))
+            rows.append((f"{table}.{f.name}", _value_text(params.value(f.name), md["unit"]),
+                         md["unit"], md["doc"], _origin(origin)))
+    n = {k: sum(r[4].startswith(k) for r in rows)
+         for k in ("paper", "cited", "assumption", "set by the user")}
+    user = f", {n['set by the user']} set by the user" if n["set by the user"] else ""
     return Section("parameters", "Parameters", [
         Paragraph(f"Brake model: {params.model.replace('_', '-')}. All values in SI units "
                   f"(angles in rad). Of {len(rows)} parameters, {n['paper']} come from the "
-                  f"paper, {n['cited']} from a cited source and {n['assumption']} are "
-                  "assumptions of this project."),
+                  f"paper, {n['cited']} from a cited source, {n['assumption']} are "
+                  f"assumptions of this project{user}. The bearing and mesh damping "
+                  "coefficients C_y1, C_y2, c_m are derived from their damping ratios "
+                  "unless set."),
         Table(("parameter", "value", "unit", "meaning", "origin"), tuple(rows),
               "Parameters of this report."),
     ])
@@ -214,12 +220,13 @@ def section_stability_map(params: Params, settings: ReportSettings, ctx: dict) -
     """Growth rate over speed x mu with the certified boundary on it."""
     s_lo, s_hi, ns = settings.map_speeds
     m_lo, m_hi, nm = settings.map_mu
-    sm = stability_map(params, np.geomspace(s_lo, s_hi, ns), "mu", np.linspace(m_lo, m_hi, nm))
+    sm = stability_map(params, "mu", np.linspace(m_lo, m_hi, nm), np.geomspace(s_lo, s_hi, ns),
+                       progress=False)
     blocks = [Paragraph(f"Growth rate max Re(λ) of the least stable mode on a {nm} x {ns} grid "
                         f"(mu {m_lo:g}..{m_hi:g}, speed {s_lo:g}..{s_hi:g} rad/s); red: squeal. "
                         "The black line is the zero contour of the map.")]
     boundary = stability_boundary(params, "mu", sm.values[:: max(1, nm // 25)],
-                                  settings.speed_range, show_progress=False)
+                                  settings.speed_range, progress=False)
     dev = _boundary_deviation(sm, boundary)
     step = 100 * (np.log(s_hi / s_lo) / (ns - 1))
     blocks.append(Paragraph(
@@ -240,7 +247,7 @@ def section_boundaries(params: Params, settings: ReportSettings, ctx: dict) -> S
         values = np.geomspace(lo, hi, n) if log else np.linspace(lo, hi, n)
         curves[name] = {f"α = {_alpha_text(a)}": stability_boundary(
             params.with_value("alpha", a), name, values, settings.speed_range,
-            show_progress=False) for a in _alphas(params)}
+            progress=False) for a in _alphas(params)}
     ranges = "; ".join(f"{k} {lo:g}..{hi:g}" for k, (lo, hi, _) in BOUNDARY_VALUES.items())
     return Section("boundaries", title, [
         Paragraph(f"Critical speed(s) against one parameter at a time, one curve per alpha "
@@ -325,7 +332,7 @@ SECTIONS = (
 
 
 def report_document(params: Params, settings: ReportSettings | None = None,
-                    source: str = "") -> Document:
+                    source: str = "", *, progress: bool | None = None) -> Document:
     """Compute every section of the report of ``params``.
 
     Parameters
@@ -334,6 +341,8 @@ def report_document(params: Params, settings: ReportSettings | None = None,
     settings : ReportSettings, optional
     source : str
         Where the parameters came from (shown under the title).
+    progress : bool, optional
+        Show a progress bar over the sections; default: only when stderr is a terminal.
 
     Returns
     -------
@@ -344,7 +353,7 @@ def report_document(params: Params, settings: ReportSettings | None = None,
     settings = settings or ReportSettings()
     ctx: dict = {}
     sections = [fn(params, settings, ctx)
-                for fn in progress(SECTIONS, desc="report", unit="section")]
+                for fn in progress_bar(SECTIONS, desc="report", unit="section", show=progress)]
     date = datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d")
     subtitle = (f"Parameters: {source or params.model}. brakectl {__version__}, built {date}.")
     return Document("Disc-brake squeal report", subtitle, sections)
@@ -354,32 +363,31 @@ _REPORT_FILES = ("report.html", "report.pdf")
 
 
 def _check_writable(out_dir: Path) -> None:
-    if out_dir.exists() and not out_dir.is_dir():
-        raise ValueError(f"output folder {str(out_dir)!r} is a file")
-    try:
-        out_dir.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ValueError(f"output folder {str(out_dir)!r} cannot be created: "
-                         f"{exc.strerror}") from None
+    """The parent of the report folder: it must exist (never created silently)."""
+    if not out_dir.exists():
+        raise ValueError(f"cannot write the report: folder {str(out_dir)!r} does not exist")
+    if not out_dir.is_dir():
+        raise ValueError(f"cannot write the report: {str(out_dir)!r} is a file")
     if not os.access(out_dir, os.W_OK | os.X_OK):
-        raise ValueError(f"output folder {str(out_dir)!r} is not writable")
+        raise ValueError(f"cannot write the report: folder {str(out_dir)!r} is not writable")
 
 
-def build_report(params: Params, out_dir: str | Path, *, settings: ReportSettings | None = None,
-                 source: str = "", name: str = "report") -> Path:
-    """Write ``<out_dir>/<name>/report.html`` and ``report.pdf``; returns that folder.
+def build_report(params: Params, folder: str | Path, *, settings: ReportSettings | None = None,
+                 source: str = "", progress: bool | None = None) -> Path:
+    """Write ``<folder>/report.html`` and ``<folder>/report.pdf``; returns the folder.
 
     Parameters
     ----------
     params : Params
-    out_dir : str or Path
-        Created if missing. The report goes to its sub-folder ``name``.
+    folder : str or Path
+        The report folder (as ``brakectl report --out DIR``). Created if missing; its
+        parent must exist. Other files in it are kept.
     settings : ReportSettings, optional
         Grids and durations; :meth:`ReportSettings.quick` for a fast preview.
     source : str
         Where the parameters came from (shown under the title).
-    name : str
-        Name of the report folder.
+    progress : bool, optional
+        Show a progress bar; default: only when stderr is a terminal.
 
     Returns
     -------
@@ -389,14 +397,15 @@ def build_report(params: Params, out_dir: str | Path, *, settings: ReportSetting
     Raises
     ------
     ValueError
-        If ``out_dir`` cannot be created or written, or ``out_dir / name`` is a file.
+        If the parent of ``folder`` does not exist or cannot be written, or ``folder`` is
+        a file.
     """
-    out_dir = Path(out_dir)
+    target = Path(folder).resolve()
+    out_dir, name = target.parent, target.name
     _check_writable(out_dir)
-    target = out_dir / name
     if target.exists() and not target.is_dir():
         raise ValueError(f"report folder {str(target)!r} is a file")
-    doc = report_document(params, settings, source)
+    doc = report_document(params, settings, source, progress=progress)
     # a folder that holds anything but a previous report belongs to the user (e.g. --out .):
     # then only the two files are renamed into it, one by one, and nothing else is touched
     into = target.is_dir() and any(p.name not in _REPORT_FILES for p in target.iterdir())

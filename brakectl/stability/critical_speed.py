@@ -23,17 +23,19 @@ Examples
 
 from __future__ import annotations
 
+import csv
 import math
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
 import scipy.linalg
-from scipy.optimize import brentq, linear_sum_assignment
 
 from brakectl.models.brake import brake_family
 from brakectl.models.family import SpeedFamily
 from brakectl.models.params import Params
+from brakectl.results import ResultSequence, describe_model
 from brakectl.stability.certification import CertificationError
 from brakectl.stability.crossing import CrossingSolution, eigenvalue_slope, solve_crossing
 from brakectl.stability.hurwitz import (
@@ -77,8 +79,11 @@ class Crossing:
 
 
 @dataclass(frozen=True, eq=False)
-class CriticalSpeeds:
-    """Every crossing in ``speed_range``, in increasing speed.
+class CriticalSpeeds(ResultSequence):
+    """Every crossing in ``speed_range``, in increasing speed; a sequence of them.
+
+    ``len(cs)``, ``cs[0]``, ``for c in cs`` go over the crossings (like python-control's
+    response lists); an empty result (no crossing) is falsy.
 
     Attributes
     ----------
@@ -88,15 +93,51 @@ class CriticalSpeeds:
         Number of poles with positive real part at the two ends of the range.
     method : {"hurwitz", "scan"}
         How the brackets were found.
-    family : SpeedFamily
+    model : Params or SpeedFamily
         The model that was analysed.
+
+    Examples
+    --------
+    >>> import brakectl
+    >>> cs = brakectl.critical_speeds(brakectl.preset("paper"))
+    >>> len(cs), round(cs[0].speed, 3)
+    (1, 6.658)
+    >>> cs
+    CriticalSpeeds(destabilising at 6.658 rad/s (1 crossing in 0.01..10000 rad/s), \
+model=Params(four_contact))
     """
 
     crossings: tuple[Crossing, ...]
     speed_range: tuple[float, float]
     unstable_poles: tuple[int, int]
     method: str
-    family: SpeedFamily
+    model: Params | SpeedFamily
+
+    def _items(self) -> tuple:
+        return self.crossings
+
+    def __repr__(self) -> str:
+        lo, hi = self.speed_range
+        n = len(self.crossings)
+        what = ", ".join(f"{c.direction} at {c.speed:.4g} rad/s" for c in self.crossings[:3])
+        what += ", ..." if n > 3 else ""
+        count = f"{n} crossing{'s' if n != 1 else ''} in {lo:g}..{hi:g} rad/s"
+        body = f"{what} ({count})" if n else f"{count}: {self.summary.split(': ')[-1]}"
+        return f"CriticalSpeeds({body}, model={describe_model(self.model)})"
+
+    def growth_rate(self, speeds) -> np.ndarray:
+        """Largest real part of the poles (1/s) at each of ``speeds`` (rad/s)."""
+        return model_family(self.model).poles(np.asarray(speeds, dtype=float)).real.max(axis=-1)
+
+    CSV_HEADER = ("speed_rad_s", "direction", "frequency_hz", "growth_slope")
+
+    def to_csv(self, path: str | Path) -> None:
+        """Write one row per crossing under :attr:`CSV_HEADER`."""
+        with open(path, "w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(self.CSV_HEADER)
+            w.writerows([repr(c.speed), c.direction, repr(c.frequency_hz), repr(c.growth_slope)]
+                        for c in self.crossings)
 
     @property
     def critical_speed(self) -> float | None:
@@ -137,6 +178,21 @@ def model_family(model: Params | SpeedFamily) -> SpeedFamily:
     if isinstance(model, Params):
         return brake_family(model)
     raise ValueError(f"expected Params or SpeedFamily, got {type(model).__name__}")
+
+
+def check_damped(family: SpeedFamily, where: str = "") -> None:
+    """``CertificationError`` for a model without damping (``C0 = C1 = 0``).
+
+    With ``C(s) = s G`` alone (gyroscopic, skew) the characteristic polynomial is even in
+    ``lambda``: the poles are symmetric about the imaginary axis, so the model is at best
+    marginally stable, its poles on the axis over whole speed intervals, and no crossing
+    is isolated -- a count would be decided by rounding.
+    """
+    if not (np.any(family.C0) or np.any(family.C1)):
+        raise CertificationError(
+            f"{where}the model has no damping (C0 = C1 = 0): it is at best marginally stable, "
+            "with poles on the imaginary axis over whole speed intervals, so no crossing is "
+            "isolated; give it damping (d, d_t) or friction (mu and N0 > 0)")
 
 
 def _unstable_count(family: SpeedFamily, s: float) -> int:
@@ -285,6 +341,8 @@ def divergences(family, lo, hi) -> list[Crossing]:
     """
     if not np.any(family.K2):
         return []
+    from scipy.optimize import brentq  # scipy.optimize costs ~0.2 s to import: only here
+
     t = scipy.linalg.eigvals(family.K0, -family.K2)
     t = t[np.isfinite(t)]
     cands = np.sqrt(np.sort(t.real[(np.abs(t.imag) <= 1e-6 * np.abs(t)) & (t.real > 0)]))
@@ -375,6 +433,8 @@ def _match(sa: _Sample, sb: _Sample) -> tuple[np.ndarray, np.ndarray]:
     h = sb.s - sa.s
     fwd = sa.w + h * sa.d
     cost = np.abs(fwd[:, None] - sb.w[None, :])
+    from scipy.optimize import linear_sum_assignment  # not on the 2-DOF (Hurwitz) path
+
     _, perm = linear_sum_assignment(cost)
     gaps = np.abs(sb.w[:, None] - sb.w[None, :]) + np.diag(np.full(len(sb.w), np.inf))
     gap_b = gaps.min(axis=1)[perm]
@@ -499,16 +559,22 @@ def critical_speeds(model: Params | SpeedFamily, speed_range=DEFAULT_RANGE, *,
     """
     family = model_family(model)
     lo, hi = check_range(speed_range)
+    check_damped(family)
     if method == "auto":
         method = "hurwitz" if family.n == 2 else "scan"
-    checkpoints: list[float] = []
-    if method == "hurwitz":
-        crossings, checkpoints = _hurwitz_crossings(family, lo, hi)
-    elif method == "scan":
-        crossings = _scan_crossings(family, lo, hi)
-    else:
+    if method not in ("hurwitz", "scan"):
         raise ValueError(f"method must be 'auto', 'hurwitz' or 'scan', got {method!r}")
-    return certified_result(family, crossings, (lo, hi), method, checkpoints=checkpoints)
+    checkpoints: list[float] = []
+    try:
+        if method == "hurwitz":
+            crossings, checkpoints = _hurwitz_crossings(family, lo, hi)
+        else:
+            crossings = _scan_crossings(family, lo, hi)
+    except np.linalg.LinAlgError as exc:  # e.g. an SVD of a non-finite Newton iterate
+        raise CertificationError(f"a linear-algebra step failed ({exc}) in {lo:g}..{hi:g} "
+                                 "rad/s: no crossing could be verified") from None
+    return certified_result(family, crossings, (lo, hi), method, checkpoints=checkpoints,
+                            model=model)
 
 
 def _signed(c: Crossing) -> int:
@@ -517,13 +583,15 @@ def _signed(c: Crossing) -> int:
 
 
 def certified_result(family: SpeedFamily, crossings, speed_range, method: str,
-                     ends: tuple[int, int] | None = None, checkpoints=()) -> CriticalSpeeds:
+                     ends: tuple[int, int] | None = None, checkpoints=(),
+                     model=None) -> CriticalSpeeds:
     """Sort the crossings and check they account for the unstable poles.
 
     The net count of crossings (a pair for an oscillatory crossing, one for a divergence,
     signed by direction) must turn the unstable-pole count at ``lo`` into the one at ``hi``,
     and give the count of the eigenvalues at every speed of ``checkpoints`` (e.g. the
-    Hurwitz polynomial's touching roots, where two crossings could hide).
+    Hurwitz polynomial's touching roots, where two crossings could hide). ``model`` is what
+    the result names as analysed (default ``family``).
     """
     lo, hi = speed_range
     crossings = sorted(crossings, key=lambda c: c.speed)
@@ -544,4 +612,4 @@ def certified_result(family: SpeedFamily, crossings, speed_range, method: str,
             )
     return CriticalSpeeds(crossings=tuple(crossings), speed_range=(lo, hi),
                           unstable_poles=tuple(int(e) for e in ends), method=method,
-                          family=family)
+                          model=family if model is None else model)
