@@ -260,24 +260,34 @@ def test_accuracy_next_to_a_fold(fold, offset):
     assert_matches_reference(result, values, "four_contact", *RANGE)
 
 
-@pytest.mark.xfail(strict=False, reason=(
-    "known limitation: within ~1e-13 (relative, in k) of a fold the unstable window is "
-    "narrower than double precision resolves in the Hurwitz polynomial; at some such "
-    "values the window is missed (reported stable throughout)"))
-def test_no_false_or_missed_pair_at_a_fold(fold):
-    """At each offset: the reference count, or an honest CertificationError."""
+# Within a few 1e-14 (relative, in k) of the fold the float matrices themselves decide: the
+# rounding of their entries (a few units in the last place) moves the fold by about that much,
+# so no double-precision model can say whether the window exists; brakectl must refuse. From
+# about 1e-13 on the exact arithmetic on the stored matrices decides, and the answer holds for
+# every rounding of the entries (first order); the speeds then lie within the root shift that
+# rounding causes near a double root (largest measured error against the 50-digit reference:
+# 3.7e-9 at 1e-13, 3.4e-9 at 3e-13, 1.7e-9 at 1e-12, relative), so they are checked to 1e-8.
+FOLD_CASES = [(-1e-12, 0), (-3e-13, 0), (-1e-13, 0), (-3e-14, None), (-1e-14, None),
+              (1e-14, None), (3e-14, None), (1e-13, 2), (3e-13, 2), (1e-12, 2)]
+
+
+@pytest.mark.parametrize(("offset", "count"), FOLD_CASES,
+                         ids=[f"{o:+.0e}-{'refused' if c is None else c}" for o, c in FOLD_CASES])
+def test_fold_answer_is_the_reference_or_a_refusal(fold, offset, count):
+    """At each offset the reference count with its speeds, or (only where the rounding of the
+    matrix entries could decide) a CertificationError; never a wrong count."""
     base, k_fold = fold
-    wrong = []
-    for offset in (-1e-13, -3e-14, -1e-14, 1e-14, 3e-14, 1e-13, 3e-13):
-        values = dict(base, k=k_fold * (1 + offset))
-        ref = reference_crossings(values, "four_contact", *RANGE)
-        try:
-            result = critical_speeds(params_of(values, "four_contact"), RANGE)
-        except CertificationError:
-            continue
-        if len(result.crossings) != len(ref):
-            wrong.append((offset, len(result.crossings), len(ref)))
-    assert not wrong, f"(offset, crossings found, reference) = {wrong}"
+    values = dict(base, k=k_fold * (1 + offset))
+    ref = reference_crossings(values, "four_contact", *RANGE)
+    assert len(ref) == (2 if offset > 0 else 0)  # the exact model: a window above the fold
+    params = params_of(values, "four_contact")
+    if count is None:
+        with pytest.raises(CertificationError, match="rounding of its matrix entries"):
+            critical_speeds(params, RANGE)
+        return
+    result = critical_speeds(params, RANGE)
+    assert_matches_reference(result, values, "four_contact", *RANGE, rtol=1e-8)
+    assert len(result.crossings) == count
 
 
 # -- larger speed families: the adaptive scan against a dense sweep ------------------------

@@ -240,9 +240,9 @@ def _continuation_2dof(families, lo, hi) -> list[CriticalSpeeds]:
     mats = family_arrays(families)
     A = characteristic_coefficients(families)
     P = hurwitz_numerator(families)
-    brackets, touches = hurwitz_brackets(P, A, lo, hi)
+    brackets, touches, windows = hurwitz_brackets(P, A, lo, hi)
     found: list[list[Crossing]] = [[] for _ in range(m)]
-    failed = set()
+    failed = {i for i, w in enumerate(windows) if w}  # near a fold: decided exactly, alone
     for run in _runs(brackets):
         rows = np.array([i for i, _ in run])
         sub = tuple(x[rows] for x in mats)

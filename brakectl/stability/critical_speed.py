@@ -38,9 +38,14 @@ from brakectl.stability.certification import CertificationError
 from brakectl.stability.crossing import CrossingSolution, eigenvalue_slope, solve_crossing
 from brakectl.stability.hurwitz import (
     characteristic_coefficients,
+    exact_numerator,
+    exact_roots,
+    exact_value,
     hurwitz_numerator,
+    near_double_windows,
     polyval,
     real_roots,
+    sign_margin,
 )
 from brakectl.stability.range import DEFAULT_RANGE, check_range
 
@@ -219,7 +224,8 @@ class Bracket(NamedTuple):
 
 
 def hurwitz_brackets(P: np.ndarray, A: np.ndarray, lo: float, hi: float
-                     ) -> tuple[list[list[Bracket]], list[list[float]]]:
+                     ) -> tuple[list[list[Bracket]], list[list[float]],
+                                list[list[tuple[float, float]]]]:
     """Every crossing of a pair ``+-i omega`` in ``[lo, hi]``, bracketed, for ``m`` models.
 
     ``P`` (m, L) are the coefficients of ``s^6 D3`` and ``A`` (m, 5, 7) those of
@@ -229,16 +235,21 @@ def hurwitz_brackets(P: np.ndarray, A: np.ndarray, lo: float, hi: float
     comes from a pair of real roots ``+-a``). A double root (touching, no sign change) is
     no crossing — but in floating point it may also be two crossings closer together than
     the polynomial resolves, so those speeds are returned as *touches*, to be checked
-    against the eigenvalues (:func:`certified_result`).
+    against the eigenvalues (:func:`certified_result`). Where two candidate roots (real or
+    a complex pair) lie closer than :data:`~brakectl.stability.hurwitz.NEAR_DOUBLE`, next to
+    a fold, double precision cannot decide: those *windows* are returned too, and the
+    brackets inside them are not to be trusted (:func:`_window_crossings` decides exactly).
 
     Returns
     -------
-    brackets, touches : list (one per model) of lists of Bracket, and of speeds
+    brackets, touches, windows : list (one per model) of lists of Bracket, of speeds and
+        of ``(a, b)`` speed windows
     """
+    windows = near_double_windows(P, lo, hi)
     roots = real_roots(P, lo, hi)
     k = max((len(r) for r in roots), default=0)
     if k == 0:
-        return [[] for _ in roots], [[] for _ in roots]
+        return [[] for _ in roots], [[] for _ in roots], windows
     cands = np.full((len(roots), k), np.sqrt(lo * hi))  # padding, never used
     for i, r in enumerate(roots):
         cands[i, : len(r)] = r
@@ -254,7 +265,58 @@ def hurwitz_brackets(P: np.ndarray, A: np.ndarray, lo: float, hi: float
                 for i, r in enumerate(roots)]
     touches = [[float(cands[i, j]) for j in range(len(r)) if not crossing[i, j] and w2[i, j] > 0]
                for i, r in enumerate(roots)]
-    return brackets, touches
+    return brackets, touches, windows
+
+
+def _outside(br: Bracket, windows) -> Bracket | None:
+    """``br`` clipped to stay out of every window, or ``None`` if its root lies in one."""
+    lo, hi = br.lo, br.hi
+    for a, b in windows:
+        if a <= br.speed <= b:
+            return None
+        if br.speed < a:
+            hi = min(hi, a)
+        else:
+            lo = max(lo, b)
+    return br._replace(lo=lo, hi=hi)
+
+
+def _window_crossings(family: SpeedFamily, exact: list, a: float, b: float,
+                      omega2) -> list[Crossing]:
+    """The crossings in a near-double window ``[a, b]``, decided in exact arithmetic.
+
+    The roots of the exact numerator (:func:`~brakectl.stability.hurwitz.exact_roots`) are
+    those of the stored float matrices without rounding. They are the model's only if no
+    rounding of the entries (:data:`~brakectl.stability.hurwitz.ENTRY_RTOL`) could add or
+    remove a pair: ``|D3|`` must exceed its first-order perturbation bound at the window's
+    ends and at every local extremum of ``D3`` inside (the roots of its derivative that
+    are not roots of ``D3``). Otherwise a :class:`CertificationError` says so.
+    """
+    roots = exact_roots(exact, a, b)
+    extrema = exact_roots([k * c for k, c in enumerate(exact)][1:], a, b)
+    for s in [a, b, *(e.speed for e in extrema)]:
+        d3, bound = sign_margin(family, s)
+        if not abs(d3) > bound:
+            raise CertificationError(
+                f"near {s:.10g} rad/s the model is within the rounding of its matrix entries "
+                "of a fold (two crossings about to merge or to appear): whether the narrow "
+                "unstable window between them exists cannot be decided")
+
+    def sign_exact(s):
+        return int(np.sign(exact_value(exact, s)))
+
+    def omega_of(s):
+        return math.sqrt(abs(omega2(s)))
+
+    out = []
+    speeds = [r.speed for r in roots]
+    for j, r in enumerate(roots):
+        if not r.sign_change or not omega2(r.speed) > 0:
+            continue
+        lo_j = 0.5 * (speeds[j - 1] + r.speed) if j else a
+        hi_j = 0.5 * (speeds[j + 1] + r.speed) if j + 1 < len(roots) else b
+        out.append(_solve_in_bracket(family, (lo_j, hi_j), r.speed, omega_of, sign_exact))
+    return out
 
 
 def _hurwitz_crossings(family: SpeedFamily, lo: float, hi: float
@@ -265,14 +327,22 @@ def _hurwitz_crossings(family: SpeedFamily, lo: float, hi: float
     def sign_p(s):
         return np.sign(polyval(P, s))
 
-    def omega_of(s):
-        return math.sqrt(abs(polyval(A[1], s) / polyval(A[3], s)))
+    def omega2(s):
+        return polyval(A[1], s) / polyval(A[3], s)
 
-    brackets, touches = hurwitz_brackets(P[None], A[None], lo, hi)
+    def omega_of(s):
+        return math.sqrt(abs(omega2(s)))
+
+    brackets, touches, windows = (x[0] for x in hurwitz_brackets(P[None], A[None], lo, hi))
+    kept = [br for br in (_outside(br, windows) for br in brackets) if br is not None]
     out = [_solve_in_bracket(family, (br.lo, br.hi), br.speed, omega_of, sign_p)
-           for br in brackets[0]]
+           for br in kept]
+    if windows:
+        exact = exact_numerator(family)
+        for a, b in windows:
+            out.extend(_window_crossings(family, exact, a, b, omega2))
     out.extend(divergences(family, lo, hi))
-    return out, touches[0]
+    return out, [t for t in touches if not any(a <= t <= b for a, b in windows)]
 
 
 def divergences(family, lo, hi) -> list[Crossing]:

@@ -23,9 +23,14 @@ Examples
 
 from __future__ import annotations
 
+import math
+from fractions import Fraction
+from typing import NamedTuple
+
 import numpy as np
 
 from brakectl.models.family import SpeedFamily
+from brakectl.stability.certification import CertificationError
 
 
 def _pmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -131,3 +136,232 @@ def real_roots(coef: np.ndarray, lo: float, hi: float, *, imag_tol: float = 1e-6
         for k, row in enumerate(rows):
             out[row] = np.sort(r[k].real[keep[k]])
     return out[0] if single else out
+
+
+# --- near a fold: exact arithmetic on the float matrices --------------------------------
+
+ENTRY_RTOL = 8 * float(np.finfo(float).eps)
+"""Relative uncertainty assumed for every matrix entry (about 1.8e-15).
+
+The brake's entries are computed from its parameters in a few rounded operations each
+(``2 k r^2 (1 + cos alpha)``, ...), so the float matrices are the model only to a few
+units in the last place; a sign of the Hurwitz determinant that a perturbation of this
+size could flip is not taken as known.
+"""
+
+NEAR_DOUBLE = 1e-3
+"""Candidate roots closer than this (relative) are resolved exactly: a near-double root."""
+
+
+def _all_roots(c: np.ndarray) -> np.ndarray:
+    """Complex roots of one polynomial (increasing powers, roots at 0 dropped)."""
+    nz = np.flatnonzero(c)
+    if len(nz) == 0 or nz[-1] == nz[0]:
+        return np.array([], dtype=complex)
+    c = c[nz[0] : nz[-1] + 1]
+    d = len(c) - 1
+    comp = np.zeros((d, d))
+    comp[1:, :-1] = np.eye(d - 1)
+    comp[:, -1] = -c[:-1] / c[-1]
+    return np.linalg.eigvals(comp)
+
+
+def near_double_windows(P: np.ndarray, lo: float, hi: float, rel: float = NEAR_DOUBLE
+                        ) -> list[list[tuple[float, float]]]:
+    """Speed windows in ``[lo, hi]`` where ``P`` has two roots (real or complex) within ``rel``.
+
+    There double precision cannot tell a narrow unstable window (two crossings) from a
+    near miss (a complex pair of roots, no crossing): :func:`exact_roots` decides. ``P``
+    is (L,) or (m, L); returns one list of ``(a, b)`` per polynomial.
+    """
+    P = np.atleast_2d(np.asarray(P, dtype=float))
+    sigma = math.sqrt(lo * hi)
+    out = []
+    for c in P:
+        z = _all_roots(c * sigma ** np.arange(len(c))) * sigma
+        z = z[(np.abs(z.imag) <= rel * np.abs(z)) & (z.real >= lo * (1 - 2 * rel))
+              & (z.real <= hi * (1 + 2 * rel))]
+        x = np.sort(z.real)
+        windows: list[tuple[float, float]] = []
+        i = 0
+        while i < len(x):
+            j = i
+            while j + 1 < len(x) and x[j + 1] - x[j] <= rel * x[j + 1]:
+                j += 1
+            if j > i:
+                a, b = max(lo, x[i] * (1 - 2 * rel)), min(hi, x[j] * (1 + 2 * rel))
+                if windows and a <= windows[-1][1]:
+                    a = windows.pop()[0]
+                if a < b:
+                    windows.append((a, b))
+            i = j + 1
+        out.append(windows)
+    return out
+
+
+def _lmul(a: list, b: list) -> list:
+    out = [0] * (len(a) + len(b) - 1)
+    for i, x in enumerate(a):
+        if x:
+            for j, y in enumerate(b):
+                out[i + j] += x * y
+    return out
+
+
+def _lsub(a: list, b: list) -> list:
+    n = max(len(a), len(b))
+    return [(a[i] if i < len(a) else 0) - (b[i] if i < len(b) else 0) for i in range(n)]
+
+
+def exact_numerator(family: SpeedFamily) -> list[Fraction]:
+    """``s^6 D3(s)`` of the float matrices of a 2-DOF family in exact rational arithmetic.
+
+    Coefficients in increasing powers; no rounding at all, so its signs and real roots
+    are those of the model exactly as stored.
+    """
+    M, C0, C1, G, K0, K2 = (np.asarray(X, dtype=float) for X in family_arrays(family))
+    if M.shape != (2, 2):
+        raise ValueError(f"the Hurwitz count needs a 2-DOF model, this one has {M.shape[-1]}")
+
+    def q(i, j):  # s Q_ij as [power of lambda][power of s]
+        f = [Fraction(float(X[i, j])) for X in (M, C0, C1, G, K0, K2)]
+        return [[0, f[4], 0, f[5]], [f[2], f[1], f[3], 0], [0, f[0], 0, 0]]
+
+    def bmul(x, y):
+        out = [[0] * 7 for _ in range(5)]
+        for i in range(3):
+            for j in range(3):
+                out[i + j] = [u + v for u, v in zip(out[i + j], _lmul(x[i], y[j]), strict=True)]
+        return out
+
+    a0, a1, a2, a3, a4 = (_lsub(u, v) for u, v in zip(bmul(q(0, 0), q(1, 1)),
+                                                       bmul(q(0, 1), q(1, 0)), strict=True))
+    return _lsub(_lsub(_lmul(_lmul(a1, a2), a3), _lmul(_lmul(a4, a1), a1)),
+                 _lmul(_lmul(a0, a3), a3))
+
+
+def exact_value(coef: list, s: float) -> Fraction:
+    """Value of an exact polynomial at the float ``s`` (exact)."""
+    x = Fraction(float(s))
+    out = Fraction(0)
+    for c in reversed(coef):
+        out = out * x + c
+    return out
+
+
+def _sturm(p: list) -> list[list]:
+    p = list(p)
+    while p and p[-1] == 0:
+        p.pop()
+    seq = [p, [i * c for i, c in enumerate(p)][1:]]
+    while len(seq[-1]) > 1 or (seq[-1] and seq[-1][0] != 0):
+        r = list(seq[-2])
+        b = seq[-1]
+        while len(r) >= len(b):
+            f = r[-1] / b[-1]
+            for i, y in enumerate(b):
+                r[len(r) - len(b) + i] -= f * y
+            r.pop()
+        while r and r[-1] == 0:
+            r.pop()
+        if not r:
+            break
+        seq.append([-x for x in r])
+    return seq
+
+
+def _sign_changes(seq: list[list], s: float) -> int:
+    vals = [v for v in (exact_value(q, s) for q in seq) if v != 0]
+    return sum(1 for u, v in zip(vals[:-1], vals[1:], strict=True) if (u > 0) != (v > 0))
+
+
+class ExactRoot(NamedTuple):
+    """A real root of the exact numerator: ``speed`` (float nearest) and whether it is a
+    crossing of ``D3`` (odd multiplicity: the sign changes) or a touch."""
+
+    speed: float
+    sign_change: bool
+
+
+def exact_roots(coef: list, a: float, b: float) -> list[ExactRoot]:
+    """Every distinct real root of the exact polynomial ``coef`` in ``(a, b]``, increasing.
+
+    Isolated by Sturm sequences, then refined by exact bisection to the float nearest.
+
+    Raises
+    ------
+    CertificationError
+        If two distinct roots lie closer together than float resolution.
+    """
+    seq = _sturm(coef)
+    out = []
+    stack = [(a, b, _sign_changes(seq, a), _sign_changes(seq, b))]
+    while stack:
+        x, y, vx, vy = stack.pop()
+        n = vx - vy
+        if n == 0:
+            continue
+        m = 0.5 * (x + y)
+        if n > 1:
+            if not x < m < y:
+                raise CertificationError(
+                    f"two roots of the Hurwitz determinant within float resolution of "
+                    f"{m:.17g} rad/s")
+            vm = _sign_changes(seq, m)
+            stack += [(x, m, vx, vm), (m, y, vm, vy)]
+            continue
+        px, py = exact_value(coef, x), exact_value(coef, y)
+        root = None
+        while root is None and x < m < y:
+            pm = exact_value(coef, m)
+            if pm == 0:
+                root = m
+            elif _sign_changes(seq, m) == vx:
+                x, px = m, pm
+            else:
+                y, py = m, pm
+            m = 0.5 * (x + y)
+        out.append(ExactRoot(float(y if root is None else root), bool(px * py < 0)))
+    return sorted(out)
+
+
+def sign_margin(family: SpeedFamily, s: float) -> tuple[Fraction, Fraction]:
+    """``(D3(s), bound)``: the exact Hurwitz determinant of the stored matrices at ``s`` and
+    the first-order bound of its change when every entry moves by ``ENTRY_RTOL`` (relative).
+
+    The sign of ``D3(s)`` is that of every model within that rounding iff ``|D3| > bound``.
+    """
+    mats = [np.asarray(X, dtype=float) for X in family_arrays(family)]
+    x = Fraction(float(s))
+    n = 6 * 4
+
+    def leaf(k, i, j):
+        v = Fraction(float(mats[k][i, j]))
+        g = [Fraction(0)] * n
+        g[4 * k + 2 * i + j] = v
+        return (v, g)
+
+    def add(u, v, sign=1):
+        return (u[0] + sign * v[0], [p + sign * q for p, q in zip(u[1], v[1], strict=True)])
+
+    def mul(u, v):
+        return (u[0] * v[0], [u[0] * q + v[0] * p for p, q in zip(u[1], v[1], strict=True)])
+
+    def scale(u, c):
+        return (u[0] * c, [p * c for p in u[1]])
+
+    def q(i, j):  # [constant, lambda, lambda^2] coefficients of Q_ij at s
+        M, C0, C1, G, K0, K2 = (leaf(k, i, j) for k in range(6))
+        return [add(K0, scale(K2, x * x)), add(add(C0, scale(C1, 1 / x)), scale(G, x)), M]
+
+    zero = (Fraction(0), [Fraction(0)] * n)
+    a = [zero] * 5
+    p00, p11, p01, p10 = q(0, 0), q(1, 1), q(0, 1), q(1, 0)
+    for i in range(3):
+        for j in range(3):
+            a[i + j] = add(a[i + j], mul(p00[i], p11[j]))
+            a[i + j] = add(a[i + j], mul(p01[i], p10[j]), -1)
+    a0, a1, a2, a3, a4 = a
+    d3 = add(add(mul(mul(a3, a2), a1), mul(mul(a4, a1), a1), -1), mul(mul(a0, a3), a3), -1)
+    bound = Fraction(ENTRY_RTOL) * sum(abs(g) for g in d3[1])
+    return d3[0], bound
