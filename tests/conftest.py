@@ -176,11 +176,22 @@ def set_distance(a, b) -> float:
     return float(dist[rows, cols].max())
 
 
-def assert_same_poles(actual, expected, rtol=1e-9):
-    """``actual`` and ``expected`` are the same set, to ``rtol`` relative to ``max |lambda|``."""
-    tol = rtol * float(np.max(np.abs(expected)))
-    gap = set_distance(actual, expected)
-    assert gap <= tol, f"pole sets differ by {gap:.3g} > {tol:.3g}:\n{actual}\n{expected}"
+def assert_same_poles(actual, expected, rtol):
+    """The same pole set, each growth rate ``Re`` to ``rtol`` of its own size.
+
+    Poles are paired by the assignment of least total distance; the frequency ``Im`` of
+    each is held to ``rtol`` of ``|lambda|``. A tolerance relative to ``max |lambda|``
+    would let growth rates 1e4 times smaller than the poles be wrong by their whole size.
+    """
+    a, b = np.asarray(actual).ravel(), np.asarray(expected).ravel()
+    assert a.shape == b.shape, (a.shape, b.shape)
+    rows, cols = linear_sum_assignment(np.abs(a[:, None] - b[None, :]))
+    a, b = a[rows], b[cols]
+    growth = np.abs(a.real - b.real) / np.abs(b.real)
+    freq = np.abs(a.imag - b.imag) / np.abs(b)
+    assert growth.max() <= rtol and freq.max() <= rtol, (
+        f"growth rates differ by {growth.max():.3g}, frequencies by {freq.max():.3g} "
+        f"(relative) > {rtol:.3g}:\n{a}\n{b}")
 
 
 def make_params(values, model="four_contact") -> brakectl.Params:

@@ -114,9 +114,8 @@ def test_poles_table(capsys, spec, speed, unstable):
     assert rows.shape == (4, 4)
     poles = rows[:, 0] + 1j * rows[:, 1]
     roots = spec.roots(spec.TABLE1, speed)
-    spec.assert_same_poles(poles, roots, rtol=1e-7)
-    np.testing.assert_allclose(rows[:, 0], [roots.real[np.argmin(abs(roots - p))] for p in poles],
-                               rtol=1e-5, atol=1e-9)  # growth rate to its 6 printed digits
+    # printed to 6 significant digits (growth rate) and 8 (Im): at most 5e-6 of each off
+    spec.assert_same_poles(poles, roots, rtol=5e-6)
     np.testing.assert_allclose(rows[:, 2], rows[:, 1] / (2 * np.pi), rtol=1e-7)
     np.testing.assert_allclose(rows[:, 3], -poles.real / np.abs(poles), rtol=1e-3)
     assert lines[6:] == (["stable"] if unstable == 0

@@ -1,10 +1,10 @@
 """Root loci in contact stiffness ``k`` and contact damping ``d`` (python-control).
 
-``contact_locus`` goes through ``control.root_locus_map``, i.e. through transfer-function
-polynomials, so it is accurate to about 1e-8 relative; the tolerance is 1e-6 of
-``|lambda|``. References: the roots of the characteristic quartic of the spec's matrices
-with the same ``k`` or ``d`` (``conftest``), and the poles of
-``control.feedback(contact_loop(...), g)``.
+Each growth rate ``Re(lambda)`` is checked relative to its own size (about 0.2..2 1/s here,
+against ``|lambda|`` of 1e3..1e5 rad/s), each frequency relative to ``|lambda|``. References:
+the roots of the characteristic quartic of the spec's matrices with the same ``k`` or ``d``
+(``conftest``, mpmath, 40 digits), and the poles of ``control.feedback(contact_loop(...), g)``
+(python-control's own assembly of the closed loop).
 """
 
 from __future__ import annotations
@@ -17,7 +17,10 @@ import pytest
 
 import brakectl
 
-RTOL = 1e-6
+RTOL = 2e-11
+"""Largest error measured: 6.9e-12 on a growth rate (two-contact, k = 1e6, 1 rad/s); the
+frequencies agree to 1.4e-15. (Through ``control.root_locus_map``'s transfer-function
+polynomials growth rates were off by up to 5e-4 of their size.)"""
 GAINS = {
     "k": [0.0, 1e5, 1e6, 6e6, 2e7, 5e7],
     "d": [0.0, 0.5, 5.0, 50.0, 500.0],
@@ -39,7 +42,7 @@ def test_locus_equals_poles_of_directly_assembled_brake(spec, model, which, name
     assert locus.loci.shape == (len(gains), 4)
     np.testing.assert_array_equal(locus.gains, gains)
     for g, row in zip(gains, locus.loci, strict=True):
-        spec.assert_same_poles(row, spec.roots(dict(values, **{name: g}), speed, model), rtol=RTOL)
+        spec.assert_same_poles(row, spec.roots(dict(values, **{name: g}), speed, model), RTOL)
 
 
 @pytest.mark.parametrize("name", ["k", "d"])
@@ -49,16 +52,16 @@ def test_locus_equals_feedback_poles(spec, paper, name):
     locus = brakectl.contact_locus(paper, speed, name, GAINS[name])
     for g, row in zip(GAINS[name], locus.loci, strict=True):
         closed = ct.feedback(loop, g)
-        spec.assert_same_poles(row, ct.poles(closed), rtol=RTOL)
-        # the state-space feedback itself is exact: same as the assembled brake
+        spec.assert_same_poles(row, ct.poles(closed), RTOL)
+        # python-control's closed loop is the assembled brake too
         spec.assert_same_poles(ct.poles(closed), spec.roots(dict(spec.TABLE1, **{name: g}), speed),
-                               rtol=1e-11)
+                                RTOL)
 
 
 def test_nominal_gain_gives_the_nominal_brake(spec, paper):
     for name, value in (("k", spec.TABLE1["k"]), ("d", spec.TABLE1["d"])):
         row = brakectl.contact_locus(paper, 10.0, name, [value]).loci[0]
-        spec.assert_same_poles(row, spec.roots(spec.TABLE1, 10.0), rtol=RTOL)
+        spec.assert_same_poles(row, spec.roots(spec.TABLE1, 10.0), RTOL)
         assert np.sum(row.real > 0) == 2  # unstable above the critical speed
 
 
@@ -70,7 +73,7 @@ def test_contact_loop_signals(spec, paper, name, output):
     assert (loop.ninputs, loop.noutputs) == (1, 1)
     # open loop = the brake with that contact parameter removed
     spec.assert_same_poles(ct.poles(loop), spec.roots(dict(spec.TABLE1, **{name: 0.0}), 5.0),
-                           rtol=1e-11)
+                            RTOL)
 
 
 @pytest.mark.parametrize(

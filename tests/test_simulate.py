@@ -2,7 +2,8 @@
 
 (a) constant mesh stiffness: the drivetrain stays at its equilibrium, so ``q3' = 0`` and
     ``W = speed`` exactly; the nonlinear brake rows then are the linear 2-DOF brake, and
-    the tilts must equal ``expm(A_brake t) x0``.
+    the tilts must equal ``expm(A_brake t) x0``, with ``A_brake`` typed from the spec's
+    matrices (``conftest.spec_matrices``), not taken from brakectl.
 (b) rectangular wave: the drivetrain (all but q1, q2) is linear and piecewise constant, so
     it must equal the product of matrix exponentials over the constant-stiffness pieces.
 (c) the CasADi result equals ``control.input_output_response`` of the interconnected
@@ -36,19 +37,21 @@ def _rel_error(actual, expected):
     return np.abs(actual - expected).max(axis=0) / amp
 
 
-def test_a_constant_stiffness_tilts_equal_matrix_exponential(paper):
+def test_a_constant_stiffness_tilts_equal_matrix_exponential(paper, spec):
     params = paper.with_value("k_min", 1.6e8).with_value("k_max", 1.6e8)
     speed = 4.0
     res = brakectl.simulate(params, speed, 0.04)
-    A = brakectl.brake_system(params, speed).A
+    M, C, K = (np.array(X, dtype=float) for X in spec.matrices(spec.TABLE1, speed))
+    Minv = np.linalg.inv(M)
+    A = np.block([[np.zeros((2, 2)), np.eye(2)], [-Minv @ K, -Minv @ C]])
     x0 = np.array([params.initial.q1, 0.0, 0.0, 0.0])
     expected = np.array([expm(A * t) @ x0 for t in res.t])
     actual = np.column_stack([res.q[:, 5:7], res.q_dot[:, 5:7]])
     err = np.abs(actual - expected).max(axis=0) / np.abs(expected).max(axis=0)
-    assert err.max() <= 1e-6, err
-    # and the drivetrain never left its equilibrium (so W = speed throughout)
-    assert np.abs(res.q_dot[:, 7]).max() <= 1e-9
-    assert np.abs(res.q[:, 3] - static_equilibrium(params)[3]).max() <= 1e-12
+    assert err.max() <= 1e-12, err  # measured 5.2e-13 at the default 50 us step
+    # and the drivetrain never left its equilibrium (so W = speed throughout): rounding only
+    assert np.abs(res.q_dot[:, 7]).max() <= 1e-14  # measured 7.5e-16 rad/s
+    assert np.abs(res.q[:, 3] - static_equilibrium(params)[3]).max() <= 1e-15  # 2.2e-17 rad
 
 
 def _drivetrain_expm(params, speed, t_out):
@@ -76,12 +79,12 @@ def _drivetrain_expm(params, speed, t_out):
 
 def test_b_rectangular_wave_drivetrain_equals_expm_product(paper):
     speed = 12.0
-    # half the default step: error about 1e-10, far below the bound (default: about 8e-7)
+    # a step of 25 us (the default is 50 us, where the error is 7.8e-7): measured 4.7e-11
     res = brakectl.simulate(paper, speed, 0.03, max_step=2.5e-5)
     expected = _drivetrain_expm(paper, speed, res.t)
     actual = np.column_stack([res.q[:, list(DRIVETRAIN)], res.q_dot[:, list(DRIVETRAIN)]])
     err = _rel_error(actual, expected)
-    assert err.max() <= 1e-6, err
+    assert err.max() <= 1e-10, err
     # the wave really switched inside the horizon
     assert brakectl.mesh_stiffness(paper, speed).switching_times(0.03).size >= 4
 
@@ -105,7 +108,9 @@ def test_c_casadi_equals_python_control_response(paper):
     actual = np.column_stack([res.q, res.q_dot])
     assert list(resp.output_labels[:8]) == list(res.state_names)
     err = _rel_error(actual, expected)
-    assert err.max() <= 1e-6, err
+    # measured 2.55e-7 with the reference at rtol 1e-10 and at 1e-12 alike: the error is
+    # brakectl's, at its default step
+    assert err.max() <= 4e-7, err
 
 
 def test_initial_state_is_equilibrium_plus_tilt(paper):

@@ -4,8 +4,11 @@ Both enter the brake as a rank-one feedback: the pads push back on the disc with
 moments ``b * (k q1 + d q1')`` (``b`` from :func:`brakectl.models.brake.contact_direction`).
 With the contact parameter set to zero the brake is a single-input plant with the
 input ``f`` along ``b`` and the output ``q1`` (for ``k``) or ``q1_dot`` (for ``d``);
-negative feedback ``f = -g y`` with gain ``g`` closes it. ``control.root_locus_map``
-then gives the poles over ``g``.
+negative feedback ``f = -g y`` with gain ``g`` closes it. The poles over ``g`` are the
+eigenvalues of the closed-loop state matrix ``A - g B C`` (what ``control.feedback`` gives),
+returned as python-control's root-locus data. ``control.root_locus_map`` would root the
+transfer-function polynomial ``den + g num`` instead, which loses growth rates to about 5e-4
+of their size (pole sizes 1e3..1e5 rad/s, growth rates about 1 1/s).
 
 Examples
 --------
@@ -23,6 +26,7 @@ import numpy as np
 from brakectl.models.brake import brake_family, contact_direction, named_ss
 from brakectl.models.family import check_speed
 from brakectl.models.params import Params
+from brakectl.stability.pole_map import track_branches
 
 CONTACT_GAINS = {"k": "q1", "d": "q1_dot"}
 """Contact parameter -> the state it feeds back."""
@@ -68,4 +72,8 @@ def contact_locus(params: Params, speed: float, name: str, gains) -> ct.PoleZero
     g = np.atleast_1d(np.asarray(gains, dtype=float))
     if not np.all(np.isfinite(g)) or np.any(g < 0):
         raise ValueError(f"{name} values must be finite and >= 0, got {gains!r}")
-    return ct.root_locus_map(contact_loop(params, speed, name), g)
+    loop = contact_loop(params, speed, name)
+    A, BC = loop.A, loop.B @ loop.C
+    loci = track_branches(np.array([np.linalg.eigvals(A - x * BC) for x in g]))
+    return ct.PoleZeroData(loop.poles(), loop.zeros(), g, loci, sort_loci=False, dt=loop.dt,
+                           sysname=loop.name, sys=loop)
