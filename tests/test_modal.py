@@ -16,6 +16,30 @@ import brakectl
 from brakectl.cli import main
 
 
+DOFS = ("y1", "y2", "theta_M", "theta_P", "theta_R", "q1", "q2", "q3")
+
+
+def qz_modes(params, speed):
+    """Oscillating modes of the (M, C, K) pencil by QZ (scipy), sorted by frequency.
+
+    The pencil's matrices are ``brakectl.linear_matrices`` (checked entry by entry against
+    the spec in ``test_coupled``); ``modal_table`` takes the eigenvalues of the first-order
+    state matrix instead. Energy shares ``M_ii |phi_i|^2`` from QZ's own right vectors.
+    Returns (frequency Hz, damping ratio, energy share rows, dominant DOF names).
+    """
+    M, C, K = brakectl.linear_matrices(params, speed)
+    n = M.shape[0]
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-K, -C]])
+    B = np.block([[np.eye(n), np.zeros((n, n))], [np.zeros((n, n)), M]])
+    ev, vec = scipy.linalg.eig(A, B)
+    up = np.flatnonzero(ev.imag > 1e-6 * np.abs(ev).max())
+    up = up[np.argsort(ev[up].imag)]
+    share = np.diag(M) * np.abs(vec[:n, up].T) ** 2
+    share /= share.sum(axis=1, keepdims=True)
+    return (ev[up].imag / (2 * np.pi), -ev[up].real / np.abs(ev[up]), share,
+            [DOFS[i] for i in np.argmax(share, axis=1)])
+
+
 @pytest.mark.parametrize("speed", [4.0, 12.0])
 def test_modal_table_matches_pencil_eigenvalues(paper, speed):
     M, C, K = brakectl.linear_matrices(paper, speed)
@@ -27,9 +51,9 @@ def test_modal_table_matches_pencil_eigenvalues(paper, speed):
     upper = ev[ev.imag > 1e-6 * np.abs(ev).max()]
     upper = upper[np.argsort(upper.imag)]
     table = brakectl.modal_table(paper, speed)
-    assert table.frequency_hz[1:] == pytest.approx(upper.imag / (2 * np.pi), rel=1e-9)
+    assert table.frequency_hz[1:] == pytest.approx(upper.imag / (2 * np.pi), rel=2e-10)  # 8.4e-11 measured
     zeta = -upper.real / np.abs(upper)
-    assert table.damping_ratio[1:] == pytest.approx(zeta, rel=1e-6, abs=1e-12)
+    assert table.damping_ratio[1:] == pytest.approx(zeta, rel=1e-7, abs=0)  # 3.2e-8 measured
     assert table.frequency_hz[0] == 0.0 and math.isnan(table.damping_ratio[0])
     # the real pair of the pencil: 0 (rigid body) and a damped companion
     real = np.sort(np.abs(ev[np.abs(ev.imag) <= 1e-6 * np.abs(ev).max()]))
@@ -43,7 +67,45 @@ def test_disc_tilt_modes_near_kt_over_id(paper):
              if d in ("q1", "q2")]
     assert len(tilts) == 2
     assert tilts == pytest.approx([f_tilt, f_tilt], rel=0.02)
-    assert np.allclose(table.energy_share.sum(axis=1), 1.0)
+
+
+@pytest.mark.parametrize("speed", [4.0, 12.0])
+def test_energy_shares_and_dominant_dofs_equal_qz_mode_shapes(paper, speed):
+    """The shares against QZ's eigenvectors (a different solver and a different form)."""
+    _, _, share, dominant = qz_modes(paper, speed)
+    table = brakectl.modal_table(paper, speed)
+    # measured 1.2e-9, on the two disc-tilt modes 1 % apart in frequency (their shapes are
+    # sensitive); 1e-13 on the others
+    np.testing.assert_allclose(table.energy_share[1:], share, rtol=0, atol=3e-9)
+    assert list(table.dominant_dof[1:]) == dominant
+    assert table.dominant_dof[0] == "q3"  # rigid body: the drivetrain turns, the disc most
+
+
+def _table_rows(out: str):
+    lines = out.strip().splitlines()
+    return [line.split() for line in lines[2:]]
+
+
+@pytest.mark.parametrize("speed", [4.0, 12.0])
+def test_cli_modes_table_and_json_values_equal_qz(capsys, paper, speed):
+    freq, zeta, _, dominant = qz_modes(paper, speed)
+    assert main(["modes", "--speed", f"{speed:g}"]) == 0
+    out = capsys.readouterr().out
+    assert "mean mesh stiffness 1.6e+08 N/m" in out.splitlines()[0]
+    rows = _table_rows(out)
+    assert len(rows) == 8
+    assert rows[0] == ["1", "0", "rigid", "body", "q3"]
+    for row, f, z, d in zip(rows[1:], freq, zeta, dominant, strict=True):
+        assert float(row[1]) == pytest.approx(f, rel=5e-6)  # printed to 6 digits
+        assert float(row[2]) == pytest.approx(z, rel=5e-4)  # printed to 4 digits
+        assert row[3] == d
+    assert main(["modes", "--speed", f"{speed:g}", "--json"]) == 0
+    modes = json.loads(capsys.readouterr().out)["modes"]
+    # measured 8.4e-11 (frequency) and 3.2e-8 (damping ratio of the tilt modes: about 1e-4,
+    # a growth rate 1e4 times smaller than |lambda|)
+    np.testing.assert_allclose([m["frequency_hz"] for m in modes[1:]], freq, rtol=2e-10)
+    np.testing.assert_allclose([m["damping_ratio"] for m in modes[1:]], zeta, rtol=1e-7)
+    assert [m["dominant_dof"] for m in modes[1:]] == dominant
 
 
 def test_unstable_brake_shows_negative_damping(paper):
