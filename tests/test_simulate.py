@@ -252,3 +252,44 @@ def test_sweep_reuses_the_built_functions(paper):
     brakectl.simulate(paper.with_value("mu", 0.4), 9.0, 0.001)
     after = _chunk_function.cache_info()
     assert after.misses == before.misses and after.hits > before.hits
+
+
+def test_cli_csv_values_at_a_sample_rate(paper, tmp_path):
+    """``simulate --sample-rate``: the CSV's times are the sample grid, its drivetrain
+    columns the matrix-exponential reference, and a quarter of the rate gives every 4th
+    sample of the full-rate run (the same 25 us steps)."""
+    from brakectl.cli import main
+
+    out = tmp_path / "r.csv"
+    argv = ["simulate", "--speed", "12", "--duration", "0.006", "--sample-rate", "5000",
+            "--max-step", "2.5e-5", "--out", str(out)]
+    assert main(argv) == 0
+    rows = np.loadtxt(out, delimiter=",", skiprows=1)
+    assert rows.shape == (31, 17)
+    np.testing.assert_array_equal(rows[:, 0], np.arange(31) / 5000.0)
+    expected = _drivetrain_expm(paper, 12.0, rows[:, 0])
+    actual = rows[:, [1 + i for i in DRIVETRAIN] + [9 + i for i in DRIVETRAIN]]
+    assert _rel_error(actual, expected).max() <= 2e-10  # measured 7.9e-11
+    full = brakectl.simulate(paper, 12.0, 0.006, sample_rate=20000.0, max_step=2.5e-5)
+    # the same steps in the same order, and the CSV holds every digit (repr): identical
+    np.testing.assert_array_equal(rows[:, 1:9], full.q[::4])
+    np.testing.assert_array_equal(rows[:, 9:], full.q_dot[::4])
+
+
+def test_without_a_c_compiler_casadi_interprets_the_same_steps(paper, tmp_path, monkeypatch):
+    """No compiler on PATH and CC unusable: ``simulate`` falls back to CasADi's virtual
+    machine on the same expression graph and gives the compiled run's numbers."""
+    sim = importlib.import_module("brakectl.dynamics.simulation")
+    compiled = brakectl.simulate(paper, 12.0, 0.005)
+    monkeypatch.setenv("PATH", str(tmp_path))  # an empty folder: no cc, no gcc
+    monkeypatch.setenv("CC", "no-such-compiler")
+    sim._chunk_function.cache_clear()
+    try:
+        step = sim._functions()[1]
+        assert sim._compiled(step) is step  # really the interpreted function
+        interpreted = brakectl.simulate(paper, 12.0, 0.005)
+    finally:
+        sim._chunk_function.cache_clear()  # later tests load the compiled one again
+    # the same operations in the same order: identical to the last bit (measured)
+    np.testing.assert_array_equal(interpreted.q, compiled.q)
+    np.testing.assert_array_equal(interpreted.q_dot, compiled.q_dot)
