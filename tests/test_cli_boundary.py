@@ -340,3 +340,37 @@ def test_console_script_bad_vary():
     assert proc.stdout == ""
     assert proc.stderr.count("\n") == 1 and "--log" in proc.stderr
     assert "Traceback" not in proc.stderr
+
+
+def test_boundary_range_and_status_of_each_value(capsys, spec):
+    """``boundary --range LO:HI``: at every value the crossings inside that range only, and
+    ``status`` / the JSON summary say what the reference finds there (crossings, or
+    stable or unstable throughout the range)."""
+    from reference_crossings import unstable_count
+
+    lo, hi = 7.0, 5e3  # above 6.65 (the critical speed at large k), below 1e4
+    values = np.geomspace(1e5, 1e7, 9)
+    rc, out, err = _run(capsys, ["boundary", "--vary", "k=1e5:1e7:9", "--log",
+                                 "--range", f"{lo:g}:{hi:g}", "--json"])
+    assert (rc, err) == (0, "")
+    (b,) = _one_json(out)["boundaries"]
+    assert b["speed_range"] == [lo, hi]
+    result = brakectl.stability_boundary(brakectl.preset("paper"), "k", values, (lo, hi))
+    kinds, cut = set(), 0
+    for i, (point, v) in enumerate(zip(b["points"], values, strict=True)):
+        assert point["value"] == pytest.approx(v, rel=1e-15)
+        vals = dict(spec.TABLE1, k=float(v))
+        ref = assert_crossings(point["crossings"], vals, lo=lo, hi=hi)
+        cut += len(reference_crossings(vals, "four_contact", *RANGE)) > len(ref)
+        if ref:
+            assert [part.split(" at ")[0] for part in result.status(i).split("; ")] == [
+                c.direction for c in ref], result.status(i)
+            kinds.add(len(ref))
+        else:
+            state = "unstable" if unstable_count(vals, "four_contact", lo) else "stable"
+            expected = f"no crossing in {lo:g}..{hi:g} rad/s: {state} throughout the range"
+            assert result.status(i) == expected
+            kinds.add(state)
+        assert point["summary"] == result.status(i)
+    # the range cuts crossings off, leaving values with none (stable and unstable), one, two
+    assert cut >= 2 and kinds == {"stable", "unstable", 1, 2}, (cut, kinds)
