@@ -6,7 +6,10 @@
 * Larger speed families: a dense eigenvalue sweep with branch tracking and ``brentq`` on
   the crossing eigenvalue (no derivatives, no adaptive refinement), and closed forms
   (divergence speeds of ``det(K0 + s^2 K2) = 0``, stability by Kelvin-Tait-Chetaev).
-* One published number: 6.658 rad/s for the paper preset at alpha = pi/6 (model spec).
+* One stated number: 6.658 rad/s for the paper preset at alpha = pi/6. It is the project's
+  model description's (``/work/shared/model-spec.md`` section 1), not the paper's: the paper's
+  figures carry no axis values and its text gives no critical speed. So it checks that the
+  package agrees with the spec's own computation, not with a published measurement.
 """
 
 from __future__ import annotations
@@ -147,14 +150,14 @@ def test_general_scan_on_the_brake_equals_hurwitz_reference(values, model):
     assert_matches_reference(result, values, model, *RANGE)
 
 
-# -- the published number --------------------------------------------------------------------
+# -- the model spec's number -----------------------------------------------------------------
 
 
-def test_paper_preset_published_critical_speed(spec):
-    """Model spec section 1: 6.658 rad/s (4 significant digits), alpha = pi/6."""
+def test_paper_preset_critical_speed_of_the_model_spec(spec):
+    """Model spec section 1 (not the paper): 6.658 rad/s (4 significant digits), alpha = pi/6."""
     result = critical_speeds(brakectl.preset("paper"), RANGE)
     ref = reference_crossings(spec.TABLE1, "four_contact", *RANGE)
-    assert round(ref[0].speed, 3) == 6.658  # the reference model reproduces the paper
+    assert round(ref[0].speed, 3) == 6.658  # the 50-digit reference gives the spec's value
     assert round(result.critical_speed, 3) == 6.658
     assert_matches_reference(result, spec.TABLE1, "four_contact", *RANGE)
     assert [c.direction for c in result.crossings] == [DESTABILISING]

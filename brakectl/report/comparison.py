@@ -73,7 +73,8 @@ def _trend(params, name, values, speed_range, stabilising: bool, claim, source):
     rising = all(b >= a * (1 - TREND_TOL) for a, b in steps) and crit[-1] > crit[0]
     falling = all(b <= a * (1 + TREND_TOL) for a, b in steps) and crit[-1] < crit[0]
     ok = rising if stabilising else falling
-    word = "rises" if rising else "falls" if falling else "is not monotonic"
+    word = ("rises" if rising else "falls" if falling
+            else "does not change" if len(set(crit)) == 1 else "is not monotonic")
     return ClaimCheck(source, claim, f"critical speed {word}: {text}",
                       "reproduced" if ok else "not reproduced")
 
@@ -119,8 +120,8 @@ def paper_comparison(params: Params, speed_range=(0.01, 1e4),
         f = np.sort(np.asarray(modal_frequencies_hz, dtype=float))
         rows.append(ClaimCheck(
             "Table 4", "eigenfrequencies " + ", ".join(f"{x:g}" for x in TABLE4_HZ) + " Hz",
-            "eigenfrequencies " + ", ".join(f"{x:.0f}" for x in f) + " Hz; with Table 1 the "
-            "disc-tilt modes sit near sqrt(k_t/I_D1)/2pi = "
+            "eigenfrequencies " + ", ".join(f"{x:.0f}" for x in f) + " Hz; with these brake "
+            "parameters the disc-tilt modes sit near sqrt(k_t/I_D1)/2pi = "
             f"{math.sqrt(params.brake.k_t / params.brake.I_D1) / (2 * math.pi):.0f} Hz, so "
             "Table 4 cannot be matched as printed (docs/model.md)",
             "differs"))
