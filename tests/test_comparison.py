@@ -20,7 +20,6 @@ import numpy as np
 import pytest
 from reference_crossings import reference_critical_speed
 
-import brakectl
 from brakectl.report.comparison import paper_comparison
 
 RANGE = (0.01, 1e4)

@@ -15,7 +15,6 @@ import scipy.linalg
 import brakectl
 from brakectl.cli import main
 
-
 DOFS = ("y1", "y2", "theta_M", "theta_P", "theta_R", "q1", "q2", "q3")
 
 
@@ -51,9 +50,10 @@ def test_modal_table_matches_pencil_eigenvalues(paper, speed):
     upper = ev[ev.imag > 1e-6 * np.abs(ev).max()]
     upper = upper[np.argsort(upper.imag)]
     table = brakectl.modal_table(paper, speed)
-    assert table.frequency_hz[1:] == pytest.approx(upper.imag / (2 * np.pi), rel=2e-10)  # 8.4e-11 measured
+    # measured 8.4e-11 and 3.2e-8 (the tilt modes' damping ratios, about 1e-4)
+    assert table.frequency_hz[1:] == pytest.approx(upper.imag / (2 * np.pi), rel=2e-10)
     zeta = -upper.real / np.abs(upper)
-    assert table.damping_ratio[1:] == pytest.approx(zeta, rel=1e-7, abs=0)  # 3.2e-8 measured
+    assert table.damping_ratio[1:] == pytest.approx(zeta, rel=1e-7, abs=0)
     assert table.frequency_hz[0] == 0.0 and math.isnan(table.damping_ratio[0])
     # the real pair of the pencil: 0 (rigid body) and a damped companion
     real = np.sort(np.abs(ev[np.abs(ev.imag) <= 1e-6 * np.abs(ev).max()]))
