@@ -259,3 +259,62 @@ def test_static_equilibrium_equals_independent_solution(spec):
     q = static_equilibrium(params)
     assert np.abs(q - sol[:8]).max() <= 1e-9 * np.abs(sol[:8]).max()
     assert q[0] < 0 < q[1]  # mesh force s1 k delta pushes block 1 down, block 2 up
+
+
+# ---------------------------------------------------------------- the seven blocks
+
+
+def test_coupled_subsystems_signals_join_up(paper):
+    """Seven named blocks; every input is some block's output or one of the two torques."""
+    blocks = brakectl.coupled_subsystems(paper, SPEED)
+    assert [b.name for b in blocks] == ["bearings", "motor", "shaft1", "gear", "shaft2", "disc",
+                                        "brake"]
+    outputs = [o for b in blocks for o in b.output_labels]
+    assert len(outputs) == len(set(outputs))  # no signal driven twice
+    inputs = {i for b in blocks for i in b.input_labels}
+    assert inputs - set(outputs) == {"T_m", "T_L"}
+    states = [s for b in blocks for s in b.state_labels]
+    dofs = ["y1", "y2", "theta_M", "theta_P", "theta_R", "q1", "q2", "q3"]
+    assert sorted(states) == sorted([*dofs, *(f"{q}_dot" for q in dofs)])
+
+
+def test_coupled_subsystems_blocks_equal_spec_closed_forms(paper):
+    """Each mass block's poles are the roots of ``m s^2 + c s + k`` with the spec's values
+    (the bearings with the pad guide ``4 k cst``, ``4 d cst``; motor and disc free with their
+    bearing damping); each shaft's torques are ``-+(k_s (a - b) + C_s (a' - b'))``; the gear
+    block at a fixed mesh stiffness linearises to the pinion and wheel rows of the assembled
+    matrices (``test_matrices_entries_from_spec``)."""
+    g, b = paper.gear, paper.brake
+    blocks = {blk.name: blk for blk in brakectl.coupled_subsystems(paper, SPEED, k=1.6e8)}
+
+    def roots(m, c, k):
+        return np.roots([m, c, k])
+
+    expected = np.concatenate([roots(g.m_b1, g.C_y1, g.k_y1),
+                               roots(g.m_b2, g.C_y2 + 4 * b.d * g.cst, g.k_y2 + 4 * b.k * g.cst)])
+    np.testing.assert_allclose(np.sort_complex(blocks["bearings"].poles()),
+                               np.sort_complex(expected), rtol=1e-13)
+    np.testing.assert_allclose(blocks["bearings"].B[2:], np.diag([1 / g.m_b1, 1 / g.m_b2]),
+                               rtol=1e-15)
+    for name, inertia, damping in (("motor", g.I_M, g.C_p1), ("disc", b.I_D3, g.C_p2)):
+        blk = blocks[name]
+        np.testing.assert_allclose(np.sort(blk.poles().real), [-damping / inertia, 0.0],
+                                   rtol=1e-14, atol=1e-300)
+        np.testing.assert_allclose(blk.B[1], [1 / inertia, 1 / inertia], rtol=1e-15)
+    a, bb, da, db = 1e-3, -2e-3, 0.3, 0.1  # rotations and velocities of the two ends
+    for name, k_s, c_s in (("shaft1", g.k_s1, g.C_s1), ("shaft2", g.k_s2, g.C_s2)):
+        torque = -(k_s * (a - bb) + c_s * (da - db))
+        np.testing.assert_allclose(blocks[name].D @ [a, bb, da, db], [torque, -torque],
+                                   rtol=1e-15)
+    gear = blocks["gear"]
+    lin = ct.linearize(gear, np.zeros(4), np.zeros(6))
+    M, C, K = brakectl.linear_matrices(paper, SPEED, k=1.6e8)
+    rows = [3, 4]  # theta_P, theta_R
+    inertia = np.diag(M)[rows][:, None]
+    # the block holds the pinion and wheel inertias, the mesh, and the bearing damping C_p;
+    # the shafts' stiffness and damping sit in their own blocks
+    K_pr = K[np.ix_(rows, rows)] - np.diag([g.k_s1, g.k_s2])
+    C_pr = C[np.ix_(rows, rows)] - np.diag([g.C_s1, g.C_s2])
+    # python-control linearises by finite differences; the block is linear: 2.2e-16 measured
+    np.testing.assert_allclose(lin.A[2:, :2], -K_pr / inertia, rtol=1e-12)
+    np.testing.assert_allclose(lin.A[2:, 2:], -C_pr / inertia, rtol=1e-12)
