@@ -18,7 +18,7 @@ _PUBLIC = {
     "brakectl.models.params": ("BrakeParams", "GearParams", "InitialParams", "LoadParams",
                                "Params", "preset"),
     "brakectl.models.paramfile": ("load_params", "parse_angle", "save_params"),
-    "brakectl.models.family": ("SpeedFamily",),
+    "brakectl.models.family": ("SpeedFamily", "as_family"),
     "brakectl.models.brake": ("brake_family", "brake_matrices", "brake_system",
                               "contact_direction"),
     "brakectl.models.coupled": ("CoupledMatrices", "coupled_matrices", "linear_matrices",

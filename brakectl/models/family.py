@@ -7,14 +7,31 @@ Every linear model brakectl analyses is a member of the family
 
 of any size ``n``: ``C1 / speed`` is friction-direction damping, ``speed G`` the
 gyroscopic coupling, ``speed^2 K2`` centrifugal stiffening. The paper's 2-DOF brake is
-one instance (:func:`brakectl.brake_family`); a finite-element-reduced brake is another.
+one instance (:func:`brakectl.brake_family`); a finite-element-reduced brake is another
+(:func:`brakectl.load_model`). Every analysis takes either kind of model and turns it into a
+family with :func:`as_family`.
+
+Examples
+--------
+>>> import numpy as np, brakectl
+>>> fam = brakectl.SpeedFamily.from_terms(
+...     {"M": np.eye(2), "C0": 0.1 * np.eye(2), "K0": np.diag([4.0, 9.0])},
+...     factors={"friction": {"K0": np.array([[0.0, 1.0], [-1.0, 0.0]])}},
+...     parameters={"friction": 0.5}, name="toy")
+>>> fam
+SpeedFamily('toy', n=2, parameters={'friction': 0.5})
+>>> float(fam.with_value("friction", 2.0).K0[0, 1])
+2.0
 """
 
 from __future__ import annotations
 
+import math
 import os
+from collections.abc import Mapping
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from types import MappingProxyType
 
 import numpy as np
 
@@ -83,17 +100,99 @@ def state_matrices(mats, speeds) -> np.ndarray:
     return A
 
 
-@dataclass(frozen=True, eq=False)
+MATRICES = ("M", "C0", "C1", "G", "K0", "K2")
+"""Names of the six matrices of a speed family, in the order of :func:`state_matrices`."""
+
+
+def is_sparse(a) -> bool:
+    """True for a ``scipy.sparse`` matrix or array (without importing scipy otherwise)."""
+    return hasattr(a, "tocsr") and hasattr(a, "toarray")
+
+
+def _matrix(a, name: str, n: int | None):
+    """``a`` as a private read-only float array (sparse: CSR), shape and finiteness checked."""
+    if is_sparse(a):
+        a = a.tocsr().astype(float, copy=True)
+        a.sum_duplicates()
+        a.data.setflags(write=False)
+        values = a.data
+    else:
+        try:
+            a = np.array(a, dtype=float)  # a private copy
+        except (TypeError, ValueError):
+            raise ValueError(f"{name} is not a numeric matrix") from None
+        a.setflags(write=False)
+        values = a
+    if a.ndim != 2 or a.shape[0] != a.shape[1] or (n is not None and a.shape != (n, n)):
+        want = f"({n}, {n})" if n is not None else "square"
+        raise ValueError(f"{name} must have shape {want}, got {a.shape}")
+    if not np.isfinite(values).all():
+        raise ValueError(f"{name} has non-finite entries")
+    return a
+
+
+def _check_mass(M) -> None:
+    """``M`` symmetric positive definite, else a one-line ``ValueError``."""
+    size = abs(M).max() if M.shape[0] else 0.0
+    asym = abs(M - M.T).max() if M.shape[0] else 0.0
+    if not size > 0:
+        raise ValueError("M is zero; the mass matrix must be symmetric positive definite")
+    if asym > 1e-10 * size:
+        raise ValueError(f"M is not symmetric (largest |M - M^T| = {asym:.3g}, "
+                         f"largest |M| = {size:.3g}); the mass matrix must be symmetric "
+                         "positive definite")
+    dense = M.toarray() if is_sparse(M) else M
+    try:
+        np.linalg.cholesky(0.5 * (dense + dense.T))
+    except np.linalg.LinAlgError:
+        low = float(np.linalg.eigvalsh(0.5 * (dense + dense.T))[0])
+        raise ValueError(f"M is not positive definite (smallest eigenvalue {low:.3g}); "
+                         "the mass matrix must be symmetric positive definite") from None
+
+
+def _check_value(name: str, value) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"factor {name!r} must be a number, got {value!r}") from None
+    if not math.isfinite(v):
+        raise ValueError(f"factor {name!r} must be finite, got {value!r}")
+    return v
+
+
+@dataclass(frozen=True, eq=False, repr=False)
 class SpeedFamily:
     """Matrices of ``lambda^2 M + lambda (C0 + C1/speed + speed G) + K0 + speed^2 K2``.
 
+    The matrices are affine in the named factors ``parameters``: a matrix ``X`` is its
+    factor-free part plus ``sum_f parameters[f] * factors[f][X]`` (e.g. a friction
+    coefficient scaling the friction stiffness of a finite-element model), so that
+    ``with_value`` varies a factor exactly as :meth:`brakectl.Params.with_value` varies a
+    field. Build a family with factors by :meth:`from_terms`.
+
     Attributes
     ----------
-    M, C0, C1, G, K0, K2 : ndarray, shape (n, n)
-        Mass, speed-independent damping, friction-direction damping (times speed),
-        gyroscopic matrix (per rad/s), stiffness and centrifugal stiffness (per (rad/s)^2).
+    M, C0, C1, G, K0, K2 : ndarray or scipy.sparse matrix, shape (n, n)
+        Mass (symmetric positive definite), speed-independent damping, friction-direction
+        damping (times speed), gyroscopic matrix (per rad/s), stiffness and centrifugal
+        stiffness (per (rad/s)^2), at the current factor values. A matrix given sparse
+        stays sparse (CSR); dense algorithms use :meth:`dense`.
     dofs : tuple of str
-        Names of the ``n`` degrees of freedom.
+        Names of the ``n`` degrees of freedom (default ``q1 ... qn``).
+    name : str or None
+        What the model is (e.g. the model file's ``name``).
+    parameters : mapping of str to float
+        The named factors and their current values (empty for a family without factors).
+    factors : mapping of str to mapping of str to matrix
+        For each factor, the matrices it multiplies, by matrix name (``"K0"``, ...).
+
+    Examples
+    --------
+    >>> import numpy as np, brakectl
+    >>> fam = brakectl.SpeedFamily(M=np.eye(2), C0=np.eye(2), C1=np.zeros((2, 2)),
+    ...                            G=np.zeros((2, 2)), K0=np.eye(2), K2=np.zeros((2, 2)))
+    >>> fam.dofs, fam.n
+    (('q1', 'q2'), 2)
     """
 
     M: np.ndarray
@@ -102,54 +201,221 @@ class SpeedFamily:
     G: np.ndarray
     K0: np.ndarray
     K2: np.ndarray
-    dofs: tuple[str, ...]
+    dofs: tuple[str, ...] | None = None
+    name: str | None = None
+    parameters: Mapping[str, float] = field(default_factory=dict)
+    factors: Mapping[str, Mapping[str, np.ndarray]] = field(default_factory=dict)
 
     def __post_init__(self):
-        n = len(self.dofs)
-        for name in ("M", "C0", "C1", "G", "K0", "K2"):
-            a = np.array(getattr(self, name), dtype=float)  # a private, read-only copy
-            if a.shape != (n, n):
-                raise ValueError(f"{name} must have shape ({n}, {n}), got {a.shape}")
-            if not np.isfinite(a).all():
-                raise ValueError(f"{name} has non-finite entries")
-            a.setflags(write=False)
-            object.__setattr__(self, name, a)
+        n = len(self.dofs) if self.dofs is not None else None
+        if n is None:
+            n = _matrix(self.M, "M", None).shape[0]
+        for key in MATRICES:
+            object.__setattr__(self, key, _matrix(getattr(self, key), key, n))
+        n = self.M.shape[0]
+        dofs = tuple(f"q{i + 1}" for i in range(n)) if self.dofs is None else tuple(self.dofs)
+        if len(set(dofs)) != len(dofs) or not all(isinstance(d, str) and d for d in dofs):
+            raise ValueError("dofs must be distinct non-empty names")
+        object.__setattr__(self, "dofs", dofs)
+        _check_mass(self.M)
+        params = {str(k): _check_value(k, v) for k, v in dict(self.parameters).items()}
+        if set(self.factors) != set(params):
+            raise ValueError(f"factors {sorted(self.factors)} and parameters {sorted(params)} "
+                             "must name the same factors")
+        factors = {}
+        for f, terms in self.factors.items():
+            unknown = set(terms) - set(MATRICES)
+            if unknown:
+                raise ValueError(f"factor {f!r} multiplies unknown matrix {sorted(unknown)[0]!r};"
+                                 f" matrices are: {', '.join(MATRICES)}")
+            factors[f] = MappingProxyType({k: _matrix(t, f"{k} term of factor {f!r}", n)
+                                           for k, t in terms.items()})
+        object.__setattr__(self, "parameters", MappingProxyType(params))
+        object.__setattr__(self, "factors", MappingProxyType(factors))
+        object.__setattr__(self, "_dense", None)
+
+    @classmethod
+    def from_terms(cls, base: Mapping, factors: Mapping | None = None,
+                   parameters: Mapping | None = None, *, dofs=None,
+                   name: str | None = None) -> SpeedFamily:
+        """A family whose matrices are ``base[X] + sum_f parameters[f] * factors[f][X]``.
+
+        Parameters
+        ----------
+        base : mapping of str to matrix
+            The factor-free part of each matrix (``"M"``, ``"C0"``, ...); a missing
+            matrix is zero (``M`` is required).
+        factors : mapping of str to mapping of str to matrix, optional
+            For each named factor, the matrices it multiplies.
+        parameters : mapping of str to float, optional
+            The value of each factor (default 1.0 for a factor not given).
+        dofs, name : optional
+            As for :class:`SpeedFamily`.
+
+        Examples
+        --------
+        >>> import numpy as np, brakectl
+        >>> fam = brakectl.SpeedFamily.from_terms(
+        ...     {"M": np.eye(1), "K0": np.ones((1, 1))}, {"k": {"K0": np.ones((1, 1))}},
+        ...     {"k": 3.0})
+        >>> float(fam.K0[0, 0])
+        4.0
+        """
+        factors = dict(factors or {})
+        values = {f: 1.0 for f in factors}
+        for f, v in dict(parameters or {}).items():
+            if f not in factors:
+                raise ValueError(f"parameter {f!r} multiplies no matrix")
+            values[f] = _check_value(f, v)
+        unknown = set(base) - set(MATRICES)
+        if unknown:
+            raise ValueError(f"unknown matrix {sorted(unknown)[0]!r}; matrices are: "
+                             f"{', '.join(MATRICES)}")
+        if "M" not in base:
+            raise ValueError("the mass matrix M is required")
+        n = _matrix(base["M"], "M", None).shape[0]
+        mats = {}
+        for key in MATRICES:
+            total = base.get(key)
+            for f, terms in factors.items():
+                if key in terms:
+                    term = values[f] * _matrix(terms[key], f"{key} term of factor {f!r}", n)
+                    total = term if total is None else total + term
+            mats[key] = np.zeros((n, n)) if total is None else total
+        fam = cls(**mats, dofs=dofs, name=name, parameters=values, factors=factors)
+        object.__setattr__(fam, "_base", MappingProxyType(dict(base)))
+        return fam
 
     @property
     def n(self) -> int:
         """Number of degrees of freedom."""
         return len(self.dofs)
 
+    @property
+    def is_sparse(self) -> bool:
+        """True when any matrix is stored sparse."""
+        return any(is_sparse(getattr(self, key)) for key in MATRICES)
+
+    def dense(self) -> SpeedFamily:
+        """This family with every matrix a dense ndarray (itself when already dense).
+
+        Dense algorithms (eigenvalues of the state matrix, the crossing solver) call this
+        once; the conversion is cached.
+        """
+        if not self.is_sparse:
+            return self
+        if self._dense is None:
+            mats = {k: (m.toarray() if is_sparse(m) else m)
+                    for k in MATRICES for m in [getattr(self, k)]}
+            factors = {f: {k: (t.toarray() if is_sparse(t) else t) for k, t in terms.items()}
+                       for f, terms in self.factors.items()}
+            object.__setattr__(self, "_dense", SpeedFamily(
+                **mats, dofs=self.dofs, name=self.name, parameters=self.parameters,
+                factors=factors))
+        return self._dense
+
+    def value(self, name: str) -> float:
+        """The value of the named factor ``name``."""
+        self._check_factor(name)
+        return self.parameters[name]
+
+    def with_value(self, name: str, value: float) -> SpeedFamily:
+        """A copy with the named factor ``name`` set to ``value``.
+
+        The matrices are recomputed from their factor-free parts and terms (not updated by
+        differences), so any sequence of ``with_value`` calls gives the same matrices as
+        building the family at those values.
+        """
+        self._check_factor(name)
+        value = _check_value(name, value)
+        base = getattr(self, "_base", None)
+        if base is None:  # built directly: the factor-free parts are the totals minus terms
+            base = {}
+            for key in MATRICES:
+                total = getattr(self, key)
+                for f, terms in self.factors.items():
+                    if key in terms:
+                        total = total - self.parameters[f] * terms[key]
+                base[key] = total
+            object.__setattr__(self, "_base", MappingProxyType(base))
+        return SpeedFamily.from_terms(base, self.factors, {**self.parameters, name: value},
+                                      dofs=self.dofs, name=self.name)
+
+    def _check_factor(self, name: str) -> None:
+        if name not in self.parameters:
+            known = ", ".join(self.parameters) or "none"
+            what = f"model {self.name!r}" if self.name else "this model"
+            raise ValueError(f"unknown factor {name!r} of {what}; its named factors are: "
+                             f"{known}")
+
+    def __repr__(self) -> str:
+        label = f"{self.name!r}, " if self.name else ""
+        extra = f", parameters={dict(self.parameters)}" if self.parameters else ""
+        sparse = ", sparse" if self.is_sparse else ""
+        return f"SpeedFamily({label}n={self.n}{extra}{sparse})"
+
     def damping(self, speed) -> np.ndarray:
         """``C(speed)``, shape (n, n), or (len(speed), n, n) for an array of speeds."""
+        d = self.dense()
         s = check_speed(speed)[..., None, None]
-        return self.C0 + self.C1 / s + s * self.G
+        return d.C0 + d.C1 / s + s * d.G
 
     def stiffness(self, speed) -> np.ndarray:
         """``K(speed)``, shape (n, n), or (len(speed), n, n) for an array of speeds."""
+        d = self.dense()
         s = check_speed(speed)[..., None, None]
-        return self.K0 + s**2 * self.K2
+        return d.K0 + s**2 * d.K2
 
     def matrices(self, speed: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``(M, C, K)`` at one speed."""
-        return self.M.copy(), self.damping(speed), self.stiffness(speed)
+        """``(M, C, K)`` at one speed (dense)."""
+        return np.array(self.dense().M), self.damping(speed), self.stiffness(speed)
 
     def state_matrix(self, speed) -> np.ndarray:
         """First-order ``A = [[0, I], [-M^-1 K, -M^-1 C]]``; batched over an array of speeds."""
-        return state_matrices((self.M, self.C0, self.C1, self.G, self.K0, self.K2),
-                              check_speed(speed))
+        d = self.dense()
+        return state_matrices((d.M, d.C0, d.C1, d.G, d.K0, d.K2), check_speed(speed))
 
     def state_matrix_derivative(self, speed: float) -> np.ndarray:
         """``dA/dspeed`` at one speed: ``[[0, 0], [-M^-1 K'(s), -M^-1 C'(s)]]``."""
+        d = self.dense()
         s = float(check_speed(speed))
         n = self.n
-        dK = 2 * s * self.K2
-        dC = -self.C1 / s**2 + self.G
+        dK = 2 * s * d.K2
+        dC = -d.C1 / s**2 + d.G
         dA = np.zeros((2 * n, 2 * n))
-        dA[n:, :n] = -np.linalg.solve(self.M, dK)
-        dA[n:, n:] = -np.linalg.solve(self.M, dC)
+        dA[n:, :n] = -np.linalg.solve(d.M, dK)
+        dA[n:, n:] = -np.linalg.solve(d.M, dC)
         return dA
 
     def poles(self, speed) -> np.ndarray:
         """Eigenvalues of ``A(speed)``: shape (2n,), or (len(speed), 2n) for an array."""
         return batched_eigvals(self.state_matrix(speed))
+
+
+def as_family(model) -> SpeedFamily:
+    """The speed family of ``model``: a :class:`~brakectl.Params` (the paper's brake, via
+    :func:`brakectl.brake_family`) or already a :class:`SpeedFamily`.
+
+    Every analysis calls this on its ``model`` argument, so each takes either kind.
+
+    Raises
+    ------
+    ValueError
+        For anything else.
+
+    Examples
+    --------
+    >>> import brakectl
+    >>> from brakectl.models.family import as_family
+    >>> as_family(brakectl.preset("paper")).dofs
+    ('q1', 'q2')
+    """
+    if isinstance(model, SpeedFamily):
+        return model
+    from brakectl.models.params import Params
+
+    if isinstance(model, Params):
+        from brakectl.models.brake import brake_family
+
+        return brake_family(model)
+    raise ValueError(f"expected a model (Params or SpeedFamily), got {type(model).__name__}")

@@ -31,8 +31,7 @@ import numpy as np
 import scipy.linalg
 from scipy.optimize import brentq, linear_sum_assignment
 
-from brakectl.models.brake import brake_family
-from brakectl.models.family import SpeedFamily
+from brakectl.models.family import SpeedFamily, as_family
 from brakectl.models.params import Params
 from brakectl.stability.certification import CertificationError
 from brakectl.stability.crossing import CrossingSolution, eigenvalue_slope, solve_crossing
@@ -128,15 +127,6 @@ class CriticalSpeeds:
         from brakectl.plot.boundaries import plot_critical_speeds
 
         return plot_critical_speeds(self, ax=ax, **kwargs)
-
-
-def model_family(model: Params | SpeedFamily) -> SpeedFamily:
-    """The speed family of ``model`` (a :class:`Params` or already a :class:`SpeedFamily`)."""
-    if isinstance(model, SpeedFamily):
-        return model
-    if isinstance(model, Params):
-        return brake_family(model)
-    raise ValueError(f"expected Params or SpeedFamily, got {type(model).__name__}")
 
 
 def _unstable_count(family: SpeedFamily, s: float) -> int:
@@ -497,7 +487,7 @@ def critical_speeds(model: Params | SpeedFamily, speed_range=DEFAULT_RANGE, *,
     CertificationError
         If a crossing cannot be solved and verified.
     """
-    family = model_family(model)
+    family = as_family(model).dense()  # the scan and the solver are dense algorithms
     lo, hi = check_range(speed_range)
     if method == "auto":
         method = "hurwitz" if family.n == 2 else "scan"
