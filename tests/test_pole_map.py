@@ -39,7 +39,7 @@ def test_shape_speeds_and_params(paper):
     assert pm.poles.shape == (25, 4)
     assert np.iscomplexobj(pm.poles)
     np.testing.assert_array_equal(pm.speeds, speeds)
-    assert pm.params == paper
+    assert pm.model == paper
 
 
 @pytest.mark.parametrize(("model", "which"), [("four_contact", "TABLE1"), ("four_contact", "ODD"),

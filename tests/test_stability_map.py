@@ -58,7 +58,7 @@ def hurwitz_crossings(params, lo, hi, n=4000):
 def mu_map():
     speeds = np.geomspace(1.0, 40.0, 600)
     mus = np.linspace(0.1, 0.6, 26)
-    return stability_map(PAPER, speeds, "mu", mus)
+    return stability_map(PAPER, "mu", mus, speeds)
 
 
 def test_shape_and_axes(mu_map):
@@ -74,7 +74,7 @@ def test_shape_and_axes(mu_map):
 ], ids=["mu", "k", "alpha"])
 def test_values_equal_per_point_eigenvalues(name, values):
     speeds = np.geomspace(0.5, 100.0, 9)
-    sm = stability_map(PAPER, speeds, name, values)
+    sm = stability_map(PAPER, name, values, speeds)
     for i, v in enumerate(values):
         p = PAPER.with_value(name, float(v))
         for j, s in enumerate(speeds):
@@ -97,7 +97,7 @@ def test_zero_contour_matches_hurwitz_bisection(mu_map):
 
 def test_paper_reference_critical_speed():
     # spec: paper preset, alpha = pi/6 -> critical speed 6.658 rad/s
-    sm = stability_map(PAPER, np.geomspace(5.0, 9.0, 800), "mu", [0.25, 0.3, 0.35])
+    sm = stability_map(PAPER, "mu", [0.25, 0.3, 0.35], np.geomspace(5.0, 9.0, 800))
     (crit,) = sm.zero_crossings()[1]
     assert crit == pytest.approx(6.658, abs=5e-4)
 
@@ -136,4 +136,4 @@ def test_to_csv(mu_map, tmp_path):
         "one-value"])
 def test_bad_input(speeds, name, values, match):
     with pytest.raises(ValueError, match=match):
-        stability_map(PAPER, speeds, name, values)
+        stability_map(PAPER, name, values, speeds)

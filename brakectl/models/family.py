@@ -100,6 +100,9 @@ def state_matrices(mats, speeds) -> np.ndarray:
     return A
 
 
+_CHUNK_BYTES = 64 * 2**20
+"""Largest stack of state matrices built at once by :meth:`SpeedFamily.poles`."""
+
 MATRICES = ("M", "C0", "C1", "G", "K0", "K2")
 """Names of the six matrices of a speed family, in the order of :func:`state_matrices`."""
 
@@ -388,8 +391,19 @@ class SpeedFamily:
         return dA
 
     def poles(self, speed) -> np.ndarray:
-        """Eigenvalues of ``A(speed)``: shape (2n,), or (len(speed), 2n) for an array."""
-        return batched_eigvals(self.state_matrix(speed))
+        """Eigenvalues of ``A(speed)``: shape (2n,), or (len(speed), 2n) for an array.
+
+        Speeds go through in chunks of at most ~64 MB of state matrices, so a large model
+        over many speeds does not build every matrix at once.
+        """
+        s = check_speed(speed)
+        per = max(1, _CHUNK_BYTES // (8 * (2 * self.n) ** 2))
+        if s.ndim == 0 or s.size <= per:
+            return batched_eigvals(self.state_matrix(s))
+        flat = s.ravel()
+        out = np.concatenate([batched_eigvals(self.state_matrix(flat[i : i + per]))
+                              for i in range(0, flat.size, per)])
+        return out.reshape(s.shape + (2 * self.n,))
 
 
 def as_family(model) -> SpeedFamily:
@@ -419,3 +433,15 @@ def as_family(model) -> SpeedFamily:
 
         return brake_family(model)
     raise ValueError(f"expected a model (Params or SpeedFamily), got {type(model).__name__}")
+
+
+def parameter_unit(model, name: str) -> str:
+    """SI unit of the parameter ``name`` of ``model``: the field's unit for
+    :class:`~brakectl.Params`, ``"-"`` for a named factor of a :class:`SpeedFamily`
+    (factors are dimensionless multipliers). Unknown names raise ``ValueError``."""
+    if isinstance(model, SpeedFamily):
+        model.value(name)
+        return "-"
+    from brakectl.models.params import field_info
+
+    return field_info(model, name)["unit"]

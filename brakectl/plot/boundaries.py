@@ -119,8 +119,6 @@ def plot_boundary(boundary, ax=None, *, label=None, color=None, markers=True):
     markers : bool
         Mark every computed point.
     """
-    from brakectl.models.params import field_info
-
     b = boundary
     with style():
         ax = get_axes(ax)
@@ -147,7 +145,7 @@ def plot_boundary(boundary, ax=None, *, label=None, color=None, markers=True):
         speeds = [c.speed for r in b.results for c in r.crossings]
         if speeds and max(speeds) / min(speeds) > 10:
             ax.set_yscale("log")
-        unit = field_info(b.params, b.name)["unit"]
+        unit = b.unit
         ax.set_xlabel(f"{b.name}" + ("" if unit == "-" else f" ({unit})"))
         ax.set_ylabel("critical speed Ω (rad/s)")
         if any(first[k] is False for k in first):

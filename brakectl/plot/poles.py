@@ -168,3 +168,94 @@ def plot_modal_table(table, ax=None):
         ax.set_ylabel("kinetic-energy share")
         ax.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=7)
     return ax
+
+
+def plot_modes(modes, ax=None, *, label_unstable=5):
+    """Growth rate against frequency of every mode at one speed; unstable ones labelled.
+
+    Parameters
+    ----------
+    modes : Modes
+    ax : matplotlib Axes, optional
+    label_unstable : int
+        Label this many of the least stable growing modes with frequency and dominant DOF.
+
+    Returns
+    -------
+    matplotlib Axes
+    """
+    with style():
+        ax = get_axes(ax)
+        f, g = modes.frequency_hz, modes.growth_rate
+        ax.scatter(f[g <= 0], g[g <= 0], s=12, color=PALETTE[0], label="stable")
+        ax.scatter(f[g > 0], g[g > 0], s=18, color=PALETTE[1], label="growing (squeal)")
+        for m in modes.unstable[:label_unstable]:
+            ax.annotate(f"{m.frequency_hz:.0f} Hz, {m.dominant_dof}",
+                        (m.frequency_hz, m.growth_rate), xytext=(4, 4),
+                        textcoords="offset points", fontsize=7, color=PALETTE[1])
+        ax.axhline(0.0, color="0.3", lw=0.8, ls="--")
+        ax.set_xlabel("frequency Im(λ)/2π (Hz)")
+        ax.set_ylabel("growth rate Re(λ) (1/s)")
+        ax.set_title(f"modes at Ω = {modes.speed:g} rad/s")
+        ax.legend(loc="best")
+    return ax
+
+
+def least_stable_branches(pole_map, count: int) -> np.ndarray:
+    """Indices of the ``count`` upper-half-plane branches of ``pole_map`` with the largest
+    growth rate anywhere over its speeds, least stable first."""
+    poles = pole_map.poles
+    upper = np.flatnonzero(np.median(poles.imag, axis=0) >= 0)
+    peak = poles[:, upper].real.max(axis=0)
+    return upper[np.argsort(-peak, kind="stable")[:count]]
+
+
+def plot_campbell(pole_map, fig=None, *, count=8, crossings=None):
+    """Campbell diagram: frequency and growth rate of the least stable modes over speed.
+
+    Two panels sharing the speed axis: the frequency ``Im(λ)/2π`` (Hz) and the growth rate
+    ``Re(λ)`` (1/s) of the ``count`` branches that come closest to (or go furthest into)
+    the right half-plane; a branch is drawn bold where it grows.
+
+    Parameters
+    ----------
+    pole_map : PoleMap
+    fig : matplotlib Figure or SubFigure, optional
+    count : int
+        How many branches to draw.
+    crossings : CriticalSpeeds, optional
+        Certified crossings, marked on both panels.
+
+    Returns
+    -------
+    ndarray of Axes
+        ``(frequency axes, growth-rate axes)``.
+    """
+    import matplotlib.pyplot as plt
+
+    with style():
+        if fig is None:
+            fig = plt.figure(figsize=(6.3, 5.0))
+        ax_f, ax_g = fig.subplots(2, 1, sharex=True)
+        s = pole_map.speeds
+        for k, j in enumerate(least_stable_branches(pole_map, count)):
+            p = pole_map.poles[:, j]
+            colour = PALETTE[k % len(PALETTE)]
+            f = p.imag / (2 * np.pi)
+            grows = np.where(p.real > 0, f, np.nan)
+            ax_f.plot(s, f, color=colour, lw=1.0)
+            ax_f.plot(s, grows, color=colour, lw=3.0)
+            ax_g.plot(s, p.real, color=colour, lw=1.2, label=f"{np.median(f):.0f} Hz")
+        if crossings is not None:
+            for c in crossings.crossings:
+                filled = c.direction == "destabilising"
+                for ax, y in ((ax_f, c.frequency_hz), (ax_g, 0.0)):
+                    ax.plot(c.speed, y, "o", ms=6, mec="k", mfc="k" if filled else "white",
+                            zorder=5)
+        ax_g.axhline(0.0, color="0.3", lw=0.8, ls="--")
+        ax_f.set_ylabel("frequency (Hz)")
+        ax_g.set_ylabel("growth rate Re(λ) (1/s)")
+        ax_g.set_xlabel("disc speed Ω (rad/s)")
+        ax_f.set_title("Campbell diagram of the least stable modes (bold: growing)")
+        ax_g.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=7)
+    return np.array([ax_f, ax_g])

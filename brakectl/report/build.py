@@ -214,7 +214,7 @@ def section_stability_map(params: Params, settings: ReportSettings, ctx: dict) -
     """Growth rate over speed x mu with the certified boundary on it."""
     s_lo, s_hi, ns = settings.map_speeds
     m_lo, m_hi, nm = settings.map_mu
-    sm = stability_map(params, np.geomspace(s_lo, s_hi, ns), "mu", np.linspace(m_lo, m_hi, nm))
+    sm = stability_map(params, "mu", np.linspace(m_lo, m_hi, nm), np.geomspace(s_lo, s_hi, ns))
     blocks = [Paragraph(f"Growth rate max Re(λ) of the least stable mode on a {nm} x {ns} grid "
                         f"(mu {m_lo:g}..{m_hi:g}, speed {s_lo:g}..{s_hi:g} rad/s); red: squeal. "
                         "The black line is the zero contour of the map.")]

@@ -1,10 +1,13 @@
 """Stability boundaries: critical speeds as a function of a second parameter.
 
-The parameter steps through ``values``. All values are bracketed at once from their
-Hurwitz polynomials (:mod:`brakectl.stability.hurwitz`); brackets of neighbouring values are chained
-into branches, and each branch is one CasADi ``mapaccum`` call in which every Newton solve
-starts from the previous value's mode shape (continuation). Every solution is verified as
+The parameter (a field of the paper's brake or a named factor of any speed family, set
+with ``model.with_value``) steps through ``values``. For 2-DOF models all values are
+bracketed at once from their Hurwitz polynomials (:mod:`brakectl.stability.hurwitz`);
+brackets of neighbouring values are chained into branches, and each branch is one CasADi
+``mapaccum`` call in which every Newton solve starts from the previous value's mode shape
+(continuation). Every solution is verified as
 in :func:`brakectl.critical_speeds` (a value with any failure is redone by it alone).
+A larger model gets :func:`brakectl.critical_speeds` (the certified scan) at each value.
 Where a branch appears or disappears, or no crossing lies in the range, the result says so
 at that value — there is no silent NaN and no interpolation across a gap.
 
@@ -26,9 +29,8 @@ from pathlib import Path
 
 import numpy as np
 
-from brakectl.models.brake import brake_family
-from brakectl.models.family import state_matrices
-from brakectl.models.params import Params, field_info
+from brakectl.models.family import SpeedFamily, as_family, parameter_unit, state_matrices
+from brakectl.models.params import Params
 from brakectl.progress import progress
 from brakectl.stability.critical_speed import (
     DEFAULT_RANGE,
@@ -76,15 +78,25 @@ class StabilityBoundary:
         The certified crossings at each value.
     branch_ids : tuple of tuple of int
         For each value, the branch number of each of its crossings (same order).
-    params : Params
-        The base parameters (``name`` replaced by each value in turn).
+    model : Params or SpeedFamily
+        The base model (``name`` replaced by each value in turn).
     """
 
     name: str
     values: np.ndarray
     results: tuple[CriticalSpeeds, ...]
     branch_ids: tuple[tuple[int, ...], ...]
-    params: Params
+    model: Params | SpeedFamily
+
+    def __repr__(self) -> str:
+        return (f"StabilityBoundary({self.name}, {len(self.values)} values, "
+                f"{self.n_branches} branches, speed range {self.speed_range[0]:g}.."
+                f"{self.speed_range[1]:g} rad/s)")
+
+    @property
+    def unit(self) -> str:
+        """SI unit of the varied parameter (``"-"`` for a named factor)."""
+        return parameter_unit(self.model, self.name)
 
     @property
     def speed_range(self) -> tuple[float, float]:
@@ -295,16 +307,18 @@ def _continuation_2dof(families, lo, hi) -> list[CriticalSpeeds]:
     return out
 
 
-def stability_boundary(params: Params, name: str, values, speed_range=DEFAULT_RANGE, *,
+def stability_boundary(model: Params | SpeedFamily, name: str, values,
+                       speed_range=DEFAULT_RANGE, *,
                        show_progress: bool = True) -> StabilityBoundary:
     """Crossing speeds in ``speed_range`` for each value of parameter ``name``.
 
     Parameters
     ----------
-    params : Params
-        Base parameters.
+    model : Params or SpeedFamily
+        The base model: the paper's brake or any speed family.
     name : str
-        Any numeric parameter (``k``, ``d``, ``d_t``, ``mu``, ``alpha``, ``N0``, ...).
+        Any numeric parameter of the brake (``k``, ``d``, ``d_t``, ``mu``, ``alpha``,
+        ``N0``, ...) or a named factor of the family (``friction``).
     values : array_like
         Values of ``name`` (in the units of the field; ``alpha`` in rad), visited in order.
     speed_range : (float, float)
@@ -315,21 +329,37 @@ def stability_boundary(params: Params, name: str, values, speed_range=DEFAULT_RA
     Returns
     -------
     StabilityBoundary
+
+    Examples
+    --------
+    >>> import numpy as np, brakectl
+    >>> fam = brakectl.brake_family(brakectl.preset("paper"))
+    >>> fam = brakectl.SpeedFamily.from_terms(
+    ...     {"M": fam.M, "C0": fam.C0, "G": fam.G, "K0": fam.K0}, {"friction": {"C1": fam.C1}})
+    >>> b = brakectl.stability_boundary(fam, "friction", [0.5, 1.0], (0.01, 1e4),
+    ...                                 show_progress=False)
+    >>> len(b.results)
+    2
     """
-    field_info(params, name)  # unknown name -> ValueError naming the known ones
+    model.value(name)  # unknown name -> ValueError naming the known ones
     vals = np.atleast_1d(np.asarray(values, dtype=float))
     if vals.ndim != 1 or vals.size == 0:
         raise ValueError(f"values of {name} must be a non-empty 1-D list of numbers")
     if not np.all(np.isfinite(vals)):
         raise ValueError(f"values of {name} must be finite, got {values!r}")
     lo, hi = check_range(speed_range)
-    variants = [params.with_value(name, v) for v in vals]  # validates every value first
+    variants = [model.with_value(name, v) for v in vals]  # validates every value first
+    two_dof = as_family(model).n == 2
     results: list[CriticalSpeeds] = []
+    chunk_size = _CHUNK if two_dof else 1
     with progress(total=len(variants), desc=f"boundary over {name}", unit="pt",
                   disable=not show_progress) as bar:
-        for start in range(0, len(variants), _CHUNK):
-            chunk = [brake_family(p) for p in variants[start : start + _CHUNK]]
-            results.extend(_continuation_2dof(chunk, lo, hi))
+        for start in range(0, len(variants), chunk_size):
+            chunk = [as_family(p).dense() for p in variants[start : start + chunk_size]]
+            if two_dof:
+                results.extend(_continuation_2dof(chunk, lo, hi))
+            else:
+                results.extend(critical_speeds(f, (lo, hi)) for f in chunk)
             bar.update(len(chunk))
     branch_ids = []
     prev, prev_ids, next_id = (), (), 0
@@ -338,4 +368,4 @@ def stability_boundary(params: Params, name: str, values, speed_range=DEFAULT_RA
         branch_ids.append(ids)
         prev, prev_ids = r.crossings, ids
     return StabilityBoundary(name=name, values=vals, results=tuple(results),
-                             branch_ids=tuple(branch_ids), params=params)
+                             branch_ids=tuple(branch_ids), model=model)

@@ -24,8 +24,7 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from brakectl.models.brake import brake_family
-from brakectl.models.family import check_speed
+from brakectl.models.family import SpeedFamily, as_family, check_speed
 from brakectl.models.params import Params
 
 _MAX_ENUMERATED = 6  # up to this many poles, assignments are enumerated in one batch
@@ -98,15 +97,20 @@ class PoleMap:
     ----------
     speeds : ndarray, shape (n,)
         Disc speeds (rad/s), increasing.
-    poles : ndarray, shape (n, 4), complex
-        Poles (1/s); column ``j`` is one branch followed continuously in speed.
-    params : Params
-        The parameters they were computed with.
+    poles : ndarray, shape (n, 2 * dofs), complex
+        Poles (1/s); column ``j`` is one branch followed continuously in speed (4 columns
+        for the paper's brake).
+    model : Params or SpeedFamily
+        The model they were computed for.
     """
 
     speeds: np.ndarray
     poles: np.ndarray
-    params: Params
+    model: Params | SpeedFamily
+
+    def __repr__(self) -> str:
+        return (f"PoleMap({len(self.speeds)} speeds {self.speeds[0]:g}..{self.speeds[-1]:g} "
+                f"rad/s, {self.poles.shape[1]} branches)")
 
     @property
     def growth_rate(self) -> np.ndarray:
@@ -124,6 +128,13 @@ class PoleMap:
 
         return plot_pole_map(self, ax=ax, **kwargs)
 
+    def plot_campbell(self, fig=None, **kwargs):
+        """Campbell diagram of the least stable branches over speed; see
+        :func:`brakectl.plot.poles.plot_campbell`."""
+        from brakectl.plot.poles import plot_campbell
+
+        return plot_campbell(self, fig=fig, **kwargs)
+
     def to_csv(self, path: str | Path) -> None:
         """Write one row per (speed, branch): ``speed, branch, re, im, frequency_hz``."""
         with open(path, "w", newline="") as fh:
@@ -135,19 +146,28 @@ class PoleMap:
                                 repr(float(p.imag) / (2 * np.pi))])
 
 
-def pole_map(params: Params, speeds) -> PoleMap:
-    """Poles of the brake at every speed of ``speeds`` (rad/s, all > 0).
+def pole_map(model: Params | SpeedFamily, speeds) -> PoleMap:
+    """Poles of ``model`` at every speed of ``speeds`` (rad/s, all > 0).
 
     Parameters
     ----------
-    params : Params
+    model : Params or SpeedFamily
+        The paper's brake, or any speed family (e.g. :func:`brakectl.load_model`).
     speeds : array_like
         Disc speeds; sorted increasing before the branches are tracked.
 
     Returns
     -------
     PoleMap
+        Every pole (``2 n`` for an ``n``-DOF model) at every speed.
+
+    Examples
+    --------
+    >>> import numpy as np, brakectl
+    >>> pm = brakectl.pole_map(brakectl.load_model("disk_brake100"), [6.0, 7.0])
+    >>> pm.poles.shape
+    (2, 200)
     """
     s = np.sort(np.atleast_1d(check_speed(speeds)).ravel())
-    poles = brake_family(params).poles(s)
-    return PoleMap(speeds=s, poles=track_branches(poles), params=params)
+    poles = as_family(model).poles(s)
+    return PoleMap(speeds=s, poles=track_branches(poles), model=model)

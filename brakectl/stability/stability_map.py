@@ -1,15 +1,16 @@
 """Stability map: growth rate of the least stable mode over a speed x parameter grid.
 
-For every value of the second parameter the brake's :class:`~brakectl.SpeedFamily` is
-built once; the state matrices of all (value, speed) pairs are stacked and go through
-one batched ``np.linalg.eigvals`` call (a 200 x 400 grid is 80 000 4 x 4 eigenvalue
-problems in one call).
+For every value of the second parameter the model's :class:`~brakectl.SpeedFamily` is
+built once (``model.with_value(name, value)``: a field of the paper's brake or a named
+factor of a model file); the state matrices of all (value, speed) pairs are stacked and go
+through batched ``np.linalg.eigvals`` calls (a 200 x 400 grid of the 2-DOF brake is 80 000
+4 x 4 eigenvalue problems in one call; a large model goes in chunks of ~64 MB).
 
 Examples
 --------
 >>> import numpy as np, brakectl
->>> sm = brakectl.stability_map(brakectl.preset("paper"), np.geomspace(1, 30, 50),
-...                             "mu", np.linspace(0.1, 0.5, 20))
+>>> sm = brakectl.stability_map(brakectl.preset("paper"), "mu", np.linspace(0.1, 0.5, 20),
+...                             np.geomspace(1, 30, 50))
 >>> sm.growth_rate.shape            # (values, speeds)
 (20, 50)
 >>> bool(sm.growth_rate[-1, -1] > 0)  # mu = 0.5 at 30 rad/s squeals
@@ -24,9 +25,15 @@ from pathlib import Path
 
 import numpy as np
 
-from brakectl.models.brake import brake_family
-from brakectl.models.family import check_speed
-from brakectl.models.params import Params, field_info
+from brakectl.models.family import (
+    _CHUNK_BYTES,
+    SpeedFamily,
+    as_family,
+    batched_eigvals,
+    check_speed,
+    parameter_unit,
+)
+from brakectl.models.params import Params
 from brakectl.progress import progress
 
 
@@ -46,22 +53,23 @@ def _grid_axis(values, what: str) -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class StabilityMap:
-    """Least stable mode of the brake over a grid of disc speeds and parameter values.
+    """Least stable mode of a model over a grid of disc speeds and parameter values.
 
     Attributes
     ----------
     speeds : ndarray, shape (n_speeds,)
         Disc speeds (rad/s), increasing.
     name : str
-        The varied parameter (a numeric field of :class:`~brakectl.Params`).
+        The varied parameter (a numeric field of :class:`~brakectl.Params` or a named
+        factor of a :class:`~brakectl.SpeedFamily`).
     values : ndarray, shape (n_values,)
         Its values (SI unit of the field), increasing.
     growth_rate : ndarray, shape (n_values, n_speeds)
         Largest real part of the poles (1/s); > 0 means squeal.
     frequency_hz : ndarray, shape (n_values, n_speeds)
         Frequency ``|Im lambda| / 2 pi`` (Hz) of the pole with that real part.
-    params : Params
-        The parameters of every other field.
+    model : Params or SpeedFamily
+        The model with every other parameter's value.
     """
 
     speeds: np.ndarray
@@ -69,12 +77,16 @@ class StabilityMap:
     values: np.ndarray
     growth_rate: np.ndarray
     frequency_hz: np.ndarray
-    params: Params
+    model: Params | SpeedFamily
+
+    def __repr__(self) -> str:
+        return (f"StabilityMap({self.name} x speed, {len(self.values)} x {len(self.speeds)}, "
+                f"unstable at {int(np.sum(self.growth_rate > 0))} points)")
 
     @property
     def unit(self) -> str:
-        """SI unit of the varied parameter."""
-        return field_info(self.params, self.name)["unit"]
+        """SI unit of the varied parameter (``"-"`` for a named factor)."""
+        return parameter_unit(self.model, self.name)
 
     def zero_crossings(self) -> list[np.ndarray]:
         """Speeds where the growth rate changes sign, per value (linear interpolation).
@@ -111,20 +123,21 @@ class StabilityMap:
                     w.writerow([repr(float(v)), repr(float(s)), repr(float(g)), repr(float(f))])
 
 
-def stability_map(params: Params, speeds, name: str, values) -> StabilityMap:
-    """Growth rate and frequency of the least stable mode on a speed x ``name`` grid.
+def stability_map(model: Params | SpeedFamily, name: str, values, speeds) -> StabilityMap:
+    """Growth rate and frequency of the least stable mode on a ``name`` x speed grid.
 
     Parameters
     ----------
-    params : Params
-        Values of every parameter but ``name``.
-    speeds : array_like
-        Disc speeds (rad/s, all > 0, strictly increasing, at least 2).
+    model : Params or SpeedFamily
+        Values of every parameter but ``name``: the paper's brake or any speed family.
     name : str
-        A numeric parameter (``"mu"``, ``"k"``, ``"d"``, ``"alpha"``, ...).
+        A numeric parameter of the brake (``"mu"``, ``"k"``, ``"d"``, ``"alpha"``, ...) or
+        a named factor of the family (``"friction"``).
     values : array_like
         Its values (SI units, strictly increasing, at least 2); each is validated like
         a parameter-file entry.
+    speeds : array_like
+        Disc speeds (rad/s, all > 0, strictly increasing, at least 2).
 
     Returns
     -------
@@ -138,24 +151,29 @@ def stability_map(params: Params, speeds, name: str, values) -> StabilityMap:
     Examples
     --------
     >>> import numpy as np, brakectl
-    >>> sm = brakectl.stability_map(brakectl.preset("paper"), [5.0, 8.0], "mu", [0.2, 0.3])
+    >>> sm = brakectl.stability_map(brakectl.preset("paper"), "mu", [0.2, 0.3], [5.0, 8.0])
     >>> (sm.growth_rate[1] > 0).tolist()   # mu = 0.3: stable at 5, squeal at 8 rad/s
     [False, True]
     """
     s = _grid_axis(check_speed(speeds), "speeds")
-    params.table_of(name)  # unknown name -> ValueError naming the known ones
+    model.value(name)  # unknown name -> ValueError naming the known ones
     v = _grid_axis(values, f"values of {name}")
-    A = np.empty((v.size, s.size, 4, 4))
-    for i, value in enumerate(progress(v, desc=f"stability map ({name})", unit="value")):
-        A[i] = brake_family(params.with_value(name, float(value))).state_matrix(s)
-    poles = np.linalg.eigvals(A)  # (n_values, n_speeds, 4), one batched call
-    j = np.argmax(poles.real, axis=-1)[..., None]
-    least = np.take_along_axis(poles, j, axis=-1)[..., 0]
+    variants = [as_family(model.with_value(name, float(x))).dense() for x in v]  # validated
+    n2 = 2 * variants[0].n
+    rows = max(1, _CHUNK_BYTES // (8 * n2 * n2 * s.size))  # values per batched call
+    least = np.empty((v.size, s.size), dtype=complex)
+    bar = progress(range(0, v.size, rows), desc=f"stability map ({name})", unit="chunk")
+    for start in bar:
+        chunk = variants[start : start + rows]
+        A = np.stack([fam.state_matrix(s) for fam in chunk])
+        poles = batched_eigvals(A)  # (rows, n_speeds, 2n)
+        j = np.argmax(poles.real, axis=-1)[..., None]
+        least[start : start + len(chunk)] = np.take_along_axis(poles, j, axis=-1)[..., 0]
     return StabilityMap(
         speeds=s,
         name=name,
         values=v,
         growth_rate=least.real,
         frequency_hz=np.abs(least.imag) / (2 * np.pi),
-        params=params,
+        model=model,
     )

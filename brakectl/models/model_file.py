@@ -1,0 +1,273 @@
+"""Model files: a speed family read from the matrices a finite-element code exported.
+
+:func:`load_model` reads
+
+* a ``.npz`` or MATLAB ``.mat`` file holding matrices named ``M, C0, C1, G, K0, K2`` (a
+  missing name is zero, ``M`` is required), or
+* a TOML model file naming where each matrix comes from, for files with other names or
+  layouts::
+
+      name = "disk_brake100"                 # optional
+      dofs = ["x1", "x2", ...]               # optional, default q1 ... qn
+      [parameters]                           # named factors, optional
+      friction = 1.0
+      [matrices]                             # FILE (.mtx, .npy) or FILE:NAME (.mat, .npz)
+      M  = "disk_brake100.mat:M"
+      C1 = { file = "disk_brake100.mat:DR", times = "friction" }
+      K0 = ["disk_brake100.mat:K1", { file = "disk_brake100.mat:KR", times = "friction" }]
+
+  Paths are relative to the TOML file; a list is summed; ``times`` multiplies a term by a
+  named factor (so ``family.with_value("friction", 1.2)`` rescales exactly those terms).
+
+Sparse matrices (MatrixMarket files, sparse matrices in ``.mat`` files) stay sparse in
+the family. Every problem is a one-line ``ValueError`` naming the file and the matrix.
+
+Examples
+--------
+>>> import brakectl
+>>> fam = brakectl.load_model("disk_brake100")     # the bundled NLEVP model
+>>> fam
+SpeedFamily('disk_brake100', n=100, parameters={'friction': 1.0})
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+from brakectl.models.family import MATRICES, SpeedFamily, _matrix, is_sparse
+
+DATA = Path(__file__).resolve().parent.parent / "data"
+"""Folder of the model files that ship with brakectl (one sub-folder per model)."""
+
+BUNDLED = ("disk_brake100",)
+"""Models that ship with brakectl; ``load_model(name)`` finds them by name."""
+
+_TOP_KEYS = ("name", "dofs", "parameters", "matrices")
+_TERM_KEYS = ("file", "times")
+_ONE_MATRIX = (".mtx", ".npy")
+_MANY_MATRICES = (".mat", ".npz")
+
+
+def bundled_model(name: str) -> Path:
+    """Path of the TOML file of a bundled model (see :data:`BUNDLED`)."""
+    if name not in BUNDLED:
+        raise ValueError(f"unknown bundled model {name!r}; bundled models: {', '.join(BUNDLED)}")
+    return DATA / name / f"{name}.toml"
+
+
+def load_model(path: str | Path) -> SpeedFamily:
+    """A :class:`~brakectl.SpeedFamily` from a model file.
+
+    Parameters
+    ----------
+    path : str or Path
+        A ``.npz`` or ``.mat`` file with matrices ``M, C0, C1, G, K0, K2`` (missing: zero),
+        a ``.toml`` model file (see the module documentation), or the name of a bundled
+        model (``"disk_brake100"``).
+
+    Returns
+    -------
+    SpeedFamily
+        Named after the TOML ``name`` (else the file name), with the file's named factors.
+
+    Raises
+    ------
+    ValueError
+        One line naming the file and the matrix: unreadable file, missing matrix name,
+        wrong shape, non-finite entries, ``M`` not symmetric positive definite, unknown
+        factor or key.
+
+    Examples
+    --------
+    >>> import numpy as np, brakectl, tempfile, pathlib
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "m.npz"
+    >>> np.savez(path, M=np.eye(2), K0=np.diag([4.0, 9.0]), C0=0.1 * np.eye(2))
+    >>> fam = brakectl.load_model(path)
+    >>> fam.n, fam.name, float(fam.G.max())
+    (2, 'm', 0.0)
+    """
+    p = Path(path)
+    if p.suffix == "" and not p.exists() and str(path) in BUNDLED:
+        p = bundled_model(str(path))
+    suffix = p.suffix.lower()
+    if suffix == ".toml":
+        return _load_toml(p)
+    if suffix in _MANY_MATRICES:
+        mats = _read_matrices(p, str(p))
+        unknown = sorted(set(mats) - set(MATRICES))
+        if unknown:
+            raise ValueError(f"{p}: unknown matrix name {unknown[0]!r}; a {suffix} model file "
+                             f"holds {', '.join(MATRICES)} (use a TOML model file for other "
+                             "names)")
+        if "M" not in mats:
+            raise ValueError(f"{p}: no matrix 'M' (the mass matrix is required)")
+        n = _checked(mats["M"], str(p), "M", None).shape[0]
+        base = {k: _checked(v, str(p), k, n) for k, v in mats.items()}
+        return _family(base, {}, {}, None, p.stem, str(p))
+    raise ValueError(f"{p}: not a model file; give a .toml, .npz or .mat file"
+                     + (f" or a bundled model ({', '.join(BUNDLED)})" if not p.suffix else ""))
+
+
+def _family(base, factors, parameters, dofs, name, source) -> SpeedFamily:
+    try:
+        return SpeedFamily.from_terms(base, factors, parameters, dofs=dofs, name=name)
+    except ValueError as exc:
+        raise ValueError(f"{source}: {exc}") from None
+
+
+def _checked(a, source: str, label: str, n: int | None):
+    try:
+        return _matrix(a, label, n)
+    except ValueError as exc:
+        raise ValueError(f"{source}: {exc}") from None
+
+
+def _read_matrices(path: Path, source: str) -> dict:
+    """Every matrix of a ``.mat`` or ``.npz`` file, by name."""
+    if not path.is_file():
+        raise ValueError(f"{source}: cannot read {str(path)!r}: no such file")
+    try:
+        if path.suffix.lower() == ".npz":
+            with np.load(path, allow_pickle=False) as data:
+                return {k: data[k] for k in data.files}
+        import scipy.io
+
+        data = scipy.io.loadmat(path)
+    except NotImplementedError:  # MATLAB v7.3 (HDF5)
+        raise ValueError(f"{source}: cannot read {str(path)!r}: MATLAB v7.3 files are not "
+                         "supported; save with -v7") from None
+    except Exception as exc:  # noqa: BLE001 - any reader failure is an unreadable file
+        raise ValueError(f"{source}: cannot read {str(path)!r}: {_reason(exc)}") from None
+    return {k: v for k, v in data.items() if not k.startswith("__")}
+
+
+def _read_one(path: Path, source: str):
+    """The one matrix of a ``.mtx`` (sparse stays sparse) or ``.npy`` file."""
+    if not path.is_file():
+        raise ValueError(f"{source}: cannot read {str(path)!r}: no such file")
+    try:
+        if path.suffix.lower() == ".npy":
+            return np.load(path, allow_pickle=False)
+        import scipy.io
+
+        a = scipy.io.mmread(path)
+    except Exception as exc:  # noqa: BLE001 - any reader failure is an unreadable file
+        raise ValueError(f"{source}: cannot read {str(path)!r}: {_reason(exc)}") from None
+    return a.tocsr() if is_sparse(a) else a
+
+
+def _reason(exc: Exception) -> str:
+    text = str(exc).strip().splitlines()
+    return text[0] if text else type(exc).__name__
+
+
+def _toml_table(data: dict, key: str, source: str) -> dict:
+    value = data.get(key, {})
+    if not isinstance(value, dict):
+        raise ValueError(f"{source}: [{key}] must be a table, got {value!r}")
+    return value
+
+
+def _load_toml(path: Path) -> SpeedFamily:
+    source = str(path)
+    try:
+        with open(path, "rb") as fh:
+            data = tomllib.load(fh)
+    except OSError as exc:
+        raise ValueError(f"{source}: cannot read model file: {exc.strerror}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"{source}: invalid TOML: {exc}") from None
+    for key in data:
+        if key not in _TOP_KEYS:
+            raise ValueError(f"{source}: unknown key {key!r}; a model file has "
+                             f"{', '.join(_TOP_KEYS)}")
+    name = data.get("name", path.stem)
+    if not isinstance(name, str):
+        raise ValueError(f"{source}: name must be a string, got {name!r}")
+    parameters = {}
+    for f, v in _toml_table(data, "parameters", source).items():
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise ValueError(f"{source}: [parameters] {f} must be a finite number, got {v!r}")
+        parameters[f] = float(v)
+    matrices = _toml_table(data, "matrices", source)
+    for key in matrices:
+        if key not in MATRICES:
+            raise ValueError(f"{source}: unknown matrix {key!r} in [matrices]; matrices are: "
+                             f"{', '.join(MATRICES)}")
+    if "M" not in matrices:
+        raise ValueError(f"{source}: [matrices] has no M (the mass matrix is required)")
+    files: dict[Path, dict] = {}
+    base: dict = {}
+    factors: dict = {f: {} for f in parameters}
+    n = None
+    for key in ("M", *(k for k in MATRICES if k != "M" and k in matrices)):
+        terms = matrices[key]
+        for term in terms if isinstance(terms, list) else [terms]:
+            ref, times = _term(term, key, source)
+            if times is not None and times not in parameters:
+                known = ", ".join(parameters) or "none"
+                raise ValueError(f"{source}: {key}: unknown factor {times!r} in times; "
+                                 f"[parameters] names: {known}")
+            a = _checked(_resolve(ref, path.parent, files, f"{source}: {key}"), source,
+                         f"{key} ({ref})", n)
+            n = a.shape[0] if n is None else n
+            target = base if times is None else factors[times]
+            target[key] = a if key not in target else target[key] + a
+    unused = [f for f, terms in factors.items() if not terms]
+    if unused:
+        raise ValueError(f"{source}: factor {unused[0]!r} in [parameters] multiplies no "
+                         "matrix (give it as times = ... on a term)")
+    dofs = data.get("dofs")
+    if dofs is not None and (not isinstance(dofs, list) or len(dofs) != n
+                             or not all(isinstance(d, str) for d in dofs)):
+        raise ValueError(f"{source}: dofs must be a list of {n} names, one per degree of "
+                         "freedom")
+    return _family(base, factors, parameters, dofs, name, source)
+
+
+def _term(term, key: str, source: str) -> tuple[str, str | None]:
+    """``(reference, factor or None)`` of one entry of ``[matrices]``."""
+    if isinstance(term, str):
+        return term, None
+    if isinstance(term, dict):
+        for k in term:
+            if k not in _TERM_KEYS:
+                raise ValueError(f"{source}: {key}: unknown key {k!r} in a term; a term has "
+                                 f"{', '.join(_TERM_KEYS)}")
+        ref, times = term.get("file"), term.get("times")
+        if not isinstance(ref, str):
+            raise ValueError(f"{source}: {key}: a term needs file = \"FILE\" or "
+                             "\"FILE:NAME\"")
+        if times is not None and not isinstance(times, str):
+            raise ValueError(f"{source}: {key}: times must name a factor, got {times!r}")
+        return ref, times
+    raise ValueError(f"{source}: {key} must be \"FILE[:NAME]\", {{ file = ..., times = ... }} "
+                     f"or a list of those, got {term!r}")
+
+
+def _resolve(ref: str, folder: Path, files: dict, source: str):
+    """The matrix ``ref`` (``FILE`` or ``FILE:NAME``) with ``FILE`` relative to ``folder``."""
+    head, sep, tail = ref.rpartition(":")
+    if sep and Path(head).suffix.lower() in _MANY_MATRICES:
+        file, name = folder / head, tail
+    else:
+        file, name = folder / ref, None
+    suffix = file.suffix.lower()
+    if suffix in _MANY_MATRICES:
+        if name is None:
+            raise ValueError(f"{source}: {ref!r} holds several matrices; name one as "
+                             f"\"{ref}:NAME\"")
+        if file not in files:
+            files[file] = _read_matrices(file, source)
+        if name not in files[file]:
+            held = ", ".join(sorted(files[file])) or "nothing"
+            raise ValueError(f"{source}: {str(file)!r} has no matrix {name!r}; it holds: {held}")
+        return files[file][name]
+    if suffix in _ONE_MATRIX:
+        return _read_one(file, source)
+    raise ValueError(f"{source}: {ref!r} is not FILE.mtx, FILE.npy, FILE.mat:NAME or "
+                     "FILE.npz:NAME")
