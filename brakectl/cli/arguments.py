@@ -6,7 +6,7 @@ import argparse
 
 import numpy as np
 
-from brakectl.models.family import check_speed
+from brakectl.models.family import SpeedFamily, check_speed
 from brakectl.models.paramfile import load_params, parse_angle
 from brakectl.models.params import PRESETS, Params, preset
 from brakectl.stability.range import check_range
@@ -88,14 +88,41 @@ def positive_arg(what: str, unit: str):
     return parse
 
 
-def add_params_options(p: argparse.ArgumentParser, alpha: bool = True) -> None:
+def add_params_options(p: argparse.ArgumentParser, alpha: bool = True,
+                       model: bool = False) -> None:
+    """``--params FILE`` | ``--preset NAME`` (| ``--model FILE`` with ``model=True``),
+    and ``--alpha`` with ``alpha=True``."""
     src = p.add_mutually_exclusive_group()
     src.add_argument("--params", metavar="FILE", help="TOML parameter file")
     src.add_argument("--preset", choices=sorted(PRESETS), default=None,
                      help="built-in parameter set (default: paper)")
+    if model:
+        src.add_argument("--model", metavar="FILE",
+                         help="model file instead of the paper's brake: .toml model file, "
+                         ".npz or .mat with M, C0, C1, G, K0, K2, or a bundled model "
+                         "(disk_brake100)")
     if alpha:
         p.add_argument("--alpha", type=angle_arg, metavar="ANGLE",
                        help="override the phase angle alpha (radians or e.g. 30deg)")
+
+
+def model_from(args, override_alpha: bool = True) -> Params | SpeedFamily:
+    """The ``--model`` file's speed family, else the parameters of :func:`params_from`."""
+    if getattr(args, "model", None) is None:
+        return params_from(args, override_alpha)
+    if override_alpha and getattr(args, "alpha", None) is not None:
+        raise ValueError("--alpha is a parameter of the paper's brake; it does not apply to "
+                         "--model (vary a named factor of the model file instead)")
+    from brakectl.models.model_file import load_model
+
+    return load_model(args.model)
+
+
+def model_label(model: Params | SpeedFamily) -> str:
+    """``four-contact brake`` / ``model disk_brake100 (100 DOF)`` for headings."""
+    if isinstance(model, Params):
+        return f"{model.model.replace('_', '-')} brake"
+    return f"model {model.name or 'from file'} ({model.n} DOF)"
 
 
 def params_from(args, override_alpha: bool = True) -> Params:

@@ -2,18 +2,21 @@
 
 from __future__ import annotations
 
-from brakectl.cli.arguments import UsageError, add_params_options, params_from
+from brakectl.cli.arguments import UsageError, add_params_options, model_from, range_arg
 
 
 def _cmd_report(args) -> int:
+    import dataclasses
     from pathlib import Path
 
     from brakectl.report.build import ReportSettings, build_report
 
-    params = params_from(args)
+    params = model_from(args)
     out = Path(args.out).resolve()
     settings = ReportSettings.quick() if args.quick else ReportSettings()
-    source = args.params or f"preset {args.preset or 'paper'}"
+    if args.range is not None:
+        settings = dataclasses.replace(settings, speed_range=args.range)
+    source = args.model or args.params or f"preset {args.preset or 'paper'}"
     try:
         folder = build_report(params, out.parent, settings=settings, source=source,
                               name=out.name)
@@ -26,7 +29,10 @@ def _cmd_report(args) -> int:
 
 def register(sub) -> None:
     p = sub.add_parser("report", help="engineering report (HTML and PDF) of a brake design")
-    add_params_options(p, alpha=False)
+    add_params_options(p, alpha=False, model=True)
+    p.add_argument("--range", type=range_arg, default=None, metavar="LO:HI",
+                   help="disc speed range in rad/s of the crossings (default 0.01:1e4; for "
+                   "--model also of the root locus and the stability map)")
     p.add_argument("--out", metavar="DIR", default="report",
                    help="report folder to write report.html and report.pdf to (default: report)")
     p.add_argument("--quick", action="store_true",

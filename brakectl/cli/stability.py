@@ -11,30 +11,35 @@ import numpy as np
 from brakectl.cli.arguments import (
     add_params_options,
     angles_arg,
-    params_from,
+    model_from,
+    model_label,
     range_arg,
     speed_arg,
     vary_arg,
 )
+from brakectl.models.family import SpeedFamily, parameter_unit
 from brakectl.models.paramfile import parse_angle
-from brakectl.models.params import PRESETS, Params
+from brakectl.models.params import Params
 from brakectl.stability.range import DEFAULT_RANGE
 
 
 def _cmd_poles(args) -> int:
-    import control as ct
+    model = model_from(args)
+    if isinstance(model, Params):
+        import control as ct
 
-    from brakectl.models.brake import brake_system
+        from brakectl.models.brake import brake_system
 
-    params = params_from(args)
-    poles = ct.poles(brake_system(params, args.speed))
+        poles = ct.poles(brake_system(model, args.speed))
+    else:
+        poles = model.poles(args.speed)
     poles = sorted(poles, key=lambda z: (-z.imag, -z.real))
     if args.json:
         out = {"speed": args.speed,
                "poles": [{"re": float(z.real), "im": float(z.imag)} for z in poles]}
         print(json.dumps(out))
         return 0
-    print(f"poles of the {params.model.replace('_', '-')} brake at speed {args.speed:g} rad/s")
+    print(f"poles of the {model_label(model)} at speed {args.speed:g} rad/s")
     header = ("growth rate (1/s)", "Im (rad/s)", "frequency (Hz)", "damping ratio")
     print(" ".join(f"{h:>{w}}" for h, w in zip(header, (18, 14, 15, 14), strict=True)))
     for z in poles:
@@ -48,13 +53,13 @@ def _cmd_poles(args) -> int:
 def _cmd_critical_speed(args) -> int:
     from brakectl.stability.critical_speed import critical_speeds
 
-    params = params_from(args)
-    result = critical_speeds(params, args.range)
+    model = model_from(args)
+    result = critical_speeds(model, args.range)
     if args.json:
         print(json.dumps(result.to_dict()))
         return 0
     lo, hi = result.speed_range
-    print(f"crossings of the {params.model.replace('_', '-')} brake in {lo:g}..{hi:g} rad/s")
+    print(f"crossings of the {model_label(model)} in {lo:g}..{hi:g} rad/s")
     if result.crossings:
         print(f"{'speed (rad/s)':>20} {'direction':>15} {'frequency (Hz)':>15}")
         for c in result.crossings:
@@ -63,10 +68,9 @@ def _cmd_critical_speed(args) -> int:
     return 0
 
 
-def _grid(params: Params, name: str, lo: str, hi: str, n: int, log: bool) -> np.ndarray:
-    from brakectl.models.params import field_info
-
-    unit = field_info(params, name)["unit"]  # unknown name -> ValueError
+def _grid(model: Params | SpeedFamily, name: str, lo: str, hi: str, n: int,
+          log: bool) -> np.ndarray:
+    unit = parameter_unit(model, name)  # unknown name -> ValueError
     conv = (lambda t: parse_angle(t, name)) if unit == "rad" else float
     try:
         a, b = conv(lo), conv(hi)
@@ -84,13 +88,19 @@ def _cmd_boundary(args) -> int:
 
     from brakectl.stability.boundary import StabilityBoundary, stability_boundary
 
-    params = params_from(args, override_alpha=False)
+    model = model_from(args, override_alpha=False)
     name, lo, hi, n = args.vary
-    values = _grid(params, name, lo, hi, n, args.log)
+    if isinstance(model, SpeedFamily) and args.alpha is not None:
+        raise ValueError("--alpha is a parameter of the paper's brake; it does not apply to "
+                         "--model (vary a named factor of the model file instead)")
+    values = _grid(model, name, lo, hi, n, args.log)
     if name == "alpha" and args.alpha is not None:
         raise ValueError("--alpha cannot be combined with --vary alpha=...")
-    alphas = args.alpha if args.alpha is not None else [params.brake.alpha]
-    bases = [params.with_value("alpha", a) for a in alphas]
+    if isinstance(model, SpeedFamily):  # one boundary; "alpha": null as when alpha varies
+        alphas, bases = [None], [model]
+    else:
+        alphas = args.alpha if args.alpha is not None else [model.brake.alpha]
+        bases = [model.with_value("alpha", a) for a in alphas]
     for b in bases:  # validate every parameter set before any work is done
         for v in values:
             b.with_value(name, v)
@@ -108,7 +118,7 @@ def _cmd_boundary(args) -> int:
     if args.csv is not None:
         with open(args.csv, "w", newline="") as out:
             w = csv.writer(out)
-            if name == "alpha":
+            if alphas == [None] or name == "alpha":
                 w.writerow([name, *StabilityBoundary.CSV_HEADER])
                 w.writerows(results[0].rows())
             else:
@@ -123,7 +133,7 @@ def _cmd_boundary(args) -> int:
             for a, r in zip(alphas, results, strict=True)]}))
         return 0
     for a, r in zip(alphas, results, strict=True):
-        fixed = "" if name == "alpha" else f"alpha = {np.degrees(a):.6g} deg, "
+        fixed = "" if name == "alpha" or a is None else f"alpha = {np.degrees(a):.6g} deg, "
         print(f"critical speed over {name} ({fixed}"
               f"range {r.speed_range[0]:g}..{r.speed_range[1]:g} rad/s)")
         print(f"{name:>14} {'speed (rad/s)':>18} {'direction':>15} {'frequency (Hz)':>15}")
@@ -138,27 +148,25 @@ def _cmd_boundary(args) -> int:
 
 
 def register(sub) -> None:
-    p = sub.add_parser("poles", help="poles of the brake at one disc speed")
-    add_params_options(p)
+    p = sub.add_parser("poles", help="poles of the brake (or a model file) at one disc speed")
+    add_params_options(p, model=True)
     p.add_argument("--speed", type=speed_arg, required=True, help="disc speed (rad/s, > 0)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_cmd_poles)
 
     p = sub.add_parser("critical-speed",
                        help="every crossing of an eigenvalue through the imaginary axis")
-    add_params_options(p)
+    add_params_options(p, model=True)
     p.add_argument("--range", type=range_arg, default=DEFAULT_RANGE, metavar="LO:HI",
                    help="disc speed range in rad/s (default 0.01:1e4)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_cmd_critical_speed)
 
     p = sub.add_parser("boundary", help="critical speeds as a function of a second parameter")
-    src = p.add_mutually_exclusive_group()
-    src.add_argument("--params", metavar="FILE", help="TOML parameter file")
-    src.add_argument("--preset", choices=sorted(PRESETS), default=None,
-                     help="built-in parameter set (default: paper)")
+    add_params_options(p, alpha=False, model=True)
     p.add_argument("--vary", type=vary_arg, required=True, metavar="NAME=LO:HI:N",
-                   help="parameter and its grid, e.g. k=1e5:1e8:60 (angles: alpha=10deg:90deg:30)")
+                   help="parameter (or named factor of --model) and its grid, e.g. "
+                   "k=1e5:1e8:60, alpha=10deg:90deg:30, friction=0.5:1.5:20")
     p.add_argument("--log", action="store_true", help="geometric instead of linear grid")
     p.add_argument("--alpha", type=angles_arg, metavar="A1[,A2...]",
                    help="one boundary per phase angle, e.g. 30deg,45deg")

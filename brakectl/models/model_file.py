@@ -132,7 +132,7 @@ def _read_matrices(path: Path, source: str) -> dict:
         raise ValueError(f"{source}: cannot read {str(path)!r}: no such file")
     try:
         if path.suffix.lower() == ".npz":
-            with np.load(path, allow_pickle=False) as data:
+            with open(path, "rb") as fh, np.load(fh, allow_pickle=False) as data:
                 return {k: data[k] for k in data.files}
         import scipy.io
 
@@ -151,7 +151,8 @@ def _read_one(path: Path, source: str):
         raise ValueError(f"{source}: cannot read {str(path)!r}: no such file")
     try:
         if path.suffix.lower() == ".npy":
-            return np.load(path, allow_pickle=False)
+            with open(path, "rb") as fh:
+                return np.load(fh, allow_pickle=False)
         import scipy.io
 
         a = scipy.io.mmread(path)

@@ -1,9 +1,12 @@
 """Engineering report of one brake design: ``report.html`` and ``report.pdf``.
 
-Each section is produced by its own small function (``SECTIONS``) from the parameters
-and :class:`ReportSettings`; each figure is drawn once and kept as SVG (inlined in the
-HTML page) and as vector PDF (placed on the A4 pages by :mod:`brakectl.report.pdf`), so
-both files say the same.
+Each section is produced by its own small function (``SECTIONS``) from the model (the
+paper's brake parameters or any speed family, e.g. a model file) and
+:class:`ReportSettings`; sections that need the paper's brake (the coupled brake-gear
+model, its time responses, the paper's claims) say so for a speed family, and the stability
+sections vary its named factors instead of the brake's fields. Each figure is drawn once
+and kept as SVG (inlined in the HTML page) and as vector PDF (placed on the A4 pages by
+:mod:`brakectl.report.pdf`), so both files say the same.
 
 The files are written atomically: everything is built in a temporary folder inside
 the output folder, which is renamed to ``report`` only when complete (a previous
@@ -35,18 +38,20 @@ from pathlib import Path
 import numpy as np
 
 from brakectl.dynamics.simulation import simulate
+from brakectl.models.family import MATRICES, SpeedFamily, is_sparse
 from brakectl.models.params import Params
 from brakectl.plot.boundaries import plot_boundaries
-from brakectl.plot.poles import plot_root_loci
+from brakectl.plot.poles import plot_campbell, plot_root_loci
 from brakectl.plot.responses import plot_response_report
 from brakectl.plot.vector import figure_svg_pdf
 from brakectl.progress import progress
 from brakectl.report.comparison import ALPHAS, paper_comparison
-from brakectl.report.document import Document, Figure, Paragraph, Section, Table, to_html
+from brakectl.report.document import Document, Figure, Note, Paragraph, Section, Table, to_html
 from brakectl.report.pdf import to_pdf
 from brakectl.stability.boundary import stability_boundary
 from brakectl.stability.critical_speed import critical_speeds
 from brakectl.stability.modal import modal_table
+from brakectl.stability.modes import modes
 from brakectl.stability.pole_map import pole_map
 from brakectl.stability.stability_map import stability_map
 
@@ -134,10 +139,57 @@ def _value_text(value: float, unit: str) -> str:
     return f"{text} ({math.degrees(value):.4g}°)" if unit == "rad" else text
 
 
+def _not_applicable(key: str, title: str, what: str) -> Section:
+    return Section(key, title, [Note(f"Does not apply to this model: {what} needs the paper's "
+                                     "brake parameters (--params or --preset).")])
+
+
+def _factor_values(family: SpeedFamily, name: str, count: int) -> np.ndarray:
+    """``count`` values of factor ``name`` from half to one and a half times its value."""
+    v = family.value(name)
+    return np.linspace(0.5 * v, 1.5 * v, count) if v != 0 else np.linspace(-1.0, 1.0, count)
+
+
+_FAMILY_MAP = (60, 21)
+"""Largest (speeds, values) grid of a speed family's stability map (each point is one dense
+eigenvalue problem of size 2n)."""
+
+
+def _structure(a) -> str:
+    d = a.toarray() if is_sparse(a) else a
+    size = np.abs(d).max()
+    if size == 0:
+        return "zero"
+    if np.abs(d - d.T).max() <= 1e-12 * size:
+        return "symmetric"
+    if np.abs(d + d.T).max() <= 1e-12 * size:
+        return "skew-symmetric"
+    return "general"
+
+
 # --- sections ------------------------------------------------------------------------------
 
-def section_parameters(params: Params, settings: ReportSettings, ctx: dict) -> Section:
-    """Every parameter with value, unit, meaning and origin (paper, cited source, assumption)."""
+def section_parameters(params: Params | SpeedFamily, settings: ReportSettings,
+                       ctx: dict) -> Section:
+    """Every parameter with value, unit, meaning and origin (paper, cited source, assumption);
+    for a speed family its size, matrices and named factors."""
+    if isinstance(params, SpeedFamily):
+        fam = params
+        mats = tuple((k, _structure(getattr(fam, k)), "sparse" if is_sparse(getattr(fam, k))
+                      else "dense", f"{float(np.abs(getattr(fam, k)).max()):.4g}")
+                     for k in MATRICES)
+        blocks = [Paragraph(f"Model {fam.name or 'from a model file'}: {fam.n} degrees of "
+                            "freedom, λ² M + λ (C0 + C1/Ω + Ω G) + K0 + Ω² K2 in the disc speed "
+                            "Ω."),
+                  Table(("matrix", "structure", "storage", "largest |entry|"), mats,
+                        "Matrices of the speed family.")]
+        if fam.parameters:
+            blocks.append(Table(
+                ("factor", "value", "multiplies"),
+                tuple((f, f"{v:.6g}", ", ".join(fam.factors[f])) for f, v in
+                      fam.parameters.items()),
+                "Named factors of the model file (dimensionless multipliers)."))
+        return Section("parameters", "Model", blocks)
     rows = []
     for table, obj in params.tables.items():
         for f in dataclasses.fields(obj):
@@ -155,32 +207,56 @@ def section_parameters(params: Params, settings: ReportSettings, ctx: dict) -> S
     ])
 
 
-def section_critical_speeds(params: Params, settings: ReportSettings, ctx: dict) -> Section:
-    """Every crossing in the speed range for each phase angle alpha."""
+def section_critical_speeds(params: Params | SpeedFamily, settings: ReportSettings,
+                            ctx: dict) -> Section:
+    """Every crossing in the speed range for each phase angle alpha (a family: its own)."""
     lo, hi = settings.speed_range
     rows, results = [], {}
-    for a in _alphas(params):
-        cs = critical_speeds(params.with_value("alpha", a), settings.speed_range)
+    family = isinstance(params, SpeedFamily)
+    for a in [None] if family else _alphas(params):
+        cs = critical_speeds(params if family else params.with_value("alpha", a),
+                             settings.speed_range)
         results[a] = cs
+        label = "—" if family else _alpha_text(a)
         if not cs.crossings:
-            rows.append((_alpha_text(a), "—", "none", "—", cs.summary))
+            rows.append((label, "—", "none", "—", cs.summary))
         for c in cs.crossings:
-            rows.append((_alpha_text(a), f"{c.speed:.10g}", c.direction,
+            rows.append((label, f"{c.speed:.10g}", c.direction,
                          f"{c.frequency_hz:.6g}", f"{cs.unstable_poles[1]} unstable poles at "
                          f"{hi:g} rad/s"))
     ctx["critical_speeds"] = results
-    return Section("critical-speeds", "Critical speeds per phase angle", [
+    header = ("alpha", "speed (rad/s)", "direction", "frequency (Hz)", "remark")
+    if family:
+        header, rows = header[1:], [r[1:] for r in rows]
+    return Section("critical-speeds", "Critical speeds" if family else
+                   "Critical speeds per phase angle", [
         Paragraph(f"Every speed in {lo:g}..{hi:g} rad/s at which an eigenvalue crosses the "
                   "imaginary axis, with its direction and the frequency of the crossing mode. "
-                  "Each crossing is certified (Hurwitz count of the 2-DOF brake, CasADi "
-                  "Newton solve, sign check on both sides)."),
-        Table(("alpha", "speed (rad/s)", "direction", "frequency (Hz)", "remark"),
-              tuple(rows), "Crossings of the brake's eigenvalues through the imaginary axis."),
+                  "Each crossing is certified (Hurwitz count of a 2-DOF model or the "
+                  "certified eigenvalue scan of a larger one, CasADi Newton solve, sign "
+                  "check on both sides)."),
+        Table(header, tuple(rows),
+              "Crossings of the model's eigenvalues through the imaginary axis."),
     ])
 
 
-def section_root_locus(params: Params, settings: ReportSettings, ctx: dict) -> Section:
-    """Root locus over speed, one panel per alpha (paper Fig. 6-a)."""
+def section_root_locus(params: Params | SpeedFamily, settings: ReportSettings,
+                       ctx: dict) -> Section:
+    """Root locus over speed, one panel per alpha (paper Fig. 6-a); for a speed family over
+    the report's speed range, with a Campbell diagram of its least stable modes."""
+    if isinstance(params, SpeedFamily):
+        lo, hi = settings.speed_range
+        pm = pole_map(params, np.geomspace(lo, hi, settings.locus_speeds[2]))
+        cs = ctx.get("critical_speeds", {}).get(None)
+        return Section("root-locus", "Root locus and Campbell diagram over speed", [
+            Paragraph(f"Poles of the model for disc speeds {lo:g}..{hi:g} rad/s; a branch "
+                      "entering Re(λ) > 0 is a squeal mode."),
+            _figure(lambda f: pm.plot(ax=f.subplots()), 6.3, 4.2,
+                    "Root locus over speed (upper half-plane; colour: speed)."),
+            _figure(lambda f: plot_campbell(pm, fig=f, crossings=cs), 6.3, 5.0,
+                    "Frequency and growth rate of the eight least stable modes over speed "
+                    "(circles: certified crossings)."),
+        ])
     lo, hi, n = settings.locus_speeds
     speeds = np.geomspace(lo, hi, n)
     alphas = _alphas(params)
@@ -210,30 +286,66 @@ def _boundary_deviation(sm, boundary) -> float:
     return worst
 
 
-def section_stability_map(params: Params, settings: ReportSettings, ctx: dict) -> Section:
-    """Growth rate over speed x mu with the certified boundary on it."""
-    s_lo, s_hi, ns = settings.map_speeds
-    m_lo, m_hi, nm = settings.map_mu
-    sm = stability_map(params, "mu", np.linspace(m_lo, m_hi, nm), np.geomspace(s_lo, s_hi, ns))
+def section_stability_map(params: Params | SpeedFamily, settings: ReportSettings,
+                          ctx: dict) -> Section:
+    """Growth rate over speed x mu (a family: its first named factor) with the certified
+    boundary on it."""
+    title = "Stability map (speed x friction)"
+    if isinstance(params, SpeedFamily):
+        if not params.parameters:
+            return Section("stability-map", "Stability map", [Note(
+                "Does not apply to this model: it has no named factor to vary (give one "
+                "in the [parameters] table of its model file).")])
+        name = next(iter(params.parameters))
+        s_lo, s_hi = settings.speed_range
+        ns = min(settings.map_speeds[2], _FAMILY_MAP[0])
+        nm = min(settings.map_mu[2], _FAMILY_MAP[1])
+        values = _factor_values(params, name, nm)
+        m_lo, m_hi = values[0], values[-1]
+        title = f"Stability map (speed x {name})"
+    else:
+        name = "mu"
+        s_lo, s_hi, ns = settings.map_speeds
+        m_lo, m_hi, nm = settings.map_mu
+        values = np.linspace(m_lo, m_hi, nm)
+    sm = stability_map(params, name, values, np.geomspace(s_lo, s_hi, ns))
     blocks = [Paragraph(f"Growth rate max Re(λ) of the least stable mode on a {nm} x {ns} grid "
-                        f"(mu {m_lo:g}..{m_hi:g}, speed {s_lo:g}..{s_hi:g} rad/s); red: squeal. "
-                        "The black line is the zero contour of the map.")]
-    boundary = stability_boundary(params, "mu", sm.values[:: max(1, nm // 25)],
+                        f"({name} {m_lo:g}..{m_hi:g}, speed {s_lo:g}..{s_hi:g} rad/s); red: "
+                        "squeal. The black line is the zero contour of the map.")]
+    every = max(1, nm // 25) if isinstance(params, Params) else max(1, nm // 5)
+    boundary = stability_boundary(params, name, sm.values[::every],
                                   settings.speed_range, show_progress=False)
     dev = _boundary_deviation(sm, boundary)
     step = 100 * (np.log(s_hi / s_lo) / (ns - 1))
     blocks.append(Paragraph(
         "The certified stability boundary (critical speeds solved and verified at each "
-        f"mu) is drawn on top: it lies on the zero contour of the map within {100 * dev:.3f} "
-        f"% of the speed (the map's speed step is {step:.2f} %)."))
+        f"{name}) is drawn on top: it lies on the zero contour of the map within "
+        f"{100 * dev:.3f} % of the speed (the map's speed step is {step:.2f} %)."))
     blocks.append(_figure(lambda f: sm.plot(ax=f.subplots(), boundary=boundary), 6.3, 3.9,
-                          "Stability map over friction coefficient and disc speed."))
-    return Section("stability-map", "Stability map (speed x friction)", blocks)
+                          f"Stability map over {name} and disc speed."))
+    return Section("stability-map", title, blocks)
 
 
-def section_boundaries(params: Params, settings: ReportSettings, ctx: dict) -> Section:
-    """Critical speed against k, d, d_t and mu (paper Figs. 7-10) for each alpha."""
+def section_boundaries(params: Params | SpeedFamily, settings: ReportSettings,
+                       ctx: dict) -> Section:
+    """Critical speed against k, d, d_t and mu (paper Figs. 7-10) for each alpha; for a
+    speed family against each named factor."""
     title = "Stability boundaries"
+    if isinstance(params, SpeedFamily):
+        if not params.parameters:
+            return Section("boundaries", title, [Note(
+                "Does not apply to this model: it has no named factor to vary.")])
+        curves = {f: {"model": stability_boundary(
+            params, f, _factor_values(params, f, settings.boundary_points),
+            settings.speed_range, show_progress=False)} for f in params.parameters}
+        return Section("boundaries", title, [
+            Paragraph("Critical speed(s) against each named factor of the model, from half to "
+                      "one and a half times its value. Where a curve stops, there is no "
+                      "crossing in range."),
+            _figure(lambda f: plot_boundaries(curves, fig=f), 6.3,
+                    2.9 if len(curves) <= 2 else 5.2,
+                    "Critical speed against the named factors of the model."),
+        ])
     curves = {}
     for name, (lo, hi, log) in BOUNDARY_VALUES.items():
         n = settings.boundary_points
@@ -259,8 +371,12 @@ def _operating_speeds(params: Params, settings: ReportSettings, ctx: dict) -> li
     return [base * f for f in settings.operating_points]
 
 
-def section_modal_table(params: Params, settings: ReportSettings, ctx: dict) -> Section:
-    """Modes of the coupled brake-gear model at the lower operating point."""
+def section_modal_table(params: Params | SpeedFamily, settings: ReportSettings,
+                        ctx: dict) -> Section:
+    """Modes of the coupled brake-gear model at the lower operating point; for a speed
+    family its least stable modes at the critical speed (or mid-range)."""
+    if isinstance(params, SpeedFamily):
+        return _family_modes(params, settings, ctx)
     title = "Modes of the coupled system"
     speed = _operating_speeds(params, settings, ctx)[0]
     t = modal_table(params, speed)
@@ -279,9 +395,39 @@ def section_modal_table(params: Params, settings: ReportSettings, ctx: dict) -> 
     ])
 
 
-def section_time_responses(params: Params, settings: ReportSettings, ctx: dict) -> Section:
+_MODES_LISTED = 12
+
+
+def _family_modes(family: SpeedFamily, settings: ReportSettings, ctx: dict) -> Section:
+    lo, hi = settings.speed_range
+    cs = ctx.get("critical_speeds", {}).get(None)
+    crit = cs.critical_speed if cs is not None else None
+    if crit is not None and crit > lo:
+        speed, where = min(1.05 * crit, hi), "just above the critical speed"
+    else:
+        speed, where = math.sqrt(lo * hi), "the geometric middle of the range"
+    m = modes(family, speed)
+    rows = tuple((f"{x.frequency_hz:.5g}", f"{x.growth_rate:.4g}",
+                  "—" if math.isnan(x.damping_ratio) else f"{x.damping_ratio:.4g}",
+                  ", ".join(f"{d} {100 * sh:.0f} %" for d, sh in x.participating[:4]))
+                 for x in m.least_stable(_MODES_LISTED))
+    return Section("modal-table", "Least stable modes", [
+        Paragraph(f"The {min(_MODES_LISTED, len(m))} least stable of the model's {len(m)} "
+                  f"modes at {speed:.6g} rad/s ({where}); {len(m.unstable)} grow. The DOFs "
+                  "taking part are those with at least 5 % of the mode (share of "
+                  "M_ii |φ_i|²)."),
+        Table(("frequency (Hz)", "growth rate (1/s)", "damping ratio", "DOFs taking part"),
+              rows, "Least stable modes of the model."),
+    ])
+
+
+def section_time_responses(params: Params | SpeedFamily, settings: ReportSettings,
+                           ctx: dict) -> Section:
     """Time responses and spectra below and above the critical speed."""
     title = "Time responses and spectra"
+    if isinstance(params, SpeedFamily):
+        return _not_applicable("time-responses", title,
+                               "the coupled brake-gear simulation")
     blocks = [Paragraph(f"Coupled model from the static equilibrium with a small disc tilt, "
                         f"{settings.duration:g} s of simulated time at two operating points.")]
     crossing = critical_speeds(params, settings.speed_range).crossings
@@ -298,8 +444,12 @@ def section_time_responses(params: Params, settings: ReportSettings, ctx: dict) 
     return Section("time-responses", title, blocks)
 
 
-def section_comparison(params: Params, settings: ReportSettings, ctx: dict) -> Section:
+def section_comparison(params: Params | SpeedFamily, settings: ReportSettings,
+                       ctx: dict) -> Section:
     """The paper's claims recomputed for these parameters."""
+    if isinstance(params, SpeedFamily):
+        return _not_applicable("comparison", "Paper versus model",
+                               "recomputing the paper's claims")
     rows = paper_comparison(params, settings.speed_range, ctx.get("modal_frequencies_hz"))
     return Section("comparison", "Paper versus model", [
         Paragraph("Each claim the paper makes about the brake's stability, recomputed for the "
@@ -321,16 +471,16 @@ SECTIONS = (
     section_time_responses,
     section_comparison,
 )
-"""The report's sections, in order; each takes ``(params, settings, ctx)``."""
+"""The report's sections, in order; each takes ``(model, settings, ctx)``."""
 
 
-def report_document(params: Params, settings: ReportSettings | None = None,
+def report_document(params: Params | SpeedFamily, settings: ReportSettings | None = None,
                     source: str = "") -> Document:
-    """Compute every section of the report of ``params``.
+    """Compute every section of the report of ``params`` (parameters or a speed family).
 
     Parameters
     ----------
-    params : Params
+    params : Params or SpeedFamily
     settings : ReportSettings, optional
     source : str
         Where the parameters came from (shown under the title).
@@ -346,7 +496,11 @@ def report_document(params: Params, settings: ReportSettings | None = None,
     sections = [fn(params, settings, ctx)
                 for fn in progress(SECTIONS, desc="report", unit="section")]
     date = datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d")
-    subtitle = (f"Parameters: {source or params.model}. brakectl {__version__}, built {date}.")
+    if isinstance(params, SpeedFamily):
+        subtitle = f"Model: {source or params.name or 'speed family'}."
+    else:
+        subtitle = f"Parameters: {source or params.model}."
+    subtitle += f" brakectl {__version__}, built {date}."
     return Document("Disc-brake squeal report", subtitle, sections)
 
 
@@ -365,13 +519,16 @@ def _check_writable(out_dir: Path) -> None:
         raise ValueError(f"output folder {str(out_dir)!r} is not writable")
 
 
-def build_report(params: Params, out_dir: str | Path, *, settings: ReportSettings | None = None,
-                 source: str = "", name: str = "report") -> Path:
+def build_report(params: Params | SpeedFamily, out_dir: str | Path, *,
+                 settings: ReportSettings | None = None, source: str = "",
+                 name: str = "report") -> Path:
     """Write ``<out_dir>/<name>/report.html`` and ``report.pdf``; returns that folder.
 
     Parameters
     ----------
-    params : Params
+    params : Params or SpeedFamily
+        The paper's brake, or any speed family (e.g. :func:`brakectl.load_model`): then the
+        sections that need the paper's brake say that they do not apply.
     out_dir : str or Path
         Created if missing. The report goes to its sub-folder ``name``.
     settings : ReportSettings, optional
