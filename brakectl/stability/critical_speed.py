@@ -32,8 +32,7 @@ from typing import NamedTuple
 import numpy as np
 import scipy.linalg
 
-from brakectl.models.brake import brake_family
-from brakectl.models.family import SpeedFamily
+from brakectl.models.family import SpeedFamily, as_family
 from brakectl.models.params import Params
 from brakectl.results import ResultSequence, describe_model
 from brakectl.stability.certification import CertificationError
@@ -132,7 +131,7 @@ model=Params(four_contact))
 
     def growth_rate(self, speeds) -> np.ndarray:
         """Largest real part of the poles (1/s) at each of ``speeds`` (rad/s)."""
-        return model_family(self.model).poles(np.asarray(speeds, dtype=float)).real.max(axis=-1)
+        return as_family(self.model).poles(np.asarray(speeds, dtype=float)).real.max(axis=-1)
 
     CSV_HEADER = ("speed_rad_s", "direction", "frequency_hz", "growth_slope")
 
@@ -174,15 +173,6 @@ model=Params(four_contact))
         from brakectl.plot.boundaries import plot_critical_speeds
 
         return plot_critical_speeds(self, ax=ax, **kwargs)
-
-
-def model_family(model: Params | SpeedFamily) -> SpeedFamily:
-    """The speed family of ``model`` (a :class:`Params` or already a :class:`SpeedFamily`)."""
-    if isinstance(model, SpeedFamily):
-        return model
-    if isinstance(model, Params):
-        return brake_family(model)
-    raise ValueError(f"expected Params or SpeedFamily, got {type(model).__name__}")
 
 
 def check_damped(family: SpeedFamily, where: str = "") -> None:
@@ -627,7 +617,7 @@ def critical_speeds(model: Params | SpeedFamily, speed_range=DEFAULT_RANGE, *,
     CertificationError
         If a crossing cannot be solved and verified.
     """
-    family = model_family(model)
+    family = as_family(model).dense()  # the scan and the solver are dense algorithms
     lo, hi = check_range(speed_range)
     check_damped(family)
     if method == "auto":

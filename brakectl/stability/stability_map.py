@@ -1,9 +1,10 @@
 """Stability map: growth rate of the least stable mode over a speed x parameter grid.
 
-For every value of the second parameter the brake's :class:`~brakectl.SpeedFamily` is
-built once; the state matrices of all (value, speed) pairs are stacked and go through
-one batched ``np.linalg.eigvals`` call (a 200 x 400 grid is 80 000 4 x 4 eigenvalue
-problems in one call).
+For every value of the second parameter the model's :class:`~brakectl.SpeedFamily` is
+built once (``model.with_value(name, value)``: a field of the paper's brake or a named
+factor of a model file); the state matrices of all (value, speed) pairs are stacked and go
+through batched ``np.linalg.eigvals`` calls (a 200 x 400 grid of the 2-DOF brake is 80 000
+4 x 4 eigenvalue problems in one call; a large model goes in chunks of ~64 MB).
 
 Examples
 --------
@@ -24,9 +25,16 @@ from pathlib import Path
 
 import numpy as np
 
-from brakectl.models.brake import brake_family, check_brake_parameter
-from brakectl.models.family import check_speed
-from brakectl.models.params import Params, field_info
+from brakectl.models.brake import check_brake_parameter
+from brakectl.models.family import (
+    _CHUNK_BYTES,
+    SpeedFamily,
+    as_family,
+    batched_eigvals,
+    check_speed,
+    parameter_unit,
+)
+from brakectl.models.params import Params
 from brakectl.progress import progress as progress_bar
 from brakectl.results import describe_model
 
@@ -47,22 +55,23 @@ def _grid_axis(values, what: str) -> np.ndarray:
 
 @dataclass(frozen=True, eq=False, repr=False)
 class StabilityMap:
-    """Least stable mode of the brake over a grid of disc speeds and parameter values.
+    """Least stable mode of a model over a grid of disc speeds and parameter values.
 
     Attributes
     ----------
     speeds : ndarray, shape (n_speeds,)
         Disc speeds (rad/s), increasing.
     name : str
-        The varied parameter (a numeric field of :class:`~brakectl.Params`).
+        The varied parameter (a numeric field of :class:`~brakectl.Params` or a named
+        factor of a :class:`~brakectl.SpeedFamily`).
     values : ndarray, shape (n_values,)
         Its values (SI unit of the field), increasing.
     growth_rate : ndarray, shape (n_values, n_speeds)
         Largest real part of the poles (1/s); > 0 means squeal.
     frequency_hz : ndarray, shape (n_values, n_speeds)
         Frequency ``|Im lambda| / 2 pi`` (Hz) of the pole with that real part.
-    model : Params
-        The parameters of every other field.
+    model : Params or SpeedFamily
+        The model with every other parameter's value.
     """
 
     speeds: np.ndarray
@@ -70,7 +79,7 @@ class StabilityMap:
     values: np.ndarray
     growth_rate: np.ndarray
     frequency_hz: np.ndarray
-    model: Params
+    model: Params | SpeedFamily
 
     def __repr__(self) -> str:
         unstable = float(np.mean(self.growth_rate > 0))
@@ -81,8 +90,8 @@ class StabilityMap:
 
     @property
     def unit(self) -> str:
-        """SI unit of the varied parameter."""
-        return field_info(self.model, self.name)["unit"]
+        """SI unit of the varied parameter (``"-"`` for a named factor)."""
+        return parameter_unit(self.model, self.name)
 
     def to_dict(self) -> dict:
         """JSON-ready: ``{"name", "unit", "values", "speeds", "growth_rate",
@@ -126,16 +135,17 @@ class StabilityMap:
                     w.writerow([repr(float(v)), repr(float(s)), repr(float(g)), repr(float(f))])
 
 
-def stability_map(params: Params, name: str, values, speeds, *,
+def stability_map(model: Params | SpeedFamily, name: str, values, speeds, *,
                   progress: bool | None = None) -> StabilityMap:
     """Growth rate and frequency of the least stable mode on a ``name`` x speed grid.
 
     Parameters
     ----------
-    params : Params
-        Values of every parameter but ``name``.
+    model : Params or SpeedFamily
+        Values of every parameter but ``name``: the paper's brake or any speed family.
     name : str
-        A numeric parameter of the brake (``"mu"``, ``"k"``, ``"d"``, ``"alpha"``, ...).
+        A numeric parameter of the brake (``"mu"``, ``"k"``, ``"d"``, ``"alpha"``, ...) or
+        a named factor of the family (``"friction"``).
     values : array_like
         Its values (SI units, strictly increasing, at least 2); each is validated like
         a parameter-file entry.
@@ -164,20 +174,28 @@ def stability_map(params: Params, name: str, values, speeds, *,
         raise ValueError(f"stability_map(model, name, values, speeds): name must be a "
                          f"parameter name, got {type(name).__name__}")
     s = _grid_axis(check_speed(speeds), "speeds")
-    check_brake_parameter(params, name)  # unknown, or cannot change the brake: ValueError
+    if isinstance(model, Params):
+        check_brake_parameter(model, name)  # unknown, or cannot change the brake: ValueError
+    else:
+        model.value(name)  # unknown name -> ValueError naming the known ones
     v = _grid_axis(values, f"values of {name}")
-    A = np.empty((v.size, s.size, 4, 4))
-    for i, value in enumerate(progress_bar(v, desc=f"stability map ({name})", unit="value",
-                                           show=progress)):
-        A[i] = brake_family(params.with_value(name, float(value))).state_matrix(s)
-    poles = np.linalg.eigvals(A)  # (n_values, n_speeds, 4), one batched call
-    j = np.argmax(poles.real, axis=-1)[..., None]
-    least = np.take_along_axis(poles, j, axis=-1)[..., 0]
+    variants = [as_family(model.with_value(name, float(x))).dense() for x in v]  # validated
+    n2 = 2 * variants[0].n
+    rows = max(1, _CHUNK_BYTES // (8 * n2 * n2 * s.size))  # values per batched call
+    least = np.empty((v.size, s.size), dtype=complex)
+    bar = progress_bar(range(0, v.size, rows), desc=f"stability map ({name})", unit="chunk",
+                       show=progress)
+    for start in bar:
+        chunk = variants[start : start + rows]
+        A = np.stack([fam.state_matrix(s) for fam in chunk])
+        poles = batched_eigvals(A)  # (rows, n_speeds, 2n)
+        j = np.argmax(poles.real, axis=-1)[..., None]
+        least[start : start + len(chunk)] = np.take_along_axis(poles, j, axis=-1)[..., 0]
     return StabilityMap(
         speeds=s,
         name=name,
         values=v,
         growth_rate=least.real,
         frequency_hz=np.abs(least.imag) / (2 * np.pi),
-        model=params,
+        model=model,
     )
