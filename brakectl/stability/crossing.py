@@ -38,27 +38,38 @@ RESIDUAL_TOL = 1e-13
 """A solution is accepted only with a scaled residual below this."""
 
 
-@functools.cache
-def crossing_rootfinder(n: int) -> ca.Function:
-    """CasADi Newton rootfinder ``(x0, p) -> x`` for an ``n``-DOF crossing (built once)."""
-    x = ca.SX.sym("x", 2 * n + 2)
-    p = ca.SX.sym("p", 6 * n * n + 2 * n + 1)
-    s, w = x[0], x[1]
-    vr, vi = x[2 : 2 + n], x[2 + n :]
-    mats = [ca.reshape(p[k * n * n : (k + 1) * n * n], n, n) for k in range(6)]
+def crossing_equations(x, mats, c, scale):
+    """Residual of the crossing equations as a CasADi expression (SX or MX).
+
+    ``x = (s, omega, Re v, Im v)``; ``mats = (M, C0, C1, G, K0, K2)`` are ``n x n``
+    CasADi expressions (numbers, symbols, or expressions of design parameters),
+    ``c = (Re c, Im c)`` the normalisation vector and ``scale`` the residual scale. The
+    one statement of the equations: the rootfinder, the sensitivities and the design NLPs
+    (:mod:`brakectl.design`) all use it.
+    """
     M, C0, C1, G, K0, K2 = mats
-    cr = p[6 * n * n : 6 * n * n + n]
-    ci = p[6 * n * n + n : 6 * n * n + 2 * n]
-    scale = p[-1]
+    n = M.shape[0]
+    s, w = x[0], x[1]
+    vr, vi = x[2 : 2 + n], x[2 + n : 2 + 2 * n]
+    cr, ci = c
     Qr = K0 + s**2 * K2 - w**2 * M
     Qi = w * (C0 + C1 / s + s * G)
-    res = ca.vertcat(
+    return ca.vertcat(
         (ca.mtimes(Qr, vr) - ca.mtimes(Qi, vi)) / scale,
         (ca.mtimes(Qr, vi) + ca.mtimes(Qi, vr)) / scale,
         ca.dot(cr, vr) + ca.dot(ci, vi) - 1,
         ca.dot(cr, vi) - ca.dot(ci, vr),
     )
-    g = ca.Function("crossing_residual", [x, p], [res])
+
+
+@functools.cache
+def crossing_rootfinder(n: int) -> ca.Function:
+    """CasADi Newton rootfinder ``(x0, p) -> x`` for an ``n``-DOF crossing (built once)."""
+    x = ca.SX.sym("x", 2 * n + 2)
+    p = ca.SX.sym("p", 6 * n * n + 2 * n + 1)
+    mats = [ca.reshape(p[k * n * n : (k + 1) * n * n], n, n) for k in range(6)]
+    c = (p[6 * n * n : 6 * n * n + n], p[6 * n * n + n : 6 * n * n + 2 * n])
+    g = ca.Function("crossing_residual", [x, p], [crossing_equations(x, mats, c, p[-1])])
     opts = {"abstol": _ABSTOL, "abstolStep": _ABSTOL_STEP, "max_iter": 50,
             "error_on_fail": False}
     return ca.rootfinder("crossing", "newton", g, opts)

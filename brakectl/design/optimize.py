@@ -1,0 +1,274 @@
+"""The best design within bounds and engineering constraints.
+
+Two objectives, each an NLP (IPOPT) on the crossing equations of
+:mod:`brakectl.design.equations`, started from the best points of a certified sample of the
+box (:mod:`brakectl.design.search`) and certified by :func:`brakectl.critical_speeds` at its
+answer:
+
+* ``"critical_speed"``: maximise the critical speed;
+* ``"stable"``: make the brake stable over the whole ``speed_range`` with the smallest
+  change of the varied parameters, ``sum(((p - p0) / p0)^2)``: the tracked crossing is
+  pushed to at least ``(1 + 1e-6)`` times the range's upper end.
+
+Engineering constraints (``constraints=``) of the paper's brake:
+
+* ``braking_torque_min`` (N m): ``mu N0 r >= value`` (friction torque of one contact pair);
+* ``pad_damping_max`` (N s/m): ``d <= value`` (narrows the bound of ``d`` when varied; a
+  fixed ``d`` above it is an error).
+
+A design whose certified critical speed differs from the NLP's (another crossing is lower
+there) is still a certified design; the NLP is restarted from that lower crossing and the
+best certified design is returned.
+
+Examples
+--------
+>>> import brakectl
+>>> best = brakectl.optimize(brakectl.preset("paper"), vary={"d": (0.0, 10.0)},
+...                          constraints={"pad_damping_max": 8.0})
+>>> best.values, best.active
+({'d': 8.0}, {'d': 'upper'})
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from brakectl.design.search import (
+    SAME_SPEED,
+    Evaluations,
+    active_bounds,
+    check_box,
+    evaluate,
+    run_nlp,
+    sample_box,
+)
+from brakectl.design.space import design_space, relative_size
+from brakectl.models.family import SpeedFamily
+from brakectl.models.params import Params
+from brakectl.stability.range import DEFAULT_RANGE, check_range
+
+OBJECTIVES = ("critical_speed", "stable")
+ENGINEERING = {"braking_torque_min": "mu N0 r >= value (N m)",
+               "pad_damping_max": "d <= value (N s/m)"}
+_ROUNDS = 3
+_STABLE_MARGIN = 1e-6
+_FEASIBLE_TOL = 1e-9
+
+
+@dataclass(frozen=True, eq=False)
+class Design:
+    """An optimised, certified design.
+
+    Attributes
+    ----------
+    values : dict
+        The varied parameters of the design.
+    critical_speed : float or None
+        Its certified critical speed (rad/s); ``None``: stable over the whole range.
+    nominal_speed : float or None
+        Certified critical speed of the model as given.
+    objective : str
+    change : float
+        ``sum(((p - p0) / p0)^2)`` over the varied parameters.
+    active : dict
+        Bounds (``"lower"``/``"upper"``) and engineering constraints (``"min"``/``"max"``)
+        the design sits on.
+    vary, constraints : dict
+    speed_range : (float, float)
+    crossings : CriticalSpeeds
+        The certified crossings of the design.
+    design : Params or SpeedFamily
+        The model at the design.
+    evaluations : Evaluations
+    model : Params or SpeedFamily
+        The model as given.
+    """
+
+    values: dict
+    critical_speed: float | None
+    nominal_speed: float | None
+    objective: str
+    change: float
+    active: dict
+    vary: dict
+    constraints: dict
+    speed_range: tuple[float, float]
+    crossings: object
+    design: Params | SpeedFamily
+    evaluations: Evaluations
+    model: Params | SpeedFamily
+
+    def __repr__(self) -> str:
+        where = ", ".join(f"{k}={v:.6g}" for k, v in self.values.items())
+        speed = ("stable over the range" if self.critical_speed is None
+                 else f"critical speed {self.critical_speed:.8g} rad/s")
+        return f"Design({speed} at {where})"
+
+    @property
+    def bounds(self) -> dict:
+        return self.vary
+
+    def to_dict(self) -> dict:
+        return {"objective": self.objective, "values": dict(self.values),
+                "critical_speed": self.critical_speed, "nominal_speed": self.nominal_speed,
+                "change": self.change, "active": dict(self.active),
+                "vary": {k: list(v) for k, v in self.vary.items()},
+                "constraints": dict(self.constraints), "speed_range": list(self.speed_range),
+                "crossings": self.crossings.to_dict()["crossings"],
+                "evaluations": self.evaluations.to_dict()}
+
+    def plot(self, ax=None, **kwargs):
+        """Where the design sits in each bound (0 = lower, 1 = upper)."""
+        from brakectl.plot.design import plot_box_point
+
+        return plot_box_point(self, ax=ax, **kwargs)
+
+
+def _engineering(space, box: dict, constraints: dict) -> tuple[dict, dict]:
+    """Box narrowed by ``pad_damping_max`` and the NLP's inequality bounds."""
+    constraints = dict(constraints or {})
+    if constraints and space.key[0] != "brake":
+        raise ValueError("engineering constraints apply to the paper's brake (Params) only; "
+                         "bound the factors instead")
+    g_bounds = {}
+    for name, value in constraints.items():
+        if name not in ENGINEERING:
+            raise ValueError(f"unknown constraint {name!r}; constraints are: "
+                             f"{', '.join(f'{k} ({v})' for k, v in ENGINEERING.items())}")
+        try:
+            value = float(value)
+        except (TypeError, ValueError):
+            raise ValueError(f"constraint {name} must be a number, got {value!r}") from None
+        if not np.isfinite(value):
+            raise ValueError(f"constraint {name} must be finite, got {value!r}")
+        if name == "braking_torque_min":
+            g_bounds["braking_torque"] = (value, np.inf)
+        elif "d" in box:
+            lo, hi = box["d"]
+            if value < lo:
+                raise ValueError(f"pad_damping_max = {value:g} N s/m is below the lower bound "
+                                 f"of d ({lo:g}): no design is feasible")
+            box["d"] = (lo, min(hi, value))
+        elif space.model.value("d") > value:
+            raise ValueError(f"d = {space.model.value('d'):g} N s/m exceeds pad_damping_max = "
+                             f"{value:g}; add d to vary")
+    return box, g_bounds
+
+
+def _torque(model) -> float:
+    return model.value("mu") * model.value("N0") * model.value("r")
+
+
+def _feasible(space, values: dict, g_bounds: dict) -> bool:
+    if "braking_torque" not in g_bounds:
+        return True
+    return _torque(space.with_values(values)) >= g_bounds["braking_torque"][0] * (
+        1 - _FEASIBLE_TOL)
+
+
+def optimize(model: Params | SpeedFamily, vary: dict, objective: str = "critical_speed",
+             constraints: dict | None = None, speed_range=DEFAULT_RANGE, *,
+             samples: int = 8, starts: int = 3) -> Design:
+    """The design within ``vary`` that maximises the critical speed (or is stable cheapest).
+
+    Parameters
+    ----------
+    model : Params or SpeedFamily
+        The starting design (a family with named factors for FE-reduced models).
+    vary : dict
+        ``{name: (lo, hi)}`` of the design variables; the rest keep their values.
+    objective : {"critical_speed", "stable"}
+        Maximise the critical speed, or reach stability over the whole ``speed_range``
+        with the smallest relative change of the varied parameters.
+    constraints : dict, optional
+        ``braking_torque_min`` (N m) and ``pad_damping_max`` (N s/m); see module doc.
+    speed_range : (float, float)
+    samples, starts : int
+        Halton samples of the box (besides centre and corners); NLP starts.
+
+    Returns
+    -------
+    Design
+
+    Raises
+    ------
+    ValueError
+        Unknown parameter, objective or constraint; bounds outside a field's physical
+        range; no feasible design; an objective that cannot be improved (already stable
+        over the range, or no design better than the given one).
+    """
+    if objective not in OBJECTIVES:
+        raise ValueError(f"objective must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
+    space = design_space(model)
+    speed_range = check_range(speed_range)
+    box = check_box(space, vary, "vary")
+    box, g_bounds = _engineering(space, box, constraints)
+    evals = Evaluations()
+    nominal = evaluate(space, {}, speed_range, evals)
+    if nominal.critical_speed is None:
+        raise ValueError(f"the model is already stable over {speed_range[0]:g}.."
+                         f"{speed_range[1]:g} rad/s: nothing to improve")
+    pts = [evaluate(space, v, speed_range, evals) for v in sample_box(box, samples)]
+    pts = [c for c in pts if _feasible(space, c.values, g_bounds)]
+    base = {k: space.model.value(k) for k in box}
+    ref = dict(zip(space.names, relative_size(space.values), strict=True))
+
+    def change(values):
+        return float(sum(((values[k] - base[k]) / ref[k]) ** 2 for k in box))
+
+    if objective == "critical_speed":
+        def better(c):  # sort key, smaller is better
+            return (-np.inf, change(c.values)) if c.critical_speed is None else (
+                -c.critical_speed, 0.0)
+        a, b, bounds = -1.0, 0.0, speed_range
+    else:
+        def better(c):
+            return (0 if c.critical_speed is None else 1, change(c.values))
+        a, b = 0.0, 1.0
+        bounds = (speed_range[1] * (1 + _STABLE_MARGIN), np.inf)
+    feasible = sorted(pts, key=better)
+    seeds = [c for c in feasible if c.critical_crossing() is not None][:starts]
+    if objective == "stable" and nominal.critical_crossing() is not None:
+        seeds = [nominal, *seeds[: starts - 1]]
+    found = list(feasible)
+    for seed in seeds:
+        for _ in range(_ROUNDS):
+            answer = run_nlp(space, seed, box, bounds, a=a, b=b, g_bounds=g_bounds,
+                             evals=evals)
+            if answer is None:
+                break
+            cand = evaluate(space, answer[0], speed_range, evals)
+            if _feasible(space, cand.values, g_bounds):
+                found.append(cand)
+            if cand.critical_crossing() is None or not (
+                    cand.critical_speed < answer[1] * (1 - SAME_SPEED)):
+                break
+            seed = cand
+    if not found:
+        raise ValueError("no sampled design and no NLP answer meets the constraints: the "
+                         "constraints are infeasible within the bounds")
+    best = min(found, key=better)
+    if objective == "stable" and best.critical_speed is not None:
+        raise ValueError(f"no design within the bounds found stable over {speed_range[0]:g}.."
+                         f"{speed_range[1]:g} rad/s (best critical speed "
+                         f"{best.critical_speed:.6g} rad/s)")
+    if objective == "critical_speed" and best.critical_speed is not None and (
+            best.critical_speed <= nominal.critical_speed * (1 + SAME_SPEED)):
+        raise ValueError(f"the critical speed cannot be improved within these bounds: "
+                         f"{nominal.critical_speed:.8g} rad/s of the model as given is the "
+                         "best found")
+    active = active_bounds(best.values, box)
+    design = space.with_values(best.values)
+    if "braking_torque" in g_bounds and _torque(design) <= g_bounds["braking_torque"][0] * (
+            1 + 1e-6):
+        active["braking_torque_min"] = "min"
+    if "d" in active and "pad_damping_max" in (constraints or {}) and active["d"] == "upper" \
+            and best.values["d"] >= float(constraints["pad_damping_max"]) * (1 - 1e-6):
+        active["pad_damping_max"] = "max"
+    return Design(values=dict(best.values), critical_speed=best.critical_speed,
+                  nominal_speed=nominal.critical_speed, objective=objective,
+                  change=change(best.values), active=active, vary=dict(box),
+                  constraints=dict(constraints or {}), speed_range=tuple(speed_range),
+                  crossings=best.result, design=design, evaluations=evals, model=model)

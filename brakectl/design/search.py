@@ -1,0 +1,172 @@
+"""Multi-start search over a box of parameters: cheap certified samples, then the crossing NLP.
+
+Shared by :func:`brakectl.worst_case` and :func:`brakectl.optimize`. A box is given as
+``{name: (lo, hi)}``; every other parameter keeps its value. The box is sampled at its
+corners (up to six bounded parameters), its centre and a scrambled Halton sequence; each
+sample's crossings come from :func:`brakectl.critical_speeds` (certified). The best
+samples seed the NLP of :mod:`brakectl.design.equations` at their critical crossing, and
+every NLP answer is certified again by ``critical_speeds`` at the parameters it returns.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from brakectl.design.space import DesignSpace, relative_size
+
+_ACTIVE_TOL = 1e-6
+"""A parameter within this fraction of its bound's width of a bound has that bound active."""
+
+SAME_SPEED = 1e-7
+"""Relative agreement of the NLP's crossing speed and the certified critical speed."""
+
+
+@dataclass
+class Evaluations:
+    """How much model work a search did: certified analyses and NLP iterations."""
+
+    critical_speeds: int = 0
+    nlp_iterations: int = 0
+    nlp_calls: int = 0
+
+    def to_dict(self) -> dict:
+        return {"critical_speeds": self.critical_speeds, "nlp_iterations": self.nlp_iterations,
+                "nlp_calls": self.nlp_calls}
+
+
+def check_box(space: DesignSpace, box: dict, what: str) -> dict[str, tuple[float, float]]:
+    """Validated ``{name: (lo, hi)}``: known names, numbers, ``lo <= hi``, physical ends."""
+    if not box:
+        raise ValueError(f"{what}: give at least one parameter with its bounds")
+    out = {}
+    for name, pair in box.items():
+        space.index(name)
+        try:
+            lo, hi = (float(x) for x in pair)
+        except (TypeError, ValueError):
+            raise ValueError(f"{what} {name}: bounds must be two numbers (lo, hi), "
+                             f"got {pair!r}") from None
+        if not (math.isfinite(lo) and math.isfinite(hi)):
+            raise ValueError(f"{what} {name}: bounds must be finite, got {lo!r}..{hi!r}")
+        if lo > hi:
+            raise ValueError(f"{what} {name}: lower bound {lo:g} exceeds upper bound {hi:g}")
+        for v in (lo, hi):
+            try:
+                space.with_values({name: v})
+            except ValueError as exc:
+                raise ValueError(f"{what} {name}={lo:g}:{hi:g} leaves the physical range: "
+                                 f"{exc}") from None
+        out[name] = (lo, hi)
+    return out
+
+
+def sample_box(box: dict, count: int, seed: int = 0) -> list[dict[str, float]]:
+    """Corners (up to 6 parameters), the centre and ``count`` Halton points of the box."""
+    from scipy.stats import qmc
+
+    names = list(box)
+    lo = np.array([box[k][0] for k in names])
+    hi = np.array([box[k][1] for k in names])
+    pts = [0.5 * (lo + hi)]
+    if len(names) <= 6:
+        pts += [np.where(np.array(c), hi, lo) for c in itertools.product((0, 1),
+                                                                         repeat=len(names))]
+    if count > 0:
+        pts += list(lo + qmc.Halton(len(names), seed=seed).random(count) * (hi - lo))
+    return [dict(zip(names, (float(x) for x in p), strict=True)) for p in pts]
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """A point of the box with its certified crossings."""
+
+    values: dict
+    result: object  # CriticalSpeeds
+
+    @property
+    def critical_speed(self) -> float | None:
+        return self.result.critical_speed
+
+    def critical_crossing(self):
+        """The crossing that sets the critical speed (``None``: unstable at ``lo`` or never)."""
+        if self.result.unstable_poles[0] > 0:
+            return None
+        return next((c for c in self.result.crossings if c.direction == "destabilising"), None)
+
+
+def evaluate(space: DesignSpace, values: dict, speed_range, evals: Evaluations) -> Candidate:
+    from brakectl.stability.critical_speed import critical_speeds
+
+    evals.critical_speeds += 1
+    return Candidate(dict(values), critical_speeds(space.with_values(values), speed_range))
+
+
+def run_nlp(space: DesignSpace, start: Candidate, box: dict, speed_bounds, *, a: float,
+            b: float, g_bounds: dict, evals: Evaluations
+            ) -> tuple[dict[str, float], float] | None:
+    """One IPOPT solve of the crossing NLP from ``start``'s critical crossing.
+
+    Returns the parameter values of the box at the NLP's answer and its crossing speed, or
+    ``None`` when the answer is not finite (it is certified by the caller in any case).
+    """
+    from brakectl.design.equations import constraint_names, crossing_nlp
+    from brakectl.stability.crossing import null_vectors, qep_matrix, residual_scale
+
+    crossing = start.critical_crossing()
+    family = start.result.family
+    s0, w0 = crossing.speed, 2 * math.pi * crossing.frequency_hz
+    v, _ = null_vectors(qep_matrix(family, 1j * w0, s0))
+    v = v / np.linalg.norm(v)
+    m = len(space.names)
+    base = space.values.copy()
+    theta_start = base.copy()
+    for k, val in start.values.items():
+        theta_start[space.index(k)] = val
+    lo, hi = theta_start.copy(), theta_start.copy()
+    for k, (a_k, b_k) in box.items():
+        lo[space.index(k)], hi[space.index(k)] = a_k, b_k
+    width = np.where(hi > lo, hi - lo, 1.0)
+    z0 = np.clip((theta_start - lo) / width, 0, 1)
+    varied = hi > lo
+    ref = relative_size(base)
+    s_ref, w_ref = s0, max(w0, 1.0)
+    n = space.n
+    y0 = np.concatenate([[1.0, w0 / w_ref], v.real, v.imag, z0])
+    lbx = np.concatenate([[speed_bounds[0] / s_ref], np.full(2 * n + 1, -np.inf), np.zeros(m)])
+    ubx = np.concatenate([[speed_bounds[1] / s_ref], np.full(2 * n + 1, np.inf),
+                          np.where(varied, 1.0, 0.0)])
+    names = constraint_names(space)
+    lbg = np.concatenate([np.zeros(2 * n + 2), [g_bounds.get(k, (-np.inf, np.inf))[0]
+                                               for k in names]])
+    ubg = np.concatenate([np.zeros(2 * n + 2), [g_bounds.get(k, (-np.inf, np.inf))[1]
+                                               for k in names]])
+    p = np.concatenate([lo, hi, base, ref, space.data, v.real, v.imag,
+                        [float(residual_scale(family, s0, w0)), s_ref, w_ref, a, b]])
+    solver = crossing_nlp(space)
+    sol = solver(x0=y0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+    stats = solver.stats()
+    evals.nlp_calls += 1
+    evals.nlp_iterations += int(stats.get("iter_count", 0))
+    y = np.asarray(sol["x"]).ravel()
+    if not np.all(np.isfinite(y)):
+        return None
+    theta = lo + np.clip(y[2 * n + 2 :], 0, 1) * (hi - lo)
+    return {k: float(theta[space.index(k)]) for k in box}, float(s_ref * y[0])
+
+
+def active_bounds(values: dict, box: dict) -> dict[str, str]:
+    """``{name: "lower" | "upper"}`` for every parameter at one of its bounds."""
+    out = {}
+    for k, (lo, hi) in box.items():
+        if hi == lo:
+            continue
+        tol = _ACTIVE_TOL * (hi - lo)
+        if values[k] - lo <= tol:
+            out[k] = "lower"
+        elif hi - values[k] <= tol:
+            out[k] = "upper"
+    return out

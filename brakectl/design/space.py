@@ -1,0 +1,197 @@
+"""The design space of a model: its numeric parameters and its matrices as CasADi expressions.
+
+For the paper's brake (:class:`~brakectl.models.params.Params`) the parameters are the 12
+fields of :class:`~brakectl.models.params.BrakeParams` (the gear, load and initial tables
+do not enter the brake's matrices) and the matrices of :func:`brakectl.brake_family` are
+typed here once more as CasADi expressions of them (tested entry by entry against it).
+For a :class:`~brakectl.models.family.SpeedFamily` with named factors
+(``family.parameters``, ``family.value``, ``family.with_value``) the matrices are affine in
+the factors: ``mats(theta) = A0 + sum_j theta_j T_j``; ``T_j`` is read off the family
+exactly as the change of the matrices per unit change of factor ``j`` (an affine map has
+no truncation error), and the map is checked to be affine.
+
+Every CasADi function of this room is built once per model kind and size (this module's
+:meth:`DesignSpace.key`) and called with the numbers of a particular model as parameters.
+
+Examples
+--------
+>>> import brakectl
+>>> from brakectl.design.space import design_space
+>>> space = design_space(brakectl.preset("paper"))
+>>> space.names[:3], space.key
+(('r', 'h', 'I_D1'), ('brake', 'four_contact'))
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+
+from brakectl.models.family import SpeedFamily
+from brakectl.models.params import BrakeParams, Params
+
+BRAKE_FIELDS = tuple(f.name for f in dataclasses.fields(BrakeParams))
+"""The numeric parameters of the paper's brake, in table order."""
+
+_AFFINE_TOL = 1e-9
+"""Largest relative deviation from an affine map accepted for a family's factors."""
+
+
+def brake_matrices_ca(theta, model: str):
+    """``(M, C0, C1, G, K0, K2)`` of the 2-DOF brake as CasADi expressions.
+
+    ``theta`` is a CasADi vector of the :data:`BRAKE_FIELDS` in that order; ``model`` the
+    variant (``four_contact`` or ``two_contact``). Same matrices as
+    :func:`brakectl.brake_family` (docs/model.md), written for symbols.
+    """
+    import casadi as ca
+
+    b = dict(zip(BRAKE_FIELDS, ca.vertsplit(theta), strict=True))
+    r, h, mu, N0, k, d = b["r"], b["h"], b["mu"], b["N0"], b["k"], b["d"]
+    if model == "two_contact":
+        cg, sg = 1.0, 0.0
+    else:
+        cg, sg = 1 + ca.cos(b["alpha"]), ca.sin(b["alpha"])
+    beta = ca.vertcat(2 * r**2 * cg, -2 * r * (mu * h + r * sg))
+    e1 = ca.DM([[1.0, 0.0]])
+    f = mu * h**2 * N0 / (2 * r)
+
+    def mat(rows):
+        return ca.vertcat(*[ca.horzcat(*row) for row in rows])
+
+    M = mat([[b["I_D1"], 0], [0, b["I_D2"]]])
+    C0 = b["d_t"] * ca.DM.eye(2) + d * ca.mtimes(beta, e1)
+    C1 = mat([[f, 0], [0, 0]])
+    G = mat([[0, b["I_D3"]], [-b["I_D3"], 0]])
+    K0 = mat([[b["k_t"] + 2 * N0 * h, f],
+              [-2 * mu * r * N0 * cg, b["k_t"] + 2 * N0 * (h + mu**2 * h + r * mu * sg)]])
+    K0 = K0 + k * ca.mtimes(beta, e1)
+    return M, C0, C1, G, K0, ca.DM.zeros(2, 2)
+
+
+def _family_arrays(family: SpeedFamily) -> np.ndarray:
+    return np.stack([family.M, family.C0, family.C1, family.G, family.K0, family.K2])
+
+
+@dataclass(frozen=True, eq=False)
+class DesignSpace:
+    """The numeric parameters of a model and how its matrices depend on them.
+
+    Attributes
+    ----------
+    model : Params or SpeedFamily
+        The model at its own parameter values.
+    names : tuple of str
+        Every numeric parameter, in a fixed order.
+    values : ndarray
+        Their values in ``model``.
+    n : int
+        Number of degrees of freedom.
+    data : ndarray
+        Numbers the symbolic matrices need besides the parameters (a family's ``A0`` and
+        ``T_j``, column-major; empty for the brake).
+    key : tuple
+        Model kind and size: CasADi functions are built once per key.
+    """
+
+    model: Params | SpeedFamily
+    names: tuple[str, ...]
+    values: np.ndarray
+    n: int
+    data: np.ndarray
+    key: tuple
+
+    def __repr__(self) -> str:
+        return f"DesignSpace({self.key}, {len(self.names)} parameters)"
+
+    def index(self, name: str) -> int:
+        """Position of the parameter ``name`` (``ValueError`` naming the known ones)."""
+        try:
+            return self.names.index(name)
+        except ValueError:
+            raise ValueError(f"unknown parameter {name!r}; numeric parameters of this model "
+                             f"are: {', '.join(self.names)}") from None
+
+    def with_values(self, values: dict[str, float]) -> Params | SpeedFamily:
+        """The model with the parameters in ``values`` changed (validated by the model)."""
+        model = self.model
+        for name, v in values.items():
+            self.index(name)
+            model = model.with_value(name, float(v))
+        return model
+
+    def matrices(self, theta, data):
+        """``(M, C0, C1, G, K0, K2)`` as CasADi expressions of ``theta`` (and ``data``)."""
+        import casadi as ca
+
+        if self.key[0] == "brake":
+            return brake_matrices_ca(theta, self.key[1])
+        n, m = self.n, len(self.names)
+        nn = 6 * n * n
+        out = []
+        for k in range(6):
+            A = ca.reshape(data[k * n * n : (k + 1) * n * n], n, n)
+            for j in range(m):
+                A = A + theta[j] * ca.reshape(data[nn * (j + 1) + k * n * n :
+                                                   nn * (j + 1) + (k + 1) * n * n], n, n)
+            out.append(A)
+        return tuple(out)
+
+
+def _pack(arrays: np.ndarray) -> np.ndarray:
+    """Six (n, n) arrays column-major in one vector (CasADi's reshape order)."""
+    return np.concatenate([np.asarray(a).T.ravel() for a in arrays])
+
+
+def _factor_terms(family: SpeedFamily, names, values) -> np.ndarray:
+    """``[A0, T_1, ..., T_m]`` (each the six matrices) of an affine family, checked."""
+    F0 = _family_arrays(family)
+    terms = []
+    for name, v in zip(names, values, strict=True):
+        step = 0.5 * abs(v) if v != 0 else 1.0
+        up = _family_arrays(family.with_value(name, v + step))
+        half = _family_arrays(family.with_value(name, v + 0.5 * step))
+        T = (up - F0) / step
+        size = max(np.abs(F0).max(), np.abs(up).max())
+        if np.abs(half - 0.5 * (F0 + up)).max() > _AFFINE_TOL * size:
+            raise ValueError(f"the matrices of this model are not affine in the factor "
+                             f"{name!r}; design analyses need factors that scale matrix terms")
+        terms.append(T)
+    A0 = F0 - sum((v * T for v, T in zip(values, terms, strict=True)), np.zeros_like(F0))
+    return np.concatenate([_pack(A0)] + [_pack(T) for T in terms])
+
+
+def design_space(model: Params | SpeedFamily) -> DesignSpace:
+    """The :class:`DesignSpace` of a ``Params`` or of a ``SpeedFamily`` with named factors.
+
+    Raises
+    ------
+    ValueError
+        For any other object, or a family without named factors.
+    """
+    if isinstance(model, Params):
+        values = np.array([model.value(name) for name in BRAKE_FIELDS])
+        return DesignSpace(model, BRAKE_FIELDS, values, 2, np.zeros(0),
+                           ("brake", model.model))
+    if isinstance(model, SpeedFamily):
+        params = dict(getattr(model, "parameters", None) or {})
+        if not params:
+            raise ValueError("this model has no named factors to differentiate or design "
+                             "with; give a model file with [factors] or a Params")
+        names = tuple(params)
+        values = np.array([float(params[k]) for k in names])
+        if not np.all(np.isfinite(values)):
+            raise ValueError("named factors must be finite numbers")
+        data = _factor_terms(model, names, values)
+        return DesignSpace(model, names, values, model.n, data,
+                           ("family", model.n, len(names)))
+    raise ValueError(f"expected Params or SpeedFamily, got {type(model).__name__}")
+
+
+def relative_size(values: np.ndarray) -> np.ndarray:
+    """A positive reference size per parameter (``|value|``, 1 where it is 0)."""
+    v = np.abs(np.asarray(values, dtype=float))
+    return np.where(v > 0, v, 1.0)
+
