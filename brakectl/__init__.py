@@ -34,6 +34,9 @@ _PUBLIC = {
     "brakectl.stability.modal": ("ModalTable", "modal_table"),
     "brakectl.dynamics.simulation": ("SimulationError", "SimulationResult", "Spectrum",
                                      "simulate"),
+    "brakectl.design.sensitivity": ("CrossingSensitivity", "Sensitivity", "sensitivity"),
+    "brakectl.design.worst_case": ("WorstCase", "worst_case"),
+    "brakectl.design.optimize": ("Design", "optimize"),
     "brakectl.report.build": ("ReportSettings", "build_report"),
 }
 _WHERE = {name: module for module, names in _PUBLIC.items() for name in names}

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from brakectl.models.family import SpeedFamily
-from brakectl.models.params import BrakeParams, Params
+from brakectl.models.params import BrakeParams, Params, numeric_fields
 
 BRAKE_FIELDS = tuple(f.name for f in dataclasses.fields(BrakeParams))
 """The numeric parameters of the paper's brake, in table order."""
@@ -108,11 +108,15 @@ class DesignSpace:
 
     def index(self, name: str) -> int:
         """Position of the parameter ``name`` (``ValueError`` naming the known ones)."""
-        try:
+        if name in self.names:
             return self.names.index(name)
-        except ValueError:
-            raise ValueError(f"unknown parameter {name!r}; numeric parameters of this model "
-                             f"are: {', '.join(self.names)}") from None
+        known = ", ".join(self.names)
+        if isinstance(self.model, Params) and name in numeric_fields(self.model):
+            raise ValueError(f"{name} ({self.model.table_of(name)} table) does not enter the "
+                             f"brake's matrices, so its stability does not depend on it; "
+                             f"brake parameters are: {known}")
+        raise ValueError(f"unknown parameter {name!r}; numeric parameters of this model "
+                         f"are: {known}")
 
     def with_values(self, values: dict[str, float]) -> Params | SpeedFamily:
         """The model with the parameters in ``values`` changed (validated by the model)."""

@@ -5,7 +5,9 @@ constraints and the parameters free within their bounds, from the best few point
 cheap certified sample of the box (:mod:`brakectl.design.search`). The answer is certified
 by :func:`brakectl.critical_speeds` at the parameters found: its critical speed must be the
 NLP's speed, with no lower crossing. When a lower crossing shows up there, the NLP starts
-again from it. A point of the box at which the brake is already unstable at the lowest
+again from it. The NLP may take the crossing below the range (down to half its lower end):
+there the brake is unstable at the lowest speed of the range, which the certification
+then states. A point of the box at which the brake is already unstable at the lowest
 speed of the range ends the search: the worst case is then "unstable from the start".
 
 The answer is the best of the starts: a local NLP cannot prove it global. What would
@@ -157,8 +159,8 @@ def worst_case(model: Params | SpeedFamily, bounds: dict, speed_range=DEFAULT_RA
     seeds = [c for c in sorted(pts, key=_key) if c.critical_crossing() is not None][:starts]
     for seed in seeds:
         for _ in range(_ROUNDS):
-            answer = run_nlp(space, seed, box, speed_range, a=1.0, b=0.0, g_bounds={},
-                             evals=evals)
+            answer = run_nlp(space, seed, box, (0.5 * speed_range[0], speed_range[1]),
+                             a=1.0, b=0.0, g_bounds={}, evals=evals)
             if answer is None:
                 break
             cand = evaluate(space, answer[0], speed_range, evals)

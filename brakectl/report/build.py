@@ -35,7 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from brakectl.dynamics.simulation import simulate
-from brakectl.models.params import Params
+from brakectl.models.params import Params, field_info
 from brakectl.plot.boundaries import plot_boundaries
 from brakectl.plot.poles import plot_root_loci
 from brakectl.plot.responses import plot_response_report
@@ -259,6 +259,35 @@ def _operating_speeds(params: Params, settings: ReportSettings, ctx: dict) -> li
     return [base * f for f in settings.operating_points]
 
 
+def section_sensitivity(params: Params, settings: ReportSettings, ctx: dict) -> Section:
+    """Elasticities of the lowest crossing speed with respect to every brake parameter."""
+    from brakectl.design.sensitivity import sensitivity
+    from brakectl.plot.design import plot_sensitivity
+
+    sens = sensitivity(params, settings.speed_range)
+    if not len(sens):
+        return Section("sensitivity", "Sensitivity of the critical speed", [
+            Paragraph(f"No crossing in {settings.speed_range[0]:g}..{settings.speed_range[1]:g}"
+                      " rad/s: there is no crossing speed to differentiate.")])
+    c = sens[0]
+    rows = tuple((k, _value_text(sens.values[k], field_info(params, k)["unit"]),
+                  f"{c.gradient[k]:.6g}", f"{c.elasticity[k]:.4g}",
+                  f"{c.frequency_gradient[k]:.6g}") for k in c.ranked())
+    fig = _figure(lambda f: plot_sensitivity(sens, ax=f.subplots()), 6.3, 3.4,
+                  f"Elasticities (p / Ω) dΩ/dp of the {c.direction} crossing at "
+                  f"{c.speed:.6g} rad/s: per cent change of the crossing speed per per cent "
+                  "change of each parameter.")
+    return Section("sensitivity", "Sensitivity of the critical speed", [
+        Paragraph("Derivatives of the lowest crossing speed with respect to every brake "
+                  "parameter, by implicit differentiation of the crossing equations (exact "
+                  "CasADi Jacobians, no finite differences). The parameter on top of the "
+                  f"chart, {c.ranked()[0]}, changes the critical speed most per per cent."),
+        fig,
+        Table(("parameter", "value", "dΩ/dp (rad/s per unit)", "elasticity",
+               "df/dp (Hz per unit)"), rows, "Sensitivities of the lowest crossing."),
+    ])
+
+
 def section_modal_table(params: Params, settings: ReportSettings, ctx: dict) -> Section:
     """Modes of the coupled brake-gear model at the lower operating point."""
     title = "Modes of the coupled system"
@@ -317,6 +346,7 @@ SECTIONS = (
     section_root_locus,
     section_stability_map,
     section_boundaries,
+    section_sensitivity,
     section_modal_table,
     section_time_responses,
     section_comparison,
