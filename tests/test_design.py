@@ -1,0 +1,366 @@
+"""Design analyses: sensitivities, worst case within tolerances, best design.
+
+References, none computed through brakectl's design code:
+
+* the brake's matrices: ``brakectl.brake_family`` (numpy assembly, itself tested against
+  the spec) and the spec's matrices typed in ``reference_crossings``;
+* derivatives: central differences of the exact crossing speeds of ``reference_crossings``
+  (roots of the Hurwitz polynomial in 50-digit mpmath, nothing from brakectl), step
+  ``1e-6 p`` (truncation ~1e-12 relative, rounding ~1e-44 / 1e-6);
+* worst case and optimum: a dense grid of the box with the same exact critical speeds;
+  the NLP's answer may not be worse than the best grid point and must equal the exact
+  critical speed at the parameters it reports.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import json
+import math
+
+import mpmath
+import numpy as np
+import pytest
+from conftest import ODD, TABLE1, make_params
+from reference_crossings import (
+    BRAKE_KEYS,
+    reference_critical_speed,
+    reference_crossings,
+    spec_matrices,
+)
+
+import brakectl
+from brakectl.cli import main
+from brakectl.design.space import BRAKE_FIELDS, design_space
+
+
+def _speed_mp(values, model="four_contact", index=0):
+    return reference_crossings(values, model, 0.01, 1e4)[index].speed_mp
+
+
+def _central(values, name, model="four_contact", rel=1e-6, index=0, what="speed"):
+    """Central difference of the exact crossing ``index`` with respect to ``name``."""
+    p = values[name]
+    h = rel * abs(p) if p else rel
+    up, down = dict(values, **{name: p + h}), dict(values, **{name: p - h})
+    step = (up[name] - down[name])  # the float step actually taken
+    with mpmath.workdps(50):
+        if what == "speed":
+            diff = _speed_mp(up, model, index) - _speed_mp(down, model, index)
+        else:
+            diff = mpmath.mpf(reference_crossings(up, model, 0.01, 1e4)[index].omega) - \
+                mpmath.mpf(reference_crossings(down, model, 0.01, 1e4)[index].omega)
+        return float(diff / step)
+
+
+# --- the brake's matrices as CasADi expressions ------------------------------------------
+
+
+@pytest.mark.parametrize("model", ["four_contact", "two_contact"])
+@pytest.mark.parametrize("values", [TABLE1, ODD], ids=["table1", "odd"])
+def test_symbolic_matrices_entry_by_entry(values, model):
+    """CasADi assembly vs numpy ``brake_family`` and the spec's typed matrices."""
+    import casadi as ca
+
+    from brakectl.design.space import brake_matrices_ca
+
+    fam = brakectl.brake_family(make_params(values, model))
+    theta = ca.DM([values[k] for k in BRAKE_FIELDS])
+    got = [np.asarray(ca.DM(X)) for X in brake_matrices_ca(theta, model)]
+    for name, g in zip(("M", "C0", "C1", "G", "K0", "K2"), got, strict=True):
+        np.testing.assert_allclose(g, getattr(fam, name), rtol=1e-15, atol=0, err_msg=name)
+    speed = 3.7  # against the spec's C(s) and K(s), a third independent typing
+    with mpmath.workdps(30):
+        _, C, K = spec_matrices(values, model, mpmath.mpf(speed))
+    M, C0, C1, G, K0, _ = got
+    np.testing.assert_allclose(C0 + C1 / speed + speed * G, np.array(C, dtype=float),
+                               rtol=1e-14)
+    np.testing.assert_allclose(K0, np.array(K, dtype=float), rtol=1e-15)
+
+
+def test_brake_fields_are_the_reference_keys():
+    assert set(BRAKE_FIELDS) == set(BRAKE_KEYS)
+
+
+# --- sensitivities ------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("model,values", [("four_contact", TABLE1), ("two_contact", ODD)])
+def test_speed_gradient_vs_exact_central_differences(model, values):
+    sens = brakectl.sensitivity(make_params(values, model))
+    ref = reference_crossings(values, model, 0.01, 1e4)
+    assert [round(c.speed, 9) for c in sens] == [round(c.speed, 9) for c in ref]
+    c = sens[0]
+    for name in BRAKE_FIELDS:
+        if model == "two_contact" and name == "alpha":
+            assert c.gradient[name] == 0.0  # alpha does not enter the two-contact brake
+            continue
+        expected = _central(values, name, model)
+        # achieved: <= 1.1e-9 relative (I_D1 of the two-contact brake is the worst)
+        assert c.gradient[name] == pytest.approx(expected, rel=1e-8, abs=1e-12), name
+        assert c.elasticity[name] == pytest.approx(values[name] * expected / ref[0].speed,
+                                                   rel=1e-8, abs=1e-12)
+
+
+def test_frequency_gradient_vs_exact_central_differences():
+    sens = brakectl.sensitivity(make_params(TABLE1))
+    for name in ("mu", "k", "I_D1", "alpha"):
+        # omega of the reference is a float: a wider step (1e-4 p) keeps rounding small;
+        # achieved: <= 1.1e-8 relative (truncation of the wider step)
+        expected = _central(TABLE1, name, rel=1e-4, what="omega") / (2 * math.pi)
+        assert sens[0].frequency_gradient[name] == pytest.approx(expected, rel=1e-7), name
+
+
+def test_sensitivity_results_and_json(tmp_path):
+    sens = brakectl.sensitivity(brakectl.preset("paper"))
+    assert len(sens) == 1 and list(sens)[0] is sens[0]
+    d = json.loads(json.dumps(sens.to_dict()))
+    assert set(d["crossings"][0]) >= {"speed", "gradient", "elasticity"}
+    assert "Sensitivity(1 crossings" in repr(sens)
+    sens.to_csv(tmp_path / "s.csv")
+    lines = (tmp_path / "s.csv").read_text().splitlines()
+    assert len(lines) == 1 + len(BRAKE_FIELDS)
+    ax = sens.plot()
+    widths = sorted(abs(p.get_width()) for p in ax.patches)
+    assert widths == pytest.approx(sorted(abs(e) for e in sens[0].elasticity.values()))
+
+
+# --- a family with named factors (contract of SpeedFamily.parameters) ----------------------
+
+
+def _factor_family(params, factors):
+    """The brake as a family whose contact stiffness and damping are scaled by factors."""
+    b = params.brake
+    bare = brakectl.brake_family(params, k=0.0, d=0.0)
+    beta = brakectl.contact_direction(params)
+    Tk = b.k * np.outer(beta, [1.0, 0.0])
+    Td = b.d * np.outer(beta, [1.0, 0.0])
+    return FactorFamily(M=bare.M, C0=bare.C0 + factors["dc"] * Td, C1=bare.C1, G=bare.G,
+                        K0=bare.K0 + factors["kc"] * Tk, K2=bare.K2, dofs=bare.dofs,
+                        params=params, parameters=dict(factors))
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class FactorFamily(brakectl.SpeedFamily):
+    """A SpeedFamily with named factors, as the model-file families will carry them."""
+
+    params: brakectl.Params = None
+    parameters: dict = None
+
+    def value(self, name):
+        return self.parameters[name]
+
+    def with_value(self, name, value):
+        if name not in self.parameters:
+            raise ValueError(f"unknown factor {name!r}")
+        if value < 0:
+            raise ValueError(f"factor {name} = {value} must be >= 0")
+        return _factor_family(self.params, dict(self.parameters, **{name: value}))
+
+
+def test_factor_family_sensitivity_is_the_chain_rule():
+    fam = _factor_family(make_params(TABLE1), {"kc": 1.0, "dc": 1.0})
+    sens = brakectl.sensitivity(fam)
+    # d speed / d kc = k d speed / d k (the factor scales k), exact central differences
+    assert sens[0].gradient["kc"] == pytest.approx(TABLE1["k"] * _central(TABLE1, "k"),
+                                                   rel=1e-8)
+    assert sens[0].gradient["dc"] == pytest.approx(TABLE1["d"] * _central(TABLE1, "d"),
+                                                   rel=1e-8)
+
+
+def test_factor_family_worst_case_matches_brake_box():
+    fam = _factor_family(make_params(TABLE1), {"kc": 1.0, "dc": 1.0})
+    wc = brakectl.worst_case(fam, {"kc": (0.9, 1.1), "dc": (0.9, 1.1)})
+    corners = [reference_critical_speed(dict(TABLE1, k=TABLE1["k"] * a, d=TABLE1["d"] * b))
+               for a, b in itertools.product((0.9, 1.1), repeat=2)]
+    # monotone in k and d over the box (signs of the gradients above): a corner is worst
+    assert wc.speed <= min(corners) * (1 + 1e-10)
+    assert wc.speed == pytest.approx(min(corners), rel=1e-9)
+
+
+def test_non_affine_family_is_refused():
+    fam = _factor_family(make_params(TABLE1), {"kc": 1.0, "dc": 1.0})
+
+    class Squared(FactorFamily):
+        def with_value(self, name, value):
+            return _factor_family(self.params, dict(self.parameters, **{name: value**2}))
+
+    bad = Squared(**{f.name: getattr(fam, f.name) for f in dataclasses.fields(fam)})
+    with pytest.raises(ValueError, match="not affine in the factor 'kc'"):
+        design_space(bad)
+
+
+# --- worst case ---------------------------------------------------------------------------
+
+
+def _dense(values, box, n, model="four_contact", lo=0.01):
+    """Exact critical speed on an n x n grid of a 2-parameter box: [(speed, point)]."""
+    (a, (a0, a1)), (b, (b0, b1)) = box.items()
+    return [(reference_critical_speed(dict(values, **{a: x, b: y}), model, lo=lo), {a: x, b: y})
+            for x in np.linspace(a0, a1, n) for y in np.linspace(b0, b1, n)]
+
+
+def test_worst_case_not_worse_than_dense_search_and_certified():
+    box = {"mu": (0.27, 0.33), "I_D1": (0.144, 0.176)}
+    wc = brakectl.worst_case(brakectl.preset("paper"), box)
+    grid = min(s for s, _ in _dense(TABLE1, box, 13))
+    assert wc.speed <= grid * (1 + 1e-12)  # interior minimum near I_D1 = 0.1636: 0.2924
+    exact = reference_critical_speed(dict(TABLE1, **wc.values))
+    assert wc.speed == pytest.approx(exact, rel=1e-12)  # achieved 2e-16
+    assert wc.active == {"mu": "lower"} and not wc.unstable_at_lowest
+    assert not wc.proven_global and "not proven global" in wc.note
+    assert json.loads(json.dumps(wc.to_dict()))["values"] == wc.values
+
+
+def test_worst_case_at_a_corner_for_a_monotone_box():
+    box = {"mu": (0.27, 0.33), "k": (5.4e6, 6.6e6)}
+    wc = brakectl.worst_case(brakectl.preset("paper"), box)
+    corners = {(m, k): reference_critical_speed(dict(TABLE1, mu=m, k=k))
+               for m, k in itertools.product(*box.values())}
+    assert wc.speed == pytest.approx(min(corners.values()), rel=1e-9)
+    assert wc.active == {"mu": "lower", "k": "upper"}
+
+
+def test_worst_case_unstable_at_lowest_speed_is_a_result():
+    box = {"mu": (0.27, 0.33), "I_D1": (0.144, 0.176)}
+    wc = brakectl.worst_case(brakectl.preset("paper"), box, speed_range=(0.5, 1e4))
+    assert wc.unstable_at_lowest and wc.speed == 0.5
+    # exact: the crossing of that point lies below 0.5 rad/s, so it is unstable at 0.5
+    assert reference_critical_speed(dict(TABLE1, **wc.values), lo=0.5) == 0.5
+
+
+@pytest.mark.parametrize("bounds,match", [
+    ({"foo": (0, 1)}, "unknown parameter 'foo'"),
+    ({"k_y1": (1e7, 1e9)}, "k_y1 .gear table. does not enter the brake"),
+    ({"mu": (0.35, 0.25)}, "lower bound 0.35 exceeds upper bound 0.25"),
+    ({"mu": (0.1, 3.0)}, "leaves the physical range.*friction coefficient"),
+    ({"mu": ("a", 1)}, "must be two numbers"),
+    ({"mu": (0.2, math.inf)}, "must be finite"),
+    ({}, "at least one parameter"),
+])
+def test_worst_case_bad_bounds(bounds, match):
+    with pytest.raises(ValueError, match=match):
+        brakectl.worst_case(brakectl.preset("paper"), bounds)
+
+
+# --- best design --------------------------------------------------------------------------
+
+
+def test_optimum_not_worse_than_dense_search_and_certified():
+    box = {"alpha": (0.3, 1.2), "d": (0.0, 10.0)}
+    best = brakectl.optimize(brakectl.preset("paper"), vary=box)
+    grid = max(s for s, _ in _dense(TABLE1, box, 9))
+    assert best.critical_speed >= grid * (1 - 1e-12)
+    assert best.critical_speed == pytest.approx(
+        reference_critical_speed(dict(TABLE1, **best.values)), rel=1e-9)
+    assert best.active == {"alpha": "lower", "d": "upper"}
+    assert best.nominal_speed == pytest.approx(reference_critical_speed(TABLE1), rel=1e-12)
+
+
+def test_pad_damping_limit_is_active():
+    best = brakectl.optimize(brakectl.preset("paper"), vary={"d": (0.0, 10.0)},
+                             constraints={"pad_damping_max": 8.0})
+    assert best.values == {"d": pytest.approx(8.0, rel=1e-9)}
+    assert best.active == {"d": "upper", "pad_damping_max": "max"}
+    grid = max(reference_critical_speed(dict(TABLE1, d=x)) for x in np.linspace(0, 8, 17))
+    assert best.critical_speed >= grid * (1 - 1e-12)
+
+
+def test_braking_torque_respected():
+    best = brakectl.optimize(brakectl.preset("paper"), vary={"mu": (0.2, 0.4), "N0": (2000,
+                             4000)}, constraints={"braking_torque_min": 150.0})
+    v = best.values
+    assert v["mu"] * v["N0"] * 0.13 >= 150.0 * (1 - 1e-9)
+    grid = [(reference_critical_speed(dict(TABLE1, mu=m, N0=n)), m * n * 0.13)
+            for m in np.linspace(0.2, 0.4, 7) for n in np.linspace(2000, 4000, 7)]
+    assert best.critical_speed >= max(s for s, t in grid if t >= 150.0) * (1 - 1e-12)
+
+
+def test_stable_with_smallest_change_vs_dense_search():
+    box = {"I_D2": (0.15, 0.17), "d": (0.0, 20.0)}
+    rng = (0.01, 50.0)
+    best = brakectl.optimize(brakectl.preset("paper"), vary=box, objective="stable",
+                             speed_range=rng)
+    assert best.critical_speed is None
+    assert reference_critical_speed(dict(TABLE1, **best.values), hi=50.0) is None
+
+    def change(p):
+        return ((p["I_D2"] - 0.16) / 0.16) ** 2 + ((p["d"] - 5.0) / 5.0) ** 2
+
+    stable = [change(p) for s, p in _dense(TABLE1, box, 11) if s is None or s > 50.0]
+    assert best.change <= min(stable) * (1 + 1e-9)
+
+
+@pytest.mark.parametrize("kwargs,match", [
+    (dict(vary={"mu": (0.2, 0.25)}, constraints={"braking_torque_min": 200.0}),
+     "constraints are infeasible"),
+    (dict(vary={"alpha": (0.3, 1.0)}, constraints={"pad_damping_max": 3.0}),
+     "d = 5 N s/m exceeds pad_damping_max = 3"),
+    (dict(vary={"d": (4.0, 10.0)}, constraints={"pad_damping_max": 3.0}),
+     "below the lower bound of d"),
+    (dict(vary={"mu": (0.3, 0.3)}), "cannot be improved"),
+    (dict(vary={"mu": (0.2, 0.4)}, constraints={"torque": 1.0}), "unknown constraint"),
+    (dict(vary={"mu": (0.2, 0.4)}, objective="fast"), "objective must be one of"),
+    (dict(vary={"mu": (0.2, 0.4)}, speed_range=(0.01, 5.0)), "already stable"),
+])
+def test_optimize_clear_errors(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        brakectl.optimize(brakectl.preset("paper"), **kwargs)
+
+
+# --- command line and report --------------------------------------------------------------
+
+
+def _run(capsys, argv):
+    rc = main(argv)
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def test_cli_sensitivity_json(capsys):
+    rc, out, _ = _run(capsys, ["sensitivity", "--json"])
+    d = json.loads(out)
+    assert rc == 0 and len(d["crossings"]) == 1
+    assert d["crossings"][0]["gradient"]["mu"] == pytest.approx(_central(TABLE1, "mu"),
+                                                                rel=1e-8)
+
+
+def test_cli_worst_case_and_optimize_json(capsys):
+    rc, out, _ = _run(capsys, ["worst-case", "--bound", "mu=0.27:0.33", "--bound",
+                               "k=5.4e6:6.6e6", "--json"])
+    assert rc == 0
+    d = json.loads(out)
+    assert d["speed"] == pytest.approx(reference_critical_speed(dict(TABLE1, mu=0.27,
+                                                                     k=6.6e6)), rel=1e-9)
+    rc, out, _ = _run(capsys, ["optimize", "--vary", "d=0:10", "--max-pad-damping", "8",
+                               "--json"])
+    d = json.loads(out)
+    assert rc == 0 and d["values"]["d"] == pytest.approx(8.0)
+    assert d["critical_speed"] == pytest.approx(reference_critical_speed(dict(TABLE1, d=8.0)),
+                                                rel=1e-9)
+
+
+@pytest.mark.parametrize("argv,match", [
+    (["worst-case", "--bound", "mu=0.1:3"], "leaves the physical range"),
+    (["worst-case", "--bound", "mu=0.3"], "is not NAME=LO:HI"),
+    (["worst-case", "--bound", "mu=a:b"], "are not numbers"),
+    (["optimize", "--vary", "mu=0.3:0.3"], "cannot be improved"),
+    (["optimize", "--vary", "alpha=0:1", "--max-pad-damping", "3"], "exceeds pad_damping_max"),
+])
+def test_cli_bad_input_one_line(capsys, argv, match):
+    rc, out, err = _run(capsys, argv)
+    assert rc == 2 and out == "" and len(err.strip().splitlines()) == 1
+    assert __import__("re").search(match, err)
+
+
+def test_report_section_ranks_by_exact_elasticity():
+    from brakectl.report.build import ReportSettings, section_sensitivity
+
+    sec = section_sensitivity(brakectl.preset("paper"), ReportSettings.quick(), {})
+    table = [b for b in sec.blocks if hasattr(b, "rows")][0]
+    speed = reference_crossings(TABLE1, "four_contact", 0.01, 1e4)[0].speed
+    exact = {k: abs(TABLE1[k] * _central(TABLE1, k) / speed) for k in ("I_D1", "mu", "k")}
+    order = [row[0] for row in table.rows]
+    assert order.index("I_D1") < order.index("mu") < order.index("k")
+    assert exact["I_D1"] > exact["mu"] > exact["k"]
