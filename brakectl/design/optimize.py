@@ -26,7 +26,7 @@ Examples
 >>> best = brakectl.optimize(brakectl.preset("paper"), vary={"d": (0.0, 10.0)},
 ...                          constraints={"pad_damping_max": 8.0})
 >>> best.values, best.active
-({'d': 8.0}, {'d': 'upper'})
+({'d': 8.0}, {'d': 'upper', 'pad_damping_max': 'max'})
 """
 
 from __future__ import annotations

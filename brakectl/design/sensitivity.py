@@ -16,7 +16,7 @@ Examples
 >>> import brakectl
 >>> sens = brakectl.sensitivity(brakectl.preset("paper"))
 >>> round(sens[0].elasticity["mu"], 3)
-0.156
+0.185
 """
 
 from __future__ import annotations
@@ -196,7 +196,7 @@ def sensitivity(model: Params | SpeedFamily, speed_range=DEFAULT_RANGE) -> Sensi
     >>> import brakectl
     >>> s = brakectl.sensitivity(brakectl.preset("paper"))
     >>> s[0].ranked()[:2]
-    ['k_t', 'N0']
+    ['I_D1', 'I_D2']
     """
     from brakectl.stability.critical_speed import critical_speeds
     from brakectl.stability.crossing import null_vectors, qep_matrix

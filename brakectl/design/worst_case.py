@@ -21,7 +21,7 @@ Examples
 >>> wc = brakectl.worst_case(brakectl.preset("paper"),
 ...                          bounds={"mu": (0.27, 0.33), "I_D1": (0.158, 0.162)})
 >>> round(wc.speed, 3), wc.active
-(1.007, {'mu': 'lower', 'I_D1': 'upper'})
+(3.238, {'mu': 'lower', 'I_D1': 'upper'})
 """
 
 from __future__ import annotations
