@@ -261,8 +261,8 @@ def optimize(model: Params | SpeedFamily, vary: dict, objective: str = "critical
                          "best found")
     active = active_bounds(best.values, box)
     design = space.with_values(best.values)
-    if "braking_torque" in g_bounds and _torque(design) <= g_bounds["braking_torque"][0] * (
-            1 + 1e-6):
+    if "braking_torque" in g_bounds and set(box) & {"mu", "N0", "r"} and _torque(
+            design) <= g_bounds["braking_torque"][0] * (1 + 1e-6):
         active["braking_torque_min"] = "min"
     if "d" in active and "pad_damping_max" in (constraints or {}) and active["d"] == "upper" \
             and best.values["d"] >= float(constraints["pad_damping_max"]) * (1 - 1e-6):
