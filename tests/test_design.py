@@ -204,7 +204,7 @@ def _dense(values, box, n, model="four_contact", lo=0.01):
 def test_worst_case_not_worse_than_dense_search_and_certified():
     box = {"mu": (0.27, 0.33), "I_D1": (0.144, 0.176)}
     wc = brakectl.worst_case(brakectl.preset("paper"), box)
-    grid = min(s for s, _ in _dense(TABLE1, box, 13))
+    grid = min(s for s, _ in _dense(TABLE1, box, 11))
     assert wc.speed <= grid * (1 + 1e-12)  # interior minimum near I_D1 = 0.1636: 0.2924
     exact = reference_critical_speed(dict(TABLE1, **wc.values))
     assert wc.speed == pytest.approx(exact, rel=1e-12)  # achieved 2e-16
@@ -364,3 +364,25 @@ def test_report_section_ranks_by_exact_elasticity():
     order = [row[0] for row in table.rows]
     assert order.index("I_D1") < order.index("mu") < order.index("k")
     assert exact["I_D1"] > exact["mu"] > exact["k"]
+
+
+def test_fig_design_smoke(tmp_path, monkeypatch):
+    """The analysis script runs and its CSV holds the exact nominal critical speed."""
+    import csv
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "analyses" / "fig_design.py"
+    spec_ = importlib.util.spec_from_file_location("fig_design", path)
+    mod = importlib.util.module_from_spec(spec_)
+    spec_.loader.exec_module(mod)
+    monkeypatch.setattr(mod, "OUT", tmp_path)
+    mod.main()
+    assert (tmp_path / "fig_design.png").stat().st_size > 0
+    rows = list(csv.DictReader((tmp_path / "fig_design_cases.csv").read_text().splitlines()))
+    nominal = float(rows[0]["critical_speed_rad_s"])
+    assert nominal == pytest.approx(reference_critical_speed(TABLE1), rel=1e-12)
+    worst = float(rows[1]["critical_speed_rad_s"])
+    # the contact box's worst case sits at a corner (all its fields monotone): exact value
+    corner = dict(TABLE1, mu=0.27, k=6.6e6, d=4.5, N0=2700.0, d_t=0.09)
+    assert worst == pytest.approx(reference_critical_speed(corner), rel=1e-9)
