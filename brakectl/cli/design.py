@@ -108,22 +108,24 @@ def _cmd_optimize(args) -> int:
     return 0
 
 
+def _range_and_json(p) -> None:
+    p.add_argument("--range", type=range_arg, default=DEFAULT_RANGE, metavar="LO:HI",
+                   help="speed range in rad/s (default 0.01:1e4)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+
+
 def register(sub) -> None:
     p = sub.add_parser("sensitivity",
                        help="derivatives of every crossing speed with respect to each parameter")
     add_params_options(p)
-    p.add_argument("--range", type=range_arg, default=DEFAULT_RANGE, metavar="LO:HI",
-                   help="speed range in rad/s (default 0.01:1e4)")
-    p.add_argument("--json", action="store_true", help="print one JSON object")
+    _range_and_json(p)
     p.set_defaults(func=_cmd_sensitivity)
 
     p = sub.add_parser("worst-case", help="lowest critical speed within parameter tolerances")
     add_params_options(p)
     p.add_argument("--bound", type=bound_arg, action="append", required=True,
                    metavar="NAME=LO:HI", help="tolerance box of one parameter (repeatable)")
-    p.add_argument("--range", type=range_arg, default=DEFAULT_RANGE, metavar="LO:HI",
-                   help="speed range in rad/s (default 0.01:1e4)")
-    p.add_argument("--json", action="store_true", help="print one JSON object")
+    _range_and_json(p)
     p.set_defaults(func=_cmd_worst_case)
 
     p = sub.add_parser("optimize", help="best design within bounds and engineering limits")
@@ -138,7 +140,5 @@ def register(sub) -> None:
                    help="minimum braking torque mu N0 r per contact pair (N m)")
     p.add_argument("--max-pad-damping", type=float, metavar="NS_M",
                    help="maximum pad damping d (N s/m)")
-    p.add_argument("--range", type=range_arg, default=DEFAULT_RANGE, metavar="LO:HI",
-                   help="speed range in rad/s (default 0.01:1e4)")
-    p.add_argument("--json", action="store_true", help="print one JSON object")
+    _range_and_json(p)
     p.set_defaults(func=_cmd_optimize)

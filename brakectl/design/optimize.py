@@ -41,7 +41,7 @@ from brakectl.design.search import (
     active_bounds,
     check_box,
     evaluate,
-    run_nlp,
+    multistart,
     sample_box,
 )
 from brakectl.design.space import design_space, relative_size
@@ -52,7 +52,6 @@ from brakectl.stability.range import DEFAULT_RANGE, check_range
 OBJECTIVES = ("critical_speed", "stable")
 ENGINEERING = {"braking_torque_min": "mu N0 r >= value (N m)",
                "pad_damping_max": "d <= value (N s/m)"}
-_ROUNDS = 3
 _STABLE_MARGIN = 1e-6
 _FEASIBLE_TOL = 1e-9
 
@@ -232,20 +231,9 @@ def optimize(model: Params | SpeedFamily, vary: dict, objective: str = "critical
     seeds = [c for c in feasible if c.critical_crossing() is not None][:starts]
     if objective == "stable" and nominal.critical_crossing() is not None:
         seeds = [nominal, *seeds[: starts - 1]]
-    found = list(feasible)
-    for seed in seeds:
-        for _ in range(_ROUNDS):
-            answer = run_nlp(space, seed, box, bounds, a=a, b=b, g_bounds=g_bounds,
-                             evals=evals)
-            if answer is None:
-                break
-            cand = evaluate(space, answer[0], speed_range, evals)
-            if _feasible(space, cand.values, g_bounds):
-                found.append(cand)
-            if cand.critical_crossing() is None or not (
-                    cand.critical_speed < answer[1] * (1 - SAME_SPEED)):
-                break
-            seed = cand
+    found = feasible + [c for c in multistart(space, seeds, box, bounds, speed_range, a=a,
+                                              b=b, g_bounds=g_bounds, evals=evals)
+                        if _feasible(space, c.values, g_bounds)]
     if not found:
         raise ValueError("no sampled design and no NLP answer meets the constraints: the "
                          "constraints are infeasible within the bounds")

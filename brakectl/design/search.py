@@ -158,6 +158,31 @@ def run_nlp(space: DesignSpace, start: Candidate, box: dict, speed_bounds, *, a:
     return {k: float(theta[space.index(k)]) for k in box}, float(s_ref * y[0])
 
 
+def multistart(space: DesignSpace, seeds, box: dict, speed_bounds, speed_range, *,
+               a: float, b: float, g_bounds: dict, evals: Evaluations,
+               rounds: int = 3) -> list[Candidate]:
+    """Certified candidates of the NLP from every seed.
+
+    Each NLP answer is certified by ``critical_speeds``; when its critical speed is lower
+    than the NLP's crossing (another, lower crossing there), the NLP starts again from that
+    crossing, up to ``rounds`` solves per seed.
+    """
+    found = []
+    for seed in seeds:
+        for _ in range(rounds):
+            answer = run_nlp(space, seed, box, speed_bounds, a=a, b=b, g_bounds=g_bounds,
+                             evals=evals)
+            if answer is None:
+                break
+            cand = evaluate(space, answer[0], speed_range, evals)
+            found.append(cand)
+            if cand.critical_crossing() is None or not (
+                    cand.critical_speed < answer[1] * (1 - SAME_SPEED)):
+                break
+            seed = cand
+    return found
+
+
 def active_bounds(values: dict, box: dict) -> dict[str, str]:
     """``{name: "lower" | "upper"}`` for every parameter at one of its bounds."""
     out = {}

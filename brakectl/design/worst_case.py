@@ -34,16 +34,13 @@ from brakectl.design.search import (
     active_bounds,
     check_box,
     evaluate,
-    run_nlp,
+    multistart,
     sample_box,
 )
 from brakectl.design.space import design_space
 from brakectl.models.family import SpeedFamily
 from brakectl.models.params import Params
 from brakectl.stability.range import DEFAULT_RANGE, check_range
-
-_ROUNDS = 3
-"""NLP restarts from a lower crossing found by the certification, per start."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -155,21 +152,10 @@ def worst_case(model: Params | SpeedFamily, bounds: dict, speed_range=DEFAULT_RA
         return _result(unstable[0], box, speed_range, nominal, evals, model,
                        "a sampled point is unstable at the lowest speed of the range: the "
                        "worst case is unstable from the start (no NLP needed)")
-    best = min(pts, key=_key)
     seeds = [c for c in sorted(pts, key=_key) if c.critical_crossing() is not None][:starts]
-    for seed in seeds:
-        for _ in range(_ROUNDS):
-            answer = run_nlp(space, seed, box, (0.5 * speed_range[0], speed_range[1]),
-                             a=1.0, b=0.0, g_bounds={}, evals=evals)
-            if answer is None:
-                break
-            cand = evaluate(space, answer[0], speed_range, evals)
-            if _key(cand) < _key(best):
-                best = cand
-            if cand.critical_crossing() is None or not (
-                    cand.critical_speed < answer[1] * (1 - SAME_SPEED)):
-                break
-            seed = cand  # a lower crossing at the NLP's answer: start again from it
+    found = multistart(space, seeds, box, (0.5 * speed_range[0], speed_range[1]), speed_range,
+                       a=1.0, b=0.0, g_bounds={}, evals=evals)
+    best = min(pts + found, key=_key)
     if best.critical_speed is None:
         note = ("no sampled point and no NLP answer loses stability in the range (not "
                 "proven: a dense certified search of the box would be)")
