@@ -179,6 +179,22 @@ def test_factor_family_worst_case_matches_brake_box():
     assert wc.speed == pytest.approx(min(corners), rel=1e-9)
 
 
+def test_factor_at_the_top_of_its_range():
+    """A factor that may not grow is read off by stepping down: same terms."""
+    fam = _factor_family(make_params(TABLE1), {"kc": 1.0, "dc": 1.0})
+
+    class Capped(FactorFamily):
+        def with_value(self, name, value):
+            if value > 1.0:
+                raise ValueError(f"factor {name} = {value} must be <= 1")
+            return FactorFamily.with_value(self, name, value)
+
+    capped = Capped(**{f.name: getattr(fam, f.name) for f in dataclasses.fields(fam)})
+    # reference: the terms read off the uncapped family (stepping up)
+    np.testing.assert_allclose(design_space(capped).data, design_space(fam).data,
+                               rtol=1e-12, atol=1e-9)
+
+
 def test_non_affine_family_is_refused():
     fam = _factor_family(make_params(TABLE1), {"kc": 1.0, "dc": 1.0})
 

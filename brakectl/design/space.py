@@ -155,7 +155,11 @@ def _factor_terms(family: SpeedFamily, names, values) -> np.ndarray:
     terms = []
     for name, v in zip(names, values, strict=True):
         step = 0.5 * abs(v) if v != 0 else 1.0
-        up = _family_arrays(family.with_value(name, v + step))
+        try:
+            up = _family_arrays(family.with_value(name, v + step))
+        except ValueError:  # at the upper end of the factor's range: step down instead
+            step = -step
+            up = _family_arrays(family.with_value(name, v + step))
         half = _family_arrays(family.with_value(name, v + 0.5 * step))
         T = (up - F0) / step
         size = max(np.abs(F0).max(), np.abs(up).max())
