@@ -14,9 +14,9 @@ from brakectl.report.build import SECTIONS, ReportSettings, build_report
 
 TITLES = ["Parameters", "Critical speeds per phase angle", "Root locus over speed",
           "Stability map (speed x friction)", "Stability boundaries",
-          "Modes of the coupled system", "Time responses and spectra", "Paper versus model"]
+          "Sensitivity of the critical speed", "Modes of the coupled system", "Time responses and spectra", "Paper versus model"]
 IDS = ["parameters", "critical-speeds", "root-locus", "stability-map", "boundaries",
-       "modal-table", "time-responses", "comparison"]
+       "sensitivity", "modal-table", "time-responses", "comparison"]
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 
 PROBE = """
