@@ -179,6 +179,18 @@ def test_factor_family_worst_case_matches_brake_box():
     assert wc.speed == pytest.approx(min(corners), rel=1e-9)
 
 
+def test_factor_family_optimum_matches_exact_grid():
+    fam = _factor_family(make_params(TABLE1), {"kc": 1.0, "dc": 1.0})
+    best = brakectl.optimize(fam, vary={"kc": (0.5, 1.5), "dc": (0.5, 2.0)})
+    grid = [reference_critical_speed(dict(TABLE1, k=TABLE1["k"] * a, d=TABLE1["d"] * b))
+            for a in np.linspace(0.5, 1.5, 5) for b in np.linspace(0.5, 2.0, 5)]
+    assert best.critical_speed >= max(grid) * (1 - 1e-12)
+    exact = reference_critical_speed(dict(TABLE1, k=TABLE1["k"] * best.values["kc"],
+                                          d=TABLE1["d"] * best.values["dc"]))
+    assert best.critical_speed == pytest.approx(exact, rel=1e-12)
+    assert best.active == {"kc": "lower", "dc": "upper"}
+
+
 def test_factor_at_the_top_of_its_range():
     """A factor that may not grow is read off by stepping down: same terms."""
     fam = _factor_family(make_params(TABLE1), {"kc": 1.0, "dc": 1.0})

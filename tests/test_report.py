@@ -14,7 +14,8 @@ from brakectl.report.build import SECTIONS, ReportSettings, build_report
 
 TITLES = ["Parameters", "Critical speeds per phase angle", "Root locus over speed",
           "Stability map (speed x friction)", "Stability boundaries",
-          "Sensitivity of the critical speed", "Modes of the coupled system", "Time responses and spectra", "Paper versus model"]
+          "Sensitivity of the critical speed", "Modes of the coupled system",
+          "Time responses and spectra", "Paper versus model"]
 IDS = ["parameters", "critical-speeds", "root-locus", "stability-map", "boundaries",
        "sensitivity", "modal-table", "time-responses", "comparison"]
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
