@@ -37,6 +37,9 @@ _PUBLIC = {
     "brakectl.stability.modes": ("Mode", "Modes", "modes"),
     "brakectl.dynamics.simulation": ("SimulationError", "SimulationResult", "Spectrum",
                                      "simulate"),
+    "brakectl.design.sensitivity": ("CrossingSensitivity", "Sensitivity", "sensitivity"),
+    "brakectl.design.worst_case": ("WorstCase", "worst_case"),
+    "brakectl.design.optimize": ("Design", "optimize"),
     "brakectl.report.build": ("ReportSettings", "build_report"),
 }
 _WHERE = {name: module for module, names in _PUBLIC.items() for name in names}
