@@ -72,3 +72,15 @@ def test_cli_poles_equal_control_poles(capsys, speed, preset):
     # (achieved: 0 to 2e-16 relative)
     assert np.sort_complex(got) == pytest.approx(np.sort_complex(ref),
                                                  rel=1e-14, abs=1e-14 * abs(ref).max())
+
+
+def test_python_dash_m_runs_the_command_line():
+    # reference: the same command through main() in a fresh interpreter
+    argv = ["poles", "--speed", "5", "--json"]
+    proc = subprocess.run([sys.executable, "-m", "brakectl.cli", *argv], capture_output=True,
+                          text=True, timeout=120, check=False)
+    assert proc.returncode == 0 and proc.stderr == ""
+    code = "import sys; from brakectl.cli import main; sys.exit(main(sys.argv[1:]))"
+    ref = subprocess.run([sys.executable, "-c", code, *argv], capture_output=True, text=True,
+                         timeout=120, check=True)
+    assert proc.stdout == ref.stdout and json.loads(proc.stdout)["speed"] == 5.0
