@@ -274,6 +274,22 @@ def test_extreme_speeds_are_one_line(capsys, argv):
     assert "outside 1e-06..1e+06 rad/s" in err
 
 
+@pytest.mark.parametrize("call", [
+    lambda p: brakectl.pole_map(p, [1.0, 1e300]),
+    lambda p: brakectl.pole_map(p, [1e-300]),
+    lambda p: brakectl.stability_map(p, "mu", [0.2, 0.3], [1.0, 1e7], progress=False),
+    lambda p: brakectl.modal_table(p, 1e300),
+    lambda p: brakectl.stability_boundary(p, "k", [1e6], (1e-9, 10.0), progress=False),
+], ids=["pole_map-1e300", "pole_map-1e-300", "stability_map-1e7", "modal_table-1e300",
+        "boundary-1e-9"])
+def test_extreme_speeds_in_the_api(call):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(ValueError, match=r"outside 1e-06\.\.1e\+06 rad/s") as info:
+            call(brakectl.preset("paper"))
+    assert "\n" not in str(info.value)
+
+
 def test_widest_accepted_range_is_answered():
     # the edges of the accepted range still give the certified answer: the paper's 6.658
     cs = brakectl.critical_speeds(brakectl.preset("paper"), (1e-6, 1e6))

@@ -19,10 +19,10 @@ from typing import NamedTuple
 import numpy as np
 
 from brakectl.models.coupled import DOFS, coupled_matrices
-from brakectl.models.family import check_speed
 from brakectl.models.mesh_stiffness import mesh_stiffness
 from brakectl.models.params import Params
 from brakectl.results import ResultSequence, describe_model
+from brakectl.stability.range import check_speed_limits
 
 
 class Mode(NamedTuple):
@@ -144,7 +144,7 @@ def modal_table(params: Params, speed: float) -> ModalTable:
     >>> len(t.frequency_hz)
     8
     """
-    speed = float(check_speed(speed))
+    speed = check_speed_limits(speed)
     k = mesh_stiffness(params, speed).k_mean
     cm = coupled_matrices(params)
     A = cm.state_matrix(speed, k)

@@ -25,9 +25,9 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from brakectl.models.brake import brake_family
-from brakectl.models.family import check_speed
 from brakectl.models.params import Params
 from brakectl.results import describe_model
+from brakectl.stability.range import check_speed_limits
 
 _MAX_ENUMERATED = 6  # up to this many poles, assignments are enumerated in one batch
 
@@ -167,6 +167,6 @@ def pole_map(params: Params, speeds) -> PoleMap:
     -------
     PoleMap
     """
-    s = np.sort(np.atleast_1d(check_speed(speeds)).ravel())
+    s = np.sort(np.atleast_1d(check_speed_limits(speeds)).ravel())
     poles = brake_family(params).poles(s)
     return PoleMap(speeds=s, poles=track_branches(poles), model=params)

@@ -14,14 +14,16 @@ stiffness by so much that double precision loses the growth rates (at 1e-300 rad
 paper's brake shows a pole at +3e281 1/s), or ``speed^2`` overflows."""
 
 
-def check_speed_limits(speed) -> float:
-    """``speed`` (rad/s) as a float if inside :data:`SPEED_LIMITS`, else a ``ValueError``."""
-    s = float(check_speed(speed))
+def check_speed_limits(speed):
+    """``speed`` (rad/s; a number or an array) as float(s) inside :data:`SPEED_LIMITS`, else
+    a ``ValueError`` naming the first speed outside."""
+    s = check_speed(speed)
     lo, hi = SPEED_LIMITS
-    if not lo <= s <= hi:
-        raise ValueError(f"speed = {s:g} rad/s is outside {lo:g}..{hi:g} rad/s, where the "
-                         "model is resolved in double precision")
-    return s
+    bad = s[(s < lo) | (s > hi)]
+    if bad.size:
+        raise ValueError(f"speed = {bad.flat[0]:g} rad/s is outside {lo:g}..{hi:g} rad/s, "
+                         "where the model is resolved in double precision")
+    return float(s) if s.ndim == 0 else s
 
 
 def check_range(speed_range) -> tuple[float, float]:

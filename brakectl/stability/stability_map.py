@@ -25,10 +25,10 @@ from pathlib import Path
 import numpy as np
 
 from brakectl.models.brake import brake_family, check_brake_parameter
-from brakectl.models.family import check_speed
 from brakectl.models.params import Params, field_info
 from brakectl.progress import progress as progress_bar
 from brakectl.results import describe_model
+from brakectl.stability.range import check_speed_limits
 
 
 def _grid_axis(values, what: str) -> np.ndarray:
@@ -163,7 +163,7 @@ def stability_map(params: Params, name: str, values, speeds, *,
     if not isinstance(name, str):
         raise ValueError(f"stability_map(model, name, values, speeds): name must be a "
                          f"parameter name, got {type(name).__name__}")
-    s = _grid_axis(check_speed(speeds), "speeds")
+    s = _grid_axis(check_speed_limits(speeds), "speeds")
     check_brake_parameter(params, name)  # unknown, or cannot change the brake: ValueError
     v = _grid_axis(values, f"values of {name}")
     A = np.empty((v.size, s.size, 4, 4))
