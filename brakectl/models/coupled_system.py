@@ -148,6 +148,8 @@ def coupled_system(params: Params, speed: float, k: float | None = None) -> ct.I
     control.InterconnectedSystem
         Inputs ``T_m`` (on theta_M) and ``T_L`` (on q3), N m; outputs every coordinate and
         velocity (:data:`OUTPUTS`); states named ``block_state`` (see :func:`state_order`).
+        It is nonlinear, so ``control.poles`` does not apply: take the poles of its
+        linearisation :func:`coupled_state_space` (or of ``sys.linearize(x0, u0)``).
     """
     return ct.interconnect(coupled_subsystems(params, speed, k), inplist=["T_m", "T_L"],
                            inputs=["T_m", "T_L"], outlist=list(OUTPUTS), outputs=list(OUTPUTS),
