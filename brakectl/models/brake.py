@@ -52,7 +52,10 @@ def check_brake_parameter(params: Params, name: str) -> None:
     The brake (and so its poles, crossings, boundaries and maps) depends only on the
     ``[brake]`` table; ``alpha`` is unused by the two-contact model. A gear, load or
     initial-state parameter (``T_m``, ``Z_p``, ``q1``, ...) belongs to the coupled model.
+    A speed family (not a ``Params``) passes: its named factors all enter its matrices.
     """
+    if not isinstance(params, Params):
+        return  # a speed family: each of its named factors is part of the model
     table = params.table_of(name)  # unknown name -> ValueError naming the known ones
     if table != "brake":
         raise ValueError(
