@@ -4,8 +4,8 @@
 angles of Figs. 6-10, refined at every transition, see ``boundary_sweeps``); the paper
 studies pi/6 to pi/2 (shaded). Speeds searched from 0.01 to 1e4 rad/s at every value;
 every crossing is certified by :func:`brakectl.stability_boundary`. The two-contact model
-of Fig. 6-b has no alpha: its critical speed (also from ``stability_boundary``, over the
-same grid, where it is the same at every value) is the horizontal reference line.
+of Fig. 6-b has no alpha: its critical speed (from ``critical_speeds``) is the horizontal
+reference line.
 
 The x axis is labelled in degrees; the data stay in rad (the CSV has both).
 
@@ -35,13 +35,8 @@ def main() -> None:
     lo, hi = bs.SPEED_RANGE
     grid = np.r_[VALUES, list(bs.ALPHAS.values())]
     b, transitions = bs.refined_boundary(brakectl.preset("paper"), NAME, grid)
-    two = brakectl.stability_boundary(brakectl.preset("two_contact"), NAME, grid, bs.SPEED_RANGE,
-                                      progress=False)
-    speeds = two.critical_speed
-    ref = speeds[0]
-    if None in speeds or max(abs(s - ref) for s in speeds) > 1e-10 * ref:  # engine accuracy
-        raise RuntimeError(f"two-contact critical speed should not depend on alpha: "
-                           f"{sorted(set(speeds), key=str)[:4]}")
+    # alpha is unused by the two-contact model (a boundary over it is refused): one value
+    ref = brakectl.critical_speeds(brakectl.preset("two_contact"), bs.SPEED_RANGE).critical_speed
     fig, ax = plot.subplots(figsize=(plot.A4_WIDTH, 0.62 * plot.A4_WIDTH))
     with plot.style():
         ax.set_yscale("log")
