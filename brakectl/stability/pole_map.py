@@ -24,9 +24,10 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from brakectl.models.family import SpeedFamily, as_family, check_speed
+from brakectl.models.family import SpeedFamily, as_family
 from brakectl.models.params import Params
 from brakectl.results import describe_model
+from brakectl.stability.range import check_speed_limits
 
 _MAX_ENUMERATED = 6  # up to this many poles, assignments are enumerated in one batch
 
@@ -183,6 +184,6 @@ def pole_map(model: Params | SpeedFamily, speeds) -> PoleMap:
     >>> pm.poles.shape
     (2, 200)
     """
-    s = np.sort(np.atleast_1d(check_speed(speeds)).ravel())
+    s = np.sort(np.atleast_1d(check_speed_limits(speeds)).ravel())
     poles = as_family(model).poles(s)
     return PoleMap(speeds=s, poles=track_branches(poles), model=model)

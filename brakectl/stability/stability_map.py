@@ -31,12 +31,12 @@ from brakectl.models.family import (
     SpeedFamily,
     as_family,
     batched_eigvals,
-    check_speed,
     parameter_unit,
 )
 from brakectl.models.params import Params
 from brakectl.progress import progress as progress_bar
 from brakectl.results import describe_model
+from brakectl.stability.range import check_speed_limits
 
 
 def _grid_axis(values, what: str) -> np.ndarray:
@@ -173,7 +173,7 @@ def stability_map(model: Params | SpeedFamily, name: str, values, speeds, *,
     if not isinstance(name, str):
         raise ValueError(f"stability_map(model, name, values, speeds): name must be a "
                          f"parameter name, got {type(name).__name__}")
-    s = _grid_axis(check_speed(speeds), "speeds")
+    s = _grid_axis(check_speed_limits(speeds), "speeds")
     if isinstance(model, Params):
         check_brake_parameter(model, name)  # unknown, or cannot change the brake: ValueError
     else:
