@@ -82,10 +82,13 @@ def exact_crossings(fam) -> list[float]:
         P.pop()
     while P and P[0] == 0:
         P.pop(0)
-    roots = mp.polyroots(P[::-1], maxsteps=400, extraprec=400)
+    try:
+        roots = mp.polyroots(P, asc=True, maxsteps=400, extraprec=400)
+    except TypeError:  # mpmath < 1.4 takes the coefficients highest power first
+        roots = mp.polyroots(P[::-1], maxsteps=400, extraprec=400)
 
     def val(p, s):
-        return mp.polyval(p[::-1], s)
+        return mp.fsum(c * s**i for i, c in enumerate(p))  # increasing powers
 
     out = []
     for r in roots:

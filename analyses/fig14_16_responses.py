@@ -24,6 +24,7 @@ from __future__ import annotations
 import csv
 from pathlib import Path
 
+import matplotlib.pyplot as plt
 import numpy as np
 
 import brakectl
@@ -56,7 +57,7 @@ def main() -> None:
         squeal = squeal_frequency(params, speed)
         res.to_csv(OUT / f"fig14_16_speed{speed:g}.csv")
         with plot.style():
-            fig = plot.plt.figure(figsize=(plot.A4_WIDTH, 8.6), layout="constrained")
+            fig = plt.figure(figsize=(plot.A4_WIDTH, 8.6), layout="constrained")
             plot_response_report(res, fig=fig, titles=TITLES, squeal_hz=squeal,
                                       spectrum_start=SPECTRUM_START, frange=(FMIN, FMAX))
             state = (f"brake unstable, squeal {squeal:.0f} Hz" if squeal
@@ -65,7 +66,7 @@ def main() -> None:
                          f"{state}; mesh frequency $f_m$ = {res.mesh.frequency_hz:.2f} Hz",
                          fontsize=9)
             plot.save(fig, str(OUT / f"fig14_16_speed{speed:g}"))
-            plot.plt.close(fig)
+            plt.close(fig)
         f_mesh = res.mesh.frequency_hz
         for names in RESPONSE_PANELS:
             for name in names:
