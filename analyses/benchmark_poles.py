@@ -10,7 +10,11 @@ For each grid size, in one run and on the same speed grid (``paper`` preset):
 - ``pole_map``: ``brakectl.pole_map(params, speeds)`` (batched eigenvalues, split over
   the CPUs for large grids, plus branch tracking, which the loops do not do);
 - ``pole_map_1cpu``: the same computation in one thread (``np.linalg.eigvals`` of the
-  batched state matrices, then ``brakectl.track_branches``).
+  batched state matrices, then ``brakectl.track_branches``);
+- ``numpy``: the strongest alternative a numpy user would write without brakectl: the
+  state matrices of every speed stacked with broadcasting, one ``np.linalg.eigvals`` call
+  (no branch tracking). The ratio against it says what brakectl adds beyond that, and
+  what it costs (the tracking).
 
 Each timing is the best over interleaved rounds (each contender for at least 0.2 s per
 round, at least 3 rounds and 2 s), so background load hits all contenders alike; the
@@ -71,6 +75,19 @@ def loop_poles_brake_matrices(params, speeds):
     return out
 
 
+def numpy_batched(params, speeds):
+    """Stacked state matrices by broadcasting, one batched eigenvalue call (one thread)."""
+    fam = brakectl.brake_family(params)
+    n = fam.n
+    Minv = np.linalg.inv(fam.M)
+    s = np.asarray(speeds)[:, None, None]
+    A = np.zeros((len(speeds), 2 * n, 2 * n))
+    A[:, :n, n:] = np.eye(n)
+    A[:, n:, :n] = -Minv @ (fam.K0 + s**2 * fam.K2)
+    A[:, n:, n:] = -Minv @ (fam.C0 + fam.C1 / s + s * fam.G)
+    return np.linalg.eigvals(A)
+
+
 def pole_map_one_cpu(params, speeds):
     """``pole_map``'s computation without the thread split of the eigenvalue call."""
     fam = brakectl.brake_family(params)
@@ -117,8 +134,9 @@ def max_set_difference(a, b):
 
 
 COLUMNS = ("n_speeds", "loop_ms", "loop_brake_matrices_ms", "pole_map_ms", "pole_map_1cpu_ms",
-           "loop_cpu_ms", "pole_map_1cpu_cpu_ms", "ratio_wall", "ratio_wall_brake_matrices",
-           "ratio_wall_1cpu", "ratio_cpu_1cpu", "max_pole_difference_1_s", "rounds",
+           "numpy_ms", "loop_cpu_ms", "pole_map_1cpu_cpu_ms", "numpy_cpu_ms", "ratio_wall",
+           "ratio_wall_brake_matrices", "ratio_wall_1cpu", "ratio_cpu_1cpu",
+           "ratio_wall_numpy", "ratio_cpu_numpy_1cpu", "max_pole_difference_1_s", "rounds",
            "load_avg_1min")
 
 
@@ -131,9 +149,10 @@ def main(grids=GRIDS):
     print(f"speed grid: geometric, {SPEEDS[0]:g} to {SPEEDS[1]:g} rad/s, paper preset; "
           "best of interleaved rounds")
     brakectl.pole_map(params, np.geomspace(*SPEEDS, 50))  # warm-up: imports, caches
-    print(f"{'N':>6} {'loop ms':>9} {'loop_bm ms':>10} {'pole_map ms':>11} {'1cpu ms':>9}  "
-          f"{'loop/pole_map':>13} {'loop_bm/pole_map':>16} {'loop/1cpu':>9} "
-          f"{'cpu loop/1cpu':>13} {'max|diff| 1/s':>13} {'rounds':>6} {'load':>5}")
+    print(f"{'N':>6} {'loop ms':>9} {'loop_bm ms':>10} {'pole_map ms':>11} {'1cpu ms':>9} "
+          f"{'numpy ms':>9}  {'loop/pole_map':>13} {'loop_bm/pole_map':>16} {'loop/1cpu':>9} "
+          f"{'cpu loop/1cpu':>13} {'numpy/pole_map':>14} {'cpu numpy/1cpu':>14} "
+          f"{'max|diff| 1/s':>13} {'rounds':>6} {'load':>5}")
     rows = []
     for n in grids:
         speeds = np.geomspace(*SPEEDS, n)
@@ -142,19 +161,22 @@ def main(grids=GRIDS):
             lambda s=speeds: loop_poles_brake_matrices(params, s),
             lambda s=speeds: brakectl.pole_map(params, s),
             lambda s=speeds: pole_map_one_cpu(params, s),
+            lambda s=speeds: numpy_batched(params, s),
         ])
-        t_loop, t_bm, t_pm, t_1 = wall
-        diff = max_set_difference(loop_poles(params, speeds),
-                                  brakectl.pole_map(params, speeds).poles)
+        t_loop, t_bm, t_pm, t_1, t_np = wall
+        diff = max(max_set_difference(loop_poles(params, speeds), p) for p in (
+            brakectl.pole_map(params, speeds).poles, numpy_batched(params, speeds)))
         load = os.getloadavg()[0]
         row = dict(zip(COLUMNS, (
-            n, 1e3 * t_loop, 1e3 * t_bm, 1e3 * t_pm, 1e3 * t_1, 1e3 * cpu[0], 1e3 * cpu[3],
-            t_loop / t_pm, t_bm / t_pm, t_loop / t_1, cpu[0] / cpu[3], diff, rounds,
-            round(load, 2)), strict=True))
+            n, 1e3 * t_loop, 1e3 * t_bm, 1e3 * t_pm, 1e3 * t_1, 1e3 * t_np, 1e3 * cpu[0],
+            1e3 * cpu[3], 1e3 * cpu[4], t_loop / t_pm, t_bm / t_pm, t_loop / t_1,
+            cpu[0] / cpu[3], t_np / t_pm, cpu[4] / cpu[3], diff, rounds, round(load, 2)),
+            strict=True))
         rows.append(row)
         print(f"{n:>6d} {1e3 * t_loop:>9.4g} {1e3 * t_bm:>10.4g} {1e3 * t_pm:>11.3g} "
-              f"{1e3 * t_1:>9.3g}  {t_loop / t_pm:>13.1f} {t_bm / t_pm:>16.1f} "
-              f"{t_loop / t_1:>9.1f} {cpu[0] / cpu[3]:>13.1f} {diff:>13.2g} {rounds:>6d} "
+              f"{1e3 * t_1:>9.3g} {1e3 * t_np:>9.3g}  {t_loop / t_pm:>13.1f} "
+              f"{t_bm / t_pm:>16.1f} {t_loop / t_1:>9.1f} {cpu[0] / cpu[3]:>13.1f} "
+              f"{t_np / t_pm:>14.2f} {cpu[4] / cpu[3]:>14.2f} {diff:>13.2g} {rounds:>6d} "
               f"{load:>5.2f}", flush=True)
     OUT.mkdir(parents=True, exist_ok=True)
     with open(OUT / "benchmark_poles.csv", "w", newline="") as fh:

@@ -14,9 +14,11 @@ W G) q'``, ``W = speed + q3'``) and an absolute tolerance per state of 1e-2 rtol
 state's excursion (from a pilot run at rtol 1e-6). It is checked to be converged: rerun at
 rtol 1e-11, the two must differ by less than 1 % of the smallest error being measured.
 The error of a run is the largest error of any of the 16 states relative to that state's
-excursion in the reference. The contender's solve_ivp tolerance is lowered until its error
-is at most the CasADi error (matched accuracy); both are timed (best of 3 for CasADi, after
-one warm-up call that builds and compiles the functions). About 3 min on 2 cores.
+excursion in the reference. The contender's solve_ivp tolerance is lowered in small steps
+(1e-7, 5e-8, 2e-8, 1e-8, ...) until its error is at most the CasADi error (matched
+accuracy, the loosest tolerance that reaches it); both are timed the same way, best of
+``ROUNDS`` (CasADi after one warm-up call that builds and compiles the functions).
+About 5 min on 2 cores.
 
 Run: ``.venv/bin/python analyses/benchmark_simulate.py``; prints the ratio.
 """
@@ -33,6 +35,8 @@ from brakectl.dynamics.simulation import initial_state
 from brakectl.models.coupled import I_Q3, coupled_matrices
 
 SPEED, DURATION, RATE = 12.0, 1.0, 20000.0
+ROUNDS = 3
+LADDER = (1e-7, 5e-8, 2e-8, 1e-8, 5e-9, 2e-9, 1e-9, 1e-10)
 
 
 def scipy_simulate(params, speed, t_out, rtol):
@@ -136,7 +140,7 @@ def main() -> None:
     print(f"first call (build + compile or load the CasADi functions): "
           f"{time.perf_counter() - t0:.2f} s")
     times = []
-    for _ in range(3):
+    for _ in range(ROUNDS):
         t0 = time.perf_counter()
         res = brakectl.simulate(params, SPEED, DURATION, sample_rate=RATE)
         times.append(time.perf_counter() - t0)
@@ -150,7 +154,7 @@ def main() -> None:
         raise RuntimeError(f"the reference is not converged well enough ({e_ref:.1e} "
                            f"against errors of {e_casadi:.1e})")
 
-    for rtol in (1e-7, 1e-8, 1e-9, 1e-10):
+    for rtol in LADDER:
         t0 = time.perf_counter()
         X = scipy_simulate(params, SPEED, t_out, rtol)
         t_scipy = time.perf_counter() - t0
@@ -159,10 +163,15 @@ def main() -> None:
               flush=True)
         if e_scipy <= e_casadi:
             break
+    for _ in range(ROUNDS - 1):  # the matched run timed like CasADi's: best of ROUNDS
+        t0 = time.perf_counter()
+        scipy_simulate(params, SPEED, t_out, rtol)
+        t_scipy = min(t_scipy, time.perf_counter() - t0)
+    print(f"solve_ivp DOP853 rtol {rtol:g}, best of {ROUNDS}: {t_scipy:.2f} s", flush=True)
     if e_ref > 1e-2 * e_scipy:
         raise RuntimeError(f"the reference is not converged well enough ({e_ref:.1e} "
                            f"against errors of {e_scipy:.1e})")
-    print(f"speed-up at matched accuracy: {t_scipy / t_casadi:.0f}x "
+    print(f"speed-up at matched accuracy (rtol {rtol:g}): {t_scipy / t_casadi:.0f}x "
           f"(CasADi error {e_casadi:.1e}, solve_ivp error {e_scipy:.1e}, "
           f"reference converged to {e_ref:.0e})")
 
