@@ -68,8 +68,9 @@ def test_contact_direction_is_the_k_and_d_column(spec, model):
           - np.array(spec.matrices(zero_k, 4.0, model)[2])) / values["k"]
     Cd = (np.array(spec.matrices(values, 4.0, model)[1])
           - np.array(spec.matrices(zero_d, 4.0, model)[1])) / values["d"]
-    np.testing.assert_allclose(Kk, np.outer(b, [1, 0]), rtol=1e-8, atol=1e-14)
-    np.testing.assert_allclose(Cd, np.outer(b, [1, 0]), rtol=1e-8, atol=1e-14)
+    # measured 9.5e-15 (the difference of two stiffnesses of 1e7 leaves about 1e5); zeros exact
+    np.testing.assert_allclose(Kk, np.outer(b, [1, 0]), rtol=3e-14, atol=0)
+    np.testing.assert_allclose(Cd, np.outer(b, [1, 0]), rtol=3e-14, atol=0)
 
 
 # -- StateSpace ------------------------------------------------------------------------------
@@ -108,7 +109,8 @@ def test_frequency_response_is_inverse_dynamic_stiffness(spec, s):
     M, C, K = (np.array(a, dtype=float) for a in spec.matrices(values, 3.0))
     want = np.linalg.inv(s**2 * M + s * C + K)
     got = sys(s)
-    np.testing.assert_allclose(got, want, rtol=1e-7, atol=1e-7 * np.abs(want).max())
+    # measured 9.4e-14 of the largest entry next to the mode, 3.6e-15 elsewhere
+    np.testing.assert_allclose(got, want, rtol=0, atol=3e-13 * np.abs(want).max())
 
 
 # -- eigenvalues --------------------------------------------------------------------------
@@ -121,10 +123,7 @@ def test_poles_are_roots_of_characteristic_quartic(spec, alpha, speed):
     roots = spec.roots(values, speed)
     sys = brakectl.brake_system(spec.params(values), speed)
     spec.assert_same_poles(ct.poles(sys), roots, rtol=1e-11)
-    spec.assert_same_poles(sys.poles(), roots, rtol=1e-11)
-    # growth rates (tiny compared with |lambda|) agree too, in absolute terms
-    got = np.sort(ct.poles(sys).real)
-    np.testing.assert_allclose(got, np.sort(roots.real), rtol=0, atol=1e-8)
+    spec.assert_same_poles(sys.poles(), roots, rtol=1e-11)  # growth rates relative to each
 
 
 @pytest.mark.parametrize("speed", SPEEDS, ids=lambda s: f"speed={s:g}")

@@ -117,7 +117,7 @@ def test_poles_table(capsys, spec, speed, unstable):
     # printed to 6 significant digits (growth rate) and 8 (Im): at most 5e-6 of each off
     spec.assert_same_poles(poles, roots, rtol=5e-6)
     np.testing.assert_allclose(rows[:, 2], rows[:, 1] / (2 * np.pi), rtol=1e-7)
-    np.testing.assert_allclose(rows[:, 3], -poles.real / np.abs(poles), rtol=1e-3)
+    np.testing.assert_allclose(rows[:, 3], -poles.real / np.abs(poles), rtol=5e-4)  # 4 digits
     assert lines[6:] == (["stable"] if unstable == 0
                          else [f"unstable: {unstable} poles with growth rate > 0"])
     assert np.sum(roots.real > 0) == unstable

@@ -144,7 +144,8 @@ def test_equilibrium_is_at_rest_in_interconnected_system(paper):
 def test_nonlinear_brake_block_linearises_to_brake_system(paper):
     nl = nonlinear_brake_system(paper, SPEED)
     lin = ct.linearize(nl, np.zeros(4), [0.0])
-    assert lin.A == pytest.approx(brakectl.brake_system(paper, SPEED).A, rel=1e-9, abs=1e-9)
+    # python-control's finite differences of a block linear in the state: 2.2e-16 measured
+    assert lin.A == pytest.approx(brakectl.brake_system(paper, SPEED).A, rel=1e-13, abs=0)
 
 
 def test_nonlinear_brake_block_uses_actual_disc_speed(paper):

@@ -72,18 +72,20 @@ def test_shape_and_axes(mu_map):
     ("k", np.geomspace(1e5, 1e8, 5)),
     ("alpha", np.linspace(0.3, np.pi / 2, 4)),
 ], ids=["mu", "k", "alpha"])
-def test_values_equal_per_point_eigenvalues(name, values):
+def test_values_equal_per_point_eigenvalues(spec, name, values):
+    """Each cell against the roots of the spec's characteristic quartic (mpmath, 40 digits),
+    not against brakectl's own state matrix: the growth rate relative to itself, the
+    frequency relative to itself (measured: 1.3e-11 and 1e-15)."""
     speeds = np.geomspace(0.5, 100.0, 9)
     sm = stability_map(PAPER, speeds, name, values)
     for i, v in enumerate(values):
-        p = PAPER.with_value(name, float(v))
+        vals = dict(spec.TABLE1, **{name: float(v)})
         for j, s in enumerate(speeds):
-            ev = np.linalg.eigvals(brakectl.brake_system(p, float(s)).A)
+            ev = spec.roots(vals, float(s))
             k = np.argmax(ev.real)
-            scale = np.abs(ev).max()
-            assert sm.growth_rate[i, j] == pytest.approx(ev.real[k], abs=1e-10 * scale)
-            assert sm.frequency_hz[i, j] == pytest.approx(
-                abs(ev.imag[k]) / (2 * np.pi), rel=1e-9, abs=1e-10 * scale)
+            assert sm.growth_rate[i, j] == pytest.approx(ev.real[k], rel=3e-11, abs=0)
+            assert sm.frequency_hz[i, j] == pytest.approx(abs(ev.imag[k]) / (2 * np.pi),
+                                                          rel=1e-13, abs=0)
 
 
 def test_zero_contour_matches_hurwitz_bisection(mu_map):
