@@ -5,7 +5,9 @@ Two stages, both certified:
 1. **Bracketing.** For a 2-DOF model the Hurwitz determinant ``D3(s)`` is a rational
    function of the speed (:mod:`brakectl.stability.hurwitz`): crossings of a pair ``+-i omega`` are
    exactly the sign changes of the polynomial ``s^6 D3(s)`` with ``a1/a3 > 0``, so its
-   real roots give an exact count. For larger models an adaptive eigenvalue scan tracks
+   real roots give an exact count; where two of them nearly coincide (next to a fold) the
+   window is decided in exact rational arithmetic, or refused (:func:`_window_crossings`).
+   For larger models an adaptive eigenvalue scan tracks
    every branch with its derivative along speed and refines an interval until no branch
    can reach the axis inside it (see :func:`_scan`).
 2. **Solving.** Each bracket seeds the CasADi Newton problem of :mod:`brakectl.stability.crossing`
