@@ -1,12 +1,15 @@
 """The final certificate of a critical-speed result: crossings must explain the eigenvalues.
 
 The crossings found are checked against unstable-pole counts from an independent eigenvalue
-computation (numpy), at the range ends and at the Hurwitz polynomial's touching roots.
+computation (numpy eigenvalues of the state matrix typed from the spec in
+``reference_crossings``, not brakectl's), at the range ends and at the Hurwitz polynomial's
+touching roots.
 A list of crossings that does not explain them is rejected, never returned.
 """
 
-import numpy as np
 import pytest
+from conftest import TABLE1
+from reference_crossings import unstable_count
 
 import brakectl
 from brakectl.stability.critical_speed import CertificationError, certified_result, critical_speeds
@@ -18,8 +21,8 @@ def family():
 
 
 def unstable(family, s):
-    A = family.state_matrix(s)
-    return int(np.sum(np.linalg.eigvals(A).real > 0))
+    """Unstable poles of the paper preset (``family``) at ``s``, from the spec's matrices."""
+    return unstable_count(TABLE1, "four_contact", s)
 
 
 def test_missing_crossing_is_rejected(family):
