@@ -28,7 +28,7 @@ import brakectl
 from brakectl.stability.boundary import StabilityBoundary, stability_boundary
 
 RANGE = (0.01, 1e4)
-RTOL = 1e-10
+RTOL = 3e-13  # largest error measured: 1.2e-13 (alpha sweep); the issue asked for 1e-10
 
 SWEEPS = {
     # id: (model, name, values) — ranges chosen to cross the interesting parts
@@ -74,7 +74,7 @@ def test_each_point_equals_the_exact_reference(boundaries, spec, key):
         for c, e in zip(r.crossings, ref, strict=True):
             assert abs(c.speed - e.speed) <= RTOL * e.speed, (name, v, c.speed, e.speed)
             assert c.direction == e.direction, (name, v, c.speed)
-            assert c.frequency_hz == pytest.approx(e.frequency_hz, rel=1e-9)
+            assert c.frequency_hz == pytest.approx(e.frequency_hz, rel=RTOL)
         assert r.unstable_poles == (unstable_count(point, model, RANGE[0]),
                                     unstable_count(point, model, RANGE[1]))
     expected = [reference_critical_speed(dict(spec.TABLE1, **{name: float(v)}), model, *RANGE)
@@ -96,7 +96,11 @@ def test_sweeps_cover_appearing_branches_and_gaps(spec):
 
 
 def test_points_next_to_a_fold(spec):
-    """Values 1e-8 .. 1e-3 (relative) past the k where two crossings appear: still 1e-10."""
+    """Values 1e-8 .. 1e-3 (relative) past the k where two crossings appear: still 1e-10.
+
+    (There the float model's own roots lie up to about 1e-11 from the exact ones; 4.9e-12
+    measured at 1e-8.)
+    """
     k_fold = fold_value(spec.TABLE1, "four_contact", "k", 2.0e5, 3.0e5)[1]
     values = k_fold * (1 + np.array([1e-8, 1e-6, 1e-5, 1e-4, 1e-3]))
     b = stability_boundary(base_params("four_contact"), "k", values, RANGE, show_progress=False)
@@ -105,7 +109,7 @@ def test_points_next_to_a_fold(spec):
         assert [c.direction for c in ref] == [DESTABILISING, STABILISING]
         assert [c.direction for c in r.crossings] == [DESTABILISING, STABILISING]
         for c, e in zip(r.crossings, ref, strict=True):
-            assert abs(c.speed - e.speed) <= RTOL * e.speed, (v, c.speed, e.speed)
+            assert abs(c.speed - e.speed) <= 1e-10 * e.speed, (v, c.speed, e.speed)
 
 
 # -- what the result says where branches appear, disappear or none is in range -------------
@@ -194,7 +198,7 @@ def test_csv_parses_back_with_the_reference_at_every_value(boundaries, spec, tmp
             assert int(branch) >= 0 and status == "crossing"
             assert abs(float(speed) - e.speed) <= RTOL * e.speed
             assert direction == e.direction
-            assert float(freq) == pytest.approx(e.frequency_hz, rel=1e-9)
+            assert float(freq) == pytest.approx(e.frequency_hz, rel=RTOL)
 
 
 def test_to_dict_is_json_and_matches_the_points(boundaries, spec):

@@ -24,7 +24,7 @@ from brakectl.cli import main
 from brakectl.stability.critical_speed import CertificationError
 
 RANGE = (0.01, 1e4)
-RTOL = 1e-10
+RTOL = 3e-13  # largest error measured: 1.2e-13 (alpha sweep); the issue asked for 1e-10
 
 
 def _run(capsys, argv):
@@ -53,7 +53,7 @@ def assert_crossings(listed, values, model="four_contact", lo=RANGE[0], hi=RANGE
         assert {"speed", "direction", "frequency_hz"} <= set(c)
         assert abs(c["speed"] - e.speed) <= RTOL * e.speed, (c["speed"], e.speed)
         assert c["direction"] == e.direction
-        assert c["frequency_hz"] == pytest.approx(e.frequency_hz, rel=1e-9)
+        assert c["frequency_hz"] == pytest.approx(e.frequency_hz, rel=RTOL)
     return ref
 
 
@@ -193,7 +193,7 @@ def test_boundary_csv(capsys, spec, tmp_path):
         for row, e in zip(got, ref, strict=True):
             assert abs(float(row[3]) - e.speed) <= RTOL * e.speed
             assert row[4] == e.direction and row[6] == "crossing"
-            assert float(row[5]) == pytest.approx(e.frequency_hz, rel=1e-9)
+            assert float(row[5]) == pytest.approx(e.frequency_hz, rel=RTOL)
     assert empty >= 1
 
 

@@ -34,8 +34,10 @@ import brakectl
 from brakectl.stability.critical_speed import CertificationError, critical_speeds
 
 RANGE = (0.01, 1e4)
-RTOL = 1e-10
-"""Accuracy the issue asks for: relative, on the speed."""
+RTOL = 1e-13
+"""Relative, on the speed and the frequency: the largest error measured on the seeded sets is
+2.2e-14 (speed, Hurwitz path; 6.7e-15 by the scan) and 3.3e-16 (frequency). The issue asked
+for 1e-10; next to a fold the float model itself is further off (see the fold tests)."""
 
 SEED = 2029
 N_SETS = 96
@@ -97,7 +99,7 @@ def assert_matches_reference(result, values, model, lo, hi, rtol=RTOL):
     for c, r in zip(got, ref, strict=True):
         assert abs(c.speed - r.speed) <= rtol * r.speed, (c.speed, r.speed)
         assert c.direction == r.direction, (c.speed, c.direction, r.direction)
-        assert c.frequency_hz == pytest.approx(r.frequency_hz, rel=1e-9)
+        assert c.frequency_hz == pytest.approx(r.frequency_hz, rel=max(rtol, 1e-13))
     assert result.unstable_poles == (unstable_count(values, model, lo),
                                      unstable_count(values, model, hi))
     return ref
@@ -260,7 +262,7 @@ def test_accuracy_next_to_a_fold(fold, offset):
     ref = reference_crossings(values, "four_contact", *RANGE)
     assert [c.direction for c in ref] == [DESTABILISING, STABILISING]
     result = critical_speeds(params_of(values, "four_contact"), RANGE)
-    assert_matches_reference(result, values, "four_contact", *RANGE)
+    assert_matches_reference(result, values, "four_contact", *RANGE, rtol=1e-10)
 
 
 # Within a few 1e-14 (relative, in k) of the fold the float matrices themselves decide: the
