@@ -60,8 +60,9 @@ def test_parameters_section_lists_every_field_with_its_value_and_origin(full):
     assert sorted(listed) == sorted(f"{t}.{f.name}" for t, f in fields)
     for t, f in fields:
         row = listed[f"{t}.{f.name}"]
-        assert float(row[1].split()[0]) == pytest.approx(getattr(params.tables[t], f.name),
-                                                         rel=1e-6)
+        # derived damping coefficients (C_y1, C_y2, c_m: None in the table) are listed with
+        # their derived value; the derivation itself is tested against the spec's formulas
+        assert float(row[1].split()[0]) == pytest.approx(params.value(f.name), rel=1e-6)
         assert row[2] == f.metadata["unit"]
     counts = [int(x) for x in re.findall(r"(\d+) (?:come from|from a|are)",
                                          _text(out["section_parameters"]))]
