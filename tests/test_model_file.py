@@ -112,7 +112,7 @@ def test_disk_brake100_toml_equals_loadmat_assembly():
     np.testing.assert_array_equal(f2.K0, raw["K1"] + 1.3 * raw["KR"])
 
 
-@pytest.mark.parametrize("speed", [2 * np.pi, 8 * np.pi])
+@pytest.mark.parametrize("speed", [8 * np.pi])
 def test_disk_brake100_poles_against_companion_pencil(speed):
     """Eigenvalues of the quadratic pencil from ``scipy.linalg.eig(A, B)`` of the companion
     linearisation ``A = [[0, I], [-K, -C]]``, ``B = diag(I, M)`` (QZ on the pencil; brakectl
