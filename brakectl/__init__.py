@@ -34,6 +34,10 @@ _PUBLIC = {
     "brakectl.stability.modal": ("ModalTable", "modal_table"),
     "brakectl.dynamics.simulation": ("SimulationError", "SimulationResult", "Spectrum",
                                      "simulate"),
+    "brakectl.dynamics.periodic": ("PeriodicSystem",),
+    "brakectl.dynamics.floquet": ("FloquetResult", "floquet"),
+    "brakectl.dynamics.coupled_floquet": ("PeriodicOrbit", "periodic_orbit"),
+    "brakectl.dynamics.floquet_chart": ("FloquetChart", "Tongue", "floquet_chart"),
     "brakectl.report.build": ("ReportSettings", "build_report"),
 }
 _WHERE = {name: module for module, names in _PUBLIC.items() for name in names}

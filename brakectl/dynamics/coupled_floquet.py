@@ -53,6 +53,10 @@ Q3_DOT = int(np.flatnonzero(DRIVE == 8 + I_Q3)[0])
 THETA_M = int(np.flatnonzero(DRIVE == 2)[0])
 """Index of ``theta_M`` among the drivetrain states (its row carries the phase condition)."""
 
+TILT_RTOL = 1e-10
+"""Relative tolerance of the tilt monodromy (Magnus step doubling): growth rates to about
+``1e-10 / T`` 1/s."""
+
 ORBIT_TOL = 1e-9
 """Largest residual of the shooting equations, relative to the orbit's largest state."""
 
@@ -212,7 +216,7 @@ def tilt_system(orbit: PeriodicOrbit) -> PeriodicSystem:
     ``q3'(t)`` on each segment is ``Re sum_i c_i exp(lambda_i tau)`` from the
     eigen-decomposition of that segment's drivetrain matrix (``tau`` the time since the
     segment's start); ``A(t)`` is a vectorised Python callable (Magnus integration, rtol
-    1e-12).
+    :data:`TILT_RTOL`).
     """
     fam = brake_family(orbit.params)
     Minv = np.linalg.inv(fam.M)
@@ -236,14 +240,15 @@ def tilt_system(orbit: PeriodicOrbit) -> PeriodicSystem:
         out[:, 2:, 2:] = -(C0 + C1 / W[:, None, None] + W[:, None, None] * G)
         return out
 
-    return PeriodicSystem.smooth(matrix, orbit.mesh.period, breaks=[split], vectorized=True)
+    return PeriodicSystem.smooth(matrix, orbit.mesh.period, breaks=[split], rtol=TILT_RTOL,
+                                 vectorized=True)
 
 
 def coupled_floquet(params: Params, speed: float) -> FloquetResult:
     """Floquet multipliers of the coupled model linearised along its periodic orbit.
 
-    The 12 drivetrain multipliers (exact monodromy) and the 4 tilt multipliers (CVODES,
-    rtol 1e-12), each mode embedded in the 16-state vector ``[q, q']``; the drivetrain's free
+    The 12 drivetrain multipliers (exact monodromy) and the 4 tilt multipliers (Magnus,
+    rtol :data:`TILT_RTOL`), each mode embedded in the 16-state vector ``[q, q']``; the drivetrain's free
     rotation is the one neutral multiplier. ``blocks`` says which block each belongs to.
 
     Examples
