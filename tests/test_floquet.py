@@ -1,0 +1,302 @@
+"""Floquet analysis against independent references.
+
+- Meissner's equation ``x'' + w(t)^2 x = 0`` with ``w^2`` switching between two constants:
+  the transfer matrix of each constant segment in closed form (cos/sin or cosh/sinh, typed
+  here), the trace of their product, its stability boundaries ``|tr| = 2`` found by brentq on
+  that closed form.
+- Mathieu's equation ``x'' + (a - 2 q cos 2t) x = 0`` (period pi): the characteristic values
+  ``a_n(q)``, ``b_n(q)`` of ``scipy.special.mathieu_a`` / ``mathieu_b`` are the boundaries
+  (multiplier +-1, ``|tr| = 2``); stable between ``a_n`` and ``b_{n+1}``, unstable between
+  ``b_n`` and ``a_n``.
+- A constant system: the multipliers are ``exp(T lambda)`` of the poles (numpy eigvals).
+- The coupled model: the orbit returns to itself under an independent DOP853 integration of
+  the nonlinear right-hand side typed here; the drivetrain multipliers against an mpmath
+  (30 digits) matrix exponential and eigen solver; the growth rates against a long
+  ``simulate`` run; the rigid body is neutral, the slow bearing-damped mode is not.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import casadi as ca
+import mpmath
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
+from scipy.special import mathieu_a, mathieu_b
+
+import brakectl
+from brakectl.dynamics.periodic import PeriodicSystem
+
+
+def _segment(w2, tau):
+    """Closed-form transfer matrix of ``x'' + w2 x = 0`` over ``tau`` (state ``[x, x']``)."""
+    if w2 > 0:
+        w = math.sqrt(w2)
+        return np.array([[math.cos(w * tau), math.sin(w * tau) / w],
+                         [-w * math.sin(w * tau), math.cos(w * tau)]])
+    w = math.sqrt(-w2)
+    return np.array([[math.cosh(w * tau), math.sinh(w * tau) / w],
+                     [w * math.sinh(w * tau), math.cosh(w * tau)]])
+
+
+def _meissner_trace(delta, eps, tau1=0.5, tau2=0.5):
+    return float(np.trace(_segment(delta - eps, tau2) @ _segment(delta + eps, tau1)))
+
+
+def _meissner(delta, eps, tau1=0.5, tau2=0.5):
+    def A(w2):
+        return np.array([[0.0, 1.0], [-w2, 0.0]])
+
+    return PeriodicSystem.piecewise([(tau1, A(delta + eps)), (tau2, A(delta - eps))])
+
+
+def _boundaries(eps, lo, hi, n=2000):
+    """Roots of |tr| - 2 of the closed-form trace in [lo, hi]."""
+    grid = np.linspace(lo, hi, n)
+    out = []
+    for sign in (2.0, -2.0):
+        f = np.array([_meissner_trace(d, eps) - sign for d in grid])
+        for i in np.flatnonzero(np.sign(f[:-1]) != np.sign(f[1:])):
+            out.append(brentq(lambda d, s=sign: _meissner_trace(d, eps) - s, grid[i],
+                              grid[i + 1], xtol=1e-14))
+    return sorted(out)
+
+
+def test_meissner_monodromy_equals_closed_form():
+    for delta, eps in ((10.0, 3.0), (40.0, 45.0), (-1.0, 0.5)):
+        expected = _segment(delta - eps, 0.5) @ _segment(delta + eps, 0.5)
+        Phi = _meissner(delta, eps).monodromy()
+        # achieved: 4e-14 relative
+        assert np.abs(Phi - expected).max() <= 1e-12 * np.abs(expected).max()
+
+
+@pytest.mark.parametrize("eps", [2.0, 8.0])
+def test_meissner_stability_flips_at_each_closed_form_boundary(eps):
+    bounds = _boundaries(eps, 1.0, 200.0)
+    assert len(bounds) >= 6  # both edges of the tongues near delta = (n pi)^2, n = 1, 2, 3
+    for b in bounds:
+        tr = np.trace(_meissner(b, eps).monodromy())
+        assert abs(abs(tr) - 2.0) <= 1e-9  # achieved: 4e-14
+        sides = [brakectl.floquet(_meissner(b + s, eps)) for s in (-1e-4 * b, 1e-4 * b)]
+        # closed form: unstable where |tr| > 2
+        for res, s in zip(sides, (-1e-4 * b, 1e-4 * b), strict=True):
+            unstable = abs(_meissner_trace(b + s, eps)) > 2
+            assert (res.max_exponent > 1e-6) == unstable
+            if not unstable:  # undamped: on the unit circle
+                assert abs(res.max_exponent) <= 1e-11
+
+
+def _mathieu_callable(a, q):
+    return lambda t: np.array([[0.0, 1.0], [-(a - 2 * q * np.cos(2 * t)), 0.0]])
+
+
+def _mathieu_casadi(a, q):
+    t = ca.SX.sym("t")
+    A = ca.vertcat(ca.horzcat(0, 1), ca.horzcat(-(a - 2 * q * ca.cos(2 * t)), 0))
+    return ca.Function("mathieu", [t], [A])
+
+
+@pytest.mark.parametrize("kind", ["callable", "casadi"])
+def test_mathieu_boundaries_are_the_characteristic_values(kind):
+    q = 1.0
+    make = _mathieu_callable if kind == "callable" else _mathieu_casadi
+    # scipy.special: a_0 < b_1 < a_1 < b_2 < a_2 for q > 0; unstable in (b_n, a_n)
+    bounds = [("a", 0), ("b", 1), ("a", 1), ("b", 2), ("a", 2)]
+    for kind_, n in bounds:
+        a = float(mathieu_a(n, q) if kind_ == "a" else mathieu_b(n, q))
+        sys = PeriodicSystem.smooth(make(a, q), math.pi, rtol=1e-10)
+        tr = np.trace(sys.monodromy())
+        # achieved: 2e-11 (Magnus), 3e-9 (CVODES)
+        assert abs(abs(tr) - 2.0) <= 1e-7, (kind_, n, tr)
+        # multiplier +1 for period pi (n even), -1 for period 2 pi (n odd)
+        assert np.sign(tr) == (1 if n % 2 == 0 else -1)
+        for s in (-1e-2, 1e-2):
+            res = brakectl.floquet(PeriodicSystem.smooth(make(a + s, q), math.pi, rtol=1e-10))
+            above = s > 0
+            unstable = (kind_ == "a" and not above) or (kind_ == "b" and above)
+            if n == 0:
+                unstable = not above  # below a_0 everything is unstable
+            if unstable:
+                assert res.max_exponent > 1e-3, (kind_, n, s)
+            else:
+                assert abs(res.max_exponent) <= 1e-7, (kind_, n, s)
+
+
+def test_constant_system_multipliers_are_exp_of_the_poles():
+    rng = np.random.default_rng(3)
+    A = rng.normal(size=(5, 5)) - 2 * np.eye(5)
+    T = 0.7
+    expected = np.exp(T * np.linalg.eigvals(A))
+    for sys in (PeriodicSystem.piecewise([(0.2, A), (0.5, A)]),
+                PeriodicSystem.smooth(lambda t: A, T)):
+        res = brakectl.floquet(sys)
+        got = np.sort_complex(res.multipliers)
+        # achieved: 3e-15 (expm), 2e-12 (Magnus)
+        assert np.abs(got - np.sort_complex(expected)).max() <= 1e-10
+        assert res.max_exponent == pytest.approx(np.linalg.eigvals(A).real.max(), abs=1e-9)
+        assert res.stable == bool(np.linalg.eigvals(A).real.max() < 0)
+
+
+def test_rigid_body_is_neutral_not_instability():
+    # free mass with ground damping c and a spring to a second mass: x = [x1, x2, v1, v2]
+    def A(k):
+        return np.array([[0, 0, 1, 0], [0, 0, 0, 1], [-k, k, 0, 0], [k, -k, 0, -0.5]])
+
+    res = brakectl.floquet(PeriodicSystem.piecewise([(0.3, A(4.0)), (0.7, A(9.0))]))
+    assert res.neutral.sum() == 1
+    m = res.multipliers[res.neutral][0]
+    assert abs(m - 1) <= 1e-12
+    assert res.stable and res.max_exponent < 0
+
+
+def test_bad_systems_are_refused():
+    with pytest.raises(ValueError, match="square"):
+        PeriodicSystem.piecewise([(1.0, np.ones((2, 3)))])
+    with pytest.raises(ValueError, match="duration"):
+        PeriodicSystem.piecewise([(-1.0, np.eye(2))])
+    with pytest.raises(ValueError, match="period"):
+        PeriodicSystem.smooth(lambda t: np.eye(2), 0.0)
+    with pytest.raises(ValueError, match="speed"):
+        brakectl.floquet(brakectl.preset("paper"))
+    with pytest.raises(ValueError, match="speed"):
+        brakectl.floquet(brakectl.preset("paper"), 0.0)
+    with pytest.raises(ValueError, match="cannot analyse"):
+        brakectl.floquet("paper")
+
+
+# ---------------------------------------------------------------- the coupled model
+
+
+@pytest.fixture(scope="module")
+def paper():
+    return brakectl.preset("paper")
+
+
+def _nonlinear_rhs(params, speed, k):
+    """The coupled model typed from docs/model.md, with full matrices."""
+    cm = brakectl.coupled_matrices(params)
+    Minv = np.linalg.inv(cm.M)
+    LL = np.outer(cm.L, cm.L)
+
+    def rhs(t, x):
+        q, v = x[:8], x[8:]
+        W = speed + v[7]
+        C = cm.C_s + cm.c_m * LL + cm.C1 / W + W * cm.G
+        return np.concatenate([v, Minv @ (cm.F - (cm.K_s + k * LL) @ q - C @ v)])
+
+    return rhs
+
+
+def test_orbit_is_periodic_under_an_independent_integration(paper):
+    speed = 12.0
+    orb = brakectl.periodic_orbit(paper, speed)
+    ms = brakectl.mesh_stiffness(paper, speed)
+    x = orb.x0.copy()
+    for k, (a, b) in ((ms.k_max, (0, ms.two_pair_duration)),
+                      (ms.k_min, (ms.two_pair_duration, ms.period))):
+        sol = solve_ivp(_nonlinear_rhs(paper, speed, k), (a, b), x, method="DOP853",
+                        rtol=1e-12, atol=1e-15 * np.maximum(np.abs(orb.x0), 1e-6))
+        x = sol.y[:, -1]
+    scale = np.abs(orb.x0).max(axis=0)
+    assert abs(orb.x0[2]) <= 1e-15 * np.abs(orb.x0).max()  # phase condition theta_M(0) = 0
+    assert np.abs(x - orb.x0).max() <= 1e-9 * scale  # achieved: 3e-12
+    assert not np.any(orb.x0[[5, 6, 13, 14]])  # tilts zero on the orbit
+    # the orbit is not the static equilibrium: the mesh modulation moves it
+    assert np.abs(orb.x0[8:]).max() > 1e-6
+
+
+def _mp_drivetrain_growth(params, speed):
+    """Drivetrain growth rates from mpmath (30 digits): expm of the segment matrices typed
+    from the full matrices, eigenvalues by mpmath's eig."""
+    mpmath.mp.dps = 30
+    cm = brakectl.coupled_matrices(params)
+    ms = brakectl.mesh_stiffness(params, speed)
+    idx = [0, 1, 2, 3, 4, 7]
+    n = len(idx)
+    Minv = np.linalg.inv(cm.M[np.ix_(idx, idx)])
+    C = (cm.C_s + cm.c_m * np.outer(cm.L, cm.L))[np.ix_(idx, idx)]
+
+    def A(k):
+        K = (cm.K_s + k * np.outer(cm.L, cm.L))[np.ix_(idx, idx)]
+        top = np.hstack([np.zeros((n, n)), np.eye(n)])
+        return mpmath.matrix(np.vstack([top, np.hstack([-Minv @ K, -Minv @ C])]).tolist())
+
+    t1 = mpmath.mpf(ms.two_pair_duration)
+    t2 = mpmath.mpf(ms.period) - t1
+    Phi = mpmath.expm(A(ms.k_min) * t2) * mpmath.expm(A(ms.k_max) * t1)
+    ev = mpmath.eig(Phi, left=False, right=False)
+    return sorted((float(mpmath.log(abs(e)) / ms.period) for e in ev), reverse=True)
+
+
+@pytest.mark.parametrize("speed", [70.0, 3000.0])
+def test_drivetrain_growth_rates_against_mpmath(paper, speed):
+    res = brakectl.floquet(paper, speed)
+    got = np.sort(res.growth_rates[np.asarray(res.blocks) == "drivetrain"])[::-1]
+    expected = np.array(_mp_drivetrain_growth(paper, speed))
+    # multipliers above 1e-12 (growth > log(1e-12)/T): accurate to 1e-6 1/s (achieved
+    # 1e-8 at 70 rad/s, 3e-9 at 3000); the smaller ones are below rounding of the product
+    resolved = expected > math.log(1e-12) / brakectl.mesh_stiffness(paper, speed).period
+    assert np.abs(got[resolved] - expected[resolved]).max() <= 1e-6
+    # the rigid body (exponent 0) is neutral, the bearing-damped rotation (-0.1705) is not
+    neutral = res.growth_rates[res.neutral]
+    assert neutral.size == 1 and abs(neutral[0]) <= 1e-6
+    slow = res.growth_rates[~res.neutral & (np.abs(res.growth_rates + 0.1705) < 1e-3)]
+    assert slow.size == 1
+
+
+def _measured_growth(t, x, start):
+    """Slope of log of the window maxima of |x - mean| after ``start`` (least squares)."""
+    window = 0.02
+    edges = np.arange(start, t[-1], window)
+    peaks = [np.abs(x[(t >= a) & (t < a + window)]).max() for a in edges[:-1]]
+    mid = edges[:-1] + window / 2
+    return np.polyfit(mid, np.log(peaks), 1)[0]
+
+
+def test_growth_rates_against_a_long_simulation(paper):
+    # brake tilt above its critical speed: tilts grow at the tilt block's exponent
+    speed = 12.0
+    res = brakectl.floquet(paper, speed)
+    sim = brakectl.simulate(paper, speed, 1.5)
+    measured = _measured_growth(sim.t, sim.q[:, 5], 0.5)
+    # envelope fit of a beating signal (achieved 2e-4 relative)
+    assert measured == pytest.approx(res.block_max_exponent("tilt"), rel=1e-3)
+    # inside the principal tongue of drivetrain mode 1: the drivetrain itself grows
+    speed = 70.0
+    res = brakectl.floquet(paper, speed)
+    T = brakectl.mesh_stiffness(paper, speed).period
+    sim = brakectl.simulate(paper, speed, 0.6, sample_rate=40 / T)  # the disc stops at 0.79 s
+    # stroboscopic samples x(nT): their differences (Phi - I)(x_n - x_orbit) grow like the
+    # largest multiplier, free of the periodic orbit itself
+    strobe = sim.q_dot[::40, 3]
+    n = np.arange(strobe.size - 1)
+    keep = n * T >= 0.2
+    measured = np.polyfit(n[keep] * T, np.log(np.abs(np.diff(strobe)[keep])), 1)[0]
+    assert res.block_max_exponent("drivetrain") > 10
+    # achieved 7e-4 relative (the second multiplier of the tongue still decays in the fit)
+    assert measured == pytest.approx(res.block_max_exponent("drivetrain"), rel=2e-3)
+
+
+def test_cli_json(capsys):
+    from brakectl.cli import main
+
+    assert main(["floquet", "--speed", "12", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert set(d) == {"speed", "period", "max_exponent", "stable", "multipliers"}
+    assert d["period"] == pytest.approx(2 * math.pi / (20 * 12 * 0.055 / 0.025))
+    assert not d["stable"] and len(d["multipliers"]) == 16
+    m = [complex(x["re"], x["im"]) for x in d["multipliers"]]
+    assert max(math.log(abs(z)) for z in m if abs(z - 1) > 1e-7) / d["period"] == \
+        pytest.approx(d["max_exponent"])
+
+
+def test_cli_bad_speed(capsys):
+    from brakectl.cli import main
+
+    assert main(["floquet", "--speed", "0"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "speed" in err
