@@ -40,6 +40,10 @@ _PUBLIC = {
     "brakectl.design.sensitivity": ("CrossingSensitivity", "Sensitivity", "sensitivity"),
     "brakectl.design.worst_case": ("WorstCase", "worst_case"),
     "brakectl.design.optimize": ("Design", "optimize"),
+    "brakectl.dynamics.periodic": ("PeriodicSystem",),
+    "brakectl.dynamics.floquet": ("FloquetResult", "floquet"),
+    "brakectl.dynamics.coupled_floquet": ("PeriodicOrbit", "periodic_orbit"),
+    "brakectl.dynamics.floquet_chart": ("FloquetChart", "Tongue", "floquet_chart"),
     "brakectl.report.build": ("ReportSettings", "build_report"),
 }
 _WHERE = {name: module for module, names in _PUBLIC.items() for name in names}

@@ -13,14 +13,14 @@ import os
 import sys
 
 from brakectl import __version__
-from brakectl.cli import coupled, design, report, stability
+from brakectl.cli import coupled, design, floquet, report, stability
 from brakectl.cli.arguments import EXIT_USAGE, Parser, UsageError
 from brakectl.stability.certification import CertificationError
 
 EXIT_BROKEN_PIPE = 141
 """Exit status when stdout's reader has closed the pipe, as for a process ended by SIGPIPE."""
 
-COMMANDS = (stability, design, report, coupled)
+COMMANDS = (stability, design, report, coupled, floquet)
 """Modules whose ``register(sub)`` adds their sub-commands, in the order of ``--help``."""
 
 
