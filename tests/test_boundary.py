@@ -270,3 +270,23 @@ def test_result_type_and_range(boundaries):
     assert b.speed_range == RANGE
     assert all(r.speed_range == RANGE for r in b.results)
     assert all(math.isfinite(s) for s in b.critical_speed if s is not None)
+
+
+def test_a_value_within_rounding_of_the_fold_is_refused_not_guessed(spec):
+    """A boundary through k* (1 + 1e-14), where the rounding of the matrix entries decides
+    whether the window exists, raises CertificationError (the batched path hands that
+    member to ``critical_speeds``, which decides it exactly or refuses); from 1e-13 on the
+    same sweep is answered with the reference's two crossings."""
+    from brakectl.stability.critical_speed import CertificationError
+
+    k_fold = fold_value(spec.TABLE1, "four_contact", "k", 2.0e5, 3.0e5)[1]
+    params = base_params("four_contact")
+    with pytest.raises(CertificationError, match="rounding of its matrix entries"):
+        stability_boundary(params, "k", [2e5, k_fold * (1 + 1e-14), 4e5], RANGE,
+                           show_progress=False)
+    values = [2e5, k_fold * (1 + 1e-13), 4e5]
+    b = stability_boundary(params, "k", values, RANGE, show_progress=False)
+    for v, r in zip(values, b.results, strict=True):
+        ref = reference_crossings(dict(spec.TABLE1, k=float(v)), "four_contact", *RANGE)
+        assert [c.direction for c in r.crossings] == [c.direction for c in ref]
+    assert len(b.results[1].crossings) == 2
