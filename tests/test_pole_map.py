@@ -152,8 +152,9 @@ def test_paper_reference_critical_speed(spec, paper):
     # ... the Hurwitz determinant of the characteristic quartic changes sign across it ...
     assert spec.hurwitz_at(spec.TABLE1, w * (1 - 1e-4)) > 0
     assert spec.hurwitz_at(spec.TABLE1, w * (1 + 1e-4)) < 0
-    # ... and it agrees with the bisection on the Hurwitz determinant
-    assert w == pytest.approx(spec.critical_speed(spec.TABLE1), rel=1e-5)
+    # ... and it agrees with the bisection on the Hurwitz determinant, to the error of linear
+    # interpolation on a 5 mrad/s grid (3.8e-8 measured)
+    assert w == pytest.approx(spec.critical_speed(spec.TABLE1), rel=1e-7)
 
 
 def test_stable_below_and_unstable_above_over_a_wide_range(spec, paper):
@@ -171,14 +172,16 @@ def test_larger_alpha_lowers_the_critical_speed(spec):
     for alpha in ALPHAS.values():
         values = dict(spec.TABLE1, alpha=alpha)
         w = _crossing(brakectl.pole_map(spec.params(values), speeds))
-        assert w == pytest.approx(spec.critical_speed(values), rel=1e-4)
+        # linear interpolation on a 10 mrad/s grid: 1.7e-6 measured (pi/2)
+        assert w == pytest.approx(spec.critical_speed(values), rel=3e-6)
         crossings.append(w)
     assert all(a > b for a, b in zip(crossings, crossings[1:], strict=False)), crossings
 
 
 def test_two_contact_crossing(spec, two_contact):
     w = _crossing(brakectl.pole_map(two_contact, np.linspace(10.0, 60.0, 1001)))
-    assert w == pytest.approx(spec.critical_speed(spec.TABLE1, "two_contact"), rel=1e-4)
+    # linear interpolation on a 50 mrad/s grid: 6.1e-7 measured
+    assert w == pytest.approx(spec.critical_speed(spec.TABLE1, "two_contact"), rel=1.5e-6)
     assert spec.hurwitz_at(spec.TABLE1, w * (1 - 1e-3), "two_contact") > 0
     assert spec.hurwitz_at(spec.TABLE1, w * (1 + 1e-3), "two_contact") < 0
 

@@ -94,7 +94,8 @@ def test_zero_contour_matches_hurwitz_bisection(mu_map):
         p = PAPER.with_value("mu", float(mu_map.values[i]))
         exact = hurwitz_crossings(p, mu_map.speeds[0], mu_map.speeds[-1])
         assert len(exact) >= 1
-        assert crossings[i] == pytest.approx(exact, rel=2e-4)
+        # the map's zero crossings interpolate on a 0.6 % speed grid: 2.7e-6 measured
+        assert crossings[i] == pytest.approx(exact, rel=6e-6)
 
 
 def test_paper_reference_critical_speed():
