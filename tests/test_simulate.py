@@ -17,16 +17,19 @@ import importlib
 import io
 import math
 import re
+import types
 
 import control as ct
 import numpy as np
 import pytest
 import scipy.linalg
+from conftest import TABLE1, spec_matrices
 from scipy.linalg import expm
+from test_coupled import _spec_coupled
 
 import brakectl
 from brakectl.dynamics.simulation import SimulationResult
-from brakectl.models.coupled import DRIVETRAIN, coupled_matrices, static_equilibrium
+from brakectl.models.coupled import DRIVETRAIN, static_equilibrium
 from brakectl.models.coupled_system import coupled_system, state_order
 
 
@@ -55,14 +58,21 @@ def test_a_constant_stiffness_tilts_equal_matrix_exponential(paper, spec):
 
 
 def _drivetrain_expm(params, speed, t_out):
-    """Drivetrain states at ``t_out`` from products of matrix exponentials."""
-    cm = coupled_matrices(params)
+    """Drivetrain states at ``t_out`` from products of matrix exponentials.
+
+    The matrices are typed from the spec in ``test_coupled._spec_coupled`` (not brakectl's
+    ``coupled_matrices``); only the switching instants of the wave and the initial static
+    equilibrium come from brakectl (each checked against closed forms in ``test_coupled``).
+    """
     ms = brakectl.mesh_stiffness(params, speed)
     idx = [*DRIVETRAIN, *(8 + i for i in DRIVETRAIN)]
-    b = cm.input_vector()[idx]
+    spec = types.SimpleNamespace(TABLE1=TABLE1, matrices=spec_matrices)
 
     def augmented(k):
-        A = cm.state_matrix(speed, k)[np.ix_(idx, idx)]
+        M, C, K, F = _spec_coupled(params, spec, speed, k)  # drivetrain rows: W not used
+        Minv = np.diag(1 / np.diag(M))
+        A = np.block([[np.zeros((8, 8)), np.eye(8)], [-Minv @ K, -Minv @ C]])[np.ix_(idx, idx)]
+        b = np.concatenate([np.zeros(8), Minv @ F])[idx]
         return np.block([[A, b[:, None]], [np.zeros((1, 13))]])
 
     x = np.concatenate([static_equilibrium(params), np.zeros(8)])[idx]
