@@ -23,7 +23,7 @@ ANALYSES = Path(__file__).resolve().parent.parent / "analyses"
 
 @pytest.fixture
 def load(monkeypatch, tmp_path):
-    """Import an analysis script (fresh) with ``analyses/`` on the path and outputs in tmp."""
+    """Import an analysis script with ``analyses/`` on the path, its outputs sent to tmp."""
     import matplotlib.pyplot as plt
 
     monkeypatch.syspath_prepend(str(ANALYSES))
