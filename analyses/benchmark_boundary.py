@@ -152,7 +152,11 @@ def dense_bisection(fam, points=1000) -> list[float]:
 
 
 def draw_brake(rng) -> dict:
-    """Brake parameters far from the presets (log-uniform over decades where they span)."""
+    """Brake parameters far from the presets (log-uniform over decades where they span).
+
+    The distribution of ``tests/test_critical_speed.py``, written out again on purpose: an
+    analysis script imports the installed package only, never the tests.
+    """
 
     def lu(a, b):
         return float(np.exp(rng.uniform(np.log(a), np.log(b))))
