@@ -35,6 +35,9 @@ _PUBLIC = {
     "brakectl.dynamics.simulation": ("SimulationError", "SimulationResult", "Spectrum",
                                      "simulate"),
     "brakectl.report.build": ("ReportSettings", "build_report"),
+    "brakectl.studies.scatter": ("Scatter", "load_scatter"),
+    "brakectl.studies.study": ("study",),
+    "brakectl.studies.summary": ("Propensity", "Sensitivity", "propensity", "sensitivity"),
 }
 _WHERE = {name: module for module, names in _PUBLIC.items() for name in names}
 

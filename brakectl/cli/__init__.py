@@ -12,11 +12,11 @@ import argparse
 import sys
 
 from brakectl import __version__
-from brakectl.cli import coupled, report, stability
+from brakectl.cli import coupled, report, stability, study
 from brakectl.cli.arguments import EXIT_USAGE, Parser, UsageError
 from brakectl.stability.certification import CertificationError
 
-COMMANDS = (stability, report, coupled)
+COMMANDS = (stability, report, coupled, study)
 """Modules whose ``register(sub)`` adds their sub-commands, in the order of ``--help``."""
 
 

@@ -1,0 +1,231 @@
+"""Summaries of a study: squeal propensity over speed, and what drives the critical speed.
+
+* :func:`propensity` — at each operating speed the fraction of the certified samples that
+  squeal (at least one unstable pole, counted from the certified crossings), with a Wilson
+  score interval. Wilson rather than Clopper-Pearson: its coverage is close to the nominal
+  95 % for every fraction (Clopper-Pearson is conservative, wider than needed) and, unlike the
+  normal approximation, it stays inside [0, 1] and is not degenerate at a fraction of 0 or 1
+  (Brown, Cai and DasGupta 2001, Statistical Science 16(2), 101-133). It is the interval of a
+  random sample; for a Sobol' or Latin-hypercube design the true error is usually smaller.
+* :func:`sensitivity` — Spearman's rank correlation of the critical speed with each scattered
+  parameter (ranks: a sample that is stable throughout the range, critical speed = inf, ranks
+  highest, so no sample is dropped), with its p-value.
+
+Samples whose ``status`` is not ``ok`` are left out of both and counted (``n_failed``).
+
+Examples
+--------
+>>> import brakectl  # doctest: +SKIP
+>>> p = brakectl.propensity(brakectl.study("brake.toml", "scatter.toml"))  # doctest: +SKIP
+>>> p.fraction[-1], p.lower[-1], p.upper[-1]  # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+
+def wilson_interval(k, n, confidence: float = 0.95) -> tuple[np.ndarray, np.ndarray]:
+    """Wilson score interval of ``k`` successes in ``n`` trials (arrays broadcast).
+
+    Examples
+    --------
+    >>> lo, hi = wilson_interval(0, 10)
+    >>> float(lo), round(float(hi), 4)
+    (0.0, 0.2775)
+    """
+    from scipy.special import ndtri
+
+    if not 0 < confidence < 1:
+        raise ValueError(f"confidence must be in (0, 1), got {confidence!r}")
+    k, n = np.asarray(k, dtype=float), np.asarray(n, dtype=float)
+    z = float(ndtri(0.5 + confidence / 2))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        p = k / n
+        centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+        half = z / (1 + z * z / n) * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
+    return np.clip(centre - half, 0, 1), np.clip(centre + half, 0, 1)
+
+
+def _ok(ds) -> np.ndarray:
+    return np.asarray(ds["status"].values == "ok")
+
+
+@dataclass(frozen=True, eq=False)
+class Propensity:
+    """Fraction of the samples that squeal at each operating speed, with its interval.
+
+    Attributes
+    ----------
+    speeds : ndarray
+        Operating speeds (rad/s).
+    fraction, lower, upper : ndarray
+        Squeal propensity and its Wilson interval at ``confidence``.
+    squealing : ndarray of int
+        Number of certified samples with an unstable pole at each speed.
+    n_ok, n_failed : int
+        Certified samples, and samples left out (status not ok).
+    confidence : float
+    """
+
+    speeds: np.ndarray
+    fraction: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    squealing: np.ndarray
+    n_ok: int
+    n_failed: int
+    confidence: float
+
+    def __repr__(self) -> str:
+        return (f"Propensity({len(self.speeds)} speeds {self.speeds[0]:g}..{self.speeds[-1]:g} "
+                f"rad/s, {self.n_ok} samples, max {self.fraction.max():.3g})")
+
+    def __len__(self) -> int:
+        return len(self.speeds)
+
+    def to_dict(self) -> dict:
+        return {"confidence": self.confidence, "n_ok": self.n_ok, "n_failed": self.n_failed,
+                "speeds": self.speeds.tolist(), "fraction": self.fraction.tolist(),
+                "lower": self.lower.tolist(), "upper": self.upper.tolist()}
+
+    def to_csv(self, path: str | Path) -> None:
+        with open(path, "w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(["speed_rad_s", "propensity", "lower", "upper", "squealing", "n_ok"])
+            for row in zip(self.speeds, self.fraction, self.lower, self.upper, self.squealing,
+                           strict=True):
+                w.writerow([*map(repr, map(float, row[:4])), int(row[4]), self.n_ok])
+
+    def plot(self, ax=None, **kwargs):
+        """Propensity over speed with its confidence band."""
+        from brakectl.plot.studies import plot_propensity
+
+        return plot_propensity(self, ax=ax, **kwargs)
+
+
+def propensity(ds, confidence: float = 0.95) -> Propensity:
+    """Squeal propensity of a study at each of its operating speeds.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A study (:func:`brakectl.study`).
+    confidence : float
+        Level of the Wilson interval.
+
+    Returns
+    -------
+    Propensity
+    """
+    ok = _ok(ds)
+    if not ok.any():
+        raise ValueError("no sample of the study is certified (every status is not ok)")
+    squeal = np.asarray(ds["unstable_poles"].values)[ok] > 0
+    k = squeal.sum(axis=0)
+    n = int(ok.sum())
+    lo, hi = wilson_interval(k, n, confidence)
+    return Propensity(np.asarray(ds["speed"].values, dtype=float), k / n, lo, hi, k, n,
+                      int((~ok).sum()), confidence)
+
+
+@dataclass(frozen=True, eq=False)
+class Sensitivity:
+    """Spearman rank correlation of the critical speed with each scattered parameter.
+
+    Attributes
+    ----------
+    names : tuple of str
+        Parameters, strongest (largest ``|rho|``) first.
+    rho, p_value : ndarray
+        Rank correlation and its two-sided p-value, in the order of ``names``.
+    values : dict of ndarray
+        The certified samples' parameter values, by name.
+    critical_speed : ndarray
+        Their critical speeds (rad/s; inf: stable throughout the range).
+    units : dict of str
+    """
+
+    names: tuple[str, ...]
+    rho: np.ndarray
+    p_value: np.ndarray
+    values: dict
+    critical_speed: np.ndarray
+    units: dict
+
+    def __repr__(self) -> str:
+        top = ", ".join(f"{n} {r:+.2f}" for n, r in zip(self.names, self.rho, strict=True))
+        return f"Sensitivity(Spearman rho of the critical speed: {top})"
+
+    def __len__(self) -> int:
+        return len(self.names)
+
+    @property
+    def strongest(self) -> str:
+        return self.names[0]
+
+    def to_dict(self) -> dict:
+        return {"spearman": [{"name": n, "rho": float(r), "p_value": float(p)}
+                             for n, r, p in zip(self.names, self.rho, self.p_value,
+                                                strict=True)]}
+
+    def to_csv(self, path: str | Path) -> None:
+        with open(path, "w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(["parameter", "spearman_rho", "p_value"])
+            for n, r, p in zip(self.names, self.rho, self.p_value, strict=True):
+                w.writerow([n, repr(float(r)), repr(float(p))])
+
+    def plot(self, ax=None, **kwargs):
+        """Tornado chart of the rank correlations."""
+        from brakectl.plot.studies import plot_tornado
+
+        return plot_tornado(self, ax=ax, **kwargs)
+
+    def plot_scatter(self, name: str | None = None, ax=None, **kwargs):
+        """Critical speed against parameter ``name`` (default: the strongest)."""
+        from brakectl.plot.studies import plot_critical_speed_scatter
+
+        return plot_critical_speed_scatter(self, name or self.strongest, ax=ax, **kwargs)
+
+
+def sensitivity(ds) -> Sensitivity:
+    """Rank correlation (Spearman) of the critical speed with each scattered parameter.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A study (:func:`brakectl.study`).
+
+    Returns
+    -------
+    Sensitivity
+    """
+    from scipy.stats import spearmanr
+
+    ok = _ok(ds)
+    names = [n for n in str(ds.attrs.get("parameters", "")).split() if n in ds]
+    if not names:
+        raise ValueError("the dataset names no scattered parameter (attrs 'parameters')")
+    if ok.sum() < 3:
+        raise ValueError(f"rank correlations need at least 3 certified samples, got {ok.sum()}")
+    cs = np.asarray(ds["critical_speed"].values)[ok]
+    values = {n: np.asarray(ds[n].values)[ok] for n in names}
+    rho, p = [], []
+    for n in names:
+        if np.ptp(values[n]) == 0 or len(np.unique(cs)) == 1:  # no ranking: no correlation
+            rho.append(0.0)
+            p.append(1.0)
+            continue
+        r = spearmanr(values[n], cs)
+        rho.append(float(r.statistic) if math.isfinite(r.statistic) else 0.0)
+        p.append(float(r.pvalue) if math.isfinite(r.pvalue) else 1.0)
+    order = np.argsort(-np.abs(rho), kind="stable")
+    return Sensitivity(tuple(names[i] for i in order), np.asarray(rho)[order],
+                       np.asarray(p)[order], values, cs,
+                       {n: str(ds[n].attrs.get("units", "")) for n in names})
