@@ -1,0 +1,315 @@
+"""Studies on a real dask.distributed cluster (two worker processes started here), no mocks.
+
+References: the exact Hurwitz crossings of ``tests/reference_crossings.py`` (mpmath, no
+brakectl), python-control's poles, and a serial run in one process for the same seed.
+"""
+
+import json
+import math
+import os
+import signal
+import socket
+import sys
+import threading
+import time
+
+import cloudpickle
+import numpy as np
+import pytest
+import xarray as xr
+from distributed import Client, LocalCluster, WorkerPlugin
+from reference_crossings import BRAKE_KEYS, reference_critical_speed
+from scipy.optimize import brentq
+
+import brakectl
+from brakectl import cli
+from brakectl.studies.scatter import scatter_from_dict
+
+cloudpickle.register_pickle_by_value(sys.modules[__name__])  # the plugins travel by value
+
+SPEEDS = np.linspace(2.0, 12.0, 11)
+SCATTER = {"sampling": {"method": "sobol", "n": 96, "seed": 5},
+           "scatter": {"brake": {"mu": {"dist": "uniform", "low": 0.25, "high": 0.45},
+                                 "alpha": {"dist": "uniform", "low": 0.45, "high": 0.9},
+                                 "k": {"dist": "normal", "mean": 6e6, "std": 6e5, "low": 0.0},
+                                 "d": {"dist": "lognormal", "median": 5.0, "sigma": 0.3}}}}
+SCATTER_TOML = """
+[sampling]
+method = "sobol"
+n = 96
+seed = 5
+[scatter.brake]
+mu = { dist = "uniform", low = 0.25, high = 0.45 }
+alpha = { dist = "uniform", low = 0.45, high = 0.9 }
+k = { dist = "normal", mean = 6e6, std = 6e5, low = 0.0 }
+d = { dist = "lognormal", median = 5.0, sigma = 0.3 }
+"""
+BATCH = 16
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    """Two single-threaded worker processes (real processes: a worker can be killed)."""
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                      dashboard_address=":0") as c, Client(c) as client:
+        yield client
+
+
+@pytest.fixture(scope="module")
+def serial():
+    """The serial run: one worker thread inside this process."""
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                      dashboard_address=":0") as c, Client(c) as client:
+        yield client
+
+
+@pytest.fixture(scope="module")
+def reference_ds(serial):
+    return brakectl.study(brakectl.preset("paper"), scatter_from_dict(SCATTER), SPEEDS,
+                          batch_size=BATCH, client=serial)
+
+
+def _same(a: xr.Dataset, b: xr.Dataset) -> None:
+    """Every variable and coordinate identical, bit for bit (NaN where NaN)."""
+    assert set(a.variables) == set(b.variables)
+    for v in a.variables:
+        x, y = a[v].values, b[v].values
+        assert x.shape == y.shape, v
+        if x.dtype.kind in "fc":
+            assert np.array_equal(x, y, equal_nan=True), v
+        else:
+            assert np.array_equal(x, y), v
+
+
+def _values(row) -> dict:
+    base = brakectl.preset("paper").brake
+    return {k: float(row[k]) if k in row else getattr(base, k) for k in BRAKE_KEYS}
+
+
+def test_against_exact_reference(reference_ds):
+    """Critical speeds against the 50-digit Hurwitz reference; poles against python-control."""
+    import control
+
+    ds = reference_ds
+    assert list(ds.sample.values) == list(range(96)) and set(ds.status.values) == {"ok"}
+    for i in (0, 17, 50, 95):
+        row = {k: ds[k].values[i] for k in ("mu", "alpha", "k", "d")}
+        ref = reference_critical_speed(_values(row))
+        # achieved: ~1e-12 relative (Newton on the crossing equations vs mpmath roots)
+        assert ds.critical_speed.values[i] == pytest.approx(ref, rel=1e-9)
+        params = brakectl.preset("paper")
+        for k, v in row.items():
+            params = params.with_value(k, float(v))
+        for j in (0, 5, 10):
+            poles = control.poles(brakectl.brake_system(params, float(SPEEDS[j])))
+            top = poles[np.argmax(poles.real)]
+            # achieved: ~1e-12 of |lambda| (two eigenvalue solvers on the same matrices)
+            assert ds.growth_rate.values[i, j] == pytest.approx(top.real, abs=1e-8 * abs(top))
+            assert ds.frequency.values[i, j] == pytest.approx(abs(top.imag) / 2 / math.pi,
+                                                              rel=1e-10)
+    # squeal counted from certified crossings agrees with the eigenvalues' sign everywhere
+    assert np.array_equal(ds.unstable_poles.values > 0, ds.growth_rate.values > 0)
+
+
+def test_cluster_gives_the_serial_dataset(cluster, reference_ds, tmp_path):
+    out = tmp_path / "study.nc"
+    ds = brakectl.study(brakectl.preset("paper"), scatter_from_dict(SCATTER), SPEEDS,
+                        batch_size=BATCH, client=cluster, out=out)
+    _same(ds, reference_ds)
+    on_disk = xr.load_dataset(out, engine="netcdf4")
+    _same(on_disk, reference_ds)
+    assert not (tmp_path / "study.nc.parts").exists()
+    assert on_disk.attrs["brakectl_version"] == brakectl.__version__
+    assert on_disk.attrs["seed"] == 5 and on_disk.attrs["sampling_method"] == "sobol"
+    assert on_disk.critical_speed.attrs["units"] == "rad/s"
+    assert on_disk.k.attrs["units"] == "N/m"
+
+
+class KillOnce(WorkerPlugin):
+    """Kills its worker process when a study batch starts, once per marker file."""
+
+    name = "kill-once"
+
+    def __init__(self, marker):
+        self.marker = marker
+
+    def transition(self, key, start, finish, **kwargs):
+        if finish == "executing" and "brakectl-study" in str(key):
+            try:
+                fd = os.open(self.marker, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+            except FileExistsError:
+                return
+            os.write(fd, str(key).encode())
+            os.close(fd)
+            os._exit(1)  # the worker process dies mid-batch; its nanny starts a new one
+
+
+def test_worker_killed_mid_study(cluster, reference_ds, tmp_path):
+    marker = tmp_path / "killed"
+    cluster.register_plugin(KillOnce(str(marker)))
+    try:
+        ds = brakectl.study(brakectl.preset("paper"), scatter_from_dict(SCATTER), SPEEDS,
+                            batch_size=BATCH, client=cluster, out=tmp_path / "s.nc")
+    finally:
+        cluster.unregister_worker_plugin("kill-once")
+    assert marker.exists()  # a worker really died, in a study batch
+    assert sorted(ds.sample.values) == list(range(96))  # every sample exactly once
+    _same(ds, reference_ds)
+
+
+class Slow(WorkerPlugin):
+    """Delays the start of every study batch, so that an interruption comes mid-study."""
+
+    name = "slow"
+
+    def transition(self, key, start, finish, **kwargs):
+        if finish == "executing" and "brakectl-study" in str(key):
+            time.sleep(0.5)
+
+
+def test_resume_after_interruption(cluster, reference_ds, tmp_path, write_toml, capsys):
+    """Ctrl-C (a real SIGINT to this process) once the first batch is on disk; the CLI says
+    how to resume and exits 130; the resumed study computes only the missing batches."""
+    scatter = write_toml(SCATTER_TOML, "scatter.toml")
+    out = tmp_path / "s.nc"
+    parts = tmp_path / "s.nc.parts"
+
+    def interrupt():
+        while not list(parts.glob("batch-*.nc")):
+            time.sleep(0.01)
+        if not out.exists():
+            os.kill(os.getpid(), signal.SIGINT)
+
+    cluster.register_plugin(Slow())
+    watcher = threading.Thread(target=interrupt, daemon=True)
+    try:
+        watcher.start()
+        code = cli.main(["study", "--scatter", str(scatter), "--out", str(out), "--speeds",
+                         "2:12:11", "--batch-size", str(BATCH), "--scheduler",
+                         cluster.scheduler.address])
+    finally:
+        cluster.unregister_worker_plugin("slow")
+        watcher.join(timeout=60)
+    err = capsys.readouterr().err
+    assert code == 130, err
+    assert "--resume" in err and err.count("\n") == 1
+    kept = sorted(p.name for p in parts.glob("batch-*.nc"))
+    assert 1 <= len(kept) < 6 and not out.exists()
+    with pytest.raises(ValueError, match="interrupted study; resume it"):
+        brakectl.study(brakectl.preset("paper"), scatter, SPEEDS, batch_size=BATCH,
+                       client=cluster, out=out)
+    with pytest.raises(ValueError, match="belongs to a different study"):
+        brakectl.study(brakectl.preset("paper"), scatter, SPEEDS, batch_size=BATCH * 2,
+                       client=cluster, out=out, resume=True)
+    ds = brakectl.study(brakectl.preset("paper"), scatter, SPEEDS, batch_size=BATCH,
+                        client=cluster, out=out, resume=True)
+    assert ds.attrs["batches_resumed"] == len(kept)  # only the missing batches were computed
+    _same(ds, reference_ds)
+    assert out.exists() and not parts.exists()
+
+
+def _dead_address() -> str:
+    with socket.socket() as s:  # a port that was free a moment ago: nothing listens there
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    return f"tcp://127.0.0.1:{port}"
+
+
+def test_unreachable_scheduler(tmp_path, write_toml, capsys):
+    address = _dead_address()
+    with pytest.raises(ValueError, match=f"cannot reach the dask scheduler at '{address}'"):
+        brakectl.study(brakectl.preset("paper"), scatter_from_dict(SCATTER), SPEEDS,
+                       client=address, connect_timeout=0.5)
+    scatter = write_toml(SCATTER_TOML, "scatter.toml")
+    code = cli.main(["study", "--scatter", str(scatter), "--out", str(tmp_path / "s.nc"),
+                     "--scheduler", address, "--connect-timeout", "0.5"])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and "cannot reach the dask scheduler" in err
+
+
+def test_propensity_of_a_known_scatter(cluster):
+    """Only alpha scattered, uniform on [a, b]: the critical speed falls monotonically with
+    alpha (checked on the reference below), so at speed s the propensity is exactly the
+    fraction (b - alpha*(s)) / (b - a) with cs(alpha*) = s, found by brentq on the exact
+    Hurwitz reference. A scrambled Sobol' design with n = 2^m puts one point in each of n
+    equal strata, so the sample fraction is within 1/n of the exact one."""
+    a, b, n = 0.45, 0.9, 256
+    scatter = scatter_from_dict({"sampling": {"method": "sobol", "n": n, "seed": 2},
+                                 "scatter": {"brake": {"alpha": {"dist": "uniform", "low": a,
+                                                                 "high": b}}}})
+    speeds = np.array([5.0, 6.0, 7.0])
+    ds = brakectl.study(brakectl.preset("paper"), scatter, speeds, batch_size=64,
+                        client=cluster)
+    p = brakectl.propensity(ds)
+
+    def cs(alpha):
+        return reference_critical_speed(_values({"alpha": alpha}))
+
+    grid = [cs(x) for x in np.linspace(a, b, 7)]
+    assert all(x > y for x, y in zip(grid, grid[1:], strict=False))  # monotone on [a, b]
+    for j, s in enumerate(speeds):
+        star = brentq(lambda x, s=s: cs(x) - s, a, b, xtol=1e-10)
+        exact = (b - star) / (b - a)
+        assert abs(p.fraction[j] - exact) <= 1 / n
+        assert p.lower[j] <= exact <= p.upper[j]
+    rank = brakectl.sensitivity(ds)
+    assert rank.names == ("alpha",) and rank.rho[0] == pytest.approx(-1.0, abs=1e-12)
+
+
+def test_failed_samples_are_kept_with_their_reason(serial):
+    """k_min and k_max scattered over overlapping ranges: a sample with k_min > k_max is no
+    valid gear; it stays in the dataset with the reason, and the summaries count it."""
+    scatter = scatter_from_dict({"sampling": {"method": "random", "n": 40, "seed": 1},
+                                 "scatter": {"gear": {
+                                     "k_min": {"dist": "uniform", "low": 1e8, "high": 2e8},
+                                     "k_max": {"dist": "uniform", "low": 1e8, "high": 2e8}}}})
+    ds = brakectl.study(brakectl.preset("paper"), scatter, [5.0, 10.0], client=serial)
+    bad = ds.k_min.values > ds.k_max.values
+    assert 5 < bad.sum() < 35 and ds.sizes["sample"] == 40
+    assert all(s.startswith("invalid parameters:") and "k_min" in s
+               for s in ds.status.values[bad])
+    assert set(ds.status.values[~bad]) == {"ok"}
+    assert np.isnan(ds.critical_speed.values[bad]).all()
+    assert (ds.unstable_poles.values[bad] == -1).all()
+    p = brakectl.propensity(ds)
+    assert (p.n_ok, p.n_failed) == ((~bad).sum(), bad.sum())
+    # the gear does not touch the brake: every valid sample has the paper's critical speed
+    ref = reference_critical_speed(_values({}))
+    assert np.allclose(ds.critical_speed.values[~bad], ref, rtol=1e-9)
+
+
+def test_cli_json_and_report_section(cluster, tmp_path, write_toml, capsys):
+    scatter = write_toml(SCATTER_TOML, "scatter.toml")
+    out = tmp_path / "s.nc"
+    code = cli.main(["study", "--scatter", str(scatter), "--out", str(out), "--n", "32",
+                     "--speeds", "2:12:6", "--batch-size", "8", "--scheduler",
+                     cluster.scheduler.address, "--json"])
+    captured = capsys.readouterr()
+    assert code == 0, captured.err
+    doc = json.loads(captured.out)
+    ds = xr.load_dataset(out, engine="netcdf4")
+    assert doc["n_samples"] == 32 == ds.sizes["sample"] and doc["batches"] == 4
+    squeal = (ds.unstable_poles.values > 0).mean(axis=0)
+    assert doc["propensity"]["fraction"] == pytest.approx(squeal.tolist(), abs=0)
+    assert ds.attrs["scatter_file"] == str(scatter) and "seed = 5" in ds.attrs["scatter_toml"]
+
+    from brakectl.report.study import section_study
+
+    section = section_study(ds, str(out))
+    table = next(b for b in section.blocks if hasattr(b, "rows"))
+    speeds = list(np.linspace(2, 12, 6))
+    for speed, percent, _ in table.rows:
+        j = int(np.argmin(np.abs(np.array(speeds) - float(speed))))
+        assert float(percent) == pytest.approx(100 * squeal[j], abs=0.05)
+
+
+def test_bad_study_arguments(serial, tmp_path):
+    scatter = scatter_from_dict(SCATTER)
+    with pytest.raises(ValueError, match="operating speeds must lie in the speed range"):
+        brakectl.study(brakectl.preset("paper"), scatter, [1e5], client=serial)
+    with pytest.raises(ValueError, match=r"\[scatter.factors\] scatters the named factors"):
+        brakectl.study(brakectl.preset("paper"), scatter_from_dict(
+            {"sampling": {"n": 4}, "scatter": {"factors": {
+                "f": {"dist": "uniform", "low": 0, "high": 1}}}}), client=serial)
+    with pytest.raises(ValueError, match="is a folder"):
+        brakectl.study(brakectl.preset("paper"), scatter, client=serial, out=tmp_path)
