@@ -16,7 +16,7 @@ def _cmd_report(args) -> int:
     source = args.params or f"preset {args.preset or 'paper'}"
     try:
         folder = build_report(params, out.parent, settings=settings, source=source,
-                              name=out.name)
+                              name=out.name, study=args.study)
     except OSError as exc:
         raise UsageError(f"brakectl report: cannot write {str(out)!r}: "
                          f"{exc.strerror or exc}") from None
@@ -31,4 +31,7 @@ def register(sub) -> None:
                    help="report folder to write report.html and report.pdf to (default: report)")
     p.add_argument("--quick", action="store_true",
                    help="coarser grids and shorter simulations (a fast preview)")
+    p.add_argument("--study", metavar="FILE",
+                   help="a study file (brakectl study --out FILE): adds a section on squeal "
+                   "propensity under scatter")
     p.set_defaults(func=_cmd_report)

@@ -32,7 +32,7 @@ def plot_propensity(propensity, ax=None, *, label=None, color=None):
         ax.set_xlabel("disc speed Ω (rad/s)")
         ax.set_ylabel("samples that squeal (%)")
         ax.set_ylim(-2, 102)
-        ax.legend(loc="best")
+        ax.legend(loc="center right")
     return ax
 
 

@@ -325,7 +325,7 @@ SECTIONS = (
 
 
 def report_document(params: Params, settings: ReportSettings | None = None,
-                    source: str = "") -> Document:
+                    source: str = "", study=None) -> Document:
     """Compute every section of the report of ``params``.
 
     Parameters
@@ -334,6 +334,9 @@ def report_document(params: Params, settings: ReportSettings | None = None,
     settings : ReportSettings, optional
     source : str
         Where the parameters came from (shown under the title).
+    study : str, Path or xarray.Dataset, optional
+        A study (:func:`brakectl.study`) or its netCDF file: adds the section on squeal
+        propensity under scatter (:func:`brakectl.report.study.section_study`).
 
     Returns
     -------
@@ -342,12 +345,28 @@ def report_document(params: Params, settings: ReportSettings | None = None,
     from brakectl import __version__
 
     settings = settings or ReportSettings()
+    study_ds, study_source = _study(study)
     ctx: dict = {}
     sections = [fn(params, settings, ctx)
                 for fn in progress(SECTIONS, desc="report", unit="section")]
+    if study_ds is not None:
+        from brakectl.report.study import section_study
+
+        sections.append(section_study(study_ds, study_source))
     date = datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d")
     subtitle = (f"Parameters: {source or params.model}. brakectl {__version__}, built {date}.")
     return Document("Disc-brake squeal report", subtitle, sections)
+
+
+def _study(study):
+    """``(dataset, source)`` of a study given as a dataset or a file (read before any work)."""
+    if study is None:
+        return None, ""
+    if isinstance(study, (str, Path)):
+        from brakectl.report.study import load_study
+
+        return load_study(study), str(study)
+    return study, ""
 
 
 _REPORT_FILES = ("report.html", "report.pdf")
@@ -366,7 +385,7 @@ def _check_writable(out_dir: Path) -> None:
 
 
 def build_report(params: Params, out_dir: str | Path, *, settings: ReportSettings | None = None,
-                 source: str = "", name: str = "report") -> Path:
+                 source: str = "", name: str = "report", study=None) -> Path:
     """Write ``<out_dir>/<name>/report.html`` and ``report.pdf``; returns that folder.
 
     Parameters
@@ -380,6 +399,8 @@ def build_report(params: Params, out_dir: str | Path, *, settings: ReportSetting
         Where the parameters came from (shown under the title).
     name : str
         Name of the report folder.
+    study : str, Path or xarray.Dataset, optional
+        A study or its netCDF file: the report gets a section on squeal propensity.
 
     Returns
     -------
@@ -396,7 +417,7 @@ def build_report(params: Params, out_dir: str | Path, *, settings: ReportSetting
     target = out_dir / name
     if target.exists() and not target.is_dir():
         raise ValueError(f"report folder {str(target)!r} is a file")
-    doc = report_document(params, settings, source)
+    doc = report_document(params, settings, source, study=study)
     # a folder that holds anything but a previous report belongs to the user (e.g. --out .):
     # then only the two files are renamed into it, one by one, and nothing else is touched
     into = target.is_dir() and any(p.name not in _REPORT_FILES for p in target.iterdir())
