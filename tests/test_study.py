@@ -313,3 +313,23 @@ def test_bad_study_arguments(serial, tmp_path):
                 "f": {"dist": "uniform", "low": 0, "high": 1}}}}), client=serial)
     with pytest.raises(ValueError, match="is a folder"):
         brakectl.study(brakectl.preset("paper"), scatter, client=serial, out=tmp_path)
+
+
+def test_fig_study_propensity_smoke(cluster, tmp_path):
+    """A fast run of the analysis script (64 samples instead of 4096)."""
+    import csv
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "analyses" / "fig_study_propensity.py"
+    spec = importlib.util.spec_from_file_location("fig_study_propensity", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    module.main(n=64, client=cluster, out=tmp_path)
+    assert (tmp_path / "fig_study_propensity.png").stat().st_size > 10_000
+    with open(tmp_path / "fig_study_propensity.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == 141 and {r["n_ok"] for r in rows} == {"64"}
+    ds = xr.load_dataset(tmp_path / "fig_study_propensity.nc", engine="netcdf4")
+    squeal = (ds.unstable_poles.values > 0).mean(axis=0)
+    assert [float(r["propensity"]) for r in rows] == pytest.approx(squeal.tolist(), abs=0)

@@ -446,7 +446,9 @@ def _run(client, model, scatter, speeds, speed_range, todo, key, parts_dir, foun
     """Submit the batches ``todo`` and persist each as it finishes."""
     from distributed import as_completed
 
-    model_f = client.scatter(model, broadcast=True)
+    # a fresh key per run: a hashed key is shared with an earlier run of the same model,
+    # whose release would delete the data under this run's tasks ("lost dependencies")
+    model_f = client.scatter(model, broadcast=True, hash=False)
     futures = {client.submit(evaluate_batch, model_f, scatter, speeds, speed_range, s, e,
                              key=f"brakectl-study-{key[:16]}-{b:06d}"): b for b, s, e in todo}
     with progress_bar(total=len(todo), desc="study", unit="batch",
