@@ -333,3 +333,14 @@ def test_fig_study_propensity_smoke(cluster, tmp_path):
     ds = xr.load_dataset(tmp_path / "fig_study_propensity.nc", engine="netcdf4")
     squeal = (ds.unstable_poles.values > 0).mean(axis=0)
     assert [float(r["propensity"]) for r in rows] == pytest.approx(squeal.tolist(), abs=0)
+
+
+def test_report_with_a_bad_study_file(tmp_path, capsys):
+    bad = tmp_path / "bad.nc"
+    bad.write_text("not netcdf")
+    for path, match in ((tmp_path / "nope.nc", "does not exist"), (bad, "cannot be read")):
+        code = cli.main(["report", "--quick", "--study", str(path), "--out",
+                         str(tmp_path / "r")])
+        err = capsys.readouterr().err
+        assert code == 2 and err.count("\n") == 1 and match in err
+        assert not (tmp_path / "r").exists()

@@ -36,7 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
-from brakectl.models.family import SpeedFamily, batched_eigvals, state_matrices
+from brakectl.models.family import SpeedFamily, batched_eigvals
 from brakectl.models.params import Params, field_info
 from brakectl.progress import progress as progress_bar
 from brakectl.stability.certification import CertificationError
@@ -87,12 +87,9 @@ def _least_stable(families, speeds) -> tuple[np.ndarray, np.ndarray]:
     """Growth rate (1/s) and frequency (Hz) of the least stable pole, (m, len(speeds))."""
     if not families:
         return np.zeros((0, len(speeds))), np.zeros((0, len(speeds)))
-    sizes = {f.n for f in families}
-    if len(sizes) > 1:
+    if len({f.n for f in families}) > 1:
         raise ValueError("every sample of a study must have the same number of DOFs")
-    mats = tuple(np.stack([getattr(f, k) for f in families])[:, None]
-                 for k in ("M", "C0", "C1", "G", "K0", "K2"))
-    poles = batched_eigvals(state_matrices(mats, np.asarray(speeds)[None, :]))
+    poles = batched_eigvals(np.stack([f.state_matrix(speeds) for f in families]))
     j = np.argmax(poles.real, axis=-1)[..., None]
     top = np.take_along_axis(poles, j, axis=-1)[..., 0]
     return top.real, np.abs(top.imag) / (2 * math.pi)
@@ -205,9 +202,10 @@ def _model_text(model) -> str:
 
     if isinstance(model, Params):
         return json.dumps(params_to_dict(model), sort_keys=True)
-    h = hashlib.sha256()
-    for k in ("M", "C0", "C1", "G", "K0", "K2"):
-        h.update(np.ascontiguousarray(getattr(model, k)).tobytes())
+    h = hashlib.sha256()  # M, C and K at three speeds fix all six matrices of the family
+    for speed in (1.0, 2.0, 3.0):
+        for a in model.matrices(speed):
+            h.update(np.ascontiguousarray(a, dtype=float).tobytes())
     h.update(repr(model.dofs).encode())
     h.update(repr(sorted(getattr(model, "parameters", {}).items())).encode())
     return f"SpeedFamily with {model.n} DOFs, matrices sha256 {h.hexdigest()}"
