@@ -101,6 +101,24 @@ def params_from_dict(data: dict, source: str = "parameters") -> Params:
         raise ValueError(f"{source}: {exc}") from None
 
 
+def read_toml(path: str | Path, kind: str) -> tuple[str, dict]:
+    """``(text, parsed table)`` of a TOML file, or a one-line ``ValueError`` naming ``kind``
+    (e.g. ``"parameter file"``) and the file: missing, a folder, unreadable, invalid TOML."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ValueError(f"{kind} {str(path)!r} does not exist") from None
+    except IsADirectoryError:
+        raise ValueError(f"{kind} {str(path)!r} is a directory") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ValueError(f"{kind} {str(path)!r} cannot be read: {exc}") from None
+    try:
+        return text, tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"{kind} {str(path)!r} is not valid TOML: {exc}") from None
+
+
 def load_params(path: str | Path) -> Params:
     """Read a TOML parameter file.
 
@@ -110,19 +128,7 @@ def load_params(path: str | Path) -> Params:
         If the file is missing, is not valid TOML, has an unknown key or a value out
         of range; the message names the problem.
     """
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ValueError(f"parameter file {str(path)!r} does not exist") from None
-    except IsADirectoryError:
-        raise ValueError(f"parameter file {str(path)!r} is a directory") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ValueError(f"parameter file {str(path)!r} cannot be read: {exc}") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ValueError(f"parameter file {str(path)!r} is not valid TOML: {exc}") from None
+    _, data = read_toml(path, "parameter file")
     return params_from_dict(data, source=str(path))
 
 

@@ -40,13 +40,12 @@ from __future__ import annotations
 import dataclasses
 import math
 import numbers
-import tomllib
 import warnings
 from pathlib import Path
 
 import numpy as np
 
-from brakectl.models.paramfile import parse_angle
+from brakectl.models.paramfile import parse_angle, read_toml
 from brakectl.models.params import field_info, preset
 
 METHODS = ("random", "lhs", "sobol")
@@ -375,16 +374,6 @@ def load_scatter(path: str | Path) -> Scatter:
     >>> load_scatter(p).factors[0].arg["high"] == math.radians(35)
     True
     """
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ValueError(f"scatter file {str(path)!r} does not exist") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ValueError(f"scatter file {str(path)!r} cannot be read: {exc}") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ValueError(f"scatter file {str(path)!r} is not valid TOML: {exc}") from None
+    text, data = read_toml(path, "scatter file")
     s = scatter_from_dict(data, str(path))
     return Scatter(s.method, s.n, s.seed, s.factors, s.source, text)

@@ -325,7 +325,7 @@ def study(model: Params | SpeedFamily | str | Path, scatter: Scatter | str | Pat
     connect_timeout : float
         Seconds to wait for a scheduler given by address.
     progress : bool, optional
-        Progress bar over the batches; ``None``: only on a terminal.
+        Progress bar over the batches, on a terminal (stderr) only; ``False``: none.
 
     Returns
     -------
