@@ -43,9 +43,11 @@ def section_study(ds, source: str = "") -> Section:
                   f"{100 * p.lower[i]:.1f} .. {100 * p.upper[i]:.1f}") for i in pick)
     a = ds.attrs
     blocks = [
-        Paragraph(f"Study {source or ''}: {ds.sizes['sample']} samples "
-                  f"({a.get('sampling_method', '?')} design, seed {a.get('seed', '?')}) of "
-                  f"{a.get('scatter', 'the scatter')}; {p.n_ok} certified, {p.n_failed} could "
+        Paragraph(f"Study {source or ''} (brakectl {a.get('brakectl_version', '?')}, model "
+                  f"{a.get('model_file') or 'given in the study file'}): "
+                  f"{ds.sizes['sample']} samples ({a.get('sampling_method', '?')} design, "
+                  f"seed {a.get('seed', '?')}) of {a.get('scatter', 'the scatter')}; "
+                  f"{p.n_ok} certified, {p.n_failed} could "
                   "not be certified and are left out (their reasons are in the study file). "
                   "A sample squeals at a speed when its certified crossings leave a pole in "
                   "the right half-plane there."),

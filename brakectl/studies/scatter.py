@@ -30,7 +30,7 @@ Examples
 ...                        "scatter": {"brake": {"mu": {"dist": "uniform", "low": 0.2,
 ...                                                     "high": 0.4}}}})
 >>> s
-Scatter(random, n=4, seed=1: mu ~ uniform(0.2, 0.4))
+Scatter(random, n=4, seed=1: mu ~ uniform(low=0.2, high=0.4))
 >>> bool(((s.values(0, 4)["mu"] >= 0.2) & (s.values(0, 4)["mu"] <= 0.4)).all())
 True
 """
@@ -135,7 +135,7 @@ class Factor:
         return np.clip(x, lo, hi)  # rounding at a truncation bound, never more than 1 ulp
 
     def describe(self) -> str:
-        return f"{self.name} ~ {self.dist}({', '.join(f'{v:g}' for _, v in self.args)})"
+        return f"{self.name} ~ {self.dist}({', '.join(f'{k}={v:g}' for k, v in self.args)})"
 
 
 @dataclasses.dataclass(frozen=True)
