@@ -45,6 +45,9 @@ _PUBLIC = {
     "brakectl.dynamics.coupled_floquet": ("PeriodicOrbit", "periodic_orbit"),
     "brakectl.dynamics.floquet_chart": ("FloquetChart", "Tongue", "floquet_chart"),
     "brakectl.report.build": ("ReportSettings", "build_report"),
+    "brakectl.studies.scatter": ("Scatter", "load_scatter"),
+    "brakectl.studies.study": ("study",),
+    "brakectl.studies.summary": ("Propensity", "Sensitivity", "propensity", "sensitivity"),
 }
 _WHERE = {name: module for module, names in _PUBLIC.items() for name in names}
 

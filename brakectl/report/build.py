@@ -512,7 +512,7 @@ SECTIONS = (
 
 
 def report_document(params: Params | SpeedFamily, settings: ReportSettings | None = None,
-                    source: str = "", *, progress: bool | None = None) -> Document:
+                    source: str = "", study=None, *, progress: bool | None = None) -> Document:
     """Compute every section of the report of ``params`` (parameters or a speed family).
 
     Parameters
@@ -521,6 +521,9 @@ def report_document(params: Params | SpeedFamily, settings: ReportSettings | Non
     settings : ReportSettings, optional
     source : str
         Where the parameters came from (shown under the title).
+    study : str, Path or xarray.Dataset, optional
+        A study (:func:`brakectl.study`) or its netCDF file: adds the section on squeal
+        propensity under scatter (:func:`brakectl.report.study.section_study`).
     progress : bool, optional
         Show a progress bar over the sections; default: only when stderr is a terminal.
 
@@ -531,9 +534,14 @@ def report_document(params: Params | SpeedFamily, settings: ReportSettings | Non
     from brakectl import __version__
 
     settings = settings or ReportSettings()
+    study_ds, study_source = _study(study)
     ctx: dict = {}
     sections = [fn(params, settings, ctx)
                 for fn in progress_bar(SECTIONS, desc="report", unit="section", show=progress)]
+    if study_ds is not None:
+        from brakectl.report.study import section_study
+
+        sections.append(section_study(study_ds, study_source))
     date = datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d")
     if isinstance(params, SpeedFamily):
         subtitle = f"Model: {source or params.name or 'speed family'}."
@@ -541,6 +549,17 @@ def report_document(params: Params | SpeedFamily, settings: ReportSettings | Non
         subtitle = f"Parameters: {source or params.model}."
     subtitle += f" brakectl {__version__}, built {date}."
     return Document("Disc-brake squeal report", subtitle, sections)
+
+
+def _study(study):
+    """``(dataset, source)`` of a study given as a dataset or a file (read before any work)."""
+    if study is None:
+        return None, ""
+    if isinstance(study, (str, Path)):
+        from brakectl.report.study import load_study
+
+        return load_study(study), str(study)
+    return study, ""
 
 
 _REPORT_FILES = ("report.html", "report.pdf")
@@ -558,7 +577,7 @@ def _check_writable(out_dir: Path) -> None:
 
 def build_report(params: Params | SpeedFamily, folder: str | Path, *,
                  settings: ReportSettings | None = None,
-                 source: str = "", progress: bool | None = None) -> Path:
+                 source: str = "", study=None, progress: bool | None = None) -> Path:
     """Write ``<folder>/report.html`` and ``<folder>/report.pdf``; returns the folder.
 
     Parameters
@@ -573,6 +592,8 @@ def build_report(params: Params | SpeedFamily, folder: str | Path, *,
         Grids and durations; :meth:`ReportSettings.quick` for a fast preview.
     source : str
         Where the parameters came from (shown under the title).
+    study : str, Path or xarray.Dataset, optional
+        A study or its netCDF file: the report gets a section on squeal propensity.
     progress : bool, optional
         Show a progress bar; default: only when stderr is a terminal.
 
@@ -592,7 +613,7 @@ def build_report(params: Params | SpeedFamily, folder: str | Path, *,
     _check_writable(out_dir)
     if target.exists() and not target.is_dir():
         raise ValueError(f"report folder {str(target)!r} is a file")
-    doc = report_document(params, settings, source, progress=progress)
+    doc = report_document(params, settings, source, study=study, progress=progress)
     # a folder that holds anything but a previous report belongs to the user (e.g. --out .):
     # then only the two files are renamed into it, one by one, and nothing else is touched
     into = target.is_dir() and any(p.name not in _REPORT_FILES for p in target.iterdir())
