@@ -51,7 +51,11 @@ def main(out: Path = OUT, speed_range=SPEED_RANGE, n_speeds: int = N_SPEEDS,
     pm = brakectl.pole_map(model, speeds)
     t_map = time.perf_counter() - t0
     t0 = time.perf_counter()
-    cs = brakectl.critical_speeds(model, speed_range)
+    try:
+        cs = brakectl.critical_speeds(model, speed_range)
+    except brakectl.CertificationError as exc:  # say so; the other panels still hold
+        cs = None
+        print(f"critical_speeds: not certified: {exc}")
     t_cs = time.perf_counter() - t0
     frictions = np.linspace(0.0, 1.5, map_grid[0])
     t0 = time.perf_counter()
@@ -89,12 +93,12 @@ def main(out: Path = OUT, speed_range=SPEED_RANGE, n_speeds: int = N_SPEEDS,
     with open(out / "fig_disk_brake100_crossings.csv", "w", newline="", encoding="utf-8") as fh:
         w = csv.writer(fh)
         w.writerow(["speed_rad_s", "direction", "frequency_hz", "growth_slope"])
-        for c in cs.crossings:
+        for c in cs.crossings if cs is not None else ():
             w.writerow([repr(c.speed), c.direction, repr(c.frequency_hz), repr(c.growth_slope)])
     sm.to_csv(out / "fig_disk_brake100_map.csv")
 
     numbers = {
-        "unstable_poles": cs.unstable_poles, "crossings": cs.crossings,
+        "critical_speeds": cs,
         "critical_speeds_s": t_cs, "pole_map_s": t_map, "stability_map_s": t_sm,
         "least_stable": pm.poles[:, branches[0]],
         "modes_mid": at, "map_unstable_share": float(np.mean(sm.growth_rate > 0)),
@@ -102,8 +106,11 @@ def main(out: Path = OUT, speed_range=SPEED_RANGE, n_speeds: int = N_SPEEDS,
         "map_unstable_by_friction": [int(np.sum(row > 0)) for row in sm.growth_rate],
         "divergence_friction": divergence, "map_onset_friction": np.array(onset),
     }
+    counts = np.sum(pm.poles.real > 0, axis=1)
     print(f"disk_brake100 over {speed_range[0]:.4g}..{speed_range[1]:.4g} rad/s: "
-          f"{cs.summary}; unstable poles at the ends {cs.unstable_poles}")
+          + (f"{cs.summary}; unstable poles at the ends {cs.unstable_poles}" if cs is not None
+             else "crossings not certified")
+          + f"; unstable poles on the {n_speeds} Campbell speeds: {counts.min()}..{counts.max()}")
     print(f"critical_speeds {t_cs:.2f} s, pole map ({n_speeds} speeds) {t_map:.2f} s, "
           f"stability map ({map_grid[0]} x {map_grid[1]}) {t_sm:.2f} s")
     for m in at.unstable[:5]:

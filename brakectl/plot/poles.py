@@ -245,7 +245,7 @@ def plot_campbell(pole_map, fig=None, *, count=8, crossings=None):
             grows = np.where(p.real > 0, f, np.nan)
             ax_f.plot(s, f, color=colour, lw=1.0)
             ax_f.plot(s, grows, color=colour, lw=3.0)
-            ax_g.plot(s, p.real, color=colour, lw=1.2, label=f"{np.median(f):.0f} Hz")
+            ax_g.plot(s, p.real, color=colour, lw=1.2, label=f"{np.median(f):.3g} Hz")
         if crossings is not None:
             for c in crossings.crossings:
                 filled = c.direction == "destabilising"
