@@ -21,7 +21,7 @@ Operating speeds: 141 evenly spaced in 1..15 rad/s (the nominal brake loses stab
 
 Writes to ``analyses/out/``: ``fig_study_propensity.png`` (propensity with its 95 % Wilson
 band, tornado chart of Spearman's rho, critical speed against the strongest parameter),
-``fig_study_propensity.csv`` (propensity per speed), ``fig_study_sensitivity.csv`` and the
+``fig_study_propensity.csv`` (propensity per speed), ``fig_study_rank_correlation.csv`` and the
 study itself, ``fig_study_propensity.nc``.
 """
 
@@ -59,9 +59,9 @@ def main(n: int = 4096, client=None, out: Path = OUT) -> None:
     ds = brakectl.study(brakectl.preset("paper"), scatter, SPEEDS, n=n, client=client,
                         out=out / "fig_study_propensity.nc")
     p = brakectl.propensity(ds)
-    s = brakectl.sensitivity(ds)
+    s = brakectl.rank_correlation(ds)
     p.to_csv(out / "fig_study_propensity.csv")
-    s.to_csv(out / "fig_study_sensitivity.csv")
+    s.to_csv(out / "fig_study_rank_correlation.csv")
     fig, axes = plot.subplots(1, 3, figsize=(plot.A4_WIDTH * 1.5, 3.4), layout="constrained")
     axes[0].axvline(6.658, color="k", lw=0.8, ls="--", label="nominal critical speed")
     p.plot(ax=axes[0])

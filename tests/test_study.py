@@ -252,7 +252,7 @@ def test_propensity_of_a_known_scatter(cluster):
         exact = (b - star) / (b - a)
         assert abs(p.fraction[j] - exact) <= 1 / n
         assert p.lower[j] <= exact <= p.upper[j]
-    rank = brakectl.sensitivity(ds)
+    rank = brakectl.rank_correlation(ds)
     assert rank.names == ("alpha",) and rank.rho[0] == pytest.approx(-1.0, abs=1e-12)
 
 
