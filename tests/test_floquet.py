@@ -91,7 +91,13 @@ def test_meissner_stability_flips_at_each_closed_form_boundary(eps):
 
 
 def _mathieu_callable(a, q):
-    return lambda t: np.array([[0.0, 1.0], [-(a - 2 * q * np.cos(2 * t)), 0.0]])
+    def A(t):  # vectorised: a stack of matrices for an array of instants
+        out = np.zeros((t.size, 2, 2))
+        out[:, 0, 1] = 1.0
+        out[:, 1, 0] = -(a - 2 * q * np.cos(2 * t))
+        return out
+
+    return A
 
 
 def _mathieu_casadi(a, q):
@@ -108,14 +114,16 @@ def test_mathieu_boundaries_are_the_characteristic_values(kind):
     bounds = [("a", 0), ("b", 1), ("a", 1), ("b", 2), ("a", 2)]
     for kind_, n in bounds:
         a = float(mathieu_a(n, q) if kind_ == "a" else mathieu_b(n, q))
-        sys = PeriodicSystem.smooth(make(a, q), math.pi, rtol=1e-10)
+        vec = {"vectorized": True} if kind == "callable" else {}
+        sys = PeriodicSystem.smooth(make(a, q), math.pi, rtol=1e-10, **vec)
         tr = np.trace(sys.monodromy())
         # achieved: 2e-11 (Magnus), 3e-9 (CVODES)
         assert abs(abs(tr) - 2.0) <= 1e-7, (kind_, n, tr)
         # multiplier +1 for period pi (n even), -1 for period 2 pi (n odd)
         assert np.sign(tr) == (1 if n % 2 == 0 else -1)
         for s in (-1e-2, 1e-2):
-            res = brakectl.floquet(PeriodicSystem.smooth(make(a + s, q), math.pi, rtol=1e-10))
+            res = brakectl.floquet(PeriodicSystem.smooth(make(a + s, q), math.pi, rtol=1e-10,
+                                                         **vec))
             above = s > 0
             unstable = (kind_ == "a" and not above) or (kind_ == "b" and above)
             if n == 0:
@@ -300,3 +308,72 @@ def test_cli_bad_speed(capsys):
     assert main(["floquet", "--speed", "0"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "speed" in err
+
+
+def test_chart_equals_expm_per_speed_and_labels_the_principal_tongue(paper):
+    from scipy.linalg import expm
+
+    speeds = np.geomspace(20.0, 100.0, 400)
+    chart = brakectl.floquet_chart(paper, speeds)
+    cm = brakectl.coupled_matrices(paper)
+    idx = [0, 1, 2, 3, 4, 7, 8, 9, 10, 11, 12, 15]
+    for i in (0, 150, 260, 399):  # Pade expm per speed, rigid body (|m - 1| < 1e-7) dropped
+        ms = brakectl.mesh_stiffness(paper, speeds[i])
+        A1 = cm.state_matrix(speeds[i], ms.k_max)[np.ix_(idx, idx)]
+        A2 = cm.state_matrix(speeds[i], ms.k_min)[np.ix_(idx, idx)]
+        m = np.linalg.eigvals(expm(A2 * (ms.period - ms.two_pair_duration))
+                              @ expm(A1 * ms.two_pair_duration))
+        g = np.log(np.abs(m[np.abs(m - 1) > 1e-7])) / ms.period
+        assert chart.max_exponent[i] == pytest.approx(g.max(), abs=1e-7)  # achieved 2e-10
+    # principal resonance of the slowest drivetrain mode: mesh frequency 2 f_1, with f_1
+    # the damped frequency at k_mean and the mesh frequency Z_p speed R_r / R_p / 2 pi
+    k_mean = 0.6 * 2e8 + 0.4 * 1e8
+    lam = np.linalg.eigvals(cm.state_matrix(1.0, k_mean)[np.ix_(idx, idx)])
+    f1 = np.sort(lam.imag[lam.imag > 1])[0] / (2 * np.pi)
+    speed_2f1 = 2 * f1 * 2 * np.pi / (20 * 0.055 / 0.025)
+    principal = [t for t in chart if t.label == "2 f_1 / 1"]
+    assert len(principal) == 1
+    t = principal[0]
+    assert t.speed_lo < speed_2f1 < t.speed_hi
+    assert [t.label for t in chart if t.speed_hi < 40] == ["2 f_1 / 2"]
+
+
+def test_second_parameter_k_ratio_one_is_constant_stiffness(paper):
+    speeds = np.geomspace(1.0, 3000.0, 300)
+    chart = brakectl.floquet_chart(paper, speeds, "k_ratio", [1.0, 2.0])
+    # k_max = k_min = k_mean: no modulation, the exponents are the poles' real parts
+    cm = brakectl.coupled_matrices(paper)
+    idx = [0, 1, 2, 3, 4, 7, 8, 9, 10, 11, 12, 15]
+    lam = np.linalg.eigvals(cm.state_matrix(1.0, 1.6e8)[np.ix_(idx, idx)])
+    expected = np.sort(lam.real)[-2]  # the largest is the rigid body's 0
+    assert np.abs(chart.max_exponent[0] - expected).max() <= 1e-7  # achieved 1e-11
+    assert not [t for t in chart if t.value == 1.0]
+    assert [t for t in chart if t.value == 2.0]
+
+
+def test_fig_floquet_smoke(tmp_path, monkeypatch):
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "analyses" / "fig_floquet.py"
+    spec = importlib.util.spec_from_file_location("fig_floquet", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    monkeypatch.setattr(mod, "OUT", tmp_path)
+    mod.main(quick=True)
+    assert (tmp_path / "fig_floquet.png").stat().st_size > 10000
+    rows = (tmp_path / "fig_floquet_speed.csv").read_text().splitlines()
+    assert rows[0] == "speed,max_exponent" and len(rows) == 301
+    brake = (tmp_path / "fig_floquet_brake.csv").read_text()
+    alone = float(brake.split("critical_speed_alone,")[1].split()[0])
+    assert alone == pytest.approx(6.658, abs=5e-4)  # the spec's reference value
+
+
+def test_result_plots(paper):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    res = brakectl.floquet(PeriodicSystem.piecewise([(1.0, -np.eye(2))]))
+    ax = res.plot()
+    xs = np.concatenate([ln.get_xdata() for ln in ax.lines[1:]])
+    assert xs == pytest.approx([math.exp(-1.0)] * 2)

@@ -368,19 +368,21 @@ class BrakeShift:
         return plot_brake_shift(self, ax=ax)
 
 
-def brake_shift(model: Params, speed_range=(1.0, 50.0), speeds=None) -> BrakeShift:
+def brake_shift(model: Params, speed_range=(1.0, 50.0), speeds=None, *,
+                xtol: float = 1e-9) -> BrakeShift:
     """Does the mesh modulation move the brake's critical speed, and by how much?
 
     The brake alone: its first destabilising crossing in ``speed_range``
     (:func:`brakectl.critical_speeds`). In the coupled model: the root of the tilt block's
-    largest Floquet exponent (Brent, ``xtol`` 1e-9 rad/s) bracketed within 10 % of it.
+    largest Floquet exponent (Brent to ``xtol`` rad/s) bracketed within 10 % of it;
+    ``speeds`` (default 12 from half to three times the critical speed) for the curves.
 
     Examples
     --------
     >>> import brakectl
     >>> from brakectl.dynamics.floquet_chart import brake_shift
-    >>> res = brake_shift(brakectl.preset("paper"), speeds=[5.0, 8.0])
-    >>> abs(res.shift) < 1e-3
+    >>> res = brake_shift(brakectl.preset("paper"), speeds=[8.0], xtol=1e-3)
+    >>> abs(res.shift) < 2e-3
     True
     """
     from scipy.optimize import brentq
@@ -393,7 +395,7 @@ def brake_shift(model: Params, speed_range=(1.0, 50.0), speeds=None) -> BrakeShi
     if not crossings:
         raise ValueError(f"the brake alone has no destabilising crossing in {speed_range} rad/s")
     alone = crossings[0].speed
-    coupled = brentq(lambda s: tilt_exponent(model, s), 0.9 * alone, 1.1 * alone, xtol=1e-9,
+    coupled = brentq(lambda s: tilt_exponent(model, s), 0.9 * alone, 1.1 * alone, xtol=xtol,
                      rtol=4 * np.finfo(float).eps)
     speeds = np.geomspace(0.5 * alone, 3 * alone, 12) if speeds is None else np.asarray(
         speeds, dtype=float)

@@ -311,6 +311,45 @@ def section_comparison(params: Params, settings: ReportSettings, ctx: dict) -> S
     ])
 
 
+def section_floquet(params: Params, settings: ReportSettings, ctx: dict) -> Section:
+    """Floquet stability of the time-periodic coupled model: tongues and the brake tilt."""
+    from brakectl.dynamics.floquet_chart import floquet_chart, tilt_exponent
+    from brakectl.models.brake import brake_family
+    from brakectl.plot.floquet import plot_floquet_chart
+
+    chart = floquet_chart(params, np.geomspace(0.1, 3000.0, 2000))
+    rows = tuple((t.label, f"{t.speed_lo:.5g} – {t.speed_hi:.5g}", f"{t.peak_exponent:.4g}",
+                  f"{t.ratio:.4f}") for t in chart)
+    family = brake_family(params)
+    tilt_rows = tuple(
+        (f"{s:.4g}", f"{tilt_exponent(params, s):.7g}", f"{family.poles(s).real.max():.7g}")
+        for s in _operating_speeds(params, settings, ctx))
+    freqs = ", ".join(f"{f:.4g}" for f in chart.mode_frequencies_hz)
+    blocks = [
+        Paragraph("The mesh stiffness switches twice per mesh period, so the coupled model is "
+                  "a linear time-periodic system about its periodic steady state; its "
+                  "stability is decided by the Floquet multipliers (eigenvalues of the "
+                  "monodromy matrix), not by poles. Drivetrain modes at the mean stiffness: "
+                  f"{freqs} Hz. Each speed interval where the drivetrain's largest Floquet "
+                  "exponent is positive is a parametric resonance of the mesh stiffness "
+                  "(mesh frequency 2 f_i / j or (f_i + f_k) / j)."),
+        _figure(lambda f: plot_floquet_chart(chart, ax=f.add_subplot()), 6.3, 3.4,
+                "Largest drivetrain Floquet exponent over 2000 speeds, tongues labelled."),
+    ]
+    if rows:
+        blocks.append(Table(("resonance", "unstable speeds (rad/s)", "peak exponent (1/s)",
+                             "ratio at peak"), rows,
+                            "Instability tongues of the drivetrain (ratio: resonance over "
+                            "mesh frequency at the tongue's peak)."))
+    else:
+        blocks.append(Paragraph("No drivetrain tongue between 0.1 and 3000 rad/s."))
+    blocks.append(Table(("speed (rad/s)", "tilt Floquet exponent (1/s)",
+                         "brake alone max Re λ (1/s)"), tilt_rows,
+                        "The brake tilt inside the coupled model (disc speed W = Ω + q3' "
+                        "along the periodic orbit) against the brake alone."))
+    return Section("floquet", "Floquet stability of the periodic coupled model", blocks)
+
+
 SECTIONS = (
     section_parameters,
     section_critical_speeds,
@@ -319,6 +358,7 @@ SECTIONS = (
     section_boundaries,
     section_modal_table,
     section_time_responses,
+    section_floquet,
     section_comparison,
 )
 """The report's sections, in order; each takes ``(params, settings, ctx)``."""
