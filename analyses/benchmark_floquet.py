@@ -12,9 +12,9 @@ compared with ours (total / 10,000); both best of 2.
 
 Accuracy, against an independent reference per speed: ``scipy.linalg.expm`` (Pade, scaling
 and squaring) of the two segment matrices, product, eigenvalues. The error of a speed is
-the largest difference of the growth rates ``log|m| / T`` (1/s) over the multipliers above
-1e-12 (the smaller ones are below the rounding of the product for either method). The
-solve_ivp tolerance is lowered until its error is at most ours.
+the difference of the largest non-neutral growth rate ``log|m| / T`` (1/s), the number the
+chart reports (the rigid body's multiplier, within 1e-7 of 1, left out of the reference).
+The solve_ivp tolerance is lowered until its error is at most ours.
 
 Run: ``.venv/bin/python analyses/benchmark_floquet.py``; prints the ratio.
 """
@@ -70,9 +70,9 @@ def scipy_growth(params, speed, rtol):
     return growth(np.column_stack(cols), T)
 
 
-def error(g, ref, T):
-    keep = ref > math.log(1e-12) / T
-    return float(np.abs(g[keep] - ref[keep]).max())
+def largest(g, T):
+    """Largest growth rate apart from the rigid body's (|m - 1| <= 1e-7)."""
+    return float(g[np.abs(np.exp(g * T) - 1) > 1e-7].max())
 
 
 def main() -> None:
@@ -92,12 +92,8 @@ def main() -> None:
           f"with {len(chart)} labelled tongues {t_chart:.2f} s", flush=True)
     sub = speeds[SUBSET]
     refs = [reference(params, s) for s in sub]
-    # ours without the deflated rigid body; the reference keeps it (exponent ~0): drop the
-    # reference's entry nearest 0
-    e_ours = 0.0
-    for g, (ref, T) in zip(ours[SUBSET], refs, strict=True):
-        ref = np.delete(ref, np.argmin(np.abs(ref)))
-        e_ours = max(e_ours, error(g, ref, T))
+    e_ours = max(abs(g[0] - largest(ref, T)) for g, (ref, T) in zip(ours[SUBSET], refs,
+                                                                      strict=True))
     print(f"brakectl error on {sub.size} speeds against expm: {e_ours:.2e} 1/s", flush=True)
     for rtol in (1e-10, 1e-12, 1e-13):
         best = math.inf
@@ -105,7 +101,8 @@ def main() -> None:
             t0 = time.perf_counter()
             gs = [scipy_growth(params, s, rtol) for s in sub]
             best = min(best, time.perf_counter() - t0)
-        e_scipy = max(error(g, ref, T) for g, (ref, T) in zip(gs, refs, strict=True))
+        e_scipy = max(abs(largest(g, T) - largest(ref, T))
+                      for g, (ref, T) in zip(gs, refs, strict=True))
         print(f"solve_ivp DOP853 rtol {rtol:g}: {best:.2f} s for {sub.size} speeds, error "
               f"{e_scipy:.2e} 1/s", flush=True)
         if e_scipy <= e_ours:

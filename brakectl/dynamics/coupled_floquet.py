@@ -113,7 +113,8 @@ class PeriodicOrbit:
         b = cm.input_vector()[DRIVE]
         ms = self.mesh
         out, z, t = [], self.x0[DRIVE], 0.0
-        for k, d in ((ms.k_max, ms.two_pair_duration), (ms.k_min, ms.period - ms.two_pair_duration)):
+        for k, d in ((ms.k_max, ms.two_pair_duration),
+                     (ms.k_min, ms.period - ms.two_pair_duration)):
             A = drivetrain_matrix(cm, k)
             x_eq = np.linalg.lstsq(A, -b, rcond=None)[0]
             out.append((t, d, A, x_eq, z))
@@ -248,8 +249,9 @@ def coupled_floquet(params: Params, speed: float) -> FloquetResult:
     """Floquet multipliers of the coupled model linearised along its periodic orbit.
 
     The 12 drivetrain multipliers (exact monodromy) and the 4 tilt multipliers (Magnus,
-    rtol :data:`TILT_RTOL`), each mode embedded in the 16-state vector ``[q, q']``; the drivetrain's free
-    rotation is the one neutral multiplier. ``blocks`` says which block each belongs to.
+    rtol :data:`TILT_RTOL`), each mode embedded in the 16-state vector ``[q, q']``; the
+    drivetrain's free rotation is the one neutral multiplier. ``blocks`` says which block
+    each belongs to.
 
     Examples
     --------

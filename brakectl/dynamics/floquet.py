@@ -74,7 +74,7 @@ class FloquetResult:
 
     @property
     def exponents(self) -> np.ndarray:
-        """``log(m) / T`` (complex, 1/s); imaginary part the principal value in ``(-pi/T, pi/T]``."""
+        """``log(m) / T`` (complex, 1/s); imaginary part the principal value, ``(-pi/T, pi/T]``."""
         with np.errstate(divide="ignore"):
             return np.log(self.multipliers.astype(complex)) / self.period
 
@@ -145,7 +145,7 @@ class FloquetResult:
         return out
 
     def plot(self, ax=None):
-        """Multipliers in the complex plane with the unit circle (:func:`brakectl.plot.floquet.plot_multipliers`)."""
+        """Multipliers and the unit circle (:func:`brakectl.plot.floquet.plot_multipliers`)."""
         from brakectl.plot.floquet import plot_multipliers
 
         return plot_multipliers(self, ax=ax)

@@ -258,7 +258,7 @@ class FloquetChart:
                             for s, e in zip(self.speeds, row, strict=True))
 
     def plot(self, ax=None):
-        """The chart with each tongue labelled (:func:`brakectl.plot.floquet.plot_floquet_chart`)."""
+        """The chart, tongues labelled (:func:`brakectl.plot.floquet.plot_floquet_chart`)."""
         from brakectl.plot.floquet import plot_floquet_chart
 
         return plot_floquet_chart(self, ax=ax)

@@ -10,8 +10,8 @@ Its eigenvalues are the Floquet multipliers (:func:`brakectl.floquet`). Two kind
   callable; the monodromy comes from the variational equation ``Phi' = A(t) Phi``,
   ``Phi(0) = I``, integrated by CasADi's CVODES (Adams, for a CasADi function) or by a
   fourth-order Magnus integrator with step doubling to ``rtol`` (for a Python callable),
-  restarted at every ``breaks`` instant (where ``A`` may jump) and over pieces short enough that no entry of a piece's
-  transition underflows.
+  restarted at every ``breaks`` instant (where ``A`` may jump) and over pieces short enough
+  that no entry of a piece's transition underflows.
 
 Examples
 --------
