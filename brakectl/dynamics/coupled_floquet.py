@@ -122,17 +122,6 @@ class PeriodicOrbit:
             t += d
         return out
 
-    def disc_speed_deviation(self, t) -> np.ndarray:
-        """``q3'(t)`` (rad/s) on the orbit, ``0 <= t <= T``, from the segment exponentials."""
-        from scipy.linalg import expm
-
-        t = np.atleast_1d(np.asarray(t, dtype=float))
-        out = np.empty_like(t)
-        for t0, d, A, x_eq, z in self.segments():
-            inside = (t >= t0) & (t <= t0 + d)
-            out[inside] = [(expm(A * (tt - t0)) @ (z - x_eq))[Q3_DOT] for tt in t[inside]]
-        return out
-
 
 def drivetrain_matrix(cm, k: float) -> np.ndarray:
     """The drivetrain's 12 x 12 state matrix at mesh stiffness ``k`` (independent of ``W``)."""
