@@ -14,9 +14,10 @@ from brakectl.report.build import SECTIONS, ReportSettings, build_report
 
 TITLES = ["Parameters", "Critical speeds per phase angle", "Root locus over speed",
           "Stability map (speed x friction)", "Stability boundaries",
-          "Modes of the coupled system", "Time responses and spectra", "Paper versus model"]
+          "Modes of the coupled system", "Time responses and spectra",
+          "Floquet stability of the periodic coupled model", "Paper versus model"]
 IDS = ["parameters", "critical-speeds", "root-locus", "stability-map", "boundaries",
-       "modal-table", "time-responses", "comparison"]
+       "modal-table", "time-responses", "floquet", "comparison"]
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 
 PROBE = """
