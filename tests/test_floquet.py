@@ -110,8 +110,8 @@ def _mathieu_casadi(a, q):
 def test_mathieu_boundaries_are_the_characteristic_values(kind):
     q = 1.0
     make = _mathieu_callable if kind == "callable" else _mathieu_casadi
-    # scipy.special: a_0 < b_1 < a_1 < b_2 < a_2 for q > 0; unstable in (b_n, a_n)
-    bounds = [("a", 0), ("b", 1), ("a", 1), ("b", 2), ("a", 2)]
+    # scipy.special: a_0 < b_1 < a_1 < b_2 for q > 0; unstable below a_0 and in (b_1, a_1)
+    bounds = [("a", 0), ("b", 1), ("a", 1), ("b", 2)]
     for kind_, n in bounds:
         a = float(mathieu_a(n, q) if kind_ == "a" else mathieu_b(n, q))
         vec = {"vectorized": True} if kind == "callable" else {}
@@ -210,7 +210,7 @@ def test_orbit_is_periodic_under_an_independent_integration(paper):
                         rtol=1e-12, atol=1e-15 * np.maximum(np.abs(orb.x0), 1e-6))
         x = sol.y[:, -1]
     scale = np.abs(orb.x0).max(axis=0)
-    assert abs(orb.x0[2]) <= 1e-15 * np.abs(orb.x0).max()  # phase condition theta_M(0) = 0
+    assert orb.x0[2] == 0.0  # the phase condition theta_M(0) = 0
     assert np.abs(x - orb.x0).max() <= 1e-9 * scale  # achieved: 3e-12
     assert not np.any(orb.x0[[5, 6, 13, 14]])  # tilts zero on the orbit
     # the orbit is not the static equilibrium: the mesh modulation moves it

@@ -181,6 +181,7 @@ def periodic_orbit(params: Params, speed: float) -> PeriodicOrbit:
     phi = Phi.reshape(-1, order="F")
     guess = np.concatenate([static_equilibrium(params), np.zeros(8)])[DRIVE]
     z = np.asarray(newton(guess, phi), dtype=float).ravel()
+    z[THETA_M] = 0.0  # the phase condition, exactly (Newton leaves rounding, ~1e-17)
     scale = float(np.abs(z).max())
     residual = float(np.abs(np.asarray(r(z, phi))).max()) / scale
     if not (np.all(np.isfinite(z)) and residual <= ORBIT_TOL):
