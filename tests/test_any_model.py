@@ -260,6 +260,7 @@ def test_report_of_a_model_file(model_toml, tmp_path, capsys):
     html = (out / "report.html").read_text(encoding="utf-8")
     ref = _reference(3000.0, 1.0, 30.0)[0]
     assert f"{ref.speed:.10g}" in html  # the certified critical speed is in the report
-    assert html.count("Does not apply to this model") == 2  # time responses, paper claims
+    # time responses, Floquet stability, paper claims
+    assert html.count("Does not apply to this model") == 3
     assert "Least stable modes" in html and "Stability map (speed x N0)" in html
     assert math.isfinite(ref.speed)

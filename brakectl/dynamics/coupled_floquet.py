@@ -122,17 +122,6 @@ class PeriodicOrbit:
             t += d
         return out
 
-    def disc_speed_deviation(self, t) -> np.ndarray:
-        """``q3'(t)`` (rad/s) on the orbit, ``0 <= t <= T``, from the segment exponentials."""
-        from scipy.linalg import expm
-
-        t = np.atleast_1d(np.asarray(t, dtype=float))
-        out = np.empty_like(t)
-        for t0, d, A, x_eq, z in self.segments():
-            inside = (t >= t0) & (t <= t0 + d)
-            out[inside] = [(expm(A * (tt - t0)) @ (z - x_eq))[Q3_DOT] for tt in t[inside]]
-        return out
-
 
 def drivetrain_matrix(cm, k: float) -> np.ndarray:
     """The drivetrain's 12 x 12 state matrix at mesh stiffness ``k`` (independent of ``W``)."""
@@ -192,6 +181,7 @@ def periodic_orbit(params: Params, speed: float) -> PeriodicOrbit:
     phi = Phi.reshape(-1, order="F")
     guess = np.concatenate([static_equilibrium(params), np.zeros(8)])[DRIVE]
     z = np.asarray(newton(guess, phi), dtype=float).ravel()
+    z[THETA_M] = 0.0  # the phase condition, exactly (Newton leaves rounding, ~1e-17)
     scale = float(np.abs(z).max())
     residual = float(np.abs(np.asarray(r(z, phi))).max()) / scale
     if not (np.all(np.isfinite(z)) and residual <= ORBIT_TOL):
@@ -249,8 +239,9 @@ def coupled_floquet(params: Params, speed: float) -> FloquetResult:
     """Floquet multipliers of the coupled model linearised along its periodic orbit.
 
     The 12 drivetrain multipliers (exact monodromy) and the 4 tilt multipliers (Magnus,
-    rtol :data:`TILT_RTOL`), each mode embedded in the 16-state vector ``[q, q']``; the drivetrain's free
-    rotation is the one neutral multiplier. ``blocks`` says which block each belongs to.
+    rtol :data:`TILT_RTOL`), each mode embedded in the 16-state vector ``[q, q']``; the
+    drivetrain's free rotation is the one neutral multiplier. ``blocks`` says which block
+    each belongs to.
 
     Examples
     --------
