@@ -150,6 +150,44 @@ def test_factor_family_sensitivity_is_the_chain_rule():
                                                    rel=1e-8)
 
 
+def _factor_model_file(folder):
+    """:func:`_factor_family` as a TOML model file (npz parts, factors ``kc`` and ``dc``)."""
+    params = make_params(TABLE1)
+    bare = brakectl.brake_family(params, k=0.0, d=0.0)
+    beta = brakectl.contact_direction(params)
+    np.savez(folder / "parts.npz", M=bare.M, C0=bare.C0, C1=bare.C1, G=bare.G, K0=bare.K0,
+             Tk=TABLE1["k"] * np.outer(beta, [1.0, 0.0]),
+             Td=TABLE1["d"] * np.outer(beta, [1.0, 0.0]))
+    path = folder / "brake.toml"
+    path.write_text('name = "brake_factors"\n[parameters]\nkc = 1.0\ndc = 1.0\n[matrices]\n'
+                    'M = "parts.npz:M"\nC1 = "parts.npz:C1"\nG = "parts.npz:G"\n'
+                    'C0 = ["parts.npz:C0", { file = "parts.npz:Td", times = "dc" }]\n'
+                    'K0 = ["parts.npz:K0", { file = "parts.npz:Tk", times = "kc" }]\n')
+    return path
+
+
+def test_cli_model_file_sensitivity_and_worst_case(capsys, tmp_path):
+    """``--model FILE`` on the design commands: the factors of the file are the parameters."""
+    path = str(_factor_model_file(tmp_path))
+    rc, out, _ = _run(capsys, ["sensitivity", "--model", path, "--json"])
+    d = json.loads(out)
+    assert rc == 0 and set(d["values"]) == {"kc", "dc"}
+    # d speed / d kc = k d speed / d k: exact central differences (achieved ~1e-10)
+    assert d["crossings"][0]["gradient"]["kc"] == pytest.approx(
+        TABLE1["k"] * _central(TABLE1, "k"), rel=1e-8)
+    rc, out, _ = _run(capsys, ["worst-case", "--model", path, "--bound", "kc=0.9:1.1",
+                               "--bound", "dc=0.9:1.1", "--json"])
+    d = json.loads(out)
+    corners = [reference_critical_speed(dict(TABLE1, k=TABLE1["k"] * a, d=TABLE1["d"] * b))
+               for a, b in itertools.product((0.9, 1.1), repeat=2)]
+    assert rc == 0 and d["speed"] == pytest.approx(min(corners), rel=1e-9)
+    rc, out, err = _run(capsys, ["optimize", "--model", path, "--vary", "kc=0.5:1.5",
+                                 "--min-torque", "100"])
+    assert rc == 2 and "paper's brake (Params) only" in err and len(err.splitlines()) == 1
+    rc, out, err = _run(capsys, ["worst-case", "--model", path, "--bound", "mu=0.2:0.3"])
+    assert rc == 2 and "unknown parameter 'mu'" in err and "kc, dc" in err
+
+
 def test_factor_family_worst_case_matches_brake_box():
     fam = _factor_family(make_params(TABLE1), {"kc": 1.0, "dc": 1.0})
     wc = brakectl.worst_case(fam, {"kc": (0.9, 1.1), "dc": (0.9, 1.1)})
@@ -243,9 +281,22 @@ def test_pad_damping_limit_is_active():
     best = brakectl.optimize(brakectl.preset("paper"), vary={"d": (0.0, 10.0)},
                              constraints={"pad_damping_max": 8.0})
     assert best.values == {"d": pytest.approx(8.0, rel=1e-9)}
-    assert best.active == {"d": "upper", "pad_damping_max": "max"}
+    assert best.active == {"pad_damping_max": "max"}  # d on the limit, below its bound 10
     grid = max(reference_critical_speed(dict(TABLE1, d=x)) for x in np.linspace(0, 8, 17))
     assert best.critical_speed >= grid * (1 - 1e-12)
+
+
+def test_two_contact_optimum_is_a_stable_design():
+    """Regression: maximising the crossing speed walks round the fold where the unstable
+    window closes onto the stabilising branch and up to the range's end; the NLP keeps
+    inside the end, and the answer is the stable design (exact: none of its crossings)."""
+    best = brakectl.optimize(brakectl.preset("two_contact"), vary={"d": (1.0, 20.0)})
+    assert best.critical_speed is None
+    assert reference_critical_speed(dict(TABLE1, **best.values), "two_contact") is None
+    # the nominal design's exact critical speed, and a less damped one is unstable
+    assert best.nominal_speed == pytest.approx(reference_critical_speed(TABLE1, "two_contact"),
+                                               rel=1e-12)
+    assert reference_critical_speed(dict(TABLE1, d=15.0), "two_contact") is not None
 
 
 def test_braking_torque_respected():
@@ -328,6 +379,17 @@ def test_cli_worst_case_and_optimize_json(capsys):
     (["worst-case", "--bound", "mu=a:b"], "are not numbers"),
     (["optimize", "--vary", "mu=0.3:0.3"], "cannot be improved"),
     (["optimize", "--vary", "alpha=0:1", "--max-pad-damping", "3"], "exceeds pad_damping_max"),
+    (["worst-case", "--bound", "foo=1:2"],
+     r"unknown parameter 'foo'; numeric parameters of this model are: r, h, .*, alpha$"),
+    (["worst-case", "--bound", "k_y1=1e7:1e9"], "gear table. does not enter the brake"),
+    (["worst-case", "--bound", "mu=0.35:0.25"], "lower bound 0.35 exceeds upper bound 0.25"),
+    (["worst-case", "--bound", "k=-1:5"], "leaves the physical range.*must be >= 0"),
+    (["worst-case", "--preset", "two_contact", "--bound", "alpha=0.3:0.6"], "no phase angle"),
+    (["optimize", "--vary", "mu=0.2:0.25", "--min-torque", "200"],
+     "constraints are infeasible"),
+    (["optimize", "--vary", "mu=0.2:0.25", "--min-torque", "-5"], "finite number >= 0"),
+    (["optimize", "--vary", "mu=0.2:0.4", "--objective", "stable", "--range", "0.01:5"],
+     "already stable"),
 ])
 def test_cli_bad_input_one_line(capsys, argv, match):
     rc, out, err = _run(capsys, argv)

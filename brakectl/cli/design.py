@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from brakectl.cli.arguments import add_params_options, params_from, range_arg
+from brakectl.cli.arguments import add_params_options, model_from, range_arg
 from brakectl.stability.range import DEFAULT_RANGE
 
 
@@ -18,15 +18,19 @@ def bound_arg(text: str) -> tuple[str, str, str]:
     return name.strip(), parts[0], parts[1]
 
 
-def _box(params, items, option: str) -> dict:
+def _box(model, items, option: str) -> dict:
+    """``{name: (lo, hi)}`` in SI units; angles of the brake may be given as ``15deg``."""
+    from brakectl.design.space import design_space
     from brakectl.models.paramfile import parse_angle
-    from brakectl.models.params import field_info
+    from brakectl.models.params import Params, field_info
 
+    space = design_space(model)
     box = {}
     for name, lo, hi in items:
         if name in box:
             raise ValueError(f"{option} {name} given twice")
-        unit = field_info(params, name)["unit"]  # unknown name -> ValueError
+        space.index(name)  # unknown name, or one that does not enter the model -> ValueError
+        unit = field_info(model, name)["unit"] if isinstance(model, Params) else "1"
         conv = (lambda t, n=name: parse_angle(t, n)) if unit == "rad" else float
         try:
             box[name] = (conv(lo), conv(hi))
@@ -43,7 +47,7 @@ def _print_values(values: dict) -> None:
 def _cmd_sensitivity(args) -> int:
     from brakectl.design.sensitivity import sensitivity
 
-    result = sensitivity(params_from(args), args.range)
+    result = sensitivity(model_from(args), args.range)
     if args.json:
         print(json.dumps(result.to_dict()))
         return 0
@@ -62,8 +66,8 @@ def _cmd_sensitivity(args) -> int:
 def _cmd_worst_case(args) -> int:
     from brakectl.design.worst_case import worst_case
 
-    params = params_from(args)
-    result = worst_case(params, _box(params, args.bound, "--bound"), args.range)
+    model = model_from(args)
+    result = worst_case(model, _box(model, args.bound, "--bound"), args.range)
     if args.json:
         print(json.dumps(result.to_dict()))
         return 0
@@ -72,8 +76,9 @@ def _cmd_worst_case(args) -> int:
     elif result.unstable_at_lowest:
         print(f"unstable already at the lowest speed of the range ({result.speed:g} rad/s) at")
     else:
-        print(f"lowest critical speed {result.speed:.10g} rad/s (nominal "
-              f"{result.nominal_speed:.10g}) at")
+        nominal = ("stable over the range" if result.nominal_speed is None
+                   else f"{result.nominal_speed:.10g} rad/s")
+        print(f"lowest critical speed {result.speed:.10g} rad/s (nominal: {nominal}) at")
     _print_values(result.values)
     if result.active:
         print("active bounds: " + ", ".join(f"{k} {v}" for k, v in result.active.items()))
@@ -93,8 +98,8 @@ def _constraints(args) -> dict:
 def _cmd_optimize(args) -> int:
     from brakectl.design.optimize import optimize
 
-    params = params_from(args)
-    result = optimize(params, _box(params, args.vary, "--vary"), args.objective,
+    model = model_from(args)
+    result = optimize(model, _box(model, args.vary, "--vary"), args.objective,
                       _constraints(args), args.range)
     if args.json:
         print(json.dumps(result.to_dict()))
@@ -117,19 +122,19 @@ def _range_and_json(p) -> None:
 def register(sub) -> None:
     p = sub.add_parser("sensitivity",
                        help="derivatives of every crossing speed with respect to each parameter")
-    add_params_options(p)
+    add_params_options(p, model=True)
     _range_and_json(p)
     p.set_defaults(func=_cmd_sensitivity)
 
     p = sub.add_parser("worst-case", help="lowest critical speed within parameter tolerances")
-    add_params_options(p)
+    add_params_options(p, model=True)
     p.add_argument("--bound", type=bound_arg, action="append", required=True,
                    metavar="NAME=LO:HI", help="tolerance box of one parameter (repeatable)")
     _range_and_json(p)
     p.set_defaults(func=_cmd_worst_case)
 
     p = sub.add_parser("optimize", help="best design within bounds and engineering limits")
-    add_params_options(p)
+    add_params_options(p, model=True)
     p.add_argument("--vary", type=bound_arg, action="append", required=True,
                    metavar="NAME=LO:HI", help="design variable and its bounds (repeatable)")
     p.add_argument("--objective", choices=("critical_speed", "stable"),

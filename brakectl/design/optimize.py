@@ -26,7 +26,7 @@ Examples
 >>> best = brakectl.optimize(brakectl.preset("paper"), vary={"d": (0.0, 10.0)},
 ...                          constraints={"pad_damping_max": 8.0})
 >>> best.values, best.active
-({'d': 8.0}, {'d': 'upper', 'pad_damping_max': 'max'})
+({'d': 8.0}, {'pad_damping_max': 'max'})
 """
 
 from __future__ import annotations
@@ -36,13 +36,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from brakectl.design.search import (
+    END_MARGIN,
     SAME_SPEED,
     Evaluations,
     active_bounds,
     check_box,
     evaluate,
+    evaluate_samples,
     multistart,
-    sample_box,
 )
 from brakectl.design.space import design_space, relative_size
 from brakectl.models.family import SpeedFamily
@@ -52,7 +53,6 @@ from brakectl.stability.range import DEFAULT_RANGE, check_range
 OBJECTIVES = ("critical_speed", "stable")
 ENGINEERING = {"braking_torque_min": "mu N0 r >= value (N m)",
                "pad_damping_max": "d <= value (N s/m)"}
-_STABLE_MARGIN = 1e-6
 _FEASIBLE_TOL = 1e-9
 
 
@@ -73,7 +73,8 @@ class Design:
         ``sum(((p - p0) / p0)^2)`` over the varied parameters.
     active : dict
         Bounds (``"lower"``/``"upper"``) and engineering constraints (``"min"``/``"max"``)
-        the design sits on.
+        the design sits on (``d`` on ``pad_damping_max`` below its own upper bound is
+        ``pad_damping_max: "max"``, not ``d: "upper"``).
     vary, constraints : dict
     speed_range : (float, float)
     crossings : CriticalSpeeds
@@ -105,10 +106,6 @@ class Design:
                  else f"critical speed {self.critical_speed:.8g} rad/s")
         return f"Design({speed} at {where})"
 
-    @property
-    def bounds(self) -> dict:
-        return self.vary
-
     def to_dict(self) -> dict:
         return {"objective": self.objective, "values": dict(self.values),
                 "critical_speed": self.critical_speed, "nominal_speed": self.nominal_speed,
@@ -122,7 +119,9 @@ class Design:
         """Where the design sits in each bound (0 = lower, 1 = upper)."""
         from brakectl.plot.design import plot_box_point
 
-        return plot_box_point(self, ax=ax, **kwargs)
+        title = ("stable over the range" if self.critical_speed is None
+                 else f"critical speed {self.critical_speed:.6g} rad/s")
+        return plot_box_point(self.values, self.vary, title, ax=ax, **kwargs)
 
 
 def _engineering(space, box: dict, constraints: dict) -> tuple[dict, dict]:
@@ -140,8 +139,8 @@ def _engineering(space, box: dict, constraints: dict) -> tuple[dict, dict]:
             value = float(value)
         except (TypeError, ValueError):
             raise ValueError(f"constraint {name} must be a number, got {value!r}") from None
-        if not np.isfinite(value):
-            raise ValueError(f"constraint {name} must be finite, got {value!r}")
+        if not np.isfinite(value) or value < 0:
+            raise ValueError(f"constraint {name} must be a finite number >= 0, got {value!r}")
         if name == "braking_torque_min":
             g_bounds["braking_torque"] = (value, np.inf)
         elif "d" in box:
@@ -202,15 +201,15 @@ def optimize(model: Params | SpeedFamily, vary: dict, objective: str = "critical
         raise ValueError(f"objective must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
     space = design_space(model)
     speed_range = check_range(speed_range)
-    box = check_box(space, vary, "vary")
-    box, g_bounds = _engineering(space, box, constraints)
+    vary = check_box(space, vary, "vary")
+    box, g_bounds = _engineering(space, dict(vary), constraints)
     evals = Evaluations()
     nominal = evaluate(space, {}, speed_range, evals)
     if nominal.critical_speed is None:
         raise ValueError(f"the model is already stable over {speed_range[0]:g}.."
                          f"{speed_range[1]:g} rad/s: nothing to improve")
-    pts = [evaluate(space, v, speed_range, evals) for v in sample_box(box, samples)]
-    pts = [c for c in pts if _feasible(space, c.values, g_bounds)]
+    pts = [c for c in evaluate_samples(space, box, samples, speed_range, evals)
+           if _feasible(space, c.values, g_bounds)]
     base = {k: space.model.value(k) for k in box}
     ref = dict(zip(space.names, relative_size(space.values), strict=True))
 
@@ -221,12 +220,15 @@ def optimize(model: Params | SpeedFamily, vary: dict, objective: str = "critical
         def better(c):  # sort key, smaller is better
             return (-np.inf, change(c.values)) if c.critical_speed is None else (
                 -c.critical_speed, 0.0)
-        a, b, bounds = -1.0, 0.0, speed_range
+        # inside the range's ends: a crossing on an end could not be certified (the NLP
+        # may walk round a fold onto a stabilising branch and up to the upper end)
+        a, b = -1.0, 0.0
+        bounds = (speed_range[0] * (1 + END_MARGIN), speed_range[1] * (1 - END_MARGIN))
     else:
         def better(c):
             return (0 if c.critical_speed is None else 1, change(c.values))
         a, b = 0.0, 1.0
-        bounds = (speed_range[1] * (1 + _STABLE_MARGIN), np.inf)
+        bounds = (speed_range[1] * (1 + END_MARGIN), np.inf)
     feasible = sorted(pts, key=better)
     seeds = [c for c in feasible if c.critical_crossing() is not None][:starts]
     if objective == "stable" and nominal.critical_crossing() is not None:
@@ -252,11 +254,11 @@ def optimize(model: Params | SpeedFamily, vary: dict, objective: str = "critical
     if "braking_torque" in g_bounds and set(box) & {"mu", "N0", "r"} and _torque(
             design) <= g_bounds["braking_torque"][0] * (1 + 1e-6):
         active["braking_torque_min"] = "min"
-    if "d" in active and "pad_damping_max" in (constraints or {}) and active["d"] == "upper" \
-            and best.values["d"] >= float(constraints["pad_damping_max"]) * (1 - 1e-6):
+    if active.get("d") == "upper" and box["d"][1] < vary["d"][1]:
+        del active["d"]  # on the limit pad_damping_max, not on the bound given for d
         active["pad_damping_max"] = "max"
     return Design(values=dict(best.values), critical_speed=best.critical_speed,
                   nominal_speed=nominal.critical_speed, objective=objective,
-                  change=change(best.values), active=active, vary=dict(box),
+                  change=change(best.values), active=active, vary=vary,
                   constraints=dict(constraints or {}), speed_range=tuple(speed_range),
                   crossings=best.result, design=design, evaluations=evals, model=model)

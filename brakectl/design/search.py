@@ -25,18 +25,28 @@ _ACTIVE_TOL = 1e-6
 SAME_SPEED = 1e-7
 """Relative agreement of the NLP's crossing speed and the certified critical speed."""
 
+END_MARGIN = 1e-6
+"""The NLP's crossing stays this fraction inside an end of the speed range it may not pass:
+a crossing exactly at an end leaves the unstable-pole count there undecided, so it could
+not be certified."""
+
 
 @dataclass
 class Evaluations:
-    """How much model work a search did: certified analyses and NLP iterations."""
+    """How much model work a search did: certified analyses and NLP iterations.
+
+    ``uncertified`` counts the points (samples or NLP answers) whose crossings
+    :func:`brakectl.critical_speeds` could not certify; they are left out of the search.
+    """
 
     critical_speeds: int = 0
     nlp_iterations: int = 0
     nlp_calls: int = 0
+    uncertified: int = 0
 
     def to_dict(self) -> dict:
         return {"critical_speeds": self.critical_speeds, "nlp_iterations": self.nlp_iterations,
-                "nlp_calls": self.nlp_calls}
+                "nlp_calls": self.nlp_calls, "uncertified": self.uncertified}
 
 
 def check_box(space: DesignSpace, box: dict, what: str) -> dict[str, tuple[float, float]]:
@@ -46,6 +56,9 @@ def check_box(space: DesignSpace, box: dict, what: str) -> dict[str, tuple[float
     out = {}
     for name, pair in box.items():
         space.index(name)
+        if name == "alpha" and space.key == ("brake", "two_contact"):
+            raise ValueError(f"{what} alpha: the two_contact brake has no phase angle (one "
+                             "contact per disc face), so alpha changes nothing")
         try:
             lo, hi = (float(x) for x in pair)
         except (TypeError, ValueError):
@@ -100,10 +113,31 @@ class Candidate:
 
 
 def evaluate(space: DesignSpace, values: dict, speed_range, evals: Evaluations) -> Candidate:
+    """The certified crossings at ``values`` (``CertificationError`` if they cannot be)."""
     from brakectl.stability.critical_speed import critical_speeds
 
     evals.critical_speeds += 1
     return Candidate(dict(values), critical_speeds(space.with_values(values), speed_range))
+
+
+def evaluate_or_skip(space: DesignSpace, values: dict, speed_range,
+                     evals: Evaluations) -> Candidate | None:
+    """:func:`evaluate`, or ``None`` (counted in ``evals.uncertified``) where the crossings
+    cannot be certified: such a point is left out of the search, never reported."""
+    from brakectl.stability.certification import CertificationError
+
+    try:
+        return evaluate(space, values, speed_range, evals)
+    except CertificationError:
+        evals.uncertified += 1
+        return None
+
+
+def evaluate_samples(space: DesignSpace, box: dict, count: int, speed_range,
+                     evals: Evaluations) -> list[Candidate]:
+    """The certified points of :func:`sample_box` (uncertifiable ones left out)."""
+    pts = (evaluate_or_skip(space, v, speed_range, evals) for v in sample_box(box, count))
+    return [c for c in pts if c is not None]
 
 
 def run_nlp(space: DesignSpace, start: Candidate, box: dict, speed_bounds, *, a: float,
@@ -175,7 +209,9 @@ def multistart(space: DesignSpace, seeds, box: dict, speed_bounds, speed_range, 
                              evals=evals)
             if answer is None:
                 break
-            cand = evaluate(space, answer[0], speed_range, evals)
+            cand = evaluate_or_skip(space, answer[0], speed_range, evals)
+            if cand is None:
+                break
             found.append(cand)
             if cand.critical_crossing() is None or not (
                     cand.critical_speed < answer[1] * (1 - SAME_SPEED)):

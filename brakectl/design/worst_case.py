@@ -29,13 +29,14 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from brakectl.design.search import (
+    END_MARGIN,
     SAME_SPEED,
     Evaluations,
     active_bounds,
     check_box,
     evaluate,
+    evaluate_samples,
     multistart,
-    sample_box,
 )
 from brakectl.design.space import design_space
 from brakectl.models.family import SpeedFamily
@@ -105,7 +106,13 @@ class WorstCase:
         """Where the worst case sits in each bound (0 = lower, 1 = upper)."""
         from brakectl.plot.design import plot_box_point
 
-        return plot_box_point(self, ax=ax, **kwargs)
+        if self.speed is None:
+            title = "no loss of stability found in the range"
+        elif self.unstable_at_lowest:
+            title = f"unstable already at {self.speed:.6g} rad/s (lowest speed of the range)"
+        else:
+            title = f"lowest critical speed {self.speed:.6g} rad/s"
+        return plot_box_point(self.values, self.bounds, title, ax=ax, **kwargs)
 
 
 def _key(c) -> float:
@@ -146,14 +153,15 @@ def worst_case(model: Params | SpeedFamily, bounds: dict, speed_range=DEFAULT_RA
     box = check_box(space, bounds, "bound")
     evals = Evaluations()
     nominal = evaluate(space, {}, speed_range, evals).critical_speed
-    pts = [evaluate(space, v, speed_range, evals) for v in sample_box(box, samples)]
+    pts = evaluate_samples(space, box, samples, speed_range, evals)
     unstable = [c for c in pts if c.result.unstable_poles[0] > 0]
     if unstable:
         return _result(unstable[0], box, speed_range, nominal, evals, model,
                        "a sampled point is unstable at the lowest speed of the range: the "
                        "worst case is unstable from the start (no NLP needed)")
     seeds = [c for c in sorted(pts, key=_key) if c.critical_crossing() is not None][:starts]
-    found = multistart(space, seeds, box, (0.5 * speed_range[0], speed_range[1]), speed_range,
+    found = multistart(space, seeds, box,
+                       (0.5 * speed_range[0], speed_range[1] * (1 - END_MARGIN)), speed_range,
                        a=1.0, b=0.0, g_bounds={}, evals=evals)
     best = min(pts + found, key=_key)
     if best.critical_speed is None:

@@ -33,29 +33,26 @@ def plot_sensitivity(sensitivity, ax=None, *, crossing: int = 0, top: int | None
     return ax
 
 
-def plot_box_point(result, ax=None):
-    """Position of a worst case or design in each bound: 0 = lower, 1 = upper."""
+def plot_box_point(values: dict, bounds: dict, title: str, ax=None):
+    """Position of a worst case or design in each of its bounds: 0 = lower, 1 = upper."""
     ax = get_axes(ax)
-    names = list(result.bounds)
+    names = list(bounds)
     pos = []
     for k in names:
-        lo, hi = result.bounds[k]
-        pos.append(0.5 if hi == lo else (result.values[k] - lo) / (hi - lo))
+        lo, hi = bounds[k]
+        pos.append(0.5 if hi == lo else (values[k] - lo) / (hi - lo))
     y = np.arange(len(names))
     with style():
         ax.hlines(y, 0, 1, color="0.8", lw=4)
         ax.plot(pos, y, "o", color=PALETTE[1])
         for yi, k in zip(y, names, strict=True):
-            lo, hi = result.bounds[k]
+            lo, hi = bounds[k]
             ax.text(0, yi + 0.2, f"{lo:.4g}", ha="left", fontsize=7)
             ax.text(1, yi + 0.2, f"{hi:.4g}", ha="right", fontsize=7)
-            ax.text(pos[yi], yi - 0.3, f"{result.values[k]:.5g}", ha="center", fontsize=7)
+            ax.text(pos[yi], yi - 0.3, f"{values[k]:.5g}", ha="center", fontsize=7)
         ax.set_yticks(y, names)
         ax.set_xlim(-0.05, 1.05)
         ax.set_ylim(-0.7, len(names) - 0.3)
         ax.set_xlabel("position within the bounds (0: lower, 1: upper)")
-        speed = getattr(result, "speed", None) if hasattr(result, "speed") else \
-            result.critical_speed
-        ax.set_title("stable over the range" if speed is None
-                     else f"critical speed {speed:.6g} rad/s")
+        ax.set_title(title)
     return ax
