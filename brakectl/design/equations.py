@@ -25,15 +25,23 @@ CONSTRAINTS = {"braking_torque": "mu N0 r (N m), per contact pair"}
 """Engineering constraints of the brake (inequalities on functions of the fields)."""
 
 
-def _symbols(space: DesignSpace):
+def _sym(space: DesignSpace):
+    """``SX.sym`` for the brake (scalar expressions), ``MX.sym`` for a family: its ``n x n``
+    matrices stay matrix operations (an SX graph of a 100-DOF family takes minutes to
+    differentiate)."""
     import casadi as ca
 
+    return ca.SX.sym if space.key[0] == "brake" else ca.MX.sym
+
+
+def _symbols(space: DesignSpace):
+    sym = _sym(space)
     n, m = space.n, len(space.names)
-    x = ca.SX.sym("x", 2 * n + 2)
-    theta = ca.SX.sym("theta", m)
-    data = ca.SX.sym("data", len(space.data))
-    c = ca.SX.sym("c", 2 * n)
-    scale = ca.SX.sym("scale")
+    x = sym("x", 2 * n + 2)
+    theta = sym("theta", m)
+    data = sym("data", len(space.data))
+    c = sym("c", 2 * n)
+    scale = sym("scale")
     return x, theta, data, c, scale
 
 
@@ -93,11 +101,12 @@ def _build_nlp(space: DesignSpace):
     import casadi as ca
 
     n, m = space.n, len(space.names)
+    sym = _sym(space)
     _, _, data, c, scale = _symbols(space)
-    y = ca.SX.sym("y", 2 * n + 2 + m)
-    lo, hi = ca.SX.sym("lo", m), ca.SX.sym("hi", m)
-    theta0, theta_ref = ca.SX.sym("theta0", m), ca.SX.sym("theta_ref", m)
-    s_ref, w_ref, a, b = (ca.SX.sym(name) for name in ("s_ref", "w_ref", "a", "b"))
+    y = sym("y", 2 * n + 2 + m)
+    lo, hi = sym("lo", m), sym("hi", m)
+    theta0, theta_ref = sym("theta0", m), sym("theta_ref", m)
+    s_ref, w_ref, a, b = (sym(name) for name in ("s_ref", "w_ref", "a", "b"))
     z = y[2 * n + 2 :]
     theta = lo + z * (hi - lo)
     x = ca.vertcat(s_ref * y[0], w_ref * y[1], y[2 : 2 * n + 2])
