@@ -249,6 +249,19 @@ def test_worst_case_unstable_at_lowest_speed_is_a_result():
     assert reference_critical_speed(dict(TABLE1, **wc.values), lo=0.5) == 0.5
 
 
+@pytest.mark.parametrize("box", [{"mu": (0.27, 0.33)}, {"mu": (0.31, 0.33)}],
+                         ids=["nominal-in-box", "nominal-outside"])
+def test_worst_case_unstable_at_lowest_speed_nominal(box):
+    """The paper's brake loses stability at 6.66 rad/s: over 10..1e4 it is unstable at the
+    lowest speed; the answer must be a point of the box, unstable there (exact)."""
+    wc = brakectl.worst_case(brakectl.preset("paper"), box, speed_range=(10.0, 1e4))
+    (lo, hi), = box.values()
+    assert wc.unstable_at_lowest and wc.speed == 10.0 and lo <= wc.values["mu"] <= hi
+    assert reference_critical_speed(dict(TABLE1, **wc.values), lo=10.0) == 10.0
+    if lo <= TABLE1["mu"] <= hi:  # the model as given is in the box: nothing to search
+        assert wc.evaluations.critical_speeds == 1 and wc.values == {"mu": TABLE1["mu"]}
+
+
 @pytest.mark.parametrize("bounds,match", [
     ({"foo": (0, 1)}, "unknown parameter 'foo'"),
     ({"k_y1": (1e7, 1e9)}, "k_y1 .gear table. does not enter the brake"),

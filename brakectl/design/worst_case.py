@@ -26,6 +26,7 @@ Examples
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 from brakectl.design.search import (
@@ -152,7 +153,15 @@ def worst_case(model: Params | SpeedFamily, bounds: dict, speed_range=DEFAULT_RA
     speed_range = check_range(speed_range)
     box = check_box(space, bounds, "bound")
     evals = Evaluations()
-    nominal = evaluate(space, {}, speed_range, evals).critical_speed
+    given = evaluate(space, {}, speed_range, evals)
+    nominal = given.critical_speed
+    values = {k: space.model.value(k) for k in box}
+    if given.result.unstable_poles[0] > 0 and all(
+            lo <= values[k] <= hi for k, (lo, hi) in box.items()):  # a point of the box
+        return _result(dataclasses.replace(given, values=values), box, speed_range, nominal,
+                       evals, model, "the model as given is unstable at the lowest speed of "
+                       "the range: the worst case is unstable from the start (no search "
+                       "needed)")
     pts = evaluate_samples(space, box, samples, speed_range, evals)
     unstable = [c for c in pts if c.result.unstable_poles[0] > 0]
     if unstable:
