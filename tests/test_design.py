@@ -96,10 +96,25 @@ def test_speed_gradient_vs_exact_central_differences(model, values):
             assert c.gradient[name] == 0.0  # alpha does not enter the two-contact brake
             continue
         expected = _central(values, name, model)
-        # achieved: <= 1.1e-9 relative (I_D1 of the two-contact brake is the worst)
-        assert c.gradient[name] == pytest.approx(expected, rel=1e-8, abs=1e-12), name
+        # achieved: <= 1.1e-9 relative (I_D1 of the two-contact brake is the worst), also for
+        # the tiny gradients (k, k_t: ~1e-9 rad/s per N/m), so no absolute tolerance
+        assert c.gradient[name] == pytest.approx(expected, rel=1e-8, abs=0), name
         assert c.elasticity[name] == pytest.approx(values[name] * expected / ref[0].speed,
-                                                   rel=1e-8, abs=1e-12)
+                                                   rel=1e-8, abs=0)
+
+
+def test_stabilising_crossing_gradient_vs_exact_central_differences():
+    """Every crossing is differentiated, not only the critical one: the two-contact brake
+    with d = 8 N s/m has an unstable window 38..7165 rad/s (exact Hurwitz roots)."""
+    values = dict(TABLE1, d=8.0)
+    sens = brakectl.sensitivity(make_params(values, "two_contact"))
+    ref = reference_crossings(values, "two_contact", 0.01, 1e4)
+    assert [c.direction for c in sens] == ["destabilising", "stabilising"] == [
+        c.direction for c in ref]
+    for name in ("mu", "d", "I_D1", "k"):
+        expected = _central(values, name, "two_contact", index=1)
+        # achieved: <= 1.6e-12 relative (I_D1); the central difference's truncation ~1e-12
+        assert sens[1].gradient[name] == pytest.approx(expected, rel=1e-11, abs=0), name
 
 
 def test_frequency_gradient_vs_exact_central_differences():
@@ -334,6 +349,7 @@ def test_stable_with_smallest_change_vs_dense_search():
         return ((p["I_D2"] - 0.16) / 0.16) ** 2 + ((p["d"] - 5.0) / 5.0) ** 2
 
     stable = [change(p) for s, p in _dense(TABLE1, box, 11) if s is None or s > 50.0]
+    assert best.change == pytest.approx(change(best.values), rel=1e-12)
     assert best.change <= min(stable) * (1 + 1e-9)
 
 
