@@ -6,10 +6,10 @@ import argparse
 
 import numpy as np
 
-from brakectl.models.family import SpeedFamily
+from brakectl.models.family import SpeedFamily, check_speed_limits
 from brakectl.models.paramfile import load_params, parse_angle
 from brakectl.models.params import PRESETS, Params, preset
-from brakectl.stability.range import check_range, check_speed_limits
+from brakectl.stability.range import check_range
 
 EXIT_USAGE = 2
 

@@ -46,7 +46,7 @@ from brakectl.models.coupled import (
     coupled_matrices,
     static_equilibrium,
 )
-from brakectl.models.family import check_speed
+from brakectl.models.family import check_speed_limits
 from brakectl.models.mesh_stiffness import MeshStiffness, mesh_stiffness
 from brakectl.models.params import Params
 from brakectl.results import describe_model
@@ -502,7 +502,7 @@ def simulate(params: Params, speed: float, duration: float, *, sample_rate: floa
     >>> round(float(res.time[-1]), 6)
     0.02
     """
-    speed = float(check_speed(speed))
+    speed = float(check_speed_limits(speed))
     duration = _positive(duration, "duration", "s")
     sample_rate = _positive(sample_rate, "sample_rate", "Hz")
     max_step = _positive(max_step, "max_step", "s")

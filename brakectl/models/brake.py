@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 
-from brakectl.models.family import SpeedFamily, check_speed
+from brakectl.models.family import SpeedFamily, check_speed_limits
 from brakectl.models.params import Params
 
 DOFS = ("q1", "q2")
@@ -104,7 +104,7 @@ def brake_matrices(params: Params, speed: float) -> tuple[np.ndarray, np.ndarray
     >>> float(C[0, 1])   # gyroscopic term speed * I_D3
     3.2
     """
-    speed = float(check_speed(speed))
+    speed = float(check_speed_limits(speed))
     return brake_family(params).matrices(speed)
 
 
@@ -127,7 +127,7 @@ def brake_system(params: Params, speed: float):
     ValueError
         If ``speed`` is not a finite number > 0 (the model is singular at standstill).
     """
-    speed = float(check_speed(speed))
+    speed = float(check_speed_limits(speed))
     fam = brake_family(params)
     A = fam.state_matrix(speed)
     B = np.vstack([np.zeros((2, 2)), np.linalg.inv(fam.M)])

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from brakectl.models.brake import brake_family
-from brakectl.models.family import check_speed
+from brakectl.models.family import check_speed_limits
 from brakectl.models.mesh_stiffness import mesh_stiffness
 from brakectl.models.params import Params
 
@@ -173,7 +173,7 @@ def linear_matrices(params: Params, speed: float, k: float | None = None):
     >>> float(C[5, 6])   # gyroscopic term speed * I_D3
     3.2
     """
-    speed = float(check_speed(speed))
+    speed = float(check_speed_limits(speed))
     if k is None:
         k = mesh_stiffness(params, speed).k_mean
     cm = coupled_matrices(params)

@@ -28,7 +28,7 @@ import numpy as np
 
 from brakectl.models.brake import brake_family
 from brakectl.models.coupled import DOFS, linear_matrices, mesh_vector
-from brakectl.models.family import check_speed
+from brakectl.models.family import check_speed_limits
 from brakectl.models.mesh_stiffness import mesh_stiffness
 from brakectl.models.params import Params
 
@@ -100,7 +100,7 @@ def nonlinear_brake_system(params: Params, speed: float) -> ct.NonlinearIOSystem
     ``M q'' + (C0 + C1 / W + W G) q' + K0 q = 0`` with the matrices of
     :func:`brakectl.brake_family`; states ``q1, q2, q1_dot, q2_dot``.
     """
-    speed = float(check_speed(speed))
+    speed = float(check_speed_limits(speed))
     fam = brake_family(params)
     Minv = np.linalg.inv(fam.M)
 
@@ -116,7 +116,7 @@ def nonlinear_brake_system(params: Params, speed: float) -> ct.NonlinearIOSystem
 
 def coupled_subsystems(params: Params, speed: float, k: float | None = None) -> list:
     """The seven blocks of the coupled model (see the module docstring)."""
-    speed = float(check_speed(speed))
+    speed = float(check_speed_limits(speed))
     g, b = params.gear, params.brake
     bearings = _mass_block(
         "bearings", [g.m_b1, g.m_b2], np.diag([g.k_y1, g.k_y2 + 4 * b.k * g.cst]),

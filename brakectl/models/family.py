@@ -55,6 +55,25 @@ def check_speed(speed) -> np.ndarray:
     return s
 
 
+SPEED_LIMITS = (1e-6, 1e6)
+"""Disc speeds (rad/s) an analysis accepts: about one turn in 70 days to 1e7 rpm. Beyond,
+the terms in ``1/speed`` (friction damping) or ``speed`` (gyroscopic) outweigh the
+stiffness by so much that double precision loses the growth rates (at 1e-300 rad/s the
+paper's brake shows a pole at +3e281 1/s), or ``speed^2`` overflows."""
+
+
+def check_speed_limits(speed):
+    """``speed`` (rad/s; a number or an array) as float(s) inside :data:`SPEED_LIMITS`, else
+    a ``ValueError`` naming the first speed outside."""
+    s = check_speed(speed)
+    lo, hi = SPEED_LIMITS
+    bad = s[(s < lo) | (s > hi)]
+    if bad.size:
+        raise ValueError(f"speed = {bad.flat[0]:g} rad/s is outside {lo:g}..{hi:g} rad/s, "
+                         "where the model is resolved in double precision")
+    return float(s) if s.ndim == 0 else s
+
+
 _MIN_EIG_WORK = 32_000
 """Eigenvalue work (matrices x size^3) per thread below which a thread does not pay."""
 

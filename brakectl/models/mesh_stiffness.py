@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from brakectl.models.family import check_speed
+from brakectl.models.family import check_speed_limits
 from brakectl.models.params import Params
 
 
@@ -125,7 +125,7 @@ def mesh_stiffness(params: Params, speed: float) -> MeshStiffness:
     >>> ms.switching_times(0.03).round(5).tolist()
     [0.00714, 0.0119, 0.01904, 0.0238]
     """
-    speed = float(check_speed(speed))
+    speed = float(check_speed_limits(speed))
     g = params.gear
     pinion_speed = speed * g.R_r / g.R_p
     period = 2 * math.pi / (g.Z_p * pinion_speed)

@@ -194,7 +194,10 @@ def section_parameters(params: Params | SpeedFamily, settings: ReportSettings,
     for table, obj in params.tables.items():
         for f in dataclasses.fields(obj):
             md = f.metadata
+            # a value that differs from the built-in one was set by the user: its
+            # published source no longer applies
             origin = (obj.damping_origin(f.name) if f.name in DERIVED_DAMPING
+                      else "set by the user" if getattr(obj, f.name) != f.default
                       else md.get("origin", "paper"))
             rows.append((f"{table}.{f.name}", _value_text(params.value(f.name), md["unit"]),
                          md["unit"], md["doc"], _origin(origin)))

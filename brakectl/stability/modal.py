@@ -19,10 +19,10 @@ from typing import NamedTuple
 import numpy as np
 
 from brakectl.models.coupled import DOFS, coupled_matrices
+from brakectl.models.family import check_speed_limits
 from brakectl.models.mesh_stiffness import mesh_stiffness
 from brakectl.models.params import Params
 from brakectl.results import ResultSequence, describe_model
-from brakectl.stability.range import check_speed_limits
 
 
 class Mode(NamedTuple):
@@ -33,6 +33,10 @@ class Mode(NamedTuple):
     dominant_dof: str
     eigenvalue: complex
     energy_share: np.ndarray
+
+    def __repr__(self) -> str:  # the energy shares are an array: left out, as in every repr
+        return (f"Mode(frequency_hz={self.frequency_hz:.6g}, "
+                f"damping_ratio={self.damping_ratio:.4g}, dominant_dof={self.dominant_dof!r})")
 
 
 @dataclass(frozen=True, eq=False, repr=False)

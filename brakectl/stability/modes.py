@@ -28,8 +28,9 @@ from pathlib import Path
 
 import numpy as np
 
-from brakectl.models.family import SpeedFamily, as_family, check_speed
+from brakectl.models.family import SpeedFamily, as_family, check_speed_limits
 from brakectl.models.params import Params
+from brakectl.results import ResultSequence, describe_model
 
 _SHARE = 0.05
 """A DOF takes part in a mode when it holds at least this share of it."""
@@ -86,8 +87,8 @@ class Mode:
                 "dofs": [{"dof": d, "share": s} for d, s in self.participating]}
 
 
-@dataclass(frozen=True, eq=False)
-class Modes:
+@dataclass(frozen=True, eq=False, repr=False)
+class Modes(ResultSequence):
     """The modes of a model at one speed, by increasing frequency; a sequence of
     :class:`Mode`.
 
@@ -104,18 +105,12 @@ class Modes:
     modes: tuple[Mode, ...]
     model: Params | SpeedFamily = field(repr=False)
 
-    def __len__(self) -> int:
-        return len(self.modes)
-
-    def __getitem__(self, i):
-        return self.modes[i]
-
-    def __iter__(self):
-        return iter(self.modes)
+    def _items(self) -> tuple:
+        return self.modes
 
     def __repr__(self) -> str:
-        return (f"Modes(speed={self.speed:g} rad/s, {len(self)} modes, "
-                f"{len(self.unstable)} unstable)")
+        return (f"Modes({len(self)} modes at speed {self.speed:g} rad/s, "
+                f"{len(self.unstable)} unstable, model={describe_model(self.model)})")
 
     @property
     def frequency_hz(self) -> np.ndarray:
@@ -188,7 +183,7 @@ def modes(model: Params | SpeedFamily, speed: float) -> Modes:
     """
     import scipy.linalg
 
-    s = float(check_speed(speed))
+    s = float(check_speed_limits(speed))
     family = as_family(model).dense()
     n = family.n
     ev, vec = scipy.linalg.eig(family.state_matrix(s))

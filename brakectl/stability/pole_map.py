@@ -24,10 +24,9 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from brakectl.models.family import SpeedFamily, as_family
+from brakectl.models.family import SpeedFamily, as_family, check_speed_limits
 from brakectl.models.params import Params
 from brakectl.results import describe_model
-from brakectl.stability.range import check_speed_limits
 
 _MAX_ENUMERATED = 6  # up to this many poles, assignments are enumerated in one batch
 

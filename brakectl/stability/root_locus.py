@@ -24,7 +24,7 @@ import control as ct
 import numpy as np
 
 from brakectl.models.brake import brake_family, contact_direction, named_ss
-from brakectl.models.family import check_speed
+from brakectl.models.family import check_speed_limits
 from brakectl.models.params import Params
 from brakectl.stability.pole_map import track_branches
 
@@ -41,7 +41,7 @@ def contact_loop(params: Params, speed: float, name: str) -> ct.StateSpace:
     """
     if name not in CONTACT_GAINS:
         raise ValueError(f"contact gain must be 'k' or 'd', got {name!r}")
-    speed = float(check_speed(speed))
+    speed = float(check_speed_limits(speed))
     fam = brake_family(params, **{name: 0.0})
     A = fam.state_matrix(speed)
     B = np.concatenate([np.zeros(2), np.linalg.solve(fam.M, contact_direction(params))])[:, None]

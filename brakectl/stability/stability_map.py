@@ -31,12 +31,12 @@ from brakectl.models.family import (
     SpeedFamily,
     as_family,
     batched_eigvals,
+    check_speed_limits,
     parameter_unit,
 )
 from brakectl.models.params import Params
 from brakectl.progress import progress as progress_bar
 from brakectl.results import describe_model
-from brakectl.stability.range import check_speed_limits
 
 
 def _grid_axis(values, what: str) -> np.ndarray:

@@ -1,0 +1,142 @@
+"""The package keeps the map of docs/architecture.md: every import statement of brakectl,
+read with ``ast`` (not by importing anything), against the rooms table of that page.
+
+The reference is the page itself: its table says which room may import which, and that a
+room imports only from rooms above it. A new folder under ``brakectl/`` needs a row there.
+"""
+
+from __future__ import annotations
+
+import ast
+import re
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGE = ROOT / "brakectl"
+DOC = ROOT / "docs" / "architecture.md"
+
+PLOT_MODULE_LINES = 500
+"""Longest module of the plot package (issue 8, item 1: "no module over about 500 lines")."""
+
+
+def _table() -> list[tuple[str, set[str] | None]]:
+    """``(room, allowed rooms)`` in the order of the page; ``None``: may import everything."""
+    rows = re.findall(r"^\| `brakectl/([\w.]+?)/?` \|[^|]*\|([^|]*)\|", DOC.read_text(), re.M)
+    assert rows, f"no rooms table found in {DOC}"
+    rooms = [r.removesuffix(".py") for r, _ in rows]
+    table = []
+    for room, (_, allowed) in zip(rooms, rows, strict=True):
+        if allowed.strip().startswith("everything"):
+            table.append((room, None))
+        else:
+            table.append((room, {w for w in re.findall(r"`(\w+)`", allowed) if w in rooms}))
+    return table
+
+
+TABLE = _table()
+ROOMS = [room for room, _ in TABLE]
+SHARED = {r.removesuffix(".py") for r in re.findall(r"^\| `brakectl/(\w+\.py)` \|",
+                                                    DOC.read_text(), re.M)}
+"""The single modules at the end of the table (progress, results): shared by every room."""
+
+
+def _room(module: str) -> str:
+    """``brakectl.stability.boundary`` -> ``stability``; ``brakectl`` -> ``brakectl``."""
+    parts = module.split(".")
+    return parts[1] if len(parts) > 1 else parts[0]
+
+
+def _modules():
+    for path in sorted(PACKAGE.rglob("*.py")):
+        rel = path.relative_to(ROOT).with_suffix("")
+        name = ".".join(rel.parts).removesuffix(".__init__")
+        yield name, path
+
+
+def _imports(name: str, path: Path):
+    """``(imported module, imported names, lazy)`` of every import statement; ``lazy``:
+    inside a function (runs when called, not when the module is imported)."""
+    tree = ast.parse(path.read_text(), str(path))
+    package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+
+    def visit(node, lazy):
+        for child in ast.iter_child_nodes(node):
+            inner = lazy or isinstance(child, ast.FunctionDef | ast.AsyncFunctionDef |
+                                       ast.Lambda)
+            if isinstance(child, ast.Import):
+                for a in child.names:
+                    yield a.name, (), inner
+            elif isinstance(child, ast.ImportFrom):
+                if child.level:
+                    base = package.split(".")[: len(package.split(".")) - child.level + 1]
+                    mod = ".".join(base + ([child.module] if child.module else []))
+                else:
+                    mod = child.module
+                yield mod, tuple(a.name for a in child.names), inner
+            yield from visit(child, inner)
+
+    yield from visit(tree, False)
+
+
+IMPORTS = {name: list(_imports(name, path)) for name, path in _modules()}
+
+
+def test_the_table_runs_one_way():
+    # the page's own rule: every room it may import is listed above it
+    for i, (room, allowed) in enumerate(TABLE):
+        if allowed is not None:
+            assert allowed <= set(ROOMS[:i]), (
+                f"docs/architecture.md: {room} may import {sorted(allowed - set(ROOMS[:i]))}, "
+                "listed below it")
+
+
+def test_every_room_has_a_row():
+    folders = {p.parent.name for p in PACKAGE.glob("*/*.py")}
+    singles = {p.stem for p in PACKAGE.glob("*.py")} - {"__init__"}
+    missing = sorted((folders | singles) - set(ROOMS))
+    assert not missing, f"add a row for {missing} to docs/architecture.md"
+
+
+@pytest.mark.parametrize("room", [r for r, allowed in TABLE if allowed is not None])
+def test_imports_follow_the_table(room):
+    allowed = dict(TABLE)[room] | SHARED | {room}
+    wrong = []
+    for name, imports in IMPORTS.items():
+        if _room(name) != room:
+            continue
+        for mod, names, lazy in imports:
+            if mod != "brakectl" and not mod.startswith("brakectl."):
+                continue
+            target = _room(mod)
+            if target in allowed or (target == "plot" and lazy):
+                continue  # a result's .plot() imports its plot function when called
+            if mod == "brakectl" and names == ("__version__",):
+                continue
+            wrong.append(f"{name} imports {mod}{' (in a function)' if lazy else ''}")
+    assert not wrong, f"{room} may import {sorted(dict(TABLE)[room])} only: {wrong}"
+
+
+def test_matplotlib_only_in_the_plot_package():
+    users = sorted(name for name, imports in IMPORTS.items()
+                   if any(mod.split(".")[0] == "matplotlib" for mod, _, _ in imports)
+                   and _room(name) != "plot")
+    assert users == []
+
+
+def test_compute_rooms_import_plot_only_when_plotting():
+    # import brakectl.stability.pole_map must not load matplotlib: plot/ is imported at
+    # module level only by the rooms the table allows (report)
+    for name, imports in IMPORTS.items():
+        room = _room(name)
+        allowed = dict(TABLE).get(room)
+        if allowed is None or room == "plot" or "plot" in allowed:
+            continue
+        top = [mod for mod, _, lazy in imports if not lazy and mod.startswith("brakectl.plot")]
+        assert not top, f"{name} imports {top} at module level"
+
+
+def test_plot_modules_stay_small():
+    sizes = {p.name: len(p.read_text().splitlines()) for p in (PACKAGE / "plot").glob("*.py")}
+    assert max(sizes.values()) <= PLOT_MODULE_LINES, sizes
