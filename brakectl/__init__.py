@@ -49,6 +49,14 @@ __all__ = sorted(_WHERE)
 
 def __getattr__(name: str):
     module = _WHERE.get(name)
+    if module is None and not name.startswith("_"):
+        # a room of the package, loaded on first use as numpy and scipy load theirs:
+        # ``import brakectl; brakectl.plot.save(fig, "name")``
+        try:
+            return import_module(f"{__name__}.{name}")
+        except ModuleNotFoundError as err:
+            if err.name != f"{__name__}.{name}":
+                raise
     if module is None:
         raise AttributeError(f"module 'brakectl' has no attribute {name!r}")
     value = getattr(import_module(module), name)

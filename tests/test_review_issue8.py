@@ -5,6 +5,8 @@
   instead of numpy overflow warnings and a matrix of NaN or inf;
 - the report's parameter table says "set by the user" for every value the user changed,
   not the published source of the value it replaced;
+- ``import brakectl; brakectl.plot.save(fig, ...)`` worked only after some result had been
+  drawn (AttributeError before): the rooms of the package load on first use;
 - the modes results are sequences with one-line reprs that name the model and print no
   arrays (the result convention of README "Results").
 """
@@ -13,6 +15,9 @@ from __future__ import annotations
 
 import collections.abc
 import math
+import os
+import subprocess
+import sys
 import warnings
 
 import numpy as np
@@ -104,3 +109,20 @@ def test_modal_table_rows_print_no_arrays():
     text = repr(row)
     assert "array" not in text and "\n" not in text and len(text) < 120
     assert text.startswith("Mode(frequency_hz=") and repr(row.dominant_dof) in text
+
+
+def test_plot_save_after_a_bare_import(tmp_path):
+    # README: "brakectl.plot.save(fig, stem, formats=...)"; a user's own figure, no result
+    # drawn first, in a fresh interpreter (nothing of brakectl.plot imported before)
+    code = ("import sys, brakectl\nassert 'matplotlib' not in sys.modules\n"
+            "from matplotlib.figure import Figure\nfig = Figure()\nfig.add_subplot().plot([0, 1])\n"
+            f"brakectl.plot.save(fig, {str(tmp_path / 'own')!r}, formats=('png',))\n")
+    subprocess.run([sys.executable, "-c", code], check=True, timeout=120,
+                   env={**os.environ, "MPLBACKEND": "Agg"})
+    assert (tmp_path / "own.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_unknown_attribute_is_an_attribute_error():
+    with pytest.raises(AttributeError, match="has no attribute 'no_such_name'"):
+        brakectl.no_such_name  # noqa: B018
+    assert not hasattr(brakectl, "_private")
