@@ -126,3 +126,11 @@ def test_unknown_attribute_is_an_attribute_error():
     with pytest.raises(AttributeError, match="has no attribute 'no_such_name'"):
         brakectl.no_such_name  # noqa: B018
     assert not hasattr(brakectl, "_private")
+
+
+def test_boundary_repr_reads_like_the_others():
+    # one branch over mu = 0.1..0.5 (one destabilising crossing at each, 5.637 and 7.359
+    # rad/s, the lines of the critical-speed plot); ranges "lo..hi" as in StabilityMap
+    b = brakectl.stability_boundary(brakectl.preset("paper"), "mu", [0.1, 0.5],
+                                    progress=False)
+    assert repr(b).startswith("StabilityBoundary(mu = 0.1..0.5, 2 points, 1 branch, ")

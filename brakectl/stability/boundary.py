@@ -102,9 +102,11 @@ class StabilityBoundary(ResultSequence):
         crit = [c for c in self.critical_speed if c is not None]
         span = (f"critical speed {min(crit):.4g}..{max(crit):.4g} rad/s" if crit
                 else "no destabilising crossing")
-        return (f"StabilityBoundary({self.name} = {self.values.min():.4g}..."
-                f"{self.values.max():.4g}, {len(self.values)} points, {self.n_branches} "
-                f"branches, {span} in {lo:g}..{hi:g} rad/s, model={describe_model(self.model)})")
+        nb = self.n_branches
+        return (f"StabilityBoundary({self.name} = {self.values.min():.4g}.."
+                f"{self.values.max():.4g}, {len(self.values)} points, {nb} "
+                f"branch{'' if nb == 1 else 'es'}, {span} in {lo:g}..{hi:g} rad/s, "
+                f"model={describe_model(self.model)})")
 
     @property
     def unit(self) -> str:
