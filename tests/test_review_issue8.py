@@ -134,3 +134,13 @@ def test_boundary_repr_reads_like_the_others():
     b = brakectl.stability_boundary(brakectl.preset("paper"), "mu", [0.1, 0.5],
                                     progress=False)
     assert repr(b).startswith("StabilityBoundary(mu = 0.1..0.5, 2 points, 1 branch, ")
+
+
+def test_pole_map_repr_says_where_it_is_unstable():
+    # the paper brake: destabilising at 6.658 rad/s, stabilising at 1.076e5 rad/s (the
+    # crossings of test_critical_speed); "unstable from" only if it stays unstable
+    p = brakectl.preset("paper")
+    assert "unstable from 10 rad/s" in repr(brakectl.pole_map(p, [1.0, 10.0, 100.0]))
+    text = repr(brakectl.pole_map(p, [1.0, 10.0, 1e6]))
+    assert "unstable at 1 of 3 speeds, first 10 rad/s" in text
+    assert repr(brakectl.pole_map(p, 5.0)).startswith("PoleMap(5 rad/s x 4 poles, stable")

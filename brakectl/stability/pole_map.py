@@ -113,11 +113,16 @@ class PoleMap:
     model: Params | SpeedFamily
 
     def __repr__(self) -> str:
+        n = self.speeds.size
         unstable = self.speeds[self.growth_rate.max(axis=1) > 0]
-        where = (f"unstable from {unstable[0]:.4g} rad/s" if unstable.size else
-                 "stable throughout")
-        return (f"PoleMap({self.speeds.size} speeds {self.speeds[0]:.4g}..{self.speeds[-1]:.4g}"
-                f" rad/s x {self.poles.shape[1]} poles, {where}, "
+        # "from" only where every speed above the first unstable one is unstable too
+        onward = unstable.size and unstable[0] == self.speeds[n - unstable.size]
+        where = ("stable throughout" if not unstable.size else
+                 f"unstable from {unstable[0]:.4g} rad/s" if onward else
+                 f"unstable at {unstable.size} of {n} speeds, first {unstable[0]:.4g} rad/s")
+        span = (f"{self.speeds[0]:.4g} rad/s" if n == 1 else
+                f"{n} speeds {self.speeds[0]:.4g}..{self.speeds[-1]:.4g} rad/s")
+        return (f"PoleMap({span} x {self.poles.shape[1]} poles, {where}, "
                 f"model={describe_model(self.model)})")
 
     @property
