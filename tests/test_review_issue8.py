@@ -144,3 +144,21 @@ def test_pole_map_repr_says_where_it_is_unstable():
     text = repr(brakectl.pole_map(p, [1.0, 10.0, 1e6]))
     assert "unstable at 1 of 3 speeds, first 10 rad/s" in text
     assert repr(brakectl.pole_map(p, 5.0)).startswith("PoleMap(5 rad/s x 4 poles, stable")
+
+
+def test_simulate_out_dash_writes_the_csv_to_stdout(capsys, tmp_path, monkeypatch):
+    # '-' is stdout, as for most command-line tools; it created a file named '-' before.
+    # Reference: the CSV that --out FILE writes for the same run (a deterministic
+    # fixed-step integration)
+    from brakectl.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    argv = ["simulate", "--speed", "12", "--duration", "0.002"]
+    assert main([*argv, "--out", "-"]) == 0
+    out, err = capsys.readouterr()
+    assert main([*argv, "--out", "file.csv"]) == 0
+    capsys.readouterr()
+    assert out == (tmp_path / "file.csv").read_text()
+    assert out.startswith("t,y1,y2,") and len(out.splitlines()) == 41 + 1  # 0..2 ms at 20 kHz
+    assert err == "wrote stdout (41 samples, 0.002 s)\n"
+    assert not (tmp_path / "-").exists()

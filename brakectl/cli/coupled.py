@@ -38,9 +38,36 @@ def _cmd_simulate(args) -> int:
 
     from brakectl.dynamics.simulation import SimulationError, simulate
 
-    out = Path(args.out)
+    out = None if args.out == "-" else Path(args.out)  # "-": the CSV on stdout
     # fail now, not after the run: open for appending (an existing file keeps its content)
     # and remove the file again if this created it
+    if out is not None:
+        _check_writable(out)
+    params = params_from(args)
+    stopped = None
+    try:
+        result = simulate(params, args.speed, args.duration, sample_rate=args.sample_rate,
+                          max_step=args.max_step)
+    except SimulationError as exc:  # keep what was computed up to the stop
+        stopped, result = exc, exc.partial
+    try:
+        if out is None:
+            _csv_to_stdout(result)
+        else:
+            result.to_csv(out)
+    except OSError as exc:
+        raise UsageError(f"brakectl simulate: cannot write {str(out)!r}: "
+                         f"{exc.strerror or exc}") from None
+    if stopped is not None:
+        print(f"brakectl simulate: {stopped}; wrote the {result.time.size} samples up to "
+              f"t = {result.time[-1]:g} s to {out or 'stdout'}", file=sys.stderr)
+        return 1
+    print(f"wrote {out or 'stdout'} ({result.time.size} samples, {result.time[-1]:g} s)",
+          file=sys.stderr if out is None else sys.stdout)
+    return 0
+
+
+def _check_writable(out) -> None:
     try:
         if out.is_dir() or not out.parent.is_dir():
             raise UsageError(f"brakectl simulate: cannot write {str(out)!r}: "
@@ -52,24 +79,16 @@ def _cmd_simulate(args) -> int:
     except OSError as exc:
         raise UsageError(f"brakectl simulate: cannot write {str(out)!r}: "
                          f"{exc.strerror or exc}") from None
-    params = params_from(args)
-    stopped = None
-    try:
-        result = simulate(params, args.speed, args.duration, sample_rate=args.sample_rate,
-                          max_step=args.max_step)
-    except SimulationError as exc:  # keep what was computed up to the stop
-        stopped, result = exc, exc.partial
-    try:
-        result.to_csv(out)
-    except OSError as exc:
-        raise UsageError(f"brakectl simulate: cannot write {str(out)!r}: "
-                         f"{exc.strerror or exc}") from None
-    if stopped is not None:
-        print(f"brakectl simulate: {stopped}; wrote the {result.time.size} samples up to "
-              f"t = {result.time[-1]:g} s to {out}", file=sys.stderr)
-        return 1
-    print(f"wrote {out} ({result.time.size} samples, {result.time[-1]:g} s)")
-    return 0
+
+
+def _csv_to_stdout(result) -> None:
+    import tempfile
+    from pathlib import Path
+
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "response.csv"
+        result.to_csv(path)
+        sys.stdout.write(path.read_text(encoding="utf-8"))
 
 
 def register(sub) -> None:
@@ -90,5 +109,6 @@ def register(sub) -> None:
                    help="longest integration step (s, default 5e-5); stiffer parameters "
                    "need a shorter one (the error names the longest admissible)")
     p.add_argument("--out", metavar="PATH.csv", required=True,
-                   help="CSV file: t, the eight coordinates and their velocities (_dot)")
+                   help="CSV file (- for stdout): t, the eight coordinates and their "
+                   "velocities (_dot)")
     p.set_defaults(func=_cmd_simulate)
