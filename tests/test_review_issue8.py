@@ -14,6 +14,7 @@
 from __future__ import annotations
 
 import collections.abc
+import json
 import math
 import os
 import subprocess
@@ -162,3 +163,14 @@ def test_simulate_out_dash_writes_the_csv_to_stdout(capsys, tmp_path, monkeypatc
     assert out.startswith("t,y1,y2,") and len(out.splitlines()) == 41 + 1  # 0..2 ms at 20 kHz
     assert err == "wrote stdout (41 samples, 0.002 s)\n"
     assert not (tmp_path / "-").exists()
+
+
+def test_modal_table_to_dict_says_where_it_was_taken(capsys):
+    # like Modes.to_dict, the dict stands alone: the speed and the mesh stiffness of the
+    # table; spec section 3: k_mean = (epsilon - 1) k_max + (2 - epsilon) k_min = 1.6e8 N/m
+    from brakectl.cli import main
+
+    d = brakectl.modal_table(brakectl.preset("paper"), 4.0).to_dict()
+    assert d["speed"] == 4.0 and d["k"] == pytest.approx(1.6e8, rel=1e-15)
+    assert main(["modes", "--speed", "4", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out) == json.loads(json.dumps(d))

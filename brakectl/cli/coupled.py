@@ -21,7 +21,7 @@ def _cmd_modes(args) -> int:
 
     table = modal_table(params_from(args), args.speed)
     if args.json:
-        print(json.dumps({"speed": args.speed, **table.to_dict()}))
+        print(json.dumps(table.to_dict()))
         return 0
     print(f"modes of the coupled brake-gear model at speed {args.speed:g} rad/s, "
           f"mean mesh stiffness {table.k:.4g} N/m")

@@ -87,14 +87,15 @@ class ModalTable(ResultSequence):
                 f"model={describe_model(self.model)})")
 
     def to_dict(self) -> dict:
-        """``{"modes": [{"frequency_hz", "damping_ratio", "dominant_dof"}, ...]}`` (NaN: None)."""
+        """``{"speed", "k", "modes": [{"frequency_hz", "damping_ratio", "dominant_dof"},
+        ...]}`` (NaN: None), as :meth:`Modes.to_dict` gives its speed."""
         modes = []
         for f, z, d in zip(self.frequency_hz, self.damping_ratio, self.dominant_dof,
                            strict=True):
             modes.append({"frequency_hz": float(f),
                           "damping_ratio": None if math.isnan(z) else float(z),
                           "dominant_dof": d})
-        return {"modes": modes}
+        return {"speed": float(self.speed), "k": float(self.k), "modes": modes}
 
     def to_csv(self, path: str | Path) -> None:
         """Write the table as CSV: columns mode, frequency_hz, damping_ratio, dominant_dof
