@@ -7,7 +7,7 @@ speeds from one eigen-decomposition per segment matrix, one batched eigenvalue c
 What a user would write instead: for each speed, the monodromy column by column with
 ``scipy.integrate.solve_ivp`` (DOP853, the 12 unit vectors as initial states, restarted at
 the stiffness switch), then ``numpy.linalg.eigvals``. That is far too slow for 10,000
-speeds, so it is timed on 11 speeds of the same grid (every 909th) and its time per speed
+speeds, so it is timed on 12 speeds of the same grid (every 909th) and its time per speed
 compared with ours (total / 10,000); both best of 2.
 
 Accuracy, against an independent reference per speed: ``scipy.linalg.expm`` (Pade, scaling
