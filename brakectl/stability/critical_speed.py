@@ -29,7 +29,7 @@ from typing import NamedTuple
 
 import numpy as np
 import scipy.linalg
-from scipy.optimize import brentq, linear_sum_assignment
+from scipy.optimize import brentq
 
 from brakectl.models.brake import brake_family
 from brakectl.models.family import SpeedFamily
@@ -307,169 +307,23 @@ def divergences(family, lo, hi) -> list[Crossing]:
     return out
 
 
-# --- any size: adaptive eigenvalue scan with derivatives along speed -------------------
+# --- any size: certified interval scan ---------------------------------------------------
 
 
-@dataclass
-class _Sample:
-    s: float
-    w: np.ndarray  # eigenvalues of A(s)
-    d: np.ndarray  # d w / d s
-    vr: np.ndarray  # right eigenvectors (columns)
-    kappa: np.ndarray  # eigenvalue condition numbers |y| |z| / |y^H z|
+def _scan_crossings(family: SpeedFamily, lo: float, hi: float
+                    ) -> tuple[list[Crossing], tuple[int, int]]:
+    """Every crossing in ``[lo, hi]`` by the interval certificate of
+    :mod:`brakectl.stability.interval_certificate`, and the unstable counts at the ends."""
+    from brakectl.stability.interval_certificate import certified_scan
 
-
-def _sample(family: SpeedFamily, s: float) -> _Sample:
-    A = family.state_matrix(s)
-    dA = family.state_matrix_derivative(s)
-    w, vl, vr = scipy.linalg.eig(A, left=True, right=True)
-    yz = np.sum(vl.conj() * vr, axis=0)
-    d = np.sum(vl.conj() * (dA @ vr), axis=0) / yz
-    kappa = np.linalg.norm(vl, axis=0) * np.linalg.norm(vr, axis=0) / np.abs(yz)
-    return _Sample(s, w, d, vr, kappa)
-
-
-@dataclass(frozen=True)
-class _Increments:
-    """Norms of the speed-dependent parts of ``A``: ``|A(s) - A(a)|`` over ``[a, b]`` is at
-    most ``c1 (1/a - 1/b) + g (b - a) + k2 (b^2 - a^2)``."""
-
-    c1: float
-    g: float
-    k2: float
-
-    @classmethod
-    def of(cls, family: SpeedFamily) -> _Increments:
-        def norm(X):
-            return float(np.linalg.norm(np.linalg.solve(family.M, X), 2))
-
-        return cls(norm(family.C1), norm(family.G), norm(family.K2))
-
-    def bound(self, a: float, b: float) -> float:
-        return self.c1 * (1 / a - 1 / b) + self.g * (b - a) + self.k2 * (b * b - a * a)
-
-
-def _axis_free(A: np.ndarray, eps: float) -> bool:
-    """True when no matrix within 2-norm distance ``eps`` of ``A`` has an eigenvalue on the
-    imaginary axis (``min_omega sigma_min(i omega I - A) > eps``).
-
-    Byers' test: the distance is ``<= eps`` iff the Hamiltonian ``[[A, -eps I],
-    [eps I, -A^H]]`` has an eigenvalue on the imaginary axis (Byers 1988, SIAM J. Sci.
-    Stat. Comput. 9(5)). An eigenvalue counts as imaginary within a rounding margin, so
-    the test errs on the side of "not free".
-    """
-    n = A.shape[0]
-    eye = np.eye(n)
-    H = np.block([[A, -eps * eye], [eps * eye, -A.conj().T]])
-    mu = np.linalg.eigvals(H)
-    margin = 1e3 * np.finfo(float).eps * np.linalg.norm(H, 1)
-    return not np.any(np.abs(mu.real) <= margin)
-
-
-def _match(sa: _Sample, sb: _Sample) -> tuple[np.ndarray, np.ndarray]:
-    """``perm`` with ``sb.w[perm[j]]`` the continuation of ``sa.w[j]``, and which are sure.
-
-    A match is sure when the first-order predictions from both ends land on one
-    eigenvalue each, closer to it than a third of its distance to any other eigenvalue.
-    """
-    h = sb.s - sa.s
-    fwd = sa.w + h * sa.d
-    cost = np.abs(fwd[:, None] - sb.w[None, :])
-    _, perm = linear_sum_assignment(cost)
-    gaps = np.abs(sb.w[:, None] - sb.w[None, :]) + np.diag(np.full(len(sb.w), np.inf))
-    gap_b = gaps.min(axis=1)[perm]
-    back = sb.w[perm] - h * sb.d[perm]
-    gaps_a = np.abs(sa.w[:, None] - sa.w[None, :]) + np.diag(np.full(len(sa.w), np.inf))
-    sure = (np.abs(fwd - sb.w[perm]) < gap_b / 3) & (np.abs(back - sa.w) < gaps_a.min(axis=1) / 3)
-    return perm, sure
-
-
-def _scan(family: SpeedFamily, lo: float, hi: float, per_decade: int = 8,
-          max_samples: int = 20000):
-    """Brackets ``(sa, sb, j, perm)`` where tracked branch ``j`` changes the sign of Re.
-
-    An interval ``[a, b]`` is accepted when every eigenvalue ``j`` of ``A(a)`` is either
-
-    * matched surely to one of ``A(b)`` (first-order predictions from both ends agree)
-      and, if its real part keeps its sign, stays clear of the axis by more than twice
-      the largest rate of change seen: ``min |Re| > 2 h max(|Re w'(a)|, |Re w'(b)|,
-      |secant|)``; or
-    * clear of the axis by more than twice its first-order perturbation bound
-      ``kappa_j |A(s) - A(a)|`` from both ends, whatever the matching (this covers
-      eigenvalues that collide, e.g. real pairs turning complex, where derivatives and
-      identities break down).
-
-    Failing that, an interval in which every real part keeps its sign is still accepted
-    when Byers' test shows that the distance of ``A(a)`` to the nearest matrix with an
-    imaginary eigenvalue exceeds the bound on ``|A(s) - A(a)|`` over ``[a, b]`` (exact,
-    not first order: no eigenvalue can be on the axis anywhere in the interval; this
-    certifies intervals around exceptional points, where ``kappa`` is unbounded).
-    Otherwise it is bisected. A surely matched branch that changes sign gives a bracket
-    (an odd number of crossings; the solver then verifies one and the net count of
-    crossings must explain the unstable poles at the range ends).
-    """
-    n_init = max(2, int(math.ceil(per_decade * math.log10(hi / lo))) + 1)
-    grid = np.geomspace(lo, hi, n_init)
-    samples = [_sample(family, s) for s in grid]
-    incr = _Increments.of(family)
-    stack = list(zip(samples[:-1], samples[1:], strict=True))
-    brackets = []
-    count = len(samples)
-    while stack:
-        sa, sb = stack.pop()
-        perm, sure = _match(sa, sb)
-        h = sb.s - sa.s
-        ra, rb = sa.w.real, sb.w[perm].real
-        rate = np.maximum.reduce([np.abs(sa.d.real), np.abs(sb.d[perm].real),
-                                  np.abs(rb - ra) / h])
-        same = ra * rb > 0
-        clear = np.minimum(np.abs(ra), np.abs(rb)) > 2 * h * rate
-        dA = incr.bound(sa.s, sb.s)
-        robust = (np.abs(ra) > 2 * sa.kappa * dA) & (np.abs(rb) > 2 * sb.kappa[perm] * dA) & same
-        ok = (sure & (clear | ~same)) | robust
-        if not np.all(ok) and np.all(same) and _axis_free(family.state_matrix(sa.s),
-                                                          1.01 * dA):
-            continue  # no eigenvalue can reach the axis anywhere in [a, b]
-        if np.all(ok):
-            for j in np.flatnonzero(~same & (sa.w.imag >= 0)):
-                brackets.append((sa, sb, j, perm))
-            continue
-        if h < 1e-12 * sb.s:
-            raise CertificationError(
-                f"cannot certify the scan near {sa.s:.10g} rad/s: an eigenvalue stays on "
-                "the imaginary axis or branches cannot be told apart"
-            )
-        count += 1
-        if count > max_samples:
-            raise CertificationError(f"scan needed more than {max_samples} eigenvalue samples")
-        m = math.sqrt(sa.s * sb.s) if sb.s > 2 * sa.s else 0.5 * (sa.s + sb.s)
-        sm = _sample(family, m)
-        stack.extend([(sa, sm), (sm, sb)])
-    return sorted(brackets, key=lambda br: br[0].s), count
-
-
-def _scan_crossings(family: SpeedFamily, lo: float, hi: float) -> list[Crossing]:
-    out = []
-    brackets, _ = _scan(family, lo, hi)
-    for sa, sb, j, perm in brackets:
-        wa, wb = sa.w[j], sb.w[perm[j]]
-        t = wa.real / (wa.real - wb.real)
-        guess = sa.s + t * (sb.s - sa.s)
-        omega = abs((1 - t) * wa.imag + t * wb.imag)
-        n = family.n
-        v0 = sa.vr[:n, j] if t < 0.5 else sb.vr[:n, perm[j]]
-
-        def sign_re(s, omega=omega):
-            p = family.poles(s)
-            return np.sign(p[np.argmin(np.abs(p - 1j * omega))].real)
-
-        if omega < 1e-9 * max(1.0, np.abs(sa.w).max()):
-            continue  # a real eigenvalue through 0: handled by _divergences
-        out.append(_solve_in_bracket(family, (sa.s, sb.s), guess, lambda s, w=omega: w,
-                                     sign_re, v0))
-    out.extend(divergences(family, lo, hi))
-    return out
-
+    divs = divergences(family, lo, hi)
+    scan = certified_scan(family, lo, hi, [c.speed for c in divs], [_signed(c) for c in divs],
+                          solve=lambda s0, w0, v0: solve_crossing(family, s0, w0, v0))
+    out = [Crossing(speed=c.speed, direction=DESTABILISING if c.slope > 0 else STABILISING,
+                    frequency_hz=c.omega / (2 * math.pi), growth_slope=c.slope,
+                    mode_shape=c.v / np.linalg.norm(c.v))
+           for c in scan.crossings]
+    return out + divs, scan.ends
 
 def critical_speeds(model: Params | SpeedFamily, speed_range=DEFAULT_RANGE, *,
                     method: str = "auto") -> CriticalSpeeds:
@@ -502,13 +356,15 @@ def critical_speeds(model: Params | SpeedFamily, speed_range=DEFAULT_RANGE, *,
     if method == "auto":
         method = "hurwitz" if family.n == 2 else "scan"
     checkpoints: list[float] = []
+    ends = None
     if method == "hurwitz":
         crossings, checkpoints = _hurwitz_crossings(family, lo, hi)
     elif method == "scan":
-        crossings = _scan_crossings(family, lo, hi)
+        crossings, ends = _scan_crossings(family, lo, hi)
     else:
         raise ValueError(f"method must be 'auto', 'hurwitz' or 'scan', got {method!r}")
-    return certified_result(family, crossings, (lo, hi), method, checkpoints=checkpoints)
+    return certified_result(family, crossings, (lo, hi), method, ends=ends,
+                            checkpoints=checkpoints)
 
 
 def _signed(c: Crossing) -> int:

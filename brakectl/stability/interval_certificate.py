@@ -1,0 +1,534 @@
+"""Certified scan of a speed family of any size: whole speed intervals proven free of crossings.
+
+At a sample speed ``s0`` the state matrix is diagonalised once, ``A(s0) = X diag(d) X^-1``.
+For any speed ``s`` (real or complex) ``X^-1 A(s) X = diag(d) + F(s)`` with, exactly,
+
+    F(s) = R0 + (s - s0) F' + (s - s0)^2 (F_-1 / (s0^2 s) + F_2),
+
+``F'`` the projected derivative ``X^-1 A'(s0) X``, ``F_k = X^-1 A_k X`` the projected
+``1/s`` and ``s^2`` parts of ``A`` and ``R0`` the rounding residual of the decomposition; so
+for ``|s - s0| <= h`` entrywise ``|F(s)| <= B(h) = |R0| + h |F'| + h^2 (|F_-1| / (s0^2 (s0 -
+h)) + |F_2|)``. By Gershgorin's theorem with a diagonal scaling ``t > 0``
+every eigenvalue of ``A(s)`` lies in a disc around some ``d_j`` of radius ``(B t)_j / t_j``.
+With margins ``m_j`` (how far disc ``j`` may reach) a scaling exists iff the Perron root of
+``diag(1/m) B`` is below 1; we prove it by solving ``(I - diag(1/m) B) t = e`` and checking
+``t > 0`` and ``(I - diag(1/m) B) t > 0`` (Collatz-Wielandt). Margins:
+
+* ``m_j = |Re d_j|`` for a disc that must avoid the imaginary axis;
+* ``m_j = (1/3) min_k |d_k - d_j|`` for an *isolated* eigenvalue (its disc then holds exactly
+  one eigenvalue, and the others keep clear of it): a real isolated eigenvalue stays real
+  (the disc of a real matrix's simple eigenvalue is symmetric), so it can reach the axis
+  only through 0, where ``det K(s) = 0`` — those divergences are found exactly elsewhere;
+  a crossing eigenvalue near ``i omega`` (see :func:`crossing_radius`).
+
+A *clear* interval ``[s0 - h, s0 + h]`` has no eigenvalue on the imaginary axis anywhere.
+Around a solved crossing ``s*`` the crossing eigenvalue ``lambda(s)`` is isolated on the complex
+disc ``|s - s*| <= rho``, so it is analytic there and ``|lambda(s) - c(s)| <= R`` with the
+explicit centre ``c(s) = d_i + F_ii(s)``; by Cauchy's estimate ``|(lambda - c)'| <= 2 R / rho``
+on ``[s* - rho/2, s* + rho/2]``, so ``Re lambda`` is strictly monotone there when
+``|Re c'| > 2 R / rho``: exactly one crossing, and every other eigenvalue stays off the axis.
+The scan covers the speed range with such intervals; see ``docs/stability.md``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from brakectl.models.family import SpeedFamily
+from brakectl.stability.certification import CertificationError
+
+_ISOLATED = 1e6
+"""Right-hand side weight of a crossing eigenvalue's row: its disc radius becomes second order."""
+_MAX_SAMPLES = 4000
+_BYERS_MAX_STATES = 400
+"""Byers' Hamiltonian test (dense, twice the state size) is the fallback up to this size."""
+
+
+@dataclass(frozen=True)
+class _Parts:
+    """``M^-1`` times the family's matrices (the speed-dependent ones where nonzero), built
+    once per family, so ``A(s)`` is a few multiply-adds."""
+
+    k0: np.ndarray
+    c0: np.ndarray
+    c1: np.ndarray | None
+    g: np.ndarray | None
+    k2: np.ndarray | None
+
+    @classmethod
+    def of(cls, family: SpeedFamily) -> _Parts:
+        def part(X, keep=False):
+            return np.linalg.solve(family.M, X) if keep or np.any(X) else None
+
+        return cls(part(family.K0, True), part(family.C0, True), part(family.C1),
+                   part(family.G), part(family.K2))
+
+    def state_matrix(self, s: float) -> np.ndarray:
+        n = self.k0.shape[0]
+        A = np.zeros((2 * n, 2 * n))
+        A[:n, n:] = np.eye(n)
+        K, C = -self.k0, -self.c0
+        if self.k2 is not None:
+            K = K - s * s * self.k2
+        if self.c1 is not None:
+            C = C - self.c1 / s
+        if self.g is not None:
+            C = C - s * self.g
+        A[n:, :n], A[n:, n:] = K, C
+        return A
+
+    def norm_bound(self, a: float, b: float) -> float:
+        """Bound on ``|A(s) - A(a)|_2`` over ``[a, b]`` (for Byers' test)."""
+        def nrm(X):
+            return 0.0 if X is None else float(np.linalg.norm(X, 2))
+
+        return (nrm(self.c1) * (1 / a - 1 / b) + nrm(self.g) * (b - a)
+                + nrm(self.k2) * (b * b - a * a))
+
+
+@dataclass
+class Sample:
+    """One diagonalisation of ``A(s)`` with the pieces of the interval certificate.
+
+    Close pairs of eigenvalues (closer than three times their distance to the axis, e.g.
+    near an exceptional point, where eigenvectors are nearly parallel) are kept as one
+    2x2 block in an orthonormal basis of their invariant subspace (``pairs``, with the
+    coupling ``x`` of the triangular block ``[[d_a, x], [0, d_b]]``).
+    """
+
+    s: float
+    w: np.ndarray  # eigenvalues
+    X: np.ndarray  # right eigenvectors (columns), unit length
+    absF: list  # |R0|, |F_-1|, |F_1|, |F_2| in the block basis (None where the part is zero)
+    diagF: list  # eigenvalue derivatives' pieces: diagonals of F_-1, F_1, F_2 (eigenvectors)
+    dist: np.ndarray  # |w_j - w_k|, inf on the diagonal
+    pairs: tuple  # ((a, b, x), ...)
+
+    @property
+    def count(self) -> int:
+        """Eigenvalues with positive real part."""
+        return int(np.sum(self.w.real > 0))
+
+    def slope(self, j: int, s: float | None = None) -> complex:
+        """``d c_j / ds`` at ``s`` (default ``s0``): the first-order eigenvalue derivative."""
+        s = self.s if s is None else s
+        coef = (-1 / s**2, 1.0, 2 * s)
+        return complex(sum(c * f[j] for c, f in zip(coef, self.diagF, strict=True)
+                           if f is not None))
+
+    def centre(self, j: int, s: float) -> complex:
+        """``c_j(s) = d_j + F_jj(s)``."""
+        dl = (1 / s - 1 / self.s, s - self.s, s * s - self.s**2)
+        return complex(self.w[j] + sum(c * f[j] for c, f in zip(dl, self.diagF, strict=True)
+                                       if f is not None))
+
+
+def _close_pairs(w: np.ndarray, dist: np.ndarray) -> list[tuple[int, int]]:
+    """Mutually nearest eigenvalues on one side of the axis, closer than three times their
+    distance to it."""
+    near = np.argmin(dist, axis=1)
+    a = np.arange(len(w))
+    b = near
+    ok = ((a < b) & (near[b] == a) & (w.real * w[b].real > 0)
+          & (dist[a, b] < 3 * np.minimum(abs(w.real), abs(w[b].real))))
+    return list(zip(a[ok], b[ok], strict=True))
+
+
+def sample(family: SpeedFamily, parts: _Parts, s: float) -> Sample:
+    """Diagonalise ``A(s)`` and project the speed-dependent parts onto its eigenvectors."""
+    n = family.n
+    A = parts.state_matrix(s)
+    w, X = np.linalg.eig(A)
+    Y = np.linalg.inv(X)
+    dist = np.abs(w[:, None] - w[None, :])
+    np.fill_diagonal(dist, np.inf)
+    pieces = [(parts.c1, slice(n, None)), (parts.g, slice(n, None)), (parts.k2, slice(0, n))]
+    diagF = [None if P is None else -np.einsum("ij,ji->i", Y[:, n:], P @ X[rows])
+             for P, rows in pieces]
+    Xb, Yb = X.copy(), Y.copy()
+    T = np.diag(w)
+    ab = np.array(_close_pairs(w, dist), dtype=np.intp).reshape(-1, 2)
+    pairs = ()
+    if len(ab):
+        Q, R = np.linalg.qr(np.moveaxis(X[:, ab], 1, 0))  # (k, N, 2), (k, 2, 2)
+        Xb[:, ab] = np.moveaxis(Q, 0, 1)
+        Yb[ab] = R @ Y[ab]
+        x = R[:, 0, 1] * (w[ab[:, 1]] - w[ab[:, 0]]) / R[:, 1, 1]  # R diag(w) R^-1, upper
+        T[ab[:, 0], ab[:, 1]] = x
+        pairs = tuple((int(a), int(b), complex(c)) for (a, b), c in zip(ab, x, strict=True))
+    R0 = Yb @ (A @ Xb) - T
+    F = [None if P is None else -(Yb[:, n:] @ (P @ Xb[rows])) for P, rows in pieces]
+    coef = (-1 / s**2, 1.0, 2 * s)
+    dF = sum(c * Fk for c, Fk in zip(coef, F, strict=True) if Fk is not None)
+    absF = [np.abs(R0), np.abs(dF) if any(Fk is not None for Fk in F) else None,
+            None if F[0] is None else np.abs(F[0]), None if F[2] is None else np.abs(F[2])]
+    return Sample(s, w, X, absF, diagF, dist, tuple(pairs))
+
+
+def _bound(S: Sample, h: float) -> np.ndarray:
+    """Entrywise bound ``B(h)`` of ``|F(s)|`` for ``|s - s0| <= h`` (real or complex ``s``).
+
+    ``F(s) = R0 + (s - s0) F' + (s - s0)^2 (F_-1 / (s0^2 s) + F_2)`` exactly (``F'`` the
+    derivative at ``s0``), so first-order cancellations between the parts are kept.
+    """
+    s0 = S.s
+    B = S.absF[0].copy()
+    if S.absF[1] is not None:
+        B += h * S.absF[1]
+    if S.absF[2] is not None:
+        B += h * h / (s0 * s0 * (s0 - h)) * S.absF[2]
+    if S.absF[3] is not None:
+        B += h * h * S.absF[3]
+    return B
+
+
+def _margins(S: Sample) -> tuple[np.ndarray, np.ndarray]:
+    """How far each disc may reach, and which eigenvalues are isolated (closer to the axis
+    than a third of the distance to their nearest neighbour); see the module docstring."""
+    w = S.w
+    beta = S.dist.min(axis=1) / 3
+    iso = beta > np.abs(w.real)
+    m = np.abs(w.real)
+    if iso.any():
+        m = np.minimum(m, (S.dist[:, iso] - beta[iso]).min(axis=1))
+    m[iso] = beta[iso]
+    return m, iso
+
+
+def _blocks(S: Sample, iso: np.ndarray, m: np.ndarray, B: np.ndarray):
+    """Block margins and the block bound matrix (Frobenius norms of the blocks of ``B``).
+
+    A pair block ``[[d_a, x], [0, d_b]]`` keeps clear of every point ``z`` with
+    ``|d_a - z| >= m_a`` and ``|d_b - z| >= m_b`` by ``1 / |(T - z)^-1|_F >=
+    1 / sqrt(1/m_a^2 + 1/m_b^2 + |x|^2 / (m_a m_b)^2)`` (block Gershgorin, Feingold-Varga).
+    """
+    pairs = [(a, b, x) for a, b, x in S.pairs if not (iso[a] or iso[b])]
+    if not pairs:
+        return m, B, np.arange(len(m))
+    drop = [b for _, b, _ in pairs]
+    keep = np.setdiff1d(np.arange(len(m)), drop)
+    where = np.empty(len(m), dtype=np.intp)
+    where[keep] = np.arange(len(keep))
+    for a, b, _ in pairs:
+        where[b] = where[a]
+    import scipy.sparse
+
+    P = scipy.sparse.csr_matrix((np.ones(len(m)), (np.arange(len(m)), where)),
+                                shape=(len(m), len(keep)))
+    Bb = np.sqrt(np.asarray(P.T @ (P.T @ (B * B).T).T))
+    mb = m[keep].copy()
+    for a, b, x in pairs:
+        mb[where[a]] = 1 / math.sqrt(1 / m[a] ** 2 + 1 / m[b] ** 2 + abs(x) ** 2
+                                     / (m[a] * m[b]) ** 2)
+    return mb, Bb, where
+
+
+def _scaling(S: Sample, h: float, weighted: int | None = None):
+    """Gershgorin scaling ``t`` for ``|s - s0| <= h`` and the bound ``B``, or ``None``.
+
+    ``t`` is returned per eigenvalue (both members of a pair block share theirs);
+    ``(B t)_i`` bounds the coupling of eigenvalue ``i`` to all blocks (the entrywise sum over
+    a block bounds its 2-norm). A ``weighted`` eigenvalue gets a large right-hand side, so
+    that its disc radius :func:`_radius` is of second order in ``h``.
+    """
+    if not 0 < h < S.s:
+        return None
+    m, iso = _margins(S)
+    if np.any(m <= 0):
+        return None
+    B = _bound(S, h)
+    mb, Bb, where = _blocks(S, iso, m, B)
+    N = Bb / mb[:, None]
+    e = np.ones(len(mb))
+    if weighted is not None:
+        e[where[weighted]] = _ISOLATED
+    try:
+        t = np.linalg.solve(np.eye(len(mb)) - N, e)
+    except np.linalg.LinAlgError:
+        return None
+    if not (np.all(t > 0) and np.all(t - N @ t > 0)):
+        return None
+    return t[where], B
+
+
+def _radius(t: np.ndarray, B: np.ndarray, i: int) -> float:
+    """Radius of the disc of isolated eigenvalue ``i`` about its centre ``c_i(s)``."""
+    return float((B[i] @ t - B[i, i] * t[i]) / t[i])
+
+
+def _second_order(S: Sample, i: int, h: float) -> float:
+    """Bound on ``|Re (c_i(s) - d_i - (s - s0) c_i'(s0))|`` for real ``|s - s0| <= h``
+    (the remainder is ``(s - s0)^2 (F_-1,ii / (s0^2 s) + F_2,ii)``, real factors)."""
+    s0, (f_m1, _, f_2) = S.s, S.diagF
+    q = 0.0
+    if f_m1 is not None:
+        q += abs(f_m1[i].real) / (s0 * s0 * (s0 - h))
+    if f_2 is not None:
+        q += abs(f_2[i].real)
+    return q * h * h
+
+
+def _isolated_clear(S: Sample, h: float, skip: int | None = None) -> bool:
+    """Every isolated complex eigenvalue (except ``skip`` and its conjugate) keeps its real
+    part's sign on ``[s0 - h, s0 + h]``: ``|Re c(s)| > radius`` there."""
+    _, iso = _margins(S)
+    for c in np.flatnonzero(iso & (S.w.imag > 0)):
+        if skip is not None and c == skip:
+            continue
+        r = _scaling(S, h, int(c))
+        if r is None:
+            return False
+        re, dre = S.w[c].real, h * S.slope(int(c)).real
+        low = min(abs(re - dre), abs(re + dre)) if (re - dre) * (re + dre) > 0 else 0.0
+        if not low - _second_order(S, int(c), h) > _radius(*r, int(c)) + S.absF[0][c, c]:
+            return False
+    return True
+
+
+def _largest(ok, s0: float, guess: float) -> float:
+    """Largest ``h`` in ``(0, s0/2]`` with ``ok(h)`` (a few doublings/halvings and bisections)."""
+    hi_cap = 0.5 * s0
+    h = min(guess, hi_cap)
+    if ok(h):
+        good, bad = h, None
+        while good < hi_cap:
+            nxt = min(2 * good, hi_cap)
+            if not ok(nxt):
+                bad = nxt
+                break
+            good = nxt
+        if bad is None:
+            return good
+    else:
+        bad, good = h, 0.0
+        while bad > 1e-13 * s0:
+            nxt = bad / 4
+            if ok(nxt):
+                good = nxt
+                break
+            bad = nxt
+        if good == 0:
+            return 0.0
+    for _ in range(3):
+        mid = math.sqrt(good * bad)
+        good, bad = (mid, bad) if ok(mid) else (good, mid)
+    return good
+
+
+def clear_radius(S: Sample, guess: float) -> float:
+    """Largest ``h`` found with no eigenvalue on the imaginary axis for ``|s - s0| <= h``."""
+    def ok(h):
+        return _scaling(S, h) is not None and _isolated_clear(S, h)
+
+    return _largest(ok, S.s, guess)
+
+
+def crossing_radius(S: Sample, i: int) -> tuple[float, float]:
+    """``(rho, slope)``: on ``[s0 - rho/2, s0 + rho/2]`` eigenvalue ``i`` (with its conjugate)
+    is the only one that can be on the axis, and its real part is strictly monotone with
+    ``d Re / ds`` of the sign of ``slope`` (``rho = 0``: not proven)."""
+    g = S.slope(i).real
+    s0 = S.s
+    f_m1, f_2 = S.diagF[0], S.diagF[2]
+
+    def ok(rho):
+        _, iso = _margins(S)
+        if not iso[i]:
+            return False
+        r = _scaling(S, rho, i)
+        if r is None:
+            return False
+        radius = _radius(*r, i)
+        half = rho / 2
+        var = 0.0
+        if f_m1 is not None:
+            var += abs(f_m1[i].real) * (1 / (s0 - half) ** 2 - 1 / s0**2)
+        if f_2 is not None:
+            var += 2 * abs(f_2[i].real) * half
+        if not abs(g) - var > 2 * radius / rho:
+            return False
+        ends = [S.centre(i, s0 - half).real, S.centre(i, s0 + half).real]
+        slack = radius + S.absF[0][i, i]
+        if not (ends[0] * g < 0 < ends[1] * g and min(map(abs, ends)) > slack):
+            return False
+        return _isolated_clear(S, rho, skip=i)
+
+    return _largest(ok, s0, 1e-3 * s0), g
+
+
+def axis_free(A: np.ndarray, eps: float) -> bool:
+    """True when no matrix within 2-norm distance ``eps`` of ``A`` has an eigenvalue on the
+    imaginary axis (``min_omega sigma_min(i omega I - A) > eps``).
+
+    Byers' test: the distance is ``<= eps`` iff the Hamiltonian ``[[A, -eps I],
+    [eps I, -A^H]]`` has an eigenvalue on the imaginary axis (Byers 1988, SIAM J. Sci.
+    Stat. Comput. 9(5)). An eigenvalue counts as imaginary within a rounding margin, so
+    the test errs on the side of "not free".
+    """
+    n = A.shape[0]
+    eye = np.eye(n)
+    H = np.block([[A, -eps * eye], [eps * eye, -A.conj().T]])
+    mu = np.linalg.eigvals(H)
+    margin = 1e3 * np.finfo(float).eps * np.linalg.norm(H, 1)
+    return not np.any(np.abs(mu.real) <= margin)
+
+
+@dataclass(frozen=True)
+class ScanCrossing:
+    """A crossing proven unique in ``[lo, hi]``: solved speed, frequency, mode shape, slope."""
+
+    speed: float
+    omega: float
+    v: np.ndarray
+    slope: float
+    lo: float
+    hi: float
+
+
+@dataclass(frozen=True)
+class Scan:
+    """Result of :func:`certified_scan`."""
+
+    crossings: tuple[ScanCrossing, ...]
+    ends: tuple[int, int]  # unstable eigenvalues at lo and hi
+    samples: int
+
+
+def certified_scan(family: SpeedFamily, lo: float, hi: float, divergence_speeds=(),
+                   divergence_signs=(), solve=None) -> Scan:
+    """Cover ``[lo, hi]`` with clear and single-crossing intervals (module docstring).
+
+    Parameters
+    ----------
+    family : SpeedFamily
+    lo, hi : float
+        Speed range (rad/s).
+    divergence_speeds, divergence_signs : sequences
+        The exact speeds where a real eigenvalue passes through 0 (``det K(s) = 0``) and the
+        change of the unstable count there (+1 / -1); they are not searched here.
+    solve : callable
+        ``solve(speed0, omega0, v0) -> CrossingSolution | None`` (the crossing solver).
+
+    Raises
+    ------
+    CertificationError
+        Where no interval certificate holds (an eigenvalue on or touching the axis, two
+        crossings closer than resolved, too many samples).
+    """
+    return _Cover(family, lo, hi, divergence_speeds, divergence_signs, solve).run()
+
+
+class _Cover:
+    def __init__(self, family, lo, hi, div_s, div_sign, solve):
+        self.family, self.lo, self.hi = family, lo, hi
+        self.parts = _Parts.of(family)
+        self.div = list(zip(div_s, div_sign, strict=True))
+        self.solve = solve
+        self.count = 0
+        self.found: list[ScanCrossing] = []
+        self.guess = 0.05
+
+    def sample(self, s):
+        self.count += 1
+        if self.count > _MAX_SAMPLES:
+            raise CertificationError(f"scan needed more than {_MAX_SAMPLES} samples")
+        return sample(self.family, self.parts, s)
+
+    def div_net(self, x, y) -> int:
+        """Change of the unstable count by divergences between positions ``x`` and ``y``."""
+        a, b = min(x, y), max(x, y)
+        net = sum(sign for s, sign in self.div if a < s <= b)
+        return net if y >= x else -net
+
+    def radius(self, S) -> float:
+        h = clear_radius(S, self.guess * S.s)
+        if h > 0:
+            self.guess = h / S.s
+        return h
+
+    def run(self) -> Scan:
+        lo, hi = self.lo, self.hi
+        Sa, Sb = self.sample(lo), self.sample(hi)
+        ha, hb = self.radius(Sa), self.radius(Sb)
+        self.gap(lo + ha, hi - hb, (lo, Sa.count, Sa), (hi, Sb.count, Sb), 0)
+        found = sorted(self.found, key=lambda c: c.speed)
+        return Scan(tuple(found), (Sa.count, Sb.count), self.count)
+
+    def gap(self, a, b, left, right, depth):
+        """Certify ``(a, b)``; ``left``/``right`` are ``(position, unstable count, sample)``
+        known just outside it (only divergences between position and gap)."""
+        (xa, ca, _), (xb, cb, _) = left, right
+        net = cb - ca - self.div_net(xa, xb)
+        if a >= b:
+            if net != 0:
+                raise CertificationError(
+                    f"near {a:.10g} rad/s the unstable-pole count changes by {net} with no "
+                    "crossing found")
+            return
+        if depth > 200 or b - a < 1e-12 * b:
+            raise CertificationError(
+                f"cannot certify {a:.10g}..{b:.10g} rad/s: an eigenvalue stays on or touches "
+                "the imaginary axis, or two crossings lie closer together than resolved")
+        if net != 0 and self.try_crossing(a, b, left, right, depth):
+            return
+        m = math.sqrt(a * b) if b > 2 * a else 0.5 * (a + b)
+        Sm = self.sample(m)
+        h = self.radius(Sm)
+        if net == 0 and h < 0.01 * (b - a) and 2 * self.family.n <= _BYERS_MAX_STATES:
+            H = 0.5 * (b - a)
+            while H > max(h, 1e-12 * m):  # Byers: the distance of A(m) to the axis
+                lo_, hi_ = max(m - H, 0.5 * m), m + H
+                eps = 1.01 * max(self.parts.norm_bound(lo_, m), self.parts.norm_bound(m, hi_))
+                if axis_free(self.parts.state_matrix(m), eps):
+                    h = min(m - lo_, H)  # no eigenvalue on the axis in [m - h, m + h]
+                    break
+                H /= 10
+        mid = (m, Sm.count, Sm)
+        self.gap(a, m - h, left, mid, depth + 1)
+        self.gap(m + h, b, mid, right, depth + 1)
+
+    def seeds(self, a, b, samples):
+        """Newton starts ``(speed, omega, v)`` from eigenvalues predicted to cross in (a, b)."""
+        out = []
+        n = self.family.n
+        for S in samples:
+            for j in np.flatnonzero(S.w.imag > 0):
+                d = S.slope(j)
+                if d.real == 0:
+                    continue
+                sp = S.s - S.w[j].real / d.real
+                if a < sp < b:
+                    out.append((abs(sp - S.s), sp, S.w[j].imag + (sp - S.s) * d.imag,
+                                S.X[:n, j]))
+        out.sort(key=lambda x: x[0])
+        return [x[1:] for x in out[:4]]
+
+    def try_crossing(self, a, b, left, right, depth) -> bool:
+        for s0, w0, v0 in self.seeds(a, b, (left[2], right[2])):
+            sol = self.solve(s0, w0, v0)
+            if sol is None or not a < sol.speed < b:
+                continue
+            S = self.sample(sol.speed)
+            i = int(np.argmin(np.abs(S.w - 1j * sol.omega)))
+            j = int(np.argmin(np.abs(S.w + 1j * sol.omega)))
+            if i == j:
+                continue
+            rho, g = crossing_radius(S, i)
+            if rho == 0:
+                continue
+            half = rho / 2
+            others = S.count - int(S.w[i].real > 0) - int(S.w[j].real > 0)
+            below = others + (2 if g < 0 else 0)
+            above = others + (2 if g > 0 else 0)
+            self.found.append(ScanCrossing(sol.speed, sol.omega, sol.v, g,
+                                           sol.speed - half, sol.speed + half))
+            xs = sol.speed
+            self.gap(a, xs - half, left, (xs - half, below + self.div_net(xs, xs - half), S),
+                     depth + 1)
+            self.gap(xs + half, b, (xs + half, above + self.div_net(xs, xs + half), S), right,
+                     depth + 1)
+            return True
+        return False
