@@ -32,6 +32,7 @@ The scan covers the speed range with such intervals; see ``docs/stability.md``.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -106,6 +107,11 @@ class Sample:
     diagF: list  # eigenvalue derivatives' pieces: diagonals of F_-1, F_1, F_2 (eigenvectors)
     dist: np.ndarray  # |w_j - w_k|, inf on the diagonal
     pairs: tuple  # ((a, b, x), ...)
+
+    @functools.cached_property
+    def margins(self) -> tuple[np.ndarray, np.ndarray]:
+        """:func:`_margins` of this sample."""
+        return _margins(self)
 
     @property
     def count(self) -> int:
@@ -226,25 +232,27 @@ def _blocks(S: Sample, iso: np.ndarray, m: np.ndarray, B: np.ndarray):
     return mb, Bb, where
 
 
-def _scaling(S: Sample, h: float, weighted: int | None = None):
-    """Gershgorin scaling ``t`` for ``|s - s0| <= h`` and the bound ``B``, or ``None``.
+def _scaling(S: Sample, h: float, weighted=()):
+    """Gershgorin scalings for ``|s - s0| <= h`` and the bound ``B``, or ``None``.
 
-    ``t`` is returned per eigenvalue (both members of a pair block share theirs);
+    Column 0 of ``t`` (per eigenvalue; both members of a pair block share theirs) proves
+    that every non-isolated disc avoids the axis and every isolated one is isolated;
     ``(B t)_i`` bounds the coupling of eigenvalue ``i`` to all blocks (the entrywise sum over
-    a block bounds its 2-norm). A ``weighted`` eigenvalue gets a large right-hand side, so
-    that its disc radius :func:`_radius` is of second order in ``h``.
+    a block bounds its 2-norm). Column ``k`` gives eigenvalue ``weighted[k - 1]`` a large
+    right-hand side, so that its disc radius :func:`_radius` is of second order in ``h``.
+    All columns come from one factorisation.
     """
     if not 0 < h < S.s:
         return None
-    m, iso = _margins(S)
+    m, iso = S.margins
     if np.any(m <= 0):
         return None
     B = _bound(S, h)
     mb, Bb, where = _blocks(S, iso, m, B)
     N = Bb / mb[:, None]
-    e = np.ones(len(mb))
-    if weighted is not None:
-        e[where[weighted]] = _ISOLATED
+    e = np.ones((len(mb), 1 + len(weighted)))
+    for k, i in enumerate(weighted):
+        e[where[i], k + 1] = _ISOLATED
     try:
         t = np.linalg.solve(np.eye(len(mb)) - N, e)
     except np.linalg.LinAlgError:
@@ -271,19 +279,19 @@ def _second_order(S: Sample, i: int, h: float) -> float:
     return q * h * h
 
 
-def _isolated_clear(S: Sample, h: float, skip: int | None = None) -> bool:
-    """Every isolated complex eigenvalue (except ``skip`` and its conjugate) keeps its real
-    part's sign on ``[s0 - h, s0 + h]``: ``|Re c(s)| > radius`` there."""
-    _, iso = _margins(S)
-    for c in np.flatnonzero(iso & (S.w.imag > 0)):
-        if skip is not None and c == skip:
-            continue
-        r = _scaling(S, h, int(c))
-        if r is None:
-            return False
-        re, dre = S.w[c].real, h * S.slope(int(c)).real
+def _clear(S: Sample, h: float, skip: int | None = None) -> bool:
+    """No eigenvalue on the axis for real ``|s - s0| <= h`` (except ``skip`` and its
+    conjugate): the Gershgorin system holds and every isolated complex eigenvalue keeps
+    the sign of its real part, ``|Re c(s)| > radius`` there."""
+    crit = [int(c) for c in np.flatnonzero(S.margins[1] & (S.w.imag > 0)) if c != skip]
+    r = _scaling(S, h, crit)
+    if r is None:
+        return False
+    t, B = r
+    for k, c in enumerate(crit):
+        re, dre = S.w[c].real, h * S.slope(c).real
         low = min(abs(re - dre), abs(re + dre)) if (re - dre) * (re + dre) > 0 else 0.0
-        if not low - _second_order(S, int(c), h) > _radius(*r, int(c)) + S.absF[0][c, c]:
+        if not low - _second_order(S, c, h) > _radius(t[:, k + 1], B, c) + S.absF[0][c, c]:
             return False
     return True
 
@@ -320,10 +328,7 @@ def _largest(ok, s0: float, guess: float) -> float:
 
 def clear_radius(S: Sample, guess: float) -> float:
     """Largest ``h`` found with no eigenvalue on the imaginary axis for ``|s - s0| <= h``."""
-    def ok(h):
-        return _scaling(S, h) is not None and _isolated_clear(S, h)
-
-    return _largest(ok, S.s, guess)
+    return _largest(lambda h: _clear(S, h), S.s, guess)
 
 
 def crossing_radius(S: Sample, i: int) -> tuple[float, float]:
@@ -335,13 +340,12 @@ def crossing_radius(S: Sample, i: int) -> tuple[float, float]:
     f_m1, f_2 = S.diagF[0], S.diagF[2]
 
     def ok(rho):
-        _, iso = _margins(S)
-        if not iso[i]:
+        if not S.margins[1][i]:
             return False
-        r = _scaling(S, rho, i)
+        r = _scaling(S, rho, (i,))
         if r is None:
             return False
-        radius = _radius(*r, i)
+        radius = _radius(r[0][:, 1], r[1], i)
         half = rho / 2
         var = 0.0
         if f_m1 is not None:
@@ -354,7 +358,7 @@ def crossing_radius(S: Sample, i: int) -> tuple[float, float]:
         slack = radius + S.absF[0][i, i]
         if not (ends[0] * g < 0 < ends[1] * g and min(map(abs, ends)) > slack):
             return False
-        return _isolated_clear(S, rho, skip=i)
+        return _clear(S, rho, skip=i)
 
     return _largest(ok, s0, 1e-3 * s0), g
 
