@@ -12,6 +12,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 
@@ -20,7 +21,8 @@ import pytest
 import scipy.io
 import scipy.linalg
 from hidden_blocks import hidden_family
-from reference_crossings import reference_crossings, unstable_count
+from conftest import TABLE1 as SPEC_TABLE1
+from reference_crossings import reference_crossings, state_matrix, unstable_count
 from test_critical_speed import ONE, TWO, params_of
 
 import brakectl
@@ -77,3 +79,52 @@ def test_disk_brake100_is_unstable_throughout_2pi_8pi():
     assert result.crossings == ()
     assert result.unstable_poles == (pencil_unstable(family, lo), pencil_unstable(family, hi))
     assert result.unstable_poles == (2, 2)
+
+
+def block_poles(values, model, s) -> np.ndarray:
+    """Poles of one typed 2-DOF block (numpy eigvals of the reference state matrix)."""
+    return np.linalg.eigvals(state_matrix(values, model, s))
+
+
+def test_frequency_band_keeps_the_blocks_crossings_in_the_band():
+    lo, hi = 5.0, 1e4
+    family = hidden_family([params_of(v, m) for v, m in BLOCKS], n_damped=8, seed=3)
+    ref = sorted((c for v, m in BLOCKS for c in reference_crossings(v, m, lo, hi)),
+                 key=lambda c: c.speed)
+    band = (min(c.frequency_hz for c in ref) - 1.0, max(c.frequency_hz for c in ref) - 1.0)
+    result = critical_speeds(family, (lo, hi), frequency_band=band)
+    expected = [c for c in ref if band[0] <= c.frequency_hz <= band[1]]
+    assert 0 < len(expected) < len(ref)  # the band leaves out at least one crossing
+    assert [c.speed for c in result.crossings] == pytest.approx([c.speed for c in expected],
+                                                                 rel=1e-10)
+    for k, s in enumerate((lo, hi)):
+        # reference: the blocks' own poles (the damped modes are stable)
+        p = np.concatenate([block_poles(v, m, s) for v, m in BLOCKS])
+        inside = (np.abs(p.imag) / (2 * math.pi) >= band[0]) & (
+            np.abs(p.imag) / (2 * math.pi) <= band[1])
+        assert result.unstable_poles[k] == int(np.sum((p.real > 0) & inside))
+        assert result.unstable_outside_band[k] == int(np.sum((p.real > 0) & ~inside))
+    d = result.to_dict()
+    assert d["frequency_band"] == list(band) and "unstable_outside_band" in d
+
+
+@pytest.mark.parametrize(("band", "n"), [("1000:1800", 1), ("2000:16000", 0)])
+def test_cli_band_on_the_paper_brake(band, n, capsys):
+    """The paper's crossing (6.658 rad/s, model spec) is at 1742.5 Hz (exact reference)."""
+    from brakectl.cli import main
+
+    ref = reference_crossings(SPEC_TABLE1, "four_contact", 0.01, 1e4)
+    assert 1000 < ref[0].frequency_hz < 1800
+    assert main(["critical-speed", "--band", band, "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert len(out["crossings"]) == n
+    assert out["frequency_band"] == [float(x) for x in band.split(":")]
+
+
+@pytest.mark.parametrize("band", ["5:1", "a:b", "-1:10", "1000"])
+def test_cli_bad_band_is_one_line_and_exit_2(band, capsys):
+    from brakectl.cli import main
+
+    assert main(["critical-speed", "--band", band]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--band" in err[0]

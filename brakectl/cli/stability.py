@@ -21,6 +21,19 @@ from brakectl.models.params import PRESETS, Params
 from brakectl.stability.range import DEFAULT_RANGE
 
 
+def _band_arg(text: str) -> tuple[float, float]:
+    import argparse
+
+    from brakectl.stability.critical_speed import check_band
+
+    try:
+        return check_band(float(x) for x in text.split(":"))
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(
+            f"band {text!r} is not LO:HI in Hz with 0 <= LO < HI (e.g. 1000:16000): {exc}"
+        ) from None
+
+
 def _cmd_poles(args) -> int:
     import control as ct
 
@@ -49,7 +62,7 @@ def _cmd_critical_speed(args) -> int:
     from brakectl.stability.critical_speed import critical_speeds
 
     params = params_from(args)
-    result = critical_speeds(params, args.range)
+    result = critical_speeds(params, args.range, frequency_band=args.band)
     if args.json:
         print(json.dumps(result.to_dict()))
         return 0
@@ -104,7 +117,8 @@ def _cmd_boundary(args) -> int:
                 os.remove(args.csv)
         except OSError as exc:
             raise ValueError(f"cannot write --csv {args.csv!r}: {exc.strerror}") from None
-    results = [stability_boundary(b, name, values, args.range) for b in bases]
+    results = [stability_boundary(b, name, values, args.range, frequency_band=args.band)
+               for b in bases]
     if args.csv is not None:
         with open(args.csv, "w", newline="") as out:
             w = csv.writer(out)
@@ -149,6 +163,8 @@ def register(sub) -> None:
     add_params_options(p)
     p.add_argument("--range", type=range_arg, default=DEFAULT_RANGE, metavar="LO:HI",
                    help="disc speed range in rad/s (default 0.01:1e4)")
+    p.add_argument("--band", type=_band_arg, metavar="LO:HI",
+                   help="report only modes with frequency in LO..HI Hz, e.g. 1000:16000")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_cmd_critical_speed)
 
@@ -164,6 +180,8 @@ def register(sub) -> None:
                    help="one boundary per phase angle, e.g. 30deg,45deg")
     p.add_argument("--range", type=range_arg, default=DEFAULT_RANGE, metavar="LO:HI",
                    help="disc speed range in rad/s (default 0.01:1e4)")
+    p.add_argument("--band", type=_band_arg, metavar="LO:HI",
+                   help="report only modes with frequency in LO..HI Hz, e.g. 1000:16000")
     out = p.add_mutually_exclusive_group()
     out.add_argument("--json", action="store_true", help="print one JSON object")
     out.add_argument("--csv", metavar="PATH", help="write the boundary as CSV")

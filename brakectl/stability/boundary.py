@@ -38,10 +38,12 @@ from brakectl.stability.critical_speed import (
     CriticalSpeeds,
     Crossing,
     certified_result,
+    check_band,
     check_range,
     critical_speeds,
     divergences,
     hurwitz_brackets,
+    restrict_to_band,
 )
 from brakectl.stability.crossing import (
     RESIDUAL_TOL,
@@ -296,7 +298,7 @@ def _continuation_2dof(families, lo, hi) -> list[CriticalSpeeds]:
 
 
 def stability_boundary(params: Params, name: str, values, speed_range=DEFAULT_RANGE, *,
-                       show_progress: bool = True) -> StabilityBoundary:
+                       show_progress: bool = True, frequency_band=None) -> StabilityBoundary:
     """Crossing speeds in ``speed_range`` for each value of parameter ``name``.
 
     Parameters
@@ -311,6 +313,9 @@ def stability_boundary(params: Params, name: str, values, speed_range=DEFAULT_RA
         Disc speed range (rad/s).
     show_progress : bool
         Show a progress bar (on a terminal only).
+    frequency_band : (float, float), optional
+        ``(lo, hi)`` in Hz: only crossings of modes in this band (see
+        :func:`brakectl.critical_speeds`).
 
     Returns
     -------
@@ -323,6 +328,8 @@ def stability_boundary(params: Params, name: str, values, speed_range=DEFAULT_RA
     if not np.all(np.isfinite(vals)):
         raise ValueError(f"values of {name} must be finite, got {values!r}")
     lo, hi = check_range(speed_range)
+    if frequency_band is not None:
+        check_band(frequency_band)
     variants = [params.with_value(name, v) for v in vals]  # validates every value first
     results: list[CriticalSpeeds] = []
     with progress(total=len(variants), desc=f"boundary over {name}", unit="pt",
@@ -331,6 +338,8 @@ def stability_boundary(params: Params, name: str, values, speed_range=DEFAULT_RA
             chunk = [brake_family(p) for p in variants[start : start + _CHUNK]]
             results.extend(_continuation_2dof(chunk, lo, hi))
             bar.update(len(chunk))
+    if frequency_band is not None:
+        results = [restrict_to_band(r, frequency_band) for r in results]
     branch_ids = []
     prev, prev_ids, next_id = (), (), 0
     for r in results:

@@ -19,6 +19,10 @@ Examples
 >>> cs = brakectl.critical_speeds(brakectl.preset("paper"), speed_range=(0.01, 1e4))
 >>> [(round(c.speed, 3), c.direction) for c in cs.crossings]
 [(6.658, 'destabilising')]
+>>> band = brakectl.critical_speeds(brakectl.preset("paper"), (0.01, 1e4),
+...                               frequency_band=(2000, 16000))
+>>> band.crossings, band.unstable_poles, band.unstable_outside_band  # enters the band unstable
+((), (0, 2), (0, 0))
 """
 
 from __future__ import annotations
@@ -90,6 +94,11 @@ class CriticalSpeeds:
         How the brackets were found.
     family : SpeedFamily
         The model that was analysed.
+    frequency_band : (float, float) or None
+        ``(lo, hi)`` in Hz when only modes in that band are reported: ``crossings`` and
+        ``unstable_poles`` then count modes with ``lo <= |Im lambda| / 2 pi <= hi`` only.
+    unstable_outside_band : (int, int) or None
+        With a band: unstable poles outside it at the two ends of the range.
     """
 
     crossings: tuple[Crossing, ...]
@@ -97,6 +106,8 @@ class CriticalSpeeds:
     unstable_poles: tuple[int, int]
     method: str
     family: SpeedFamily
+    frequency_band: tuple[float, float] | None = None
+    unstable_outside_band: tuple[int, int] | None = None
 
     @property
     def critical_speed(self) -> float | None:
@@ -110,24 +121,69 @@ class CriticalSpeeds:
     def summary(self) -> str:
         """One sentence: the crossings, or plainly that there is none in range."""
         lo, hi = self.speed_range
-        if not self.crossings:
-            state = "unstable" if self.unstable_poles[0] else "stable"
-            return f"no crossing in {lo:g}..{hi:g} rad/s: {state} throughout the range"
         parts = [f"{c.direction} at {c.speed:.10g} rad/s ({c.frequency_hz:.6g} Hz)"
                  for c in self.crossings]
+        if self.frequency_band is not None:
+            (a, b), (o0, o1) = self.frequency_band, self.unstable_outside_band
+            u0, u1 = self.unstable_poles
+            found = "; ".join(parts) or f"no crossing in {lo:g}..{hi:g} rad/s"
+            return (f"band {a:g}..{b:g} Hz: {found}; unstable poles in the band {u0} at "
+                    f"{lo:g}, {u1} at {hi:g} rad/s, outside it {o0} and {o1}")
+        if not parts:
+            state = "unstable" if self.unstable_poles[0] else "stable"
+            return f"no crossing in {lo:g}..{hi:g} rad/s: {state} throughout the range"
         return "; ".join(parts)
 
     def to_dict(self) -> dict:
-        """``{"crossings": [...], "speed_range": [lo, hi], "summary": ...}`` (JSON-ready)."""
-        return {"crossings": [c.to_dict() for c in self.crossings],
-                "speed_range": [float(x) for x in self.speed_range],
-                "summary": self.summary}
+        """``{"crossings": [...], "speed_range": [lo, hi], "summary": ...}`` (JSON-ready);
+        with a band also ``"frequency_band": [lo, hi]`` (Hz), ``"unstable_poles"`` (in the
+        band) and ``"unstable_outside_band"`` (each ``[at lo, at hi]``)."""
+        out = {"crossings": [c.to_dict() for c in self.crossings],
+               "speed_range": [float(x) for x in self.speed_range],
+               "summary": self.summary}
+        if self.frequency_band is not None:
+            out["frequency_band"] = [float(x) for x in self.frequency_band]
+            out["unstable_poles"] = [int(x) for x in self.unstable_poles]
+            out["unstable_outside_band"] = [int(x) for x in self.unstable_outside_band]
+        return out
 
     def plot(self, ax=None, **kwargs):
         """Largest growth rate over the range with the crossings marked."""
         from brakectl.plot.boundaries import plot_critical_speeds
 
         return plot_critical_speeds(self, ax=ax, **kwargs)
+
+
+def check_band(band) -> tuple[float, float]:
+    """A valid frequency band ``(lo, hi)`` in Hz (``0 <= lo < hi``), or a ``ValueError``."""
+    try:
+        lo, hi = (float(x) for x in band)
+    except (TypeError, ValueError):
+        raise ValueError(f"frequency band must be two numbers (lo, hi) in Hz, got {band!r}"
+                         ) from None
+    if not (math.isfinite(lo) and math.isfinite(hi) and 0 <= lo < hi):
+        raise ValueError(f"frequency band must have 0 <= lo < hi (Hz), got {lo:g}..{hi:g}")
+    return lo, hi
+
+
+def restrict_to_band(result: CriticalSpeeds, band) -> CriticalSpeeds:
+    """``result`` with only the crossings and unstable poles of modes in ``band`` (Hz).
+
+    The crossings are those of the whole certified result (nothing is searched again);
+    the unstable poles at the range ends are split into those in and outside the band.
+    """
+    lo_hz, hi_hz = check_band(band)
+    counts = []
+    for s in result.speed_range:
+        p = result.family.poles(s)
+        f = np.abs(p.imag) / (2 * math.pi)
+        inside = (f >= lo_hz) & (f <= hi_hz)
+        counts.append((int(np.sum((p.real > 0) & inside)), int(np.sum((p.real > 0) & ~inside))))
+    kept = tuple(c for c in result.crossings if lo_hz <= c.frequency_hz <= hi_hz)
+    return CriticalSpeeds(crossings=kept, speed_range=result.speed_range,
+                          unstable_poles=(counts[0][0], counts[1][0]), method=result.method,
+                          family=result.family, frequency_band=(lo_hz, hi_hz),
+                          unstable_outside_band=(counts[0][1], counts[1][1]))
 
 
 def model_family(model: Params | SpeedFamily) -> SpeedFamily:
@@ -326,7 +382,7 @@ def _scan_crossings(family: SpeedFamily, lo: float, hi: float
     return out + divs, scan.ends
 
 def critical_speeds(model: Params | SpeedFamily, speed_range=DEFAULT_RANGE, *,
-                    method: str = "auto") -> CriticalSpeeds:
+                    method: str = "auto", frequency_band=None) -> CriticalSpeeds:
     """Every crossing of an eigenvalue through the imaginary axis in ``speed_range``.
 
     Parameters
@@ -336,7 +392,12 @@ def critical_speeds(model: Params | SpeedFamily, speed_range=DEFAULT_RANGE, *,
     speed_range : (float, float)
         ``(lo, hi)`` in rad/s, ``0 < lo < hi``.
     method : {"auto", "hurwitz", "scan"}
-        ``auto`` uses the exact Hurwitz count for 2-DOF models, the adaptive scan else.
+        ``auto`` uses the exact Hurwitz count for 2-DOF models, the certified interval
+        scan (:mod:`brakectl.stability.interval_certificate`) else.
+    frequency_band : (float, float), optional
+        ``(lo, hi)`` in Hz: report crossings and unstable poles of modes in this band only
+        (squeal practice: the audible band); the result also says how many unstable poles
+        lie outside it at the range ends. Every crossing is still certified.
 
     Returns
     -------
@@ -353,6 +414,8 @@ def critical_speeds(model: Params | SpeedFamily, speed_range=DEFAULT_RANGE, *,
     """
     family = model_family(model)
     lo, hi = check_range(speed_range)
+    if frequency_band is not None:
+        check_band(frequency_band)
     if method == "auto":
         method = "hurwitz" if family.n == 2 else "scan"
     checkpoints: list[float] = []
@@ -363,8 +426,9 @@ def critical_speeds(model: Params | SpeedFamily, speed_range=DEFAULT_RANGE, *,
         crossings, ends = _scan_crossings(family, lo, hi)
     else:
         raise ValueError(f"method must be 'auto', 'hurwitz' or 'scan', got {method!r}")
-    return certified_result(family, crossings, (lo, hi), method, ends=ends,
-                            checkpoints=checkpoints)
+    result = certified_result(family, crossings, (lo, hi), method, ends=ends,
+                              checkpoints=checkpoints)
+    return result if frequency_band is None else restrict_to_band(result, frequency_band)
 
 
 def _signed(c: Crossing) -> int:
