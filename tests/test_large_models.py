@@ -20,8 +20,8 @@ import numpy as np
 import pytest
 import scipy.io
 import scipy.linalg
-from hidden_blocks import hidden_family
 from conftest import TABLE1 as SPEC_TABLE1
+from hidden_blocks import hidden_family
 from reference_crossings import reference_crossings, state_matrix, unstable_count
 from test_critical_speed import ONE, TWO, params_of
 
