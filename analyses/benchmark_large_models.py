@@ -17,7 +17,8 @@ here from each 2-DOF block alone with the same grid + brentq, which is exact eno
 
 Printed: seconds (best of ``REPEAT`` for brakectl and the grid, one run of the old scan),
 ratios, and what each found — the grid's missed crossings are the risk of the baseline.
-Run: ``python analyses/benchmark_large_models.py`` (``--quick``: skip the old scan).
+Run: ``python analyses/benchmark_large_models.py`` (``--quick``: skip the old scan;
+``--large``: add the 400-DOF hidden model).
 """
 
 from __future__ import annotations
@@ -295,13 +296,15 @@ def run_model(name, family, lo, hi, expected, old: bool) -> list[Row]:
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="skip the old dense scan")
+    ap.add_argument("--large", action="store_true", help="also the 400-DOF hidden model")
     args = ap.parse_args(argv)
     OUT.mkdir(exist_ok=True)
     rows = []
     if DISK_BRAKE.exists():
         rows += run_model("disk_brake100", disk_brake100(), 2 * math.pi, 8 * math.pi, [],
                           not args.quick)
-    for n_brakes, n_damped, lo, hi in ((5, 10, 5.0, 1e4), (10, 380, 5.0, 100.0)):
+    models = [(5, 10, 5.0, 1e4)] + ([(10, 380, 5.0, 100.0)] if args.large else [])
+    for n_brakes, n_damped, lo, hi in models:
         family, brakes = hidden_brakes(n_brakes, n_damped, seed=7)
         expected = sorted(x for p in brakes
                           for x in grid_brentq(brakectl.brake_family(p), lo, hi, 4000))
