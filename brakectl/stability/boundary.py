@@ -42,11 +42,13 @@ from brakectl.stability.critical_speed import (
     CriticalSpeeds,
     Crossing,
     certified_result,
+    check_band,
     check_damped,
     check_range,
     critical_speeds,
     divergences,
     hurwitz_brackets,
+    restrict_to_band,
 )
 from brakectl.stability.crossing import (
     RESIDUAL_TOL,
@@ -325,8 +327,8 @@ def _continuation_2dof(families, lo, hi, models=None) -> list[CriticalSpeeds]:
 
 
 def stability_boundary(model: Params | SpeedFamily, name: str, values,
-                       speed_range=DEFAULT_RANGE, *,
-                       progress: bool | None = None) -> StabilityBoundary:
+                       speed_range=DEFAULT_RANGE, *, progress: bool | None = None,
+                       frequency_band=None) -> StabilityBoundary:
     """Crossing speeds in ``speed_range`` for each value of parameter ``name``.
 
     Parameters
@@ -342,6 +344,9 @@ def stability_boundary(model: Params | SpeedFamily, name: str, values,
         Disc speed range (rad/s).
     progress : bool, optional
         Show a progress bar; default: only when stderr is a terminal.
+    frequency_band : (float, float), optional
+        ``(lo, hi)`` in Hz: only crossings of modes in this band (see
+        :func:`brakectl.critical_speeds`).
 
     Returns
     -------
@@ -368,6 +373,8 @@ def stability_boundary(model: Params | SpeedFamily, name: str, values,
     if not np.all(np.isfinite(vals)):
         raise ValueError(f"values of {name} must be finite, got {values!r}")
     lo, hi = check_range(speed_range)
+    if frequency_band is not None:
+        check_band(frequency_band)
     variants = [model.with_value(name, v) for v in vals]  # validates every value first
     two_dof = as_family(model).n == 2
     results: list[CriticalSpeeds] = []
@@ -384,6 +391,8 @@ def stability_boundary(model: Params | SpeedFamily, name: str, values,
             else:
                 results.extend(critical_speeds(f, (lo, hi)) for f in chunk)
             bar.update(len(chunk))
+    if frequency_band is not None:
+        results = [restrict_to_band(r, frequency_band) for r in results]
     branch_ids = []
     prev, prev_ids, next_id = (), (), 0
     for r in results:

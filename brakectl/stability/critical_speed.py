@@ -21,6 +21,10 @@ Examples
 >>> cs = brakectl.critical_speeds(brakectl.preset("paper"), speed_range=(0.01, 1e4))
 >>> [(round(c.speed, 3), c.direction) for c in cs.crossings]
 [(6.658, 'destabilising')]
+>>> band = brakectl.critical_speeds(brakectl.preset("paper"), (0.01, 1e4),
+...                               frequency_band=(2000, 16000))
+>>> band.crossings, band.unstable_poles, band.unstable_outside_band  # enters the band unstable
+((), (0, 2), (0, 0))
 """
 
 from __future__ import annotations
@@ -101,6 +105,11 @@ class CriticalSpeeds(ResultSequence):
         How the brackets were found.
     model : Params or SpeedFamily
         The model that was analysed.
+    frequency_band : (float, float) or None
+        ``(lo, hi)`` in Hz when only modes in that band are reported: ``crossings`` and
+        ``unstable_poles`` then count modes with ``lo <= |Im lambda| / 2 pi <= hi`` only.
+    unstable_outside_band : (int, int) or None
+        With a band: unstable poles outside it at the two ends of the range.
 
     Examples
     --------
@@ -118,6 +127,8 @@ model=Params(four_contact))
     unstable_poles: tuple[int, int]
     method: str
     model: Params | SpeedFamily
+    frequency_band: tuple[float, float] | None = None
+    unstable_outside_band: tuple[int, int] | None = None
 
     def _items(self) -> tuple:
         return self.crossings
@@ -157,18 +168,31 @@ model=Params(four_contact))
     def summary(self) -> str:
         """One sentence: the crossings, or plainly that there is none in range."""
         lo, hi = self.speed_range
-        if not self.crossings:
-            state = "unstable" if self.unstable_poles[0] else "stable"
-            return f"no crossing in {lo:g}..{hi:g} rad/s: {state} throughout the range"
         parts = [f"{c.direction} at {c.speed:.10g} rad/s ({c.frequency_hz:.6g} Hz)"
                  for c in self.crossings]
+        if self.frequency_band is not None:
+            (a, b), (o0, o1) = self.frequency_band, self.unstable_outside_band
+            u0, u1 = self.unstable_poles
+            found = "; ".join(parts) or f"no crossing in {lo:g}..{hi:g} rad/s"
+            return (f"band {a:g}..{b:g} Hz: {found}; unstable poles in the band {u0} at "
+                    f"{lo:g}, {u1} at {hi:g} rad/s, outside it {o0} and {o1}")
+        if not parts:
+            state = "unstable" if self.unstable_poles[0] else "stable"
+            return f"no crossing in {lo:g}..{hi:g} rad/s: {state} throughout the range"
         return "; ".join(parts)
 
     def to_dict(self) -> dict:
-        """``{"crossings": [...], "speed_range": [lo, hi], "summary": ...}`` (JSON-ready)."""
-        return {"crossings": [c.to_dict() for c in self.crossings],
-                "speed_range": [float(x) for x in self.speed_range],
-                "summary": self.summary}
+        """``{"crossings": [...], "speed_range": [lo, hi], "summary": ...}`` (JSON-ready);
+        with a band also ``"frequency_band": [lo, hi]`` (Hz), ``"unstable_poles"`` (in the
+        band) and ``"unstable_outside_band"`` (each ``[at lo, at hi]``)."""
+        out = {"crossings": [c.to_dict() for c in self.crossings],
+               "speed_range": [float(x) for x in self.speed_range],
+               "summary": self.summary}
+        if self.frequency_band is not None:
+            out["frequency_band"] = [float(x) for x in self.frequency_band]
+            out["unstable_poles"] = [int(x) for x in self.unstable_poles]
+            out["unstable_outside_band"] = [int(x) for x in self.unstable_outside_band]
+        return out
 
     def plot(self, ax=None, **kwargs):
         """Largest growth rate over the range with the crossings marked."""
@@ -190,6 +214,40 @@ def check_damped(family: SpeedFamily, where: str = "") -> None:
             f"{where}the model has no damping (C0 = C1 = 0): it is at best marginally stable, "
             "with poles on the imaginary axis over whole speed intervals, so no crossing is "
             "isolated; give it damping (d, d_t) or friction (mu and N0 > 0)")
+
+
+def check_band(band) -> tuple[float, float]:
+    """A valid frequency band ``(lo, hi)`` in Hz (``0 <= lo < hi``), or a ``ValueError``."""
+    try:
+        lo, hi = (float(x) for x in band)
+    except (TypeError, ValueError):
+        raise ValueError(f"frequency band must be two numbers (lo, hi) in Hz, got {band!r}"
+                         ) from None
+    if not (math.isfinite(lo) and math.isfinite(hi) and 0 <= lo < hi):
+        raise ValueError(f"frequency band must have 0 <= lo < hi (Hz), got {lo:g}..{hi:g}")
+    return lo, hi
+
+
+def restrict_to_band(result: CriticalSpeeds, band) -> CriticalSpeeds:
+    """``result`` with only the crossings and unstable poles of modes in ``band`` (Hz).
+
+    The crossings are those of the whole certified result (nothing is searched again);
+    the unstable poles at the range ends are split into those in and outside the band.
+    """
+    lo_hz, hi_hz = check_band(band)
+    counts = []
+    for s in result.speed_range:
+        p = as_family(result.model).poles(s)
+        f = np.abs(p.imag) / (2 * math.pi)
+        inside = (f >= lo_hz) & (f <= hi_hz)
+        counts.append((int(np.sum((p.real > 0) & inside)), int(np.sum((p.real > 0) & ~inside))))
+    kept = tuple(c for c in result.crossings if lo_hz <= c.frequency_hz <= hi_hz)
+    return CriticalSpeeds(crossings=kept, speed_range=result.speed_range,
+                          unstable_poles=(counts[0][0], counts[1][0]), method=result.method,
+                          model=result.model, frequency_band=(lo_hz, hi_hz),
+                          unstable_outside_band=(counts[0][1], counts[1][1]))
+
+
 
 
 def _unstable_count(family: SpeedFamily, s: float) -> int:
@@ -427,174 +485,26 @@ def divergences(family, lo, hi) -> list[Crossing]:
     return out
 
 
-# --- any size: adaptive eigenvalue scan with derivatives along speed -------------------
+# --- any size: certified interval scan ---------------------------------------------------
 
 
-@dataclass
-class _Sample:
-    s: float
-    w: np.ndarray  # eigenvalues of A(s)
-    d: np.ndarray  # d w / d s
-    vr: np.ndarray  # right eigenvectors (columns)
-    kappa: np.ndarray  # eigenvalue condition numbers |y| |z| / |y^H z|
+def _scan_crossings(family: SpeedFamily, lo: float, hi: float
+                    ) -> tuple[list[Crossing], tuple[int, int]]:
+    """Every crossing in ``[lo, hi]`` by the interval certificate of
+    :mod:`brakectl.stability.interval_certificate`, and the unstable counts at the ends."""
+    from brakectl.stability.interval_certificate import certified_scan
 
-
-def _sample(family: SpeedFamily, s: float) -> _Sample:
-    A = family.state_matrix(s)
-    dA = family.state_matrix_derivative(s)
-    w, vl, vr = scipy.linalg.eig(A, left=True, right=True)
-    yz = np.sum(vl.conj() * vr, axis=0)
-    d = np.sum(vl.conj() * (dA @ vr), axis=0) / yz
-    kappa = np.linalg.norm(vl, axis=0) * np.linalg.norm(vr, axis=0) / np.abs(yz)
-    return _Sample(s, w, d, vr, kappa)
-
-
-@dataclass(frozen=True)
-class _Increments:
-    """Norms of the speed-dependent parts of ``A``: ``|A(s) - A(a)|`` over ``[a, b]`` is at
-    most ``c1 (1/a - 1/b) + g (b - a) + k2 (b^2 - a^2)``."""
-
-    c1: float
-    g: float
-    k2: float
-
-    @classmethod
-    def of(cls, family: SpeedFamily) -> _Increments:
-        def norm(X):
-            return float(np.linalg.norm(np.linalg.solve(family.M, X), 2))
-
-        return cls(norm(family.C1), norm(family.G), norm(family.K2))
-
-    def bound(self, a: float, b: float) -> float:
-        return self.c1 * (1 / a - 1 / b) + self.g * (b - a) + self.k2 * (b * b - a * a)
-
-
-def _axis_free(A: np.ndarray, eps: float) -> bool:
-    """True when no matrix within 2-norm distance ``eps`` of ``A`` has an eigenvalue on the
-    imaginary axis (``min_omega sigma_min(i omega I - A) > eps``).
-
-    Byers' test: the distance is ``<= eps`` iff the Hamiltonian ``[[A, -eps I],
-    [eps I, -A^H]]`` has an eigenvalue on the imaginary axis (Byers 1988, SIAM J. Sci.
-    Stat. Comput. 9(5)). An eigenvalue counts as imaginary within a rounding margin, so
-    the test errs on the side of "not free".
-    """
-    n = A.shape[0]
-    eye = np.eye(n)
-    H = np.block([[A, -eps * eye], [eps * eye, -A.conj().T]])
-    mu = np.linalg.eigvals(H)
-    margin = 1e3 * np.finfo(float).eps * np.linalg.norm(H, 1)
-    return not np.any(np.abs(mu.real) <= margin)
-
-
-def _match(sa: _Sample, sb: _Sample) -> tuple[np.ndarray, np.ndarray]:
-    """``perm`` with ``sb.w[perm[j]]`` the continuation of ``sa.w[j]``, and which are sure.
-
-    A match is sure when the first-order predictions from both ends land on one
-    eigenvalue each, closer to it than a third of its distance to any other eigenvalue.
-    """
-    h = sb.s - sa.s
-    fwd = sa.w + h * sa.d
-    cost = np.abs(fwd[:, None] - sb.w[None, :])
-    from scipy.optimize import linear_sum_assignment  # not on the 2-DOF (Hurwitz) path
-
-    _, perm = linear_sum_assignment(cost)
-    gaps = np.abs(sb.w[:, None] - sb.w[None, :]) + np.diag(np.full(len(sb.w), np.inf))
-    gap_b = gaps.min(axis=1)[perm]
-    back = sb.w[perm] - h * sb.d[perm]
-    gaps_a = np.abs(sa.w[:, None] - sa.w[None, :]) + np.diag(np.full(len(sa.w), np.inf))
-    sure = (np.abs(fwd - sb.w[perm]) < gap_b / 3) & (np.abs(back - sa.w) < gaps_a.min(axis=1) / 3)
-    return perm, sure
-
-
-def _scan(family: SpeedFamily, lo: float, hi: float, per_decade: int = 8,
-          max_samples: int = 20000):
-    """Brackets ``(sa, sb, j, perm)`` where tracked branch ``j`` changes the sign of Re.
-
-    An interval ``[a, b]`` is accepted when every eigenvalue ``j`` of ``A(a)`` is either
-
-    * matched surely to one of ``A(b)`` (first-order predictions from both ends agree)
-      and, if its real part keeps its sign, stays clear of the axis by more than twice
-      the largest rate of change seen: ``min |Re| > 2 h max(|Re w'(a)|, |Re w'(b)|,
-      |secant|)``; or
-    * clear of the axis by more than twice its first-order perturbation bound
-      ``kappa_j |A(s) - A(a)|`` from both ends, whatever the matching (this covers
-      eigenvalues that collide, e.g. real pairs turning complex, where derivatives and
-      identities break down).
-
-    Failing that, an interval in which every real part keeps its sign is still accepted
-    when Byers' test shows that the distance of ``A(a)`` to the nearest matrix with an
-    imaginary eigenvalue exceeds the bound on ``|A(s) - A(a)|`` over ``[a, b]`` (exact,
-    not first order: no eigenvalue can be on the axis anywhere in the interval; this
-    certifies intervals around exceptional points, where ``kappa`` is unbounded).
-    Otherwise it is bisected. A surely matched branch that changes sign gives a bracket
-    (an odd number of crossings; the solver then verifies one and the net count of
-    crossings must explain the unstable poles at the range ends).
-    """
-    n_init = max(2, int(math.ceil(per_decade * math.log10(hi / lo))) + 1)
-    grid = np.geomspace(lo, hi, n_init)
-    samples = [_sample(family, s) for s in grid]
-    incr = _Increments.of(family)
-    stack = list(zip(samples[:-1], samples[1:], strict=True))
-    brackets = []
-    count = len(samples)
-    while stack:
-        sa, sb = stack.pop()
-        perm, sure = _match(sa, sb)
-        h = sb.s - sa.s
-        ra, rb = sa.w.real, sb.w[perm].real
-        rate = np.maximum.reduce([np.abs(sa.d.real), np.abs(sb.d[perm].real),
-                                  np.abs(rb - ra) / h])
-        same = ra * rb > 0
-        clear = np.minimum(np.abs(ra), np.abs(rb)) > 2 * h * rate
-        dA = incr.bound(sa.s, sb.s)
-        robust = (np.abs(ra) > 2 * sa.kappa * dA) & (np.abs(rb) > 2 * sb.kappa[perm] * dA) & same
-        ok = (sure & (clear | ~same)) | robust
-        if not np.all(ok) and np.all(same) and _axis_free(family.state_matrix(sa.s),
-                                                          1.01 * dA):
-            continue  # no eigenvalue can reach the axis anywhere in [a, b]
-        if np.all(ok):
-            for j in np.flatnonzero(~same & (sa.w.imag >= 0)):
-                brackets.append((sa, sb, j, perm))
-            continue
-        if h < 1e-12 * sb.s:
-            raise CertificationError(
-                f"cannot certify the scan near {sa.s:.10g} rad/s: an eigenvalue stays on "
-                "the imaginary axis or branches cannot be told apart"
-            )
-        count += 1
-        if count > max_samples:
-            raise CertificationError(f"scan needed more than {max_samples} eigenvalue samples")
-        m = math.sqrt(sa.s * sb.s) if sb.s > 2 * sa.s else 0.5 * (sa.s + sb.s)
-        sm = _sample(family, m)
-        stack.extend([(sa, sm), (sm, sb)])
-    return sorted(brackets, key=lambda br: br[0].s), count
-
-
-def _scan_crossings(family: SpeedFamily, lo: float, hi: float) -> list[Crossing]:
-    out = []
-    brackets, _ = _scan(family, lo, hi)
-    for sa, sb, j, perm in brackets:
-        wa, wb = sa.w[j], sb.w[perm[j]]
-        t = wa.real / (wa.real - wb.real)
-        guess = sa.s + t * (sb.s - sa.s)
-        omega = abs((1 - t) * wa.imag + t * wb.imag)
-        n = family.n
-        v0 = sa.vr[:n, j] if t < 0.5 else sb.vr[:n, perm[j]]
-
-        def sign_re(s, omega=omega):
-            p = family.poles(s)
-            return np.sign(p[np.argmin(np.abs(p - 1j * omega))].real)
-
-        if omega < 1e-9 * max(1.0, np.abs(sa.w).max()):
-            continue  # a real eigenvalue through 0: handled by _divergences
-        out.append(_solve_in_bracket(family, (sa.s, sb.s), guess, lambda s, w=omega: w,
-                                     sign_re, v0))
-    out.extend(divergences(family, lo, hi))
-    return out
-
+    divs = divergences(family, lo, hi)
+    scan = certified_scan(family, lo, hi, [c.speed for c in divs], [_signed(c) for c in divs],
+                          solve=lambda s0, w0, v0: solve_crossing(family, s0, w0, v0))
+    out = [Crossing(speed=c.speed, direction=DESTABILISING if c.slope > 0 else STABILISING,
+                    frequency_hz=c.omega / (2 * math.pi), growth_slope=c.slope,
+                    mode_shape=c.v / np.linalg.norm(c.v))
+           for c in scan.crossings]
+    return out + divs, scan.ends
 
 def critical_speeds(model: Params | SpeedFamily, speed_range=DEFAULT_RANGE, *,
-                    method: str = "auto") -> CriticalSpeeds:
+                    method: str = "auto", frequency_band=None) -> CriticalSpeeds:
     """Every crossing of an eigenvalue through the imaginary axis in ``speed_range``.
 
     Parameters
@@ -604,7 +514,12 @@ def critical_speeds(model: Params | SpeedFamily, speed_range=DEFAULT_RANGE, *,
     speed_range : (float, float)
         ``(lo, hi)`` in rad/s, ``0 < lo < hi``.
     method : {"auto", "hurwitz", "scan"}
-        ``auto`` uses the exact Hurwitz count for 2-DOF models, the adaptive scan else.
+        ``auto`` uses the exact Hurwitz count for 2-DOF models, the certified interval
+        scan (:mod:`brakectl.stability.interval_certificate`) else.
+    frequency_band : (float, float), optional
+        ``(lo, hi)`` in Hz: report crossings and unstable poles of modes in this band only
+        (squeal practice: the audible band); the result also says how many unstable poles
+        lie outside it at the range ends. Every crossing is still certified.
 
     Returns
     -------
@@ -622,21 +537,25 @@ def critical_speeds(model: Params | SpeedFamily, speed_range=DEFAULT_RANGE, *,
     family = as_family(model).dense()  # the scan and the solver are dense algorithms
     lo, hi = check_range(speed_range)
     check_damped(family)
+    if frequency_band is not None:
+        check_band(frequency_band)
     if method == "auto":
         method = "hurwitz" if family.n == 2 else "scan"
     if method not in ("hurwitz", "scan"):
         raise ValueError(f"method must be 'auto', 'hurwitz' or 'scan', got {method!r}")
     checkpoints: list[float] = []
+    ends = None
     try:
         if method == "hurwitz":
             crossings, checkpoints = _hurwitz_crossings(family, lo, hi)
         else:
-            crossings = _scan_crossings(family, lo, hi)
+            crossings, ends = _scan_crossings(family, lo, hi)
     except np.linalg.LinAlgError as exc:  # e.g. an SVD of a non-finite Newton iterate
         raise CertificationError(f"a linear-algebra step failed ({exc}) in {lo:g}..{hi:g} "
                                  "rad/s: no crossing could be verified") from None
-    return certified_result(family, crossings, (lo, hi), method, checkpoints=checkpoints,
-                            model=model)
+    result = certified_result(family, crossings, (lo, hi), method, ends=ends,
+                              checkpoints=checkpoints, model=model)
+    return result if frequency_band is None else restrict_to_band(result, frequency_band)
 
 
 def _signed(c: Crossing) -> int:
