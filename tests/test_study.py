@@ -344,3 +344,50 @@ def test_report_with_a_bad_study_file(tmp_path, capsys):
         err = capsys.readouterr().err
         assert code == 2 and err.count("\n") == 1 and match in err
         assert not (tmp_path / "r").exists()
+
+
+def _preload_family():
+    """The paper's brake as a ``from_terms`` family with the pad preload as a named factor.
+
+    ``N0`` enters the brake's matrices affinely (friction terms in ``C1`` and ``K0``), so
+    ``base + preload * slope`` with the slope from two brake families is the brake with
+    ``N0 = preload`` (to rounding, ~1e-16 of the entries)."""
+    from brakectl.models.family import MATRICES
+
+    params = brakectl.preset("paper")
+    f1, f2 = (brakectl.brake_family(params.with_value("N0", v)) for v in (1000.0, 2000.0))
+    slope = {m: (getattr(f2, m) - getattr(f1, m)) / 1000.0 for m in MATRICES}
+    base = {m: getattr(f1, m) - 1000.0 * slope[m] for m in MATRICES}
+    assert not any(slope[m].any() for m in ("M", "C0", "G", "K2"))  # only C1 and K0 move
+    return brakectl.SpeedFamily.from_terms(
+        base, {"preload": {"C1": slope["C1"], "K0": slope["K0"]}}, {"preload": 3000.0})
+
+
+def test_named_factor_of_a_family(cluster, write_toml):
+    """A ``[scatter.factors]`` table on a ``from_terms`` family, on two worker processes.
+    Reference: the exact Hurwitz critical speed of the paper's brake with ``N0`` set to the
+    sampled factor (``tests/reference_crossings.py``, mpmath, no brakectl)."""
+    scatter = write_toml("""
+[sampling]
+method = "sobol"
+n = 16
+seed = 3
+[scatter.factors]
+preload = { dist = "uniform", low = 1500.0, high = 4500.0 }
+""", "factors.toml")
+    fam = _preload_family()
+    ds = brakectl.study(fam, scatter, [2.0, 6.0, 10.0], batch_size=8, client=cluster)
+    assert set(ds.status.values) == {"ok"} and ds.sizes["sample"] == 16
+    values = ds.preload.values
+    assert values.min() >= 1500.0 and values.max() <= 4500.0 and np.ptp(values) > 2000.0
+    for i in range(16):
+        ref = reference_critical_speed(_values({"N0": values[i]}))
+        # achieved: ~1e-14 relative (Newton on the crossing equations vs mpmath roots)
+        assert ds.critical_speed.values[i] == pytest.approx(ref, rel=1e-12)
+        squeal = [unstable for unstable in ds.unstable_poles.values[i] > 0]
+        assert squeal == [s > ref for s in (2.0, 6.0, 10.0)]
+    assert ds.preload.attrs["role"] == "parameter"
+    with pytest.raises(ValueError, match="friction"):
+        brakectl.study(fam, scatter_from_dict(
+            {"sampling": {"n": 4}, "scatter": {"factors": {
+                "friction": {"dist": "uniform", "low": 0.1, "high": 1}}}}), client=cluster)
