@@ -5,9 +5,9 @@ Two models:
 
 * the paper's brake (2 DOF), scatter of ``mu``, ``alpha``, ``k``, ``d`` (Sobol');
 * a 20-DOF speed family standing in for a finite-element-reduced brake: ten brake copies with
-  separated inertias (``I_D1 = I_D2 = 0.16 (1 + 0.35 i)``), block-diagonal, with one named factor
-  ``mu`` that sets the friction coefficient of every copy (the ``parameters`` /
-  ``with_value`` contract of model files; ``brakectl.load_model`` is not in this tree yet).
+  separated inertias (``I_D1 = I_D2 = 0.16 (1 + 0.35 i)``), block-diagonal, built with
+  ``SpeedFamily.from_terms`` with one named factor ``preload`` that sets the pad preload ``N0``
+  of every copy (the friction terms of ``C1`` and ``K0``; scattered by ``[scatter.factors]``).
 
 Contender: ``brakectl.studies.study.evaluate_batch`` on one core (vectorised over a batch), and
 the whole ``brakectl.study`` on a local cluster of one worker per core (persisting every batch
@@ -22,7 +22,6 @@ Scheduler overhead per batch: the round trip of a no-op task on the warm cluster
 
 from __future__ import annotations
 
-import dataclasses
 import os
 import tempfile
 import time
@@ -33,7 +32,7 @@ import scipy.linalg
 
 import brakectl
 from brakectl.models.brake import brake_family
-from brakectl.models.family import SpeedFamily
+from brakectl.models.family import MATRICES, SpeedFamily
 from brakectl.studies.scatter import scatter_from_dict
 from brakectl.studies.study import _write, evaluate_batch, study
 
@@ -48,36 +47,31 @@ BRAKE_SCATTER = {"sampling": {"method": "sobol", "n": 4096, "seed": 1},
 COPIES = 10
 
 
-@dataclasses.dataclass(frozen=True, eq=False)
-class Copies(SpeedFamily):
-    """Block-diagonal brake copies with the named factor ``mu`` (stand-in FE model)."""
+def copies(preload: float = 3000.0) -> SpeedFamily:
+    """Block-diagonal brake copies with the named factor ``preload`` (stand-in FE model).
 
-    @property
-    def parameters(self) -> dict:
-        return {"mu": self._mu}
-
-    @classmethod
-    def build(cls, mu: float) -> Copies:
-        base = brakectl.preset("paper").with_value("mu", mu)
-        fams = [brake_family(base.with_value("I_D1", 0.16 * (1 + 0.35 * i))
-                             .with_value("I_D2", 0.16 * (1 + 0.35 * i))) for i in range(COPIES)]
-        mats = {k: scipy.linalg.block_diag(*[getattr(f, k) for f in fams])
-                for k in ("M", "C0", "C1", "G", "K0", "K2")}
-        out = cls(dofs=tuple(f"q{j}" for j in range(2 * COPIES)), **mats)
-        object.__setattr__(out, "_mu", mu)
-        return out
-
-    def value(self, name: str) -> float:
-        return self.parameters[name]
-
-    def with_value(self, name: str, value: float) -> Copies:
-        if name != "mu":
-            raise ValueError(f"unknown factor {name!r}; factors: mu")
-        return Copies.build(value)
+    The pad preload ``N0`` of the paper's brake enters its matrices affinely (the friction
+    terms of ``C1`` and ``K0``), so ``base + preload * slope`` is every copy at
+    ``N0 = preload``: the slope and base come from each copy's family at 1000 N and 2000 N.
+    """
+    base = brakectl.preset("paper")
+    base_mats, slope_mats = [], []
+    for i in range(COPIES):
+        copy = base.with_value("I_D1", 0.16 * (1 + 0.35 * i)).with_value("I_D2",
+                                                                          0.16 * (1 + 0.35 * i))
+        f1, f2 = (brake_family(copy.with_value("N0", v)) for v in (1000.0, 2000.0))
+        slope = {k: (getattr(f2, k) - getattr(f1, k)) / 1000.0 for k in MATRICES}
+        slope_mats.append(slope)
+        base_mats.append({k: getattr(f1, k) - 1000.0 * slope[k] for k in MATRICES})
+    block = {k: scipy.linalg.block_diag(*[m[k] for m in base_mats]) for k in MATRICES}
+    terms = {k: scipy.linalg.block_diag(*[m[k] for m in slope_mats]) for k in ("C1", "K0")}
+    return SpeedFamily.from_terms(block, {"preload": terms}, {"preload": preload},
+                                  dofs=tuple(f"q{j}" for j in range(2 * COPIES)))
 
 
 FE_SCATTER = {"sampling": {"method": "sobol", "n": 64, "seed": 1},
-              "scatter": {"factors": {"mu": {"dist": "uniform", "low": 0.25, "high": 0.45}}}}
+              "scatter": {"factors": {"preload": {"dist": "uniform", "low": 2000.0,
+                                                     "high": 4000.0}}}}
 
 
 def best(fn, repeat=3) -> float:
@@ -139,7 +133,7 @@ def main() -> None:
             tempfile.TemporaryDirectory() as tmp:
         measure("paper brake (2 DOF)", brakectl.preset("paper"),
                 scatter_from_dict(BRAKE_SCATTER), 512, 4096, 1024, client, tmp)
-        measure(f"{2 * COPIES}-DOF family", Copies.build(0.3), scatter_from_dict(FE_SCATTER),
+        measure(f"{2 * COPIES}-DOF family", copies(), scatter_from_dict(FE_SCATTER),
                 16, 16, 8, client, tmp)
 
         def round_trip():
