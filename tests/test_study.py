@@ -391,3 +391,18 @@ preload = { dist = "uniform", low = 1500.0, high = 4500.0 }
         brakectl.study(fam, scatter_from_dict(
             {"sampling": {"n": 4}, "scatter": {"factors": {
                 "friction": {"dist": "uniform", "low": 0.1, "high": 1}}}}), client=cluster)
+
+
+def test_default_local_cluster(reference_ds):
+    """``client=None``: the study starts its own local cluster of worker processes, gives the
+    serial run's dataset bit for bit, and stops the cluster (no worker process is left)."""
+    import multiprocessing
+
+    before = set(multiprocessing.active_children())
+    ds = brakectl.study(brakectl.preset("paper"), scatter_from_dict(SCATTER), SPEEDS,
+                        batch_size=BATCH, progress=False)
+    _same(ds, reference_ds)
+    deadline = time.monotonic() + 30
+    while set(multiprocessing.active_children()) - before and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not set(multiprocessing.active_children()) - before
