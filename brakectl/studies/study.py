@@ -267,8 +267,25 @@ def _client(client, connect_timeout: float):
     if client is None:
         workers = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") \
             else os.cpu_count() or 1
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                               dashboard_address=":0")
+        # The worker processes are started with SIGINT ignored: a Ctrl-C on the terminal
+        # reaches the whole process group, and this process alone should stop the study
+        # (keeping the finished batches) and close the cluster, without every worker
+        # printing its own KeyboardInterrupt traceback. The cluster's own log lines (on an
+        # interruption: "still alive, killing", heartbeat errors of workers being stopped)
+        # are silenced for the same reason; an error inside a batch still reaches the caller
+        # through its future.
+        import logging
+        import signal
+        import threading
+
+        main = threading.current_thread() is threading.main_thread()
+        old = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+        try:
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                   dashboard_address=":0", silence_logs=logging.CRITICAL)
+        finally:
+            if main:
+                signal.signal(signal.SIGINT, old)
         return Client(cluster), True
     if isinstance(client, str):
         try:
