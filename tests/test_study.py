@@ -254,6 +254,8 @@ def test_propensity_of_a_known_scatter(cluster):
         assert p.lower[j] <= exact <= p.upper[j]
     rank = brakectl.sensitivity(ds)
     assert rank.names == ("alpha",) and rank.rho[0] == pytest.approx(-1.0, abs=1e-12)
+    (name, rho, _), = rank  # a sequence of (name, rho, p_value)
+    assert name == "alpha" and rho == rank.rho[0] and rank[0] == rank[-1]
 
 
 def test_failed_samples_are_kept_with_their_reason(serial):

@@ -29,6 +29,8 @@ from pathlib import Path
 
 import numpy as np
 
+from brakectl.results import ResultSequence
+
 
 def wilson_interval(k, n, confidence: float = 0.95) -> tuple[np.ndarray, np.ndarray]:
     """Wilson score interval of ``k`` successes in ``n`` trials (arrays broadcast).
@@ -135,8 +137,10 @@ def propensity(ds, confidence: float = 0.95) -> Propensity:
 
 
 @dataclass(frozen=True, eq=False)
-class Sensitivity:
+class Sensitivity(ResultSequence):
     """Spearman rank correlation of the critical speed with each scattered parameter.
+
+    A sequence of ``(name, rho, p_value)``, strongest first.
 
     Attributes
     ----------
@@ -162,8 +166,8 @@ class Sensitivity:
         top = ", ".join(f"{n} {r:+.2f}" for n, r in zip(self.names, self.rho, strict=True))
         return f"Sensitivity(Spearman rho of the critical speed: {top})"
 
-    def __len__(self) -> int:
-        return len(self.names)
+    def _items(self) -> tuple:
+        return tuple(zip(self.names, self.rho.tolist(), self.p_value.tolist(), strict=True))
 
     @property
     def strongest(self) -> str:
