@@ -408,3 +408,50 @@ def test_default_local_cluster(reference_ds):
     while set(multiprocessing.active_children()) - before and time.monotonic() < deadline:
         time.sleep(0.1)
     assert not set(multiprocessing.active_children()) - before
+
+
+def test_cli_model_file_factor(cluster, tmp_path, write_toml, capsys):
+    """``brakectl study --model FILE``: the named factor of a TOML model file (the preload
+    family's matrices in an .npz), scattered by ``[scatter.factors]``; reference: the exact
+    Hurwitz critical speed with ``N0`` = the sampled factor."""
+    from brakectl.models.family import MATRICES
+
+    fam = _preload_family()
+    slope = fam.factors["preload"]
+    base = {m: getattr(fam, m) - 3000.0 * slope.get(m, 0.0) for m in MATRICES}
+    np.savez(tmp_path / "parts.npz", **base, dC1=slope["C1"], dK0=slope["K0"])
+    model = write_toml("""
+name = "preload brake"
+[parameters]
+preload = 3000.0
+[matrices]
+M = "parts.npz:M"
+C0 = "parts.npz:C0"
+C1 = ["parts.npz:C1", { file = "parts.npz:dC1", times = "preload" }]
+G = "parts.npz:G"
+K0 = ["parts.npz:K0", { file = "parts.npz:dK0", times = "preload" }]
+K2 = "parts.npz:K2"
+""", "model.toml")
+    scatter = write_toml("""
+[sampling]
+n = 8
+[scatter.factors]
+preload = { dist = "uniform", low = 1500.0, high = 4500.0 }
+""", "factors.toml")
+    out = tmp_path / "s.nc"
+    code = cli.main(["study", "--model", str(model), "--scatter", str(scatter), "--out",
+                     str(out), "--speeds", "2:10:3", "--batch-size", "4", "--scheduler",
+                     cluster.scheduler.address, "--json"])
+    captured = capsys.readouterr()
+    assert code == 0, captured.err
+    ds = xr.load_dataset(out, engine="netcdf4")
+    for i in range(8):
+        ref = reference_critical_speed(_values({"N0": ds.preload.values[i]}))
+        # achieved: ~1e-14 relative
+        assert ds.critical_speed.values[i] == pytest.approx(ref, rel=1e-12)
+    bad = write_toml('[sampling]\nn = 4\n[scatter.factors]\n'
+                     'friction = { dist = "uniform", low = 0.1, high = 1 }\n')
+    code = cli.main(["study", "--model", str(model), "--scatter", str(bad), "--out",
+                     str(tmp_path / "t.nc")])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and "unknown factor 'friction'" in err

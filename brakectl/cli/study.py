@@ -8,7 +8,13 @@ import sys
 
 import numpy as np
 
-from brakectl.cli.arguments import add_params_options, params_from, positive_arg, range_arg
+from brakectl.cli.arguments import (
+    add_params_options,
+    model_from,
+    params_from,
+    positive_arg,
+    range_arg,
+)
 from brakectl.stability.range import DEFAULT_RANGE
 
 
@@ -43,8 +49,10 @@ def _cmd_study(args) -> int:
     from brakectl.studies.study import study
     from brakectl.studies.summary import propensity, sensitivity
 
-    params = params_from(args, override_alpha=False)
-    model = args.params if args.params else params
+    if args.model is not None:  # its named factors are scattered by [scatter.factors]
+        model = model_from(args, override_alpha=False)
+    else:
+        model = args.params if args.params else params_from(args, override_alpha=False)
     parts = Path(args.out).with_name(Path(args.out).name + ".parts")
     try:
         ds = study(model, args.scatter, args.speeds, speed_range=args.range, n=args.n,
@@ -81,7 +89,7 @@ def _cmd_study(args) -> int:
 def register(sub) -> None:
     p = sub.add_parser("study", help="squeal propensity under parameter scatter "
                        "(samples of a scatter file, on dask.distributed)")
-    add_params_options(p, alpha=False)
+    add_params_options(p, alpha=False, model=True)
     p.add_argument("--scatter", metavar="FILE", required=True, help="TOML scatter file")
     p.add_argument("--out", metavar="FILE", required=True, help="netCDF file to write")
     p.add_argument("--n", type=count_arg, metavar="N",
