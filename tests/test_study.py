@@ -225,6 +225,7 @@ def test_unreachable_scheduler(tmp_path, write_toml, capsys):
                      "--scheduler", address, "--connect-timeout", "0.5"])
     err = capsys.readouterr().err
     assert code == 2 and err.count("\n") == 1 and "cannot reach the dask scheduler" in err
+    assert not list(tmp_path.glob("s.nc*"))  # no parts folder that would ask for --resume
 
 
 def test_propensity_of_a_known_scatter(cluster):

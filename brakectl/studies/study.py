@@ -393,6 +393,7 @@ def study(model: Params | SpeedFamily | str | Path, scatter: Scatter | str | Pat
                for b, s in enumerate(range(0, scatter.n, batch_size))]
 
     parts_dir = done = None
+    created = False  # the parts folder is this call's
     found: dict[int, object] = {}
     if out is not None:
         out = Path(out)
@@ -415,13 +416,19 @@ def study(model: Params | SpeedFamily | str | Path, scatter: Scatter | str | Pat
                                  "scatter, speeds or batch size differ); cannot resume it")
         else:
             parts_dir.mkdir()
+            created = True
             manifest.write_text(json.dumps({"fingerprint": key, "batches": len(batches)}))
         done = {int(p.stem.split("-")[1]) for p in parts_dir.glob("batch-*.nc")}
     resumed = len(done or ())
     todo = [b for b in batches if b[0] not in (done or set())]
 
     if todo:
-        c, owned = _client(client, connect_timeout)
+        try:
+            c, owned = _client(client, connect_timeout)
+        except BaseException:
+            if created:
+                shutil.rmtree(parts_dir)  # nothing ran: leave no folder that asks to resume
+            raise
         try:
             _run(c, model, scatter, speeds, (lo, hi), todo, key, parts_dir, found, progress)
         finally:
