@@ -59,7 +59,7 @@ def main(n: int = 4096, client=None, out: Path = OUT) -> None:
     ds = brakectl.study(brakectl.preset("paper"), scatter, SPEEDS, n=n, client=client,
                         out=out / "fig_study_propensity.nc")
     p = brakectl.propensity(ds)
-    s = brakectl.sensitivity(ds)
+    s = brakectl.rank_sensitivity(ds)
     p.to_csv(out / "fig_study_propensity.csv")
     s.to_csv(out / "fig_study_sensitivity.csv")
     fig, axes = plot.subplots(1, 3, figsize=(plot.A4_WIDTH * 1.5, 3.4), layout="constrained")

@@ -47,7 +47,8 @@ _PUBLIC = {
     "brakectl.report.build": ("ReportSettings", "build_report"),
     "brakectl.studies.scatter": ("Scatter", "load_scatter"),
     "brakectl.studies.study": ("study",),
-    "brakectl.studies.summary": ("Propensity", "Sensitivity", "propensity", "sensitivity"),
+    "brakectl.studies.summary": ("Propensity", "RankSensitivity", "propensity",
+                                 "rank_sensitivity"),
 }
 _WHERE = {name: module for module, names in _PUBLIC.items() for name in names}
 

@@ -253,7 +253,7 @@ def test_propensity_of_a_known_scatter(cluster):
         exact = (b - star) / (b - a)
         assert abs(p.fraction[j] - exact) <= 1 / n
         assert p.lower[j] <= exact <= p.upper[j]
-    rank = brakectl.sensitivity(ds)
+    rank = brakectl.rank_sensitivity(ds)
     assert rank.names == ("alpha",) and rank.rho[0] == pytest.approx(-1.0, abs=1e-12)
     (name, rho, _), = rank  # a sequence of (name, rho, p_value)
     assert name == "alpha" and rho == rank.rho[0] and rank[0] == rank[-1]
@@ -456,3 +456,14 @@ preload = { dist = "uniform", low = 1500.0, high = 4500.0 }
                      str(tmp_path / "t.nc")])
     err = capsys.readouterr().err
     assert code == 2 and err.count("\n") == 1 and "unknown factor 'friction'" in err
+
+
+def test_public_names_are_unique():
+    """Every public name is exported by one module only (``study``'s summaries once shadowed
+    issue 12's ``brakectl.sensitivity``): the lazy table has no name twice."""
+    from brakectl import _PUBLIC
+
+    names = [n for group in _PUBLIC.values() for n in group]
+    assert len(names) == len(set(names)), sorted(n for n in set(names) if names.count(n) > 1)
+    assert brakectl.sensitivity.__module__ == "brakectl.design.sensitivity"
+    assert brakectl.rank_sensitivity.__module__ == "brakectl.studies.summary"

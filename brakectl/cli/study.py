@@ -47,7 +47,7 @@ def _cmd_study(args) -> int:
     from pathlib import Path
 
     from brakectl.studies.study import study
-    from brakectl.studies.summary import propensity, sensitivity
+    from brakectl.studies.summary import propensity, rank_sensitivity
 
     if args.model is not None:  # its named factors are scattered by [scatter.factors]
         model = model_from(args, override_alpha=False)
@@ -64,7 +64,7 @@ def _cmd_study(args) -> int:
               "run the same command with --resume to finish", file=sys.stderr)
         return 130
     prop = propensity(ds)
-    sens = sensitivity(ds) if prop.n_ok >= 3 else None
+    sens = rank_sensitivity(ds) if prop.n_ok >= 3 else None
     n = ds.sizes["sample"]
     batches = -(-n // args.batch_size)
     if args.json:

@@ -34,10 +34,10 @@ def section_study(ds, source: str = "") -> Section:
         plot_tornado,
     )
     from brakectl.plot.vector import figure_svg_pdf
-    from brakectl.studies.summary import propensity, sensitivity
+    from brakectl.studies.summary import propensity, rank_sensitivity
 
     p = propensity(ds)
-    sens = sensitivity(ds) if p.n_ok >= 3 else None
+    sens = rank_sensitivity(ds) if p.n_ok >= 3 else None
     pick = np.unique(np.linspace(0, len(p) - 1, min(len(p), MAX_ROWS)).round().astype(int))
     rows = tuple((f"{p.speeds[i]:.4g}", f"{100 * p.fraction[i]:.1f}",
                   f"{100 * p.lower[i]:.1f} .. {100 * p.upper[i]:.1f}") for i in pick)

@@ -7,7 +7,7 @@
   normal approximation, it stays inside [0, 1] and is not degenerate at a fraction of 0 or 1
   (Brown, Cai and DasGupta 2001, Statistical Science 16(2), 101-133). It is the interval of a
   random sample; for a Sobol' or Latin-hypercube design the true error is usually smaller.
-* :func:`sensitivity` — Spearman's rank correlation of the critical speed with each scattered
+* :func:`rank_sensitivity` — Spearman's rank correlation of the critical speed with each scattered
   parameter (ranks: a sample that is stable throughout the range, critical speed = inf, ranks
   highest, so no sample is dropped), with its p-value.
 
@@ -137,7 +137,7 @@ def propensity(ds, confidence: float = 0.95) -> Propensity:
 
 
 @dataclass(frozen=True, eq=False)
-class Sensitivity(ResultSequence):
+class RankSensitivity(ResultSequence):
     """Spearman rank correlation of the critical speed with each scattered parameter.
 
     A sequence of ``(name, rho, p_value)``, strongest first.
@@ -164,7 +164,7 @@ class Sensitivity(ResultSequence):
 
     def __repr__(self) -> str:
         top = ", ".join(f"{n} {r:+.2f}" for n, r in zip(self.names, self.rho, strict=True))
-        return f"Sensitivity(Spearman rho of the critical speed: {top})"
+        return f"RankSensitivity(Spearman rho of the critical speed: {top})"
 
     def _items(self) -> tuple:
         return tuple(zip(self.names, self.rho.tolist(), self.p_value.tolist(), strict=True))
@@ -198,7 +198,7 @@ class Sensitivity(ResultSequence):
         return plot_critical_speed_scatter(self, name or self.strongest, ax=ax, **kwargs)
 
 
-def sensitivity(ds) -> Sensitivity:
+def rank_sensitivity(ds) -> RankSensitivity:
     """Rank correlation (Spearman) of the critical speed with each scattered parameter.
 
     Parameters
@@ -208,7 +208,7 @@ def sensitivity(ds) -> Sensitivity:
 
     Returns
     -------
-    Sensitivity
+    RankSensitivity
     """
     from scipy.stats import spearmanr
 
@@ -230,6 +230,6 @@ def sensitivity(ds) -> Sensitivity:
         rho.append(float(r.statistic) if math.isfinite(r.statistic) else 0.0)
         p.append(float(r.pvalue) if math.isfinite(r.pvalue) else 1.0)
     order = np.argsort(-np.abs(rho), kind="stable")
-    return Sensitivity(tuple(names[i] for i in order), np.asarray(rho)[order],
+    return RankSensitivity(tuple(names[i] for i in order), np.asarray(rho)[order],
                        np.asarray(p)[order], values, cs,
                        {n: str(ds[n].attrs.get("units", "")) for n in names})
