@@ -225,6 +225,7 @@ def test_unreachable_scheduler(tmp_path, write_toml, capsys):
                      "--scheduler", address, "--connect-timeout", "0.5"])
     err = capsys.readouterr().err
     assert code == 2 and err.count("\n") == 1 and "cannot reach the dask scheduler" in err
+    assert not list(tmp_path.glob("s.nc*"))  # no parts folder that would ask for --resume
 
 
 def test_propensity_of_a_known_scatter(cluster):
@@ -254,6 +255,8 @@ def test_propensity_of_a_known_scatter(cluster):
         assert p.lower[j] <= exact <= p.upper[j]
     rank = brakectl.rank_correlation(ds)
     assert rank.names == ("alpha",) and rank.rho[0] == pytest.approx(-1.0, abs=1e-12)
+    (name, rho, _), = rank  # a sequence of (name, rho, p_value)
+    assert name == "alpha" and rho == rank.rho[0] and rank[0] == rank[-1]
 
 
 def test_failed_samples_are_kept_with_their_reason(serial):
@@ -344,3 +347,112 @@ def test_report_with_a_bad_study_file(tmp_path, capsys):
         err = capsys.readouterr().err
         assert code == 2 and err.count("\n") == 1 and match in err
         assert not (tmp_path / "r").exists()
+
+
+def _preload_family():
+    """The paper's brake as a ``from_terms`` family with the pad preload as a named factor.
+
+    ``N0`` enters the brake's matrices affinely (friction terms in ``C1`` and ``K0``), so
+    ``base + preload * slope`` with the slope from two brake families is the brake with
+    ``N0 = preload`` (to rounding, ~1e-16 of the entries)."""
+    from brakectl.models.family import MATRICES
+
+    params = brakectl.preset("paper")
+    f1, f2 = (brakectl.brake_family(params.with_value("N0", v)) for v in (1000.0, 2000.0))
+    slope = {m: (getattr(f2, m) - getattr(f1, m)) / 1000.0 for m in MATRICES}
+    base = {m: getattr(f1, m) - 1000.0 * slope[m] for m in MATRICES}
+    assert not any(slope[m].any() for m in ("M", "C0", "G", "K2"))  # only C1 and K0 move
+    return brakectl.SpeedFamily.from_terms(
+        base, {"preload": {"C1": slope["C1"], "K0": slope["K0"]}}, {"preload": 3000.0})
+
+
+def test_named_factor_of_a_family(cluster, write_toml):
+    """A ``[scatter.factors]`` table on a ``from_terms`` family, on two worker processes.
+    Reference: the exact Hurwitz critical speed of the paper's brake with ``N0`` set to the
+    sampled factor (``tests/reference_crossings.py``, mpmath, no brakectl)."""
+    scatter = write_toml("""
+[sampling]
+method = "sobol"
+n = 16
+seed = 3
+[scatter.factors]
+preload = { dist = "uniform", low = 1500.0, high = 4500.0 }
+""", "factors.toml")
+    fam = _preload_family()
+    ds = brakectl.study(fam, scatter, [2.0, 6.0, 10.0], batch_size=8, client=cluster)
+    assert set(ds.status.values) == {"ok"} and ds.sizes["sample"] == 16
+    values = ds.preload.values
+    assert values.min() >= 1500.0 and values.max() <= 4500.0 and np.ptp(values) > 2000.0
+    for i in range(16):
+        ref = reference_critical_speed(_values({"N0": values[i]}))
+        # achieved: ~1e-14 relative (Newton on the crossing equations vs mpmath roots)
+        assert ds.critical_speed.values[i] == pytest.approx(ref, rel=1e-12)
+        squeal = [unstable for unstable in ds.unstable_poles.values[i] > 0]
+        assert squeal == [s > ref for s in (2.0, 6.0, 10.0)]
+    assert ds.preload.attrs["role"] == "parameter"
+    with pytest.raises(ValueError, match="friction"):
+        brakectl.study(fam, scatter_from_dict(
+            {"sampling": {"n": 4}, "scatter": {"factors": {
+                "friction": {"dist": "uniform", "low": 0.1, "high": 1}}}}), client=cluster)
+
+
+def test_default_local_cluster(reference_ds):
+    """``client=None``: the study starts its own local cluster of worker processes, gives the
+    serial run's dataset bit for bit, and stops the cluster (no worker process is left)."""
+    import multiprocessing
+
+    before = set(multiprocessing.active_children())
+    ds = brakectl.study(brakectl.preset("paper"), scatter_from_dict(SCATTER), SPEEDS,
+                        batch_size=BATCH, progress=False)
+    _same(ds, reference_ds)
+    deadline = time.monotonic() + 30
+    while set(multiprocessing.active_children()) - before and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not set(multiprocessing.active_children()) - before
+
+
+def test_cli_model_file_factor(cluster, tmp_path, write_toml, capsys):
+    """``brakectl study --model FILE``: the named factor of a TOML model file (the preload
+    family's matrices in an .npz), scattered by ``[scatter.factors]``; reference: the exact
+    Hurwitz critical speed with ``N0`` = the sampled factor."""
+    from brakectl.models.family import MATRICES
+
+    fam = _preload_family()
+    slope = fam.factors["preload"]
+    base = {m: getattr(fam, m) - 3000.0 * slope.get(m, 0.0) for m in MATRICES}
+    np.savez(tmp_path / "parts.npz", **base, dC1=slope["C1"], dK0=slope["K0"])
+    model = write_toml("""
+name = "preload brake"
+[parameters]
+preload = 3000.0
+[matrices]
+M = "parts.npz:M"
+C0 = "parts.npz:C0"
+C1 = ["parts.npz:C1", { file = "parts.npz:dC1", times = "preload" }]
+G = "parts.npz:G"
+K0 = ["parts.npz:K0", { file = "parts.npz:dK0", times = "preload" }]
+K2 = "parts.npz:K2"
+""", "model.toml")
+    scatter = write_toml("""
+[sampling]
+n = 8
+[scatter.factors]
+preload = { dist = "uniform", low = 1500.0, high = 4500.0 }
+""", "factors.toml")
+    out = tmp_path / "s.nc"
+    code = cli.main(["study", "--model", str(model), "--scatter", str(scatter), "--out",
+                     str(out), "--speeds", "2:10:3", "--batch-size", "4", "--scheduler",
+                     cluster.scheduler.address, "--json"])
+    captured = capsys.readouterr()
+    assert code == 0, captured.err
+    ds = xr.load_dataset(out, engine="netcdf4")
+    for i in range(8):
+        ref = reference_critical_speed(_values({"N0": ds.preload.values[i]}))
+        # achieved: ~1e-14 relative
+        assert ds.critical_speed.values[i] == pytest.approx(ref, rel=1e-12)
+    bad = write_toml('[sampling]\nn = 4\n[scatter.factors]\n'
+                     'friction = { dist = "uniform", low = 0.1, high = 1 }\n')
+    code = cli.main(["study", "--model", str(model), "--scatter", str(bad), "--out",
+                     str(tmp_path / "t.nc")])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and "unknown factor 'friction'" in err

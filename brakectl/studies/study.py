@@ -267,8 +267,25 @@ def _client(client, connect_timeout: float):
     if client is None:
         workers = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") \
             else os.cpu_count() or 1
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                               dashboard_address=":0")
+        # The worker processes are started with SIGINT ignored: a Ctrl-C on the terminal
+        # reaches the whole process group, and this process alone should stop the study
+        # (keeping the finished batches) and close the cluster, without every worker
+        # printing its own KeyboardInterrupt traceback. The cluster's own log lines (on an
+        # interruption: "still alive, killing", heartbeat errors of workers being stopped)
+        # are silenced for the same reason; an error inside a batch still reaches the caller
+        # through its future.
+        import logging
+        import signal
+        import threading
+
+        main = threading.current_thread() is threading.main_thread()
+        old = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+        try:
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                   dashboard_address=":0", silence_logs=logging.CRITICAL)
+        finally:
+            if main:
+                signal.signal(signal.SIGINT, old)
         return Client(cluster), True
     if isinstance(client, str):
         try:
@@ -376,6 +393,7 @@ def study(model: Params | SpeedFamily | str | Path, scatter: Scatter | str | Pat
                for b, s in enumerate(range(0, scatter.n, batch_size))]
 
     parts_dir = done = None
+    created = False  # the parts folder is this call's
     found: dict[int, object] = {}
     if out is not None:
         out = Path(out)
@@ -398,13 +416,19 @@ def study(model: Params | SpeedFamily | str | Path, scatter: Scatter | str | Pat
                                  "scatter, speeds or batch size differ); cannot resume it")
         else:
             parts_dir.mkdir()
+            created = True
             manifest.write_text(json.dumps({"fingerprint": key, "batches": len(batches)}))
         done = {int(p.stem.split("-")[1]) for p in parts_dir.glob("batch-*.nc")}
     resumed = len(done or ())
     todo = [b for b in batches if b[0] not in (done or set())]
 
     if todo:
-        c, owned = _client(client, connect_timeout)
+        try:
+            c, owned = _client(client, connect_timeout)
+        except BaseException:
+            if created:
+                shutil.rmtree(parts_dir)  # nothing ran: leave no folder that asks to resume
+            raise
         try:
             _run(c, model, scatter, speeds, (lo, hi), todo, key, parts_dir, found, progress)
         finally:
