@@ -158,13 +158,20 @@ def test_worker_killed_mid_study(cluster, reference_ds, tmp_path):
 
 
 class Slow(WorkerPlugin):
-    """Delays the start of every study batch, so that an interruption comes mid-study."""
+    """Delays the start of every study batch after a worker's first by 3 s, so that the
+    interruption (sent once the first batch is on disk) comes mid-study even on a loaded
+    machine (a uniform 0.5 s let the whole study finish first under load)."""
 
     name = "slow"
 
+    def __init__(self):
+        self.started = 0
+
     def transition(self, key, start, finish, **kwargs):
         if finish == "executing" and "brakectl-study" in str(key):
-            time.sleep(0.5)
+            self.started += 1
+            if self.started > 1:
+                time.sleep(3.0)
 
 
 def test_resume_after_interruption(cluster, reference_ds, tmp_path, write_toml, capsys):
