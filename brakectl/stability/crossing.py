@@ -39,10 +39,11 @@ to a fold (two crossings about to merge) a scaled residual of 1e-14 still leaves
 _ABSTOL_STEP = 1e-12
 RESIDUAL_TOL = 1e-13
 """A solution is accepted only with a scaled residual below this."""
-CASADI_MAX_N = 24
-"""Above this size the CasADi graph (six symbolic n x n matrices) costs seconds to build
-(8 s at n = 100), so :func:`solve_crossing` runs the same Newton iteration on the same
-equations with dense numpy Jacobians instead."""
+SX_MAX_N = 16
+"""Up to this size the rootfinder is built on scalar (SX) symbols, which solve fastest;
+above it on matrix (MX) symbols: SX needs ``6 n^2`` scalar symbols and its graph takes
+seconds to build at n = 100 (8 s), the MX graph is a handful of matrix nodes (0.1 s at
+n = 100, 1.5 s at n = 400, most of it the Jacobian's sparsity). Same equations either way."""
 
 
 def crossing_equations(x, mats, c, scale):
@@ -73,17 +74,40 @@ def crossing_equations(x, mats, c, scale):
 
 @functools.cache
 def crossing_rootfinder(n: int) -> ca.Function:
-    """CasADi Newton rootfinder ``(x0, p) -> x`` for an ``n``-DOF crossing (built once)."""
+    """CasADi Newton rootfinder ``(x0, p) -> x`` for an ``n``-DOF crossing (built once).
+
+    ``p`` is the vector of :func:`pack_parameters`. Scalar (SX) symbols up to
+    :data:`SX_MAX_N` DOFs, matrix (MX) symbols above (see there).
+    """
     import casadi as ca
 
-    x = ca.SX.sym("x", 2 * n + 2)
-    p = ca.SX.sym("p", 6 * n * n + 2 * n + 1)
-    mats = [ca.reshape(p[k * n * n : (k + 1) * n * n], n, n) for k in range(6)]
-    c = (p[6 * n * n : 6 * n * n + n], p[6 * n * n + n : 6 * n * n + 2 * n])
-    g = ca.Function("crossing_residual", [x, p], [crossing_equations(x, mats, c, p[-1])])
     opts = {"abstol": _ABSTOL, "abstolStep": _ABSTOL_STEP, "max_iter": 50,
             "error_on_fail": False}
-    return ca.rootfinder("crossing", "newton", g, opts)
+    if n <= SX_MAX_N:
+        x = ca.SX.sym("x", 2 * n + 2)
+        p = ca.SX.sym("p", 6 * n * n + 2 * n + 1)
+        g = ca.Function("crossing_residual", [x, p],
+                        [crossing_equations(x, *_unpack_parameters(p, n))])
+        return ca.rootfinder("crossing", "newton", g, opts)
+    x = ca.MX.sym("x", 2 * n + 2)
+    mats = [ca.MX.sym(name, n, n) for name in ("M", "C0", "C1", "G", "K0", "K2")]
+    c = (ca.MX.sym("c_re", n), ca.MX.sym("c_im", n))
+    scale = ca.MX.sym("scale")
+    g = ca.Function("crossing_residual", [x, *mats, *c, scale],
+                    [crossing_equations(x, mats, c, scale)])
+    rf = ca.rootfinder("crossing_matrices", "newton", g, opts)
+    x0 = ca.MX.sym("x0", 2 * n + 2)
+    p = ca.MX.sym("p", 6 * n * n + 2 * n + 1)
+    mats_p, c_p, scale_p = _unpack_parameters(p, n)
+    return ca.Function("crossing", [x0, p], [rf(x0, *mats_p, *c_p, scale_p)])
+
+
+def _unpack_parameters(p, n: int):
+    """``(mats, c, scale)`` as slices of the CasADi vector ``p`` of :func:`pack_parameters`."""
+    import casadi as ca
+
+    mats = [ca.reshape(p[k * n * n : (k + 1) * n * n], n, n) for k in range(6)]
+    return mats, (p[6 * n * n : 6 * n * n + n], p[6 * n * n + n : 6 * n * n + 2 * n]), p[-1]
 
 
 @functools.cache
@@ -191,10 +215,7 @@ def solve_crossing(family: SpeedFamily, speed0: float, omega0: float,
     v0 = v0 / np.linalg.norm(v0)  # c = v0: c^H v0 = 1 and |v| = O(1)
     scale = residual_scale(family, speed0, omega0)
     x0 = np.concatenate([[speed0, omega0], v0.real, v0.imag])
-    if n <= CASADI_MAX_N:
-        x = np.asarray(crossing_rootfinder(n)(x0, pack_parameters(family, v0, scale))).ravel()
-    else:
-        x = _dense_newton(family, x0, v0, float(scale))
+    x = np.asarray(crossing_rootfinder(n)(x0, pack_parameters(family, v0, scale))).ravel()
     s, w, v = unpack_solution(x, n)
     s, w = float(s), float(w)
     if not (np.all(np.isfinite(x)) and s > 0):
@@ -204,45 +225,6 @@ def solve_crossing(family: SpeedFamily, speed0: float, omega0: float,
         return None
     return CrossingSolution(speed=s, omega=abs(w), v=v if w >= 0 else v.conj(),
                             residual=residual)
-
-
-def _dense_newton(family: SpeedFamily, x0: np.ndarray, c: np.ndarray, scale: float,
-                  max_iter: int = 50) -> np.ndarray:
-    """Newton on the crossing equations of :func:`crossing_rootfinder` with numpy (large n).
-
-    Same unknowns, residual rows and stopping rule on the step (``_ABSTOL_STEP``).
-    """
-    n = family.n
-    M, C0, C1, G, K0, K2 = _arrays(family)
-    x = x0.astype(float).copy()
-    for _ in range(max_iter):
-        s, w = x[0], x[1]
-        v = x[2 : 2 + n] + 1j * x[2 + n :]
-        C = C0 + C1 / s + s * G
-        Q = -w * w * M + 1j * w * C + K0 + s * s * K2
-        r = np.concatenate([Q @ v / scale, [np.vdot(c, v) - 1]])
-        dQ_ds = 1j * w * (-C1 / s**2 + G) + 2 * s * K2
-        dQ_dw = -2 * w * M + 1j * C
-        J = np.zeros((n + 1, n + 2), dtype=complex)  # complex rows, [ds, dw, dv] columns
-        J[:n, 0] = dQ_ds @ v / scale
-        J[:n, 1] = dQ_dw @ v / scale
-        J[:n, 2:] = Q / scale
-        J[n, 2:] = c.conj()
-        # real form: v = vr + i vi; d/dvi of (Q v) is i Q
-        Jr = np.zeros((2 * n + 2, 2 * n + 2))
-        for rows, part in ((slice(0, n + 1), np.real), (slice(n + 1, None), np.imag)):
-            Jr[rows, :2] = part(J[:, :2])
-            Jr[rows, 2 : 2 + n] = part(J[:, 2:])
-            Jr[rows, 2 + n :] = part(1j * J[:, 2:])
-        rr = np.concatenate([r.real, r.imag])
-        try:
-            dx = np.linalg.solve(Jr, -rr)
-        except np.linalg.LinAlgError:
-            return np.full_like(x, np.nan)
-        x += dx
-        if np.max(np.abs(dx)) <= _ABSTOL_STEP * max(1.0, np.max(np.abs(x))):
-            break
-    return x
 
 
 def eigenvalue_slope(mats, lam, speed) -> np.ndarray:
