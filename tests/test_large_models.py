@@ -128,3 +128,21 @@ def test_cli_bad_band_is_one_line_and_exit_2(band, capsys):
     assert main(["critical-speed", "--band", band]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--band" in err[0]
+
+
+@pytest.mark.parametrize("n_damped", [4, 30])  # 10 DOFs: SX rootfinder; 36 DOFs: MX
+def test_crossing_solver_of_either_symbol_kind_finds_the_blocks_exact_crossing(n_damped):
+    """``solve_crossing`` from a seed 1 % off lands on the mpmath Hurwitz crossing of a block
+    hidden in a congruence-mixed family, with the SX graph (small n) and the MX graph (large n).
+    """
+    from brakectl.stability.crossing import SX_MAX_N, solve_crossing
+
+    family = hidden_family([params_of(v, m) for v, m in BLOCKS], n_damped=n_damped, seed=3)
+    assert (family.n <= SX_MAX_N) == (n_damped == 4)
+    ref = [c for v, m in BLOCKS for c in reference_crossings(v, m, 5.0, 1e4)]
+    for r in ref[:2]:
+        sol = solve_crossing(family, 1.01 * r.speed, 0.99 * r.omega)
+        assert sol is not None
+        # achieved: up to 6e-13 relative in speed and frequency at both sizes
+        assert sol.speed == pytest.approx(r.speed, rel=2e-12)
+        assert sol.omega == pytest.approx(r.omega, rel=2e-12)
