@@ -491,12 +491,21 @@ def divergences(family, lo, hi) -> list[Crossing]:
 def _scan_crossings(family: SpeedFamily, lo: float, hi: float
                     ) -> tuple[list[Crossing], tuple[int, int]]:
     """Every crossing in ``[lo, hi]`` by the interval certificate of
-    :mod:`brakectl.stability.interval_certificate`, and the unstable counts at the ends."""
+    :mod:`brakectl.stability.interval_certificate`, and the unstable counts at the ends.
+
+    The scan runs with one BLAS thread: its matrices (2n = 200 for a 100-DOF model) are too
+    small for threads to pay, and on a loaded machine OpenBLAS's waiting threads made the
+    ``disk_brake100`` scan 48 s instead of 0.9 s (2 cores, load 10).
+    """
+    from threadpoolctl import threadpool_limits
+
     from brakectl.stability.interval_certificate import certified_scan
 
-    divs = divergences(family, lo, hi)
-    scan = certified_scan(family, lo, hi, [c.speed for c in divs], [_signed(c) for c in divs],
-                          solve=lambda s0, w0, v0: solve_crossing(family, s0, w0, v0))
+    with threadpool_limits(limits=1, user_api="blas"):
+        divs = divergences(family, lo, hi)
+        scan = certified_scan(family, lo, hi, [c.speed for c in divs],
+                              [_signed(c) for c in divs],
+                              solve=lambda s0, w0, v0: solve_crossing(family, s0, w0, v0))
     out = [Crossing(speed=c.speed, direction=DESTABILISING if c.slope > 0 else STABILISING,
                     frequency_hz=c.omega / (2 * math.pi), growth_slope=c.slope,
                     mode_shape=c.v / np.linalg.norm(c.v))
