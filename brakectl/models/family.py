@@ -84,18 +84,25 @@ def batched_eigvals(A: np.ndarray) -> np.ndarray:
     LAPACK releases the GIL, so chunks of the stack run in parallel threads; each chunk
     is the same LAPACK call as in one batched ``np.linalg.eigvals``, so the eigenvalues
     are identical. Small stacks (< about 500 4x4 matrices per CPU) stay in one call.
+    BLAS runs with one thread meanwhile: the parallelism is over the stack, and OpenBLAS's
+    own threads on top of it made 40 eigenproblems of size 200 take 44 s instead of a
+    few on this shared 2-core machine (load 11).
     """
+    from threadpoolctl import threadpool_limits
+
     A = np.asarray(A)
-    if A.ndim < 3:
-        return np.linalg.eigvals(A)
-    size = A.shape[-1]
-    stack = A.reshape(-1, size, size)
-    workers = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
-    parts = min(workers or 1, len(stack) * size**3 // _MIN_EIG_WORK)
-    if parts < 2:
-        return np.linalg.eigvals(A)
-    with ThreadPoolExecutor(parts) as pool:
-        chunks = list(pool.map(np.linalg.eigvals, np.array_split(stack, parts)))
+    with threadpool_limits(limits=1, user_api="blas"):
+        if A.ndim < 3:
+            return np.linalg.eigvals(A)
+        size = A.shape[-1]
+        stack = A.reshape(-1, size, size)
+        workers = (len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity")
+                   else os.cpu_count())
+        parts = min(workers or 1, len(stack) * size**3 // _MIN_EIG_WORK)
+        if parts < 2:
+            return np.linalg.eigvals(A)
+        with ThreadPoolExecutor(parts) as pool:
+            chunks = list(pool.map(np.linalg.eigvals, np.array_split(stack, parts)))
     return np.concatenate(chunks).reshape(A.shape[:-1])
 
 
