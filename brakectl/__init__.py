@@ -19,6 +19,7 @@ _PUBLIC = {
                                "Params", "preset"),
     "brakectl.models.paramfile": ("load_params", "parse_angle", "save_params"),
     "brakectl.models.family": ("SpeedFamily",),
+    "brakectl.models.state_family": ("StateFamily",),
     "brakectl.models.brake": ("brake_family", "brake_matrices", "brake_system",
                               "contact_direction"),
     "brakectl.models.coupled": ("CoupledMatrices", "coupled_matrices", "linear_matrices",
@@ -34,6 +35,7 @@ _PUBLIC = {
     "brakectl.stability.modal": ("ModalTable", "modal_table"),
     "brakectl.dynamics.simulation": ("SimulationError", "SimulationResult", "Spectrum",
                                      "simulate"),
+    "brakectl.feedback.closed_loop": ("ClosedLoop", "closed_loop"),
     "brakectl.report.build": ("ReportSettings", "build_report"),
 }
 _WHERE = {name: module for module, names in _PUBLIC.items() for name in names}

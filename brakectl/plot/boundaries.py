@@ -120,6 +120,7 @@ def plot_boundary(boundary, ax=None, *, label=None, color=None, markers=True):
         Mark every computed point.
     """
     from brakectl.models.params import field_info
+    from brakectl.models.state_family import StateFamily
 
     b = boundary
     with style():
@@ -147,7 +148,8 @@ def plot_boundary(boundary, ax=None, *, label=None, color=None, markers=True):
         speeds = [c.speed for r in b.results for c in r.crossings]
         if speeds and max(speeds) / min(speeds) > 10:
             ax.set_yscale("log")
-        unit = field_info(b.params, b.name)["unit"]
+        unit = (b.params.unit(b.name) if isinstance(b.params, StateFamily)
+                else field_info(b.params, b.name)["unit"])
         ax.set_xlabel(f"{b.name}" + ("" if unit == "-" else f" ({unit})"))
         ax.set_ylabel("critical speed Ω (rad/s)")
         if any(first[k] is False for k in first):

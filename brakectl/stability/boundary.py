@@ -29,6 +29,7 @@ import numpy as np
 from brakectl.models.brake import brake_family
 from brakectl.models.family import state_matrices
 from brakectl.models.params import Params, field_info
+from brakectl.models.state_family import StateFamily
 from brakectl.progress import progress
 from brakectl.stability.critical_speed import (
     DEFAULT_RANGE,
@@ -301,8 +302,10 @@ def stability_boundary(params: Params, name: str, values, speed_range=DEFAULT_RA
 
     Parameters
     ----------
-    params : Params
-        Base parameters.
+    params : Params or StateFamily
+        Base parameters, or a first-order family with named factors (a closed loop:
+        ``gain``, ``actuator_lag``, the brake's parameters); each value is then certified
+        by :func:`brakectl.critical_speeds` on ``params.with_value(name, value)``.
     name : str
         Any numeric parameter (``k``, ``d``, ``d_t``, ``mu``, ``alpha``, ``N0``, ...).
     values : array_like
@@ -316,7 +319,10 @@ def stability_boundary(params: Params, name: str, values, speed_range=DEFAULT_RA
     -------
     StabilityBoundary
     """
-    field_info(params, name)  # unknown name -> ValueError naming the known ones
+    if isinstance(params, StateFamily):  # a first-order family, e.g. a closed loop
+        params.value(name)
+    else:
+        field_info(params, name)  # unknown name -> ValueError naming the known ones
     vals = np.atleast_1d(np.asarray(values, dtype=float))
     if vals.ndim != 1 or vals.size == 0:
         raise ValueError(f"values of {name} must be a non-empty 1-D list of numbers")
@@ -325,12 +331,17 @@ def stability_boundary(params: Params, name: str, values, speed_range=DEFAULT_RA
     lo, hi = check_range(speed_range)
     variants = [params.with_value(name, v) for v in vals]  # validates every value first
     results: list[CriticalSpeeds] = []
-    with progress(total=len(variants), desc=f"boundary over {name}", unit="pt",
-                  disable=not show_progress) as bar:
-        for start in range(0, len(variants), _CHUNK):
-            chunk = [brake_family(p) for p in variants[start : start + _CHUNK]]
-            results.extend(_continuation_2dof(chunk, lo, hi))
-            bar.update(len(chunk))
+    if isinstance(params, StateFamily):
+        for member in progress(variants, desc=f"boundary over {name}", unit="pt",
+                               disable=not show_progress):
+            results.append(critical_speeds(member, (lo, hi)))
+    else:
+        with progress(total=len(variants), desc=f"boundary over {name}", unit="pt",
+                      disable=not show_progress) as bar:
+            for start in range(0, len(variants), _CHUNK):
+                chunk = [brake_family(p) for p in variants[start : start + _CHUNK]]
+                results.extend(_continuation_2dof(chunk, lo, hi))
+                bar.update(len(chunk))
     branch_ids = []
     prev, prev_ids, next_id = (), (), 0
     for r in results:

@@ -34,6 +34,7 @@ from scipy.optimize import brentq, linear_sum_assignment
 from brakectl.models.brake import brake_family
 from brakectl.models.family import SpeedFamily
 from brakectl.models.params import Params
+from brakectl.models.state_family import StateFamily
 from brakectl.stability.certification import CertificationError
 from brakectl.stability.crossing import CrossingSolution, eigenvalue_slope, solve_crossing
 from brakectl.stability.hurwitz import (
@@ -130,9 +131,10 @@ class CriticalSpeeds:
         return plot_critical_speeds(self, ax=ax, **kwargs)
 
 
-def model_family(model: Params | SpeedFamily) -> SpeedFamily:
-    """The speed family of ``model`` (a :class:`Params` or already a :class:`SpeedFamily`)."""
-    if isinstance(model, SpeedFamily):
+def model_family(model: Params | SpeedFamily | StateFamily) -> SpeedFamily | StateFamily:
+    """The speed family of ``model`` (a :class:`Params`, or already a family: a
+    :class:`SpeedFamily` or a first-order :class:`StateFamily` such as a closed loop)."""
+    if isinstance(model, SpeedFamily | StateFamily):
         return model
     if isinstance(model, Params):
         return brake_family(model)
@@ -282,16 +284,25 @@ def divergences(family, lo, hi) -> list[Crossing]:
     at once however close two lie (a grid of ``det K`` signs misses a pair between two
     samples, e.g. a narrow stable window). Each real one in range is kept where ``det K``
     changes sign across it and polished by ``brentq``. ``K`` is constant for every brake.
-    """
-    if not np.any(family.K2):
-        return []
-    t = scipy.linalg.eigvals(family.K0, -family.K2)
-    t = t[np.isfinite(t)]
-    cands = np.sqrt(np.sort(t.real[(np.abs(t.imag) <= 1e-6 * np.abs(t)) & (t.real > 0)]))
-    cands = cands[(cands >= lo) & (cands <= hi)]
 
-    def det(x):
-        return np.linalg.det(family.stiffness(x))
+    A first-order family (:class:`StateFamily`) has an eigenvalue at 0 where
+    ``det A(s) = 0``: the candidates are :meth:`StateFamily.singular_speeds`.
+    """
+    if isinstance(family, StateFamily):
+        cands = family.singular_speeds()
+
+        def det(x):
+            return np.linalg.det(family.state_matrix(x))
+    else:
+        if not np.any(family.K2):
+            return []
+        t = scipy.linalg.eigvals(family.K0, -family.K2)
+        t = t[np.isfinite(t)]
+        cands = np.sqrt(np.sort(t.real[(np.abs(t.imag) <= 1e-6 * np.abs(t)) & (t.real > 0)]))
+
+        def det(x):
+            return np.linalg.det(family.stiffness(x))
+    cands = cands[(cands >= lo) & (cands <= hi)]
 
     out = []
     for i, s0 in enumerate(cands):
@@ -339,7 +350,10 @@ class _Increments:
     k2: float
 
     @classmethod
-    def of(cls, family: SpeedFamily) -> _Increments:
+    def of(cls, family: SpeedFamily | StateFamily) -> _Increments:
+        if isinstance(family, StateFamily):
+            return cls(*family.increment_norms())
+
         def norm(X):
             return float(np.linalg.norm(np.linalg.solve(family.M, X), 2))
 
@@ -471,18 +485,20 @@ def _scan_crossings(family: SpeedFamily, lo: float, hi: float) -> list[Crossing]
     return out
 
 
-def critical_speeds(model: Params | SpeedFamily, speed_range=DEFAULT_RANGE, *,
+def critical_speeds(model: Params | SpeedFamily | StateFamily, speed_range=DEFAULT_RANGE, *,
                     method: str = "auto") -> CriticalSpeeds:
     """Every crossing of an eigenvalue through the imaginary axis in ``speed_range``.
 
     Parameters
     ----------
-    model : Params or SpeedFamily
-        The brake parameters, or any speed family (e.g. a finite-element-reduced brake).
+    model : Params, SpeedFamily or StateFamily
+        The brake parameters, or any speed family (e.g. a finite-element-reduced brake),
+        or a first-order family such as a closed loop (:func:`brakectl.closed_loop`).
     speed_range : (float, float)
         ``(lo, hi)`` in rad/s, ``0 < lo < hi``.
     method : {"auto", "hurwitz", "scan"}
-        ``auto`` uses the exact Hurwitz count for 2-DOF models, the adaptive scan else.
+        ``auto`` uses the exact Hurwitz count for 2-DOF quadratic models, the adaptive
+        scan else (always for a first-order family).
 
     Returns
     -------
@@ -500,8 +516,11 @@ def critical_speeds(model: Params | SpeedFamily, speed_range=DEFAULT_RANGE, *,
     family = model_family(model)
     lo, hi = check_range(speed_range)
     if method == "auto":
-        method = "hurwitz" if family.n == 2 else "scan"
+        method = "hurwitz" if isinstance(family, SpeedFamily) and family.n == 2 else "scan"
     checkpoints: list[float] = []
+    if method == "hurwitz" and isinstance(family, StateFamily):
+        raise ValueError("the Hurwitz count needs a 2-DOF quadratic model; use method='scan' "
+                         "for a first-order family")
     if method == "hurwitz":
         crossings, checkpoints = _hurwitz_crossings(family, lo, hi)
     elif method == "scan":

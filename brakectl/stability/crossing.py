@@ -9,6 +9,11 @@ unknowns ``(s, omega, Re v, Im v)``; ``c`` fixes the scale and phase of ``v``. T
 CasADi function is built once per model size ``n`` with every matrix as a symbolic
 parameter, so a sweep over parameter sets never rebuilds it.
 
+A first-order family (:class:`~brakectl.models.state_family.StateFamily`, e.g. a closed
+loop) has the same equations with ``Q(lambda, s) = lambda I - A(s)``,
+``A(s) = A0 + A1/s + s A2 + s^2 A3``: ``(A(s) - i omega I) v = 0``, ``c^H v = 1`` in
+``(s, omega, v)``, ``v`` of the state dimension; every function here takes either kind.
+
 Examples
 --------
 >>> import brakectl
@@ -28,6 +33,7 @@ import casadi as ca
 import numpy as np
 
 from brakectl.models.family import SpeedFamily
+from brakectl.models.state_family import StateFamily
 
 _ABSTOL = 1e-20
 """Newton stops on the step size (``_ABSTOL_STEP``), practically never on the residual: next
@@ -65,6 +71,31 @@ def crossing_rootfinder(n: int) -> ca.Function:
 
 
 @functools.cache
+def state_rootfinder(n: int) -> ca.Function:
+    """CasADi Newton rootfinder ``(x0, p) -> x`` for a crossing of an ``n``-state first-order
+    family: ``(A(s) - i omega I) v = 0``, ``c^H v = 1`` (built once per size)."""
+    x = ca.SX.sym("x", 2 * n + 2)
+    p = ca.SX.sym("p", 4 * n * n + 2 * n + 1)
+    s, w = x[0], x[1]
+    vr, vi = x[2 : 2 + n], x[2 + n :]
+    A0, A1, A2, A3 = (ca.reshape(p[k * n * n : (k + 1) * n * n], n, n) for k in range(4))
+    cr = p[4 * n * n : 4 * n * n + n]
+    ci = p[4 * n * n + n : 4 * n * n + 2 * n]
+    scale = p[-1]
+    A = A0 + A1 / s + s * A2 + s**2 * A3
+    res = ca.vertcat(
+        (ca.mtimes(A, vr) + w * vi) / scale,
+        (ca.mtimes(A, vi) - w * vr) / scale,
+        ca.dot(cr, vr) + ca.dot(ci, vi) - 1,
+        ca.dot(cr, vi) - ca.dot(ci, vr),
+    )
+    g = ca.Function("state_crossing_residual", [x, p], [res])
+    opts = {"abstol": _ABSTOL, "abstolStep": _ABSTOL_STEP, "max_iter": 50,
+            "error_on_fail": False}
+    return ca.rootfinder("state_crossing", "newton", g, opts)
+
+
+@functools.cache
 def continuation_solver(n: int, length: int) -> ca.Function:
     """``length`` chained Newton solves ``(x0, P, S) -> X`` (built once per length).
 
@@ -96,6 +127,9 @@ def qep_matrix(mats, lam, speed) -> np.ndarray:
     ``mats`` is ``(M, C0, C1, G, K0, K2)`` (see
     :func:`brakectl.stability.hurwitz.family_arrays`) or a :class:`SpeedFamily`.
     """
+    if isinstance(mats, StateFamily):
+        lam = np.asarray(lam)[..., None, None]
+        return lam * np.eye(mats.n) - mats.state_matrix(speed)
     M, C0, C1, G, K0, K2 = _arrays(mats)
     lam = np.asarray(lam)[..., None, None]
     s = np.asarray(speed, dtype=float)[..., None, None]
@@ -116,6 +150,9 @@ def null_vectors(Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def residual_scale(mats, speed, omega) -> np.ndarray:
     """Size of the terms of ``Q(i omega, s)``: divides the residual rows (batched)."""
+    if isinstance(mats, StateFamily):
+        a = np.abs(mats.state_matrix(speed)).max(axis=(-2, -1))
+        return np.maximum(a, np.abs(np.asarray(omega, dtype=float)))
     M, C0, C1, G, K0, K2 = _arrays(mats)
     s = np.asarray(speed, dtype=float)[..., None, None]
     big = np.abs(np.asarray(omega, dtype=float))
@@ -128,9 +165,10 @@ def pack_parameters(mats, c, scale) -> np.ndarray:
     """CasADi parameter vector(s): the six matrices column-major, ``Re c``, ``Im c``, scale.
 
     With batched ``mats`` (each (m, n, n)), ``c`` (m, n) and ``scale`` (m,) the result has
-    one column per member, shape (6 n^2 + 2 n + 1, m).
+    one column per member, shape (6 n^2 + 2 n + 1, m). For a first-order family the four
+    matrices ``A0..A3`` take the place of the six (4 N^2 + 2 N + 1 entries).
     """
-    mats = _arrays(mats)
+    mats = mats.terms if isinstance(mats, StateFamily) else _arrays(mats)
     batch = mats[0].shape[:-2]
     cols = [np.swapaxes(m, -1, -2).reshape(batch + (-1,)) for m in mats]
     c = np.asarray(c, dtype=complex)
@@ -152,10 +190,11 @@ def unpack_solution(x: np.ndarray, n: int):
     return x[0], x[1], (x[2 : 2 + n] + 1j * x[2 + n :]).T
 
 
-def solve_crossing(family: SpeedFamily, speed0: float, omega0: float,
+def solve_crossing(family: SpeedFamily | StateFamily, speed0: float, omega0: float,
                    v0: np.ndarray | None = None) -> CrossingSolution | None:
     """Newton solve of the crossing equations from ``(speed0, omega0, v0)``.
 
+    ``family`` is quadratic (``v`` of the DOFs) or first order (``v`` of the states).
     ``v0`` defaults to the null vector of ``Q(i omega0, speed0)``. Returns ``None`` when
     Newton does not converge to a positive speed with a small residual; the caller then
     refines its bracket (nothing unverified is ever returned to a user).
@@ -167,7 +206,8 @@ def solve_crossing(family: SpeedFamily, speed0: float, omega0: float,
     v0 = v0 / np.linalg.norm(v0)  # c = v0: c^H v0 = 1 and |v| = O(1)
     scale = residual_scale(family, speed0, omega0)
     x0 = np.concatenate([[speed0, omega0], v0.real, v0.imag])
-    x = np.asarray(crossing_rootfinder(n)(x0, pack_parameters(family, v0, scale))).ravel()
+    solver = state_rootfinder(n) if isinstance(family, StateFamily) else crossing_rootfinder(n)
+    x = np.asarray(solver(x0, pack_parameters(family, v0, scale))).ravel()
     s, w, v = unpack_solution(x, n)
     s, w = float(s), float(w)
     if not (np.all(np.isfinite(x)) and s > 0):
@@ -184,9 +224,15 @@ def eigenvalue_slope(mats, lam, speed) -> np.ndarray:
 
     From first-order perturbation of ``Q(lambda(s), s) v = 0`` with right and left null
     vectors ``v``, ``u``: ``d lambda / d s = -(u^H dQ/ds v) / (u^H dQ/dlambda v)``.
+    For a first-order family ``dQ/ds = -A'(s)`` and ``dQ/dlambda = I``.
     """
-    M, C0, C1, G, K0, K2 = _arrays(mats)
     v, u = null_vectors(qep_matrix(mats, lam, speed))
+    if isinstance(mats, StateFamily):
+        dA = np.vectorize(mats.state_matrix_derivative, signature="()->(n,n)")(
+            np.asarray(speed, dtype=float))
+        num = np.einsum("...i,...ij,...j->...", u.conj(), dA, v)
+        return num / np.einsum("...i,...i->...", u.conj(), v)
+    M, C0, C1, G, K0, K2 = _arrays(mats)
     lam = np.asarray(lam)[..., None, None]
     s = np.asarray(speed, dtype=float)[..., None, None]
     dQ_ds = lam * (-C1 / s**2 + G) + 2 * s * K2

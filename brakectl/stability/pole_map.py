@@ -27,6 +27,7 @@ from scipy.optimize import linear_sum_assignment
 from brakectl.models.brake import brake_family
 from brakectl.models.family import check_speed
 from brakectl.models.params import Params
+from brakectl.models.state_family import StateFamily
 
 _MAX_ENUMERATED = 6  # up to this many poles, assignments are enumerated in one batch
 
@@ -135,12 +136,13 @@ class PoleMap:
                                 repr(float(p.imag) / (2 * np.pi))])
 
 
-def pole_map(params: Params, speeds) -> PoleMap:
+def pole_map(params: Params | StateFamily, speeds) -> PoleMap:
     """Poles of the brake at every speed of ``speeds`` (rad/s, all > 0).
 
     Parameters
     ----------
-    params : Params
+    params : Params or StateFamily
+        The brake, or a first-order family such as a closed loop (:func:`brakectl.closed_loop`).
     speeds : array_like
         Disc speeds; sorted increasing before the branches are tracked.
 
@@ -149,5 +151,6 @@ def pole_map(params: Params, speeds) -> PoleMap:
     PoleMap
     """
     s = np.sort(np.atleast_1d(check_speed(speeds)).ravel())
-    poles = brake_family(params).poles(s)
+    family = params if isinstance(params, StateFamily) else brake_family(params)
+    poles = family.poles(s)
     return PoleMap(speeds=s, poles=track_branches(poles), params=params)

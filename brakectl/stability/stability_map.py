@@ -27,6 +27,7 @@ import numpy as np
 from brakectl.models.brake import brake_family
 from brakectl.models.family import check_speed
 from brakectl.models.params import Params, field_info
+from brakectl.models.state_family import StateFamily
 from brakectl.progress import progress
 
 
@@ -74,6 +75,8 @@ class StabilityMap:
     @property
     def unit(self) -> str:
         """SI unit of the varied parameter."""
+        if isinstance(self.params, StateFamily):
+            return self.params.unit(self.name)
         return field_info(self.params, self.name)["unit"]
 
     def zero_crossings(self) -> list[np.ndarray]:
@@ -143,12 +146,18 @@ def stability_map(params: Params, speeds, name: str, values) -> StabilityMap:
     [False, True]
     """
     s = _grid_axis(check_speed(speeds), "speeds")
-    params.table_of(name)  # unknown name -> ValueError naming the known ones
+    first_order = isinstance(params, StateFamily)  # e.g. a closed loop
+    if first_order:
+        params.value(name)
+    else:
+        params.table_of(name)  # unknown name -> ValueError naming the known ones
     v = _grid_axis(values, f"values of {name}")
-    A = np.empty((v.size, s.size, 4, 4))
+    size = params.n if first_order else 4
+    A = np.empty((v.size, s.size, size, size))
     for i, value in enumerate(progress(v, desc=f"stability map ({name})", unit="value")):
-        A[i] = brake_family(params.with_value(name, float(value))).state_matrix(s)
-    poles = np.linalg.eigvals(A)  # (n_values, n_speeds, 4), one batched call
+        member = params.with_value(name, float(value))
+        A[i] = (member if first_order else brake_family(member)).state_matrix(s)
+    poles = np.linalg.eigvals(A)  # (n_values, n_speeds, size), one batched call
     j = np.argmax(poles.real, axis=-1)[..., None]
     least = np.take_along_axis(poles, j, axis=-1)[..., 0]
     return StabilityMap(
