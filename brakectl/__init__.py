@@ -35,7 +35,9 @@ _PUBLIC = {
     "brakectl.stability.modal": ("ModalTable", "modal_table"),
     "brakectl.dynamics.simulation": ("SimulationError", "SimulationResult", "Spectrum",
                                      "simulate"),
-    "brakectl.feedback.closed_loop": ("ClosedLoop", "closed_loop"),
+    "brakectl.feedback.closed_loop": ("ClosedLoop", "Controller", "closed_loop"),
+    "brakectl.feedback.controller_file": ("load_controller",),
+    "brakectl.feedback.simulation": ("ClosedLoopResponse", "simulate_closed_loop"),
     "brakectl.report.build": ("ReportSettings", "build_report"),
 }
 _WHERE = {name: module for module, names in _PUBLIC.items() for name in names}

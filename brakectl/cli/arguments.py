@@ -103,3 +103,25 @@ def params_from(args, override_alpha: bool = True) -> Params:
     if override_alpha and getattr(args, "alpha", None) is not None:
         params = params.with_value("alpha", args.alpha)
     return params
+
+
+def add_controller_option(p: argparse.ArgumentParser) -> None:
+    """``--controller FILE``: close the loop with the controller of a TOML file."""
+    p.add_argument("--controller", metavar="FILE",
+                   help="close the loop with the LTI controller in this TOML file "
+                   "(u = -(C x + D y), x' = A x + B y; see README, 'Feedback')")
+
+
+def model_from(args, params: Params):
+    """``params``, or with ``--controller FILE`` the closed loop of the brake and that
+    controller (:func:`brakectl.closed_loop`); a bad file is a one-line ``ValueError``."""
+    if getattr(args, "controller", None) is None:
+        return params
+    from brakectl.feedback.closed_loop import closed_loop
+    from brakectl.feedback.controller_file import load_controller
+
+    controller = load_controller(args.controller)
+    try:
+        return closed_loop(params, controller)
+    except ValueError as exc:
+        raise ValueError(f"controller file {args.controller!r}: {exc}") from None

@@ -9,7 +9,9 @@ import numpy as np
 
 from brakectl.cli.arguments import (
     UsageError,
+    add_controller_option,
     add_params_options,
+    model_from,
     params_from,
     positive_arg,
     speed_arg,
@@ -55,8 +57,18 @@ def _cmd_simulate(args) -> int:
     params = params_from(args)
     stopped = None
     try:
-        result = simulate(params, args.speed, args.duration, sample_rate=args.sample_rate,
-                          max_step=args.max_step)
+        if args.controller is None:
+            if args.switch_on is not None or args.saturation is not None:
+                raise ValueError("--switch-on and --saturation need --controller FILE")
+            result = simulate(params, args.speed, args.duration, sample_rate=args.sample_rate,
+                              max_step=args.max_step)
+        else:
+            from brakectl.feedback.simulation import simulate_closed_loop
+
+            result = simulate_closed_loop(
+                model_from(args, params), args.speed, args.duration,
+                switch_on=args.switch_on or 0.0, saturation=args.saturation,
+                sample_rate=args.sample_rate, max_step=args.max_step)
     except SimulationError as exc:  # keep what was computed up to the stop
         stopped, result = exc, exc.partial
     try:
@@ -90,5 +102,11 @@ def register(sub) -> None:
                    help="longest integration step (s, default 5e-5); stiffer parameters "
                    "need a shorter one (the error names the longest admissible)")
     p.add_argument("--out", metavar="PATH.csv", required=True,
-                   help="CSV file: t, the eight coordinates and their velocities (_dot)")
+                   help="CSV file: t, the eight coordinates and their velocities (_dot); "
+                   "with --controller also the applied moments")
+    add_controller_option(p)
+    p.add_argument("--switch-on", type=positive_arg("switch-on time", "s"), metavar="S",
+                   help="with --controller: apply its moments from this time on (default 0)")
+    p.add_argument("--saturation", type=positive_arg("saturation", "N m"), metavar="NM",
+                   help="with --controller: largest moment each actuator applies (N m)")
     p.set_defaults(func=_cmd_simulate)

@@ -9,15 +9,17 @@ import sys
 import numpy as np
 
 from brakectl.cli.arguments import (
+    add_controller_option,
     add_params_options,
     angles_arg,
+    model_from,
     params_from,
     range_arg,
     speed_arg,
     vary_arg,
 )
 from brakectl.models.paramfile import parse_angle
-from brakectl.models.params import PRESETS, Params
+from brakectl.models.params import PRESETS
 from brakectl.stability.range import DEFAULT_RANGE
 
 
@@ -27,14 +29,21 @@ def _cmd_poles(args) -> int:
     from brakectl.models.brake import brake_system
 
     params = params_from(args)
-    poles = ct.poles(brake_system(params, args.speed))
+    model = model_from(args, params)
+    if model is params:
+        poles = ct.poles(brake_system(params, args.speed))
+    else:  # a closed loop
+        poles = model.poles(args.speed)
     poles = sorted(poles, key=lambda z: (-z.imag, -z.real))
     if args.json:
         out = {"speed": args.speed,
                "poles": [{"re": float(z.real), "im": float(z.imag)} for z in poles]}
+        if model is not params:
+            out["controller"] = args.controller
         print(json.dumps(out))
         return 0
-    print(f"poles of the {params.model.replace('_', '-')} brake at speed {args.speed:g} rad/s")
+    print(f"poles of the {params.model.replace('_', '-')} brake{_with(args)} at speed "
+          f"{args.speed:g} rad/s")
     header = ("growth rate (1/s)", "Im (rad/s)", "frequency (Hz)", "damping ratio")
     print(" ".join(f"{h:>{w}}" for h, w in zip(header, (18, 14, 15, 14), strict=True)))
     for z in poles:
@@ -45,16 +54,22 @@ def _cmd_poles(args) -> int:
     return 0
 
 
+def _with(args) -> str:
+    """`` with controller FILE`` when ``--controller`` is given."""
+    return f" with controller {args.controller}" if args.controller else ""
+
+
 def _cmd_critical_speed(args) -> int:
     from brakectl.stability.critical_speed import critical_speeds
 
     params = params_from(args)
-    result = critical_speeds(params, args.range)
+    result = critical_speeds(model_from(args, params), args.range)
     if args.json:
         print(json.dumps(result.to_dict()))
         return 0
     lo, hi = result.speed_range
-    print(f"crossings of the {params.model.replace('_', '-')} brake in {lo:g}..{hi:g} rad/s")
+    print(f"crossings of the {params.model.replace('_', '-')} brake{_with(args)} in "
+          f"{lo:g}..{hi:g} rad/s")
     if result.crossings:
         print(f"{'speed (rad/s)':>20} {'direction':>15} {'frequency (Hz)':>15}")
         for c in result.crossings:
@@ -63,10 +78,11 @@ def _cmd_critical_speed(args) -> int:
     return 0
 
 
-def _grid(params: Params, name: str, lo: str, hi: str, n: int, log: bool) -> np.ndarray:
+def _grid(params, name: str, lo: str, hi: str, n: int, log: bool) -> np.ndarray:
     from brakectl.models.params import field_info
 
-    unit = field_info(params, name)["unit"]  # unknown name -> ValueError
+    # unknown name -> ValueError; a closed loop knows its own factors (gain, ...)
+    unit = params.unit(name) if hasattr(params, "unit") else field_info(params, name)["unit"]
     conv = (lambda t: parse_angle(t, name)) if unit == "rad" else float
     try:
         a, b = conv(lo), conv(hi)
@@ -86,11 +102,11 @@ def _cmd_boundary(args) -> int:
 
     params = params_from(args, override_alpha=False)
     name, lo, hi, n = args.vary
-    values = _grid(params, name, lo, hi, n, args.log)
+    values = _grid(model_from(args, params), name, lo, hi, n, args.log)
     if name == "alpha" and args.alpha is not None:
         raise ValueError("--alpha cannot be combined with --vary alpha=...")
     alphas = args.alpha if args.alpha is not None else [params.brake.alpha]
-    bases = [params.with_value("alpha", a) for a in alphas]
+    bases = [model_from(args, params.with_value("alpha", a)) for a in alphas]
     for b in bases:  # validate every parameter set before any work is done
         for v in values:
             b.with_value(name, v)
@@ -141,6 +157,7 @@ def register(sub) -> None:
     p = sub.add_parser("poles", help="poles of the brake at one disc speed")
     add_params_options(p)
     p.add_argument("--speed", type=speed_arg, required=True, help="disc speed (rad/s, > 0)")
+    add_controller_option(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_cmd_poles)
 
@@ -149,6 +166,7 @@ def register(sub) -> None:
     add_params_options(p)
     p.add_argument("--range", type=range_arg, default=DEFAULT_RANGE, metavar="LO:HI",
                    help="disc speed range in rad/s (default 0.01:1e4)")
+    add_controller_option(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_cmd_critical_speed)
 
@@ -164,6 +182,7 @@ def register(sub) -> None:
                    help="one boundary per phase angle, e.g. 30deg,45deg")
     p.add_argument("--range", type=range_arg, default=DEFAULT_RANGE, metavar="LO:HI",
                    help="disc speed range in rad/s (default 0.01:1e4)")
+    add_controller_option(p)
     out = p.add_mutually_exclusive_group()
     out.add_argument("--json", action="store_true", help="print one JSON object")
     out.add_argument("--csv", metavar="PATH", help="write the boundary as CSV")

@@ -202,12 +202,14 @@ def as_controller(controller, sensors=None, actuators=None) -> Controller:
 class ClosedLoop(StateFamily):
     """A closed loop: a :class:`StateFamily` that remembers its plant and controller.
 
-    Extra attributes: ``plant`` (:class:`Plant`), ``controller`` (:class:`Controller`, or
+    Extra attributes: ``model`` (the :class:`Params` or :class:`SpeedFamily` whose loop
+    was closed), ``plant`` (:class:`Plant`), ``controller`` (:class:`Controller`, or
     the callable of speed for a scheduled one), ``gain``, ``actuator_lag`` (s or
     ``None``) and ``fit_error`` (largest relative misfit of a scheduled controller's
     Laurent fit over its ``schedule_range``; 0 otherwise).
     """
 
+    model: object = None
     plant: Plant = None
     controller: object = None
     gain: float = 1.0
@@ -401,7 +403,7 @@ def closed_loop(model: Params | SpeedFamily, controller, *, sensors=None, actuat
         return closed_loop(model.with_value(name, value), controller, **kw)
 
     return ClosedLoop(*terms, states=tuple(states), parameters=params, rebuild=rebuild,
-                      units=units,
+                      units=units, model=model,
                       plant=plant, controller=controller if scheduled else ref, gain=gain,
                       actuator_lag=actuator_lag, fit_error=fit_error,
                       schedule_range=(lo, hi) if scheduled else None)

@@ -1,0 +1,68 @@
+"""Closed loops: open- against closed-loop pole maps, a squealing brake being quieted."""
+
+from __future__ import annotations
+
+from brakectl.plot.responses import plot_envelope
+from brakectl.plot.style import PALETTE, get_axes, style
+
+
+def plot_quieting(response, ax=None):
+    """Disc tilt ``q1`` (µrad, envelope) over time, the applied moments on a second axis,
+    and the time the controller switches on.
+
+    Parameters
+    ----------
+    response : ClosedLoopResponse
+    ax : matplotlib Axes, optional
+
+    Returns
+    -------
+    matplotlib Axes
+        The tilt axes (the moments are on its ``twinx``).
+    """
+    r = response.response
+    with style():
+        ax = get_axes(ax)
+        plot_envelope(r.t, 1e6 * r.state("q1"), ax=ax, color=PALETTE[0], label="tilt $q_1$")
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel(r"disc tilt $q_1$ (µrad)")
+        ax.axvline(response.switch_on, color="0.3", ls=":", lw=1)
+        ax.annotate("controller on", (response.switch_on, 0.95), xycoords=("data", "axes fraction"),
+                    ha="left", va="top", fontsize="small", xytext=(3, 0),
+                    textcoords="offset points")
+        twin = ax.twinx()
+        for j, name in enumerate(response.actuators):
+            plot_envelope(r.t, response.moments[:, j], ax=twin, color=PALETTE[1 + j],
+                          label=f"moment {name}", fill=False)
+        twin.set_ylabel("applied moment (N m)")
+        handles = ax.get_legend_handles_labels()
+        more = twin.get_legend_handles_labels()
+        ax.legend(handles[0] + more[0], handles[1] + more[1], loc="lower right",
+                  fontsize="small")
+    return ax
+
+
+def plot_pole_maps(open_map, closed_map, ax=None, *, labels=("open loop", "closed loop")):
+    """Largest growth rate over speed of two pole maps (e.g. open and closed loop).
+
+    Parameters
+    ----------
+    open_map, closed_map : PoleMap
+    ax : matplotlib Axes, optional
+    labels : (str, str)
+
+    Returns
+    -------
+    matplotlib Axes
+    """
+    with style():
+        ax = get_axes(ax)
+        for pm, lab, col in zip((open_map, closed_map), labels, PALETTE, strict=False):
+            ax.plot(pm.speeds, pm.growth_rate, color=col, label=lab)
+        ax.axhline(0.0, color="0.5", lw=0.8)
+        ax.set_xscale("log")
+        ax.set_yscale("symlog", linthresh=1.0)
+        ax.set_xlabel("disc speed Ω (rad/s)")
+        ax.set_ylabel(r"largest growth rate Re $\lambda$ (1/s)")
+        ax.legend(loc="best", fontsize="small")
+    return ax
