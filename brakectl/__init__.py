@@ -38,6 +38,7 @@ _PUBLIC = {
     "brakectl.feedback.closed_loop": ("ClosedLoop", "Controller", "closed_loop"),
     "brakectl.feedback.controller_file": ("load_controller",),
     "brakectl.feedback.simulation": ("ClosedLoopResponse", "simulate_closed_loop"),
+    "brakectl.feedback.smallest_gain": ("SmallestGain", "smallest_velocity_gain"),
     "brakectl.report.build": ("ReportSettings", "build_report"),
 }
 _WHERE = {name: module for module, names in _PUBLIC.items() for name in names}

@@ -70,26 +70,39 @@ def crossing_rootfinder(n: int) -> ca.Function:
     return ca.rootfinder("crossing", "newton", g, opts)
 
 
+def state_crossing_equations(x, p, extra=None):
+    """The ``2N + 2`` crossing equations of a first-order family as CasADi expressions.
+
+    ``x = (s, omega, Re v, Im v)``; ``p = (A0, A1, A2, A3`` column-major``, Re c, Im c,
+    scale)`` as :func:`pack_parameters` packs them. ``extra`` (an ``N x N`` expression) is
+    added to ``A0`` — e.g. a feedback gain times its matrix, for design problems that keep
+    the gain as an unknown (:mod:`brakectl.feedback.smallest_gain`).
+    """
+    n = (x.shape[0] - 2) // 2
+    s, w = x[0], x[1]
+    vr, vi = x[2 : 2 + n], x[2 + n :]
+    A0, A1, A2, A3 = (ca.reshape(p[k * n * n : (k + 1) * n * n], n, n) for k in range(4))
+    cr = p[4 * n * n : 4 * n * n + n]
+    ci = p[4 * n * n + n : 4 * n * n + 2 * n]
+    scale = p[4 * n * n + 2 * n]
+    A = A0 + A1 / s + s * A2 + s**2 * A3
+    if extra is not None:
+        A = A + extra
+    return ca.vertcat(
+        (ca.mtimes(A, vr) + w * vi) / scale,
+        (ca.mtimes(A, vi) - w * vr) / scale,
+        ca.dot(cr, vr) + ca.dot(ci, vi) - 1,
+        ca.dot(cr, vi) - ca.dot(ci, vr),
+    )
+
+
 @functools.cache
 def state_rootfinder(n: int) -> ca.Function:
     """CasADi Newton rootfinder ``(x0, p) -> x`` for a crossing of an ``n``-state first-order
     family: ``(A(s) - i omega I) v = 0``, ``c^H v = 1`` (built once per size)."""
     x = ca.SX.sym("x", 2 * n + 2)
     p = ca.SX.sym("p", 4 * n * n + 2 * n + 1)
-    s, w = x[0], x[1]
-    vr, vi = x[2 : 2 + n], x[2 + n :]
-    A0, A1, A2, A3 = (ca.reshape(p[k * n * n : (k + 1) * n * n], n, n) for k in range(4))
-    cr = p[4 * n * n : 4 * n * n + n]
-    ci = p[4 * n * n + n : 4 * n * n + 2 * n]
-    scale = p[-1]
-    A = A0 + A1 / s + s * A2 + s**2 * A3
-    res = ca.vertcat(
-        (ca.mtimes(A, vr) + w * vi) / scale,
-        (ca.mtimes(A, vi) - w * vr) / scale,
-        ca.dot(cr, vr) + ca.dot(ci, vi) - 1,
-        ca.dot(cr, vi) - ca.dot(ci, vr),
-    )
-    g = ca.Function("state_crossing_residual", [x, p], [res])
+    g = ca.Function("state_crossing_residual", [x, p], [state_crossing_equations(x, p)])
     opts = {"abstol": _ABSTOL, "abstolStep": _ABSTOL_STEP, "max_iter": 50,
             "error_on_fail": False}
     return ca.rootfinder("state_crossing", "newton", g, opts)
