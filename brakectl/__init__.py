@@ -38,6 +38,7 @@ _PUBLIC = {
     "brakectl.feedback.closed_loop": ("ClosedLoop", "Controller", "closed_loop"),
     "brakectl.feedback.controller_file": ("load_controller",),
     "brakectl.feedback.simulation": ("ClosedLoopResponse", "simulate_closed_loop"),
+    "brakectl.feedback.performance": ("LoopPerformance", "loop_performance"),
     "brakectl.feedback.smallest_gain": ("SmallestGain", "smallest_velocity_gain"),
     "brakectl.report.build": ("ReportSettings", "build_report"),
 }

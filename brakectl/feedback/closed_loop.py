@@ -264,7 +264,8 @@ class ClosedLoop(StateFamily):
         """The closed loop at ``speed`` as a ``control.StateSpace`` built by
         ``control.interconnect`` from named blocks.
 
-        Inputs ``<actuator>_dist``: a disturbance moment added at each actuated plant input;
+        Inputs ``<actuator>_dist``: a disturbance moment added at each actuated plant input
+        (inputs no controller output drives are left open);
         outputs: every plant output and the actuator moments ``<actuator>`` (what the brake
         receives from the controller).
         """
@@ -295,7 +296,7 @@ class ClosedLoop(StateFamily):
         return ct.interconnect(blocks, connections=conns, inplist=inplist, outlist=outlist,
                                inputs=[f"{u}_dist" for u in ctrl.outputs],
                                outputs=list(P.output_labels) + list(ctrl.outputs),
-                               name="closed_loop")
+                               name="closed_loop", check_unused=False)
 
 
 def closed_loop(model: Params | SpeedFamily, controller, *, sensors=None, actuators=None,

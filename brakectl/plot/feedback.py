@@ -66,3 +66,34 @@ def plot_pole_maps(open_map, closed_map, ax=None, *, labels=("open loop", "close
         ax.set_ylabel(r"largest growth rate Re $\lambda$ (1/s)")
         ax.legend(loc="best", fontsize="small")
     return ax
+
+
+def plot_performance(perf, ax=None):
+    """Loop-at-a-time disk margin (left axis) and RMS applied moment (right) over speed.
+
+    Parameters
+    ----------
+    perf : LoopPerformance
+    ax : matplotlib Axes, optional
+
+    Returns
+    -------
+    matplotlib Axes
+        The margin axes (the moments are on its ``twinx``).
+    """
+    with style():
+        ax = get_axes(ax)
+        twin = ax.twinx()
+        for i, a in enumerate(perf.actuators):
+            ax.plot(perf.speeds, perf.disk_margin[:, i], color=PALETTE[i], label=f"disk margin {a}")
+            twin.plot(perf.speeds, perf.rms_moment[:, i], color=PALETTE[i], ls="--",
+                      label=f"RMS moment {a}")
+        ax.set_xscale("log")
+        twin.set_yscale("log")
+        ax.set_xlabel("disc speed Ω (rad/s)")
+        ax.set_ylabel("disk margin α (loop at a time)")
+        twin.set_ylabel(f"RMS moment (N m), W = {perf.intensity:g} N² m² s")
+        h1, l1 = ax.get_legend_handles_labels()
+        h2, l2 = twin.get_legend_handles_labels()
+        ax.legend(h1 + h2, l1 + l2, loc="best", fontsize="small")
+    return ax
