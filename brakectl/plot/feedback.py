@@ -92,7 +92,7 @@ def plot_performance(perf, ax=None):
         twin.set_yscale("log")
         ax.set_xlabel("disc speed Ω (rad/s)")
         ax.set_ylabel("disk margin α (loop at a time)")
-        twin.set_ylabel(f"RMS moment (N m), W = {perf.intensity:g} N² m² s")
+        twin.set_ylabel("RMS moment (N m)")
         h1, l1 = ax.get_legend_handles_labels()
         h2, l2 = twin.get_legend_handles_labels()
         ax.legend(h1 + h2, l1 + l2, loc="best", fontsize="small")
