@@ -205,8 +205,9 @@ class ClosedLoop(StateFamily):
     Extra attributes: ``model`` (the :class:`Params` or :class:`SpeedFamily` whose loop
     was closed), ``plant`` (:class:`Plant`), ``controller`` (:class:`Controller`, or
     the callable of speed for a scheduled one), ``gain``, ``actuator_lag`` (s or
-    ``None``) and ``fit_error`` (largest relative misfit of a scheduled controller's
-    Laurent fit over its ``schedule_range``; 0 otherwise).
+    ``None``), ``fit_error`` (largest relative misfit of a scheduled controller's
+    Laurent fit over its ``schedule_range``; 0 otherwise) and ``schedule`` (the fitted
+    terms: four ``(A, B, C, D)`` multiplying ``1, 1/s, s, s^2``).
     """
 
     model: object = None
@@ -216,6 +217,8 @@ class ClosedLoop(StateFamily):
     actuator_lag: float | None = None
     fit_error: float = 0.0
     schedule_range: tuple[float, float] | None = None
+    schedule: tuple | None = None
+    controller_names: tuple | None = None
 
     def __repr__(self) -> str:
         return (f"ClosedLoop(n={self.n}, sensors={self.sensors}, actuators={self.actuators}, "
@@ -230,12 +233,18 @@ class ClosedLoop(StateFamily):
         return self.controller_at(None).outputs
 
     def controller_at(self, speed: float | None) -> Controller:
-        """The controller (at ``speed`` for a scheduled one; any speed when ``None``)."""
-        if isinstance(self.controller, Controller):
+        """The controller; for a scheduled one its fitted schedule at ``speed`` (the one the
+        family holds; ``None``: the middle of ``schedule_range``)."""
+        if self.schedule is None:
             return self.controller
         if speed is None:
             speed = float(np.sqrt(np.prod(self.schedule_range)))
-        return as_controller(self.controller(float(check_speed(speed))))
+        s = float(check_speed(speed))
+        w = (1.0, 1.0 / s, s, s * s)
+        A, B, C, D = (sum(wk * t[i] for wk, t in zip(w, self.schedule, strict=True))
+                      for i in range(4))
+        names = self.controller_names
+        return Controller(A, B, C, D, *names)
 
     def open_loop(self, speed: float):
         """The plant at ``speed`` as a named ``control.StateSpace``."""
@@ -407,7 +416,9 @@ def closed_loop(model: Params | SpeedFamily, controller, *, sensors=None, actuat
                       units=units, model=model,
                       plant=plant, controller=controller if scheduled else ref, gain=gain,
                       actuator_lag=actuator_lag, fit_error=fit_error,
-                      schedule_range=(lo, hi) if scheduled else None)
+                      schedule_range=(lo, hi) if scheduled else None,
+                      schedule=tuple(ctrl_terms) if scheduled else None,
+                      controller_names=(ref.inputs, ref.outputs))
 
 
 def _check_signals(plant: Plant, ctrl: Controller) -> None:
