@@ -32,26 +32,16 @@ import numpy as np
 
 import brakectl
 from brakectl import plot
+from brakectl.feedback.designs import lqr_gain
 from brakectl.plot.feedback import plot_performance
 
 OUT = Path(__file__).resolve().parent / "out"
 STATES = ("q1", "q2", "q1_dot", "q2_dot")
 S0 = 100.0  # rad/s, design speed of the fixed gain
-R_WEIGHT = 1e-2
 W = 5e-5
 SPEEDS = np.geomspace(1.0, 1e4, 200)
+EDGES = np.geomspace(1.0, 1e4, 17)  # rad/s: the schedule's pieces, a quarter decade each
 PERF_SPEEDS = np.geomspace(1.0, 1e4, 9)
-
-
-def lqr_gain(params, speed: float) -> np.ndarray:
-    """``control.lqr`` of the brake at ``speed`` with the energy weight."""
-    import control as ct
-
-    b = params.brake
-    P = brakectl.brake_system(params, speed)
-    Q = np.diag([b.k_t, b.k_t, b.I_D1, b.I_D2])
-    K, _, _ = ct.lqr(P.A, P.B, Q, R_WEIGHT * np.eye(2))
-    return np.asarray(K)
 
 
 def _stack(parts):
@@ -69,7 +59,7 @@ def main(out: Path = OUT) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     params = brakectl.preset("paper")
     fixed = brakectl.closed_loop(params, lqr_gain(params, S0), sensors=STATES)
-    edges = np.geomspace(1.0, 1e4, 17)
+    edges = EDGES
     pieces = [brakectl.closed_loop(params, lambda s: lqr_gain(params, s), sensors=STATES,
                                    schedule_range=(a, b))
               for a, b in zip(edges[:-1], edges[1:], strict=True)]
