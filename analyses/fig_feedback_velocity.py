@@ -39,14 +39,17 @@ RANGE = (0.01, 1e4)
 TARGET = (0.01, 1000.0)
 W = 5e-5  # N^2 m^2 s: 1 N m RMS in 0..10 kHz (two-sided PSD W over +-10 kHz)
 SPEEDS = np.geomspace(1.0, 1e4, 400)
+GAINS = np.geomspace(0.01, 10.0, 40)  # N m s/rad
+ANGLES = np.linspace(0.0, 90.0, 7)  # deg, gain patterns (cos, sin)
+REFINE_TOL = 0.2  # deg: bounded Brent refinement of the best pattern angle (None: skip)
+PERF_SPEEDS = np.geomspace(1.0, 1e4, 17)
 
 
 def main(out: Path = OUT) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     params = brakectl.preset("paper")
     loop = brakectl.closed_loop(params, np.eye(2), sensors=RATES)
-    gains = np.geomspace(0.01, 10.0, 40)
-    boundary = brakectl.stability_boundary(loop, "gain", gains, speed_range=RANGE)
+    boundary = brakectl.stability_boundary(loop, "gain", GAINS, speed_range=RANGE)
     boundary.to_csv(out / "fig_feedback_velocity_boundary.csv")
 
     uniform = brakectl.smallest_velocity_gain(params, TARGET)
@@ -63,11 +66,12 @@ def main(out: Path = OUT) -> dict:
             best = (deg, norm, r)
         return norm if r.certified else math.inf
 
-    for deg in np.linspace(0.0, 90.0, 7):
+    for deg in ANGLES:
         norm_at(float(deg))
-    # refine the best pattern angle between the grid neighbours (bounded Brent, 0.2 deg)
-    minimize_scalar(norm_at, bounds=(best[0] - 15.0, best[0] + 15.0), method="bounded",
-                    options={"xatol": 0.2})
+    if REFINE_TOL is not None:  # the best angle between its grid neighbours (bounded Brent)
+        step = float(ANGLES[1] - ANGLES[0])
+        minimize_scalar(norm_at, bounds=(max(best[0] - step, 0.0), min(best[0] + step, 90.0)),
+                        method="bounded", options={"xatol": REFINE_TOL})
     rows.sort()
     with open(out / "fig_feedback_velocity_patterns.csv", "w", newline="") as fh:
         w = csv.writer(fh)
@@ -83,7 +87,7 @@ def main(out: Path = OUT) -> dict:
         w = csv.writer(fh)
         w.writerow(["speed_rad_s", "open_loop_growth_1_s", "closed_loop_growth_1_s"])
         w.writerows(zip(SPEEDS, open_map.growth_rate, closed_map.growth_rate, strict=True))
-    perf = brakectl.loop_performance(design, np.geomspace(1.0, 1e4, 17), intensity=W)
+    perf = brakectl.loop_performance(design, PERF_SPEEDS, intensity=W)
     perf.to_csv(out / "fig_feedback_velocity_performance.csv")
 
     with plot.style():
