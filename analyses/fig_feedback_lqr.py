@@ -33,7 +33,7 @@ import numpy as np
 import brakectl
 from brakectl import plot
 from brakectl.feedback.designs import lqr_gain
-from brakectl.plot.feedback import plot_performance
+from brakectl.plot.feedback import plot_growth_rates, plot_performance
 
 OUT = Path(__file__).resolve().parent / "out"
 STATES = ("q1", "q2", "q1_dot", "q2_dot")
@@ -95,15 +95,7 @@ def main(out: Path = OUT) -> dict:
 
     with plot.style():
         fig, axes = plot.subplots(1, 3, figsize=(plot.A4_WIDTH * 1.4, 0.45 * plot.A4_WIDTH))
-        ax = axes[0]
-        for (name, g), ls in zip(growth.items(), ("-", "-", "--", ":"), strict=True):
-            ax.plot(SPEEDS, g, ls=ls, label=name)
-        ax.axhline(0, color="0.5", lw=0.8)
-        ax.set_xscale("log")
-        ax.set_yscale("symlog", linthresh=1.0)
-        ax.set_xlabel("disc speed Ω (rad/s)")
-        ax.set_ylabel(r"largest growth rate Re $\lambda$ (1/s)")
-        ax.legend(fontsize="small")
+        ax = plot_growth_rates(SPEEDS, growth, ax=axes[0], linestyles=("-", "-", "--", ":"))
         ax.set_title(f"LQR at {S0:g} rad/s vs scheduled", fontsize="small")
         for ax, (name, perf) in zip(axes[1:], perfs.items(), strict=True):
             plot_performance(perf, ax=ax)

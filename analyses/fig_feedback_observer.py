@@ -31,6 +31,7 @@ import numpy as np
 import brakectl
 from brakectl import plot
 from brakectl.feedback.designs import lqr_gain, observer_controller
+from brakectl.plot.feedback import plot_growth_rates
 
 OUT = Path(__file__).resolve().parent / "out"
 STATES = ("q1", "q2", "q1_dot", "q2_dot")
@@ -86,15 +87,7 @@ def main(out: Path = OUT) -> dict:
                                 perf.disk_margin[k, i]])
     with plot.style():
         fig, axes = plot.subplots(1, 2, figsize=(plot.A4_WIDTH, 0.45 * plot.A4_WIDTH))
-        ax = axes[0]
-        for (name, g), ls in zip(growth.items(), ("-", "-", "-", "--"), strict=True):
-            ax.plot(SPEEDS, g, ls=ls, label=name)
-        ax.axhline(0, color="0.5", lw=0.8)
-        ax.set_xscale("log")
-        ax.set_yscale("symlog", linthresh=1.0)
-        ax.set_xlabel("disc speed Ω (rad/s)")
-        ax.set_ylabel(r"largest growth rate Re $\lambda$ (1/s)")
-        ax.legend(fontsize="small")
+        ax = plot_growth_rates(SPEEDS, growth, ax=axes[0], linestyles=("-", "-", "-", "--"))
         ax.set_title("one rim sensor + observer vs full state", fontsize="small")
         ax = axes[1]
         for (name, perf), col in zip(perfs.items(), plot.PALETTE, strict=False):

@@ -6,9 +6,10 @@ feedback ``M = -g q_dot`` on both tilts switches on, ``g`` = 10 N m s/rad (twice
 smallest uniform gain that is stable up to 1000 rad/s, 4.6), without a moment limit and
 with actuator saturation at 20 N m and at 5 N m. When the squeal has grown to a tilt-rate
 amplitude ``a`` (3.7 rad/s at switch-on), a limit ``M_max`` acts like the gain
-``4 M_max / (pi a)`` (describing function): 6.9 N m s/rad for 20 N m, above the 4.6
-needed, so the squeal decays; 1.7 for 5 N m, below it, so it keeps growing. The controller
-runs in the CasADi right-hand side of the coupled model (``brakectl.simulate_closed_loop``).
+``4 M_max / (pi a)`` (describing function): 6.9 N m s/rad for 20 N m, above the 4.07
+needed at 100 rad/s, so the squeal decays; 1.7 for 5 N m, below it, so it keeps growing.
+The controller runs in the CasADi right-hand side of the coupled model
+(``brakectl.simulate_closed_loop``).
 
 Writes ``analyses/out/fig_feedback_quieting.png`` and ``fig_feedback_quieting.csv``
 (t, q1 and the applied M1 of each run, every 10th sample).

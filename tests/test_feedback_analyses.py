@@ -92,8 +92,9 @@ def test_quieting_script(tmp_path, monkeypatch):
     monkeypatch.setattr(mod, "SWITCH_ON", 0.06)
     monkeypatch.setattr(mod, "SATURATIONS", (20.0, 0.1))
     summary = mod.main(tmp_path)
-    # switch-on at a tilt-rate amplitude a = 0.18 rad/s: limits above pi a g_min / 4 = 0.65
-    # N m (g_min = 4.6) quiet the squeal, 0.1 N m (an effective gain of 0.7) does not
+    # switch-on at a tilt-rate amplitude a = 0.18 rad/s: limits above pi a g_min / 4 = 0.58
+    # N m (g_min = 4.07: the gain whose critical speed is 100 rad/s) quiet the squeal;
+    # 0.1 N m (an effective gain of 0.7) does not
     for name in ("unlimited", "saturated at 20 N m"):
         assert summary[name]["q1_peak_end_rad"] < 0.5 * summary[name]["q1_peak_before_rad"]
     weak = summary["saturated at 0.1 N m"]

@@ -42,14 +42,18 @@ def plot_quieting(response, ax=None):
     return ax
 
 
-def plot_pole_maps(open_map, closed_map, ax=None, *, labels=("open loop", "closed loop")):
-    """Largest growth rate over speed of two pole maps (e.g. open and closed loop).
+def plot_growth_rates(speeds, curves: dict, ax=None, *, linestyles=None):
+    """Largest growth rate over speed of several models (e.g. open and closed loops).
 
     Parameters
     ----------
-    open_map, closed_map : PoleMap
+    speeds : array_like
+        Disc speeds (rad/s).
+    curves : dict
+        Label -> largest growth rate (1/s) at each speed.
     ax : matplotlib Axes, optional
-    labels : (str, str)
+    linestyles : sequence of str, optional
+        One per curve (default solid).
 
     Returns
     -------
@@ -57,8 +61,9 @@ def plot_pole_maps(open_map, closed_map, ax=None, *, labels=("open loop", "close
     """
     with style():
         ax = get_axes(ax)
-        for pm, lab, col in zip((open_map, closed_map), labels, PALETTE, strict=False):
-            ax.plot(pm.speeds, pm.growth_rate, color=col, label=lab)
+        styles = linestyles or ["-"] * len(curves)
+        for (label, g), ls in zip(curves.items(), styles, strict=True):
+            ax.plot(speeds, g, ls=ls, label=label)
         ax.axhline(0.0, color="0.5", lw=0.8)
         ax.set_xscale("log")
         ax.set_yscale("symlog", linthresh=1.0)
@@ -66,6 +71,13 @@ def plot_pole_maps(open_map, closed_map, ax=None, *, labels=("open loop", "close
         ax.set_ylabel(r"largest growth rate Re $\lambda$ (1/s)")
         ax.legend(loc="best", fontsize="small")
     return ax
+
+
+def plot_pole_maps(open_map, closed_map, ax=None, *, labels=("open loop", "closed loop")):
+    """Largest growth rate over speed of two pole maps on one speed grid (e.g. open and
+    closed loop); see :func:`plot_growth_rates`."""
+    return plot_growth_rates(open_map.speeds, {labels[0]: open_map.growth_rate,
+                                               labels[1]: closed_map.growth_rate}, ax=ax)
 
 
 def plot_performance(perf, ax=None):
