@@ -9,12 +9,15 @@ Sensors: the tilt rates ``q1_dot, q2_dot``; actuators: the moments ``M1, M2``; t
 2. The smallest gain that removes squeal up to 1000 rad/s (``smallest_velocity_gain``,
    IPOPT on the crossing equations, certified), for the uniform pattern and for patterns
    ``(cos theta, sin theta)``, theta = 0..90 deg: the smallest gain vector (2-norm).
-3. For the uniform smallest gain (plus 1 %): open- against closed-loop largest growth rate
-   over speed, RMS moment per actuator for white-noise disturbance moments of intensity
-   ``W = 5e-5 N^2 m^2 s`` on each tilt (1 N m RMS in a 0-10 kHz band), and the
-   loop-at-a-time disk margins over speed.
+3. For the uniform smallest gain (plus 1 %): certified crossings with a first-order
+   actuator lag of 10, 30 and 100 us (``fig_feedback_velocity_lag.csv``); open- against
+   closed-loop largest growth rate over speed, RMS moment per actuator for white-noise
+   disturbance moments of intensity ``W = 5e-5 N^2 m^2 s`` on each tilt (1 N m RMS in a
+   0-10 kHz band), and the loop-at-a-time disk margins over speed.
 
-Writes to ``analyses/out/``: ``fig_feedback_velocity.png``; ``fig_feedback_velocity_boundary.csv``
+Writes to ``analyses/out/``: ``fig_feedback_velocity.png`` and ``fig_feedback_velocity_loci.png``
+(root loci over speed, open and closed loop, with ``..._poles_open.csv`` and
+``..._poles_closed.csv``: ``PoleMap.to_csv``); ``fig_feedback_velocity_boundary.csv``
 (g, crossings), ``fig_feedback_velocity_patterns.csv`` (theta, gains, speed, kind, certified),
 ``fig_feedback_velocity_performance.csv`` (speed, actuator, RMS moment, margins),
 ``fig_feedback_velocity_growth.csv`` (speed, open- and closed-loop largest growth rate).
@@ -43,6 +46,7 @@ GAINS = np.geomspace(0.01, 10.0, 40)  # N m s/rad
 ANGLES = np.linspace(0.0, 90.0, 7)  # deg, gain patterns (cos, sin)
 REFINE_TOL = 0.2  # deg: bounded Brent refinement of the best pattern angle (None: skip)
 PERF_SPEEDS = np.geomspace(1.0, 1e4, 17)
+LAGS = (1e-5, 3e-5, 1e-4)  # s: first-order actuator time constants tried on the design
 
 
 def main(out: Path = OUT) -> dict:
@@ -87,6 +91,24 @@ def main(out: Path = OUT) -> dict:
         w = csv.writer(fh)
         w.writerow(["speed_rad_s", "open_loop_growth_1_s", "closed_loop_growth_1_s"])
         w.writerows(zip(SPEEDS, open_map.growth_rate, closed_map.growth_rate, strict=True))
+    lagged = {tau: brakectl.critical_speeds(
+        brakectl.closed_loop(params, 1.01 * uniform.scale * np.eye(2), sensors=RATES,
+                             actuator_lag=tau), RANGE) for tau in LAGS}
+    with open(out / "fig_feedback_velocity_lag.csv", "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["actuator_lag_s", "speed_rad_s", "direction", "frequency_hz"])
+        for tau, r in lagged.items():
+            w.writerows([tau, c.speed, c.direction, c.frequency_hz] for c in r.crossings)
+    open_map.to_csv(out / "fig_feedback_velocity_poles_open.csv")
+    closed_map.to_csv(out / "fig_feedback_velocity_poles_closed.csv")
+    with plot.style():  # root loci over speed, open and closed loop
+        fig, axes = plot.subplots(1, 2, figsize=(plot.A4_WIDTH, 0.42 * plot.A4_WIDTH),
+                                  sharey=True)
+        open_map.plot(ax=axes[0])
+        axes[0].set_title("open loop", fontsize="small")
+        closed_map.plot(ax=axes[1])
+        axes[1].set_title(f"g = {1.01 * uniform.scale:.4g} N m s/rad", fontsize="small")
+        plot.save(fig, str(out / "fig_feedback_velocity_loci"))
     perf = brakectl.loop_performance(design, PERF_SPEEDS, intensity=W)
     perf.to_csv(out / "fig_feedback_velocity_performance.csv")
 
@@ -119,7 +141,8 @@ def main(out: Path = OUT) -> dict:
                "best_theta_deg": best[0], "best_gains": best[2].gains.tolist(),
                "best_norm": best[1], "design_summary": certified.summary,
                "rms_moment_max": float(np.max(perf.rms_moment)),
-               "disk_margin_min": float(np.nanmin(perf.disk_margin))}
+               "disk_margin_min": float(np.nanmin(perf.disk_margin)),
+               **{f"with actuator lag {tau:g} s": r.summary for tau, r in lagged.items()}}
     for k, v in summary.items():
         print(f"{k}: {v}")
     return summary
