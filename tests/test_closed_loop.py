@@ -186,3 +186,30 @@ def test_bad_closed_loops_are_one_line_errors(paper, kwargs, match):
     with pytest.raises(ValueError, match=match) as err:
         brakectl.closed_loop(paper, controller, **kwargs)
     assert "\n" not in str(err.value)
+
+
+def test_observer_loop_crossings_against_an_eigenvalue_sweep(paper):
+    """An 8-state loop (one rim sensor, Kalman observer and LQR at 100 rad/s): the scan's
+    crossings against a dense sweep of ``max Re eig A(s)`` (numpy) refined by ``brentq``."""
+    from scipy.optimize import brentq
+
+    from brakectl.feedback.designs import lqr_gain, observer_controller
+
+    ctrl = observer_controller(paper, 100.0, lqr_gain(paper, 100.0), "w_rim",
+                               process_noise=5e-5, sensor_noise=5e-19, rim_angle=math.pi / 4)
+    cl = brakectl.closed_loop(paper, ctrl, rim_angle=math.pi / 4)
+    assert cl.n == 8
+    got = brakectl.critical_speeds(cl, (0.01, 1e4))
+
+    def growth(s):
+        return np.linalg.eigvals(cl.state_matrix(s)).real.max()
+
+    grid = np.geomspace(0.01, 1e4, 3000)
+    g = np.array([growth(s) for s in grid])
+    idx = np.flatnonzero(np.sign(g[:-1]) != np.sign(g[1:]))
+    ref = [brentq(growth, grid[i], grid[i + 1], xtol=1e-14, rtol=1e-13) for i in idx]
+    assert len(ref) == 3
+    # achieved: 1.7e-12 relative (the lowest crossing, at 0.0102 rad/s)
+    assert [c.speed for c in got.crossings] == pytest.approx(ref, rel=1e-10)
+    assert [c.direction for c in got.crossings] == [
+        "destabilising" if g[i + 1] > 0 else "stabilising" for i in idx]
