@@ -30,15 +30,17 @@ def _params(values):
     return base
 
 
+@pytest.mark.parametrize("method", ["scan", "auto"])
 @pytest.mark.parametrize("values", ["TABLE1", "ODD"])
 @pytest.mark.parametrize("g", [0.05, 1.0, 2.0], ids=lambda g: f"g={g}")
-def test_velocity_feedback_is_added_damping(spec, values, g):
-    """Crossings of ``M = -g q_dot`` = exact crossings of the brake with ``d_t + g``."""
+def test_velocity_feedback_is_added_damping(spec, values, g, method):
+    """Crossings of ``M = -g q_dot`` = exact crossings of the brake with ``d_t + g``, by the
+    first-order scan and (``auto``: a static loop is quadratic again) the Hurwitz count."""
     vals = getattr(spec, values)
     cl = brakectl.closed_loop(_params(vals), g * np.eye(2), sensors=RATES)
-    got = brakectl.critical_speeds(cl, (0.01, 1e4))
+    got = brakectl.critical_speeds(cl, (0.01, 1e4), method=method)
     ref = reference_crossings(dict(vals, d_t=vals["d_t"] + g), lo=0.01, hi=1e4)
-    assert got.method == "scan"
+    assert got.method == {"scan": "scan", "auto": "hurwitz"}[method]
     assert [c.direction for c in got.crossings] == [c.direction for c in ref]
     for c, r in zip(got.crossings, ref, strict=True):
         # achieved: 7e-15 relative in speed, 2e-16 in frequency
@@ -140,6 +142,25 @@ def test_boundary_and_map_over_the_gain(spec):
             assert sm.growth_rate[i, j] == pytest.approx(ref, rel=1e-8, abs=1e-9)
     pm = brakectl.pole_map(cl, speeds)
     spec.assert_same_poles(pm.poles[1], spec.roots(dict(vals, d_t=vals["d_t"] + 1.0), 50.0))
+
+
+def test_second_order_form_of_a_static_loop(spec):
+    """A static loop on tilts and rates is quadratic: its state matrix is the loop's, and
+    loops with states, a lag or a schedule are not."""
+    params = spec.params(spec.ODD)
+    D = np.array([[3.0, -1.0, 2e4, 0.0], [0.5, 2.0, 0.0, -3e3]])
+    cl = brakectl.closed_loop(params, D, sensors=("q1_dot", "q2_dot", "q1", "w_rim"),
+                              rim_angle=0.3, gain=1.3)
+    fam = cl.second_order()
+    for s in (0.4, 30.0, 2000.0):
+        P = brakectl.brake_system(params, s)  # independent: A - B (gain D) C
+        r = spec.ODD["r"]
+        Cy = np.array([[0, 0, 1, 0], [0, 0, 0, 1], [1, 0, 0, 0],
+                       [r * math.sin(0.3), -r * math.cos(0.3), 0, 0]])
+        assert np.allclose(fam.state_matrix(s), P.A - 1.3 * P.B @ D @ Cy, rtol=1e-13,
+                           atol=1e-9)
+    assert brakectl.closed_loop(params, D[:, :2], sensors=RATES, actuator_lag=1e-4
+                                ).second_order() is None
 
 
 def test_parameters_of_the_closed_loop_rebuild_it(spec):

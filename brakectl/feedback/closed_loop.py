@@ -246,6 +246,29 @@ class ClosedLoop(StateFamily):
         names = self.controller_names
         return Controller(A, B, C, D, *names)
 
+    def second_order(self) -> SpeedFamily | None:
+        """The loop as a quadratic :class:`SpeedFamily`, when it is one; else ``None``.
+
+        A static controller (no states, no actuator lag, not scheduled) feeds back
+        positions and velocities: ``u = -gain D (Cq q + Cv q')`` adds
+        ``gain B_q S D Cv`` to ``C0`` and ``gain B_q S D Cq`` to ``K0`` (``B_q`` the
+        generalised forces of the inputs). Then the exact 2-DOF Hurwitz count applies.
+        """
+        ctrl = self.controller
+        if self.schedule is not None or self.actuator_lag is not None or ctrl.n_states:
+            return None
+        fam = brake_family(self.model) if isinstance(self.model, Params) else self.model
+        n = fam.n
+        plant = self.plant
+        Bq = fam.M @ plant.B[n:]
+        S = np.zeros((len(plant.inputs), len(ctrl.outputs)))
+        for j, u in enumerate(ctrl.outputs):
+            S[plant.inputs.index(u), j] = 1.0
+        Cs = plant.C[[plant.outputs.index(y) for y in ctrl.inputs]]
+        F = self.gain * Bq @ S @ ctrl.D
+        return SpeedFamily(M=fam.M, C0=fam.C0 + F @ Cs[:, n:], C1=fam.C1, G=fam.G,
+                           K0=fam.K0 + F @ Cs[:, :n], K2=fam.K2, dofs=fam.dofs)
+
     def open_loop(self, speed: float):
         """The plant at ``speed`` as a named ``control.StateSpace``."""
         return self.plant.system(speed)

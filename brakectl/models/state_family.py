@@ -105,6 +105,11 @@ class StateFamily:
         + n3 (b^2 - a^2)`` for ``0 < a < b``."""
         return tuple(float(np.linalg.norm(X, 2)) for X in (self.A1, self.A2, self.A3))
 
+    def second_order(self) -> SpeedFamily | None:
+        """The family as a quadratic :class:`SpeedFamily` when it is known to be one
+        (a closed loop with a static controller), else ``None`` (here: always)."""
+        return None
+
     def singular_speeds(self) -> np.ndarray:
         """Every real ``speed > 0`` with ``det A(speed) = 0`` (an eigenvalue at 0), sorted.
 

@@ -498,7 +498,8 @@ def critical_speeds(model: Params | SpeedFamily | StateFamily, speed_range=DEFAU
         ``(lo, hi)`` in rad/s, ``0 < lo < hi``.
     method : {"auto", "hurwitz", "scan"}
         ``auto`` uses the exact Hurwitz count for 2-DOF quadratic models, the adaptive
-        scan else (always for a first-order family).
+        scan else; a first-order family is scanned unless it is a closed loop with a
+        static controller (``ClosedLoop.second_order()``), which is quadratic again.
 
     Returns
     -------
@@ -515,6 +516,8 @@ def critical_speeds(model: Params | SpeedFamily | StateFamily, speed_range=DEFAU
     """
     family = model_family(model)
     lo, hi = check_range(speed_range)
+    if method == "auto" and isinstance(family, StateFamily) and family.second_order():
+        family = family.second_order()  # static feedback: quadratic, Hurwitz count if 2 DOF
     if method == "auto":
         method = "hurwitz" if isinstance(family, SpeedFamily) and family.n == 2 else "scan"
     checkpoints: list[float] = []
