@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import functools
 import math
-import sys
 from dataclasses import dataclass
 
 import casadi as ca
@@ -52,6 +51,7 @@ from brakectl.models.coupled import BRAKE, I_Q3, coupled_matrices
 from brakectl.models.family import check_speed
 from brakectl.models.mesh_stiffness import mesh_stiffness
 from brakectl.models.params import Params
+from brakectl.progress import progress as progress_bar
 
 _TILT_STATES = (BRAKE.start, BRAKE.start + 1, 8 + BRAKE.start, 8 + BRAKE.start + 1)
 """Where ``q1, q2, q1_dot, q2_dot`` (the 2-DOF brake's states) sit in the coupled state."""
@@ -206,9 +206,11 @@ def simulate_closed_loop(loop: ClosedLoop, speed: float, duration: float, *,
         Time (s, >= 0) from which the controller's moments are applied.
     saturation : float, optional
         Largest moment magnitude (N m, > 0) each actuator can apply.
-    sample_rate, max_step, progress
+    sample_rate, max_step
         As for :func:`brakectl.simulate`. The step is checked against the fastest
         eigenvalue of the closed loop linearised at ``x(0)`` (``k_min`` and ``k_max``).
+    progress : bool, optional
+        ``False``: no progress bar; otherwise one on a terminal only.
 
     Returns
     -------
@@ -261,14 +263,8 @@ def simulate_closed_loop(loop: ClosedLoop, speed: float, duration: float, *,
     n = h.size
     X = np.empty((n + 1, x0.size))
     X[0] = x0
-    bar = None
-    if progress is None:
-        progress = sys.stderr.isatty()
-    if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(total=-(-n // CHUNK), desc="simulate", unit="chunk", leave=False)
-    try:
+    with progress_bar(total=-(-n // CHUNK), desc="simulate", unit="chunk",
+                      disable=progress is False) as bar:
         for a in range(0, n, CHUNK):
             b = min(a + CHUNK, n)
             kk, oo, hh = np.full(CHUNK, mesh.k_min), np.zeros(CHUNK), np.zeros(CHUNK)
@@ -286,11 +282,7 @@ def simulate_closed_loop(loop: ClosedLoop, speed: float, duration: float, *,
                 raise SimulationError(f"closed-loop simulation stopped at t = {cuts[j]:.6g} s: "
                                       f"{what}", time=float(cuts[j]), reason=what,
                                       partial=partial)
-            if bar is not None:
-                bar.update(1)
-    finally:
-        if bar is not None:
-            bar.close()
+            bar.update(1)
     Xo = X[idx]
     moments = _applied_moments(loop, speed, Xo, c, sizes, t_out >= switch_on, saturation)
     response = SimulationResult(t=t_out, q=Xo[:, :8], q_dot=Xo[:, 8:16], params=params,
