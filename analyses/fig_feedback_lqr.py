@@ -66,8 +66,8 @@ def main(out: Path = OUT) -> dict:
     cs_fixed = brakectl.critical_speeds(fixed, (0.01, 1e4))
     cs_pieces = [brakectl.critical_speeds(pc, pc.schedule_range) for pc in pieces]
     which = np.clip(np.searchsorted(edges, SPEEDS, side="right") - 1, 0, len(pieces) - 1)
-    growth = {"open": brakectl.pole_map(params, SPEEDS).growth_rate,
-              "fixed": brakectl.pole_map(fixed, SPEEDS).growth_rate,
+    growth = {"open": brakectl.pole_map(params, SPEEDS).growth_rate.max(axis=1),
+              "fixed": brakectl.pole_map(fixed, SPEEDS).growth_rate.max(axis=1),
               "scheduled": np.array([pieces[i].poles(s).real.max()
                                      for i, s in zip(which, SPEEDS, strict=True)])}
     exact = []

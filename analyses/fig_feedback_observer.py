@@ -64,9 +64,9 @@ def main(out: Path = OUT) -> dict:
                      + brakectl.critical_speeds(pc, pc.schedule_range).summary.split(":")[-1]
                      .strip() for pc in pieces)}
     which = np.clip(np.searchsorted(edges, SPEEDS, side="right") - 1, 0, len(pieces) - 1)
-    growth = {"open loop": brakectl.pole_map(params, SPEEDS).growth_rate,
-              "full state": brakectl.pole_map(full, SPEEDS).growth_rate,
-              "observer, fixed": brakectl.pole_map(fixed, SPEEDS).growth_rate,
+    growth = {"open loop": brakectl.pole_map(params, SPEEDS).growth_rate.max(axis=1),
+              "full state": brakectl.pole_map(full, SPEEDS).growth_rate.max(axis=1),
+              "observer, fixed": brakectl.pole_map(fixed, SPEEDS).growth_rate.max(axis=1),
               "observer, scheduled": np.array([pieces[i].poles(s).real.max()
                                                for i, s in zip(which, SPEEDS, strict=True)])}
     with open(out / "fig_feedback_observer_growth.csv", "w", newline="") as fh:

@@ -51,7 +51,7 @@ def main(out: Path = OUT) -> dict:
             ax.set_title(f"{SPEED:g} rad/s, g = {GAIN:g} N m s/rad from t = {SWITCH_ON:g} s"
                          f"{limit}", fontsize="small")
         plot.save(fig, str(out / "fig_feedback_quieting"))
-    t = runs["unlimited"].t
+    t = runs["unlimited"].time
     with open(out / "fig_feedback_quieting.csv", "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["t_s", *(f"{col}_{name.replace(' ', '_')}" for name in runs

@@ -90,7 +90,8 @@ def main(out: Path = OUT) -> dict:
     with open(out / "fig_feedback_velocity_growth.csv", "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["speed_rad_s", "open_loop_growth_1_s", "closed_loop_growth_1_s"])
-        w.writerows(zip(SPEEDS, open_map.growth_rate, closed_map.growth_rate, strict=True))
+        w.writerows(zip(SPEEDS, open_map.growth_rate.max(axis=1),
+                        closed_map.growth_rate.max(axis=1), strict=True))
     lagged = {tau: brakectl.critical_speeds(
         brakectl.closed_loop(params, 1.01 * uniform.scale * np.eye(2), sensors=RATES,
                              actuator_lag=tau), RANGE) for tau in LAGS}

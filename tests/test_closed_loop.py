@@ -52,7 +52,8 @@ def test_first_order_form_has_the_quartic_poles(spec):
     """``first_order(family)`` poles = roots of the spec's characteristic quartic."""
     fam = first_order(brakectl.brake_family(spec.params(spec.ODD)))
     for s in (0.3, 7.0, 900.0):
-        spec.assert_same_poles(fam.poles(s), spec.roots(spec.ODD, s))
+        # achieved: growth rates 8.2e-13 of their own size, frequencies 1e-15
+        spec.assert_same_poles(fam.poles(s), spec.roots(spec.ODD, s), rtol=5e-12)
 
 
 def test_dynamic_controller_closed_form_crossing():
@@ -82,6 +83,51 @@ def test_dynamic_controller_closed_form_crossing():
     assert 2 * math.pi * cr.frequency_hz == pytest.approx(w_ref, rel=1e-12)
 
 
+def test_a_speed_family_loop_has_the_family_factors():
+    """A loop of a speed family with a named factor ``friction``: the loop's ``with_value``
+    gives the poles of the velocity feedback ``u = -g q'`` with the factor changed, and a
+    boundary over the factor its crossings. Reference: the matrix
+    ``[[0, I], [-(K0 + f KF), -(C0 + g I + s G)]]`` (``M = I``) written out here, its
+    eigenvalues by numpy and its crossings by ``brentq`` on the largest real part (sign
+    changes on a 4000-speed grid)."""
+    from scipy.optimize import brentq
+
+    K0 = np.array([[4.0, 0.0], [0.0, 9.0]])
+    KF = np.array([[0.0, 1.0], [-1.0, 0.0]])  # circulatory, scaled by the factor
+    C0, G, g = 0.05 * np.eye(2), np.array([[0.0, 0.3], [-0.3, 0.0]]), 0.2
+    fam = brakectl.SpeedFamily.from_terms({"M": np.eye(2), "C0": C0, "G": G, "K0": K0},
+                                          {"friction": {"K0": KF}}, {"friction": 1.0})
+    cl = brakectl.closed_loop(fam, g * np.eye(2), B=np.eye(2), sensors=("q1_dot", "q2_dot"),
+                              actuators=("u1", "u2"))
+    assert cl.value("friction") == 1.0 and cl.unit("friction") == "-"
+
+    def A(f, s):
+        return np.block([[np.zeros((2, 2)), np.eye(2)],
+                         [-(K0 + f * KF), -(C0 + g * np.eye(2) + s * G)]])
+
+    for f in (0.5, 2.0):
+        for s in (2.0, 20.0):
+            got = np.sort_complex(cl.with_value("friction", f).poles(s))
+            # achieved: 0 (eigenvalues of the same matrix, assembled two ways)
+            assert np.allclose(got, np.sort_complex(np.linalg.eigvals(A(f, s))), rtol=1e-12,
+                               atol=0)
+    b = brakectl.stability_boundary(cl, "friction", [0.5, 2.0], (0.1, 100.0), progress=False)
+    assert b.unit == "-"
+    speeds = np.geomspace(0.1, 100.0, 4000)
+    for f, r in zip((0.5, 2.0), b.results, strict=True):
+        def growth(s, f=f):
+            return np.linalg.eigvals(A(f, s)).real.max()
+
+        gr = np.array([growth(s) for s in speeds])
+        cells = np.flatnonzero(np.sign(gr[:-1]) != np.sign(gr[1:]))
+        ref = [brentq(growth, speeds[i], speeds[i + 1], xtol=1e-14, rtol=1e-14) for i in cells]
+        # f = 0.5: stable throughout; f = 2: two crossings (0.74, 23.9 rad/s); achieved 2.7e-15
+        assert [c.speed for c in r.crossings] == pytest.approx(ref, rel=1e-12)
+    assert len(b.results[1].crossings) == 2
+    with pytest.raises(ValueError, match="unknown parameter 'mu'"):
+        cl.value("mu")
+
+
 def _rate_plant(params, speed):
     """The brake at ``speed`` with outputs ``q1_dot, q2_dot`` (from brake_system)."""
     P = brakectl.brake_system(params, speed)
@@ -103,9 +149,10 @@ def test_poles_match_control_feedback(spec, lag):
         if lag:
             P = P * ct.ss(-np.eye(2) / lag, np.eye(2) / lag, np.eye(2), 0)
         ref = ct.feedback(P, 1.7 * ct.ss(Ac, Bc, Cc, Dc)).poles()
-        spec.assert_same_poles(cl.poles(s), ref, rtol=1e-9)
+        # achieved: growth rates 2.6e-12 of their own size, frequencies 1.5e-15
+        spec.assert_same_poles(cl.poles(s), ref, rtol=1e-11)
         # and the closed loop assembled by control.interconnect from named blocks
-        spec.assert_same_poles(cl.system(s).poles(), ref, rtol=1e-9)
+        spec.assert_same_poles(cl.system(s).poles(), ref, rtol=1e-11)
 
 
 def test_scheduled_gain_in_the_basis_is_exact(spec):
@@ -120,7 +167,7 @@ def test_scheduled_gain_in_the_basis_is_exact(spec):
     assert cl.fit_error < 1e-12  # achieved 1.4e-15
     for s in (2.0, 70.0, 950.0):
         ref = ct.feedback(_rate_plant(params, s), ct.ss([], [], [], sched(s))).poles()
-        spec.assert_same_poles(cl.poles(s), ref, rtol=1e-9)
+        spec.assert_same_poles(cl.poles(s), ref, rtol=1e-12)  # achieved 6.8e-14
 
 
 def test_boundary_and_map_over_the_gain(spec):
@@ -135,13 +182,14 @@ def test_boundary_and_map_over_the_gain(spec):
         assert [c.speed for c in r.crossings] == pytest.approx([c.speed for c in ref],
                                                                 rel=1e-11)
     speeds = [5.0, 50.0, 500.0]
-    sm = brakectl.stability_map(cl, speeds, "gain", gains)
+    sm = brakectl.stability_map(cl, "gain", gains, speeds)
     for i, g in enumerate(gains):
         for j, s in enumerate(speeds):
             ref = spec.roots(dict(vals, d_t=vals["d_t"] + g), s).real.max()
             assert sm.growth_rate[i, j] == pytest.approx(ref, rel=1e-8, abs=1e-9)
     pm = brakectl.pole_map(cl, speeds)
-    spec.assert_same_poles(pm.poles[1], spec.roots(dict(vals, d_t=vals["d_t"] + 1.0), 50.0))
+    spec.assert_same_poles(pm.poles[1], spec.roots(dict(vals, d_t=vals["d_t"] + 1.0), 50.0),
+                           rtol=1e-12)  # achieved 3.3e-13
 
 
 def test_second_order_form_of_a_static_loop(spec):
@@ -188,7 +236,8 @@ def test_rim_sensor_is_the_axial_displacement(spec):
     r = spec.TABLE1["r"]
     Kx = np.array([[g * r * math.sin(phi), -g * r * math.cos(phi), 0, 0], [0, 0, 0, 0]])
     ref = np.linalg.eigvals(P.A - P.B @ Kx)
-    spec.assert_same_poles(cl.poles(20.0), ref)
+    # achieved 0: the same matrix, assembled by another path, to the last bit
+    spec.assert_same_poles(cl.poles(20.0), ref, rtol=1e-12)
 
 
 @pytest.mark.parametrize("kwargs, match", [

@@ -27,21 +27,24 @@ def test_velocity_feedback_equals_added_tilt_damping(paper):
     loop = brakectl.closed_loop(paper, g * np.eye(2), sensors=RATES)
     got = brakectl.simulate_closed_loop(loop, 12.0, 0.02)
     ref = brakectl.simulate(paper.with_value("d_t", paper.brake.d_t + g), 12.0, 0.02)
-    scale = np.abs(ref.q).max(axis=0) + 1e-300
+    q, q_ref = got.response.states[:8], ref.states[:8]  # the eight coordinates
+    scale = np.abs(q_ref).max(axis=1, keepdims=True) + 1e-300
     # achieved: 3e-14 of each coordinate's largest value
-    assert np.max(np.abs(got.response.q - ref.q) / scale) < 1e-11
+    assert np.max(np.abs(q - q_ref) / scale) < 1e-11
     # the applied moments are -g q_dot of the tilts
-    assert np.allclose(got.moments, -g * got.response.q_dot[:, 5:7], rtol=1e-13, atol=0)
+    rates = np.column_stack([got.response.state(r) for r in RATES])
+    assert np.allclose(got.moments, -g * rates, rtol=1e-13, atol=0)
 
 
 def test_before_switch_on_it_is_the_open_loop(paper):
     loop = brakectl.closed_loop(paper, 5.0 * np.eye(2), sensors=RATES)
     got = brakectl.simulate_closed_loop(loop, 12.0, 0.02, switch_on=0.01)
     ref = brakectl.simulate(paper, 12.0, 0.01)
-    before = got.t <= 0.01
-    assert np.array_equal(got.response.q[before], ref.q)  # same steps, same arithmetic
-    assert not np.any(got.moments[got.t < 0.01])
-    assert np.all(np.abs(got.moments[got.t > 0.0101]).max(axis=0) > 0)
+    before = got.time <= 0.01
+    # same steps, same arithmetic
+    assert np.array_equal(got.response.states[:, before], ref.states)
+    assert not np.any(got.moments[got.time < 0.01])
+    assert np.all(np.abs(got.moments[got.time > 0.0101]).max(axis=0) > 0)
 
 
 def test_saturation_bounds_the_moments(paper):
@@ -65,12 +68,13 @@ def test_dynamic_controller_against_solve_ivp_of_the_linear_loop(paper):
     # initial state of the linear loop: tilts (q1(0), 0), rates, lag and controller at rest
     x0 = np.zeros(cl.nstates)
     x0[: P.nstates + 2] = np.linalg.lstsq((P * lag).C, [paper.initial.q1, 0.0], rcond=None)[0]
-    sol = solve_ivp(lambda t, x: cl.A @ x, (0, got.t[-1]), x0, method="DOP853",
-                    t_eval=got.t, rtol=1e-12, atol=1e-18)
+    sol = solve_ivp(lambda t, x: cl.A @ x, (0, got.time[-1]), x0, method="DOP853",
+                    t_eval=got.time, rtol=1e-12, atol=1e-18)
     y = (cl.C @ sol.y).T  # q1, q2
     # achieved: 2.6e-6 of the largest tilt; the coupled model's disc speed speed + q3'
     # moves a little with the drivetrain (C1/W, W G), the linear reference holds it fixed
-    assert np.max(np.abs(got.response.q[:, 5:7] - y)) < 1e-5 * np.abs(y).max()
+    tilts = np.column_stack([got.response.state("q1"), got.response.state("q2")])
+    assert np.max(np.abs(tilts - y)) < 1e-5 * np.abs(y).max()
 
 
 def test_bad_arguments(paper):

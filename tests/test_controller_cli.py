@@ -38,7 +38,9 @@ def test_poles_with_a_static_controller(capsys, write_toml, spec):
     assert rc == 0
     obj = json.loads(out)
     got = np.array([p["re"] + 1j * p["im"] for p in obj["poles"]])
-    spec.assert_same_poles(got, spec.roots(dict(spec.TABLE1, d_t=spec.TABLE1["d_t"] + 2), 50))
+    # achieved: growth rates 8.2e-13 of their own size
+    spec.assert_same_poles(got, spec.roots(dict(spec.TABLE1, d_t=spec.TABLE1["d_t"] + 2), 50),
+                           rtol=5e-12)
     assert obj["controller"] == str(path)
 
 
@@ -131,3 +133,12 @@ def test_missing_controller_file_and_switch_on_without_controller(capsys, tmp_pa
     rc, _, err = _run(capsys, ["simulate", "--speed", 5, "--duration", 0.001, "--switch-on",
                                0.1, "--out", tmp_path / "x.csv"])
     assert rc == 2 and "need --controller" in err and err.count("\n") == 1
+
+
+def test_controller_with_a_model_file_is_refused(capsys, write_toml):
+    """A model file names no actuator inputs: one line, exit status 2, nothing computed."""
+    path = write_toml(STATIC, "k.toml")
+    rc, out, err = _run(capsys, ["critical-speed", "--model", "disk_brake100",
+                                 "--controller", path])
+    assert rc == 2 and out == ""
+    assert err.count("\n") == 1 and "a --model file names no actuator inputs" in err, err

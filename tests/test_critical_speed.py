@@ -6,7 +6,10 @@
 * Larger speed families: a dense eigenvalue sweep with branch tracking and ``brentq`` on
   the crossing eigenvalue (no derivatives, no adaptive refinement), and closed forms
   (divergence speeds of ``det(K0 + s^2 K2) = 0``, stability by Kelvin-Tait-Chetaev).
-* One published number: 6.658 rad/s for the paper preset at alpha = pi/6 (model spec).
+* One stated number: 6.658 rad/s for the paper preset at alpha = pi/6. It is the project's
+  model description's (``/work/shared/model-spec.md`` section 1), not the paper's: the paper's
+  figures carry no axis values and its text gives no critical speed. So it checks that the
+  package agrees with the spec's own computation, not with a published measurement.
 """
 
 from __future__ import annotations
@@ -31,8 +34,10 @@ import brakectl
 from brakectl.stability.critical_speed import CertificationError, critical_speeds
 
 RANGE = (0.01, 1e4)
-RTOL = 1e-10
-"""Accuracy the issue asks for: relative, on the speed."""
+RTOL = 1e-13
+"""Relative, on the speed and the frequency: the largest error measured on the seeded sets is
+2.2e-14 (speed, Hurwitz path; 6.7e-15 by the scan) and 3.3e-16 (frequency). The issue asked
+for 1e-10; next to a fold the float model itself is further off (see the fold tests)."""
 
 SEED = 2029
 N_SETS = 96
@@ -94,7 +99,7 @@ def assert_matches_reference(result, values, model, lo, hi, rtol=RTOL):
     for c, r in zip(got, ref, strict=True):
         assert abs(c.speed - r.speed) <= rtol * r.speed, (c.speed, r.speed)
         assert c.direction == r.direction, (c.speed, c.direction, r.direction)
-        assert c.frequency_hz == pytest.approx(r.frequency_hz, rel=1e-9)
+        assert c.frequency_hz == pytest.approx(r.frequency_hz, rel=max(rtol, 1e-13))
     assert result.unstable_poles == (unstable_count(values, model, lo),
                                      unstable_count(values, model, hi))
     return ref
@@ -147,14 +152,14 @@ def test_general_scan_on_the_brake_equals_hurwitz_reference(values, model):
     assert_matches_reference(result, values, model, *RANGE)
 
 
-# -- the published number --------------------------------------------------------------------
+# -- the model spec's number -----------------------------------------------------------------
 
 
-def test_paper_preset_published_critical_speed(spec):
-    """Model spec section 1: 6.658 rad/s (4 significant digits), alpha = pi/6."""
+def test_paper_preset_critical_speed_of_the_model_spec(spec):
+    """Model spec section 1 (not the paper): 6.658 rad/s (4 significant digits), alpha = pi/6."""
     result = critical_speeds(brakectl.preset("paper"), RANGE)
     ref = reference_crossings(spec.TABLE1, "four_contact", *RANGE)
-    assert round(ref[0].speed, 3) == 6.658  # the reference model reproduces the paper
+    assert round(ref[0].speed, 3) == 6.658  # the 50-digit reference gives the spec's value
     assert round(result.critical_speed, 3) == 6.658
     assert_matches_reference(result, spec.TABLE1, "four_contact", *RANGE)
     assert [c.direction for c in result.crossings] == [DESTABILISING]
@@ -257,27 +262,37 @@ def test_accuracy_next_to_a_fold(fold, offset):
     ref = reference_crossings(values, "four_contact", *RANGE)
     assert [c.direction for c in ref] == [DESTABILISING, STABILISING]
     result = critical_speeds(params_of(values, "four_contact"), RANGE)
-    assert_matches_reference(result, values, "four_contact", *RANGE)
+    assert_matches_reference(result, values, "four_contact", *RANGE, rtol=1e-10)
 
 
-@pytest.mark.xfail(strict=False, reason=(
-    "known limitation: within ~1e-13 (relative, in k) of a fold the unstable window is "
-    "narrower than double precision resolves in the Hurwitz polynomial; at some such "
-    "values the window is missed (reported stable throughout)"))
-def test_no_false_or_missed_pair_at_a_fold(fold):
-    """At each offset: the reference count, or an honest CertificationError."""
+# Within a few 1e-14 (relative, in k) of the fold the float matrices themselves decide: the
+# rounding of their entries (a few units in the last place) moves the fold by about that much,
+# so no double-precision model can say whether the window exists; brakectl must refuse. From
+# about 1e-13 on the exact arithmetic on the stored matrices decides, and the answer holds for
+# every rounding of the entries (first order); the speeds then lie within the root shift that
+# rounding causes near a double root (largest measured error against the 50-digit reference:
+# 3.7e-9 at 1e-13, 3.4e-9 at 3e-13, 1.7e-9 at 1e-12, relative), so they are checked to 1e-8.
+FOLD_CASES = [(-1e-12, 0), (-3e-13, 0), (-1e-13, 0), (-3e-14, None), (-1e-14, None),
+              (1e-14, None), (3e-14, None), (1e-13, 2), (3e-13, 2), (1e-12, 2)]
+
+
+@pytest.mark.parametrize(("offset", "count"), FOLD_CASES,
+                         ids=[f"{o:+.0e}-{'refused' if c is None else c}" for o, c in FOLD_CASES])
+def test_fold_answer_is_the_reference_or_a_refusal(fold, offset, count):
+    """At each offset the reference count with its speeds, or (only where the rounding of the
+    matrix entries could decide) a CertificationError; never a wrong count."""
     base, k_fold = fold
-    wrong = []
-    for offset in (-1e-13, -3e-14, -1e-14, 1e-14, 3e-14, 1e-13, 3e-13):
-        values = dict(base, k=k_fold * (1 + offset))
-        ref = reference_crossings(values, "four_contact", *RANGE)
-        try:
-            result = critical_speeds(params_of(values, "four_contact"), RANGE)
-        except CertificationError:
-            continue
-        if len(result.crossings) != len(ref):
-            wrong.append((offset, len(result.crossings), len(ref)))
-    assert not wrong, f"(offset, crossings found, reference) = {wrong}"
+    values = dict(base, k=k_fold * (1 + offset))
+    ref = reference_crossings(values, "four_contact", *RANGE)
+    assert len(ref) == (2 if offset > 0 else 0)  # the exact model: a window above the fold
+    params = params_of(values, "four_contact")
+    if count is None:
+        with pytest.raises(CertificationError, match="rounding of its matrix entries"):
+            critical_speeds(params, RANGE)
+        return
+    result = critical_speeds(params, RANGE)
+    assert_matches_reference(result, values, "four_contact", *RANGE, rtol=1e-8)
+    assert len(result.crossings) == count
 
 
 # -- larger speed families: the adaptive scan against a dense sweep ------------------------

@@ -14,9 +14,10 @@ from brakectl.report.build import SECTIONS, ReportSettings, build_report
 
 TITLES = ["Parameters", "Critical speeds per phase angle", "Root locus over speed",
           "Stability map (speed x friction)", "Stability boundaries",
-          "Modes of the coupled system", "Time responses and spectra", "Paper versus model"]
+          "Sensitivity of the critical speed", "Modes of the coupled system",
+          "Time responses and spectra", "Paper versus model"]
 IDS = ["parameters", "critical-speeds", "root-locus", "stability-map", "boundaries",
-       "modal-table", "time-responses", "comparison"]
+       "sensitivity", "modal-table", "time-responses", "comparison"]
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 
 PROBE = """
@@ -44,9 +45,10 @@ PROBE = """
 
 @pytest.fixture(scope="session")
 def report(tmp_path_factory):
-    out = tmp_path_factory.mktemp("out")
+    out = tmp_path_factory.mktemp("out") / "report"
     folder = build_report(brakectl.preset("paper"), out, settings=ReportSettings.quick(),
                           source="preset paper")
+    assert folder == out.resolve()  # the folder given is the report folder, as --out DIR
     return folder
 
 
@@ -146,7 +148,7 @@ def test_failed_build_leaves_no_report(tmp_path, monkeypatch):
     monkeypatch.setattr("brakectl.report.build.to_pdf", boom)
     monkeypatch.setattr("brakectl.report.build.SECTIONS", SECTIONS[:1])
     with pytest.raises(RuntimeError, match="disk full"):
-        build_report(brakectl.preset("paper"), tmp_path)
+        build_report(brakectl.preset("paper"), tmp_path / "report")
     assert [p.name for p in tmp_path.iterdir()] == ["report"]
     assert [p.name for p in previous.iterdir()] == ["report.html"]
     assert (previous / "report.html").read_text() == "old"
@@ -163,8 +165,9 @@ def test_cli_writes_report(tmp_path, monkeypatch, capsys):
 @pytest.mark.parametrize("args, match", [
     (["--params", "{missing}"], "does not exist"),
     (["--params", "{bad}"], "not valid TOML"),
-    (["--out", "{file}/sub/report"], "cannot be created"),
-], ids=["missing-file", "invalid-file", "unwritable-out"])
+    (["--out", "{file}/sub/report"], "does not exist"),  # missing parents are not created
+    (["--out", "{file}/report"], "is a file"),
+], ids=["missing-file", "invalid-file", "missing-parent-out", "parent-is-a-file-out"])
 def test_cli_bad_input(tmp_path, capsys, args, match):
     bad = tmp_path / "bad.toml"
     bad.write_text("model = \n")

@@ -58,7 +58,7 @@ def hurwitz_crossings(params, lo, hi, n=4000):
 def mu_map():
     speeds = np.geomspace(1.0, 40.0, 600)
     mus = np.linspace(0.1, 0.6, 26)
-    return stability_map(PAPER, speeds, "mu", mus)
+    return stability_map(PAPER, "mu", mus, speeds)
 
 
 def test_shape_and_axes(mu_map):
@@ -72,18 +72,20 @@ def test_shape_and_axes(mu_map):
     ("k", np.geomspace(1e5, 1e8, 5)),
     ("alpha", np.linspace(0.3, np.pi / 2, 4)),
 ], ids=["mu", "k", "alpha"])
-def test_values_equal_per_point_eigenvalues(name, values):
+def test_values_equal_per_point_eigenvalues(spec, name, values):
+    """Each cell against the roots of the spec's characteristic quartic (mpmath, 40 digits),
+    not against brakectl's own state matrix: the growth rate relative to itself, the
+    frequency relative to itself (measured: 1.3e-11 and 1e-15)."""
     speeds = np.geomspace(0.5, 100.0, 9)
-    sm = stability_map(PAPER, speeds, name, values)
+    sm = stability_map(PAPER, name, values, speeds)
     for i, v in enumerate(values):
-        p = PAPER.with_value(name, float(v))
+        vals = dict(spec.TABLE1, **{name: float(v)})
         for j, s in enumerate(speeds):
-            ev = np.linalg.eigvals(brakectl.brake_system(p, float(s)).A)
+            ev = spec.roots(vals, float(s))
             k = np.argmax(ev.real)
-            scale = np.abs(ev).max()
-            assert sm.growth_rate[i, j] == pytest.approx(ev.real[k], abs=1e-10 * scale)
-            assert sm.frequency_hz[i, j] == pytest.approx(
-                abs(ev.imag[k]) / (2 * np.pi), rel=1e-9, abs=1e-10 * scale)
+            assert sm.growth_rate[i, j] == pytest.approx(ev.real[k], rel=3e-11, abs=0)
+            assert sm.frequency_hz[i, j] == pytest.approx(abs(ev.imag[k]) / (2 * np.pi),
+                                                          rel=1e-13, abs=0)
 
 
 def test_zero_contour_matches_hurwitz_bisection(mu_map):
@@ -97,7 +99,7 @@ def test_zero_contour_matches_hurwitz_bisection(mu_map):
 
 def test_paper_reference_critical_speed():
     # spec: paper preset, alpha = pi/6 -> critical speed 6.658 rad/s
-    sm = stability_map(PAPER, np.geomspace(5.0, 9.0, 800), "mu", [0.25, 0.3, 0.35])
+    sm = stability_map(PAPER, "mu", [0.25, 0.3, 0.35], np.geomspace(5.0, 9.0, 800))
     (crit,) = sm.zero_crossings()[1]
     assert crit == pytest.approx(6.658, abs=5e-4)
 
@@ -136,4 +138,4 @@ def test_to_csv(mu_map, tmp_path):
         "one-value"])
 def test_bad_input(speeds, name, values, match):
     with pytest.raises(ValueError, match=match):
-        stability_map(PAPER, speeds, name, values)
+        stability_map(PAPER, name, values, speeds)

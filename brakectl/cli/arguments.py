@@ -6,10 +6,10 @@ import argparse
 
 import numpy as np
 
-from brakectl.models.family import check_speed
+from brakectl.models.family import SpeedFamily
 from brakectl.models.paramfile import load_params, parse_angle
 from brakectl.models.params import PRESETS, Params, preset
-from brakectl.stability.range import check_range
+from brakectl.stability.range import check_range, check_speed_limits
 
 EXIT_USAGE = 2
 
@@ -29,7 +29,7 @@ def speed_arg(text: str) -> float:
     except ValueError:
         raise argparse.ArgumentTypeError(f"speed {text!r} is not a number (rad/s)") from None
     try:
-        check_speed(value)
+        check_speed_limits(value)
     except ValueError as exc:
         raise argparse.ArgumentTypeError(str(exc)) from None
     return value
@@ -88,18 +88,48 @@ def positive_arg(what: str, unit: str):
     return parse
 
 
-def add_params_options(p: argparse.ArgumentParser, alpha: bool = True) -> None:
+def add_params_options(p: argparse.ArgumentParser, alpha: bool = True,
+                       model: bool = False) -> None:
+    """``--params FILE`` | ``--preset NAME`` (| ``--model FILE`` with ``model=True``),
+    and ``--alpha`` with ``alpha=True``."""
     src = p.add_mutually_exclusive_group()
     src.add_argument("--params", metavar="FILE", help="TOML parameter file")
     src.add_argument("--preset", choices=sorted(PRESETS), default=None,
                      help="built-in parameter set (default: paper)")
+    if model:
+        src.add_argument("--model", metavar="FILE",
+                         help="model file instead of the paper's brake: .toml model file, "
+                         ".npz or .mat with M, C0, C1, G, K0, K2, or a bundled model "
+                         "(disk_brake100)")
     if alpha:
         p.add_argument("--alpha", type=angle_arg, metavar="ANGLE",
                        help="override the phase angle alpha (radians or e.g. 30deg)")
 
 
+def model_from(args, override_alpha: bool = True) -> Params | SpeedFamily:
+    """The ``--model`` file's speed family, else the parameters of :func:`params_from`."""
+    if getattr(args, "model", None) is None:
+        return params_from(args, override_alpha)
+    if override_alpha and getattr(args, "alpha", None) is not None:
+        raise ValueError("--alpha is a parameter of the paper's brake; it does not apply to "
+                         "--model (vary a named factor of the model file instead)")
+    from brakectl.models.model_file import load_model
+
+    return load_model(args.model)
+
+
+def model_label(model: Params | SpeedFamily) -> str:
+    """``four-contact brake`` / ``model disk_brake100 (100 DOF)`` for headings."""
+    if isinstance(model, Params):
+        return f"{model.model.replace('_', '-')} brake"
+    return f"model {model.name or 'from file'} ({model.n} DOF)"
+
+
 def params_from(args, override_alpha: bool = True) -> Params:
     params = load_params(args.params) if args.params else preset(args.preset or "paper")
+    if getattr(args, "alpha", None) is not None and params.model == "two_contact":
+        raise ValueError("--alpha: the two_contact model has no phase angle (one contact "
+                         "per disc face), so --alpha would change nothing")
     if override_alpha and getattr(args, "alpha", None) is not None:
         params = params.with_value("alpha", args.alpha)
     return params
@@ -112,16 +142,19 @@ def add_controller_option(p: argparse.ArgumentParser) -> None:
                    "(u = -(C x + D y), x' = A x + B y; see README, 'Feedback')")
 
 
-def model_from(args, params: Params):
-    """``params``, or with ``--controller FILE`` the closed loop of the brake and that
+def with_controller(args, model: Params | SpeedFamily):
+    """``model``, or with ``--controller FILE`` the closed loop of the brake and that
     controller (:func:`brakectl.closed_loop`); a bad file is a one-line ``ValueError``."""
     if getattr(args, "controller", None) is None:
-        return params
+        return model
+    if not isinstance(model, Params):
+        raise ValueError("--controller closes the loop of the paper's brake (actuators M1, M2);"
+                         " a --model file names no actuator inputs")
     from brakectl.feedback.closed_loop import closed_loop
     from brakectl.feedback.controller_file import load_controller
 
     controller = load_controller(args.controller)
     try:
-        return closed_loop(params, controller)
+        return closed_loop(model, controller)
     except ValueError as exc:
         raise ValueError(f"controller file {args.controller!r}: {exc}") from None

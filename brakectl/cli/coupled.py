@@ -11,10 +11,10 @@ from brakectl.cli.arguments import (
     UsageError,
     add_controller_option,
     add_params_options,
-    model_from,
     params_from,
     positive_arg,
     speed_arg,
+    with_controller,
 )
 
 
@@ -66,7 +66,7 @@ def _cmd_simulate(args) -> int:
             from brakectl.feedback.simulation import simulate_closed_loop
 
             result = simulate_closed_loop(
-                model_from(args, params), args.speed, args.duration,
+                with_controller(args, params), args.speed, args.duration,
                 switch_on=args.switch_on or 0.0, saturation=args.saturation,
                 sample_rate=args.sample_rate, max_step=args.max_step)
     except SimulationError as exc:  # keep what was computed up to the stop
@@ -77,10 +77,10 @@ def _cmd_simulate(args) -> int:
         raise UsageError(f"brakectl simulate: cannot write {str(out)!r}: "
                          f"{exc.strerror or exc}") from None
     if stopped is not None:
-        print(f"brakectl simulate: {stopped}; wrote the {result.t.size} samples up to "
-              f"t = {result.t[-1]:g} s to {out}", file=sys.stderr)
+        print(f"brakectl simulate: {stopped}; wrote the {result.time.size} samples up to "
+              f"t = {result.time[-1]:g} s to {out}", file=sys.stderr)
         return 1
-    print(f"wrote {out} ({result.t.size} samples, {result.t[-1]:g} s)")
+    print(f"wrote {out} ({result.time.size} samples, {result.time[-1]:g} s)")
     return 0
 
 

@@ -33,7 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from brakectl.models.brake import INPUTS, brake_family
-from brakectl.models.family import SpeedFamily, check_speed
+from brakectl.models.family import SpeedFamily, as_family, check_speed
 from brakectl.models.params import Params
 from brakectl.models.state_family import StateFamily, first_order
 from brakectl.stability.range import check_range
@@ -257,7 +257,7 @@ class ClosedLoop(StateFamily):
         ctrl = self.controller
         if self.schedule is not None or self.actuator_lag is not None or ctrl.n_states:
             return None
-        fam = brake_family(self.model) if isinstance(self.model, Params) else self.model
+        fam = as_family(self.model).dense()
         n = fam.n
         plant = self.plant
         Bq = fam.M @ plant.B[n:]
@@ -370,7 +370,8 @@ def closed_loop(model: Params | SpeedFamily, controller, *, sensors=None, actuat
     ClosedLoop
         A :class:`~brakectl.models.state_family.StateFamily` with ``parameters``: ``gain``,
         ``actuator_lag`` (if set), and, for a paper brake, every numeric parameter
-        of the brake table (``mu``, ``d_t``, ...); ``with_value(name, v)`` rebuilds the loop.
+        of the brake table (``mu``, ``d_t``, ...), for a speed family its named factors;
+        ``with_value(name, v)`` rebuilds the loop.
 
     Raises
     ------
@@ -398,7 +399,7 @@ def closed_loop(model: Params | SpeedFamily, controller, *, sensors=None, actuat
     elif isinstance(model, SpeedFamily):
         if B is None:
             raise ValueError("a SpeedFamily model needs its input matrix B")
-        plant = family_plant(model, B, C, inputs=inputs, outputs=outputs)
+        plant = family_plant(model.dense(), B, C, inputs=inputs, outputs=outputs)
     else:
         raise ValueError(f"closed_loop needs Params or a SpeedFamily, got {type(model).__name__}")
     lo, hi = check_range(schedule_range)
@@ -425,6 +426,13 @@ def closed_loop(model: Params | SpeedFamily, controller, *, sensors=None, actuat
     if isinstance(model, Params):
         for f in dataclasses.fields(model.brake):
             params[f.name], units[f.name] = model.value(f.name), f.metadata["unit"]
+    else:  # a speed family's named factors (dimensionless multipliers)
+        clash = sorted(set(model.parameters) & set(params))
+        if clash:
+            raise ValueError(f"the model's named factor {clash[0]!r} has the name of a "
+                             "parameter of the closed loop; rename it in the model")
+        for name, v in model.parameters.items():
+            params[name], units[name] = v, "-"
 
     def rebuild(name, value):
         kw = dict(sensors=sensors, actuators=actuators, actuator_lag=actuator_lag, gain=gain,

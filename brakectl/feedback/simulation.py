@@ -73,6 +73,8 @@ class ClosedLoopResponse:
         Time (s) from which the moments are applied.
     saturation : float or None
         Moment limit (N m).
+    model : ClosedLoop
+        The closed loop that was simulated.
     """
 
     response: SimulationResult
@@ -81,19 +83,22 @@ class ClosedLoopResponse:
     actuators: tuple[str, ...]
     switch_on: float
     saturation: float | None
+    model: ClosedLoop
 
     def __repr__(self) -> str:
         r = self.response
-        return (f"ClosedLoopResponse({r.t.size} samples to {r.t[-1]:g} s, speed={r.speed:g} "
-                f"rad/s, switch_on={self.switch_on:g} s, saturation={self.saturation})")
+        return (f"ClosedLoopResponse({r.time.size} samples to {r.time[-1]:g} s, "
+                f"speed={r.speed:g} rad/s, switch_on={self.switch_on:g} s, "
+                f"saturation={self.saturation})")
 
     @property
-    def t(self) -> np.ndarray:
-        return self.response.t
+    def time(self) -> np.ndarray:
+        """Time (s) of the samples (the response's)."""
+        return self.response.time
 
     def rms_moment(self, start: float = 0.0) -> np.ndarray:
         """RMS of each applied moment from time ``start`` (s) on (N m)."""
-        m = self.moments[self.t >= start]
+        m = self.moments[self.time >= start]
         return np.sqrt(np.mean(m**2, axis=0))
 
     def to_csv(self, path) -> None:
@@ -103,10 +108,9 @@ class ClosedLoopResponse:
         r = self.response
         with open(path, "w", newline="", encoding="utf-8") as fh:
             w = csv.writer(fh, lineterminator="\n")
-            w.writerow(["t", *r.state_names, *(f"{d}_dot" for d in r.state_names),
-                        *self.actuators])
-            for row in np.column_stack([r.t, r.q, r.q_dot, self.moments]):
-                w.writerow([repr(float(v)) for v in row])
+            w.writerow(["t", *r.state_labels, *self.actuators])
+            w.writerows([repr(float(v)) for v in row]
+                        for row in np.column_stack([r.time, r.states.T, self.moments]))
 
     def plot(self, ax=None):
         """Disc tilt ``q1`` and the applied moments over time, switch-on marked."""
@@ -210,7 +214,7 @@ def simulate_closed_loop(loop: ClosedLoop, speed: float, duration: float, *,
         As for :func:`brakectl.simulate`. The step is checked against the fastest
         eigenvalue of the closed loop linearised at ``x(0)`` (``k_min`` and ``k_max``).
     progress : bool, optional
-        ``False``: no progress bar; otherwise one on a terminal only.
+        Show a progress bar; default: only when stderr is a terminal.
 
     Returns
     -------
@@ -264,7 +268,7 @@ def simulate_closed_loop(loop: ClosedLoop, speed: float, duration: float, *,
     X = np.empty((n + 1, x0.size))
     X[0] = x0
     with progress_bar(total=-(-n // CHUNK), desc="simulate", unit="chunk",
-                      disable=progress is False) as bar:
+                      show=progress) as bar:
         for a in range(0, n, CHUNK):
             b = min(a + CHUNK, n)
             kk, oo, hh = np.full(CHUNK, mesh.k_min), np.zeros(CHUNK), np.zeros(CHUNK)
@@ -275,8 +279,8 @@ def simulate_closed_loop(loop: ClosedLoop, speed: float, duration: float, *,
             if np.any(bad):
                 j = a + int(np.argmax(bad)) + 1
                 good = idx[idx < j]
-                partial = SimulationResult(t=cuts[good], q=X[good, :8], q_dot=X[good, 8:16],
-                                           params=params, speed=speed, mesh=mesh)
+                partial = SimulationResult(time=cuts[good], states=X[good, :16].T,
+                                           model=params, speed=speed, mesh=mesh)
                 what = ("the state is no longer finite" if not np.all(np.isfinite(X[j]))
                         else "the disc speed speed + q3' reached 0")
                 raise SimulationError(f"closed-loop simulation stopped at t = {cuts[j]:.6g} s: "
@@ -285,12 +289,12 @@ def simulate_closed_loop(loop: ClosedLoop, speed: float, duration: float, *,
             bar.update(1)
     Xo = X[idx]
     moments = _applied_moments(loop, speed, Xo, c, sizes, t_out >= switch_on, saturation)
-    response = SimulationResult(t=t_out, q=Xo[:, :8], q_dot=Xo[:, 8:16], params=params,
-                                speed=speed, mesh=mesh)
+    response = SimulationResult(time=t_out, states=Xo[:, :16].T, model=params, speed=speed,
+                                mesh=mesh)
     return ClosedLoopResponse(response=response, moments=moments,
                               controller_states=Xo[:, 16:16 + nc],
                               actuators=loop.controller_at(speed).outputs,
-                              switch_on=switch_on, saturation=saturation)
+                              switch_on=switch_on, saturation=saturation, model=loop)
 
 
 def _applied_moments(loop, speed, X, c, sizes, on, saturation) -> np.ndarray:

@@ -28,8 +28,8 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-import casadi as ca
 import numpy as np
 
 from brakectl.feedback.closed_loop import ClosedLoop, closed_loop
@@ -40,8 +40,12 @@ from brakectl.stability.crossing import (
     qep_matrix,
     residual_scale,
     state_crossing_equations,
+    unpack_symbols,
 )
 from brakectl.stability.range import check_range
+
+if TYPE_CHECKING:
+    import casadi as ca
 
 RATES = ("q1_dot", "q2_dot")
 
@@ -101,10 +105,13 @@ class SmallestGain:
 @functools.cache
 def _solver(n: int) -> ca.Function:
     """IPOPT for ``max t`` s.t. the crossing equations of ``A(s; 0) + t dA`` (built once)."""
+    import casadi as ca
+
     x = ca.SX.sym("x", 2 * n + 3)  # t, s, omega, Re v, Im v
-    p = ca.SX.sym("p", 4 * n * n + 2 * n + 1 + n * n)
+    p = ca.SX.sym("p", 4 * n * n + 2 * n + 1 + n * n)  # the open loop packed, then dA
+    (A0, *rest), c, scale = unpack_symbols(p, n, 4)
     dA = ca.reshape(p[4 * n * n + 2 * n + 1:], n, n)
-    g = state_crossing_equations(x[1:], p[: 4 * n * n + 2 * n + 1], extra=x[0] * dA)
+    g = state_crossing_equations(x[1:], (A0 + x[0] * dA, *rest), c, scale)
     opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
             "ipopt.tol": 1e-12, "ipopt.max_iter": 500}
     return ca.nlpsol("smallest_gain", "ipopt", {"x": x, "p": p, "f": -x[0], "g": g}, opts)

@@ -27,7 +27,7 @@ import control as ct
 import numpy as np
 
 from brakectl.models.brake import brake_family
-from brakectl.models.coupled import DOFS, mesh_vector
+from brakectl.models.coupled import DOFS, linear_matrices, mesh_vector
 from brakectl.models.family import check_speed
 from brakectl.models.mesh_stiffness import mesh_stiffness
 from brakectl.models.params import Params
@@ -68,11 +68,12 @@ def gear_system(params: Params, speed: float, k: float | None = None) -> ct.Nonl
     s1, s2, s3 = L[0], L[3], L[4]
     wave = mesh_stiffness(params, speed)
     k_of_t = wave.k if k is None else (lambda t: k)
+    c_m = g.damping("c_m")
 
     def force(t, x, u):
         delta = s1 * u[0] - s1 * u[1] + s2 * x[0] + s3 * x[1]
         ddelta = s1 * u[2] - s1 * u[3] + s2 * x[2] + s3 * x[3]
-        return float(k_of_t(t)) * delta + g.c_m * ddelta
+        return float(k_of_t(t)) * delta + c_m * ddelta
 
     def update(t, x, u, params_):
         f = force(t, x, u)
@@ -119,7 +120,8 @@ def coupled_subsystems(params: Params, speed: float, k: float | None = None) -> 
     g, b = params.gear, params.brake
     bearings = _mass_block(
         "bearings", [g.m_b1, g.m_b2], np.diag([g.k_y1, g.k_y2 + 4 * b.k * g.cst]),
-        np.diag([g.C_y1, g.C_y2 + 4 * b.d * g.cst]), ["y1", "y2"], ["F_y1", "F_y2"], np.eye(2))
+        np.diag([g.damping("C_y1"), g.damping("C_y2") + 4 * b.d * g.cst]), ["y1", "y2"],
+        ["F_y1", "F_y2"], np.eye(2))
     motor = _mass_block("motor", [g.I_M], [[0.0]], [[g.C_p1]], ["theta_M"],
                         ["T_m", "T_s1_M"], [[1.0, 1.0]])
     disc = _mass_block("disc", [b.I_D3], [[0.0]], [[g.C_p2]], ["q3"], ["T_L", "T_s2_D"],
@@ -146,10 +148,55 @@ def coupled_system(params: Params, speed: float, k: float | None = None) -> ct.I
     control.InterconnectedSystem
         Inputs ``T_m`` (on theta_M) and ``T_L`` (on q3), N m; outputs every coordinate and
         velocity (:data:`OUTPUTS`); states named ``block_state`` (see :func:`state_order`).
+        It is nonlinear, so ``control.poles`` does not apply: take the poles of its
+        linearisation :func:`coupled_state_space` (or of ``sys.linearize(x0, u0)``).
     """
     return ct.interconnect(coupled_subsystems(params, speed, k), inplist=["T_m", "T_L"],
                            inputs=["T_m", "T_L"], outlist=list(OUTPUTS), outputs=list(OUTPUTS),
                            name="coupled")
+
+
+def coupled_state_space(params: Params, speed: float, k: float | None = None) -> ct.StateSpace:
+    """The coupled model linearised about ``q3' = 0`` as a ``control.StateSpace``.
+
+    :func:`coupled_system` is a nonlinear interconnection (the disc speed ``W = speed +
+    q3'`` multiplies the brake's velocities, and ``k(t)`` varies), so ``control.poles``
+    does not apply to it. This is its linearisation at a constant mesh stiffness, built
+    from :func:`brakectl.linear_matrices`: the same as python-control's own
+    ``coupled_system(params, speed, k=k).linearize(x0, u0)`` about the static equilibrium,
+    but exact and with states named after the coordinates.
+
+    Parameters
+    ----------
+    params : Params
+    speed : float
+        Disc speed Omega (rad/s > 0).
+    k : float, optional
+        Mesh stiffness (N/m); default the mean stiffness ``k_mean``.
+
+    Returns
+    -------
+    control.StateSpace
+        States ``y1, ..., q3, y1_dot, ..., q3_dot``; inputs ``T_m`` (on theta_M) and ``T_L``
+        (on q3), N m; outputs every coordinate and velocity (:data:`OUTPUTS`).
+
+    Examples
+    --------
+    >>> import control as ct, brakectl
+    >>> sys = brakectl.coupled_state_space(brakectl.preset("paper"), 12.0)
+    >>> bool(max(ct.poles(sys).real) > 0)   # squeal above the critical speed 6.658 rad/s
+    True
+    """
+    M, C, K = linear_matrices(params, speed, k)
+    n = len(DOFS)
+    Minv = np.linalg.inv(M)
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ K, -Minv @ C]])
+    force = np.zeros((n, 2))
+    force[DOFS.index("theta_M"), 0] = 1.0
+    force[DOFS.index("q3"), 1] = 1.0
+    B = np.vstack([np.zeros((n, 2)), Minv @ force])
+    return ct.ss(A, B, np.eye(2 * n), np.zeros((2 * n, 2)), states=list(OUTPUTS),
+                 inputs=["T_m", "T_L"], outputs=list(OUTPUTS), name="coupled_linear")
 
 
 def state_order(sys: ct.InterconnectedSystem) -> np.ndarray:

@@ -86,6 +86,10 @@ class StateFamily:
         """``(A0, A1, A2, A3)``."""
         return self.A0, self.A1, self.A2, self.A3
 
+    def dense(self) -> StateFamily:
+        """Itself: a first-order family is always stored dense."""
+        return self
+
     def state_matrix(self, speed) -> np.ndarray:
         """``A(speed)``, shape (N, N), or (len(speed), N, N) for an array of speeds."""
         s = check_speed(speed)[..., None, None]

@@ -23,7 +23,7 @@ def plot_quieting(response, ax=None):
     r = response.response
     with style():
         ax = get_axes(ax)
-        plot_envelope(r.t, 1e6 * r.state("q1"), ax=ax, color=PALETTE[0], label="tilt $q_1$")
+        plot_envelope(r.time, 1e6 * r.state("q1"), ax=ax, color=PALETTE[0], label="tilt $q_1$")
         ax.set_xlabel("time (s)")
         ax.set_ylabel(r"disc tilt $q_1$ (µrad)")
         ax.axvline(response.switch_on, color="0.3", ls=":", lw=1)
@@ -32,7 +32,7 @@ def plot_quieting(response, ax=None):
                     textcoords="offset points")
         twin = ax.twinx()
         for j, name in enumerate(response.actuators):
-            plot_envelope(r.t, response.moments[:, j], ax=twin, color=PALETTE[1 + j],
+            plot_envelope(r.time, response.moments[:, j], ax=twin, color=PALETTE[1 + j],
                           label=f"moment {name}", fill=False)
         twin.set_ylabel("applied moment (N m)")
         handles = ax.get_legend_handles_labels()
@@ -76,8 +76,9 @@ def plot_growth_rates(speeds, curves: dict, ax=None, *, linestyles=None):
 def plot_pole_maps(open_map, closed_map, ax=None, *, labels=("open loop", "closed loop")):
     """Largest growth rate over speed of two pole maps on one speed grid (e.g. open and
     closed loop); see :func:`plot_growth_rates`."""
-    return plot_growth_rates(open_map.speeds, {labels[0]: open_map.growth_rate,
-                                               labels[1]: closed_map.growth_rate}, ax=ax)
+    return plot_growth_rates(open_map.speeds,
+                             {labels[0]: open_map.growth_rate.max(axis=1),
+                              labels[1]: closed_map.growth_rate.max(axis=1)}, ax=ax)
 
 
 def plot_performance(perf, ax=None):

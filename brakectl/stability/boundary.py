@@ -1,10 +1,13 @@
 """Stability boundaries: critical speeds as a function of a second parameter.
 
-The parameter steps through ``values``. All values are bracketed at once from their
-Hurwitz polynomials (:mod:`brakectl.stability.hurwitz`); brackets of neighbouring values are chained
-into branches, and each branch is one CasADi ``mapaccum`` call in which every Newton solve
-starts from the previous value's mode shape (continuation). Every solution is verified as
+The parameter (a field of the paper's brake or a named factor of any speed family, set
+with ``model.with_value``) steps through ``values``. For 2-DOF models all values are
+bracketed at once from their Hurwitz polynomials (:mod:`brakectl.stability.hurwitz`);
+brackets of neighbouring values are chained into branches, and each branch is one CasADi
+``mapaccum`` call in which every Newton solve starts from the previous value's mode shape
+(continuation). Every solution is verified as
 in :func:`brakectl.critical_speeds` (a value with any failure is redone by it alone).
+A larger model gets :func:`brakectl.critical_speeds` (the certified scan) at each value.
 Where a branch appears or disappears, or no crossing lies in the range, the result says so
 at that value — there is no silent NaN and no interpolation across a gap.
 
@@ -26,11 +29,12 @@ from pathlib import Path
 
 import numpy as np
 
-from brakectl.models.brake import brake_family
-from brakectl.models.family import state_matrices
-from brakectl.models.params import Params, field_info
+from brakectl.models.brake import check_brake_parameter
+from brakectl.models.family import SpeedFamily, as_family, parameter_unit, state_matrices
+from brakectl.models.params import Params
 from brakectl.models.state_family import StateFamily
-from brakectl.progress import progress
+from brakectl.progress import progress as progress_bar
+from brakectl.results import ResultSequence, describe_model
 from brakectl.stability.critical_speed import (
     DEFAULT_RANGE,
     DESTABILISING,
@@ -39,6 +43,7 @@ from brakectl.stability.critical_speed import (
     CriticalSpeeds,
     Crossing,
     certified_result,
+    check_damped,
     check_range,
     critical_speeds,
     divergences,
@@ -64,8 +69,11 @@ from brakectl.stability.hurwitz import (
 
 
 @dataclass(frozen=True, eq=False)
-class StabilityBoundary:
-    """Crossing speeds over a second parameter.
+class StabilityBoundary(ResultSequence):
+    """Crossing speeds over a second parameter; a sequence of its points.
+
+    ``len(b)`` is the number of values, ``b[i]`` the :class:`CriticalSpeeds` at
+    ``b.values[i]``, ``for cs in b`` goes over them in order.
 
     Attributes
     ----------
@@ -77,15 +85,32 @@ class StabilityBoundary:
         The certified crossings at each value.
     branch_ids : tuple of tuple of int
         For each value, the branch number of each of its crossings (same order).
-    params : Params
-        The base parameters (``name`` replaced by each value in turn).
+    model : Params, SpeedFamily or StateFamily
+        The base model (``name`` replaced by each value in turn).
     """
 
     name: str
     values: np.ndarray
     results: tuple[CriticalSpeeds, ...]
     branch_ids: tuple[tuple[int, ...], ...]
-    params: Params
+    model: Params | SpeedFamily | StateFamily
+
+    def _items(self) -> tuple:
+        return self.results
+
+    def __repr__(self) -> str:
+        lo, hi = self.speed_range
+        crit = [c for c in self.critical_speed if c is not None]
+        span = (f"critical speed {min(crit):.4g}..{max(crit):.4g} rad/s" if crit
+                else "no destabilising crossing")
+        return (f"StabilityBoundary({self.name} = {self.values.min():.4g}..."
+                f"{self.values.max():.4g}, {len(self.values)} points, {self.n_branches} "
+                f"branches, {span} in {lo:g}..{hi:g} rad/s, model={describe_model(self.model)})")
+
+    @property
+    def unit(self) -> str:
+        """SI unit of the varied parameter (``"-"`` for a named factor)."""
+        return parameter_unit(self.model, self.name)
 
     @property
     def speed_range(self) -> tuple[float, float]:
@@ -227,7 +252,7 @@ def _runs(brackets) -> list[list[tuple[int, int]]]:
     return runs
 
 
-def _continuation_2dof(families, lo, hi) -> list[CriticalSpeeds]:
+def _continuation_2dof(families, lo, hi, models=None) -> list[CriticalSpeeds]:
     """Certified crossings at every member of ``families`` (2-DOF), batched.
 
     Brackets come from each member's Hurwitz polynomial; brackets at consecutive values
@@ -235,15 +260,17 @@ def _continuation_2dof(families, lo, hi) -> list[CriticalSpeeds]:
     Newton solve starts from the previous value's solution (continuation). Solutions are
     verified in one batch (in bracket, residual, ``i omega`` an eigenvalue, sign change of
     the Hurwitz determinant across the speed); a member with any failure is redone by
-    :func:`brakectl.critical_speeds` on its own.
+    :func:`brakectl.critical_speeds` on its own. ``models`` (default ``families``) are what
+    each result names as analysed.
     """
     m = len(families)
+    models = families if models is None else models
     mats = family_arrays(families)
     A = characteristic_coefficients(families)
     P = hurwitz_numerator(families)
-    brackets, touches = hurwitz_brackets(P, A, lo, hi)
+    brackets, touches, windows = hurwitz_brackets(P, A, lo, hi)
     found: list[list[Crossing]] = [[] for _ in range(m)]
-    failed = set()
+    failed = {i for i, w in enumerate(windows) if w}  # near a fold: decided exactly, alone
     for run in _runs(brackets):
         rows = np.array([i for i, _ in run])
         sub = tuple(x[rows] for x in mats)
@@ -289,59 +316,86 @@ def _continuation_2dof(families, lo, hi) -> list[CriticalSpeeds]:
             try:
                 result = certified_result(fam, found[i] + divergences(fam, lo, hi), (lo, hi),
                                           "hurwitz", ends=(ends[0, i], ends[1, i]),
-                                          checkpoints=touches[i])
+                                          checkpoints=touches[i], model=models[i])
             except CertificationError:
                 result = None
-        out.append(result if result is not None else critical_speeds(fam, (lo, hi)))
+        out.append(result if result is not None else critical_speeds(models[i], (lo, hi)))
     return out
 
 
-def stability_boundary(params: Params, name: str, values, speed_range=DEFAULT_RANGE, *,
-                       show_progress: bool = True) -> StabilityBoundary:
+def _quadratic(family):
+    """A first-order family's quadratic form where it has one (a closed loop with a static
+    controller, ``second_order()``), else ``family`` itself."""
+    if isinstance(family, StateFamily):
+        return family.second_order() or family
+    return family
+
+
+def stability_boundary(model: Params | SpeedFamily | StateFamily, name: str, values,
+                       speed_range=DEFAULT_RANGE, *,
+                       progress: bool | None = None) -> StabilityBoundary:
     """Crossing speeds in ``speed_range`` for each value of parameter ``name``.
 
     Parameters
     ----------
-    params : Params or StateFamily
-        Base parameters, or a first-order family with named factors (a closed loop:
-        ``gain``, ``actuator_lag``, the brake's parameters); each value is then certified
-        by :func:`brakectl.critical_speeds` on ``params.with_value(name, value)``.
+    model : Params, SpeedFamily or StateFamily
+        The base model: the paper's brake, any speed family, or a first-order family with
+        named factors (a closed loop: ``gain``, ``actuator_lag``, the brake's parameters),
+        certified by :func:`brakectl.critical_speeds` at each value (a static closed loop
+        by its quadratic form, ``ClosedLoop.second_order()``).
     name : str
-        Any numeric parameter (``k``, ``d``, ``d_t``, ``mu``, ``alpha``, ``N0``, ...).
+        Any numeric parameter of the brake (``k``, ``d``, ``d_t``, ``mu``, ``alpha``,
+        ``N0``, ...) or a named factor of the family (``friction``).
     values : array_like
         Values of ``name`` (in the units of the field; ``alpha`` in rad), visited in order.
     speed_range : (float, float)
         Disc speed range (rad/s).
-    show_progress : bool
-        Show a progress bar (on a terminal only).
+    progress : bool, optional
+        Show a progress bar; default: only when stderr is a terminal.
 
     Returns
     -------
     StabilityBoundary
+
+    Examples
+    --------
+    >>> import numpy as np, brakectl
+    >>> fam = brakectl.brake_family(brakectl.preset("paper"))
+    >>> fam = brakectl.SpeedFamily.from_terms(
+    ...     {"M": fam.M, "C0": fam.C0, "G": fam.G, "K0": fam.K0}, {"friction": {"C1": fam.C1}})
+    >>> b = brakectl.stability_boundary(fam, "friction", [0.5, 1.0], (0.01, 1e4),
+    ...                                 progress=False)
+    >>> len(b.results)
+    2
     """
-    if isinstance(params, StateFamily):  # a first-order family, e.g. a closed loop
-        params.value(name)
+    if isinstance(model, Params):
+        check_brake_parameter(model, name)  # unknown, or cannot change the brake: ValueError
     else:
-        field_info(params, name)  # unknown name -> ValueError naming the known ones
+        model.value(name)  # unknown name -> ValueError naming the known ones
     vals = np.atleast_1d(np.asarray(values, dtype=float))
     if vals.ndim != 1 or vals.size == 0:
         raise ValueError(f"values of {name} must be a non-empty 1-D list of numbers")
     if not np.all(np.isfinite(vals)):
         raise ValueError(f"values of {name} must be finite, got {values!r}")
     lo, hi = check_range(speed_range)
-    variants = [params.with_value(name, v) for v in vals]  # validates every value first
+    variants = [model.with_value(name, v) for v in vals]  # validates every value first
+    base = _quadratic(as_family(model))
+    two_dof = isinstance(base, SpeedFamily) and base.n == 2
     results: list[CriticalSpeeds] = []
-    if isinstance(params, StateFamily):
-        for member in progress(variants, desc=f"boundary over {name}", unit="pt",
-                               disable=not show_progress):
-            results.append(critical_speeds(member, (lo, hi)))
-    else:
-        with progress(total=len(variants), desc=f"boundary over {name}", unit="pt",
-                      disable=not show_progress) as bar:
-            for start in range(0, len(variants), _CHUNK):
-                chunk = [brake_family(p) for p in variants[start : start + _CHUNK]]
-                results.extend(_continuation_2dof(chunk, lo, hi))
-                bar.update(len(chunk))
+    chunk_size = _CHUNK if two_dof else 1
+    with progress_bar(total=len(variants), desc=f"boundary over {name}", unit="pt",
+                      show=progress) as bar:
+        for start in range(0, len(variants), chunk_size):
+            models = variants[start : start + chunk_size]
+            chunk = [_quadratic(as_family(p).dense()) for p in models]
+            for v, fam in zip(vals[start : start + chunk_size], chunk, strict=True):
+                if isinstance(fam, SpeedFamily):  # a first-order family has no C0, C1
+                    check_damped(fam, where=f"at {name} = {v:g}: ")
+            if two_dof:
+                results.extend(_continuation_2dof(chunk, lo, hi, models))
+            else:
+                results.extend(critical_speeds(m, (lo, hi)) for m in models)  # m: a result's model
+            bar.update(len(chunk))
     branch_ids = []
     prev, prev_ids, next_id = (), (), 0
     for r in results:
@@ -349,4 +403,4 @@ def stability_boundary(params: Params, name: str, values, speed_range=DEFAULT_RA
         branch_ids.append(ids)
         prev, prev_ids = r.crossings, ids
     return StabilityBoundary(name=name, values=vals, results=tuple(results),
-                             branch_ids=tuple(branch_ids), params=params)
+                             branch_ids=tuple(branch_ids), model=model)

@@ -5,7 +5,9 @@ Two stages, both certified:
 1. **Bracketing.** For a 2-DOF model the Hurwitz determinant ``D3(s)`` is a rational
    function of the speed (:mod:`brakectl.stability.hurwitz`): crossings of a pair ``+-i omega`` are
    exactly the sign changes of the polynomial ``s^6 D3(s)`` with ``a1/a3 > 0``, so its
-   real roots give an exact count. For larger models an adaptive eigenvalue scan tracks
+   real roots give an exact count; where two of them nearly coincide (next to a fold) the
+   window is decided in exact rational arithmetic, or refused (:func:`_window_crossings`).
+   For larger models an adaptive eigenvalue scan tracks
    every branch with its derivative along speed and refines an interval until no branch
    can reach the axis inside it (see :func:`_scan`).
 2. **Solving.** Each bracket seeds the CasADi Newton problem of :mod:`brakectl.stability.crossing`
@@ -23,25 +25,31 @@ Examples
 
 from __future__ import annotations
 
+import csv
 import math
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
 import scipy.linalg
-from scipy.optimize import brentq, linear_sum_assignment
 
-from brakectl.models.brake import brake_family
-from brakectl.models.family import SpeedFamily
+from brakectl.models.family import SpeedFamily, as_family
 from brakectl.models.params import Params
 from brakectl.models.state_family import StateFamily
+from brakectl.results import ResultSequence, describe_model
 from brakectl.stability.certification import CertificationError
 from brakectl.stability.crossing import CrossingSolution, eigenvalue_slope, solve_crossing
 from brakectl.stability.hurwitz import (
     characteristic_coefficients,
+    exact_numerator,
+    exact_roots,
+    exact_value,
     hurwitz_numerator,
+    near_double_windows,
     polyval,
     real_roots,
+    sign_margin,
 )
 from brakectl.stability.range import DEFAULT_RANGE, check_range
 
@@ -78,8 +86,11 @@ class Crossing:
 
 
 @dataclass(frozen=True, eq=False)
-class CriticalSpeeds:
-    """Every crossing in ``speed_range``, in increasing speed.
+class CriticalSpeeds(ResultSequence):
+    """Every crossing in ``speed_range``, in increasing speed; a sequence of them.
+
+    ``len(cs)``, ``cs[0]``, ``for c in cs`` go over the crossings (like python-control's
+    response lists); an empty result (no crossing) is falsy.
 
     Attributes
     ----------
@@ -89,15 +100,51 @@ class CriticalSpeeds:
         Number of poles with positive real part at the two ends of the range.
     method : {"hurwitz", "scan"}
         How the brackets were found.
-    family : SpeedFamily
+    model : Params, SpeedFamily or StateFamily
         The model that was analysed.
+
+    Examples
+    --------
+    >>> import brakectl
+    >>> cs = brakectl.critical_speeds(brakectl.preset("paper"))
+    >>> len(cs), round(cs[0].speed, 3)
+    (1, 6.658)
+    >>> cs
+    CriticalSpeeds(destabilising at 6.658 rad/s (1 crossing in 0.01..10000 rad/s), \
+model=Params(four_contact))
     """
 
     crossings: tuple[Crossing, ...]
     speed_range: tuple[float, float]
     unstable_poles: tuple[int, int]
     method: str
-    family: SpeedFamily
+    model: Params | SpeedFamily | StateFamily
+
+    def _items(self) -> tuple:
+        return self.crossings
+
+    def __repr__(self) -> str:
+        lo, hi = self.speed_range
+        n = len(self.crossings)
+        what = ", ".join(f"{c.direction} at {c.speed:.4g} rad/s" for c in self.crossings[:3])
+        what += ", ..." if n > 3 else ""
+        count = f"{n} crossing{'s' if n != 1 else ''} in {lo:g}..{hi:g} rad/s"
+        body = f"{what} ({count})" if n else f"{count}: {self.summary.split(': ')[-1]}"
+        return f"CriticalSpeeds({body}, model={describe_model(self.model)})"
+
+    def growth_rate(self, speeds) -> np.ndarray:
+        """Largest real part of the poles (1/s) at each of ``speeds`` (rad/s)."""
+        return as_family(self.model).poles(np.asarray(speeds, dtype=float)).real.max(axis=-1)
+
+    CSV_HEADER = ("speed_rad_s", "direction", "frequency_hz", "growth_slope")
+
+    def to_csv(self, path: str | Path) -> None:
+        """Write one row per crossing under :attr:`CSV_HEADER`."""
+        with open(path, "w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(self.CSV_HEADER)
+            w.writerows([repr(c.speed), c.direction, repr(c.frequency_hz), repr(c.growth_slope)]
+                        for c in self.crossings)
 
     @property
     def critical_speed(self) -> float | None:
@@ -131,14 +178,19 @@ class CriticalSpeeds:
         return plot_critical_speeds(self, ax=ax, **kwargs)
 
 
-def model_family(model: Params | SpeedFamily | StateFamily) -> SpeedFamily | StateFamily:
-    """The speed family of ``model`` (a :class:`Params`, or already a family: a
-    :class:`SpeedFamily` or a first-order :class:`StateFamily` such as a closed loop)."""
-    if isinstance(model, SpeedFamily | StateFamily):
-        return model
-    if isinstance(model, Params):
-        return brake_family(model)
-    raise ValueError(f"expected Params or SpeedFamily, got {type(model).__name__}")
+def check_damped(family: SpeedFamily, where: str = "") -> None:
+    """``CertificationError`` for a model without damping (``C0 = C1 = 0``).
+
+    With ``C(s) = s G`` alone (gyroscopic, skew) the characteristic polynomial is even in
+    ``lambda``: the poles are symmetric about the imaginary axis, so the model is at best
+    marginally stable, its poles on the axis over whole speed intervals, and no crossing
+    is isolated -- a count would be decided by rounding.
+    """
+    if not (np.any(family.C0) or np.any(family.C1)):
+        raise CertificationError(
+            f"{where}the model has no damping (C0 = C1 = 0): it is at best marginally stable, "
+            "with poles on the imaginary axis over whole speed intervals, so no crossing is "
+            "isolated; give it damping (d, d_t) or friction (mu and N0 > 0)")
 
 
 def _unstable_count(family: SpeedFamily, s: float) -> int:
@@ -221,7 +273,8 @@ class Bracket(NamedTuple):
 
 
 def hurwitz_brackets(P: np.ndarray, A: np.ndarray, lo: float, hi: float
-                     ) -> tuple[list[list[Bracket]], list[list[float]]]:
+                     ) -> tuple[list[list[Bracket]], list[list[float]],
+                                list[list[tuple[float, float]]]]:
     """Every crossing of a pair ``+-i omega`` in ``[lo, hi]``, bracketed, for ``m`` models.
 
     ``P`` (m, L) are the coefficients of ``s^6 D3`` and ``A`` (m, 5, 7) those of
@@ -231,16 +284,21 @@ def hurwitz_brackets(P: np.ndarray, A: np.ndarray, lo: float, hi: float
     comes from a pair of real roots ``+-a``). A double root (touching, no sign change) is
     no crossing — but in floating point it may also be two crossings closer together than
     the polynomial resolves, so those speeds are returned as *touches*, to be checked
-    against the eigenvalues (:func:`certified_result`).
+    against the eigenvalues (:func:`certified_result`). Where two candidate roots (real or
+    a complex pair) lie closer than :data:`~brakectl.stability.hurwitz.NEAR_DOUBLE`, next to
+    a fold, double precision cannot decide: those *windows* are returned too, and the
+    brackets inside them are not to be trusted (:func:`_window_crossings` decides exactly).
 
     Returns
     -------
-    brackets, touches : list (one per model) of lists of Bracket, and of speeds
+    brackets, touches, windows : list (one per model) of lists of Bracket, of speeds and
+        of ``(a, b)`` speed windows
     """
+    windows = near_double_windows(P, lo, hi)
     roots = real_roots(P, lo, hi)
     k = max((len(r) for r in roots), default=0)
     if k == 0:
-        return [[] for _ in roots], [[] for _ in roots]
+        return [[] for _ in roots], [[] for _ in roots], windows
     cands = np.full((len(roots), k), np.sqrt(lo * hi))  # padding, never used
     for i, r in enumerate(roots):
         cands[i, : len(r)] = r
@@ -256,7 +314,58 @@ def hurwitz_brackets(P: np.ndarray, A: np.ndarray, lo: float, hi: float
                 for i, r in enumerate(roots)]
     touches = [[float(cands[i, j]) for j in range(len(r)) if not crossing[i, j] and w2[i, j] > 0]
                for i, r in enumerate(roots)]
-    return brackets, touches
+    return brackets, touches, windows
+
+
+def _outside(br: Bracket, windows) -> Bracket | None:
+    """``br`` clipped to stay out of every window, or ``None`` if its root lies in one."""
+    lo, hi = br.lo, br.hi
+    for a, b in windows:
+        if a <= br.speed <= b:
+            return None
+        if br.speed < a:
+            hi = min(hi, a)
+        else:
+            lo = max(lo, b)
+    return br._replace(lo=lo, hi=hi)
+
+
+def _window_crossings(family: SpeedFamily, exact: list, a: float, b: float,
+                      omega2) -> list[Crossing]:
+    """The crossings in a near-double window ``[a, b]``, decided in exact arithmetic.
+
+    The roots of the exact numerator (:func:`~brakectl.stability.hurwitz.exact_roots`) are
+    those of the stored float matrices without rounding. They are the model's only if no
+    rounding of the entries (:data:`~brakectl.stability.hurwitz.ENTRY_RTOL`) could add or
+    remove a pair: ``|D3|`` must exceed its first-order perturbation bound at the window's
+    ends and at every local extremum of ``D3`` inside (the roots of its derivative that
+    are not roots of ``D3``). Otherwise a :class:`CertificationError` says so.
+    """
+    roots = exact_roots(exact, a, b)
+    extrema = exact_roots([k * c for k, c in enumerate(exact)][1:], a, b)
+    for s in [a, b, *(e.speed for e in extrema)]:
+        d3, bound = sign_margin(family, s)
+        if not abs(d3) > bound:
+            raise CertificationError(
+                f"near {s:.10g} rad/s the model is within the rounding of its matrix entries "
+                "of a fold (two crossings about to merge or to appear): whether the narrow "
+                "unstable window between them exists cannot be decided")
+
+    def sign_exact(s):
+        return int(np.sign(exact_value(exact, s)))
+
+    def omega_of(s):
+        return math.sqrt(abs(omega2(s)))
+
+    out = []
+    speeds = [r.speed for r in roots]
+    for j, r in enumerate(roots):
+        if not r.sign_change or not omega2(r.speed) > 0:
+            continue
+        lo_j = 0.5 * (speeds[j - 1] + r.speed) if j else a
+        hi_j = 0.5 * (speeds[j + 1] + r.speed) if j + 1 < len(roots) else b
+        out.append(_solve_in_bracket(family, (lo_j, hi_j), r.speed, omega_of, sign_exact))
+    return out
 
 
 def _hurwitz_crossings(family: SpeedFamily, lo: float, hi: float
@@ -267,14 +376,22 @@ def _hurwitz_crossings(family: SpeedFamily, lo: float, hi: float
     def sign_p(s):
         return np.sign(polyval(P, s))
 
-    def omega_of(s):
-        return math.sqrt(abs(polyval(A[1], s) / polyval(A[3], s)))
+    def omega2(s):
+        return polyval(A[1], s) / polyval(A[3], s)
 
-    brackets, touches = hurwitz_brackets(P[None], A[None], lo, hi)
+    def omega_of(s):
+        return math.sqrt(abs(omega2(s)))
+
+    brackets, touches, windows = (x[0] for x in hurwitz_brackets(P[None], A[None], lo, hi))
+    kept = [br for br in (_outside(br, windows) for br in brackets) if br is not None]
     out = [_solve_in_bracket(family, (br.lo, br.hi), br.speed, omega_of, sign_p)
-           for br in brackets[0]]
+           for br in kept]
+    if windows:
+        exact = exact_numerator(family)
+        for a, b in windows:
+            out.extend(_window_crossings(family, exact, a, b, omega2))
     out.extend(divergences(family, lo, hi))
-    return out, touches[0]
+    return out, [t for t in touches if not any(a <= t <= b for a, b in windows)]
 
 
 def divergences(family, lo, hi) -> list[Crossing]:
@@ -288,6 +405,8 @@ def divergences(family, lo, hi) -> list[Crossing]:
     A first-order family (:class:`StateFamily`) has an eigenvalue at 0 where
     ``det A(s) = 0``: the candidates are :meth:`StateFamily.singular_speeds`.
     """
+    from scipy.optimize import brentq  # scipy.optimize costs ~0.2 s to import: only here
+
     if isinstance(family, StateFamily):
         cands = family.singular_speeds()
 
@@ -389,6 +508,8 @@ def _match(sa: _Sample, sb: _Sample) -> tuple[np.ndarray, np.ndarray]:
     h = sb.s - sa.s
     fwd = sa.w + h * sa.d
     cost = np.abs(fwd[:, None] - sb.w[None, :])
+    from scipy.optimize import linear_sum_assignment  # not on the 2-DOF (Hurwitz) path
+
     _, perm = linear_sum_assignment(cost)
     gaps = np.abs(sb.w[:, None] - sb.w[None, :]) + np.diag(np.full(len(sb.w), np.inf))
     gap_b = gaps.min(axis=1)[perm]
@@ -514,23 +635,30 @@ def critical_speeds(model: Params | SpeedFamily | StateFamily, speed_range=DEFAU
     CertificationError
         If a crossing cannot be solved and verified.
     """
-    family = model_family(model)
+    family = as_family(model).dense()  # the scan and the solver are dense algorithms
     lo, hi = check_range(speed_range)
-    if method == "auto" and isinstance(family, StateFamily) and family.second_order():
-        family = family.second_order()  # static feedback: quadratic, Hurwitz count if 2 DOF
+    if method == "auto" and isinstance(family, StateFamily):
+        family = family.second_order() or family  # static feedback: quadratic again
+    if isinstance(family, SpeedFamily):
+        check_damped(family)  # a first-order family has no C0, C1: its scan decides
     if method == "auto":
         method = "hurwitz" if isinstance(family, SpeedFamily) and family.n == 2 else "scan"
-    checkpoints: list[float] = []
+    if method not in ("hurwitz", "scan"):
+        raise ValueError(f"method must be 'auto', 'hurwitz' or 'scan', got {method!r}")
     if method == "hurwitz" and isinstance(family, StateFamily):
         raise ValueError("the Hurwitz count needs a 2-DOF quadratic model; use method='scan' "
                          "for a first-order family")
-    if method == "hurwitz":
-        crossings, checkpoints = _hurwitz_crossings(family, lo, hi)
-    elif method == "scan":
-        crossings = _scan_crossings(family, lo, hi)
-    else:
-        raise ValueError(f"method must be 'auto', 'hurwitz' or 'scan', got {method!r}")
-    return certified_result(family, crossings, (lo, hi), method, checkpoints=checkpoints)
+    checkpoints: list[float] = []
+    try:
+        if method == "hurwitz":
+            crossings, checkpoints = _hurwitz_crossings(family, lo, hi)
+        else:
+            crossings = _scan_crossings(family, lo, hi)
+    except np.linalg.LinAlgError as exc:  # e.g. an SVD of a non-finite Newton iterate
+        raise CertificationError(f"a linear-algebra step failed ({exc}) in {lo:g}..{hi:g} "
+                                 "rad/s: no crossing could be verified") from None
+    return certified_result(family, crossings, (lo, hi), method, checkpoints=checkpoints,
+                            model=model)
 
 
 def _signed(c: Crossing) -> int:
@@ -539,13 +667,15 @@ def _signed(c: Crossing) -> int:
 
 
 def certified_result(family: SpeedFamily, crossings, speed_range, method: str,
-                     ends: tuple[int, int] | None = None, checkpoints=()) -> CriticalSpeeds:
+                     ends: tuple[int, int] | None = None, checkpoints=(),
+                     model=None) -> CriticalSpeeds:
     """Sort the crossings and check they account for the unstable poles.
 
     The net count of crossings (a pair for an oscillatory crossing, one for a divergence,
     signed by direction) must turn the unstable-pole count at ``lo`` into the one at ``hi``,
     and give the count of the eigenvalues at every speed of ``checkpoints`` (e.g. the
-    Hurwitz polynomial's touching roots, where two crossings could hide).
+    Hurwitz polynomial's touching roots, where two crossings could hide). ``model`` is what
+    the result names as analysed (default ``family``).
     """
     lo, hi = speed_range
     crossings = sorted(crossings, key=lambda c: c.speed)
@@ -566,4 +696,4 @@ def certified_result(family: SpeedFamily, crossings, speed_range, method: str,
             )
     return CriticalSpeeds(crossings=tuple(crossings), speed_range=(lo, hi),
                           unstable_poles=tuple(int(e) for e in ends), method=method,
-                          family=family)
+                          model=family if model is None else model)

@@ -28,12 +28,15 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-import casadi as ca
 import numpy as np
 
 from brakectl.models.family import SpeedFamily
 from brakectl.models.state_family import StateFamily
+
+if TYPE_CHECKING:
+    import casadi as ca
 
 _ABSTOL = 1e-20
 """Newton stops on the step size (``_ABSTOL_STEP``), practically never on the residual: next
@@ -44,50 +47,49 @@ RESIDUAL_TOL = 1e-13
 """A solution is accepted only with a scaled residual below this."""
 
 
-@functools.cache
-def crossing_rootfinder(n: int) -> ca.Function:
-    """CasADi Newton rootfinder ``(x0, p) -> x`` for an ``n``-DOF crossing (built once)."""
-    x = ca.SX.sym("x", 2 * n + 2)
-    p = ca.SX.sym("p", 6 * n * n + 2 * n + 1)
-    s, w = x[0], x[1]
-    vr, vi = x[2 : 2 + n], x[2 + n :]
-    mats = [ca.reshape(p[k * n * n : (k + 1) * n * n], n, n) for k in range(6)]
+def crossing_equations(x, mats, c, scale):
+    """Residual of the crossing equations as a CasADi expression (SX or MX).
+
+    ``x = (s, omega, Re v, Im v)``; ``mats = (M, C0, C1, G, K0, K2)`` are ``n x n``
+    CasADi expressions (numbers, symbols, or expressions of design parameters),
+    ``c = (Re c, Im c)`` the normalisation vector and ``scale`` the residual scale. The
+    one statement of the equations: the rootfinder, the sensitivities and the design NLPs
+    (:mod:`brakectl.design`) all use it.
+    """
+    import casadi as ca  # imported where a crossing is first solved, not with the module
+
     M, C0, C1, G, K0, K2 = mats
-    cr = p[6 * n * n : 6 * n * n + n]
-    ci = p[6 * n * n + n : 6 * n * n + 2 * n]
-    scale = p[-1]
+    n = M.shape[0]
+    s, w = x[0], x[1]
+    vr, vi = x[2 : 2 + n], x[2 + n : 2 + 2 * n]
+    cr, ci = c
     Qr = K0 + s**2 * K2 - w**2 * M
     Qi = w * (C0 + C1 / s + s * G)
-    res = ca.vertcat(
+    return ca.vertcat(
         (ca.mtimes(Qr, vr) - ca.mtimes(Qi, vi)) / scale,
         (ca.mtimes(Qr, vi) + ca.mtimes(Qi, vr)) / scale,
         ca.dot(cr, vr) + ca.dot(ci, vi) - 1,
         ca.dot(cr, vi) - ca.dot(ci, vr),
     )
-    g = ca.Function("crossing_residual", [x, p], [res])
-    opts = {"abstol": _ABSTOL, "abstolStep": _ABSTOL_STEP, "max_iter": 50,
-            "error_on_fail": False}
-    return ca.rootfinder("crossing", "newton", g, opts)
 
 
-def state_crossing_equations(x, p, extra=None):
-    """The ``2N + 2`` crossing equations of a first-order family as CasADi expressions.
+def state_crossing_equations(x, terms, c, scale):
+    """Residual of the crossing equations of a first-order family as a CasADi expression.
 
-    ``x = (s, omega, Re v, Im v)``; ``p = (A0, A1, A2, A3`` column-major``, Re c, Im c,
-    scale)`` as :func:`pack_parameters` packs them. ``extra`` (an ``N x N`` expression) is
-    added to ``A0`` — e.g. a feedback gain times its matrix, for design problems that keep
-    the gain as an unknown (:mod:`brakectl.feedback.smallest_gain`).
+    ``(A(s) - i omega I) v = 0``, ``c^H v = 1`` with ``A(s) = A0 + A1/s + s A2 + s^2 A3``:
+    the same ``2N + 2`` rows as :func:`crossing_equations`, for ``terms = (A0, A1, A2, A3)``
+    (``N x N`` CasADi expressions: numbers, symbols, or expressions of design unknowns, e.g.
+    ``A0 + t dA`` with a feedback gain ``t`` in :mod:`brakectl.feedback.smallest_gain`);
+    ``x``, ``c`` and ``scale`` as there.
     """
-    n = (x.shape[0] - 2) // 2
+    import casadi as ca
+
+    A0, A1, A2, A3 = terms
+    n = A0.shape[0]
     s, w = x[0], x[1]
-    vr, vi = x[2 : 2 + n], x[2 + n :]
-    A0, A1, A2, A3 = (ca.reshape(p[k * n * n : (k + 1) * n * n], n, n) for k in range(4))
-    cr = p[4 * n * n : 4 * n * n + n]
-    ci = p[4 * n * n + n : 4 * n * n + 2 * n]
-    scale = p[4 * n * n + 2 * n]
+    vr, vi = x[2 : 2 + n], x[2 + n : 2 + 2 * n]
+    cr, ci = c
     A = A0 + A1 / s + s * A2 + s**2 * A3
-    if extra is not None:
-        A = A + extra
     return ca.vertcat(
         (ca.mtimes(A, vr) + w * vi) / scale,
         (ca.mtimes(A, vi) - w * vr) / scale,
@@ -96,16 +98,40 @@ def state_crossing_equations(x, p, extra=None):
     )
 
 
+def unpack_symbols(p, n: int, k: int):
+    """``(matrices, (Re c, Im c), scale)`` from a symbolic parameter vector packed by
+    :func:`pack_parameters`: ``k`` matrices of ``n x n`` (6 of a speed family, 4 of a
+    first-order one), then ``Re c``, ``Im c`` and the scale (entries after it are ignored)."""
+    import casadi as ca
+
+    mats = [ca.reshape(p[j * n * n : (j + 1) * n * n], n, n) for j in range(k)]
+    c = (p[k * n * n : k * n * n + n], p[k * n * n + n : k * n * n + 2 * n])
+    return mats, c, p[k * n * n + 2 * n]
+
+
+def _newton(name: str, n: int, k: int, equations) -> ca.Function:
+    """CasADi Newton rootfinder ``(x0, p) -> x`` of ``equations(x, mats, c, scale)``."""
+    import casadi as ca
+
+    x = ca.SX.sym("x", 2 * n + 2)
+    p = ca.SX.sym("p", k * n * n + 2 * n + 1)
+    g = ca.Function(f"{name}_residual", [x, p], [equations(x, *unpack_symbols(p, n, k))])
+    opts = {"abstol": _ABSTOL, "abstolStep": _ABSTOL_STEP, "max_iter": 50,
+            "error_on_fail": False}
+    return ca.rootfinder(name, "newton", g, opts)
+
+
+@functools.cache
+def crossing_rootfinder(n: int) -> ca.Function:
+    """CasADi Newton rootfinder ``(x0, p) -> x`` for an ``n``-DOF crossing (built once)."""
+    return _newton("crossing", n, 6, crossing_equations)
+
+
 @functools.cache
 def state_rootfinder(n: int) -> ca.Function:
     """CasADi Newton rootfinder ``(x0, p) -> x`` for a crossing of an ``n``-state first-order
     family: ``(A(s) - i omega I) v = 0``, ``c^H v = 1`` (built once per size)."""
-    x = ca.SX.sym("x", 2 * n + 2)
-    p = ca.SX.sym("p", 4 * n * n + 2 * n + 1)
-    g = ca.Function("state_crossing_residual", [x, p], [state_crossing_equations(x, p)])
-    opts = {"abstol": _ABSTOL, "abstolStep": _ABSTOL_STEP, "max_iter": 50,
-            "error_on_fail": False}
-    return ca.rootfinder("state_crossing", "newton", g, opts)
+    return _newton("state_crossing", n, 4, state_crossing_equations)
 
 
 @functools.cache
@@ -116,6 +142,8 @@ def continuation_solver(n: int, length: int) -> ca.Function:
     speed and frequency ``S[:, i]`` (predictor), and corrects with Newton on the crossing
     equations with parameters ``P[:, i]`` — continuation along a boundary in one call.
     """
+    import casadi as ca
+
     rf = crossing_rootfinder(n)
     x = ca.MX.sym("x", 2 * n + 2)
     p = ca.MX.sym("p", rf.size1_in(1))
@@ -138,7 +166,8 @@ def qep_matrix(mats, lam, speed) -> np.ndarray:
     """``Q(lambda, s) = lambda^2 M + lambda C(s) + K(s)``; batched over leading axes.
 
     ``mats`` is ``(M, C0, C1, G, K0, K2)`` (see
-    :func:`brakectl.stability.hurwitz.family_arrays`) or a :class:`SpeedFamily`.
+    :func:`brakectl.stability.hurwitz.family_arrays`) or a :class:`SpeedFamily`; for a
+    :class:`StateFamily` it is ``lambda I - A(s)``.
     """
     if isinstance(mats, StateFamily):
         lam = np.asarray(lam)[..., None, None]

@@ -9,7 +9,7 @@ Examples
 >>> pm = brakectl.pole_map(brakectl.preset("paper"), np.linspace(1, 20, 200))
 >>> pm.poles.shape
 (200, 4)
->>> bool(pm.growth_rate[-1] > 0)   # unstable at 20 rad/s
+>>> bool(pm.growth_rate[-1].max() > 0)   # unstable at 20 rad/s
 True
 """
 
@@ -24,10 +24,11 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from brakectl.models.brake import brake_family
-from brakectl.models.family import check_speed
+from brakectl.models.family import SpeedFamily, as_family
 from brakectl.models.params import Params
 from brakectl.models.state_family import StateFamily
+from brakectl.results import describe_model
+from brakectl.stability.range import check_speed_limits
 
 _MAX_ENUMERATED = 6  # up to this many poles, assignments are enumerated in one batch
 
@@ -91,7 +92,7 @@ def _compose_prefix(items: np.ndarray, compose) -> np.ndarray:
     return out
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, repr=False)
 class PoleMap:
     """Poles over disc speed.
 
@@ -99,20 +100,32 @@ class PoleMap:
     ----------
     speeds : ndarray, shape (n,)
         Disc speeds (rad/s), increasing.
-    poles : ndarray, shape (n, 4), complex
-        Poles (1/s); column ``j`` is one branch followed continuously in speed.
-    params : Params
-        The parameters they were computed with.
+    poles : ndarray, shape (n, 2 * dofs), complex
+        Poles (1/s); column ``j`` is one branch followed continuously in speed (4 columns
+        for the paper's brake).
+    model : Params, SpeedFamily or StateFamily
+        The model they were computed for.
+
+    ``growth_rate`` and ``frequency_hz`` have the shape of ``poles``: one column per
+    branch (the least stable mode at each speed: ``growth_rate.max(axis=1)``).
     """
 
     speeds: np.ndarray
     poles: np.ndarray
-    params: Params
+    model: Params | SpeedFamily | StateFamily
+
+    def __repr__(self) -> str:
+        unstable = self.speeds[self.growth_rate.max(axis=1) > 0]
+        where = (f"unstable from {unstable[0]:.4g} rad/s" if unstable.size else
+                 "stable throughout")
+        return (f"PoleMap({self.speeds.size} speeds {self.speeds[0]:.4g}..{self.speeds[-1]:.4g}"
+                f" rad/s x {self.poles.shape[1]} poles, {where}, "
+                f"model={describe_model(self.model)})")
 
     @property
     def growth_rate(self) -> np.ndarray:
-        """Largest real part at each speed (1/s); > 0 means squeal."""
-        return self.poles.real.max(axis=1)
+        """Real parts of the poles (1/s), same shape as ``poles``; > 0 means squeal."""
+        return self.poles.real
 
     @property
     def frequency_hz(self) -> np.ndarray:
@@ -125,6 +138,20 @@ class PoleMap:
 
         return plot_pole_map(self, ax=ax, **kwargs)
 
+    def to_dict(self) -> dict:
+        """JSON-ready: ``{"speeds": [...], "poles": [[{"re", "im"}, ...], ...]}`` (one row
+        per speed, one entry per branch)."""
+        return {"speeds": self.speeds.tolist(),
+                "poles": [[{"re": float(p.real), "im": float(p.imag)} for p in row]
+                          for row in self.poles]}
+
+    def plot_campbell(self, fig=None, **kwargs):
+        """Campbell diagram of the least stable branches over speed; see
+        :func:`brakectl.plot.poles.plot_campbell`."""
+        from brakectl.plot.poles import plot_campbell
+
+        return plot_campbell(self, fig=fig, **kwargs)
+
     def to_csv(self, path: str | Path) -> None:
         """Write one row per (speed, branch): ``speed, branch, re, im, frequency_hz``."""
         with open(path, "w", newline="") as fh:
@@ -136,21 +163,29 @@ class PoleMap:
                                 repr(float(p.imag) / (2 * np.pi))])
 
 
-def pole_map(params: Params | StateFamily, speeds) -> PoleMap:
-    """Poles of the brake at every speed of ``speeds`` (rad/s, all > 0).
+def pole_map(model: Params | SpeedFamily | StateFamily, speeds) -> PoleMap:
+    """Poles of ``model`` at every speed of ``speeds`` (rad/s, all > 0).
 
     Parameters
     ----------
-    params : Params or StateFamily
-        The brake, or a first-order family such as a closed loop (:func:`brakectl.closed_loop`).
+    model : Params, SpeedFamily or StateFamily
+        The paper's brake, or any speed family (e.g. :func:`brakectl.load_model`), or a
+        first-order family such as a closed loop (:func:`brakectl.closed_loop`).
     speeds : array_like
         Disc speeds; sorted increasing before the branches are tracked.
 
     Returns
     -------
     PoleMap
+        Every pole (``2 n`` for an ``n``-DOF model) at every speed.
+
+    Examples
+    --------
+    >>> import numpy as np, brakectl
+    >>> pm = brakectl.pole_map(brakectl.load_model("disk_brake100"), [6.0, 7.0])
+    >>> pm.poles.shape
+    (2, 200)
     """
-    s = np.sort(np.atleast_1d(check_speed(speeds)).ravel())
-    family = params if isinstance(params, StateFamily) else brake_family(params)
-    poles = family.poles(s)
-    return PoleMap(speeds=s, poles=track_branches(poles), params=params)
+    s = np.sort(np.atleast_1d(check_speed_limits(speeds)).ravel())
+    poles = as_family(model).poles(s)
+    return PoleMap(speeds=s, poles=track_branches(poles), model=model)
