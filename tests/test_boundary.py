@@ -283,9 +283,9 @@ def test_a_value_within_rounding_of_the_fold_is_refused_not_guessed(spec):
     params = base_params("four_contact")
     with pytest.raises(CertificationError, match="rounding of its matrix entries"):
         stability_boundary(params, "k", [2e5, k_fold * (1 + 1e-14), 4e5], RANGE,
-                           show_progress=False)
+                           progress=False)
     values = [2e5, k_fold * (1 + 1e-13), 4e5]
-    b = stability_boundary(params, "k", values, RANGE, show_progress=False)
+    b = stability_boundary(params, "k", values, RANGE, progress=False)
     for v, r in zip(values, b.results, strict=True):
         ref = reference_crossings(dict(spec.TABLE1, k=float(v)), "four_contact", *RANGE)
         assert [c.direction for c in r.crossings] == [c.direction for c in ref]

@@ -405,8 +405,6 @@ def divergences(family, lo, hi) -> list[Crossing]:
     A first-order family (:class:`StateFamily`) has an eigenvalue at 0 where
     ``det A(s) = 0``: the candidates are :meth:`StateFamily.singular_speeds`.
     """
-    from scipy.optimize import brentq  # scipy.optimize costs ~0.2 s to import: only here
-
     if isinstance(family, StateFamily):
         cands = family.singular_speeds()
 
@@ -422,6 +420,9 @@ def divergences(family, lo, hi) -> list[Crossing]:
         def det(x):
             return np.linalg.det(family.stiffness(x))
     cands = cands[(cands >= lo) & (cands <= hi)]
+    if not cands.size:
+        return []
+    from scipy.optimize import brentq  # scipy.optimize costs ~0.2 s to import: only here
 
     out = []
     for i, s0 in enumerate(cands):
