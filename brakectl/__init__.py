@@ -51,6 +51,9 @@ _PUBLIC = {
     "brakectl.feedback.performance": ("LoopPerformance", "loop_performance"),
     "brakectl.feedback.smallest_gain": ("SmallestGain", "smallest_velocity_gain"),
     "brakectl.report.build": ("ReportSettings", "build_report"),
+    "brakectl.studies.scatter": ("Scatter", "load_scatter"),
+    "brakectl.studies.study": ("study",),
+    "brakectl.studies.summary": ("Propensity", "Sensitivity", "propensity", "sensitivity"),
 }
 _WHERE = {name: module for module, names in _PUBLIC.items() for name in names}
 
