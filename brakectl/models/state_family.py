@@ -104,11 +104,6 @@ class StateFamily:
         """Eigenvalues of ``A(speed)``: shape (N,), or (len(speed), N) for an array."""
         return batched_eigvals(self.state_matrix(speed))
 
-    def increment_norms(self) -> tuple[float, float, float]:
-        """2-norms of ``A1, A2, A3``: ``|A(b) - A(a)| <= n1 (1/a - 1/b) + n2 (b - a)
-        + n3 (b^2 - a^2)`` for ``0 < a < b``."""
-        return tuple(float(np.linalg.norm(X, 2)) for X in (self.A1, self.A2, self.A3))
-
     def second_order(self) -> SpeedFamily | None:
         """The family as a quadratic :class:`SpeedFamily` when it is known to be one
         (a closed loop with a static controller), else ``None`` (here: always)."""

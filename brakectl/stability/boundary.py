@@ -43,11 +43,13 @@ from brakectl.stability.critical_speed import (
     CriticalSpeeds,
     Crossing,
     certified_result,
+    check_band,
     check_damped,
     check_range,
     critical_speeds,
     divergences,
     hurwitz_brackets,
+    restrict_to_band,
 )
 from brakectl.stability.crossing import (
     RESIDUAL_TOL,
@@ -103,9 +105,11 @@ class StabilityBoundary(ResultSequence):
         crit = [c for c in self.critical_speed if c is not None]
         span = (f"critical speed {min(crit):.4g}..{max(crit):.4g} rad/s" if crit
                 else "no destabilising crossing")
-        return (f"StabilityBoundary({self.name} = {self.values.min():.4g}..."
-                f"{self.values.max():.4g}, {len(self.values)} points, {self.n_branches} "
-                f"branches, {span} in {lo:g}..{hi:g} rad/s, model={describe_model(self.model)})")
+        nb = self.n_branches
+        return (f"StabilityBoundary({self.name} = {self.values.min():.4g}.."
+                f"{self.values.max():.4g}, {len(self.values)} points, {nb} "
+                f"branch{'' if nb == 1 else 'es'}, {span} in {lo:g}..{hi:g} rad/s, "
+                f"model={describe_model(self.model)})")
 
     @property
     def unit(self) -> str:
@@ -332,8 +336,8 @@ def _quadratic(family):
 
 
 def stability_boundary(model: Params | SpeedFamily | StateFamily, name: str, values,
-                       speed_range=DEFAULT_RANGE, *,
-                       progress: bool | None = None) -> StabilityBoundary:
+                       speed_range=DEFAULT_RANGE, *, progress: bool | None = None,
+                       frequency_band=None) -> StabilityBoundary:
     """Crossing speeds in ``speed_range`` for each value of parameter ``name``.
 
     Parameters
@@ -352,6 +356,9 @@ def stability_boundary(model: Params | SpeedFamily | StateFamily, name: str, val
         Disc speed range (rad/s).
     progress : bool, optional
         Show a progress bar; default: only when stderr is a terminal.
+    frequency_band : (float, float), optional
+        ``(lo, hi)`` in Hz: only crossings of modes in this band (see
+        :func:`brakectl.critical_speeds`).
 
     Returns
     -------
@@ -378,6 +385,8 @@ def stability_boundary(model: Params | SpeedFamily | StateFamily, name: str, val
     if not np.all(np.isfinite(vals)):
         raise ValueError(f"values of {name} must be finite, got {values!r}")
     lo, hi = check_range(speed_range)
+    if frequency_band is not None:
+        check_band(frequency_band)
     variants = [model.with_value(name, v) for v in vals]  # validates every value first
     base = _quadratic(as_family(model))
     two_dof = isinstance(base, SpeedFamily) and base.n == 2
@@ -396,6 +405,8 @@ def stability_boundary(model: Params | SpeedFamily | StateFamily, name: str, val
             else:
                 results.extend(critical_speeds(m, (lo, hi)) for m in models)  # m: a result's model
             bar.update(len(chunk))
+    if frequency_band is not None:
+        results = [restrict_to_band(r, frequency_band) for r in results]
     branch_ids = []
     prev, prev_ids, next_id = (), (), 0
     for r in results:

@@ -19,10 +19,10 @@ from typing import NamedTuple
 import numpy as np
 
 from brakectl.models.coupled import DOFS, coupled_matrices
+from brakectl.models.family import check_speed_limits
 from brakectl.models.mesh_stiffness import mesh_stiffness
 from brakectl.models.params import Params
 from brakectl.results import ResultSequence, describe_model
-from brakectl.stability.range import check_speed_limits
 
 
 class Mode(NamedTuple):
@@ -33,6 +33,10 @@ class Mode(NamedTuple):
     dominant_dof: str
     eigenvalue: complex
     energy_share: np.ndarray
+
+    def __repr__(self) -> str:  # the energy shares are an array: left out, as in every repr
+        return (f"Mode(frequency_hz={self.frequency_hz:.6g}, "
+                f"damping_ratio={self.damping_ratio:.4g}, dominant_dof={self.dominant_dof!r})")
 
 
 @dataclass(frozen=True, eq=False, repr=False)
@@ -83,14 +87,15 @@ class ModalTable(ResultSequence):
                 f"model={describe_model(self.model)})")
 
     def to_dict(self) -> dict:
-        """``{"modes": [{"frequency_hz", "damping_ratio", "dominant_dof"}, ...]}`` (NaN: None)."""
+        """``{"speed", "k", "modes": [{"frequency_hz", "damping_ratio", "dominant_dof"},
+        ...]}`` (NaN: None), as :meth:`Modes.to_dict` gives its speed."""
         modes = []
         for f, z, d in zip(self.frequency_hz, self.damping_ratio, self.dominant_dof,
                            strict=True):
             modes.append({"frequency_hz": float(f),
                           "damping_ratio": None if math.isnan(z) else float(z),
                           "dominant_dof": d})
-        return {"modes": modes}
+        return {"speed": float(self.speed), "k": float(self.k), "modes": modes}
 
     def to_csv(self, path: str | Path) -> None:
         """Write the table as CSV: columns mode, frequency_hz, damping_ratio, dominant_dof
