@@ -128,3 +128,40 @@ def test_cli_bad_band_is_one_line_and_exit_2(band, capsys):
     assert main(["critical-speed", "--band", band]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--band" in err[0]
+
+
+def test_first_order_family_under_a_state_similarity_has_the_blocks_crossings():
+    """The certified scan's first-order path (full blocks ``A1, A2, A3``): the exact
+    first-order form of hidden brake copies, mixed by a state-space similarity
+    ``T^-1 A_k T`` (velocities scaled, then a random orthogonal ``Q``: no block structure is
+    left), keeps the speeds of the blocks' exact
+    crossings (mpmath Hurwitz reference, ``reference_crossings``)."""
+    from brakectl.models.state_family import StateFamily, first_order
+
+    lo, hi = 5.0, 1e4
+    blocks = BLOCKS[:2]
+    base = first_order(hidden_family([params_of(v, m) for v, m in blocks], n_damped=2,
+                                     seed=5))
+    # velocities scaled by a typical frequency first, then an orthogonal mix: mixing
+    # positions and velocities (scales 1 and omega ~ 1e4) as they are makes A(s) so badly
+    # scaled that the rounding of T^-1 A T alone moves the crossings by ~1e-6
+    n = base.n // 2
+    w0 = math.sqrt(np.linalg.norm(base.A0[n:, :n], 2))
+    D = np.diag(np.r_[np.ones(n), np.full(n, w0)])
+    Q, _ = np.linalg.qr(np.random.default_rng(7).standard_normal((base.n, base.n)))
+    T, Tinv = D @ Q, Q.T @ np.diag(1 / np.diag(D))
+    family = StateFamily(*(Tinv @ A @ T for A in base.terms), states=base.states)
+    assert all(np.count_nonzero(A[: base.n // 2]) for A in family.terms[1:3])
+    ref = sorted((c for v, m in blocks for c in reference_crossings(v, m, lo, hi)),
+                 key=lambda c: c.speed)
+    assert len(ref) >= 2
+    result = critical_speeds(family, (lo, hi))
+    assert result.method == "scan"
+    assert len(result.crossings) == len(ref), result.summary
+    for c, r in zip(result.crossings, ref, strict=True):
+        # achieved: 1.1e-12 relative in speed, 8.3e-13 in frequency
+        assert c.speed == pytest.approx(r.speed, rel=1e-10)
+        assert c.direction == r.direction
+        assert c.frequency_hz == pytest.approx(r.frequency_hz, rel=1e-9)
+    assert result.unstable_poles == (sum(unstable_count(v, m, lo) for v, m in blocks),
+                                     sum(unstable_count(v, m, hi) for v, m in blocks))
