@@ -45,19 +45,25 @@ def pencil_unstable(family, s) -> int:
 def test_hidden_brake_copies_have_the_blocks_exact_crossings():
     lo, hi = 5.0, 1e4
     family = hidden_family([params_of(v, m) for v, m in BLOCKS], n_damped=8, seed=3)
-    ref = sorted((c for v, m in BLOCKS for c in reference_crossings(v, m, lo, hi)),
+    # achieved: about 1e-12 relative (the blocks' roots, mixed by T)
+    assert_blocks_crossings(family, BLOCKS, lo, hi, at_least=4)  # both directions
+
+
+def assert_blocks_crossings(family, blocks, lo, hi, at_least):
+    """The scan's crossings of ``family`` are the union of the blocks' exact crossings
+    (speed to 1e-10, frequency to 1e-9 relative), its end counts the sum of theirs."""
+    ref = sorted((c for v, m in blocks for c in reference_crossings(v, m, lo, hi)),
                  key=lambda c: c.speed)
-    assert len(ref) >= 4  # the sample holds several crossings of both directions
+    assert len(ref) >= at_least
     result = critical_speeds(family, (lo, hi))
     assert result.method == "scan"
     assert len(result.crossings) == len(ref), result.summary
     for c, r in zip(result.crossings, ref, strict=True):
-        # achieved: about 1e-12 relative (the blocks' roots, mixed by T)
         assert c.speed == pytest.approx(r.speed, rel=1e-10)
         assert c.direction == r.direction
         assert c.frequency_hz == pytest.approx(r.frequency_hz, rel=1e-9)
-    assert result.unstable_poles == (sum(unstable_count(v, m, lo) for v, m in BLOCKS),
-                                     sum(unstable_count(v, m, hi) for v, m in BLOCKS))
+    assert result.unstable_poles == (sum(unstable_count(v, m, lo) for v, m in blocks),
+                                     sum(unstable_count(v, m, hi) for v, m in blocks))
 
 
 def test_an_undamped_mode_cannot_be_certified():
@@ -134,8 +140,8 @@ def test_first_order_family_under_a_state_similarity_has_the_blocks_crossings():
     """The certified scan's first-order path (full blocks ``A1, A2, A3``): the exact
     first-order form of hidden brake copies, mixed by a state-space similarity
     ``T^-1 A_k T`` (velocities scaled, then a random orthogonal ``Q``: no block structure is
-    left), keeps the speeds of the blocks' exact
-    crossings (mpmath Hurwitz reference, ``reference_crossings``)."""
+    left), keeps the blocks' exact crossings (mpmath Hurwitz reference,
+    ``reference_crossings``)."""
     from brakectl.models.state_family import StateFamily, first_order
 
     lo, hi = 5.0, 1e4
@@ -152,16 +158,5 @@ def test_first_order_family_under_a_state_similarity_has_the_blocks_crossings():
     T, Tinv = D @ Q, Q.T @ np.diag(1 / np.diag(D))
     family = StateFamily(*(Tinv @ A @ T for A in base.terms), states=base.states)
     assert all(np.count_nonzero(A[: base.n // 2]) for A in family.terms[1:3])
-    ref = sorted((c for v, m in blocks for c in reference_crossings(v, m, lo, hi)),
-                 key=lambda c: c.speed)
-    assert len(ref) >= 2
-    result = critical_speeds(family, (lo, hi))
-    assert result.method == "scan"
-    assert len(result.crossings) == len(ref), result.summary
-    for c, r in zip(result.crossings, ref, strict=True):
-        # achieved: 1.1e-12 relative in speed, 8.3e-13 in frequency
-        assert c.speed == pytest.approx(r.speed, rel=1e-10)
-        assert c.direction == r.direction
-        assert c.frequency_hz == pytest.approx(r.frequency_hz, rel=1e-9)
-    assert result.unstable_poles == (sum(unstable_count(v, m, lo) for v, m in blocks),
-                                     sum(unstable_count(v, m, hi) for v, m in blocks))
+    # achieved: 1.1e-12 relative in speed, 8.3e-13 in frequency
+    assert_blocks_crossings(family, blocks, lo, hi, at_least=2)
