@@ -53,6 +53,23 @@ def test_critical_speed_with_a_controller(capsys, write_toml, spec):
     assert got == pytest.approx([c.speed for c in ref], rel=1e-11)  # achieved 1e-14
 
 
+
+def test_critical_speed_with_a_controller_in_a_band(capsys, write_toml, spec):
+    """``--band`` with ``--controller``: the crossings of the brake with ``d_t + 2`` whose
+    frequency lies in the band (50-digit Hurwitz reference)."""
+    path = write_toml(STATIC, "k.toml")
+    ref = reference_crossings(dict(spec.TABLE1, d_t=spec.TABLE1["d_t"] + 2), lo=0.01, hi=1e4)
+    f = sorted(c.frequency_hz for c in ref)
+    band = (0.5 * f[0], 0.5 * (f[0] + f[-1])) if f[0] < f[-1] else (0.5 * f[0], 2 * f[0])
+    rc, out, _ = _run(capsys, ["critical-speed", "--controller", path,
+                               "--band", f"{band[0]}:{band[1]}", "--json"])
+    assert rc == 0
+    obj = json.loads(out)
+    inside = [c.speed for c in ref if band[0] <= c.frequency_hz <= band[1]]
+    assert inside and obj["frequency_band"] == pytest.approx(list(band))
+    # achieved 1e-14
+    assert [c["speed"] for c in obj["crossings"]] == pytest.approx(inside, rel=1e-11)
+
 def test_boundary_over_the_loop_gain(capsys, write_toml, spec, tmp_path):
     path = write_toml(STATIC, "k.toml")
     out_csv = tmp_path / "b.csv"
@@ -99,6 +116,11 @@ def test_simulate_with_a_controller(capsys, write_toml, tmp_path):
     small = np.all(np.abs(m) < 1e-3, axis=1) & (t > 0.001)
     qd = data[:, 1 + 8 + 5: 1 + 8 + 7]
     assert np.allclose(m[small], -2 * qd[small], rtol=1e-12, atol=0)
+    # --out -: the same CSV on stdout, the 'wrote' line on stderr
+    rc, text, err = _run(capsys, ["simulate", "--speed", 12, "--duration", 0.002,
+                                  "--controller", path, "--switch-on", 0.001, "--saturation",
+                                  1e-3, "--out", "-"])
+    assert rc == 0 and text == out.read_text() and err.startswith("wrote stdout")
 
 
 @pytest.mark.parametrize("text, match", [
