@@ -133,3 +133,28 @@ def params_from(args, override_alpha: bool = True) -> Params:
     if override_alpha and getattr(args, "alpha", None) is not None:
         params = params.with_value("alpha", args.alpha)
     return params
+
+
+def add_controller_option(p: argparse.ArgumentParser) -> None:
+    """``--controller FILE``: close the loop with the controller of a TOML file."""
+    p.add_argument("--controller", metavar="FILE",
+                   help="close the loop with the LTI controller in this TOML file "
+                   "(u = -(C x + D y), x' = A x + B y; see README, 'Feedback')")
+
+
+def with_controller(args, model: Params | SpeedFamily):
+    """``model``, or with ``--controller FILE`` the closed loop of the brake and that
+    controller (:func:`brakectl.closed_loop`); a bad file is a one-line ``ValueError``."""
+    if getattr(args, "controller", None) is None:
+        return model
+    if not isinstance(model, Params):
+        raise ValueError("--controller closes the loop of the paper's brake (actuators M1, M2);"
+                         " a --model file names no actuator inputs")
+    from brakectl.feedback.closed_loop import closed_loop
+    from brakectl.feedback.controller_file import load_controller
+
+    controller = load_controller(args.controller)
+    try:
+        return closed_loop(model, controller)
+    except ValueError as exc:
+        raise ValueError(f"controller file {args.controller!r}: {exc}") from None

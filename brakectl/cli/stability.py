@@ -9,6 +9,7 @@ import sys
 import numpy as np
 
 from brakectl.cli.arguments import (
+    add_controller_option,
     add_params_options,
     angles_arg,
     model_from,
@@ -16,10 +17,12 @@ from brakectl.cli.arguments import (
     range_arg,
     speed_arg,
     vary_arg,
+    with_controller,
 )
 from brakectl.models.family import SpeedFamily, as_family, parameter_unit
 from brakectl.models.paramfile import parse_angle
 from brakectl.models.params import Params
+from brakectl.models.state_family import StateFamily
 from brakectl.stability.range import DEFAULT_RANGE
 
 
@@ -37,17 +40,20 @@ def _band_arg(text: str) -> tuple[float, float]:
 
 
 def _cmd_poles(args) -> int:
-    model = model_from(args)
-    # the eigenvalues of the state matrix (for the paper's brake: brake_system's A), without
-    # paying for importing python-control
+    base = model_from(args)
+    model = with_controller(args, base)
+    # the eigenvalues of the state matrix (for the paper's brake: brake_system's A; for a
+    # closed loop: its A(speed)), without paying for importing python-control
     poles = as_family(model).poles(args.speed)
     poles = sorted(poles, key=lambda z: (-z.imag, -z.real))
     if args.json:
         out = {"speed": args.speed,
                "poles": [{"re": float(z.real), "im": float(z.imag)} for z in poles]}
+        if args.controller is not None:
+            out["controller"] = args.controller
         print(json.dumps(out))
         return 0
-    print(f"poles of the {model_label(model)} at speed {args.speed:g} rad/s")
+    print(f"poles of the {model_label(base)}{_with(args)} at speed {args.speed:g} rad/s")
     header = ("growth rate (1/s)", "Im (rad/s)", "frequency (Hz)", "damping ratio")
     print(" ".join(f"{h:>{w}}" for h, w in zip(header, (18, 14, 15, 14), strict=True)))
     for z in poles:
@@ -58,16 +64,21 @@ def _cmd_poles(args) -> int:
     return 0
 
 
+def _with(args) -> str:
+    """`` with controller FILE`` when ``--controller`` is given."""
+    return f" with controller {args.controller}" if args.controller else ""
+
+
 def _cmd_critical_speed(args) -> int:
     from brakectl.stability.critical_speed import critical_speeds
 
-    model = model_from(args)
-    result = critical_speeds(model, args.range, frequency_band=args.band)
+    base = model_from(args)
+    result = critical_speeds(with_controller(args, base), args.range, frequency_band=args.band)
     if args.json:
         print(json.dumps(result.to_dict()))
         return 0
     lo, hi = result.speed_range
-    print(f"crossings of the {model_label(model)} in {lo:g}..{hi:g} rad/s")
+    print(f"crossings of the {model_label(base)}{_with(args)} in {lo:g}..{hi:g} rad/s")
     if result.crossings:
         print(f"{'speed (rad/s)':>20} {'direction':>15} {'frequency (Hz)':>15}")
         for c in result.crossings:
@@ -76,9 +87,9 @@ def _cmd_critical_speed(args) -> int:
     return 0
 
 
-def _grid(model: Params | SpeedFamily, name: str, lo: str, hi: str, n: int,
+def _grid(model: Params | SpeedFamily | StateFamily, name: str, lo: str, hi: str, n: int,
           log: bool) -> np.ndarray:
-    unit = parameter_unit(model, name)  # unknown name -> ValueError
+    unit = parameter_unit(model, name)  # unknown name -> ValueError; a closed loop: gain, ...
     conv = (lambda t: parse_angle(t, name)) if unit == "rad" else float
     try:
         a, b = conv(lo), conv(hi)
@@ -102,16 +113,17 @@ def _cmd_boundary(args) -> int:
     if isinstance(model, SpeedFamily) and args.alpha is not None:
         raise ValueError("--alpha is a parameter of the paper's brake; it does not apply to "
                          "--model (vary a named factor of the model file instead)")
-    if isinstance(model, Params):
+    loop = with_controller(args, model)  # a closed loop adds the factor "gain"
+    if isinstance(model, Params) and (loop is model or name != "gain"):
         check_brake_parameter(model, name)  # T_m, Z_p, ...: refused with the reason
-    values = _grid(model, name, lo, hi, n, args.log)
+    values = _grid(loop, name, lo, hi, n, args.log)
     if name == "alpha" and args.alpha is not None:
         raise ValueError("--alpha cannot be combined with --vary alpha=...")
     if isinstance(model, SpeedFamily):  # one boundary; "alpha": null as when alpha varies
         alphas, bases = [None], [model]
     else:
         alphas = args.alpha if args.alpha is not None else [model.brake.alpha]
-        bases = [model.with_value("alpha", a) for a in alphas]
+        bases = [with_controller(args, model.with_value("alpha", a)) for a in alphas]
     for b in bases:  # validate every parameter set before any work is done
         for v in values:
             b.with_value(name, v)
@@ -163,6 +175,7 @@ def register(sub) -> None:
     p = sub.add_parser("poles", help="poles of the brake (or a model file) at one disc speed")
     add_params_options(p, model=True)
     p.add_argument("--speed", type=speed_arg, required=True, help="disc speed (rad/s, > 0)")
+    add_controller_option(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_cmd_poles)
 
@@ -171,6 +184,7 @@ def register(sub) -> None:
     add_params_options(p, model=True)
     p.add_argument("--range", type=range_arg, default=DEFAULT_RANGE, metavar="LO:HI",
                    help="disc speed range in rad/s (default 0.01:1e4)")
+    add_controller_option(p)
     p.add_argument("--band", type=_band_arg, metavar="LO:HI",
                    help="report only modes with frequency in LO..HI Hz, e.g. 1000:16000")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -186,6 +200,7 @@ def register(sub) -> None:
                    help="one boundary per phase angle, e.g. 30deg,45deg")
     p.add_argument("--range", type=range_arg, default=DEFAULT_RANGE, metavar="LO:HI",
                    help="disc speed range in rad/s (default 0.01:1e4)")
+    add_controller_option(p)
     p.add_argument("--band", type=_band_arg, metavar="LO:HI",
                    help="report only modes with frequency in LO..HI Hz, e.g. 1000:16000")
     out = p.add_mutually_exclusive_group()

@@ -432,11 +432,13 @@ class SpeedFamily:
         return out.reshape(s.shape + (2 * self.n,))
 
 
-def as_family(model) -> SpeedFamily:
+def as_family(model):
     """The speed family of ``model``: a :class:`~brakectl.Params` (the paper's brake, via
-    :func:`brakectl.brake_family`) or already a :class:`SpeedFamily`.
+    :func:`brakectl.brake_family`), or already a :class:`SpeedFamily` or a first-order
+    :class:`~brakectl.StateFamily` (e.g. a closed loop, :func:`brakectl.closed_loop`),
+    returned unchanged.
 
-    Every analysis calls this on its ``model`` argument, so each takes either kind.
+    Every analysis calls this on its ``model`` argument, so each takes any kind.
 
     Raises
     ------
@@ -450,7 +452,9 @@ def as_family(model) -> SpeedFamily:
     >>> as_family(brakectl.preset("paper")).dofs
     ('q1', 'q2')
     """
-    if isinstance(model, SpeedFamily):
+    from brakectl.models.state_family import StateFamily  # it imports this module
+
+    if isinstance(model, SpeedFamily | StateFamily):
         return model
     from brakectl.models.params import Params
 
@@ -458,13 +462,20 @@ def as_family(model) -> SpeedFamily:
         from brakectl.models.brake import brake_family
 
         return brake_family(model)
-    raise ValueError(f"expected a model (Params or SpeedFamily), got {type(model).__name__}")
+    raise ValueError("expected a model (Params, SpeedFamily or StateFamily), got "
+                     f"{type(model).__name__}")
 
 
 def parameter_unit(model, name: str) -> str:
     """SI unit of the parameter ``name`` of ``model``: the field's unit for
     :class:`~brakectl.Params`, ``"-"`` for a named factor of a :class:`SpeedFamily`
-    (factors are dimensionless multipliers). Unknown names raise ``ValueError``."""
+    (factors are dimensionless multipliers), the recorded unit of a factor of a
+    :class:`~brakectl.StateFamily` (a closed loop's ``actuator_lag`` is in s). Unknown names
+    raise ``ValueError``."""
+    from brakectl.models.state_family import StateFamily
+
+    if isinstance(model, StateFamily):
+        return model.unit(name)
     if isinstance(model, SpeedFamily):
         model.value(name)
         return "-"

@@ -32,6 +32,7 @@ import numpy as np
 from brakectl.models.brake import check_brake_parameter
 from brakectl.models.family import SpeedFamily, as_family, parameter_unit, state_matrices
 from brakectl.models.params import Params
+from brakectl.models.state_family import StateFamily
 from brakectl.progress import progress as progress_bar
 from brakectl.results import ResultSequence, describe_model
 from brakectl.stability.critical_speed import (
@@ -86,7 +87,7 @@ class StabilityBoundary(ResultSequence):
         The certified crossings at each value.
     branch_ids : tuple of tuple of int
         For each value, the branch number of each of its crossings (same order).
-    model : Params or SpeedFamily
+    model : Params, SpeedFamily or StateFamily
         The base model (``name`` replaced by each value in turn).
     """
 
@@ -94,7 +95,7 @@ class StabilityBoundary(ResultSequence):
     values: np.ndarray
     results: tuple[CriticalSpeeds, ...]
     branch_ids: tuple[tuple[int, ...], ...]
-    model: Params | SpeedFamily
+    model: Params | SpeedFamily | StateFamily
 
     def _items(self) -> tuple:
         return self.results
@@ -326,15 +327,26 @@ def _continuation_2dof(families, lo, hi, models=None) -> list[CriticalSpeeds]:
     return out
 
 
-def stability_boundary(model: Params | SpeedFamily, name: str, values,
+def _quadratic(family):
+    """A first-order family's quadratic form where it has one (a closed loop with a static
+    controller, ``second_order()``), else ``family`` itself."""
+    if isinstance(family, StateFamily):
+        return family.second_order() or family
+    return family
+
+
+def stability_boundary(model: Params | SpeedFamily | StateFamily, name: str, values,
                        speed_range=DEFAULT_RANGE, *, progress: bool | None = None,
                        frequency_band=None) -> StabilityBoundary:
     """Crossing speeds in ``speed_range`` for each value of parameter ``name``.
 
     Parameters
     ----------
-    model : Params or SpeedFamily
-        The base model: the paper's brake or any speed family.
+    model : Params, SpeedFamily or StateFamily
+        The base model: the paper's brake, any speed family, or a first-order family with
+        named factors (a closed loop: ``gain``, ``actuator_lag``, the brake's parameters),
+        certified by :func:`brakectl.critical_speeds` at each value (a static closed loop
+        by its quadratic form, ``ClosedLoop.second_order()``).
     name : str
         Any numeric parameter of the brake (``k``, ``d``, ``d_t``, ``mu``, ``alpha``,
         ``N0``, ...) or a named factor of the family (``friction``).
@@ -376,20 +388,22 @@ def stability_boundary(model: Params | SpeedFamily, name: str, values,
     if frequency_band is not None:
         check_band(frequency_band)
     variants = [model.with_value(name, v) for v in vals]  # validates every value first
-    two_dof = as_family(model).n == 2
+    base = _quadratic(as_family(model))
+    two_dof = isinstance(base, SpeedFamily) and base.n == 2
     results: list[CriticalSpeeds] = []
     chunk_size = _CHUNK if two_dof else 1
     with progress_bar(total=len(variants), desc=f"boundary over {name}", unit="pt",
                       show=progress) as bar:
         for start in range(0, len(variants), chunk_size):
             models = variants[start : start + chunk_size]
-            chunk = [as_family(p).dense() for p in models]
+            chunk = [_quadratic(as_family(p).dense()) for p in models]
             for v, fam in zip(vals[start : start + chunk_size], chunk, strict=True):
-                check_damped(fam, where=f"at {name} = {v:g}: ")
+                if isinstance(fam, SpeedFamily):  # a first-order family has no C0, C1
+                    check_damped(fam, where=f"at {name} = {v:g}: ")
             if two_dof:
                 results.extend(_continuation_2dof(chunk, lo, hi, models))
             else:
-                results.extend(critical_speeds(f, (lo, hi)) for f in chunk)
+                results.extend(critical_speeds(m, (lo, hi)) for m in models)  # m: a result's model
             bar.update(len(chunk))
     if frequency_band is not None:
         results = [restrict_to_band(r, frequency_band) for r in results]

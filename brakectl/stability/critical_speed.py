@@ -7,9 +7,9 @@ Two stages, both certified:
    exactly the sign changes of the polynomial ``s^6 D3(s)`` with ``a1/a3 > 0``, so its
    real roots give an exact count; where two of them nearly coincide (next to a fold) the
    window is decided in exact rational arithmetic, or refused (:func:`_window_crossings`).
-   For larger models an adaptive eigenvalue scan tracks
-   every branch with its derivative along speed and refines an interval until no branch
-   can reach the axis inside it (see :func:`_scan`).
+   For larger models and first-order families (closed loops with controller states) the
+   certified interval scan of :mod:`brakectl.stability.interval_certificate` proves whole
+   speed intervals free of crossings and isolates each crossing in an interval of its own.
 2. **Solving.** Each bracket seeds the CasADi Newton problem of :mod:`brakectl.stability.crossing`
    in ``(speed, omega, v)``. A root is returned only after verification: it lies in its
    bracket, ``i omega`` is an eigenvalue of ``A(speed)``, and the real part of that
@@ -40,6 +40,7 @@ import scipy.linalg
 
 from brakectl.models.family import SpeedFamily, as_family
 from brakectl.models.params import Params
+from brakectl.models.state_family import StateFamily
 from brakectl.results import ResultSequence, describe_model
 from brakectl.stability.certification import CertificationError
 from brakectl.stability.crossing import CrossingSolution, eigenvalue_slope, solve_crossing
@@ -103,7 +104,7 @@ class CriticalSpeeds(ResultSequence):
         Number of poles with positive real part at the two ends of the range.
     method : {"hurwitz", "scan"}
         How the brackets were found.
-    model : Params or SpeedFamily
+    model : Params, SpeedFamily or StateFamily
         The model that was analysed.
     frequency_band : (float, float) or None
         ``(lo, hi)`` in Hz when only modes in that band are reported: ``crossings`` and
@@ -126,7 +127,7 @@ model=Params(four_contact))
     speed_range: tuple[float, float]
     unstable_poles: tuple[int, int]
     method: str
-    model: Params | SpeedFamily
+    model: Params | SpeedFamily | StateFamily
     frequency_band: tuple[float, float] | None = None
     unstable_outside_band: tuple[int, int] | None = None
 
@@ -458,18 +459,28 @@ def divergences(family, lo, hi) -> list[Crossing]:
     at once however close two lie (a grid of ``det K`` signs misses a pair between two
     samples, e.g. a narrow stable window). Each real one in range is kept where ``det K``
     changes sign across it and polished by ``brentq``. ``K`` is constant for every brake.
+
+    A first-order family (:class:`StateFamily`) has an eigenvalue at 0 where
+    ``det A(s) = 0``: the candidates are :meth:`StateFamily.singular_speeds`.
     """
-    if not np.any(family.K2):
+    if isinstance(family, StateFamily):
+        cands = family.singular_speeds()
+
+        def det(x):
+            return np.linalg.det(family.state_matrix(x))
+    else:
+        if not np.any(family.K2):
+            return []
+        t = scipy.linalg.eigvals(family.K0, -family.K2)
+        t = t[np.isfinite(t)]
+        cands = np.sqrt(np.sort(t.real[(np.abs(t.imag) <= 1e-6 * np.abs(t)) & (t.real > 0)]))
+
+        def det(x):
+            return np.linalg.det(family.stiffness(x))
+    cands = cands[(cands >= lo) & (cands <= hi)]
+    if not cands.size:
         return []
     from scipy.optimize import brentq  # scipy.optimize costs ~0.2 s to import: only here
-
-    t = scipy.linalg.eigvals(family.K0, -family.K2)
-    t = t[np.isfinite(t)]
-    cands = np.sqrt(np.sort(t.real[(np.abs(t.imag) <= 1e-6 * np.abs(t)) & (t.real > 0)]))
-    cands = cands[(cands >= lo) & (cands <= hi)]
-
-    def det(x):
-        return np.linalg.det(family.stiffness(x))
 
     out = []
     for i, s0 in enumerate(cands):
@@ -488,7 +499,7 @@ def divergences(family, lo, hi) -> list[Crossing]:
 # --- any size: certified interval scan ---------------------------------------------------
 
 
-def _scan_crossings(family: SpeedFamily, lo: float, hi: float
+def _scan_crossings(family: SpeedFamily | StateFamily, lo: float, hi: float
                     ) -> tuple[list[Crossing], tuple[int, int]]:
     """Every crossing in ``[lo, hi]`` by the interval certificate of
     :mod:`brakectl.stability.interval_certificate`, and the unstable counts at the ends.
@@ -512,19 +523,23 @@ def _scan_crossings(family: SpeedFamily, lo: float, hi: float
            for c in scan.crossings]
     return out + divs, scan.ends
 
-def critical_speeds(model: Params | SpeedFamily, speed_range=DEFAULT_RANGE, *,
+
+def critical_speeds(model: Params | SpeedFamily | StateFamily, speed_range=DEFAULT_RANGE, *,
                     method: str = "auto", frequency_band=None) -> CriticalSpeeds:
     """Every crossing of an eigenvalue through the imaginary axis in ``speed_range``.
 
     Parameters
     ----------
-    model : Params or SpeedFamily
-        The brake parameters, or any speed family (e.g. a finite-element-reduced brake).
+    model : Params, SpeedFamily or StateFamily
+        The brake parameters, or any speed family (e.g. a finite-element-reduced brake),
+        or a first-order family such as a closed loop (:func:`brakectl.closed_loop`).
     speed_range : (float, float)
         ``(lo, hi)`` in rad/s, ``0 < lo < hi``.
     method : {"auto", "hurwitz", "scan"}
-        ``auto`` uses the exact Hurwitz count for 2-DOF models, the certified interval
-        scan (:mod:`brakectl.stability.interval_certificate`) else.
+        ``auto`` uses the exact Hurwitz count for 2-DOF quadratic models, the certified
+        interval scan (:mod:`brakectl.stability.interval_certificate`) else; a first-order
+        family is scanned unless it is a closed loop with a static controller
+        (``ClosedLoop.second_order()``), which is quadratic again.
     frequency_band : (float, float), optional
         ``(lo, hi)`` in Hz: report crossings and unstable poles of modes in this band only
         (squeal practice: the audible band); the result also says how many unstable poles
@@ -545,13 +560,19 @@ def critical_speeds(model: Params | SpeedFamily, speed_range=DEFAULT_RANGE, *,
     """
     family = as_family(model).dense()  # the scan and the solver are dense algorithms
     lo, hi = check_range(speed_range)
-    check_damped(family)
+    if method == "auto" and isinstance(family, StateFamily):
+        family = family.second_order() or family  # static feedback: quadratic again
+    if isinstance(family, SpeedFamily):
+        check_damped(family)  # a first-order family has no C0, C1: its scan decides
     if frequency_band is not None:
         check_band(frequency_band)
     if method == "auto":
-        method = "hurwitz" if family.n == 2 else "scan"
+        method = "hurwitz" if isinstance(family, SpeedFamily) and family.n == 2 else "scan"
     if method not in ("hurwitz", "scan"):
         raise ValueError(f"method must be 'auto', 'hurwitz' or 'scan', got {method!r}")
+    if method == "hurwitz" and isinstance(family, StateFamily):
+        raise ValueError("the Hurwitz count needs a 2-DOF quadratic model; use method='scan' "
+                         "for a first-order family")
     checkpoints: list[float] = []
     ends = None
     try:

@@ -9,6 +9,11 @@ unknowns ``(s, omega, Re v, Im v)``; ``c`` fixes the scale and phase of ``v``. T
 CasADi function is built once per model size ``n`` with every matrix as a symbolic
 parameter, so a sweep over parameter sets never rebuilds it.
 
+A first-order family (:class:`~brakectl.models.state_family.StateFamily`, e.g. a closed
+loop) has the same equations with ``Q(lambda, s) = lambda I - A(s)``,
+``A(s) = A0 + A1/s + s A2 + s^2 A3``: ``(A(s) - i omega I) v = 0``, ``c^H v = 1`` in
+``(s, omega, v)``, ``v`` of the state dimension; every function here takes either kind.
+
 Examples
 --------
 >>> import brakectl
@@ -28,6 +33,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from brakectl.models.family import SpeedFamily
+from brakectl.models.state_family import StateFamily
 
 if TYPE_CHECKING:
     import casadi as ca
@@ -72,6 +78,31 @@ def crossing_equations(x, mats, c, scale):
     )
 
 
+def state_crossing_equations(x, terms, c, scale):
+    """Residual of the crossing equations of a first-order family as a CasADi expression.
+
+    ``(A(s) - i omega I) v = 0``, ``c^H v = 1`` with ``A(s) = A0 + A1/s + s A2 + s^2 A3``:
+    the same ``2N + 2`` rows as :func:`crossing_equations`, for ``terms = (A0, A1, A2, A3)``
+    (``N x N`` CasADi expressions: numbers, symbols, or expressions of design unknowns, e.g.
+    ``A0 + t dA`` with a feedback gain ``t`` in :mod:`brakectl.feedback.smallest_gain`);
+    ``x``, ``c`` and ``scale`` as there.
+    """
+    import casadi as ca
+
+    A0, A1, A2, A3 = terms
+    n = A0.shape[0]
+    s, w = x[0], x[1]
+    vr, vi = x[2 : 2 + n], x[2 + n : 2 + 2 * n]
+    cr, ci = c
+    A = A0 + A1 / s + s * A2 + s**2 * A3
+    return ca.vertcat(
+        (ca.mtimes(A, vr) + w * vi) / scale,
+        (ca.mtimes(A, vi) - w * vr) / scale,
+        ca.dot(cr, vr) + ca.dot(ci, vi) - 1,
+        ca.dot(cr, vi) - ca.dot(ci, vr),
+    )
+
+
 @functools.cache
 def crossing_rootfinder(n: int) -> ca.Function:
     """CasADi Newton rootfinder ``(x0, p) -> x`` for an ``n``-DOF crossing (built once).
@@ -87,7 +118,7 @@ def crossing_rootfinder(n: int) -> ca.Function:
         x = ca.SX.sym("x", 2 * n + 2)
         p = ca.SX.sym("p", 6 * n * n + 2 * n + 1)
         g = ca.Function("crossing_residual", [x, p],
-                        [crossing_equations(x, *_unpack_parameters(p, n))])
+                        [crossing_equations(x, *unpack_symbols(p, n, 6))])
         return ca.rootfinder("crossing", "newton", g, opts)
     x = ca.MX.sym("x", 2 * n + 2)
     mats = [ca.MX.sym(name, n, n) for name in ("M", "C0", "C1", "G", "K0", "K2")]
@@ -98,16 +129,34 @@ def crossing_rootfinder(n: int) -> ca.Function:
     rf = ca.rootfinder("crossing_matrices", "newton", g, opts)
     x0 = ca.MX.sym("x0", 2 * n + 2)
     p = ca.MX.sym("p", 6 * n * n + 2 * n + 1)
-    mats_p, c_p, scale_p = _unpack_parameters(p, n)
+    mats_p, c_p, scale_p = unpack_symbols(p, n, 6)
     return ca.Function("crossing", [x0, p], [rf(x0, *mats_p, *c_p, scale_p)])
 
 
-def _unpack_parameters(p, n: int):
-    """``(mats, c, scale)`` as slices of the CasADi vector ``p`` of :func:`pack_parameters`."""
+def unpack_symbols(p, n: int, k: int):
+    """``(matrices, (Re c, Im c), scale)`` from a symbolic parameter vector packed by
+    :func:`pack_parameters`: ``k`` matrices of ``n x n`` (6 of a speed family, 4 of a
+    first-order one), then ``Re c``, ``Im c`` and the scale (entries after it are ignored)."""
     import casadi as ca
 
-    mats = [ca.reshape(p[k * n * n : (k + 1) * n * n], n, n) for k in range(6)]
-    return mats, (p[6 * n * n : 6 * n * n + n], p[6 * n * n + n : 6 * n * n + 2 * n]), p[-1]
+    mats = [ca.reshape(p[j * n * n : (j + 1) * n * n], n, n) for j in range(k)]
+    c = (p[k * n * n : k * n * n + n], p[k * n * n + n : k * n * n + 2 * n])
+    return mats, c, p[k * n * n + 2 * n]
+
+
+@functools.cache
+def state_rootfinder(n: int) -> ca.Function:
+    """CasADi Newton rootfinder ``(x0, p) -> x`` for a crossing of an ``n``-state first-order
+    family: ``(A(s) - i omega I) v = 0``, ``c^H v = 1`` (built once per size)."""
+    import casadi as ca
+
+    x = ca.SX.sym("x", 2 * n + 2)
+    p = ca.SX.sym("p", 4 * n * n + 2 * n + 1)
+    g = ca.Function("state_crossing_residual", [x, p],
+                    [state_crossing_equations(x, *unpack_symbols(p, n, 4))])
+    opts = {"abstol": _ABSTOL, "abstolStep": _ABSTOL_STEP, "max_iter": 50,
+            "error_on_fail": False}
+    return ca.rootfinder("state_crossing", "newton", g, opts)
 
 
 @functools.cache
@@ -142,8 +191,12 @@ def qep_matrix(mats, lam, speed) -> np.ndarray:
     """``Q(lambda, s) = lambda^2 M + lambda C(s) + K(s)``; batched over leading axes.
 
     ``mats`` is ``(M, C0, C1, G, K0, K2)`` (see
-    :func:`brakectl.stability.hurwitz.family_arrays`) or a :class:`SpeedFamily`.
+    :func:`brakectl.stability.hurwitz.family_arrays`) or a :class:`SpeedFamily`; for a
+    :class:`StateFamily` it is ``lambda I - A(s)``.
     """
+    if isinstance(mats, StateFamily):
+        lam = np.asarray(lam)[..., None, None]
+        return lam * np.eye(mats.n) - mats.state_matrix(speed)
     M, C0, C1, G, K0, K2 = _arrays(mats)
     lam = np.asarray(lam)[..., None, None]
     s = np.asarray(speed, dtype=float)[..., None, None]
@@ -164,6 +217,9 @@ def null_vectors(Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def residual_scale(mats, speed, omega) -> np.ndarray:
     """Size of the terms of ``Q(i omega, s)``: divides the residual rows (batched)."""
+    if isinstance(mats, StateFamily):
+        a = np.abs(mats.state_matrix(speed)).max(axis=(-2, -1))
+        return np.maximum(a, np.abs(np.asarray(omega, dtype=float)))
     M, C0, C1, G, K0, K2 = _arrays(mats)
     s = np.asarray(speed, dtype=float)[..., None, None]
     big = np.abs(np.asarray(omega, dtype=float))
@@ -176,9 +232,10 @@ def pack_parameters(mats, c, scale) -> np.ndarray:
     """CasADi parameter vector(s): the six matrices column-major, ``Re c``, ``Im c``, scale.
 
     With batched ``mats`` (each (m, n, n)), ``c`` (m, n) and ``scale`` (m,) the result has
-    one column per member, shape (6 n^2 + 2 n + 1, m).
+    one column per member, shape (6 n^2 + 2 n + 1, m). For a first-order family the four
+    matrices ``A0..A3`` take the place of the six (4 N^2 + 2 N + 1 entries).
     """
-    mats = _arrays(mats)
+    mats = mats.terms if isinstance(mats, StateFamily) else _arrays(mats)
     batch = mats[0].shape[:-2]
     cols = [np.swapaxes(m, -1, -2).reshape(batch + (-1,)) for m in mats]
     c = np.asarray(c, dtype=complex)
@@ -200,10 +257,11 @@ def unpack_solution(x: np.ndarray, n: int):
     return x[0], x[1], (x[2 : 2 + n] + 1j * x[2 + n :]).T
 
 
-def solve_crossing(family: SpeedFamily, speed0: float, omega0: float,
+def solve_crossing(family: SpeedFamily | StateFamily, speed0: float, omega0: float,
                    v0: np.ndarray | None = None) -> CrossingSolution | None:
     """Newton solve of the crossing equations from ``(speed0, omega0, v0)``.
 
+    ``family`` is quadratic (``v`` of the DOFs) or first order (``v`` of the states).
     ``v0`` defaults to the null vector of ``Q(i omega0, speed0)``. Returns ``None`` when
     Newton does not converge to a positive speed with a small residual; the caller then
     refines its bracket (nothing unverified is ever returned to a user).
@@ -215,7 +273,10 @@ def solve_crossing(family: SpeedFamily, speed0: float, omega0: float,
     v0 = v0 / np.linalg.norm(v0)  # c = v0: c^H v0 = 1 and |v| = O(1)
     scale = residual_scale(family, speed0, omega0)
     x0 = np.concatenate([[speed0, omega0], v0.real, v0.imag])
-    x = np.asarray(crossing_rootfinder(n)(x0, pack_parameters(family, v0, scale))).ravel()
+    if isinstance(family, StateFamily):
+        x = np.asarray(state_rootfinder(n)(x0, pack_parameters(family, v0, scale))).ravel()
+    else:
+        x = np.asarray(crossing_rootfinder(n)(x0, pack_parameters(family, v0, scale))).ravel()
     s, w, v = unpack_solution(x, n)
     s, w = float(s), float(w)
     if not (np.all(np.isfinite(x)) and s > 0):
@@ -232,9 +293,15 @@ def eigenvalue_slope(mats, lam, speed) -> np.ndarray:
 
     From first-order perturbation of ``Q(lambda(s), s) v = 0`` with right and left null
     vectors ``v``, ``u``: ``d lambda / d s = -(u^H dQ/ds v) / (u^H dQ/dlambda v)``.
+    For a first-order family ``dQ/ds = -A'(s)`` and ``dQ/dlambda = I``.
     """
-    M, C0, C1, G, K0, K2 = _arrays(mats)
     v, u = null_vectors(qep_matrix(mats, lam, speed))
+    if isinstance(mats, StateFamily):
+        dA = np.vectorize(mats.state_matrix_derivative, signature="()->(n,n)")(
+            np.asarray(speed, dtype=float))
+        num = np.einsum("...i,...ij,...j->...", u.conj(), dA, v)
+        return num / np.einsum("...i,...i->...", u.conj(), v)
+    M, C0, C1, G, K0, K2 = _arrays(mats)
     lam = np.asarray(lam)[..., None, None]
     s = np.asarray(speed, dtype=float)[..., None, None]
     dQ_ds = lam * (-C1 / s**2 + G) + 2 * s * K2

@@ -1,14 +1,19 @@
 """Certified scan of a speed family of any size: whole speed intervals proven free of crossings.
 
+The family is quadratic (:class:`SpeedFamily`, through its exact first-order form) or first
+order (:class:`StateFamily`, e.g. a closed loop with controller states): both are
+``A(s) = A0 + A1/s + s A2 + s^2 A3``, and only the blocks of ``A1, A2, A3`` differ.
+
 At a sample speed ``s0`` the state matrix is diagonalised once, ``A(s0) = X diag(d) X^-1``.
 For any speed ``s`` (real or complex) ``X^-1 A(s) X = diag(d) + F(s)`` with, exactly,
 
     F(s) = R0 + (s - s0) F' + (s - s0)^2 (F_-1 / (s0^2 s) + F_2),
 
-``F'`` the projected derivative ``X^-1 A'(s0) X``, ``F_k = X^-1 A_k X`` the projected
-``1/s`` and ``s^2`` parts of ``A`` and ``R0`` the rounding residual of the decomposition; so
-for ``|s - s0| <= h`` entrywise ``|F(s)| <= B(h) = |R0| + h |F'| + h^2 (|F_-1| / (s0^2 (s0 -
-h)) + |F_2|)``. By Gershgorin's theorem with a diagonal scaling ``t > 0``
+``F'`` the projected derivative ``X^-1 A'(s0) X``, ``F_-1 = X^-1 A1 X`` and
+``F_2 = X^-1 A3 X`` the projected ``1/s`` and ``s^2`` parts of ``A`` and ``R0`` the rounding
+residual of the decomposition; so for ``|s - s0| <= h`` entrywise ``|F(s)| <= B(h) = |R0|
++ h |F'| + h^2 (|F_-1| / (s0^2 (s0 - h)) + |F_2|)``. By Gershgorin's theorem with a diagonal
+scaling ``t > 0``
 every eigenvalue of ``A(s)`` lies in a disc around some ``d_j`` of radius ``(B t)_j / t_j``.
 With margins ``m_j`` (how far disc ``j`` may reach) a scaling exists iff the Perron root of
 ``diag(1/m) B`` is below 1; we prove it by solving ``(I - diag(1/m) B) t = e`` and checking
@@ -18,7 +23,8 @@ With margins ``m_j`` (how far disc ``j`` may reach) a scaling exists iff the Per
 * ``m_j = (1/3) min_k |d_k - d_j|`` for an *isolated* eigenvalue (its disc then holds exactly
   one eigenvalue, and the others keep clear of it): a real isolated eigenvalue stays real
   (the disc of a real matrix's simple eigenvalue is symmetric), so it can reach the axis
-  only through 0, where ``det K(s) = 0`` — those divergences are found exactly elsewhere;
+  only through 0, where ``det A(s) = 0`` (``det K(s) = 0`` for a quadratic family) — those
+  divergences are found exactly elsewhere;
   a crossing eigenvalue near ``i omega`` (see :func:`crossing_radius`).
 
 A *clear* interval ``[s0 - h, s0 + h]`` has no eigenvalue on the imaginary axis anywhere.
@@ -39,6 +45,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from brakectl.models.family import SpeedFamily
+from brakectl.models.state_family import StateFamily
 from brakectl.stability.certification import CertificationError
 
 _ISOLATED = 1e6
@@ -50,44 +57,60 @@ _BYERS_MAX_STATES = 400
 
 @dataclass(frozen=True)
 class _Parts:
-    """``M^-1`` times the family's matrices (the speed-dependent ones where nonzero), built
-    once per family, so ``A(s)`` is a few multiply-adds."""
+    """``A(s) = A0 + A1/s + s A2 + s^2 A3`` of either model kind, built once per family, so
+    ``A(s)`` is a few multiply-adds.
 
-    k0: np.ndarray
-    c0: np.ndarray
-    c1: np.ndarray | None
-    g: np.ndarray | None
-    k2: np.ndarray | None
+    ``terms`` holds, for ``A1, A2, A3`` (``None`` where zero), ``(rows, P, cols)``: the only
+    nonzero block of ``A_k`` is ``A_k[rows, cols] = P``. A first-order family
+    (:class:`StateFamily`) has full blocks; a quadratic family's exact first-order form
+    (:func:`brakectl.models.state_family.first_order`) has ``-M^-1 C1`` and ``-M^-1 G`` in
+    the lower right and ``-M^-1 K2`` in the lower left block, so its projections ``Y A_k X``
+    cost a block-row product of size ``n`` instead of ``2n``.
+    """
+
+    a0: np.ndarray
+    terms: tuple
+
+    @property
+    def size(self) -> int:
+        """State dimension ``N`` (``2 n`` for a quadratic family)."""
+        return self.a0.shape[0]
 
     @classmethod
-    def of(cls, family: SpeedFamily) -> _Parts:
-        def part(X, keep=False):
-            return np.linalg.solve(family.M, X) if keep or np.any(X) else None
+    def of(cls, family: SpeedFamily | StateFamily) -> _Parts:
+        if isinstance(family, StateFamily):
+            full = slice(None)
+            return cls(np.array(family.A0), tuple(
+                (full, np.array(A), full) if np.any(A) else None
+                for A in (family.A1, family.A2, family.A3)))
+        n = family.n
+        top, low = slice(0, n), slice(n, None)
 
-        return cls(part(family.K0, True), part(family.C0, True), part(family.C1),
-                   part(family.G), part(family.K2))
+        def part(X):
+            return -np.linalg.solve(family.M, X)
+
+        a0 = np.zeros((2 * n, 2 * n))
+        a0[top, low] = np.eye(n)
+        a0[low, top], a0[low, low] = part(family.K0), part(family.C0)
+        blocks = ((family.C1, low), (family.G, low), (family.K2, top))
+        return cls(a0, tuple((low, part(X), cols) if np.any(X) else None
+                             for X, cols in blocks))
 
     def state_matrix(self, s: float) -> np.ndarray:
-        n = self.k0.shape[0]
-        A = np.zeros((2 * n, 2 * n))
-        A[:n, n:] = np.eye(n)
-        K, C = -self.k0, -self.c0
-        if self.k2 is not None:
-            K = K - s * s * self.k2
-        if self.c1 is not None:
-            C = C - self.c1 / s
-        if self.g is not None:
-            C = C - s * self.g
-        A[n:, :n], A[n:, n:] = K, C
+        A = self.a0.copy()
+        for c, term in zip((1 / s, s, s * s), self.terms, strict=True):
+            if term is not None:
+                rows, P, cols = term
+                A[rows, cols] += c * P
         return A
 
     def norm_bound(self, a: float, b: float) -> float:
         """Bound on ``|A(s) - A(a)|_2`` over ``[a, b]`` (for Byers' test)."""
-        def nrm(X):
-            return 0.0 if X is None else float(np.linalg.norm(X, 2))
+        def nrm(term):
+            return 0.0 if term is None else float(np.linalg.norm(term[1], 2))
 
-        return (nrm(self.c1) * (1 / a - 1 / b) + nrm(self.g) * (b - a)
-                + nrm(self.k2) * (b * b - a * a))
+        c1, g, k2 = map(nrm, self.terms)
+        return c1 * (1 / a - 1 / b) + g * (b - a) + k2 * (b * b - a * a)
 
 
 @dataclass
@@ -143,17 +166,15 @@ def _close_pairs(w: np.ndarray, dist: np.ndarray) -> list[tuple[int, int]]:
     return list(zip(a[ok], b[ok], strict=True))
 
 
-def sample(family: SpeedFamily, parts: _Parts, s: float) -> Sample:
+def sample(parts: _Parts, s: float) -> Sample:
     """Diagonalise ``A(s)`` and project the speed-dependent parts onto its eigenvectors."""
-    n = family.n
     A = parts.state_matrix(s)
     w, X = np.linalg.eig(A)
     Y = np.linalg.inv(X)
     dist = np.abs(w[:, None] - w[None, :])
     np.fill_diagonal(dist, np.inf)
-    pieces = [(parts.c1, slice(n, None)), (parts.g, slice(n, None)), (parts.k2, slice(0, n))]
-    diagF = [None if P is None else -np.einsum("ij,ji->i", Y[:, n:], P @ X[rows])
-             for P, rows in pieces]
+    diagF = [None if T is None else np.einsum("ij,ji->i", Y[:, T[0]], T[1] @ X[T[2]])
+             for T in parts.terms]
     Xb, Yb = X.copy(), Y.copy()
     T = np.diag(w)
     ab = np.array(_close_pairs(w, dist), dtype=np.intp).reshape(-1, 2)
@@ -166,7 +187,7 @@ def sample(family: SpeedFamily, parts: _Parts, s: float) -> Sample:
         T[ab[:, 0], ab[:, 1]] = x
         pairs = tuple((int(a), int(b), complex(c)) for (a, b), c in zip(ab, x, strict=True))
     R0 = Yb @ (A @ Xb) - T
-    F = [None if P is None else -(Yb[:, n:] @ (P @ Xb[rows])) for P, rows in pieces]
+    F = [None if T is None else Yb[:, T[0]] @ (T[1] @ Xb[T[2]]) for T in parts.terms]
     coef = (-1 / s**2, 1.0, 2 * s)
     dF = sum(c * Fk for c, Fk in zip(coef, F, strict=True) if Fk is not None)
     absF = [np.abs(R0), np.abs(dF) if any(Fk is not None for Fk in F) else None,
@@ -401,17 +422,18 @@ class Scan:
     samples: int
 
 
-def certified_scan(family: SpeedFamily, lo: float, hi: float, divergence_speeds=(),
+def certified_scan(family: SpeedFamily | StateFamily, lo: float, hi: float, divergence_speeds=(),
                    divergence_signs=(), solve=None) -> Scan:
     """Cover ``[lo, hi]`` with clear and single-crossing intervals (module docstring).
 
     Parameters
     ----------
-    family : SpeedFamily
+    family : SpeedFamily or StateFamily
+        A quadratic family or a first-order one (e.g. a closed loop with controller states).
     lo, hi : float
         Speed range (rad/s).
     divergence_speeds, divergence_signs : sequences
-        The exact speeds where a real eigenvalue passes through 0 (``det K(s) = 0``) and the
+        The exact speeds where a real eigenvalue passes through 0 (``det A(s) = 0``) and the
         change of the unstable count there (+1 / -1); they are not searched here.
     solve : callable
         ``solve(speed0, omega0, v0) -> CrossingSolution | None`` (the crossing solver).
@@ -439,7 +461,7 @@ class _Cover:
         self.count += 1
         if self.count > _MAX_SAMPLES:
             raise CertificationError(f"scan needed more than {_MAX_SAMPLES} samples")
-        return sample(self.family, self.parts, s)
+        return sample(self.parts, s)
 
     def div_net(self, x, y) -> int:
         """Change of the unstable count by divergences between positions ``x`` and ``y``."""
@@ -481,7 +503,7 @@ class _Cover:
         m = math.sqrt(a * b) if b > 2 * a else 0.5 * (a + b)
         Sm = self.sample(m)
         h = self.radius(Sm)
-        if net == 0 and h < 0.01 * (b - a) and 2 * self.family.n <= _BYERS_MAX_STATES:
+        if net == 0 and h < 0.01 * (b - a) and self.parts.size <= _BYERS_MAX_STATES:
             H = 0.5 * (b - a)
             while H > max(h, 1e-12 * m):  # Byers: the distance of A(m) to the axis
                 lo_, hi_ = max(m - H, 0.5 * m), m + H
@@ -497,7 +519,7 @@ class _Cover:
     def seeds(self, a, b, samples):
         """Newton starts ``(speed, omega, v)`` from eigenvalues predicted to cross in (a, b)."""
         out = []
-        n = self.family.n
+        n = self.family.n  # the solver's mode shape: the DOFs, or every state of a StateFamily
         for S in samples:
             for j in np.flatnonzero(S.w.imag > 0):
                 d = S.slope(j)

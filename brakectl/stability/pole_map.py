@@ -26,6 +26,7 @@ from scipy.optimize import linear_sum_assignment
 
 from brakectl.models.family import SpeedFamily, as_family, check_speed_limits
 from brakectl.models.params import Params
+from brakectl.models.state_family import StateFamily
 from brakectl.results import describe_model
 
 _MAX_ENUMERATED = 6  # up to this many poles, assignments are enumerated in one batch
@@ -101,7 +102,7 @@ class PoleMap:
     poles : ndarray, shape (n, 2 * dofs), complex
         Poles (1/s); column ``j`` is one branch followed continuously in speed (4 columns
         for the paper's brake).
-    model : Params or SpeedFamily
+    model : Params, SpeedFamily or StateFamily
         The model they were computed for.
 
     ``growth_rate`` and ``frequency_hz`` have the shape of ``poles``: one column per
@@ -110,7 +111,7 @@ class PoleMap:
 
     speeds: np.ndarray
     poles: np.ndarray
-    model: Params | SpeedFamily
+    model: Params | SpeedFamily | StateFamily
 
     def __repr__(self) -> str:
         n = self.speeds.size
@@ -166,13 +167,14 @@ class PoleMap:
                                 repr(float(p.imag) / (2 * np.pi))])
 
 
-def pole_map(model: Params | SpeedFamily, speeds) -> PoleMap:
+def pole_map(model: Params | SpeedFamily | StateFamily, speeds) -> PoleMap:
     """Poles of ``model`` at every speed of ``speeds`` (rad/s, all > 0).
 
     Parameters
     ----------
-    model : Params or SpeedFamily
-        The paper's brake, or any speed family (e.g. :func:`brakectl.load_model`).
+    model : Params, SpeedFamily or StateFamily
+        The paper's brake, or any speed family (e.g. :func:`brakectl.load_model`), or a
+        first-order family such as a closed loop (:func:`brakectl.closed_loop`).
     speeds : array_like
         Disc speeds; sorted increasing before the branches are tracked.
 

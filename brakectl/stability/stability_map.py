@@ -35,6 +35,7 @@ from brakectl.models.family import (
     parameter_unit,
 )
 from brakectl.models.params import Params
+from brakectl.models.state_family import StateFamily
 from brakectl.progress import progress as progress_bar
 from brakectl.results import describe_model
 
@@ -70,7 +71,7 @@ class StabilityMap:
         Largest real part of the poles (1/s); > 0 means squeal.
     frequency_hz : ndarray, shape (n_values, n_speeds)
         Frequency ``|Im lambda| / 2 pi`` (Hz) of the pole with that real part.
-    model : Params or SpeedFamily
+    model : Params, SpeedFamily or StateFamily
         The model with every other parameter's value.
     """
 
@@ -79,7 +80,7 @@ class StabilityMap:
     values: np.ndarray
     growth_rate: np.ndarray
     frequency_hz: np.ndarray
-    model: Params | SpeedFamily
+    model: Params | SpeedFamily | StateFamily
 
     def __repr__(self) -> str:
         unstable = float(np.mean(self.growth_rate > 0))
@@ -135,17 +136,18 @@ class StabilityMap:
                     w.writerow([repr(float(v)), repr(float(s)), repr(float(g)), repr(float(f))])
 
 
-def stability_map(model: Params | SpeedFamily, name: str, values, speeds, *,
+def stability_map(model: Params | SpeedFamily | StateFamily, name: str, values, speeds, *,
                   progress: bool | None = None) -> StabilityMap:
     """Growth rate and frequency of the least stable mode on a ``name`` x speed grid.
 
     Parameters
     ----------
-    model : Params or SpeedFamily
-        Values of every parameter but ``name``: the paper's brake or any speed family.
+    model : Params, SpeedFamily or StateFamily
+        Values of every parameter but ``name``: the paper's brake, any speed family, or a
+        first-order family such as a closed loop (:func:`brakectl.closed_loop`).
     name : str
         A numeric parameter of the brake (``"mu"``, ``"k"``, ``"d"``, ``"alpha"``, ...) or
-        a named factor of the family (``"friction"``).
+        a named factor of the family (``"friction"``; a closed loop's ``"gain"``).
     values : array_like
         Its values (SI units, strictly increasing, at least 2); each is validated like
         a parameter-file entry.
@@ -180,7 +182,8 @@ def stability_map(model: Params | SpeedFamily, name: str, values, speeds, *,
         model.value(name)  # unknown name -> ValueError naming the known ones
     v = _grid_axis(values, f"values of {name}")
     variants = [as_family(model.with_value(name, float(x))).dense() for x in v]  # validated
-    n2 = 2 * variants[0].n
+    first = variants[0]  # a first-order family's states; else positions and velocities
+    n2 = first.n if isinstance(first, StateFamily) else 2 * first.n
     rows = max(1, _CHUNK_BYTES // (8 * n2 * n2 * s.size))  # values per batched call
     least = np.empty((v.size, s.size), dtype=complex)
     bar = progress_bar(range(0, v.size, rows), desc=f"stability map ({name})", unit="chunk",
