@@ -161,7 +161,70 @@ def test_rigid_body_is_neutral_not_instability():
     assert res.stable and res.max_exponent < 0
 
 
+def test_rigid_body_detection_does_not_hide_a_slow_unstable_mode():
+    # block diagonal: a damped free mass (rigid body), a slowly GROWING scalar mode
+    # (rate 1e-3 1/s, multiplier 1 + 2e-9 over T = 2 us) and a stiff damped oscillator that
+    # makes |A| large; reference: the eigenvalues of the blocks (typed here)
+    from scipy.linalg import block_diag
+
+    w = 1e5
+    A = block_diag([[0.0, 1.0], [0.0, -0.5]], [[1e-3]], [[0.0, 1.0], [-w * w, -10.0]])
+    B = A.copy()
+    B[4, 3] = -(2 * w) ** 2  # second segment: stiffer oscillator (decouples from the rest)
+    res = brakectl.floquet(PeriodicSystem.piecewise([(1e-6, A), (1e-6, B)]))
+    assert res.neutral.sum() == 1 and abs(res.multipliers[res.neutral][0] - 1) == 0
+    assert not res.stable
+    # achieved: 8e-11 1/s (rounding of a multiplier 1 + 2e-9 divided by T = 2e-6 s)
+    assert res.max_exponent == pytest.approx(1e-3, abs=1e-8)
+
+
+def _two_masses(k, c=0.3):
+    """Two unit masses, spring k and damper c between them, nothing to ground: a rigid body
+    with its drift (a Jordan pair at multiplier 1). State [x1, x2, v1, v2]."""
+    return [[0, 0, 1, 0], [0, 0, 0, 1], [-k, k, -c, c], [k, -k, c, -c]]
+
+
+@pytest.mark.parametrize("kind", ["piecewise", "callable", "casadi"])
+def test_undamped_rigid_body_and_its_drift_are_neutral(kind):
+    T, c = 2 * math.pi, 0.3
+
+    def k_of(t, cos=np.cos):
+        return 100 * (1 + 0.5 * cos(t))
+
+    if kind == "piecewise":
+        sys = PeriodicSystem.piecewise([(0.4 * T, np.array(_two_masses(150.0), float)),
+                                        (0.6 * T, np.array(_two_masses(50.0), float))])
+    elif kind == "callable":
+        sys = PeriodicSystem.smooth(lambda t: np.array(_two_masses(k_of(t)), float), T)
+    else:
+        t = ca.SX.sym("t")
+        rows = _two_masses(k_of(t, ca.cos))
+        sys = PeriodicSystem.smooth(
+            ca.Function("A", [t], [ca.vertcat(*[ca.horzcat(*r) for r in rows])]), T)
+    res = brakectl.floquet(sys)
+    assert res.neutral.sum() == 2 and np.all(res.multipliers[res.neutral] == 1)
+    # reference: the relative coordinate y = x1 - x2, y'' + 2 c y' + 2 k(t) y = 0, by DOP853
+    # (piecewise: k switches at 0.4 T)
+    def rhs(t, z):
+        k = (150.0 if t < 0.4 * T else 50.0) if kind == "piecewise" else k_of(t)
+        Y = z.reshape(2, 2)
+        return (np.array([[0.0, 1.0], [-2 * k, -2 * c]]) @ Y).ravel()
+
+    Phi = np.eye(2)
+    for a, b in ((0.0, 0.4 * T), (0.4 * T, T)):
+        Phi = solve_ivp(rhs, (a, b), Phi.ravel(), method="DOP853", rtol=1e-12,
+                        atol=1e-14).y[:, -1].reshape(2, 2)
+    expected = np.sort(np.log(np.abs(np.linalg.eigvals(Phi))) / T)
+    got = np.sort(res.growth_rates[~res.neutral])
+    # achieved: 2e-13 (piecewise), 4e-14 (Magnus), 4e-11 (CVODES) 1/s
+    assert np.abs(got - expected).max() <= 2e-10
+    assert res.stable
+
+
 def test_bad_systems_are_refused():
+    # a period of 1.6e5 periods of its fastest eigenvalue: refused, not hours of integration
+    with pytest.raises(ValueError, match="too long to integrate"):
+        PeriodicSystem.smooth(lambda t: np.array([[-1e6 * (1 + 0 * t)]]), 1.0).monodromy()
     with pytest.raises(ValueError, match="square"):
         PeriodicSystem.piecewise([(1.0, np.ones((2, 3)))])
     with pytest.raises(ValueError, match="duration"):
@@ -240,7 +303,7 @@ def _mp_drivetrain_growth(params, speed):
     return sorted((float(mpmath.log(abs(e)) / ms.period) for e in ev), reverse=True)
 
 
-@pytest.mark.parametrize("speed", [70.0, 3000.0])
+@pytest.mark.parametrize("speed", [70.0, 3000.0, 1e6])
 def test_drivetrain_growth_rates_against_mpmath(paper, speed):
     res = brakectl.floquet(paper, speed)
     got = np.sort(res.growth_rates[np.asarray(res.blocks) == "drivetrain"])[::-1]

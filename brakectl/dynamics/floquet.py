@@ -9,14 +9,18 @@ the mesh frequency ``2 pi / T`` (``p(t)`` absorbs the rest); the principal value
 negative, apart from neutral rigid-body modes.
 
 A **rigid-body mode** is a constant solution ``x(t) = v`` with ``A(t) v = 0`` at every
-``t`` (the free rotation of a drivetrain): its multiplier is exactly 1 and it neither grows
-nor decays. It is recognised by two tests together: the multiplier is within
-:data:`NEUTRAL_TOL` of 1, and its eigenvector ``v`` of the monodromy satisfies
-``|A(t) v| <= RIGID_TOL |A(t)| |v|`` (Frobenius norm) on every segment (or at the sample
-instants of a smooth system). A slowly decaying real mode (multiplier just below 1, e.g. a
-rotation damped by bearings) fails the first test as soon as ``|rho| T > 1e-7`` (for the coupled
-model's bearing-damped rotation, ``rho = -0.17`` 1/s, up to 2e4 rad/s); a periodic
-solution at a tongue boundary (multiplier 1, ``v`` not an equilibrium) fails the second.
+``t`` (the free rotation of a drivetrain), or, without damping to ground, its drift
+``x(t) = u + t v`` (``A(t) u = v`` at every ``t``): its multiplier is exactly 1 and it neither
+grows nor decays exponentially. It is found from the matrices, not from the multipliers: the
+common null space of the ``A(t)`` (and the drift vectors ``u``), after one diagonal balancing
+of all of them and each scaled by its Frobenius norm, singular values below
+:data:`RIGID_TOL`. That subspace is invariant under the monodromy, so it is deflated
+exactly (``Phi`` in an orthonormal basis of the subspace and its complement is block
+triangular): its multipliers are reported as exactly 1 and neutral,
+the others are the eigenvalues of the complement block. A slowly decaying real mode (the
+coupled model's bearing-damped rotation, ``rho = -0.17`` 1/s, multiplier ``1 - 2e-8`` at
+``1e6`` rad/s) is not in that subspace and stays a real mode at every speed; so is a periodic
+solution at a tongue boundary (multiplier 1, ``v`` not an equilibrium).
 
 Examples
 --------
@@ -35,11 +39,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-NEUTRAL_TOL = 1e-7
-"""Largest ``|m - 1|`` of a multiplier recognised as a rigid-body mode."""
-
-RIGID_TOL = 1e-8
-"""Largest ``|A(t) v| / (|A(t)| |v|)`` of a rigid-body mode's vector ``v``."""
+RIGID_TOL = 1e-12
+"""Largest ``|A(t) v| / (|A(t)| |v|)`` of a rigid-body direction ``v`` (exact null vectors
+reach 1e-16; the coupled model's bearing-damped rotation 1e-10 at 1e6 rad/s)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -151,23 +153,60 @@ class FloquetResult:
         return plot_multipliers(self, ax=ax)
 
 
-def rigid_body(multipliers: np.ndarray, vectors: np.ndarray, matrices) -> np.ndarray:
-    """Which multipliers are rigid-body modes (see the module docstring for the two tests)."""
-    out = np.zeros(multipliers.size, dtype=bool)
-    for i in np.flatnonzero(np.abs(multipliers - 1.0) <= NEUTRAL_TOL):
-        v = vectors[:, i]
-        v = v * np.exp(-1j * np.angle(v[np.argmax(np.abs(v))]))  # real up to rounding
-        out[i] = all(np.linalg.norm(A @ v) <= RIGID_TOL * np.linalg.norm(A) * np.linalg.norm(v)
-                     for A in matrices)
-    return out
+def _null_space(S: np.ndarray) -> np.ndarray:
+    """Orthonormal basis of the right singular vectors of ``S`` below ``RIGID_TOL``."""
+    _, sv, Vh = np.linalg.svd(S)
+    rank = int(np.sum(sv > RIGID_TOL * sv[0])) if sv.size and sv[0] > 0 else 0
+    return Vh[rank:].conj().T
+
+
+def rigid_body_basis(matrices) -> np.ndarray:
+    """Orthonormal basis ``(n, r)`` of the rigid-body subspace of ``x' = A(t) x``: the common
+    null space ``N`` of the matrices and the drift vectors ``u`` with ``A(t) u`` one vector of
+    ``N`` at every instant (see the module docstring)."""
+    from scipy.linalg import matrix_balance
+
+    mats = [np.asarray(A, dtype=float) for A in matrices]
+    n = mats[0].shape[0]
+    # one diagonal scaling D for all matrices (balancing of sum |A_k|): units (metres, radians,
+    # velocities) must not decide what counts as small; null vectors of D^-1 A D are D^-1 v
+    _, (d, _perm) = matrix_balance(sum(np.abs(A) for A in mats), permute=False, separate=True)
+    mats = [A * d[None, :] / d[:, None] for A in mats]
+    scale = [max(np.linalg.norm(A), 1e-300) for A in mats]
+    N = _null_space(np.vstack([A / s for A, s in zip(mats, scale, strict=True)]))
+    if N.shape[1] == 0:
+        return N
+    # [A_k, -N] [u; c] = 0 for every k: u drifts along N c (u in N itself gives c = 0).
+    S = np.vstack([np.hstack([A, -N]) / s for A, s in zip(mats, scale, strict=True)])
+    Z = _null_space(S)
+    R = d[:, None] * np.hstack([N, Z[:n]])
+    U, sv, _ = np.linalg.svd(R, full_matrices=False)
+    return U[:, sv > 1e-8 * sv[0]]
 
 
 def spectrum(Phi: np.ndarray, period: float, matrices):
     """Multipliers, unit eigenvectors and the neutral mask of monodromy ``Phi``, sorted by
-    growth rate (largest first)."""
-    m, V = np.linalg.eig(Phi)
+    growth rate (largest first); the rigid-body subspace is deflated exactly."""
+    Q = rigid_body_basis(matrices)
+    r = Q.shape[1]
+    n = Phi.shape[0]
+    if r:
+        full, _ = np.linalg.qr(np.hstack([Q, np.eye(n)]))
+        P = full[:, r:n]
+        J, X, Y = Q.T @ Phi @ Q, Q.T @ Phi @ P, P.T @ Phi @ P
+        lam, Yv = np.linalg.eig(Y)
+        V = np.zeros((n, n), dtype=complex)
+        V[:, :r] = Q
+        for i in range(lam.size):
+            # x = Q a + P y with (J - lam) a + X y = 0 (J - lam is invertible unless lam ~ 1).
+            a = np.linalg.lstsq(J - lam[i] * np.eye(r), -X @ Yv[:, i], rcond=None)[0]
+            V[:, r + i] = Q @ a + P @ Yv[:, i]
+        m = np.concatenate([np.ones(r, dtype=complex), lam])
+        neutral = np.arange(n) < r
+    else:
+        m, V = np.linalg.eig(Phi)
+        neutral = np.zeros(n, dtype=bool)
     V = V / np.linalg.norm(V, axis=0)
-    neutral = rigid_body(m, V, matrices)
     with np.errstate(divide="ignore"):
         order = np.argsort(-np.log(np.abs(m)), kind="stable")
     return m[order], V[:, order], neutral[order]

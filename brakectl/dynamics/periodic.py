@@ -35,6 +35,11 @@ CYCLES_PER_PIECE = 20.0
 (``|lambda| t / 2 pi``) sampled along the period: each piece's transition is integrated from
 the identity, so decay over the period cannot drive it below the absolute tolerance."""
 
+MAX_PIECES = 2000
+"""Most pieces a smooth system's period may need (about 20 minutes of Magnus integration for
+the coupled model's tilt block); a longer period is refused with a ValueError instead of
+running for hours or exhausting memory (the coupled model below about 0.01 rad/s)."""
+
 
 def _square(A, what: str) -> np.ndarray:
     A = np.asarray(A, dtype=float)
@@ -193,9 +198,16 @@ class PeriodicSystem:
             return Phi
         edges = [0.0, *self.breaks, self.period]
         fastest = max(float(np.abs(np.linalg.eigvals(A)).max()) for A in self.sample_matrices())
+        counts = [max(1, math.ceil((b - a) * fastest / (2 * math.pi * CYCLES_PER_PIECE)))
+                  for a, b in zip(edges[:-1], edges[1:], strict=True)]
+        if sum(counts) > MAX_PIECES:
+            cycles = self.period * fastest / (2 * math.pi)
+            raise ValueError(f"the period {self.period:.6g} s spans {cycles:.3g} periods of "
+                             f"the fastest eigenvalue ({fastest:.4g} 1/s): more than "
+                             f"{MAX_PIECES} integration pieces of {CYCLES_PER_PIECE:g} periods "
+                             "each; too long to integrate")
         Phi = np.eye(self.size)
-        for a, b in zip(edges[:-1], edges[1:], strict=True):
-            pieces = max(1, math.ceil((b - a) * fastest / (2 * math.pi * CYCLES_PER_PIECE)))
+        for a, b, pieces in zip(edges[:-1], edges[1:], counts, strict=True):
             grid = np.linspace(a, b, pieces + 1)
             for lo, hi in zip(grid[:-1], grid[1:], strict=True):
                 Phi = self._transition(lo, hi) @ Phi
