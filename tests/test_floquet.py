@@ -85,7 +85,7 @@ def test_meissner_stability_flips_at_each_closed_form_boundary(eps):
     assert len(bounds) >= 6  # both edges of the tongues near delta = (n pi)^2, n = 1, 2, 3
     for b in bounds:
         tr = np.trace(_meissner(b, eps).monodromy())
-        assert abs(abs(tr) - 2.0) <= 1e-9  # achieved: 4e-14
+        assert abs(abs(tr) - 2.0) <= 1e-12  # achieved: 4e-14
         sides = [brakectl.floquet(_meissner(b + s, eps)) for s in (-1e-4 * b, 1e-4 * b)]
         # closed form: unstable where |tr| > 2
         for res, s in zip(sides, (-1e-4 * b, 1e-4 * b), strict=True):
@@ -149,7 +149,7 @@ def test_constant_system_multipliers_are_exp_of_the_poles():
         res = brakectl.floquet(sys)
         got = np.sort_complex(res.multipliers)
         # achieved: 3e-15 (expm), 2e-12 (Magnus)
-        assert np.abs(got - np.sort_complex(expected)).max() <= 1e-10
+        assert np.abs(got - np.sort_complex(expected)).max() <= 5e-11
         assert res.max_exponent == pytest.approx(np.linalg.eigvals(A).real.max(), abs=1e-9)
         assert res.stable == bool(np.linalg.eigvals(A).real.max() < 0)
 
@@ -279,7 +279,7 @@ def test_orbit_is_periodic_under_an_independent_integration(paper):
         x = sol.y[:, -1]
     scale = np.abs(orb.x0).max(axis=0)
     assert orb.x0[2] == 0.0  # the phase condition theta_M(0) = 0
-    assert np.abs(x - orb.x0).max() <= 1e-9 * scale  # achieved: 3e-12
+    assert np.abs(x - orb.x0).max() <= 1e-10 * scale  # achieved: 3e-12
     assert not np.any(orb.x0[[5, 6, 13, 14]])  # tilts zero on the orbit
     # the orbit is not the static equilibrium: the mesh modulation moves it
     assert np.abs(orb.x0[8:]).max() > 1e-6
@@ -439,7 +439,8 @@ def test_chart_equals_expm_per_speed_and_labels_the_principal_tongue(paper):
         m = np.linalg.eigvals(expm(A2 * (ms.period - ms.two_pair_duration))
                               @ expm(A1 * ms.two_pair_duration))
         g = np.log(np.abs(m[np.abs(m - 1) > 1e-7])) / ms.period
-        assert chart.max_exponent[i] == pytest.approx(g.max(), abs=1e-7)  # achieved 2e-10
+        # achieved 6e-9 (rounding of the unbalanced reference expm at low speed)
+        assert chart.max_exponent[i] == pytest.approx(g.max(), abs=2e-8)
     # principal resonance of the slowest drivetrain mode: mesh frequency 2 f_1, with f_1
     # the damped frequency at k_mean and the mesh frequency Z_p speed R_r / R_p / 2 pi
     k_mean = 0.6 * 2e8 + 0.4 * 1e8
@@ -461,7 +462,8 @@ def test_second_parameter_k_ratio_one_is_constant_stiffness(paper):
     idx = [0, 1, 2, 3, 4, 7, 8, 9, 10, 11, 12, 15]
     lam = np.linalg.eigvals(cm.state_matrix(1.0, 1.6e8)[np.ix_(idx, idx)])
     expected = np.sort(lam.real)[-2]  # the largest is the rigid body's 0
-    assert np.abs(chart.max_exponent[0] - expected).max() <= 1e-7  # achieved 1e-11
+    # achieved 8e-9 at the highest speeds (the -0.17 1/s multiplier is 1 - 1e-8 there), 1e-12 below
+    assert np.abs(chart.max_exponent[0] - expected).max() <= 3e-8
     assert not [t for t in chart if t.value == 1.0]
     assert [t for t in chart if t.value == 2.0]
 
