@@ -12,7 +12,12 @@
 - The coupled model: the orbit returns to itself under an independent DOP853 integration of
   the nonlinear right-hand side typed here; the drivetrain multipliers against an mpmath
   (30 digits) matrix exponential and eigen solver; the growth rates against a long
-  ``simulate`` run; the rigid body is neutral, the slow bearing-damped mode is not.
+  ``simulate`` run; all 16 growth rates against the 16-state variational equation of the
+  nonlinear model (Jacobian typed here, DOP853, no block splitting); the rigid body is
+  neutral, the slow bearing-damped mode is not (also at 1e6 rad/s, where its multiplier is
+  1 - 2e-8); a rigid body does not hide a slowly growing mode; an undamped free body (rigid
+  body and drift, a Jordan pair at 1) is neutral, the rest against DOP853 of the relative
+  coordinate.
 """
 
 from __future__ import annotations
@@ -80,7 +85,7 @@ def test_meissner_stability_flips_at_each_closed_form_boundary(eps):
     assert len(bounds) >= 6  # both edges of the tongues near delta = (n pi)^2, n = 1, 2, 3
     for b in bounds:
         tr = np.trace(_meissner(b, eps).monodromy())
-        assert abs(abs(tr) - 2.0) <= 1e-9  # achieved: 4e-14
+        assert abs(abs(tr) - 2.0) <= 1e-12  # achieved: 4e-14
         sides = [brakectl.floquet(_meissner(b + s, eps)) for s in (-1e-4 * b, 1e-4 * b)]
         # closed form: unstable where |tr| > 2
         for res, s in zip(sides, (-1e-4 * b, 1e-4 * b), strict=True):
@@ -144,7 +149,7 @@ def test_constant_system_multipliers_are_exp_of_the_poles():
         res = brakectl.floquet(sys)
         got = np.sort_complex(res.multipliers)
         # achieved: 3e-15 (expm), 2e-12 (Magnus)
-        assert np.abs(got - np.sort_complex(expected)).max() <= 1e-10
+        assert np.abs(got - np.sort_complex(expected)).max() <= 5e-11
         assert res.max_exponent == pytest.approx(np.linalg.eigvals(A).real.max(), abs=1e-9)
         assert res.stable == bool(np.linalg.eigvals(A).real.max() < 0)
 
@@ -161,7 +166,70 @@ def test_rigid_body_is_neutral_not_instability():
     assert res.stable and res.max_exponent < 0
 
 
+def test_rigid_body_detection_does_not_hide_a_slow_unstable_mode():
+    # block diagonal: a damped free mass (rigid body), a slowly GROWING scalar mode
+    # (rate 1e-3 1/s, multiplier 1 + 2e-9 over T = 2 us) and a stiff damped oscillator that
+    # makes |A| large; reference: the eigenvalues of the blocks (typed here)
+    from scipy.linalg import block_diag
+
+    w = 1e5
+    A = block_diag([[0.0, 1.0], [0.0, -0.5]], [[1e-3]], [[0.0, 1.0], [-w * w, -10.0]])
+    B = A.copy()
+    B[4, 3] = -(2 * w) ** 2  # second segment: stiffer oscillator (decouples from the rest)
+    res = brakectl.floquet(PeriodicSystem.piecewise([(1e-6, A), (1e-6, B)]))
+    assert res.neutral.sum() == 1 and abs(res.multipliers[res.neutral][0] - 1) == 0
+    assert not res.stable
+    # achieved: 8e-11 1/s (rounding of a multiplier 1 + 2e-9 divided by T = 2e-6 s)
+    assert res.max_exponent == pytest.approx(1e-3, abs=1e-8)
+
+
+def _two_masses(k, c=0.3):
+    """Two unit masses, spring k and damper c between them, nothing to ground: a rigid body
+    with its drift (a Jordan pair at multiplier 1). State [x1, x2, v1, v2]."""
+    return [[0, 0, 1, 0], [0, 0, 0, 1], [-k, k, -c, c], [k, -k, c, -c]]
+
+
+@pytest.mark.parametrize("kind", ["piecewise", "callable", "casadi"])
+def test_undamped_rigid_body_and_its_drift_are_neutral(kind):
+    T, c = 2 * math.pi, 0.3
+
+    def k_of(t, cos=np.cos):
+        return 100 * (1 + 0.5 * cos(t))
+
+    if kind == "piecewise":
+        sys = PeriodicSystem.piecewise([(0.4 * T, np.array(_two_masses(150.0), float)),
+                                        (0.6 * T, np.array(_two_masses(50.0), float))])
+    elif kind == "callable":
+        sys = PeriodicSystem.smooth(lambda t: np.array(_two_masses(k_of(t)), float), T)
+    else:
+        t = ca.SX.sym("t")
+        rows = _two_masses(k_of(t, ca.cos))
+        sys = PeriodicSystem.smooth(
+            ca.Function("A", [t], [ca.vertcat(*[ca.horzcat(*r) for r in rows])]), T)
+    res = brakectl.floquet(sys)
+    assert res.neutral.sum() == 2 and np.all(res.multipliers[res.neutral] == 1)
+    # reference: the relative coordinate y = x1 - x2, y'' + 2 c y' + 2 k(t) y = 0, by DOP853
+    # (piecewise: k switches at 0.4 T)
+    def rhs(t, z):
+        k = (150.0 if t < 0.4 * T else 50.0) if kind == "piecewise" else k_of(t)
+        Y = z.reshape(2, 2)
+        return (np.array([[0.0, 1.0], [-2 * k, -2 * c]]) @ Y).ravel()
+
+    Phi = np.eye(2)
+    for a, b in ((0.0, 0.4 * T), (0.4 * T, T)):
+        Phi = solve_ivp(rhs, (a, b), Phi.ravel(), method="DOP853", rtol=1e-12,
+                        atol=1e-14).y[:, -1].reshape(2, 2)
+    expected = np.sort(np.log(np.abs(np.linalg.eigvals(Phi))) / T)
+    got = np.sort(res.growth_rates[~res.neutral])
+    # achieved: 2e-13 (piecewise), 4e-14 (Magnus), 4e-11 (CVODES) 1/s
+    assert np.abs(got - expected).max() <= 2e-10
+    assert res.stable
+
+
 def test_bad_systems_are_refused():
+    # a period of 1.6e5 periods of its fastest eigenvalue: refused, not hours of integration
+    with pytest.raises(ValueError, match="too long to integrate"):
+        PeriodicSystem.smooth(lambda t: np.array([[-1e6 * (1 + 0 * t)]]), 1.0).monodromy()
     with pytest.raises(ValueError, match="square"):
         PeriodicSystem.piecewise([(1.0, np.ones((2, 3)))])
     with pytest.raises(ValueError, match="duration"):
@@ -211,7 +279,7 @@ def test_orbit_is_periodic_under_an_independent_integration(paper):
         x = sol.y[:, -1]
     scale = np.abs(orb.x0).max(axis=0)
     assert orb.x0[2] == 0.0  # the phase condition theta_M(0) = 0
-    assert np.abs(x - orb.x0).max() <= 1e-9 * scale  # achieved: 3e-12
+    assert np.abs(x - orb.x0).max() <= 1e-10 * scale  # achieved: 3e-12
     assert not np.any(orb.x0[[5, 6, 13, 14]])  # tilts zero on the orbit
     # the orbit is not the static equilibrium: the mesh modulation moves it
     assert np.abs(orb.x0[8:]).max() > 1e-6
@@ -240,7 +308,7 @@ def _mp_drivetrain_growth(params, speed):
     return sorted((float(mpmath.log(abs(e)) / ms.period) for e in ev), reverse=True)
 
 
-@pytest.mark.parametrize("speed", [70.0, 3000.0])
+@pytest.mark.parametrize("speed", [70.0, 3000.0, 1e6])
 def test_drivetrain_growth_rates_against_mpmath(paper, speed):
     res = brakectl.floquet(paper, speed)
     got = np.sort(res.growth_rates[np.asarray(res.blocks) == "drivetrain"])[::-1]
@@ -254,6 +322,53 @@ def test_drivetrain_growth_rates_against_mpmath(paper, speed):
     assert neutral.size == 1 and abs(neutral[0]) <= 1e-6
     slow = res.growth_rates[~res.neutral & (np.abs(res.growth_rates + 0.1705) < 1e-3)]
     assert slow.size == 1
+
+
+@pytest.mark.parametrize("speed", [12.0, 70.0])
+def test_all_sixteen_growth_rates_against_the_full_variational_equation(paper, speed):
+    # reference: the 16-state variational equation of the nonlinear model typed here (Jacobian
+    # of _nonlinear_rhs by hand, dC/dW = G - C1 / W^2 acting on the q3' row), integrated by
+    # DOP853 together with the state from orb.x0 over one mesh period; no block splitting.
+    # Period (20 teeth, radii 0.055 / 0.025 m) and two-pair part (epsilon - 1) T closed form.
+    # 12 rad/s: the brake squeals (tilt grows); 70 rad/s: inside a drivetrain tongue.
+    T = 2 * math.pi / (20 * speed * 0.055 / 0.025)
+    t1 = (paper.gear.epsilon - 1.0) * T
+    ms = brakectl.mesh_stiffness(paper, speed)
+    assert ms.period == pytest.approx(T, rel=1e-14)
+    assert ms.two_pair_duration == pytest.approx(t1, rel=1e-12)
+    cm = brakectl.coupled_matrices(paper)
+    Minv = np.linalg.inv(cm.M)
+    LL = np.outer(cm.L, cm.L)
+    res = brakectl.floquet(paper, speed)
+    orb = brakectl.periodic_orbit(paper, speed)
+
+    def make(k):
+        f = _nonlinear_rhs(paper, speed, k)
+
+        def rhs(t, z):
+            x, Phi = z[:16], z[16:].reshape(16, 16)
+            v = x[8:]
+            W = speed + v[7]
+            C = cm.C_s + cm.c_m * LL + cm.C1 / W + W * cm.G
+            Jv = -Minv @ C
+            Jv[:, 7] -= Minv @ ((cm.G - cm.C1 / W**2) @ v)
+            J = np.block([[np.zeros((8, 8)), np.eye(8)], [-Minv @ (cm.K_s + k * LL), Jv]])
+            return np.concatenate([f(t, x), (J @ Phi).ravel()])
+
+        return rhs
+
+    z = np.concatenate([orb.x0, np.eye(16).ravel()])
+    for (a, b), k in (((0.0, t1), paper.gear.k_max), ((t1, T), paper.gear.k_min)):
+        z = solve_ivp(make(k), (a, b), z, method="DOP853", rtol=1e-12, atol=1e-14).y[:, -1]
+    m = np.linalg.eigvals(z[16:].reshape(16, 16))
+    expected = np.sort(np.log(np.abs(m)) / T)[::-1]
+    got = np.sort(res.growth_rates)[::-1]
+    # the multipliers above 1e-6 (growth > log(1e-6)/T: -1161 1/s at 12 rad/s, all but the
+    # fastest drivetrain pair), the neutral one included (0 against the reference's rounding);
+    # achieved: 6e-10 (12 rad/s), 3e-9 (70 rad/s) 1/s; the issue asks 1e-6 1/s
+    keep = expected > math.log(1e-6) / T
+    assert keep.sum() >= 12
+    assert np.abs(got[keep] - expected[keep]).max() <= 1e-8
 
 
 def _measured_growth(t, x, start):
@@ -324,7 +439,8 @@ def test_chart_equals_expm_per_speed_and_labels_the_principal_tongue(paper):
         m = np.linalg.eigvals(expm(A2 * (ms.period - ms.two_pair_duration))
                               @ expm(A1 * ms.two_pair_duration))
         g = np.log(np.abs(m[np.abs(m - 1) > 1e-7])) / ms.period
-        assert chart.max_exponent[i] == pytest.approx(g.max(), abs=1e-7)  # achieved 2e-10
+        # achieved 6e-9 (rounding of the unbalanced reference expm at low speed)
+        assert chart.max_exponent[i] == pytest.approx(g.max(), abs=2e-8)
     # principal resonance of the slowest drivetrain mode: mesh frequency 2 f_1, with f_1
     # the damped frequency at k_mean and the mesh frequency Z_p speed R_r / R_p / 2 pi
     k_mean = 0.6 * 2e8 + 0.4 * 1e8
@@ -346,7 +462,8 @@ def test_second_parameter_k_ratio_one_is_constant_stiffness(paper):
     idx = [0, 1, 2, 3, 4, 7, 8, 9, 10, 11, 12, 15]
     lam = np.linalg.eigvals(cm.state_matrix(1.0, 1.6e8)[np.ix_(idx, idx)])
     expected = np.sort(lam.real)[-2]  # the largest is the rigid body's 0
-    assert np.abs(chart.max_exponent[0] - expected).max() <= 1e-7  # achieved 1e-11
+    # achieved 8e-9 at the highest speeds (the -0.17 1/s multiplier is 1 - 1e-8 there), 1e-12 below
+    assert np.abs(chart.max_exponent[0] - expected).max() <= 3e-8
     assert not [t for t in chart if t.value == 1.0]
     assert [t for t in chart if t.value == 2.0]
 
