@@ -43,7 +43,9 @@ SX_MAX_N = 16
 """Up to this size the rootfinder is built on scalar (SX) symbols, which solve fastest;
 above it on matrix (MX) symbols: SX needs ``6 n^2`` scalar symbols and its graph takes
 seconds to build at n = 100 (8 s), the MX graph is a handful of matrix nodes (0.1 s at
-n = 100, 1.5 s at n = 400, most of it the Jacobian's sparsity). Same equations either way."""
+n = 100, 1.5 s at n = 400, most of it the Jacobian's sparsity). Same equations either way.
+The MX rootfinder factors its dense Jacobian with LAPACK LU (``csparse`` took 24 s per solve
+at n = 400, LU 4 s at load 12; the removed numpy Newton took 1.8 s there)."""
 
 
 def crossing_equations(x, mats, c, scale):
@@ -95,7 +97,7 @@ def crossing_rootfinder(n: int) -> ca.Function:
     scale = ca.MX.sym("scale")
     g = ca.Function("crossing_residual", [x, *mats, *c, scale],
                     [crossing_equations(x, mats, c, scale)])
-    rf = ca.rootfinder("crossing_matrices", "newton", g, opts)
+    rf = ca.rootfinder("crossing_matrices", "newton", g, {**opts, "linear_solver": "lapacklu"})
     x0 = ca.MX.sym("x0", 2 * n + 2)
     p = ca.MX.sym("p", 6 * n * n + 2 * n + 1)
     mats_p, c_p, scale_p = _unpack_parameters(p, n)
