@@ -34,9 +34,9 @@ import brakectl
 from brakectl.dynamics.simulation import initial_state
 from brakectl.models.coupled import I_Q3, coupled_matrices
 
-SPEED, DURATION, RATE = 12.0, 1.0, 20000.0
+SPEED, DURATION, RATE = 5.0, 1.0, 20000.0
 ROUNDS = 3
-LADDER = (1e-7, 5e-8, 2e-8, 1e-8, 5e-9, 2e-9, 1e-9, 1e-10)
+LADDER = (1e-9, 3e-10, 1e-10, 3e-11, 1e-11, 3e-12, 1e-12, 3e-13)
 
 
 def scipy_simulate(params, speed, t_out, rtol):
@@ -127,13 +127,13 @@ def main() -> None:
     print(f"reference pilot (rtol 1e-6, for the per-state atol): "
           f"{time.perf_counter() - t0:.1f} s", flush=True)
     refs = {}
-    for rtol in (1e-11, 1e-12):
+    for rtol in (1e-12, 1e-13):
         t0 = time.perf_counter()
         refs[rtol] = reference(params, SPEED, t_out, rtol, rtol * atol_scale)
         print(f"reference DOP853 rtol {rtol:g}: {time.perf_counter() - t0:.1f} s", flush=True)
-    ref = refs[1e-12]
-    e_ref = error(refs[1e-11], ref)
-    print(f"reference converged? rtol 1e-11 vs 1e-12 differ by {e_ref:.1e} of the excursion")
+    ref = refs[1e-13]
+    e_ref = error(refs[1e-12], ref)
+    print(f"reference converged? rtol 1e-12 vs 1e-13 differ by {e_ref:.1e} of the excursion")
 
     t0 = time.perf_counter()
     brakectl.simulate(params, SPEED, 0.001)
@@ -150,9 +150,12 @@ def main() -> None:
     e_casadi = error(res.states.T, ref)
     print(f"CasADi simulate (default 50 us step): {t_casadi:.3f} s, error {e_casadi:.2e}",
           flush=True)
-    if e_ref > 1e-2 * e_casadi:
-        raise RuntimeError(f"the reference is not converged well enough ({e_ref:.1e} "
-                           f"against errors of {e_casadi:.1e})")
+    # below the reference's own floor an error cannot be measured: the contender is then
+    # asked for an error at that floor (the reference's own convergence), not below
+    target = max(e_casadi, e_ref)
+    if e_casadi < 10 * e_ref:
+        print(f"CasADi's error is within 10x of what the reference resolves "
+              f"({e_ref:.1e}): the contender must reach {target:.1e}", flush=True)
 
     for rtol in LADDER:
         t0 = time.perf_counter()
@@ -161,16 +164,15 @@ def main() -> None:
         e_scipy = error(X, ref)
         print(f"solve_ivp DOP853 rtol {rtol:g}: {t_scipy:.2f} s, error {e_scipy:.2e}",
               flush=True)
-        if e_scipy <= e_casadi:
+        if e_scipy <= target:
             break
     for _ in range(ROUNDS - 1):  # the matched run timed like CasADi's: best of ROUNDS
         t0 = time.perf_counter()
         scipy_simulate(params, SPEED, t_out, rtol)
         t_scipy = min(t_scipy, time.perf_counter() - t0)
     print(f"solve_ivp DOP853 rtol {rtol:g}, best of {ROUNDS}: {t_scipy:.2f} s", flush=True)
-    if e_ref > 1e-2 * e_scipy:
-        raise RuntimeError(f"the reference is not converged well enough ({e_ref:.1e} "
-                           f"against errors of {e_scipy:.1e})")
+    if e_scipy > target:
+        raise RuntimeError(f"no solve_ivp tolerance of the ladder reaches {target:.1e}")
     print(f"speed-up at matched accuracy (rtol {rtol:g}): {t_scipy / t_casadi:.0f}x "
           f"(CasADi error {e_casadi:.1e}, solve_ivp error {e_scipy:.1e}, "
           f"reference converged to {e_ref:.0e})")

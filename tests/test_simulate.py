@@ -173,7 +173,7 @@ def test_step_too_long_for_the_fastest_mode_is_refused_before_integrating(paper,
     assert admissible == pytest.approx(3.0 / lam, rel=2e-3)
 
 
-def test_step_limit_is_h_lambda_3_and_accurate_there(paper):
+def test_step_limit_is_h_lambda_3_and_the_drivetrain_exact_there(paper):
     speed, k_max = 12.0, 5e10
     stiff = paper.with_value("k_max", k_max)
     limit = 3.0 / _fastest_eigenvalue(stiff, speed, k_max)
@@ -183,27 +183,31 @@ def test_step_limit_is_h_lambda_3_and_accurate_there(paper):
                           max_step=1.01 * limit)
     h = 0.99 * limit
     res = brakectl.simulate(stiff, speed, 0.004, sample_rate=1 / h, max_step=h)
-    # at the limit the per-step error is at most 1.1e-5 of the fastest mode (STEP_LIMIT),
-    # which adds up over its life to about 5e-4 of the excursion
+    # the drivetrain goes by exact propagators, so at the limit it is as good as the
+    # matrix-exponential reference (measured 7.3e-8 at this 106 kHz stiffness; the
+    # extrapolation step that integrated it before was off by 5e-4 here)
     every = slice(None, None, 5)  # every 5th sample: fewer matrix exponentials
     expected = _drivetrain_expm(stiff, speed, res.time[every])
     actual = res.states[[*DRIVETRAIN, *(8 + i for i in DRIVETRAIN)]][:, every].T
     err = _rel_error(actual, expected)
-    assert 1e-5 < err.max() <= 2e-3, err  # 1.3x the limit: 2e-2
+    assert err.max() <= 2e-7, err
 
 
 def test_diverging_integration_is_reported_as_divergence_not_as_disc_stop(paper, monkeypatch):
     sim = importlib.import_module("brakectl.dynamics.simulation")  # the module, not the function
 
     monkeypatch.setattr(sim, "STEP_LIMIT", math.inf)  # let the unstable step through
-    stiff = paper.with_value("k_max", 5e10)
+    # a tilt stiffness 5e3 times the paper's: tilt modes near 120 kHz, h |lambda| about 40
+    # at 50 us, where the extrapolation step multiplies its error by ~1e5 per step
+    stiff = paper.with_value("k_t", 1e11)
     with pytest.raises(brakectl.SimulationError) as info:
         brakectl.simulate(stiff, 4.0, 0.01)
     err = info.value
-    assert str(err).startswith("integration diverged at t = 0 s")
+    assert str(err).startswith("integration diverged at t = ")
     assert "disc speed speed + q3' reached 0" not in str(err)
-    # the first step (h |lambda| = 33) is already unresolved: only x(0) is kept
-    assert err.time == 0.0 and err.partial.time.tolist() == [0.0]
+    # stopped where the tilts overflowed; what is kept is finite and ends there
+    assert 0 < err.time < 0.01 and err.partial.time[-1] == pytest.approx(err.time, abs=1e-15)
+    assert np.all(np.isfinite(err.partial.states))
     q0 = static_equilibrium(stiff) + 1e-5 * np.eye(8)[5]
     assert err.partial.states[:8, 0] == pytest.approx(q0, rel=1e-12, abs=0)
 

@@ -32,6 +32,7 @@ import subprocess
 import sys
 import tempfile
 from dataclasses import dataclass
+from fractions import Fraction
 from pathlib import Path
 
 import casadi as ca
@@ -152,27 +153,68 @@ DIVERGED = 1e-2
 redone as two half steps has diverged (a resolved step: about 1e-7)."""
 
 
-def _extrapolation_step(f, x, h):
+def _extrapolation_step(f, x, h, timed=False):
     """One step of Gragg-Bulirsch-Stoer extrapolation (fixed order 14, no step control).
 
     Gragg's modified midpoint rule with ``n`` substeps has an error expansion in even
     powers of ``h / n``; Aitken-Neville extrapolation of the results for the ``n`` of
     :data:`SEQUENCE` to ``h / n -> 0`` removes its first six terms. 50 evaluations of
-    ``f`` per step (``f(x)`` is shared).
+    ``f`` per step (``f(x)`` is shared). With ``timed``, ``f`` is called as ``f(z, s)``,
+    ``s`` the evaluation time as a :class:`~fractions.Fraction` of the step (one of
+    :data:`NODES`).
     """
-    f0 = f(x)
+    def g(z, s):
+        return f(z, s) if timed else f(z)
+
+    f0 = g(x, Fraction(0))
     rows = []
     for i, n in enumerate(SEQUENCE):
         hs = h / n
         z_prev, z = x, x + hs * f0
-        for _ in range(n - 1):
-            z_prev, z = z, z_prev + 2 * hs * f(z)
+        for j in range(1, n):
+            z_prev, z = z, z_prev + 2 * hs * g(z, Fraction(j, n))
         row = [z]
         for j in range(1, i + 1):
             ratio = (n / SEQUENCE[i - j]) ** 2
             row.append(row[j - 1] + (row[j - 1] - rows[i - 1][j - 1]) / (ratio - 1))
         rows.append(row)
     return rows[-1][-1]
+
+
+NODES = tuple(sorted({Fraction(j, n) for n in SEQUENCE for j in range(n)}))
+"""The 36 times (fractions of the step) at which one extrapolation step evaluates ``f``."""
+
+
+@functools.cache
+def _tilt_step() -> ca.Function:
+    """One extrapolation step of the tilts alone: ``(xt0[4], p, w[36], h) -> xt``.
+
+    ``xt = [q1, q2, q1', q2']``; ``w`` the disc speed ``W = speed + q3'`` at the
+    :data:`NODES` of the step (known exactly from the drivetrain's solution: the tilts do
+    not act on the drivetrain). The rows are those of :func:`coupled_rhs`.
+    """
+    xt = ca.SX.sym("xt", 4)
+    p = ca.SX.sym("p", N_DATA)
+    w = ca.SX.sym("w", len(NODES))
+    h = ca.SX.sym("h")
+    n = len(PATTERN)
+    minv = p[5:7]
+    rows, cols = zip(*PATTERN, strict=True)
+    sp = ca.Sparsity.triplet(8, 8, list(rows), list(cols))
+    Ks = ca.densify(ca.SX(sp, p[8:8 + n]))[5:7, 5:7]
+    Cs = ca.densify(ca.SX(sp, p[8 + n:8 + 2 * n]))[5:7, 5:7]
+    c1, i_d3 = p[16 + 2 * n + 1], p[16 + 2 * n + 2]
+    F = p[20 + 2 * n + 5:20 + 2 * n + 7]
+    where = {s: i for i, s in enumerate(NODES)}
+
+    def f(z, s):
+        q, v = z[:2], z[2:]
+        W = w[where[s]]
+        brake = ca.vertcat(c1 / W * v[0] + W * i_d3 * v[1], -W * i_d3 * v[0])
+        return ca.vertcat(v, minv * (F - ca.mtimes(Ks, q) - ca.mtimes(Cs, v) - brake))
+
+    return ca.Function("tilt_step", [xt, p, w, h], [_extrapolation_step(f, xt, h, timed=True)],
+                       ["xt0", "p", "w", "h"], ["xt"])
 
 
 def _compiled(fn: ca.Function) -> ca.Function:
@@ -205,8 +247,9 @@ def _compiled(fn: ca.Function) -> ca.Function:
 
 @functools.cache
 def _chunk_function() -> ca.Function:
-    """:data:`CHUNK` steps chained: ``(x0, p, k[1 x CHUNK], h[1 x CHUNK]) -> x[16 x CHUNK]``."""
-    return _compiled(_functions()[1]).mapaccum("coupled_chunk", CHUNK)
+    """:data:`CHUNK` tilt steps chained: ``(xt0, p, w[36 x CHUNK], h[1 x CHUNK]) ->
+    xt[4 x CHUNK]`` (:func:`_tilt_step`, compiled when a C compiler is found)."""
+    return _compiled(_tilt_step()).mapaccum("tilt_chunk", CHUNK)
 
 
 def coupled_rhs() -> ca.Function:
@@ -519,12 +562,25 @@ def simulate(params: Params, speed: float, duration: float, *, sample_rate: floa
     p = model_data(cm, speed)
     cuts, k, idx = _pieces(mesh, t_out, per_sample)
     h = np.diff(cuts)
-    chunk = _chunk_function()
-
     n = h.size
-    n_chunks = -(-n // CHUNK)
     X = np.empty((n + 1, 16))
     X[0] = initial_state(params)
+    X[1:, DRIVE] = _drivetrain(cm, mesh, k, h, X[0, DRIVE])
+    w = speed + _q3_dot_at_nodes(cm, mesh, k, h, X[:-1, DRIVE])
+    # the drivetrain is exact, so where the disc speed reaches 0 is known before integrating
+    stopped = (w <= 0).any(axis=1) | (speed + X[1:, 8 + I_Q3] <= 0)
+    n_run = int(np.argmax(stopped)) if stopped.any() else n
+    # CasADi's buffer interface: inputs and outputs read and written in place (converting
+    # the arrays to DM would cost more than the integration); column-major (rows, CHUNK)
+    # is C-order (CHUNK, rows)
+    buf, evaluate = _chunk_function().buffer()
+    xt0, pp, ww, hh, out = (np.zeros(4), np.tile(p, (CHUNK, 1)),
+                            np.full((CHUNK, len(NODES)), speed), np.zeros(CHUNK),
+                            np.zeros((CHUNK, 4)))
+    for i, arr in enumerate((xt0, pp, ww, hh)):
+        buf.set_arg(i, memoryview(arr))
+    buf.set_res(0, memoryview(out))
+    n_chunks = -(-n_run // CHUNK)
     if progress is None:
         progress = sys.stderr.isatty()
     bar = None
@@ -534,87 +590,171 @@ def simulate(params: Params, speed: float, duration: float, *, sample_rate: floa
         bar = tqdm(total=n_chunks, desc="simulate", unit="chunk", leave=False)
     try:
         for c in range(n_chunks):
-            a, b = c * CHUNK, min((c + 1) * CHUNK, n)
-            kk = np.full(CHUNK, k[a] if a < n else mesh.k_min)
-            hh = np.zeros(CHUNK)
-            kk[: b - a], hh[: b - a] = k[a:b], h[a:b]
-            out = np.asarray(chunk(X[a], p, kk[None, :], hh[None, :])).T[: b - a]
-            X[a + 1 : b + 1] = out
-            bad = ~np.all(np.isfinite(out), axis=1) | (speed + out[:, 8 + I_Q3] <= 0)
+            a, b = c * CHUNK, min((c + 1) * CHUNK, n_run)
+            xt0[:] = X[a, TILT]
+            ww[: b - a], hh[: b - a] = w[a:b], h[a:b]
+            ww[b - a:], hh[b - a:] = speed, 0.0
+            evaluate()
+            X[a + 1 : b + 1, TILT] = out[: b - a]
+            bad = ~np.all(np.isfinite(out[: b - a]), axis=1)
             if np.any(bad):
-                _stop(X, a + int(np.argmax(bad)) + 1, cuts, k, idx, p, params, speed, mesh)
+                j = a + int(np.argmax(bad))  # the step from cuts[j] is not finite
+                reason = (f"the brake tilts of the step to t = {cuts[j + 1]:.6g} s are not "
+                          f"finite (disc speed there {w[j, 0]:.4g} rad/s): reduce max_step")
+                _stop(f"integration diverged at t = {cuts[j]:.6g} s: {reason}", cuts[j],
+                      reason, X, cuts, idx, cuts[j], params, speed, mesh)
             if bar is not None:
                 bar.update(1)
     finally:
         if bar is not None:
             bar.close()
+    if n_run < n:
+        j = n_run  # the disc speed reaches 0 in the piece from cuts[j] to cuts[j + 1]
+        times = cuts[j] + h[j] * np.array([*map(float, NODES), 1.0])
+        ws = np.append(w[j], speed + X[j + 1, 8 + I_Q3])
+        m = int(np.argmax(ws <= 0))
+        time = times[m - 1] + (times[m] - times[m - 1]) * ws[m - 1] / (ws[m - 1] - ws[m])
+        reason = "the disc speed speed + q3' reached 0 (the model is singular at standstill)"
+        _stop(f"simulation stopped at t = {time:.6g} s: {reason}", time, reason, X, cuts, idx,
+              cuts[j], params, speed, mesh)
     Xo = X[idx]
     return SimulationResult(time=t_out, states=Xo.T, model=params, speed=speed, mesh=mesh)
 
 
-def _stop(X, j, cuts, k, idx, p, params, speed, mesh):
-    """Raise :class:`SimulationError` for the first bad piece end ``j`` (index into cuts)."""
-    # excursion[m] = max |X[:lo + m + 1] - X[0]|: the scale of the halving test at lo + m + 1
-    lo = max(0, j - CHUNK - 1)
-    excursion = np.maximum.accumulate(np.abs(X[lo:j] - X[0]), axis=0)
-    excursion = np.maximum(excursion, np.abs(X[: lo + 1] - X[0]).max(axis=0))
-
-    def halving(i):
-        return _halving_change(X[i - 1], float(cuts[i] - cuts[i - 1]), float(k[i - 1]), p,
-                               excursion[i - 1 - lo])
-
-    ratio = halving(j)
-    if ratio > DIVERGED or not np.all(np.isfinite(X[j])):
-        # where the divergence began: the earliest of the unresolved pieces before j
-        # (looked for over at most CHUNK pieces)
-        i = j
-        while i > max(1, lo + 1):
-            before = halving(i - 1)
-            if before <= DIVERGED:
-                break
-            i, ratio = i - 1, before
-        time = float(cuts[i - 1])
-        change = "a non-finite amount" if not math.isfinite(ratio) else f"{100 * ratio:.3g} %"
-        reason = (f"the step to t = {cuts[i]:.6g} s is unresolved (redone as two half steps "
-                  f"its drivetrain result differs by {change} of its change; disc speed "
-                  f"there {speed + X[i - 1, 8 + I_Q3]:.4g} rad/s): reduce max_step")
-        message = f"integration diverged at t = {time:.6g} s: {reason}"
-        last = cuts[i - 1]
-    else:
-        # disc speed crossed zero inside the piece: locate by linear interpolation
-        w_prev, w = speed + X[j - 1, 8 + I_Q3], speed + X[j, 8 + I_Q3]
-        time = cuts[j - 1] + (cuts[j] - cuts[j - 1]) * w_prev / (w_prev - w)
-        reason = "the disc speed speed + q3' reached 0 (the model is singular at standstill)"
-        message = f"simulation stopped at t = {time:.6g} s: {reason}"
-        last = np.nextafter(cuts[j], -np.inf)
-    good = idx[cuts[idx] <= last] if np.any(cuts[idx] <= last) else idx[:1]
-    Xg = X[good]
-    partial = SimulationResult(time=cuts[good], states=Xg.T, model=params, speed=speed,
-                               mesh=mesh)
-    raise SimulationError(message, time=float(time), reason=reason, partial=partial)
-
-
-_DRIVE = np.array([*DRIVETRAIN, *(8 + i for i in DRIVETRAIN)])
+DRIVE = np.array([*DRIVETRAIN, *(8 + i for i in DRIVETRAIN)])
 """Drivetrain coordinates and velocities in the state vector (they are linear in ``x``)."""
 
+TILT = np.array([5, 6, 13, 14])
+"""Tilts ``q1, q2`` and their velocities in the state vector."""
 
-def _halving_change(x0, h, k, p, excursion) -> float:
-    """How far one step of length ``h`` from ``x0`` moves when redone as two half steps,
-    as a share of its change: ``max_i |full_i - half_i| / s_i`` over the drivetrain, ``s_i``
-    the larger of the step's change and ``excursion`` (the state's largest excursion from
-    ``x(0)`` before the step). Inf for a non-finite result. About 1e-7 for a resolved
-    step, 1 or more for a diverged one. The brake tilts are left out: near standstill their
-    damping ``C1 / W`` is stiff and the tilts go wrong while the disc speed is still right."""
-    step = _functions()[1]
-    full = np.asarray(step(x0, p, k, h)).ravel()
-    half = np.asarray(step(step(x0, p, k, h / 2), p, k, h / 2)).ravel()
-    if not (np.all(np.isfinite(full)) and np.all(np.isfinite(half))):
-        return math.inf
-    d = np.abs(full - half)[_DRIVE]
-    scale = np.maximum(np.abs(half - x0)[_DRIVE], excursion[_DRIVE])
-    with np.errstate(divide="ignore", invalid="ignore"):
-        r = np.where(d > 0, d / scale, 0.0)
-    return float(np.max(r))
+_Q3 = int(np.flatnonzero(DRIVE == 8 + I_Q3)[0])
+
+def _augmented(cm: CoupledMatrices, k: float) -> np.ndarray:
+    """The drivetrain's affine system ``[z; 1]' = [[A, b], [0, 0]] [z; 1]`` at ``k`` (13 x 13).
+
+    ``A`` is the drivetrain block of the linearisation: the drivetrain rows do not contain
+    the tilts, and ``W`` enters only the tilt rows, so it is exact for the nonlinear model.
+    """
+    if np.any(cm.L[BRAKE]) or np.any(cm.K_s[np.ix_(DRIVETRAIN, range(5, 7))]) or np.any(
+            cm.C_s[np.ix_(DRIVETRAIN, range(5, 7))]):
+        raise ValueError("the tilts act on the drivetrain: the coupled model's split fails")
+    A = cm.state_matrix(1.0, k)[np.ix_(DRIVE, DRIVE)]
+    aug = np.zeros((13, 13))
+    aug[:12, :12] = A
+    aug[:12, 12] = cm.input_vector()[DRIVE]
+    return aug
+
+
+def _eigen(cm, k: float):
+    """``(lam, V, Vinv, x_eq)`` of the drivetrain at ``k``: ``z(tau) = x_eq + V exp(lam tau)
+    Vinv (z(0) - x_eq)``."""
+    aug = _augmented(cm, k)
+    A, b = aug[:12, :12], aug[:12, 12]
+    lam, V = np.linalg.eig(A)
+    return lam, V, np.linalg.inv(V), np.linalg.lstsq(A, -b, rcond=None)[0]
+
+
+BLOCK = 64
+"""Equal pieces propagated per matrix product in :func:`_drivetrain` (powers 1..BLOCK)."""
+
+
+def _common_length(h: np.ndarray) -> tuple[float, np.ndarray]:
+    """The common piece length ``h0`` and which pieces have it (to rounding of the cuts)."""
+    h0 = float(np.median(h))
+    return h0, np.abs(h - h0) <= 1e-9 * h0
+
+
+def _expm(aug: np.ndarray, taus: np.ndarray) -> np.ndarray:
+    """``expm(aug * tau)`` for every ``tau`` (m, 13, 13): balanced (a diagonal similarity,
+    LAPACK ``gebal``), scaled to norm <= 1/2, Taylor series to degree 18 (truncation below
+    1e-22), squared back. Batched in numpy: ``scipy.linalg.expm`` one matrix at a time costs
+    more than the whole integration."""
+    from scipy.linalg import matrix_balance
+
+    B, T = matrix_balance(aug, permute=False)
+    d = np.diag(T)
+    norm = np.abs(B).sum(axis=0).max() * np.max(taus)
+    squarings = max(0, math.ceil(math.log2(max(norm, 1e-300) / 0.5)))
+    X = B[None] * (np.asarray(taus, dtype=float) / 2.0**squarings)[:, None, None]
+    E = np.broadcast_to(np.eye(13), X.shape).copy()
+    term = E.copy()
+    for j in range(1, 19):
+        term = term @ X / j
+        E += term
+    for _ in range(squarings):
+        E = E @ E
+    return d[None, :, None] * E / d[None, None, :]
+
+
+def _drivetrain(cm, mesh, k, h, z0) -> np.ndarray:
+    """Drivetrain states (n, 12) at the piece ends, exact: the propagator of a piece is the
+    matrix exponential of the augmented affine system at its stiffness (:func:`_expm`): one
+    per stiffness for the common length ``h0`` (runs of such pieces go by its powers,
+    :data:`BLOCK` at a time), one for each piece cut by a switch."""
+    n = h.size
+    h0, full = _common_length(h)
+    key = np.where(full, (k == mesh.k_max).astype(int), 2 + np.arange(n))
+    starts = np.flatnonzero(np.r_[True, key[1:] != key[:-1]])
+    ends = np.r_[starts[1:], n]
+    powers, cut = {}, {}
+    for kk in (mesh.k_min, mesh.k_max):
+        sel = np.flatnonzero(~full & (k == kk))
+        E = _expm(_augmented(cm, kk), np.r_[h0, h[sel]])
+        cut.update(zip(sel.tolist(), E[1:], strict=True))
+        P = np.empty((BLOCK, 13, 13))
+        P[0] = E[0]
+        for i in range(1, BLOCK):
+            P[i] = P[0] @ P[i - 1]
+        powers[kk] = P
+    Z = np.empty((n + 1, 13))
+    Z[0] = np.append(z0, 1.0)
+    for s, e in zip(starts.tolist(), ends.tolist(), strict=True):
+        if not full[s]:
+            Z[s + 1] = cut[s] @ Z[s]
+            continue
+        P = powers[k[s]]
+        m = e - s
+        nb = -(-m // BLOCK)
+        S = np.empty((nb, 13))
+        S[0] = Z[s]
+        for i in range(1, nb):
+            S[i] = P[-1] @ S[i - 1]
+        Z[s + 1:e + 1] = np.einsum("bij,nj->nbi", P, S).reshape(-1, 13)[:m]
+    return Z[1:, :12]
+
+
+def _q3_dot_at_nodes(cm, mesh, k, h, Z) -> np.ndarray:
+    """``q3'`` at the :data:`NODES` of every piece (n, 36) from the drivetrain state ``Z``
+    at the piece starts: ``x_eq + Re sum_i c_i exp(lambda_i s h)`` with the
+    eigen-decomposition of the piece's drivetrain matrix (exact up to rounding)."""
+    s = np.array([float(x) for x in NODES])
+    out = np.empty((h.size, s.size))
+    for kk in (mesh.k_min, mesh.k_max):
+        sel = k == kk
+        if not sel.any():
+            continue
+        lam, V, Vinv, x_eq = _eigen(cm, kk)
+        d = Z[sel] - x_eq
+        h0, same = _common_length(h)
+        same = same[sel]
+        res = np.empty((d.shape[0], s.size))
+        # pieces of the common length: one real (36, 12) map, built once
+        rows = np.real((V[_Q3][None, :] * np.exp(np.outer(s * h0, lam))) @ Vinv)
+        res[same] = d[same] @ rows.T
+        if (~same).any():
+            c = (d[~same] @ Vinv.T) * V[_Q3]
+            e = np.exp(lam[None, :, None] * (h[sel][~same, None] * s)[:, None, :])
+            res[~same] = np.real(np.einsum("ni,nij->nj", c, e))
+        out[sel] = res + x_eq[_Q3]
+    return out
+
+
+def _stop(message, time, reason, X, cuts, idx, last, params, speed, mesh):
+    """Raise :class:`SimulationError` with the samples up to time ``last`` as partial result."""
+    good = idx[cuts[idx] <= last] if np.any(cuts[idx] <= last) else idx[:1]
+    partial = SimulationResult(time=cuts[good], states=X[good].T, model=params, speed=speed,
+                               mesh=mesh)
+    raise SimulationError(message, time=float(time), reason=reason, partial=partial)
 
 
 def _positive(value, name: str, unit: str) -> float:
