@@ -1,24 +1,24 @@
-"""Benchmark: the CasADi integrator of ``brakectl.simulate`` against ``scipy.integrate.solve_ivp``.
+"""Benchmark: ``brakectl.simulate`` (exact drivetrain, CasADi tilts) against ``solve_ivp``.
 
-Same problem for both: the paper preset at 12 rad/s (above the critical speed, brake
-squealing), 1 s of simulated time, 20 kHz output, the rectangular mesh-stiffness wave
-(168 switches). What a user would write with scipy: DOP853 with a numpy right-hand side,
-restarted at every stiffness switch (an adaptive step across the jump would be wrong),
-dense output at the sample times.
+Same problem for both: the paper preset at 5 rad/s (below the critical speed), 1 s of
+simulated time, 20 kHz output, the rectangular mesh-stiffness wave (70 switches). What a
+user would write with scipy: DOP853 with a numpy right-hand side over the whole 16-state
+model, restarted at every stiffness switch (an adaptive step across the jump would be
+wrong), dense output at the sample times.
 
 Accuracy of each is measured against a reference independent of brakectl's integrator:
-``solve_ivp`` DOP853 at rtol 1e-12, restarted exactly at every switching instant, with its
+``solve_ivp`` DOP853 at rtol 1e-13, restarted exactly at every switching instant, with its
 own numpy right-hand side written here from the full matrices of
 ``brakectl.coupled_matrices`` (``M q'' = F - (K_s + k L L^T) q - (C_s + c_m L L^T + C1/W +
 W G) q'``, ``W = speed + q3'``) and an absolute tolerance per state of 1e-2 rtol times the
-state's excursion (from a pilot run at rtol 1e-6). It is checked to be converged: rerun at
-rtol 1e-11, the two must differ by less than 1 % of the smallest error being measured.
-The error of a run is the largest error of any of the 16 states relative to that state's
-excursion in the reference. The contender's solve_ivp tolerance is lowered in small steps
-(1e-7, 5e-8, 2e-8, 1e-8, ...) until its error is at most the CasADi error (matched
-accuracy, the loosest tolerance that reaches it); both are timed the same way, best of
-``ROUNDS`` (CasADi after one warm-up call that builds and compiles the functions).
-About 5 min on 2 cores.
+state's excursion (from a pilot run at rtol 1e-6); its convergence is its difference from a
+rerun at rtol 1e-12. The error of a run is the largest error of any of the 16 states
+relative to that state's excursion in the reference. The contender's solve_ivp tolerance
+is lowered in small steps (1e-9, 3e-10, 1e-10, 3e-11, ...) until its error is at most
+``simulate``'s error, or, if that is within 10x of the reference's convergence, at most
+the larger of the two (what the reference can tell apart): matched accuracy, the loosest
+tolerance that reaches it. Both are timed the same way, best of ``ROUNDS`` (``simulate``
+after one warm-up call that builds and compiles the functions). About 15 min on 2 cores.
 
 Run: ``.venv/bin/python analyses/benchmark_simulate.py``; prints the ratio.
 """

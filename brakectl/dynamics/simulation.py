@@ -1,16 +1,21 @@
-"""Time response of the coupled nonlinear brake-gear model, integrated with CasADi.
+"""Time response of the coupled nonlinear brake-gear model: exact drivetrain, CasADi tilts.
 
 The right-hand side ``x' = f(x, p, k)`` of docs/model.md (``x = [q, q']``, brake rows with
-``W = speed + q3'``) is built once per process as a CasADi ``SX`` graph with the model data
-``p`` (matrix entries, speed, torques) and the mesh stiffness ``k`` as symbolic inputs, so a
-sweep over parameters or speeds never rebuilds it. Time is cut at every output sample, at
-every mesh-stiffness switch and so that no piece is longer than ``max_step``; on each piece
-``k`` is constant and one fixed-order (14) Gragg-Bulirsch-Stoer extrapolation step advances
-the state, so a switch always falls on a step boundary and is handled exactly. The pieces
-are chained by ``Function.mapaccum`` in chunks of :data:`CHUNK`: one call into CasADi per
-chunk. The step function is compiled to C once per machine when a C compiler is found
-(cached in ``~/.cache/brakectl``); otherwise CasADi's virtual machine runs it (about ten
-times slower, same results).
+``W = speed + q3'``) splits exactly: the drivetrain rows (12 states) contain neither the
+tilts nor ``W``, so they are linear with constant forcing on each constant-stiffness piece,
+and the tilt rows (4 states) see the drivetrain only through ``W``. Time is cut at every
+output sample, at every mesh-stiffness switch and so that no piece is longer than
+``max_step``. The drivetrain is propagated **exactly** over each piece by the matrix
+exponential of its augmented affine system ``[z; 1]' = [[A(k), b], [0, 0]] [z; 1]`` (one
+per stiffness for the common piece length, one per piece cut by a switch). The tilts are
+integrated by one fixed-order (14) Gragg-Bulirsch-Stoer extrapolation step per piece, a
+CasADi function of the tilt state, the model data ``p`` and the disc speed ``W`` at the
+step's 36 evaluation times (:data:`NODES`), which the exact drivetrain solution supplies.
+The steps are chained by ``Function.mapaccum`` in chunks of :data:`CHUNK`, one call into
+CasADi per chunk through its buffer interface. The step function is compiled to C once per
+machine when a C compiler is found (cached in ``~/.cache/brakectl``); otherwise CasADi's
+virtual machine runs it (slower, same results). :func:`coupled_rhs` and the 16-state step of
+:func:`_functions` stay available for integrations of the whole state.
 
 Examples
 --------
@@ -140,18 +145,14 @@ STEP_LIMIT = 3.0
 On ``y' = lambda y`` one step multiplies ``y`` by a polynomial ``R(z)`` of degree 14 in
 ``z = h lambda``. In the left half-disc ``|z| <= 3`` it differs from ``exp(z)`` by at most
 1.1e-5 (worst on the imaginary axis; 2.5e-8 at ``|z| = 2``, 8e-4 at 4) and ``|R(z)|`` stays
-below ``1 + 3.5e-6``. The step stays stable, with a growing phase error, up to ``|z|`` = 6.3
-on the imaginary axis and blows up beyond (``|R(16 i)|`` = 6e5), but the per-step error
-adds up over the life of a lightly damped mode: with ``k_max = 5e10`` (fastest mode
-106 kHz, excited at every stiffness switch) the drivetrain is off by 5e-4 of its excursion
-at ``h |lambda| = 3`` and by 2 % at 4. The paper preset's default step has
-``h |lambda| = 2.2`` (7.1 kHz at ``k_max``).
+below ``1 + 3.5e-6``; it blows up beyond ``|z|`` = 6.3 on the imaginary axis. Only the
+tilts are integrated by this step (the drivetrain is exact), but they see ``W(t)``, which
+varies at the drivetrain's frequencies inside a step, and the extrapolation treats that
+time dependence like a mode of the same frequency; so ``lambda`` is still checked over the
+whole model's linearisation (``W = speed``, ``k_min`` and ``k_max``). For the drivetrain the
+limit is no longer an accuracy limit (it is exact at any step); the paper preset's default
+step has ``h |lambda| = 2.2`` (7.1 kHz at ``k_max``).
 """
-
-DIVERGED = 1e-2
-"""A step whose result moves by more than this share of its drivetrain increment when
-redone as two half steps has diverged (a resolved step: about 1e-7)."""
-
 
 def _extrapolation_step(f, x, h, timed=False):
     """One step of Gragg-Bulirsch-Stoer extrapolation (fixed order 14, no step control).
@@ -513,13 +514,13 @@ def simulate(params: Params, speed: float, duration: float, *, sample_rate: floa
     sample_rate : float
         Output samples per second (Hz).
     max_step : float
-        Longest integration step (s). The default 50 us, with the paper preset's fastest
-        mode at 6.5 kHz, gives about 1e-6 relative error (see ``analyses/README.md``);
-        halve it for about 1e-10. Stiffer parameters need a shorter step: before
+        Longest step (s) of the tilt integration; the drivetrain is exact at any step.
+        The default 50 us, with the paper preset's tilt modes near 1.7 kHz, gives tilts
+        to about 1e-10 of their excursion (see ``analyses/README.md``). Before
         integrating, the step is checked against the fastest eigenvalue ``lambda`` of the
-        model linearised at ``W = speed`` and at ``k_min`` and ``k_max``; it must satisfy
-        ``h |lambda| <= 3`` (:data:`STEP_LIMIT`, an accuracy limit of the fixed-order step:
-        per-step error at most 1.1e-5 of the fastest mode; stability ends near 6.3).
+        whole model linearised at ``W = speed`` and at ``k_min`` and ``k_max``: it must
+        satisfy ``h |lambda| <= 3`` (:data:`STEP_LIMIT`, an accuracy limit of the
+        fixed-order step for the tilts and for the drivetrain's frequencies in ``W(t)``).
     progress : bool, optional
         Show a progress bar; default: only when stderr is a terminal.
 
@@ -533,10 +534,11 @@ def simulate(params: Params, speed: float, duration: float, *, sample_rate: floa
         On bad arguments, or when ``max_step`` is too long for the model's fastest mode
         (the message names the mode's frequency and the longest admissible ``max_step``).
     SimulationError
-        If the integration diverges (a step is non-finite, or redone as two half steps
-        its drivetrain result differs by more than 1 % of its change: "integration
-        diverged at t = ...", the start of the first such step) or the disc speed
-        ``speed + q3'`` reaches 0; it carries the time, the reason and the partial result.
+        If the tilt integration diverges (a tilt step is no longer finite: "integration
+        diverged at t = ...", the start of that step, which is where the overflow shows,
+        possibly later than where the step stopped resolving the tilts) or the disc speed
+        ``speed + q3'`` reaches 0 (found from the exact drivetrain, before the tilts are
+        integrated); it carries the time, the reason and the partial result.
 
     Examples
     --------
