@@ -14,7 +14,8 @@ W G) q'``, ``W = speed + q3'``) and an absolute tolerance per state of 1e-2 rtol
 state's excursion (from a pilot run at rtol 1e-6); its convergence is its difference from a
 rerun at rtol 1e-12. The error of a run is the largest error of any of the 16 states
 relative to that state's excursion in the reference. The contender's solve_ivp tolerance
-is lowered in small steps (1e-9, 3e-10, 1e-10, 3e-11, ...) until its error is at most
+is lowered in small steps (1e-10, 3e-11, 1e-11, ...; 1e-9 and 3e-10 were tried
+in a first run: errors 3.4e-8 and 1.1e-8) until its error is at most
 ``simulate``'s error, or, if that is within 10x of the reference's convergence, at most
 the larger of the two (what the reference can tell apart): matched accuracy, the loosest
 tolerance that reaches it. Both are timed the same way, best of ``ROUNDS`` (``simulate``
@@ -36,7 +37,7 @@ from brakectl.models.coupled import I_Q3, coupled_matrices
 
 SPEED, DURATION, RATE = 5.0, 1.0, 20000.0
 ROUNDS = 3
-LADDER = (1e-9, 3e-10, 1e-10, 3e-11, 1e-11, 3e-12, 1e-12, 3e-13)
+LADDER = (1e-10, 3e-11, 1e-11, 3e-12, 1e-12, 3e-13)
 
 
 def scipy_simulate(params, speed, t_out, rtol):

@@ -742,12 +742,21 @@ def _q3_dot_at_nodes(cm, mesh, k, h, Z) -> np.ndarray:
         res = np.empty((d.shape[0], s.size))
         # pieces of the common length: one real (36, 12) map, built once
         rows = np.real((V[_Q3][None, :] * np.exp(np.outer(s * h0, lam))) @ Vinv)
-        res[same] = d[same] @ rows.T
+        res[same] = _blocked_product(d[same], rows.T)
         if (~same).any():
             c = (d[~same] @ Vinv.T) * V[_Q3]
             e = np.exp(lam[None, :, None] * (h[sel][~same, None] * s)[:, None, :])
             res[~same] = np.real(np.einsum("ni,nij->nj", c, e))
         out[sel] = res + x_eq[_Q3]
+    return out
+
+
+def _blocked_product(a: np.ndarray, b: np.ndarray, rows: int = 512) -> np.ndarray:
+    """``a @ b`` in blocks of ``rows`` rows: small enough that OpenBLAS stays on one thread
+    (on a loaded machine its threads made the single product 30x slower)."""
+    out = np.empty((a.shape[0], b.shape[1]))
+    for i in range(0, a.shape[0], rows):
+        np.matmul(a[i:i + rows], b, out=out[i:i + rows])
     return out
 
 
