@@ -666,19 +666,23 @@ def _common_length(h: np.ndarray) -> tuple[float, np.ndarray]:
     return h0, np.abs(h - h0) <= 1e-9 * h0
 
 
-def _expm(aug: np.ndarray, taus: np.ndarray) -> np.ndarray:
+def _expm(aug: np.ndarray, taus: np.ndarray, dtype=np.longdouble) -> np.ndarray:
     """``expm(aug * tau)`` for every ``tau`` (m, 13, 13): balanced (a diagonal similarity,
     LAPACK ``gebal``), scaled to norm <= 1/2, Taylor series to degree 18 (truncation below
-    1e-22), squared back. Batched in numpy: ``scipy.linalg.expm`` one matrix at a time costs
-    more than the whole integration."""
+    1e-22), squared back, in ``dtype``: extended precision (``np.longdouble``) for the
+    propagator applied 20,000 times in a row, so that it is right to the last bit of a
+    double; ``float`` for the pieces cut by a switch (each applied once). Batched
+    in numpy: ``scipy.linalg.expm`` one matrix at a time costs more than the integration on
+    a loaded machine (OpenBLAS threads), and its last bits add up along the free rotation."""
     from scipy.linalg import matrix_balance
 
     B, T = matrix_balance(aug, permute=False)
-    d = np.diag(T)
+    d = np.diag(T).astype(dtype)
     norm = np.abs(B).sum(axis=0).max() * np.max(taus)
     squarings = max(0, math.ceil(math.log2(max(norm, 1e-300) / 0.5)))
-    X = B[None] * (np.asarray(taus, dtype=float) / 2.0**squarings)[:, None, None]
-    E = np.broadcast_to(np.eye(13), X.shape).copy()
+    X = B.astype(dtype)[None] * (np.asarray(taus, dtype=dtype)
+                                 / dtype(2) ** squarings)[:, None, None]
+    E = np.broadcast_to(np.eye(13, dtype=dtype), X.shape).copy()
     term = E.copy()
     for j in range(1, 19):
         term = term @ X / j
@@ -701,13 +705,14 @@ def _drivetrain(cm, mesh, k, h, z0) -> np.ndarray:
     powers, cut = {}, {}
     for kk in (mesh.k_min, mesh.k_max):
         sel = np.flatnonzero(~full & (k == kk))
-        E = _expm(_augmented(cm, kk), np.r_[h0, h[sel]])
-        cut.update(zip(sel.tolist(), E[1:], strict=True))
-        P = np.empty((BLOCK, 13, 13))
-        P[0] = E[0]
+        aug = _augmented(cm, kk)
+        if sel.size:
+            cut.update(zip(sel.tolist(), _expm(aug, h[sel], float), strict=True))
+        P = np.empty((BLOCK, 13, 13), dtype=np.longdouble)
+        P[0] = _expm(aug, np.array([h0]))[0]
         for i in range(1, BLOCK):
             P[i] = P[0] @ P[i - 1]
-        powers[kk] = P
+        powers[kk] = P.astype(float)
     Z = np.empty((n + 1, 13))
     Z[0] = np.append(z0, 1.0)
     for s, e in zip(starts.tolist(), ends.tolist(), strict=True):
