@@ -53,8 +53,8 @@ def test_a_constant_stiffness_tilts_equal_matrix_exponential(paper, spec):
     err = np.abs(actual - expected).max(axis=0) / np.abs(expected).max(axis=0)
     assert err.max() <= 1e-12, err  # measured 5.2e-13 at the default 50 us step
     # and the drivetrain never left its equilibrium (so W = speed throughout): rounding only
-    assert np.abs(res.state("q3_dot")).max() <= 1e-14  # measured 7.5e-16 rad/s
-    assert np.abs(res.states[3] - static_equilibrium(params)[3]).max() <= 1e-15  # 2.2e-17 rad
+    assert np.abs(res.state("q3_dot")).max() <= 2e-15  # measured 4.6e-16 rad/s
+    assert np.abs(res.states[3] - static_equilibrium(params)[3]).max() <= 1e-16  # 2.3e-17 rad
 
 
 def _drivetrain_expm(params, speed, t_out):
@@ -89,12 +89,13 @@ def _drivetrain_expm(params, speed, t_out):
 
 def test_b_rectangular_wave_drivetrain_equals_expm_product(paper):
     speed = 12.0
-    # a step of 25 us (the default is 50 us, where the error is 7.8e-7): measured 4.7e-11
+    # the drivetrain is exact at any step: measured 1.1e-11 at 25 us (and 1.0e-11 at the
+    # default 50 us; the extrapolation step that integrated it before: 4.7e-11 and 7.8e-7)
     res = brakectl.simulate(paper, speed, 0.03, max_step=2.5e-5)
     expected = _drivetrain_expm(paper, speed, res.time)
     actual = res.states[[*DRIVETRAIN, *(8 + i for i in DRIVETRAIN)]].T
     err = _rel_error(actual, expected)
-    assert err.max() <= 1e-10, err
+    assert err.max() <= 3e-11, err
     # the wave really switched inside the horizon
     assert brakectl.mesh_stiffness(paper, speed).switching_times(0.03).size >= 4
 
@@ -118,9 +119,9 @@ def test_c_casadi_equals_python_control_response(paper):
     actual = res.states.T
     assert list(resp.output_labels[:8]) == list(res.state_labels[:8])
     err = _rel_error(actual, expected)
-    # measured 2.55e-7 with the reference at rtol 1e-10 and at 1e-12 alike: the error is
-    # brakectl's, at its default step
-    assert err.max() <= 4e-7, err
+    # measured 2.1e-10 with the drivetrain exact (2.55e-7 when the extrapolation step
+    # integrated it): near the floor of the reference at rtol 1e-10
+    assert err.max() <= 5e-10, err
 
 
 def test_initial_state_is_equilibrium_plus_tilt(paper):
@@ -184,13 +185,13 @@ def test_step_limit_is_h_lambda_3_and_the_drivetrain_exact_there(paper):
     h = 0.99 * limit
     res = brakectl.simulate(stiff, speed, 0.004, sample_rate=1 / h, max_step=h)
     # the drivetrain goes by exact propagators, so at the limit it is as good as the
-    # matrix-exponential reference (measured 7.3e-8 at this 106 kHz stiffness; the
+    # matrix-exponential reference (measured 2.9e-8 at this 106 kHz stiffness; the
     # extrapolation step that integrated it before was off by 5e-4 here)
     every = slice(None, None, 5)  # every 5th sample: fewer matrix exponentials
     expected = _drivetrain_expm(stiff, speed, res.time[every])
     actual = res.states[[*DRIVETRAIN, *(8 + i for i in DRIVETRAIN)]][:, every].T
     err = _rel_error(actual, expected)
-    assert err.max() <= 2e-7, err
+    assert err.max() <= 1e-7, err
 
 
 def test_diverging_integration_is_reported_as_divergence_not_as_disc_stop(paper, monkeypatch):
