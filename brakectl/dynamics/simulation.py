@@ -516,7 +516,7 @@ def simulate(params: Params, speed: float, duration: float, *, sample_rate: floa
     max_step : float
         Longest step (s) of the tilt integration; the drivetrain is exact at any step.
         The default 50 us, with the paper preset's tilt modes near 1.7 kHz, gives tilts
-        to about 1e-10 of their excursion (see ``analyses/README.md``). Before
+        to about 3e-11 of their excursion at 5 rad/s (see ``analyses/README.md``). Before
         integrating, the step is checked against the fastest eigenvalue ``lambda`` of the
         whole model linearised at ``W = speed`` and at ``k_min`` and ``k_max``: it must
         satisfy ``h |lambda| <= 3`` (:data:`STEP_LIMIT`, an accuracy limit of the
