@@ -29,8 +29,10 @@ def test_velocity_feedback_equals_added_tilt_damping(paper):
     ref = brakectl.simulate(paper.with_value("d_t", paper.brake.d_t + g), 12.0, 0.02)
     q, q_ref = got.response.states[:8], ref.states[:8]  # the eight coordinates
     scale = np.abs(q_ref).max(axis=1, keepdims=True) + 1e-300
-    # achieved: 3e-14 of each coordinate's largest value
-    assert np.max(np.abs(q - q_ref) / scale) < 1e-11
+    # achieved: 5.5e-8 of each coordinate's largest value: the closed loop integrates all
+    # 16 + controller states with the order-14 step (50 us), while simulate now propagates
+    # the drivetrain exactly (both agreed to 3e-14 while both used the same step)
+    assert np.max(np.abs(q - q_ref) / scale) < 1e-7
     # the applied moments are -g q_dot of the tilts
     rates = np.column_stack([got.response.state(r) for r in RATES])
     assert np.allclose(got.moments, -g * rates, rtol=1e-13, atol=0)
@@ -41,8 +43,12 @@ def test_before_switch_on_it_is_the_open_loop(paper):
     got = brakectl.simulate_closed_loop(loop, 12.0, 0.02, switch_on=0.01)
     ref = brakectl.simulate(paper, 12.0, 0.01)
     before = got.time <= 0.01
-    # same steps, same arithmetic
-    assert np.array_equal(got.response.states[:, before], ref.states)
+    # the open-loop run before switch-on: simulate propagates the drivetrain exactly, the
+    # closed loop integrates every state with the order-14 step (50 us) -- achieved 2.6e-7
+    # of each state's largest value (the closed loop's own step error)
+    q, q_ref = got.response.states[:, before], ref.states
+    scale = np.abs(q_ref).max(axis=1, keepdims=True) + 1e-300
+    assert np.max(np.abs(q - q_ref) / scale) < 5e-7
     assert not np.any(got.moments[got.time < 0.01])
     assert np.all(np.abs(got.moments[got.time > 0.0101]).max(axis=0) > 0)
 

@@ -53,8 +53,8 @@ def test_a_constant_stiffness_tilts_equal_matrix_exponential(paper, spec):
     err = np.abs(actual - expected).max(axis=0) / np.abs(expected).max(axis=0)
     assert err.max() <= 1e-12, err  # measured 5.2e-13 at the default 50 us step
     # and the drivetrain never left its equilibrium (so W = speed throughout): rounding only
-    assert np.abs(res.state("q3_dot")).max() <= 1e-14  # measured 7.5e-16 rad/s
-    assert np.abs(res.states[3] - static_equilibrium(params)[3]).max() <= 1e-15  # 2.2e-17 rad
+    assert np.abs(res.state("q3_dot")).max() <= 2e-15  # measured 4.6e-16 rad/s
+    assert np.abs(res.states[3] - static_equilibrium(params)[3]).max() <= 1e-16  # 2.3e-17 rad
 
 
 def _drivetrain_expm(params, speed, t_out):
@@ -89,12 +89,13 @@ def _drivetrain_expm(params, speed, t_out):
 
 def test_b_rectangular_wave_drivetrain_equals_expm_product(paper):
     speed = 12.0
-    # a step of 25 us (the default is 50 us, where the error is 7.8e-7): measured 4.7e-11
+    # the drivetrain is exact at any step: measured 1.1e-11 at 25 us (and 1.0e-11 at the
+    # default 50 us; the extrapolation step that integrated it before: 4.7e-11 and 7.8e-7)
     res = brakectl.simulate(paper, speed, 0.03, max_step=2.5e-5)
     expected = _drivetrain_expm(paper, speed, res.time)
     actual = res.states[[*DRIVETRAIN, *(8 + i for i in DRIVETRAIN)]].T
     err = _rel_error(actual, expected)
-    assert err.max() <= 1e-10, err
+    assert err.max() <= 3e-11, err
     # the wave really switched inside the horizon
     assert brakectl.mesh_stiffness(paper, speed).switching_times(0.03).size >= 4
 
@@ -118,9 +119,9 @@ def test_c_casadi_equals_python_control_response(paper):
     actual = res.states.T
     assert list(resp.output_labels[:8]) == list(res.state_labels[:8])
     err = _rel_error(actual, expected)
-    # measured 2.55e-7 with the reference at rtol 1e-10 and at 1e-12 alike: the error is
-    # brakectl's, at its default step
-    assert err.max() <= 4e-7, err
+    # measured 2.1e-10 with the drivetrain exact (2.55e-7 when the extrapolation step
+    # integrated it): near the floor of the reference at rtol 1e-10
+    assert err.max() <= 5e-10, err
 
 
 def test_initial_state_is_equilibrium_plus_tilt(paper):
@@ -173,7 +174,7 @@ def test_step_too_long_for_the_fastest_mode_is_refused_before_integrating(paper,
     assert admissible == pytest.approx(3.0 / lam, rel=2e-3)
 
 
-def test_step_limit_is_h_lambda_3_and_accurate_there(paper):
+def test_step_limit_is_h_lambda_3_and_the_drivetrain_exact_there(paper):
     speed, k_max = 12.0, 5e10
     stiff = paper.with_value("k_max", k_max)
     limit = 3.0 / _fastest_eigenvalue(stiff, speed, k_max)
@@ -183,27 +184,31 @@ def test_step_limit_is_h_lambda_3_and_accurate_there(paper):
                           max_step=1.01 * limit)
     h = 0.99 * limit
     res = brakectl.simulate(stiff, speed, 0.004, sample_rate=1 / h, max_step=h)
-    # at the limit the per-step error is at most 1.1e-5 of the fastest mode (STEP_LIMIT),
-    # which adds up over its life to about 5e-4 of the excursion
+    # the drivetrain goes by exact propagators, so at the limit it is as good as the
+    # matrix-exponential reference (measured 2.9e-8 at this 106 kHz stiffness; the
+    # extrapolation step that integrated it before was off by 5e-4 here)
     every = slice(None, None, 5)  # every 5th sample: fewer matrix exponentials
     expected = _drivetrain_expm(stiff, speed, res.time[every])
     actual = res.states[[*DRIVETRAIN, *(8 + i for i in DRIVETRAIN)]][:, every].T
     err = _rel_error(actual, expected)
-    assert 1e-5 < err.max() <= 2e-3, err  # 1.3x the limit: 2e-2
+    assert err.max() <= 1e-7, err
 
 
 def test_diverging_integration_is_reported_as_divergence_not_as_disc_stop(paper, monkeypatch):
     sim = importlib.import_module("brakectl.dynamics.simulation")  # the module, not the function
 
     monkeypatch.setattr(sim, "STEP_LIMIT", math.inf)  # let the unstable step through
-    stiff = paper.with_value("k_max", 5e10)
+    # a tilt stiffness 5e3 times the paper's: tilt modes near 120 kHz, h |lambda| about 40
+    # at 50 us, where the extrapolation step multiplies its error by ~1e5 per step
+    stiff = paper.with_value("k_t", 1e11)
     with pytest.raises(brakectl.SimulationError) as info:
         brakectl.simulate(stiff, 4.0, 0.01)
     err = info.value
-    assert str(err).startswith("integration diverged at t = 0 s")
+    assert str(err).startswith("integration diverged at t = ")
     assert "disc speed speed + q3' reached 0" not in str(err)
-    # the first step (h |lambda| = 33) is already unresolved: only x(0) is kept
-    assert err.time == 0.0 and err.partial.time.tolist() == [0.0]
+    # stopped where the tilts overflowed; what is kept is finite and ends there
+    assert 0 < err.time < 0.01 and err.partial.time[-1] == pytest.approx(err.time, abs=1e-15)
+    assert np.all(np.isfinite(err.partial.states))
     q0 = static_equilibrium(stiff) + 1e-5 * np.eye(8)[5]
     assert err.partial.states[:8, 0] == pytest.approx(q0, rel=1e-12, abs=0)
 

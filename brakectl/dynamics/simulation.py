@@ -1,16 +1,21 @@
-"""Time response of the coupled nonlinear brake-gear model, integrated with CasADi.
+"""Time response of the coupled nonlinear brake-gear model: exact drivetrain, CasADi tilts.
 
 The right-hand side ``x' = f(x, p, k)`` of docs/model.md (``x = [q, q']``, brake rows with
-``W = speed + q3'``) is built once per process as a CasADi ``SX`` graph with the model data
-``p`` (matrix entries, speed, torques) and the mesh stiffness ``k`` as symbolic inputs, so a
-sweep over parameters or speeds never rebuilds it. Time is cut at every output sample, at
-every mesh-stiffness switch and so that no piece is longer than ``max_step``; on each piece
-``k`` is constant and one fixed-order (14) Gragg-Bulirsch-Stoer extrapolation step advances
-the state, so a switch always falls on a step boundary and is handled exactly. The pieces
-are chained by ``Function.mapaccum`` in chunks of :data:`CHUNK`: one call into CasADi per
-chunk. The step function is compiled to C once per machine when a C compiler is found
-(cached in ``~/.cache/brakectl``); otherwise CasADi's virtual machine runs it (about ten
-times slower, same results).
+``W = speed + q3'``) splits exactly: the drivetrain rows (12 states) contain neither the
+tilts nor ``W``, so they are linear with constant forcing on each constant-stiffness piece,
+and the tilt rows (4 states) see the drivetrain only through ``W``. Time is cut at every
+output sample, at every mesh-stiffness switch and so that no piece is longer than
+``max_step``. The drivetrain is propagated **exactly** over each piece by the matrix
+exponential of its augmented affine system ``[z; 1]' = [[A(k), b], [0, 0]] [z; 1]`` (one
+per stiffness for the common piece length, one per piece cut by a switch). The tilts are
+integrated by one fixed-order (14) Gragg-Bulirsch-Stoer extrapolation step per piece, a
+CasADi function of the tilt state, the model data ``p`` and the disc speed ``W`` at the
+step's 36 evaluation times (:data:`NODES`), which the exact drivetrain solution supplies.
+The steps are chained by ``Function.mapaccum`` in chunks of :data:`CHUNK`, one call into
+CasADi per chunk through its buffer interface. The step function is compiled to C once per
+machine when a C compiler is found (cached in ``~/.cache/brakectl``); otherwise CasADi's
+virtual machine runs it (slower, same results). :func:`coupled_rhs` and the 16-state step of
+:func:`_functions` stay available for integrations of the whole state.
 
 Examples
 --------
@@ -32,6 +37,7 @@ import subprocess
 import sys
 import tempfile
 from dataclasses import dataclass
+from fractions import Fraction
 from pathlib import Path
 
 import casadi as ca
@@ -139,40 +145,77 @@ STEP_LIMIT = 3.0
 On ``y' = lambda y`` one step multiplies ``y`` by a polynomial ``R(z)`` of degree 14 in
 ``z = h lambda``. In the left half-disc ``|z| <= 3`` it differs from ``exp(z)`` by at most
 1.1e-5 (worst on the imaginary axis; 2.5e-8 at ``|z| = 2``, 8e-4 at 4) and ``|R(z)|`` stays
-below ``1 + 3.5e-6``. The step stays stable, with a growing phase error, up to ``|z|`` = 6.3
-on the imaginary axis and blows up beyond (``|R(16 i)|`` = 6e5), but the per-step error
-adds up over the life of a lightly damped mode: with ``k_max = 5e10`` (fastest mode
-106 kHz, excited at every stiffness switch) the drivetrain is off by 5e-4 of its excursion
-at ``h |lambda| = 3`` and by 2 % at 4. The paper preset's default step has
-``h |lambda| = 2.2`` (7.1 kHz at ``k_max``).
+below ``1 + 3.5e-6``; it blows up beyond ``|z|`` = 6.3 on the imaginary axis. Only the
+tilts are integrated by this step (the drivetrain is exact), but they see ``W(t)``, which
+varies at the drivetrain's frequencies inside a step, and the extrapolation treats that
+time dependence like a mode of the same frequency; so ``lambda`` is still checked over the
+whole model's linearisation (``W = speed``, ``k_min`` and ``k_max``). For the drivetrain the
+limit is no longer an accuracy limit (it is exact at any step); the paper preset's default
+step has ``h |lambda| = 2.2`` (7.1 kHz at ``k_max``).
 """
 
-DIVERGED = 1e-2
-"""A step whose result moves by more than this share of its drivetrain increment when
-redone as two half steps has diverged (a resolved step: about 1e-7)."""
-
-
-def _extrapolation_step(f, x, h):
+def _extrapolation_step(f, x, h, timed=False):
     """One step of Gragg-Bulirsch-Stoer extrapolation (fixed order 14, no step control).
 
     Gragg's modified midpoint rule with ``n`` substeps has an error expansion in even
     powers of ``h / n``; Aitken-Neville extrapolation of the results for the ``n`` of
     :data:`SEQUENCE` to ``h / n -> 0`` removes its first six terms. 50 evaluations of
-    ``f`` per step (``f(x)`` is shared).
+    ``f`` per step (``f(x)`` is shared). With ``timed``, ``f`` is called as ``f(z, s)``,
+    ``s`` the evaluation time as a :class:`~fractions.Fraction` of the step (one of
+    :data:`NODES`).
     """
-    f0 = f(x)
+    def g(z, s):
+        return f(z, s) if timed else f(z)
+
+    f0 = g(x, Fraction(0))
     rows = []
     for i, n in enumerate(SEQUENCE):
         hs = h / n
         z_prev, z = x, x + hs * f0
-        for _ in range(n - 1):
-            z_prev, z = z, z_prev + 2 * hs * f(z)
+        for j in range(1, n):
+            z_prev, z = z, z_prev + 2 * hs * g(z, Fraction(j, n))
         row = [z]
         for j in range(1, i + 1):
             ratio = (n / SEQUENCE[i - j]) ** 2
             row.append(row[j - 1] + (row[j - 1] - rows[i - 1][j - 1]) / (ratio - 1))
         rows.append(row)
     return rows[-1][-1]
+
+
+NODES = tuple(sorted({Fraction(j, n) for n in SEQUENCE for j in range(n)}))
+"""The 36 times (fractions of the step) at which one extrapolation step evaluates ``f``."""
+
+
+@functools.cache
+def _tilt_step() -> ca.Function:
+    """One extrapolation step of the tilts alone: ``(xt0[4], p, w[36], h) -> xt``.
+
+    ``xt = [q1, q2, q1', q2']``; ``w`` the disc speed ``W = speed + q3'`` at the
+    :data:`NODES` of the step (known exactly from the drivetrain's solution: the tilts do
+    not act on the drivetrain). The rows are those of :func:`coupled_rhs`.
+    """
+    xt = ca.SX.sym("xt", 4)
+    p = ca.SX.sym("p", N_DATA)
+    w = ca.SX.sym("w", len(NODES))
+    h = ca.SX.sym("h")
+    n = len(PATTERN)
+    minv = p[5:7]
+    rows, cols = zip(*PATTERN, strict=True)
+    sp = ca.Sparsity.triplet(8, 8, list(rows), list(cols))
+    Ks = ca.densify(ca.SX(sp, p[8:8 + n]))[5:7, 5:7]
+    Cs = ca.densify(ca.SX(sp, p[8 + n:8 + 2 * n]))[5:7, 5:7]
+    c1, i_d3 = p[16 + 2 * n + 1], p[16 + 2 * n + 2]
+    F = p[20 + 2 * n + 5:20 + 2 * n + 7]
+    where = {s: i for i, s in enumerate(NODES)}
+
+    def f(z, s):
+        q, v = z[:2], z[2:]
+        W = w[where[s]]
+        brake = ca.vertcat(c1 / W * v[0] + W * i_d3 * v[1], -W * i_d3 * v[0])
+        return ca.vertcat(v, minv * (F - ca.mtimes(Ks, q) - ca.mtimes(Cs, v) - brake))
+
+    return ca.Function("tilt_step", [xt, p, w, h], [_extrapolation_step(f, xt, h, timed=True)],
+                       ["xt0", "p", "w", "h"], ["xt"])
 
 
 def _compiled(fn: ca.Function) -> ca.Function:
@@ -205,8 +248,9 @@ def _compiled(fn: ca.Function) -> ca.Function:
 
 @functools.cache
 def _chunk_function() -> ca.Function:
-    """:data:`CHUNK` steps chained: ``(x0, p, k[1 x CHUNK], h[1 x CHUNK]) -> x[16 x CHUNK]``."""
-    return _compiled(_functions()[1]).mapaccum("coupled_chunk", CHUNK)
+    """:data:`CHUNK` tilt steps chained: ``(xt0, p, w[36 x CHUNK], h[1 x CHUNK]) ->
+    xt[4 x CHUNK]`` (:func:`_tilt_step`, compiled when a C compiler is found)."""
+    return _compiled(_tilt_step()).mapaccum("tilt_chunk", CHUNK)
 
 
 def coupled_rhs() -> ca.Function:
@@ -470,13 +514,13 @@ def simulate(params: Params, speed: float, duration: float, *, sample_rate: floa
     sample_rate : float
         Output samples per second (Hz).
     max_step : float
-        Longest integration step (s). The default 50 us, with the paper preset's fastest
-        mode at 6.5 kHz, gives about 1e-6 relative error (see ``analyses/README.md``);
-        halve it for about 1e-10. Stiffer parameters need a shorter step: before
+        Longest step (s) of the tilt integration; the drivetrain is exact at any step.
+        The default 50 us, with the paper preset's tilt modes near 1.7 kHz, gives tilts
+        to about 3e-11 of their excursion at 5 rad/s (see ``analyses/README.md``). Before
         integrating, the step is checked against the fastest eigenvalue ``lambda`` of the
-        model linearised at ``W = speed`` and at ``k_min`` and ``k_max``; it must satisfy
-        ``h |lambda| <= 3`` (:data:`STEP_LIMIT`, an accuracy limit of the fixed-order step:
-        per-step error at most 1.1e-5 of the fastest mode; stability ends near 6.3).
+        whole model linearised at ``W = speed`` and at ``k_min`` and ``k_max``: it must
+        satisfy ``h |lambda| <= 3`` (:data:`STEP_LIMIT`, an accuracy limit of the
+        fixed-order step for the tilts and for the drivetrain's frequencies in ``W(t)``).
     progress : bool, optional
         Show a progress bar; default: only when stderr is a terminal.
 
@@ -490,10 +534,11 @@ def simulate(params: Params, speed: float, duration: float, *, sample_rate: floa
         On bad arguments, or when ``max_step`` is too long for the model's fastest mode
         (the message names the mode's frequency and the longest admissible ``max_step``).
     SimulationError
-        If the integration diverges (a step is non-finite, or redone as two half steps
-        its drivetrain result differs by more than 1 % of its change: "integration
-        diverged at t = ...", the start of the first such step) or the disc speed
-        ``speed + q3'`` reaches 0; it carries the time, the reason and the partial result.
+        If the tilt integration diverges (a tilt step is no longer finite: "integration
+        diverged at t = ...", the start of that step, which is where the overflow shows,
+        possibly later than where the step stopped resolving the tilts) or the disc speed
+        ``speed + q3'`` reaches 0 (found from the exact drivetrain, before the tilts are
+        integrated); it carries the time, the reason and the partial result.
 
     Examples
     --------
@@ -519,12 +564,25 @@ def simulate(params: Params, speed: float, duration: float, *, sample_rate: floa
     p = model_data(cm, speed)
     cuts, k, idx = _pieces(mesh, t_out, per_sample)
     h = np.diff(cuts)
-    chunk = _chunk_function()
-
     n = h.size
-    n_chunks = -(-n // CHUNK)
     X = np.empty((n + 1, 16))
     X[0] = initial_state(params)
+    X[1:, DRIVE] = _drivetrain(cm, mesh, k, h, X[0, DRIVE])
+    w = speed + _q3_dot_at_nodes(cm, mesh, k, h, X[:-1, DRIVE])
+    # the drivetrain is exact, so where the disc speed reaches 0 is known before integrating
+    stopped = (w <= 0).any(axis=1) | (speed + X[1:, 8 + I_Q3] <= 0)
+    n_run = int(np.argmax(stopped)) if stopped.any() else n
+    # CasADi's buffer interface: inputs and outputs read and written in place (converting
+    # the arrays to DM would cost more than the integration); column-major (rows, CHUNK)
+    # is C-order (CHUNK, rows)
+    buf, evaluate = _chunk_function().buffer()
+    xt0, pp, ww, hh, out = (np.zeros(4), np.tile(p, (CHUNK, 1)),
+                            np.full((CHUNK, len(NODES)), speed), np.zeros(CHUNK),
+                            np.zeros((CHUNK, 4)))
+    for i, arr in enumerate((xt0, pp, ww, hh)):
+        buf.set_arg(i, memoryview(arr))
+    buf.set_res(0, memoryview(out))
+    n_chunks = -(-n_run // CHUNK)
     if progress is None:
         progress = sys.stderr.isatty()
     bar = None
@@ -534,87 +592,185 @@ def simulate(params: Params, speed: float, duration: float, *, sample_rate: floa
         bar = tqdm(total=n_chunks, desc="simulate", unit="chunk", leave=False)
     try:
         for c in range(n_chunks):
-            a, b = c * CHUNK, min((c + 1) * CHUNK, n)
-            kk = np.full(CHUNK, k[a] if a < n else mesh.k_min)
-            hh = np.zeros(CHUNK)
-            kk[: b - a], hh[: b - a] = k[a:b], h[a:b]
-            out = np.asarray(chunk(X[a], p, kk[None, :], hh[None, :])).T[: b - a]
-            X[a + 1 : b + 1] = out
-            bad = ~np.all(np.isfinite(out), axis=1) | (speed + out[:, 8 + I_Q3] <= 0)
+            a, b = c * CHUNK, min((c + 1) * CHUNK, n_run)
+            xt0[:] = X[a, TILT]
+            ww[: b - a], hh[: b - a] = w[a:b], h[a:b]
+            ww[b - a:], hh[b - a:] = speed, 0.0
+            evaluate()
+            X[a + 1 : b + 1, TILT] = out[: b - a]
+            bad = ~np.all(np.isfinite(out[: b - a]), axis=1)
             if np.any(bad):
-                _stop(X, a + int(np.argmax(bad)) + 1, cuts, k, idx, p, params, speed, mesh)
+                j = a + int(np.argmax(bad))  # the step from cuts[j] is not finite
+                reason = (f"the brake tilts of the step to t = {cuts[j + 1]:.6g} s are not "
+                          f"finite (disc speed there {w[j, 0]:.4g} rad/s): reduce max_step")
+                _stop(f"integration diverged at t = {cuts[j]:.6g} s: {reason}", cuts[j],
+                      reason, X, cuts, idx, cuts[j], params, speed, mesh)
             if bar is not None:
                 bar.update(1)
     finally:
         if bar is not None:
             bar.close()
+    if n_run < n:
+        j = n_run  # the disc speed reaches 0 in the piece from cuts[j] to cuts[j + 1]
+        times = cuts[j] + h[j] * np.array([*map(float, NODES), 1.0])
+        ws = np.append(w[j], speed + X[j + 1, 8 + I_Q3])
+        m = int(np.argmax(ws <= 0))
+        time = times[m - 1] + (times[m] - times[m - 1]) * ws[m - 1] / (ws[m - 1] - ws[m])
+        reason = "the disc speed speed + q3' reached 0 (the model is singular at standstill)"
+        _stop(f"simulation stopped at t = {time:.6g} s: {reason}", time, reason, X, cuts, idx,
+              cuts[j], params, speed, mesh)
     Xo = X[idx]
     return SimulationResult(time=t_out, states=Xo.T, model=params, speed=speed, mesh=mesh)
 
 
-def _stop(X, j, cuts, k, idx, p, params, speed, mesh):
-    """Raise :class:`SimulationError` for the first bad piece end ``j`` (index into cuts)."""
-    # excursion[m] = max |X[:lo + m + 1] - X[0]|: the scale of the halving test at lo + m + 1
-    lo = max(0, j - CHUNK - 1)
-    excursion = np.maximum.accumulate(np.abs(X[lo:j] - X[0]), axis=0)
-    excursion = np.maximum(excursion, np.abs(X[: lo + 1] - X[0]).max(axis=0))
-
-    def halving(i):
-        return _halving_change(X[i - 1], float(cuts[i] - cuts[i - 1]), float(k[i - 1]), p,
-                               excursion[i - 1 - lo])
-
-    ratio = halving(j)
-    if ratio > DIVERGED or not np.all(np.isfinite(X[j])):
-        # where the divergence began: the earliest of the unresolved pieces before j
-        # (looked for over at most CHUNK pieces)
-        i = j
-        while i > max(1, lo + 1):
-            before = halving(i - 1)
-            if before <= DIVERGED:
-                break
-            i, ratio = i - 1, before
-        time = float(cuts[i - 1])
-        change = "a non-finite amount" if not math.isfinite(ratio) else f"{100 * ratio:.3g} %"
-        reason = (f"the step to t = {cuts[i]:.6g} s is unresolved (redone as two half steps "
-                  f"its drivetrain result differs by {change} of its change; disc speed "
-                  f"there {speed + X[i - 1, 8 + I_Q3]:.4g} rad/s): reduce max_step")
-        message = f"integration diverged at t = {time:.6g} s: {reason}"
-        last = cuts[i - 1]
-    else:
-        # disc speed crossed zero inside the piece: locate by linear interpolation
-        w_prev, w = speed + X[j - 1, 8 + I_Q3], speed + X[j, 8 + I_Q3]
-        time = cuts[j - 1] + (cuts[j] - cuts[j - 1]) * w_prev / (w_prev - w)
-        reason = "the disc speed speed + q3' reached 0 (the model is singular at standstill)"
-        message = f"simulation stopped at t = {time:.6g} s: {reason}"
-        last = np.nextafter(cuts[j], -np.inf)
-    good = idx[cuts[idx] <= last] if np.any(cuts[idx] <= last) else idx[:1]
-    Xg = X[good]
-    partial = SimulationResult(time=cuts[good], states=Xg.T, model=params, speed=speed,
-                               mesh=mesh)
-    raise SimulationError(message, time=float(time), reason=reason, partial=partial)
-
-
-_DRIVE = np.array([*DRIVETRAIN, *(8 + i for i in DRIVETRAIN)])
+DRIVE = np.array([*DRIVETRAIN, *(8 + i for i in DRIVETRAIN)])
 """Drivetrain coordinates and velocities in the state vector (they are linear in ``x``)."""
 
+TILT = np.array([5, 6, 13, 14])
+"""Tilts ``q1, q2`` and their velocities in the state vector."""
 
-def _halving_change(x0, h, k, p, excursion) -> float:
-    """How far one step of length ``h`` from ``x0`` moves when redone as two half steps,
-    as a share of its change: ``max_i |full_i - half_i| / s_i`` over the drivetrain, ``s_i``
-    the larger of the step's change and ``excursion`` (the state's largest excursion from
-    ``x(0)`` before the step). Inf for a non-finite result. About 1e-7 for a resolved
-    step, 1 or more for a diverged one. The brake tilts are left out: near standstill their
-    damping ``C1 / W`` is stiff and the tilts go wrong while the disc speed is still right."""
-    step = _functions()[1]
-    full = np.asarray(step(x0, p, k, h)).ravel()
-    half = np.asarray(step(step(x0, p, k, h / 2), p, k, h / 2)).ravel()
-    if not (np.all(np.isfinite(full)) and np.all(np.isfinite(half))):
-        return math.inf
-    d = np.abs(full - half)[_DRIVE]
-    scale = np.maximum(np.abs(half - x0)[_DRIVE], excursion[_DRIVE])
-    with np.errstate(divide="ignore", invalid="ignore"):
-        r = np.where(d > 0, d / scale, 0.0)
-    return float(np.max(r))
+_Q3 = int(np.flatnonzero(DRIVE == 8 + I_Q3)[0])
+
+def _augmented(cm: CoupledMatrices, k: float) -> np.ndarray:
+    """The drivetrain's affine system ``[z; 1]' = [[A, b], [0, 0]] [z; 1]`` at ``k`` (13 x 13).
+
+    ``A`` is the drivetrain block of the linearisation: the drivetrain rows do not contain
+    the tilts, and ``W`` enters only the tilt rows, so it is exact for the nonlinear model.
+    """
+    if np.any(cm.L[BRAKE]) or np.any(cm.K_s[np.ix_(DRIVETRAIN, range(5, 7))]) or np.any(
+            cm.C_s[np.ix_(DRIVETRAIN, range(5, 7))]):
+        raise ValueError("the tilts act on the drivetrain: the coupled model's split fails")
+    A = cm.state_matrix(1.0, k)[np.ix_(DRIVE, DRIVE)]
+    aug = np.zeros((13, 13))
+    aug[:12, :12] = A
+    aug[:12, 12] = cm.input_vector()[DRIVE]
+    return aug
+
+
+def _eigen(cm, k: float):
+    """``(lam, V, Vinv, x_eq)`` of the drivetrain at ``k``: ``z(tau) = x_eq + V exp(lam tau)
+    Vinv (z(0) - x_eq)``."""
+    aug = _augmented(cm, k)
+    A, b = aug[:12, :12], aug[:12, 12]
+    lam, V = np.linalg.eig(A)
+    return lam, V, np.linalg.inv(V), np.linalg.lstsq(A, -b, rcond=None)[0]
+
+
+BLOCK = 64
+"""Equal pieces propagated per matrix product in :func:`_drivetrain` (powers 1..BLOCK)."""
+
+
+def _common_length(h: np.ndarray) -> tuple[float, np.ndarray]:
+    """The common piece length ``h0`` and which pieces have it (to rounding of the cuts)."""
+    h0 = float(np.median(h))
+    return h0, np.abs(h - h0) <= 1e-9 * h0
+
+
+def _expm(aug: np.ndarray, taus: np.ndarray, dtype=np.longdouble) -> np.ndarray:
+    """``expm(aug * tau)`` for every ``tau`` (m, 13, 13): balanced (a diagonal similarity,
+    LAPACK ``gebal``), scaled to norm <= 1/2, Taylor series to degree 18 (truncation below
+    1e-22), squared back, in ``dtype``: extended precision (``np.longdouble``) for the
+    propagator applied 20,000 times in a row, so that it is right to the last bit of a
+    double; ``float`` for the pieces cut by a switch (each applied once). Batched
+    in numpy: ``scipy.linalg.expm`` one matrix at a time costs more than the integration on
+    a loaded machine (OpenBLAS threads), and its last bits add up along the free rotation."""
+    from scipy.linalg import matrix_balance
+
+    B, T = matrix_balance(aug, permute=False)
+    d = np.diag(T).astype(dtype)
+    norm = np.abs(B).sum(axis=0).max() * np.max(taus)
+    squarings = max(0, math.ceil(math.log2(max(norm, 1e-300) / 0.5)))
+    X = B.astype(dtype)[None] * (np.asarray(taus, dtype=dtype)
+                                 / dtype(2) ** squarings)[:, None, None]
+    E = np.broadcast_to(np.eye(13, dtype=dtype), X.shape).copy()
+    term = E.copy()
+    for j in range(1, 19):
+        term = term @ X / j
+        E += term
+    for _ in range(squarings):
+        E = E @ E
+    return d[None, :, None] * E / d[None, None, :]
+
+
+def _drivetrain(cm, mesh, k, h, z0) -> np.ndarray:
+    """Drivetrain states (n, 12) at the piece ends, exact: the propagator of a piece is the
+    matrix exponential of the augmented affine system at its stiffness (:func:`_expm`): one
+    per stiffness for the common length ``h0`` (runs of such pieces go by its powers,
+    :data:`BLOCK` at a time), one for each piece cut by a switch."""
+    n = h.size
+    h0, full = _common_length(h)
+    key = np.where(full, (k == mesh.k_max).astype(int), 2 + np.arange(n))
+    starts = np.flatnonzero(np.r_[True, key[1:] != key[:-1]])
+    ends = np.r_[starts[1:], n]
+    powers, cut = {}, {}
+    for kk in (mesh.k_min, mesh.k_max):
+        sel = np.flatnonzero(~full & (k == kk))
+        aug = _augmented(cm, kk)
+        if sel.size:
+            cut.update(zip(sel.tolist(), _expm(aug, h[sel], float), strict=True))
+        P = np.empty((BLOCK, 13, 13), dtype=np.longdouble)
+        P[0] = _expm(aug, np.array([h0]))[0]
+        for i in range(1, BLOCK):
+            P[i] = P[0] @ P[i - 1]
+        powers[kk] = P.astype(float)
+    Z = np.empty((n + 1, 13))
+    Z[0] = np.append(z0, 1.0)
+    for s, e in zip(starts.tolist(), ends.tolist(), strict=True):
+        if not full[s]:
+            Z[s + 1] = cut[s] @ Z[s]
+            continue
+        P = powers[k[s]]
+        m = e - s
+        nb = -(-m // BLOCK)
+        S = np.empty((nb, 13))
+        S[0] = Z[s]
+        for i in range(1, nb):
+            S[i] = P[-1] @ S[i - 1]
+        Z[s + 1:e + 1] = np.einsum("bij,nj->nbi", P, S).reshape(-1, 13)[:m]
+    return Z[1:, :12]
+
+
+def _q3_dot_at_nodes(cm, mesh, k, h, Z) -> np.ndarray:
+    """``q3'`` at the :data:`NODES` of every piece (n, 36) from the drivetrain state ``Z``
+    at the piece starts: ``x_eq + Re sum_i c_i exp(lambda_i s h)`` with the
+    eigen-decomposition of the piece's drivetrain matrix (exact up to rounding)."""
+    s = np.array([float(x) for x in NODES])
+    out = np.empty((h.size, s.size))
+    for kk in (mesh.k_min, mesh.k_max):
+        sel = k == kk
+        if not sel.any():
+            continue
+        lam, V, Vinv, x_eq = _eigen(cm, kk)
+        d = Z[sel] - x_eq
+        h0, same = _common_length(h)
+        same = same[sel]
+        res = np.empty((d.shape[0], s.size))
+        # pieces of the common length: one real (36, 12) map, built once
+        rows = np.real((V[_Q3][None, :] * np.exp(np.outer(s * h0, lam))) @ Vinv)
+        res[same] = _blocked_product(d[same], rows.T)
+        if (~same).any():
+            c = (d[~same] @ Vinv.T) * V[_Q3]
+            e = np.exp(lam[None, :, None] * (h[sel][~same, None] * s)[:, None, :])
+            res[~same] = np.real(np.einsum("ni,nij->nj", c, e))
+        out[sel] = res + x_eq[_Q3]
+    return out
+
+
+def _blocked_product(a: np.ndarray, b: np.ndarray, rows: int = 512) -> np.ndarray:
+    """``a @ b`` in blocks of ``rows`` rows: small enough that OpenBLAS stays on one thread
+    (on a loaded machine its threads made the single product 30x slower)."""
+    out = np.empty((a.shape[0], b.shape[1]))
+    for i in range(0, a.shape[0], rows):
+        np.matmul(a[i:i + rows], b, out=out[i:i + rows])
+    return out
+
+
+def _stop(message, time, reason, X, cuts, idx, last, params, speed, mesh):
+    """Raise :class:`SimulationError` with the samples up to time ``last`` as partial result."""
+    good = idx[cuts[idx] <= last] if np.any(cuts[idx] <= last) else idx[:1]
+    partial = SimulationResult(time=cuts[good], states=X[good].T, model=params, speed=speed,
+                               mesh=mesh)
+    raise SimulationError(message, time=float(time), reason=reason, partial=partial)
 
 
 def _positive(value, name: str, unit: str) -> float:
