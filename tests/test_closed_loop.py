@@ -155,6 +155,30 @@ def test_poles_match_control_feedback(spec, lag):
         spec.assert_same_poles(cl.system(s).poles(), ref, rtol=1e-11)
 
 
+def test_signals_are_joined_by_name_not_by_position(spec):
+    """A controller measuring ``(q2_dot, q1_dot)`` and driving ``(M2, M1)`` is the controller
+    with its input and output permuted (``control.feedback`` with the permuted matrices),
+    and a one-sensor one-actuator controller with a lag picks its plant column and row."""
+    params = spec.params(spec.ODD)
+    rng = np.random.default_rng(7)
+    Ac = np.diag([-800.0, -3000.0]) + 50 * rng.standard_normal((2, 2))
+    Bc, Cc, Dc = (rng.standard_normal((2, 2)) for _ in range(3))
+    swap = np.array([[0.0, 1.0], [1.0, 0.0]])
+    K = ct.ss(Ac, Bc, Cc, Dc, inputs=["q2_dot", "q1_dot"], outputs=["M2", "M1"])
+    cl = brakectl.closed_loop(params, K)
+    K1 = ct.ss([[-500.0]], [[1.0]], [[3.0]], [[0.7]], inputs=["q2_dot"], outputs=["M1"])
+    cl1 = brakectl.closed_loop(params, K1, actuator_lag=1e-3)
+    lag = ct.ss([[-1e3]], [[1e3]], [[1.0]], 0)
+    for s in (1.0, 100.0):
+        P = _rate_plant(params, s)
+        ref = ct.feedback(P, ct.ss(Ac, Bc @ swap, swap @ Cc, swap @ Dc @ swap)).poles()
+        spec.assert_same_poles(cl.poles(s), ref, rtol=1e-11)  # achieved 0
+        P1 = ct.ss(P.A, P.B[:, :1], P.C[1:2], 0) * lag
+        ref1 = ct.feedback(P1, ct.ss([[-500.0]], [[1.0]], [[3.0]], [[0.7]])).poles()
+        # achieved 3.5e-11 (a growth rate 1e5 times smaller than the pole)
+        spec.assert_same_poles(cl1.poles(s), ref1, rtol=1e-10)
+
+
 def test_scheduled_gain_in_the_basis_is_exact(spec):
     """A schedule ``g(s) = 0.5 + 40/s + 0.002 s`` is fitted exactly; its poles at each
     speed are those of ``control.feedback`` with the gain of that speed."""

@@ -81,6 +81,8 @@ def test_bad_arguments(paper):
     loop = brakectl.closed_loop(paper, np.eye(2), sensors=RATES)
     with pytest.raises(ValueError, match="switch_on"):
         brakectl.simulate_closed_loop(loop, 12.0, 0.01, switch_on=-1)
+    with pytest.raises(ValueError, match="switch_on = 0.01 s is not before the end"):
+        brakectl.simulate_closed_loop(loop, 12.0, 0.01, switch_on=0.01)  # would never act
     with pytest.raises(ValueError, match="saturation"):
         brakectl.simulate_closed_loop(loop, 12.0, 0.01, saturation=0)
     with pytest.raises(ValueError, match="paper brake"):

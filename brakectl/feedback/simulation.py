@@ -207,7 +207,8 @@ def simulate_closed_loop(loop: ClosedLoop, speed: float, duration: float, *,
     duration : float
         Simulated time (s > 0).
     switch_on : float
-        Time (s, >= 0) from which the controller's moments are applied.
+        Time (s, >= 0, before the end of the run) from which the controller's moments
+        are applied.
     saturation : float, optional
         Largest moment magnitude (N m, > 0) each actuator can apply.
     sample_rate, max_step
@@ -246,6 +247,9 @@ def simulate_closed_loop(loop: ClosedLoop, speed: float, duration: float, *,
         raise ValueError(f"duration = {duration:g} s is shorter than one sample "
                          f"(1/{sample_rate:g} s)")
     t_out = np.arange(n_out) / sample_rate
+    if switch_on >= t_out[-1]:
+        raise ValueError(f"switch_on = {switch_on:g} s is not before the end of the run "
+                         f"({t_out[-1]:g} s): the controller would never act")
     mesh = mesh_stiffness(params, speed)
     cm = coupled_matrices(params)
     p = model_data(cm, speed)
