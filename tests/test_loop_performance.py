@@ -26,7 +26,7 @@ def test_rms_moment_is_the_lyapunov_variance(paper):
     A = P.A - g * P.B @ Cr
     X = scipy.linalg.solve_continuous_lyapunov(A, -W * P.B @ P.B.T)
     ref = np.sqrt(np.diag(g * Cr @ X @ Cr.T * g))  # u = -g q_dot
-    assert perf.rms_moment[0] == pytest.approx(ref, rel=1e-9)  # achieved 1e-13
+    assert perf.rms_moment[0] == pytest.approx(ref, rel=1e-12)  # achieved 1.0e-14
     assert perf.stable[0]
 
 
@@ -43,7 +43,7 @@ def test_single_loop_gain_margin_is_the_crossing_gain(paper):
     assert growth(g) < 0 < growth(0.0)
     gc = brentq(growth, 0.0, g, xtol=1e-12)
     gm_ref = 20 * np.log10(gc / g)  # a gain reduction destabilises: negative dB
-    assert perf.gain_margin_db[0, 0] == pytest.approx(gm_ref, abs=1e-8)  # achieved 1e-11 dB
+    assert perf.gain_margin_db[0, 0] == pytest.approx(gm_ref, abs=1e-10)  # achieved 1.0e-11 dB
     assert abs(perf.disk_gain_margin_db[0, 0]) <= abs(gm_ref) + 1e-9
     assert 0 < perf.disk_margin[0, 0] < 2
 
