@@ -61,7 +61,9 @@ def test_lqr_script(tmp_path, monkeypatch, paper):
     K, _, _ = ct.lqr(P.A, P.B, np.diag([b.k_t, b.k_t, b.I_D1, b.I_D2]), 1e-2 * np.eye(2))
     for s, fixed in zip(rows[:, 0], rows[:, 2], strict=True):
         Ps = brakectl.brake_system(paper, s)
-        assert fixed == pytest.approx(np.linalg.eigvals(Ps.A - Ps.B @ K).real.max(), rel=1e-9)
+        # achieved 0 (the same A - B K, built here from brake_system and ct.lqr)
+        assert fixed == pytest.approx(np.linalg.eigvals(Ps.A - Ps.B @ K).real.max(),
+                                      rel=1e-12, abs=0)
 
 
 def test_observer_script(tmp_path, monkeypatch):
@@ -82,7 +84,7 @@ def test_observer_script(tmp_path, monkeypatch):
     L, _, _ = ct.lqe(A, B, C, mod.W * np.eye(2), mod.V * np.eye(1))
     K = lqr_gain(params, 100.0)
     sep = max(np.linalg.eigvals(A - B @ K).real.max(), np.linalg.eigvals(A - L @ C).real.max())
-    assert rows[1, 3] == pytest.approx(sep, rel=1e-7)
+    assert rows[1, 3] == pytest.approx(sep, rel=1e-12, abs=0)  # achieved 1.3e-13
     assert "crossings (observer, fixed)" in summary
 
 
