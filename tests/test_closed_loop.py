@@ -274,6 +274,10 @@ def test_rim_sensor_is_the_axial_displacement(spec):
     (dict(controller=np.eye(2)), "needs sensors"),
     (dict(controller=np.eye(2), sensors=RATES, actuator_lag=0.0), "actuator_lag = 0 s"),
     (dict(controller=np.eye(2), sensors=("q1_dot", "q1_dot")), "sensor named twice"),
+    (dict(controller=[[1.0]], sensors=("w_rim",), actuators=("M1",), rim_angle=np.nan),
+     "rim_angle = nan must be a finite angle"),
+    (dict(controller=[[1.0]], sensors=("w_rim",), actuators=("M1",), rim_angle="left"),
+     "rim_angle = 'left' must be a finite angle"),
 ])
 def test_bad_closed_loops_are_one_line_errors(paper, kwargs, match):
     controller = kwargs.pop("controller")

@@ -28,6 +28,7 @@ Examples
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -73,7 +74,13 @@ def brake_plant(params: Params, *, rim_angle: float = 0.0) -> Plant:
     ``w_rim_dot`` (m/s).
     """
     fam = brake_family(params)
-    r, phi = params.brake.r, float(rim_angle)
+    try:
+        phi = float(rim_angle)
+    except (TypeError, ValueError):
+        phi = math.nan
+    if not math.isfinite(phi):
+        raise ValueError(f"rim_angle = {rim_angle!r} must be a finite angle (rad)")
+    r = params.brake.r
     rim = r * np.array([np.sin(phi), -np.cos(phi)])
     C = np.zeros((6, 4))
     C[:4] = np.eye(4)
