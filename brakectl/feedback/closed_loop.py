@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 from dataclasses import dataclass
 
 import numpy as np
@@ -459,6 +460,14 @@ def closed_loop(model: Params | SpeedFamily, controller, *, sensors=None, actuat
                       controller_names=(ref.inputs, ref.outputs))
 
 
+def _naming_hint(name: str) -> str:
+    """For python-control's default labels ``u[0]``, ``y[0]``: how to name the signals."""
+    if re.fullmatch(r"[uy]\[\d+\]", name) is None:
+        return ""
+    return (" (label the controller's signals, control.ss(..., inputs=[...], outputs=[...]), "
+            "or pass sensors=(...) and actuators=(...))")
+
+
 def _check_signals(plant: Plant, ctrl: Controller) -> None:
     for y in ctrl.inputs:
         if y in plant.inputs:
@@ -466,11 +475,11 @@ def _check_signals(plant: Plant, ctrl: Controller) -> None:
                              f"measure only outputs: {', '.join(plant.outputs)}")
         if y not in plant.outputs:
             raise ValueError(f"unknown sensor {y!r}; the brake's outputs are: "
-                             f"{', '.join(plant.outputs)}")
+                             f"{', '.join(plant.outputs)}{_naming_hint(y)}")
     for u in ctrl.outputs:
         if u not in plant.inputs:
             raise ValueError(f"unknown actuator {u!r}; the brake's inputs are: "
-                             f"{', '.join(plant.inputs)}")
+                             f"{', '.join(plant.inputs)}{_naming_hint(u)}")
     for what, names in (("sensor", ctrl.inputs), ("actuator", ctrl.outputs)):
         dup = sorted({x for x in names if names.count(x) > 1})
         if dup:
