@@ -164,3 +164,23 @@ def test_controller_with_a_model_file_is_refused(capsys, write_toml):
                                  "--controller", path])
     assert rc == 2 and out == ""
     assert err.count("\n") == 1 and "a --model file names no actuator inputs" in err, err
+
+
+@pytest.mark.parametrize("target", ["k.npy", "notes.txt"])
+def test_a_matrix_file_that_is_not_npz_is_one_line(capsys, write_toml, tmp_path, target):
+    """``D = "k.npy:D"`` (a single-array .npy) or a text file: numpy returns an ndarray or
+    refuses to unpickle; either is one line naming the key and the file, exit status 2."""
+    np.save(tmp_path / "k.npy", np.eye(1))
+    (tmp_path / "notes.txt").write_text("not an array\n", encoding="utf-8")
+    path = write_toml(f'inputs = ["q1"]\noutputs = ["M1"]\nD = "{target}:D"\n', "bad.toml")
+    rc, out, err = _run(capsys, ["critical-speed", "--controller", path])
+    assert rc == 2 and out == ""
+    assert err.count("\n") == 1 and f"D: '{tmp_path / target}' is not an .npz archive" in err, err
+
+
+def test_switch_on_after_the_run_is_refused(capsys, write_toml, tmp_path):
+    path = write_toml(STATIC, "k.toml")
+    rc, out, err = _run(capsys, ["simulate", "--speed", 5, "--duration", 0.001, "--controller",
+                                 path, "--switch-on", 0.1, "--out", tmp_path / "x.csv"])
+    assert rc == 2 and err.count("\n") == 1 and "would never act" in err, err
+    assert not (tmp_path / "x.csv").exists()

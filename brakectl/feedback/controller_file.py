@@ -101,14 +101,20 @@ def _matrix(value, key: str, path: Path, where: str) -> np.ndarray:
                              "'file.npz:NAME'")
         npz = (path.parent / file) if not Path(file).is_absolute() else Path(file)
         try:
-            with np.load(npz, allow_pickle=False) as arrays:
-                if name not in arrays.files:
-                    raise ValueError(f"{where}: {key}: no array {name!r} in {str(npz)!r} "
-                                     f"(it has: {', '.join(arrays.files) or 'none'})")
-                value = arrays[name]
+            arrays = np.load(npz, allow_pickle=False)
         except (OSError, EOFError) as exc:
             raise ValueError(f"{where}: {key}: cannot read {str(npz)!r}: "
                              f"{getattr(exc, 'strerror', None) or exc}") from None
+        except ValueError:  # numpy's refusal to unpickle: not an array file
+            arrays = None
+        if not isinstance(arrays, np.lib.npyio.NpzFile):
+            raise ValueError(f"{where}: {key}: {str(npz)!r} is not an .npz archive "
+                             "(numpy.savez)")
+        with arrays:
+            if name not in arrays.files:
+                raise ValueError(f"{where}: {key}: no array {name!r} in {str(npz)!r} "
+                                 f"(it has: {', '.join(arrays.files) or 'none'})")
+            value = arrays[name]
     try:
         a = np.array(value, dtype=float)
     except (TypeError, ValueError):
