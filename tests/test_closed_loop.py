@@ -189,6 +189,8 @@ def test_scheduled_gain_in_the_basis_is_exact(spec):
 
     cl = brakectl.closed_loop(params, sched, sensors=RATES, schedule_range=(1, 1e3))
     assert cl.fit_error < 1e-12  # achieved 1.4e-15
+    # the repr says the loop is a fit (a misfit of a far-from-Laurent schedule is visible)
+    assert "scheduled over 1..1000 rad/s, fit_error=" in repr(cl)
     for s in (2.0, 70.0, 950.0):
         ref = ct.feedback(_rate_plant(params, s), ct.ss([], [], [], sched(s))).poles()
         spec.assert_same_poles(cl.poles(s), ref, rtol=1e-12)  # achieved 6.8e-14

@@ -229,8 +229,11 @@ class ClosedLoop(StateFamily):
     controller_names: tuple | None = None
 
     def __repr__(self) -> str:
+        sched = ("" if self.schedule is None else
+                 f", scheduled over {self.schedule_range[0]:g}..{self.schedule_range[1]:g} "
+                 f"rad/s, fit_error={self.fit_error:.2g}")
         return (f"ClosedLoop(n={self.n}, sensors={self.sensors}, actuators={self.actuators}, "
-                f"gain={self.gain:g}, actuator_lag={self.actuator_lag})")
+                f"gain={self.gain:g}, actuator_lag={self.actuator_lag}{sched})")
 
     @property
     def sensors(self) -> tuple[str, ...]:
