@@ -28,6 +28,8 @@ Examples
 from __future__ import annotations
 
 import dataclasses
+import math
+import re
 from dataclasses import dataclass
 
 import numpy as np
@@ -73,7 +75,13 @@ def brake_plant(params: Params, *, rim_angle: float = 0.0) -> Plant:
     ``w_rim_dot`` (m/s).
     """
     fam = brake_family(params)
-    r, phi = params.brake.r, float(rim_angle)
+    try:
+        phi = float(rim_angle)
+    except (TypeError, ValueError):
+        phi = math.nan
+    if not math.isfinite(phi):
+        raise ValueError(f"rim_angle = {rim_angle!r} must be a finite angle (rad)")
+    r = params.brake.r
     rim = r * np.array([np.sin(phi), -np.cos(phi)])
     C = np.zeros((6, 4))
     C[:4] = np.eye(4)
@@ -221,8 +229,11 @@ class ClosedLoop(StateFamily):
     controller_names: tuple | None = None
 
     def __repr__(self) -> str:
+        sched = ("" if self.schedule is None else
+                 f", scheduled over {self.schedule_range[0]:g}..{self.schedule_range[1]:g} "
+                 f"rad/s, fit_error={self.fit_error:.2g}")
         return (f"ClosedLoop(n={self.n}, sensors={self.sensors}, actuators={self.actuators}, "
-                f"gain={self.gain:g}, actuator_lag={self.actuator_lag})")
+                f"gain={self.gain:g}, actuator_lag={self.actuator_lag}{sched})")
 
     @property
     def sensors(self) -> tuple[str, ...]:
@@ -452,6 +463,14 @@ def closed_loop(model: Params | SpeedFamily, controller, *, sensors=None, actuat
                       controller_names=(ref.inputs, ref.outputs))
 
 
+def _naming_hint(name: str) -> str:
+    """For python-control's default labels ``u[0]``, ``y[0]``: how to name the signals."""
+    if re.fullmatch(r"[uy]\[\d+\]", name) is None:
+        return ""
+    return (" (label the controller's signals, control.ss(..., inputs=[...], outputs=[...]), "
+            "or pass sensors=(...) and actuators=(...))")
+
+
 def _check_signals(plant: Plant, ctrl: Controller) -> None:
     for y in ctrl.inputs:
         if y in plant.inputs:
@@ -459,11 +478,11 @@ def _check_signals(plant: Plant, ctrl: Controller) -> None:
                              f"measure only outputs: {', '.join(plant.outputs)}")
         if y not in plant.outputs:
             raise ValueError(f"unknown sensor {y!r}; the brake's outputs are: "
-                             f"{', '.join(plant.outputs)}")
+                             f"{', '.join(plant.outputs)}{_naming_hint(y)}")
     for u in ctrl.outputs:
         if u not in plant.inputs:
             raise ValueError(f"unknown actuator {u!r}; the brake's inputs are: "
-                             f"{', '.join(plant.inputs)}")
+                             f"{', '.join(plant.inputs)}{_naming_hint(u)}")
     for what, names in (("sensor", ctrl.inputs), ("actuator", ctrl.outputs)):
         dup = sorted({x for x in names if names.count(x) > 1})
         if dup:
