@@ -130,9 +130,35 @@ def test_to_dict_holds_the_attributes(results):
 @pytest.mark.parametrize("name", ["critical", "boundary", "map", "poles", "modes", "simulation"])
 def test_to_csv_writes_and_returns_none(results, name, tmp_path):
     path = tmp_path / f"{name}.csv"
-    assert results[name].to_csv(path) is None
+    r = results[name]
+    assert r.to_csv(path) is None
     rows = list(csv.reader(path.read_text().splitlines()))
-    assert len(rows) >= 2 and all(len(r) == len(rows[0]) for r in rows)
+    assert len(rows) >= 2 and all(len(row) == len(rows[0]) for row in rows)
+    col = {h: [row[i] for row in rows[1:]] for i, h in enumerate(rows[0])}
+
+    def num(h):
+        return np.array([float(x) if x else np.nan for x in col[h]])
+
+    # the rows hold the result's own numbers (every digit: repr), in its order
+    if name == "critical":
+        assert num("speed_rad_s").tolist() == [c.speed for c in r]
+        assert col["direction"] == [c.direction for c in r]
+    elif name == "boundary":
+        speeds = [c.speed for point in r for c in point.crossings]
+        assert num("speed_rad_s")[~np.isnan(num("speed_rad_s"))].tolist() == speeds
+    elif name == "map":  # one row per (value, speed), values outer
+        assert num("growth_rate_1_s").tolist() == r.growth_rate.ravel().tolist()
+        assert num("mu").tolist() == np.repeat(r.values, r.speeds.size).tolist()
+    elif name == "poles":  # one row per (speed, branch)
+        got = num("re_1_s") + 1j * num("im_rad_s")
+        assert got.tolist() == r.poles.ravel().tolist()
+    elif name == "modes":
+        freq = [m.frequency_hz for m in r]  # a table as printed: 6 significant digits
+        np.testing.assert_allclose(num("frequency_hz"), freq, rtol=5e-6, atol=0)
+    else:  # simulation: t, then the 16 states in state_labels order
+        assert rows[0][1:17] == list(r.state_labels)
+        assert num("t").tolist() == r.time.tolist()
+        assert num("q1").tolist() == r.state("q1").tolist()
 
 
 def test_spectrum_and_mesh_stiffness_follow_the_convention(results, tmp_path):
@@ -166,7 +192,14 @@ def test_critical_speeds_csv_values(results, tmp_path):
 def test_pole_map_growth_rate_has_the_shape_of_frequency(results):
     pm = results["poles"]
     assert pm.growth_rate.shape == pm.frequency_hz.shape == pm.poles.shape == (30, 4)
-    assert np.array_equal(pm.growth_rate, pm.poles.real)
+    # the least stable mode per speed against an independent eigenvalue call per speed
+    # (numpy on the state matrix typed from brakectl_matrices' M, C, K)
+    for s, g in zip(pm.speeds, pm.growth_rate.max(axis=1), strict=True):
+        M, C, K = brakectl.brake_matrices(pm.model, s)
+        Minv = np.linalg.inv(M)
+        A = np.block([[np.zeros((2, 2)), np.eye(2)], [-Minv @ K, -Minv @ C]])
+        ref = np.linalg.eigvals(A).real.max()
+        assert g == pytest.approx(ref, abs=1e-9 * np.abs(np.linalg.eigvals(A)).max())
 
 
 # -- SimulationResult with python-control's names ------------------------------------------
@@ -291,7 +324,8 @@ def test_extreme_speeds_in_the_api(call):
 
 
 def test_widest_accepted_range_is_answered():
-    # the edges of the accepted range still give the certified answer: the paper's 6.658
+    # the edges of the accepted range still give the certified answer: 6.658 rad/s, the
+    # value the project's model spec states for the paper preset (not a number of the paper)
     cs = brakectl.critical_speeds(brakectl.preset("paper"), (1e-6, 1e6))
     assert f"{cs.critical_speed:.4g}" == "6.658"
     with pytest.raises(ValueError, match="outside"):
