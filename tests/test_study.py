@@ -10,7 +10,6 @@ import os
 import signal
 import socket
 import sys
-import threading
 import time
 
 import cloudpickle
@@ -174,32 +173,36 @@ class Slow(WorkerPlugin):
                 time.sleep(3.0)
 
 
-def test_resume_after_interruption(cluster, reference_ds, tmp_path, write_toml, capsys):
-    """Ctrl-C (a real SIGINT to this process) once the first batch is on disk; the CLI says
-    how to resume and exits 130; the resumed study computes only the missing batches."""
+def test_resume_after_interruption(cluster, reference_ds, tmp_path, write_toml):
+    """Ctrl-C (a real SIGINT to a real ``brakectl study`` process, as a terminal sends it)
+    once the first batch is on disk; the command says how to resume and exits 130; the
+    resumed study computes only the missing batches. (Run as a subprocess: a SIGINT sent to
+    the test process itself from a thread was not delivered reliably in full-suite runs.)"""
+    import subprocess
+
     scatter = write_toml(SCATTER_TOML, "scatter.toml")
     out = tmp_path / "s.nc"
     parts = tmp_path / "s.nc.parts"
-
-    def interrupt():
-        while not list(parts.glob("batch-*.nc")):
-            time.sleep(0.01)
-        if not out.exists():
-            os.kill(os.getpid(), signal.SIGINT)
-
     cluster.register_plugin(Slow())
-    watcher = threading.Thread(target=interrupt, daemon=True)
     try:
-        watcher.start()
-        code = cli.main(["study", "--scatter", str(scatter), "--out", str(out), "--speeds",
-                         "2:12:11", "--batch-size", str(BATCH), "--scheduler",
-                         cluster.scheduler.address])
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "brakectl.cli", "study", "--scatter", str(scatter), "--out",
+             str(out), "--speeds", "2:12:11", "--batch-size", str(BATCH), "--scheduler",
+             cluster.scheduler.address],
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        deadline = time.monotonic() + 120
+        while not list(parts.glob("batch-*.nc")) and proc.poll() is None:
+            assert time.monotonic() < deadline, "no batch finished within 120 s"
+            time.sleep(0.02)
+        assert not out.exists()
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=120)
+        code = proc.returncode
     finally:
         cluster.unregister_worker_plugin("slow")
-        watcher.join(timeout=60)
-    err = capsys.readouterr().err
     assert code == 130, err
-    assert "--resume" in err and err.count("\n") == 1
+    assert "Traceback" not in err
+    assert "--resume" in err.strip().splitlines()[-1]
     kept = sorted(p.name for p in parts.glob("batch-*.nc"))
     assert 1 <= len(kept) < 6 and not out.exists()
     with pytest.raises(ValueError, match="interrupted study; resume it"):
