@@ -176,8 +176,7 @@ class Slow(WorkerPlugin):
 def test_resume_after_interruption(cluster, reference_ds, tmp_path, write_toml):
     """Ctrl-C (a real SIGINT to a real ``brakectl study`` process, as a terminal sends it)
     once the first batch is on disk; the command says how to resume and exits 130; the
-    resumed study computes only the missing batches. (Run as a subprocess: a SIGINT sent to
-    the test process itself from a thread was not delivered reliably in full-suite runs.)"""
+    resumed study computes only the missing batches."""
     import subprocess
 
     scatter = write_toml(SCATTER_TOML, "scatter.toml")
@@ -185,11 +184,15 @@ def test_resume_after_interruption(cluster, reference_ds, tmp_path, write_toml):
     parts = tmp_path / "s.nc.parts"
     cluster.register_plugin(Slow())
     try:
-        proc = subprocess.Popen(
-            [sys.executable, "-m", "brakectl.cli", "study", "--scatter", str(scatter), "--out",
-             str(out), "--speeds", "2:12:11", "--batch-size", str(BATCH), "--scheduler",
-             cluster.scheduler.address],
-            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        argv = ["study", "--scatter", str(scatter), "--out", str(out), "--speeds", "2:12:11",
+                "--batch-size", str(BATCH), "--scheduler", cluster.scheduler.address]
+        # Ctrl-C handled as on a terminal: a process started in the background by a
+        # non-interactive shell (a CI job, `cmd &`) inherits SIGINT ignored, and Python then
+        # never raises KeyboardInterrupt -- the child restores Python's own handler first
+        child = ("import signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler);"
+                 " from brakectl.cli import main; sys.exit(main(sys.argv[1:]))")
+        proc = subprocess.Popen([sys.executable, "-c", child, *argv],
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         deadline = time.monotonic() + 120
         while not list(parts.glob("batch-*.nc")) and proc.poll() is None:
             assert time.monotonic() < deadline, "no batch finished within 120 s"
