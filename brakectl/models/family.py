@@ -138,7 +138,7 @@ def is_sparse(a) -> bool:
     return hasattr(a, "tocsr") and hasattr(a, "toarray")
 
 
-def _matrix(a, name: str, n: int | None):
+def checked_matrix(a, name: str, n: int | None):
     """``a`` as a private read-only float array (sparse: CSR), shape and finiteness checked."""
     if is_sparse(a):
         a = a.tocsr().astype(float, copy=True)
@@ -238,9 +238,9 @@ class SpeedFamily:
     def __post_init__(self):
         n = len(self.dofs) if self.dofs is not None else None
         if n is None:
-            n = _matrix(self.M, "M", None).shape[0]
+            n = checked_matrix(self.M, "M", None).shape[0]
         for key in MATRICES:
-            object.__setattr__(self, key, _matrix(getattr(self, key), key, n))
+            object.__setattr__(self, key, checked_matrix(getattr(self, key), key, n))
         n = self.M.shape[0]
         dofs = tuple(f"q{i + 1}" for i in range(n)) if self.dofs is None else tuple(self.dofs)
         if len(set(dofs)) != len(dofs) or not all(isinstance(d, str) and d for d in dofs):
@@ -257,7 +257,7 @@ class SpeedFamily:
             if unknown:
                 raise ValueError(f"factor {f!r} multiplies unknown matrix {sorted(unknown)[0]!r};"
                                  f" matrices are: {', '.join(MATRICES)}")
-            factors[f] = MappingProxyType({k: _matrix(t, f"{k} term of factor {f!r}", n)
+            factors[f] = MappingProxyType({k: checked_matrix(t, f"{k} term of factor {f!r}", n)
                                            for k, t in terms.items()})
         object.__setattr__(self, "parameters", MappingProxyType(params))
         object.__setattr__(self, "factors", MappingProxyType(factors))
@@ -302,13 +302,13 @@ class SpeedFamily:
                              f"{', '.join(MATRICES)}")
         if "M" not in base:
             raise ValueError("the mass matrix M is required")
-        n = _matrix(base["M"], "M", None).shape[0]
+        n = checked_matrix(base["M"], "M", None).shape[0]
         mats = {}
         for key in MATRICES:
             total = base.get(key)
             for f, terms in factors.items():
                 if key in terms:
-                    term = values[f] * _matrix(terms[key], f"{key} term of factor {f!r}", n)
+                    term = values[f] * checked_matrix(terms[key], f"{key} term of factor {f!r}", n)
                     total = term if total is None else total + term
             mats[key] = np.zeros((n, n)) if total is None else total
         fam = cls(**mats, dofs=dofs, name=name, parameters=values, factors=factors)

@@ -38,7 +38,7 @@ from pathlib import Path
 
 import numpy as np
 
-from brakectl.models.family import MATRICES, SpeedFamily, _matrix, is_sparse
+from brakectl.models.family import MATRICES, SpeedFamily, checked_matrix, is_sparse
 
 DATA = Path(__file__).resolve().parent.parent / "data"
 """Folder of the model files that ship with brakectl (one sub-folder per model)."""
@@ -121,7 +121,7 @@ def _family(base, factors, parameters, dofs, name, source) -> SpeedFamily:
 
 def _checked(a, source: str, label: str, n: int | None):
     try:
-        return _matrix(a, label, n)
+        return checked_matrix(a, label, n)
     except ValueError as exc:
         raise ValueError(f"{source}: {exc}") from None
 

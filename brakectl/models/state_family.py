@@ -24,7 +24,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from brakectl.models.family import SpeedFamily, batched_eigvals, check_speed
+from brakectl.models.family import (
+    SpeedFamily,
+    batched_eigvals,
+    check_speed,
+    checked_matrix,
+    is_sparse,
+)
 
 TERMS = ("A0", "A1", "A2", "A3")
 """The four matrices, multiplying ``1``, ``1/speed``, ``speed`` and ``speed^2``."""
@@ -62,13 +68,11 @@ class StateFamily:
 
     def __post_init__(self):
         n = len(self.states)
-        for name in TERMS:
-            a = np.array(getattr(self, name), dtype=float)
-            if a.shape != (n, n):
-                raise ValueError(f"{name} must have shape ({n}, {n}), got {a.shape}")
-            if not np.isfinite(a).all():
-                raise ValueError(f"{name} has non-finite entries")
-            a.setflags(write=False)
+        for name in TERMS:  # dense: every algorithm on a first-order family is
+            a = checked_matrix(getattr(self, name), name, n)
+            if is_sparse(a):
+                a = a.toarray()
+                a.setflags(write=False)
             object.__setattr__(self, name, a)
         object.__setattr__(self, "states", tuple(self.states))
         object.__setattr__(self, "parameters", dict(self.parameters))
