@@ -357,8 +357,14 @@ class SpeedFamily:
         """
         self._check_factor(name)
         value = _check_value(name, value)
+        return SpeedFamily.from_terms(self._factor_free(), self.factors,
+                                      {**self.parameters, name: value}, dofs=self.dofs,
+                                      name=self.name)
+
+    def _factor_free(self) -> Mapping:
+        """The factor-free part of each matrix (the totals minus the factor terms)."""
         base = getattr(self, "_base", None)
-        if base is None:  # built directly: the factor-free parts are the totals minus terms
+        if base is None:  # built directly
             base = {}
             for key in MATRICES:
                 total = getattr(self, key)
@@ -367,8 +373,39 @@ class SpeedFamily:
                         total = total - self.parameters[f] * terms[key]
                 base[key] = total
             object.__setattr__(self, "_base", MappingProxyType(base))
-        return SpeedFamily.from_terms(base, self.factors, {**self.parameters, name: value},
-                                      dofs=self.dofs, name=self.name)
+        return base
+
+    def project(self, V, *, name: str | None = None) -> SpeedFamily:
+        """The Galerkin projection onto the columns of ``V``: every matrix and named factor
+        term ``X`` becomes ``V^T X V``.
+
+        ``V`` is real, ``n x k`` with independent columns (e.g. undamped modes,
+        :func:`brakectl.models.reduction.undamped_modes`), so the reduced mass stays
+        symmetric positive definite; the reduced DOFs are ``r1 ... rk``. Eigenvalues of the
+        reduced family approximate those of this one whose mode shapes lie near the span of
+        ``V`` (exactly, for a mode shape in the span).
+
+        Examples
+        --------
+        >>> import numpy as np, brakectl
+        >>> fam = brakectl.brake_family(brakectl.preset("paper"))
+        >>> red = fam.project(np.eye(2)[:, :1])
+        >>> red.n, float(red.M[0, 0]) == float(fam.M[0, 0])
+        (1, True)
+        """
+        V = np.asarray(V, dtype=float)
+        if V.ndim != 2 or V.shape[0] != self.n or not 0 < V.shape[1] <= self.n:
+            raise ValueError(f"basis must have shape ({self.n}, k) with 1 <= k <= {self.n}, "
+                             f"got {V.shape}")
+
+        def proj(X):
+            return V.T @ np.asarray(X @ V)
+
+        base = {k: proj(X) for k, X in self._factor_free().items()}
+        factors = {f: {k: proj(t) for k, t in terms.items()} for f, terms in self.factors.items()}
+        return SpeedFamily.from_terms(base, factors, self.parameters,
+                                      dofs=tuple(f"r{i + 1}" for i in range(V.shape[1])),
+                                      name=name if name is not None else self.name)
 
     def _check_factor(self, name: str) -> None:
         if name not in self.parameters:

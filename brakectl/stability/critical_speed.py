@@ -102,8 +102,9 @@ class CriticalSpeeds(ResultSequence):
     speed_range : (float, float)
     unstable_poles : (int, int)
         Number of poles with positive real part at the two ends of the range.
-    method : {"hurwitz", "scan"}
-        How the brackets were found.
+    method : {"hurwitz", "scan", "reduced"}
+        How the crossings were found (``reduced``: on a modal basis checked on the full
+        model, :mod:`brakectl.stability.reduced_scan`).
     model : Params, SpeedFamily or StateFamily
         The model that was analysed.
     frequency_band : (float, float) or None
@@ -229,16 +230,18 @@ def check_band(band) -> tuple[float, float]:
     return lo, hi
 
 
-def restrict_to_band(result: CriticalSpeeds, band) -> CriticalSpeeds:
+def restrict_to_band(result: CriticalSpeeds, band, family=None) -> CriticalSpeeds:
     """``result`` with only the crossings and unstable poles of modes in ``band`` (Hz).
 
     The crossings are those of the whole certified result (nothing is searched again);
-    the unstable poles at the range ends are split into those in and outside the band.
+    the unstable poles at the range ends (poles of ``family``, default the result's model)
+    are split into those in and outside the band.
     """
     lo_hz, hi_hz = check_band(band)
+    family = as_family(result.model) if family is None else family
     counts = []
     for s in result.speed_range:
-        p = as_family(result.model).poles(s)
+        p = family.poles(s)
         f = np.abs(p.imag) / (2 * math.pi)
         inside = (f >= lo_hz) & (f <= hi_hz)
         counts.append((int(np.sum((p.real > 0) & inside)), int(np.sum((p.real > 0) & ~inside))))
@@ -499,7 +502,7 @@ def divergences(family, lo, hi) -> list[Crossing]:
 # --- any size: certified interval scan ---------------------------------------------------
 
 
-def _scan_crossings(family: SpeedFamily | StateFamily, lo: float, hi: float
+def scan_crossings(family: SpeedFamily | StateFamily, lo: float, hi: float
                     ) -> tuple[list[Crossing], tuple[int, int]]:
     """Every crossing in ``[lo, hi]`` by the interval certificate of
     :mod:`brakectl.stability.interval_certificate`, and the unstable counts at the ends.
@@ -525,7 +528,8 @@ def _scan_crossings(family: SpeedFamily | StateFamily, lo: float, hi: float
 
 
 def critical_speeds(model: Params | SpeedFamily | StateFamily, speed_range=DEFAULT_RANGE, *,
-                    method: str = "auto", frequency_band=None) -> CriticalSpeeds:
+                    method: str = "auto", frequency_band=None,
+                    cutoff_hz: float | None = None) -> CriticalSpeeds:
     """Every crossing of an eigenvalue through the imaginary axis in ``speed_range``.
 
     Parameters
@@ -535,15 +539,23 @@ def critical_speeds(model: Params | SpeedFamily | StateFamily, speed_range=DEFAU
         or a first-order family such as a closed loop (:func:`brakectl.closed_loop`).
     speed_range : (float, float)
         ``(lo, hi)`` in rad/s, ``0 < lo < hi``.
-    method : {"auto", "hurwitz", "scan"}
-        ``auto`` uses the exact Hurwitz count for 2-DOF quadratic models, the certified
-        interval scan (:mod:`brakectl.stability.interval_certificate`) else; a first-order
-        family is scanned unless it is a closed loop with a static controller
-        (``ClosedLoop.second_order()``), which is quadratic again.
+    method : {"auto", "hurwitz", "scan", "reduced"}
+        ``auto`` uses the exact Hurwitz count for 2-DOF quadratic models; for a quadratic
+        model of more than :data:`REDUCE_ABOVE_DOF` DOFs with a band or a cutoff, the
+        reduced path; the certified interval scan
+        (:mod:`brakectl.stability.interval_certificate`) else. A first-order family is
+        scanned unless it is a closed loop with a static controller
+        (``ClosedLoop.second_order()``), which is quadratic again. ``reduced`` analyses the
+        model on its undamped modes below ``cutoff_hz``, with every crossing repaired and
+        checked on the full model (:mod:`brakectl.stability.reduced_scan`; what it proves
+        and assumes is in ``docs/stability.md``).
     frequency_band : (float, float), optional
         ``(lo, hi)`` in Hz: report crossings and unstable poles of modes in this band only
         (squeal practice: the audible band); the result also says how many unstable poles
         lie outside it at the range ends. Every crossing is still certified.
+    cutoff_hz : float, optional
+        Highest undamped mode (Hz) of the reduced path's modal basis; default twice the
+        band's upper end.
 
     Returns
     -------
@@ -558,18 +570,30 @@ def critical_speeds(model: Params | SpeedFamily | StateFamily, speed_range=DEFAU
     CertificationError
         If a crossing cannot be solved and verified.
     """
-    family = as_family(model).dense()  # the scan and the solver are dense algorithms
+    family = as_family(model)
     lo, hi = check_range(speed_range)
     if method == "auto" and isinstance(family, StateFamily):
         family = family.second_order() or family  # static feedback: quadratic again
-    if isinstance(family, SpeedFamily):
-        check_damped(family)  # a first-order family has no C0, C1: its scan decides
     if frequency_band is not None:
         check_band(frequency_band)
+    if cutoff_hz is None and frequency_band is not None:
+        cutoff_hz = 2 * float(frequency_band[1])
     if method == "auto":
-        method = "hurwitz" if isinstance(family, SpeedFamily) and family.n == 2 else "scan"
-    if method not in ("hurwitz", "scan"):
-        raise ValueError(f"method must be 'auto', 'hurwitz' or 'scan', got {method!r}")
+        quadratic = isinstance(family, SpeedFamily)
+        if quadratic and family.n == 2:
+            method = "hurwitz"
+        elif quadratic and family.n > REDUCE_ABOVE_DOF and cutoff_hz is not None:
+            method = "reduced"
+        else:
+            method = "scan"
+    if method not in ("hurwitz", "scan", "reduced"):
+        raise ValueError(f"method must be 'auto', 'hurwitz', 'scan' or 'reduced', got "
+                         f"{method!r}")
+    if method == "reduced":
+        return _reduced_result(model, family, lo, hi, cutoff_hz, frequency_band)
+    family = family.dense()  # the scan and the solver are dense algorithms
+    if isinstance(family, SpeedFamily):
+        check_damped(family)  # a first-order family has no C0, C1: its scan decides
     if method == "hurwitz" and isinstance(family, StateFamily):
         raise ValueError("the Hurwitz count needs a 2-DOF quadratic model; use method='scan' "
                          "for a first-order family")
@@ -579,13 +603,39 @@ def critical_speeds(model: Params | SpeedFamily | StateFamily, speed_range=DEFAU
         if method == "hurwitz":
             crossings, checkpoints = _hurwitz_crossings(family, lo, hi)
         else:
-            crossings, ends = _scan_crossings(family, lo, hi)
+            crossings, ends = scan_crossings(family, lo, hi)
     except np.linalg.LinAlgError as exc:  # e.g. an SVD of a non-finite Newton iterate
         raise CertificationError(f"a linear-algebra step failed ({exc}) in {lo:g}..{hi:g} "
                                  "rad/s: no crossing could be verified") from None
     result = certified_result(family, crossings, (lo, hi), method, ends=ends,
                               checkpoints=checkpoints, model=model)
     return result if frequency_band is None else restrict_to_band(result, frequency_band)
+
+
+REDUCE_ABOVE_DOF = 150
+"""``method="auto"`` takes the reduced path above this size when a band or cutoff is given
+(the dense scan of the 100-DOF ``disk_brake100`` takes about 1 s; of 400 DOF about a
+minute)."""
+
+
+def _reduced_result(model, family, lo, hi, cutoff_hz, band) -> CriticalSpeeds:
+    """:func:`critical_speeds` by :func:`brakectl.stability.reduced_scan.reduced_scan`."""
+    if not isinstance(family, SpeedFamily):
+        raise ValueError("method='reduced' needs a quadratic model (a SpeedFamily); a "
+                         "first-order family is scanned whole (method='scan')")
+    if cutoff_hz is None:
+        raise ValueError("method='reduced' needs a cutoff_hz (the highest undamped mode kept) "
+                         "or a frequency_band (the cutoff is then twice its upper end)")
+    from brakectl.stability.reduced_scan import reduced_scan
+
+    scan = reduced_scan(family, lo, hi, cutoff_hz)
+    crossings = [Crossing(speed=c.speed, direction=DESTABILISING if c.slope > 0 else STABILISING,
+                          frequency_hz=c.omega / (2 * math.pi), growth_slope=c.slope,
+                          mode_shape=c.v)
+                 for c in scan.crossings]
+    result = certified_result(scan.reduced, crossings, (lo, hi), "reduced", ends=scan.ends,
+                              model=model)
+    return result if band is None else restrict_to_band(result, band, scan.reduced)
 
 
 def _signed(c: Crossing) -> int:

@@ -45,6 +45,9 @@ to a fold (two crossings about to merge) a scaled residual of 1e-14 still leaves
 _ABSTOL_STEP = 1e-12
 RESIDUAL_TOL = 1e-13
 """A solution is accepted only with a scaled residual below this."""
+_MX_MAX_ITER = 20
+"""Newton iterations of the matrix (MX) rootfinder: from a scan's seed it converges in about 6
+(relative steps); a seed that does not converge costs 30 ms per iteration at n = 100."""
 SX_MAX_N = 16
 """Up to this size the rootfinder is built on scalar (SX) symbols, which solve fastest;
 above it on matrix (MX) symbols: SX needs ``6 n^2`` scalar symbols and its graph takes
@@ -122,17 +125,23 @@ def crossing_rootfinder(n: int) -> ca.Function:
         g = ca.Function("crossing_residual", [x, p],
                         [crossing_equations(x, *unpack_symbols(p, n, 6))])
         return ca.rootfinder("crossing", "newton", g, opts)
-    x = ca.MX.sym("x", 2 * n + 2)
+    # Newton runs in x / d, d = (speed0, omega0, 1, ..., 1) from the start: the step
+    # tolerance is then relative for speed and frequency (an absolute 1e-12 on omega ~ 3e4
+    # rad/s is below its rounding, and Newton ran all 50 iterations).
+    xs = ca.MX.sym("x_scaled", 2 * n + 2)
+    d = ca.MX.sym("d", 2 * n + 2)
     mats = [ca.MX.sym(name, n, n) for name in ("M", "C0", "C1", "G", "K0", "K2")]
     c = (ca.MX.sym("c_re", n), ca.MX.sym("c_im", n))
     scale = ca.MX.sym("scale")
-    g = ca.Function("crossing_residual", [x, *mats, *c, scale],
-                    [crossing_equations(x, mats, c, scale)])
-    rf = ca.rootfinder("crossing_matrices", "newton", g, {**opts, "linear_solver": "lapacklu"})
+    g = ca.Function("crossing_residual", [xs, d, *mats, *c, scale],
+                    [crossing_equations(xs * d, mats, c, scale)])
+    rf = ca.rootfinder("crossing_matrices", "newton", g,
+                       {**opts, "linear_solver": "lapacklu", "max_iter": _MX_MAX_ITER})
     x0 = ca.MX.sym("x0", 2 * n + 2)
     p = ca.MX.sym("p", 6 * n * n + 2 * n + 1)
     mats_p, c_p, scale_p = unpack_symbols(p, n, 6)
-    return ca.Function("crossing", [x0, p], [rf(x0, *mats_p, *c_p, scale_p)])
+    d0 = ca.vertcat(ca.fmax(ca.fabs(x0[:2]), 1e-300), ca.DM.ones(2 * n))
+    return ca.Function("crossing", [x0, p], [d0 * rf(x0 / d0, d0, *mats_p, *c_p, scale_p)])
 
 
 def unpack_symbols(p, n: int, k: int):

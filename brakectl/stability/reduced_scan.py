@@ -1,0 +1,312 @@
+"""Crossings of a large model through a reduced model that the full model checks and repairs.
+
+The dense certified scan (:mod:`brakectl.stability.interval_certificate`) diagonalises the
+whole state matrix at every sample: one 800 x 800 eigen-decomposition takes 0.7 s, and a
+400-DOF model needs about sixty. A large finite-element brake is therefore analysed as
+squeal practice does (complex eigenvalue analysis on a modal basis), with the full model kept
+in the loop:
+
+1. The basis ``V`` holds the undamped modes of ``(sym K0, M)`` below a cutoff (by default
+   twice the upper end of the frequency band), their number fixed by Sylvester's inertia
+   (:func:`brakectl.models.reduction.undamped_modes`). The reduced family
+   ``V^T (.) V`` keeps the exact speed dependence.
+2. The reduced family is scanned by the certified interval scan: every crossing of the
+   *reduced* model in the range is found and proven unique in its interval.
+3. Every crossing is repaired on the *full* model: its full residual
+   ``|Q(i omega, s) V y|`` is measured (``Q`` the full quadratic matrix, sparse or dense); if
+   the backward error exceeds :data:`TOL`, one step of inverse iteration on the full model
+   gives the full mode shape, which is added to ``V`` (M-orthonormalised), and the crossing is
+   solved again on the enriched reduced model (a Galerkin model that contains an exact mode
+   shape has that eigenvalue exactly). This repeats until every crossing is a crossing of the
+   full model to rounding level (backward error below :data:`TOL`), then the enriched model
+   is scanned once more, so the reported set is the certified set of the final reduced
+   model. Divergences (a real pole through 0, ``det K(s) = 0``) are repaired the same way.
+4. At both ends of the range every reduced pole within :data:`NEAR_AXIS` (damping ratio) of
+   the imaginary axis is checked on the full model the same way, so the unstable counts at
+   the ends are counts of full-model poles; for a model of at most :data:`FULL_COUNT_MAX_DOF`
+   DOFs the unstable counts at the ends are also compared with the full model's dense
+   eigenvalues.
+
+What is proven and what is assumed is stated in ``docs/stability.md`` ("Large models"): every
+reported crossing is a crossing of the full model (backward error ~1e-13) and no crossing of
+the reduced model is missed; that the full model has no crossing that the modal basis below
+the cutoff does not see is the assumption of modal truncation.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from brakectl.models.family import SpeedFamily, is_sparse
+from brakectl.models.reduction import UndampedModes, undamped_modes
+from brakectl.stability.certification import CertificationError
+
+TOL = 1e-12
+"""Largest backward error ``|Q(lambda) x| / ((|lambda|^2 |M| + |lambda| |C| + |K|) |x|)``
+(Tisseur, Linear Algebra Appl. 309, 2000) of an accepted crossing or end pole on the full
+model: ``lambda`` is then an exact eigenvalue of a model within that relative distance."""
+NEAR_AXIS = 0.01
+"""Reduced poles at the range ends with damping ratio below this (or unstable) are checked
+on the full model."""
+FULL_COUNT_MAX_DOF = 500
+"""Up to this size the unstable counts at the range ends are also taken from the full model's
+dense eigenvalues (0.3 s each at 500 DOF)."""
+_MAX_ROUNDS = 8
+
+
+@dataclass(frozen=True)
+class ReducedCrossing:
+    """A crossing of the full model: speed, ``omega`` (0 for a divergence), full mode shape,
+    ``d Re lambda / d s`` and the full model's backward error there."""
+
+    speed: float
+    omega: float
+    v: np.ndarray
+    slope: float
+    backward_error: float
+
+
+@dataclass(frozen=True)
+class ReducedScan:
+    """Result of :func:`reduced_scan`: the crossings, the unstable counts at the range ends,
+    the final reduced family, its basis and the modes it started from."""
+
+    crossings: tuple[ReducedCrossing, ...]
+    ends: tuple[int, int]
+    reduced: SpeedFamily
+    basis: np.ndarray
+    modes: UndampedModes
+    rounds: int
+
+
+class _Full:
+    """The full model's quadratic matrix, its factorisations and norms (sparse or dense)."""
+
+    def __init__(self, family: SpeedFamily):
+        self.f = family
+        self.sparse = family.is_sparse
+        if self.sparse:
+            self.mats = [getattr(family, k).tocsr() for k in ("M", "C0", "C1", "G", "K0", "K2")]
+        else:
+            self.mats = [np.asarray(getattr(family, k)) for k in ("M", "C0", "C1", "G", "K0", "K2")]
+
+    @staticmethod
+    def _norm(X) -> float:
+        if is_sparse(X):
+            return float(abs(X).sum(axis=0).max()) if X.nnz else 0.0
+        return float(np.linalg.norm(X, 1))
+
+    def parts(self, s: float):
+        """``(M, C(s), K(s))``."""
+        M, C0, C1, G, K0, K2 = self.mats
+        return M, C0 + C1 / s + s * G, K0 + (s * s) * K2
+
+    def Q(self, lam: complex, s: float):
+        M, C, K = self.parts(s)
+        return (lam * lam) * M + lam * C + K
+
+    def backward_error(self, lam: complex, s: float, x: np.ndarray) -> float:
+        M, C, K = self.parts(s)
+        r = (lam * lam) * (M @ x) + lam * (C @ x) + K @ x
+        scale = (abs(lam) ** 2 * self._norm(M) + abs(lam) * self._norm(C) + self._norm(K))
+        return float(np.linalg.norm(r, 1) / (scale * np.linalg.norm(x, 1)))
+
+    def solve(self, lam: complex, s: float, b: np.ndarray, adjoint: bool = False):
+        """``Q(lam, s)^-1 b`` (``Q^-H b`` if ``adjoint``), or ``None`` if ``Q`` is exactly
+        singular. Solving next to an eigenvalue is the point (inverse iteration), so the
+        warning about an ill-conditioned ``Q`` is not shown."""
+        import warnings
+
+        import scipy.linalg
+
+        Q = self.Q(lam, s)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", scipy.linalg.LinAlgWarning)
+            try:
+                if self.sparse:
+                    import scipy.sparse.linalg
+
+                    lu = scipy.sparse.linalg.splu(Q.tocsc().astype(complex))
+                    return lu.solve(b, trans="H" if adjoint else "N")
+                return scipy.linalg.solve(Q.conj().T if adjoint else Q, b, check_finite=False)
+            except (RuntimeError, np.linalg.LinAlgError, scipy.linalg.LinAlgError):
+                return None
+
+    def inverse_step(self, lam: complex, s: float, x: np.ndarray) -> np.ndarray:
+        """One step of inverse iteration ``Q(lam)^-1 Q'(lam) x`` at the fixed shift ``lam``
+        (``x`` itself where ``Q`` is exactly singular: it is then an exact mode shape)."""
+        M, C, _ = self.parts(s)
+        y = self.solve(lam, s, 2 * lam * (M @ x) + C @ x)
+        return x if y is None else y / np.linalg.norm(y)
+
+    def slope(self, lam: complex, s: float, x: np.ndarray) -> float:
+        """``Re d lambda / d s`` from the full right mode shape ``x`` and a left one by one
+        step of inverse iteration on ``Q^H``."""
+        M, C, _ = self.parts(s)
+        _, _, C1, G, _, K2 = self.mats
+        dQl = 2 * lam * (M @ x) + C @ x
+        u = self.solve(lam, s, dQl, adjoint=True)
+        u = dQl if u is None else u
+        dQs = lam * (-(C1 @ x) / s**2 + G @ x) + 2 * s * (K2 @ x)
+        return float((-(u.conj() @ dQs) / (u.conj() @ dQl)).real)
+
+
+def _enrich(V: np.ndarray, M, vectors) -> np.ndarray:
+    """``V`` (M-orthonormal columns) with the real and imaginary parts of ``vectors`` added,
+    M-orthonormalised (twice-iterated Gram-Schmidt; parts already in the span are dropped)."""
+    cols = [V]
+    for x in vectors:
+        for part in (x.real, x.imag):
+            w = np.array(part, dtype=float)
+            base = np.hstack(cols)
+            for _ in range(2):
+                w = w - base @ (base.T @ (M @ w))
+            nrm = math.sqrt(max(float(w @ (M @ w)), 0.0))
+            if nrm > 1e-8 * math.sqrt(max(float(part @ (M @ part)), 1e-300)):
+                cols.append((w / nrm)[:, None])
+    return np.hstack(cols)
+
+
+def _reduced_solution(red: SpeedFamily, s: float, omega: float, y0: np.ndarray):
+    """The crossing of ``red`` near ``(s, omega)`` (CasADi crossing solver) or its divergence
+    near ``s``: ``(speed, omega, y)`` or ``None``."""
+    from brakectl.stability.crossing import solve_crossing
+
+    if omega > 0:
+        sol = solve_crossing(red, s, omega, y0)
+        return None if sol is None else (sol.speed, sol.omega, sol.v)
+    from brakectl.stability.critical_speed import divergences
+
+    near = [c for c in divergences(red, 0.5 * s, 2 * s)]
+    if not near:
+        return None
+    c = min(near, key=lambda c: abs(c.speed - s))
+    import scipy.linalg
+
+    y = scipy.linalg.null_space(red.stiffness(c.speed), rcond=1e-8)
+    y = y[:, 0] if y.shape[1] else y0
+    return c.speed, 0.0, y.astype(complex)
+
+
+def reduced_scan(family: SpeedFamily, lo: float, hi: float, cutoff_hz: float) -> ReducedScan:
+    """Every crossing in ``[lo, hi]`` of a large family by the steps of the module docstring.
+
+    Raises
+    ------
+    ValueError
+        For a cutoff below every mode.
+    CertificationError
+        When the reduced scan cannot be certified, or a crossing or end pole cannot be
+        brought to a backward error below :data:`TOL` on the full model within a few
+        enrichments, or (small models) the full model's unstable counts at the ends differ.
+    """
+    from threadpoolctl import threadpool_limits
+
+    from brakectl.stability.critical_speed import check_damped, scan_crossings
+
+    with threadpool_limits(limits=1, user_api="blas"):
+        modes = undamped_modes(family, cutoff_hz)
+        full = _Full(family)
+        M = full.mats[0]
+        V = modes.vectors
+        for rounds in range(1, _MAX_ROUNDS + 1):
+            red = family.project(V)
+            check_damped(red)
+            crossings, ends = scan_crossings(red, lo, hi)
+            todo = []  # (speed, omega, reduced mode shape) to repair on the full model
+            accepted = []
+            for c in crossings:
+                omega = 2 * math.pi * c.frequency_hz
+                x = V @ c.mode_shape
+                eta = full.backward_error(1j * omega, c.speed, x)
+                if eta <= TOL:
+                    accepted.append(ReducedCrossing(
+                        c.speed, omega, x / np.linalg.norm(x),
+                        full.slope(1j * omega, c.speed, x), eta))
+                else:
+                    todo.append((c.speed, omega, x))
+            poor = _poor_end_poles(red, V, full, (lo, hi))
+            if not todo and not poor:
+                break
+            if rounds == _MAX_ROUNDS:
+                raise CertificationError(
+                    f"the modal basis below {cutoff_hz:g} Hz, enriched {rounds - 1} times, "
+                    f"does not represent {len(todo)} crossing(s) and {len(poor)} end pole(s) of "
+                    f"the full model to backward error {TOL:g}; raise the cutoff")
+            vectors = [_converge_pole(family, full, lam, s, x) for lam, s, x in poor]
+            for s, omega, x in todo:
+                vectors.append(_repair(family, full, s, omega, x))
+            V = _enrich(V, M, vectors)
+        if family.n <= FULL_COUNT_MAX_DOF:
+            _check_full_counts(family, (lo, hi), ends)
+    return ReducedScan(tuple(accepted), ends, red, V, modes, rounds)
+
+
+def _repair(family, full: _Full, s, omega, x, steps: int = 6) -> np.ndarray:
+    """The full mode shape of a crossing near ``(s, omega)``.
+
+    Each step is one inverse iteration on the full model at the current ``(s, omega)``;
+    the crossing is then solved again on the projection onto the span of the iterates so
+    far (at most ``2 steps`` DOFs, so the solver stays small), which moves ``(s, omega)``
+    to the crossing as the iterates approach its mode shape.
+    """
+    M = full.mats[0]
+    W = np.zeros((family.n, 0))
+    for _ in range(steps):
+        x = full.inverse_step(1j * omega, s, x)
+        W = _enrich(W, M, [x])
+        sol = _reduced_solution(family.project(W), s, omega, W.T @ (M @ x))
+        if sol is None:
+            break
+        s, omega, y = sol
+        x = W @ y
+        if full.backward_error(1j * omega, s, x) <= TOL:
+            break
+    return x
+
+
+def _converge_pole(family, full: _Full, lam: complex, s: float, x, steps: int = 6):
+    """The full mode shape of the pole near ``lam`` at speed ``s``: inverse iteration on the
+    full model, the pole updated from the projection onto the span of the iterates."""
+    import scipy.linalg
+
+    M = full.mats[0]
+    W = np.zeros((family.n, 0))
+    for _ in range(steps):
+        x = full.inverse_step(lam, s, x)
+        W = _enrich(W, M, [x])
+        w, Y = scipy.linalg.eig(family.project(W).state_matrix(s))
+        j = int(np.argmin(np.abs(w - lam)))
+        lam, x = w[j], W @ Y[: W.shape[1], j]
+        if full.backward_error(lam, s, x) <= TOL:
+            break
+    return x
+
+
+def _poor_end_poles(red: SpeedFamily, V, full: _Full, speeds):
+    """Reduced poles at ``speeds`` within :data:`NEAR_AXIS` of the axis (or unstable) whose
+    full-model backward error exceeds :data:`TOL`: ``(lambda, speed, full mode shape)``."""
+    import scipy.linalg
+
+    out = []
+    k = red.n
+    for s in speeds:
+        w, Y = scipy.linalg.eig(red.state_matrix(s))
+        near = (w.imag >= 0) & (w.real > -NEAR_AXIS * np.abs(w))
+        for j in np.flatnonzero(near):
+            x = V @ Y[:k, j]
+            if full.backward_error(w[j], s, x) > TOL:
+                out.append((w[j], s, x))
+    return out
+
+
+def _check_full_counts(family: SpeedFamily, speeds, ends) -> None:
+    for s, count in zip(speeds, ends, strict=True):
+        full = int(np.sum(family.dense().poles(s).real > 0))
+        if full != count:
+            raise CertificationError(
+                f"at {s:g} rad/s the full model has {full} unstable poles, the reduced model "
+                f"{count}: the modal basis misses an unstable mode; raise the cutoff")
