@@ -73,7 +73,8 @@ def _cmd_critical_speed(args) -> int:
     from brakectl.stability.critical_speed import critical_speeds
 
     base = model_from(args)
-    result = critical_speeds(with_controller(args, base), args.range, frequency_band=args.band)
+    result = critical_speeds(with_controller(args, base), args.range, frequency_band=args.band,
+                             cutoff_hz=args.cutoff)
     if args.json:
         print(json.dumps(result.to_dict()))
         return 0
@@ -187,6 +188,9 @@ def register(sub) -> None:
     add_controller_option(p)
     p.add_argument("--band", type=_band_arg, metavar="LO:HI",
                    help="report only modes with frequency in LO..HI Hz, e.g. 1000:16000")
+    p.add_argument("--cutoff", type=float, metavar="HZ",
+                   help="analyse a model above 150 DOF on its undamped modes below HZ, checked "
+                   "on the full model (default with --band: twice its upper end)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_cmd_critical_speed)
 

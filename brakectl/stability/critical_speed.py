@@ -30,9 +30,12 @@ Examples
 from __future__ import annotations
 
 import csv
+import dataclasses
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+from types import MappingProxyType
 from typing import NamedTuple
 
 import numpy as np
@@ -112,6 +115,11 @@ class CriticalSpeeds(ResultSequence):
         ``unstable_poles`` then count modes with ``lo <= |Im lambda| / 2 pi <= hi`` only.
     unstable_outside_band : (int, int) or None
         With a band: unstable poles outside it at the two ends of the range.
+    reduction : mapping or None
+        For ``method="reduced"``: ``cutoff_hz``, ``modes`` (undamped modes below it),
+        ``basis`` (size of the final basis, with the full-model mode shapes added),
+        ``rounds`` (scans of the reduced model) and ``backward_error`` (largest of the
+        crossings on the full model).
 
     Examples
     --------
@@ -131,6 +139,7 @@ model=Params(four_contact))
     model: Params | SpeedFamily | StateFamily
     frequency_band: tuple[float, float] | None = None
     unstable_outside_band: tuple[int, int] | None = None
+    reduction: Mapping | None = None
 
     def _items(self) -> tuple:
         return self.crossings
@@ -194,6 +203,8 @@ model=Params(four_contact))
             out["frequency_band"] = [float(x) for x in self.frequency_band]
             out["unstable_poles"] = [int(x) for x in self.unstable_poles]
             out["unstable_outside_band"] = [int(x) for x in self.unstable_outside_band]
+        if self.reduction is not None:
+            out["reduction"] = dict(self.reduction)
         return out
 
     def plot(self, ax=None, **kwargs):
@@ -249,7 +260,8 @@ def restrict_to_band(result: CriticalSpeeds, band, family=None) -> CriticalSpeed
     return CriticalSpeeds(crossings=kept, speed_range=result.speed_range,
                           unstable_poles=(counts[0][0], counts[1][0]), method=result.method,
                           model=result.model, frequency_band=(lo_hz, hi_hz),
-                          unstable_outside_band=(counts[0][1], counts[1][1]))
+                          unstable_outside_band=(counts[0][1], counts[1][1]),
+                          reduction=result.reduction)
 
 
 
@@ -635,6 +647,10 @@ def _reduced_result(model, family, lo, hi, cutoff_hz, band) -> CriticalSpeeds:
                  for c in scan.crossings]
     result = certified_result(scan.reduced, crossings, (lo, hi), "reduced", ends=scan.ends,
                               model=model)
+    result = dataclasses.replace(result, reduction=MappingProxyType({
+        "cutoff_hz": scan.modes.cutoff_hz, "modes": scan.modes.count,
+        "basis": int(scan.basis.shape[1]), "rounds": scan.rounds,
+        "backward_error": max((c.backward_error for c in scan.crossings), default=0.0)}))
     return result if band is None else restrict_to_band(result, band, scan.reduced)
 
 
