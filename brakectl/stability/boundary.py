@@ -401,12 +401,14 @@ def stability_boundary(model: Params | SpeedFamily | StateFamily, name: str, val
                 if isinstance(fam, SpeedFamily):  # a first-order family has no C0, C1
                     check_damped(fam, where=f"at {name} = {v:g}: ")
             if two_dof:
-                results.extend(_continuation_2dof(chunk, lo, hi, models))
-            else:
-                results.extend(critical_speeds(m, (lo, hi)) for m in models)  # m: a result's model
+                found = _continuation_2dof(chunk, lo, hi, models)
+                if frequency_band is not None:
+                    found = [restrict_to_band(r, frequency_band) for r in found]
+                results.extend(found)
+            else:  # m: a result's model; with a band, a large model takes the reduced path
+                results.extend(critical_speeds(m, (lo, hi), frequency_band=frequency_band)
+                               for m in models)
             bar.update(len(chunk))
-    if frequency_band is not None:
-        results = [restrict_to_band(r, frequency_band) for r in results]
     branch_ids = []
     prev, prev_ids, next_id = (), (), 0
     for r in results:
