@@ -218,6 +218,7 @@ def test_diverging_integration_is_reported_as_divergence_not_as_disc_stop(paper,
     ({"duration": float("nan")}, "duration"), ({"speed": 0.0}, "speed"),
     ({"sample_rate": 0.0}, "sample_rate"), ({"max_step": -1e-5}, "max_step"),
     ({"duration": 1e-6}, "shorter than one sample"),
+    ({"duration": 1.0, "sample_rate": 1e9}, "more than 1e[+]07"),  # 1e9 samples: refused, not OOM
 ], ids=lambda v: str(v) if isinstance(v, str) else None)
 def test_bad_arguments(paper, kwargs, words):
     args = {"speed": 4.0, "duration": 0.01, **kwargs}

@@ -500,6 +500,11 @@ def _pieces(mesh: MeshStiffness, t_out: np.ndarray, per_sample: int):
     return cuts, k, idx
 
 
+MAX_SAMPLES = 10_000_000
+"""Most output samples one simulation keeps (16 states and the outputs per sample: a few GB);
+beyond, ``simulate`` refuses instead of running out of memory."""
+
+
 def simulate(params: Params, speed: float, duration: float, *, sample_rate: float = 20000.0,
              max_step: float = 5e-5, progress: bool | None = None) -> SimulationResult:
     """Time response of the coupled nonlinear model (docs/model.md).
@@ -556,6 +561,11 @@ def simulate(params: Params, speed: float, duration: float, *, sample_rate: floa
         raise ValueError(
             f"duration = {duration:g} s is shorter than one sample (1/{sample_rate:g} s)"
         )
+    if n_out > MAX_SAMPLES:
+        raise ValueError(
+            f"duration {duration:g} s at sample_rate {sample_rate:g} Hz is {n_out:.3g} samples, "
+            f"more than {MAX_SAMPLES:.0e} (about {MAX_SAMPLES * 16 * 8 * 3 / 1e9:.0f} GB of "
+            "states and outputs); lower the sample rate or split the run")
     t_out = np.arange(n_out) / sample_rate
     mesh = mesh_stiffness(params, speed)
     cm = coupled_matrices(params)
