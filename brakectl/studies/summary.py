@@ -40,6 +40,8 @@ def wilson_interval(k, n, confidence: float = 0.95) -> tuple[np.ndarray, np.ndar
     >>> lo, hi = wilson_interval(0, 10)
     >>> float(lo), round(float(hi), 4)
     (0.0, 0.2775)
+    >>> float(wilson_interval(10, 10)[1])
+    1.0
     """
     from scipy.special import ndtri
 
@@ -51,7 +53,10 @@ def wilson_interval(k, n, confidence: float = 0.95) -> tuple[np.ndarray, np.ndar
         p = k / n
         centre = (p + z * z / (2 * n)) / (1 + z * z / n)
         half = z / (1 + z * z / n) * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
-    return np.clip(centre - half, 0, 1), np.clip(centre + half, 0, 1)
+    # at k = 0 (k = n) the lower (upper) end is exactly 0 (1); rounding gave 0.9999999999999999
+    lo = np.where(k == 0, 0.0, np.clip(centre - half, 0, 1))
+    hi = np.where(k == n, 1.0, np.clip(centre + half, 0, 1))
+    return lo, hi
 
 
 def _ok(ds) -> np.ndarray:
