@@ -2,6 +2,8 @@
 
 All speeds go through one batched eigenvalue call; the poles are then re-ordered so
 that column ``j`` is one continuous branch in speed (not sorted by value or index).
+With ``modes=k`` only the ``k`` least stable modes are computed, by the verified subspace
+method of :mod:`brakectl.stability.least_stable`.
 
 Examples
 --------
@@ -18,7 +20,7 @@ from __future__ import annotations
 import csv
 import functools
 import itertools
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -28,6 +30,7 @@ from brakectl.models.family import SpeedFamily, as_family, check_speed_limits
 from brakectl.models.params import Params
 from brakectl.models.state_family import StateFamily
 from brakectl.results import describe_model
+from brakectl.stability.least_stable import least_stable_poles
 
 _MAX_ENUMERATED = 6  # up to this many poles, assignments are enumerated in one batch
 
@@ -99,11 +102,25 @@ class PoleMap:
     ----------
     speeds : ndarray, shape (n,)
         Disc speeds (rad/s), increasing.
-    poles : ndarray, shape (n, 2 * dofs), complex
+    poles : ndarray, shape (n, 2 * dofs) or (n, modes), complex
         Poles (1/s); column ``j`` is one branch followed continuously in speed (4 columns
-        for the paper's brake).
+        for the paper's brake). With ``modes=k``: the ``k`` least stable modes (poles with
+        ``Im >= 0``, largest growth rate) at each speed; where a mode leaves the ``k`` and
+        another enters, the entering one continues the column of the leaving one.
     model : Params, SpeedFamily or StateFamily
         The model they were computed for.
+    modes : int or None
+        ``k`` of ``pole_map(..., modes=k)``; ``None``: every pole.
+    residual : float or None
+        With ``modes``: the largest residual ``|A(s) x - lambda x| / |A(s)|_F`` (unit ``x``)
+        of a pole taken from the subspace, i.e. each such pole is an exact pole of a state
+        matrix within that relative distance of ``A(s)``; ``None`` when every speed was
+        computed densely (or without ``modes``).
+    dense_speeds : ndarray of int
+        With ``modes``: indices of the speeds where the full dense spectrum was computed
+        (subspace samples and every speed where the subspace did not verify); there the
+        reported modes are the ``k`` least stable of the whole spectrum. Empty without
+        ``modes`` (every speed is dense then).
 
     ``growth_rate`` and ``frequency_hz`` have the shape of ``poles``: one column per
     branch (the least stable mode at each speed: ``growth_rate.max(axis=1)``).
@@ -112,6 +129,9 @@ class PoleMap:
     speeds: np.ndarray
     poles: np.ndarray
     model: Params | SpeedFamily | StateFamily
+    modes: int | None = None
+    residual: float | None = None
+    dense_speeds: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
 
     def __repr__(self) -> str:
         n = self.speeds.size
@@ -123,8 +143,13 @@ class PoleMap:
                  f"unstable at {unstable.size} of {n} speeds, first {unstable[0]:.4g} rad/s")
         span = (f"{self.speeds[0]:.4g} rad/s" if n == 1 else
                 f"{n} speeds {self.speeds[0]:.4g}..{self.speeds[-1]:.4g} rad/s")
-        return (f"PoleMap({span} x {self.poles.shape[1]} poles, {where}, "
-                f"model={describe_model(self.model)})")
+        if self.modes is None:
+            what = f"{self.poles.shape[1]} poles"
+        else:
+            check = ("dense at every speed" if self.residual is None else
+                     f"residual {self.residual:.1e}, dense at {self.dense_speeds.size} speeds")
+            what = f"{self.modes} least stable modes ({check})"
+        return f"PoleMap({span} x {what}, {where}, model={describe_model(self.model)})"
 
     @property
     def growth_rate(self) -> np.ndarray:
@@ -167,7 +192,8 @@ class PoleMap:
                                 repr(float(p.imag) / (2 * np.pi))])
 
 
-def pole_map(model: Params | SpeedFamily | StateFamily, speeds) -> PoleMap:
+def pole_map(model: Params | SpeedFamily | StateFamily, speeds, modes: int | None = None
+             ) -> PoleMap:
     """Poles of ``model`` at every speed of ``speeds`` (rad/s, all > 0).
 
     Parameters
@@ -177,11 +203,24 @@ def pole_map(model: Params | SpeedFamily | StateFamily, speeds) -> PoleMap:
         first-order family such as a closed loop (:func:`brakectl.closed_loop`).
     speeds : array_like
         Disc speeds; sorted increasing before the branches are tracked.
+    modes : int, optional
+        Only the ``modes`` least stable modes (poles with ``Im >= 0``, largest growth rate)
+        at each speed, 1 to ``N // 2`` for a state matrix of size ``N``; computed by a
+        verified subspace method (:mod:`brakectl.stability.least_stable`, docs/stability.md
+        "Least stable modes over speed": each pole is verified by its residual; that no
+        other pole overtakes the ``modes``-th between the densely computed speeds is
+        assumed). ``None``: every pole.
 
     Returns
     -------
     PoleMap
-        Every pole (``2 n`` for an ``n``-DOF model) at every speed.
+        Every pole (``2 n`` for an ``n``-DOF model) at every speed, or ``modes`` of them.
+
+    Raises
+    ------
+    ValueError
+        For a speed outside 1e-6..1e6 rad/s, or ``modes`` not a whole number in
+        ``1..N // 2``.
 
     Examples
     --------
@@ -191,5 +230,9 @@ def pole_map(model: Params | SpeedFamily | StateFamily, speeds) -> PoleMap:
     (2, 200)
     """
     s = np.sort(np.atleast_1d(check_speed_limits(speeds)).ravel())
-    poles = as_family(model).poles(s)
-    return PoleMap(speeds=s, poles=track_branches(poles), model=model)
+    if modes is None:
+        poles = as_family(model).poles(s)
+        return PoleMap(speeds=s, poles=track_branches(poles), model=model)
+    found = least_stable_poles(model, s, modes)
+    return PoleMap(speeds=s, poles=track_branches(found.poles), model=model, modes=found.k,
+                   residual=found.residual, dense_speeds=found.dense_speeds)

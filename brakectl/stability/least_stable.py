@@ -1,0 +1,280 @@
+"""The ``k`` least stable modes of a speed family at many speeds (``pole_map(..., modes=k)``).
+
+A *mode* is a pole with ``Im >= 0`` (one of each conjugate pair; a real pole is a mode of
+its own); the least stable are those with the largest growth rate ``Re``. They are found
+by a subspace (Rayleigh-Ritz) method on the first-order state matrix
+``A(s) = A0 + A1/s + s A2 + s^2 A3`` (size ``N = 2n`` for an ``n``-DOF family), verified
+pole by pole, with the dense spectrum wherever the verification fails:
+
+1. **Samples.** At the first, middle and last speed ``A(s)`` is fully decomposed
+   (``numpy.linalg.eig``); the right eigenvectors of its ``ceil(1.5 k) + 2`` least stable
+   modes (real and imaginary parts, so the basis is real and the Ritz values come in exact
+   conjugate pairs) span the basis ``V`` (orthonormalised; directions below ``1e-12`` of
+   the largest dropped).
+2. **Refinement.** At the middle speed between every two neighbouring samples the projected
+   matrix ``V^T A(s) V = sum_i c_i(s) V^T A_i V`` gives Ritz pairs ``(theta, V y)``; where a
+   reported one does not verify (step 3), that speed becomes a sample too (its eigenvectors
+   join ``V``), until every such middle speed verifies or ``V`` would have more than ``N/2``
+   columns (then a projected eigenproblem costs about as much as the dense one, and every
+   speed is computed densely).
+3. **Verification.** At every speed the projected eigenproblems of all speeds go through one
+   batched ``numpy.linalg.eig``; for each of the ``k`` reported Ritz pairs the residual
+   ``r = A(s) x - theta x`` (``x = V y``, ``|x| = 1``; ``A_i V`` precomputed) is formed.
+   ``theta`` is an exact eigenvalue of ``A(s) - r x^H`` (Bauer-Fike for the residual), a
+   state matrix within ``|r|`` (2-norm) of the true one. A pair is accepted when
+   ``|r| <= RESIDUAL_TOL |A(s)|_F``. At a speed where any of the ``k`` is not accepted
+   (e.g. a spurious Ritz value, which a non-normal ``A`` can produce to the right of the true
+   ones), the ``k`` least stable of the dense spectrum are reported instead
+   (``SpeedFamily.poles``, as for the full pole map).
+
+What is verified: each reported pole is within the stated backward error of a true pole
+(the result's ``residual``; at dense speeds LAPACK's backward-stable eigenvalues). What is
+assumed: that the reported ``k`` *are* the ``k`` least stable, i.e. that no pole outside the
+subspace becomes less stable than the ``k``-th reported one between the speeds where the
+full spectrum was computed; at those speeds (the result's ``dense_speeds``) it holds, since
+there the dense spectrum is reported.
+
+Examples
+--------
+>>> import numpy as np, brakectl
+>>> pm = brakectl.pole_map(brakectl.preset("paper"), np.linspace(1, 20, 50), modes=1)
+>>> pm.poles.shape
+(50, 1)
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from dataclasses import dataclass
+
+import numpy as np
+
+from brakectl.models.family import as_family
+from brakectl.models.state_family import StateFamily, first_order
+
+RESIDUAL_TOL = 1e-12
+"""Largest accepted residual ``|A(s) x - theta x|`` of a reported Ritz pair, relative to
+``|A(s)|_F`` (dense LAPACK eigenpairs reach about 1e-15)."""
+
+MARGIN = 1.5
+"""Modes per sample speed in the basis, as a multiple of ``k`` (plus 2), so that a mode
+entering the ``k`` least stable between samples is in it."""
+
+MATCH_TOL = 1e-10
+"""At a check speed the subspace's ``k`` must equal the dense ``k`` to this, relative to
+``|A(s)|_F``: well above the rounding of nearly defective poles (next to an exceptional point
+the two differ by about 3e-12 of ``|A|_F`` for ``disk_brake100``), far below the distance
+to a different pole."""
+
+CANDIDATES = 4
+"""Ritz values checked per speed, as a multiple of ``k``: the ``k`` reported are the least
+stable of those that verify. Spurious Ritz values lie among the true ones (for
+``disk_brake100`` the 5 least stable true ones were the 6th, 9th, 13th, 15th and 18th Ritz
+value by growth rate at one speed), so checking only ``k`` would reject good subspaces."""
+
+_DROP = 1e-12
+"""Basis directions with a singular value below this fraction of the largest are dropped."""
+
+
+@dataclass(frozen=True)
+class LeastStable:
+    """The ``k`` least stable modes at each speed, least stable first (not yet tracked).
+
+    ``residual`` is the largest relative residual of a pole reported from the subspace
+    (``None`` when every speed was computed densely); ``dense_speeds`` the indices of the
+    speeds whose poles come from the full dense spectrum (samples and fallbacks).
+    """
+
+    poles: np.ndarray
+    residual: float | None
+    dense_speeds: np.ndarray
+
+    @property
+    def k(self) -> int:
+        """How many modes per speed."""
+        return self.poles.shape[1]
+
+
+def check_modes(modes, size: int) -> int:
+    """``modes`` as an int in ``1..size // 2``, else a one-line ``ValueError``.
+
+    A state matrix of size ``N`` has at least ``N // 2`` modes (poles with ``Im >= 0``) at
+    every speed, so more are refused; ``modes=None`` gives every pole.
+    """
+    if isinstance(modes, bool) or not isinstance(modes, numbers.Integral):
+        raise ValueError(f"modes must be a whole number >= 1, got {modes!r}")
+    modes = int(modes)
+    if modes < 1:
+        raise ValueError(f"modes must be >= 1, got {modes}")
+    if modes > size // 2:
+        raise ValueError(f"modes = {modes} exceeds {size // 2}, the number of modes (poles with "
+                         f"Im >= 0) a state matrix of size {size} has at every speed; use "
+                         "modes=None for every pole")
+    return modes
+
+
+def state_terms(model) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``(A0, A1, A2, A3)`` of ``model``'s first-order state matrix."""
+    fam = as_family(model)
+    if not isinstance(fam, StateFamily):
+        fam = first_order(fam.dense())
+    return fam.terms
+
+
+def _balanced(terms, speed: float):
+    """``D^-1 A_i D`` with the diagonal balancing ``D`` of ``A(speed)`` (LAPACK's, powers of
+    2, no permutation): a similarity, so the poles are unchanged, but a state matrix of a
+    stiff mechanical model (velocities ``|lambda|`` times the displacements) gets
+    comparable entries, and its eigenvectors comparable components, so that the projection
+    keeps the digits the dense (balancing) eigen solver keeps."""
+    from scipy.linalg import matrix_balance
+
+    A = sum(c * t for c, t in zip(_coefficients(np.array(speed)), terms, strict=True))
+    _, (d, _) = matrix_balance(A, permute=False, separate=True)
+    return tuple(t * (d[None, :] / d[:, None]) for t in terms)
+
+
+def _coefficients(s: np.ndarray) -> np.ndarray:
+    """``(1, 1/s, s, s^2)`` per speed, shape (len(s), 4)."""
+    return np.stack([np.ones_like(s), 1 / s, s, s * s], axis=-1)
+
+
+def _top_modes(values: np.ndarray, k: int) -> np.ndarray:
+    """Indices (last axis) of the ``k`` poles with ``Im >= 0`` of largest real part, least
+    stable first."""
+    key = np.where(values.imag >= 0, values.real, -np.inf)
+    return np.argsort(-key, axis=-1, kind="stable")[..., :k]
+
+
+class _Subspace:
+    """The growing basis ``V`` and its projections ``V^T A_i V``, ``A_i V``."""
+
+    def __init__(self, terms, keep: int, cap: int):
+        self.terms, self.keep, self.cap = terms, keep, cap
+        self.vectors: list[np.ndarray] = []
+        self.exact: dict[int, np.ndarray] = {}  # sample index -> its least stable poles
+
+    def decompose(self, index: int, speed: float, k: int) -> np.ndarray:
+        """Dense eigen-decomposition at one speed: stores the ``k`` least stable poles in
+        ``exact`` and returns the real basis vectors of the ``keep`` least stable modes."""
+        A = sum(c * t for c, t in zip(_coefficients(np.array(speed)), self.terms, strict=True))
+        w, X = np.linalg.eig(A)
+        self.exact[index] = w[_top_modes(w, k)]
+        pick = _top_modes(w, self.keep)
+        X = X[:, pick]
+        complex_ = w[pick].imag != 0
+        return np.hstack([X.real, X.imag[:, complex_]])
+
+    def basis(self) -> bool:
+        """Orthonormalise the sample vectors; False when that needs more than ``cap``."""
+        B = np.hstack(self.vectors)
+        B = B / np.linalg.norm(B, axis=0)
+        if B.shape[1] > 2 * self.cap:  # cannot shrink below cap after dropping
+            return False
+        U, sv, _ = np.linalg.svd(B, full_matrices=False)
+        V = U[:, sv > _DROP * sv[0]]
+        if V.shape[1] > self.cap:
+            return False
+        self.V = V
+        self.AV = np.stack([t @ V for t in self.terms])  # (4, N, m)
+        self.H = V.T @ self.AV  # (4, m, m)
+        return True
+
+    def norm(self, s) -> np.ndarray:
+        """``|A(s)|_F`` (of the balanced matrix) at speeds ``s``, from the Gram matrix of the
+        four terms."""
+        c = _coefficients(np.asarray(s, dtype=float))
+        gram = np.einsum("inm,jnm->ij", self.terms, self.terms)
+        return np.sqrt(np.maximum(np.einsum("...i,ij,...j->...", c, gram, c), 0.0))
+
+    def ritz(self, s: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+        """The ``k`` least stable *verified* Ritz values at speeds ``s``, least stable
+        first, and their relative residuals (``inf`` where fewer than ``k`` of the
+        ``CANDIDATES * k`` least stable Ritz values verify).
+
+        A non-normal ``A(s)`` can have spurious Ritz values (in its field of values, not
+        near any eigenvalue), also to the right of the true ones; their residual is large.
+        """
+        c = _coefficients(s)
+        theta, Y = np.linalg.eig(np.einsum("si,imn->smn", c, self.H))
+        idx = _top_modes(theta, min(theta.shape[1], CANDIDATES * k))
+        theta = np.take_along_axis(theta, idx, axis=1)
+        Y = np.take_along_axis(Y, idx[:, None, :], axis=2)  # (S, m, C), unit columns
+        X = self.V @ Y  # (S, N, C), unit columns
+        AX = np.einsum("si,inm->snm", c, self.AV) @ Y
+        r = np.linalg.norm(AX - X * theta[:, None, :], axis=1)
+        rel = r / self.norm(s)[:, None]
+        ok = (rel <= RESIDUAL_TOL) & (theta.imag >= 0)
+        # verified ones first (stable sort keeps the order by growth rate), then the others
+        order = np.argsort(~ok, axis=1, kind="stable")[:, :k]
+        theta = np.take_along_axis(theta, order, axis=1)
+        rel = np.where(np.take_along_axis(ok, order, axis=1),
+                       np.take_along_axis(rel, order, axis=1), np.inf)
+        return theta, rel
+
+
+def _same_poles(theta, exact, rel, norm_a) -> bool:
+    """Whether the verified Ritz values ``theta`` (relative residuals ``rel``) are the dense
+    ``exact`` ones, matched in order of growth rate, within ``MATCH_TOL * |A|_F``."""
+    if not np.all(np.isfinite(rel)):
+        return False
+    return bool(np.all(np.abs(np.sort_complex(theta) - np.sort_complex(exact))
+                       <= MATCH_TOL * norm_a))
+
+
+def least_stable_poles(model, speeds: np.ndarray, modes: int) -> LeastStable:
+    """The ``modes`` least stable modes of ``model`` at each of ``speeds`` (sorted and
+    validated speeds; ``modes`` is checked by :func:`check_modes`).
+
+    See the module docstring for the algorithm, what it verifies and what it assumes.
+    """
+    from threadpoolctl import threadpool_limits
+
+    terms = state_terms(model)
+    size = terms[0].shape[0]
+    k = check_modes(modes, size)
+    s = np.asarray(speeds, dtype=float)
+    terms = _balanced(terms, s[(len(s) - 1) // 2])
+    with threadpool_limits(limits=1, user_api="blas"):
+        sub = _Subspace(terms, keep=min(size, math.ceil(MARGIN * k) + 2), cap=size // 2)
+        samples = sorted({0, (len(s) - 1) // 2, len(s) - 1})
+        for i in samples:
+            sub.vectors.append(sub.decompose(i, s[i], k))
+            if sum(v.shape[1] for v in sub.vectors) > 2 * sub.cap:
+                break  # too many directions even if the samples shared half of them
+        ok = sub.basis()
+        open_ = list(zip(samples, samples[1:], strict=False))  # intervals not yet accepted
+        while ok:
+            mids = [(a + b) // 2 for a, b in open_ if b - a > 1]
+            if not mids:
+                break
+            vectors = {g: sub.decompose(g, s[g], k) for g in mids if g not in sub.exact}
+            theta, rel = sub.ritz(s[mids], k)
+            agree = [_same_poles(theta[j], sub.exact[g], rel[j], sub.norm(s[g]))
+                     for j, g in enumerate(mids)]
+            split = [g for g, same in zip(mids, agree, strict=True) if not same]
+            if not split:
+                break
+            sub.vectors.extend(vectors[g] for g in split if g in vectors)
+            open_ = [iv for a, b in open_ for g in [(a + b) // 2] if g in split
+                     for iv in ((a, g), (g, b))]
+            ok = sub.basis()
+        poles = np.empty((len(s), k), dtype=complex)
+        residual = None
+        dense = np.zeros(len(s), dtype=bool)
+        for i, p in sub.exact.items():
+            poles[i], dense[i] = p, True
+        rest = np.flatnonzero(~dense)
+        if ok and rest.size:
+            theta, rel = sub.ritz(s[rest], k)
+            good = rel.max(axis=1) <= RESIDUAL_TOL
+            poles[rest[good]] = theta[good]
+            if good.any():
+                residual = float(rel[good].max())
+            rest = rest[~good]
+    dense[rest] = True
+    if rest.size:  # the dense spectrum, in chunks as for the full pole map
+        w = as_family(model).poles(s[rest])
+        poles[rest] = np.take_along_axis(w, _top_modes(w, k), axis=1)
+    return LeastStable(poles=poles, residual=residual, dense_speeds=np.flatnonzero(dense))
