@@ -44,8 +44,14 @@ def _cmd_poles(args) -> int:
     model = with_controller(args, base)
     # the eigenvalues of the state matrix (for the paper's brake: brake_system's A; for a
     # closed loop: its A(speed)), without paying for importing python-control
-    poles = as_family(model).poles(args.speed)
-    poles = sorted(poles, key=lambda z: (-z.imag, -z.real))
+    if args.modes is None:
+        poles = as_family(model).poles(args.speed)
+    else:  # the --modes least stable (Im >= 0), verified subspace poles or dense ones
+        from brakectl.stability.pole_map import pole_map
+
+        poles = pole_map(model, [args.speed], modes=args.modes).poles[0]
+    poles = sorted(poles, key=(lambda z: (-z.imag, -z.real)) if args.modes is None
+                   else (lambda z: -z.real))  # modes: least stable first
     if args.json:
         out = {"speed": args.speed,
                "poles": [{"re": float(z.real), "im": float(z.imag)} for z in poles]}
@@ -53,14 +59,19 @@ def _cmd_poles(args) -> int:
             out["controller"] = args.controller
         print(json.dumps(out))
         return 0
-    print(f"poles of the {model_label(base)}{_with(args)} at speed {args.speed:g} rad/s")
+    what = ("poles" if args.modes is None else
+            f"{args.modes} least stable mode{'s' if args.modes > 1 else ''}")
+    print(f"{what} of the {model_label(base)}{_with(args)} at speed {args.speed:g} rad/s")
     header = ("growth rate (1/s)", "Im (rad/s)", "frequency (Hz)", "damping ratio")
     print(" ".join(f"{h:>{w}}" for h, w in zip(header, (18, 14, 15, 14), strict=True)))
     for z in poles:
         zeta = -z.real / abs(z) if abs(z) > 0 else float("nan")
         print(f"{z.real:18.6g} {z.imag:14.8g} {z.imag / (2 * np.pi):15.8g} {zeta:14.4g}")
     unstable = sum(z.real > 0 for z in poles)
-    print("stable" if unstable == 0 else f"unstable: {unstable} poles with growth rate > 0")
+    kind = "poles" if args.modes is None else "of these modes"
+    print("stable" if unstable == 0 and args.modes is None else
+          "none of these modes grows" if unstable == 0 else
+          f"unstable: {unstable} {kind} with growth rate > 0")
     return 0
 
 
@@ -176,6 +187,9 @@ def register(sub) -> None:
     add_params_options(p, model=True)
     p.add_argument("--speed", type=speed_arg, required=True, help="disc speed (rad/s, > 0)")
     add_controller_option(p)
+    p.add_argument("--modes", type=int, metavar="K",
+                   help="only the K least stable modes (poles with Im >= 0, largest growth "
+                   "rate)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_cmd_poles)
 

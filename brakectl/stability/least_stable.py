@@ -3,36 +3,41 @@
 A *mode* is a pole with ``Im >= 0`` (one of each conjugate pair; a real pole is a mode of
 its own); the least stable are those with the largest growth rate ``Re``. They are found
 by a subspace (Rayleigh-Ritz) method on the first-order state matrix
-``A(s) = A0 + A1/s + s A2 + s^2 A3`` (size ``N = 2n`` for an ``n``-DOF family), verified
-pole by pole, with the dense spectrum wherever the verification fails:
+``A(s) = A0 + A1/s + s A2 + s^2 A3`` (size ``N = 2n`` for an ``n``-DOF family; balanced
+once by LAPACK's diagonal scaling at the middle speed, a similarity), verified pole by pole,
+with the dense spectrum wherever the verification fails:
 
 1. **Samples.** At the first, middle and last speed ``A(s)`` is fully decomposed
    (``numpy.linalg.eig``); the right eigenvectors of its ``ceil(1.5 k) + 2`` least stable
    modes (real and imaginary parts, so the basis is real and the Ritz values come in exact
    conjugate pairs) span the basis ``V`` (orthonormalised; directions below ``1e-12`` of
    the largest dropped).
-2. **Refinement.** At the middle speed between every two neighbouring samples the projected
-   matrix ``V^T A(s) V = sum_i c_i(s) V^T A_i V`` gives Ritz pairs ``(theta, V y)``; where a
-   reported one does not verify (step 3), that speed becomes a sample too (its eigenvectors
-   join ``V``), until every such middle speed verifies or ``V`` would have more than ``N/2``
-   columns (then a projected eigenproblem costs about as much as the dense one, and every
-   speed is computed densely).
-3. **Verification.** At every speed the projected eigenproblems of all speeds go through one
-   batched ``numpy.linalg.eig``; for each of the ``k`` reported Ritz pairs the residual
-   ``r = A(s) x - theta x`` (``x = V y``, ``|x| = 1``; ``A_i V`` precomputed) is formed.
-   ``theta`` is an exact eigenvalue of ``A(s) - r x^H`` (Bauer-Fike for the residual), a
-   state matrix within ``|r|`` (2-norm) of the true one. A pair is accepted when
-   ``|r| <= RESIDUAL_TOL |A(s)|_F``. At a speed where any of the ``k`` is not accepted
-   (e.g. a spurious Ritz value, which a non-normal ``A`` can produce to the right of the true
-   ones), the ``k`` least stable of the dense spectrum are reported instead
-   (``SpeedFamily.poles``, as for the full pole map).
+2. **Ritz pairs.** At a speed the projected matrix ``V^T A(s) V = sum_i c_i(s) V^T A_i V``
+   (all speeds in one batched ``numpy.linalg.eig``) gives Ritz pairs ``(theta, x = V y)``,
+   ``|x| = 1``. For the ``4 k`` of largest growth rate the residual ``r = A(s) x - theta x``
+   is formed (``A_i V`` precomputed); ``theta`` is an exact eigenvalue of ``A(s) - r x^H``
+   (Bauer-Fike for the residual), a state matrix within ``|r|`` (2-norm) of the true one.
+   A pair *verifies* when ``|r| <= RESIDUAL_TOL |A(s)|_F`` (1e-12); the ``k`` reported are
+   the least stable verified ones. (A non-normal ``A`` has spurious Ritz values, also to the
+   right of the true ones; their residual is large, so they are not reported.)
+3. **Checks between samples.** At the middle speed of every interval between neighbouring
+   dense speeds the dense spectrum is computed too, and the ``k`` verified Ritz values must be
+   its ``k`` least stable (to ``MATCH_TOL |A(s)|_F``). Where they are not (a true pole whose
+   Ritz pair does not verify, e.g. next to an exceptional point), that speed's eigenvectors
+   join ``V`` and both halves of the interval are checked again, until every check agrees,
+   or ``V`` would have more than ``N/2`` columns (then a projected eigenproblem costs about as
+   much as the dense one, and every speed is computed densely).
+4. **Every other speed** gets the verified Ritz values; where fewer than ``k`` verify, the
+   ``k`` least stable of the dense spectrum (``SpeedFamily.poles``, as for the full pole map).
 
-What is verified: each reported pole is within the stated backward error of a true pole
-(the result's ``residual``; at dense speeds LAPACK's backward-stable eigenvalues). What is
-assumed: that the reported ``k`` *are* the ``k`` least stable, i.e. that no pole outside the
-subspace becomes less stable than the ``k``-th reported one between the speeds where the
-full spectrum was computed; at those speeds (the result's ``dense_speeds``) it holds, since
-there the dense spectrum is reported.
+What is verified: each reported pole is an exact pole of a state matrix within the result's
+``residual`` (relative to ``|A(s)|_F``) of ``A(s)``; at dense speeds the poles are LAPACK's
+(backward stable). The error of the pole itself is at most its eigenvalue condition number
+times that distance (first order). What is assumed: that the reported ``k`` *are* the ``k``
+least stable, i.e. that between two dense speeds no pole missing from the subspace becomes
+less stable than the ``k``-th reported one. It holds at every dense speed (the result's
+``dense_speeds``: samples, checks and fallbacks), where the dense spectrum is reported and
+was compared with the subspace's.
 
 Examples
 --------
@@ -108,9 +113,9 @@ def check_modes(modes, size: int) -> int:
     if modes < 1:
         raise ValueError(f"modes must be >= 1, got {modes}")
     if modes > size // 2:
-        raise ValueError(f"modes = {modes} exceeds {size // 2}, the number of modes (poles with "
-                         f"Im >= 0) a state matrix of size {size} has at every speed; use "
-                         "modes=None for every pole")
+        raise ValueError(f"modes = {modes} exceeds {size // 2}, the number of modes (poles "
+                         f"with Im >= 0) a state matrix of size {size} has at every speed "
+                         "(without modes: every pole)")
     return modes
 
 
