@@ -16,13 +16,27 @@ For each grid size, in one run and on the same speed grid (``paper`` preset):
   (no branch tracking). The ratio against it says what brakectl adds beyond that, and
   what it costs (the tracking).
 
+Then, for the bundled 100-DOF ``disk_brake100`` over 200 speeds 2 pi .. 8 pi rad/s, the
+k least stable modes (k = 1, 5, 20) side by side:
+
+- ``modes``: ``brakectl.pole_map(fam, speeds, modes=k)`` (verified subspace method, dense
+  where it does not verify);
+- ``numpy_top``: what a user would otherwise write: the stacked state matrices, one batched
+  ``np.linalg.eigvals`` call (one BLAS thread when that is faster than OpenBLAS's default,
+  which is timed once), then the ``k`` largest real parts with ``Im >= 0`` per speed;
+- ``full``: ``brakectl.pole_map(fam, speeds)`` (every pole, tracked);
+
+best of 5 each, with the ratios and the largest deviation of our ``k`` from the dense ones.
+
 Each timing is the best over interleaved rounds (each contender for at least 0.2 s per
 round, at least 3 rounds and 2 s), so background load hits all contenders alike; the
 1-minute load average is printed, as timings on a busy machine are not comparable.
 Prints a table with the throughput ratios and writes it to
 ``analyses/out/benchmark_poles.csv``. Timings are never asserted anywhere.
 
-Run: ``make benchmark`` or ``.venv/bin/python analyses/benchmark_poles.py [N ...]``.
+Run: ``make benchmark`` or ``.venv/bin/python analyses/benchmark_poles.py [N ...]``;
+``--modes-only`` runs only the ``disk_brake100`` comparison (written to
+``analyses/out/benchmark_poles_modes.csv``).
 """
 
 from __future__ import annotations
@@ -185,5 +199,76 @@ def main(grids=GRIDS):
         w.writerows(rows)
     print(f"wrote {OUT / 'benchmark_poles.csv'}")
 
+def numpy_top(fam, speeds, k, threads):
+    """Dense eigenvalues of the stacked state matrices in one call, then the ``k`` largest
+    real parts among the poles with ``Im >= 0`` per speed."""
+    from threadpoolctl import threadpool_limits
+
+    n = fam.n
+    Minv = np.linalg.inv(fam.M)
+    s = np.asarray(speeds)[:, None, None]
+    A = np.zeros((len(speeds), 2 * n, 2 * n))
+    A[:, :n, n:] = np.eye(n)
+    A[:, n:, :n] = -Minv @ (fam.K0 + s**2 * fam.K2)
+    A[:, n:, n:] = -Minv @ (fam.C0 + fam.C1 / s + s * fam.G)
+    with threadpool_limits(limits=threads, user_api="blas"):
+        w = np.linalg.eigvals(A)
+    key = np.where(w.imag >= 0, w.real, -np.inf)
+    return np.take_along_axis(w, np.argsort(-key, axis=1)[:, :k], axis=1)
+
+
+MODES_COLUMNS = ("modes", "modes_s", "numpy_top_s", "full_s", "numpy_top_over_modes",
+                 "full_over_modes", "max_deviation_1_s", "dense_speeds", "residual",
+                 "numpy_threads", "load_avg_1min")
+
+
+def main_least_stable(ks=(1, 5, 20), repeats=5):
+    """The k least stable modes of disk_brake100 over 200 speeds, three ways."""
+    fam = brakectl.load_model("disk_brake100").dense()
+    speeds = np.linspace(2 * np.pi, 8 * np.pi, 200)
+    t0 = time.perf_counter()
+    numpy_top(fam, speeds, 20, None)
+    t_default = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    numpy_top(fam, speeds, 20, 1)
+    t_one = time.perf_counter() - t0
+    threads = 1 if t_one <= t_default else None
+    print(f"\ndisk_brake100 (n = {fam.n}), {speeds.size} speeds 2pi..8pi rad/s, best of "
+          f"{repeats}; numpy eigvals once: {t_default:.2f} s with OpenBLAS's default threads, "
+          f"{t_one:.2f} s with one -> numpy_top uses "
+          f"{'one BLAS thread' if threads == 1 else 'the default threads'}")
+    print(f"{'k':>3} {'modes s':>8} {'numpy_top s':>11} {'full s':>7} {'numpy/modes':>11} "
+          f"{'full/modes':>10} {'max|dev| 1/s':>12} {'dense':>5} {'residual':>9} {'load':>5}")
+    rows = []
+    for k in ks:
+        wall, _, _ = best_times([
+            lambda k=k: brakectl.pole_map(fam, speeds, modes=k),
+            lambda k=k: numpy_top(fam, speeds, k, threads),
+            lambda: brakectl.pole_map(fam, speeds),
+        ], min_rounds=repeats, min_total=0.0, max_rounds=repeats, per_round=0.0)
+        pm = brakectl.pole_map(fam, speeds, modes=k)
+        dev = float(np.abs(np.sort_complex(pm.poles)
+                           - np.sort_complex(numpy_top(fam, speeds, k, threads))).max())
+        load = os.getloadavg()[0]
+        res = "-" if pm.residual is None else f"{pm.residual:.1e}"
+        row = dict(zip(MODES_COLUMNS, (
+            k, wall[0], wall[1], wall[2], wall[1] / wall[0], wall[2] / wall[0], dev,
+            pm.dense_speeds.size, pm.residual, 1 if threads == 1 else "default",
+            round(load, 2)), strict=True))
+        rows.append(row)
+        print(f"{k:>3d} {wall[0]:>8.3f} {wall[1]:>11.3f} {wall[2]:>7.3f} "
+              f"{wall[1] / wall[0]:>11.2f} {wall[2] / wall[0]:>10.2f} {dev:>12.2g} "
+              f"{pm.dense_speeds.size:>5d} {res:>9} {load:>5.2f}", flush=True)
+    OUT.mkdir(parents=True, exist_ok=True)
+    with open(OUT / "benchmark_poles_modes.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=MODES_COLUMNS)
+        w.writeheader()
+        w.writerows(rows)
+    print(f"wrote {OUT / 'benchmark_poles_modes.csv'}")
+
+
 if __name__ == "__main__":
-    main(tuple(int(a) for a in sys.argv[1:]) or GRIDS)
+    args = sys.argv[1:]
+    if "--modes-only" not in args:
+        main(tuple(int(a) for a in args) or GRIDS)
+    main_least_stable()

@@ -6,6 +6,8 @@ References, all independent of ``brakectl.stability.least_stable``:
   (hidden by a random congruence, which leaves the poles unchanged), two of them with
   damping that depends differently on speed, so that the least stable one changes at a
   known speed;
+- the poles of the 2-DOF brakes hidden in a larger family (``hidden_blocks``), computed
+  from the blocks alone;
 - for ``disk_brake100``: ``scipy.linalg.eig`` of the generalized linearisation pencil
   ``[[0, I], [-K, -C]]`` vs ``[[I, 0], [0, M]]`` (QZ, a different algorithm from the
   state-matrix eigenvalues), at every speed.
@@ -21,6 +23,7 @@ import scipy.linalg
 
 import brakectl
 from brakectl.cli import main
+from hidden_blocks import hidden_family
 from brakectl.models.state_family import first_order
 
 
@@ -196,3 +199,18 @@ def test_cli_bad_modes(capsys):
     rc = main(["poles", "--preset", "paper", "--speed", "10", "--modes", "0"])
     out, err = capsys.readouterr()
     assert rc == 2 and out == "" and err.count("\n") == 1 and "modes" in err
+
+
+def test_hidden_brakes_against_their_blocks():
+    """Three paper brakes and 60 damped modes hidden by a congruence (tests/hidden_blocks):
+    the least stable modes are poles of the 2-DOF blocks, computed from the blocks alone.
+    Measured 4.4e-11 1/s (k = 1 and 6) on |lambda| up to 1.1e4."""
+    p = brakectl.preset("paper")
+    blocks = [p, p.with_value("k", p.brake.k * 1.3), p.with_value("mu", 0.5)]
+    fam = hidden_family(blocks, 60, seed=1)
+    speeds = np.linspace(1.0, 30.0, 100)
+    exact = np.concatenate([brakectl.brake_family(b).poles(speeds) for b in blocks], axis=1)
+    for k in (1, 6):
+        pm = brakectl.pole_map(fam, speeds, modes=k)
+        assert np.abs(np.sort_complex(pm.poles) - top_modes(exact, k)).max() < 1e-10
+        assert pm.residual is not None and pm.dense_speeds.size < 10
