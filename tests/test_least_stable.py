@@ -20,10 +20,10 @@ import json
 import numpy as np
 import pytest
 import scipy.linalg
+from hidden_blocks import hidden_family
 
 import brakectl
 from brakectl.cli import main
-from hidden_blocks import hidden_family
 from brakectl.models.state_family import first_order
 
 
