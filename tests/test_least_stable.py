@@ -123,12 +123,12 @@ def test_state_family_gives_the_same_modes(hidden):
 # -- disk_brake100 against the QZ eigenvalues of the linearisation pencil ----------------
 
 DISK_SPEEDS = np.linspace(2 * np.pi, 8 * np.pi, 40)
-DISK_TOL = 1e-9
-"""Largest |difference| to the pencil's poles (1/s). Measured 1.5e-11 (k = 1, 2),
-4.5e-10 (k = 5) and 3.5e-10 (k = 20, every speed dense: the difference between QZ and the
-state-matrix eigenvalues itself); the largest are real poles next to an exceptional point
-(a complex pair splitting into two real poles near 22 rad/s), whose condition is large. On
-a 200-speed grid, closer to that point, up to 2.2e-8."""
+DISK_TOL = 2e-8
+"""Largest |difference| to the pencil's poles (1/s). Measured 2.8e-11 (k = 1, 2), 8.1e-9
+(k = 5) and 3.5e-10 (k = 20, every speed dense: the difference between QZ and the
+state-matrix eigenvalues itself). The largest are real poles next to an exceptional point (a
+complex pair splitting into two real poles near 14 and 22 rad/s), whose eigenvalue condition
+is huge: there a residual of 8e-13 |A|_F moves a pole by 8e-9."""
 
 
 @pytest.fixture(scope="module")

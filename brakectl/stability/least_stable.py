@@ -14,12 +14,14 @@ with the dense spectrum wherever the verification fails:
    the largest dropped).
 2. **Ritz pairs.** At a speed the projected matrix ``V^T A(s) V = sum_i c_i(s) V^T A_i V``
    (all speeds in one batched ``numpy.linalg.eig``) gives Ritz pairs ``(theta, x = V y)``,
-   ``|x| = 1``. For the ``4 k`` of largest growth rate the residual ``r = A(s) x - theta x``
+   ``|x| = 1``. For every one with ``Im >= 0`` the residual ``r = A(s) x - theta x``
    is formed (``A_i V`` precomputed); ``theta`` is an exact eigenvalue of ``A(s) - r x^H``
    (Bauer-Fike for the residual), a state matrix within ``|r|`` (2-norm) of the true one.
    A pair *verifies* when ``|r| <= RESIDUAL_TOL |A(s)|_F`` (1e-12); the ``k`` reported are
    the least stable verified ones. (A non-normal ``A`` has spurious Ritz values, also to the
-   right of the true ones; their residual is large, so they are not reported.)
+   right of the true ones; their residual is large, so they are not reported.) A speed
+   where a pair that nearly verifies (residual up to ``SUSPECT``, 1e-9) is less stable
+   than the ``k``-th verified one is sent to the dense spectrum (step 4).
 3. **Checks between samples.** At the middle speed of every interval between neighbouring
    dense speeds the dense spectrum is computed too, and the ``k`` verified Ritz values must be
    its ``k`` least stable (to ``MATCH_TOL |A(s)|_F``). Where they are not (a true pole whose
@@ -27,8 +29,9 @@ with the dense spectrum wherever the verification fails:
    join ``V`` and both halves of the interval are checked again, until every check agrees,
    or ``V`` would have more than ``N/2`` columns (then a projected eigenproblem costs about as
    much as the dense one, and every speed is computed densely).
-4. **Every other speed** gets the verified Ritz values; where fewer than ``k`` verify, the
-   ``k`` least stable of the dense spectrum (``SpeedFamily.poles``, as for the full pole map).
+4. **Every other speed** gets the verified Ritz values; where fewer than ``k`` verify (or
+   one nearly verifies, step 2), the ``k`` least stable of the dense spectrum
+   (``SpeedFamily.poles``, as for the full pole map).
 
 What is verified: each reported pole is an exact pole of a state matrix within the result's
 ``residual`` (relative to ``|A(s)|_F``) of ``A(s)``; at dense speeds the poles are LAPACK's
@@ -72,11 +75,12 @@ MATCH_TOL = 1e-10
 the two differ by about 3e-12 of ``|A|_F`` for ``disk_brake100``), far below the distance
 to a different pole."""
 
-CANDIDATES = 4
-"""Ritz values checked per speed, as a multiple of ``k``: the ``k`` reported are the least
-stable of those that verify. Spurious Ritz values lie among the true ones (for
-``disk_brake100`` the 5 least stable true ones were the 6th, 9th, 13th, 15th and 18th Ritz
-value by growth rate at one speed), so checking only ``k`` would reject good subspaces."""
+SUSPECT = 1e-9
+"""A Ritz pair with a relative residual between ``RESIDUAL_TOL`` and this, less stable than
+the ``k``-th verified one, sends its speed to the dense spectrum: next to an exceptional point
+of ``disk_brake100`` a true pole's Ritz pair had 1.04e-12 (its condition is large) and was
+silently replaced by the next verified pole; the spurious Ritz values seen elsewhere had
+2e-8 and more."""
 
 _DROP = 1e-12
 """Basis directions with a singular value below this fraction of the largest are dropped."""
@@ -160,16 +164,25 @@ class _Subspace:
         self.vectors: list[np.ndarray] = []
         self.exact: dict[int, np.ndarray] = {}  # sample index -> its least stable poles
 
+    def matrix(self, speed: float) -> np.ndarray:
+        """``A(speed)`` (balanced)."""
+        return sum(c * t for c, t in zip(_coefficients(np.array(speed)), self.terms,
+                                         strict=True))
+
     def decompose(self, index: int, speed: float, k: int) -> np.ndarray:
         """Dense eigen-decomposition at one speed: stores the ``k`` least stable poles in
         ``exact`` and returns the real basis vectors of the ``keep`` least stable modes."""
-        A = sum(c * t for c, t in zip(_coefficients(np.array(speed)), self.terms, strict=True))
-        w, X = np.linalg.eig(A)
+        w, X = np.linalg.eig(self.matrix(speed))
         self.exact[index] = w[_top_modes(w, k)]
         pick = _top_modes(w, self.keep)
         X = X[:, pick]
         complex_ = w[pick].imag != 0
         return np.hstack([X.real, X.imag[:, complex_]])
+
+    def check(self, index: int, speed: float, k: int) -> None:
+        """Dense eigenvalues (no vectors) at a check speed, stored in ``exact``."""
+        w = np.linalg.eigvals(self.matrix(speed))
+        self.exact[index] = w[_top_modes(w, k)]
 
     def basis(self) -> bool:
         """Orthonormalise the sample vectors; False when that needs more than ``cap``."""
@@ -195,15 +208,15 @@ class _Subspace:
 
     def ritz(self, s: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
         """The ``k`` least stable *verified* Ritz values at speeds ``s``, least stable
-        first, and their relative residuals (``inf`` where fewer than ``k`` of the
-        ``CANDIDATES * k`` least stable Ritz values verify).
+        first, and their relative residuals (``inf`` where fewer than ``k`` Ritz values
+        verify, or where one that nearly verifies is less stable than the ``k``-th).
 
         A non-normal ``A(s)`` can have spurious Ritz values (in its field of values, not
         near any eigenvalue), also to the right of the true ones; their residual is large.
         """
         c = _coefficients(s)
         theta, Y = np.linalg.eig(np.einsum("si,imn->smn", c, self.H))
-        idx = _top_modes(theta, min(theta.shape[1], CANDIDATES * k))
+        idx = _top_modes(theta, theta.shape[1])  # every Ritz value, by growth rate
         theta = np.take_along_axis(theta, idx, axis=1)
         Y = np.take_along_axis(Y, idx[:, None, :], axis=2)  # (S, m, C), unit columns
         X = self.V @ Y  # (S, N, C), unit columns
@@ -213,8 +226,14 @@ class _Subspace:
         ok = (rel <= RESIDUAL_TOL) & (theta.imag >= 0)
         # verified ones first (stable sort keeps the order by growth rate), then the others
         order = np.argsort(~ok, axis=1, kind="stable")[:, :k]
+        kth = np.take_along_axis(theta.real, order[:, -1:], axis=1)
+        # a pair that does not verify but comes close, less stable than the k-th verified
+        # one: likely a true pole resolved too coarsely (next to an exceptional point), so
+        # the k verified ones may not be the k least stable
+        doubt = np.any((rel > RESIDUAL_TOL) & (rel <= SUSPECT) & (theta.imag >= 0)
+                       & (theta.real > kth), axis=1)
         theta = np.take_along_axis(theta, order, axis=1)
-        rel = np.where(np.take_along_axis(ok, order, axis=1),
+        rel = np.where(np.take_along_axis(ok, order, axis=1) & ~doubt[:, None],
                        np.take_along_axis(rel, order, axis=1), np.inf)
         return theta, rel
 
@@ -236,12 +255,12 @@ def least_stable_poles(model, speeds: np.ndarray, modes: int) -> LeastStable:
     """
     from threadpoolctl import threadpool_limits
 
-    terms = state_terms(model)
-    size = terms[0].shape[0]
-    k = check_modes(modes, size)
     s = np.asarray(speeds, dtype=float)
-    terms = _balanced(terms, s[(len(s) - 1) // 2])
     with threadpool_limits(limits=1, user_api="blas"):
+        terms = state_terms(model)
+        size = terms[0].shape[0]
+        k = check_modes(modes, size)
+        terms = _balanced(terms, s[(len(s) - 1) // 2])
         sub = _Subspace(terms, keep=min(size, math.ceil(MARGIN * k) + 2), cap=size // 2)
         samples = sorted({0, (len(s) - 1) // 2, len(s) - 1})
         for i in samples:
@@ -249,21 +268,23 @@ def least_stable_poles(model, speeds: np.ndarray, modes: int) -> LeastStable:
             if sum(v.shape[1] for v in sub.vectors) > 2 * sub.cap:
                 break  # too many directions even if the samples shared half of them
         ok = sub.basis()
-        open_ = list(zip(samples, samples[1:], strict=False))  # intervals not yet accepted
+        open_ = list(zip(samples, samples[1:], strict=False))  # intervals to check
+        accepted: dict[int, tuple[int, int]] = {}  # check speed -> its interval
         while ok:
-            mids = [(a + b) // 2 for a, b in open_ if b - a > 1]
-            if not mids:
+            new = {(a + b) // 2: (a, b) for a, b in open_ if b - a > 1}
+            for g in new:
+                sub.check(g, s[g], k)
+            todo = {**accepted, **new}  # earlier checks again: the basis has changed
+            if not todo:
                 break
-            vectors = {g: sub.decompose(g, s[g], k) for g in mids if g not in sub.exact}
-            theta, rel = sub.ritz(s[mids], k)
-            agree = [_same_poles(theta[j], sub.exact[g], rel[j], sub.norm(s[g]))
-                     for j, g in enumerate(mids)]
-            split = [g for g, same in zip(mids, agree, strict=True) if not same]
+            theta, rel = sub.ritz(s[list(todo)], k)
+            split = [g for j, g in enumerate(todo)
+                     if not _same_poles(theta[j], sub.exact[g], rel[j], sub.norm(s[g]))]
+            accepted = {g: iv for g, iv in todo.items() if g not in split}
             if not split:
                 break
-            sub.vectors.extend(vectors[g] for g in split if g in vectors)
-            open_ = [iv for a, b in open_ for g in [(a + b) // 2] if g in split
-                     for iv in ((a, g), (g, b))]
+            sub.vectors.extend(sub.decompose(g, s[g], k) for g in split)
+            open_ = [half for g in split for a, b in [todo[g]] for half in ((a, g), (g, b))]
             ok = sub.basis()
         poles = np.empty((len(s), k), dtype=complex)
         residual = None
