@@ -89,9 +89,8 @@ def loop_poles_brake_matrices(params, speeds):
     return out
 
 
-def numpy_batched(params, speeds):
-    """Stacked state matrices by broadcasting, one batched eigenvalue call (one thread)."""
-    fam = brakectl.brake_family(params)
+def stacked_state_matrices(fam, speeds):
+    """The state matrices of every speed, stacked by broadcasting (as a numpy user would)."""
     n = fam.n
     Minv = np.linalg.inv(fam.M)
     s = np.asarray(speeds)[:, None, None]
@@ -99,7 +98,12 @@ def numpy_batched(params, speeds):
     A[:, :n, n:] = np.eye(n)
     A[:, n:, :n] = -Minv @ (fam.K0 + s**2 * fam.K2)
     A[:, n:, n:] = -Minv @ (fam.C0 + fam.C1 / s + s * fam.G)
-    return np.linalg.eigvals(A)
+    return A
+
+
+def numpy_batched(params, speeds):
+    """Stacked state matrices by broadcasting, one batched eigenvalue call (one thread)."""
+    return np.linalg.eigvals(stacked_state_matrices(brakectl.brake_family(params), speeds))
 
 
 def pole_map_one_cpu(params, speeds):
@@ -192,25 +196,14 @@ def main(grids=GRIDS):
               f"{t_bm / t_pm:>16.1f} {t_loop / t_1:>9.1f} {cpu[0] / cpu[3]:>13.1f} "
               f"{t_np / t_pm:>14.2f} {cpu[4] / cpu[3]:>14.2f} {diff:>13.2g} {rounds:>6d} "
               f"{load:>5.2f}", flush=True)
-    OUT.mkdir(parents=True, exist_ok=True)
-    with open(OUT / "benchmark_poles.csv", "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=COLUMNS)
-        w.writeheader()
-        w.writerows(rows)
-    print(f"wrote {OUT / 'benchmark_poles.csv'}")
+    write_csv("benchmark_poles.csv", COLUMNS, rows)
 
 def numpy_top(fam, speeds, k, threads):
     """Dense eigenvalues of the stacked state matrices in one call, then the ``k`` largest
     real parts among the poles with ``Im >= 0`` per speed."""
     from threadpoolctl import threadpool_limits
 
-    n = fam.n
-    Minv = np.linalg.inv(fam.M)
-    s = np.asarray(speeds)[:, None, None]
-    A = np.zeros((len(speeds), 2 * n, 2 * n))
-    A[:, :n, n:] = np.eye(n)
-    A[:, n:, :n] = -Minv @ (fam.K0 + s**2 * fam.K2)
-    A[:, n:, n:] = -Minv @ (fam.C0 + fam.C1 / s + s * fam.G)
+    A = stacked_state_matrices(fam, speeds)
     with threadpool_limits(limits=threads, user_api="blas"):
         w = np.linalg.eigvals(A)
     key = np.where(w.imag >= 0, w.real, -np.inf)
@@ -222,10 +215,10 @@ MODES_COLUMNS = ("modes", "modes_s", "numpy_top_s", "full_s", "numpy_top_over_mo
                  "numpy_threads", "load_avg_1min")
 
 
-def main_least_stable(ks=(1, 5, 20), repeats=5):
-    """The k least stable modes of disk_brake100 over 200 speeds, three ways."""
+def main_least_stable(ks=(1, 5, 20), repeats=5, n_speeds=200):
+    """The k least stable modes of disk_brake100 over ``n_speeds`` speeds, three ways."""
     fam = brakectl.load_model("disk_brake100").dense()
-    speeds = np.linspace(2 * np.pi, 8 * np.pi, 200)
+    speeds = np.linspace(2 * np.pi, 8 * np.pi, n_speeds)
     t0 = time.perf_counter()
     numpy_top(fam, speeds, 20, None)
     t_default = time.perf_counter() - t0
@@ -259,12 +252,17 @@ def main_least_stable(ks=(1, 5, 20), repeats=5):
         print(f"{k:>3d} {wall[0]:>8.3f} {wall[1]:>11.3f} {wall[2]:>7.3f} "
               f"{wall[1] / wall[0]:>11.2f} {wall[2] / wall[0]:>10.2f} {dev:>12.2g} "
               f"{pm.dense_speeds.size:>5d} {res:>9} {load:>5.2f}", flush=True)
+    write_csv("benchmark_poles_modes.csv", MODES_COLUMNS, rows)
+
+
+def write_csv(name, columns, rows):
+    """Write ``rows`` (dicts) to ``analyses/out/name``."""
     OUT.mkdir(parents=True, exist_ok=True)
-    with open(OUT / "benchmark_poles_modes.csv", "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=MODES_COLUMNS)
+    with open(OUT / name, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=columns)
         w.writeheader()
         w.writerows(rows)
-    print(f"wrote {OUT / 'benchmark_poles_modes.csv'}")
+    print(f"wrote {OUT / name}")
 
 
 if __name__ == "__main__":

@@ -133,6 +133,15 @@ def test_benchmark_poles_quick(load, monkeypatch, tmp_path):
     assert float(rows[1][rows[0].index("max_pole_difference_1_s")]) < 1e-9
 
 
+def test_benchmark_poles_modes_quick(load, tmp_path):
+    """The k-least-stable side by side on 12 speeds: our modes against the dense numpy ones
+    (the deviation column; measured 1.5e-11)."""
+    m = load("benchmark_poles")
+    m.main_least_stable(ks=(2,), repeats=1, n_speeds=12)
+    rows = _rows(tmp_path / "benchmark_poles_modes.csv")
+    assert float(rows[1][rows[0].index("max_deviation_1_s")]) < 1e-9
+
+
 def test_benchmark_simulate_quick(load, monkeypatch):
     m = load("benchmark_simulate")
     monkeypatch.setattr(m, "DURATION", 0.01)

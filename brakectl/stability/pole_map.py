@@ -112,10 +112,11 @@ class PoleMap:
     modes : int or None
         ``k`` of ``pole_map(..., modes=k)``; ``None``: every pole.
     residual : float or None
-        With ``modes``: the largest residual ``|A(s) x - lambda x| / |A(s)|_F`` (unit ``x``)
-        of a pole taken from the subspace, i.e. each such pole is an exact pole of a state
-        matrix within that relative distance of ``A(s)``; ``None`` when every speed was
-        computed densely (or without ``modes``).
+        With ``modes``: the largest residual ``|A(s) x - lambda x| / |A(s)|_F`` (unit ``x``,
+        state matrix balanced by a fixed diagonal similarity) of a pole taken from the
+        subspace, i.e. each such pole is an exact pole of a state matrix within that
+        relative distance of ``A(s)``; ``None`` when every speed was computed densely (or
+        without ``modes``).
     dense_speeds : ndarray of int
         With ``modes``: indices of the speeds where the full dense spectrum was computed
         (subspace samples and every speed where the subspace did not verify); there the
