@@ -111,6 +111,9 @@ def test_two_modes_stay_on_their_branches(hidden):
     im = pm.poles.imag
     assert {round(float(np.median(col))) for col in im.T} == {10, 20}
     assert np.all(np.ptp(im, axis=0) < 0.1)
+    d = pm.to_dict()
+    assert d["modes"] == 2 and all(len(row) == 2 for row in d["poles"])
+    assert d["dense_speeds"] == pm.dense_speeds.tolist() and d["residual"] == pm.residual
 
 
 def test_state_family_gives_the_same_modes(hidden):

@@ -170,10 +170,15 @@ class PoleMap:
 
     def to_dict(self) -> dict:
         """JSON-ready: ``{"speeds": [...], "poles": [[{"re", "im"}, ...], ...]}`` (one row
-        per speed, one entry per branch)."""
-        return {"speeds": self.speeds.tolist(),
-                "poles": [[{"re": float(p.real), "im": float(p.imag)} for p in row]
-                          for row in self.poles]}
+        per speed, one entry per branch); with ``modes`` also ``"modes"``, ``"residual"``
+        (``null`` when every speed is dense) and ``"dense_speeds"`` (indices)."""
+        out = {"speeds": self.speeds.tolist(),
+               "poles": [[{"re": float(p.real), "im": float(p.imag)} for p in row]
+                         for row in self.poles]}
+        if self.modes is not None:
+            out.update(modes=self.modes, residual=self.residual,
+                       dense_speeds=self.dense_speeds.tolist())
+        return out
 
     def plot_campbell(self, fig=None, **kwargs):
         """Campbell diagram of the least stable branches over speed; see
