@@ -26,8 +26,9 @@ with the dense spectrum wherever the verification fails:
    dense speeds the dense spectrum is computed too, and the ``k`` verified Ritz values must be
    its ``k`` least stable (to ``MATCH_TOL |A(s)|_F``). Where they are not (a true pole whose
    Ritz pair does not verify, e.g. next to an exceptional point), that speed's eigenvectors
-   join ``V`` and both halves of the interval are checked again, until every check agrees,
-   or ``V`` would have more than ``N/2`` columns (then a projected eigenproblem costs about as
+   join ``V`` and both halves of the interval are checked (and every earlier check is
+   repeated with the grown ``V``), until every check agrees, or ``V`` would have more than
+   ``N/2`` columns (then a projected eigenproblem costs about as
    much as the dense one, and every speed is computed densely).
 4. **Every other speed** gets the verified Ritz values; where fewer than ``k`` verify (or
    one nearly verifies, step 2), the ``k`` least stable of the dense spectrum
@@ -39,8 +40,8 @@ What is verified: each reported pole is an exact pole of a state matrix within t
 times that distance (first order). What is assumed: that the reported ``k`` *are* the ``k``
 least stable, i.e. that between two dense speeds no pole missing from the subspace becomes
 less stable than the ``k``-th reported one. It holds at every dense speed (the result's
-``dense_speeds``: samples, checks and fallbacks), where the dense spectrum is reported and
-was compared with the subspace's.
+``dense_speeds``: samples, checks and fallbacks), where the dense spectrum is reported; at
+the check speeds the subspace's ``k`` were found equal to it.
 
 Examples
 --------
