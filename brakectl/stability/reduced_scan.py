@@ -55,6 +55,9 @@ FULL_COUNT_MAX_DOF = 500
 """Up to this size the unstable counts at the range ends are also taken from the full model's
 dense eigenvalues (0.3 s each at 500 DOF)."""
 _MAX_ROUNDS = 8
+_DROP = 1e-13
+"""A new direction of relative M-norm below this (after two Gram-Schmidt passes) is already in
+the span, to rounding."""
 
 
 @dataclass(frozen=True)
@@ -165,7 +168,9 @@ def _enrich(V: np.ndarray, M, vectors) -> np.ndarray:
             for _ in range(2):
                 w = w - base @ (base.T @ (M @ w))
             nrm = math.sqrt(max(float(w @ (M @ w)), 0.0))
-            if nrm > 1e-8 * math.sqrt(max(float(part @ (M @ part)), 1e-300)):
+            # keep a direction down to rounding level: a mode shape that is within 1e-10 of
+            # the span still needs that 1e-10 (dropping below 1e-8 stalled the repair there)
+            if nrm > _DROP * math.sqrt(max(float(part @ (M @ part)), 1e-300)):
                 cols.append((w / nrm)[:, None])
     return np.hstack(cols)
 
