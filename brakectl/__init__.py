@@ -21,6 +21,7 @@ _PUBLIC = {
     "brakectl.models.family": ("SpeedFamily", "as_family"),
     "brakectl.models.model_file": ("load_model",),
     "brakectl.models.state_family": ("StateFamily",),
+    "brakectl.models.hidden_brakes": ("hidden_brakes",),
     "brakectl.models.brake": ("brake_family", "brake_matrices", "brake_system",
                               "contact_direction"),
     "brakectl.models.coupled": ("CoupledMatrices", "coupled_matrices", "linear_matrices",
