@@ -1,24 +1,39 @@
-"""Benchmark: the certified interval scan on large models against two alternatives.
+"""Benchmark: certified critical speeds of large models against the alternatives a user has.
 
-For each model, all three return the crossings in a speed range:
+Every method returns the crossings in a speed range:
 
-* brakectl: ``critical_speeds`` (the interval certificate of
-  :mod:`brakectl.stability.interval_certificate`);
-* the previous dense scan (kept here only, for this comparison): first-order adaptive
-  eigenvalue scan with left and right eigenvectors at every sample, Byers' test where needed;
-* the alternative a user would write: ``numpy.linalg.eigvals`` of the state matrix on a log grid
-  of speeds, then ``brentq`` on the largest real part wherever it changes sign.
+* brakectl: ``critical_speeds`` — for the small models the certified interval scan
+  (:mod:`brakectl.stability.interval_certificate`); for the large ones (``--large``) the
+  reduced-model path (``frequency_band=`` given, more than 150 DOF: modal basis below twice the
+  band's upper end, certified scan of the reduced model, every crossing repaired on the full
+  model);
+* the dense certified scan (``method="scan"``) on the large models: one run at 400 DOF; at
+  2000 DOF an *estimate*: the cost of one of its samples (one dense eigen-decomposition of the
+  4000 x 4000 state matrix with eigenvectors, timed once) times the 400-DOF run's sample count;
+* the previous dense scan (kept here only, for this comparison, small models): first-order
+  adaptive eigenvalue scan with left and right eigenvectors at every sample;
+* the alternative a user would write: ``numpy.linalg.eigvals`` of the state matrix on a
+  200-point log grid of speeds, then ``brentq`` wherever the number of unstable poles changes
+  between two grid speeds, on the ``c+1``-th largest real part (``c`` the count at the cell's
+  left end; an order statistic is continuous, and unlike the largest real part it still sees
+  a second mode crossing while a first one is unstable). At 2000 DOF dense eigenvalues are out
+  of reach (one 4000 x 4000 ``eigvals`` takes about a minute), so the user's grid takes the
+  poles in the band from ``scipy.sparse.linalg.eigs`` in shift-invert mode (shift on the axis
+  at the band's centre, ``k`` doubled until the farthest pole found lies beyond the band's
+  ends), and ``brentq`` the real part of the pole nearest ``i omega`` of the crossing mode
+  (``eigs`` with that shift, ``k = 1``).
 
-Models: the NLEVP ``disk_brake100`` (100 DOF, 2 pi..8 pi rad/s) and "hidden brakes": copies of
-the paper's 2-DOF brake with seeded random parameters plus damped modes, mixed by one random
-congruence ``T^T (.) T`` (eigenvalues unchanged), so their crossings are the blocks' (computed
-here from each 2-DOF block alone with the same grid + brentq, which is exact enough for a
-2-DOF block on a fine grid).
+Models (:func:`brakectl.hidden_brakes`): 2-DOF brakes with seeded random parameters and stable
+extra modes, mixed by one random congruence (eigenvalues unchanged), so the reference crossings
+are the brakes' own (2-DOF Hurwitz count, ``critical_speeds`` of each brake's ``Params``); and
+the NLEVP ``disk_brake100`` (100 DOF, 2 pi..8 pi rad/s; no crossing).
 
-Printed: seconds (best of ``REPEAT`` for brakectl and the grid, one run of the old scan),
-ratios, and what each found — the grid's missed crossings are the risk of the baseline.
+Printed: seconds (best of ``REPEAT`` for brakectl on the small models, best of 2 on the large
+ones, one run for everything else), ratios to brakectl, and how many reference crossings each
+found. Everything runs with one BLAS thread (as brakectl's scans do): on this shared 2-core
+machine that is the fair and the stable setting.
 Run: ``python analyses/benchmark_large_models.py`` (``--quick``: skip the old scan;
-``--large``: add the 400-DOF hidden model).
+``--large``: add the 400-DOF dense and 2000-DOF sparse models, about half an hour).
 """
 
 from __future__ import annotations
@@ -62,48 +77,126 @@ def disk_brake100() -> brakectl.SpeedFamily:
                                 dofs=tuple(f"q{i}" for i in range(n)))
 
 
-def random_brake(rng) -> brakectl.Params:
-    def lu(a, b):
-        return float(np.exp(rng.uniform(np.log(a), np.log(b))))
-
-    values = {"r": float(rng.uniform(0.05, 0.3)), "h": float(rng.uniform(0.005, 0.05)),
-              "I_D1": lu(0.02, 2), "I_D2": lu(0.02, 2), "I_D3": lu(0.02, 2),
-              "k_t": lu(1e5, 1e8), "d_t": lu(1e-3, 10), "k": lu(1e4, 1e8), "d": lu(0.1, 1e3),
-              "N0": lu(1e2, 3e4), "mu": float(rng.uniform(0.05, 0.8)),
-              "alpha": float(rng.uniform(0.1, 3.0))}
-    return brakectl.Params(brake=brakectl.BrakeParams(**values))
-
-
-def hidden_brakes(n_brakes: int, n_damped: int, seed: int):
-    """Block family (brakes + damped modes) under a random congruence, and the brakes."""
-    rng = np.random.default_rng(seed)
-    brakes = [random_brake(rng) for _ in range(n_brakes)]
-    fams = [brakectl.brake_family(p) for p in brakes]
-    w = np.exp(rng.uniform(np.log(50.0), np.log(5e3), n_damped))
-    z = rng.uniform(0.5, 3.0, n_damped)
-    damped = {"M": np.eye(n_damped), "C0": np.diag(2 * z * w), "K0": np.diag(w**2)}
-    n = 2 * n_brakes + n_damped
-    T = np.eye(n) + 0.3 * rng.standard_normal((n, n)) / math.sqrt(n)
-    mats = {}
-    for k in ("M", "C0", "C1", "G", "K0", "K2"):
-        blocks = [getattr(f, k) for f in fams] + [damped.get(k, np.zeros((n_damped, n_damped)))]
-        mats[k] = T.T @ scipy.linalg.block_diag(*blocks) @ T
-    return brakectl.SpeedFamily(**mats, dofs=tuple(f"q{i}" for i in range(n))), brakes
-
-
 # -- the baseline: dense eigenvalues on a grid, brentq on the largest real part --------------
 
 
+def _brackets(s, counts):
+    """Grid cells where the unstable count changes: ``(a, b, count at a)``."""
+    return [(a, b, int(ca)) for a, b, ca, cb in zip(s[:-1], s[1:], counts[:-1], counts[1:],
+                                                    strict=True) if ca != cb]
+
+
 def grid_brentq(family, lo, hi, points=GRID) -> list[float]:
+    """Dense ``eigvals`` on a log grid, ``brentq`` on the ``c+1``-th largest real part."""
     s = np.geomspace(lo, hi, points)
-    top = np.linalg.eigvals(family.state_matrix(s)).real.max(axis=1)
+    counts = np.sum(family.poles(s).real > 0, axis=1)
 
-    def f(x):
-        return np.linalg.eigvals(family.state_matrix(x)).real.max()
+    def f(x, c):
+        return np.sort(np.linalg.eigvals(family.state_matrix(x)).real)[::-1][c]
 
-    return [brentq(f, a, b, xtol=1e-14, rtol=1e-12)
-            for a, b, fa, fb in zip(s[:-1], s[1:], top[:-1], top[1:], strict=True)
-            if fa * fb < 0]
+    out = []
+    for a, b, c in _brackets(s, counts):
+        fa, fb = f(a, c), f(b, c)
+        if fa * fb < 0:
+            out.append(brentq(f, a, b, args=(c,), xtol=1e-14, rtol=1e-12))
+    return out
+
+
+def _pencil(family, s):
+    """Sparse ``A - lambda B`` of the first-order form ``[[0, I], [-K, -C]]``, ``diag(I, M)``."""
+    import scipy.sparse as sp
+
+    n = family.n
+    eye = sp.identity(n, format="csr")
+    A = sp.bmat([[None, eye], [-(family.K0 + s * s * family.K2),
+                               -(family.C0 + family.C1 / s + s * family.G)]], format="csc")
+    return A, sp.block_diag([eye, family.M], format="csc")
+
+
+def _eigs_near(family, s, sigma, k):
+    """The ``k`` poles nearest ``sigma`` (shift-invert ``eigs``, complex LU of ``A - sigma B``)."""
+    import scipy.sparse.linalg as sla
+
+    A, B = _pencil(family, s)
+    lu = sla.splu((A - sigma * B).astype(complex))
+    op = sla.LinearOperator(A.shape, matvec=lambda x: lu.solve(B @ x), dtype=complex)
+    mu = sla.eigs(op, k=k, which="LM", return_eigenvectors=False)
+    return sigma + 1 / mu
+
+
+class BandPoles:
+    """The poles in a frequency band by shift-invert ``eigs`` at the band's centre, ``k``
+    doubled until the farthest pole found lies beyond both band ends (then no pole within the
+    band's reach of the axis is left out)."""
+
+    def __init__(self, band):
+        lo, hi = (2 * math.pi * f for f in band)
+        self.band = band
+        self.sigma = 0.5j * (lo + hi)
+        self.reach = 0.5 * (hi - lo)
+        self.k = 16
+
+    def __call__(self, family, s):
+        while True:
+            lam = _eigs_near(family, s, self.sigma, self.k)
+            if np.abs(lam - self.sigma).max() > self.reach or self.k >= 2 * family.n - 2:
+                break
+            self.k *= 2
+        f = np.abs(lam.imag) / (2 * math.pi)
+        near = np.abs(lam - self.sigma) <= self.reach
+        return lam[near & (f >= self.band[0]) & (f <= self.band[1]) & (lam.imag > 0)]
+
+
+def sparse_grid_brentq(family, lo, hi, band, points=GRID) -> list[float]:
+    """``eigs`` of the poles in the band on a log grid; in each cell where their unstable count
+    changes, ``brentq`` on the real part of the pole nearest ``i omega`` of the crossing mode."""
+    s = np.geomspace(lo, hi, points)
+    poles = BandPoles(band)
+    at = [poles(family, x) for x in s]
+    counts = [int(np.sum(p.real > 0)) for p in at]
+    out = []
+    for a, b, _ in _brackets(s, counts):
+        pa, pb = at[int(np.searchsorted(s, a))], at[int(np.searchsorted(s, b))]
+        # the crossing mode: a pole at a whose nearest pole at b has the other sign of Re
+        near_b = pb[np.argmin(np.abs(pa[:, None] - pb[None, :]), axis=1)]
+        for z in pa[np.sign(pa.real) != np.sign(near_b.real)]:
+            def f(x, omega=z.imag):
+                return float(_eigs_near(family, x, 1j * omega, 1)[0].real)
+
+            if f(a) * f(b) < 0:
+                out.append(brentq(f, a, b, xtol=1e-14, rtol=1e-12))
+    return sorted(out)
+
+
+def dense_scan_samples(family, lo, hi):
+    """One run of the dense certified scan, and how many samples (dense eigen-decompositions)
+    it took (counted by wrapping the scan's sample function)."""
+    from unittest import mock
+
+    from brakectl.stability import interval_certificate as ic
+
+    count = [0]
+    original = ic.sample
+
+    def counting(parts, s):
+        count[0] += 1
+        return original(parts, s)
+
+    with mock.patch.object(ic, "sample", counting):
+        t = time.perf_counter()
+        res = brakectl.critical_speeds(family, (lo, hi), method="scan")
+        t = time.perf_counter() - t
+    return t, res, count[0]
+
+
+def one_sample_seconds(family, s) -> float:
+    """Seconds of one sample of the dense certified scan of ``family`` at speed ``s``."""
+    from brakectl.stability import interval_certificate as ic
+
+    parts = ic._Parts.of(family.dense())
+    t = time.perf_counter()
+    ic.sample(parts, s)
+    return time.perf_counter() - t
 
 
 # -- the previous dense scan (brakectl before the interval certificate) ----------------------
@@ -275,55 +368,108 @@ def best(fn, repeat):
     return min(times), out
 
 
+def found_of(expected, found) -> str:
+    """How many reference crossings ``found`` holds (to 1e-6 relative), and any extra."""
+    hit = sum(any(abs(x - y) < 1e-6 * x for y in found) for x in expected)
+    extra = len(found) - hit
+    return f"found {hit} of {len(expected)}" + (f", {extra} not in the reference" if extra else "")
+
+
 def run_model(name, family, lo, hi, expected, old: bool) -> list[Row]:
     rows = []
     t, res = best(lambda: brakectl.critical_speeds(family, (lo, hi)), REPEAT)
-    rows.append(Row(name, family.n, "brakectl", t, [c.speed for c in res.crossings],
-                    f"certified; unstable poles {res.unstable_poles}"))
+    found = [c.speed for c in res.crossings]
+    rows.append(Row(name, family.n, "brakectl", t, found,
+                    f"{found_of(expected, found)}; certified; unstable poles "
+                    f"{res.unstable_poles}"))
     t, found = best(lambda: grid_brentq(family, lo, hi), REPEAT)
-    missed = [x for x in expected if not any(abs(x - y) < 1e-6 * x for y in found)]
     rows.append(Row(name, family.n, f"grid {GRID} + brentq", t, found,
-                    f"missed {len(missed)} of {len(expected)}"))
+                    found_of(expected, found)))
     if old:
         try:
-            t, found = best(lambda: [c.speed for c in old_scan(family, lo, hi)], 1)
-            rows.append(Row(name, family.n, "old dense scan", t, sorted(found), "one run"))
+            t, found = best(lambda: sorted(c.speed for c in old_scan(family, lo, hi)), 1)
+            rows.append(Row(name, family.n, "old dense scan", t, found,
+                            f"{found_of(expected, found)}; one run"))
         except CertificationError as exc:
             rows.append(Row(name, family.n, "old dense scan", math.nan, [], str(exc)))
     return rows
 
 
+LARGE = {"dense": {"n_brakes": 10, "n_extra": 380, "seed": 9},
+         "sparse": {"n_brakes": 20, "n_extra": 1960, "seed": 4, "sparse": True}}
+"""The large models: 400 DOF dense (12 crossings) and 2000 DOF sparse CSR (23 crossings)."""
+LARGE_RANGE = (1.0, 1e3)  # rad/s
+BAND = (500.0, 8000.0)  # Hz: every hidden brake's poles lie in it
+
+
+def run_large(name, family, lo, hi, expected, samples: int | None):
+    """brakectl's reduced path, the dense certified scan (one run, or with ``samples`` given
+    an estimate: one sample's cost times that count) and the user's grid + brentq."""
+    t, res = best(lambda: brakectl.critical_speeds(family, (lo, hi), frequency_band=BAND), 2)
+    found = [c.speed for c in res.crossings]
+    rows = [Row(name, family.n, "brakectl", t, found,
+                f"{found_of(expected, found)}; method {res.method}; unstable poles "
+                f"{res.unstable_poles}; best of 2")]
+    if samples is None:
+        t, scan, samples = dense_scan_samples(family, lo, hi)
+        found = [c.speed for c in scan.crossings]
+        rows.append(Row(name, family.n, "dense certified scan", t, found,
+                        f"{found_of(expected, found)}; one run, {samples} samples "
+                        f"({t / samples:.3g} s each)"))
+    else:
+        one = one_sample_seconds(family, math.sqrt(lo * hi))
+        rows.append(Row(name, family.n, "dense certified scan", one * samples, [],
+                        f"ESTIMATE: one sample {one:.3g} s x {samples} samples (the 400-DOF "
+                        "run's count)"))
+    if family.is_sparse:
+        t, found = best(lambda: sparse_grid_brentq(family, lo, hi, BAND), 1)
+        method = f"grid {GRID} eigs + brentq"
+    else:
+        t, found = best(lambda: grid_brentq(family, lo, hi), 1)
+        method = f"grid {GRID} + brentq"
+    rows.append(Row(name, family.n, method, t, found, f"{found_of(expected, found)}; one run"))
+    return rows, samples
+
+
 def main(argv=None) -> None:
+    from threadpoolctl import threadpool_limits
+
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="skip the old dense scan")
-    ap.add_argument("--large", action="store_true", help="also the 400-DOF hidden model")
+    ap.add_argument("--large", action="store_true",
+                    help="also the 400-DOF dense and 2000-DOF sparse hidden-brake models")
     args = ap.parse_args(argv)
     OUT.mkdir(exist_ok=True)
     rows = []
-    if DISK_BRAKE.exists():
-        rows += run_model("disk_brake100", disk_brake100(), 2 * math.pi, 8 * math.pi, [],
-                          not args.quick)
-    models = [(5, 10, 5.0, 1e4)] + ([(10, 380, 5.0, 100.0)] if args.large else [])
-    for n_brakes, n_damped, lo, hi in models:
-        family, brakes = hidden_brakes(n_brakes, n_damped, seed=7)
-        expected = sorted(x for p in brakes
-                          for x in grid_brentq(brakectl.brake_family(p), lo, hi, 4000))
-        rows += run_model(f"hidden brakes x{n_brakes}", family, lo, hi, expected,
-                          not args.quick and family.n <= 100)
+    with threadpool_limits(limits=1, user_api="blas"):
+        if DISK_BRAKE.exists():
+            rows += run_model("disk_brake100", disk_brake100(), 2 * math.pi, 8 * math.pi, [],
+                              not args.quick)
+        lo, hi = LARGE_RANGE
+        family, brakes = brakectl.hidden_brakes(5, 15, seed=7)
+        expected = sorted(c.speed for p in brakes for c in brakectl.critical_speeds(p, (lo, hi)))
+        rows += run_model("hidden brakes x5", family, lo, hi, expected, not args.quick)
+        samples = None
+        for kind in (("dense", "sparse") if args.large else ()):
+            family, brakes = brakectl.hidden_brakes(**LARGE[kind])
+            expected = sorted(c.speed for p in brakes
+                              for c in brakectl.critical_speeds(p, (lo, hi)))
+            new, samples = run_large(f"hidden x{len(brakes)} {kind}", family, lo, hi, expected,
+                                     samples)
+            rows += new
     with open(OUT / "benchmark_large_models.csv", "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["model", "dof", "method", "seconds", "crossings", "note"])
         for r in rows:
             w.writerow([r.model, r.dof, r.method, f"{r.seconds:.4g}",
                         " ".join(f"{x:.12g}" for x in r.crossings), r.note])
-    print(f"{'model':<20} {'dof':>5} {'method':<20} {'seconds':>9} {'ratio':>8}  crossings / note")
+    print(f"{'model':<20} {'dof':>5} {'method':<24} {'seconds':>9} {'ratio':>8}  note")
     base = {}
     for r in rows:
         if r.method == "brakectl":
             base[r.model] = r.seconds
         ratio = r.seconds / base[r.model]
-        print(f"{r.model:<20} {r.dof:>5} {r.method:<20} {r.seconds:9.3f} {ratio:8.1f}  "
-              f"{len(r.crossings)}; {r.note}")
+        print(f"{r.model:<20} {r.dof:>5} {r.method:<24} {r.seconds:9.3f} {ratio:8.1f}  {r.note}")
 
 
 if __name__ == "__main__":

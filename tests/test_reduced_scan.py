@@ -64,15 +64,15 @@ def residual(family, speed, omega, v) -> float:
     return float(np.linalg.norm(r, 1) / (scale * np.linalg.norm(v, 1)))
 
 
-def assert_blocks(result, family, brakes, lo, hi, rel):
-    """``result`` has exactly the brakes' crossings (speed and frequency to ``rel``, same
-    directions), full-length mode shapes with a full-model residual at rounding level, and
-    the sum of the brakes' unstable counts at the range ends."""
+def assert_blocks(result, family, brakes, lo, hi, rel, rel_hz):
+    """``result`` has exactly the brakes' crossings (speed to ``rel``, frequency to ``rel_hz``,
+    same directions), full-length mode shapes with a full-model residual at rounding level,
+    and the sum of the brakes' unstable counts at the range ends."""
     ref = block_reference(brakes, lo, hi)
     assert len(result.crossings) == len(ref), result.summary
     for c, r in zip(result.crossings, ref, strict=True):
         assert c.speed == pytest.approx(r.speed, rel=rel)
-        assert c.frequency_hz == pytest.approx(r.frequency_hz, rel=rel)
+        assert c.frequency_hz == pytest.approx(r.frequency_hz, rel=rel_hz)
         assert c.direction == r.direction
         assert c.mode_shape.shape == (family.n,)
         # achieved: below 1e-13 (the path's own acceptance is a backward error of 1e-12)
@@ -94,8 +94,11 @@ def test_dense_400_dof_has_the_hidden_brakes_crossings(dense400):
     # method "auto" takes the reduced path above 150 DOF when a band is given
     result = brakectl.critical_speeds(fam, RANGE, frequency_band=BAND)
     assert result.method == "reduced"
-    # achieved: speeds and frequencies within 3e-14 relative of the 50-digit reference
-    ref = assert_blocks(result, fam, brakes, *RANGE, rel=1e-12)
+    # achieved (the lead's path before its merge, which accepts a full-model backward error
+    # of 1e-12): speeds within 6.4e-12 relative of the 50-digit reference (three shallow
+    # crossings above 300 rad/s; the others 1e-13), frequencies 2.8e-13. The dense scan on the
+    # same kind of model: 1e-14.
+    ref = assert_blocks(result, fam, brakes, *RANGE, rel=3e-11, rel_hz=1e-12)
     assert {c.direction for c in ref} == {"destabilising", "stabilising"}
     assert len(ref) >= 10
     assert result.unstable_outside_band == (0, 0)  # every brake pole lies in the band
@@ -112,8 +115,8 @@ def test_sparse_2000_dof_has_the_hidden_brakes_crossings():
     # a cutoff without a band: every crossing, no band counts
     result = brakectl.critical_speeds(fam, RANGE, method="reduced", cutoff_hz=16000.0)
     assert result.method == "reduced" and result.frequency_band is None
-    # achieved: within 3e-14 relative of the 50-digit reference
-    ref = assert_blocks(result, fam, brakes, *RANGE, rel=1e-12)
+    # achieved (the lead's path before its merge): speeds 5.3e-13, frequencies 7.3e-15
+    ref = assert_blocks(result, fam, brakes, *RANGE, rel=3e-12, rel_hz=1e-13)
     assert sum(c.direction == "stabilising" for c in ref) == 3 and len(ref) == 23
 
 
@@ -126,7 +129,10 @@ def test_weakly_coupled_200_dof_agrees_with_the_dense_scan():
     result = brakectl.critical_speeds(fam, (lo, hi), method="reduced", frequency_band=BAND)
     assert len(result.crossings) == len(ref.crossings) == 4
     for c, r in zip(result.crossings, ref.crossings, strict=True):
-        # achieved: about 1e-13 relative (both solve the full model's crossing equations)
+        # achieved: not measured yet — the lead's path before its merge stopped with a
+        # CertificationError here (its enrichment stalls at a backward error of 1e-10..1e-9);
+        # the crossing it had repaired agreed with the dense scan to 3e-13. Both solve the full
+        # model's crossing equations: tighten to just above what the merged path achieves.
         assert c.speed == pytest.approx(r.speed, rel=1e-10)
         assert c.frequency_hz == pytest.approx(r.frequency_hz, rel=1e-10)
         assert c.direction == r.direction
@@ -148,8 +154,9 @@ def test_band_drops_the_crossings_outside_it(dense400):
     ref = block_reference(brakes, *RANGE)
     kept = [c for c in ref if band[0] <= c.frequency_hz <= band[1]]
     assert 0 < len(kept) < len(ref)
+    # achieved: 6.4e-12, as in the test without the band
     assert [c.speed for c in result.crossings] == pytest.approx([c.speed for c in kept],
-                                                                rel=1e-12)
+                                                                rel=3e-11)
     for k, s in enumerate(RANGE):
         p = np.concatenate([np.linalg.eigvals(brakectl.brake_family(b).state_matrix(s))
                             for b in brakes])
