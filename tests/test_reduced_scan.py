@@ -105,7 +105,7 @@ def test_dense_400_dof_has_the_hidden_brakes_crossings(dense400):
 
 
 def test_sparse_2000_dof_has_the_hidden_brakes_crossings():
-    """2000 DOF, CSR with about 0.7 % non-zeros: 20 brakes (23 crossings, 3 stabilising)."""
+    """2000 DOF, CSR with about 0.37 % non-zeros: 20 brakes (23 crossings, 3 stabilising)."""
     fam, brakes = brakectl.hidden_brakes(20, 1960, seed=4, sparse=True)
     assert fam.is_sparse and fam.n == 2000
     for key in ("M", "C0", "C1", "G", "K0", "K2"):

@@ -148,10 +148,12 @@ def hidden_brakes(n_brakes: int, n_extra: int, *, seed: int, sparse: bool = Fals
         Seed of every random choice (parameters, extra modes, order, mixing): the same
         seed gives the same family.
     sparse : bool
-        ``False``: ``T = I + 0.3 G / sqrt(n)`` with ``G`` standard normal, every matrix
+        ``False``: ``T = I + 0.3 G / sqrt(n)`` with ``G`` standard normal (``|T - I|_2`` is about
+        0.6, the largest singular value of ``G / sqrt(n)`` being about 2, so ``cond T`` is
+        about 4 at most), every matrix
         dense. ``True``: the DOFs in a random order, then ``T`` unit upper triangular with
         :data:`BANDWIDTH` random bands (``det T = 1``), every matrix ``scipy.sparse`` CSR with
-        about ``(4 BANDWIDTH + 1) / n`` of its entries non-zero (0.7 % at 2000 DOFs), as the
+        about ``(2 BANDWIDTH + 1) / n`` of its entries non-zero (0.37 % at 2000 DOFs), as the
         matrices of a reduced finite-element model are.
     coupling : float
         ``0`` (default): blocks uncoupled, the crossings exactly the brakes'. ``0 < coupling
