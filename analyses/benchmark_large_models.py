@@ -431,6 +431,25 @@ def run_large(name, family, lo, hi, expected, samples: int | None):
     return rows, samples
 
 
+class Table:
+    """Rows printed as they come (a ``--large`` run takes about half an hour), with the ratio
+    to the model's brakectl row."""
+
+    def __init__(self):
+        self.rows, self.base = [], {}
+        print(f"{'model':<20} {'dof':>5} {'method':<24} {'seconds':>9} {'ratio':>8}  note",
+              flush=True)
+
+    def add(self, rows):
+        for r in rows:
+            if r.method == "brakectl":
+                self.base[r.model] = r.seconds
+            ratio = r.seconds / self.base[r.model]
+            print(f"{r.model:<20} {r.dof:>5} {r.method:<24} {r.seconds:9.3f} {ratio:8.1f}  "
+                  f"{r.note}", flush=True)
+            self.rows.append(r)
+
+
 def main(argv=None) -> None:
     from threadpoolctl import threadpool_limits
 
@@ -440,36 +459,29 @@ def main(argv=None) -> None:
                     help="also the 400-DOF dense and 2000-DOF sparse hidden-brake models")
     args = ap.parse_args(argv)
     OUT.mkdir(exist_ok=True)
-    rows = []
+    table = Table()
     with threadpool_limits(limits=1, user_api="blas"):
         if DISK_BRAKE.exists():
-            rows += run_model("disk_brake100", disk_brake100(), 2 * math.pi, 8 * math.pi, [],
-                              not args.quick)
+            table.add(run_model("disk_brake100", disk_brake100(), 2 * math.pi, 8 * math.pi, [],
+                                not args.quick))
         lo, hi = LARGE_RANGE
         family, brakes = brakectl.hidden_brakes(5, 15, seed=7)
         expected = sorted(c.speed for p in brakes for c in brakectl.critical_speeds(p, (lo, hi)))
-        rows += run_model("hidden brakes x5", family, lo, hi, expected, not args.quick)
+        table.add(run_model("hidden brakes x5", family, lo, hi, expected, not args.quick))
         samples = None
         for kind in (("dense", "sparse") if args.large else ()):
             family, brakes = brakectl.hidden_brakes(**LARGE[kind])
             expected = sorted(c.speed for p in brakes
                               for c in brakectl.critical_speeds(p, (lo, hi)))
-            new, samples = run_large(f"hidden x{len(brakes)} {kind}", family, lo, hi, expected,
-                                     samples)
-            rows += new
+            rows, samples = run_large(f"hidden x{len(brakes)} {kind}", family, lo, hi, expected,
+                                      samples)
+            table.add(rows)
     with open(OUT / "benchmark_large_models.csv", "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["model", "dof", "method", "seconds", "crossings", "note"])
-        for r in rows:
+        for r in table.rows:
             w.writerow([r.model, r.dof, r.method, f"{r.seconds:.4g}",
                         " ".join(f"{x:.12g}" for x in r.crossings), r.note])
-    print(f"{'model':<20} {'dof':>5} {'method':<24} {'seconds':>9} {'ratio':>8}  note")
-    base = {}
-    for r in rows:
-        if r.method == "brakectl":
-            base[r.model] = r.seconds
-        ratio = r.seconds / base[r.model]
-        print(f"{r.model:<20} {r.dof:>5} {r.method:<24} {r.seconds:9.3f} {ratio:8.1f}  {r.note}")
 
 
 if __name__ == "__main__":
