@@ -81,13 +81,15 @@ def disk_brake100() -> brakectl.SpeedFamily:
 
 
 def _brackets(s, counts):
-    """Grid cells where the unstable count changes: ``(a, b, count at a)``."""
-    return [(a, b, int(ca)) for a, b, ca, cb in zip(s[:-1], s[1:], counts[:-1], counts[1:],
-                                                    strict=True) if ca != cb]
+    """Grid cells where the unstable count changes: ``(a, b, smaller count at a or b)``."""
+    return [(a, b, int(min(ca, cb))) for a, b, ca, cb in zip(s[:-1], s[1:], counts[:-1],
+                                                             counts[1:], strict=True) if ca != cb]
 
 
 def grid_brentq(family, lo, hi, points=GRID) -> list[float]:
-    """Dense ``eigvals`` on a log grid, ``brentq`` on the ``c+1``-th largest real part."""
+    """Dense ``eigvals`` on a log grid, ``brentq`` on the ``c+1``-th largest real part (``c``
+    the smaller unstable count at the cell's ends: that order statistic changes sign whether
+    the crossing destabilises or stabilises)."""
     s = np.geomspace(lo, hi, points)
     counts = np.sum(family.poles(s).real > 0, axis=1)
 
@@ -149,7 +151,8 @@ class BandPoles:
 
 def sparse_grid_brentq(family, lo, hi, band, points=GRID) -> list[float]:
     """``eigs`` of the poles in the band on a log grid; in each cell where their unstable count
-    changes, ``brentq`` on the real part of the pole nearest ``i omega`` of the crossing mode."""
+    changes, ``brentq`` on the real part of the pole nearest ``i omega`` of the crossing mode
+    (``omega`` interpolated between the mode's frequencies at the cell's ends)."""
     s = np.geomspace(lo, hi, points)
     poles = BandPoles(band)
     at = [poles(family, x) for x in s]
@@ -159,8 +162,12 @@ def sparse_grid_brentq(family, lo, hi, band, points=GRID) -> list[float]:
         pa, pb = at[int(np.searchsorted(s, a))], at[int(np.searchsorted(s, b))]
         # the crossing mode: a pole at a whose nearest pole at b has the other sign of Re
         near_b = pb[np.argmin(np.abs(pa[:, None] - pb[None, :]), axis=1)]
-        for z in pa[np.sign(pa.real) != np.sign(near_b.real)]:
-            def f(x, omega=z.imag):
+        for za, zb in zip(pa, near_b, strict=True):
+            if np.sign(za.real) == np.sign(zb.real):
+                continue
+
+            def f(x, za=za, zb=zb, a=a, b=b):  # shift on the axis at the mode's frequency
+                omega = za.imag + (x - a) / (b - a) * (zb.imag - za.imag)
                 return float(_eigs_near(family, x, 1j * omega, 1)[0].real)
 
             if f(a) * f(b) < 0:
