@@ -33,7 +33,8 @@ ones, one run for everything else), ratios to brakectl, and how many reference c
 found. Everything runs with one BLAS thread (as brakectl's scans do): on this shared 2-core
 machine that is the fair and the stable setting.
 Run: ``python analyses/benchmark_large_models.py`` (``--quick``: skip the old scan;
-``--large``: add the 400-DOF dense and 2000-DOF sparse models, about half an hour).
+``--large``: add the 400-DOF dense and 2000-DOF sparse models, more than an hour: the
+dense certified scan of the 400-DOF model alone ran for more than 35 min at load 4-5).
 """
 
 from __future__ import annotations
@@ -439,7 +440,7 @@ def run_large(name, family, lo, hi, expected, samples: int | None):
 
 
 class Table:
-    """Rows printed as they come (a ``--large`` run takes about half an hour), with the ratio
+    """Rows printed as they come (a ``--large`` run takes more than an hour), with the ratio
     to the model's brakectl row."""
 
     def __init__(self):

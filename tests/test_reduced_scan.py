@@ -70,8 +70,8 @@ def assert_blocks(result, family, brakes, lo, hi, rel, rel_hz):
         assert c.frequency_hz == pytest.approx(r.frequency_hz, rel=rel_hz)
         assert c.direction == r.direction
         assert c.mode_shape.shape == (family.n,)
-        # achieved: below 1e-13 (the path's own acceptance is a backward error of 1e-12)
-        assert residual(family, c.speed, 2 * math.pi * c.frequency_hz, c.mode_shape) < 1e-11
+        # achieved: 6.1e-15 (400 DOF), 1.5e-14 (2000 DOF); the path accepts 1e-12
+        assert residual(family, c.speed, 2 * math.pi * c.frequency_hz, c.mode_shape) < 1e-13
     assert result.unstable_poles == (block_unstable(brakes, lo), block_unstable(brakes, hi))
     return ref
 
@@ -89,10 +89,10 @@ def test_dense_400_dof_has_the_hidden_brakes_crossings(dense400):
     # method "auto" takes the reduced path above 150 DOF when a band is given
     result = brakectl.critical_speeds(fam, RANGE, frequency_band=BAND)
     assert result.method == "reduced"
-    # achieved (the path accepts a full-model backward error of 1e-12): speeds within 6.4e-12
-    # relative of the 50-digit reference (three shallow crossings above 300 rad/s; the others
-    # 1e-13), frequencies 2.8e-13. The dense scan on the same kind of model: 1e-14.
-    ref = assert_blocks(result, fam, brakes, *RANGE, rel=3e-11, rel_hz=1e-12)
+    # achieved: speeds within 2.4e-12 relative of the 50-digit reference (shallow crossings
+    # above 300 rad/s; 6.4e-12 before the merge), frequencies 2.8e-13. The dense scan on the
+    # same kind of model: 1e-14.
+    ref = assert_blocks(result, fam, brakes, *RANGE, rel=1e-11, rel_hz=1e-12)
     assert {c.direction for c in ref} == {"destabilising", "stabilising"}
     assert len(ref) >= 10
     assert result.unstable_outside_band == (0, 0)  # every brake pole lies in the band
@@ -109,7 +109,7 @@ def test_sparse_2000_dof_has_the_hidden_brakes_crossings():
     # a cutoff without a band: every crossing, no band counts
     result = brakectl.critical_speeds(fam, RANGE, method="reduced", cutoff_hz=16000.0)
     assert result.method == "reduced" and result.frequency_band is None
-    # achieved: speeds 5.3e-13, frequencies 7.3e-15
+    # achieved: speeds 9.3e-13, frequencies 7.3e-15
     ref = assert_blocks(result, fam, brakes, *RANGE, rel=3e-12, rel_hz=1e-13)
     assert sum(c.direction == "stabilising" for c in ref) == 3 and len(ref) == 23
 
@@ -135,7 +135,7 @@ def test_weakly_coupled_200_dof_agrees_with_the_dense_scan():
         assert c.speed == pytest.approx(r.speed, rel=1e-10)
         assert c.frequency_hz == pytest.approx(r.frequency_hz, rel=1e-10)
         assert c.direction == r.direction
-        assert residual(fam, c.speed, 2 * math.pi * c.frequency_hz, c.mode_shape) < 1e-11
+        assert residual(fam, c.speed, 2 * math.pi * c.frequency_hz, c.mode_shape) < 1e-13
     assert result.unstable_poles == ref.unstable_poles
     assert result.unstable_outside_band == ref.unstable_outside_band
     # the coupling matters: the uncoupled brakes' crossings are off by more than 1e-4
@@ -153,9 +153,9 @@ def test_band_drops_the_crossings_outside_it(dense400):
     ref = block_reference(brakes, *RANGE)
     kept = [c for c in ref if band[0] <= c.frequency_hz <= band[1]]
     assert 0 < len(kept) < len(ref)
-    # achieved: 6.4e-12, as in the test without the band
+    # achieved: 2.4e-12, as in the test without the band
     assert [c.speed for c in result.crossings] == pytest.approx([c.speed for c in kept],
-                                                                rel=3e-11)
+                                                                rel=1e-11)
     for k, s in enumerate(RANGE):
         p = np.concatenate([np.linalg.eigvals(brakectl.brake_family(b).state_matrix(s))
                             for b in brakes])
