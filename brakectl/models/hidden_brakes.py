@@ -202,7 +202,6 @@ def hidden_brakes(n_brakes: int, n_extra: int, *, seed: int, sparse: bool = Fals
     >>> fam.is_sparse, fam.n, fam.K0.nnz / fam.n**2 < 0.05
     (True, 204, True)
     """
-    import scipy.linalg
     import scipy.sparse
 
     speed_range = tuple(float(x) for x in speed_range)
