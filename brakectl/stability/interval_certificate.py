@@ -241,11 +241,13 @@ def _blocks(S: Sample, iso: np.ndarray, m: np.ndarray, B: np.ndarray):
     where[keep] = np.arange(len(keep))
     for a, b, _ in pairs:
         where[b] = where[a]
-    import scipy.sparse
-
-    P = scipy.sparse.csr_matrix((np.ones(len(m)), (np.arange(len(m)), where)),
-                                shape=(len(m), len(keep)))
-    Bb = np.sqrt(np.asarray(P.T @ (P.T @ (B * B).T).T))
+    drop = np.asarray(drop, dtype=np.intp)
+    B2 = B * B  # sum the squares of each block's entries: rows, then columns
+    R = B2[keep]
+    R[where[drop]] += B2[drop]  # each block has one dropped member: no repeated index
+    Bb = R[:, keep]
+    Bb[:, where[drop]] += R[:, drop]
+    Bb = np.sqrt(Bb)
     mb = m[keep].copy()
     for a, b, x in pairs:
         mb[where[a]] = 1 / math.sqrt(1 / m[a] ** 2 + 1 / m[b] ** 2 + abs(x) ** 2
@@ -288,33 +290,39 @@ def _radius(t: np.ndarray, B: np.ndarray, i: int) -> float:
     return float((B[i] @ t - B[i, i] * t[i]) / t[i])
 
 
-def _second_order(S: Sample, i: int, h: float) -> float:
-    """Bound on ``|Re (c_i(s) - d_i - (s - s0) c_i'(s0))|`` for real ``|s - s0| <= h``
-    (the remainder is ``(s - s0)^2 (F_-1,ii / (s0^2 s) + F_2,ii)``, real factors)."""
-    s0, (f_m1, _, f_2) = S.s, S.diagF
-    q = 0.0
-    if f_m1 is not None:
-        q += abs(f_m1[i].real) / (s0 * s0 * (s0 - h))
-    if f_2 is not None:
-        q += abs(f_2[i].real)
-    return q * h * h
-
-
 def _clear(S: Sample, h: float, skip: int | None = None) -> bool:
     """No eigenvalue on the axis for real ``|s - s0| <= h`` (except ``skip`` and its
     conjugate): the Gershgorin system holds and every isolated complex eigenvalue keeps
-    the sign of its real part, ``|Re c(s)| > radius`` there."""
-    crit = [int(c) for c in np.flatnonzero(S.margins[1] & (S.w.imag > 0)) if c != skip]
+    the sign of its real part, ``|Re c(s)| > radius`` there (all of them at once: the
+    radii of :func:`_radius`, the slopes of :meth:`Sample.slope` and the remainders of
+    second-order remainder ``(s - s0)^2 (F_-1,ii / (s0^2 s) + F_2,ii)`` of the centre, as
+    arrays)."""
+    crit = np.flatnonzero(S.margins[1] & (S.w.imag > 0))
+    if skip is not None:
+        crit = crit[crit != skip]
     r = _scaling(S, h, crit)
     if r is None:
         return False
+    if not crit.size:
+        return True
     t, B = r
-    for k, c in enumerate(crit):
-        re, dre = S.w[c].real, h * S.slope(c).real
-        low = min(abs(re - dre), abs(re + dre)) if (re - dre) * (re + dre) > 0 else 0.0
-        if not low - _second_order(S, c, h) > _radius(t[:, k + 1], B, c) + S.absF[0][c, c]:
-            return False
-    return True
+    T = t[:, 1:]  # column k: the scaling that weights crit[k]
+    k = np.arange(crit.size)
+    tc = T[crit, k]
+    radius = (np.einsum("kj,jk->k", B[crit], T) - B[crit, crit] * tc) / tc
+    s0, (f_m1, _, f_2) = S.s, S.diagF
+    slope = sum(c * f[crit] for c, f in zip((-1 / s0**2, 1.0, 2 * s0), S.diagF, strict=True)
+                if f is not None)
+    q = np.zeros(crit.size)
+    if f_m1 is not None:
+        q += np.abs(f_m1[crit].real) / (s0 * s0 * (s0 - h))
+    if f_2 is not None:
+        q += np.abs(f_2[crit].real)
+    re = S.w[crit].real
+    dre = h * np.real(slope) if not np.isscalar(slope) else np.zeros(crit.size)
+    a, b = re - dre, re + dre
+    low = np.where(a * b > 0, np.minimum(np.abs(a), np.abs(b)), 0.0)
+    return bool(np.all(low - q * h * h > radius + S.absF[0][crit, crit]))
 
 
 def _largest(ok, s0: float, guess: float) -> float:
