@@ -93,6 +93,17 @@ def _count_below(K, M, shift: float) -> int:
     return int(np.sum(scipy.linalg.eigvalsh(D) < 0)) if D.shape[0] else 0
 
 
+def check_cutoff(cutoff_hz) -> float:
+    """``cutoff_hz`` as a positive finite float (Hz), or a one-line ``ValueError``."""
+    try:
+        cutoff_hz = float(cutoff_hz)
+    except (TypeError, ValueError):
+        raise ValueError(f"cutoff_hz must be a number in Hz, got {cutoff_hz!r}") from None
+    if not (math.isfinite(cutoff_hz) and cutoff_hz > 0):
+        raise ValueError(f"cutoff_hz must be a positive frequency in Hz, got {cutoff_hz:g}")
+    return cutoff_hz
+
+
 def undamped_modes(family: SpeedFamily, cutoff_hz: float) -> UndampedModes:
     """The undamped modes of ``(sym K0, M)`` with frequency below ``cutoff_hz``.
 
@@ -112,12 +123,7 @@ def undamped_modes(family: SpeedFamily, cutoff_hz: float) -> UndampedModes:
     ValueError
         For a cutoff that is not a positive number, or one below every mode.
     """
-    try:
-        cutoff_hz = float(cutoff_hz)
-    except (TypeError, ValueError):
-        raise ValueError(f"cutoff_hz must be a number in Hz, got {cutoff_hz!r}") from None
-    if not (math.isfinite(cutoff_hz) and cutoff_hz > 0):
-        raise ValueError(f"cutoff_hz must be a positive frequency in Hz, got {cutoff_hz:g}")
+    cutoff_hz = check_cutoff(cutoff_hz)
     n = family.n
     K, M = _symmetric(family.K0), _symmetric(family.M)
     wc2 = (2 * math.pi * cutoff_hz) ** 2

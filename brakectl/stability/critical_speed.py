@@ -588,7 +588,11 @@ def critical_speeds(model: Params | SpeedFamily | StateFamily, speed_range=DEFAU
         family = family.second_order() or family  # static feedback: quadratic again
     if frequency_band is not None:
         check_band(frequency_band)
-    if cutoff_hz is None and frequency_band is not None:
+    if cutoff_hz is not None:  # checked whatever the method: a bad value is never ignored
+        from brakectl.models.reduction import check_cutoff
+
+        cutoff_hz = check_cutoff(cutoff_hz)
+    elif frequency_band is not None:
         cutoff_hz = 2 * float(frequency_band[1])
     if method == "auto":
         quadratic = isinstance(family, SpeedFamily)

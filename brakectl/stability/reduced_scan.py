@@ -189,11 +189,12 @@ def _reduced_solution(red: SpeedFamily, s: float, omega: float, y0: np.ndarray):
     if not near:
         return None
     c = min(near, key=lambda c: abs(c.speed - s))
-    import scipy.linalg
+    return c.speed, 0.0, _null_vector(red.stiffness(c.speed))
 
-    y = scipy.linalg.null_space(red.stiffness(c.speed), rcond=1e-8)
-    y = y[:, 0] if y.shape[1] else y0
-    return c.speed, 0.0, y.astype(complex)
+
+def _null_vector(K: np.ndarray) -> np.ndarray:
+    """The right singular vector of ``K`` of its smallest singular value (complex)."""
+    return np.linalg.svd(K)[2][-1].conj().astype(complex)
 
 
 def reduced_scan(family: SpeedFamily, lo: float, hi: float, cutoff_hz: float) -> ReducedScan:
@@ -225,7 +226,9 @@ def reduced_scan(family: SpeedFamily, lo: float, hi: float, cutoff_hz: float) ->
             accepted = []
             for c in crossings:
                 omega = 2 * math.pi * c.frequency_hz
-                x = V @ c.mode_shape
+                # a divergence (omega = 0) comes without a mode shape: K_r(s)'s null vector
+                y = _null_vector(red.stiffness(c.speed)) if c.mode_shape is None else c.mode_shape
+                x = V @ y
                 eta = full.backward_error(1j * omega, c.speed, x)
                 if eta <= TOL:
                     accepted.append(ReducedCrossing(

@@ -1,0 +1,115 @@
+"""The reduced path of ``critical_speeds`` where the reduced model must be repaired.
+
+References, none through the reduced path: the divergence speed of a family from scipy's
+generalized eigenvalues of the pencil ``(K0, -K2)`` (``det K(s) = 0`` iff ``s^2`` is one);
+the oscillatory crossings from the dense certified scan (``method="scan"``, a different
+algorithm) of the same small model; inertia counts from numpy's ``eigvalsh``.
+"""
+
+import json
+import math
+
+import numpy as np
+import pytest
+import scipy.linalg
+import scipy.sparse
+from hidden_blocks import NAMES
+
+import brakectl
+from brakectl.cli import main
+from brakectl.models.reduction import _count_below, undamped_modes
+from brakectl.stability.critical_speed import divergences
+
+
+def _coupled_with_divergence(seed=3, s_div=500.0, w_div=2 * math.pi * 1500, n_stiff=0):
+    """Two paper brakes, 12 damped modes 50..4e4 rad/s and one softening DOF
+    (``K = w^2 (1 - s^2 / s_div^2)``), with stiffness couplings of the softening DOF and of a
+    brake DOF to the highest damped mode (above the cutoff, so the modal basis misses part of
+    both mode shapes), and ``n_stiff`` more damped modes 1.5e4..4e4 rad/s, mixed by a random
+    congruence."""
+    rng = np.random.default_rng(seed)
+    p = brakectl.preset("paper")
+    fams = [brakectl.brake_family(q) for q in (p, p.with_value("mu", 0.5))]
+    w = np.concatenate([np.geomspace(1.5e4, 4e4, n_stiff), np.geomspace(50.0, 4e4, 12)])
+    z = rng.uniform(0.5, 3.0, 12)
+    z = np.concatenate([rng.uniform(0.5, 3.0, n_stiff), z])
+    high = {"M": np.eye(len(w)), "C0": np.diag(2 * z * w), "K0": np.diag(w**2)}
+    soft = {"M": 1.0, "C0": 2 * 0.05 * w_div, "K0": w_div**2, "K2": -w_div**2 / s_div**2}
+    mats = {k: scipy.linalg.block_diag(*[getattr(f, k) for f in fams],
+                                       high.get(k, 0 * high["M"]), [[soft.get(k, 0.0)]])
+            for k in NAMES}
+    K0 = mats["K0"]
+    K0[-1, -2] = K0[-2, -1] = 0.2 * w_div * w[-1]
+    K0[0, -2] = K0[-2, 0] = 0.05 * math.sqrt(abs(K0[0, 0])) * w[-1]
+    n = K0.shape[0]
+    T = np.eye(n) + 0.3 * rng.standard_normal((n, n)) / np.sqrt(n)
+    return brakectl.SpeedFamily(**{k: T.T @ mats[k] @ T for k in NAMES})
+
+
+def test_a_divergence_is_repaired_on_the_full_model():
+    fam = _coupled_with_divergence()
+    cutoff = 1800.0
+    ev = scipy.linalg.eigvals(fam.K0, -fam.K2)
+    ref_div = np.sqrt(ev[np.isfinite(ev) & (ev.real > 0)].real)  # 489.87 rad/s
+    assert len(ref_div) == 1
+    # the modal basis alone misses the divergence (so the repair is what finds it)
+    red = fam.project(undamped_modes(fam, cutoff).vectors)
+    (d0,) = [c.speed for c in divergences(red, 1.0, 1000.0)]
+    assert abs(d0 / ref_div[0] - 1) > 1e-6
+    scan = brakectl.critical_speeds(fam, (1.0, 1000.0), method="scan")
+    got = brakectl.critical_speeds(fam, (1.0, 1000.0), method="reduced", cutoff_hz=cutoff)
+    assert got.reduction["rounds"] >= 2 and got.reduction["basis"] > got.reduction["modes"]
+    assert got.reduction["backward_error"] < 1e-12  # achieved 4e-17
+    assert got.unstable_poles == scan.unstable_poles == (0, 5)
+    assert len(got.crossings) == len(scan.crossings) == 3
+    for c, r in zip(got.crossings, scan.crossings, strict=True):
+        assert c.direction == r.direction
+        assert c.speed == pytest.approx(r.speed, rel=1e-11)  # achieved 2.4e-12
+        assert c.frequency_hz == pytest.approx(r.frequency_hz, rel=1e-12, abs=1e-12)
+    div = got.crossings[-1]
+    assert div.frequency_hz == 0.0 and div.direction == "destabilising"
+    assert div.speed == pytest.approx(ref_div[0], rel=1e-13)  # achieved 0 (equal floats)
+
+
+def test_cli_cutoff_reduces_a_large_model_and_writes_the_reduction_to_json(tmp_path, capsys):
+    """167 DOF (above REDUCE_ABOVE_DOF): ``--cutoff`` alone takes the reduced path; the
+    crossings are the dense scan's of the same model; a bad cutoff is one line, status 2."""
+    fam = _coupled_with_divergence(n_stiff=150)
+    path = tmp_path / "m.npz"
+    np.savez(path, **{k: getattr(fam, k) for k in NAMES})
+    assert main(["critical-speed", "--model", str(path), "--range", "1:1000",
+                 "--cutoff", "1800", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["reduction"]["modes"] == 14 and out["reduction"]["backward_error"] < 1e-12
+    small = brakectl.critical_speeds(_coupled_with_divergence(), (1.0, 1000.0), method="scan")
+    # the 150 stiff modes are uncoupled from the rest (before the congruence): same crossings
+    assert [c["speed"] for c in out["crossings"]] == pytest.approx(
+        [c.speed for c in small.crossings], rel=1e-11)
+    for bad in ("abc", "-1", "nan", "0"):
+        assert main(["critical-speed", "--model", str(path), "--range", "1:1000",
+                     "--cutoff", bad]) == 2, bad
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "cutoff" in err[0]
+
+
+@pytest.mark.parametrize("cutoff", ["abc", -1.0, float("nan")])
+def test_a_bad_cutoff_is_refused_whatever_the_method(cutoff):
+    with pytest.raises(ValueError, match="cutoff_hz"):
+        brakectl.critical_speeds(brakectl.preset("paper"), (1.0, 100.0), cutoff_hz=cutoff)
+
+
+def test_sparse_inertia_with_and_without_symmetric_pivots():
+    """Negative inertia of sparse ``K - shift M`` against numpy's eigvalsh: a chain (the
+    symmetric-pivoting LU), one with zero diagonal entries (no pivot on the diagonal: the
+    dense Bunch-Kaufman fallback) and a shift on an eigenvalue (exactly singular)."""
+    n = 60
+    K = scipy.sparse.diags([2 * np.ones(n), -np.ones(n - 1), -np.ones(n - 1)], [0, 1, -1],
+                           format="csc")
+    M = scipy.sparse.identity(n, format="csc")
+    w = np.linalg.eigvalsh(K.toarray())
+    for shift in (0.5 * (w[9] + w[10]), -1.0, 5.0):
+        assert _count_below(K, M, shift) == int(np.sum(w < shift))
+    Z = scipy.sparse.kron(scipy.sparse.identity(n // 2), [[0.0, 1.0], [1.0, 0.0]], format="csc")
+    assert _count_below(Z, M, 0.0) == n // 2  # eigenvalues +-1, half negative
+    D = scipy.sparse.diags(np.arange(n, dtype=float), format="csc")  # shift 3 is eigenvalue 3
+    assert _count_below(D, M, 3.0) == 3
