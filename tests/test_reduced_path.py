@@ -113,3 +113,37 @@ def test_sparse_inertia_with_and_without_symmetric_pivots():
     assert _count_below(Z, M, 0.0) == n // 2  # eigenvalues +-1, half negative
     D = scipy.sparse.diags(np.arange(n, dtype=float), format="csc")  # shift 3 is eigenvalue 3
     assert _count_below(D, M, 3.0) == 3
+
+
+@pytest.mark.parametrize("n, sparse", [(40, False), (1100, True)])  # eigh; Lanczos
+@pytest.mark.parametrize("error", [-1, 1])
+def test_the_eigensolver_confirms_the_inertia_count(monkeypatch, n, sparse, error):
+    """A wrong count (one mode fewer or more than below the cutoff) is refused by the
+    eigensolver's one extra value, on the dense and the Lanczos path."""
+    import brakectl.models.reduction as reduction
+
+    main_ = scipy.sparse.diags([np.full(n, 2e6), -1e6 * np.ones(n - 1), -1e6 * np.ones(n - 1)],
+                               [0, 1, -1], format="csr")
+    M = scipy.sparse.identity(n, format="csr")
+    mats = {"M": M, "C0": 0.01 * main_, "K0": main_}
+    fam = brakectl.SpeedFamily.from_terms(mats if sparse else
+                                          {k: X.toarray() for k, X in mats.items()})
+    w = np.linalg.eigvalsh(main_.toarray())
+    cutoff = math.sqrt(0.5 * (w[9] + w[10])) / (2 * math.pi)  # 10 modes below
+    assert undamped_modes(fam, cutoff).count == 10
+    true_count = reduction._count_below
+    monkeypatch.setattr(reduction, "_count_below",
+                        lambda K, M, shift: true_count(K, M, shift) + (error if shift > 0 else 0))
+    with pytest.raises(ValueError, match="counts 1[01]|counts 9"):
+        undamped_modes(fam, cutoff)
+
+
+def test_a_static_closed_loop_takes_the_reduced_path_as_a_quadratic_model():
+    """Rate feedback on the paper brake is quadratic again (``second_order``); its crossing
+    against the first-order scan of the closed loop's state matrix (a different family)."""
+    cl = brakectl.closed_loop(brakectl.preset("paper"), np.eye(2), sensors=("q1_dot", "q2_dot"))
+    ref = brakectl.critical_speeds(cl, (1.0, 100.0), method="scan")
+    got = brakectl.critical_speeds(cl, (1.0, 100.0), method="reduced", cutoff_hz=3000.0)
+    assert got.method == "reduced" and len(got.crossings) == len(ref.crossings) == 1
+    # achieved 2e-13 relative (16.6202378489 rad/s)
+    assert got.crossings[0].speed == pytest.approx(ref.crossings[0].speed, rel=1e-11)

@@ -132,25 +132,31 @@ def undamped_modes(family: SpeedFamily, cutoff_hz: float) -> UndampedModes:
         raise ValueError(f"no undamped mode lies below cutoff_hz = {cutoff_hz:g} Hz; raise the "
                          "cutoff (or the band) above the model's lowest natural frequency")
     if is_sparse(K) or is_sparse(M):
-        if n <= _DENSE_MAX_DOF or 10 * count > n or count >= n - 1:
+        if n <= _DENSE_MAX_DOF or 10 * count > n or count >= n - 2:
             K = K.toarray() if is_sparse(K) else K
             M = M.toarray() if is_sparse(M) else M
+    # one mode more than counted (if there is one), so that the eigensolver confirms the
+    # count from both sides: `count` values below the cutoff and the next one above it
+    want = min(count + 1, n)
     if is_sparse(K) or is_sparse(M):
-        w, V = _lanczos(K, M, count, wc2)
+        w, V = _lanczos(K, M, want, wc2)
     else:
         import scipy.linalg
 
-        w, V = scipy.linalg.eigh(np.asarray(K), np.asarray(M), subset_by_index=(0, count - 1))
-    if len(w) != count or w.max() >= wc2:
-        raise ValueError(f"the eigensolver found {len(w)} modes below {cutoff_hz:g} Hz where "
+        w, V = scipy.linalg.eigh(np.asarray(K), np.asarray(M), subset_by_index=(0, want - 1))
+    found = int(np.sum(w < wc2))
+    if len(w) != want or found != count:
+        raise ValueError(f"the eigensolver found {found} modes below {cutoff_hz:g} Hz where "
                          f"the inertia of K - omega^2 M counts {count}: modes cluster at the "
                          "cutoff; move it a little")
+    w, V = w[:count], V[:, :count]
     f = np.sign(w) * np.sqrt(np.abs(w)) / (2 * math.pi)
     return UndampedModes(vectors=V, frequencies_hz=f, cutoff_hz=cutoff_hz)
 
 
 def _lanczos(K, M, count: int, wc2: float):
-    """The ``count`` lowest eigenpairs by shift-invert Lanczos, shifted below the lowest."""
+    """The ``count`` lowest eigenpairs by shift-invert Lanczos, shifted below the lowest
+    (``count < n - 1``, as ``eigsh`` needs)."""
     import scipy.sparse.linalg
 
     shift = -1e-3 * wc2

@@ -557,7 +557,8 @@ def critical_speeds(model: Params | SpeedFamily | StateFamily, speed_range=DEFAU
         reduced path; the certified interval scan
         (:mod:`brakectl.stability.interval_certificate`) else. A first-order family is
         scanned unless it is a closed loop with a static controller
-        (``ClosedLoop.second_order()``), which is quadratic again. ``reduced`` analyses the
+        (``ClosedLoop.second_order()``), which is quadratic again (also for ``reduced``,
+        which needs a quadratic model). ``reduced`` analyses the
         model on its undamped modes below ``cutoff_hz``, with every crossing repaired and
         checked on the full model (:mod:`brakectl.stability.reduced_scan`; what it proves
         and assumes is in ``docs/stability.md``).
@@ -584,7 +585,7 @@ def critical_speeds(model: Params | SpeedFamily | StateFamily, speed_range=DEFAU
     """
     family = as_family(model)
     lo, hi = check_range(speed_range)
-    if method == "auto" and isinstance(family, StateFamily):
+    if method in ("auto", "reduced") and isinstance(family, StateFamily):
         family = family.second_order() or family  # static feedback: quadratic again
     if frequency_band is not None:
         check_band(frequency_band)

@@ -28,9 +28,9 @@ in the loop:
    eigenvalues.
 
 What is proven and what is assumed is stated in ``docs/stability.md`` ("Large models"): every
-reported crossing is a crossing of the full model (backward error ~1e-13) and no crossing of
-the reduced model is missed; that the full model has no crossing that the modal basis below
-the cutoff does not see is the assumption of modal truncation.
+reported crossing is a crossing of the full model (backward error below :data:`TOL`) and no
+crossing of the reduced model is missed; that the full model has no crossing that the modal
+basis below the cutoff does not see is the assumption of modal truncation.
 """
 
 from __future__ import annotations
