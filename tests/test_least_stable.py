@@ -15,12 +15,14 @@ References, all independent of ``brakectl.stability.least_stable``:
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import numpy as np
 import pytest
 import scipy.linalg
 from hidden_blocks import hidden_family
+from reference_crossings import state_matrix
 
 import brakectl
 from brakectl.cli import main
@@ -204,15 +206,20 @@ def test_cli_bad_modes(capsys):
     assert rc == 2 and out == "" and err.count("\n") == 1 and "modes" in err
 
 
-def test_hidden_brakes_against_their_blocks():
-    """Three paper brakes and 60 damped modes hidden by a congruence (tests/hidden_blocks):
-    the least stable modes are poles of the 2-DOF blocks, computed from the blocks alone.
-    Measured 4.4e-11 1/s (k = 1 and 6) on |lambda| up to 1.1e4."""
+@pytest.mark.parametrize("sparse", [False, True])
+def test_hidden_brakes_against_their_blocks(sparse):
+    """Three paper brakes and 60 damped modes hidden by a congruence (tests/hidden_blocks;
+    dense, or a sparse congruence of a sparse family): the least stable modes are poles of
+    the 2-DOF blocks, numpy eigenvalues of the blocks' state matrices typed from the spec
+    (tests/reference_crossings, no brakectl). Measured 3.5e-11..5.4e-11 1/s (k = 1 and 6)
+    on |lambda| up to 1.1e4."""
     p = brakectl.preset("paper")
     blocks = [p, p.with_value("k", p.brake.k * 1.3), p.with_value("mu", 0.5)]
-    fam = hidden_family(blocks, 60, seed=1)
+    fam = hidden_family(blocks, 60, seed=1, sparse=sparse)
     speeds = np.linspace(1.0, 30.0, 100)
-    exact = np.concatenate([brakectl.brake_family(b).poles(speeds) for b in blocks], axis=1)
+    exact = np.array([np.concatenate([np.linalg.eigvals(
+        state_matrix(dataclasses.asdict(b.brake), b.model, s)) for b in blocks])
+        for s in speeds])
     for k in (1, 6):
         pm = brakectl.pole_map(fam, speeds, modes=k)
         assert np.abs(np.sort_complex(pm.poles) - top_modes(exact, k)).max() < 1e-10
