@@ -147,3 +147,26 @@ def test_a_static_closed_loop_takes_the_reduced_path_as_a_quadratic_model():
     assert got.method == "reduced" and len(got.crossings) == len(ref.crossings) == 1
     # achieved 2e-13 relative (16.6202378489 rad/s)
     assert got.crossings[0].speed == pytest.approx(ref.crossings[0].speed, rel=1e-11)
+
+
+def test_lanczos_with_negative_stiffness_modes_against_closed_form():
+    """A sparse fixed-free chain (1100 DOF: the Lanczos path) softened by ``c M`` so that its
+    three lowest modes have negative stiffness (indefinite ``K0``): eigenvalues
+    ``4 (k/m) sin^2((2j - 1) pi / (2 (2n + 1))) - c`` in closed form."""
+    n, k, m = 1100, 1e6, 0.5
+    j = np.arange(1, n + 1)
+    lam = 4 * k / m * np.sin((2 * j - 1) * math.pi / (2 * (2 * n + 1))) ** 2
+    c = 0.5 * (lam[2] + lam[3])
+    main_ = np.full(n, 2 * k)
+    main_[-1] = k
+    K = scipy.sparse.diags([main_, -k * np.ones(n - 1), -k * np.ones(n - 1)], [0, 1, -1],
+                           format="csr") - c * m * scipy.sparse.identity(n, format="csr")
+    M = m * scipy.sparse.identity(n, format="csr")
+    fam = brakectl.SpeedFamily.from_terms({"M": M, "C0": 1e-3 * M, "K0": K})
+    w = lam - c
+    f = np.sign(w) * np.sqrt(np.abs(w)) / (2 * math.pi)
+    modes = undamped_modes(fam, 0.5 * (f[19] + f[20]))
+    assert modes.count == 20 and np.sum(modes.frequencies_hz < 0) == 3
+    # achieved 3.3e-12 Hz absolute on the softened lowest modes (|f| 1.1..1.9 Hz), 2.8e-12
+    # relative on the others (K's condition ~ n^2)
+    np.testing.assert_allclose(modes.frequencies_hz, f[:20], rtol=1e-11, atol=1e-11)
