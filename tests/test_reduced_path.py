@@ -170,3 +170,25 @@ def test_lanczos_with_negative_stiffness_modes_against_closed_form():
     # achieved 3.3e-12 Hz absolute on the softened lowest modes (|f| 1.1..1.9 Hz), 2.8e-12
     # relative on the others (K's condition ~ n^2)
     np.testing.assert_allclose(modes.frequencies_hz, f[:20], rtol=1e-11, atol=1e-11)
+
+
+def test_enrich_keeps_a_direction_down_to_rounding_and_drops_one_in_the_span():
+    """``_enrich`` against explicit linear algebra: a vector in the span adds nothing; one
+    with a 1e-10 component out of the span adds exactly that direction (M-normalised)."""
+    from brakectl.stability.reduced_scan import _enrich
+
+    rng = np.random.default_rng(0)
+    n = 50
+    R = rng.standard_normal((n, n))
+    M = R @ R.T + n * np.eye(n)  # symmetric positive definite
+    L = np.linalg.cholesky(M)
+    Q = np.linalg.qr(rng.standard_normal((n, 6)))[0]
+    B = scipy.linalg.solve_triangular(L.T, Q)  # B^T M B = I
+    V, u = B[:, :5], B[:, 5]
+    x = V @ rng.standard_normal(5)
+    assert _enrich(V, M, [x + 0j]).shape[1] == 5
+    W = _enrich(V, M, [x + 1e-10 * u + 1j * x])
+    assert W.shape[1] == 6
+    np.testing.assert_allclose(W.T @ M @ W, np.eye(6), atol=1e-14)  # achieved 4.4e-16
+    # the new column is +-u: achieved 3.3e-12 (the 1e-10 component, after two passes)
+    assert abs(abs(float(W[:, 5] @ M @ u)) - 1) < 1e-10
