@@ -85,6 +85,12 @@ def test_cli_cutoff_reduces_a_large_model_and_writes_the_reduction_to_json(tmp_p
     # the 150 stiff modes are uncoupled from the rest (before the congruence): same crossings
     assert [c["speed"] for c in out["crossings"]] == pytest.approx(
         [c.speed for c in small.crossings], rel=1e-11)
+    # between the crossings (30..400 rad/s: none in the dense scan's list) no backward error
+    assert not [c for c in small.crossings if 30 <= c.speed <= 400]
+    assert main(["critical-speed", "--model", str(path), "--range", "30:400",
+                 "--cutoff", "1800", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["crossings"] == [] and out["reduction"]["backward_error"] is None
     for bad in ("abc", "-1", "nan", "0"):
         assert main(["critical-speed", "--model", str(path), "--range", "1:1000",
                      "--cutoff", bad]) == 2, bad

@@ -119,7 +119,7 @@ class CriticalSpeeds(ResultSequence):
         For ``method="reduced"``: ``cutoff_hz``, ``modes`` (undamped modes below it),
         ``basis`` (size of the final basis, with the full-model mode shapes added),
         ``rounds`` (scans of the reduced model) and ``backward_error`` (largest of the
-        crossings on the full model).
+        crossings on the full model; ``None`` without a crossing).
 
     Examples
     --------
@@ -655,7 +655,7 @@ def _reduced_result(model, family, lo, hi, cutoff_hz, band) -> CriticalSpeeds:
     result = dataclasses.replace(result, reduction=MappingProxyType({
         "cutoff_hz": scan.modes.cutoff_hz, "modes": scan.modes.count,
         "basis": int(scan.basis.shape[1]), "rounds": scan.rounds,
-        "backward_error": max((c.backward_error for c in scan.crossings), default=0.0)}))
+        "backward_error": max((c.backward_error for c in scan.crossings), default=None)}))
     return result if band is None else restrict_to_band(result, band, scan.reduced)
 
 
