@@ -198,3 +198,12 @@ def test_enrich_keeps_a_direction_down_to_rounding_and_drops_one_in_the_span():
     np.testing.assert_allclose(W.T @ M @ W, np.eye(6), atol=1e-14)  # achieved 4.4e-16
     # the new column is +-u: achieved 3.3e-12 (the 1e-10 component, after two passes)
     assert abs(abs(float(W[:, 5] @ M @ u)) - 1) < 1e-10
+
+
+def test_a_cutoff_below_the_band_is_refused():
+    """The band's modes above the cutoff would be missing from the basis: one line."""
+    fam = _coupled_with_divergence()
+    with pytest.raises(ValueError, match="below the band's upper end") as err:
+        brakectl.critical_speeds(fam, (1.0, 100.0), method="reduced", cutoff_hz=1500.0,
+                                 frequency_band=(1000.0, 2000.0))
+    assert "\n" not in str(err.value)

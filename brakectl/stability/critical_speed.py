@@ -643,6 +643,11 @@ def _reduced_result(model, family, lo, hi, cutoff_hz, band) -> CriticalSpeeds:
     if cutoff_hz is None:
         raise ValueError("method='reduced' needs a cutoff_hz (the highest undamped mode kept) "
                          "or a frequency_band (the cutoff is then twice its upper end)")
+    if band is not None and cutoff_hz < float(band[1]):
+        raise ValueError(f"cutoff_hz = {cutoff_hz:g} Hz lies below the band's upper end "
+                         f"({float(band[1]):g} Hz): the modes of the band above it would be "
+                         "missing from the modal basis; give a cutoff of at least the band's "
+                         "upper end (default twice it)")
     from brakectl.stability.reduced_scan import reduced_scan
 
     scan = reduced_scan(family, lo, hi, cutoff_hz)
