@@ -119,7 +119,7 @@ class CriticalSpeeds(ResultSequence):
         For ``method="reduced"``: ``cutoff_hz``, ``modes`` (undamped modes below it),
         ``basis`` (size of the final basis, with the full-model mode shapes added),
         ``rounds`` (scans of the reduced model) and ``backward_error`` (largest of the
-        crossings on the full model).
+        crossings on the full model; ``None`` without a crossing).
 
     Examples
     --------
@@ -557,7 +557,8 @@ def critical_speeds(model: Params | SpeedFamily | StateFamily, speed_range=DEFAU
         reduced path; the certified interval scan
         (:mod:`brakectl.stability.interval_certificate`) else. A first-order family is
         scanned unless it is a closed loop with a static controller
-        (``ClosedLoop.second_order()``), which is quadratic again. ``reduced`` analyses the
+        (``ClosedLoop.second_order()``), which is quadratic again (also for ``reduced``,
+        which needs a quadratic model). ``reduced`` analyses the
         model on its undamped modes below ``cutoff_hz``, with every crossing repaired and
         checked on the full model (:mod:`brakectl.stability.reduced_scan`; what it proves
         and assumes is in ``docs/stability.md``).
@@ -584,11 +585,15 @@ def critical_speeds(model: Params | SpeedFamily | StateFamily, speed_range=DEFAU
     """
     family = as_family(model)
     lo, hi = check_range(speed_range)
-    if method == "auto" and isinstance(family, StateFamily):
+    if method in ("auto", "reduced") and isinstance(family, StateFamily):
         family = family.second_order() or family  # static feedback: quadratic again
     if frequency_band is not None:
         check_band(frequency_band)
-    if cutoff_hz is None and frequency_band is not None:
+    if cutoff_hz is not None:  # checked whatever the method: a bad value is never ignored
+        from brakectl.models.reduction import check_cutoff
+
+        cutoff_hz = check_cutoff(cutoff_hz)
+    elif frequency_band is not None:
         cutoff_hz = 2 * float(frequency_band[1])
     if method == "auto":
         quadratic = isinstance(family, SpeedFamily)
@@ -638,6 +643,11 @@ def _reduced_result(model, family, lo, hi, cutoff_hz, band) -> CriticalSpeeds:
     if cutoff_hz is None:
         raise ValueError("method='reduced' needs a cutoff_hz (the highest undamped mode kept) "
                          "or a frequency_band (the cutoff is then twice its upper end)")
+    if band is not None and cutoff_hz < float(band[1]):
+        raise ValueError(f"cutoff_hz = {cutoff_hz:g} Hz lies below the band's upper end "
+                         f"({float(band[1]):g} Hz): the modes of the band above it would be "
+                         "missing from the modal basis; give a cutoff of at least the band's "
+                         "upper end (default twice it)")
     from brakectl.stability.reduced_scan import reduced_scan
 
     scan = reduced_scan(family, lo, hi, cutoff_hz)
@@ -650,7 +660,7 @@ def _reduced_result(model, family, lo, hi, cutoff_hz, band) -> CriticalSpeeds:
     result = dataclasses.replace(result, reduction=MappingProxyType({
         "cutoff_hz": scan.modes.cutoff_hz, "modes": scan.modes.count,
         "basis": int(scan.basis.shape[1]), "rounds": scan.rounds,
-        "backward_error": max((c.backward_error for c in scan.crossings), default=0.0)}))
+        "backward_error": max((c.backward_error for c in scan.crossings), default=None)}))
     return result if band is None else restrict_to_band(result, band, scan.reduced)
 
 
