@@ -207,3 +207,21 @@ def test_a_cutoff_below_the_band_is_refused():
         brakectl.critical_speeds(fam, (1.0, 100.0), method="reduced", cutoff_hz=1500.0,
                                  frequency_band=(1000.0, 2000.0))
     assert "\n" not in str(err.value)
+
+
+def test_boundary_over_a_factor_of_a_large_sparse_model_takes_the_reduced_path():
+    """stability_boundary with cutoff_hz on a 154-DOF sparse model: every member on the reduced
+    path; the member at friction 1.1 against the dense certified scan of that member (an
+    independent algorithm: the whole state matrix, no modal basis)."""
+    fam, _ = brakectl.hidden_brakes(2, 150, seed=9, sparse=True)
+    base = {k: getattr(fam, k) for k in ("M", "C0", "G", "K0", "K2")}
+    fam = brakectl.SpeedFamily.from_terms(base, {"friction": {"C1": fam.C1}}, {"friction": 1.0})
+    b = brakectl.stability_boundary(fam, "friction", [0.9, 1.1], (1.0, 1e3), progress=False,
+                                    cutoff_hz=16000.0)
+    assert [r.method for r in b.results] == ["reduced", "reduced"]
+    ref = brakectl.critical_speeds(fam.with_value("friction", 1.1), (1.0, 1e3), method="scan")
+    got = b.results[1]
+    assert len(got) == len(ref) > 0
+    # achieved: 3.0e-14 relative (both solve the full model's crossing equations)
+    assert [c.speed for c in got] == pytest.approx([c.speed for c in ref], rel=1e-13)
+    assert [c.direction for c in got] == [c.direction for c in ref]

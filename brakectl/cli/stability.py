@@ -75,6 +75,12 @@ def _cmd_poles(args) -> int:
     return 0
 
 
+def _add_cutoff(p) -> None:
+    p.add_argument("--cutoff", type=float, metavar="HZ",
+                   help="analyse a model above 150 DOF on its undamped modes below HZ, checked "
+                   "on the full model (default with --band: twice its upper end)")
+
+
 def _with(args) -> str:
     """`` with controller FILE`` when ``--controller`` is given."""
     return f" with controller {args.controller}" if args.controller else ""
@@ -149,7 +155,8 @@ def _cmd_boundary(args) -> int:
                 os.remove(args.csv)
         except OSError as exc:
             raise ValueError(f"cannot write --csv {args.csv!r}: {exc.strerror}") from None
-    results = [stability_boundary(b, name, values, args.range, frequency_band=args.band)
+    results = [stability_boundary(b, name, values, args.range, frequency_band=args.band,
+                                  cutoff_hz=args.cutoff)
                for b in bases]
     if args.csv is not None:
         with open(args.csv, "w", newline="") as out:
@@ -202,9 +209,7 @@ def register(sub) -> None:
     add_controller_option(p)
     p.add_argument("--band", type=_band_arg, metavar="LO:HI",
                    help="report only modes with frequency in LO..HI Hz, e.g. 1000:16000")
-    p.add_argument("--cutoff", type=float, metavar="HZ",
-                   help="analyse a model above 150 DOF on its undamped modes below HZ, checked "
-                   "on the full model (default with --band: twice its upper end)")
+    _add_cutoff(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_cmd_critical_speed)
 
@@ -221,6 +226,7 @@ def register(sub) -> None:
     add_controller_option(p)
     p.add_argument("--band", type=_band_arg, metavar="LO:HI",
                    help="report only modes with frequency in LO..HI Hz, e.g. 1000:16000")
+    _add_cutoff(p)
     out = p.add_mutually_exclusive_group()
     out.add_argument("--json", action="store_true", help="print one JSON object")
     out.add_argument("--csv", metavar="PATH", help="write the boundary as CSV")

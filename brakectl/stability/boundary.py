@@ -337,7 +337,8 @@ def _quadratic(family):
 
 def stability_boundary(model: Params | SpeedFamily | StateFamily, name: str, values,
                        speed_range=DEFAULT_RANGE, *, progress: bool | None = None,
-                       frequency_band=None) -> StabilityBoundary:
+                       frequency_band=None, cutoff_hz: float | None = None
+                       ) -> StabilityBoundary:
     """Crossing speeds in ``speed_range`` for each value of parameter ``name``.
 
     Parameters
@@ -359,6 +360,10 @@ def stability_boundary(model: Params | SpeedFamily | StateFamily, name: str, val
     frequency_band : (float, float), optional
         ``(lo, hi)`` in Hz: only crossings of modes in this band (see
         :func:`brakectl.critical_speeds`).
+    cutoff_hz : float, optional
+        A model above 150 DOF is analysed at each value on its undamped modes below this
+        (Hz; default with a band: twice its upper end), checked on the full model (see
+        :func:`brakectl.critical_speeds`, ``method="reduced"``).
 
     Returns
     -------
@@ -396,7 +401,9 @@ def stability_boundary(model: Params | SpeedFamily | StateFamily, name: str, val
                       show=progress) as bar:
         for start in range(0, len(variants), chunk_size):
             models = variants[start : start + chunk_size]
-            chunk = [_quadratic(as_family(p).dense()) for p in models]
+            chunk = [_quadratic(as_family(p)) for p in models]
+            if two_dof:  # the batched continuation works on dense arrays
+                chunk = [f.dense() for f in chunk]
             for v, fam in zip(vals[start : start + chunk_size], chunk, strict=True):
                 if isinstance(fam, SpeedFamily):  # a first-order family has no C0, C1
                     check_damped(fam, where=f"at {name} = {v:g}: ")
@@ -406,8 +413,8 @@ def stability_boundary(model: Params | SpeedFamily | StateFamily, name: str, val
                     found = [restrict_to_band(r, frequency_band) for r in found]
                 results.extend(found)
             else:  # m: a result's model; with a band, a large model takes the reduced path
-                results.extend(critical_speeds(m, (lo, hi), frequency_band=frequency_band)
-                               for m in models)
+                results.extend(critical_speeds(m, (lo, hi), frequency_band=frequency_band,
+                                               cutoff_hz=cutoff_hz) for m in models)
             bar.update(len(chunk))
     branch_ids = []
     prev, prev_ids, next_id = (), (), 0

@@ -41,7 +41,7 @@ from typing import NamedTuple
 import numpy as np
 import scipy.linalg
 
-from brakectl.models.family import SpeedFamily, as_family
+from brakectl.models.family import SpeedFamily, as_family, is_sparse
 from brakectl.models.params import Params
 from brakectl.models.state_family import StateFamily
 from brakectl.results import ResultSequence, describe_model
@@ -222,7 +222,10 @@ def check_damped(family: SpeedFamily, where: str = "") -> None:
     marginally stable, its poles on the axis over whole speed intervals, and no crossing
     is isolated -- a count would be decided by rounding.
     """
-    if not (np.any(family.C0) or np.any(family.C1)):
+    def nonzero(X) -> bool:
+        return bool(X.count_nonzero()) if is_sparse(X) else bool(np.any(X))
+
+    if not (nonzero(family.C0) or nonzero(family.C1)):
         raise CertificationError(
             f"{where}the model has no damping (C0 = C1 = 0): it is at best marginally stable, "
             "with poles on the imaginary axis over whole speed intervals, so no crossing is "
