@@ -12,12 +12,17 @@ from collections.abc import Sequence
 
 
 def describe_model(model) -> str:
-    """A few words for a repr: ``Params(four_contact)``, ``SpeedFamily(n=8)``."""
+    """A few words for a repr: ``Params(four_contact)``, ``SpeedFamily(n=8)``,
+    ``SpeedFamily('disk_brake100', n=100)`` (a family's name when it has one)."""
     kind = getattr(model, "model", None)
     if isinstance(kind, str):
         return f"Params({kind})"
     n = getattr(model, "n", None)
-    return f"{type(model).__name__}(n={n})" if n is not None else type(model).__name__
+    if n is None:
+        return type(model).__name__
+    name = getattr(model, "name", None)
+    label = f"{name!r}, " if isinstance(name, str) and name else ""
+    return f"{type(model).__name__}({label}n={n})"
 
 
 class ResultSequence(Sequence):

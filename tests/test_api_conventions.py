@@ -429,3 +429,14 @@ def test_report_parameter_table_says_derived_or_set():
                                                         rel=1e-5)
     assert "derived from the damping ratio zeta_y1 = 0.05" in rows["gear.C_y1"][4]
     assert "zeta_m" in rows["gear.c_m"][4]
+
+
+def test_repr_names_a_named_family():
+    """A result's repr names the family as its model file does (``name = "disk_brake100"`` in
+    brakectl/data/disk_brake100/disk_brake100.toml), and stays short."""
+    fam = brakectl.load_model("disk_brake100")
+    text = repr(brakectl.pole_map(fam, [7.0, 8.0]))
+    assert "model=SpeedFamily('disk_brake100', n=100)" in text and len(text) < 200
+    anonymous = brakectl.SpeedFamily.from_terms({"M": np.eye(2), "C0": np.eye(2),
+                                                  "K0": np.eye(2)})
+    assert "model=SpeedFamily(n=2)" in repr(brakectl.pole_map(anonymous, [1.0]))
