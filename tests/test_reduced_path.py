@@ -225,3 +225,17 @@ def test_boundary_over_a_factor_of_a_large_sparse_model_takes_the_reduced_path()
     # achieved: 3.0e-14 relative (both solve the full model's crossing equations)
     assert [c.speed for c in got] == pytest.approx([c.speed for c in ref], rel=1e-13)
     assert [c.direction for c in got] == [c.direction for c in ref]
+
+
+def test_mixed_sparse_and_dense_storage():
+    """A family with some matrices sparse and some dense (a model file's missing matrix is a
+    dense zero) on the reduced path, against the dense certified scan of the same model (it
+    raised AttributeError on the dense ones before)."""
+    fam, _ = brakectl.hidden_brakes(2, 150, seed=9, sparse=True)
+    mixed = brakectl.SpeedFamily(M=fam.M, C0=fam.C0.toarray(), C1=fam.C1, G=fam.G, K0=fam.K0,
+                                 K2=np.zeros((fam.n, fam.n)))
+    got = brakectl.critical_speeds(mixed, (1.0, 1e3), cutoff_hz=16000.0)
+    ref = brakectl.critical_speeds(mixed, (1.0, 1e3), method="scan")
+    assert got.method == "reduced" and len(got) == len(ref) > 0
+    # achieved: 2.3e-14 relative
+    assert [c.speed for c in got] == pytest.approx([c.speed for c in ref], rel=1e-13)

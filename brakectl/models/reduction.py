@@ -70,6 +70,17 @@ def _symmetric(X):
     return 0.5 * (X + X.T)
 
 
+def same_storage(mats) -> list:
+    """``mats`` all sparse (CSR) if any is, else as they are: a family may store some
+    matrices sparse and others dense (a model file's missing matrix is a dense zero), and
+    a sum of the two kinds is neither."""
+    if not any(is_sparse(X) for X in mats):
+        return list(mats)
+    import scipy.sparse
+
+    return [scipy.sparse.csr_matrix(X) for X in mats]
+
+
 def _count_below(K, M, shift: float) -> int:
     """Eigenvalues of ``(K, M)`` below ``shift``: negative inertia of ``K - shift M``."""
     A = K - shift * M
@@ -125,7 +136,7 @@ def undamped_modes(family: SpeedFamily, cutoff_hz: float) -> UndampedModes:
     """
     cutoff_hz = check_cutoff(cutoff_hz)
     n = family.n
-    K, M = _symmetric(family.K0), _symmetric(family.M)
+    K, M = (_symmetric(X) for X in same_storage([family.K0, family.M]))
     wc2 = (2 * math.pi * cutoff_hz) ** 2
     count = _count_below(K, M, wc2)
     if count == 0:

@@ -40,8 +40,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from brakectl.models.family import SpeedFamily, is_sparse
-from brakectl.models.reduction import UndampedModes, undamped_modes
+from brakectl.models.family import MATRICES, SpeedFamily, is_sparse
+from brakectl.models.reduction import UndampedModes, same_storage, undamped_modes
 from brakectl.stability.certification import CertificationError
 
 TOL = 1e-12
@@ -89,12 +89,8 @@ class _Full:
     """The full model's quadratic matrix, its factorisations and norms (sparse or dense)."""
 
     def __init__(self, family: SpeedFamily):
-        self.f = family
         self.sparse = family.is_sparse
-        if self.sparse:
-            self.mats = [getattr(family, k).tocsr() for k in ("M", "C0", "C1", "G", "K0", "K2")]
-        else:
-            self.mats = [np.asarray(getattr(family, k)) for k in ("M", "C0", "C1", "G", "K0", "K2")]
+        self.mats = same_storage([getattr(family, k) for k in MATRICES])
 
     @staticmethod
     def _norm(X) -> float:
