@@ -535,11 +535,15 @@ def scan_crossings(family: SpeedFamily | StateFamily, lo: float, hi: float
         scan = certified_scan(family, lo, hi, [c.speed for c in divs],
                               [_signed(c) for c in divs],
                               solve=lambda s0, w0, v0: solve_crossing(family, s0, w0, v0))
-    out = [Crossing(speed=c.speed, direction=DESTABILISING if c.slope > 0 else STABILISING,
+    return [_from_solved(c) for c in scan.crossings] + divs, scan.ends
+
+
+def _from_solved(c) -> Crossing:
+    """A :class:`Crossing` from a solved one with ``speed``, ``omega`` (rad/s), slope
+    ``d Re lambda / ds`` and mode shape ``v`` (a scan's or the reduced path's)."""
+    return Crossing(speed=c.speed, direction=DESTABILISING if c.slope > 0 else STABILISING,
                     frequency_hz=c.omega / (2 * math.pi), growth_slope=c.slope,
                     mode_shape=c.v / np.linalg.norm(c.v))
-           for c in scan.crossings]
-    return out + divs, scan.ends
 
 
 def critical_speeds(model: Params | SpeedFamily | StateFamily, speed_range=DEFAULT_RANGE, *,
@@ -654,12 +658,8 @@ def _reduced_result(model, family, lo, hi, cutoff_hz, band) -> CriticalSpeeds:
     from brakectl.stability.reduced_scan import reduced_scan
 
     scan = reduced_scan(family, lo, hi, cutoff_hz)
-    crossings = [Crossing(speed=c.speed, direction=DESTABILISING if c.slope > 0 else STABILISING,
-                          frequency_hz=c.omega / (2 * math.pi), growth_slope=c.slope,
-                          mode_shape=c.v)
-                 for c in scan.crossings]
-    result = certified_result(scan.reduced, crossings, (lo, hi), "reduced", ends=scan.ends,
-                              model=model)
+    result = certified_result(scan.reduced, [_from_solved(c) for c in scan.crossings], (lo, hi),
+                              "reduced", ends=scan.ends, model=model)
     result = dataclasses.replace(result, reduction=MappingProxyType({
         "cutoff_hz": scan.modes.cutoff_hz, "modes": scan.modes.count,
         "basis": int(scan.basis.shape[1]), "rounds": scan.rounds,
