@@ -124,6 +124,14 @@ def test_benchmark_boundary_quick(load):
     assert out["brakectl_missed"] == 0 and math.isfinite(out["ratio"])
 
 
+def test_benchmark_small_model_quick(load):
+    """The 2-DOF fixed-cost benchmark runs; its crossing is the exact (mpmath) root (measured
+    error 0)."""
+    m = load("benchmark_small_model")
+    out = m.main(quick=True)
+    assert out["brakectl_err"] <= 1e-15 and out["brentq200_err"] < 1e-11
+
+
 def test_benchmark_poles_quick(load, monkeypatch, tmp_path):
     m = load("benchmark_poles")
     monkeypatch.setattr(m, "best_times", functools.partial(

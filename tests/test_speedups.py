@@ -70,3 +70,38 @@ def test_track_branches_equals_step_by_step_matching(m):
     scrambled = np.array([row[rng.permutation(m)] for row in walk])
     np.testing.assert_array_equal(brakectl.track_branches(scrambled),
                                   _reference_tracking(scrambled))
+
+
+def test_blas_is_pinned_through_one_controller_found_once(monkeypatch):
+    """Issue 17 (11): the loaded libraries are looked up once per process, not on every use.
+
+    Counted with a spy on ``threadpoolctl.ThreadpoolController`` (``threadpool_limits``, used
+    before, builds one per call: three per 2-DOF ``critical_speeds``). Inside the pinning,
+    every BLAS that threadpoolctl itself reports runs one thread (its own fresh lookup, the
+    independent check that the cached controller saw the libraries)."""
+    import threadpoolctl
+
+    from brakectl.models import family as family_module
+
+    made = []
+
+    class Spy(threadpoolctl.ThreadpoolController):
+        def __init__(self):
+            made.append(self)
+            super().__init__()
+
+    monkeypatch.setattr(threadpoolctl, "ThreadpoolController", Spy)
+    monkeypatch.setattr(family_module, "_BLAS_CONTROLLER", None, raising=False)
+    rng = np.random.default_rng(3)
+    small = brakectl.brake_family(brakectl.preset("paper"))
+    three = brakectl.SpeedFamily(M=np.eye(3), C0=0.5 * np.eye(3), C1=np.zeros((3, 3)),
+                                 G=np.zeros((3, 3)), K0=np.diag([4.0, 9.0, 16.0]),
+                                 K2=np.zeros((3, 3)))
+    for _ in range(3):
+        brakectl.critical_speeds(small)  # 2 DOF: nothing to pin (4x4 eigenproblems)
+        brakectl.critical_speeds(three, (1.0, 10.0))  # the scan pins BLAS
+        batched_eigvals(rng.normal(size=(2000, 8, 8)))  # a large stack: pinned
+    assert len(made) == 1
+    with family_module.one_blas_thread():
+        blas = threadpoolctl.ThreadpoolController().select(user_api="blas").info()
+    assert blas and all(lib["num_threads"] == 1 for lib in blas)

@@ -78,23 +78,45 @@ _MIN_EIG_WORK = 32_000
 """Eigenvalue work (matrices x size^3) per thread below which a thread does not pay."""
 
 
+_BLAS_CONTROLLER = None
+"""The :class:`threadpoolctl.ThreadpoolController` of :func:`one_blas_thread`, made on first use."""
+
+
+def one_blas_thread():
+    """A context manager running BLAS with one thread inside it.
+
+    The libraries are found once per process (a cached ``ThreadpoolController``; numpy's and
+    scipy's BLAS are loaded before it looks): ``threadpool_limits`` rescans every loaded
+    library on each call, 0.9 ms, which was half the time of a 2-DOF ``critical_speeds``
+    (three calls per result; analyses/README.md, "Fixed cost of a small model").
+    """
+    global _BLAS_CONTROLLER
+    if _BLAS_CONTROLLER is None:
+        import scipy.linalg  # noqa: F401  (its BLAS must be loaded for the controller to see it)
+        from threadpoolctl import ThreadpoolController
+
+        _BLAS_CONTROLLER = ThreadpoolController()
+    return _BLAS_CONTROLLER.limit(limits=1, user_api="blas")
+
+
 def batched_eigvals(A: np.ndarray) -> np.ndarray:
     """``np.linalg.eigvals`` of a stack of matrices, split over the CPUs for large stacks.
 
     LAPACK releases the GIL, so chunks of the stack run in parallel threads; each chunk
     is the same LAPACK call as in one batched ``np.linalg.eigvals``, so the eigenvalues
-    are identical. Small stacks (< about 500 4x4 matrices per CPU) stay in one call.
-    BLAS runs with one thread meanwhile: the parallelism is over the stack, and OpenBLAS's
+    are identical. Small stacks (< about 500 4x4 matrices per CPU) stay in one call, and
+    below :data:`_MIN_EIG_WORK` BLAS is left alone (it does not thread such small work).
+    Otherwise BLAS runs with one thread: the parallelism is over the stack, and OpenBLAS's
     own threads on top of it made 40 eigenproblems of size 200 take 44 s instead of a
     few on this shared 2-core machine (load 11).
     """
-    from threadpoolctl import threadpool_limits
-
     A = np.asarray(A)
-    with threadpool_limits(limits=1, user_api="blas"):
+    size = A.shape[-1] if A.ndim else 0
+    if A.size * size < _MIN_EIG_WORK:  # matrices x size^3
+        return np.linalg.eigvals(A)
+    with one_blas_thread():
         if A.ndim < 3:
             return np.linalg.eigvals(A)
-        size = A.shape[-1]
         stack = A.reshape(-1, size, size)
         workers = (len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity")
                    else os.cpu_count())

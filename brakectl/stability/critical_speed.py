@@ -41,7 +41,7 @@ from typing import NamedTuple
 import numpy as np
 import scipy.linalg
 
-from brakectl.models.family import SpeedFamily, as_family, is_sparse
+from brakectl.models.family import SpeedFamily, as_family, is_sparse, one_blas_thread
 from brakectl.models.params import Params
 from brakectl.models.state_family import StateFamily
 from brakectl.results import ResultSequence, describe_model
@@ -526,11 +526,9 @@ def scan_crossings(family: SpeedFamily | StateFamily, lo: float, hi: float
     small for threads to pay, and on a loaded machine OpenBLAS's waiting threads made the
     ``disk_brake100`` scan 48 s instead of 0.9 s (2 cores, load 10).
     """
-    from threadpoolctl import threadpool_limits
-
     from brakectl.stability.interval_certificate import certified_scan
 
-    with threadpool_limits(limits=1, user_api="blas"):
+    with one_blas_thread():
         divs = divergences(family, lo, hi)
         scan = certified_scan(family, lo, hi, [c.speed for c in divs],
                               [_signed(c) for c in divs],

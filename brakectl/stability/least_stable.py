@@ -59,7 +59,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from brakectl.models.family import as_family
+from brakectl.models.family import as_family, one_blas_thread
 from brakectl.models.state_family import StateFamily, first_order
 
 RESIDUAL_TOL = 1e-12
@@ -254,10 +254,8 @@ def least_stable_poles(model, speeds: np.ndarray, modes: int) -> LeastStable:
 
     See the module docstring for the algorithm, what it verifies and what it assumes.
     """
-    from threadpoolctl import threadpool_limits
-
     s = np.asarray(speeds, dtype=float)
-    with threadpool_limits(limits=1, user_api="blas"):
+    with one_blas_thread():
         terms = state_terms(model)
         size = terms[0].shape[0]
         k = check_modes(modes, size)

@@ -205,11 +205,10 @@ def reduced_scan(family: SpeedFamily, lo: float, hi: float, cutoff_hz: float) ->
         brought to a backward error below :data:`TOL` on the full model within a few
         enrichments, or (small models) the full model's unstable counts at the ends differ.
     """
-    from threadpoolctl import threadpool_limits
-
+    from brakectl.models.family import one_blas_thread
     from brakectl.stability.critical_speed import check_damped, scan_crossings
 
-    with threadpool_limits(limits=1, user_api="blas"):
+    with one_blas_thread():
         modes = undamped_modes(family, cutoff_hz)
         full = _Full(family)
         M = full.mats[0]
