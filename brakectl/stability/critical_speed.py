@@ -79,6 +79,10 @@ class Crossing:
         ``d Re(lambda) / d speed`` at the crossing (1/s per rad/s).
     mode_shape : ndarray, complex
         Right eigenvector ``v`` of the crossing mode (normalised, unit length).
+    poles : int
+        How many poles cross: 2 for a pair ``+-i omega``, 1 for a real pole through 0 (a
+        divergence), 2 (or more) for poles through the origin together, as a pair of an
+        isotropic rotor does (frequency 0). Default: from the frequency.
     """
 
     speed: float
@@ -86,10 +90,15 @@ class Crossing:
     frequency_hz: float
     growth_slope: float
     mode_shape: np.ndarray = field(default=None, repr=False, compare=False)
+    poles: int = 0
+
+    def __post_init__(self):
+        if not self.poles:
+            object.__setattr__(self, "poles", 2 if self.frequency_hz > 0 else 1)
 
     def to_dict(self) -> dict:
         return {"speed": self.speed, "direction": self.direction,
-                "frequency_hz": self.frequency_hz}
+                "frequency_hz": self.frequency_hz, "poles": self.poles}
 
 
 @dataclass(frozen=True, eq=False)
@@ -466,8 +475,23 @@ def _hurwitz_crossings(family: SpeedFamily, lo: float, hi: float
         exact = exact_numerator(family)
         for a, b in windows:
             out.extend(_window_crossings(family, exact, a, b, omega2))
-    out.extend(divergences(family, lo, hi))
+    divs = divergences(family, lo, hi)
+    if any(c.poles > 1 for c in divs):  # D3 vanishes there too (a1 = a0 = 0): not a +-i omega
+        at = [c.speed for c in divs if c.poles > 1]
+        out = [c for c in out if not _near_any(c.speed, at)]
+        touches = [t for t in touches if not _near_any(t, at)]
+    out.extend(divs)
     return out, [t for t in touches if not any(a <= t <= b for a, b in windows)]
+
+
+def _near_any(s: float, speeds) -> bool:
+    return any(abs(s - x) <= ORIGIN_RTOL * x for x in speeds)
+
+
+ORIGIN_RTOL = 1e-10
+"""Speeds of ``det K(s) = 0`` closer together than this (relative) are one event: as many
+poles at the origin at once (a pair through it, e.g. an isotropic rotor at its critical
+speed, where ``K(s)`` vanishes on a plane; ``det K`` touches zero, so its sign cannot tell)."""
 
 
 def divergences(family, lo, hi) -> list[Crossing]:
@@ -477,6 +501,8 @@ def divergences(family, lo, hi) -> list[Crossing]:
     at once however close two lie (a grid of ``det K`` signs misses a pair between two
     samples, e.g. a narrow stable window). Each real one in range is kept where ``det K``
     changes sign across it and polished by ``brentq``. ``K`` is constant for every brake.
+    Several at one speed (within :data:`ORIGIN_RTOL`) are poles through the origin together
+    (:func:`_origin_crossing`).
 
     A first-order family (:class:`StateFamily`) has an eigenvalue at 0 where
     ``det A(s) = 0``: the candidates are :meth:`StateFamily.singular_speeds`.
@@ -500,11 +526,16 @@ def divergences(family, lo, hi) -> list[Crossing]:
         return []
     from scipy.optimize import brentq  # scipy.optimize costs ~0.2 s to import: only here
 
+    groups = np.split(cands, np.flatnonzero(np.diff(cands) > ORIGIN_RTOL * cands[1:]) + 1)
+    cands = np.array([g.mean() for g in groups])
     out = []
     for i, s0 in enumerate(cands):
         others = np.abs(np.delete(cands, i) - s0)
         d = min(1e-6 * s0, others.min() / 3 if len(others) else math.inf)
         a, b = max(lo, s0 - d), min(hi, s0 + d)
+        if len(groups[i]) > 1:
+            out.extend(_origin_crossing(family, float(s0), len(groups[i]), a, b))
+            continue
         if not det(a) * det(b) < 0:
             continue  # a touching (double) root or a near-real complex pair: no crossing
         s = brentq(det, a, b, xtol=1e-14, rtol=1e-14)
@@ -512,6 +543,29 @@ def divergences(family, lo, hi) -> list[Crossing]:
         out.append(Crossing(speed=s, direction=DESTABILISING if slope > 0 else STABILISING,
                             frequency_hz=0.0, growth_slope=slope))
     return out
+
+
+def _origin_crossing(family, s0: float, r: int, a: float, b: float) -> list[Crossing]:
+    """The crossing of ``r`` poles at the origin at speed ``s0`` (``[a, b]`` around it holds
+    no other zero of ``det K``), or none where as many leave as enter.
+
+    Its direction is the change of the unstable count from ``a`` to ``b`` (a pair of an
+    isotropic rotor: +2, both poles at once; the scan or the Hurwitz count then checks it).
+    Its slope is first-order perturbation theory of the semisimple eigenvalue 0 of ``A(s0)``:
+    the poles leave the origin as ``lambda = (s - s0) mu`` with ``mu`` the eigenvalues of
+    ``(W^H Z)^-1 W^H A'(s0) Z``, ``Z`` and ``W`` its right and left null spaces.
+    """
+    net = _unstable_count(family, b) - _unstable_count(family, a)
+    if net == 0:
+        return []  # as many poles leave the right half-plane as enter it: a touch
+    U, _, Vh = np.linalg.svd(family.state_matrix(s0))
+    Z, W = Vh[-r:].conj().T, U[:, -r:]
+    mu = np.linalg.eigvals(np.linalg.solve(W.conj().T @ Z,
+                                           W.conj().T @ family.state_matrix_derivative(s0) @ Z))
+    along = mu.real[np.sign(mu.real) == np.sign(net)]
+    slope = float(along.mean()) if along.size else 0.0
+    return [Crossing(speed=s0, direction=DESTABILISING if net > 0 else STABILISING,
+                     frequency_hz=0.0, growth_slope=slope, poles=abs(net))]
 
 
 # --- any size: certified interval scan ---------------------------------------------------
@@ -666,8 +720,8 @@ def _reduced_result(model, family, lo, hi, cutoff_hz, band) -> CriticalSpeeds:
 
 
 def _signed(c: Crossing) -> int:
-    """Change of the unstable-pole count at a crossing (a pair unless a divergence)."""
-    return (2 if c.frequency_hz > 0 else 1) * (1 if c.direction == DESTABILISING else -1)
+    """Change of the unstable-pole count at a crossing (its poles, signed by direction)."""
+    return c.poles * (1 if c.direction == DESTABILISING else -1)
 
 
 def certified_result(family: SpeedFamily, crossings, speed_range, method: str,

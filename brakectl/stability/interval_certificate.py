@@ -166,8 +166,14 @@ def _close_pairs(w: np.ndarray, dist: np.ndarray) -> list[tuple[int, int]]:
     return list(zip(a[ok], b[ok], strict=True))
 
 
-def sample(parts: _Parts, s: float) -> Sample:
-    """Diagonalise ``A(s)`` and project the speed-dependent parts onto its eigenvectors."""
+def sample(parts: _Parts, s: float, origin: int = 0) -> Sample:
+    """Diagonalise ``A(s)`` and project the speed-dependent parts onto its eigenvectors.
+
+    ``origin = r > 0``: the ``r`` eigenvalues nearest 0 are a cluster at the origin (a pair
+    through it, :func:`origin_clear`); their columns of the basis are the null space of
+    ``A(s)`` (an orthonormal basis of their invariant subspace where 0 is semisimple, with no
+    nearly parallel eigenvectors), the coupling left by that basis is in ``R0``.
+    """
     A = parts.state_matrix(s)
     w, X = np.linalg.eig(A)
     Y = np.linalg.inv(X)
@@ -177,7 +183,9 @@ def sample(parts: _Parts, s: float) -> Sample:
              for T in parts.terms]
     Xb, Yb = X.copy(), Y.copy()
     T = np.diag(w)
-    ab = np.array(_close_pairs(w, dist), dtype=np.intp).reshape(-1, 2)
+    cluster = np.argsort(np.abs(w))[:origin]
+    ab = np.array([p for p in _close_pairs(w, dist) if not np.isin(p, cluster).any()],
+                  dtype=np.intp).reshape(-1, 2)
     pairs = ()
     if len(ab):
         Q, R = np.linalg.qr(np.moveaxis(X[:, ab], 1, 0))  # (k, N, 2), (k, 2, 2)
@@ -186,6 +194,9 @@ def sample(parts: _Parts, s: float) -> Sample:
         x = R[:, 0, 1] * (w[ab[:, 1]] - w[ab[:, 0]]) / R[:, 1, 1]  # R diag(w) R^-1, upper
         T[ab[:, 0], ab[:, 1]] = x
         pairs = tuple((int(a), int(b), complex(c)) for (a, b), c in zip(ab, x, strict=True))
+    if origin:
+        Xb[:, cluster] = np.linalg.svd(A)[2][-origin:].conj().T
+        Yb = np.linalg.inv(Xb)
     R0 = Yb @ (A @ Xb) - T
     F = [None if T is None else Yb[:, T[0]] @ (T[1] @ Xb[T[2]]) for T in parts.terms]
     coef = (-1 / s**2, 1.0, 2 * s)
@@ -255,7 +266,7 @@ def _blocks(S: Sample, iso: np.ndarray, m: np.ndarray, B: np.ndarray):
     return mb, Bb, where
 
 
-def _scaling(S: Sample, h: float, weighted=()):
+def _scaling(S: Sample, h: float, weighted=(), margins=None):
     """Gershgorin scalings for ``|s - s0| <= h`` and the bound ``B``, or ``None``.
 
     Column 0 of ``t`` (per eigenvalue; both members of a pair block share theirs) proves
@@ -263,11 +274,11 @@ def _scaling(S: Sample, h: float, weighted=()):
     ``(B t)_i`` bounds the coupling of eigenvalue ``i`` to all blocks (the entrywise sum over
     a block bounds its 2-norm). Column ``k`` gives eigenvalue ``weighted[k - 1]`` a large
     right-hand side, so that its disc radius :func:`_radius` is of second order in ``h``.
-    All columns come from one factorisation.
+    All columns come from one factorisation. ``margins`` default to :attr:`Sample.margins`.
     """
     if not 0 < h < S.s:
         return None
-    m, iso = S.margins
+    m, iso = S.margins if margins is None else margins
     if np.any(m <= 0):
         return None
     B = _bound(S, h)
@@ -290,17 +301,16 @@ def _radius(t: np.ndarray, B: np.ndarray, i: int) -> float:
     return float((B[i] @ t - B[i, i] * t[i]) / t[i])
 
 
-def _clear(S: Sample, h: float, skip: int | None = None) -> bool:
-    """No eigenvalue on the axis for real ``|s - s0| <= h`` (except ``skip`` and its
-    conjugate): the Gershgorin system holds and every isolated complex eigenvalue keeps
+def _clear(S: Sample, h: float, skip=(), margins=None) -> bool:
+    """No eigenvalue on the axis for real ``|s - s0| <= h`` (except those of ``skip`` and their
+    conjugates): the Gershgorin system holds and every isolated complex eigenvalue keeps
     the sign of its real part, ``|Re c(s)| > radius`` there (all of them at once: the
     radii of :func:`_radius`, the slopes of :meth:`Sample.slope` and the remainders of
     second-order remainder ``(s - s0)^2 (F_-1,ii / (s0^2 s) + F_2,ii)`` of the centre, as
-    arrays)."""
-    crit = np.flatnonzero(S.margins[1] & (S.w.imag > 0))
-    if skip is not None:
-        crit = crit[crit != skip]
-    r = _scaling(S, h, crit)
+    arrays). ``margins`` default to :attr:`Sample.margins`."""
+    margins = S.margins if margins is None else margins
+    crit = np.setdiff1d(np.flatnonzero(margins[1] & (S.w.imag > 0)), skip)
+    r = _scaling(S, h, crit, margins)
     if r is None:
         return False
     if not crit.size:
@@ -387,9 +397,32 @@ def crossing_radius(S: Sample, i: int) -> tuple[float, float]:
         slack = radius + S.absF[0][i, i]
         if not (ends[0] * g < 0 < ends[1] * g and min(map(abs, ends)) > slack):
             return False
-        return _clear(S, rho, skip=i)
+        return _clear(S, rho, skip=(i,))
 
     return _largest(ok, s0, 1e-3 * s0), g
+
+
+def origin_clear(S: Sample, r: int, h: float) -> bool:
+    """For real ``|s - s0| <= h`` only the cluster of the ``r`` eigenvalues nearest 0 can be
+    on the imaginary axis, and it stays in discs about its centres of radius at most a third
+    of its distance to every other eigenvalue (``S`` from :func:`sample` with ``origin=r``).
+
+    The cluster is isolated as one group (its members' discs may overlap each other, not the
+    others'), every other eigenvalue as in :func:`_clear`. What the cluster does inside its
+    discs is not resolved: a caller takes ``h`` as small as the speed is to be known, and
+    the change of the unstable count across from certified counts on both sides.
+    """
+    w = S.w
+    c = np.zeros(len(w), dtype=bool)
+    c[np.argsort(np.abs(w))[:r]] = True
+    if c.all():
+        return False
+    beta = S.dist.min(axis=1) / 3
+    beta[c] = S.dist[c][:, ~c].min(axis=1) / 3
+    iso = (beta > np.abs(w.real)) | c
+    m = np.minimum(np.abs(w.real), (S.dist[:, iso] - beta[iso]).min(axis=1))
+    m[iso] = beta[iso]
+    return _clear(S, h, skip=np.flatnonzero(c), margins=(m, iso))
 
 
 def axis_free(A: np.ndarray, eps: float) -> bool:
@@ -442,7 +475,10 @@ def certified_scan(family: SpeedFamily | StateFamily, lo: float, hi: float, dive
         Speed range (rad/s).
     divergence_speeds, divergence_signs : sequences
         The exact speeds where a real eigenvalue passes through 0 (``det A(s) = 0``) and the
-        change of the unstable count there (+1 / -1); they are not searched here.
+        change of the unstable count there (+1 / -1); they are not searched here. A change of
+        2 or more is that many poles through the origin at once (a pair, e.g. an isotropic
+        rotor's): the gap around it is closed to within :data:`ORIGIN_WINDOW` and the rest
+        certified by :func:`origin_clear`.
     solve : callable
         ``solve(speed0, omega0, v0) -> CrossingSolution | None`` (the crossing solver).
 
@@ -455,21 +491,49 @@ def certified_scan(family: SpeedFamily | StateFamily, lo: float, hi: float, dive
     return _Cover(family, lo, hi, divergence_speeds, divergence_signs, solve).run()
 
 
+ORIGIN_WINDOW = 1e-11
+"""Relative half-width of the speed interval in which a pole pair through the origin is
+located: the scan closes in on it from both sides to this, then one sample at its speed covers
+the rest (:func:`origin_clear`)."""
+
+
 class _Cover:
     def __init__(self, family, lo, hi, div_s, div_sign, solve):
         self.family, self.lo, self.hi = family, lo, hi
         self.parts = _Parts.of(family)
         self.div = list(zip(div_s, div_sign, strict=True))
+        self.origins = [(s, abs(sign)) for s, sign in self.div if abs(sign) >= 2]
+        self.origin_done: set[int] = set()  # origins whose window is certified
         self.solve = solve
         self.count = 0
         self.found: list[ScanCrossing] = []
         self.guess = 0.05
 
-    def sample(self, s):
+    def sample(self, s, origin: int = 0):
         self.count += 1
         if self.count > _MAX_SAMPLES:
             raise CertificationError(f"scan needed more than {_MAX_SAMPLES} samples")
-        return sample(self.parts, s)
+        return sample(self.parts, s, origin)
+
+    def origin_gap(self, a, b, net) -> bool:
+        """Close a gap that lies within :data:`ORIGIN_WINDOW` of poles through the origin by
+        one sample at their speed (False: it lies in no such window)."""
+        for k, (s, r) in enumerate(self.origins):
+            h = max(s - a, b - s)
+            if h > ORIGIN_WINDOW * s:
+                continue
+            if net != 0:
+                raise CertificationError(
+                    f"near {s:.10g} rad/s, where {r} poles pass through the origin, the "
+                    f"unstable-pole count changes by {net} more than they account for")
+            if k not in self.origin_done:  # the whole window at once
+                if not origin_clear(self.sample(s, r), r, ORIGIN_WINDOW * s):
+                    raise CertificationError(
+                        f"near {s:.10g} rad/s, where {r} poles pass through the origin, the "
+                        "other poles could not be proven to stay off the imaginary axis")
+                self.origin_done.add(k)
+            return True
+        return False
 
     def div_net(self, x, y) -> int:
         """Change of the unstable count by divergences between positions ``x`` and ``y``."""
@@ -501,6 +565,8 @@ class _Cover:
                 raise CertificationError(
                     f"near {a:.10g} rad/s the unstable-pole count changes by {net} with no "
                     "crossing found")
+            return
+        if self.origins and self.origin_gap(a, b, net):
             return
         if depth > 200 or b - a < 1e-12 * b:
             raise CertificationError(
