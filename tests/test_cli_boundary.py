@@ -74,7 +74,7 @@ def test_critical_speed_json_paper(capsys, spec):
     rc, out, err = _run(capsys, ["critical-speed", "--json"])
     assert rc == 0 and err == ""
     obj = _one_json(out)
-    assert all(set(c) == {"speed", "direction", "frequency_hz"} for c in obj["crossings"])
+    assert all(set(c) == {"speed", "direction", "frequency_hz", "poles"} for c in obj["crossings"])
     ref = assert_crossings(obj["crossings"], spec.TABLE1)
     assert round(ref[0].speed, 3) == 6.658
 

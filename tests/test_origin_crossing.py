@@ -120,3 +120,24 @@ def test_pair_through_the_origin_inside_a_larger_model_scan():
     assert c.frequency_hz == 0.0 and c.poles == 2 and c.direction == "destabilising"
     assert c.growth_slope == pytest.approx(SLOPE, rel=2e-13)  # measured 7.4e-14
     assert cs.unstable_poles == (0, 2)
+
+
+@pytest.mark.parametrize("method", ["hurwitz", "scan"])
+@pytest.mark.parametrize("anisotropy", [1e-6, 1e-8, 1e-12])
+def test_nearly_isotropic_rotor(method, anisotropy):
+    """``K0 = 800 diag(1, 1 + e)``: ``det K = (800 - 2 s^2)(800 (1 + e) - 2 s^2)`` has simple
+    zeros at ``s1 = 20`` and ``s2 = 20 sqrt(1 + e)``, a real pole through 0 at each (the
+    classic unstable window of an anisotropic rotor). Apart they are two divergences; closer
+    than resolved (``e = 1e-12``: 5e-13 relative) one event of two poles between them."""
+    fam = brakectl.SpeedFamily(**{**rotor(), "K0": 800 * np.diag([1.0, 1.0 + anisotropy])})
+    s1, s2 = 20.0, 20.0 * math.sqrt(1.0 + anisotropy)
+    cs = brakectl.critical_speeds(fam, RANGE, method=method)
+    assert cs.unstable_poles == (0, 2)
+    if anisotropy > 1e-11:
+        assert [c.poles for c in cs.crossings] == [1, 1]
+        for c, ref in zip(cs.crossings, (s1, s2), strict=True):
+            assert abs(c.speed - ref) <= 1e-15 * ref and c.direction == "destabilising"
+    else:
+        (c,) = cs.crossings
+        assert c.poles == 2 and c.frequency_hz == 0.0 and c.direction == "destabilising"
+        assert s1 <= c.speed <= s2

@@ -468,27 +468,28 @@ def _hurwitz_crossings(family: SpeedFamily, lo: float, hi: float
         return math.sqrt(abs(omega2(s)))
 
     brackets, touches, windows = (x[0] for x in hurwitz_brackets(P[None], A[None], lo, hi))
-    kept = [br for br in (_outside(br, windows) for br in brackets) if br is not None]
+    divs = divergences(family, lo, hi)
+    # where poles pass through the origin together, a1 = a0 = 0 and so D3 = 0 too, with
+    # omega^2 = a1/a3 = 0: that root of D3 is theirs, not a pair +-i omega
+    at = [c.speed for c in divs if c.poles > 1]
+    kept = [br for br in (_outside(br, windows) for br in brackets)
+            if br is not None and not _near_any(br.speed, at)]
     out = [_solve_in_bracket(family, (br.lo, br.hi), br.speed, omega_of, sign_p)
            for br in kept]
     if windows:
         exact = exact_numerator(family)
         for a, b in windows:
             out.extend(_window_crossings(family, exact, a, b, omega2))
-    divs = divergences(family, lo, hi)
-    if any(c.poles > 1 for c in divs):  # D3 vanishes there too (a1 = a0 = 0): not a +-i omega
-        at = [c.speed for c in divs if c.poles > 1]
-        out = [c for c in out if not _near_any(c.speed, at)]
-        touches = [t for t in touches if not _near_any(t, at)]
     out.extend(divs)
-    return out, [t for t in touches if not any(a <= t <= b for a, b in windows)]
+    return out, [t for t in touches if not _near_any(t, at)
+                 and not any(a <= t <= b for a, b in windows)]
 
 
 def _near_any(s: float, speeds) -> bool:
     return any(abs(s - x) <= ORIGIN_RTOL * x for x in speeds)
 
 
-ORIGIN_RTOL = 1e-10
+ORIGIN_RTOL = 1e-11
 """Speeds of ``det K(s) = 0`` closer together than this (relative) are one event: as many
 poles at the origin at once (a pair through it, e.g. an isotropic rotor at its critical
 speed, where ``K(s)`` vanishes on a plane; ``det K`` touches zero, so its sign cannot tell)."""
@@ -501,8 +502,9 @@ def divergences(family, lo, hi) -> list[Crossing]:
     at once however close two lie (a grid of ``det K`` signs misses a pair between two
     samples, e.g. a narrow stable window). Each real one in range is kept where ``det K``
     changes sign across it and polished by ``brentq``. ``K`` is constant for every brake.
-    Several at one speed (within :data:`ORIGIN_RTOL`) are poles through the origin together
-    (:func:`_origin_crossing`).
+    Several at one speed (within :data:`ORIGIN_RTOL`, below the scan's
+    :data:`~brakectl.stability.interval_certificate.ORIGIN_WINDOW`) are poles through the
+    origin together (:func:`_origin_crossing`).
 
     A first-order family (:class:`StateFamily`) has an eigenvalue at 0 where
     ``det A(s) = 0``: the candidates are :meth:`StateFamily.singular_speeds`.

@@ -477,8 +477,8 @@ def certified_scan(family: SpeedFamily | StateFamily, lo: float, hi: float, dive
         The exact speeds where a real eigenvalue passes through 0 (``det A(s) = 0``) and the
         change of the unstable count there (+1 / -1); they are not searched here. A change of
         2 or more is that many poles through the origin at once (a pair, e.g. an isotropic
-        rotor's): the gap around it is closed to within :data:`ORIGIN_WINDOW` and the rest
-        certified by :func:`origin_clear`.
+        rotor's): :func:`origin_clear` certifies the speeds within :data:`ORIGIN_WINDOW` of
+        it, the scan the rest.
     solve : callable
         ``solve(speed0, omega0, v0) -> CrossingSolution | None`` (the crossing solver).
 
@@ -492,9 +492,9 @@ def certified_scan(family: SpeedFamily | StateFamily, lo: float, hi: float, dive
 
 
 ORIGIN_WINDOW = 1e-11
-"""Relative half-width of the speed interval in which a pole pair through the origin is
-located: the scan closes in on it from both sides to this, then one sample at its speed covers
-the rest (:func:`origin_clear`)."""
+"""Relative half-width of the speed interval in which poles through the origin together (a
+pair) are located: one sample at their speed covers it (:func:`origin_clear`), the scan the
+rest of the range up to its ends."""
 
 
 class _Cover:
@@ -502,8 +502,7 @@ class _Cover:
         self.family, self.lo, self.hi = family, lo, hi
         self.parts = _Parts.of(family)
         self.div = list(zip(div_s, div_sign, strict=True))
-        self.origins = [(s, abs(sign)) for s, sign in self.div if abs(sign) >= 2]
-        self.origin_done: set[int] = set()  # origins whose window is certified
+        self.origins = sorted((s, sign) for s, sign in self.div if abs(sign) >= 2)
         self.solve = solve
         self.count = 0
         self.found: list[ScanCrossing] = []
@@ -515,25 +514,33 @@ class _Cover:
             raise CertificationError(f"scan needed more than {_MAX_SAMPLES} samples")
         return sample(self.parts, s, origin)
 
-    def origin_gap(self, a, b, net) -> bool:
-        """Close a gap that lies within :data:`ORIGIN_WINDOW` of poles through the origin by
-        one sample at their speed (False: it lies in no such window)."""
-        for k, (s, r) in enumerate(self.origins):
-            h = max(s - a, b - s)
-            if h > ORIGIN_WINDOW * s:
-                continue
-            if net != 0:
-                raise CertificationError(
-                    f"near {s:.10g} rad/s, where {r} poles pass through the origin, the "
-                    f"unstable-pole count changes by {net} more than they account for")
-            if k not in self.origin_done:  # the whole window at once
-                if not origin_clear(self.sample(s, r), r, ORIGIN_WINDOW * s):
-                    raise CertificationError(
-                        f"near {s:.10g} rad/s, where {r} poles pass through the origin, the "
-                        "other poles could not be proven to stay off the imaginary axis")
-                self.origin_done.add(k)
-            return True
-        return False
+    def sliver(self, a, b, count) -> bool:
+        """A gap too narrow to split (next to poles through the origin, whose neighbouring
+        discs are small) closed by one clear disc about its middle with ``count`` inside."""
+        S = self.sample(0.5 * (a + b))
+        return S.count == count and _clear(S, 0.5 * (b - a))
+
+    def origin_window(self, s, sign):
+        """``(a, b, S(a), S(b))``: ``[a, b] = s (1 -+ ORIGIN_WINDOW)`` around ``|sign|`` poles
+        through the origin at ``s``, certified by :func:`origin_clear`, and the unstable count
+        changing by ``sign`` from ``a`` to ``b`` (with the real divergences inside)."""
+        r, w = abs(sign), ORIGIN_WINDOW * s
+        a, b = s - w, s + w
+        if not (self.lo < a and b < self.hi):
+            raise CertificationError(
+                f"{r} poles pass through the origin at {s:.10g} rad/s, at an end of the speed "
+                "range: widen the range")
+        S1, S2 = self.sample(a), self.sample(b)
+        if S2.count - S1.count != self.div_net(a, b):
+            raise CertificationError(
+                f"near {s:.10g} rad/s, where {r} poles pass through the origin, the "
+                f"unstable-pole count changes by {S2.count - S1.count} instead of "
+                f"{self.div_net(a, b)}")
+        if not origin_clear(self.sample(s, r), r, w):
+            raise CertificationError(
+                f"near {s:.10g} rad/s, where {r} poles pass through the origin, the other "
+                "poles could not be proven to stay off the imaginary axis")
+        return a, b, S1, S2
 
     def div_net(self, x, y) -> int:
         """Change of the unstable count by divergences between positions ``x`` and ``y``."""
@@ -551,7 +558,12 @@ class _Cover:
         lo, hi = self.lo, self.hi
         Sa, Sb = self.sample(lo), self.sample(hi)
         ha, hb = self.radius(Sa), self.radius(Sb)
-        self.gap(lo + ha, hi - hb, (lo, Sa.count, Sa), (hi, Sb.count, Sb), 0)
+        left, start = (lo, Sa.count, Sa), lo + ha
+        for s, sign in self.origins:  # certified first; the gaps then stop at their windows
+            a, b, S1, S2 = self.origin_window(s, sign)
+            self.gap(start, a - self.radius(S1), left, (a, S1.count, S1), 0)
+            left, start = (b, S2.count, S2), b + self.radius(S2)
+        self.gap(start, hi - hb, left, (hi, Sb.count, Sb), 0)
         found = sorted(self.found, key=lambda c: c.speed)
         return Scan(tuple(found), (Sa.count, Sb.count), self.count)
 
@@ -566,9 +578,9 @@ class _Cover:
                     f"near {a:.10g} rad/s the unstable-pole count changes by {net} with no "
                     "crossing found")
             return
-        if self.origins and self.origin_gap(a, b, net):
-            return
         if depth > 200 or b - a < 1e-12 * b:
+            if net == 0 and depth <= 200 and self.sliver(a, b, ca):
+                return
             raise CertificationError(
                 f"cannot certify {a:.10g}..{b:.10g} rad/s: an eigenvalue stays on or touches "
                 "the imaginary axis, or two crossings lie closer together than resolved")

@@ -149,7 +149,7 @@ def evaluate_batch(model: Params | SpeedFamily, scatter: Scatter, speeds, speed_
         for j, c in enumerate(r.crossings):
             sign = 1 if c.direction == DESTABILISING else -1
             c_speed[i, j], c_freq[i, j], c_dir[i, j] = c.speed, c.frequency_hz, sign
-            count += np.where(speeds > c.speed, sign * (2 if c.frequency_hz > 0 else 1), 0)
+            count += np.where(speeds > c.speed, sign * c.poles, 0)
         unstable[i] = count
         cs = r.critical_speed
         critical[i] = math.inf if cs is None else cs
