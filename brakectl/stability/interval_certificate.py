@@ -196,7 +196,9 @@ def sample(parts: _Parts, s: float, origin: int = 0) -> Sample:
         pairs = tuple((int(a), int(b), complex(c)) for (a, b), c in zip(ab, x, strict=True))
     if origin:
         Xb[:, cluster] = np.linalg.svd(A)[2][-origin:].conj().T
-        Yb = np.linalg.inv(Xb)
+        Yb = np.linalg.inv(Xb)  # and the centres of the others in this very basis:
+        diagF = [None if t is None else np.einsum("ij,ji->i", Yb[:, t[0]], t[1] @ Xb[t[2]])
+                 for t in parts.terms]
     R0 = Yb @ (A @ Xb) - T
     F = [None if T is None else Yb[:, T[0]] @ (T[1] @ Xb[T[2]]) for T in parts.terms]
     coef = (-1 / s**2, 1.0, 2 * s)
