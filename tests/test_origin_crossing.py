@@ -141,3 +141,16 @@ def test_nearly_isotropic_rotor(method, anisotropy):
         (c,) = cs.crossings
         assert c.poles == 2 and c.frequency_hz == 0.0 and c.direction == "destabilising"
         assert s1 <= c.speed <= s2
+
+
+def test_rotor_pair_in_its_first_order_form():
+    """The same rotor as a first-order family (``StateFamily``, as a closed loop is): the zeros
+    of ``det A(s)`` are 20 twice, the same event on the first-order scan."""
+    from brakectl.models.state_family import first_order
+
+    cs = brakectl.critical_speeds(first_order(brakectl.SpeedFamily(**rotor())), RANGE)
+    (c,) = cs.crossings
+    assert abs(c.speed - 20.0) <= 1e-15 * 20  # measured 2e-16 relative
+    assert c.frequency_hz == 0.0 and c.poles == 2 and c.direction == "destabilising"
+    assert c.growth_slope == pytest.approx(SLOPE, rel=2e-13)
+    assert cs.unstable_poles == (0, 2)
