@@ -38,3 +38,8 @@ class ResultSequence(Sequence):
 
     def __getitem__(self, index):
         return self._items()[index]
+
+
+def count(n: int, word: str, plural: str | None = None) -> str:
+    """``"1 point"``, ``"3 points"``: ``n`` and ``word``, plural unless ``n == 1``."""
+    return f"{n} {word if n == 1 else plural or word + 's'}"

@@ -362,13 +362,20 @@ def test_boundary_range_and_status_of_each_value(capsys, spec):
         vals = dict(spec.TABLE1, k=float(v))
         ref = assert_crossings(point["crossings"], vals, lo=lo, hi=hi)
         cut += len(reference_crossings(vals, "four_contact", *RANGE)) > len(ref)
+        n_lo = unstable_count(vals, "four_contact", lo)
+        poles = "pole" if n_lo == 1 else "poles"
+        first = (f"unstable at the range's lower end, {lo:g} rad/s ({n_lo} unstable {poles}); "
+                 if n_lo else "")  # said first: the critical speed is then lo
+        assert result.status(i).startswith(first)
+        assert point["critical_speed"] == (lo if n_lo else point["critical_speed"])
         if ref:
-            assert [part.split(" at ")[0] for part in result.status(i).split("; ")] == [
+            assert [part.split(" at ")[0] for part in
+                    result.status(i).removeprefix(first).split("; ")] == [
                 c.direction for c in ref], result.status(i)
             kinds.add(len(ref))
         else:
-            state = "unstable" if unstable_count(vals, "four_contact", lo) else "stable"
-            expected = f"no crossing in {lo:g}..{hi:g} rad/s: {state} throughout the range"
+            state = "unstable" if n_lo else "stable"
+            expected = f"{first}no crossing in {lo:g}..{hi:g} rad/s: {state} throughout the range"
             assert result.status(i) == expected
             kinds.add(state)
         assert point["summary"] == result.status(i)

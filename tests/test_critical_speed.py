@@ -139,9 +139,8 @@ def test_random_set_matches_exact_roots(values, model):
     else:
         assert result.critical_speed == pytest.approx(expected, rel=RTOL)
     if not ref:
-        state = "unstable" if unstable_count(values, model, RANGE[0]) else "stable"
-        assert result.summary == (f"no crossing in {RANGE[0]:g}..{RANGE[1]:g} rad/s: "
-                                  f"{state} throughout the range")
+        n_lo = unstable_count(values, model, RANGE[0])
+        assert result.summary == _summary(*RANGE, "unstable" if n_lo else "stable", n_lo)
 
 
 @pytest.mark.parametrize(("values", "model"), TWO + ONE[:4] + UNSTABLE_LO)
@@ -168,8 +167,11 @@ def test_paper_preset_critical_speed_of_the_model_spec(spec):
 # -- none in range -------------------------------------------------------------------------
 
 
-def _summary(lo, hi, state):
-    return f"no crossing in {lo:g}..{hi:g} rad/s: {state} throughout the range"
+def _summary(lo, hi, state, unstable_at_lo=0):
+    poles = "pole" if unstable_at_lo == 1 else "poles"
+    first = (f"unstable at the range's lower end, {lo:g} rad/s ({unstable_at_lo} unstable "
+             f"{poles}); " if unstable_at_lo else "")
+    return f"{first}no crossing in {lo:g}..{hi:g} rad/s: {state} throughout the range"
 
 
 def test_stable_throughout(spec):
@@ -191,7 +193,7 @@ def test_unstable_throughout(spec):
     assert result.crossings == ()
     assert result.critical_speed == lo
     assert result.unstable_poles == (2, 2)
-    assert result.summary == _summary(lo, hi, "unstable")
+    assert result.summary == _summary(lo, hi, "unstable", 2)
 
 
 @pytest.mark.parametrize(("values", "model"), TWO[:3])
@@ -203,7 +205,7 @@ def test_no_crossing_between_and_after_two(values, model, where):
     result = critical_speeds(params_of(values, model), (lo, hi))
     assert result.crossings == ()
     state = "unstable" if where == "between" else "stable"
-    assert result.summary == _summary(lo, hi, state)
+    assert result.summary == _summary(lo, hi, state, unstable_count(values, model, lo))
     assert result.critical_speed == (lo if where == "between" else None)
     assert result.unstable_poles == ((2, 2) if where == "between" else (0, 0))
 

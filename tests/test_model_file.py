@@ -165,7 +165,7 @@ def _bad_files(tmp_path, mats):
         "wrong-suffix": ("good.txt", r"good.txt: not a model file"),
         "M-indefinite": ("indefinite.npz", r"indefinite.npz: M is not positive definite"),
         "M-unsymmetric": ("unsym.npz", r"unsym.npz: M is not symmetric"),
-        "wrong-shape": ("shape.npz", r"shape.npz: K0 must have shape \(4, 4\), got \(3, 3\)"),
+        "wrong-shape": ("shape.npz", r"shape.npz: K0 must be a square matrix \(4 x 4, the size of M\), got shape 3 x 3"),
         "non-finite": ("nan.npz", r"nan.npz: C1 has non-finite entries"),
         "unknown-matrix-npz": ("extra.npz", r"extra.npz: unknown matrix name 'K3'"),
         "no-mass": ("nomass.npz", r"nomass.npz: no matrix 'M'"),
@@ -192,7 +192,7 @@ def _bad_files(tmp_path, mats):
                         r"t10.toml: M: 'good.npz' holds several matrices"),
         "shape-in-toml": (toml("t11.toml", '[matrices]\nM = "good.npz:M"\nK0 = '
                                '"shape.npz:K0"\n'),
-                          r"t11.toml: K0 \(shape.npz:K0\) must have shape \(4, 4\)"),
+                          r"t11.toml: K0 \(shape.npz:K0\) must be a square matrix \(4 x 4"),
         "nan-in-toml": (toml("t12.toml", '[matrices]\nM = "good.npz:M"\nC1 = "nan.npz:C1"\n'),
                         r"t12.toml: C1 \(nan.npz:C1\) has non-finite entries"),
         "M-indefinite-toml": (toml("t13.toml", '[matrices]\nM = "indefinite.npz:M"\n'),

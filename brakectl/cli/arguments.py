@@ -15,12 +15,14 @@ EXIT_USAGE = 2
 
 
 class UsageError(Exception):
-    """Bad input on the command line: reported in one line, exit status 2."""
+    """Bad input on the command line: reported in one line (``brakectl: error: ...``), exit
+    status 2."""
 
 
 class Parser(argparse.ArgumentParser):
-    def error(self, message):  # one line, no usage dump
-        raise UsageError(f"{self.prog}: error: {message}")
+    def error(self, message):  # one line, no usage dump; the sub-command named
+        command = self.prog.partition(" ")[2]
+        raise UsageError(f"{command}: {message}" if command else message)
 
 
 def speed_arg(text: str) -> float:

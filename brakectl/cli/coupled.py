@@ -68,11 +68,11 @@ def _cmd_simulate(args) -> int:
         else:
             result.to_csv(out)
     except OSError as exc:
-        raise UsageError(f"brakectl simulate: cannot write {str(out)!r}: "
+        raise UsageError(f"simulate: cannot write {str(out)!r}: "
                          f"{exc.strerror or exc}") from None
     if stopped is not None:
-        print(f"brakectl simulate: {stopped}; wrote the {result.time.size} samples up to "
-              f"t = {result.time[-1]:g} s to {out or 'stdout'}", file=sys.stderr)
+        print(f"brakectl: error: simulate: {stopped}; wrote the {result.time.size} samples "
+              f"up to t = {result.time[-1]:g} s to {out or 'stdout'}", file=sys.stderr)
         return 1
     print(f"wrote {out or 'stdout'} ({result.time.size} samples, {result.time[-1]:g} s)",
           file=sys.stderr if out is None else sys.stdout)
@@ -82,14 +82,14 @@ def _cmd_simulate(args) -> int:
 def _check_writable(out) -> None:
     try:
         if out.is_dir() or not out.parent.is_dir():
-            raise UsageError(f"brakectl simulate: cannot write {str(out)!r}: "
+            raise UsageError(f"simulate: cannot write {str(out)!r}: "
                              "no such folder or it is a folder")
         existed = out.exists()
         open(out, "a", encoding="utf-8").close()
         if not existed:
             out.unlink()
     except OSError as exc:
-        raise UsageError(f"brakectl simulate: cannot write {str(out)!r}: "
+        raise UsageError(f"simulate: cannot write {str(out)!r}: "
                          f"{exc.strerror or exc}") from None
 
 

@@ -104,9 +104,13 @@ def _cmd_optimize(args) -> int:
     if args.json:
         print(json.dumps(result.to_dict()))
         return 0
+    lo = result.speed_range[0]
     speed = ("stable over the whole range" if result.critical_speed is None
-             else f"critical speed {result.critical_speed:.10g} rad/s")
-    print(f"design ({result.objective}): {speed} (given: {result.nominal_speed:.10g} rad/s)")
+             else result.crossings.lower_end or
+             f"critical speed {result.critical_speed:.10g} rad/s")
+    given = ("unstable at the range's lower end" if result.nominal_speed == lo
+             else f"{result.nominal_speed:.10g} rad/s")
+    print(f"design ({result.objective}): {speed} (given: {given})")
     _print_values(result.values)
     if result.active:
         print("active: " + ", ".join(f"{k} {v}" for k, v in result.active.items()))

@@ -20,7 +20,7 @@ def _cmd_report(args) -> int:
     try:
         folder = build_report(params, out, settings=settings, source=source, study=args.study)
     except OSError as exc:
-        raise UsageError(f"brakectl report: cannot write {str(out)!r}: "
+        raise UsageError(f"report: cannot write {str(out)!r}: "
                          f"{exc.strerror or exc}") from None
     print(f"wrote {folder / 'report.html'} and {folder / 'report.pdf'}")
     return 0

@@ -81,6 +81,20 @@ def _add_cutoff(p) -> None:
                    "on the full model (default with --band: twice its upper end)")
 
 
+def _cutoff_note(args, results) -> None:
+    """One stderr line when ``--cutoff`` was given but the model was analysed whole (at most
+    150 DOF, or a first-order family such as a closed loop): the certified scan of the full
+    model is exact and cheap there, so the cutoff is not used."""
+    if args.cutoff is None or any(r.method == "reduced" for r in results):
+        return
+    model = results[0].model
+    size = (f"{model.n} DOF" if isinstance(model, SpeedFamily) else
+            "a first-order model" if isinstance(model, StateFamily) else "2 DOF")
+    print(f"brakectl: note: --cutoff {args.cutoff:g} Hz not used: the model ({size}) is "
+          "analysed whole by the certified scan, exact at this size (the modal basis is "
+          "for models above 150 DOF)", file=sys.stderr)
+
+
 def _with(args) -> str:
     """`` with controller FILE`` when ``--controller`` is given."""
     return f" with controller {args.controller}" if args.controller else ""
@@ -92,11 +106,14 @@ def _cmd_critical_speed(args) -> int:
     base = model_from(args)
     result = critical_speeds(with_controller(args, base), args.range, frequency_band=args.band,
                              cutoff_hz=args.cutoff)
+    _cutoff_note(args, [result])
     if args.json:
         print(json.dumps(result.to_dict()))
         return 0
     lo, hi = result.speed_range
     print(f"crossings of the {model_label(base)}{_with(args)} in {lo:g}..{hi:g} rad/s")
+    if result.lower_end:  # the critical speed, said before any crossing above it
+        print(result.lower_end)
     if result.crossings:
         print(f"{'speed (rad/s)':>20} {'direction':>15} {'frequency (Hz)':>15}")
         for c in result.crossings:
@@ -158,6 +175,7 @@ def _cmd_boundary(args) -> int:
     results = [stability_boundary(b, name, values, args.range, frequency_band=args.band,
                                   cutoff_hz=args.cutoff)
                for b in bases]
+    _cutoff_note(args, [r.results[0] for r in results])
     if args.csv is not None:
         with open(args.csv, "w", newline="") as out:
             w = csv.writer(out)
@@ -181,8 +199,8 @@ def _cmd_boundary(args) -> int:
               f"range {r.speed_range[0]:g}..{r.speed_range[1]:g} rad/s)")
         print(f"{name:>14} {'speed (rad/s)':>18} {'direction':>15} {'frequency (Hz)':>15}")
         for v, res in zip(r.values, r.results, strict=True):
-            if not res.crossings:
-                print(f"{v:14.6g}   {res.summary}")
+            if not res.crossings or res.lower_end:  # the lower end's instability first
+                print(f"{v:14.6g}   {res.summary if not res.crossings else res.lower_end}")
             for c in res.crossings:
                 print(f"{v:14.6g} {c.speed:18.10g} {c.direction:>15} {c.frequency_hz:15.8g}")
         for e in r.events:

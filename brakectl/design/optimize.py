@@ -108,7 +108,9 @@ class Design:
 
     def to_dict(self) -> dict:
         return {"objective": self.objective, "values": dict(self.values),
-                "critical_speed": self.critical_speed, "nominal_speed": self.nominal_speed,
+                "critical_speed": self.critical_speed,
+                "unstable_poles": [int(x) for x in self.crossings.unstable_poles],
+                "nominal_speed": self.nominal_speed,
                 "change": self.change, "active": dict(self.active),
                 "vary": {k: list(v) for k, v in self.vary.items()},
                 "constraints": dict(self.constraints), "speed_range": list(self.speed_range),

@@ -175,7 +175,8 @@ def design_space(model: Params | SpeedFamily) -> DesignSpace:
         params = dict(getattr(model, "parameters", None) or {})
         if not params:
             raise ValueError("this model has no named factors to differentiate or design "
-                             "with; give a model file with [factors] or a Params")
+                             "with; give a TOML model file whose [parameters] table names "
+                             "them (a term with times = NAME), or the paper's brake")
         names = tuple(params)
         values = np.array([float(params[k]) for k in names])
         if not np.all(np.isfinite(values)):

@@ -96,6 +96,7 @@ class WorstCase:
     def to_dict(self) -> dict:
         return {"speed": self.speed, "values": dict(self.values), "active": dict(self.active),
                 "unstable_at_lowest": self.unstable_at_lowest,
+                "unstable_poles": [int(x) for x in self.crossings.unstable_poles],
                 "proven_global": self.proven_global, "note": self.note,
                 "nominal_speed": self.nominal_speed,
                 "bounds": {k: list(v) for k, v in self.bounds.items()},

@@ -153,8 +153,11 @@ def checked_matrix(a, name: str, n: int | None):
         a.setflags(write=False)
         values = a
     if a.ndim != 2 or a.shape[0] != a.shape[1] or (n is not None and a.shape != (n, n)):
-        want = f"({n}, {n})" if n is not None else "square"
-        raise ValueError(f"{name} must have shape {want}, got {a.shape}")
+        want = f"{n} x {n}, the size of M" if n is not None else "n x n"
+        got = ("a single number" if a.ndim == 0 else
+               f"a vector of {a.shape[0]} entries" if a.ndim == 1 else
+               f"shape {' x '.join(map(str, a.shape))}")
+        raise ValueError(f"{name} must be a square matrix ({want}), got {got}")
     if not np.isfinite(values).all():
         raise ValueError(f"{name} has non-finite entries")
     return a

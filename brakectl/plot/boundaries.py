@@ -71,8 +71,14 @@ def plot_stability_map(stability_map, ax=None, *, boundary=None, colorbar=True):
     return ax
 
 
+LOWER_END_COLOUR = "#C0392B"
+"""Marker colour of a model that is unstable at the range's lower end (a downward triangle
+at that speed: its critical speed)."""
+
+
 def plot_critical_speeds(critical, ax=None, *, n=600):
-    """Largest growth rate (1/s) over the speed range, with each certified crossing marked.
+    """Largest growth rate (1/s) over the speed range, with each certified crossing marked;
+    a model unstable at the range's lower end gets a triangle there, first in the legend.
 
     Parameters
     ----------
@@ -87,6 +93,9 @@ def plot_critical_speeds(critical, ax=None, *, n=600):
     g = critical.growth_rate(s)
     with style():
         ax = get_axes(ax)
+        if critical.lower_end:  # first in the legend: the critical speed is the lower end
+            ax.plot(lo, g[0], "v", color=LOWER_END_COLOUR, ms=8, zorder=5,
+                    label=critical.lower_end)
         ax.plot(s, g, color=PALETTE[0], label="largest growth rate")
         ax.axhline(0.0, color="0.3", lw=0.8, ls="--")
         for c in critical.crossings:
@@ -107,7 +116,9 @@ def plot_boundary(boundary, ax=None, *, label=None, color=None, markers=True):
 
     Destabilising branches are solid, stabilising (re-stabilising) ones dashed. A line
     is drawn only between neighbouring values that both have the branch: gaps stay
-    gaps. Axes are logarithmic where the values (speeds) span more than a decade.
+    gaps. Values where the model is unstable at the range's lower end (its critical speed
+    there) are marked by triangles at that speed, first in the legend. Axes are
+    logarithmic where the values (speeds) span more than a decade.
 
     Parameters
     ----------
@@ -125,6 +136,12 @@ def plot_boundary(boundary, ax=None, *, label=None, color=None, markers=True):
         colour = color or PALETTE[0]
         index = {float(v): i for i, v in enumerate(b.values)}
         first = {"destabilising": True, "stabilising": True}
+        low = [v for v, r in zip(b.values, b.results, strict=True) if r.unstable_poles[0]]
+        if low:
+            where = f" ({label})" if label else ""
+            ax.plot(low, [b.speed_range[0]] * len(low), "v", ls="none", ms=5,
+                    color=LOWER_END_COLOUR if color is None else colour,
+                    label=f"unstable at the range's lower end{where}")
         for j in range(b.n_branches):
             vs, ss = b.branch(j)
             direction = b.branch_direction(j)
@@ -143,12 +160,13 @@ def plot_boundary(boundary, ax=None, *, label=None, color=None, markers=True):
         if np.all(vals > 0) and vals.max() / vals.min() > 10:
             ax.set_xscale("log")
         speeds = [c.speed for r in b.results for c in r.crossings]
+        speeds += [b.speed_range[0]] if low else []
         if speeds and max(speeds) / min(speeds) > 10:
             ax.set_yscale("log")
         unit = b.unit
         ax.set_xlabel(f"{b.name}" + ("" if unit == "-" else f" ({unit})"))
         ax.set_ylabel("critical speed Ω (rad/s)")
-        if any(first[k] is False for k in first):
+        if low or any(first[k] is False for k in first):
             ax.legend(loc="best")
     return ax
 
@@ -300,6 +318,12 @@ def plot_boundary_overlay(boundaries, labels, ax=None, *, colors=None, markers=F
             plot_boundary(b, ax=ax, color=c, markers=markers, label=lab)
         restab = any(b.branch_direction(j) == "stabilising"
                      for b in boundaries for j in range(b.n_branches))
+        if any(r.unstable_poles[0] for b in boundaries for r in b.results):
+            from matplotlib.lines import Line2D
+
+            legend["extra"] = [Line2D([], [], marker="v", ls="none", color="0.25",
+                                      label="unstable at the range's lower end"),
+                               *legend.get("extra", ())]
         boundary_legend(ax, list(zip(labels, colors, strict=False)), restabilising=restab,
                         **legend)
     return ax

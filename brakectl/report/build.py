@@ -48,6 +48,7 @@ from brakectl.progress import progress as progress_bar
 from brakectl.report.comparison import ALPHAS, paper_comparison
 from brakectl.report.document import Document, Figure, Note, Paragraph, Section, Table, to_html
 from brakectl.report.pdf import to_pdf
+from brakectl.results import count
 from brakectl.stability.boundary import stability_boundary
 from brakectl.stability.critical_speed import critical_speeds
 from brakectl.stability.modal import modal_table
@@ -227,12 +228,16 @@ def section_critical_speeds(params: Params | SpeedFamily, settings: ReportSettin
                              settings.speed_range)
         results[a] = cs
         label = "—" if family else _alpha_text(a)
+        if cs.lower_end:  # the first row: the critical speed is the range's lower end
+            rows.append((label, f"{lo:.10g}", "unstable at the range's lower end", "—",
+                         f"{count(cs.unstable_poles[0], 'unstable pole')} at {lo:g} rad/s: the "
+                         "critical speed is the range's lower end"))
         if not cs.crossings:
             rows.append((label, "—", "none", "—", cs.summary))
         for c in cs.crossings:
             rows.append((label, f"{c.speed:.10g}", c.direction,
-                         f"{c.frequency_hz:.6g}", f"{cs.unstable_poles[1]} unstable poles at "
-                         f"{hi:g} rad/s"))
+                         f"{c.frequency_hz:.6g}",
+                         f"{count(cs.unstable_poles[1], 'unstable pole')} at {hi:g} rad/s"))
     ctx["critical_speeds"] = results
     header = ("alpha", "speed (rad/s)", "direction", "frequency (Hz)", "remark")
     if family:
@@ -350,7 +355,7 @@ def section_boundaries(params: Params | SpeedFamily, settings: ReportSettings,
         return Section("boundaries", title, [
             Paragraph("Critical speed(s) against each named factor of the model, from half to "
                       "one and a half times its value. Where a curve stops, there is no "
-                      "crossing in range."),
+                      "crossing in range." + _lower_end_text(curves)),
             _figure(lambda f: plot_boundaries(curves, fig=f), 6.3,
                     2.9 if len(curves) <= 2 else 5.2,
                     "Critical speed against the named factors of the model."),
@@ -365,11 +370,24 @@ def section_boundaries(params: Params | SpeedFamily, settings: ReportSettings,
     ranges = "; ".join(f"{k} {lo:g}..{hi:g}" for k, (lo, hi, _) in BOUNDARY_VALUES.items())
     return Section("boundaries", title, [
         Paragraph(f"Critical speed(s) against one parameter at a time, one curve per alpha "
-                  f"(ranges: {ranges}). Where a curve stops, there is no crossing in range."),
+                  f"(ranges: {ranges}). Where a curve stops, there is no crossing in range."
+                  + _lower_end_text(curves)),
         _figure(lambda f: plot_boundaries(curves, fig=f), 6.3, 5.2,
                 "Critical speed against contact stiffness k, contact damping d, rotational "
                 "damping d_t and friction coefficient mu (paper Figs. 7-10)."),
     ])
+
+
+def _lower_end_text(curves) -> str:
+    """A sentence naming the values at which a boundary is unstable at the range's lower
+    end (triangles in the figure), or ``""``."""
+    low = [f"{name} = {v:.4g}" for name, by_label in curves.items() for b in by_label.values()
+           for v, r in zip(b.values, b.results, strict=True) if r.unstable_poles[0]]
+    if not low:
+        return ""
+    more = f" and {len(low) - 6} more" if len(low) > 6 else ""
+    return (" The model is unstable at the range's lower end, its critical speed there "
+            f"(triangles), at {', '.join(low[:6])}{more}.")
 
 
 def _operating_speeds(params: Params, settings: ReportSettings, ctx: dict) -> list[float]:

@@ -34,7 +34,7 @@ from brakectl.models.family import SpeedFamily, as_family, parameter_unit, state
 from brakectl.models.params import Params
 from brakectl.models.state_family import StateFamily
 from brakectl.progress import progress as progress_bar
-from brakectl.results import ResultSequence, describe_model
+from brakectl.results import ResultSequence, count, describe_model
 from brakectl.stability.critical_speed import (
     DEFAULT_RANGE,
     DESTABILISING,
@@ -105,11 +105,14 @@ class StabilityBoundary(ResultSequence):
         crit = [c for c in self.critical_speed if c is not None]
         span = (f"critical speed {min(crit):.4g}..{max(crit):.4g} rad/s" if crit
                 else "no destabilising crossing")
-        nb = self.n_branches
+        low = sum(bool(r.unstable_poles[0]) for r in self.results)
+        if low:  # said first: there the critical speed is the range's lower end
+            span = (f"unstable at the range's lower end at {count(low, 'value')} of "
+                    f"{len(self.values)}, {span}")
         return (f"StabilityBoundary({self.name} = {self.values.min():.4g}.."
-                f"{self.values.max():.4g}, {len(self.values)} points, {nb} "
-                f"branch{'' if nb == 1 else 'es'}, {span} in {lo:g}..{hi:g} rad/s, "
-                f"model={describe_model(self.model)})")
+                f"{self.values.max():.4g}, {count(len(self.values), 'point')}, "
+                f"{count(self.n_branches, 'branch', 'branches')}, {span} in {lo:g}..{hi:g} "
+                f"rad/s, model={describe_model(self.model)})")
 
     @property
     def unit(self) -> str:
@@ -172,8 +175,12 @@ class StabilityBoundary(ResultSequence):
 
     def rows(self):
         """CSV rows ``[value, branch, speed, direction, frequency_hz, status]``: one per
-        crossing, and one with an empty speed and the reason where a value has none."""
+        crossing, and one with an empty speed and the reason where a value has none; where
+        the model is unstable at the range's lower end, first a row with that speed (its
+        critical speed), no branch or direction, and that status."""
         for v, r, ids in zip(self.values, self.results, self.branch_ids, strict=True):
+            if r.lower_end and r.crossings:
+                yield [repr(float(v)), "", repr(float(r.speed_range[0])), "", "", r.lower_end]
             if not r.crossings:
                 yield [repr(float(v)), "", "", "", "", r.summary]
             for c, b in zip(r.crossings, ids, strict=True):
@@ -188,11 +195,14 @@ class StabilityBoundary(ResultSequence):
             w.writerows(self.rows())
 
     def to_dict(self) -> dict:
-        """JSON-ready: ``{"name", "speed_range", "points": [{"value", "crossings", ...}]}``."""
+        """JSON-ready: ``{"name", "speed_range", "points": [{"value", "critical_speed",
+        "unstable_poles", "crossings", "summary"}], "events"}``."""
         points = []
         for v, r, ids in zip(self.values, self.results, self.branch_ids, strict=True):
             cr = [dict(c.to_dict(), branch=b) for c, b in zip(r.crossings, ids, strict=True)]
-            points.append({"value": float(v), "crossings": cr, "summary": r.summary})
+            points.append({"value": float(v), "critical_speed": r.critical_speed,
+                           "unstable_poles": [int(x) for x in r.unstable_poles],
+                           "crossings": cr, "summary": r.summary})
         return {"name": self.name, "speed_range": list(self.speed_range), "points": points,
                 "events": self.events}
 

@@ -44,7 +44,7 @@ import scipy.linalg
 from brakectl.models.family import SpeedFamily, as_family, is_sparse
 from brakectl.models.params import Params
 from brakectl.models.state_family import StateFamily
-from brakectl.results import ResultSequence, describe_model
+from brakectl.results import ResultSequence, count, describe_model
 from brakectl.stability.certification import CertificationError
 from brakectl.stability.crossing import CrossingSolution, eigenvalue_slope, solve_crossing
 from brakectl.stability.hurwitz import (
@@ -147,11 +147,26 @@ model=Params(four_contact))
     def __repr__(self) -> str:
         lo, hi = self.speed_range
         n = len(self.crossings)
-        what = ", ".join(f"{c.direction} at {c.speed:.4g} rad/s" for c in self.crossings[:3])
-        what += ", ..." if n > 3 else ""
-        count = f"{n} crossing{'s' if n != 1 else ''} in {lo:g}..{hi:g} rad/s"
-        body = f"{what} ({count})" if n else f"{count}: {self.summary.split(': ')[-1]}"
+        what = [f"{c.direction} at {c.speed:.4g} rad/s" for c in self.crossings[:3]]
+        what += ["..."] if n > 3 else []
+        found = f"{count(n, 'crossing')} in {lo:g}..{hi:g} rad/s"
+        body = (f"{', '.join(what)} ({found})" if n
+                else f"{found}: {self.summary.split(': ')[-1]}")
+        if self.lower_end:  # said first: it is the critical speed, whatever crosses above
+            body = f"{self.lower_end}; {body}"
         return f"CriticalSpeeds({body}, model={describe_model(self.model)})"
+
+    @property
+    def lower_end(self) -> str | None:
+        """``"unstable at the range's lower end, 0.01 rad/s (2 unstable poles)"`` when the
+        model is unstable where the range starts (then that is its critical speed, whatever
+        the crossings above), else ``None``. With a band, poles of the band's modes."""
+        n = self.unstable_poles[0]
+        if not n:
+            return None
+        where = " in the band" if self.frequency_band is not None else ""
+        return (f"unstable at the range's lower end, {self.speed_range[0]:g} rad/s "
+                f"({count(n, 'unstable pole')}{where})")
 
     def growth_rate(self, speeds) -> np.ndarray:
         """Largest real part of the poles (1/s) at each of ``speeds`` (rad/s)."""
@@ -177,31 +192,39 @@ model=Params(four_contact))
 
     @property
     def summary(self) -> str:
-        """One sentence: the crossings, or plainly that there is none in range."""
+        """One sentence: instability at the range's lower end first (:attr:`lower_end`),
+        then the crossings, or plainly that there is none in range."""
         lo, hi = self.speed_range
         parts = [f"{c.direction} at {c.speed:.10g} rad/s ({c.frequency_hz:.6g} Hz)"
                  for c in self.crossings]
+        first = [self.lower_end] if self.lower_end else []
         if self.frequency_band is not None:
             (a, b), (o0, o1) = self.frequency_band, self.unstable_outside_band
             u0, u1 = self.unstable_poles
-            found = "; ".join(parts) or f"no crossing in {lo:g}..{hi:g} rad/s"
+            found = "; ".join(first + parts) or f"no crossing in {lo:g}..{hi:g} rad/s"
+            if first and not parts:
+                found += f"; no crossing in {lo:g}..{hi:g} rad/s"
             return (f"band {a:g}..{b:g} Hz: {found}; unstable poles in the band {u0} at "
                     f"{lo:g}, {u1} at {hi:g} rad/s, outside it {o0} and {o1}")
         if not parts:
             state = "unstable" if self.unstable_poles[0] else "stable"
-            return f"no crossing in {lo:g}..{hi:g} rad/s: {state} throughout the range"
-        return "; ".join(parts)
+            return "; ".join(first + [f"no crossing in {lo:g}..{hi:g} rad/s: {state} "
+                                      "throughout the range"])
+        return "; ".join(first + parts)
 
     def to_dict(self) -> dict:
-        """``{"crossings": [...], "speed_range": [lo, hi], "summary": ...}`` (JSON-ready);
-        with a band also ``"frequency_band": [lo, hi]`` (Hz), ``"unstable_poles"`` (in the
-        band) and ``"unstable_outside_band"`` (each ``[at lo, at hi]``)."""
-        out = {"crossings": [c.to_dict() for c in self.crossings],
+        """``{"critical_speed": ..., "unstable_poles": [at lo, at hi], "crossings": [...],
+        "speed_range": [lo, hi], "summary": ...}`` (JSON-ready; ``critical_speed`` is
+        ``None`` when stable throughout, the range's lower end when unstable there); with a
+        band also ``"frequency_band": [lo, hi]`` (Hz) and ``"unstable_outside_band"``
+        (``unstable_poles`` then counts the band's modes)."""
+        out = {"critical_speed": self.critical_speed,
+               "unstable_poles": [int(x) for x in self.unstable_poles],
+               "crossings": [c.to_dict() for c in self.crossings],
                "speed_range": [float(x) for x in self.speed_range],
                "summary": self.summary}
         if self.frequency_band is not None:
             out["frequency_band"] = [float(x) for x in self.frequency_band]
-            out["unstable_poles"] = [int(x) for x in self.unstable_poles]
             out["unstable_outside_band"] = [int(x) for x in self.unstable_outside_band]
         if self.reduction is not None:
             out["reduction"] = dict(self.reduction)
