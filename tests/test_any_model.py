@@ -218,9 +218,12 @@ def test_cli_poles_on_a_model_file(model_toml, capsys):
 
 def test_cli_critical_speed_on_a_model_file(model_toml, capsys):
     got = _json(capsys, ["critical-speed", "--model", str(model_toml), "--json"])
-    assert set(got) == {"crossings", "speed_range", "summary"}
+    assert set(got) == {"critical_speed", "unstable_poles", "crossings", "speed_range",
+                        "summary"}
     ref = _reference(3000.0, 0.01, 1e4)
     assert [c["direction"] for c in got["crossings"]] == [c.direction for c in ref]
+    first = next(c.speed for c in ref if c.direction == "destabilising")
+    assert got["critical_speed"] == pytest.approx(first, rel=1e-10)
     np.testing.assert_allclose([c["speed"] for c in got["crossings"]], [c.speed for c in ref],
                                rtol=1e-10)
 

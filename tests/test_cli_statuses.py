@@ -156,3 +156,8 @@ def test_cutoff_on_a_small_model_is_said_on_stderr(capsys):
     assert json.loads(out) == json.loads(plain)  # the whole model, as without --cutoff
     assert err.count("\n") == 1
     assert err.startswith("brakectl: note: --cutoff 550 Hz not used") and "2 DOF" in err
+
+
+def test_counts_of_one_are_singular_in_other_reprs():
+    sens = brakectl.sensitivity(brakectl.preset("paper"))
+    assert len(sens) == 1 and repr(sens).startswith("Sensitivity(1 crossing in ")

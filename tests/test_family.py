@@ -98,7 +98,8 @@ def test_mass_must_be_symmetric_positive_definite(M, match):
 
 def test_shapes_and_finiteness_refused():
     Z = np.zeros((2, 2))
-    with pytest.raises(ValueError, match=r"K0 must be a square matrix \(2 x 2, the size of M\), got shape 3 x 3"):
+    with pytest.raises(ValueError, match=r"K0 must be a square matrix \(2 x 2, the size of "
+                       r"M\), got shape 3 x 3"):
         SpeedFamily(M=np.eye(2), C0=Z, C1=Z, G=Z, K0=np.eye(3), K2=Z)
     with pytest.raises(ValueError, match="G has non-finite entries"):
         SpeedFamily(M=np.eye(2), C0=Z, C1=Z, G=np.full((2, 2), np.nan), K0=Z, K2=Z)

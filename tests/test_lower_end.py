@@ -213,3 +213,19 @@ def test_worst_case_json_gives_the_unstable_poles(model_file, capsys):
     obj = json.loads(out)
     assert obj["speed"] == LO and obj["unstable_at_lowest"] is True
     assert obj["unstable_poles"][0] == reference_unstable(LO)
+
+
+def test_report_sensitivity_does_not_call_a_crossing_above_the_critical_speed(model_file):
+    from brakectl.report.build import (
+        ReportSettings,
+        section_critical_speeds,
+        section_sensitivity,
+    )
+    from brakectl.report.document import Paragraph
+
+    fam = brakectl.load_model(model_file)
+    settings, ctx = ReportSettings.quick(), {}
+    section_critical_speeds(fam, settings, ctx)
+    text = " ".join(b.text for b in section_sensitivity(fam, settings, ctx).blocks
+                    if isinstance(b, Paragraph))
+    assert "unstable at the range's lower end" in text and "no derivative" in text

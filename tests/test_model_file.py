@@ -165,7 +165,8 @@ def _bad_files(tmp_path, mats):
         "wrong-suffix": ("good.txt", r"good.txt: not a model file"),
         "M-indefinite": ("indefinite.npz", r"indefinite.npz: M is not positive definite"),
         "M-unsymmetric": ("unsym.npz", r"unsym.npz: M is not symmetric"),
-        "wrong-shape": ("shape.npz", r"shape.npz: K0 must be a square matrix \(4 x 4, the size of M\), got shape 3 x 3"),
+        "wrong-shape": ("shape.npz", r"shape.npz: K0 must be a square matrix \(4 x 4, the "
+                        r"size of M\), got shape 3 x 3"),
         "non-finite": ("nan.npz", r"nan.npz: C1 has non-finite entries"),
         "unknown-matrix-npz": ("extra.npz", r"extra.npz: unknown matrix name 'K3'"),
         "no-mass": ("nomass.npz", r"nomass.npz: no matrix 'M'"),

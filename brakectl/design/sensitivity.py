@@ -31,6 +31,7 @@ import numpy as np
 from brakectl.design.space import design_space
 from brakectl.models.family import SpeedFamily, as_family
 from brakectl.models.params import Params
+from brakectl.results import count
 from brakectl.stability.range import DEFAULT_RANGE
 
 _FOLD_COND = 1e13
@@ -117,8 +118,8 @@ class Sensitivity:
 
     def __repr__(self) -> str:
         lo, hi = self.speed_range
-        return (f"Sensitivity({len(self)} crossings in {lo:g}..{hi:g} rad/s, "
-                f"{len(self.names)} parameters)")
+        return (f"Sensitivity({count(len(self), 'crossing')} in {lo:g}..{hi:g} rad/s, "
+                f"{count(len(self.names), 'parameter')})")
 
     def to_dict(self) -> dict:
         """``{"crossings": [{"speed", "gradient", "elasticity", ...}], ...}`` (JSON-ready)."""

@@ -417,11 +417,19 @@ def section_sensitivity(params: Params | SpeedFamily, settings: ReportSettings,
                   f"Elasticities (p / Ω) dΩ/dp of the {c.direction} crossing at "
                   f"{c.speed:.6g} rad/s: per cent change of the crossing speed per per cent "
                   "change of each parameter.")
+    cs = (ctx.get("critical_speeds", {}).get(None) if isinstance(params, SpeedFamily)
+          else critical_speeds(params, settings.speed_range))
+    if cs is not None and cs.lower_end:  # said first: the end is the critical speed
+        what = (f"The model is {cs.lower_end}: that end is its critical speed, which has no "
+                f"derivative. The parameter on top of the chart, {c.ranked()[0]}, moves the "
+                f"lowest crossing above it ({c.direction}) most per per cent.")
+    else:
+        what = (f"The parameter on top of the chart, {c.ranked()[0]}, changes the critical "
+                "speed most per per cent.")
     return Section("sensitivity", "Sensitivity of the critical speed", [
         Paragraph("Derivatives of the lowest crossing speed with respect to every brake "
                   "parameter, by implicit differentiation of the crossing equations (exact "
-                  "CasADi Jacobians, no finite differences). The parameter on top of the "
-                  f"chart, {c.ranked()[0]}, changes the critical speed most per per cent."),
+                  f"CasADi Jacobians, no finite differences). {what}"),
         fig,
         Table(("parameter", "value", "dΩ/dp (rad/s per unit)", "elasticity",
                "df/dp (Hz per unit)"), rows, "Sensitivities of the lowest crossing."),

@@ -598,7 +598,9 @@ def critical_speeds(model: Params | SpeedFamily | StateFamily, speed_range=DEFAU
         lie outside it at the range ends. Every crossing is still certified.
     cutoff_hz : float, optional
         Highest undamped mode (Hz) of the reduced path's modal basis; default twice the
-        band's upper end.
+        band's upper end. Not used by ``method="auto"`` for a model of at most
+        :data:`REDUCE_ABOVE_DOF` DOF or a first-order family (scanned whole, exactly; the
+        CLI says so on stderr); ``method="reduced"`` uses it whatever the size.
 
     Returns
     -------
