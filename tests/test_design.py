@@ -131,7 +131,7 @@ def test_sensitivity_results_and_json(tmp_path):
     assert len(sens) == 1 and list(sens)[0] is sens[0]
     d = json.loads(json.dumps(sens.to_dict()))
     assert set(d["crossings"][0]) >= {"speed", "gradient", "elasticity"}
-    assert "Sensitivity(1 crossings" in repr(sens)
+    assert "Sensitivity(1 crossing in" in repr(sens)
     sens.to_csv(tmp_path / "s.csv")
     lines = (tmp_path / "s.csv").read_text().splitlines()
     assert len(lines) == 1 + len(BRAKE_FIELDS)
