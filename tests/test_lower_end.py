@@ -136,7 +136,7 @@ def test_closed_loop_with_an_unstable_controller_state(capsys):
     ref = ct.feedback(brakectl.brake_system(params, LO), controller)
     n_ref = int(np.sum(np.linalg.eigvals(ref.A).real > 0))
     assert n_ref == 1  # the controller's state; the brake alone is stable at 0.01 rad/s
-    cs = brakectl.critical_speeds(brakectl.closed_loop(params, controller), (LO, HI))
+    cs = brakectl.critical_speeds(brakectl.closed_loop(params, controller), (LO, 100.0))
     assert cs.unstable_poles[0] == n_ref and cs.critical_speed == LO
     first = f"unstable at the range's lower end, {LO:g} rad/s (1 unstable pole)"
     assert cs.summary.startswith(first + "; destabilising at ")
