@@ -95,6 +95,91 @@ def test_meissner_stability_flips_at_each_closed_form_boundary(eps):
                 assert abs(res.max_exponent) <= 1e-11
 
 
+def _meissner_sign_cos(a, b, c=0.0):
+    """``x'' + c x' + (a + b sign(cos t)) x = 0``, period 2 pi: ``a + b`` on the first and last
+    quarter, ``a - b`` in between."""
+    def A(w2):
+        return np.array([[0.0, 1.0], [-w2, -c]])
+
+    T = 2 * math.pi
+    return PeriodicSystem.piecewise([(T / 4, A(a + b)), (T / 2, A(a - b)), (T / 4, A(a + b))])
+
+
+def _closed_form_multipliers(a, b):
+    """Eigenvalues of the closed-form monodromy (mpmath, 40 digits): ``det = 1`` exactly
+    (undamped), so ``m = tr/2 +- sqrt(tr^2/4 - 1)``, on the unit circle when ``|tr| < 2``."""
+    mpmath.mp.dps = 40
+
+    def seg(w2, tau):
+        w = mpmath.sqrt(mpmath.mpf(w2))  # complex for w2 < 0: cos/sin become cosh/sinh
+        return mpmath.matrix([[mpmath.cos(w * tau), mpmath.sin(w * tau) / w],
+                              [-w * mpmath.sin(w * tau), mpmath.cos(w * tau)]])
+
+    q = mpmath.pi / 2
+    Phi = seg(a + b, q / 1) * seg(a - b, 2 * q) * seg(a + b, q)
+    tr = (Phi[0, 0] + Phi[1, 1]).real
+    root = mpmath.sqrt(tr * tr / 4 - 1)
+    return np.array([complex(tr / 2 + root), complex(tr / 2 - root)]), float(tr)
+
+
+@pytest.mark.parametrize("a, b", [(2.0, 0.3), (10.0, 3.0), (40.0, 1.0), (200.0, 10.0),
+                                  (5.0, -2.0), (100.0, 5.0), (1.0, 0.5)])
+def test_meissner_verdict_is_decided_outside_the_error_bound(a, b):
+    # x'' + (a + b sign(cos t)) x = 0: on the unit circle where |tr| < 2 (closed form):
+    # "marginally stable", never "unstable" (main said so with max exponent 9.6e-15 1/s at
+    # (2, 0.3)) nor "stable" (main at (40, 1), -5.6e-15 1/s)
+    res = brakectl.floquet(_meissner_sign_cos(a, b))
+    exact, tr = _closed_form_multipliers(a, b)
+    assert abs(abs(tr) - 2) > 1e-4  # not at a tongue boundary
+    got = res.multipliers
+    # each computed multiplier within its error estimate of the closed form
+    # (achieved: the estimate 3 to 60 times the actual error)
+    dist = np.abs(got[:, None] - exact[None, :]).min(axis=1)
+    assert np.all(dist <= res.errors)
+    assert np.all(res.errors <= 2e-12)  # and the estimate is not loose (achieved 1.8e-12)
+    if abs(tr) < 2:
+        assert res.verdict == "marginally stable" and not res.stable
+        lower, upper = res.growth_rate_bounds
+        assert np.all(lower < 0) and np.all(upper > 0)
+    else:
+        assert res.verdict == "unstable"
+        assert res.max_exponent == pytest.approx(math.log(max(abs(exact))) / (2 * math.pi),
+                                                 rel=1e-12)
+
+
+def test_meissner_with_tiny_damping_is_stable_outside_the_error():
+    # damping c = 1e-9: |m| = exp(-c T / 2) = 1 - 3.1e-9 exactly (det of each segment's
+    # transition is exp(-c tau)), far outside an error estimate of 1e-13
+    c = 1e-9
+    res = brakectl.floquet(_meissner_sign_cos(2.0, 0.3, c))
+    assert res.verdict == "stable"
+    assert res.growth_rates == pytest.approx([-c / 2, -c / 2], abs=1e-13)
+
+
+def test_a_mode_faster_than_the_period_resolves_is_an_upper_bound():
+    # x' = S diag(-2000, -1 +- 30i) S^-1 (S random, so rounding mixes the modes) over
+    # T = 0.05 s: the fast mode's multiplier exp(-100) = 3.7e-44 is far below the rounding
+    # of a monodromy of norm ~1; its growth rate is only bounded above (the exact -2000
+    # below the bound), the slow pair is resolved and its bounds contain -1
+    rng = np.random.default_rng(4)
+    S = rng.normal(size=(3, 3))
+    D = np.array([[-2000.0, 0, 0], [0, -1.0, 30.0], [0, -30.0, -1.0]])
+    A = S @ D @ np.linalg.inv(S)
+    res = brakectl.floquet(PeriodicSystem.piecewise([(0.02, A), (0.03, A)]))
+    lower, upper = res.growth_rate_bounds
+    fast = int(np.argmin(res.growth_rates))
+    assert not res.resolved[fast] and lower[fast] == -np.inf
+    assert -2000.0 < upper[fast] < -300.0  # the computed rate itself is around -750
+    slow = [i for i in range(3) if i != fast]
+    assert res.resolved[slow].all()
+    assert np.all(lower[slow] <= -1.0) and np.all(upper[slow] >= -1.0)
+    assert np.abs(res.growth_rates[slow] + 1.0).max() <= 1e-11
+    d = res.to_dict()["multipliers"][fast]
+    assert d["growth_rate"] is None and d["growth_rate_lower_bound"] is None
+    assert d["growth_rate_upper_bound"] == pytest.approx(upper[fast])
+    assert res.verdict == "stable"
+
+
 def _mathieu_callable(a, q):
     def A(t):  # vectorised: a stack of matrices for an array of instants
         out = np.zeros((t.size, 2, 2))
@@ -285,6 +370,37 @@ def test_orbit_is_periodic_under_an_independent_integration(paper):
     assert np.abs(orb.x0[8:]).max() > 1e-6
 
 
+def test_tilt_matrix_follows_the_disc_speed_on_the_orbit(paper):
+    # the tilt block's A(t) carries W(t) = speed + q3'(t): against the brake's matrices with
+    # W from an independent DOP853 integration of the nonlinear model along the orbit (q3'
+    # oscillates by 1e-3 of the speed at 12 rad/s, so a wrong sign of q3' moves the damping
+    # block by 1e-3 relative, while the growth rates move by only 1e-10)
+    from brakectl.dynamics.coupled_floquet import tilt_system
+
+    speed = 12.0
+    orb = brakectl.periodic_orbit(paper, speed)
+    ms = brakectl.mesh_stiffness(paper, speed)
+    fam = brakectl.brake_family(paper)
+    Minv = np.linalg.inv(fam.M)
+    A_t = tilt_system(orb).matrix
+    x, t0, worst = orb.x0.copy(), 0.0, 0.0
+    for k, t1 in ((ms.k_max, ms.two_pair_duration), (ms.k_min, ms.period)):
+        times = np.linspace(t0, t1, 6)[1:-1]
+        sol = solve_ivp(_nonlinear_rhs(paper, speed, k), (t0, t1), x, method="DOP853",
+                        rtol=1e-12, atol=1e-15 * np.maximum(np.abs(orb.x0), 1e-6),
+                        t_eval=times, dense_output=False)
+        for i, t in enumerate(times):
+            W = speed + sol.y[15, i]
+            expected = -Minv @ (fam.C0 + fam.C1 / W + W * fam.G)
+            got = A_t(np.array([t]))[0, 2:, 2:]
+            worst = max(worst, np.abs(got - expected).max() / np.abs(expected).max())
+        x = solve_ivp(_nonlinear_rhs(paper, speed, k), (t0, t1), x, method="DOP853",
+                      rtol=1e-12, atol=1e-15 * np.maximum(np.abs(orb.x0), 1e-6)).y[:, -1]
+        t0 = t1
+    assert np.ptp(sol.y[15]) > 1e-4 * speed  # q3' does move W
+    assert worst <= 1e-10  # achieved 2e-13
+
+
 def _mp_drivetrain_growth(params, speed):
     """Drivetrain growth rates from mpmath (30 digits): expm of the segment matrices typed
     from the full matrices, eigenvalues by mpmath's eig."""
@@ -308,11 +424,32 @@ def _mp_drivetrain_growth(params, speed):
     return sorted((float(mpmath.log(abs(e)) / ms.period) for e in ev), reverse=True)
 
 
-@pytest.mark.parametrize("speed", [70.0, 3000.0, 1e6])
+@pytest.mark.parametrize("speed", [3.0, 70.0, 3000.0, 1e6])
 def test_drivetrain_growth_rates_against_mpmath(paper, speed):
     res = brakectl.floquet(paper, speed)
-    got = np.sort(res.growth_rates[np.asarray(res.blocks) == "drivetrain"])[::-1]
+    drive = np.asarray(res.blocks) == "drivetrain"
+    got = np.sort(res.growth_rates[drive])[::-1]
     expected = np.array(_mp_drivetrain_growth(paper, speed))
+    unresolved = ~res.resolved[drive]
+    lower, upper = (np.sort(b[drive])[::-1] for b in res.growth_rate_bounds)
+    if speed == 3.0:
+        # the fastest pair's multipliers (1e-39) are below 30 digits too; by Liouville the
+        # growth rates add up to tr A = -tr(M^-1 C) (the stiffness has no trace), so the pair (one
+        # modulus) has half of what the other ten leave: -1863.7 1/s
+        cm = brakectl.coupled_matrices(paper)
+        idx = [0, 1, 2, 3, 4, 7]
+        Minv = np.linalg.inv(cm.M[np.ix_(idx, idx)])
+        trace_c = np.trace(Minv @ (cm.C_s + cm.c_m * np.outer(cm.L, cm.L))[np.ix_(idx, idx)])
+        fast = (-trace_c - expected[:10].sum()) / 2  # tr A = -tr(M^-1 C), same on both
+        expected[10:] = fast
+        assert unresolved.sum() == 2 and fast == pytest.approx(-1863.7, abs=0.1)
+        assert np.all(upper[10:] < -500)  # an informative bound (achieved -568)
+    elif speed >= 70.0:
+        assert not unresolved.any()  # every multiplier above 1e-3: all resolved
+    # every exact rate within its bounds (sorted: a matching within bounds implies this);
+    # the reference's own error is 1e-9 (its float input matrices: the rigid body comes out
+    # at 8.6e-10), hence the margin
+    assert np.all(expected <= upper + 2e-9) and np.all(expected >= lower - 2e-9)
     # multipliers above 1e-12 (growth > log(1e-12)/T): accurate to 1e-6 1/s (achieved
     # 1e-8 at 70 rad/s, 3e-9 at 3000); the smaller ones are below rounding of the product
     resolved = expected > math.log(1e-12) / brakectl.mesh_stiffness(paper, speed).period
@@ -369,6 +506,10 @@ def test_all_sixteen_growth_rates_against_the_full_variational_equation(paper, s
     keep = expected > math.log(1e-6) / T
     assert keep.sum() >= 12
     assert np.abs(got[keep] - expected[keep]).max() <= 1e-8
+    # the error bounds hold, up to the reference's own error (its rigid body at 1.6e-9)
+    lower, upper = (np.sort(b)[::-1] for b in res.growth_rate_bounds)
+    assert np.all(expected[keep] <= upper[keep] + 5e-9)
+    assert np.all(expected[keep] >= lower[keep] - 5e-9)
 
 
 def _measured_growth(t, x, start):
@@ -409,12 +550,31 @@ def test_cli_json(capsys):
 
     assert main(["floquet", "--speed", "12", "--json"]) == 0
     d = json.loads(capsys.readouterr().out)
-    assert set(d) == {"speed", "period", "max_exponent", "stable", "multipliers"}
+    assert set(d) == {"speed", "period", "max_exponent", "verdict", "stable", "multipliers"}
     assert d["period"] == pytest.approx(2 * math.pi / (20 * 12 * 0.055 / 0.025))
-    assert not d["stable"] and len(d["multipliers"]) == 16
+    assert not d["stable"] and d["verdict"] == "unstable" and len(d["multipliers"]) == 16
     m = [complex(x["re"], x["im"]) for x in d["multipliers"]]
     assert max(math.log(abs(z)) for z in m if abs(z - 1) > 1e-7) / d["period"] == \
         pytest.approx(d["max_exponent"])
+
+
+def test_cli_shows_an_unresolved_growth_rate_as_a_bound(capsys, paper):
+    # at 3 rad/s the fastest drivetrain pair decays at -1864 1/s (Liouville), its
+    # multiplier 1e-39 is below the rounding of the product: the table and the JSON give
+    # the upper bound only, never the computed -756
+    from brakectl.cli import main
+
+    expected = -1863.7  # Liouville's identity (test_drivetrain_growth_rates_against_mpmath)
+    assert main(["floquet", "--speed", "3"]) == 0
+    out = capsys.readouterr().out
+    rows = [r for r in out.splitlines() if "not resolved" in r]
+    assert len(rows) == 2 and all("< -" in r for r in rows)
+    assert "-756" not in out and "stable," in out
+    assert main(["floquet", "--speed", "3", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    bounds = [m["growth_rate_upper_bound"] for m in d["multipliers"] if m["growth_rate"] is None]
+    assert len(bounds) == 2 and all(expected < b < -500 for b in bounds)
+    assert d["verdict"] == "stable"
 
 
 def test_cli_bad_speed(capsys):

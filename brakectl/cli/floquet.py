@@ -15,19 +15,30 @@ def _cmd_floquet(args) -> int:
     res = floquet(params_from(args), args.speed)
     if args.json:
         d = res.to_dict()
-        print(json.dumps({key: d[key] for key in ("speed", "period", "max_exponent", "stable",
-                                                  "multipliers")}))
+        print(json.dumps({key: d[key] for key in ("speed", "period", "max_exponent", "verdict",
+                                                  "stable", "multipliers")}))
         return 0
+    verdict = "UNSTABLE" if res.verdict == "unstable" else res.verdict
     print(f"Floquet multipliers of the coupled model at speed {res.speed:g} rad/s "
-          f"(mesh period {res.period:.6g} s): {'stable' if res.stable else 'UNSTABLE'}, "
+          f"(mesh period {res.period:.6g} s): {verdict}, "
           f"largest exponent {res.max_exponent:.6g} 1/s")
     print(f"{'block':>10} {'|m|':>12} {'arg m (rad)':>12} {'growth (1/s)':>14} "
-          f"{'freq (Hz, mod 1/T)':>19}")
-    for m, g, f, b, n in zip(res.multipliers, res.growth_rates, res.frequencies_hz, res.blocks,
-                             res.neutral, strict=True):
-        note = "  rigid body (neutral)" if n else ""
-        print(f"{b:>10} {abs(m):12.6g} {float(np.angle(m)):12.5g} "
-              f"{g:14.7g} {f:19.6g}{note}")
+          f"{'+- (1/s)':>9} {'freq (Hz, mod 1/T)':>19}")
+    lower, upper = res.growth_rate_bounds
+    for i, m in enumerate(res.multipliers):
+        if res.neutral[i]:
+            growth, err, note = f"{0.0:14.7g}", "", "  rigid body (neutral)"
+        elif res.resolved[i]:
+            growth = f"{res.growth_rates[i]:14.7g}"
+            err, note = f"{(upper[i] - lower[i]) / 2:9.1e}", ""
+        else:  # below what the double-precision monodromy resolves: an upper bound only
+            growth, err = f"{'< ' + format(upper[i], '.6g'):>14}", ""
+            note = "  not resolved: upper bound"
+        print(f"{res.blocks[i]:>10} {abs(m):12.6g} {float(np.angle(m)):12.5g} "
+              f"{growth} {err:>9} {res.frequencies_hz[i]:19.6g}{note}")
+    if not res.resolved[~res.neutral].all():
+        print("'< g': a multiplier too small for the double-precision monodromy to resolve; "
+              "only the growth rate's upper bound is known (docs/floquet.md)")
     return 0
 
 

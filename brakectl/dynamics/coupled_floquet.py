@@ -255,17 +255,18 @@ def coupled_floquet(params: Params, speed: float) -> FloquetResult:
     tilt = tilt_system(orbit)
     parts = []
     for name, sys, idx in (("drivetrain", drive, DRIVE), ("tilt", tilt, TILT)):
-        m, V, neutral = spectrum(sys.monodromy(), sys.period, sys.sample_matrices())
+        m, V, neutral, errors = spectrum(sys.factors(), sys.period, sys.sample_matrices())
         modes = np.zeros((16, m.size), dtype=complex)
         modes[idx] = V
-        parts.append((m, modes, neutral, [name] * m.size))
+        parts.append((m, modes, neutral, errors, [name] * m.size))
     m = np.concatenate([p[0] for p in parts])
     modes = np.hstack([p[1] for p in parts])
     neutral = np.concatenate([p[2] for p in parts])
-    blocks = [b for p in parts for b in p[3]]
+    errors = np.concatenate([p[3] for p in parts])
+    blocks = [b for p in parts for b in p[4]]
     with np.errstate(divide="ignore"):
         order = np.argsort(-np.log(np.abs(m)), kind="stable")
     return FloquetResult(model=params, period=orbit.mesh.period, multipliers=m[order],
-                         modes=modes[:, order], neutral=neutral[order],
+                         modes=modes[:, order], neutral=neutral[order], errors=errors[order],
                          blocks=tuple(blocks[i] for i in order), speed=orbit.speed)
 

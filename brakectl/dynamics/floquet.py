@@ -6,7 +6,11 @@ eigenvalues of the monodromy matrix; the exponent's real part ``log|m| / T`` is 
 rate (1/s), its imaginary part ``arg(m) / T`` the frequency, defined only up to multiples of
 the mesh frequency ``2 pi / T`` (``p(t)`` absorbs the rest); the principal value in
 ``(-pi/T, pi/T]`` is reported. The system is asymptotically stable when every growth rate is
-negative, apart from neutral rigid-body modes.
+negative, apart from neutral rigid-body modes; the verdict is decided outside each
+multiplier's error estimate (first order, from the monodromy's factors, the rounding of
+their product and the eigensolver; docs/floquet.md): "marginally stable" when a multiplier
+lies on the unit circle within it (an undamped system), and a multiplier below what the
+monodromy resolves gives only an upper bound on its growth rate.
 
 A **rigid-body mode** is a constant solution ``x(t) = v`` with ``A(t) v = 0`` at every
 ``t`` (the free rotation of a drivetrain), or, without damping to ground, its drift
@@ -28,8 +32,8 @@ Examples
 >>> from brakectl.dynamics.periodic import PeriodicSystem
 >>> A = np.array([[0.0, 1.0], [-4.0, -0.2]])
 >>> res = brakectl.floquet(PeriodicSystem.piecewise([(1.0, A)]))
->>> round(res.max_exponent, 12), res.stable
-(-0.1, True)
+>>> round(res.max_exponent, 12), res.verdict
+(-0.1, 'stable')
 """
 
 from __future__ import annotations
@@ -38,6 +42,14 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+
+ROUNDING = np.finfo(float).eps / 2
+"""Unit roundoff of double precision."""
+
+RESOLVED = 1e-3
+"""A growth rate is resolved when its multiplier's error estimate is below this share of
+the multiplier's modulus (the rate then known to within about ``1e-3 / T``); otherwise only
+its upper bound ``log(|m| + error) / T`` is reported."""
 
 RIGID_TOL = 1e-12
 """Largest ``|A(t) v| / (|A(t)| |v|)`` of a rigid-body direction ``v`` (exact null vectors
@@ -60,6 +72,10 @@ class FloquetResult:
         Column ``i``: the Floquet mode (monodromy eigenvector, unit norm) of multiplier ``i``.
     neutral : ndarray of bool (n,)
         Rigid-body modes (multiplier 1, constant solution): excluded from the verdict.
+    errors : ndarray of float (n,)
+        Estimate of each multiplier's error ``|m_computed - m|`` (0 for a neutral one): the
+        monodromy's factors' errors and the rounding of their product and of the eigensolver,
+        propagated to first order through the eigenvalue's condition (docs/floquet.md).
     blocks : tuple of str or None
         For the coupled model: ``"drivetrain"`` or ``"tilt"`` per multiplier.
     speed : float or None
@@ -71,6 +87,7 @@ class FloquetResult:
     multipliers: np.ndarray
     modes: np.ndarray
     neutral: np.ndarray
+    errors: np.ndarray
     blocks: tuple | None = None
     speed: float | None = None
 
@@ -92,15 +109,43 @@ class FloquetResult:
         return np.angle(self.multipliers) / (2 * math.pi * self.period)
 
     @property
+    def growth_rate_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(lower, upper)`` (1/s): ``log(|m| -+ error) / T``; ``lower`` is ``-inf`` where the
+        error reaches the multiplier's modulus (only an upper bound is known)."""
+        a, e = np.abs(self.multipliers), self.errors
+        with np.errstate(divide="ignore", invalid="ignore"):
+            lower = np.where(a > e, np.log(np.maximum(a - e, 0.0)) / self.period, -np.inf)
+            upper = np.log(a + e) / self.period
+        return lower, upper
+
+    @property
+    def resolved(self) -> np.ndarray:
+        """Multipliers whose growth rate is known (error below :data:`RESOLVED` of
+        ``|m|``); for the others only the upper bound of :attr:`growth_rate_bounds`."""
+        return self.errors <= RESOLVED * np.abs(self.multipliers)
+
+    @property
     def max_exponent(self) -> float:
         """Largest growth rate of the non-neutral modes (1/s); ``-inf`` if there is none."""
         g = self.growth_rates[~self.neutral]
         return float(g.max()) if g.size else -math.inf
 
     @property
+    def verdict(self) -> str:
+        """``"unstable"`` if a multiplier lies outside the unit circle by more than its error,
+        ``"stable"`` if every non-neutral one lies inside by more than its error, otherwise
+        ``"marginally stable"``: on the circle within the computation's error (an undamped
+        system), neither growth nor decay resolved."""
+        lower, upper = (b[~self.neutral] for b in self.growth_rate_bounds)
+        if np.any(lower > 0):
+            return "unstable"
+        return "stable" if np.all(upper < 0) else "marginally stable"
+
+    @property
     def stable(self) -> bool:
-        """Every non-neutral growth rate is negative (asymptotic stability up to rigid motion)."""
-        return self.max_exponent < 0
+        """Every non-neutral multiplier lies inside the unit circle by more than its error
+        (asymptotic stability up to rigid motion)."""
+        return self.verdict == "stable"
 
     @property
     def dominant(self) -> int:
@@ -127,19 +172,28 @@ class FloquetResult:
         where = f"speed={self.speed:g} rad/s, " if self.speed is not None else ""
         return (f"FloquetResult({where}period={self.period:.6g} s, {len(self)} multipliers, "
                 f"{int(self.neutral.sum())} neutral, max_exponent={self.max_exponent:.6g} 1/s, "
-                f"{'stable' if self.stable else 'unstable'})")
+                f"{self.verdict})")
 
     def to_dict(self) -> dict:
-        """JSON-ready: speed, period, max_exponent, stable, multipliers ``[{re, im}]`` (and
-        per multiplier its growth rate, whether neutral and its block)."""
+        """JSON-ready: speed, period, max_exponent, verdict, stable, neutral (and blocks) per
+        multiplier, and per multiplier ``{re, im, error, growth_rate, growth_rate_lower_bound,
+        growth_rate_upper_bound}``: ``growth_rate`` is ``null`` where it is not resolved
+        (then only the upper bound holds), the lower bound ``null`` where it is ``-inf``."""
+        lower, upper = self.growth_rate_bounds
+        multipliers = [
+            {"re": float(m.real), "im": float(m.imag), "error": float(e),
+             "growth_rate": float(g) if ok else None,
+             "growth_rate_lower_bound": float(lo) if math.isfinite(lo) else None,
+             "growth_rate_upper_bound": float(hi)}
+            for m, e, g, ok, lo, hi in zip(self.multipliers, self.errors, self.growth_rates,
+                                           self.resolved, lower, upper, strict=True)]
         out = {
             "speed": self.speed,
             "period": self.period,
             "max_exponent": self.max_exponent,
+            "verdict": self.verdict,
             "stable": self.stable,
-            "multipliers": [{"re": float(m.real), "im": float(m.imag)}
-                            for m in self.multipliers],
-            "growth_rates": [float(g) for g in self.growth_rates],
+            "multipliers": multipliers,
             "neutral": [bool(n) for n in self.neutral],
         }
         if self.blocks is not None:
@@ -184,9 +238,14 @@ def rigid_body_basis(matrices) -> np.ndarray:
     return U[:, sv > 1e-8 * sv[0]]
 
 
-def spectrum(Phi: np.ndarray, period: float, matrices):
-    """Multipliers, unit eigenvectors and the neutral mask of monodromy ``Phi``, sorted by
-    growth rate (largest first); the rigid-body subspace is deflated exactly."""
+def spectrum(factors, period: float, matrices):
+    """Multipliers, unit eigenvectors, the neutral mask and each multiplier's error estimate
+    of the monodromy, the product of ``factors`` (:class:`~brakectl.dynamics.periodic.Factor`,
+    in time order), sorted by growth rate (largest first); the rigid-body subspace is
+    deflated exactly."""
+    Phi = np.eye(factors[0].matrix.shape[0])
+    for f in factors:
+        Phi = f.matrix @ Phi
     Q = rigid_body_basis(matrices)
     r = Q.shape[1]
     n = Phi.shape[0]
@@ -194,22 +253,69 @@ def spectrum(Phi: np.ndarray, period: float, matrices):
         full, _ = np.linalg.qr(np.hstack([Q, np.eye(n)]))
         P = full[:, r:n]
         J, X, Y = Q.T @ Phi @ Q, Q.T @ Phi @ P, P.T @ Phi @ P
-        lam, Yv = np.linalg.eig(Y)
-        V = np.zeros((n, n), dtype=complex)
-        V[:, :r] = Q
-        for i in range(lam.size):
-            # x = Q a + P y with (J - lam) a + X y = 0 (J - lam is invertible unless lam ~ 1).
-            a = np.linalg.lstsq(J - lam[i] * np.eye(r), -X @ Yv[:, i], rcond=None)[0]
-            V[:, r + i] = Q @ a + P @ Yv[:, i]
-        m = np.concatenate([np.ones(r, dtype=complex), lam])
-        neutral = np.arange(n) < r
     else:
-        m, V = np.linalg.eig(Phi)
-        neutral = np.zeros(n, dtype=bool)
+        P, Y = np.eye(n), Phi
+    lam, left, right, eig_error = _eig_with_error(Y)
+    V = np.zeros((n, n), dtype=complex)
+    V[:, :r] = Q
+    for i in range(lam.size):
+        # x = Q a + P y with (J - lam) a + X y = 0 (J - lam is invertible unless lam ~ 1).
+        a = (np.linalg.lstsq(J - lam[i] * np.eye(r), -X @ right[:, i], rcond=None)[0]
+             if r else np.zeros(0))
+        V[:, r + i] = Q @ a + P @ right[:, i]
+    # the complement's eigenvalues move, to first order, by l^H E r / l^H r with E the
+    # monodromy's error and l = P l_Y, r = P r_Y (block triangular form)
+    errors = np.concatenate([np.zeros(r), eig_error
+                             + multiplier_errors(factors, P @ left, P @ right)])
+    m = np.concatenate([np.ones(r, dtype=complex), lam])
+    neutral = np.arange(n) < r
     V = V / np.linalg.norm(V, axis=0)
     with np.errstate(divide="ignore"):
         order = np.argsort(-np.log(np.abs(m)), kind="stable")
-    return m[order], V[:, order], neutral[order]
+    return m[order], V[:, order], neutral[order], errors[order]
+
+
+def _eig_with_error(Y: np.ndarray):
+    """Eigenvalues, left and right eigenvectors of ``Y`` and the eigensolver's part of each
+    eigenvalue's error: LAPACK's balanced QR algorithm is backward stable, exact for
+    ``Y + E`` with ``|D^-1 E D| <= n u |D^-1 Y D|`` in its balancing ``D``, so the
+    eigenvalue moves by at most ``|D l| n u |D^-1 Y D| |D^-1 r| / |l^H r|`` (first order)."""
+    from scipy.linalg import eig, matrix_balance
+
+    lam, left, right = eig(Y, left=True, right=True)
+    Yb, (d, _perm) = matrix_balance(Y, permute=False, separate=True)
+    n = Y.shape[0]
+    size = n * ROUNDING * np.linalg.norm(Yb, 2)
+    err = (size * np.linalg.norm(d[:, None] * left, axis=0)
+           * np.linalg.norm(right / d[:, None], axis=0) / np.abs(np.sum(left.conj() * right, 0)))
+    return lam, left, right, err
+
+
+def multiplier_errors(factors, left: np.ndarray, right: np.ndarray) -> np.ndarray:
+    """First-order error estimate of each eigenvalue of the product ``F_m ... F_1`` of
+    ``factors`` from the factors' own errors and the rounding of the products.
+
+    With ``l, r`` an eigenvalue's left and right eigenvectors (columns of ``left`` and
+    ``right``), ``S_k = F_m ... F_{k+1}`` and ``P_k = F_k ... F_1``, an error ``E_k`` of
+    factor ``k`` (``|D_k^-1 E_k D_k| <= e_k`` in the factor's scaling) and the rounding
+    ``R_k`` of the product ``F_k P_{k-1}`` (``|R_k| <= n u |F_k| |P_{k-1}|`` entrywise) move
+    the eigenvalue by at most ``sum_k (e_k |D_k S_k^H l| |D_k^-1 P_{k-1} r|
+    + n u |S_k^H l|^T |F_k| |P_{k-1}| |r|) / |l^H r|``.
+    """
+    n = left.shape[0]
+    prefix = [np.eye(n)]
+    for f in factors[:-1]:
+        prefix.append(f.matrix @ prefix[-1])
+    lk = left.astype(complex)
+    total = np.zeros(left.shape[1])
+    for f, P in zip(reversed(factors), reversed(prefix), strict=True):
+        d = f.scale[:, None]
+        rk = P @ right
+        total += f.error * np.linalg.norm(d * lk, axis=0) * np.linalg.norm(rk / d, axis=0)
+        total += n * ROUNDING * np.sum(np.abs(lk) * (np.abs(f.matrix) @ (np.abs(P)
+                                                                        @ np.abs(right))), 0)
+        lk = f.matrix.conj().T @ lk
+    return total / np.abs(np.sum(left.conj() * right, axis=0))
 
 
 def floquet(model, speed: float | None = None) -> FloquetResult:
@@ -243,10 +349,10 @@ def floquet(model, speed: float | None = None) -> FloquetResult:
     if isinstance(model, PeriodicSystem):
         if speed is not None:
             raise ValueError("speed is for the coupled model; a PeriodicSystem has its own A(t)")
-        matrices = model.sample_matrices()
-        m, V, neutral = spectrum(model.monodromy(), model.period, matrices)
+        m, V, neutral, errors = spectrum(model.factors(), model.period,
+                                         model.sample_matrices())
         return FloquetResult(model=model, period=model.period, multipliers=m, modes=V,
-                             neutral=neutral)
+                             neutral=neutral, errors=errors)
     if isinstance(model, Params):
         if speed is None:
             raise ValueError("floquet(params, speed): the coupled model needs a speed (rad/s)")

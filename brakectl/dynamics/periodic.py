@@ -35,6 +35,14 @@ CYCLES_PER_PIECE = 20.0
 (``|lambda| t / 2 pi``) sampled along the period: each piece's transition is integrated from
 the identity, so decay over the period cannot drive it below the absolute tolerance."""
 
+CVODES_ERROR = 100.0
+"""Error of a CVODES transition estimated as this many times ``rtol`` of its norm (the
+global error of a tolerance-controlled integration exceeds its local tolerance: measured
+30 times ``rtol`` on Mathieu's equation at its characteristic values)."""
+
+ROUNDING = np.finfo(float).eps / 2
+"""Unit roundoff of double precision."""
+
 MAX_PIECES = 2000
 """Most pieces a smooth system's period may need (about 20 minutes of Magnus integration for
 the coupled model's tilt block); a longer period is refused with a ValueError instead of
@@ -191,11 +199,16 @@ class PeriodicSystem:
 
     def monodromy(self) -> np.ndarray:
         """The state transition ``Phi(T)`` over one period (``n x n``)."""
+        Phi = np.eye(self.size)
+        for factor in self.factors():
+            Phi = factor.matrix @ Phi
+        return Phi
+
+    def factors(self) -> list[Factor]:
+        """The transitions whose product (last first) is the monodromy, in time order, each
+        with an estimate of its error (see :class:`Factor`)."""
         if self.segments is not None:
-            Phi = np.eye(self.size)
-            for d, A in self.segments:
-                Phi = expm_stack(A * d) @ Phi
-            return Phi
+            return [expm_factor(A * d) for d, A in self.segments]
         edges = [0.0, *self.breaks, self.period]
         fastest = max(float(np.abs(np.linalg.eigvals(A)).max()) for A in self.sample_matrices())
         counts = [max(1, math.ceil((b - a) * fastest / (2 * math.pi * CYCLES_PER_PIECE)))
@@ -206,26 +219,31 @@ class PeriodicSystem:
                              f"the fastest eigenvalue ({fastest:.4g} 1/s): more than "
                              f"{MAX_PIECES} integration pieces of {CYCLES_PER_PIECE:g} periods "
                              "each; too long to integrate")
-        Phi = np.eye(self.size)
+        out = []
         for a, b, pieces in zip(edges[:-1], edges[1:], counts, strict=True):
             grid = np.linspace(a, b, pieces + 1)
-            for lo, hi in zip(grid[:-1], grid[1:], strict=True):
-                Phi = self._transition(lo, hi) @ Phi
-        return Phi
+            out.extend(self._transition(lo, hi) for lo, hi in zip(grid[:-1], grid[1:],
+                                                                  strict=True))
+        return out
 
-    def _transition(self, a: float, b: float) -> np.ndarray:
+    def _transition(self, a: float, b: float) -> Factor:
         """``Phi(b, a)`` from the variational equation, started from the identity at ``a``."""
         n = self.size
         if _is_casadi(self.matrix):
             F = _casadi_transition(self.matrix, n, self.rtol)
             out = F(x0=np.eye(n).reshape(-1, order="F"), p=[a, b - a])["xf"]
-            return np.asarray(out, dtype=float).reshape(n, n, order="F")
+            out = np.asarray(out, dtype=float).reshape(n, n, order="F")
+            d = _balancing(out)
+            size = np.linalg.norm(out / d[:, None] * d[None, :], 2)
+            return Factor(out, d, CVODES_ERROR * self.rtol * size)
         if self.vectorized:
             fn = self.matrix
         else:
             def fn(times):
                 return np.array([np.asarray(self.matrix(t), dtype=float) for t in times])
-        return _magnus(fn, a, b, self.rtol)
+        Phi, err = _magnus(fn, a, b, self.rtol)
+        d = _balancing(Phi)  # states of different units: the error in the balanced scaling
+        return Factor(Phi, d, float(np.linalg.norm(err / d[:, None] * d[None, :], 2)))
 
 
 def _magnus_product(A, a: float, b: float, steps: int) -> np.ndarray:
@@ -261,9 +279,59 @@ def expm_stack(M: np.ndarray) -> np.ndarray:
     return expm(scaled) * d[:, None] / d[None, :]
 
 
-def _magnus(A, a: float, b: float, rtol: float) -> np.ndarray:
+@dataclass(frozen=True, eq=False)
+class Factor:
+    """One transition of the monodromy's product and an estimate of its error.
+
+    Attributes
+    ----------
+    matrix : ndarray (n, n)
+        The computed transition ``F``.
+    scale : ndarray (n,)
+        The diagonal ``d`` it was computed in: ``F = diag(d) F_s diag(d)^-1`` exactly, and
+        ``error`` is the error of ``F_s`` (ones for an integrated piece).
+    error : float
+        Estimate of ``|F_s - exact|`` (2-norm).
+    """
+
+    matrix: np.ndarray
+    scale: np.ndarray
+    error: float
+
+
+def _balancing(M: np.ndarray) -> np.ndarray:
+    """Diagonal ``d`` (powers of 2) that balances ``|M|``: ``M / d[:, None] * d[None, :]``."""
+    from scipy.linalg import matrix_balance
+
+    return matrix_balance(np.abs(M), permute=False, separate=True)[1][0]
+
+
+def expm_factor(M: np.ndarray) -> Factor:
+    """``expm(M)`` (balanced, :func:`expm_stack`) and an estimate of its rounding error.
+
+    The estimate is the difference to the same exponential computed another way, as
+    ``expm(M / 3)`` cubed (a different Pade argument, so the two roundings are independent;
+    halving would repeat the same scaling and squaring exactly), doubled, and at least
+    ``n`` units of rounding of ``|F_s|``: scaling and squaring has no useful a-priori bound
+    for a non-normal ``M`` (Higham 2005), and for an oscillator over a few periods its
+    rounding reaches 500 units (measured against mpmath on Meissner's equation).
+    """
+    from scipy.linalg import expm
+
+    M = np.asarray(M, dtype=float)
+    d = _balancing(M)
+    Ms = M / d[:, None] * d[None, :]
+    F = expm(Ms)
+    third = expm(Ms / 3.0)
+    n = M.shape[0]
+    error = max(2.0 * np.linalg.norm(F - third @ third @ third, 2),
+                n * ROUNDING * np.linalg.norm(F, 2))
+    return Factor(F * d[:, None] / d[None, :], d, float(error))
+
+
+def _magnus(A, a: float, b: float, rtol: float) -> tuple[np.ndarray, float]:
     """``Phi(b, a)`` by the Magnus integrator, steps doubled until two results agree to
-    ``rtol`` (Richardson estimate of the fourth-order error)."""
+    ``rtol`` (Richardson estimate of the fourth-order error), and that estimate per entry."""
     steps = 8
     prev = _magnus_product(A, a, b, steps)
     while True:
@@ -271,7 +339,9 @@ def _magnus(A, a: float, b: float, rtol: float) -> np.ndarray:
         cur = _magnus_product(A, a, b, steps)
         err = np.abs(cur - prev).max() / 15.0
         if err <= rtol * np.abs(cur).max():
-            return cur + (cur - prev) / 15.0
+            # the estimate of the uncorrected result's error, entry by entry (the corrected
+            # result returned is more accurate)
+            return cur + (cur - prev) / 15.0, np.abs(cur - prev) / 15.0
         if steps >= 2 ** 20:
             raise ValueError(f"the Magnus integration of the variational equation did not "
                              f"converge on [{a:g}, {b:g}] s (estimate {err:.1e})")

@@ -30,8 +30,7 @@ def plot_multipliers(result, ax=None):
         ax.set_xlabel("Re m")
         ax.set_ylabel("Im m")
         where = f" at {result.speed:g} rad/s" if result.speed is not None else ""
-        ax.set_title(f"Floquet multipliers{where}: "
-                     f"{'stable' if result.stable else 'unstable'}")
+        ax.set_title(f"Floquet multipliers{where}: {result.verdict}")
         ax.legend(loc="upper left", fontsize=7)
     return ax
 
