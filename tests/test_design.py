@@ -24,6 +24,7 @@ import pytest
 from conftest import ODD, TABLE1, make_params
 from reference_crossings import (
     BRAKE_KEYS,
+    fold_value,
     reference_critical_speed,
     reference_crossings,
     spec_matrices,
@@ -349,8 +350,47 @@ def test_stable_with_smallest_change_vs_dense_search():
         return ((p["I_D2"] - 0.16) / 0.16) ** 2 + ((p["d"] - 5.0) / 5.0) ** 2
 
     stable = [change(p) for s, p in _dense(TABLE1, box, 11) if s is None or s > 50.0]
-    assert best.change == pytest.approx(change(best.values), rel=1e-12)
-    assert best.change <= min(stable) * (1 + 1e-9)
+    # change: the relative change the docs describe, sqrt of the sum of squares
+    assert best.change == pytest.approx(math.sqrt(change(best.values)), rel=1e-12)
+    assert best.change ** 2 <= min(stable) * (1 + 1e-9)
+    assert best.found_by == "nlp"  # the crossing pushed above the range
+
+
+def test_stable_design_closes_an_unstable_window_at_its_fold():
+    # pad damping d = 110 N s/m: unstable only in a speed window (157..3855 rad/s), which
+    # closes where its two crossings merge; the smallest d stable over 0.01..1e4 is that fold
+    # (exact: bisection on the 50-digit Hurwitz crossing count of reference_crossings,
+    # d = 137.4776), +25 %. Before, the NLP that pushes the crossing out of the range could
+    # not represent it and a sample (d = 147.4, +34 %) was returned unlabelled.
+    values = dict(TABLE1, d=110.0)
+    assert [c.direction for c in reference_crossings(values)] == ["destabilising",
+                                                                  "stabilising"]
+    best = brakectl.optimize(make_params(values), vary={"d": (110.0, 200.0)},
+                             objective="stable")
+    a, b = fold_value(values, "four_contact", "d", 130.0, 145.0)
+    assert best.found_by == "fold" and best.critical_speed is None
+    # the fold, stepped 1e-6 of the change past it (achieved: 1.0e-6 of the change)
+    assert best.values["d"] > b
+    assert best.values["d"] - b <= 2e-6 * (b - 110.0)
+    assert best.change == pytest.approx((best.values["d"] - 110.0) / 110.0, rel=1e-12)
+    assert reference_critical_speed(dict(values, **best.values)) is None
+    assert best.to_dict()["found_by"] == "fold"
+
+
+def test_box_without_the_given_model_gets_the_best_design_in_it():
+    # d = 5 as given, the box 2..4: the best in the box (d = 4, critical speed monotone in
+    # d: exact speeds on a grid), not "cannot be improved"
+    best = brakectl.optimize(brakectl.preset("paper"), vary={"d": (2.0, 4.0)})
+    grid = max(reference_critical_speed(dict(TABLE1, d=x)) for x in np.linspace(2, 4, 9))
+    assert best.critical_speed == pytest.approx(grid, rel=1e-9)
+    assert best.values == {"d": pytest.approx(4.0, rel=1e-12)}
+    assert best.critical_speed < best.nominal_speed  # worse than the model as given
+    # stable objective, the model as given stable over 0.01..50 but outside the box
+    # d = 0..2 (d = 0: 4.41 rad/s): the design in the box closest to d = 5 that is stable
+    best = brakectl.optimize(brakectl.preset("paper"), vary={"d": (0.0, 2.0)},
+                             objective="stable", speed_range=(0.01, 4.0))
+    assert best.critical_speed is None and best.values == {"d": pytest.approx(2.0)}
+    assert reference_critical_speed(dict(TABLE1, d=2.0), hi=4.0) is None
 
 
 @pytest.mark.parametrize("kwargs,match", [

@@ -106,11 +106,19 @@ def _cmd_optimize(args) -> int:
         return 0
     speed = ("stable over the whole range" if result.critical_speed is None
              else f"critical speed {result.critical_speed:.10g} rad/s")
-    print(f"design ({result.objective}): {speed} (given: {result.nominal_speed:.10g} rad/s)")
+    given = ("stable over the range" if result.nominal_speed is None
+             else f"{result.nominal_speed:.10g} rad/s")
+    print(f"design ({result.objective}): {speed} (given: {given}), relative change "
+          f"{result.change:.4g}, found by {_FOUND_BY[result.found_by]}")
     _print_values(result.values)
     if result.active:
         print("active: " + ", ".join(f"{k} {v}" for k, v in result.active.items()))
     return 0
+
+
+_FOUND_BY = {"nlp": "the NLP (certified)",
+             "fold": "the fold NLP (certified just past the fold)",
+             "sample": "sampling (no NLP answer was better: not an optimum)"}
 
 
 def _range_and_json(p) -> None:

@@ -13,7 +13,12 @@ from them, each once per model kind and size:
   constraints and engineering constraints as inequalities; its objective
   ``a s / s_ref + b sum(((theta - theta0) / theta_ref)^2)`` covers the lowest crossing
   (``a = 1``), the highest (``a = -1``) and the smallest change of the parameters
-  (``a = 0``, ``b = 1`` with a lower bound on ``s``).
+  (``a = 0``, ``b = 1`` with a lower bound on ``s``);
+* :func:`fold_nlp` — the smallest change of the parameters that puts a crossing on a
+  **fold**, where two crossings merge and an unstable speed window closes: the crossing
+  equations, and ``J w = 0``, ``|w| = 1`` with ``J = dF/dy`` (scaled unknowns): the crossing
+  is not locally unique in the speed, which a crossing pushed out of the range cannot
+  represent.
 """
 
 from __future__ import annotations
@@ -78,6 +83,16 @@ def crossing_nlp(space: DesignSpace):
     return _cached(space, "nlp", _build_nlp)
 
 
+def fold_nlp(space: DesignSpace):
+    """IPOPT solver of the fold NLP (built once per kind and size): unknowns
+    ``(y, w, z)`` with ``y`` the crossing NLP's scaled crossing unknowns and ``w`` (``2n + 2``)
+    a unit null vector of ``dF/dy``; parameters ``lo, hi, theta0, theta_ref, data, c, scale,
+    s_ref, omega_ref``; constraints: the ``2n + 2`` crossing equations, the ``2n + 2`` rows of
+    ``dF/dy w``, ``|w|^2 - 1``, then the engineering constraints; objective
+    ``sum(((theta - theta0) / theta_ref)^2)``."""
+    return _cached(space, "fold", _build_fold_nlp)
+
+
 _CACHE: dict = {}
 
 
@@ -117,3 +132,27 @@ def _build_nlp(space: DesignSpace):
     opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
             "ipopt.tol": 1e-12, "ipopt.constr_viol_tol": 1e-12, "ipopt.max_iter": 200}
     return ca.nlpsol("crossing_nlp", "ipopt", {"x": y, "p": p, "f": f, "g": g}, opts)
+
+
+def _build_fold_nlp(space: DesignSpace):
+    import casadi as ca
+
+    n, m = space.n, len(space.names)
+    k = 2 * n + 2
+    sym = _sym(space)
+    _, _, data, c, scale = _symbols(space)
+    y = sym("y", 2 * k + m)
+    lo, hi = sym("lo", m), sym("hi", m)
+    theta0, theta_ref = sym("theta0", m), sym("theta_ref", m)
+    s_ref, w_ref = sym("s_ref"), sym("w_ref")
+    yx, w, z = y[:k], y[k : 2 * k], y[2 * k :]
+    theta = lo + z * (hi - lo)
+    x = ca.vertcat(s_ref * yx[0], w_ref * yx[1], yx[2:])
+    F = _residual(space, x, theta, data, c, scale)
+    g = ca.vertcat(F, ca.mtimes(ca.jacobian(F, yx), w), ca.sumsqr(w) - 1,
+                   *constraint_expressions(space, theta).values())
+    f = ca.sumsqr((theta - theta0) / theta_ref)
+    p = ca.vertcat(lo, hi, theta0, theta_ref, data, c, scale, s_ref, w_ref)
+    opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
+            "ipopt.tol": 1e-12, "ipopt.constr_viol_tol": 1e-12, "ipopt.max_iter": 300}
+    return ca.nlpsol("fold_nlp", "ipopt", {"x": y, "p": p, "f": f, "g": g}, opts)

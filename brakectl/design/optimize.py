@@ -7,8 +7,18 @@ answer:
 
 * ``"critical_speed"``: maximise the critical speed;
 * ``"stable"``: make the brake stable over the whole ``speed_range`` with the smallest
-  change of the varied parameters, ``sum(((p - p0) / p0)^2)``: the tracked crossing is
-  pushed to at least ``(1 + 1e-6)`` times the range's upper end.
+  relative change of the varied parameters, ``sqrt(sum(((p - p0) / p0)^2))`` (``|p0|``, or 1
+  where ``p0 = 0``; 0.26 is a 26 % change of one parameter), two ways: the tracked crossing
+  pushed to at least ``(1 + 1e-6)`` times the range's upper end, and, where the instability
+  is a speed window (a destabilising crossing, then a stabilising one), the window closed
+  at its **fold** (the two crossings merged, :func:`brakectl.design.equations.fold_nlp`),
+  the answer stepped 1e-6 of its change past the fold to the stable side and certified.
+
+``Design.found_by`` says what the answer is: ``"nlp"`` (an NLP answer, certified),
+``"fold"`` (the fold NLP's answer, certified just past the fold) or ``"sample"`` (a
+certified sample of the box was best: no NLP answer beat it, so it is no optimum).
+A box that excludes the model as given gets the best design in the box (it may be worse
+than the model as given).
 
 Engineering constraints (``constraints=``) of the paper's brake:
 
@@ -31,6 +41,7 @@ Examples
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -42,8 +53,10 @@ from brakectl.design.search import (
     active_bounds,
     check_box,
     evaluate,
+    evaluate_or_skip,
     evaluate_samples,
     multistart,
+    run_fold,
 )
 from brakectl.design.space import design_space, relative_size
 from brakectl.models.family import SpeedFamily
@@ -54,6 +67,10 @@ OBJECTIVES = ("critical_speed", "stable")
 ENGINEERING = {"braking_torque_min": "mu N0 r >= value (N m)",
                "pad_damping_max": "d <= value (N s/m)"}
 _FEASIBLE_TOL = 1e-9
+
+FOLD_STEP = (1e-6, 1e-5, 1e-4)
+"""Steps (relative to the change) past a fold to the stable side, tried in turn until the
+design certifies stable: on the fold itself the merged crossing is a double root."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -70,7 +87,10 @@ class Design:
         Certified critical speed of the model as given.
     objective : str
     change : float
-        ``sum(((p - p0) / p0)^2)`` over the varied parameters.
+        Relative change from the model as given, ``sqrt(sum(((p - p0) / p0)^2))`` over the
+        varied parameters (``|p0|``, or 1 where ``p0 = 0``).
+    found_by : str
+        ``"nlp"``, ``"fold"`` or ``"sample"`` (see the module doc).
     active : dict
         Bounds (``"lower"``/``"upper"``) and engineering constraints (``"min"``/``"max"``)
         the design sits on (``d`` on ``pad_damping_max`` below its own upper bound is
@@ -91,6 +111,7 @@ class Design:
     nominal_speed: float | None
     objective: str
     change: float
+    found_by: str
     active: dict
     vary: dict
     constraints: dict
@@ -104,12 +125,13 @@ class Design:
         where = ", ".join(f"{k}={v:.6g}" for k, v in self.values.items())
         speed = ("stable over the range" if self.critical_speed is None
                  else f"critical speed {self.critical_speed:.8g} rad/s")
-        return f"Design({speed} at {where})"
+        return f"Design({speed} at {where}, found by {self.found_by})"
 
     def to_dict(self) -> dict:
         return {"objective": self.objective, "values": dict(self.values),
                 "critical_speed": self.critical_speed, "nominal_speed": self.nominal_speed,
-                "change": self.change, "active": dict(self.active),
+                "change": self.change, "found_by": self.found_by,
+                "active": dict(self.active),
                 "vary": {k: list(v) for k, v in self.vary.items()},
                 "constraints": dict(self.constraints), "speed_range": list(self.speed_range),
                 "crossings": self.crossings.to_dict()["crossings"],
@@ -166,6 +188,35 @@ def _feasible(space, values: dict, g_bounds: dict) -> bool:
         1 - _FEASIBLE_TOL)
 
 
+def _has_window(c) -> bool:
+    """The critical crossing is followed by a stabilising one in the range: the
+    instability is a speed window, which may close at a fold."""
+    first = c.critical_crossing()
+    return first is not None and any(x.direction == "stabilising" and x.speed > first.speed
+                                     for x in c.result.crossings)
+
+
+def _folds(space, seeds, box, base, speed_range, g_bounds, evals) -> list:
+    """Certified designs just past the fold nearest to the model as given, from every seed
+    whose instability is a window (see the module doc)."""
+    out = []
+    inner = (speed_range[0] * (1 + END_MARGIN), speed_range[1] * (1 - END_MARGIN))
+    for seed in seeds:
+        if not _has_window(seed):
+            continue
+        answer = run_fold(space, seed, box, inner, g_bounds=g_bounds, evals=evals)
+        if answer is None:
+            continue
+        for step in FOLD_STEP:
+            values = {k: float(np.clip(base[k] + (v - base[k]) * (1 + step), *box[k]))
+                      for k, v in answer[0].items()}
+            cand = evaluate_or_skip(space, values, speed_range, evals)
+            if cand is not None and cand.critical_speed is None:
+                out.append(cand)
+                break
+    return out
+
+
 def optimize(model: Params | SpeedFamily, vary: dict, objective: str = "critical_speed",
              constraints: dict | None = None, speed_range=DEFAULT_RANGE, *,
              samples: int = 8, starts: int = 3) -> Design:
@@ -195,7 +246,8 @@ def optimize(model: Params | SpeedFamily, vary: dict, objective: str = "critical
     ValueError
         Unknown parameter, objective or constraint; bounds outside a field's physical
         range; no feasible design; an objective that cannot be improved (already stable
-        over the range, or no design better than the given one).
+        over the range, or no design better than the given one, when the box holds the
+        model as given).
     """
     if objective not in OBJECTIVES:
         raise ValueError(f"objective must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
@@ -205,19 +257,21 @@ def optimize(model: Params | SpeedFamily, vary: dict, objective: str = "critical
     box, g_bounds = _engineering(space, dict(vary), constraints)
     evals = Evaluations()
     nominal = evaluate(space, {}, speed_range, evals)
-    if nominal.critical_speed is None:
+    base = {k: space.model.value(k) for k in box}
+    inside = all(lo <= base[k] <= hi for k, (lo, hi) in box.items())
+    if nominal.critical_speed is None and inside:
         raise ValueError(f"the model is already stable over {speed_range[0]:g}.."
                          f"{speed_range[1]:g} rad/s: nothing to improve")
-    pts = [c for c in evaluate_samples(space, box, samples, speed_range, evals)
+    pts = [(c, "sample") for c in evaluate_samples(space, box, samples, speed_range, evals)
            if _feasible(space, c.values, g_bounds)]
-    base = {k: space.model.value(k) for k in box}
     ref = dict(zip(space.names, relative_size(space.values), strict=True))
 
     def change(values):
-        return float(sum(((values[k] - base[k]) / ref[k]) ** 2 for k in box))
+        return math.sqrt(sum(((values[k] - base[k]) / ref[k]) ** 2 for k in box))
 
     if objective == "critical_speed":
-        def better(c):  # sort key, smaller is better
+        def better(found):  # sort key, smaller is better
+            c = found[0]
             return (-np.inf, change(c.values)) if c.critical_speed is None else (
                 -c.critical_speed, 0.0)
         # inside the range's ends: a crossing on an end could not be certified (the NLP
@@ -225,26 +279,31 @@ def optimize(model: Params | SpeedFamily, vary: dict, objective: str = "critical
         a, b = -1.0, 0.0
         bounds = (speed_range[0] * (1 + END_MARGIN), speed_range[1] * (1 - END_MARGIN))
     else:
-        def better(c):
+        def better(found):
+            c = found[0]
             return (0 if c.critical_speed is None else 1, change(c.values))
         a, b = 0.0, 1.0
         bounds = (speed_range[1] * (1 + END_MARGIN), np.inf)
     feasible = sorted(pts, key=better)
-    seeds = [c for c in feasible if c.critical_crossing() is not None][:starts]
-    if objective == "stable" and nominal.critical_crossing() is not None:
+    seeds = [c for c, _ in feasible if c.critical_crossing() is not None][:starts]
+    if objective == "stable" and inside and nominal.critical_crossing() is not None:
         seeds = [nominal, *seeds[: starts - 1]]
-    found = feasible + [c for c in multistart(space, seeds, box, bounds, speed_range, a=a,
-                                              b=b, g_bounds=g_bounds, evals=evals)
-                        if _feasible(space, c.values, g_bounds)]
+    found = [(c, "nlp") for c in multistart(space, seeds, box, bounds, speed_range, a=a, b=b,
+                                            g_bounds=g_bounds, evals=evals)
+             if _feasible(space, c.values, g_bounds)]
+    if objective == "stable":
+        found += [(c, "fold") for c in _folds(space, seeds, box, base, speed_range, g_bounds,
+                                              evals) if _feasible(space, c.values, g_bounds)]
+    found += feasible  # last: a sample wins only where it is strictly better
     if not found:
         raise ValueError("no sampled design and no NLP answer meets the constraints: the "
                          "constraints are infeasible within the bounds")
-    best = min(found, key=better)
+    best, found_by = min(found, key=better)
     if objective == "stable" and best.critical_speed is not None:
         raise ValueError(f"no design within the bounds found stable over {speed_range[0]:g}.."
                          f"{speed_range[1]:g} rad/s (best critical speed "
                          f"{best.critical_speed:.6g} rad/s)")
-    if objective == "critical_speed" and best.critical_speed is not None and (
+    if objective == "critical_speed" and inside and best.critical_speed is not None and (
             best.critical_speed <= nominal.critical_speed * (1 + SAME_SPEED)):
         raise ValueError(f"the critical speed cannot be improved within these bounds: "
                          f"{nominal.critical_speed:.8g} rad/s of the model as given is the "
@@ -259,6 +318,6 @@ def optimize(model: Params | SpeedFamily, vary: dict, objective: str = "critical
         active["pad_damping_max"] = "max"
     return Design(values=dict(best.values), critical_speed=best.critical_speed,
                   nominal_speed=nominal.critical_speed, objective=objective,
-                  change=change(best.values), active=active, vary=vary,
+                  change=change(best.values), found_by=found_by, active=active, vary=vary,
                   constraints=dict(constraints or {}), speed_range=tuple(speed_range),
                   crossings=best.result, design=design, evaluations=evals, model=model)

@@ -140,15 +140,25 @@ def evaluate_samples(space: DesignSpace, box: dict, count: int, speed_range,
     return [c for c in pts if c is not None]
 
 
-def run_nlp(space: DesignSpace, start: Candidate, box: dict, speed_bounds, *, a: float,
-            b: float, g_bounds: dict, evals: Evaluations
-            ) -> tuple[dict[str, float], float] | None:
-    """One IPOPT solve of the crossing NLP from ``start``'s critical crossing.
+@dataclass(frozen=True)
+class _Start:
+    """What both NLPs start from: ``start``'s critical crossing and the box in ``z``."""
 
-    Returns the parameter values of the box at the NLP's answer and its crossing speed, or
-    ``None`` when the answer is not finite (it is certified by the caller in any case).
-    """
-    from brakectl.design.equations import constraint_names, crossing_nlp
+    lo: np.ndarray
+    hi: np.ndarray
+    base: np.ndarray
+    ref: np.ndarray
+    z0: np.ndarray
+    varied: np.ndarray
+    v: np.ndarray
+    s0: float
+    w0: float
+    s_ref: float
+    w_ref: float
+    scale: float
+
+
+def _start(space: DesignSpace, start: Candidate, box: dict) -> _Start:
     from brakectl.stability.crossing import null_vectors, qep_matrix, residual_scale
 
     crossing = start.critical_crossing()
@@ -156,7 +166,6 @@ def run_nlp(space: DesignSpace, start: Candidate, box: dict, speed_bounds, *, a:
     s0, w0 = crossing.speed, 2 * math.pi * crossing.frequency_hz
     v, _ = null_vectors(qep_matrix(family, 1j * w0, s0))
     v = v / np.linalg.norm(v)
-    m = len(space.names)
     base = space.values.copy()
     theta_start = base.copy()
     for k, val in start.values.items():
@@ -165,32 +174,90 @@ def run_nlp(space: DesignSpace, start: Candidate, box: dict, speed_bounds, *, a:
     for k, (a_k, b_k) in box.items():
         lo[space.index(k)], hi[space.index(k)] = a_k, b_k
     width = np.where(hi > lo, hi - lo, 1.0)
-    z0 = np.clip((theta_start - lo) / width, 0, 1)
-    varied = hi > lo
-    ref = relative_size(base)
-    s_ref, w_ref = s0, max(w0, 1.0)
-    n = space.n
-    y0 = np.concatenate([[1.0, w0 / w_ref], v.real, v.imag, z0])
-    lbx = np.concatenate([[speed_bounds[0] / s_ref], np.full(2 * n + 1, -np.inf), np.zeros(m)])
-    ubx = np.concatenate([[speed_bounds[1] / s_ref], np.full(2 * n + 1, np.inf),
-                          np.where(varied, 1.0, 0.0)])
+    return _Start(lo=lo, hi=hi, base=base, ref=relative_size(base),
+                  z0=np.clip((theta_start - lo) / width, 0, 1), varied=hi > lo, v=v, s0=s0,
+                  w0=w0, s_ref=s0, w_ref=max(w0, 1.0),
+                  scale=float(residual_scale(family, s0, w0)))
+
+
+def _g_bounds(space: DesignSpace, rows: int, g_bounds: dict):
+    from brakectl.design.equations import constraint_names
+
     names = constraint_names(space)
-    lbg = np.concatenate([np.zeros(2 * n + 2), [g_bounds.get(k, (-np.inf, np.inf))[0]
-                                               for k in names]])
-    ubg = np.concatenate([np.zeros(2 * n + 2), [g_bounds.get(k, (-np.inf, np.inf))[1]
-                                               for k in names]])
-    p = np.concatenate([lo, hi, base, ref, space.data, v.real, v.imag,
-                        [float(residual_scale(family, s0, w0)), s_ref, w_ref, a, b]])
-    solver = crossing_nlp(space)
-    sol = solver(x0=y0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+    lbg = np.concatenate([np.zeros(rows), [g_bounds.get(k, (-np.inf, np.inf))[0]
+                                           for k in names]])
+    ubg = np.concatenate([np.zeros(rows), [g_bounds.get(k, (-np.inf, np.inf))[1]
+                                           for k in names]])
+    return lbg, ubg
+
+
+def _solve(solver, evals: Evaluations, **kwargs) -> np.ndarray | None:
+    sol = solver(**kwargs)
     stats = solver.stats()
     evals.nlp_calls += 1
     evals.nlp_iterations += int(stats.get("iter_count", 0))
     y = np.asarray(sol["x"]).ravel()
-    if not np.all(np.isfinite(y)):
+    return y if np.all(np.isfinite(y)) else None
+
+
+def run_nlp(space: DesignSpace, start: Candidate, box: dict, speed_bounds, *, a: float,
+            b: float, g_bounds: dict, evals: Evaluations
+            ) -> tuple[dict[str, float], float] | None:
+    """One IPOPT solve of the crossing NLP from ``start``'s critical crossing.
+
+    Returns the parameter values of the box at the NLP's answer and its crossing speed, or
+    ``None`` when the answer is not finite (it is certified by the caller in any case).
+    """
+    from brakectl.design.equations import crossing_nlp
+
+    st = _start(space, start, box)
+    n, m = space.n, len(space.names)
+    y0 = np.concatenate([[1.0, st.w0 / st.w_ref], st.v.real, st.v.imag, st.z0])
+    lbx = np.concatenate([[speed_bounds[0] / st.s_ref], np.full(2 * n + 1, -np.inf),
+                          np.zeros(m)])
+    ubx = np.concatenate([[speed_bounds[1] / st.s_ref], np.full(2 * n + 1, np.inf),
+                          np.where(st.varied, 1.0, 0.0)])
+    lbg, ubg = _g_bounds(space, 2 * n + 2, g_bounds)
+    p = np.concatenate([st.lo, st.hi, st.base, st.ref, space.data, st.v.real, st.v.imag,
+                        [st.scale, st.s_ref, st.w_ref, a, b]])
+    y = _solve(crossing_nlp(space), evals, x0=y0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+    if y is None:
         return None
-    theta = lo + np.clip(y[2 * n + 2 :], 0, 1) * (hi - lo)
-    return {k: float(theta[space.index(k)]) for k in box}, float(s_ref * y[0])
+    theta = st.lo + np.clip(y[2 * n + 2 :], 0, 1) * (st.hi - st.lo)
+    return {k: float(theta[space.index(k)]) for k in box}, float(st.s_ref * y[0])
+
+
+def run_fold(space: DesignSpace, start: Candidate, box: dict, speed_bounds, *,
+             g_bounds: dict, evals: Evaluations) -> tuple[dict[str, float], float] | None:
+    """One IPOPT solve of the fold NLP (:func:`brakectl.design.equations.fold_nlp`) from
+    ``start``'s critical crossing, the null vector started at the right singular vector of
+    the smallest singular value of ``dF/dy`` there: the parameter values of the box at the
+    fold found nearest to the model as given and the fold's speed, or ``None``."""
+    from brakectl.design.equations import fold_nlp, jacobians
+
+    st = _start(space, start, box)
+    n, m = space.n, len(space.names)
+    k = 2 * n + 2
+    theta = st.lo + st.z0 * (st.hi - st.lo)
+    x0 = np.concatenate([[st.s0, st.w0], st.v.real, st.v.imag])
+    c = np.concatenate([st.v.real, st.v.imag])
+    J = np.asarray(jacobians(space)(x0, theta, space.data, c, st.scale)[1])
+    J[:, 0] *= st.s_ref
+    J[:, 1] *= st.w_ref
+    w0 = np.linalg.svd(J)[2][-1]
+    y0 = np.concatenate([[1.0, st.w0 / st.w_ref], st.v.real, st.v.imag, w0, st.z0])
+    lbx = np.concatenate([[speed_bounds[0] / st.s_ref], np.full(2 * k - 1, -np.inf),
+                          np.zeros(m)])
+    ubx = np.concatenate([[speed_bounds[1] / st.s_ref], np.full(2 * k - 1, np.inf),
+                          np.where(st.varied, 1.0, 0.0)])
+    lbg, ubg = _g_bounds(space, 2 * k + 1, g_bounds)
+    p = np.concatenate([st.lo, st.hi, st.base, st.ref, space.data, c,
+                        [st.scale, st.s_ref, st.w_ref]])
+    y = _solve(fold_nlp(space), evals, x0=y0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+    if y is None:
+        return None
+    theta = st.lo + np.clip(y[2 * k :], 0, 1) * (st.hi - st.lo)
+    return {k_: float(theta[space.index(k_)]) for k_ in box}, float(st.s_ref * y[0])
 
 
 def multistart(space: DesignSpace, seeds, box: dict, speed_bounds, speed_range, *,
