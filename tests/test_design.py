@@ -361,7 +361,7 @@ def test_stable_design_closes_an_unstable_window_at_its_fold():
     # closes where its two crossings merge; the smallest d stable over 0.01..1e4 is that fold
     # (exact: bisection on the 50-digit Hurwitz crossing count of reference_crossings,
     # d = 137.4776), +25 %. Before, the NLP that pushes the crossing out of the range could
-    # not represent it and a sample (d = 147.4, +34 %) was returned unlabelled.
+    # not represent it and a sample (d = 141.42, +29 %) was returned unlabelled.
     values = dict(TABLE1, d=110.0)
     assert [c.direction for c in reference_crossings(values)] == ["destabilising",
                                                                   "stabilising"]
