@@ -257,6 +257,25 @@ def test_worst_case_at_a_corner_for_a_monotone_box():
     assert wc.active == {"mu": "lower", "k": "upper"}
 
 
+@pytest.mark.parametrize("starts", [None, 1, 5])
+def test_worst_case_starts_the_nlp_as_often_as_documented(starts):
+    # docs/design.md: the NLP starts from the critical crossing of the best `starts` samples
+    # (default 3); the box of two parameters has 4 corners, its centre and 8 Halton points,
+    # 13 samples, every one with a crossing in the range (exact: reference_crossings)
+    box = {"mu": (0.27, 0.33), "I_D1": (0.158, 0.162)}
+    kwargs = {} if starts is None else {"starts": starts}
+    wc = brakectl.worst_case(brakectl.preset("paper"), box, **kwargs)
+    expected = 3 if starts is None else starts
+    assert wc.evaluations.nlp_starts == expected
+    assert wc.evaluations.nlp_calls >= expected
+    assert wc.note.startswith(f"best of {expected} NLP starts from 13 certified samples")
+    assert wc.evaluations.critical_speeds == 1 + 13 + wc.evaluations.nlp_calls
+    corners = [reference_critical_speed(dict(TABLE1, mu=m, I_D1=i))
+               for m, i in itertools.product(*box.values())]
+    assert all(c is not None for c in corners)
+    assert wc.speed == pytest.approx(min(corners), rel=1e-9)  # monotone: a corner
+
+
 def test_worst_case_unstable_at_lowest_speed_is_a_result():
     box = {"mu": (0.27, 0.33), "I_D1": (0.144, 0.176)}
     wc = brakectl.worst_case(brakectl.preset("paper"), box, speed_range=(0.5, 1e4))

@@ -37,16 +37,20 @@ class Evaluations:
 
     ``uncertified`` counts the points (samples or NLP answers) whose crossings
     :func:`brakectl.critical_speeds` could not certify; they are left out of the search.
+    ``nlp_starts`` counts the seeds the crossing NLP started from (each may take up to
+    three solves, ``nlp_calls``).
     """
 
     critical_speeds: int = 0
     nlp_iterations: int = 0
     nlp_calls: int = 0
+    nlp_starts: int = 0
     uncertified: int = 0
 
     def to_dict(self) -> dict:
         return {"critical_speeds": self.critical_speeds, "nlp_iterations": self.nlp_iterations,
-                "nlp_calls": self.nlp_calls, "uncertified": self.uncertified}
+                "nlp_calls": self.nlp_calls, "nlp_starts": self.nlp_starts,
+                "uncertified": self.uncertified}
 
 
 def check_box(space: DesignSpace, box: dict, what: str) -> dict[str, tuple[float, float]]:
@@ -271,6 +275,7 @@ def multistart(space: DesignSpace, seeds, box: dict, speed_bounds, speed_range, 
     """
     found = []
     for seed in seeds:
+        evals.nlp_starts += 1
         for _ in range(rounds):
             answer = run_nlp(space, seed, box, speed_bounds, a=a, b=b, g_bounds=g_bounds,
                              evals=evals)
