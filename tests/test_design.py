@@ -396,6 +396,18 @@ def test_stable_design_closes_an_unstable_window_at_its_fold():
     assert best.to_dict()["found_by"] == "fold"
 
 
+def test_factor_family_closes_the_window_at_the_same_fold():
+    # the same brake as a family whose contact damping is scaled by the factor dc (MX
+    # expressions, not the brake's SX): the fold at dc = d_fold / 110 (exact reference)
+    values = dict(TABLE1, d=110.0)
+    fam = _factor_family(make_params(values), {"kc": 1.0, "dc": 1.0})
+    best = brakectl.optimize(fam, vary={"dc": (1.0, 2.0)}, objective="stable")
+    _, b = fold_value(values, "four_contact", "d", 130.0, 145.0)
+    assert best.found_by == "fold" and best.critical_speed is None
+    assert best.values["dc"] > b / 110.0
+    assert best.values["dc"] - b / 110.0 <= 2e-6 * (b / 110.0 - 1.0)
+
+
 def test_box_without_the_given_model_gets_the_best_design_in_it():
     # d = 5 as given, the box 2..4: the best in the box (d = 4, critical speed monotone in
     # d: exact speeds on a grid), not "cannot be improved"

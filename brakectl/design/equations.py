@@ -141,11 +141,12 @@ def _build_fold_nlp(space: DesignSpace):
     k = 2 * n + 2
     sym = _sym(space)
     _, _, data, c, scale = _symbols(space)
-    y = sym("y", 2 * k + m)
+    # separate symbols: an MX Jacobian is taken with respect to a symbol, not a slice
+    yx, w, z = sym("yx", k), sym("w", k), sym("z", m)
+    y = ca.vertcat(yx, w, z)
     lo, hi = sym("lo", m), sym("hi", m)
     theta0, theta_ref = sym("theta0", m), sym("theta_ref", m)
     s_ref, w_ref = sym("s_ref"), sym("w_ref")
-    yx, w, z = y[:k], y[k : 2 * k], y[2 * k :]
     theta = lo + z * (hi - lo)
     x = ca.vertcat(s_ref * yx[0], w_ref * yx[1], yx[2:])
     F = _residual(space, x, theta, data, c, scale)
