@@ -329,7 +329,7 @@ def expm_factor(M: np.ndarray) -> Factor:
     return Factor(F * d[:, None] / d[None, :], d, float(error))
 
 
-def _magnus(A, a: float, b: float, rtol: float) -> tuple[np.ndarray, float]:
+def _magnus(A, a: float, b: float, rtol: float) -> tuple[np.ndarray, np.ndarray]:
     """``Phi(b, a)`` by the Magnus integrator, steps doubled until two results agree to
     ``rtol`` (Richardson estimate of the fourth-order error), and that estimate per entry."""
     steps = 8
