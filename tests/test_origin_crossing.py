@@ -94,6 +94,8 @@ def test_rotor_pair_through_the_origin_is_certified(method, stiffening):
     below, above = rotor_unstable(20 - 1e-3, stiffening), rotor_unstable(20 + 1e-3, stiffening)
     assert above - below == (-2 if stiffening else 2)
     assert c.to_dict()["poles"] == 2
+    # the summary says that two poles pass through the origin, not a bare "0 Hz"
+    assert "0 Hz: 2 poles through the origin together" in cs.summary
 
 
 @pytest.mark.parametrize("method", ["hurwitz", "scan"])
@@ -109,6 +111,7 @@ def test_real_pole_through_zero_alone(method):
     assert c.frequency_hz == 0.0 and c.poles == 1 and c.direction == "destabilising"
     assert c.growth_slope == pytest.approx(20.0, rel=1e-14)  # measured: exact
     assert cs.unstable_poles == (0, 1)
+    assert cs.summary == "destabilising at 20 rad/s (0 Hz: a real pole through the origin)"
 
 
 def test_pair_through_the_origin_inside_a_larger_model_scan():

@@ -100,6 +100,18 @@ class Crossing:
         return {"speed": self.speed, "direction": self.direction,
                 "frequency_hz": self.frequency_hz, "poles": self.poles}
 
+    @property
+    def summary(self) -> str:
+        """``"destabilising at 6.658 rad/s (1741 Hz)"``; a crossing at 0 Hz says how many
+        poles pass through the origin (a divergence, or a pair together)."""
+        if self.frequency_hz > 0:
+            how = f"{self.frequency_hz:.6g} Hz"
+        elif self.poles == 1:
+            how = "0 Hz: a real pole through the origin"
+        else:
+            how = f"0 Hz: {self.poles} poles through the origin together"
+        return f"{self.direction} at {self.speed:.10g} rad/s ({how})"
+
 
 @dataclass(frozen=True, eq=False)
 class CriticalSpeeds(ResultSequence):
@@ -204,8 +216,7 @@ model=Params(four_contact))
         """One sentence: instability at the range's lower end first (:attr:`lower_end`),
         then the crossings, or plainly that there is none in range."""
         lo, hi = self.speed_range
-        parts = [f"{c.direction} at {c.speed:.10g} rad/s ({c.frequency_hz:.6g} Hz)"
-                 for c in self.crossings]
+        parts = [c.summary for c in self.crossings]
         first = [self.lower_end] if self.lower_end else []
         if self.frequency_band is not None:
             (a, b), (o0, o1) = self.frequency_band, self.unstable_outside_band
