@@ -107,7 +107,9 @@ def plot_boundary(boundary, ax=None, *, label=None, color=None, markers=True):
 
     Destabilising branches are solid, stabilising (re-stabilising) ones dashed. A line
     is drawn only between neighbouring values that both have the branch: gaps stay
-    gaps. Axes are logarithmic where the values (speeds) span more than a decade.
+    gaps. Each branch follows one mode (:class:`StabilityBoundary`); an open diamond marks
+    each branch switch, the value where the critical speed moves to another branch.
+    Axes are logarithmic where the values (speeds) span more than a decade.
 
     Parameters
     ----------
@@ -139,6 +141,11 @@ def plot_boundary(boundary, ax=None, *, label=None, color=None, markers=True):
                     first[direction] = False
                 ax.plot(vs[run], ss[run], ls="-" if direction == "destabilising" else "--",
                         marker="." if markers else None, ms=3, color=colour, label=lab)
+        switches = b.switches  # a diamond where the critical speed moves to another branch
+        if switches:
+            ax.scatter([s.value for s in switches], [s.speed for s in switches], marker="D",
+                       s=30, facecolors="none", edgecolors=colour, linewidths=1.2, zorder=5,
+                       label="branch switch" + (f" ({label})" if label else ""))
         vals = np.asarray(b.values, dtype=float)
         if np.all(vals > 0) and vals.max() / vals.min() > 10:
             ax.set_xscale("log")

@@ -281,18 +281,52 @@ def section_root_locus(params: Params | SpeedFamily, settings: ReportSettings,
                   "is a squeal mode."), fig])
 
 
-def _boundary_deviation(sm, boundary) -> float:
-    """Largest distance (relative) of a boundary point from the map's zero contour."""
+def _stability_changes(result) -> list[float]:
+    """Speeds of the crossings at which the model's stability changes: its unstable count
+    goes from zero to more (the critical speed) or back to zero. These, and only these, lie
+    on the zero contour of a growth-rate map (the largest real part of all poles); a mode
+    that crosses while another is already unstable does not reach the contour."""
+    n = result.unstable_poles[0]
+    out = []
+    for c in result.crossings:
+        step = (1 if c.frequency_hz == 0 else 2) * (1 if c.direction == "destabilising" else -1)
+        new = max(n + step, 0)
+        if (n == 0) != (new == 0):
+            out.append(c.speed)
+        n = new
+    return out
+
+
+def _boundary_deviation(sm, boundary) -> tuple[float | None, int]:
+    """Largest distance (relative) of a point where the boundary changes the model's
+    stability (:func:`_stability_changes`) from the map's zero contour at that value
+    (``None``: no such point in the map's speeds), and the number of other crossings in
+    the map's speeds (modes crossing inside the unstable region)."""
     zc = dict(zip(sm.values.tolist(), sm.zero_crossings(), strict=True))
-    worst = 0.0
-    for j in range(boundary.n_branches):
-        vals, speeds = boundary.branch(j)
-        for v, s in zip(vals, speeds, strict=True):
-            z = zc.get(float(v))
-            if z is None or len(z) == 0 or not sm.speeds[0] <= s <= sm.speeds[-1]:
+    worst, inside = None, 0
+    for v, r in zip(boundary.values, boundary.results, strict=True):
+        z = zc.get(float(v))
+        changes = _stability_changes(r)
+        for c in r.crossings:
+            if z is None or not sm.speeds[0] <= c.speed <= sm.speeds[-1]:
                 continue
-            worst = max(worst, float(np.min(np.abs(z - s)) / s))
-    return worst
+            if c.speed not in changes:
+                inside += 1
+            elif len(z):
+                worst = max(worst or 0.0, float(np.min(np.abs(z - c.speed)) / c.speed))
+            else:
+                worst = math.inf  # a change of stability the map does not show
+    return worst, inside
+
+
+def _switches_text(boundary) -> str:
+    """The branch switches of ``boundary`` in words ('' without one)."""
+    parts = [f"at {boundary.name} = {s.value:.4g} from the {s.from_hz:.4g} Hz mode to the "
+             f"{s.to_hz:.4g} Hz mode" for s in boundary.switches]
+    if not parts:
+        return ""
+    return (" The critical speed moves to another mode (a branch switch, marked by a "
+            f"diamond) {'; '.join(parts)}; each curve follows one mode.")
 
 
 def section_stability_map(params: Params | SpeedFamily, settings: ReportSettings,
@@ -324,12 +358,21 @@ def section_stability_map(params: Params | SpeedFamily, settings: ReportSettings
     every = max(1, nm // 25) if isinstance(params, Params) else max(1, nm // 5)
     boundary = stability_boundary(params, name, sm.values[::every],
                                   settings.speed_range, progress=False)
-    dev = _boundary_deviation(sm, boundary)
+    dev, inside = _boundary_deviation(sm, boundary)
     step = 100 * (np.log(s_hi / s_lo) / (ns - 1))
+    where = (f"Where it changes the model's stability (the critical speed, or a return to "
+             f"stability) it lies on the zero contour of the map within {100 * dev:.3f} % of "
+             f"the speed (the map's speed step is {step:.2f} %)." if dev is not None and
+             math.isfinite(dev) else "None of its changes of stability lies in the map's "
+             "speeds." if dev is None else "The map's grid misses a change of stability "
+             "that the certified boundary finds.")
+    if inside:
+        where += (f" {inside} crossing{'s' if inside != 1 else ''} of modes that cross while "
+                  "another is already unstable lie inside the red region, off the contour "
+                  "(the map shows the least stable mode only).")
     blocks.append(Paragraph(
-        "The certified stability boundary (critical speeds solved and verified at each "
-        f"{name}) is drawn on top: it lies on the zero contour of the map within "
-        f"{100 * dev:.3f} % of the speed (the map's speed step is {step:.2f} %)."))
+        "The certified stability boundary (crossing speeds solved and verified at each "
+        f"{name}) is drawn on top. {where}{_switches_text(boundary)}"))
     blocks.append(_figure(lambda f: sm.plot(ax=f.subplots(), boundary=boundary), 6.3, 3.9,
                           f"Stability map over {name} and disc speed."))
     return Section("stability-map", title, blocks)

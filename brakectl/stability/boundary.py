@@ -70,6 +70,34 @@ from brakectl.stability.hurwitz import (
 )
 
 
+@dataclass(frozen=True)
+class BranchSwitch:
+    """The critical speed moving to another branch (mode) from one value to the next.
+
+    Attributes
+    ----------
+    value : float
+        The value of the varied parameter where the new branch is first the critical one.
+    speed : float
+        The critical speed there (rad/s): the new branch's lowest destabilising crossing.
+    from_branch, to_branch : int
+        The branch of the critical speed at the previous value, and here.
+    from_hz, to_hz : float
+        Their crossing frequencies (Hz) at the previous value and here.
+    """
+
+    value: float
+    speed: float
+    from_branch: int
+    to_branch: int
+    from_hz: float
+    to_hz: float
+
+    def to_dict(self) -> dict:
+        return {"value": self.value, "speed": self.speed, "from_branch": self.from_branch,
+                "to_branch": self.to_branch, "from_hz": self.from_hz, "to_hz": self.to_hz}
+
+
 @dataclass(frozen=True, eq=False)
 class StabilityBoundary(ResultSequence):
     """Crossing speeds over a second parameter; a sequence of its points.
@@ -86,7 +114,12 @@ class StabilityBoundary(ResultSequence):
     results : tuple of CriticalSpeeds
         The certified crossings at each value.
     branch_ids : tuple of tuple of int
-        For each value, the branch number of each of its crossings (same order).
+        For each value, the branch number of each of its crossings (same order). A branch
+        follows one mode: from one value to the next it continues by the crossing of the
+        same direction with the nearest frequency and mode shape (modal assurance
+        criterion, :func:`mac`, at least :data:`MAC_MIN`; frequencies within a factor
+        :data:`FREQUENCY_RATIO_MAX`), never by speed alone; where the critical speed moves
+        to another branch, :attr:`switches` says so.
     model : Params, SpeedFamily or StateFamily
         The base model (``name`` replaced by each value in turn).
     """
@@ -147,10 +180,41 @@ class StabilityBoundary(ResultSequence):
         raise ValueError(f"no branch {j}")
 
     @property
+    def critical_branch(self) -> list[int | None]:
+        """Branch of the critical speed (the lowest destabilising crossing) at each value;
+        ``None`` where there is none or the model is unstable at the range's lower end."""
+        out = []
+        for r, ids in zip(self.results, self.branch_ids, strict=True):
+            first = [b for c, b in zip(r.crossings, ids, strict=True)
+                     if c.direction == DESTABILISING]
+            out.append(first[0] if first and not r.unstable_poles[0] else None)
+        return out
+
+    @property
+    def switches(self) -> list[BranchSwitch]:
+        """Each value where the critical speed belongs to another branch than at the value
+        before (another mode becomes the first to destabilise)."""
+        out = []
+        crit = self.critical_branch
+        for i in range(1, len(self.values)):
+            a, b = crit[i - 1], crit[i]
+            if a is None or b is None or a == b:
+                continue
+            hz = [next(c.frequency_hz for c, j in zip(self.results[k].crossings,
+                                                       self.branch_ids[k], strict=True)
+                       if j == branch) for k, branch in ((i - 1, a), (i, b))]
+            out.append(BranchSwitch(value=float(self.values[i]),
+                                    speed=float(self.results[i].critical_speed),
+                                    from_branch=a, to_branch=b, from_hz=hz[0], to_hz=hz[1]))
+        return out
+
+    @property
     def events(self) -> list[str]:
-        """Each value where a branch appears or disappears, or where no crossing is in range."""
+        """Each value where a branch appears or disappears, where the critical speed moves
+        to another branch (:attr:`switches`), or where no crossing is in range."""
         out = []
         prev = None
+        switches = {s.value: s for s in self.switches}
         for v, r, ids in zip(self.values, self.results, self.branch_ids, strict=True):
             cur = set(ids)
             label = f"{self.name} = {v:.6g}"
@@ -159,6 +223,10 @@ class StabilityBoundary(ResultSequence):
                     out.append(f"{label}: branch {b} ({self.branch_direction(b)}) appears")
                 for b in sorted(prev - cur):
                     out.append(f"{label}: branch {b} ({self.branch_direction(b)}) disappears")
+            if (s := switches.get(float(v))) is not None:
+                out.append(f"{label}: branch switch: the critical speed moves from branch "
+                           f"{s.from_branch} ({s.from_hz:.6g} Hz) to branch {s.to_branch} "
+                           f"({s.to_hz:.6g} Hz), {s.speed:.10g} rad/s")
             if not cur:
                 out.append(f"{label}: {r.summary}")
             prev = cur
@@ -178,7 +246,15 @@ class StabilityBoundary(ResultSequence):
                 yield [repr(float(v)), "", "", "", "", r.summary]
             for c, b in zip(r.crossings, ids, strict=True):
                 yield [repr(float(v)), b, repr(c.speed), c.direction, repr(c.frequency_hz),
-                       "crossing"]
+                       self._crossing_status(v, b)]
+
+    def _crossing_status(self, value, branch: int) -> str:
+        """``"crossing"``, or where the critical speed has just moved to this crossing's
+        branch ``"crossing; branch switch from branch J"``."""
+        for s in self.switches:
+            if s.value == float(value) and s.to_branch == branch:
+                return f"crossing; branch switch from branch {s.from_branch}"
+        return "crossing"
 
     def to_csv(self, path: str | Path) -> None:
         """Write :meth:`rows` under a header naming the varied parameter."""
@@ -188,13 +264,14 @@ class StabilityBoundary(ResultSequence):
             w.writerows(self.rows())
 
     def to_dict(self) -> dict:
-        """JSON-ready: ``{"name", "speed_range", "points": [{"value", "crossings", ...}]}``."""
+        """JSON-ready: ``{"name", "speed_range", "points": [{"value", "crossings", ...}],
+        "events", "switches"}`` (``switches``: :meth:`BranchSwitch.to_dict` of each)."""
         points = []
         for v, r, ids in zip(self.values, self.results, self.branch_ids, strict=True):
             cr = [dict(c.to_dict(), branch=b) for c, b in zip(r.crossings, ids, strict=True)]
             points.append({"value": float(v), "crossings": cr, "summary": r.summary})
         return {"name": self.name, "speed_range": list(self.speed_range), "points": points,
-                "events": self.events}
+                "events": self.events, "switches": [s.to_dict() for s in self.switches]}
 
     def plot(self, ax=None, **kwargs):
         """Critical speed(s) against the parameter; see :func:`brakectl.plot.plot_boundary`."""
@@ -224,9 +301,57 @@ def _join(prev, cur) -> list[int]:
     return out
 
 
+MAC_MIN = 0.5
+"""Least modal assurance criterion of two crossings' mode shapes taken as the same mode."""
+FREQUENCY_RATIO_MAX = 1.25
+"""Largest ratio of two crossings' frequencies taken as the same mode (from one value of the
+grid to the next)."""
+
+
+def mac(a: np.ndarray, b: np.ndarray) -> float:
+    """Modal assurance criterion ``|a^H b|^2 / (|a|^2 |b|^2)`` of two mode shapes (1: the
+    same shape up to a complex factor, 0: orthogonal)."""
+    return float(abs(np.vdot(a, b)) ** 2 / (np.vdot(a, a).real * np.vdot(b, b).real))
+
+
+def _continuation_cost(p: Crossing, c: Crossing) -> float | None:
+    """How far crossing ``c`` is from continuing ``p`` (smaller: likelier), ``None`` where it
+    cannot be the same mode.
+
+    The same mode has the same direction, a frequency within :data:`FREQUENCY_RATIO_MAX`
+    and (where both have a mode shape) a MAC of at least :data:`MAC_MIN`; the cost adds
+    ``1 - MAC``, the log frequency ratio and a tenth of the log speed ratio (which only
+    separates crossings of one mode at different speeds). Divergences (0 Hz, no mode
+    shape) continue divergences, by speed.
+    """
+    if p.direction != c.direction or (p.frequency_hz == 0) != (c.frequency_hz == 0):
+        return None
+    speed = abs(math.log(c.speed / p.speed))
+    if p.frequency_hz == 0:
+        return speed
+    freq = abs(math.log(c.frequency_hz / p.frequency_hz))
+    if freq > math.log(FREQUENCY_RATIO_MAX):
+        return None
+    cost = freq + 0.1 * speed
+    a, b = p.mode_shape, c.mode_shape
+    if a is not None and b is not None and np.shape(a) == np.shape(b):
+        m = mac(a, b)
+        if m < MAC_MIN:
+            return None
+        cost += 1.0 - m
+    return cost
+
+
 def _assign_branches(prev_c, prev_ids, cur_c, next_id: int) -> tuple[tuple[int, ...], int]:
-    """Continue a branch when the direction matches and the speed is the nearest one."""
-    link = _join([(c.speed, c.direction) for c in prev_c], [(c.speed, c.direction) for c in cur_c])
+    """Continue a branch by the crossing of the same mode (:func:`_continuation_cost`,
+    cheapest pairs first); a crossing that continues none starts a new branch."""
+    pairs = sorted((cost, i, k) for i, c in enumerate(cur_c) for k, p in enumerate(prev_c)
+                   if (cost := _continuation_cost(p, c)) is not None)
+    link, taken = [-1] * len(cur_c), set()
+    for _, i, k in pairs:
+        if link[i] == -1 and k not in taken:
+            link[i] = k
+            taken.add(k)
     ids = []
     for k in link:
         if k == -1:
