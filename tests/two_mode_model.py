@@ -28,45 +28,53 @@ import numpy as np
 
 import brakectl
 
-W = {"A": 2 * math.pi * 592.0, "B": 2 * math.pi * 961.0}
-"""Crossing frequency of each block (rad/s): ``omega = W`` at every crossing."""
-D = {"A": 0.005 * W["A"] ** 2, "B": 0.001 * W["B"] ** 2}
-A_COUPLING = 0.02 * W["A"] ** 2  # block A: friction-independent
-B_COUPLING = 0.02 * W["B"] ** 2  # block B: times friction
-DAMPING = {"A": 36.0, "B": 32.6}  # times the factor "damping"
-E_A = 432.4  # block A's 1/speed term, times friction
-E_B = 94.6  # block B's 1/speed term
+HZ = (592.0, 961.0)
+"""Crossing frequency of each block (Hz): ``omega = W`` at every crossing. (The coupling and
+damping below scale with ``W`` so that the crossing speeds do not depend on it.)"""
+DAMPING = {"A": 36.0 / (2 * math.pi * 592.0), "B": 32.6 / (2 * math.pi * 961.0)}  # * W
+E_A = 432.4 / (2 * math.pi * 592.0)  # block A's 1/speed term (times W), times friction
+E_B = 94.6 / (2 * math.pi * 961.0)  # block B's 1/speed term (times W)
 FRICTION = np.linspace(0.25, 0.6, 8)
 """The grid of the issue: ``--vary friction=0.25:0.6:8``."""
 
 
-def closed_form(friction: float, damping: float = 1.0, lo: float = 0.01, hi: float = 1e4):
+def _constants(blk: str, hz: tuple[float, float]) -> tuple[float, float, float]:
+    """``(W, D, coupling)`` of block ``"A"`` or ``"B"`` (B's coupling: times friction)."""
+    w = 2 * math.pi * hz[0 if blk == "A" else 1]
+    return w, (0.005 if blk == "A" else 0.001) * w**2, 0.02 * w**2
+
+
+def closed_form(friction: float, damping: float = 1.0, lo: float = 0.01, hi: float = 1e4,
+                hz: tuple[float, float] = HZ):
     """``{block: (speed, frequency_hz)}`` of the crossing of each block in ``[lo, hi]``."""
     out = {}
-    for blk, a, e in (("A", A_COUPLING, friction * E_A), ("B", friction * B_COUPLING, E_B)):
-        if a <= D[blk]:
+    for blk in ("A", "B"):
+        w, d, a = _constants(blk, hz)
+        a, e = (a, friction * E_A * w) if blk == "A" else (friction * a, E_B * w)
+        if a <= d:
             continue  # no flutter at all
-        gap = math.sqrt(a**2 - D[blk] ** 2) / W[blk] - damping * DAMPING[blk]
+        gap = math.sqrt(a**2 - d**2) / w - damping * DAMPING[blk] * w
         if gap > 0 and lo <= e / gap <= hi:
-            out[blk] = (e / gap, W[blk] / (2 * math.pi))
+            out[blk] = (e / gap, w / (2 * math.pi))
     return out
 
 
-def _block(blk: str) -> dict:
-    w2 = W[blk] ** 2
+def _block(blk: str, hz) -> dict:
+    w, d, a = _constants(blk, hz)
     skew = np.array([[0.0, 1.0], [-1.0, 0.0]])
-    K0 = np.diag([w2 + D[blk], w2 - D[blk]])
-    return {"K0": K0 + (A_COUPLING * skew if blk == "A" else 0 * skew),
-            "KR": B_COUPLING * skew if blk == "B" else 0 * skew,
-            "C0": DAMPING[blk] * np.eye(2),
-            "C1": E_B * np.eye(2) if blk == "B" else 0 * np.eye(2),
-            "C1R": E_A * np.eye(2) if blk == "A" else 0 * np.eye(2)}
+    K0 = np.diag([w**2 + d, w**2 - d])
+    return {"K0": K0 + (a * skew if blk == "A" else 0 * skew),
+            "KR": a * skew if blk == "B" else 0 * skew,
+            "C0": DAMPING[blk] * w * np.eye(2),
+            "C1": E_B * w * np.eye(2) if blk == "B" else 0 * np.eye(2),
+            "C1R": E_A * w * np.eye(2) if blk == "A" else 0 * np.eye(2)}
 
 
-def matrices(mixed: bool = True, seed: int = 7) -> dict[str, np.ndarray]:
+def matrices(mixed: bool = True, seed: int = 7, hz: tuple[float, float] = HZ
+             ) -> dict[str, np.ndarray]:
     """``M, C0, C1, C1R, K0, KR`` (4 x 4): ``C0`` times damping, ``C1R`` and ``KR`` times
     friction, added to ``C1`` and ``K0``."""
-    a, b = _block("A"), _block("B")
+    a, b = _block("A", hz), _block("B", hz)
     out = {"M": np.eye(4)}
     for k in a:
         out[k] = np.block([[a[k], np.zeros((2, 2))], [np.zeros((2, 2)), b[k]]])
@@ -78,9 +86,9 @@ def matrices(mixed: bool = True, seed: int = 7) -> dict[str, np.ndarray]:
     return out
 
 
-def family(mixed: bool = True, friction: float = 0.4, damping: float = 1.0
-           ) -> brakectl.SpeedFamily:
-    m = matrices(mixed)
+def family(mixed: bool = True, friction: float = 0.4, damping: float = 1.0,
+           hz: tuple[float, float] = HZ) -> brakectl.SpeedFamily:
+    m = matrices(mixed, hz=hz)
     return brakectl.SpeedFamily.from_terms(
         {"M": m["M"], "C0": 0 * m["M"], "C1": m["C1"], "K0": m["K0"]},
         {"friction": {"C1": m["C1R"], "K0": m["KR"]}, "damping": {"C0": m["C0"]}},
