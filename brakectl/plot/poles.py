@@ -202,12 +202,36 @@ def plot_modes(modes, ax=None, *, label_unstable=5):
 
 
 def least_stable_branches(pole_map, count: int) -> np.ndarray:
-    """Indices of the ``count`` upper-half-plane branches of ``pole_map`` with the largest
-    growth rate anywhere over its speeds, least stable first."""
+    """Indices of the ``count`` branches of ``pole_map`` with the largest growth rate in the
+    upper half-plane (``Im >= 0``) anywhere over its speeds, least stable first.
+
+    A tracked branch may pass through the real axis into the lower half-plane (where a
+    pair meets on the real axis and splits again); only its points with ``Im >= 0`` count,
+    and a branch with none (the conjugate of an upper branch) is left out."""
     poles = pole_map.poles
-    upper = np.flatnonzero(np.median(poles.imag, axis=0) >= 0)
-    peak = poles[:, upper].real.max(axis=0)
-    return upper[np.argsort(-peak, kind="stable")[:count]]
+    upper = poles.imag >= 0
+    keep = np.flatnonzero(upper.any(axis=0))
+    peak = np.where(upper[:, keep], poles[:, keep].real, -np.inf).max(axis=0)
+    return keep[np.argsort(-peak, kind="stable")[:count]]
+
+
+def oscillatory(poles) -> np.ndarray:
+    """Which ``poles`` have ``Im > 0`` beyond rounding (``1e-9 max(|lambda|, 1)``): an
+    oscillation, not a real (overdamped or divergent) pole."""
+    p = np.asarray(poles)
+    return p.imag > 1e-9 * np.maximum(np.abs(p), 1.0)
+
+
+def growth_limits(growth, pad: float = 0.05) -> tuple[float, float] | None:
+    """Growth-rate axis limits spanning ``growth`` (1/s) and 0, padded by ``pad`` of the
+    span; ``None`` for no finite value."""
+    g = np.asarray(growth, dtype=float)
+    g = g[np.isfinite(g)]
+    if g.size == 0:
+        return None
+    lo, hi = min(float(g.min()), 0.0), max(float(g.max()), 0.0)
+    span = (hi - lo) or max(abs(lo), 1.0)
+    return lo - pad * span, hi + pad * span
 
 
 def plot_campbell(pole_map, fig=None, *, count=8, crossings=None):
@@ -216,6 +240,15 @@ def plot_campbell(pole_map, fig=None, *, count=8, crossings=None):
     Two panels sharing the speed axis: the frequency ``Im(λ)/2π`` (Hz) and the growth rate
     ``Re(λ)`` (1/s) of the ``count`` branches that come closest to (or go furthest into)
     the right half-plane; a branch is drawn bold where it grows.
+
+    Only the upper half-plane is drawn (``Im λ >= 0``: no negative frequencies; a branch
+    that passes through the real axis into the lower half is drawn where it is in the
+    upper one), and the frequency axis starts at 0. The growth-rate axis spans the
+    oscillatory poles drawn (``Im λ > 0``) and 0: a real pole (0 Hz; an overdamped
+    coordinate can sit at -2e6 1/s) is drawn where it lies in that span and otherwise
+    runs off the axis, so that it cannot squeeze the modes that can squeal into a line
+    at zero; the axes' title then says how far down the real poles go. With no
+    oscillatory pole drawn, the axis spans every pole drawn.
 
     Parameters
     ----------
@@ -238,14 +271,19 @@ def plot_campbell(pole_map, fig=None, *, count=8, crossings=None):
             fig = plt.figure(figsize=(6.3, 5.0))
         ax_f, ax_g = fig.subplots(2, 1, sharex=True)
         s = pole_map.speeds
+        drawn, waving = [], []  # growth rates drawn: all, and of the oscillatory poles
         for k, j in enumerate(least_stable_branches(pole_map, count)):
             p = pole_map.poles[:, j]
             colour = PALETTE[k % len(PALETTE)]
-            f = p.imag / (2 * np.pi)
-            grows = np.where(p.real > 0, f, np.nan)
+            upper = p.imag >= 0
+            f = np.where(upper, p.imag / (2 * np.pi), np.nan)
+            g = np.where(upper, p.real, np.nan)
+            grows = np.where(g > 0, f, np.nan)
             ax_f.plot(s, f, color=colour, lw=1.0)
             ax_f.plot(s, grows, color=colour, lw=3.0)
-            ax_g.plot(s, p.real, color=colour, lw=1.2, label=f"{np.median(f):.3g} Hz")
+            ax_g.plot(s, g, color=colour, lw=1.2, label=f"{np.nanmedian(f):.3g} Hz")
+            drawn.append(g[upper])
+            waving.append(p.real[oscillatory(p)])
         if crossings is not None:
             for c in crossings.crossings:
                 filled = c.direction == "destabilising"
@@ -253,6 +291,16 @@ def plot_campbell(pole_map, fig=None, *, count=8, crossings=None):
                     ax.plot(c.speed, y, "o", ms=6, mec="k", mfc="k" if filled else "white",
                             zorder=5)
         ax_g.axhline(0.0, color="0.3", lw=0.8, ls="--")
+        waving = np.concatenate(waving) if waving else np.zeros(0)
+        drawn = np.concatenate(drawn) if drawn else np.zeros(0)
+        limits = growth_limits(waving if waving.size else drawn)
+        if limits is not None:
+            ax_g.set_ylim(*limits)
+            below = drawn[drawn < limits[0]]
+            if below.size:
+                ax_g.set_title(f"real poles down to {below.min():.3g} 1/s below the axis",
+                               fontsize=8, loc="right")
+        ax_f.set_ylim(bottom=0.0)
         ax_f.set_ylabel("frequency (Hz)")
         ax_g.set_ylabel("growth rate Re(λ) (1/s)")
         ax_g.set_xlabel("disc speed Ω (rad/s)")
