@@ -109,7 +109,7 @@ def test_modal_table_rows_print_no_arrays():
     row = brakectl.modal_table(brakectl.preset("paper"), 12.0)[1]
     text = repr(row)
     assert "array" not in text and "\n" not in text and len(text) < 120
-    assert text.startswith("Mode(frequency_hz=") and repr(row.dominant_dof) in text
+    assert text.startswith("ModalTableRow(frequency_hz=") and repr(row.dominant_dof) in text
 
 
 def test_plot_save_after_a_bare_import(tmp_path):

@@ -25,7 +25,7 @@ from brakectl.models.params import Params
 from brakectl.results import ResultSequence, describe_model
 
 
-class Mode(NamedTuple):
+class ModalTableRow(NamedTuple):
     """One row of a :class:`ModalTable`."""
 
     frequency_hz: float
@@ -35,7 +35,7 @@ class Mode(NamedTuple):
     energy_share: np.ndarray
 
     def __repr__(self) -> str:  # the energy shares are an array: left out, as in every repr
-        return (f"Mode(frequency_hz={self.frequency_hz:.6g}, "
+        return (f"ModalTableRow(frequency_hz={self.frequency_hz:.6g}, "
                 f"damping_ratio={self.damping_ratio:.4g}, dominant_dof={self.dominant_dof!r})")
 
 
@@ -43,7 +43,7 @@ class Mode(NamedTuple):
 class ModalTable(ResultSequence):
     """Frequencies, damping ratios and dominant DOFs of the coupled model's modes.
 
-    A sequence of :class:`Mode` rows: ``len(t)``, ``t[0].frequency_hz``, ``for m in t``.
+    A sequence of :class:`ModalTableRow`: ``len(t)``, ``t[0].frequency_hz``, ``for m in t``.
 
     Attributes
     ----------
@@ -76,7 +76,7 @@ class ModalTable(ResultSequence):
     model: Params
 
     def _items(self) -> tuple:
-        return tuple(Mode(float(f), float(z), d, complex(e), sh) for f, z, d, e, sh in zip(
+        return tuple(ModalTableRow(float(f), float(z), d, complex(e), sh) for f, z, d, e, sh in zip(
             self.frequency_hz, self.damping_ratio, self.dominant_dof, self.eigenvalues,
             self.energy_share, strict=True))
 

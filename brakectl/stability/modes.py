@@ -37,7 +37,7 @@ _SHARE = 0.05
 
 
 @dataclass(frozen=True)
-class Mode:
+class ModeAtSpeed:
     """One mode at one speed.
 
     Attributes
@@ -90,19 +90,19 @@ class Mode:
 @dataclass(frozen=True, eq=False, repr=False)
 class Modes(ResultSequence):
     """The modes of a model at one speed, by increasing frequency; a sequence of
-    :class:`Mode`.
+    :class:`ModeAtSpeed`.
 
     Attributes
     ----------
     speed : float
         Disc speed (rad/s).
-    modes : tuple of Mode
+    modes : tuple of ModeAtSpeed
     model : Params or SpeedFamily
         The model analysed.
     """
 
     speed: float
-    modes: tuple[Mode, ...]
+    modes: tuple[ModeAtSpeed, ...]
     model: Params | SpeedFamily = field(repr=False)
 
     def _items(self) -> tuple:
@@ -125,12 +125,12 @@ class Modes(ResultSequence):
         return np.array([m.growth_rate for m in self.modes])
 
     @property
-    def unstable(self) -> tuple[Mode, ...]:
+    def unstable(self) -> tuple[ModeAtSpeed, ...]:
         """The growing modes (growth rate > 0), least stable first."""
         return tuple(sorted((m for m in self.modes if m.growth_rate > 0),
                             key=lambda m: -m.growth_rate))
 
-    def least_stable(self, count: int = 10) -> tuple[Mode, ...]:
+    def least_stable(self, count: int = 10) -> tuple[ModeAtSpeed, ...]:
         """The ``count`` modes with the largest growth rate, largest first."""
         return tuple(sorted(self.modes, key=lambda m: -m.growth_rate)[:count])
 
@@ -171,7 +171,7 @@ def modes(model: Params | SpeedFamily, speed: float) -> Modes:
     Returns
     -------
     Modes
-        One :class:`Mode` per complex pair and per real eigenvalue, by frequency.
+        One :class:`ModeAtSpeed` per complex pair and per real eigenvalue, by frequency.
 
     Examples
     --------
@@ -204,7 +204,7 @@ def modes(model: Params | SpeedFamily, speed: float) -> Modes:
         k = int(np.argmax(np.abs(phi)))
         phi = phi / np.linalg.norm(phi) * (abs(phi[k]) / phi[k] if phi[k] != 0 else 1)
         zeta = -lam.real / abs(lam) if abs(lam) > 0 else math.nan
-        out.append(Mode(eigenvalue=lam, frequency_hz=lam.imag / (2 * math.pi),
+        out.append(ModeAtSpeed(eigenvalue=lam, frequency_hz=lam.imag / (2 * math.pi),
                         damping_ratio=zeta, growth_rate=lam.real, shape=phi, share=share,
                         dofs=family.dofs))
     out.sort(key=lambda m: (m.frequency_hz, m.growth_rate))
