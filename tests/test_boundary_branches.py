@@ -171,7 +171,14 @@ def test_cli_boundary_on_the_model_file(tmp_path, capsys):
             assert c["speed"] == pytest.approx(ref["AB"[c["branch"]]][0], rel=SPEED_RTOL)
     assert [(s["from_branch"], s["to_branch"]) for s in got["switches"]] == [(0, 1)]
     assert main(argv) == 0
-    notes = [ln for ln in capsys.readouterr().out.splitlines() if "branch switch" in ln]
+    out = capsys.readouterr().out.splitlines()
+    rows = [ln.split() for ln in out if ln.split()[:1] and ln.split()[0][0].isdigit()]
+    assert len(rows) == sum(len(closed_form(v)) for v in FRICTION)
+    for value, branch, speed, direction, hz in rows:  # the table's branch column
+        assert float(hz) == pytest.approx(HZ[int(branch)], rel=1e-8)  # printed to 8 digits
+        assert float(speed) == pytest.approx(closed_form(float(value))["AB"[int(branch)]][0],
+                                             rel=1e-9)  # printed to 10 digits
+    notes = [ln for ln in out if "branch switch" in ln]
     assert len(notes) == 1 and re.search(r"friction = 0\.45: .* from branch 0 \(592 Hz\) to "
                                          r"branch 1 \(961 Hz\)", notes[0])
 

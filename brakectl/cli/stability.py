@@ -179,12 +179,16 @@ def _cmd_boundary(args) -> int:
         fixed = "" if name == "alpha" or a is None else f"alpha = {np.degrees(a):.6g} deg, "
         print(f"critical speed over {name} ({fixed}"
               f"range {r.speed_range[0]:g}..{r.speed_range[1]:g} rad/s)")
-        print(f"{name:>14} {'speed (rad/s)':>18} {'direction':>15} {'frequency (Hz)':>15}")
+        print(f"{name:>14} {'branch':>6} {'speed (rad/s)':>18} {'direction':>15} "
+              f"{'frequency (Hz)':>15}")
+        branch = {id(c): j for res, ids in zip(r.results, r.branch_ids, strict=True)
+                  for c, j in zip(res.crossings, ids, strict=True)}  # the notes name them
         for v, res in zip(r.values, r.results, strict=True):
             if not res.crossings:
                 print(f"{v:14.6g}   {res.summary}")
             for c in res.crossings:
-                print(f"{v:14.6g} {c.speed:18.10g} {c.direction:>15} {c.frequency_hz:15.8g}")
+                print(f"{v:14.6g} {branch[id(c)]:>6} {c.speed:18.10g} {c.direction:>15} "
+                      f"{c.frequency_hz:15.8g}")
         for e in r.events:
             print(f"  note: {e}")
     return 0
