@@ -11,6 +11,7 @@ from brakectl.plot.style import (
     PALETTE,
     SPEED_CMAP,
     get_axes,
+    is_geometric,
     speed_colorbar,
     speed_norm,
     style,
@@ -248,7 +249,8 @@ def plot_campbell(pole_map, fig=None, *, count=8, crossings=None):
     coordinate can sit at -2e6 1/s) is drawn where it lies in that span and otherwise
     runs off the axis, so that it cannot squeeze the modes that can squeal into a line
     at zero; the axes' title then says how far down the real poles go. With no
-    oscillatory pole drawn, the axis spans every pole drawn.
+    oscillatory pole drawn, the axis spans every pole drawn. The speed axis is logarithmic
+    where the speeds are geometric.
 
     Parameters
     ----------
@@ -301,6 +303,8 @@ def plot_campbell(pole_map, fig=None, *, count=8, crossings=None):
                 ax_g.set_title(f"real poles down to {below.min():.3g} 1/s below the axis",
                                fontsize=8, loc="right")
         ax_f.set_ylim(bottom=0.0)
+        if is_geometric(s):
+            ax_g.set_xscale("log")  # shared with the frequency panel
         ax_f.set_ylabel("frequency (Hz)")
         ax_g.set_ylabel("growth rate Re(λ) (1/s)")
         ax_g.set_xlabel("disc speed Ω (rad/s)")
