@@ -107,7 +107,7 @@ def plot_boundary(boundary, ax=None, *, label=None, color=None, markers=True):
 
     Destabilising branches are solid, stabilising (re-stabilising) ones dashed. A line
     is drawn only between neighbouring values that both have the branch: gaps stay
-    gaps. Each branch follows one mode (:class:`StabilityBoundary`); an open diamond marks
+    gaps. Each branch follows one mode (:class:`StabilityBoundary`); a cross (``X``) marks
     each branch switch, the value where the critical speed moves to another branch.
     Axes are logarithmic where the values (speeds) span more than a decade.
 
@@ -141,10 +141,10 @@ def plot_boundary(boundary, ax=None, *, label=None, color=None, markers=True):
                     first[direction] = False
                 ax.plot(vs[run], ss[run], ls="-" if direction == "destabilising" else "--",
                         marker="." if markers else None, ms=3, color=colour, label=lab)
-        switches = b.switches  # a diamond where the critical speed moves to another branch
+        switches = b.switches  # an X where the critical speed moves to another branch
         if switches:
-            ax.scatter([s.value for s in switches], [s.speed for s in switches], marker="D",
-                       s=30, facecolors="none", edgecolors=colour, linewidths=1.2, zorder=5,
+            ax.scatter([s.value for s in switches], [s.speed for s in switches], marker="X",
+                       s=40, color=colour, edgecolors="k", linewidths=0.5, zorder=5,
                        label="branch switch" + (f" ({label})" if label else ""))
         vals = np.asarray(b.values, dtype=float)
         if np.all(vals > 0) and vals.max() / vals.min() > 10:

@@ -326,7 +326,7 @@ def _switches_text(boundary) -> str:
     if not parts:
         return ""
     return (" The critical speed moves to another mode (a branch switch, marked by a "
-            f"diamond) {'; '.join(parts)}; each curve follows one mode.")
+            f"cross) {'; '.join(parts)}; each curve follows one mode.")
 
 
 def section_stability_map(params: Params | SpeedFamily, settings: ReportSettings,
