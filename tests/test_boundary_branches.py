@@ -175,6 +175,7 @@ def test_cli_boundary_on_the_model_file(tmp_path, capsys):
     rows = [ln.split() for ln in out if ln.split()[:1] and ln.split()[0][0].isdigit()]
     assert len(rows) == sum(len(closed_form(v)) for v in FRICTION)
     for value, branch, speed, direction, hz in rows:  # the table's branch column
+        assert direction == "destabilising"
         assert float(hz) == pytest.approx(HZ[int(branch)], rel=1e-8)  # printed to 8 digits
         assert float(speed) == pytest.approx(closed_form(float(value))["AB"[int(branch)]][0],
                                              rel=1e-9)  # printed to 10 digits
