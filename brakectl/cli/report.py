@@ -7,9 +7,12 @@ from brakectl.cli.arguments import UsageError, add_params_options, model_from, r
 
 def _cmd_report(args) -> int:
     import dataclasses
+    import sys
+    import warnings
     from pathlib import Path
 
     from brakectl.report.build import ReportSettings, build_report
+    from brakectl.report.study import UncheckedStudyWarning
 
     params = model_from(args)
     out = Path(args.out).resolve()
@@ -17,8 +20,20 @@ def _cmd_report(args) -> int:
     if args.range is not None:
         settings = dataclasses.replace(settings, speed_range=args.range)
     source = args.model or args.params or f"preset {args.preset or 'paper'}"
+    shown = warnings.showwarning
+
+    def one_line(message, category, *rest, **kwargs):  # ours: one line, at once
+        if issubclass(category, UncheckedStudyWarning):
+            print(f"brakectl: warning: {message}", file=sys.stderr)
+        else:
+            shown(message, category, *rest, **kwargs)
+
     try:
-        folder = build_report(params, out, settings=settings, source=source, study=args.study)
+        with warnings.catch_warnings():
+            warnings.simplefilter("always", UncheckedStudyWarning)
+            warnings.showwarning = one_line
+            folder = build_report(params, out, settings=settings, source=source,
+                                  study=args.study)
     except OSError as exc:
         raise UsageError(f"brakectl report: cannot write {str(out)!r}: "
                          f"{exc.strerror or exc}") from None

@@ -77,6 +77,7 @@ def _cmd_study(args) -> int:
         return 0
     print(f"wrote {args.out}: {n} samples ({prop.n_ok} certified, {prop.n_failed} not), "
           f"{batches} batches ({ds.attrs['batches_resumed']} resumed)")
+    print(f"  {prop.describe_peak()}")
     for i in sorted({0, len(prop) // 2, len(prop) - 1}):
         print(f"  squeal propensity at {prop.speeds[i]:g} rad/s: {100 * prop.fraction[i]:.1f} % "
               f"({100 * prop.lower[i]:.1f}..{100 * prop.upper[i]:.1f} %, 95 % Wilson)")

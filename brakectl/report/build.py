@@ -31,6 +31,7 @@ import math
 import os
 import shutil
 import tempfile
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -581,7 +582,7 @@ def report_document(params: Params | SpeedFamily, settings: ReportSettings | Non
     from brakectl import __version__
 
     settings = settings or ReportSettings()
-    study_ds, study_source = _study(study)
+    study_ds, study_source = _study(study, params)
     ctx: dict = {}
     sections = [fn(params, settings, ctx)
                 for fn in progress_bar(SECTIONS, desc="report", unit="section", show=progress)]
@@ -598,15 +599,18 @@ def report_document(params: Params | SpeedFamily, settings: ReportSettings | Non
     return Document("Disc-brake squeal report", subtitle, sections)
 
 
-def _study(study):
-    """``(dataset, source)`` of a study given as a dataset or a file (read before any work)."""
+def _study(study, params):
+    """``(dataset, source)`` of a study given as a dataset or a file, checked to be of the
+    report's model (read before any work; a study without a model fingerprint: a warning)."""
     if study is None:
         return None, ""
-    if isinstance(study, (str, Path)):
-        from brakectl.report.study import load_study
+    from brakectl.report.study import UncheckedStudyWarning, check_study_model, load_study
 
-        return load_study(study), str(study)
-    return study, ""
+    ds, source = (load_study(study), str(study)) if isinstance(study, (str, Path)) else (study, "")
+    note = check_study_model(ds, params, source)
+    if note:
+        warnings.warn(note, UncheckedStudyWarning, stacklevel=3)
+    return ds, source
 
 
 _REPORT_FILES = ("report.html", "report.pdf")

@@ -7,7 +7,8 @@ import numpy as np
 from brakectl.report.document import Figure, Paragraph, Section, Table
 
 MAX_ROWS = 12
-"""Operating speeds listed in the propensity table (evenly picked from the study's)."""
+"""Operating speeds listed in the propensity table (evenly picked from the study's), besides
+the speed of the largest propensity."""
 
 
 def load_study(path):
@@ -26,6 +27,35 @@ def load_study(path):
     return ds
 
 
+class UncheckedStudyWarning(UserWarning):
+    """A study file without a model fingerprint (written before brakectl kept one)."""
+
+
+def check_study_model(ds, model, source: str = "") -> str | None:
+    """``ValueError`` if the study ``ds`` was run on another model than ``model``.
+
+    The study keeps the fingerprint of its model (:func:`brakectl.studies.study.
+    model_fingerprint`, attribute ``model_fingerprint``). A study written before the
+    fingerprint existed cannot be checked: it is accepted, and the returned one-line note
+    says so (``None`` when the study was checked).
+    """
+    from brakectl.studies.study import model_fingerprint
+
+    what = f"study {source!r}" if source else "the study"
+    theirs = ds.attrs.get("model_fingerprint")
+    if theirs is None:
+        return (f"{what} has no model fingerprint (written by brakectl "
+                f"{ds.attrs.get('brakectl_version', '?')}); it is not checked to be of the "
+                "report's model")
+    mine = model_fingerprint(model)
+    if str(theirs) != mine:
+        origin = ds.attrs.get("model_file") or "a parameter set or model given in code"
+        raise ValueError(f"{what} was run on another model (its model: {origin}; model "
+                         f"fingerprint {str(theirs)[:12]} there, {mine[:12]} for the report's "
+                         "model); make the report of the study's model or rerun the study")
+    return None
+
+
 def section_study(ds, source: str = "") -> Section:
     """Propensity over speed (table and figure), tornado chart and critical-speed scatter."""
     from brakectl.plot.studies import (
@@ -39,6 +69,7 @@ def section_study(ds, source: str = "") -> Section:
     p = propensity(ds)
     sens = rank_correlation(ds) if p.n_ok >= 3 else None
     pick = np.unique(np.linspace(0, len(p) - 1, min(len(p), MAX_ROWS)).round().astype(int))
+    pick = np.union1d(pick, [p.peak])  # never hide the largest propensity between the rows
     rows = tuple((f"{p.speeds[i]:.4g}", f"{100 * p.fraction[i]:.1f}",
                   f"{100 * p.lower[i]:.1f} .. {100 * p.upper[i]:.1f}") for i in pick)
     a = ds.attrs
@@ -50,7 +81,11 @@ def section_study(ds, source: str = "") -> Section:
                   f"{p.n_ok} certified, {p.n_failed} could "
                   "not be certified and are left out (their reasons are in the study file). "
                   "A sample squeals at a speed when its certified crossings leave a pole in "
-                  "the right half-plane there."),
+                  f"the right half-plane there. The {p.describe_peak()}. " + (
+                      f"The study's model fingerprint ({str(a['model_fingerprint'])[:12]}) is "
+                      "the report's model's." if "model_fingerprint" in a else
+                      "The study file has no model fingerprint: it was not checked to be of "
+                      "the report's model.")),
         Table(("speed (rad/s)", "propensity (%)", "95 % Wilson interval (%)"), rows,
               "Squeal propensity: the fraction of the samples that squeal at each speed."),
     ]

@@ -36,7 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
-from brakectl.models.family import SpeedFamily, as_family, batched_eigvals
+from brakectl.models.family import MATRICES, SpeedFamily, as_family, batched_eigvals
 from brakectl.models.params import Params, field_info
 from brakectl.progress import progress as progress_bar
 from brakectl.stability.certification import CertificationError
@@ -207,6 +207,47 @@ def _model_text(model) -> str:
     return f"SpeedFamily with {model.n} DOFs, matrices sha256 {h.hexdigest()}"
 
 
+def model_fingerprint(model: Params | SpeedFamily) -> str:
+    """sha256 of what defines a model's dynamics, kept in a study's ``model_fingerprint``.
+
+    A parameter set: every field's value. A speed family: its six matrices, each named
+    factor's nominal value and the matrices it multiplies, every matrix hashed by its nonzero
+    entries (CSR with sorted indices), so that the same model stored dense, sparse or mixed
+    has one fingerprint; its name and DOF names are not part of it.
+
+    Examples
+    --------
+    >>> import brakectl
+    >>> p = brakectl.preset("paper")
+    >>> model_fingerprint(p) == model_fingerprint(brakectl.preset("paper"))
+    True
+    >>> model_fingerprint(p) == model_fingerprint(p.with_value("mu", 0.31))
+    False
+    """
+    if isinstance(model, Params):
+        return hashlib.sha256(_model_text(model).encode()).hexdigest()
+    import scipy.sparse as sp
+
+    h = hashlib.sha256(f"SpeedFamily n={model.n}".encode())
+
+    def add(label: str, a) -> None:
+        a = sp.csr_array(a, dtype=float)  # a copy: canonicalised below, the model untouched
+        a.sum_duplicates()
+        a.eliminate_zeros()
+        a.sort_indices()
+        h.update(label.encode())
+        for part in (a.indptr.astype(np.int64), a.indices.astype(np.int64), a.data):
+            h.update(np.ascontiguousarray(part).tobytes())
+
+    for name in MATRICES:
+        add(name, getattr(model, name))
+    for factor in sorted(model.factors):
+        h.update(f"{factor}={float(model.parameters[factor])!r}".encode())
+        for name, term in sorted(model.factors[factor].items()):
+            add(f"{factor}:{name}", term)
+    return h.hexdigest()
+
+
 def _fingerprint(model, scatter, speeds, speed_range, batch_size) -> str:
     text = json.dumps({
         "model": _model_text(model), "method": scatter.method, "n": scatter.n,
@@ -242,22 +283,84 @@ def _write(ds, path: Path) -> None:
         tmp.unlink(missing_ok=True)
 
 
+_PAD = {"crossing_speed": np.nan, "crossing_frequency": np.nan, "crossing_direction": 0}
+"""The variables along ``crossing`` and their value beyond a sample's ``n_crossings``."""
+
+
+def _widen(part, k: int):
+    """A batch dataset with its ``crossing`` dimension padded to ``k``."""
+    extra = k - part.sizes.get("crossing", 0)
+    if not extra:
+        return part
+    pad = {v: part[v].pad(crossing=(0, extra), constant_values=fill) for v, fill in _PAD.items()}
+    # the old crossing variables go first: assigning wider ones next to them is a size conflict
+    return part.drop_vars(list(_PAD)).assign(pad)[list(part.data_vars)]
+
+
 def _combine(parts: list):
-    """Concatenate batch datasets along ``sample``, padding ``crossing`` to the widest."""
+    """Concatenate batch datasets held in memory along ``sample``, ``crossing`` padded to the
+    widest (a study without ``out``)."""
     import xarray as xr
 
     k = max(p.sizes.get("crossing", 0) for p in parts)
-    padded = []
-    for p in parts:
-        extra = k - p.sizes.get("crossing", 0)
-        if extra:
-            fill = {"crossing_speed": np.nan, "crossing_frequency": np.nan,
-                    "crossing_direction": 0}
-            pad = {v: p[v].pad(crossing=(0, extra), constant_values=fill[v]) for v in fill}
-            p = p.assign(pad)
-        padded.append(p)
-    return xr.concat(padded, dim="sample", data_vars="all", coords="minimal",
-                     compat="equals", join="exact").sortby("sample")
+    return xr.concat([_widen(p, k) for p in parts], dim="sample", data_vars="all",
+                     coords="minimal", compat="equals", join="exact")
+
+
+def _combine_files(paths: list[Path], starts: list[int], n: int, out: Path,
+                   attrs: dict) -> None:
+    """Stream the batch files ``paths`` (samples from ``starts``) into the netCDF file ``out``.
+
+    One batch is in memory at a time: the output is created with its final sizes (``n``
+    samples, ``crossing`` as wide as the widest batch, read from the files' headers) and each
+    batch's raw values are copied into their rows, padded along ``crossing``. Raw copies (no
+    decoding, the variables' own fill values and attributes) give the file ``xarray`` would
+    have written for the concatenated dataset. Written under a temporary name and renamed.
+    """
+    import netCDF4
+
+    widths = []
+    for path in paths:
+        with netCDF4.Dataset(path) as nc:
+            widths.append(len(nc.dimensions["crossing"]))
+    k = max(widths)
+    tmp = out.with_name(f".{out.name}.tmp-{os.getpid()}")
+    try:
+        with netCDF4.Dataset(tmp, "w", format="NETCDF4") as dst:
+            with netCDF4.Dataset(paths[0]) as first:
+                dst.createDimension("sample", n)
+                dst.createDimension("speed", len(first.dimensions["speed"]))
+                dst.createDimension("crossing", k)  # 0: unlimited, as xarray writes it
+                for name, var in first.variables.items():
+                    keys = var.ncattrs()
+                    v = dst.createVariable(name, var.datatype, var.dimensions,
+                                           fill_value=var.getncattr("_FillValue")
+                                           if "_FillValue" in keys else None)
+                    v.setncatts({a: var.getncattr(a) for a in keys if a != "_FillValue"})
+                dst.set_auto_maskandscale(False)
+                first.set_auto_maskandscale(False)
+                dst["speed"][:] = first["speed"][:]
+            dst.setncatts(attrs)
+            for path, start, width in zip(paths, starts, widths, strict=True):
+                with netCDF4.Dataset(path) as src:
+                    src.set_auto_maskandscale(False)
+                    m = len(src.dimensions["sample"])
+                    rows = src["sample"][:]
+                    if not np.array_equal(rows, np.arange(start, start + m)):
+                        raise ValueError(f"{str(path)!r} does not hold samples {start}.."
+                                         f"{start + m - 1}; delete the parts folder")
+                    for name, var in src.variables.items():
+                        if "sample" not in var.dimensions:
+                            continue
+                        data = var[:]
+                        if "crossing" in var.dimensions and width < k:
+                            wide = np.full((m, k), _PAD[name], dtype=data.dtype)
+                            wide[:, :width] = data
+                            data = wide
+                        dst[name][start:start + m] = data
+        os.replace(tmp, out)
+    finally:
+        tmp.unlink(missing_ok=True)
 
 
 def _client(client, connect_timeout: float):
@@ -436,13 +539,7 @@ def study(model: Params | SpeedFamily | str | Path, scatter: Scatter | str | Pat
                 _close(c)
     import xarray as xr
 
-    if parts_dir is not None:
-        parts = [xr.load_dataset(parts_dir / f"batch-{b:06d}.nc", engine="netcdf4")
-                 for b, _, _ in batches]
-    else:
-        parts = [found[b] for b, _, _ in batches]
-    ds = _combine(parts)
-    ds.attrs.update({
+    attrs = {
         "title": "brakectl study: certified crossings under parameter scatter",
         "brakectl_version": __version__,
         "created": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
@@ -450,13 +547,18 @@ def study(model: Params | SpeedFamily | str | Path, scatter: Scatter | str | Pat
         "parameters": " ".join(scatter.names),
         "scatter": repr(scatter), "scatter_file": scatter.source, "scatter_toml": scatter.text,
         "model_file": model_file, "model_toml": model_toml, "model": print_,
+        "model_fingerprint": model_fingerprint(model),
         "speed_range": [lo, hi], "batch_size": batch_size, "fingerprint": key,
         "batches_resumed": resumed,
-    })
-    if out is not None:
-        _write(ds, out)
-        shutil.rmtree(parts_dir)
-    return ds
+    }
+    if out is None:
+        ds = _combine([found[b] for b, _, _ in batches])
+        ds.attrs.update(attrs)
+        return ds
+    _combine_files([parts_dir / f"batch-{b:06d}.nc" for b, _, _ in batches],
+                   [s for _, s, _ in batches], scatter.n, out, attrs)
+    shutil.rmtree(parts_dir)
+    return xr.open_dataset(out, engine="netcdf4")
 
 
 def _run(client, model, scatter, speeds, speed_range, todo, key, parts_dir, found,

@@ -11,7 +11,11 @@
   parameter (ranks: a sample that is stable throughout the range, critical speed = inf, ranks
   highest, so no sample is dropped), with its p-value.
 
-Samples whose ``status`` is not ``ok`` are left out of both and counted (``n_failed``).
+Samples whose ``status`` is not ``ok`` are left out of both and counted (``n_failed``). Both
+read the study :data:`SLICE` samples at a time, so that a study opened from its file (lazily,
+as :func:`brakectl.study` returns it) is never loaded whole: the propensity holds one slice,
+the rank correlations the certified samples' critical speeds and parameter values (8 bytes
+each per sample).
 
 Examples
 --------
@@ -59,8 +63,19 @@ def wilson_interval(k, n, confidence: float = 0.95) -> tuple[np.ndarray, np.ndar
     return lo, hi
 
 
+SLICE = 1 << 16
+"""Samples read at a time by the summaries."""
+
+
 def _ok(ds) -> np.ndarray:
     return np.asarray(ds["status"].values == "ok")
+
+
+def _slices(ds):
+    """The study in slices of :data:`SLICE` samples (views or lazy reads of its file)."""
+    n = ds.sizes["sample"]
+    for start in range(0, n, SLICE):
+        yield ds.isel(sample=slice(start, min(start + SLICE, n)))
 
 
 @dataclass(frozen=True, eq=False)
@@ -91,15 +106,49 @@ class Propensity:
 
     def __repr__(self) -> str:
         return (f"Propensity({len(self.speeds)} speeds {self.speeds[0]:g}..{self.speeds[-1]:g} "
-                f"rad/s, {self.n_ok} samples, max {self.fraction.max():.3g})")
+                f"rad/s, {self.n_ok} samples, max {self.fraction.max():.3g} at "
+                f"{self.speeds[self.peak]:g} rad/s)")
+
+    @property
+    def peak(self) -> int:
+        """Index of the speed of the largest propensity (the lowest such speed)."""
+        return int(np.argmax(self.fraction))
+
+    @property
+    def peak_speeds(self) -> np.ndarray:
+        """Every operating speed at which the propensity is largest (rad/s)."""
+        return self.speeds[self.fraction == self.fraction[self.peak]]
 
     def __len__(self) -> int:
         return len(self.speeds)
 
+    def describe_peak(self) -> str:
+        """One line: the largest propensity, where, and its interval.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> f = np.array([0.1, 0.63, 0.4])
+        >>> Propensity(np.array([1.0, 7.0, 9.0]), f, f - 0.05, f + 0.05, (100 * f).astype(int),
+        ...            100, 0, 0.95).describe_peak()
+        'peak squeal propensity: 63.0 % at 7 rad/s (58.0..68.0 %, 95 % Wilson)'
+        """
+        i, at = self.peak, self.peak_speeds
+        where = (f"at {at[0]:g} rad/s" if len(at) == 1
+                 else f"at {len(at)} speeds, {at[0]:g}..{at[-1]:g} rad/s")
+        return (f"peak squeal propensity: {100 * self.fraction[i]:.1f} % {where} "
+                f"({100 * self.lower[i]:.1f}..{100 * self.upper[i]:.1f} %, "
+                f"{100 * self.confidence:g} % Wilson)")
+
     def to_dict(self) -> dict:
         return {"confidence": self.confidence, "n_ok": self.n_ok, "n_failed": self.n_failed,
                 "speeds": self.speeds.tolist(), "fraction": self.fraction.tolist(),
-                "lower": self.lower.tolist(), "upper": self.upper.tolist()}
+                "lower": self.lower.tolist(), "upper": self.upper.tolist(),
+                "peak": {"fraction": float(self.fraction[self.peak]),
+                         "lower": float(self.lower[self.peak]),
+                         "upper": float(self.upper[self.peak]),
+                         "speed": float(self.speeds[self.peak]),
+                         "speeds": self.peak_speeds.tolist()}}
 
     def to_csv(self, path: str | Path) -> None:
         with open(path, "w", newline="") as fh:
@@ -130,15 +179,18 @@ def propensity(ds, confidence: float = 0.95) -> Propensity:
     -------
     Propensity
     """
-    ok = _ok(ds)
-    if not ok.any():
+    k = np.zeros(ds.sizes["speed"], dtype=np.int64)
+    n = failed = 0
+    for part in _slices(ds):
+        ok = _ok(part)
+        k += (np.asarray(part["unstable_poles"].values)[ok] > 0).sum(axis=0)
+        n += int(ok.sum())
+        failed += int((~ok).sum())
+    if not n:
         raise ValueError("no sample of the study is certified (every status is not ok)")
-    squeal = np.asarray(ds["unstable_poles"].values)[ok] > 0
-    k = squeal.sum(axis=0)
-    n = int(ok.sum())
     lo, hi = wilson_interval(k, n, confidence)
     return Propensity(np.asarray(ds["speed"].values, dtype=float), k / n, lo, hi, k, n,
-                      int((~ok).sum()), confidence)
+                      failed, confidence)
 
 
 @dataclass(frozen=True, eq=False)
@@ -217,14 +269,18 @@ def rank_correlation(ds) -> RankCorrelation:
     """
     from scipy.stats import spearmanr
 
-    ok = _ok(ds)
     names = [n for n in str(ds.attrs.get("parameters", "")).split() if n in ds]
     if not names:
         raise ValueError("the dataset names no scattered parameter (attrs 'parameters')")
-    if ok.sum() < 3:
-        raise ValueError(f"rank correlations need at least 3 certified samples, got {ok.sum()}")
-    cs = np.asarray(ds["critical_speed"].values)[ok]
-    values = {n: np.asarray(ds[n].values)[ok] for n in names}
+    columns: dict[str, list] = {n: [] for n in ("critical_speed", *names)}
+    for part in _slices(ds):
+        ok = _ok(part)
+        for n, column in columns.items():
+            column.append(np.asarray(part[n].values)[ok])
+    cs = np.concatenate(columns.pop("critical_speed"))
+    if len(cs) < 3:
+        raise ValueError(f"rank correlations need at least 3 certified samples, got {len(cs)}")
+    values = {n: np.concatenate(columns[n]) for n in names}
     rho, p = [], []
     for n in names:
         if np.ptp(values[n]) == 0 or len(np.unique(cs)) == 1:  # no ranking: no correlation
