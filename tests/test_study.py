@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 import xarray as xr
 from distributed import Client, LocalCluster, WorkerPlugin
-from reference_crossings import BRAKE_KEYS, reference_critical_speed
+from reference_crossings import BRAKE_KEYS, reference_critical_speed, reference_crossings
 from scipy.optimize import brentq
 
 import brakectl
@@ -469,3 +469,208 @@ preload = { dist = "uniform", low = 1500.0, high = 4500.0 }
                      str(tmp_path / "t.nc")])
     err = capsys.readouterr().err
     assert code == 2 and err.count("\n") == 1 and "unknown factor 'friction'" in err
+
+
+WIDE = {"sampling": {"method": "sobol", "n": 16, "seed": 1},
+        "scatter": {"brake": {"mu": {"dist": "uniform", "low": 0.4, "high": 0.9},
+                              "d": {"dist": "loguniform", "low": 20.0, "high": 200.0}}}}
+"""A scatter whose samples have 0, 1 or 2 crossings (a squeal window closing near 5000 rad/s
+for some): in batches of 4 the widest batches have 2 crossings and the others 1."""
+WIDE_TOML = """
+[sampling]
+method = "sobol"
+n = 16
+seed = 1
+[scatter.brake]
+mu = { dist = "uniform", low = 0.4, high = 0.9 }
+d = { dist = "loguniform", low = 20.0, high = 200.0 }
+"""
+WIDE_SPEEDS = np.linspace(20.0, 1e4, 11)
+WIDE_BATCH = 4
+
+
+@pytest.fixture(scope="module")
+def wide_batches():
+    """Each batch of the WIDE study evaluated on its own, in this process (no combine)."""
+    from brakectl.studies.study import evaluate_batch
+
+    s = scatter_from_dict(WIDE)
+    return [evaluate_batch(brakectl.preset("paper"), s, WIDE_SPEEDS, (0.01, 1e4), a,
+                           a + WIDE_BATCH) for a in range(0, s.n, WIDE_BATCH)]
+
+
+def _same_rows(ds: xr.Dataset, batches: list) -> None:
+    """``ds`` holds every batch's rows unchanged; ``crossing`` padded with NaN / 0."""
+    k = ds.sizes["crossing"]
+    assert k == max(b.sizes["crossing"] for b in batches)
+    for b in batches:
+        rows = ds.sel(sample=b.sample.values)
+        for v in b.data_vars:
+            x, y = rows[v].values, b[v].values
+            if "crossing" in b[v].dims:
+                w = y.shape[1]
+                fill = 0 if v == "crossing_direction" else np.nan
+                assert np.array_equal(x[:, w:], np.full((len(x), k - w), fill),
+                                      equal_nan=True), v
+                x = x[:, :w]
+            assert x.dtype.kind == y.dtype.kind or v == "status", v
+            assert np.array_equal(x, y, equal_nan=x.dtype.kind == "f"), v
+
+
+def test_batches_of_unequal_widths(cluster, wide_batches, tmp_path):
+    """Batches whose largest crossing counts differ (1 and 2) combine, in memory and streamed
+    into the file; the rows are the batches' own, and the crossings of a sample of each
+    width are the exact ones (``tests/reference_crossings.py``, mpmath, no brakectl)."""
+    widths = {b.sizes["crossing"] for b in wide_batches}
+    assert widths == {1, 2}  # the case that failed: "conflicting dimension sizes {1, 2}"
+    in_memory = brakectl.study(brakectl.preset("paper"), scatter_from_dict(WIDE), WIDE_SPEEDS,
+                               batch_size=WIDE_BATCH, client=cluster)
+    _same_rows(in_memory, wide_batches)
+    out = tmp_path / "wide.nc"
+    ds = brakectl.study(brakectl.preset("paper"), scatter_from_dict(WIDE), WIDE_SPEEDS,
+                        batch_size=WIDE_BATCH, client=cluster, out=out)
+    _same_rows(ds, wide_batches)
+    _same(ds, in_memory)
+    _same(xr.load_dataset(out, engine="netcdf4"), in_memory)
+    assert not (tmp_path / "wide.nc.parts").exists()
+    n = ds.n_crossings.values
+    for i in (int(np.argmax(n == 2)), int(np.argmax(n == 1))):
+        ref = reference_crossings(_values({"mu": ds.mu.values[i], "d": ds.d.values[i]}),
+                                  lo=0.01, hi=1e4)
+        assert len(ref) == n[i]
+        # achieved: ~1e-14 relative (Newton on the crossing equations vs mpmath roots)
+        assert ds.crossing_speed.values[i, :n[i]] == pytest.approx([c.speed for c in ref],
+                                                                     rel=1e-12)
+        assert np.isnan(ds.crossing_speed.values[i, n[i]:]).all()
+
+
+def _parts_folder(out, batches: list, keep) -> None:
+    """The parts folder a study leaves when it stops before its combine (the layout of every
+    brakectl version so far, that of an interrupted study and of one whose combine failed
+    on batches of unequal widths): ``study.json`` with the study's fingerprint and one
+    ``batch-NNNNNN.nc`` per finished batch."""
+    from brakectl.studies.study import _fingerprint
+
+    parts = out.with_name(out.name + ".parts")
+    parts.mkdir()
+    key = _fingerprint(brakectl.preset("paper"), scatter_from_dict(WIDE), WIDE_SPEEDS,
+                       (0.01, 1e4), WIDE_BATCH)
+    (parts / "study.json").write_text(json.dumps({"fingerprint": key,
+                                                  "batches": len(batches)}))
+    for b in keep:
+        batches[b].to_netcdf(parts / f"batch-{b:06d}.nc", engine="netcdf4")
+
+
+def test_resume_unequal_widths(cluster, wide_batches, tmp_path, write_toml, capsys):
+    """``--resume`` on every batch of a study whose combine failed (today's layout, nothing
+    left to compute), and ``resume=True`` after an interruption that kept batches of both
+    widths; the console summary shows the peak propensity, which lies between the three
+    speeds it lists (reference: the fraction of squealing samples counted here)."""
+    scatter = write_toml(WIDE_TOML, "wide.toml")
+    out = tmp_path / "all.nc"
+    _parts_folder(out, wide_batches, range(4))
+    code = cli.main(["study", "--scatter", str(scatter), "--out", str(out), "--speeds",
+                     "20:10000:11", "--batch-size", str(WIDE_BATCH), "--resume"])
+    captured = capsys.readouterr()
+    assert code == 0, captured.err
+    ds = xr.load_dataset(out, engine="netcdf4")
+    _same_rows(ds, wide_batches)
+    assert ds.attrs["batches_resumed"] == 4 and not out.with_name("all.nc.parts").exists()
+    assert set(ds.status.values) == {"ok"}
+    squeal = (ds.unstable_poles.values > 0).mean(axis=0)
+    j = int(np.argmax(squeal))
+    assert j not in (0, 5, 10) and squeal[j] > squeal[[0, 5, 10]].max()
+    lines = captured.out.splitlines()
+    assert f"peak squeal propensity: {100 * squeal[j]:.1f} % at {WIDE_SPEEDS[j]:g} rad/s" \
+        in lines[1]
+    for i in (0, 5, 10):  # what it showed before stays
+        assert any(f"squeal propensity at {WIDE_SPEEDS[i]:g} rad/s: {100 * squeal[i]:.1f} %"
+                   in line for line in lines[2:])
+
+    out = tmp_path / "some.nc"
+    kept = (1, 2)  # widths 2 and 1; batches 0 and 3 are computed
+    assert {wide_batches[b].sizes["crossing"] for b in kept} == {1, 2}
+    _parts_folder(out, wide_batches, kept)
+    ds = brakectl.study(brakectl.preset("paper"), scatter, WIDE_SPEEDS, batch_size=WIDE_BATCH,
+                        client=cluster, out=out, resume=True)
+    assert ds.attrs["batches_resumed"] == 2
+    _same_rows(ds, wide_batches)
+
+
+def test_report_refuses_a_study_of_another_model(serial, tmp_path, write_toml, capsys,
+                                                  monkeypatch):
+    """``report --study`` checks the study's model fingerprint: a study of the paper's brake
+    is refused for a brake with another friction coefficient (exit 2, one line, before any
+    work), accepted for the paper's brake; a study file without a fingerprint (written
+    before it was kept) is accepted with a one-line warning."""
+    from brakectl.models.paramfile import save_params
+    from brakectl.report import build
+    from brakectl.report.study import UncheckedStudyWarning
+
+    scatter = scatter_from_dict({"sampling": {"n": 4, "seed": 2}, "scatter": {
+        "brake": {"alpha": {"dist": "uniform", "low": 0.45, "high": 0.9}}}})
+    out = tmp_path / "s.nc"
+    brakectl.study(brakectl.preset("paper"), scatter, [5.0, 10.0], client=serial, out=out)
+    other = tmp_path / "other.toml"
+    save_params(brakectl.preset("paper").with_value("mu", 0.31), other)
+    same = tmp_path / "same.toml"
+    save_params(brakectl.preset("paper"), same)
+    monkeypatch.setattr(build, "SECTIONS", ())  # the study section alone: a fast report
+    code = cli.main(["report", "--quick", "--params", str(other), "--study", str(out),
+                     "--out", str(tmp_path / "r")])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1, err
+    assert "was run on another model" in err and not (tmp_path / "r").exists()
+    for argv in (["--params", str(same)], []):  # the same brake from a file, the preset
+        code = cli.main(["report", "--quick", *argv, "--study", str(out), "--out",
+                         str(tmp_path / "r")])
+        captured = capsys.readouterr()
+        assert code == 0 and captured.err == "", captured.err
+    assert "model fingerprint" in (tmp_path / "r" / "report.html").read_text()
+
+    old = tmp_path / "old.nc"
+    with xr.open_dataset(out, engine="netcdf4") as ds:
+        ds.load()
+    del ds.attrs["model_fingerprint"]
+    ds.to_netcdf(old, engine="netcdf4")
+    code = cli.main(["report", "--quick", "--params", str(other), "--study", str(old),
+                     "--out", str(tmp_path / "r")])
+    captured = capsys.readouterr()
+    assert code == 0 and captured.err.count("\n") == 1, captured.err
+    assert captured.err.startswith("brakectl: warning: study") and "no model fingerprint" \
+        in captured.err
+    with pytest.warns(UncheckedStudyWarning, match="no model fingerprint"):
+        build.report_document(brakectl.preset("paper"), study=str(old))
+
+
+def test_model_fingerprint_of_a_family():
+    """One fingerprint for the same family stored dense, sparse or mixed (named factors
+    too); another for a family whose factor term, nominal value or one matrix entry differ.
+    The check refuses the differing ones in one line."""
+    import scipy.sparse as sp
+
+    from brakectl.models.family import MATRICES
+    from brakectl.report.study import check_study_model
+    from brakectl.studies.study import model_fingerprint
+
+    fam = _preload_family()
+    base = fam._factor_free()
+    slope = fam.factors["preload"]
+
+    def build(store, factors=None, value=3000.0, nudge=0.0):
+        mats = {m: store(np.asarray(base[m]) + (nudge if m == "K0" else 0.0) * np.eye(2))
+                for m in MATRICES}
+        terms = {k: store(v) for k, v in (factors or slope).items()}
+        return brakectl.SpeedFamily.from_terms(mats, {"preload": terms}, {"preload": value})
+
+    ds = xr.Dataset(attrs={"model_fingerprint": model_fingerprint(build(np.array)),
+                           "model_file": "brake.toml"})
+    for store in (sp.csr_array, sp.coo_matrix, lambda a: sp.csr_array(a) if a.any() else a):
+        assert check_study_model(ds, build(store), "s.nc") is None
+    k0 = np.asarray(base["K0"])
+    for changed in (build(np.array, value=3001.0),
+                    build(np.array, factors={"C1": slope["C1"], "K0": 2 * slope["K0"]}),
+                    build(np.array, nudge=np.spacing(abs(k0).max()))):
+        with pytest.raises(ValueError, match=r"^study 's.nc' was run on another model "
+                           r"\(its model: brake.toml;[^\n]*$"):
+            check_study_model(ds, changed, "s.nc")

@@ -231,7 +231,7 @@ def model_fingerprint(model: Params | SpeedFamily) -> str:
     h = hashlib.sha256(f"SpeedFamily n={model.n}".encode())
 
     def add(label: str, a) -> None:
-        a = sp.csr_array(a, dtype=float)  # a copy: canonicalised below, the model untouched
+        a = sp.csr_array(a, dtype=float).copy()  # canonicalised below; the model untouched
         a.sum_duplicates()
         a.eliminate_zeros()
         a.sort_indices()

@@ -63,7 +63,7 @@ def wilson_interval(k, n, confidence: float = 0.95) -> tuple[np.ndarray, np.ndar
     return lo, hi
 
 
-SLICE = 1 << 16
+SLICE = 1 << 14
 """Samples read at a time by the summaries."""
 
 
