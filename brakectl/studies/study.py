@@ -9,8 +9,10 @@ larger family: one certified scan per sample) and returns a small ``xarray.Datas
 client writes each finished batch to ``<out>.parts/batch-NNNNNN.nc`` as it arrives (atomic
 rename), so an interrupted study resumes with ``resume=True`` and computes only the missing
 batches; a worker that dies mid-batch costs that batch's retry (the scheduler reschedules
-it), nothing else. When every batch is in, the parts are combined into ``out`` (netCDF,
-atomic) and the parts folder is removed.
+it), nothing else. When every batch is in, the parts are streamed into ``out`` one at a time
+(netCDF, atomic; batches of different crossing counts padded to the widest, memory bounded
+whatever the number of samples) and the parts folder is removed; a combine that fails leaves
+the parts for ``resume``.
 
 Examples
 --------
@@ -451,7 +453,9 @@ def study(model: Params | SpeedFamily | str | Path, scatter: Scatter | str | Pat
         ``crossing_speed`` / ``crossing_frequency`` / ``crossing_direction`` (padded with NaN /
         0 beyond ``n_crossings``), ``critical_speed`` (inf: stable throughout the range); per
         sample and speed: ``unstable_poles`` (from the certified crossings), ``growth_rate``
-        and ``frequency`` of the least stable mode. Provenance in ``attrs``.
+        and ``frequency`` of the least stable mode. Provenance in ``attrs`` (with
+        ``model_fingerprint``, :func:`model_fingerprint`). With ``out``: the written file,
+        opened lazily (``xarray.open_dataset``; values are read when used).
 
     Raises
     ------
