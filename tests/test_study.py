@@ -15,6 +15,7 @@ import time
 import cloudpickle
 import numpy as np
 import pytest
+import tomli_w
 import xarray as xr
 from distributed import Client, LocalCluster, WorkerPlugin
 from reference_crossings import BRAKE_KEYS, reference_critical_speed, reference_crossings
@@ -476,15 +477,7 @@ WIDE = {"sampling": {"method": "sobol", "n": 16, "seed": 1},
                               "d": {"dist": "loguniform", "low": 20.0, "high": 200.0}}}}
 """A scatter whose samples have 0, 1 or 2 crossings (a squeal window closing near 5000 rad/s
 for some): in batches of 4 the widest batches have 2 crossings and the others 1."""
-WIDE_TOML = """
-[sampling]
-method = "sobol"
-n = 16
-seed = 1
-[scatter.brake]
-mu = { dist = "uniform", low = 0.4, high = 0.9 }
-d = { dist = "loguniform", low = 20.0, high = 200.0 }
-"""
+WIDE_TOML = tomli_w.dumps(WIDE)
 WIDE_SPEEDS = np.linspace(20.0, 1e4, 11)
 WIDE_BATCH = 4
 
@@ -605,7 +598,7 @@ def test_report_refuses_a_study_of_another_model(serial, tmp_path, write_toml, c
     before it was kept) is accepted with a one-line warning."""
     from brakectl.models.paramfile import save_params
     from brakectl.report import build
-    from brakectl.report.study import UncheckedStudyWarning
+    from brakectl.report.study import UncheckedStudyWarning, check_study_model
 
     scatter = scatter_from_dict({"sampling": {"n": 4, "seed": 2}, "scatter": {
         "brake": {"alpha": {"dist": "uniform", "low": 0.45, "high": 0.9}}}})
@@ -621,12 +614,13 @@ def test_report_refuses_a_study_of_another_model(serial, tmp_path, write_toml, c
     err = capsys.readouterr().err
     assert code == 2 and err.count("\n") == 1, err
     assert "was run on another model" in err and not (tmp_path / "r").exists()
-    for argv in (["--params", str(same)], []):  # the same brake from a file, the preset
-        code = cli.main(["report", "--quick", *argv, "--study", str(out), "--out",
-                         str(tmp_path / "r")])
-        captured = capsys.readouterr()
-        assert code == 0 and captured.err == "", captured.err
+    code = cli.main(["report", "--quick", "--params", str(same), "--study", str(out), "--out",
+                     str(tmp_path / "r")])
+    captured = capsys.readouterr()
+    assert code == 0 and captured.err == "", captured.err
     assert "model fingerprint" in (tmp_path / "r" / "report.html").read_text()
+    with xr.open_dataset(out, engine="netcdf4") as ds:  # the preset: the same brake
+        assert check_study_model(ds, brakectl.preset("paper"), str(out)) is None
 
     old = tmp_path / "old.nc"
     with xr.open_dataset(out, engine="netcdf4") as ds:
@@ -640,7 +634,7 @@ def test_report_refuses_a_study_of_another_model(serial, tmp_path, write_toml, c
     assert captured.err.startswith("brakectl: warning: study") and "no model fingerprint" \
         in captured.err
     with pytest.warns(UncheckedStudyWarning, match="no model fingerprint"):
-        build.report_document(brakectl.preset("paper"), study=str(old))
+        build._study(str(old), brakectl.preset("paper"))
 
 
 def test_model_fingerprint_of_a_family():
