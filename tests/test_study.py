@@ -668,3 +668,26 @@ def test_model_fingerprint_of_a_family():
         with pytest.raises(ValueError, match=r"^study 's.nc' was run on another model "
                            r"\(its model: brake.toml;[^\n]*$"):
             check_study_model(ds, changed, "s.nc")
+
+
+def test_unreadable_batch_file_keeps_the_others(cluster, wide_batches, tmp_path, write_toml,
+                                                capsys):
+    """A batch file that cannot be read stops the combine with one line naming it; the other
+    batches stay, and after deleting it a resume computes that batch alone."""
+    scatter = write_toml(WIDE_TOML, "wide.toml")
+    out = tmp_path / "s.nc"
+    _parts_folder(out, wide_batches, range(4))
+    bad = tmp_path / "s.nc.parts" / "batch-000002.nc"
+    bad.write_bytes(b"not netCDF")
+    argv = ["study", "--scatter", str(scatter), "--out", str(out), "--speeds", "20:10000:11",
+            "--batch-size", str(WIDE_BATCH), "--resume", "--scheduler",
+            cluster.scheduler.address]
+    code = cli.main(argv)
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and "batch-000002.nc" in err, err
+    assert len(list((tmp_path / "s.nc.parts").glob("batch-*.nc"))) == 4 and not out.exists()
+    bad.unlink()
+    assert cli.main(argv) == 0
+    ds = xr.load_dataset(out, engine="netcdf4")
+    assert ds.attrs["batches_resumed"] == 3
+    _same_rows(ds, wide_batches)

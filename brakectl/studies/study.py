@@ -323,8 +323,12 @@ def _combine_files(paths: list[Path], starts: list[int], n: int, out: Path,
 
     widths = []
     for path in paths:
-        with netCDF4.Dataset(path) as nc:
-            widths.append(len(nc.dimensions["crossing"]))
+        try:
+            with netCDF4.Dataset(path) as nc:
+                widths.append(len(nc.dimensions["crossing"]))
+        except (OSError, KeyError) as exc:
+            raise ValueError(f"batch file {str(path)!r} cannot be read ({exc}); delete it and "
+                             "resume to compute that batch again") from None
     k = max(widths)
     tmp = out.with_name(f".{out.name}.tmp-{os.getpid()}")
     try:
@@ -349,8 +353,9 @@ def _combine_files(paths: list[Path], starts: list[int], n: int, out: Path,
                     m = len(src.dimensions["sample"])
                     rows = src["sample"][:]
                     if not np.array_equal(rows, np.arange(start, start + m)):
-                        raise ValueError(f"{str(path)!r} does not hold samples {start}.."
-                                         f"{start + m - 1}; delete the parts folder")
+                        raise ValueError(f"batch file {str(path)!r} does not hold samples "
+                                         f"{start}..{start + m - 1}; delete it and resume to "
+                                         "compute that batch again")
                     for name, var in src.variables.items():
                         if "sample" not in var.dimensions:
                             continue
