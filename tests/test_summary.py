@@ -30,3 +30,44 @@ def test_wilson_ends_are_exact():
     """All samples squeal: the upper end is 1, not 0.9999999999999999 (and 0 for none)."""
     lo, hi = wilson_interval(np.array([0, 7]), np.array([7, 7]))
     assert hi[1] == 1.0 and lo[0] == 0.0
+
+
+def _study_of(squeal: np.ndarray, speeds: np.ndarray):
+    """A study dataset whose sample i squeals at speed j where ``squeal[i, j]``."""
+    import xarray as xr
+
+    m = squeal.shape[0]
+    rng = np.random.default_rng(1)
+    return xr.Dataset({
+        "mu": ("sample", rng.uniform(0.2, 0.4, m), {"units": "-"}),
+        "status": ("sample", np.full(m, "ok")),
+        "critical_speed": ("sample", rng.uniform(1, 10, m)),
+        "unstable_poles": (("sample", "speed"), 2 * squeal.astype(np.int16)),
+    }, coords={"sample": np.arange(m), "speed": speeds}, attrs={"parameters": "mu"})
+
+
+def test_peak_between_the_listed_speeds():
+    """A squeal window at speeds 7..8 of 50: the console line, the JSON and the report's
+    table give the peak and its speed, found here by counting the squealing samples."""
+    from brakectl.report.study import section_study
+    from brakectl.studies.summary import propensity
+
+    speeds = np.linspace(1.0, 50.0, 50)
+    squeal = np.zeros((40, 50), dtype=bool)
+    squeal[:26, 7:9] = True  # 65 % squeal at 8 and 9 rad/s
+    squeal[:5, 40:] = True   # 12.5 % from 41 rad/s on
+    ds = _study_of(squeal, speeds)
+    frac = squeal.mean(axis=0)
+    p = propensity(ds)
+    assert p.peak == 7 and frac[7] == frac.max() == 0.65
+    lo, hi = wilson_interval(26, 40)
+    assert p.describe_peak() == (f"peak squeal propensity: 65.0 % at 2 speeds, 8..9 rad/s "
+                                 f"({100 * lo:.1f}..{100 * hi:.1f} %, 95 % Wilson)")
+    assert p.to_dict()["peak"] == {"fraction": 0.65, "lower": float(lo), "upper": float(hi),
+                                   "speed": 8.0, "speeds": [8.0, 9.0]}
+    squeal[0, 8] = False
+    assert propensity(_study_of(squeal, speeds)).describe_peak().startswith(
+        "peak squeal propensity: 65.0 % at 8 rad/s (")
+    table = next(b for b in section_study(ds).blocks if hasattr(b, "rows"))
+    assert ("8", "65.0", f"{100 * lo:.1f} .. {100 * hi:.1f}") in table.rows
+    assert len(table.rows) == 13  # the 12 evenly picked speeds and the peak's
