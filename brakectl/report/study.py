@@ -34,8 +34,8 @@ class UncheckedStudyWarning(UserWarning):
 def check_study_model(ds, model, source: str = "") -> str | None:
     """``ValueError`` if the study ``ds`` was run on another model than ``model``.
 
-    The study keeps the fingerprint of its model (:func:`brakectl.studies.study.
-    model_fingerprint`, attribute ``model_fingerprint``). A study written before the
+    The study keeps the fingerprint of its model in its attribute ``model_fingerprint``
+    (:func:`~brakectl.studies.study.model_fingerprint`). A study written before the
     fingerprint existed cannot be checked: it is accepted, and the returned one-line note
     says so (``None`` when the study was checked).
     """
