@@ -464,6 +464,13 @@ preload = { dist = "uniform", low = 1500.0, high = 4500.0 }
         ref = reference_critical_speed(_values({"N0": ds.preload.values[i]}))
         # achieved: ~1e-14 relative
         assert ds.critical_speed.values[i] == pytest.approx(ref, rel=1e-12)
+    # the console line counts in the singular where there is one (issue 17, 12: "1 batches")
+    code = cli.main(["study", "--model", str(model), "--scatter", str(scatter), "--out",
+                     str(tmp_path / "one.nc"), "--speeds", "2:10:3", "--batch-size", "8",
+                     "--scheduler", cluster.scheduler.address])
+    captured = capsys.readouterr()
+    assert code == 0, captured.err
+    assert "8 samples (8 certified, 0 not), 1 batch (0 resumed)" in captured.out
     bad = write_toml('[sampling]\nn = 4\n[scatter.factors]\n'
                      'friction = { dist = "uniform", low = 0.1, high = 1 }\n')
     code = cli.main(["study", "--model", str(model), "--scatter", str(bad), "--out",

@@ -46,6 +46,7 @@ def count_arg(text: str) -> int:
 def _cmd_study(args) -> int:
     from pathlib import Path
 
+    from brakectl.results import count
     from brakectl.studies.study import study
     from brakectl.studies.summary import propensity, rank_correlation
 
@@ -60,8 +61,9 @@ def _cmd_study(args) -> int:
                    resume=args.resume, connect_timeout=args.connect_timeout)
     except KeyboardInterrupt:
         kept = len(list(parts.glob("batch-*.nc"))) if parts.is_dir() else 0
-        print(f"brakectl: interrupted; {kept} finished batches are kept in {str(parts)!r}: "
-              "run the same command with --resume to finish", file=sys.stderr)
+        print(f"brakectl: interrupted; kept {count(kept, 'finished batch', 'finished batches')}"
+              f" in {str(parts)!r}: run the same command with --resume to finish",
+              file=sys.stderr)
         return 130
     prop = propensity(ds)
     sens = rank_correlation(ds) if prop.n_ok >= 3 else None
@@ -75,8 +77,8 @@ def _cmd_study(args) -> int:
                "spearman": sens.to_dict()["spearman"] if sens else []}
         print(json.dumps(out))
         return 0
-    print(f"wrote {args.out}: {n} samples ({prop.n_ok} certified, {prop.n_failed} not), "
-          f"{batches} batches ({ds.attrs['batches_resumed']} resumed)")
+    print(f"wrote {args.out}: {count(n, 'sample')} ({prop.n_ok} certified, {prop.n_failed} "
+          f"not), {count(batches, 'batch', 'batches')} ({ds.attrs['batches_resumed']} resumed)")
     print(f"  {prop.describe_peak()}")
     for i in sorted({0, len(prop) // 2, len(prop) - 1}):
         print(f"  squeal propensity at {prop.speeds[i]:g} rad/s: {100 * prop.fraction[i]:.1f} % "
