@@ -38,8 +38,10 @@ I2 = np.eye(2)
 J = np.array([[0.0, -1.0], [1.0, 0.0]])
 
 
-def two_modes(omega=100.0, sigma=10.0, g=0.05, s_star=100.0, eps=0.1, a=None, b=None):
-    """The two-oscillator family of the module docstring (``a, b``: growth ``a - b/s``)."""
+def two_modes(omega=100.0, sigma=10.0, g=0.05, s_star=100.0, eps=0.1, a=None, b=None,
+              kappa=0.0):
+    """The two-oscillator family of the module docstring (``a, b``: growth ``a - b/s``;
+    ``kappa``: growth ``g (s - s*) + kappa (s - s*)^2``, a speed^2 part)."""
     Z = np.zeros((4, 4))
     A0 = np.block([[omega * J, -eps * s_star * I2], [-eps * s_star * I2, -sigma * I2 + omega * J]])
     A1, A2 = Z.copy(), np.block([[0 * I2, eps * I2], [eps * I2, 0 * I2]])
@@ -49,7 +51,23 @@ def two_modes(omega=100.0, sigma=10.0, g=0.05, s_star=100.0, eps=0.1, a=None, b=
     else:
         A0[:2, :2] += a * I2
         A1[:2, :2] -= b * I2
-    return StateFamily(A0, A1, A2, Z, states=("x1", "y1", "x2", "y2"))
+    A3 = Z.copy()
+    A3[:2, :2] = kappa * I2
+    A0[:2, :2] += kappa * s_star**2 * I2
+    A2[:2, :2] -= 2 * kappa * s_star * I2
+    return StateFamily(A0, A1, A2, A3, states=("x1", "y1", "x2", "y2"))
+
+
+def near_exceptional_point(g):
+    """Two modes of one frequency through an exceptional point at 60 rad/s: in complex form
+    ``[[c + 2 + i w, 0.2 (s - 50)], [-0.2 (s - 50), c - 2 + i w]]``, ``c = -1 + g (s - 50)``,
+    eigenvalues ``c + i w +- sqrt(4 - 0.04 (s - 50)^2)``; next to 60 rad/s the eigenvectors are
+    nearly parallel and the sample keeps the two as one non-normal 2x2 block."""
+    Z, w, s1, eps = np.zeros((4, 4)), 100.0, 50.0, 0.2
+    A0 = np.block([[(1 - g * s1) * I2 + w * J, -eps * s1 * I2],
+                   [eps * s1 * I2, (-3 - g * s1) * I2 + w * J]])
+    A2 = np.block([[g * I2, eps * I2], [-eps * I2, g * I2]])
+    return StateFamily(A0, Z, A2, Z, states=("x1", "y1", "x2", "y2"))
 
 
 def state_matrix(family, s):
@@ -120,10 +138,11 @@ def test_bound_is_exact_for_a_1_over_speed_family_at_the_lower_end():
         assert ratio.max() >= 1 - 1e-12, h  # and attained (measured 1 - 2e-16)
 
 
-@pytest.mark.parametrize("case", ["paper", "coupled", "friction"])
+@pytest.mark.parametrize("case", ["paper", "coupled", "friction", "curved"])
 def test_bound_holds_on_the_complex_disc_and_is_nearly_tight(case):
     fam, s0 = {"paper": (brakectl.brake_family(brakectl.preset("paper")), 6.0),
                "coupled": (two_modes(), 90.0),
+               "curved": (two_modes(kappa=0.004), 90.0),
                "friction": (two_modes(a=5.0, b=50.0), 12.0)}[case]
     S = ic.sample(ic._Parts.of(fam), s0)
     for h in (1e-3 * s0, 0.1 * s0, 0.45 * s0):
@@ -186,15 +205,22 @@ def test_radius_bounds_the_eigenvalue_displacement_on_the_complex_disc(rho):
 def check_crossing_claim(S, family, i, rho, g):
     """What ``crossing_radius`` claims on ``[s0 - rho/2, s0 + rho/2]``, checked directly.
 
-    * the Cauchy step: ``min |Re c'| > 2 max|lambda - c| / rho`` with the true maximum over the
-      disc (dense eigenvalues), so ``Re lambda`` is monotone there;
+    * the Cauchy step as the module states it, ``min |Re c'| > 2 R / rho`` with the Gershgorin
+      radius ``R`` over the disc ``|s - s0| <= rho`` (itself checked against dense eigenvalues
+      in :func:`test_radius_bounds_the_eigenvalue_displacement_on_the_complex_disc`), and
+      with the true maximum ``max |lambda - c|`` over the disc (dense eigenvalues);
+    * ``Re lambda`` is strictly monotone there (401 speeds);
     * one pair crosses: the eigenvalue next to ``c`` has real parts of opposite signs at the
       two ends, of the sign of ``g`` above, and the unstable count changes by 2 once.
     """
     lo, hi = S.s - rho / 2, S.s + rho / 2
+    re = np.diff([nearest(family, x, S.centre(i, x)).real for x in np.linspace(lo, hi, 401)])
+    assert np.all(re * g > 0)
     ss = np.linspace(lo, hi, 201)
     dc = [(S.centre(i, x + 1e-7 * S.s) - S.centre(i, x - 1e-7 * S.s)).real / (2e-7 * S.s)
           for x in ss]
+    t, B = ic._scaling(S, rho, (i,))
+    assert min(map(abs, dc)) > 2 * ic._radius(t[:, 1], B, i) / rho
     assert min(map(abs, dc)) > 2 * true_deviation(S, family, i, rho) / rho
     ends = [nearest(family, x, S.centre(i, x)).real for x in (lo, hi)]
     assert ends[0] * g < 0 < ends[1] * g
@@ -221,6 +247,22 @@ def test_crossing_radius_where_the_cauchy_estimate_binds(g):
         else:
             bad = mid
     assert good <= 1.7 * rho
+
+
+@pytest.mark.parametrize("eps, kappa", [(0.001, 0.0025), (0.1, 0.004), (0.05, -0.001)])
+def test_crossing_radius_of_a_curved_growth_rate(eps, kappa):
+    # growth 0.05 (s - 100) + kappa (s - 100)^2: the slope changes sign at 100 - 0.025/kappa
+    # rad/s: with a weak coupling the certified interval stops just short of it; with a
+    # strong one both the curvature (var) and the Gershgorin radius limit it
+    fam = two_modes(g=0.05, kappa=kappa, eps=eps)
+    S = ic.sample(ic._Parts.of(fam), 100.0)
+    i = crossing_index(S, 100.0)
+    rho, g = ic.crossing_radius(S, i)
+    turn = 0.025 / abs(kappa)
+    assert rho < 2 * turn
+    if eps < 0.01:
+        assert rho >= 0.95 * 2 * turn  # measured: 0.987
+    check_crossing_claim(S, fam, i, rho, g)
 
 
 def test_crossing_radius_of_the_paper_brake():
@@ -272,6 +314,19 @@ def test_clear_radius_stops_short_of_the_crossing_and_close_to_it(case):
     assert tight * abs(s0 - s_star) <= h < abs(s0 - s_star)
 
 
+@pytest.mark.parametrize("g, s0", [(0.2, 59.8), (0.2, 60.2), (0.05, 60.2)])
+def test_clear_radius_next_to_an_exceptional_point(g, s0):
+    fam = near_exceptional_point(g)
+    S = ic.sample(ic._Parts.of(fam), s0)
+    assert len(S.pairs) == 2  # the pair and its conjugate, each one block
+    assert min(abs(x) for _, _, x in S.pairs) > 3.9  # strongly non-normal
+    h = ic.clear_radius(S, 0.05 * s0)
+    check_clear(fam, s0, h, S.count)
+    ss = np.linspace(s0 - 0.4 * s0, s0 + 0.4 * s0, 4001)
+    dist = min(abs(x - s0) for x in ss if unstable(fam, x) != S.count)
+    assert h >= 0.3 * dist  # measured: 0.35..0.65
+
+
 def test_clear_counts_the_rounding_residual(monkeypatch):
     # the unstable pair reported 1 1/s further right than it is: the true one reaches the
     # axis at 10 rad/s; what the sample believes (growth 1 + 5 - 50/s) would reach it at 8.33
@@ -311,14 +366,19 @@ def test_axis_free_against_the_distance_to_the_axis(seed):
     assert not ic.axis_free(A, 1.001 * dist)
 
 
-def test_norm_bound_covers_the_change_of_the_state_matrix():
-    fam = brakectl.brake_family(brakectl.preset("paper"))
-    parts = ic._Parts.of(fam)
+@pytest.mark.parametrize("case", ["paper", "friction", "curved"])
+def test_norm_bound_covers_the_change_of_the_state_matrix(case):
+    # the triangle inequality over the 1/speed, speed and speed^2 parts; measured ratios
+    # 1.0..1.21 (paper), 1.0..1.08 (friction), 1.03..2.2 (curved: its speed and speed^2
+    # parts cancel in part, a growth rate kappa (s - 100)^2)
+    fam, tight = {"paper": (brakectl.brake_family(brakectl.preset("paper")), 1.3),
+                  "friction": (two_modes(a=5.0, b=50.0), 1.15),
+                  "curved": (two_modes(kappa=0.004), 2.4)}[case]
     for a, b in [(1.0, 1.5), (5.0, 9.0), (100.0, 400.0)]:
-        bound = parts.norm_bound(a, b)
+        bound = ic._Parts.of(fam).norm_bound(a, b)
         change = max(np.linalg.norm(state_matrix(fam, s) - state_matrix(fam, a), 2)
                      for s in np.linspace(a, b, 200))
-        assert change <= bound <= 1.3 * change  # measured: 1.00005..1.21
+        assert change <= bound <= tight * change, (a, b, bound / change)
 
 
 # --- the scan: two crossings close together, refusals ------------------------------------
