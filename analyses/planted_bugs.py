@@ -38,10 +38,10 @@ CERT = "tests/test_interval_certificate.py"
 CRIT = "tests/test_critical_speed.py"
 HURWITZ = "tests/test_hurwitz_exact.py"
 CERTIFICATION = "tests/test_certification.py"
-FOLDS = CRIT
+FOLDS = "tests/test_critical_speed.py::test_fold_answer_is_the_reference_or_a_refusal"
 REDUCTION = "tests/test_reduction.py"
 BOUNDARY = "tests/test_boundary.py"
-CROSSING = CRIT
+CROSSING = "tests/test_crossing_verification.py"
 
 
 @dataclass(frozen=True)
@@ -96,8 +96,9 @@ BUGS: tuple[Bug, ...] = (
         "B += h * h * S.absF[3]", "B += h * S.absF[3] * 0", (CERT,),
         "the speed^2 part of B(h) dropped"),
     Bug("derivative_sign_of_1_over_speed", IC,
-        "    coef = (-1 / s**2, 1.0, 2 * s)\n    dF =", "    coef = (1 / s**2, 1.0, 2 * s)\n    dF =",
-        (CERT,), "d(1/s)/ds = +1/s^2 in the projected derivative F'"),
+        "    coef = (-1 / s**2, 1.0, 2 * s)\n    dF =",
+        "    coef = (1 / s**2, 1.0, 2 * s)\n    dF =", (CERT,),
+        "d(1/s)/ds = +1/s^2 in the projected derivative F'"),
     Bug("isolation_margin_half", IC,
         "beta = S.dist.min(axis=1) / 3", "beta = S.dist.min(axis=1) / 2", (CERT,),
         "an isolated eigenvalue's disc may reach half way to its neighbour (they can then "
@@ -183,9 +184,13 @@ BUGS: tuple[Bug, ...] = (
         "return int(np.sum(scipy.linalg.eigvalsh(D) < 0)) if D.shape[0] else 0",
         "return int(np.sum(scipy.linalg.eigvalsh(D) < 0)) - 1 if D.shape[0] else 0",
         (REDUCTION,), "Sylvester's count of modes below the cutoff one short"),
-    Bug("mode_count_not_confirmed", RD,
-        "if len(w) != want or found != count:", "if len(w) != want:", (REDUCTION,),
-        "the eigensolver's modes not checked against the inertia count"),
+    Bug("symmetric_part_dropped", RD,
+        "    return 0.5 * (X + X.T)", "    return X", (REDUCTION,),
+        "the undamped modes of a non-symmetric K0 (friction) taken from its lower triangle"),
+    Bug("frequency_in_rad_per_s", RD,
+        "f = np.sign(w) * np.sqrt(np.abs(w)) / (2 * math.pi)",
+        "f = np.sign(w) * np.sqrt(np.abs(w)) / math.pi", (REDUCTION,),
+        "undamped frequencies off by a factor 2"),
     # --- boundary.py --------------------------------------------------------------------
     Bug("continuation_sides_unchecked", BD,
         "ok &= (d > 0) & (sides[:, 0] * sides[:, 1] < 0)", "ok &= d > 0", (BOUNDARY,),
@@ -285,7 +290,8 @@ def main(argv=None) -> int:
         print(f"caught {out['caught']} of {out['planted']} planted bugs "
               f"({100 * out['share']:.0f} %); of the {changing} that change an answer or a "
               f"bound: {out['caught']} ({100 * out['share_of_changing']:.0f} %); "
-              f"{out['equivalent']} equivalent" + (f", {out['stale']} stale" if out["stale"] else ""))
+              f"{out['equivalent']} equivalent"
+              + (f", {out['stale']} stale" if out["stale"] else ""))
     return 0 if out["caught"] + out["equivalent"] == out["planted"] and not out["stale"] else 1
 
 

@@ -6,6 +6,7 @@ from fractions import Fraction
 
 import numpy as np
 import pytest
+from reference_crossings import char_coefficients, hurwitz_d3
 
 import brakectl
 from brakectl.stability.hurwitz import (
@@ -14,6 +15,7 @@ from brakectl.stability.hurwitz import (
     exact_numerator,
     exact_roots,
     exact_value,
+    family_arrays,
     hurwitz_numerator,
     near_double_windows,
     sign_margin,
@@ -72,3 +74,54 @@ def test_near_double_windows_only_where_two_roots_are_close():
 
 def test_entry_rtol_is_a_few_units_in_the_last_place():
     assert ENTRY_RTOL == pytest.approx(8 * np.finfo(float).eps)
+
+
+def _exact_d3(mats, s) -> Fraction:
+    """``D3(s)`` of the 2x2 matrices ``(M, C0, C1, G, K0, K2)`` (Fractions), exactly: the
+    characteristic quartic of ``reference_crossings`` (typed from the spec) in rationals."""
+    M, C0, C1, G, K0, K2 = mats
+    C = [[C0[i][j] + C1[i][j] / s + s * G[i][j] for j in range(2)] for i in range(2)]
+    K = [[K0[i][j] + s * s * K2[i][j] for j in range(2)] for i in range(2)]
+    return hurwitz_d3(char_coefficients(M, C, K))
+
+
+@pytest.mark.parametrize("s", [0.5, 6.658, 8.0, 300.0])
+def test_sign_margin_is_the_first_order_change_of_d3_under_the_entry_rounding(paper, s):
+    # the bound is sum_k |dD3/dv_k| |v_k| ENTRY_RTOL over the 24 entries v_k: each term is
+    # the exact change of D3 when that entry alone moves by ENTRY_RTOL (relative), up to
+    # second order (ENTRY_RTOL^2 relative); the signs of the changes then give the
+    # perturbation that attains the bound, also to first order
+    fam = brakectl.brake_family(paper)
+    mats = [[[Fraction(float(x)) for x in row] for row in np.asarray(X, dtype=float)]
+            for X in family_arrays(fam)]
+    x = Fraction(s)
+    d3 = _exact_d3(mats, x)
+    got_d3, bound = sign_margin(fam, s)
+    assert got_d3 == d3
+    eps = Fraction(ENTRY_RTOL)
+    changes = []
+    for k in range(6):
+        for i in range(2):
+            for j in range(2):
+                moved = [[list(row) for row in X] for X in mats]
+                moved[k][i][j] *= 1 + eps
+                changes.append(_exact_d3(moved, x) - d3)
+    total = sum(abs(c) for c in changes)
+    assert abs(total - bound) <= 1e-12 * bound  # measured: 1e-15 relative
+    worst = [[list(row) for row in X] for X in mats]
+    for (k, i, j), c in zip(((k, i, j) for k in range(6) for i in range(2) for j in range(2)),
+                            changes, strict=True):
+        worst[k][i][j] *= 1 + (eps if c > 0 else -eps)
+    assert abs(abs(_exact_d3(worst, x) - d3) - bound) <= 1e-12 * bound
+
+
+def test_near_double_window_holds_the_exact_roots_of_a_rounded_pair():
+    # roots 2 and 2 (1 + 1e-9) and 5: in double precision the companion matrix puts the close
+    # pair about 1e-8 off (a double root's roots move by sqrt of the rounding); the window
+    # must still hold both roots of the exact polynomial of the float coefficients
+    coef = [float(c) for c in _poly(2, Fraction(2) * (1 + Fraction(1, 10**9)), 5)]
+    (windows,) = near_double_windows(np.array(coef), 0.5, 10.0)
+    exact = [Fraction(c) for c in coef]
+    found = [r for a, b in windows for r in exact_roots(exact, a, b)]
+    assert [r.speed for r in found] == pytest.approx([2.0, 2.0 + 2e-9], rel=1e-12)
+    assert all(r.sign_change for r in found)

@@ -1,0 +1,64 @@
+"""A crossing is returned only after verification: what is refused, against dense eigenvalues.
+
+The reference crossing of the paper preset is the root of the spec's Hurwitz determinant
+(``reference_crossings``, mpmath at 40 digits), its frequency the imaginary part of the numpy
+eigenvalue there. A Newton answer slightly off it (as a rootfinder stopped early would give)
+must be refused by the residual test of :func:`solve_crossing`, and a solution that is not an
+eigenvalue of ``A(speed)`` by the eigenvalue test of the critical-speed verification.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import TABLE1
+from reference_crossings import reference_crossings, state_matrix
+
+import brakectl
+from brakectl.stability import crossing
+from brakectl.stability.critical_speed import _verified
+from brakectl.stability.crossing import CrossingSolution, solve_crossing
+
+
+@pytest.fixture(scope="module")
+def reference():
+    (ref,) = reference_crossings(TABLE1, "four_contact", 1.0, 100.0)
+    ev = np.linalg.eigvals(state_matrix(TABLE1, "four_contact", ref.speed))
+    omega = float(ev[np.argmin(np.abs(ev.real))].imag)
+    return float(ref.speed), abs(omega)
+
+
+@pytest.fixture
+def family():
+    return brakectl.brake_family(brakectl.preset("paper"))
+
+
+@pytest.mark.parametrize("rel", [0.0, 1e-9, 1e-7])
+def test_a_newton_answer_off_the_crossing_is_refused(monkeypatch, family, reference, rel):
+    speed, omega = reference
+    good = solve_crossing(family, speed, omega)
+    assert good.speed == pytest.approx(speed, rel=1e-13)
+    x = np.concatenate([[good.speed * (1 + rel), good.omega], good.v.real, good.v.imag])
+    monkeypatch.setattr(crossing, "crossing_rootfinder", lambda n: lambda x0, p: x)
+    got = solve_crossing(family, speed, omega, good.v)
+    if rel == 0:
+        assert got is not None and got.residual <= crossing.RESIDUAL_TOL
+    else:  # residuals 1.3e-12 and 1.3e-10 (scaled), Newton reaches 2e-17
+        assert got is None
+
+
+@pytest.mark.parametrize("rel", [1e-6, 1e-3])
+def test_a_solution_that_is_no_eigenvalue_is_not_verified(family, reference, rel):
+    speed, omega = reference
+    sol = solve_crossing(family, speed, omega)
+
+    def sign(s):  # the sign of the crossing eigenvalue's real part, from dense eigenvalues
+        ev = np.linalg.eigvals(state_matrix(TABLE1, "four_contact", s))
+        return np.sign(ev[np.argmin(np.abs(ev - 1j * omega))].real)
+
+    bracket = (0.9 * speed, 1.1 * speed)
+    assert _verified(family, sol, bracket, sign)
+    off = CrossingSolution(sol.speed, sol.omega * (1 + rel), sol.v, sol.residual)
+    assert not _verified(family, off, bracket, sign)
+    outside = CrossingSolution(sol.speed, sol.omega, sol.v, sol.residual)
+    assert not _verified(family, outside, (1.1 * speed, 1.2 * speed), sign)
