@@ -163,7 +163,7 @@ BUGS: tuple[Bug, ...] = (
         "a touching root of D3 (two crossings closer than resolved) not checked"),
     Bug("omega2_sign_not_required", CS,
         "crossing = (signs[:, :-1] * signs[:, 1:] < 0) & (w2 > 0)",
-        "crossing = signs[:, :-1] * signs[:, 1:] < 0", (CRIT, FOLDS),
+        "crossing = signs[:, :-1] * signs[:, 1:] < 0", (CROSSING, CRIT),
         "a sign change of D3 from a pair of real roots +-a taken as a crossing"),
     Bug("verification_tolerance_loose", CS,
         "if near > 1e-7 * max(sol.omega, 1.0):", "if near > 1e-1 * max(sol.omega, 1.0):",
@@ -199,6 +199,13 @@ BUGS: tuple[Bug, ...] = (
         "ok = np.all(np.isfinite(X), axis=0) & (s > a) & (s < b)",
         "ok = np.all(np.isfinite(X), axis=0)", (BOUNDARY,),
         "a continued crossing accepted outside its bracket (it may be a neighbour's)"),
+    Bug("continuation_direction_sign", BD,
+        "direction=DESTABILISING if slope[k] > 0 else STABILISING",
+        "direction=DESTABILISING if slope[k] < 0 else STABILISING", (BOUNDARY,),
+        "the continued crossings' directions reversed"),
+    Bug("continuation_frequency", BD,
+        "frequency_hz=float(w[k] / (2 * math.pi))", "frequency_hz=float(w[k] / math.pi)",
+        (BOUNDARY,), "the continued crossings' frequencies in rad/s / pi"),
 )
 
 

@@ -62,3 +62,23 @@ def test_a_solution_that_is_no_eigenvalue_is_not_verified(family, reference, rel
     assert not _verified(family, off, bracket, sign)
     outside = CrossingSolution(sol.speed, sol.omega, sol.v, sol.residual)
     assert not _verified(family, outside, (1.1 * speed, 1.2 * speed), sign)
+
+
+def test_a_hurwitz_sign_change_from_real_poles_is_no_crossing():
+    # M = I, C = diag(0.1, 5), K = diag(-s^2, 4): one mode diverges (real poles
+    # -0.05 +- sqrt(s^2 + 0.0025)), the other is overdamped (poles -1, -4). D3 vanishes where
+    # the positive pole is 1 or 4, the negated overdamped ones (s = 1.0488, 4.0497): two sign
+    # changes of the Hurwitz determinant with omega^2 = a1/a3 < 0, no pole on the axis
+    Z = np.zeros((2, 2))
+    fam = brakectl.SpeedFamily(M=np.eye(2), C0=np.diag([0.1, 5.0]), C1=Z, G=Z,
+                               K0=np.diag([0.0, 4.0]), K2=np.diag([-1.0, 0.0]))
+    ss = np.linspace(0.5, 6.0, 1101)
+    counts = {int(np.sum(fam.poles(s).real > 0)) for s in ss}
+    assert counts == {1}
+    for pole in (1.0, 4.0):  # there the poles pole and -pole are both eigenvalues: D3 = 0
+        s = np.sqrt((pole + 0.05) ** 2 - 0.0025)
+        p = np.sort_complex(fam.poles(s))
+        assert np.min(np.abs(p - pole)) < 1e-12 and np.min(np.abs(p + pole)) < 1e-12
+    cs = brakectl.critical_speeds(fam, (0.5, 6.0))
+    assert cs.method == "hurwitz"
+    assert cs.crossings == () and cs.unstable_poles == (1, 1)

@@ -67,7 +67,8 @@ def _param(line: int, text: str, what: str):
     for s, why in SKIP.items():
         if s in text:
             marks.append(pytest.mark.skip(reason=why))
-    return pytest.param(text, id=f"{what}-line{line}", marks=marks)
+    args = (line, text) if what == "python" else (text,)
+    return pytest.param(*args, id=f"{what}-line{line}", marks=marks)
 
 
 @pytest.fixture(scope="module")
@@ -93,8 +94,8 @@ def test_the_readme_has_its_thirteen_python_blocks():
     assert len(_blocks("python")) == 13
 
 
-@pytest.mark.parametrize("code", [_param(n, c, "python") for n, c in _blocks("python")])
-def test_python_block(code, folder):
+@pytest.mark.parametrize(("line", "code"), [_param(n, c, "python") for n, c in _blocks("python")])
+def test_python_block(line, code, folder):
     try:
         if code.lstrip().startswith(">>>"):
             test = doctest.DocTestParser().get_doctest(code, NAMESPACE, "README", "README.md", 0)
@@ -103,7 +104,7 @@ def test_python_block(code, folder):
             runner.run(test, clear_globs=False)
             assert runner.failures == 0, "a doctest of the README printed something else"
         else:
-            exec(compile(code, "README.md", "exec"), NAMESPACE)
+            exec(compile("\n" * line + code, "README.md", "exec"), NAMESPACE)  # README lines
     finally:
         _close_figures()
 
