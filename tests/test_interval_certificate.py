@@ -384,16 +384,18 @@ def test_norm_bound_covers_the_change_of_the_state_matrix(case):
 # --- the scan: two crossings close together, refusals ------------------------------------
 
 
-def test_scan_separates_two_crossings_close_together():
-    # growth g (s - 100) of the first mode plus a second copy crossing at 100 (1 + 1e-4):
-    # the two crossings 0.01 rad/s apart at different frequencies, both found and certified
-    f1, f2 = two_modes(g=0.05, eps=0.02), two_modes(g=-0.05, s_star=100.01, omega=130.0, eps=0.02)
+@pytest.mark.parametrize("gap", [1e-2, 1e-6, 1e-8])
+def test_scan_separates_two_crossings_close_together(gap):
+    # growth 0.05 (s - 100) of one mode pair, -0.05 (s - 100 - gap) of another (130 rad/s):
+    # two crossings gap rad/s apart (down to 1e-10 relative), both found and certified
+    f1 = two_modes(g=0.05, eps=0.02)
+    f2 = two_modes(g=-0.05, s_star=100.0 + gap, omega=130.0, eps=0.02)
     Z = np.zeros((4, 4))
     A = [np.block([[X, Z], [Z, Y]]) for X, Y in zip(f1.terms, f2.terms, strict=True)]
     fam = StateFamily(*A, states=tuple(f"x{k}" for k in range(8)))
     cs = brakectl.critical_speeds(fam, (60.0, 200.0), method="scan")
     speeds = [c.speed for c in cs.crossings]
-    assert speeds == pytest.approx([100.0, 100.01], rel=1e-13, abs=0)
+    assert speeds == pytest.approx([100.0, 100.0 + gap], rel=1e-13, abs=0)
     assert [c.direction for c in cs.crossings] == ["destabilising", "stabilising"]
     assert cs.unstable_poles == (2, 2)
 

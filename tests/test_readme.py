@@ -90,8 +90,10 @@ def _close_figures():
         sys.modules["matplotlib.pyplot"].close("all")
 
 
-def test_the_readme_has_its_thirteen_python_blocks():
-    assert len(_blocks("python")) == 13
+def test_every_python_block_is_found():
+    # thirteen when issue 17 was written; the fences are counted independently here
+    fences = README.read_text().count("\n```python\n")
+    assert len(_blocks("python")) == fences >= 13
 
 
 @pytest.mark.parametrize(("line", "code"), [_param(n, c, "python") for n, c in _blocks("python")])
