@@ -73,8 +73,7 @@ def test_a_hurwitz_sign_change_from_real_poles_is_no_crossing():
     fam = brakectl.SpeedFamily(M=np.eye(2), C0=np.diag([0.1, 5.0]), C1=Z, G=Z,
                                K0=np.diag([0.0, 4.0]), K2=np.diag([-1.0, 0.0]))
     ss = np.linspace(0.5, 6.0, 1101)
-    counts = {int(np.sum(fam.poles(s).real > 0)) for s in ss}
-    assert counts == {1}
+    assert set(np.sum(fam.poles(ss).real > 0, axis=1)) == {1}
     for pole in (1.0, 4.0):  # there the poles pole and -pole are both eigenvalues: D3 = 0
         s = np.sqrt((pole + 0.05) ** 2 - 0.0025)
         p = np.sort_complex(fam.poles(s))
