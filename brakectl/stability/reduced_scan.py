@@ -52,8 +52,19 @@ NEAR_AXIS = 0.01
 """Reduced poles at the range ends with damping ratio below this (or unstable) are checked
 on the full model."""
 FULL_COUNT_MAX_DOF = 500
-"""Up to this size the unstable counts at the range ends are also taken from the full model's
-dense eigenvalues (0.3 s each at 500 DOF)."""
+"""Up to this size the full model's unstable count at every checkpoint is its dense count (every
+eigenvalue of the full state matrix: 0.43 s at 400 DOF, one BLAS thread); above it the poles
+near the axis at the cutoff (:data:`NEAR_CUTOFF_POLES`) are counted."""
+CHECKS_PER_DECADE = 2
+"""Checkpoints per decade of the speed range (log-spaced, both ends included), besides one
+inside every stretch between two crossings that holds none of them."""
+NEAR_CUTOFF_POLES = 24
+"""Above :data:`FULL_COUNT_MAX_DOF` DOFs: the full model's poles nearest ``i 2 pi cutoff_hz``
+found at each checkpoint (shift-invert Arnoldi on the full model, one sparse or dense LU of
+``Q(i 2 pi cutoff_hz, s)``): the modes about the cutoff, where a truncated mode is likeliest to
+carry an instability."""
+MATCH = 1e-6
+"""A full-model pole has a reduced counterpart when one lies within this relative distance."""
 _MAX_ROUNDS = 8
 _DROP = 1e-13
 """A new direction of relative M-norm below this (after two Gram-Schmidt passes) is already in
@@ -113,10 +124,11 @@ class _Full:
         scale = (abs(lam) ** 2 * self._norm(M) + abs(lam) * self._norm(C) + self._norm(K))
         return float(np.linalg.norm(r, 1) / (scale * np.linalg.norm(x, 1)))
 
-    def solve(self, lam: complex, s: float, b: np.ndarray, adjoint: bool = False):
-        """``Q(lam, s)^-1 b`` (``Q^-H b`` if ``adjoint``), or ``None`` if ``Q`` is exactly
-        singular. Solving next to an eigenvalue is the point (inverse iteration), so the
-        warning about an ill-conditioned ``Q`` is not shown."""
+    def factor(self, lam: complex, s: float):
+        """A function ``(b, adjoint) -> Q(lam, s)^-1 b`` (``Q^-H b`` if ``adjoint``) from one
+        sparse or dense LU, or ``None`` if ``Q`` is exactly singular. Solving next to an
+        eigenvalue is the point (inverse iteration), so the warning about an ill-conditioned
+        ``Q`` is not shown."""
         import warnings
 
         import scipy.linalg
@@ -129,10 +141,44 @@ class _Full:
                     import scipy.sparse.linalg
 
                     lu = scipy.sparse.linalg.splu(Q.tocsc().astype(complex))
-                    return lu.solve(b, trans="H" if adjoint else "N")
-                return scipy.linalg.solve(Q.conj().T if adjoint else Q, b, check_finite=False)
+                    return lambda b, adjoint=False: lu.solve(b, trans="H" if adjoint else "N")
+                lu = scipy.linalg.lu_factor(np.asarray(Q, dtype=complex), check_finite=False)
             except (RuntimeError, np.linalg.LinAlgError, scipy.linalg.LinAlgError):
                 return None
+            if not np.all(np.diag(lu[0])):
+                return None
+        return lambda b, adjoint=False: scipy.linalg.lu_solve(lu, b, trans=2 if adjoint else 0,
+                                                              check_finite=False)
+
+    def solve(self, lam: complex, s: float, b: np.ndarray, adjoint: bool = False):
+        """``Q(lam, s)^-1 b`` (``Q^-H b`` if ``adjoint``), or ``None`` if ``Q`` is exactly
+        singular."""
+        solve = self.factor(lam, s)
+        return None if solve is None else solve(b, adjoint)
+
+    def poles_near(self, sigma: complex, s: float, k: int) -> np.ndarray:
+        """The ``k`` poles nearest ``sigma`` at speed ``s``: shift-invert Arnoldi on the state
+        matrix ``A = [[0, I], [-M^-1 K, -M^-1 C]]``, whose ``(A - sigma I)^-1 [a; b]`` is
+        ``[x; a + sigma x]`` with ``Q(sigma) x = -M b - (C + sigma M) a`` (one LU of ``Q``)."""
+        import scipy.sparse.linalg
+
+        M, C, _ = self.parts(s)
+        n = M.shape[0]
+        solve = self.factor(sigma, s)
+        if solve is None:  # sigma is a pole: move it off by a relative 1e-8
+            sigma = sigma * (1 + 1e-8) + 1e-8 * abs(sigma)
+            solve = self.factor(sigma, s)
+
+        def op(z):
+            z = np.asarray(z).ravel()
+            a, b = z[:n], z[n:]
+            x = solve(-(M @ b) - C @ a - sigma * (M @ a))
+            return np.concatenate([x, a + sigma * x])
+
+        T = scipy.sparse.linalg.LinearOperator((2 * n, 2 * n), matvec=op, dtype=complex)
+        mu = scipy.sparse.linalg.eigs(T, k=min(k, 2 * n - 2), which="LM",
+                                      v0=np.ones(2 * n, complex), return_eigenvectors=False)
+        return sigma + 1 / mu
 
     def inverse_step(self, lam: complex, s: float, x: np.ndarray) -> np.ndarray:
         """One step of inverse iteration ``Q(lam)^-1 Q'(lam) x`` at the fixed shift ``lam``
@@ -234,7 +280,21 @@ def reduced_scan(family: SpeedFamily, lo: float, hi: float, cutoff_hz: float) ->
                     todo.append((c.speed, omega, x))
             poor = _poor_end_poles(red, V, full, (lo, hi))
             if not todo and not poor:
-                break
+                # the reduced model's crossings and end poles are the full model's: now its
+                # unstable counts along the range (the expensive check, once per basis)
+                speeds = checkpoints(lo, hi, [c.speed for c in accepted])
+                missing = full_count_check(family, full, red, V, speeds, cutoff_hz)
+                if not missing:
+                    break
+                vectors = [x for m in missing for x in m[3]]
+                if rounds == _MAX_ROUNDS or not vectors:
+                    s, f_count, r_count = missing[0][:3]
+                    raise CertificationError(
+                        f"at {s:g} rad/s the full model has {f_count} unstable poles where the "
+                        f"modal basis below {cutoff_hz:g} Hz (enriched {rounds - 1} times) has "
+                        f"{r_count}: it misses an unstable mode; raise the cutoff")
+                V = _enrich(V, M, vectors)
+                continue
             if rounds == _MAX_ROUNDS:
                 raise CertificationError(
                     f"the modal basis below {cutoff_hz:g} Hz, enriched {rounds - 1} times, "
@@ -244,8 +304,6 @@ def reduced_scan(family: SpeedFamily, lo: float, hi: float, cutoff_hz: float) ->
             for s, omega, x in todo:
                 vectors.append(_repair(family, full, s, omega, x))
             V = _enrich(V, M, vectors)
-        if family.n <= FULL_COUNT_MAX_DOF:
-            _check_full_counts(family, (lo, hi), ends)
     return ReducedScan(tuple(accepted), ends, red, V, modes, rounds)
 
 
@@ -307,10 +365,60 @@ def _poor_end_poles(red: SpeedFamily, V, full: _Full, speeds):
     return out
 
 
-def _check_full_counts(family: SpeedFamily, speeds, ends) -> None:
-    for s, count in zip(speeds, ends, strict=True):
-        full = int(np.sum(family.dense().poles(s).real > 0))
-        if full != count:
-            raise CertificationError(
-                f"at {s:g} rad/s the full model has {full} unstable poles, the reduced model "
-                f"{count}: the modal basis misses an unstable mode; raise the cutoff")
+def checkpoints(lo: float, hi: float, crossing_speeds) -> list[float]:
+    """Speeds at which the full model's unstable count is checked: :data:`CHECKS_PER_DECADE`
+    log-spaced per decade (``lo`` and ``hi`` included) and the geometric middle of every
+    stretch between neighbouring crossings that holds none of them; none within
+    :data:`MATCH` (relative) of a crossing, where the count changes."""
+    k = max(1, math.ceil(CHECKS_PER_DECADE * math.log10(hi / lo)))
+    grid = list(np.geomspace(lo, hi, k + 1))
+    grid[0], grid[-1] = lo, hi
+    cuts = sorted(crossing_speeds)
+    out = [s for s in grid if all(abs(s - c) > MATCH * c for c in cuts)]
+    for a, b in zip([lo, *cuts], [*cuts, hi], strict=True):
+        if b > a and not any(a < s < b for s in out):
+            out.append(math.sqrt(a * b))
+    return sorted(out)
+
+
+def full_count_check(family: SpeedFamily, full: _Full, red: SpeedFamily, V, speeds,
+                     cutoff_hz: float) -> list:
+    """The checkpoints where the full model's unstable count differs from the reduced model's:
+    ``(speed, full count, reduced count, vectors)`` each, ``vectors`` the full mode shapes that
+    make the reduced model carry the difference (empty if none can be found).
+
+    Up to :data:`FULL_COUNT_MAX_DOF` DOFs the full count is that of every eigenvalue of the
+    full state matrix; above, of the :data:`NEAR_CUTOFF_POLES` poles nearest
+    ``i 2 pi cutoff_hz`` (shift-invert), against the reduced poles in the same disc.
+    """
+    import scipy.linalg
+
+    dense = family.n <= FULL_COUNT_MAX_DOF
+    sigma = 2j * math.pi * cutoff_hz
+    out = []
+    for s in speeds:
+        w_red = scipy.linalg.eigvals(red.state_matrix(s), check_finite=False)
+        if dense:
+            w_full = scipy.linalg.eigvals(family.dense().state_matrix(s), check_finite=False)
+            inside = np.ones(len(w_red), bool)
+        else:
+            w_full = full.poles_near(sigma, s, NEAR_CUTOFF_POLES)
+            radius = float(np.max(np.abs(w_full - sigma)))
+            inside = np.abs(w_red - sigma) <= radius
+        f_unst = w_full[w_full.real > 0]
+        r_unst = w_red[(w_red.real > 0) & inside]
+        if len(f_unst) == len(r_unst):
+            continue
+        # the full unstable poles without a reduced counterpart: their full mode shapes
+        lost = [lam for lam in f_unst if lam.imag >= 0 and not np.any(
+            np.abs(w_red - lam) <= MATCH * abs(lam))]
+        rng = np.random.default_rng(0)
+        vectors = [_converge_pole(family, full, lam, s, rng.standard_normal(family.n) + 0j)
+                   for lam in lost]
+        if not lost:  # the reduced model has unstable poles the full one has not
+            k = red.n
+            w, Y = scipy.linalg.eig(red.state_matrix(s))
+            vectors = [_converge_pole(family, full, w[j], s, V @ Y[:k, j])
+                       for j in np.flatnonzero((w.real > 0) & (w.imag >= 0))]
+        out.append((s, len(f_unst), len(r_unst), vectors))
+    return out
