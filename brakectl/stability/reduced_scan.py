@@ -58,7 +58,7 @@ near the axis at the cutoff (:data:`NEAR_CUTOFF_POLES`) are counted."""
 CHECKS_PER_DECADE = 2
 """Checkpoints per decade of the speed range (log-spaced, both ends included), besides one
 inside every stretch between two crossings that holds none of them."""
-NEAR_CUTOFF_POLES = 24
+NEAR_CUTOFF_POLES = 16
 """Above :data:`FULL_COUNT_MAX_DOF` DOFs: the full model's poles nearest ``i 2 pi cutoff_hz``
 found at each checkpoint (shift-invert Arnoldi on the full model, one sparse or dense LU of
 ``Q(i 2 pi cutoff_hz, s)``): the modes about the cutoff, where a truncated mode is likeliest to
@@ -176,7 +176,10 @@ class _Full:
             return np.concatenate([x, a + sigma * x])
 
         T = scipy.sparse.linalg.LinearOperator((2 * n, 2 * n), matvec=op, dtype=complex)
-        mu = scipy.sparse.linalg.eigs(T, k=min(k, 2 * n - 2), which="LM",
+        k = min(k, 2 * n - 2)
+        # three Lanczos vectors per pole: fewer restarts where the poles beyond the k-th
+        # cluster (a 602-DOF model: 0.2 s instead of 0.35 s per call)
+        mu = scipy.sparse.linalg.eigs(T, k=k, ncv=min(3 * k, 2 * n), which="LM",
                                       v0=np.ones(2 * n, complex), return_eigenvectors=False)
         return sigma + 1 / mu
 
