@@ -206,3 +206,25 @@ def test_every_reported_crossing_meets_the_documented_backward_error():
         # achieved 5e-13 at the shallow crossing near 17 rad/s, 1e-15 at the other
         assert c.speed == pytest.approx(r.speed, rel=2e-12)
         assert c.growth_slope == pytest.approx(r.growth_slope, rel=1e-9)
+
+
+@pytest.mark.parametrize("sparse", [False, True], ids=["dense", "sparse"])
+def test_the_backward_error_is_tisseurs_on_any_vector(window_brake, sparse):
+    """``_Full.backward_error`` (what the repair tolerance and the reported bound are measured
+    in) against the formula evaluated here with numpy on random complex vectors and poles,
+    away from any eigenvalue (so both are far above rounding)."""
+    from brakectl.stability.reduced_scan import _Full
+
+    p, _ = window_brake
+    fam = mixed(p, 48, seed=3, sparse=sparse)
+    d = fam.dense()
+    full = _Full(fam)
+    rng = np.random.default_rng(5)
+    for lam, s in ((2j * math.pi * 900.0, 50.0), (-30.0 + 2e4j, 3.0), (-5.0, 700.0)):
+        x = rng.standard_normal(fam.n) + 1j * rng.standard_normal(fam.n)
+        M, C, K = d.M, d.C0 + d.C1 / s + s * d.G, d.K0 + s**2 * d.K2
+        r = lam**2 * (M @ x) + lam * (C @ x) + K @ x
+        scale = (abs(lam) ** 2 * np.abs(M).sum(axis=0).max() + abs(lam) * np.abs(C).sum(
+            axis=0).max() + np.abs(K).sum(axis=0).max())
+        want = np.abs(r).sum() / (scale * np.abs(x).sum())
+        assert full.backward_error(lam, s, x) == pytest.approx(want, rel=1e-12)

@@ -66,6 +66,9 @@ def test_a_divergence_is_repaired_on_the_full_model():
         assert c.direction == r.direction
         assert c.speed == pytest.approx(r.speed, rel=1e-11)  # achieved 2.4e-12
         assert c.frequency_hz == pytest.approx(r.frequency_hz, rel=1e-12, abs=1e-12)
+        # d Re lambda / ds from the full mode shapes against the dense scan's (the state
+        # matrix's eigenvectors): achieved 1e-12
+        assert c.growth_slope == pytest.approx(r.growth_slope, rel=1e-9)
     div = got.crossings[-1]
     assert div.frequency_hz == 0.0 and div.direction == "destabilising"
     assert div.speed == pytest.approx(ref_div[0], rel=1e-13)  # achieved 0 (equal floats)

@@ -23,14 +23,20 @@ in the loop:
    model. Divergences (a real pole through 0, ``det K(s) = 0``) are repaired the same way.
 4. At both ends of the range every reduced pole within :data:`NEAR_AXIS` (damping ratio) of
    the imaginary axis is checked on the full model the same way, so the unstable counts at
-   the ends are counts of full-model poles; for a model of at most :data:`FULL_COUNT_MAX_DOF`
-   DOFs the unstable counts at the ends are also compared with the full model's dense
-   eigenvalues.
+   the ends are counts of full-model poles.
+5. At :func:`checkpoints` along the range (the ends among them) the full model's unstable
+   poles are counted (:func:`full_count_check`: every eigenvalue up to
+   :data:`FULL_COUNT_MAX_DOF` DOFs, the :data:`NEAR_CUTOFF_POLES` nearest the cutoff on the
+   axis above) and compared with the reduced model's. Where they differ, the full mode shapes
+   of the unstable poles the reduced model lacks are added to the basis and the scan is
+   repeated; a difference that this does not remove is a ``CertificationError`` ("raise the
+   cutoff"): the basis cannot carry an instability of the full model.
 
 What is proven and what is assumed is stated in ``docs/stability.md`` ("Large models"): every
 reported crossing is a crossing of the full model (backward error below :data:`TOL`) and no
-crossing of the reduced model is missed; that the full model has no crossing that the modal
-basis below the cutoff does not see is the assumption of modal truncation.
+crossing of the reduced model is missed; the full model's unstable counts agree at the
+checkpoints; that the full model has no crossing between them that the modal basis does not
+see is the assumption of modal truncation that remains.
 """
 
 from __future__ import annotations
@@ -252,7 +258,8 @@ def reduced_scan(family: SpeedFamily, lo: float, hi: float, cutoff_hz: float) ->
     CertificationError
         When the reduced scan cannot be certified, or a crossing or end pole cannot be
         brought to a backward error below :data:`TOL` on the full model within a few
-        enrichments, or (small models) the full model's unstable counts at the ends differ.
+        enrichments, or the full model's unstable count at a checkpoint differs from the
+        reduced model's and enlarging the basis does not remove the difference.
     """
     from threadpoolctl import threadpool_limits
 
