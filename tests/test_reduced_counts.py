@@ -228,3 +228,24 @@ def test_the_backward_error_is_tisseurs_on_any_vector(window_brake, sparse):
             axis=0).max() + np.abs(K).sum(axis=0).max())
         want = np.abs(r).sum() / (scale * np.abs(x).sum())
         assert full.backward_error(lam, s, x) == pytest.approx(want, rel=1e-12)
+
+
+@pytest.mark.parametrize("lo, hi, cuts", [
+    (1.0, 1e3, []),
+    (1.0, 1e3, [1.5, 1.6, 1.7, 40.0, 10.0 ** 1.5]),  # three in one grid cell; one on the grid
+    (2.0, 2.5, [2.2]),
+])
+def test_checkpoints_cover_every_stretch_between_crossings(lo, hi, cuts):
+    """The checkpoints' contract (docs/stability.md, "Large models"): both ends, at least
+    two per decade (no gap wider than a factor 10^0.5), one strictly inside every stretch
+    between neighbouring crossings, none within 1e-6 (relative) of a crossing."""
+    from brakectl.stability.reduced_scan import checkpoints
+
+    got = checkpoints(lo, hi, cuts)
+    assert got == sorted(got) and got[0] == lo and got[-1] == hi
+    assert all(b / a <= 10 ** 0.5 * (1 + 1e-12) for a, b in zip(got, got[1:]) if
+               not any(a < c < b for c in cuts))
+    edges = [lo, *sorted(cuts), hi]
+    for a, b in zip(edges, edges[1:]):
+        assert any(a < s < b for s in got), (a, b)
+    assert all(abs(s - c) > 1e-6 * c for s in got for c in cuts)

@@ -185,8 +185,14 @@ class _Full:
         k = min(k, 2 * n - 2)
         # three Lanczos vectors per pole: fewer restarts where the poles beyond the k-th
         # cluster (a 602-DOF model: 0.2 s instead of 0.35 s per call)
-        mu = scipy.sparse.linalg.eigs(T, k=k, ncv=min(3 * k, 2 * n), which="LM",
-                                      v0=np.ones(2 * n, complex), return_eigenvectors=False)
+        try:
+            mu = scipy.sparse.linalg.eigs(T, k=k, ncv=min(3 * k, 2 * n), which="LM",
+                                          v0=np.ones(2 * n, complex), return_eigenvectors=False)
+        except scipy.sparse.linalg.ArpackNoConvergence:
+            raise CertificationError(
+                f"the full model's poles near {abs(sigma) / (2 * math.pi):g} Hz at {s:g} rad/s "
+                "did not converge (shift-invert Arnoldi): its unstable count there is "
+                "unknown; use method='scan'") from None
         return sigma + 1 / mu
 
     def inverse_step(self, lam: complex, s: float, x: np.ndarray) -> np.ndarray:
@@ -413,8 +419,12 @@ def full_count_check(family: SpeedFamily, full: _Full, red: SpeedFamily, V, spee
             inside = np.ones(len(w_red), bool)
         else:
             w_full = full.poles_near(sigma, s, NEAR_CUTOFF_POLES)
-            radius = float(np.max(np.abs(w_full - sigma)))
-            inside = np.abs(w_red - sigma) <= radius
+            # the disc's edge halfway between the two farthest found: a reduced pole of the
+            # farthest full one is then outside with it, to half their distance
+            d = np.sort(np.abs(w_full - sigma))
+            radius = 0.5 * (d[-2] + d[-1])
+            w_full = w_full[np.abs(w_full - sigma) < radius]
+            inside = np.abs(w_red - sigma) < radius
         f_unst = w_full[w_full.real > 0]
         r_unst = w_red[(w_red.real > 0) & inside]
         if len(f_unst) == len(r_unst):
