@@ -24,7 +24,6 @@ import pytest
 import scipy.linalg
 import scipy.sparse
 from reference_crossings import reference_crossings
-
 from threadpoolctl import threadpool_limits
 
 import brakectl
@@ -243,9 +242,9 @@ def test_checkpoints_cover_every_stretch_between_crossings(lo, hi, cuts):
 
     got = checkpoints(lo, hi, cuts)
     assert got == sorted(got) and got[0] == lo and got[-1] == hi
-    assert all(b / a <= 10 ** 0.5 * (1 + 1e-12) for a, b in zip(got, got[1:]) if
+    assert all(b / a <= 10 ** 0.5 * (1 + 1e-12) for a, b in zip(got, got[1:], strict=False) if
                not any(a < c < b for c in cuts))
     edges = [lo, *sorted(cuts), hi]
-    for a, b in zip(edges, edges[1:]):
+    for a, b in zip(edges, edges[1:], strict=False):
         assert any(a < s < b for s in got), (a, b)
     assert all(abs(s - c) > 1e-6 * c for s in got for c in cuts)
