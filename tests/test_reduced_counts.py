@@ -114,16 +114,18 @@ def assert_brake_crossings(got, fam, ref):
         assert backward_error(fam, c.speed, 2 * math.pi * c.frequency_hz, c.mode_shape) < 1e-13
 
 
-def test_an_instability_above_the_cutoff_between_stable_ends_is_found(window_brake):
+@pytest.mark.parametrize("n", [200, 300], ids=["dense-count", "near-cutoff-count"])
+def test_an_instability_above_the_cutoff_between_stable_ends_is_found(window_brake, n):
     """The case of issue 17: 200 DOF, cutoff 550 Hz keeps one mode, the full model is stable
     at both ends and in the middle of the range but unstable in 38..936 rad/s. The basis used to
-    answer "stable throughout"; the count checks along the range enlarge it with the full
-    model's unstable mode shape and the brake's two crossings are reported."""
+    answer "stable throughout"; the count checks along the range (all poles at 200 DOF, the
+    poles near the cutoff inside the range at 300 DOF) enlarge it with the full model's
+    unstable mode shape and the brake's two crossings are reported."""
     p, ref = window_brake
-    fam = mixed(p, 198, seed=0, sparse=False)
-    assert fam.n == 200
-    for s, count in ((RANGE[0], 0), (math.sqrt(RANGE[0] * RANGE[1]), 0), (100.0, 2),
-                     (RANGE[1], 0)):
+    fam = mixed(p, n - 2, seed=0, sparse=False)
+    assert fam.n == n
+    checks = ((RANGE[0], 0), (math.sqrt(RANGE[0] * RANGE[1]), 0), (100.0, 2), (RANGE[1], 0))
+    for s, count in checks if n == 200 else checks[2:3]:  # the brake's counts, by numpy
         assert unstable(fam, s) == count
     got = brakectl.critical_speeds(fam, RANGE, cutoff_hz=550.0)
     assert got.reduction["modes"] == 1 and got.reduction["basis"] > 1

@@ -26,8 +26,9 @@ in the loop:
    the ends are counts of full-model poles.
 5. At :func:`checkpoints` along the range (the ends among them) the full model's unstable
    poles are counted (:func:`full_count_check`: every eigenvalue up to
-   :data:`FULL_COUNT_MAX_DOF` DOFs, the :data:`NEAR_CUTOFF_POLES` nearest the cutoff on the
-   axis above) and compared with the reduced model's. Where they differ, the full mode shapes
+   :data:`DENSE_COUNT_MAX_DOF` DOFs, and at the ends up to :data:`FULL_COUNT_MAX_DOF`; else
+   the :data:`NEAR_CUTOFF_POLES` nearest the cutoff on the axis) and compared with the
+   reduced model's. Where they differ, the full mode shapes
    of the unstable poles the reduced model lacks are added to the basis and the scan is
    repeated; a difference that this does not remove is a ``CertificationError`` ("raise the
    cutoff"): the basis cannot carry an instability of the full model.
@@ -57,15 +58,18 @@ model: ``lambda`` is then an exact eigenvalue of a model within that relative di
 NEAR_AXIS = 0.01
 """Reduced poles at the range ends with damping ratio below this (or unstable) are checked
 on the full model."""
-FULL_COUNT_MAX_DOF = 500
+DENSE_COUNT_MAX_DOF = 250
 """Up to this size the full model's unstable count at every checkpoint is its dense count (every
-eigenvalue of the full state matrix: 0.43 s at 400 DOF, one BLAS thread); above it the poles
+eigenvalue of the full state matrix: 0.09 s at 200 DOF, one BLAS thread); above it the poles
 near the axis at the cutoff (:data:`NEAR_CUTOFF_POLES`) are counted."""
+FULL_COUNT_MAX_DOF = 500
+"""Up to this size the full model's unstable count at the range ends is its dense count (0.43 s
+each at 400 DOF; at every checkpoint it would double the 4.5 s of a 400-DOF model)."""
 CHECKS_PER_DECADE = 2
 """Checkpoints per decade of the speed range (log-spaced, both ends included), besides one
 inside every stretch between two crossings that holds none of them."""
 NEAR_CUTOFF_POLES = 16
-"""Above :data:`FULL_COUNT_MAX_DOF` DOFs: the full model's poles nearest ``i 2 pi cutoff_hz``
+"""Above :data:`DENSE_COUNT_MAX_DOF` DOFs: the full model's poles nearest ``i 2 pi cutoff_hz``
 found at each checkpoint (shift-invert Arnoldi on the full model, one sparse or dense LU of
 ``Q(i 2 pi cutoff_hz, s)``): the modes about the cutoff, where a truncated mode is likeliest to
 carry an instability."""
@@ -403,18 +407,19 @@ def full_count_check(family: SpeedFamily, full: _Full, red: SpeedFamily, V, spee
     ``(speed, full count, reduced count, vectors)`` each, ``vectors`` the full mode shapes that
     make the reduced model carry the difference (empty if none can be found).
 
-    Up to :data:`FULL_COUNT_MAX_DOF` DOFs the full count is that of every eigenvalue of the
-    full state matrix; above, of the :data:`NEAR_CUTOFF_POLES` poles nearest
+    Up to :data:`DENSE_COUNT_MAX_DOF` DOFs (and at the range ends, ``speeds[0]`` and
+    ``speeds[-1]``, up to :data:`FULL_COUNT_MAX_DOF`) the full count is that of every
+    eigenvalue of the full state matrix; else of the :data:`NEAR_CUTOFF_POLES` poles nearest
     ``i 2 pi cutoff_hz`` (shift-invert), against the reduced poles in the same disc.
     """
     import scipy.linalg
 
-    dense = family.n <= FULL_COUNT_MAX_DOF
     sigma = 2j * math.pi * cutoff_hz
     out = []
     for s in speeds:
         w_red = scipy.linalg.eigvals(red.state_matrix(s), check_finite=False)
-        if dense:
+        if family.n <= DENSE_COUNT_MAX_DOF or (family.n <= FULL_COUNT_MAX_DOF
+                                               and s in (speeds[0], speeds[-1])):
             w_full = scipy.linalg.eigvals(family.dense().state_matrix(s), check_finite=False)
             inside = np.ones(len(w_red), bool)
         else:
