@@ -100,7 +100,8 @@ BUGS: tuple[Bug, ...] = (
         "    coef = (1 / s**2, 1.0, 2 * s)\n    dF =", (CERT,),
         "d(1/s)/ds = +1/s^2 in the projected derivative F'"),
     Bug("isolation_margin_half", IC,
-        "beta = S.dist.min(axis=1) / 3", "beta = S.dist.min(axis=1) / 2", (CERT,),
+        "beta = S.dist.min(axis=1) / 3\n    iso = beta > np.abs(w.real)",
+        "beta = S.dist.min(axis=1) / 2\n    iso = beta > np.abs(w.real)", (CERT,),
         "an isolated eigenvalue's disc may reach half way to its neighbour (they can then "
         "touch)"),
     Bug("collatz_check_dropped", IC,
@@ -169,8 +170,8 @@ BUGS: tuple[Bug, ...] = (
         "if near > 1e-7 * max(sol.omega, 1.0):", "if near > 1e-1 * max(sol.omega, 1.0):",
         (CROSSING,), "a solution 10 % off any eigenvalue accepted as a crossing"),
     Bug("divergence_single_count", CS,
-        "return (2 if c.frequency_hz > 0 else 1) * (1 if c.direction == DESTABILISING else -1)",
-        "return 2 * (1 if c.direction == DESTABILISING else -1)", (CRIT,),
+        'object.__setattr__(self, "poles", 2 if self.frequency_hz > 0 else 1)',
+        'object.__setattr__(self, "poles", 2)', (CRIT, "tests/test_origin_crossing.py"),
         "a divergence (one real eigenvalue) counted as a pair"),
     # --- crossing.py --------------------------------------------------------------------
     Bug("residual_tolerance_loose", CR,
