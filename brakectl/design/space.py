@@ -67,10 +67,6 @@ def brake_matrices_ca(theta, model: str):
     return M, C0, C1, G, K0, ca.DM.zeros(2, 2)
 
 
-def _family_arrays(family: SpeedFamily) -> np.ndarray:
-    return np.stack([family.M, family.C0, family.C1, family.G, family.K0, family.K2])
-
-
 @dataclass(frozen=True, eq=False)
 class DesignSpace:
     """The numeric parameters of a model and how its matrices depend on them.
@@ -154,7 +150,7 @@ def _factor_terms(family: SpeedFamily, names, values) -> np.ndarray:
     n = family.n
     terms = [np.stack([dense(family.factors[name].get(key, np.zeros((n, n))))
                        for key in MATRICES]) for name in names]
-    F0 = _family_arrays(family.dense())
+    F0 = np.stack([getattr(family.dense(), key) for key in MATRICES])
     A0 = F0 - sum((v * T for v, T in zip(values, terms, strict=True)), np.zeros_like(F0))
     return np.concatenate([_pack(A0)] + [_pack(T) for T in terms])
 

@@ -164,6 +164,7 @@ def first_order(family: SpeedFamily) -> StateFamily:
     ``A2 = [[0, 0], [0, -M^-1 G]]``, ``A3 = [[0, 0], [-M^-1 K2, 0]]``: ``A(speed)`` equals
     :meth:`SpeedFamily.state_matrix` at every speed.
     """
+    family = family.dense()
     n = family.n
     Minv = np.linalg.inv(family.M)
     blocks = []

@@ -216,7 +216,8 @@ def qep_matrix(mats, lam, speed) -> np.ndarray:
 
 def _arrays(mats):
     if isinstance(mats, SpeedFamily):
-        return mats.M, mats.C0, mats.C1, mats.G, mats.K0, mats.K2
+        d = mats.dense()  # the solver's algebra is dense (``lam * M`` on a sparse M is a matmul)
+        return d.M, d.C0, d.C1, d.G, d.K0, d.K2
     return mats
 
 

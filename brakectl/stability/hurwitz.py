@@ -54,8 +54,8 @@ def family_arrays(families) -> tuple[np.ndarray, ...]:
     """``(M, C0, C1, G, K0, K2)`` of one family (each (n, n)) or a list (each (m, n, n))."""
     names = ("M", "C0", "C1", "G", "K0", "K2")
     if isinstance(families, SpeedFamily):
-        return tuple(getattr(families, k) for k in names)
-    return tuple(np.stack([getattr(f, k) for f in families]) for k in names)
+        return tuple(getattr(families.dense(), k) for k in names)
+    return tuple(np.stack([getattr(f.dense(), k) for f in families]) for k in names)
 
 
 def characteristic_coefficients(families) -> np.ndarray:
