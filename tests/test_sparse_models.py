@@ -266,3 +266,27 @@ def test_report_command_on_a_mixed_model_writes_both_files(paths, tmp_path, caps
              "--out", str(tmp_path / "r")], capsys)
     assert (tmp_path / "r" / "report.html").stat().st_size > 0
     assert (tmp_path / "r" / "report.pdf").stat().st_size > 0
+
+
+def test_study_samples_agree_on_every_storage(models):
+    """A study of the named factors on one in-process worker: every variable of the
+    dataset equals the dense storage's."""
+    from distributed import Client, LocalCluster
+
+    from brakectl.studies.scatter import scatter_from_dict
+
+    scatter = scatter_from_dict({
+        "sampling": {"method": "sobol", "n": 8, "seed": 3},
+        "scatter": {"factors": {"friction": {"dist": "uniform", "low": 0.8, "high": 1.2},
+                                "damping": {"dist": "uniform", "low": 0.8, "high": 1.5}}}})
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                      dashboard_address=":0") as cluster, Client(cluster) as client:
+        ds = {s: brakectl.study(m, scatter, [5.0, 10.0, 50.0], speed_range=RANGE,
+                                batch_size=4, client=client, progress=False)
+              for s, m in models.items()}
+    ref = ds["dense"]
+    assert (ref["n_crossings"].values > 0).any() and (ref["status"].values == "ok").all()
+    for storage in ("sparse", "mixed"):
+        assert sorted(ds[storage].data_vars) == sorted(ref.data_vars)
+        for name, var in ref.data_vars.items():
+            np.testing.assert_array_equal(ds[storage][name].values, var.values, err_msg=name)
