@@ -23,11 +23,16 @@ def _spd(n=N):
     return Q @ Q.T + n * np.eye(n)
 
 
+def _skew(n=N):
+    A = rng.standard_normal((n, n))
+    return A - A.T
+
+
 @pytest.fixture
 def mats():
     """Six matrices of a random speed family (M symmetric positive definite)."""
     return {"M": _spd(), "C0": rng.standard_normal((N, N)), "C1": rng.standard_normal((N, N)),
-            "G": rng.standard_normal((N, N)), "K0": 10 * _spd(), "K2": rng.standard_normal((N, N))}
+            "G": _skew(), "K0": 10 * _spd(), "K2": rng.standard_normal((N, N))}
 
 
 def test_npz_gives_the_matrices_written(tmp_path, mats):

@@ -115,5 +115,6 @@ def _build_nlp(space: DesignSpace):
     f = a * y[0] + b * ca.sumsqr((theta - theta0) / theta_ref)
     p = ca.vertcat(lo, hi, theta0, theta_ref, data, c, scale, s_ref, w_ref, a, b)
     opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
+            "show_eval_warnings": False,  # a NaN trial point is IPOPT's to reject, quietly
             "ipopt.tol": 1e-12, "ipopt.constr_viol_tol": 1e-12, "ipopt.max_iter": 200}
     return ca.nlpsol("crossing_nlp", "ipopt", {"x": y, "p": p, "f": f, "g": g}, opts)

@@ -35,7 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from brakectl.models.brake import INPUTS, brake_family
-from brakectl.models.family import SpeedFamily, as_family, check_speed
+from brakectl.models.family import SpeedFamily, as_family, check_speed, real_matrix
 from brakectl.models.params import Params
 from brakectl.models.state_family import StateFamily, first_order
 from brakectl.stability.range import check_range
@@ -133,6 +133,7 @@ def _quadratic_plant(family: SpeedFamily, B, C, inputs, outputs) -> Plant:
 
 
 def _matrix(x, what: str) -> np.ndarray:
+    x = real_matrix(x, what)
     try:
         a = np.array(x, dtype=float)
     except (TypeError, ValueError):

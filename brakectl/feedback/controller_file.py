@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from brakectl.feedback.closed_loop import Controller
+from brakectl.models.family import real_matrix
 
 KEYS = ("inputs", "outputs", "A", "B", "C", "D")
 
@@ -115,6 +116,7 @@ def _matrix(value, key: str, path: Path, where: str) -> np.ndarray:
                 raise ValueError(f"{where}: {key}: no array {name!r} in {str(npz)!r} "
                                  f"(it has: {', '.join(arrays.files) or 'none'})")
             value = arrays[name]
+    value = real_matrix(value, f"{where}: {key}")
     try:
         a = np.array(value, dtype=float)
     except (TypeError, ValueError):

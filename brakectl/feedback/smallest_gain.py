@@ -113,6 +113,7 @@ def _solver(n: int) -> ca.Function:
     dA = ca.reshape(p[4 * n * n + 2 * n + 1:], n, n)
     g = state_crossing_equations(x[1:], (A0 + x[0] * dA, *rest), c, scale)
     opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
+            "show_eval_warnings": False,  # a NaN trial point is IPOPT's to reject, quietly
             "ipopt.tol": 1e-12, "ipopt.max_iter": 500}
     return ca.nlpsol("smallest_gain", "ipopt", {"x": x, "p": p, "f": -x[0], "g": g}, opts)
 

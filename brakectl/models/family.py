@@ -138,8 +138,28 @@ def is_sparse(a) -> bool:
     return hasattr(a, "tocsr") and hasattr(a, "toarray")
 
 
+def real_matrix(a, name: str):
+    """``a``, or its real part when it is of a complex type with every imaginary part zero
+    (nothing is lost); a ``ValueError`` for a complex matrix, never a silent real part."""
+    try:
+        values = a.data if is_sparse(a) else np.asarray(a)
+    except (TypeError, ValueError):  # not numbers: the caller says so
+        return a
+    if not np.iscomplexobj(values):
+        return a
+    if np.any(values.imag != 0):
+        big = np.abs(values.imag).max()
+        size = f" (largest |imaginary part| {big:.3g})" if np.isfinite(big) else ""
+        raise ValueError(f"{name} is complex{size}: complex "
+                         "matrices (e.g. hysteretic damping K (1 + i eta)) are not supported "
+                         "yet; give real matrices")
+    return a.real if is_sparse(a) else values.real
+
+
 def checked_matrix(a, name: str, n: int | None):
-    """``a`` as a private read-only float array (sparse: CSR), shape and finiteness checked."""
+    """``a`` as a private read-only float array (sparse: CSR), shape and finiteness checked;
+    a complex matrix is refused (:func:`real_matrix`), not cut to its real part."""
+    a = real_matrix(a, name)
     if is_sparse(a):
         a = a.tocsr().astype(float, copy=True)
         a.sum_duplicates()
@@ -177,6 +197,20 @@ def _check_mass(M) -> None:
         low = float(np.linalg.eigvalsh(0.5 * (dense + dense.T))[0])
         raise ValueError(f"M is not positive definite (smallest eigenvalue {low:.3g}); "
                          "the mass matrix must be symmetric positive definite") from None
+
+
+def check_gyroscopic(G, name: str = "G") -> None:
+    """``G`` skew-symmetric (``G^T = -G`` to ``1e-10 max |G|``), else a one-line
+    ``ValueError``: a gyroscopic matrix is skew, and the undamped-model check relies on it
+    (without ``C0`` and ``C1`` a model is taken as undamped). Model files are held to it
+    (their ``G`` is the gyroscopic matrix); a family built in code may use ``G`` as any
+    coefficient of the speed in the damping."""
+    size = abs(G).max() if G.shape[0] else 0.0
+    sym = abs(G + G.T).max() if G.shape[0] else 0.0
+    if sym > 1e-10 * size:
+        raise ValueError(f"{name} is not skew-symmetric (largest |G + G^T| = {sym:.3g}, largest "
+                         f"|G| = {size:.3g}): the gyroscopic matrix must satisfy G^T = -G; "
+                         "damping that grows with the speed is not part of the model")
 
 
 def _check_value(name: str, value) -> float:

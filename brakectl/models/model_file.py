@@ -38,7 +38,13 @@ from pathlib import Path
 
 import numpy as np
 
-from brakectl.models.family import MATRICES, SpeedFamily, checked_matrix, is_sparse
+from brakectl.models.family import (
+    MATRICES,
+    SpeedFamily,
+    check_gyroscopic,
+    checked_matrix,
+    is_sparse,
+)
 
 DATA = Path(__file__).resolve().parent.parent / "data"
 """Folder of the model files that ship with brakectl (one sub-folder per model)."""
@@ -114,7 +120,12 @@ def load_model(path: str | Path) -> SpeedFamily:
 
 def _family(base, factors, parameters, dofs, name, source) -> SpeedFamily:
     try:
-        return SpeedFamily.from_terms(base, factors, parameters, dofs=dofs, name=name)
+        fam = SpeedFamily.from_terms(base, factors, parameters, dofs=dofs, name=name)
+        check_gyroscopic(fam.G)
+        for f, terms in fam.factors.items():
+            if "G" in terms:
+                check_gyroscopic(terms["G"], f"the G term of factor {f!r}")
+        return fam
     except ValueError as exc:
         raise ValueError(f"{source}: {exc}") from None
 

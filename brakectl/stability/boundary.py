@@ -404,9 +404,9 @@ def stability_boundary(model: Params | SpeedFamily | StateFamily, name: str, val
             chunk = [_quadratic(as_family(p)) for p in models]
             if two_dof:  # the batched continuation works on dense arrays
                 chunk = [f.dense() for f in chunk]
-            for v, fam in zip(vals[start : start + chunk_size], chunk, strict=True):
+            for v, fam, m in zip(vals[start : start + chunk_size], chunk, models, strict=True):
                 if isinstance(fam, SpeedFamily):  # a first-order family has no C0, C1
-                    check_damped(fam, where=f"at {name} = {v:g}: ")
+                    check_damped(fam, where=f"at {name} = {v:g}: ", model=m)
             if two_dof:
                 found = _continuation_2dof(chunk, lo, hi, models)
                 if frequency_band is not None:

@@ -214,13 +214,15 @@ model=Params(four_contact))
         return plot_critical_speeds(self, ax=ax, **kwargs)
 
 
-def check_damped(family: SpeedFamily, where: str = "") -> None:
+def check_damped(family: SpeedFamily, where: str = "", model=None) -> None:
     """``CertificationError`` for a model without damping (``C0 = C1 = 0``).
 
     With ``C(s) = s G`` alone (gyroscopic, skew) the characteristic polynomial is even in
     ``lambda``: the poles are symmetric about the imaginary axis, so the model is at best
     marginally stable, its poles on the axis over whole speed intervals, and no crossing
-    is isolated -- a count would be decided by rounding.
+    is isolated -- a count would be decided by rounding. The advice names what gives this
+    model damping: the paper's fields for a ``Params`` ``model``, else the family's named
+    factors that scale ``C0`` or ``C1``, or its matrices ``C0``, ``C1``.
     """
     def nonzero(X) -> bool:
         return bool(X.count_nonzero()) if is_sparse(X) else bool(np.any(X))
@@ -229,7 +231,24 @@ def check_damped(family: SpeedFamily, where: str = "") -> None:
         raise CertificationError(
             f"{where}the model has no damping (C0 = C1 = 0): it is at best marginally stable, "
             "with poles on the imaginary axis over whole speed intervals, so no crossing is "
-            "isolated; give it damping (d, d_t) or friction (mu and N0 > 0)")
+            f"isolated; {_damping_advice(family, model)}")
+
+
+def _damping_advice(family: SpeedFamily, model) -> str:
+    """How to give an undamped ``model`` (its ``family``) damping, in its own terms."""
+    if isinstance(model, Params):
+        return "give it damping (d, d_t) or friction (mu and N0 > 0)"
+    scaling = []
+    for f, terms in family.factors.items():
+        damped = [k for k in ("C0", "C1") if k in terms]
+        if damped:
+            scaling.append(f"{f} = {family.parameters[f]:g} (scales {', '.join(damped)})")
+    if scaling:
+        return (f"its damping comes from the named factor{'s' if len(scaling) > 1 else ''} "
+                f"{'; '.join(scaling)}: give {'one' if len(scaling) > 1 else 'it'} a nonzero "
+                "value")
+    return ("give it a damping matrix C0 or a friction-direction damping C1 (in a model "
+            "file: C0 or C1 in [matrices])")
 
 
 def check_band(band) -> tuple[float, float]:
@@ -617,7 +636,7 @@ def critical_speeds(model: Params | SpeedFamily | StateFamily, speed_range=DEFAU
         return _reduced_result(model, family, lo, hi, cutoff_hz, frequency_band)
     family = family.dense()  # the scan and the solver are dense algorithms
     if isinstance(family, SpeedFamily):
-        check_damped(family)  # a first-order family has no C0, C1: its scan decides
+        check_damped(family, model=model)  # a first-order family has no C0, C1: its scan decides
     if method == "hurwitz" and isinstance(family, StateFamily):
         raise ValueError("the Hurwitz count needs a 2-DOF quadratic model; use method='scan' "
                          "for a first-order family")

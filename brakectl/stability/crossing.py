@@ -43,6 +43,12 @@ _ABSTOL = 1e-20
 to a fold (two crossings about to merge) a scaled residual of 1e-14 still leaves the speed
 1e-8 off, so a seed from the polynomial root must not be accepted as it is."""
 _ABSTOL_STEP = 1e-12
+NEWTON_OPTIONS = {"abstol": _ABSTOL, "abstolStep": _ABSTOL_STEP, "max_iter": 50,
+                  "error_on_fail": False, "show_eval_warnings": False}
+"""Options of every crossing rootfinder. A Newton iterate may go non-finite from a poor seed
+(e.g. a pole pair near the origin): the solve then returns NaN, which the caller refuses or
+refines, so CasADi's "NaN detected for output" warnings would only add lines to stderr
+around a refusal that says it all in one."""
 RESIDUAL_TOL = 1e-13
 """A solution is accepted only with a scaled residual below this."""
 _MX_MAX_ITER = 20
@@ -117,8 +123,7 @@ def crossing_rootfinder(n: int) -> ca.Function:
     """
     import casadi as ca
 
-    opts = {"abstol": _ABSTOL, "abstolStep": _ABSTOL_STEP, "max_iter": 50,
-            "error_on_fail": False}
+    opts = NEWTON_OPTIONS
     if n <= SX_MAX_N:
         x = ca.SX.sym("x", 2 * n + 2)
         p = ca.SX.sym("p", 6 * n * n + 2 * n + 1)
@@ -165,9 +170,7 @@ def state_rootfinder(n: int) -> ca.Function:
     p = ca.SX.sym("p", 4 * n * n + 2 * n + 1)
     g = ca.Function("state_crossing_residual", [x, p],
                     [state_crossing_equations(x, *unpack_symbols(p, n, 4))])
-    opts = {"abstol": _ABSTOL, "abstolStep": _ABSTOL_STEP, "max_iter": 50,
-            "error_on_fail": False}
-    return ca.rootfinder("state_crossing", "newton", g, opts)
+    return ca.rootfinder("state_crossing", "newton", g, NEWTON_OPTIONS)
 
 
 @functools.cache
@@ -266,7 +269,9 @@ def crossing_residual(mats, speed, omega, v, scale) -> np.ndarray:
 def unpack_solution(x: np.ndarray, n: int):
     """``(speed, omega, v)`` from solver output (2n + 2,) or (2n + 2, m)."""
     x = np.asarray(x)
-    return x[0], x[1], (x[2 : 2 + n] + 1j * x[2 + n :]).T
+    v = np.empty(x[2 : 2 + n].shape, dtype=complex)  # no arithmetic: a NaN iterate stays quiet
+    v.real, v.imag = x[2 : 2 + n], x[2 + n : 2 + 2 * n]
+    return x[0], x[1], v.T
 
 
 def solve_crossing(family: SpeedFamily | StateFamily, speed0: float, omega0: float,
