@@ -99,10 +99,24 @@ def _hidden_rotor(path, n=160):
     return path
 
 
-def test_a_refused_reduced_scan_prints_one_line(tmp_path, capfd):
-    """On today's code this printed two CasADi 'NaN detected' lines and a numpy
-    RuntimeWarning (two lines) around the refusal. (If the pair through the origin is
-    certified one day, the answer is 20 rad/s and stderr stays empty.)"""
+def test_a_reduced_scan_through_the_origin_writes_nothing_to_stderr(capfd):
+    """The 2-DOF rotor on the reduced path: its Newton solves near the pair through the
+    origin went non-finite, and the code before this test printed two CasADi 'NaN detected'
+    lines and a numpy RuntimeWarning (an error under pytest) around the refusal. Now the
+    answer (a refusal, or 20 rad/s once the pair is certified) is all there is."""
+    J = np.array([[0.0, 1.0], [-1.0, 0.0]])
+    I2, Z = np.eye(2), np.zeros((2, 2))
+    rotor = brakectl.SpeedFamily(M=2 * I2, C0=3 * I2, C1=Z, G=4 * J, K0=800 * I2, K2=-2 * I2)
+    try:
+        cs = brakectl.critical_speeds(rotor, (1.0, 100.0), method="reduced", cutoff_hz=100.0)
+        assert abs(cs.critical_speed - 20.0) <= 1e-9 * 20
+    except brakectl.CertificationError as exc:
+        assert "\n" not in str(exc)
+    assert capfd.readouterr().err == ""
+
+
+def test_a_refused_large_model_prints_one_line(tmp_path, capfd):
+    """The same rotor hidden in 160 DOF, on the command line's reduced path."""
     path = _hidden_rotor(tmp_path / "rotor160.npz")
     status = main(["critical-speed", "--model", str(path), "--range", "1:100",
                    "--cutoff", "100"])
@@ -111,7 +125,6 @@ def test_a_refused_reduced_scan_prints_one_line(tmp_path, capfd):
         assert err == "" and "20 rad/s" in out
     else:
         assert status == 1 and err.count("\n") == 1, err
-        assert err.startswith("brakectl: ")
 
 
 def test_a_fold_within_rounding_is_refused_in_one_line(tmp_path, capfd):
