@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 
 import numpy as np
 
 from brakectl.models.family import SpeedFamily, check_speed_limits
 from brakectl.models.paramfile import load_params, parse_angle
-from brakectl.models.params import PRESETS, Params, preset
+from brakectl.models.params import PRESETS, Params, field_info, preset
 from brakectl.stability.range import check_range
 
 EXIT_USAGE = 2
@@ -75,6 +76,16 @@ def vary_arg(text: str) -> tuple[str, str, str, int]:
     return name.strip(), parts[0], parts[1], n
 
 
+def set_arg(text: str) -> tuple[str, str]:
+    """``NAME=VALUE`` of ``--set`` (the value is read against the model later)."""
+    name, sep, value = text.partition("=")
+    name, value = name.strip(), value.strip()
+    if not sep or not name or not value or "=" in value:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not NAME=VALUE (e.g. mu=0.4, alpha=30deg, friction=0.45)")
+    return name, value
+
+
 def positive_arg(what: str, unit: str):
     """An argparse type: a finite number > 0 (``what`` in ``unit``)."""
 
@@ -106,18 +117,130 @@ def add_params_options(p: argparse.ArgumentParser, alpha: bool = True,
     if alpha:
         p.add_argument("--alpha", type=angle_arg, metavar="ANGLE",
                        help="override the phase angle alpha (radians or e.g. 30deg)")
+    p.add_argument("--set", type=set_arg, action="append", metavar="NAME=VALUE",
+                   help="change one value of the model without editing a file (repeatable): "
+                   "a parameter of --params/--preset in SI units (mu=0.4, k=8e6, "
+                   "alpha=30deg), a named factor of --model (friction=1.2), or with "
+                   "--controller the loop's gain or actuator_lag (s)")
 
 
-def model_from(args, override_alpha: bool = True) -> Params | SpeedFamily:
-    """The ``--model`` file's speed family, else the parameters of :func:`params_from`."""
+LOOP_VALUES = {"gain": "-", "actuator_lag": "s"}
+"""Values of a closed loop that ``--set`` changes with ``--controller`` (name: unit)."""
+
+
+def set_values(args, varied: tuple[str, ...] = ()) -> dict[str, str]:
+    """The ``--set`` values by name (as typed), in the order given.
+
+    A name given twice, a name the command also varies (``varied``, e.g. ``boundary
+    --vary``) and ``--set alpha`` with ``--alpha`` are refused (``ValueError``)."""
+    out: dict[str, str] = {}
+    for name, text in getattr(args, "set", None) or ():
+        if name in out:
+            raise ValueError(f"--set {name} given twice ({name}={out[name]} and {name}={text})")
+        out[name] = text
+    for name in varied:
+        if name in out:
+            raise ValueError(f"--set {name}={out[name]}: {name} is also varied by this command "
+                             "(--vary); give it in one place")
+    if "alpha" in out and getattr(args, "alpha", None) is not None:
+        raise ValueError(f"--set alpha={out['alpha']} and --alpha both set alpha; give one")
+    return out
+
+
+def _number(name: str, text: str, unit: str) -> float:
+    """The value ``text`` of ``--set name=text`` in ``unit`` (an angle also as ``30deg``)."""
+    if unit == "rad":
+        return parse_angle(text, f"--set {name}")
+    try:
+        return float(text)
+    except ValueError:
+        raise ValueError(f"--set {name}={text}: {text!r} is not a number "
+                         f"({'dimensionless' if unit == '-' else unit})") from None
+
+
+def set_params(params: Params, values: dict[str, str], *, brake_only: bool,
+               command: str = "this command") -> Params:
+    """``params`` with the ``--set`` values (all at once, so that e.g. ``k_min`` and
+    ``k_max`` may be raised together) and checked as a parameter file is.
+
+    ``brake_only``: the command analyses the brake alone, so a gear, load or initial-state
+    value (which it does not depend on) is refused."""
+    tables: dict[str, dict[str, float]] = {}
+    for name, text in values.items():
+        if name in LOOP_VALUES:
+            raise ValueError(f"--set {name}={text}: {name} is a value of a closed loop; it "
+                             "needs --controller FILE")
+        try:
+            table = params.table_of(name)
+        except ValueError:
+            known = _known_names(params, brake_only)
+            raise ValueError(f"--set {name}={text}: unknown parameter {name!r}; the "
+                             f"parameters are: {known}") from None
+        if brake_only and table != "brake":
+            raise ValueError(f"--set {name}={text}: {name} is a [{table}] parameter of the "
+                             f"coupled brake-gear model; {command} analyses the brake alone, "
+                             "which does not depend on it")
+        if name == "alpha" and params.model == "two_contact":
+            raise ValueError("--set alpha: the two_contact model has no phase angle (one "
+                             "contact per disc face), so it would change nothing")
+        tables.setdefault(table, {})[name] = _number(name, text, field_info(params, name)["unit"])
+    try:
+        for table, changed in tables.items():
+            new = dataclasses.replace(params.tables[table], **changed)
+            params = dataclasses.replace(params, **{table: new})
+    except ValueError as exc:
+        raise ValueError(f"--set {_culprit(params, tables, values)}: {exc}") from None
+    return params
+
+
+def _culprit(params: Params, tables: dict[str, dict[str, float]], values: dict[str, str]) -> str:
+    """``NAME=VALUE`` of the ``--set`` value that is out of range by itself (else the
+    values together break a rule, e.g. ``k_min <= k_max``: all of them)."""
+    for table, changed in tables.items():
+        for name, v in changed.items():
+            try:
+                dataclasses.replace(params.tables[table], **{name: v})
+            except ValueError:
+                return f"{name}={values[name]}"
+    return " ".join(f"{n}={v}" for n, v in values.items())
+
+
+def _known_names(params: Params, brake_only: bool) -> str:
+    from brakectl.models.params import numeric_fields
+
+    names = ([f.name for f in dataclasses.fields(params.brake)] if brake_only
+             else numeric_fields(params))
+    return ", ".join(names) + " (with --controller also gain, actuator_lag)"
+
+
+def set_factors(family: SpeedFamily, values: dict[str, str]) -> SpeedFamily:
+    """``family`` with the ``--set`` values of its named factors."""
+    for name, text in values.items():
+        try:
+            family.value(name)
+        except ValueError as exc:
+            raise ValueError(f"--set {name}={text}: {exc}") from None
+        try:
+            family = family.with_value(name, _number(name, text, "-"))
+        except ValueError as exc:
+            raise ValueError(f"--set {name}={text}: {exc}") from None
+    return family
+
+
+def model_from(args, override_alpha: bool = True, *, brake_only: bool = True,
+               varied: tuple[str, ...] = ()) -> Params | SpeedFamily:
+    """The ``--model`` file's speed family, else the parameters of :func:`params_from`;
+    with the ``--set`` values (see :func:`params_from` for ``brake_only`` and
+    ``varied``)."""
     if getattr(args, "model", None) is None:
-        return params_from(args, override_alpha)
+        return params_from(args, override_alpha, brake_only=brake_only, varied=varied)
     if override_alpha and getattr(args, "alpha", None) is not None:
         raise ValueError("--alpha is a parameter of the paper's brake; it does not apply to "
                          "--model (vary a named factor of the model file instead)")
     from brakectl.models.model_file import load_model
 
-    return load_model(args.model)
+    values = set_values(args, varied)
+    return set_factors(load_model(args.model), values)
 
 
 def model_label(model: Params | SpeedFamily) -> str:
@@ -127,14 +250,30 @@ def model_label(model: Params | SpeedFamily) -> str:
     return f"model {model.name or 'from file'} ({model.n} DOF)"
 
 
-def params_from(args, override_alpha: bool = True) -> Params:
+def params_from(args, override_alpha: bool = True, *, brake_only: bool = False,
+                varied: tuple[str, ...] = ()) -> Params:
+    """The ``--params`` file or ``--preset``, with ``--alpha`` and the ``--set`` values.
+
+    ``brake_only``: the command analyses the brake alone (a ``--set`` of a gear value is
+    refused); ``varied``: names the command varies (a ``--set`` of one is refused). The
+    loop values ``gain``, ``actuator_lag`` are left to :func:`with_controller`."""
+    values = set_values(args, varied)
     params = load_params(args.params) if args.params else preset(args.preset or "paper")
     if getattr(args, "alpha", None) is not None and params.model == "two_contact":
         raise ValueError("--alpha: the two_contact model has no phase angle (one contact "
                          "per disc face), so --alpha would change nothing")
     if override_alpha and getattr(args, "alpha", None) is not None:
         params = params.with_value("alpha", args.alpha)
-    return params
+    if getattr(args, "controller", None) is not None:
+        values = {k: v for k, v in values.items() if k not in LOOP_VALUES}
+    return set_params(params, values, brake_only=brake_only,
+                      command=getattr(args, "command", None) or "this command")
+
+
+def set_text(args) -> str:
+    """`` (set mu=0.45, k=8e6)`` for headings when ``--set`` is given, else ``""``."""
+    values = getattr(args, "set", None)
+    return f" (set {', '.join(f'{n}={v}' for n, v in values)})" if values else ""
 
 
 def add_controller_option(p: argparse.ArgumentParser) -> None:
@@ -146,7 +285,8 @@ def add_controller_option(p: argparse.ArgumentParser) -> None:
 
 def with_controller(args, model: Params | SpeedFamily):
     """``model``, or with ``--controller FILE`` the closed loop of the brake and that
-    controller (:func:`brakectl.closed_loop`); a bad file is a one-line ``ValueError``."""
+    controller (:func:`brakectl.closed_loop`), with the ``--set`` values of ``gain`` and
+    ``actuator_lag``; a bad file or value is a one-line ``ValueError``."""
     if getattr(args, "controller", None) is None:
         return model
     if not isinstance(model, Params):
@@ -157,6 +297,15 @@ def with_controller(args, model: Params | SpeedFamily):
 
     controller = load_controller(args.controller)
     try:
-        return closed_loop(model, controller)
+        loop = closed_loop(model, controller)
     except ValueError as exc:
         raise ValueError(f"controller file {args.controller!r}: {exc}") from None
+    values = set_values(args)
+    changed = {name: _number(name, values[name], unit)
+               for name, unit in LOOP_VALUES.items() if name in values}
+    if not changed:
+        return loop
+    try:  # as loop.with_value(name, v), which for actuator_lag needs a lag in the loop
+        return closed_loop(model, controller, **changed)
+    except ValueError as exc:
+        raise ValueError(f"--set: {exc}") from None

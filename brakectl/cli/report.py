@@ -11,14 +11,16 @@ def _cmd_report(args) -> int:
 
     from brakectl.report.build import ReportSettings, build_report
 
-    params = model_from(args)
+    params = model_from(args, brake_only=False)
     out = Path(args.out).resolve()
     settings = ReportSettings.quick() if args.quick else ReportSettings()
     if args.range is not None:
         settings = dataclasses.replace(settings, speed_range=args.range)
-    source = args.model or args.params or f"preset {args.preset or 'paper'}"
+    source = (args.model or args.params or f"preset {args.preset or 'paper'}") + (
+        f", with --set {' '.join(f'{n}={v}' for n, v in args.set)}" if args.set else "")
     try:
-        folder = build_report(params, out, settings=settings, source=source, study=args.study)
+        folder = build_report(params, out, settings=settings, source=source, study=args.study,
+                              set_by_user=tuple(n for n, _ in args.set or ()))
     except OSError as exc:
         raise UsageError(f"report: cannot write {str(out)!r}: "
                          f"{exc.strerror or exc}") from None

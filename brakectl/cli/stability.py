@@ -15,6 +15,7 @@ from brakectl.cli.arguments import (
     model_from,
     model_label,
     range_arg,
+    set_text,
     speed_arg,
     vary_arg,
     with_controller,
@@ -96,8 +97,8 @@ def _cutoff_note(args, results) -> None:
 
 
 def _with(args) -> str:
-    """`` with controller FILE`` when ``--controller`` is given."""
-    return f" with controller {args.controller}" if args.controller else ""
+    """`` with controller FILE`` when ``--controller`` is given, and the ``--set`` values."""
+    return (f" with controller {args.controller}" if args.controller else "") + set_text(args)
 
 
 def _cmd_critical_speed(args) -> int:
@@ -143,8 +144,8 @@ def _cmd_boundary(args) -> int:
     from brakectl.models.brake import check_brake_parameter
     from brakectl.stability.boundary import StabilityBoundary, stability_boundary
 
-    model = model_from(args, override_alpha=False)
     name, lo, hi, n = args.vary
+    model = model_from(args, override_alpha=False, varied=(name,))
     if isinstance(model, SpeedFamily) and args.alpha is not None:
         raise ValueError("--alpha is a parameter of the paper's brake; it does not apply to "
                          "--model (vary a named factor of the model file instead)")

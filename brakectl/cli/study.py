@@ -51,8 +51,10 @@ def _cmd_study(args) -> int:
 
     if args.model is not None:  # its named factors are scattered by [scatter.factors]
         model = model_from(args, override_alpha=False)
+    elif args.params and not args.set:
+        model = args.params
     else:
-        model = args.params if args.params else params_from(args, override_alpha=False)
+        model = params_from(args, override_alpha=False)
     parts = Path(args.out).with_name(Path(args.out).name + ".parts")
     try:
         ds = study(model, args.scatter, args.speeds, speed_range=args.range, n=args.n,

@@ -185,10 +185,12 @@ def section_parameters(params: Params | SpeedFamily, settings: ReportSettings,
                   Table(("matrix", "structure", "storage", "largest |entry|"), mats,
                         "Matrices of the speed family.")]
         if fam.parameters:
+            user = ctx.get("set_by_user", ())
             blocks.append(Table(
-                ("factor", "value", "multiplies"),
-                tuple((f, f"{v:.6g}", ", ".join(fam.factors[f])) for f, v in
-                      fam.parameters.items()),
+                ("factor", "value", "multiplies", "origin"),
+                tuple((f, f"{v:.6g}", ", ".join(fam.factors[f]),
+                       "set by the user" if f in user else "model file")
+                      for f, v in fam.parameters.items()),
                 "Named factors of the model file (dimensionless multipliers)."))
         return Section("parameters", "Model", blocks)
     rows = []
@@ -197,7 +199,10 @@ def section_parameters(params: Params | SpeedFamily, settings: ReportSettings,
             md = f.metadata
             # a value that differs from the built-in one was set by the user: its
             # published source no longer applies
-            origin = (obj.damping_origin(f.name) if f.name in DERIVED_DAMPING
+            # (or named in ``set_by_user``, e.g. by ``--set``, even if set to that value)
+            named = f.name in ctx.get("set_by_user", ())
+            origin = ("set by the user" if named
+                      else obj.damping_origin(f.name) if f.name in DERIVED_DAMPING
                       else "set by the user" if getattr(obj, f.name) != f.default
                       else md.get("origin", "paper"))
             rows.append((f"{table}.{f.name}", _value_text(params.value(f.name), md["unit"]),
@@ -628,7 +633,8 @@ SECTIONS = (
 
 
 def report_document(params: Params | SpeedFamily, settings: ReportSettings | None = None,
-                    source: str = "", study=None, *, progress: bool | None = None) -> Document:
+                    source: str = "", study=None, *, progress: bool | None = None,
+                    set_by_user: tuple[str, ...] = ()) -> Document:
     """Compute every section of the report of ``params`` (parameters or a speed family).
 
     Parameters
@@ -642,6 +648,9 @@ def report_document(params: Params | SpeedFamily, settings: ReportSettings | Non
         propensity under scatter (:func:`brakectl.report.study.section_study`).
     progress : bool, optional
         Show a progress bar over the sections; default: only when stderr is a terminal.
+    set_by_user : tuple of str
+        Names of parameters (or named factors) the user set for this report (``brakectl
+        report --set``): their origin is "set by the user".
 
     Returns
     -------
@@ -651,7 +660,7 @@ def report_document(params: Params | SpeedFamily, settings: ReportSettings | Non
 
     settings = settings or ReportSettings()
     study_ds, study_source = _study(study)
-    ctx: dict = {}
+    ctx: dict = {"set_by_user": tuple(set_by_user)}
     sections = [fn(params, settings, ctx)
                 for fn in progress_bar(SECTIONS, desc="report", unit="section", show=progress)]
     if study_ds is not None:
@@ -693,7 +702,8 @@ def _check_writable(out_dir: Path) -> None:
 
 def build_report(params: Params | SpeedFamily, folder: str | Path, *,
                  settings: ReportSettings | None = None,
-                 source: str = "", study=None, progress: bool | None = None) -> Path:
+                 source: str = "", study=None, progress: bool | None = None,
+                 set_by_user: tuple[str, ...] = ()) -> Path:
     """Write ``<folder>/report.html`` and ``<folder>/report.pdf``; returns the folder.
 
     Parameters
@@ -712,6 +722,9 @@ def build_report(params: Params | SpeedFamily, folder: str | Path, *,
         A study or its netCDF file: the report gets a section on squeal propensity.
     progress : bool, optional
         Show a progress bar; default: only when stderr is a terminal.
+    set_by_user : tuple of str
+        Names of parameters (or named factors) the user set: their origin is "set by the
+        user" (as for every value that differs from the built-in one).
 
     Returns
     -------
@@ -729,7 +742,8 @@ def build_report(params: Params | SpeedFamily, folder: str | Path, *,
     _check_writable(out_dir)
     if target.exists() and not target.is_dir():
         raise ValueError(f"report folder {str(target)!r} is a file")
-    doc = report_document(params, settings, source, study=study, progress=progress)
+    doc = report_document(params, settings, source, study=study, progress=progress,
+                          set_by_user=set_by_user)
     # a folder that holds anything but a previous report belongs to the user (e.g. --out .):
     # then only the two files are renamed into it, one by one, and nothing else is touched
     into = target.is_dir() and any(p.name not in _REPORT_FILES for p in target.iterdir())
