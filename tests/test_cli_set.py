@@ -24,7 +24,7 @@ import math
 
 import numpy as np
 import pytest
-from reference_crossings import reference_crossings
+from reference_crossings import reference_critical_speed, reference_crossings
 from two_mode_model import closed_form, write_model
 
 import brakectl
@@ -104,6 +104,18 @@ def test_sensitivity_with_a_set_value_matches_the_api(capsys, paper):
     assert rc == 0, err
     ref = brakectl.sensitivity(paper.with_value("d", 8.0), (1.0, 100.0)).to_dict()
     assert json.loads(out) == json.loads(json.dumps(ref))
+
+
+def test_optimize_starts_from_the_set_design(capsys, spec):
+    """The nominal design is the one set: its critical speed (50-digit Hurwitz reference) and
+    the relative change measured from it, |d - 8| / 8."""
+    rc, out, err = _run(capsys, ["optimize", "--vary", "d=1:20", "--set", "d=8",
+                                 "--range", "1:100", "--json"])
+    assert rc == 0, err
+    got = json.loads(out)
+    ref = reference_critical_speed(dict(spec.TABLE1, d=8.0), lo=1.0, hi=100.0)
+    assert got["nominal_speed"] == pytest.approx(ref, rel=1e-14)  # achieved 4e-16
+    assert got["change"] == pytest.approx(abs(got["values"]["d"] - 8.0) / 8.0, rel=1e-15)
 
 
 # --- a model file --------------------------------------------------------------------------
