@@ -30,10 +30,8 @@ from two_mode_model import closed_form, write_model
 import brakectl
 from brakectl.cli import main
 
-STATIC = """inputs = ["q1_dot", "q2_dot"]
-outputs = ["M1", "M2"]
-D = [[2.0, 0.0], [0.0, 2.0]]
-"""
+STATIC = 'inputs = ["q1_dot", "q2_dot"]\noutputs = ["M1", "M2"]\nD = [[2.0, 0.0], [0.0, 2.0]]\n'
+"""A static gain ``u = -2 q'`` on the tilt rates (controller file, README 'Feedback')."""
 
 
 def _run(capsys, argv):
