@@ -240,7 +240,7 @@ def rigid_body_basis(matrices) -> np.ndarray:
 
 def spectrum(factors, period: float, matrices):
     """Multipliers, unit eigenvectors, the neutral mask and each multiplier's error estimate
-    of the monodromy, the product of ``factors`` (:class:`~brakectl.dynamics.periodic.Factor`,
+    of the monodromy, the product of ``factors`` (:class:`~brakectl.dynamics.periodic.Transition`,
     in time order), sorted by growth rate (largest first); the rigid-body subspace is
     deflated exactly."""
     Phi = np.eye(factors[0].matrix.shape[0])

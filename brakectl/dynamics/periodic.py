@@ -204,9 +204,9 @@ class PeriodicSystem:
             Phi = factor.matrix @ Phi
         return Phi
 
-    def factors(self) -> list[Factor]:
+    def factors(self) -> list[Transition]:
         """The transitions whose product (last first) is the monodromy, in time order, each
-        with an estimate of its error (see :class:`Factor`)."""
+        with an estimate of its error (see :class:`Transition`)."""
         if self.segments is not None:
             return [expm_factor(A * d) for d, A in self.segments]
         edges = [0.0, *self.breaks, self.period]
@@ -226,7 +226,7 @@ class PeriodicSystem:
                                                                   strict=True))
         return out
 
-    def _transition(self, a: float, b: float) -> Factor:
+    def _transition(self, a: float, b: float) -> Transition:
         """``Phi(b, a)`` from the variational equation, started from the identity at ``a``."""
         n = self.size
         if _is_casadi(self.matrix):
@@ -235,7 +235,7 @@ class PeriodicSystem:
             out = np.asarray(out, dtype=float).reshape(n, n, order="F")
             d = _balancing(out)
             size = np.linalg.norm(out / d[:, None] * d[None, :], 2)
-            return Factor(out, d, CVODES_ERROR * self.rtol * size)
+            return Transition(out, d, CVODES_ERROR * self.rtol * size)
         if self.vectorized:
             fn = self.matrix
         else:
@@ -243,7 +243,7 @@ class PeriodicSystem:
                 return np.array([np.asarray(self.matrix(t), dtype=float) for t in times])
         Phi, err = _magnus(fn, a, b, self.rtol)
         d = _balancing(Phi)  # states of different units: the error in the balanced scaling
-        return Factor(Phi, d, float(np.linalg.norm(err / d[:, None] * d[None, :], 2)))
+        return Transition(Phi, d, float(np.linalg.norm(err / d[:, None] * d[None, :], 2)))
 
 
 def _magnus_product(A, a: float, b: float, steps: int) -> np.ndarray:
@@ -280,7 +280,7 @@ def expm_stack(M: np.ndarray) -> np.ndarray:
 
 
 @dataclass(frozen=True, eq=False)
-class Factor:
+class Transition:
     """One transition of the monodromy's product and an estimate of its error.
 
     Attributes
@@ -306,7 +306,7 @@ def _balancing(M: np.ndarray) -> np.ndarray:
     return matrix_balance(np.abs(M), permute=False, separate=True)[1][0]
 
 
-def expm_factor(M: np.ndarray) -> Factor:
+def expm_factor(M: np.ndarray) -> Transition:
     """``expm(M)`` (balanced, :func:`expm_stack`) and an estimate of its rounding error.
 
     The estimate is the difference to the same exponential computed another way, as
@@ -326,7 +326,7 @@ def expm_factor(M: np.ndarray) -> Factor:
     n = M.shape[0]
     error = max(2.0 * np.linalg.norm(F - third @ third @ third, 2),
                 n * ROUNDING * np.linalg.norm(F, 2))
-    return Factor(F * d[:, None] / d[None, :], d, float(error))
+    return Transition(F * d[:, None] / d[None, :], d, float(error))
 
 
 def _magnus(A, a: float, b: float, rtol: float) -> tuple[np.ndarray, np.ndarray]:
