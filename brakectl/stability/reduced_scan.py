@@ -132,7 +132,10 @@ class _Full:
         M, C, K = self.parts(s)
         r = (lam * lam) * (M @ x) + lam * (C @ x) + K @ x
         scale = (abs(lam) ** 2 * self._norm(M) + abs(lam) * self._norm(C) + self._norm(K))
-        return float(np.linalg.norm(r, 1) / (scale * np.linalg.norm(x, 1)))
+        res = float(np.linalg.norm(r, 1))
+        if scale == 0.0:  # lambda = 0 where K(s) = 0 (poles through the origin): Q(0) x = 0
+            return 0.0 if res == 0.0 else math.inf
+        return res / (scale * float(np.linalg.norm(x, 1)))
 
     def factor(self, lam: complex, s: float):
         """A function ``(b, adjoint) -> Q(lam, s)^-1 b`` (``Q^-H b`` if ``adjoint``) from one
