@@ -38,6 +38,7 @@ from brakectl.results import ResultSequence, count, describe_model
 from brakectl.stability.critical_speed import (
     DEFAULT_RANGE,
     DESTABILISING,
+    RIGID_DENSE_MAX_DOF,
     STABILISING,
     CertificationError,
     CriticalSpeeds,
@@ -45,6 +46,7 @@ from brakectl.stability.critical_speed import (
     certified_result,
     check_band,
     check_damped,
+    check_no_rigid_body,
     check_range,
     critical_speeds,
     divergences,
@@ -542,6 +544,8 @@ def stability_boundary(model: Params | SpeedFamily | StateFamily, name: str, val
             for v, fam, m in zip(vals[start : start + chunk_size], chunk, models, strict=True):
                 if isinstance(fam, SpeedFamily):  # a first-order family has no C0, C1
                     check_damped(fam, where=f"at {name} = {v:g}: ", model=m)
+                if fam.n <= RIGID_DENSE_MAX_DOF:  # the range ends' counts would be rounding
+                    check_no_rigid_body(fam, lo, hi, where=f"at {name} = {v:g}: ")
             if two_dof:
                 found = _continuation_2dof(chunk, lo, hi, models)
                 if frequency_band is not None:

@@ -277,6 +277,68 @@ def check_damped(family: SpeedFamily, where: str = "", model=None) -> None:
             f"isolated; {_damping_advice(family, model)}")
 
 
+RIGID_RTOL = 1e-9
+"""A common null vector of the stiffness terms within this (relative to the largest singular
+value of the stacked terms, see :func:`check_no_rigid_body`) is a rigid-body mode: entries
+written with 9 significant digits (an FE export) leave a true null vector about this far from
+exact, and a mode that much stiffer has its pole decided by the data, not by rounding."""
+
+
+RIGID_DENSE_MAX_DOF = 2000
+"""Up to this size :func:`critical_speeds` looks for a rigid-body mode on the full model (a
+dense SVD of a 2n x n matrix); above it only the reduced path runs, and it checks its
+modal basis, which holds every 0 Hz undamped mode
+(:func:`~brakectl.stability.reduced_scan.reduced_scan`)."""
+
+
+def rigid_body_modes(family: SpeedFamily | StateFamily, lo: float, hi: float) -> int:
+    """Number of modes whose pole stays at 0 at every speed of ``[lo, hi]`` (rad/s).
+
+    ``lambda = 0`` is a pole at speed ``s`` iff ``K(s) = K0 + s^2 K2`` is singular (a
+    first-order family: ``A(s)``). A vector ``v`` (or a left one ``w``) with
+    ``K0 v = K2 v = 0`` keeps it there at every speed: the dimension of the common null
+    space, from the singular values of ``[K0; hi^2 K2]`` (its columns for a left null
+    vector) below :data:`RIGID_RTOL` times the largest. Scaling by the range's speeds makes
+    the test bound ``|K(s) v|`` over the whole range; a first-order family stacks
+    ``A0, A1/lo, hi A2, hi^2 A3``.
+    """
+    if isinstance(family, StateFamily):
+        terms = [family.A0, family.A1 / lo, hi * family.A2, hi**2 * family.A3]
+    else:
+        d = family.dense()
+        terms = [np.asarray(d.K0), hi**2 * np.asarray(d.K2)]
+    n = terms[0].shape[0]
+    out = 0
+    for stacked in (np.vstack(terms), np.hstack(terms)):  # right and left null vectors
+        sv = np.linalg.svd(stacked, compute_uv=False)
+        if not sv[0] > 0:
+            return n  # no stiffness at all: every mode is free
+        out = max(out, int(np.sum(sv <= RIGID_RTOL * sv[0])))
+    return out
+
+
+def check_no_rigid_body(family: SpeedFamily | StateFamily, lo: float, hi: float,
+                        where: str = "") -> None:
+    """``CertificationError`` for a model with a rigid-body (free) mode in ``[lo, hi]``.
+
+    Such a mode (:func:`rigid_body_modes`) puts a pole at exactly 0 at every speed, so the
+    model is at best marginally stable and any unstable-pole count would be decided by the
+    rounding of that pole (``Re ~ +-1e-16``). Refused rather than deflated: see
+    ``docs/stability.md`` (Limits).
+    """
+    r = rigid_body_modes(family, lo, hi)
+    if not r:
+        return
+    what = ("A0..A3 share a null vector" if isinstance(family, StateFamily)
+            else "K0 and K2 share a null vector")
+    if r > 1:
+        what = what.replace("a null vector", f"{r} null vectors")
+    raise CertificationError(
+        f"{where}the model has {count(r, 'rigid-body mode')} ({what}): a pole stays at 0 at "
+        "every speed, so stability is marginal at best; constrain the free DOF or remove the "
+        "mode")
+
+
 def _damping_advice(family: SpeedFamily, model) -> str:
     """How to give an undamped ``model`` (its ``family``) damping, in its own terms."""
     if isinstance(model, Params):
@@ -722,6 +784,8 @@ def critical_speeds(model: Params | SpeedFamily | StateFamily, speed_range=DEFAU
     if method not in ("hurwitz", "scan", "reduced"):
         raise ValueError(f"method must be 'auto', 'hurwitz', 'scan' or 'reduced', got "
                          f"{method!r}")
+    if family.n <= RIGID_DENSE_MAX_DOF:  # larger: the reduced path checks its modal basis
+        check_no_rigid_body(family, lo, hi)  # every path: a pole pinned at 0 decides no count
     if method == "reduced":
         return _reduced_result(model, family, lo, hi, cutoff_hz, frequency_band)
     family = family.dense()  # the scan and the solver are dense algorithms

@@ -272,7 +272,11 @@ def reduced_scan(family: SpeedFamily, lo: float, hi: float, cutoff_hz: float) ->
         reduced model's and enlarging the basis does not remove the difference.
     """
     from brakectl.models.family import one_blas_thread
-    from brakectl.stability.critical_speed import check_damped, scan_crossings
+    from brakectl.stability.critical_speed import (
+        check_damped,
+        check_no_rigid_body,
+        scan_crossings,
+    )
 
     with one_blas_thread():
         modes = undamped_modes(family, cutoff_hz)
@@ -282,6 +286,7 @@ def reduced_scan(family: SpeedFamily, lo: float, hi: float, cutoff_hz: float) ->
         for rounds in range(1, _MAX_ROUNDS + 1):
             red = family.project(V)
             check_damped(red)
+            check_no_rigid_body(red, lo, hi)  # a free mode of the full model is in the basis
             crossings, ends = scan_crossings(red, lo, hi)
             todo = []  # (speed, omega, reduced mode shape) to repair on the full model
             accepted = []
