@@ -42,6 +42,7 @@ FOLDS = "tests/test_critical_speed.py::test_fold_answer_is_the_reference_or_a_re
 REDUCTION = "tests/test_reduction.py"
 BOUNDARY = "tests/test_boundary.py"
 CROSSING = "tests/test_crossing_verification.py"
+JUMP = "tests/test_boundary_continuation.py"
 
 
 @dataclass(frozen=True)
@@ -194,12 +195,23 @@ BUGS: tuple[Bug, ...] = (
         "undamped frequencies off by a factor 2"),
     # --- boundary.py --------------------------------------------------------------------
     Bug("continuation_sides_unchecked", BD,
-        "ok &= (d > 0) & (sides[:, 0] * sides[:, 1] < 0)", "ok &= d > 0", (BOUNDARY,),
-        "a continued crossing accepted without D3 changing sign across it"),
+        "ok &= (d > 0) & (sides[:, 0] * sides[:, 1] < 0)", "ok &= d > 0", (BOUNDARY, JUMP),
+        "a continued crossing accepted without D3 changing sign across it",
+        equivalent="a bracket holds one real root of D3 (the crossing; near-doubles are "
+        "windows, redone alone), so an answer in it with residual <= 1e-13 and i omega an "
+        "eigenvalue lies within rounding of that root, where D3 changes sign across +-1e-6 s"),
     Bug("continuation_bracket_unchecked", BD,
         "ok = np.all(np.isfinite(X), axis=0) & (s > a) & (s < b)",
-        "ok = np.all(np.isfinite(X), axis=0)", (BOUNDARY,),
-        "a continued crossing accepted outside its bracket (it may be a neighbour's)"),
+        "ok = np.all(np.isfinite(X), axis=0)", (BOUNDARY, JUMP),
+        "a continued crossing accepted outside its bracket (it may be a neighbour's)",
+        equivalent="the sign-change step d = min(1e-6 s, (s - a) / 2, (b - s) / 2) must be > 0, "
+        "which is s in (a, b) again: an answer outside its bracket is still refused"),
+    Bug("continuation_bracket_ignored", BD,
+        "ok = np.all(np.isfinite(X), axis=0) & (s > a) & (s < b)",
+        "ok = np.all(np.isfinite(X), axis=0); a, b = np.zeros_like(a), np.full_like(b, np.inf)",
+        (BOUNDARY, JUMP),
+        "the bracket dropped from both the bracket test and the sign-change step: Newton's "
+        "jump to the neighbour crossing is accepted"),
     Bug("continuation_direction_sign", BD,
         "direction=DESTABILISING if slope[k] > 0 else STABILISING",
         "direction=DESTABILISING if slope[k] < 0 else STABILISING", (BOUNDARY,),
