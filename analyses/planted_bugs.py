@@ -43,6 +43,8 @@ REDUCTION = "tests/test_reduction.py"
 BOUNDARY = "tests/test_boundary.py"
 CROSSING = "tests/test_crossing_verification.py"
 JUMP = "tests/test_boundary_continuation.py"
+REDUCED = "tests/test_reduced_counts.py"
+REDUCED_PATH = "tests/test_reduced_path.py"
 
 
 @dataclass(frozen=True)
@@ -65,6 +67,7 @@ HW = "brakectl/stability/hurwitz.py"
 CS = "brakectl/stability/critical_speed.py"
 CR = "brakectl/stability/crossing.py"
 RD = "brakectl/models/reduction.py"
+RS = "brakectl/stability/reduced_scan.py"
 BD = "brakectl/stability/boundary.py"
 
 BUGS: tuple[Bug, ...] = (
@@ -193,6 +196,33 @@ BUGS: tuple[Bug, ...] = (
         "f = np.sign(w) * np.sqrt(np.abs(w)) / (2 * math.pi)",
         "f = np.sign(w) * np.sqrt(np.abs(w)) / math.pi", (REDUCTION,),
         "undamped frequencies off by a factor 2"),
+    # --- reduced_scan.py (the reduced path; listed by r17, who checked them by hand) -------
+    Bug("reduced_tolerance_loose", RS, "TOL = 1e-12", "TOL = 1e-11", (REDUCED,),
+        "the full model's backward error 1e-11 accepted when repairing a reduced crossing"),
+    Bug("reduced_count_check_skipped", RS,
+        "missing = full_count_check(family, full, red, V, speeds, cutoff_hz)", "missing = []",
+        (REDUCED,), "the full model's unstable counts at the checkpoints never checked"),
+    Bug("reduced_slope_k2_factor_2", RS, "+ 2 * s * (K2 @ x)", "+ s * (K2 @ x)", (REDUCED, REDUCED_PATH),
+        "d lambda / ds on the full model: the speed^2 stiffness term without its factor 2"),
+    Bug("reduced_backward_error_scale", RS, "abs(lam) ** 2 * self._norm(M)",
+        "abs(lam) * self._norm(M)", (REDUCED,),
+        "the backward error scaled by |lambda| |M| instead of |lambda|^2 |M|"),
+    Bug("reduced_full_model_k2_linear", RS, "K0 + (s * s) * K2", "K0 + s * K2", (REDUCED, REDUCED_PATH),
+        "the full model's stiffness K0 + s K2 instead of K0 + s^2 K2"),
+    Bug("reduced_no_checkpoint_in_stretch", RS, "out.append(math.sqrt(a * b))", "pass",
+        (REDUCED,), "no count checkpoint inside a stretch between crossings without one"),
+    Bug("reduced_negative_stiffness_sign", RD,
+        "f = np.sign(w) * np.sqrt(np.abs(w)) / (2 * math.pi)",
+        "f = np.sqrt(np.abs(w)) / (2 * math.pi)", (REDUCED,),
+        "a negative-stiffness mode's undamped frequency loses its sign"),
+    # --- Floquet and worst case (listed by f17, who checked them by hand) ----------------
+    Bug("coupled_floquet_q3_sign", "brakectl/dynamics/coupled_floquet.py",
+        "W[sel] += np.real(", "W[sel] -= np.real(", ("tests/test_floquet.py",),
+        "the coupled Floquet tilts see the disc speed W = speed - q3' instead of + q3'"),
+    Bug("worst_case_one_start_fewer", "brakectl/design/worst_case.py",
+        "c.critical_crossing() is not None][:starts]",
+        "c.critical_crossing() is not None][:starts - 1]", ("tests/test_design.py",),
+        "the worst-case search makes one NLP start fewer than asked"),
     # --- boundary.py --------------------------------------------------------------------
     Bug("continuation_sides_unchecked", BD,
         "ok &= (d > 0) & (sides[:, 0] * sides[:, 1] < 0)", "ok &= d > 0", (BOUNDARY, JUMP),
