@@ -213,7 +213,7 @@ BUGS: tuple[Bug, ...] = (
         (REDUCED,), "no count checkpoint inside a stretch between crossings without one"),
     Bug("reduced_negative_stiffness_sign", RD,
         "f = np.sign(w) * np.sqrt(np.abs(w)) / (2 * math.pi)",
-        "f = np.sqrt(np.abs(w)) / (2 * math.pi)", (REDUCED,),
+        "f = np.sqrt(np.abs(w)) / (2 * math.pi)", (REDUCTION, REDUCED_PATH),
         "a negative-stiffness mode's undamped frequency loses its sign"),
     # --- Floquet and worst case (listed by f17, who checked them by hand) ----------------
     Bug("coupled_floquet_q3_sign", "brakectl/dynamics/coupled_floquet.py",
