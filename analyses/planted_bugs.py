@@ -42,6 +42,9 @@ FOLDS = "tests/test_critical_speed.py::test_fold_answer_is_the_reference_or_a_re
 REDUCTION = "tests/test_reduction.py"
 BOUNDARY = "tests/test_boundary.py"
 CROSSING = "tests/test_crossing_verification.py"
+JUMP = "tests/test_boundary_continuation.py"
+REDUCED = "tests/test_reduced_counts.py"
+REDUCED_PATH = "tests/test_reduced_path.py"
 
 
 @dataclass(frozen=True)
@@ -64,6 +67,7 @@ HW = "brakectl/stability/hurwitz.py"
 CS = "brakectl/stability/critical_speed.py"
 CR = "brakectl/stability/crossing.py"
 RD = "brakectl/models/reduction.py"
+RS = "brakectl/stability/reduced_scan.py"
 BD = "brakectl/stability/boundary.py"
 
 BUGS: tuple[Bug, ...] = (
@@ -192,14 +196,52 @@ BUGS: tuple[Bug, ...] = (
         "f = np.sign(w) * np.sqrt(np.abs(w)) / (2 * math.pi)",
         "f = np.sign(w) * np.sqrt(np.abs(w)) / math.pi", (REDUCTION,),
         "undamped frequencies off by a factor 2"),
+    # --- reduced_scan.py (the reduced path; listed by r17, who checked them by hand) -------
+    Bug("reduced_tolerance_loose", RS, "TOL = 1e-12", "TOL = 1e-11", (REDUCED,),
+        "the full model's backward error 1e-11 accepted when repairing a reduced crossing"),
+    Bug("reduced_count_check_skipped", RS,
+        "missing = full_count_check(family, full, red, V, speeds, cutoff_hz)", "missing = []",
+        (REDUCED,), "the full model's unstable counts at the checkpoints never checked"),
+    Bug("reduced_slope_k2_factor_2", RS, "+ 2 * s * (K2 @ x)", "+ s * (K2 @ x)", (REDUCED, REDUCED_PATH),
+        "d lambda / ds on the full model: the speed^2 stiffness term without its factor 2"),
+    Bug("reduced_backward_error_scale", RS, "abs(lam) ** 2 * self._norm(M)",
+        "abs(lam) * self._norm(M)", (REDUCED,),
+        "the backward error scaled by |lambda| |M| instead of |lambda|^2 |M|"),
+    Bug("reduced_full_model_k2_linear", RS, "K0 + (s * s) * K2", "K0 + s * K2", (REDUCED, REDUCED_PATH),
+        "the full model's stiffness K0 + s K2 instead of K0 + s^2 K2"),
+    Bug("reduced_no_checkpoint_in_stretch", RS, "out.append(math.sqrt(a * b))", "pass",
+        (REDUCED,), "no count checkpoint inside a stretch between crossings without one"),
+    Bug("reduced_negative_stiffness_sign", RD,
+        "f = np.sign(w) * np.sqrt(np.abs(w)) / (2 * math.pi)",
+        "f = np.sqrt(np.abs(w)) / (2 * math.pi)", (REDUCTION, REDUCED_PATH),
+        "a negative-stiffness mode's undamped frequency loses its sign"),
+    # --- Floquet and worst case (listed by f17, who checked them by hand) ----------------
+    Bug("coupled_floquet_q3_sign", "brakectl/dynamics/coupled_floquet.py",
+        "W[sel] += np.real(", "W[sel] -= np.real(", ("tests/test_floquet.py",),
+        "the coupled Floquet tilts see the disc speed W = speed - q3' instead of + q3'"),
+    Bug("worst_case_one_start_fewer", "brakectl/design/worst_case.py",
+        "c.critical_crossing() is not None][:starts]",
+        "c.critical_crossing() is not None][:starts - 1]", ("tests/test_design.py",),
+        "the worst-case search makes one NLP start fewer than asked"),
     # --- boundary.py --------------------------------------------------------------------
     Bug("continuation_sides_unchecked", BD,
-        "ok &= (d > 0) & (sides[:, 0] * sides[:, 1] < 0)", "ok &= d > 0", (BOUNDARY,),
-        "a continued crossing accepted without D3 changing sign across it"),
+        "ok &= (d > 0) & (sides[:, 0] * sides[:, 1] < 0)", "ok &= d > 0", (BOUNDARY, JUMP),
+        "a continued crossing accepted without D3 changing sign across it",
+        equivalent="a bracket holds one real root of D3 (the crossing; near-doubles are "
+        "windows, redone alone), so an answer in it with residual <= 1e-13 and i omega an "
+        "eigenvalue lies within rounding of that root, where D3 changes sign across +-1e-6 s"),
     Bug("continuation_bracket_unchecked", BD,
         "ok = np.all(np.isfinite(X), axis=0) & (s > a) & (s < b)",
-        "ok = np.all(np.isfinite(X), axis=0)", (BOUNDARY,),
-        "a continued crossing accepted outside its bracket (it may be a neighbour's)"),
+        "ok = np.all(np.isfinite(X), axis=0)", (BOUNDARY, JUMP),
+        "a continued crossing accepted outside its bracket (it may be a neighbour's)",
+        equivalent="the sign-change step d = min(1e-6 s, (s - a) / 2, (b - s) / 2) must be > 0, "
+        "which is s in (a, b) again: an answer outside its bracket is still refused"),
+    Bug("continuation_bracket_ignored", BD,
+        "ok = np.all(np.isfinite(X), axis=0) & (s > a) & (s < b)",
+        "ok = np.all(np.isfinite(X), axis=0); a, b = np.zeros_like(a), np.full_like(b, np.inf)",
+        (BOUNDARY, JUMP),
+        "the bracket dropped from both the bracket test and the sign-change step: Newton's "
+        "jump to the neighbour crossing is accepted"),
     Bug("continuation_direction_sign", BD,
         "direction=DESTABILISING if slope[k] > 0 else STABILISING",
         "direction=DESTABILISING if slope[k] < 0 else STABILISING", (BOUNDARY,),
