@@ -229,3 +229,19 @@ def test_report_sensitivity_does_not_call_a_crossing_above_the_critical_speed(mo
     text = " ".join(b.text for b in section_sensitivity(fam, settings, ctx).blocks
                     if isinstance(b, Paragraph))
     assert "unstable at the range's lower end" in text and "no derivative" in text
+
+
+def test_boundary_csv_gives_the_lower_end_where_nothing_crosses(model_file):
+    """Outside review: a value unstable at the lower end with no crossing above it in range
+    (unstable throughout) had an empty speed in its CSV row, while a value with crossings had
+    the lower end there: its critical speed must be in the speed column too. Reference: the
+    numpy count at both ends of 0.01..0.02 rad/s (2 unstable poles at each, none crossing)."""
+    hi = 0.02
+    for v in (0.5, 1.0):
+        assert reference_unstable(LO, friction=v) == reference_unstable(hi, friction=v) == 2
+    bd = brakectl.stability_boundary(brakectl.load_model(model_file), "friction", [0.5, 1.0],
+                                     (LO, hi))
+    rows = list(bd.rows())
+    assert [r[0] for r in rows] == ["0.5", "1.0"]
+    for r in rows:
+        assert r[2] == repr(LO) and r[5].startswith(_lower_end(2, LO) + "; no crossing in ")

@@ -247,11 +247,13 @@ class StabilityBoundary(ResultSequence):
         """CSV rows ``[value, branch, speed, direction, frequency_hz, status]``: one per
         crossing, and one with an empty speed and the reason where a value has none; where
         the model is unstable at the range's lower end, first a row with that speed (its
-        critical speed), no branch or direction, and that status."""
+        critical speed), no branch or direction, and that status (the summary, when nothing
+        crosses above it: a value unstable throughout also has its critical speed)."""
         for v, r, ids in zip(self.values, self.results, self.branch_ids, strict=True):
-            if r.lower_end and r.crossings:
-                yield [repr(float(v)), "", repr(float(r.speed_range[0])), "", "", r.lower_end]
-            if not r.crossings:
+            if r.lower_end:  # the critical speed, also where nothing crosses above it
+                yield [repr(float(v)), "", repr(float(r.speed_range[0])), "", "",
+                       r.lower_end if r.crossings else r.summary]
+            elif not r.crossings:
                 yield [repr(float(v)), "", "", "", "", r.summary]
             for c, b in zip(r.crossings, ids, strict=True):
                 yield [repr(float(v)), b, repr(c.speed), c.direction, repr(c.frequency_hz),
