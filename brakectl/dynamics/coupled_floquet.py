@@ -33,7 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from brakectl.dynamics.floquet import FloquetResult, spectrum
+from brakectl.dynamics.floquet_spectrum import FloquetResult, spectrum
 from brakectl.dynamics.periodic import PeriodicSystem
 from brakectl.models.brake import brake_family
 from brakectl.models.coupled import DRIVETRAIN, I_Q3, coupled_matrices
