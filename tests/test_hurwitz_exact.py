@@ -77,17 +77,20 @@ def test_entry_rtol_is_a_few_units_in_the_last_place():
 
 
 def _exact_d3(mats, s) -> Fraction:
-    """``D3(s)`` of the 2x2 matrices ``(M, C0, C1, G, K0, K2)`` (Fractions), exactly: the
-    characteristic quartic of ``reference_crossings`` (typed from the spec) in rationals."""
-    M, C0, C1, G, K0, K2 = mats
-    C = [[C0[i][j] + C1[i][j] / s + s * G[i][j] for j in range(2)] for i in range(2)]
-    K = [[K0[i][j] + s * s * K2[i][j] for j in range(2)] for i in range(2)]
+    """``D3(s)`` of the nine 2x2 matrices ``(M, C1, C0, G, C2, Km1, K0, K1, K2)`` (Fractions),
+    exactly: the characteristic quartic of ``reference_crossings`` (typed from the spec) in
+    rationals."""
+    M, C1, C0, G, C2, Km1, K0, K1, K2 = mats
+    C = [[C1[i][j] / s + C0[i][j] + s * G[i][j] + s * s * C2[i][j] for j in range(2)]
+         for i in range(2)]
+    K = [[Km1[i][j] / s + K0[i][j] + s * K1[i][j] + s * s * K2[i][j] for j in range(2)]
+         for i in range(2)]
     return hurwitz_d3(char_coefficients(M, C, K))
 
 
 @pytest.mark.parametrize("s", [0.5, 6.658, 8.0, 300.0])
 def test_sign_margin_is_the_first_order_change_of_d3_under_the_entry_rounding(paper, s):
-    # the bound is sum_k |dD3/dv_k| |v_k| ENTRY_RTOL over the 24 entries v_k: each term is
+    # the bound is sum_k |dD3/dv_k| |v_k| ENTRY_RTOL over the 36 entries v_k: each term is
     # the exact change of D3 when that entry alone moves by ENTRY_RTOL (relative), up to
     # second order (ENTRY_RTOL^2 relative); the signs of the changes then give the
     # perturbation that attains the bound, also to first order
@@ -100,7 +103,7 @@ def test_sign_margin_is_the_first_order_change_of_d3_under_the_entry_rounding(pa
     assert got_d3 == d3
     eps = Fraction(ENTRY_RTOL)
     changes = []
-    for k in range(6):
+    for k in range(9):
         for i in range(2):
             for j in range(2):
                 moved = [[list(row) for row in X] for X in mats]
@@ -109,7 +112,7 @@ def test_sign_margin_is_the_first_order_change_of_d3_under_the_entry_rounding(pa
     total = sum(abs(c) for c in changes)
     assert abs(total - bound) <= 1e-12 * bound  # measured: 1e-15 relative
     worst = [[list(row) for row in X] for X in mats]
-    for (k, i, j), c in zip(((k, i, j) for k in range(6) for i in range(2) for j in range(2)),
+    for (k, i, j), c in zip(((k, i, j) for k in range(9) for i in range(2) for j in range(2)),
                             changes, strict=True):
         worst[k][i][j] *= 1 + (eps if c > 0 else -eps)
     assert abs(abs(_exact_d3(worst, x) - d3) - bound) <= 1e-12 * bound

@@ -68,7 +68,7 @@ def hidden(blocks: dict, n_extra: int, seed: int) -> brakectl.SpeedFamily:
     mats = {}
     for key in MATRICES:
         X = np.zeros((n, n))
-        X[:nb, :nb] = blocks[key]
+        X[:nb, :nb] = blocks.get(key, 0.0)
         X[nb:, nb:] = extra.get(key, 0.0)
         mats[key] = T.T @ X @ T
     mats["M"] = 0.5 * (mats["M"] + mats["M"].T)

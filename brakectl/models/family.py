@@ -3,10 +3,22 @@
 Every linear model brakectl analyses is a member of the family
 
     lambda^2 M + lambda C(speed) + K(speed),
-    C(speed) = C0 + C1 / speed + speed G,    K(speed) = K0 + speed^2 K2,
+    C(speed) = C1 / speed + C0 + speed G + speed^2 C2,
+    K(speed) = Km1 / speed + K0 + speed K1 + speed^2 K2,
 
-of any size ``n``: ``C1 / speed`` is friction-direction damping, ``speed G`` the
-gyroscopic coupling, ``speed^2 K2`` centrifugal stiffening. The paper's 2-DOF brake is
+of any size ``n``, with nine constant matrices (:data:`MATRICES`), by power of the speed:
+
+================  =========  ======  =====================================  ======
+power of speed    -1         0       1                                      2
+================  =========  ======  =====================================  ======
+damping           ``C1``     ``C0``  ``G``                                  ``C2``
+stiffness         ``Km1``    ``K0``  ``K1``                                 ``K2``
+================  =========  ======  =====================================  ======
+
+``C1 / speed`` is friction-direction damping, ``speed G`` the gyroscopic coupling (skew; in
+a family built in code any damping proportional to the speed), ``speed K1`` the circulatory
+stiffness of rotating (internal) damping (``Omega c_i J`` for a rotor), ``speed^2 K2``
+centrifugal stiffening. The paper's 2-DOF brake is
 one instance (:func:`brakectl.brake_family`); a finite-element-reduced brake is another
 (:func:`brakectl.load_model`). Every analysis takes either kind of model and turns it into a
 family with :func:`as_family`.
@@ -32,6 +44,7 @@ from collections.abc import Mapping
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from types import MappingProxyType
+from typing import NamedTuple
 
 import numpy as np
 
@@ -128,31 +141,92 @@ def batched_eigvals(A: np.ndarray) -> np.ndarray:
     return np.concatenate(chunks).reshape(A.shape[:-1])
 
 
+MATRICES = ("M", "C1", "C0", "G", "C2", "Km1", "K0", "K1", "K2")
+"""Names of the nine matrices of a speed family, in the order of :func:`state_matrices`:
+``M``, the damping terms (:data:`DAMPING`) and the stiffness terms (:data:`STIFFNESS`)."""
+
+DAMPING = ("C1", "C0", "G", "C2")
+"""The damping matrices, multiplying ``speed^-1, 1, speed, speed^2``."""
+
+STIFFNESS = ("Km1", "K0", "K1", "K2")
+"""The stiffness matrices, multiplying ``speed^-1, 1, speed, speed^2``."""
+
+POWER = {**dict(zip(DAMPING, (-1, 0, 1, 2), strict=True)),
+         **dict(zip(STIFFNESS, (-1, 0, 1, 2), strict=True))}
+"""Power of the speed each damping or stiffness matrix multiplies."""
+
+SPEED_TERMS = ("C1", "G", "C2", "Km1", "K1", "K2")
+"""The matrices that make a family depend on the speed."""
+
+
+def laurent(terms, s):
+    """``t[0] / s + t[1] + s t[2] + s^2 t[3]`` of four coefficients (numbers, arrays
+    broadcast against ``s``, or CasADi expressions): ``C(s)`` of :data:`DAMPING`, ``K(s)`` of
+    :data:`STIFFNESS`, ``A(s)`` of a first-order family."""
+    a, b, c, d = terms
+    return a / s + b + s * c + (s * s) * d
+
+
+def laurent_derivative(terms, s):
+    """``d/ds`` of :func:`laurent`: ``-t[0] / s^2 + t[2] + 2 s t[3]``."""
+    a, _, c, d = terms
+    return -a / (s * s) + c + (2 * s) * d
+
+
+def split(mats):
+    """``(M, damping terms, stiffness terms)`` of the nine matrices in :data:`MATRICES` order."""
+    return mats[0], tuple(mats[1:5]), tuple(mats[5:9])
+
+
 def state_matrices(mats, speeds) -> np.ndarray:
-    """``A(s) = [[0, I], [-M^-1 K(s), -M^-1 C(s)]]`` for matrices ``mats = (M, C0, C1, G, K0,
-    K2)`` (each (..., n, n)) and speeds broadcast against their leading axes.
+    """``A(s) = [[0, I], [-M^-1 K(s), -M^-1 C(s)]]`` for the nine matrices ``mats`` (in
+    :data:`MATRICES` order, each (..., n, n)) and speeds broadcast against their leading axes.
 
     Built from the ``M^-1`` products, so a grid of speeds costs a few broadcast
     multiply-adds instead of one solve per speed.
     """
-    M, C0, C1, G, K0, K2 = mats
+    M, C, K = split(mats)
     s = np.asarray(speeds, dtype=float)[..., None, None]
     n = M.shape[-1]
     Minv = np.linalg.inv(M)
-    MK = -(Minv @ K0) - s**2 * (Minv @ K2)
-    MC = -(Minv @ C0) - (Minv @ C1) / s - s * (Minv @ G)
-    A = np.zeros(np.broadcast_shapes(MK.shape, MC.shape)[:-2] + (2 * n, 2 * n))
+    MK = -laurent([Minv @ X if np.any(X) else 0.0 for X in K], s)
+    MC = -laurent([Minv @ X if np.any(X) else 0.0 for X in C], s)
+    shape = np.broadcast_shapes(np.shape(MK), np.shape(MC), M.shape, s.shape)[:-2]
+    A = np.zeros(shape + (2 * n, 2 * n))
     A[..., :n, n:] = np.eye(n)
     A[..., n:, :n] = MK
     A[..., n:, n:] = MC
     return A
 
 
+def polynomial_speeds(coef) -> np.ndarray:
+    """Every real ``s > 0`` where the matrix polynomial ``sum_k s^k coef[k]`` is singular,
+    sorted.
+
+    Its eigenvalues are those of a block companion pencil (size ``d N``, ``d`` its degree
+    after dropping zero leading coefficients), so all are found at once however close two
+    lie. Near-real ones (relative imaginary part below 1e-6) are returned; the caller
+    confirms a sign change.
+    """
+    import scipy.linalg
+
+    coef = [np.asarray(c, dtype=float) for c in coef]
+    while len(coef) > 2 and not np.any(coef[-1]):
+        coef.pop()
+    d, n = len(coef) - 1, coef[0].shape[0]
+    X = np.eye(d * n)
+    X[-n:, -n:] = coef[-1]
+    Y = np.zeros((d * n, d * n))
+    Y[: (d - 1) * n, n:] = -np.eye((d - 1) * n)
+    Y[-n:, :] = np.hstack(coef[:-1])
+    t = scipy.linalg.eigvals(-Y, X)
+    t = t[np.isfinite(t)]
+    keep = (np.abs(t.imag) <= 1e-6 * np.abs(t)) & (t.real > 0)
+    return np.sort(t.real[keep])
+
+
 _CHUNK_BYTES = 64 * 2**20
 """Largest stack of state matrices built at once by :meth:`SpeedFamily.poles`."""
-
-MATRICES = ("M", "C0", "C1", "G", "K0", "K2")
-"""Names of the six matrices of a speed family, in the order of :func:`state_matrices`."""
 
 
 def is_sparse(a) -> bool:
@@ -226,16 +300,20 @@ def _check_mass(M) -> None:
 
 def check_gyroscopic(G, name: str = "G") -> None:
     """``G`` skew-symmetric (``G^T = -G`` to ``1e-10 max |G|``), else a one-line
-    ``ValueError``: a gyroscopic matrix is skew, and the undamped-model check relies on it
-    (without ``C0`` and ``C1`` a model is taken as undamped). Model files are held to it
-    (their ``G`` is the gyroscopic matrix); a family built in code may use ``G`` as any
-    coefficient of the speed in the damping."""
+    ``ValueError``: a gyroscopic matrix is skew. Model files are held to it for their ``G``
+    key (a non-skew damping proportional to the speed is a ``C0`` term with ``speed = 1``);
+    a family built in code may use ``G`` as any coefficient of the speed in the damping."""
     size = abs(G).max() if G.shape[0] else 0.0
     sym = abs(G + G.T).max() if G.shape[0] else 0.0
     if sym > 1e-10 * size:
         raise ValueError(f"{name} is not skew-symmetric (largest |G + G^T| = {sym:.3g}, largest "
                          f"|G| = {size:.3g}): the gyroscopic matrix must satisfy G^T = -G; "
-                         "damping that grows with the speed is not part of the model")
+                         "give a damping proportional to the speed as a C0 term with "
+                         "speed = 1")
+
+
+def _nonzero(X) -> bool:
+    return bool(X.count_nonzero()) if is_sparse(X) else bool(np.any(X))
 
 
 def _check_value(name: str, value) -> float:
@@ -248,23 +326,41 @@ def _check_value(name: str, value) -> float:
     return v
 
 
+class Term(NamedTuple):
+    """One named-factor term of a :class:`SpeedFamily`: ``matrix`` (a name of
+    :data:`MATRICES`) gains ``prod(parameters[f] for f in factors) * value``; a factor named
+    twice enters squared."""
+
+    matrix: str
+    factors: tuple[str, ...]
+    value: np.ndarray
+
+
+def _coefficient(factors, values) -> float:
+    return math.prod(values[f] for f in factors)
+
+
 @dataclass(frozen=True, eq=False, repr=False)
 class SpeedFamily:
-    """Matrices of ``lambda^2 M + lambda (C0 + C1/speed + speed G) + K0 + speed^2 K2``.
+    """Matrices of ``lambda^2 M + lambda C(speed) + K(speed)``,
+    ``C = C1/speed + C0 + speed G + speed^2 C2``, ``K = Km1/speed + K0 + speed K1 +
+    speed^2 K2`` (the table of the module documentation).
 
-    The matrices are affine in the named factors ``parameters``: a matrix ``X`` is its
-    factor-free part plus ``sum_f parameters[f] * factors[f][X]`` (e.g. a friction
-    coefficient scaling the friction stiffness of a finite-element model), so that
-    ``with_value`` varies a factor exactly as :meth:`brakectl.Params.with_value` varies a
-    field. Build a family with factors by :meth:`from_terms`.
+    The matrices are polynomial in the named factors ``parameters``: a matrix ``X`` is its
+    factor-free part plus the sum of its :attr:`terms`, each a constant matrix times a
+    product of factors (``times = "friction"``: affine; ``times = ["friction",
+    "pressure"]``: a product, a name given twice a square), so that ``with_value`` varies a
+    factor exactly as :meth:`brakectl.Params.with_value` varies a field. Build a family with
+    factors by :meth:`from_terms`.
 
     Attributes
     ----------
-    M, C0, C1, G, K0, K2 : ndarray or scipy.sparse matrix, shape (n, n)
-        Mass (symmetric positive definite), speed-independent damping, friction-direction
-        damping (times speed), gyroscopic matrix (per rad/s), stiffness and centrifugal
-        stiffness (per (rad/s)^2), at the current factor values. A matrix given sparse
-        stays sparse (CSR); dense algorithms use :meth:`dense`.
+    M, C0, C1, G, K0, K2, C2, Km1, K1 : ndarray or scipy.sparse matrix, shape (n, n)
+        Mass (symmetric positive definite), the damping terms ``C1`` (times 1/speed), ``C0``,
+        ``G`` (per rad/s; gyroscopic when skew), ``C2`` (per (rad/s)^2) and the stiffness
+        terms ``Km1`` (times 1/speed), ``K0``, ``K1`` (per rad/s), ``K2`` (per (rad/s)^2), at
+        the current factor values; ``C2``, ``Km1``, ``K1`` default to zero. A matrix given
+        sparse stays sparse (CSR); dense algorithms use :meth:`dense`.
     dofs : tuple of str
         Names of the ``n`` degrees of freedom (default ``q1 ... qn``).
     name : str or None
@@ -272,7 +368,13 @@ class SpeedFamily:
     parameters : mapping of str to float
         The named factors and their current values (empty for a family without factors).
     factors : mapping of str to mapping of str to matrix
-        For each factor, the matrices it multiplies, by matrix name (``"K0"``, ...).
+        Given: the terms affine in one factor each (factor -> matrix name -> matrix). Stored:
+        for each factor, the derivative of each matrix it enters with respect to it at the
+        current values (for affine terms, the matrices it multiplies). Ignored as input when
+        ``terms`` is given.
+    terms : tuple of Term
+        Every named-factor term ``(matrix name, factor names, matrix)`` (affine ones from
+        ``factors`` included).
 
     Examples
     --------
@@ -289,17 +391,24 @@ class SpeedFamily:
     G: np.ndarray
     K0: np.ndarray
     K2: np.ndarray
+    C2: np.ndarray | None = None
+    Km1: np.ndarray | None = None
+    K1: np.ndarray | None = None
     dofs: tuple[str, ...] | None = None
     name: str | None = None
     parameters: Mapping[str, float] = field(default_factory=dict)
     factors: Mapping[str, Mapping[str, np.ndarray]] = field(default_factory=dict)
+    terms: tuple = ()
 
     def __post_init__(self):
         n = len(self.dofs) if self.dofs is not None else None
         if n is None:
             n = checked_matrix(self.M, "M", None).shape[0]
         for key in MATRICES:
-            object.__setattr__(self, key, checked_matrix(getattr(self, key), key, n))
+            value = getattr(self, key)
+            if value is None:
+                value = np.zeros((n, n))
+            object.__setattr__(self, key, checked_matrix(value, key, n))
         n = self.M.shape[0]
         dofs = tuple(f"q{i + 1}" for i in range(n)) if self.dofs is None else tuple(self.dofs)
         if len(set(dofs)) != len(dofs) or not all(isinstance(d, str) and d for d in dofs):
@@ -307,26 +416,46 @@ class SpeedFamily:
         object.__setattr__(self, "dofs", dofs)
         _check_mass(self.M)
         params = {str(k): _check_value(k, v) for k, v in dict(self.parameters).items()}
-        if set(self.factors) != set(params):
-            raise ValueError(f"factors {sorted(self.factors)} and parameters {sorted(params)} "
+        raw = (list(self.terms) if self.terms else
+               [(key, (f,), t) for f, ts in self.factors.items() for key, t in ts.items()])
+        terms = []
+        for entry in raw:
+            try:
+                key, names, value = entry
+            except (TypeError, ValueError):
+                raise ValueError("a term must be (matrix name, factor names, matrix), got "
+                                 f"{entry!r}") from None
+            names = (names,) if isinstance(names, str) else tuple(names)
+            label = " * ".join(map(repr, names)) or "nothing"
+            if key not in MATRICES:
+                raise ValueError(f"factor {label} multiplies unknown matrix {key!r}; matrices "
+                                 f"are: {', '.join(MATRICES)}")
+            if not names or not all(isinstance(f, str) for f in names):
+                raise ValueError(f"a term of {key} must name one or more factors")
+            terms.append(Term(key, names, checked_matrix(value, f"{key} term of factor "
+                                                                f"{label}", n)))
+        used = {f for t in terms for f in t.factors}
+        if used != set(params):
+            raise ValueError(f"factors {sorted(used)} and parameters {sorted(params)} "
                              "must name the same factors")
-        factors = {}
-        for f, terms in self.factors.items():
-            unknown = set(terms) - set(MATRICES)
-            if unknown:
-                raise ValueError(f"factor {f!r} multiplies unknown matrix {sorted(unknown)[0]!r};"
-                                 f" matrices are: {', '.join(MATRICES)}")
-            factors[f] = MappingProxyType({k: checked_matrix(t, f"{k} term of factor {f!r}", n)
-                                           for k, t in terms.items()})
+        derived: dict = {f: {} for f in params}
+        for t in terms:
+            for f in set(t.factors):
+                rest = list(t.factors)
+                rest.remove(f)
+                d = t.factors.count(f) * _coefficient(rest, params) * t.value
+                derived[f][t.matrix] = d if t.matrix not in derived[f] else derived[f][t.matrix] + d
         object.__setattr__(self, "parameters", MappingProxyType(params))
-        object.__setattr__(self, "factors", MappingProxyType(factors))
+        object.__setattr__(self, "terms", tuple(terms))
+        object.__setattr__(self, "factors", MappingProxyType(
+            {f: MappingProxyType(d) for f, d in derived.items()}))
         object.__setattr__(self, "_dense", None)
 
     @classmethod
     def from_terms(cls, base: Mapping, factors: Mapping | None = None,
-                   parameters: Mapping | None = None, *, dofs=None,
+                   parameters: Mapping | None = None, *, terms=(), dofs=None,
                    name: str | None = None) -> SpeedFamily:
-        """A family whose matrices are ``base[X] + sum_f parameters[f] * factors[f][X]``.
+        """A family whose matrices are ``base[X]`` plus its factor terms at ``parameters``.
 
         Parameters
         ----------
@@ -334,9 +463,12 @@ class SpeedFamily:
             The factor-free part of each matrix (``"M"``, ``"C0"``, ...); a missing
             matrix is zero (``M`` is required).
         factors : mapping of str to mapping of str to matrix, optional
-            For each named factor, the matrices it multiplies.
+            For each named factor, the matrices it multiplies (affine terms).
         parameters : mapping of str to float, optional
             The value of each factor (default 1.0 for a factor not given).
+        terms : sequence of (str, tuple of str, matrix), optional
+            Product terms ``(matrix name, factor names, matrix)``: the matrix times the
+            product of the factors' values (a name given twice: its square).
         dofs, name : optional
             As for :class:`SpeedFamily`.
 
@@ -348,14 +480,23 @@ class SpeedFamily:
         ...     {"k": 3.0})
         >>> float(fam.K0[0, 0])
         4.0
+        >>> pq = brakectl.SpeedFamily.from_terms(
+        ...     {"M": np.eye(1)}, terms=[("K0", ("p", "q"), np.ones((1, 1)))],
+        ...     parameters={"p": 2.0, "q": 3.0})
+        >>> float(pq.K0[0, 0]), float(pq.with_value("q", 0.5).K0[0, 0])
+        (6.0, 1.0)
         """
-        factors = dict(factors or {})
-        values = {f: 1.0 for f in factors}
+        terms = [(key, (f,), t) for f, ts in dict(factors or {}).items()
+                 for key, t in ts.items()] + [
+            (key, (fs,) if isinstance(fs, str) else tuple(fs), t) for key, fs, t in terms]
+        named = list(dict.fromkeys(f for _, fs, _ in terms for f in fs))
+        values = {f: 1.0 for f in named}
         for f, v in dict(parameters or {}).items():
-            if f not in factors:
+            if f not in values:
                 raise ValueError(f"parameter {f!r} multiplies no matrix")
             values[f] = _check_value(f, v)
         unknown = set(base) - set(MATRICES)
+        unknown |= {key for key, _, _ in terms} - set(MATRICES)
         if unknown:
             raise ValueError(f"unknown matrix {sorted(unknown)[0]!r}; matrices are: "
                              f"{', '.join(MATRICES)}")
@@ -363,14 +504,17 @@ class SpeedFamily:
             raise ValueError("the mass matrix M is required")
         n = checked_matrix(base["M"], "M", None).shape[0]
         mats = {}
+        checked = [Term(key, fs, checked_matrix(
+            t, f"{key} term of factor {' * '.join(map(repr, fs))}", n))
+                   for key, fs, t in terms]
         for key in MATRICES:
             total = base.get(key)
-            for f, terms in factors.items():
-                if key in terms:
-                    term = values[f] * checked_matrix(terms[key], f"{key} term of factor {f!r}", n)
+            for t in checked:
+                if t.matrix == key:
+                    term = _coefficient(t.factors, values) * t.value
                     total = term if total is None else total + term
             mats[key] = np.zeros((n, n)) if total is None else total
-        fam = cls(**mats, dofs=dofs, name=name, parameters=values, factors=factors)
+        fam = cls(**mats, dofs=dofs, name=name, parameters=values, terms=tuple(checked))
         object.__setattr__(fam, "_base", MappingProxyType(dict(base)))
         return fam
 
@@ -384,22 +528,29 @@ class SpeedFamily:
         """True when any matrix is stored sparse."""
         return any(is_sparse(getattr(self, key)) for key in MATRICES)
 
+    @property
+    def speed_independent(self) -> bool:
+        """True when no matrix of :data:`SPEED_TERMS` (nor a factor term of one) is nonzero:
+        the poles are the same at every speed."""
+        return not any(_nonzero(getattr(self, k)) for k in SPEED_TERMS) and not any(
+            t.matrix in SPEED_TERMS and _nonzero(t.value) for t in self.terms)
+
     def dense(self) -> SpeedFamily:
         """This family with every matrix a dense ndarray (itself when already dense).
 
         Dense algorithms (eigenvalues of the state matrix, the crossing solver) call this
         once; the conversion is cached.
         """
-        if not self.is_sparse:
+        if not self.is_sparse and not any(is_sparse(t.value) for t in self.terms):
             return self
         if self._dense is None:
             mats = {k: (m.toarray() if is_sparse(m) else m)
                     for k in MATRICES for m in [getattr(self, k)]}
-            factors = {f: {k: (t.toarray() if is_sparse(t) else t) for k, t in terms.items()}
-                       for f, terms in self.factors.items()}
+            terms = tuple(Term(t.matrix, t.factors, t.value.toarray() if is_sparse(t.value)
+                               else t.value) for t in self.terms)
             object.__setattr__(self, "_dense", SpeedFamily(
                 **mats, dofs=self.dofs, name=self.name, parameters=self.parameters,
-                factors=factors))
+                terms=terms))
         return self._dense
 
     def value(self, name: str) -> float:
@@ -416,9 +567,9 @@ class SpeedFamily:
         """
         self._check_factor(name)
         value = _check_value(name, value)
-        return SpeedFamily.from_terms(self._factor_free(), self.factors,
-                                      {**self.parameters, name: value}, dofs=self.dofs,
-                                      name=self.name)
+        return SpeedFamily.from_terms(self._factor_free(), terms=self.terms,
+                                      parameters={**self.parameters, name: value},
+                                      dofs=self.dofs, name=self.name)
 
     def _factor_free(self) -> Mapping:
         """The factor-free part of each matrix (the totals minus the factor terms)."""
@@ -427,9 +578,9 @@ class SpeedFamily:
             base = {}
             for key in MATRICES:
                 total = getattr(self, key)
-                for f, terms in self.factors.items():
-                    if key in terms:
-                        total = total - self.parameters[f] * terms[key]
+                for t in self.terms:
+                    if t.matrix == key:
+                        total = total - _coefficient(t.factors, self.parameters) * t.value
                 base[key] = total
             object.__setattr__(self, "_base", MappingProxyType(base))
         return base
@@ -461,8 +612,8 @@ class SpeedFamily:
             return V.T @ np.asarray(X @ V)
 
         base = {k: proj(X) for k, X in self._factor_free().items()}
-        factors = {f: {k: proj(t) for k, t in terms.items()} for f, terms in self.factors.items()}
-        return SpeedFamily.from_terms(base, factors, self.parameters,
+        terms = [(t.matrix, t.factors, proj(t.value)) for t in self.terms]
+        return SpeedFamily.from_terms(base, terms=terms, parameters=self.parameters,
                                       dofs=tuple(f"r{i + 1}" for i in range(V.shape[1])),
                                       name=name if name is not None else self.name)
 
@@ -479,17 +630,22 @@ class SpeedFamily:
         sparse = ", sparse" if self.is_sparse else ""
         return f"SpeedFamily({label}n={self.n}{extra}{sparse})"
 
+    def arrays(self) -> tuple[np.ndarray, ...]:
+        """The nine matrices, dense, in :data:`MATRICES` order."""
+        d = self.dense()
+        return tuple(getattr(d, k) for k in MATRICES)
+
     def damping(self, speed) -> np.ndarray:
         """``C(speed)``, shape (n, n), or (len(speed), n, n) for an array of speeds."""
         d = self.dense()
         s = check_speed(speed)[..., None, None]
-        return d.C0 + d.C1 / s + s * d.G
+        return laurent([getattr(d, k) for k in DAMPING], s)
 
     def stiffness(self, speed) -> np.ndarray:
         """``K(speed)``, shape (n, n), or (len(speed), n, n) for an array of speeds."""
         d = self.dense()
         s = check_speed(speed)[..., None, None]
-        return d.K0 + s**2 * d.K2
+        return laurent([getattr(d, k) for k in STIFFNESS], s)
 
     def matrices(self, speed: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(M, C, K)`` at one speed (dense)."""
@@ -497,16 +653,15 @@ class SpeedFamily:
 
     def state_matrix(self, speed) -> np.ndarray:
         """First-order ``A = [[0, I], [-M^-1 K, -M^-1 C]]``; batched over an array of speeds."""
-        d = self.dense()
-        return state_matrices((d.M, d.C0, d.C1, d.G, d.K0, d.K2), check_speed(speed))
+        return state_matrices(self.arrays(), check_speed(speed))
 
     def state_matrix_derivative(self, speed: float) -> np.ndarray:
         """``dA/dspeed`` at one speed: ``[[0, 0], [-M^-1 K'(s), -M^-1 C'(s)]]``."""
         d = self.dense()
         s = float(check_speed(speed))
         n = self.n
-        dK = 2 * s * d.K2
-        dC = -d.C1 / s**2 + d.G
+        dK = laurent_derivative([getattr(d, k) for k in STIFFNESS], s)
+        dC = laurent_derivative([getattr(d, k) for k in DAMPING], s)
         dA = np.zeros((2 * n, 2 * n))
         dA[n:, :n] = -np.linalg.solve(d.M, dK)
         dA[n:, n:] = -np.linalg.solve(d.M, dC)

@@ -30,6 +30,7 @@ from brakectl.models.family import (
     check_speed,
     checked_matrix,
     is_sparse,
+    polynomial_speeds,
 )
 
 TERMS = ("A0", "A1", "A2", "A3")
@@ -86,6 +87,11 @@ class StateFamily:
         return len(self.states)
 
     @property
+    def speed_independent(self) -> bool:
+        """True when ``A1 = A2 = A3 = 0``: the poles are the same at every speed."""
+        return not (np.any(self.A1) or np.any(self.A2) or np.any(self.A3))
+
+    @property
     def terms(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """``(A0, A1, A2, A3)``."""
         return self.A0, self.A1, self.A2, self.A3
@@ -116,26 +122,10 @@ class StateFamily:
     def singular_speeds(self) -> np.ndarray:
         """Every real ``speed > 0`` with ``det A(speed) = 0`` (an eigenvalue at 0), sorted.
 
-        ``speed A(speed) = A1 + speed A0 + speed^2 A2 + speed^3 A3`` is a matrix polynomial;
-        its eigenvalues are those of a block companion pencil (size ``d N``, ``d`` its
-        degree), so all are found at once however close two lie. Near-real ones (relative
-        imaginary part below 1e-6) are returned; the caller confirms a sign change.
+        ``speed A(speed) = A1 + speed A0 + speed^2 A2 + speed^3 A3`` is a matrix polynomial:
+        :func:`~brakectl.models.family.polynomial_speeds`.
         """
-        import scipy.linalg
-
-        coef = [self.A1, self.A0, self.A2, self.A3]
-        while len(coef) > 2 and not np.any(coef[-1]):
-            coef.pop()
-        d, n = len(coef) - 1, self.n
-        X = np.eye(d * n)
-        X[-n:, -n:] = coef[-1]
-        Y = np.zeros((d * n, d * n))
-        Y[: (d - 1) * n, n:] = -np.eye((d - 1) * n)
-        Y[-n:, :] = np.hstack(coef[:-1])
-        t = scipy.linalg.eigvals(-Y, X)
-        t = t[np.isfinite(t)]
-        keep = (np.abs(t.imag) <= 1e-6 * np.abs(t)) & (t.real > 0)
-        return np.sort(t.real[keep])
+        return polynomial_speeds([self.A1, self.A0, self.A2, self.A3])
 
     def unit(self, name: str) -> str:
         """SI unit of the named factor (``"-"``: dimensionless or not recorded)."""
@@ -160,21 +150,21 @@ class StateFamily:
 def first_order(family: SpeedFamily) -> StateFamily:
     """The exact first-order form of a quadratic speed family, states ``[q, q']``.
 
-    ``A0 = [[0, I], [-M^-1 K0, -M^-1 C0]]``, ``A1 = [[0, 0], [0, -M^-1 C1]]``,
-    ``A2 = [[0, 0], [0, -M^-1 G]]``, ``A3 = [[0, 0], [-M^-1 K2, 0]]``: ``A(speed)`` equals
+    Each power ``k`` of the speed (-1, 0, 1, 2) has the damping term ``C_k`` and the
+    stiffness term ``K_k`` of the family's table (``C1, C0, G, C2`` and ``Km1, K0, K1, K2``);
+    its first-order term has the lower block row ``[-M^-1 K_k | -M^-1 C_k]`` (and
+    ``A0`` the identity block on top), so ``A(speed)`` equals
     :meth:`SpeedFamily.state_matrix` at every speed.
     """
     family = family.dense()
     n = family.n
     Minv = np.linalg.inv(family.M)
     blocks = []
-    for lower in ((family.K0, family.C0), (None, family.C1), (None, family.G),
-                  (family.K2, None)):
+    # powers 0, -1, 1, 2: the order of A0, A1, A2, A3
+    for c, k in (("C0", "K0"), ("C1", "Km1"), ("G", "K1"), ("C2", "K2")):
         A = np.zeros((2 * n, 2 * n))
-        if lower[0] is not None:
-            A[n:, :n] = -Minv @ lower[0]
-        if lower[1] is not None:
-            A[n:, n:] = -Minv @ lower[1]
+        A[n:, :n] = -Minv @ getattr(family, k)
+        A[n:, n:] = -Minv @ getattr(family, c)
         blocks.append(A)
     blocks[0][:n, n:] = np.eye(n)
     states = (*family.dofs, *(f"{q}_dot" for q in family.dofs))

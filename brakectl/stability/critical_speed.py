@@ -41,7 +41,13 @@ from typing import NamedTuple
 import numpy as np
 import scipy.linalg
 
-from brakectl.models.family import SpeedFamily, as_family, is_sparse, one_blas_thread
+from brakectl.models.family import (
+    DAMPING,
+    SpeedFamily,
+    as_family,
+    one_blas_thread,
+    polynomial_speeds,
+)
 from brakectl.models.params import Params
 from brakectl.models.state_family import StateFamily
 from brakectl.results import ResultSequence, count, describe_model
@@ -178,6 +184,12 @@ model=Params(four_contact))
         return f"CriticalSpeeds({body}, model={describe_model(self.model)})"
 
     @property
+    def speed_independent(self) -> bool:
+        """True when the model does not depend on the speed (no matrix multiplying a power
+        of it is nonzero): its poles, and so its stability, are the same at every speed."""
+        return bool(getattr(as_family(self.model), "speed_independent", False))
+
+    @property
     def lower_end(self) -> str | None:
         """``"unstable at the range's lower end, 0.01 rad/s (2 unstable poles)"`` when the
         model is unstable where the range starts (then that is its critical speed, whatever
@@ -226,6 +238,11 @@ model=Params(four_contact))
                 found += f"; no crossing in {lo:g}..{hi:g} rad/s"
             return (f"band {a:g}..{b:g} Hz: {found}; unstable poles in the band {u0} at "
                     f"{lo:g}, {u1} at {hi:g} rad/s, outside it {o0} and {o1}")
+        if not parts and self.speed_independent:
+            n = self.unstable_poles[0]
+            state = f"unstable at every speed ({count(n, 'unstable pole')})" if n else \
+                "stable at every speed"
+            return f"the model does not depend on the speed: {state}"
         if not parts:
             state = "unstable" if self.unstable_poles[0] else "stable"
             return "; ".join(first + [f"no crossing in {lo:g}..{hi:g} rad/s: {state} "
@@ -234,15 +251,18 @@ model=Params(four_contact))
 
     def to_dict(self) -> dict:
         """``{"critical_speed": ..., "unstable_poles": [at lo, at hi], "crossings": [...],
-        "speed_range": [lo, hi], "summary": ...}`` (JSON-ready; ``critical_speed`` is
-        ``None`` when stable throughout, the range's lower end when unstable there); with a
+        "speed_range": [lo, hi], "summary": ..., "speed_independent": ...}`` (JSON-ready;
+        ``critical_speed`` is ``None`` when stable throughout, the range's lower end when
+        unstable there; ``speed_independent`` true for a model whose poles do not depend on
+        the speed); with a
         band also ``"frequency_band": [lo, hi]`` (Hz) and ``"unstable_outside_band"``
         (``unstable_poles`` then counts the band's modes)."""
         out = {"critical_speed": self.critical_speed,
                "unstable_poles": [int(x) for x in self.unstable_poles],
                "crossings": [c.to_dict() for c in self.crossings],
                "speed_range": [float(x) for x in self.speed_range],
-               "summary": self.summary}
+               "summary": self.summary,
+               "speed_independent": self.speed_independent}
         if self.frequency_band is not None:
             out["frequency_band"] = [float(x) for x in self.frequency_band]
             out["unstable_outside_band"] = [int(x) for x in self.unstable_outside_band]
@@ -257,24 +277,35 @@ model=Params(four_contact))
         return plot_critical_speeds(self, ax=ax, **kwargs)
 
 
-def check_damped(family: SpeedFamily, where: str = "", model=None) -> None:
-    """``CertificationError`` for a model without damping (``C0 = C1 = 0``).
+SKEW_RTOL = 1e-10
+"""A damping matrix with ``|X + X^T| <= SKEW_RTOL max |X|`` is skew (gyroscopic): it adds no
+damping (the tolerance of :func:`~brakectl.models.family.check_gyroscopic`)."""
 
-    With ``C(s) = s G`` alone (gyroscopic, skew) the characteristic polynomial is even in
+
+def _damps(X) -> bool:
+    """True when ``X`` is not skew-symmetric (to :data:`SKEW_RTOL`): it damps."""
+    size = abs(X).max() if X.shape[0] else 0.0
+    if not size > 0:
+        return False
+    return bool(abs(X + X.T).max() > SKEW_RTOL * size)
+
+
+def check_damped(family: SpeedFamily, where: str = "", model=None) -> None:
+    """``CertificationError`` for a model without damping: every damping term (``C1``,
+    ``C0``, ``G``, ``C2``, at the current factor values) skew-symmetric.
+
+    With a skew (gyroscopic) damping alone the characteristic polynomial is even in
     ``lambda``: the poles are symmetric about the imaginary axis, so the model is at best
     marginally stable, its poles on the axis over whole speed intervals, and no crossing
     is isolated -- a count would be decided by rounding. The advice names what gives this
     model damping: the paper's fields for a ``Params`` ``model``, else the family's named
-    factors that scale ``C0`` or ``C1``, or its matrices ``C0``, ``C1``.
+    factors that scale a non-skew damping term, or its matrices ``C0``, ``C1``.
     """
-    def nonzero(X) -> bool:
-        return bool(X.count_nonzero()) if is_sparse(X) else bool(np.any(X))
-
-    if not (nonzero(family.C0) or nonzero(family.C1)):
+    if not any(_damps(getattr(family, k)) for k in DAMPING):
         raise CertificationError(
-            f"{where}the model has no damping (C0 = C1 = 0): it is at best marginally stable, "
-            "with poles on the imaginary axis over whole speed intervals, so no crossing is "
-            f"isolated; {_damping_advice(family, model)}")
+            f"{where}the model has no damping (C0 = C1 = 0, every damping term skew): it is "
+            "at best marginally stable, with poles on the imaginary axis over whole speed "
+            f"intervals, so no crossing is isolated; {_damping_advice(family, model)}")
 
 
 RIGID_RTOL = 1e-9
@@ -294,19 +325,20 @@ modal basis, which holds every 0 Hz undamped mode
 def rigid_body_modes(family: SpeedFamily | StateFamily, lo: float, hi: float) -> int:
     """Number of modes whose pole stays at 0 at every speed of ``[lo, hi]`` (rad/s).
 
-    ``lambda = 0`` is a pole at speed ``s`` iff ``K(s) = K0 + s^2 K2`` is singular (a
-    first-order family: ``A(s)``). A vector ``v`` (or a left one ``w``) with
-    ``K0 v = K2 v = 0`` keeps it there at every speed: the dimension of the common null
-    space, from the singular values of ``[K0; hi^2 K2]`` (its columns for a left null
-    vector) below :data:`RIGID_RTOL` times the largest. Scaling by the range's speeds makes
-    the test bound ``|K(s) v|`` over the whole range; a first-order family stacks
-    ``A0, A1/lo, hi A2, hi^2 A3``.
+    ``lambda = 0`` is a pole at speed ``s`` iff ``K(s) = Km1/s + K0 + s K1 + s^2 K2`` is
+    singular (a first-order family: ``A(s)``). A vector ``v`` (or a left one ``w``) with
+    ``K_k v = 0`` for every stiffness term keeps it there at every speed: the dimension of
+    the common null space, from the singular values of ``[Km1/lo; K0; hi K1; hi^2 K2]`` (its
+    columns for a left null vector) below :data:`RIGID_RTOL` times the largest. Scaling by
+    the range's speeds makes the test bound ``|K(s) v|`` over the whole range; a first-order
+    family stacks ``A0, A1/lo, hi A2, hi^2 A3``.
     """
     if isinstance(family, StateFamily):
         terms = [family.A0, family.A1 / lo, hi * family.A2, hi**2 * family.A3]
     else:
         d = family.dense()
         terms = [np.asarray(d.K0), hi**2 * np.asarray(d.K2)]
+        terms += [c * np.asarray(X) for c, X in ((1 / lo, d.Km1), (hi, d.K1)) if np.any(X)]
     n = terms[0].shape[0]
     out = 0
     for stacked in (np.vstack(terms), np.hstack(terms)):  # right and left null vectors
@@ -329,8 +361,11 @@ def check_no_rigid_body(family: SpeedFamily | StateFamily, lo: float, hi: float,
     r = rigid_body_modes(family, lo, hi)
     if not r:
         return
-    what = ("A0..A3 share a null vector" if isinstance(family, StateFamily)
-            else "K0 and K2 share a null vector")
+    if isinstance(family, StateFamily):
+        what = "A0..A3 share a null vector"
+    else:
+        names = ["K0", *(k for k in ("Km1", "K1") if np.any(getattr(family.dense(), k))), "K2"]
+        what = f"{', '.join(names[:-1])} and {names[-1]} share a null vector"
     if r > 1:
         what = what.replace("a null vector", f"{r} null vectors")
     raise CertificationError(
@@ -345,7 +380,7 @@ def _damping_advice(family: SpeedFamily, model) -> str:
         return "give it damping (d, d_t) or friction (mu and N0 > 0)"
     scaling = []
     for f, terms in family.factors.items():
-        damped = [k for k in ("C0", "C1") if k in terms]
+        damped = [k for k in ("C0", "C1", "G", "C2") if k in terms and _damps(terms[k])]
         if damped:
             scaling.append(f"{f} = {family.parameters[f]:g} (scales {', '.join(damped)})")
     if scaling:
@@ -611,9 +646,12 @@ speed, where ``K(s)`` vanishes on a plane; ``det K`` touches zero, so its sign c
 
 
 def divergences(family, lo, hi) -> list[Crossing]:
-    """Real eigenvalues through 0: speeds where ``det K(s) = 0``, ``K(s) = K0 + s^2 K2``.
+    """Real eigenvalues through 0: speeds where ``det K(s) = 0``,
+    ``K(s) = Km1/s + K0 + s K1 + s^2 K2``.
 
-    Every such ``s^2`` is an eigenvalue of the pencil ``K0 v = -s^2 K2 v``, so all are found
+    ``s K(s) = Km1 + s K0 + s^2 K1 + s^3 K2`` is a matrix polynomial: every such ``s`` is an
+    eigenvalue of its companion pencil (:func:`~brakectl.models.family.polynomial_speeds`;
+    with ``K2`` alone, ``s^2`` of the pencil ``K0 v = -s^2 K2 v``), so all are found
     at once however close two lie (a grid of ``det K`` signs misses a pair between two
     samples, e.g. a narrow stable window). Each real one in range is kept where ``det K``
     changes sign across it and polished by ``brentq``. ``K`` is constant for every brake.
@@ -630,11 +668,16 @@ def divergences(family, lo, hi) -> list[Crossing]:
         def det(x):
             return np.linalg.det(family.state_matrix(x))
     else:
-        if not np.any(family.K2):
+        laurent_terms = np.any(family.Km1) or np.any(family.K1)
+        if not (laurent_terms or np.any(family.K2)):
             return []
-        t = scipy.linalg.eigvals(family.K0, -family.K2)
-        t = t[np.isfinite(t)]
-        cands = np.sqrt(np.sort(t.real[(np.abs(t.imag) <= 1e-6 * np.abs(t)) & (t.real > 0)]))
+        if laurent_terms:
+            cands = polynomial_speeds([family.Km1, family.K0, family.K1, family.K2])
+        else:
+            t = scipy.linalg.eigvals(family.K0, -family.K2)
+            t = t[np.isfinite(t)]
+            cands = np.sqrt(np.sort(t.real[(np.abs(t.imag) <= 1e-6 * np.abs(t))
+                                           & (t.real > 0)]))
 
         def det(x):
             return np.linalg.det(family.stiffness(x))

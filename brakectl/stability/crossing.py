@@ -32,7 +32,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from brakectl.models.family import SpeedFamily
+from brakectl.models.family import MATRICES, SpeedFamily, laurent, laurent_derivative, split
 from brakectl.models.state_family import StateFamily
 
 if TYPE_CHECKING:
@@ -66,21 +66,21 @@ at n = 400, LU 4 s at load 12; the removed numpy Newton took 1.8 s there)."""
 def crossing_equations(x, mats, c, scale):
     """Residual of the crossing equations as a CasADi expression (SX or MX).
 
-    ``x = (s, omega, Re v, Im v)``; ``mats = (M, C0, C1, G, K0, K2)`` are ``n x n``
-    CasADi expressions (numbers, symbols, or expressions of design parameters),
+    ``x = (s, omega, Re v, Im v)``; ``mats``, the nine matrices in
+    :data:`~brakectl.models.family.MATRICES` order, are ``n x n`` CasADi expressions (numbers, symbols, or expressions of design parameters),
     ``c = (Re c, Im c)`` the normalisation vector and ``scale`` the residual scale. The
     one statement of the equations: the rootfinder, the sensitivities and the design NLPs
     (:mod:`brakectl.design`) all use it.
     """
     import casadi as ca  # imported where a crossing is first solved, not with the module
 
-    M, C0, C1, G, K0, K2 = mats
+    M, C, K = split(mats)
     n = M.shape[0]
     s, w = x[0], x[1]
     vr, vi = x[2 : 2 + n], x[2 + n : 2 + 2 * n]
     cr, ci = c
-    Qr = K0 + s**2 * K2 - w**2 * M
-    Qi = w * (C0 + C1 / s + s * G)
+    Qr = laurent(K, s) - w**2 * M
+    Qi = w * laurent(C, s)
     return ca.vertcat(
         (ca.mtimes(Qr, vr) - ca.mtimes(Qi, vi)) / scale,
         (ca.mtimes(Qr, vi) + ca.mtimes(Qi, vr)) / scale,
@@ -105,13 +105,17 @@ def state_crossing_equations(x, terms, c, scale):
     s, w = x[0], x[1]
     vr, vi = x[2 : 2 + n], x[2 + n : 2 + 2 * n]
     cr, ci = c
-    A = A0 + A1 / s + s * A2 + s**2 * A3
+    A = laurent((A1, A0, A2, A3), s)
     return ca.vertcat(
         (ca.mtimes(A, vr) + w * vi) / scale,
         (ca.mtimes(A, vi) - w * vr) / scale,
         ca.dot(cr, vr) + ca.dot(ci, vi) - 1,
         ca.dot(cr, vi) - ca.dot(ci, vr),
     )
+
+
+_K = len(MATRICES)
+"""Matrices of a speed family in the parameter vector of its rootfinder."""
 
 
 @functools.cache
@@ -126,16 +130,16 @@ def crossing_rootfinder(n: int) -> ca.Function:
     opts = NEWTON_OPTIONS
     if n <= SX_MAX_N:
         x = ca.SX.sym("x", 2 * n + 2)
-        p = ca.SX.sym("p", 6 * n * n + 2 * n + 1)
+        p = ca.SX.sym("p", _K * n * n + 2 * n + 1)
         g = ca.Function("crossing_residual", [x, p],
-                        [crossing_equations(x, *unpack_symbols(p, n, 6))])
+                        [crossing_equations(x, *unpack_symbols(p, n, _K))])
         return ca.rootfinder("crossing", "newton", g, opts)
     # Newton runs in x / d, d = (speed0, omega0, 1, ..., 1) from the start: the step
     # tolerance is then relative for speed and frequency (an absolute 1e-12 on omega ~ 3e4
     # rad/s is below its rounding, and Newton ran all 50 iterations).
     xs = ca.MX.sym("x_scaled", 2 * n + 2)
     d = ca.MX.sym("d", 2 * n + 2)
-    mats = [ca.MX.sym(name, n, n) for name in ("M", "C0", "C1", "G", "K0", "K2")]
+    mats = [ca.MX.sym(name, n, n) for name in MATRICES]
     c = (ca.MX.sym("c_re", n), ca.MX.sym("c_im", n))
     scale = ca.MX.sym("scale")
     g = ca.Function("crossing_residual", [xs, d, *mats, *c, scale],
@@ -143,15 +147,15 @@ def crossing_rootfinder(n: int) -> ca.Function:
     rf = ca.rootfinder("crossing_matrices", "newton", g,
                        {**opts, "linear_solver": "lapacklu", "max_iter": _MX_MAX_ITER})
     x0 = ca.MX.sym("x0", 2 * n + 2)
-    p = ca.MX.sym("p", 6 * n * n + 2 * n + 1)
-    mats_p, c_p, scale_p = unpack_symbols(p, n, 6)
+    p = ca.MX.sym("p", _K * n * n + 2 * n + 1)
+    mats_p, c_p, scale_p = unpack_symbols(p, n, _K)
     d0 = ca.vertcat(ca.fmax(ca.fabs(x0[:2]), 1e-300), ca.DM.ones(2 * n))
     return ca.Function("crossing", [x0, p], [d0 * rf(x0 / d0, d0, *mats_p, *c_p, scale_p)])
 
 
 def unpack_symbols(p, n: int, k: int):
     """``(matrices, (Re c, Im c), scale)`` from a symbolic parameter vector packed by
-    :func:`pack_parameters`: ``k`` matrices of ``n x n`` (6 of a speed family, 4 of a
+    :func:`pack_parameters`: ``k`` matrices of ``n x n`` (the nine of a speed family, 4 of a
     first-order one), then ``Re c``, ``Im c`` and the scale (entries after it are ignored)."""
     import casadi as ca
 
@@ -204,23 +208,22 @@ class CrossingSolution:
 def qep_matrix(mats, lam, speed) -> np.ndarray:
     """``Q(lambda, s) = lambda^2 M + lambda C(s) + K(s)``; batched over leading axes.
 
-    ``mats`` is ``(M, C0, C1, G, K0, K2)`` (see
+    ``mats`` is the nine matrices in :data:`~brakectl.models.family.MATRICES` order (see
     :func:`brakectl.stability.hurwitz.family_arrays`) or a :class:`SpeedFamily`; for a
     :class:`StateFamily` it is ``lambda I - A(s)``.
     """
     if isinstance(mats, StateFamily):
         lam = np.asarray(lam)[..., None, None]
         return lam * np.eye(mats.n) - mats.state_matrix(speed)
-    M, C0, C1, G, K0, K2 = _arrays(mats)
+    M, C, K = split(_arrays(mats))
     lam = np.asarray(lam)[..., None, None]
     s = np.asarray(speed, dtype=float)[..., None, None]
-    return lam**2 * M + lam * (C0 + C1 / s + s * G) + K0 + s**2 * K2
+    return lam**2 * M + lam * laurent(C, s) + laurent(K, s)
 
 
 def _arrays(mats):
     if isinstance(mats, SpeedFamily):
-        d = mats.dense()  # the solver's algebra is dense (``lam * M`` on a sparse M is a matmul)
-        return d.M, d.C0, d.C1, d.G, d.K0, d.K2
+        return mats.arrays()  # the solver's algebra is dense (``lam * M`` on sparse is a matmul)
     return mats
 
 
@@ -235,20 +238,20 @@ def residual_scale(mats, speed, omega) -> np.ndarray:
     if isinstance(mats, StateFamily):
         a = np.abs(mats.state_matrix(speed)).max(axis=(-2, -1))
         return np.maximum(a, np.abs(np.asarray(omega, dtype=float)))
-    M, C0, C1, G, K0, K2 = _arrays(mats)
+    M, C, K = split(_arrays(mats))
     s = np.asarray(speed, dtype=float)[..., None, None]
     big = np.abs(np.asarray(omega, dtype=float))
-    k = np.abs(K0 + s**2 * K2).max(axis=(-2, -1))
-    c = np.abs(C0 + C1 / s + s * G).max(axis=(-2, -1))
+    k = np.abs(laurent(K, s)).max(axis=(-2, -1))
+    c = np.abs(laurent(C, s)).max(axis=(-2, -1))
     return np.maximum.reduce([k, big**2 * np.abs(M).max(axis=(-2, -1)), big * c])
 
 
 def pack_parameters(mats, c, scale) -> np.ndarray:
-    """CasADi parameter vector(s): the six matrices column-major, ``Re c``, ``Im c``, scale.
+    """CasADi parameter vector(s): the nine matrices column-major, ``Re c``, ``Im c``, scale.
 
     With batched ``mats`` (each (m, n, n)), ``c`` (m, n) and ``scale`` (m,) the result has
-    one column per member, shape (6 n^2 + 2 n + 1, m). For a first-order family the four
-    matrices ``A0..A3`` take the place of the six (4 N^2 + 2 N + 1 entries).
+    one column per member, shape (9 n^2 + 2 n + 1, m). For a first-order family the four
+    matrices ``A0..A3`` take the place of the nine (4 N^2 + 2 N + 1 entries).
     """
     mats = mats.terms if isinstance(mats, StateFamily) else _arrays(mats)
     batch = mats[0].shape[:-2]
@@ -318,11 +321,11 @@ def eigenvalue_slope(mats, lam, speed) -> np.ndarray:
             np.asarray(speed, dtype=float))
         num = np.einsum("...i,...ij,...j->...", u.conj(), dA, v)
         return num / np.einsum("...i,...i->...", u.conj(), v)
-    M, C0, C1, G, K0, K2 = _arrays(mats)
+    M, C, K = split(_arrays(mats))
     lam = np.asarray(lam)[..., None, None]
     s = np.asarray(speed, dtype=float)[..., None, None]
-    dQ_ds = lam * (-C1 / s**2 + G) + 2 * s * K2
-    dQ_dl = 2 * lam * M + C0 + C1 / s + s * G
+    dQ_ds = lam * laurent_derivative(C, s) + laurent_derivative(K, s)
+    dQ_dl = 2 * lam * M + laurent(C, s)
     num = np.einsum("...i,...ij,...j->...", u.conj(), dQ_ds, v)
     den = np.einsum("...i,...ij,...j->...", u.conj(), dQ_dl, v)
     return -num / den

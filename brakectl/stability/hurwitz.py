@@ -2,15 +2,27 @@
 
 For a 2-DOF member of :class:`~brakectl.models.family.SpeedFamily`,
 ``det(lambda^2 M + lambda C(s) + K(s)) = a4 lambda^4 + ... + a0`` with every ``a_k`` a
-Laurent polynomial in the speed ``s`` (``C`` holds ``1/s`` and ``s`` terms, ``K`` an
-``s^2`` term). ``A_k(s) = s^2 a_k(s)`` are ordinary polynomials, computed here exactly
-(up to rounding of the products of matrix entries) from the matrices.
+Laurent polynomial in the speed ``s`` (``C`` and ``K`` hold powers ``-1 .. 2`` of ``s``).
+Multiplying the pencil by ``s`` clears the ``1/s``: ``s Q(lambda, s)`` is a polynomial
+pencil of degree 3 in ``s``, so ``A_k(s) = s^2 a_k(s)`` are ordinary polynomials of degree
+at most 6 and ``s^6 D3`` one of degree at most 18, computed here exactly (up to rounding of
+the products of matrix entries) from the matrices.
 
 With ``a4 > 0`` the quartic is Hurwitz-stable iff every ``a_k > 0`` and the Hurwitz
 determinant ``D3 = a3 a2 a1 - a4 a1^2 - a0 a3^2 > 0``. An eigenvalue can therefore
 cross the imaginary axis only where ``a0 = 0`` (through ``lambda = 0``) or ``D3 = 0``
 (a pair ``+-i omega`` with ``omega^2 = a1 / a3 > 0``). ``s^6 D3`` is a polynomial in
 ``s``: its real roots are the only possible crossing speeds, which gives an exact count.
+
+**Any polynomial pencil.** :func:`pencil_hurwitz` does the same for a 2-DOF pencil given by
+polynomial coefficient arrays in any variable ``t`` (``M``, ``C``, ``K`` each shape
+``(..., L, 2, 2)``, ascending powers of ``t``, ``M`` may vary too): it returns the Hurwitz
+numerator ``D3(t)`` and the characteristic coefficients ``a_k(t)`` as polynomials in ``t``
+(degrees ``2 (L - 1)`` and ``6 (L - 1)``). A sweep in another parameter builds the pencil in
+that parameter (clearing its denominators first, as the speed path does with ``s``) and
+calls it; :func:`characteristic_coefficients` and :func:`hurwitz_numerator` are that call
+on ``s Q(lambda, s)``. Stability needs ``a4 > 0`` (``det M``) as well; a sweep where ``M``
+varies checks it on the range.
 
 Examples
 --------
@@ -19,6 +31,14 @@ Examples
 >>> P = hurwitz_numerator(brakectl.brake_family(brakectl.preset("paper")))
 >>> bool(polyval(P, 5.0) > 0), bool(polyval(P, 8.0) < 0)   # stable at 5, not at 8 rad/s
 (True, True)
+>>> import numpy as np
+>>> from brakectl.stability.hurwitz import pencil_hurwitz
+>>> M = np.eye(2)[None]                                  # constant mass, L = 2 below
+>>> C = np.stack([0.1 * np.eye(2), np.zeros((2, 2))])    # C(t) = 0.1 I
+>>> K = np.stack([np.diag([1.0, 4.0]), [[0.0, 1.0], [-1.0, 0.0]]])   # K(t) = K0 + t J
+>>> D3, a = pencil_hurwitz(M, C, K)
+>>> D3.shape, a.shape                                    # degrees 2 (L-1), 6 (L-1) in t
+((3,), (5, 2))
 """
 
 from __future__ import annotations
@@ -51,11 +71,85 @@ def _pmul2d(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def family_arrays(families) -> tuple[np.ndarray, ...]:
-    """``(M, C0, C1, G, K0, K2)`` of one family (each (n, n)) or a list (each (m, n, n))."""
-    names = ("M", "C0", "C1", "G", "K0", "K2")
+    """The nine matrices (:data:`~brakectl.models.family.MATRICES` order) of one family (each
+    (n, n)) or a list (each (m, n, n))."""
     if isinstance(families, SpeedFamily):
-        return tuple(getattr(families.dense(), k) for k in names)
-    return tuple(np.stack([getattr(f.dense(), k) for f in families]) for k in names)
+        return families.arrays()
+    return tuple(np.stack(x) for x in zip(*(f.arrays() for f in families), strict=True))
+
+
+def _pad(a: np.ndarray, length: int) -> np.ndarray:
+    a = np.asarray(a, dtype=float)
+    if a.shape[-3] == length:
+        return a
+    pad = [(0, 0)] * a.ndim
+    pad[-3] = (0, length - a.shape[-3])
+    return np.pad(a, pad)
+
+
+def pencil_coefficients(M, C, K) -> np.ndarray:
+    """Coefficients of ``det(lambda^2 M(t) + lambda C(t) + K(t))`` as polynomials in ``t``.
+
+    ``M``, ``C``, ``K`` are 2-DOF polynomial matrices in ``t``, shape ``(..., L, 2, 2)``
+    (ascending powers; different ``L`` are padded with zeros, leading axes broadcast).
+    Returns shape ``(..., 5, 2 L - 1)``: ``[..., k, power of t]`` of ``a_k(t)``, the
+    coefficient of ``lambda^k``.
+    """
+    L = max(np.shape(X)[-3] for X in (M, C, K))
+    M, C, K = (_pad(X, L) for X in (M, C, K))
+    if M.shape[-1] != 2 or M.shape[-2] != 2:
+        raise ValueError(f"the Hurwitz count needs a 2-DOF model, this one has {M.shape[-1]}")
+    lead = np.broadcast_shapes(M.shape[:-3], C.shape[:-3], K.shape[:-3])
+    # Q_ij(lambda, t) as a grid [..., i, j, power of lambda, power of t]
+    g = np.zeros(lead + (2, 2, 3, L))
+    for k, X in enumerate((K, C, M)):
+        g[..., k, :] = np.moveaxis(np.broadcast_to(X, lead + X.shape[-3:]), -3, -1)
+    return (_pmul2d(g[..., 0, 0, :, :], g[..., 1, 1, :, :])
+            - _pmul2d(g[..., 0, 1, :, :], g[..., 1, 0, :, :]))
+
+
+def hurwitz_of(A: np.ndarray) -> np.ndarray:
+    """``D3 = a3 a2 a1 - a4 a1^2 - a0 a3^2`` of characteristic coefficients ``A``
+    (``(..., 5, D)`` polynomials, last axis ascending powers): shape ``(..., 3 D - 2)``."""
+    A0, A1, A2, A3, A4 = (A[..., k, :] for k in range(5))
+    return _pmul(_pmul(A1, A2), A3) - _pmul(_pmul(A4, A1), A1) - _pmul(_pmul(A0, A3), A3)
+
+
+def pencil_hurwitz(M, C, K) -> tuple[np.ndarray, np.ndarray]:
+    """``(D3, a)``: the Hurwitz numerator and the characteristic coefficients of a 2-DOF
+    polynomial pencil ``lambda^2 M(t) + lambda C(t) + K(t)`` in any variable ``t``.
+
+    Parameters
+    ----------
+    M, C, K : array_like, shape (..., L, 2, 2)
+        Ascending powers of ``t`` (``M[..., l]`` multiplies ``t^l``); ``M`` may vary with
+        ``t``. Leading axes batch several pencils.
+
+    Returns
+    -------
+    D3 : ndarray, shape (..., 6 L - 5)
+        ``a3 a2 a1 - a4 a1^2 - a0 a3^2`` as a polynomial in ``t`` (ascending powers). With
+        every ``a_k > 0`` the pencil is stable iff ``D3 > 0``; a pair ``+-i omega`` crosses
+        the axis only at a real root of ``D3``, with ``omega^2 = a1 / a3``.
+    a : ndarray, shape (..., 5, 2 L - 1)
+        ``a[..., k, :]``: the coefficient of ``lambda^k`` of the characteristic polynomial
+        as a polynomial in ``t`` (``a0 = det K`` vanishes where a real pole crosses 0).
+    """
+    A = pencil_coefficients(M, C, K)
+    return hurwitz_of(A), A
+
+
+def speed_pencil(families) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``s Q(lambda, s)`` of one family or a list as polynomial coefficient arrays in the
+    speed ``s`` (``(..., 4, 2, 2)`` each): ``M s``, ``C1 + C0 s + G s^2 + C2 s^3``,
+    ``Km1 + K0 s + K1 s^2 + K2 s^3``."""
+    from brakectl.models.family import split
+
+    M, C, K = split(family_arrays(families))
+    if M.shape[-1] != 2:
+        raise ValueError(f"the Hurwitz count needs a 2-DOF model, this one has {M.shape[-1]}")
+    zero = np.zeros_like(M)
+    return np.stack([zero, M, zero, zero], axis=-3), np.stack(C, axis=-3), np.stack(K, axis=-3)
 
 
 def characteristic_coefficients(families) -> np.ndarray:
@@ -63,19 +157,7 @@ def characteristic_coefficients(families) -> np.ndarray:
 
     ``families`` is one 2-DOF :class:`SpeedFamily` or a list of them (batched).
     """
-    M, C0, C1, G, K0, K2 = family_arrays(families)
-    if M.shape[-1] != 2:
-        raise ValueError(f"the Hurwitz count needs a 2-DOF model, this one has {M.shape[-1]}")
-    # s * Q_ij(lambda, s) as a grid [..., i, j, power of lambda, power of s]
-    g = np.zeros(M.shape + (3, 4))
-    g[..., 2, 1] = M
-    g[..., 1, 0] = C1
-    g[..., 1, 1] = C0
-    g[..., 1, 2] = G
-    g[..., 0, 1] = K0
-    g[..., 0, 3] = K2
-    return (_pmul2d(g[..., 0, 0, :, :], g[..., 1, 1, :, :])
-            - _pmul2d(g[..., 0, 1, :, :], g[..., 1, 0, :, :]))
+    return pencil_coefficients(*speed_pencil(families))
 
 
 def hurwitz_numerator(families) -> np.ndarray:
@@ -83,9 +165,7 @@ def hurwitz_numerator(families) -> np.ndarray:
 
     Its positive roots are the candidate crossing speeds.
     """
-    A = characteristic_coefficients(families)
-    A0, A1, A2, A3, A4 = (A[..., k, :] for k in range(5))
-    return _pmul(_pmul(A1, A2), A3) - _pmul(_pmul(A4, A1), A1) - _pmul(_pmul(A0, A3), A3)
+    return hurwitz_of(characteristic_coefficients(families))
 
 
 def polyval(coef: np.ndarray, s) -> np.ndarray:
@@ -213,22 +293,17 @@ def _lsub(a: list, b: list) -> list:
     return [(a[i] if i < len(a) else 0) - (b[i] if i < len(b) else 0) for i in range(n)]
 
 
-def exact_numerator(family: SpeedFamily) -> list[Fraction]:
-    """``s^6 D3(s)`` of the float matrices of a 2-DOF family in exact rational arithmetic.
+def exact_pencil_numerator(M, C, K) -> list[Fraction]:
+    """:func:`pencil_hurwitz`'s ``D3`` of one 2-DOF pencil (``(L, 2, 2)`` float arrays) in
+    exact rational arithmetic: coefficients in increasing powers of the variable."""
+    L = max(len(X) for X in (M, C, K))
+    M, C, K = (_pad(X, L) for X in (M, C, K))
 
-    Coefficients in increasing powers; no rounding at all, so its signs and real roots
-    are those of the model exactly as stored.
-    """
-    M, C0, C1, G, K0, K2 = (np.asarray(X, dtype=float) for X in family_arrays(family))
-    if M.shape != (2, 2):
-        raise ValueError(f"the Hurwitz count needs a 2-DOF model, this one has {M.shape[-1]}")
-
-    def q(i, j):  # s Q_ij as [power of lambda][power of s]
-        f = [Fraction(float(X[i, j])) for X in (M, C0, C1, G, K0, K2)]
-        return [[0, f[4], 0, f[5]], [f[2], f[1], f[3], 0], [0, f[0], 0, 0]]
+    def q(i, j):  # Q_ij as [power of lambda][power of t]
+        return [[Fraction(float(X[p, i, j])) for p in range(L)] for X in (K, C, M)]
 
     def bmul(x, y):
-        out = [[0] * 7 for _ in range(5)]
+        out = [[0] * (2 * L - 1) for _ in range(5)]
         for i in range(3):
             for j in range(3):
                 out[i + j] = [u + v for u, v in zip(out[i + j], _lmul(x[i], y[j]), strict=True)]
@@ -238,6 +313,15 @@ def exact_numerator(family: SpeedFamily) -> list[Fraction]:
                                                        bmul(q(0, 1), q(1, 0)), strict=True))
     return _lsub(_lsub(_lmul(_lmul(a1, a2), a3), _lmul(_lmul(a4, a1), a1)),
                  _lmul(_lmul(a0, a3), a3))
+
+
+def exact_numerator(family: SpeedFamily) -> list[Fraction]:
+    """``s^6 D3(s)`` of the float matrices of a 2-DOF family in exact rational arithmetic.
+
+    Coefficients in increasing powers; no rounding at all, so its signs and real roots
+    are those of the model exactly as stored.
+    """
+    return exact_pencil_numerator(*speed_pencil(family))
 
 
 def exact_value(coef: list, s: float) -> Fraction:
@@ -333,7 +417,7 @@ def sign_margin(family: SpeedFamily, s: float) -> tuple[Fraction, Fraction]:
     """
     mats = [np.asarray(X, dtype=float) for X in family_arrays(family)]
     x = Fraction(float(s))
-    n = 6 * 4
+    n = len(mats) * 4
 
     def leaf(k, i, j):
         v = Fraction(float(mats[k][i, j]))
@@ -350,9 +434,15 @@ def sign_margin(family: SpeedFamily, s: float) -> tuple[Fraction, Fraction]:
     def scale(u, c):
         return (u[0] * c, [p * c for p in u[1]])
 
+    def laurent_at(terms):  # t[0] / x + t[1] + x t[2] + x^2 t[3]
+        out = scale(terms[0], 1 / x)
+        for t, c in zip(terms[1:], (1, x, x * x), strict=True):
+            out = add(out, scale(t, c))
+        return out
+
     def q(i, j):  # [constant, lambda, lambda^2] coefficients of Q_ij at s
-        M, C0, C1, G, K0, K2 = (leaf(k, i, j) for k in range(6))
-        return [add(K0, scale(K2, x * x)), add(add(C0, scale(C1, 1 / x)), scale(G, x)), M]
+        M, *rest = (leaf(k, i, j) for k in range(len(mats)))
+        return [laurent_at(rest[4:]), laurent_at(rest[:4]), M]
 
     zero = (Fraction(0), [Fraction(0)] * n)
     a = [zero] * 5

@@ -63,9 +63,10 @@ class _Parts:
     ``terms`` holds, for ``A1, A2, A3`` (``None`` where zero), ``(rows, P, cols)``: the only
     nonzero block of ``A_k`` is ``A_k[rows, cols] = P``. A first-order family
     (:class:`StateFamily`) has full blocks; a quadratic family's exact first-order form
-    (:func:`brakectl.models.state_family.first_order`) has ``-M^-1 C1`` and ``-M^-1 G`` in
-    the lower right and ``-M^-1 K2`` in the lower left block, so its projections ``Y A_k X``
-    cost a block-row product of size ``n`` instead of ``2n``.
+    (:func:`brakectl.models.state_family.first_order`) has only the lower block row
+    ``[-M^-1 K_k | -M^-1 C_k]`` of each power ``k`` (``Km1, C1``; ``K1, G``; ``K2, C2``), and
+    only its nonzero half where the other is zero (e.g. ``-M^-1 K2`` in the lower left block),
+    so its projections ``Y A_k X`` cost a block-row product of size ``n`` instead of ``2n``.
     """
 
     a0: np.ndarray
@@ -92,9 +93,16 @@ class _Parts:
         a0 = np.zeros((2 * n, 2 * n))
         a0[top, low] = np.eye(n)
         a0[low, top], a0[low, low] = part(family.K0), part(family.C0)
-        blocks = ((family.C1, low), (family.G, low), (family.K2, top))
-        return cls(a0, tuple((low, part(X), cols) if np.any(X) else None
-                             for X, cols in blocks))
+
+        def term(K, C):  # the lower block row [-M^-1 K | -M^-1 C], or its nonzero half
+            k, c = np.any(K), np.any(C)
+            if k and c:
+                return (low, np.hstack([part(K), part(C)]), slice(None))
+            return (low, part(K), top) if k else (low, part(C), low) if c else None
+
+        return cls(a0, tuple(term(K, C) for K, C in ((family.Km1, family.C1),
+                                                     (family.K1, family.G),
+                                                     (family.K2, family.C2))))
 
     def state_matrix(self, s: float) -> np.ndarray:
         A = self.a0.copy()

@@ -47,7 +47,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from brakectl.models.family import MATRICES, SpeedFamily, is_sparse
+from brakectl.models.family import (
+    MATRICES,
+    SpeedFamily,
+    is_sparse,
+    laurent,
+    laurent_derivative,
+    split,
+)
 from brakectl.models.reduction import UndampedModes, same_storage, undamped_modes
 from brakectl.stability.certification import CertificationError
 
@@ -121,8 +128,8 @@ class _Full:
 
     def parts(self, s: float):
         """``(M, C(s), K(s))``."""
-        M, C0, C1, G, K0, K2 = self.mats
-        return M, C0 + C1 / s + s * G, K0 + (s * s) * K2
+        M, C, K = split(self.mats)
+        return M, laurent(C, s), laurent(K, s)
 
     def Q(self, lam: complex, s: float):
         M, C, K = self.parts(s)
@@ -213,11 +220,12 @@ class _Full:
         """``Re d lambda / d s`` from the full right mode shape ``x`` and a left one by one
         step of inverse iteration on ``Q^H``."""
         M, C, _ = self.parts(s)
-        _, _, C1, G, _, K2 = self.mats
+        _, Cs, Ks = split(self.mats)
         dQl = 2 * lam * (M @ x) + C @ x
         u = self.solve(lam, s, dQl, adjoint=True)
         u = dQl if u is None else u
-        dQs = lam * (-(C1 @ x) / s**2 + G @ x) + 2 * s * (K2 @ x)
+        dQs = (lam * laurent_derivative([X @ x for X in Cs], s)
+               + laurent_derivative([X @ x for X in Ks], s))
         return float((-(u.conj() @ dQs) / (u.conj() @ dQl)).real)
 
 
