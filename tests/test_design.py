@@ -64,16 +64,18 @@ def test_symbolic_matrices_entry_by_entry(values, model):
     import casadi as ca
 
     from brakectl.design.space import brake_matrices_ca
+    from brakectl.models.family import MATRICES
 
     fam = brakectl.brake_family(make_params(values, model))
     theta = ca.DM([values[k] for k in BRAKE_FIELDS])
     got = [np.asarray(ca.DM(X)) for X in brake_matrices_ca(theta, model)]
-    for name, g in zip(("M", "C0", "C1", "G", "K0", "K2"), got, strict=True):
+    for name, g in zip(MATRICES, got, strict=True):
         np.testing.assert_allclose(g, getattr(fam, name), rtol=1e-15, atol=0, err_msg=name)
     speed = 3.7  # against the spec's C(s) and K(s), a third independent typing
     with mpmath.workdps(30):
         _, C, K = spec_matrices(values, model, mpmath.mpf(speed))
-    M, C0, C1, G, K0, _ = got
+    M, C1, C0, G, C2, Km1, K0, K1, K2 = got
+    assert not (C2.any() or Km1.any() or K1.any() or K2.any())  # the brake has none of them
     np.testing.assert_allclose(C0 + C1 / speed + speed * G, np.array(C, dtype=float),
                                rtol=1e-14)
     np.testing.assert_allclose(K0, np.array(K, dtype=float), rtol=1e-15)

@@ -178,8 +178,8 @@ def _bad_files(tmp_path, mats):
         "invalid-toml": (toml("t1.toml", "name = \n"), r"t1.toml: invalid TOML"),
         "unknown-top-key": (toml("t2.toml", 'nme = "x"\n[matrices]\nM = "good.npz:M"\n'),
                             r"t2.toml: unknown key 'nme'"),
-        "unknown-matrix-key": (toml("t3.toml", '[matrices]\nM = "good.npz:M"\nK1 = '
-                                    '"good.npz:K0"\n'), r"t3.toml: unknown matrix 'K1'"),
+        "unknown-matrix-key": (toml("t3.toml", '[matrices]\nM = "good.npz:M"\nK3 = '
+                                    '"good.npz:K0"\n'), r"t3.toml: unknown matrix 'K3'"),
         "unknown-term-key": (toml("t4.toml", '[matrices]\nM = "good.npz:M"\nK0 = { file = '
                                   '"good.npz:K0", scale = 2 }\n'),
                              r"t4.toml: K0: unknown key 'scale' in a term"),

@@ -254,9 +254,12 @@ def test_report_of_a_sparse_and_a_mixed_model_says_what_the_dense_one_says(model
 
     ref, storage = text(models["dense"])
     assert any("7.88" in str(b) for b in ref)  # the crossing is in it
-    assert storage == ["dense"] * 6
-    for kind, expect in (("sparse", ["sparse"] * 5 + ["dense"]),  # K2: missing, a zero
-                         ("mixed", ["sparse"] + ["dense"] * 5)):
+    assert storage == ["dense"] * 9  # the nine matrices, in MATRICES order
+    given = {"M", "C0", "C1", "G", "K0"}  # the sparse model's; the others missing, zeros
+    from brakectl.models.family import MATRICES
+
+    for kind, expect in (("sparse", ["sparse" if k in given else "dense" for k in MATRICES]),
+                         ("mixed", ["sparse"] + ["dense"] * 8)):
         assert text(models[kind]) == (ref, expect)
 
 

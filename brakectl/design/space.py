@@ -5,9 +5,11 @@ fields of :class:`~brakectl.models.params.BrakeParams` (the gear, load and initi
 do not enter the brake's matrices) and the matrices of :func:`brakectl.brake_family` are
 typed here once more as CasADi expressions of them (tested entry by entry against it).
 For a :class:`~brakectl.models.family.SpeedFamily` with named factors
-(``family.parameters``, ``family.factors``) the matrices are affine in
-the factors by construction: ``mats(theta) = A0 + sum_j theta_j T_j`` with ``T_j`` the
-matrices factor ``j`` multiplies (``family.factors[j]``), as the model file composes them.
+(``family.parameters``, ``family.terms``) the matrices are polynomial in the factors by
+construction: ``X(theta) = X0 + sum_t prod_j theta_j^e_tj T_t`` over the family's terms
+``t`` (a matrix ``T_t`` times a product of factors; affine for ``times = NAME``), as the
+model file composes them. All nine matrices of the family
+(:data:`~brakectl.models.family.MATRICES`) are carried.
 
 Every CasADi function of this room is built once per model kind and size (this module's
 :meth:`DesignSpace.key`) and called with the numbers of a particular model as parameters.
@@ -36,7 +38,8 @@ BRAKE_FIELDS = tuple(f.name for f in dataclasses.fields(BrakeParams))
 
 
 def brake_matrices_ca(theta, model: str):
-    """``(M, C0, C1, G, K0, K2)`` of the 2-DOF brake as CasADi expressions.
+    """The nine matrices (:data:`~brakectl.models.family.MATRICES` order:
+    ``M, C1, C0, G, C2, Km1, K0, K1, K2``) of the 2-DOF brake as CasADi expressions.
 
     ``theta`` is a CasADi vector of the :data:`BRAKE_FIELDS` in that order; ``model`` the
     variant (``four_contact`` or ``two_contact``). Same matrices as
@@ -64,7 +67,8 @@ def brake_matrices_ca(theta, model: str):
     K0 = mat([[b["k_t"] + 2 * N0 * h, f],
               [-2 * mu * r * N0 * cg, b["k_t"] + 2 * N0 * (h + mu**2 * h + r * mu * sg)]])
     K0 = K0 + k * ca.mtimes(beta, e1)
-    return M, C0, C1, G, K0, ca.DM.zeros(2, 2)
+    zero = ca.DM.zeros(2, 2)
+    return M, C1, C0, G, zero, zero, K0, zero, zero
 
 
 @dataclass(frozen=True, eq=False)
@@ -82,10 +86,11 @@ class DesignSpace:
     n : int
         Number of degrees of freedom.
     data : ndarray
-        Numbers the symbolic matrices need besides the parameters (a family's ``A0`` and
-        ``T_j``, column-major; empty for the brake).
+        Numbers the symbolic matrices need besides the parameters (a family's factor-free
+        matrices and term matrices ``T_t``, column-major; empty for the brake).
     key : tuple
-        Model kind and size: CasADi functions are built once per key.
+        Model kind, size and (a family) the structure of its terms: CasADi functions are
+        built once per key.
     """
 
     model: Params | SpeedFamily
@@ -119,40 +124,45 @@ class DesignSpace:
         return model
 
     def matrices(self, theta, data):
-        """``(M, C0, C1, G, K0, K2)`` as CasADi expressions of ``theta`` (and ``data``)."""
+        """The nine matrices (:data:`~brakectl.models.family.MATRICES` order) as CasADi
+        expressions of ``theta`` (and ``data``)."""
         import casadi as ca
 
         if self.key[0] == "brake":
             return brake_matrices_ca(theta, self.key[1])
-        n, m = self.n, len(self.names)
-        nn = 6 * n * n
-        out = []
-        for k in range(6):
-            A = ca.reshape(data[k * n * n : (k + 1) * n * n], n, n)
-            for j in range(m):
-                A = A + theta[j] * ca.reshape(data[nn * (j + 1) + k * n * n :
-                                                   nn * (j + 1) + (k + 1) * n * n], n, n)
-            out.append(A)
+        n, nn = self.n, self.n * self.n
+
+        def block(i):
+            return ca.reshape(data[i * nn : (i + 1) * nn], n, n)
+
+        out = [block(k) for k in range(len(MATRICES))]
+        for i, (k, powers) in enumerate(self.key[3]):
+            coef = 1
+            for j, e in enumerate(powers):
+                if e:
+                    coef = coef * theta[j] ** e
+            out[k] = out[k] + coef * block(len(MATRICES) + i)
         return tuple(out)
 
 
-def _pack(arrays: np.ndarray) -> np.ndarray:
-    """Six (n, n) arrays column-major in one vector (CasADi's reshape order)."""
+def _pack(arrays) -> np.ndarray:
+    """(n, n) arrays column-major in one vector (CasADi's reshape order)."""
     return np.concatenate([np.asarray(a).T.ravel() for a in arrays])
 
 
-def _factor_terms(family: SpeedFamily, names, values) -> np.ndarray:
-    """``[A0, T_1, ..., T_m]`` (each the six matrices): the factor-free part and the matrices
-    each named factor multiplies, as the family stores them (``family.factors``)."""
-    def dense(a):
-        return a.toarray() if is_sparse(a) else np.asarray(a, dtype=float)
+def _dense(a) -> np.ndarray:
+    return a.toarray() if is_sparse(a) else np.asarray(a, dtype=float)
 
+
+def _factor_terms(family: SpeedFamily, names) -> tuple[np.ndarray, tuple]:
+    """The data (factor-free matrices, then each term's matrix) and the structure
+    ``((matrix index, power of each factor), ...)`` of the family's terms."""
+    base = family._factor_free()
     n = family.n
-    terms = [np.stack([dense(family.factors[name].get(key, np.zeros((n, n))))
-                       for key in MATRICES]) for name in names]
-    F0 = np.stack([getattr(family.dense(), key) for key in MATRICES])
-    A0 = F0 - sum((v * T for v, T in zip(values, terms, strict=True)), np.zeros_like(F0))
-    return np.concatenate([_pack(A0)] + [_pack(T) for T in terms])
+    F0 = [_dense(base.get(key, np.zeros((n, n)))) for key in MATRICES]
+    structure = tuple((MATRICES.index(t.matrix), tuple(t.factors.count(f) for f in names))
+                      for t in family.terms)
+    return _pack(F0 + [_dense(t.value) for t in family.terms]), structure
 
 
 def design_space(model: Params | SpeedFamily) -> DesignSpace:
@@ -177,9 +187,9 @@ def design_space(model: Params | SpeedFamily) -> DesignSpace:
         values = np.array([float(params[k]) for k in names])
         if not np.all(np.isfinite(values)):
             raise ValueError("named factors must be finite numbers")
-        data = _factor_terms(model, names, values)
+        data, structure = _factor_terms(model, names)
         return DesignSpace(model, names, values, model.n, data,
-                           ("family", model.n, len(names)))
+                           ("family", model.n, len(names), structure))
     raise ValueError(f"expected Params or SpeedFamily, got {type(model).__name__}")
 
 

@@ -489,12 +489,15 @@ class SpeedFamily:
         terms = [(key, (f,), t) for f, ts in dict(factors or {}).items()
                  for key, t in ts.items()] + [
             (key, (fs,) if isinstance(fs, str) else tuple(fs), t) for key, fs, t in terms]
-        named = list(dict.fromkeys(f for _, fs, _ in terms for f in fs))
-        values = {f: 1.0 for f in named}
-        for f, v in dict(parameters or {}).items():
-            if f not in values:
+        named = set(f for _, fs, _ in terms for f in fs)
+        values = {}
+        for f, v in dict(parameters or {}).items():  # in the order given
+            if f not in named:
                 raise ValueError(f"parameter {f!r} multiplies no matrix")
             values[f] = _check_value(f, v)
+        for _, fs, _ in terms:
+            for f in fs:
+                values.setdefault(f, 1.0)
         unknown = set(base) - set(MATRICES)
         unknown |= {key for key, _, _ in terms} - set(MATRICES)
         if unknown:

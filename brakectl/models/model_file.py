@@ -2,8 +2,10 @@
 
 :func:`load_model` reads
 
-* a ``.npz`` or MATLAB ``.mat`` file holding matrices named ``M, C0, C1, G, K0, K2`` (a
-  missing name is zero, ``M`` is required), or
+* a ``.npz`` or MATLAB ``.mat`` file holding matrices named ``M``, ``C1, C0, G, C2``
+  (damping times ``speed^-1 .. speed^2``) and ``Km1, K0, K1, K2`` (stiffness times
+  ``speed^-1 .. speed^2``; :data:`~brakectl.models.family.MATRICES`; a missing name is zero,
+  ``M`` is required), or
 * a TOML model file naming where each matrix comes from, for files with other names or
   layouts::
 
@@ -17,7 +19,13 @@
       K0 = ["disk_brake100.mat:K1", { file = "disk_brake100.mat:KR", times = "friction" }]
 
   Paths are relative to the TOML file; a list is summed; ``times`` multiplies a term by a
-  named factor (so ``family.with_value("friction", 1.2)`` rescales exactly those terms).
+  named factor, or by the product of a list of them (``times = ["friction", "pressure"]``;
+  a name given twice enters squared), so ``family.with_value("friction", 1.2)`` rescales
+  exactly those terms. A term of ``C0`` or ``K0`` may carry ``speed = -1, 0, 1 or 2``: it
+  then multiplies that power of the speed (``K0 = [..., { file = "Kr.mtx", speed = 1 }]``
+  puts ``Kr`` into ``K1``, the circulatory stiffness ``Omega c_i J`` of rotating damping;
+  ``C0`` with ``speed = 1`` is a damping proportional to the speed, not necessarily skew). A
+  ``G`` key is the gyroscopic matrix and must be skew-symmetric.
 
 Sparse matrices (MatrixMarket files, sparse matrices in ``.mat`` files) stay sparse in
 the family. Every problem is a one-line ``ValueError`` naming the file and the matrix.
@@ -39,7 +47,9 @@ from pathlib import Path
 import numpy as np
 
 from brakectl.models.family import (
+    DAMPING,
     MATRICES,
+    STIFFNESS,
     SpeedFamily,
     check_gyroscopic,
     checked_matrix,
@@ -53,7 +63,10 @@ BUNDLED = ("disk_brake100",)
 """Models that ship with brakectl; ``load_model(name)`` finds them by name."""
 
 _TOP_KEYS = ("name", "dofs", "parameters", "matrices")
-_TERM_KEYS = ("file", "times")
+_TERM_KEYS = ("file", "times", "speed")
+_SPEED_POWERS = (-1, 0, 1, 2)
+_BY_SPEED = {"C0": DAMPING, "K0": STIFFNESS}
+"""The matrices a ``C0`` or ``K0`` term with ``speed = -1, 0, 1, 2`` goes into."""
 _ONE_MATRIX = (".mtx", ".npy")
 _MANY_MATRICES = (".mat", ".npz")
 
@@ -71,7 +84,8 @@ def load_model(path: str | Path) -> SpeedFamily:
     Parameters
     ----------
     path : str or Path
-        A ``.npz`` or ``.mat`` file with matrices ``M, C0, C1, G, K0, K2`` (missing: zero),
+        A ``.npz`` or ``.mat`` file with matrices named as in
+        :data:`~brakectl.models.family.MATRICES` (missing: zero),
         a ``.toml`` model file (see the module documentation), or the name of a bundled
         model (``"disk_brake100"``).
 
@@ -113,19 +127,25 @@ def load_model(path: str | Path) -> SpeedFamily:
             raise ValueError(f"{p}: no matrix 'M' (the mass matrix is required)")
         n = _checked(mats["M"], str(p), "M", None).shape[0]
         base = {k: _checked(v, str(p), k, n) for k, v in mats.items()}
-        return _family(base, {}, {}, None, p.stem, str(p))
+        if "G" in base:
+            _skew(base["G"], str(p), "G")
+        return _family(base, [], {}, None, p.stem, str(p))
     raise ValueError(f"{p}: not a model file; give a .toml, .npz or .mat file"
                      + (f" or a bundled model ({', '.join(BUNDLED)})" if not p.suffix else ""))
 
 
-def _family(base, factors, parameters, dofs, name, source) -> SpeedFamily:
+def _family(base, terms, parameters, dofs, name, source) -> SpeedFamily:
     try:
-        fam = SpeedFamily.from_terms(base, factors, parameters, dofs=dofs, name=name)
-        check_gyroscopic(fam.G)
-        for f, terms in fam.factors.items():
-            if "G" in terms:
-                check_gyroscopic(terms["G"], f"the G term of factor {f!r}")
-        return fam
+        return SpeedFamily.from_terms(base, terms=terms, parameters=parameters, dofs=dofs,
+                                      name=name)
+    except ValueError as exc:
+        raise ValueError(f"{source}: {exc}") from None
+
+
+def _skew(a, source: str, label: str) -> None:
+    """A matrix given as ``G`` (the gyroscopic matrix) skew-symmetric, else a one-line error."""
+    try:
+        check_gyroscopic(a, label)
     except ValueError as exc:
         raise ValueError(f"{source}: {exc}") from None
 
@@ -214,22 +234,29 @@ def _load_toml(path: Path) -> SpeedFamily:
         raise ValueError(f"{source}: [matrices] has no M (the mass matrix is required)")
     files: dict[Path, dict] = {}
     base: dict = {}
-    factors: dict = {f: {} for f in parameters}
+    terms: list = []
     n = None
     for key in ("M", *(k for k in MATRICES if k != "M" and k in matrices)):
-        terms = matrices[key]
-        for term in terms if isinstance(terms, list) else [terms]:
-            ref, times = _term(term, key, source)
-            if times is not None and times not in parameters:
-                known = ", ".join(parameters) or "none"
-                raise ValueError(f"{source}: {key}: unknown factor {times!r} in times; "
-                                 f"[parameters] names: {known}")
+        entries = matrices[key]
+        for term in entries if isinstance(entries, list) else [entries]:
+            ref, times, speed = _term(term, key, source)
+            for f in times:
+                if f not in parameters:
+                    known = ", ".join(parameters) or "none"
+                    raise ValueError(f"{source}: {key}: unknown factor {f!r} in times; "
+                                     f"[parameters] names: {known}")
             a = _checked(_resolve(ref, path.parent, files, f"{source}: {key}"), source,
                          f"{key} ({ref})", n)
             n = a.shape[0] if n is None else n
-            target = base if times is None else factors[times]
-            target[key] = a if key not in target else target[key] + a
-    unused = [f for f, terms in factors.items() if not terms]
+            if key == "G":
+                _skew(a, source, f"G ({ref})")
+            target = key if speed is None else _BY_SPEED[key][speed + 1]
+            if times:
+                terms.append((target, times, a))
+            else:
+                base[target] = a if target not in base else base[target] + a
+    used = {f for _, times, _ in terms for f in times}
+    unused = [f for f in parameters if f not in used]
     if unused:
         raise ValueError(f"{source}: factor {unused[0]!r} in [parameters] multiplies no "
                          "matrix (give it as times = ... on a term)")
@@ -238,27 +265,44 @@ def _load_toml(path: Path) -> SpeedFamily:
                              or not all(isinstance(d, str) for d in dofs)):
         raise ValueError(f"{source}: dofs must be a list of {n} names, one per degree of "
                          "freedom")
-    return _family(base, factors, parameters, dofs, name, source)
+    return _family(base, terms, parameters, dofs, name, source)
 
 
-def _term(term, key: str, source: str) -> tuple[str, str | None]:
-    """``(reference, factor or None)`` of one entry of ``[matrices]``."""
+def _term(term, key: str, source: str) -> tuple[str, tuple[str, ...], int | None]:
+    """``(reference, factor names, power of the speed or None)`` of one entry of
+    ``[matrices]``."""
     if isinstance(term, str):
-        return term, None
+        return term, (), None
     if isinstance(term, dict):
         for k in term:
             if k not in _TERM_KEYS:
                 raise ValueError(f"{source}: {key}: unknown key {k!r} in a term; a term has "
                                  f"{', '.join(_TERM_KEYS)}")
-        ref, times = term.get("file"), term.get("times")
+        ref, times, speed = term.get("file"), term.get("times"), term.get("speed")
         if not isinstance(ref, str):
             raise ValueError(f"{source}: {key}: a term needs file = \"FILE\" or "
                              "\"FILE:NAME\"")
-        if times is not None and not isinstance(times, str):
-            raise ValueError(f"{source}: {key}: times must name a factor, got {times!r}")
-        return ref, times
-    raise ValueError(f"{source}: {key} must be \"FILE[:NAME]\", {{ file = ..., times = ... }} "
-                     f"or a list of those, got {term!r}")
+        if times is None:
+            times = ()
+        elif isinstance(times, str):
+            times = (times,)
+        elif (isinstance(times, list) and times
+              and all(isinstance(f, str) and f for f in times)):
+            times = tuple(times)
+        else:
+            raise ValueError(f"{source}: {key}: times must name a factor or give a non-empty "
+                             f"list of factor names (a product), got {times!r}")
+        if speed is not None:
+            if key not in _BY_SPEED:
+                raise ValueError(f"{source}: {key}: speed = {speed!r} is allowed on a C0 or K0 "
+                                 f"term only (its power of the speed; {key} has its own)")
+            if (isinstance(speed, bool) or not isinstance(speed, int)
+                    or speed not in _SPEED_POWERS):
+                raise ValueError(f"{source}: {key}: speed must be the integer -1, 0, 1 or 2 "
+                                 f"(the power of the speed the term multiplies), got {speed!r}")
+        return ref, times, speed
+    raise ValueError(f"{source}: {key} must be \"FILE[:NAME]\", {{ file = ..., times = ..., "
+                     f"speed = ... }} or a list of those, got {term!r}")
 
 
 def _resolve(ref: str, folder: Path, files: dict, source: str):

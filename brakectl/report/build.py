@@ -181,8 +181,8 @@ def section_parameters(params: Params | SpeedFamily, settings: ReportSettings,
                       else "dense", f"{float(np.abs(getattr(fam, k)).max()):.4g}")
                      for k in MATRICES)
         blocks = [Paragraph(f"Model {fam.name or 'from a model file'}: {fam.n} degrees of "
-                            "freedom, λ² M + λ (C0 + C1/Ω + Ω G) + K0 + Ω² K2 in the disc speed "
-                            "Ω."),
+                            "freedom, λ² M + λ (C1/Ω + C0 + Ω G + Ω² C2) + Km1/Ω + K0 + Ω K1 + "
+                            "Ω² K2 in the disc speed Ω."),
                   Table(("matrix", "structure", "storage", "largest |entry|"), mats,
                         "Matrices of the speed family.")]
         if fam.parameters:

@@ -243,10 +243,18 @@ def model_fingerprint(model: Params | SpeedFamily) -> str:
 
     for name in MATRICES:
         add(name, getattr(model, name))
-    for factor in sorted(model.factors):
+    grouped: dict = {}  # the terms summed by (factors, matrix): how they multiply the factors
+    for t in model.terms:
+        key = (t.factors, t.matrix)
+        grouped[key] = t.value if key not in grouped else grouped[key] + t.value
+    for factor in sorted(model.parameters):
         h.update(f"{factor}={float(model.parameters[factor])!r}".encode())
-        for name, term in sorted(model.factors[factor].items()):
-            add(f"{factor}:{name}", term)
+        for (factors, name), term in sorted(grouped.items(), key=lambda kv: kv[0]):
+            if factors == (factor,):
+                add(f"{factor}:{name}", term)
+    for (factors, name), term in sorted(grouped.items(), key=lambda kv: kv[0]):
+        if len(factors) > 1:  # products
+            add(f"{'*'.join(factors)}:{name}", term)
     return h.hexdigest()
 
 
