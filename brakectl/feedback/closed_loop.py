@@ -278,8 +278,9 @@ class ClosedLoop(StateFamily):
             S[plant.inputs.index(u), j] = 1.0
         Cs = plant.C[[plant.outputs.index(y) for y in ctrl.inputs]]
         F = self.gain * Bq @ S @ ctrl.D
-        return SpeedFamily(M=fam.M, C0=fam.C0 + F @ Cs[:, n:], C1=fam.C1, G=fam.G,
-                           K0=fam.K0 + F @ Cs[:, :n], K2=fam.K2, dofs=fam.dofs)
+        return SpeedFamily(M=fam.M, C0=fam.C0 + F @ Cs[:, n:], C1=fam.C1, G=fam.G, C2=fam.C2,
+                           Km1=fam.Km1, K0=fam.K0 + F @ Cs[:, :n], K1=fam.K1, K2=fam.K2,
+                           dofs=fam.dofs)
 
     def open_loop(self, speed: float):
         """The plant at ``speed`` as a named ``control.StateSpace``."""
