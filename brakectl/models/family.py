@@ -450,6 +450,9 @@ class SpeedFamily:
         object.__setattr__(self, "factors", MappingProxyType(
             {f: MappingProxyType(d) for f, d in derived.items()}))
         object.__setattr__(self, "_dense", None)
+        object.__setattr__(self, "_sparse", any(is_sparse(getattr(self, key)) for key in MATRICES)
+                           or any(is_sparse(t.value) for t in terms))
+        object.__setattr__(self, "_state_parts", None)
 
     @classmethod
     def from_terms(cls, base: Mapping, factors: Mapping | None = None,
@@ -544,7 +547,7 @@ class SpeedFamily:
         Dense algorithms (eigenvalues of the state matrix, the crossing solver) call this
         once; the conversion is cached.
         """
-        if not self.is_sparse and not any(is_sparse(t.value) for t in self.terms):
+        if not self._sparse:
             return self
         if self._dense is None:
             mats = {k: (m.toarray() if is_sparse(m) else m)
@@ -656,7 +659,20 @@ class SpeedFamily:
 
     def state_matrix(self, speed) -> np.ndarray:
         """First-order ``A = [[0, I], [-M^-1 K, -M^-1 C]]``; batched over an array of speeds."""
-        return state_matrices(self.arrays(), check_speed(speed))
+        s = check_speed(speed)[..., None, None]
+        if self._state_parts is None:  # -M^-1 X of each term (0 where X is zero), once
+            d = self.dense()
+            Minv = np.linalg.inv(d.M)
+            object.__setattr__(self, "_state_parts", tuple(
+                tuple(-(Minv @ X) if np.any(X) else 0.0 for X in (getattr(d, k) for k in keys))
+                for keys in (STIFFNESS, DAMPING)))
+        K, C = self._state_parts
+        n = self.n
+        A = np.zeros(s.shape[:-2] + (2 * n, 2 * n))
+        A[..., :n, n:] = np.eye(n)
+        A[..., n:, :n] = laurent(K, s)
+        A[..., n:, n:] = laurent(C, s)
+        return A
 
     def state_matrix_derivative(self, speed: float) -> np.ndarray:
         """``dA/dspeed`` at one speed: ``[[0, 0], [-M^-1 K'(s), -M^-1 C'(s)]]``."""

@@ -58,7 +58,7 @@ from brakectl.stability.hurwitz import (
     exact_numerator,
     exact_roots,
     exact_value,
-    hurwitz_numerator,
+    hurwitz_of,
     near_double_windows,
     polyval,
     real_roots,
@@ -606,7 +606,7 @@ def _window_crossings(family: SpeedFamily, exact: list, a: float, b: float,
 def _hurwitz_crossings(family: SpeedFamily, lo: float, hi: float
                        ) -> tuple[list[Crossing], list[float]]:
     A = characteristic_coefficients(family)
-    P = hurwitz_numerator(family)
+    P = hurwitz_of(A)
 
     def sign_p(s):
         return np.sign(polyval(P, s))
