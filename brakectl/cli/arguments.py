@@ -112,7 +112,8 @@ def add_params_options(p: argparse.ArgumentParser, alpha: bool = True,
     if model:
         src.add_argument("--model", metavar="FILE",
                          help="model file instead of the paper's brake: .toml model file, "
-                         ".npz or .mat with M, C0, C1, G, K0, K2, or a bundled model "
+                         ".npz or .mat with M, C1, C0, G, C2, Km1, K0, K1, K2 (any of "
+                         "them), or a bundled model "
                          "(disk_brake100)")
     if alpha:
         p.add_argument("--alpha", type=angle_arg, metavar="ANGLE",

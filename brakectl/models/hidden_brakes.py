@@ -15,7 +15,7 @@
   rounding level;
 
 placed on the diagonal in a random order and mixed by one random congruence
-``T^T (.) T`` applied to all six matrices. Since ``det(T^T Q(lambda, s) T) =
+``T^T (.) T`` applied to all nine matrices. Since ``det(T^T Q(lambda, s) T) =
 det(T)^2 det Q(lambda, s)`` with ``det T != 0``, the eigenvalues at every speed, and so the
 crossings, are exactly those of the blocks, while no matrix shows the blocks any more. The
 undamped modes of ``(sym(K0), M)`` are those of the blocks too (the congruence maps them by

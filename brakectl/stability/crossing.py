@@ -67,9 +67,10 @@ def crossing_equations(x, mats, c, scale):
     """Residual of the crossing equations as a CasADi expression (SX or MX).
 
     ``x = (s, omega, Re v, Im v)``; ``mats``, the nine matrices in
-    :data:`~brakectl.models.family.MATRICES` order, are ``n x n`` CasADi expressions (numbers, symbols, or expressions of design parameters),
-    ``c = (Re c, Im c)`` the normalisation vector and ``scale`` the residual scale. The
-    one statement of the equations: the rootfinder, the sensitivities and the design NLPs
+    :data:`~brakectl.models.family.MATRICES` order, are ``n x n`` CasADi expressions
+    (numbers, symbols, or expressions of design parameters), ``c = (Re c, Im c)`` the
+    normalisation vector and ``scale`` the residual scale. The one statement of the
+    equations: the rootfinder, the sensitivities and the design NLPs
     (:mod:`brakectl.design`) all use it.
     """
     import casadi as ca  # imported where a crossing is first solved, not with the module

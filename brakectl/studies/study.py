@@ -200,8 +200,11 @@ def _model_text(model) -> str:
 
     if isinstance(model, Params):
         return json.dumps(params_to_dict(model), sort_keys=True)
-    h = hashlib.sha256()  # M, C and K at three speeds fix all six matrices of the family
-    for speed in (1.0, 2.0, 3.0):
+    h = hashlib.sha256()  # M, C and K at three speeds fix the six classic matrices, at four
+    # the nine (C and K are cubics in the speed times 1/speed); four only where C2, Km1 or K1
+    # is nonzero, so that a fingerprint written before they existed still matches
+    extra = any(np.any(getattr(model.dense(), k)) for k in ("C2", "Km1", "K1"))
+    for speed in (1.0, 2.0, 3.0) + ((4.0,) if extra else ()):
         for a in model.matrices(speed):
             h.update(np.ascontiguousarray(a, dtype=float).tobytes())
     h.update(repr(model.dofs).encode())
@@ -212,7 +215,7 @@ def _model_text(model) -> str:
 def model_fingerprint(model: Params | SpeedFamily) -> str:
     """sha256 of what defines a model's dynamics, kept in a study's ``model_fingerprint``.
 
-    A parameter set: every field's value. A speed family: its six matrices, each named
+    A parameter set: every field's value. A speed family: its matrices, each named
     factor's nominal value and the matrices it multiplies, every matrix hashed by its nonzero
     entries (CSR with sorted indices), so that the same model stored dense, sparse or mixed
     has one fingerprint; its name and DOF names are not part of it.
