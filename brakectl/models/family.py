@@ -186,13 +186,18 @@ def state_matrices(mats, speeds) -> np.ndarray:
     multiply-adds instead of one solve per speed.
     """
     M, C, K = split(mats)
-    s = np.asarray(speeds, dtype=float)[..., None, None]
-    n = M.shape[-1]
     Minv = np.linalg.inv(M)
-    MK = -laurent([Minv @ X if np.any(X) else 0.0 for X in K], s)
-    MC = -laurent([Minv @ X if np.any(X) else 0.0 for X in C], s)
-    shape = np.broadcast_shapes(np.shape(MK), np.shape(MC), M.shape, s.shape)[:-2]
-    A = np.zeros(shape + (2 * n, 2 * n))
+    return _assemble(*([-(Minv @ X) if np.any(X) else 0.0 for X in part] for part in (K, C)),
+                     np.asarray(speeds, dtype=float)[..., None, None], M.shape)
+
+
+def _assemble(K, C, s, shape) -> np.ndarray:
+    """``[[0, I], [laurent(K, s), laurent(C, s)]]`` of the terms ``-M^-1 X`` (0 where
+    ``X = 0``); ``shape`` of ``M`` (with any batch axes)."""
+    n = shape[-1]
+    MK, MC = laurent(K, s), laurent(C, s)
+    lead = np.broadcast_shapes(np.shape(MK), np.shape(MC), shape, s.shape)[:-2]
+    A = np.zeros(lead + (2 * n, 2 * n))
     A[..., :n, n:] = np.eye(n)
     A[..., n:, :n] = MK
     A[..., n:, n:] = MC
@@ -666,13 +671,7 @@ class SpeedFamily:
             object.__setattr__(self, "_state_parts", tuple(
                 tuple(-(Minv @ X) if np.any(X) else 0.0 for X in (getattr(d, k) for k in keys))
                 for keys in (STIFFNESS, DAMPING)))
-        K, C = self._state_parts
-        n = self.n
-        A = np.zeros(s.shape[:-2] + (2 * n, 2 * n))
-        A[..., :n, n:] = np.eye(n)
-        A[..., n:, :n] = laurent(K, s)
-        A[..., n:, n:] = laurent(C, s)
-        return A
+        return _assemble(*self._state_parts, s, self.M.shape)
 
     def state_matrix_derivative(self, speed: float) -> np.ndarray:
         """``dA/dspeed`` at one speed: ``[[0, 0], [-M^-1 K'(s), -M^-1 C'(s)]]``."""

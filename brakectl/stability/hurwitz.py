@@ -37,8 +37,10 @@ Examples
 >>> C = np.stack([0.1 * np.eye(2), np.zeros((2, 2))])    # C(t) = 0.1 I
 >>> K = np.stack([np.diag([1.0, 4.0]), [[0.0, 1.0], [-1.0, 0.0]]])   # K(t) = K0 + t J
 >>> D3, a = pencil_hurwitz(M, C, K)
->>> D3.shape, a.shape                                    # degrees 2 (L-1), 6 (L-1) in t
-((3,), (5, 2))
+>>> a.shape, D3.shape                      # degrees 2 (L - 1) and 6 (L - 1) in t
+((5, 3), (7,))
+>>> bool(polyval(D3, 1.0) > 0), bool(polyval(D3, 2.0) < 0)   # stable at t = 1, not at 2
+(True, True)
 """
 
 from __future__ import annotations
