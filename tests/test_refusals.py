@@ -46,29 +46,37 @@ CASES = ["npz", "mat", "toml k.npy", "toml k.mtx", "toml parts.mat:K", "toml m.n
 
 
 @pytest.mark.parametrize("case", CASES)
-def test_a_complex_matrix_is_refused_by_every_loader(tmp_path, capsys, case):
+def test_a_complex_stiffness_is_read_by_every_loader(tmp_path, capsys, case):
+    """Hysteretic damping is a complex stiffness (tests/test_complex_matrices.py analyses
+    it): every loader keeps it complex, none cuts it to its real part."""
     name = _files(tmp_path)[case]
-    with pytest.raises(ValueError, match=r"K0.* is complex \(largest \|imaginary part\| "
-                                         r"0.04\): complex matrices .*not supported yet") as e:
-        brakectl.load_model(tmp_path / name)
-    assert name in str(e.value) and "\n" not in str(e.value)
-    assert main(["poles", "--model", str(tmp_path / name), "--speed", "1"]) == 2
-    out, err = capsys.readouterr()
-    assert out == "" and err.count("\n") == 1 and "is complex" in err
+    fam = brakectl.load_model(tmp_path / name)
+    assert fam.is_complex
+    K0 = fam.K0.toarray() if sp.issparse(fam.K0) else fam.K0
+    np.testing.assert_array_equal(K0, HYSTERETIC)
+    assert main(["poles", "--model", str(tmp_path / name), "--speed", "1"]) == 0
+    capsys.readouterr()
 
 
 @pytest.mark.parametrize("a", [HYSTERETIC, HYSTERETIC.tolist(), sp.csr_matrix(HYSTERETIC)],
                          ids=["ndarray", "list", "sparse"])
-def test_a_family_from_complex_arrays_is_refused(a):
+def test_a_complex_mass_or_loop_matrix_is_refused(a):
     Z = np.zeros((2, 2))
-    with pytest.raises(ValueError, match="K0 is complex"):
-        brakectl.SpeedFamily(M=np.eye(2), C0=np.eye(2), C1=Z, G=Z, K0=a, K2=Z)
-    with pytest.raises(ValueError, match="K0 term of factor 'f' is complex"):
-        brakectl.SpeedFamily.from_terms({"M": np.eye(2)}, {"f": {"K0": a}})
+    with pytest.raises(ValueError, match=r"M is complex \(largest \|imaginary part\| 0.04\): "
+                                         "complex matrices are supported in the damping and "
+                                         "stiffness of a speed family only"):
+        brakectl.SpeedFamily(M=a, C0=np.eye(2), C1=Z, G=Z, K0=K, K2=Z)
     fam = brakectl.SpeedFamily(M=np.eye(2), C0=np.eye(2), C1=Z, G=Z, K0=K, K2=Z)
     with pytest.raises(ValueError, match="B is complex"):
         brakectl.closed_loop(fam, np.eye(1), sensors=["q1_dot"], actuators=["u1"],
                              B=np.array([[1j], [0.0]]))
+
+
+def test_a_complex_mass_in_a_model_file_is_a_one_line_error(tmp_path):
+    np.savez(tmp_path / "cm.npz", M=np.eye(2) * (1 + 0.01j), K0=K)
+    with pytest.raises(ValueError, match=r"cm.npz: M is complex") as e:
+        brakectl.load_model(tmp_path / "cm.npz")
+    assert "\n" not in str(e.value)
 
 
 def test_a_complex_type_with_zero_imaginary_parts_is_real():

@@ -178,6 +178,9 @@ def design_space(model: Params | SpeedFamily) -> DesignSpace:
         return DesignSpace(model, BRAKE_FIELDS, values, 2, np.zeros(0),
                            ("brake", model.model))
     if isinstance(model, SpeedFamily):
+        if model.is_complex:
+            raise ValueError("design, sensitivities and worst cases need real matrices; this "
+                             "model has complex ones (hysteretic damping)")
         params = dict(getattr(model, "parameters", None) or {})
         if not params:
             raise ValueError("this model has no named factors to differentiate or design "

@@ -197,7 +197,7 @@ def _assemble(K, C, s, shape) -> np.ndarray:
     n = shape[-1]
     MK, MC = laurent(K, s), laurent(C, s)
     lead = np.broadcast_shapes(np.shape(MK), np.shape(MC), shape, s.shape)[:-2]
-    A = np.zeros(lead + (2 * n, 2 * n))
+    A = np.zeros(lead + (2 * n, 2 * n), dtype=np.result_type(MK, MC, float))
     A[..., :n, n:] = np.eye(n)
     A[..., n:, :n] = MK
     A[..., n:, n:] = MC
@@ -251,24 +251,32 @@ def real_matrix(a, name: str):
     if np.any(values.imag != 0):
         big = np.abs(values.imag).max()
         size = f" (largest |imaginary part| {big:.3g})" if np.isfinite(big) else ""
-        raise ValueError(f"{name} is complex{size}: complex "
-                         "matrices (e.g. hysteretic damping K (1 + i eta)) are not supported "
-                         "yet; give real matrices")
+        raise ValueError(f"{name} is complex{size}: complex matrices are supported in the "
+                         "damping and stiffness of a speed family only (e.g. hysteretic "
+                         "damping K (1 + i eta)); give a real matrix here")
     return a.real if is_sparse(a) else values.real
 
 
-def checked_matrix(a, name: str, n: int | None):
+def checked_matrix(a, name: str, n: int | None, allow_complex: bool = False):
     """``a`` as a private read-only float array (sparse: CSR), shape and finiteness checked;
-    a complex matrix is refused (:func:`real_matrix`), not cut to its real part."""
-    a = real_matrix(a, name)
+    a complex matrix is refused (:func:`real_matrix`), not cut to its real part, unless
+    ``allow_complex`` (then it stays complex; a complex type with zero imaginary parts is
+    read as real either way)."""
+    try:
+        a = real_matrix(a, name)
+        dtype = float
+    except ValueError:
+        if not allow_complex:
+            raise
+        dtype = complex
     if is_sparse(a):
-        a = a.tocsr().astype(float, copy=True)
+        a = a.tocsr().astype(dtype, copy=True)
         a.sum_duplicates()
         a.data.setflags(write=False)
         values = a.data
     else:
         try:
-            a = np.array(a, dtype=float)  # a private copy
+            a = np.array(a, dtype=dtype)  # a private copy
         except (TypeError, ValueError):
             raise ValueError(f"{name} is not a numeric matrix") from None
         a.setflags(write=False)
@@ -361,10 +369,11 @@ class SpeedFamily:
     Attributes
     ----------
     M, C0, C1, G, K0, K2, C2, Km1, K1 : ndarray or scipy.sparse matrix, shape (n, n)
-        Mass (symmetric positive definite), the damping terms ``C1`` (times 1/speed), ``C0``,
+        Mass (real, symmetric positive definite), the damping terms ``C1`` (times 1/speed), ``C0``,
         ``G`` (per rad/s; gyroscopic when skew), ``C2`` (per (rad/s)^2) and the stiffness
         terms ``Km1`` (times 1/speed), ``K0``, ``K1`` (per rad/s), ``K2`` (per (rad/s)^2), at
-        the current factor values; ``C2``, ``Km1``, ``K1`` default to zero. A matrix given
+        the current factor values; ``C2``, ``Km1``, ``K1`` default to zero. Damping and
+        stiffness may be complex (hysteretic damping; :attr:`is_complex`). A matrix given
         sparse stays sparse (CSR); dense algorithms use :meth:`dense`.
     dofs : tuple of str
         Names of the ``n`` degrees of freedom (default ``q1 ... qn``).
@@ -413,7 +422,7 @@ class SpeedFamily:
             value = getattr(self, key)
             if value is None:
                 value = np.zeros((n, n))
-            object.__setattr__(self, key, checked_matrix(value, key, n))
+            object.__setattr__(self, key, checked_matrix(value, key, n, key != "M"))
         n = self.M.shape[0]
         dofs = tuple(f"q{i + 1}" for i in range(n)) if self.dofs is None else tuple(self.dofs)
         if len(set(dofs)) != len(dofs) or not all(isinstance(d, str) and d for d in dofs):
@@ -437,8 +446,8 @@ class SpeedFamily:
                                  f"are: {', '.join(MATRICES)}")
             if not names or not all(isinstance(f, str) for f in names):
                 raise ValueError(f"a term of {key} must name one or more factors")
-            terms.append(Term(key, names, checked_matrix(value, f"{key} term of factor "
-                                                                f"{label}", n)))
+            terms.append(Term(key, names, checked_matrix(
+                value, f"{key} term of factor {label}", n, key != "M")))
         used = {f for t in terms for f in t.factors}
         if used != set(params):
             raise ValueError(f"factors {sorted(used)} and parameters {sorted(params)} "
@@ -516,7 +525,7 @@ class SpeedFamily:
         n = checked_matrix(base["M"], "M", None).shape[0]
         mats = {}
         checked = [Term(key, fs, checked_matrix(
-            t, f"{key} term of factor {' * '.join(map(repr, fs))}", n))
+            t, f"{key} term of factor {' * '.join(map(repr, fs))}", n, key != "M"))
                    for key, fs, t in terms]
         for key in MATRICES:
             total = base.get(key)
@@ -538,6 +547,12 @@ class SpeedFamily:
     def is_sparse(self) -> bool:
         """True when any matrix is stored sparse."""
         return any(is_sparse(getattr(self, key)) for key in MATRICES)
+
+    @property
+    def is_complex(self) -> bool:
+        """True when a matrix has nonzero imaginary parts (e.g. hysteretic damping
+        ``K (1 + i eta)``): the spectrum is then not symmetric about the real axis."""
+        return any(np.iscomplexobj(getattr(self, k)) for k in MATRICES)
 
     @property
     def speed_independent(self) -> bool:
@@ -680,7 +695,7 @@ class SpeedFamily:
         n = self.n
         dK = laurent_derivative([getattr(d, k) for k in STIFFNESS], s)
         dC = laurent_derivative([getattr(d, k) for k in DAMPING], s)
-        dA = np.zeros((2 * n, 2 * n))
+        dA = np.zeros((2 * n, 2 * n), dtype=np.result_type(dK, dC, float))
         dA[n:, :n] = -np.linalg.solve(d.M, dK)
         dA[n:, n:] = -np.linalg.solve(d.M, dC)
         return dA

@@ -152,7 +152,7 @@ def _skew(a, source: str, label: str) -> None:
 
 def _checked(a, source: str, label: str, n: int | None):
     try:
-        return checked_matrix(a, label, n)
+        return checked_matrix(a, label, n, not label.startswith("M"))
     except ValueError as exc:
         raise ValueError(f"{source}: {exc}") from None
 

@@ -70,7 +70,7 @@ class StateFamily:
     def __post_init__(self):
         n = len(self.states)
         for name in TERMS:  # dense: every algorithm on a first-order family is
-            a = checked_matrix(getattr(self, name), name, n)
+            a = checked_matrix(getattr(self, name), name, n, allow_complex=True)
             if is_sparse(a):
                 a = a.toarray()
                 a.setflags(write=False)
@@ -162,7 +162,7 @@ def first_order(family: SpeedFamily) -> StateFamily:
     blocks = []
     # powers 0, -1, 1, 2: the order of A0, A1, A2, A3
     for c, k in (("C0", "K0"), ("C1", "Km1"), ("G", "K1"), ("C2", "K2")):
-        A = np.zeros((2 * n, 2 * n))
+        A = np.zeros((2 * n, 2 * n), dtype=complex if family.is_complex else float)
         A[n:, :n] = -Minv @ getattr(family, k)
         A[n:, n:] = -Minv @ getattr(family, c)
         blocks.append(A)

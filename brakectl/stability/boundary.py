@@ -533,7 +533,7 @@ def stability_boundary(model: Params | SpeedFamily | StateFamily, name: str, val
         check_band(frequency_band)
     variants = [model.with_value(name, v) for v in vals]  # validates every value first
     base = _quadratic(as_family(model))
-    two_dof = isinstance(base, SpeedFamily) and base.n == 2
+    two_dof = isinstance(base, SpeedFamily) and base.n == 2 and not base.is_complex
     results: list[CriticalSpeeds] = []
     chunk_size = _CHUNK if two_dof else 1
     with progress_bar(total=len(variants), desc=f"boundary over {name}", unit="pt",

@@ -52,7 +52,12 @@ from brakectl.models.params import Params
 from brakectl.models.state_family import StateFamily
 from brakectl.results import ResultSequence, count, describe_model
 from brakectl.stability.certification import CertificationError
-from brakectl.stability.crossing import CrossingSolution, eigenvalue_slope, solve_crossing
+from brakectl.stability.crossing import (
+    CrossingSolution,
+    eigenvalue_slope,
+    is_complex,
+    solve_crossing,
+)
 from brakectl.stability.hurwitz import (
     characteristic_coefficients,
     exact_numerator,
@@ -110,7 +115,9 @@ class Crossing:
     def summary(self) -> str:
         """``"destabilising at 6.658 rad/s (1741 Hz)"``; a crossing at 0 Hz says how many
         poles pass through the origin (a divergence, or a pair together)."""
-        if self.frequency_hz > 0:
+        if self.frequency_hz > 0 and self.poles == 1:  # a complex model's: no mirror image
+            how = f"{self.frequency_hz:.6g} Hz, one pole"
+        elif self.frequency_hz > 0:
             how = f"{self.frequency_hz:.6g} Hz"
         elif self.poles == 1:
             how = "0 Hz: a real pole through the origin"
@@ -662,6 +669,8 @@ def divergences(family, lo, hi) -> list[Crossing]:
     A first-order family (:class:`StateFamily`) has an eigenvalue at 0 where
     ``det A(s) = 0``: the candidates are :meth:`StateFamily.singular_speeds`.
     """
+    if is_complex(family):
+        return []  # no mirror image: a pole through 0 is a crossing like any other (scan)
     if isinstance(family, StateFamily):
         cands = family.singular_speeds()
 
@@ -747,15 +756,17 @@ def scan_crossings(family: SpeedFamily | StateFamily, lo: float, hi: float
         scan = certified_scan(family, lo, hi, [c.speed for c in divs],
                               [_signed(c) for c in divs],
                               solve=lambda s0, w0, v0: solve_crossing(family, s0, w0, v0))
-    return [_from_solved(c) for c in scan.crossings] + divs, scan.ends
+    poles = 1 if is_complex(family) else 0  # no mirror image: one pole crosses
+    return [_from_solved(c, poles) for c in scan.crossings] + divs, scan.ends
 
 
-def _from_solved(c) -> Crossing:
+def _from_solved(c, poles: int = 0) -> Crossing:
     """A :class:`Crossing` from a solved one with ``speed``, ``omega`` (rad/s), slope
-    ``d Re lambda / ds`` and mode shape ``v`` (a scan's or the reduced path's)."""
+    ``d Re lambda / ds`` and mode shape ``v`` (a scan's or the reduced path's); ``poles``
+    as :class:`Crossing` (default: from the frequency)."""
     return Crossing(speed=c.speed, direction=DESTABILISING if c.slope > 0 else STABILISING,
-                    frequency_hz=c.omega / (2 * math.pi), growth_slope=c.slope,
-                    mode_shape=c.v / np.linalg.norm(c.v))
+                    frequency_hz=abs(c.omega) / (2 * math.pi), growth_slope=c.slope,
+                    mode_shape=c.v / np.linalg.norm(c.v), poles=poles)
 
 
 def critical_speeds(model: Params | SpeedFamily | StateFamily, speed_range=DEFAULT_RANGE, *,
@@ -816,9 +827,14 @@ def critical_speeds(model: Params | SpeedFamily | StateFamily, speed_range=DEFAU
         cutoff_hz = check_cutoff(cutoff_hz)
     elif frequency_band is not None:
         cutoff_hz = 2 * float(frequency_band[1])
+    if is_complex(family) and method in ("hurwitz", "reduced"):
+        raise ValueError(f"method={method!r} needs real matrices; a model with complex ones "
+                         "(hysteretic damping) is certified by method='scan'")
     if method == "auto":
         quadratic = isinstance(family, SpeedFamily)
-        if quadratic and family.n == 2:
+        if is_complex(family):
+            method = "scan"
+        elif quadratic and family.n == 2:
             method = "hurwitz"
         elif quadratic and family.n > REDUCE_ABOVE_DOF and cutoff_hz is not None:
             method = "reduced"
@@ -832,7 +848,7 @@ def critical_speeds(model: Params | SpeedFamily | StateFamily, speed_range=DEFAU
     if method == "reduced":
         return _reduced_result(model, family, lo, hi, cutoff_hz, frequency_band)
     family = family.dense()  # the scan and the solver are dense algorithms
-    if isinstance(family, SpeedFamily):
+    if isinstance(family, SpeedFamily) and not family.is_complex:  # complex: not mirrored
         check_damped(family, model=model)  # a first-order family has no C0, C1: its scan decides
     if method == "hurwitz" and isinstance(family, StateFamily):
         raise ValueError("the Hurwitz count needs a 2-DOF quadratic model; use method='scan' "

@@ -63,7 +63,7 @@ The MX rootfinder factors its dense Jacobian with LAPACK LU (``csparse`` took 24
 at n = 400, LU 4 s at load 12; the removed numpy Newton took 1.8 s there)."""
 
 
-def crossing_equations(x, mats, c, scale):
+def crossing_equations(x, mats, c, scale, imag=None):
     """Residual of the crossing equations as a CasADi expression (SX or MX).
 
     ``x = (s, omega, Re v, Im v)``; ``mats``, the nine matrices in
@@ -71,7 +71,8 @@ def crossing_equations(x, mats, c, scale):
     (numbers, symbols, or expressions of design parameters), ``c = (Re c, Im c)`` the
     normalisation vector and ``scale`` the residual scale. The one statement of the
     equations: the rootfinder, the sensitivities and the design NLPs
-    (:mod:`brakectl.design`) all use it.
+    (:mod:`brakectl.design`) all use it. ``imag``: the imaginary parts of the nine matrices of
+    a complex family (``mats`` then their real parts; ``M`` is real).
     """
     import casadi as ca  # imported where a crossing is first solved, not with the module
 
@@ -82,6 +83,10 @@ def crossing_equations(x, mats, c, scale):
     cr, ci = c
     Qr = laurent(K, s) - w**2 * M
     Qi = w * laurent(C, s)
+    if imag is not None:  # Q = Qr + i Qi with K = Kr + i Ki, C = Cr + i Ci
+        _, Ci, Ki = split(imag)
+        Qr = Qr - w * laurent(Ci, s)
+        Qi = Qi + laurent(Ki, s)
     return ca.vertcat(
         (ca.mtimes(Qr, vr) - ca.mtimes(Qi, vi)) / scale,
         (ca.mtimes(Qr, vi) + ca.mtimes(Qi, vr)) / scale,
@@ -90,7 +95,7 @@ def crossing_equations(x, mats, c, scale):
     )
 
 
-def state_crossing_equations(x, terms, c, scale):
+def state_crossing_equations(x, terms, c, scale, imag=None):
     """Residual of the crossing equations of a first-order family as a CasADi expression.
 
     ``(A(s) - i omega I) v = 0``, ``c^H v = 1`` with ``A(s) = A0 + A1/s + s A2 + s^2 A3``:
@@ -107,9 +112,14 @@ def state_crossing_equations(x, terms, c, scale):
     vr, vi = x[2 : 2 + n], x[2 + n : 2 + 2 * n]
     cr, ci = c
     A = laurent((A1, A0, A2, A3), s)
+    re, im = ca.mtimes(A, vr), ca.mtimes(A, vi)
+    if imag is not None:  # A = Ar + i Ai: the imaginary parts of the four terms
+        B0, B1, B2, B3 = imag
+        Ai = laurent((B1, B0, B2, B3), s)
+        re, im = re - ca.mtimes(Ai, vi), im + ca.mtimes(Ai, vr)
     return ca.vertcat(
-        (ca.mtimes(A, vr) + w * vi) / scale,
-        (ca.mtimes(A, vi) - w * vr) / scale,
+        (re + w * vi) / scale,
+        (im - w * vr) / scale,
         ca.dot(cr, vr) + ca.dot(ci, vi) - 1,
         ca.dot(cr, vi) - ca.dot(ci, vr),
     )
@@ -119,16 +129,30 @@ _K = len(MATRICES)
 """Matrices of a speed family in the parameter vector of its rootfinder."""
 
 
+def _complex_equations(equations, x, p, n: int, k: int):
+    """``equations`` of a complex family from ``p``: ``2 k`` matrices (real parts, then
+    imaginary parts), ``c`` and the scale."""
+    mats, c, scale = unpack_symbols(p, n, 2 * k)
+    return equations(x, mats[:k], c, scale, imag=mats[k:])
+
+
 @functools.cache
-def crossing_rootfinder(n: int) -> ca.Function:
+def crossing_rootfinder(n: int, is_complex: bool = False) -> ca.Function:
     """CasADi Newton rootfinder ``(x0, p) -> x`` for an ``n``-DOF crossing (built once).
 
     ``p`` is the vector of :func:`pack_parameters`. Scalar (SX) symbols up to
-    :data:`SX_MAX_N` DOFs, matrix (MX) symbols above (see there).
+    :data:`SX_MAX_N` DOFs, matrix (MX) symbols above (see there). ``is_complex``: a family
+    with complex matrices, ``p`` holding their real and imaginary parts (SX only).
     """
     import casadi as ca
 
     opts = NEWTON_OPTIONS
+    if is_complex:
+        x = ca.SX.sym("x", 2 * n + 2)
+        p = ca.SX.sym("p", 2 * _K * n * n + 2 * n + 1)
+        g = ca.Function("complex_crossing_residual", [x, p],
+                        [_complex_equations(crossing_equations, x, p, n, _K)])
+        return ca.rootfinder("complex_crossing", "newton", g, opts)
     if n <= SX_MAX_N:
         x = ca.SX.sym("x", 2 * n + 2)
         p = ca.SX.sym("p", _K * n * n + 2 * n + 1)
@@ -166,15 +190,18 @@ def unpack_symbols(p, n: int, k: int):
 
 
 @functools.cache
-def state_rootfinder(n: int) -> ca.Function:
+def state_rootfinder(n: int, is_complex: bool = False) -> ca.Function:
     """CasADi Newton rootfinder ``(x0, p) -> x`` for a crossing of an ``n``-state first-order
-    family: ``(A(s) - i omega I) v = 0``, ``c^H v = 1`` (built once per size)."""
+    family: ``(A(s) - i omega I) v = 0``, ``c^H v = 1`` (built once per size; complex
+    terms: their real and imaginary parts in ``p``)."""
     import casadi as ca
 
     x = ca.SX.sym("x", 2 * n + 2)
-    p = ca.SX.sym("p", 4 * n * n + 2 * n + 1)
-    g = ca.Function("state_crossing_residual", [x, p],
-                    [state_crossing_equations(x, *unpack_symbols(p, n, 4))])
+    k = 8 if is_complex else 4
+    p = ca.SX.sym("p", k * n * n + 2 * n + 1)
+    g = ca.Function("state_crossing_residual", [x, p], [
+        _complex_equations(state_crossing_equations, x, p, n, 4) if is_complex
+        else state_crossing_equations(x, *unpack_symbols(p, n, 4))])
     return ca.rootfinder("state_crossing", "newton", g, NEWTON_OPTIONS)
 
 
@@ -198,7 +225,8 @@ def continuation_solver(n: int, length: int) -> ca.Function:
 
 @dataclass(frozen=True)
 class CrossingSolution:
-    """A solved crossing: speed (rad/s), frequency ``omega`` (rad/s), mode shape ``v``."""
+    """A solved crossing: speed (rad/s), frequency ``omega`` (rad/s), mode shape ``v``
+    (``omega >= 0`` for a real family; signed, ``lambda = i omega``, for a complex one)."""
 
     speed: float
     omega: float
@@ -255,6 +283,8 @@ def pack_parameters(mats, c, scale) -> np.ndarray:
     matrices ``A0..A3`` take the place of the nine (4 N^2 + 2 N + 1 entries).
     """
     mats = mats.terms if isinstance(mats, StateFamily) else _arrays(mats)
+    if any(np.iscomplexobj(m) for m in mats):  # real parts, then imaginary parts
+        mats = [np.real(m) for m in mats] + [np.imag(m) for m in mats]
     batch = mats[0].shape[:-2]
     cols = [np.swapaxes(m, -1, -2).reshape(batch + (-1,)) for m in mats]
     c = np.asarray(c, dtype=complex)
@@ -294,10 +324,10 @@ def solve_crossing(family: SpeedFamily | StateFamily, speed0: float, omega0: flo
     v0 = v0 / np.linalg.norm(v0)  # c = v0: c^H v0 = 1 and |v| = O(1)
     scale = residual_scale(family, speed0, omega0)
     x0 = np.concatenate([[speed0, omega0], v0.real, v0.imag])
-    if isinstance(family, StateFamily):
-        x = np.asarray(state_rootfinder(n)(x0, pack_parameters(family, v0, scale))).ravel()
-    else:
-        x = np.asarray(crossing_rootfinder(n)(x0, pack_parameters(family, v0, scale))).ravel()
+    cplx = is_complex(family)
+    rootfinder = state_rootfinder if isinstance(family, StateFamily) else crossing_rootfinder
+    solver = rootfinder(n, True) if cplx else rootfinder(n)
+    x = np.asarray(solver(x0, pack_parameters(family, v0, scale))).ravel()
     s, w, v = unpack_solution(x, n)
     s, w = float(s), float(w)
     if not (np.all(np.isfinite(x)) and s > 0):
@@ -305,8 +335,17 @@ def solve_crossing(family: SpeedFamily | StateFamily, speed0: float, omega0: flo
     residual = float(crossing_residual(family, s, w, v, scale))
     if residual > RESIDUAL_TOL:
         return None
+    if cplx:  # no mirror image: the sign of omega says which half of the axis
+        return CrossingSolution(speed=s, omega=w, v=v, residual=residual)
     return CrossingSolution(speed=s, omega=abs(w), v=v if w >= 0 else v.conj(),
                             residual=residual)
+
+
+def is_complex(family) -> bool:
+    """True for a family with complex matrices (its spectrum has no mirror symmetry)."""
+    if isinstance(family, StateFamily):
+        return any(np.iscomplexobj(A) for A in family.terms)
+    return bool(getattr(family, "is_complex", False))
 
 
 def eigenvalue_slope(mats, lam, speed) -> np.ndarray:

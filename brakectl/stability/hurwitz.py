@@ -150,6 +150,9 @@ def speed_pencil(families) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     M, C, K = split(family_arrays(families))
     if M.shape[-1] != 2:
         raise ValueError(f"the Hurwitz count needs a 2-DOF model, this one has {M.shape[-1]}")
+    if any(np.iscomplexobj(X) for X in (*C, *K)):
+        raise ValueError("the Hurwitz count needs real matrices; a model with complex ones "
+                         "(hysteretic damping) is certified by the scan")
     zero = np.zeros_like(M)
     return np.stack([zero, M, zero, zero], axis=-3), np.stack(C, axis=-3), np.stack(K, axis=-3)
 

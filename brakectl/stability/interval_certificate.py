@@ -73,6 +73,14 @@ class _Parts:
     terms: tuple
 
     @property
+    def mirror(self) -> bool:
+        """True for real matrices: the spectrum is symmetric about the real axis, so a
+        crossing at ``i omega`` has its mirror at ``-i omega`` and only ``Im > 0`` is
+        tracked; False for complex ones (hysteretic damping), every eigenvalue tracked."""
+        return not (np.iscomplexobj(self.a0)
+                    or any(t is not None and np.iscomplexobj(t[1]) for t in self.terms))
+
+    @property
     def size(self) -> int:
         """State dimension ``N`` (``2 n`` for a quadratic family)."""
         return self.a0.shape[0]
@@ -90,7 +98,7 @@ class _Parts:
         def part(X):
             return -np.linalg.solve(family.M, X)
 
-        a0 = np.zeros((2 * n, 2 * n))
+        a0 = np.zeros((2 * n, 2 * n), dtype=complex if family.is_complex else float)
         a0[top, low] = np.eye(n)
         a0[low, top], a0[low, low] = part(family.K0), part(family.C0)
 
@@ -138,6 +146,12 @@ class Sample:
     diagF: list  # eigenvalue derivatives' pieces: diagonals of F_-1, F_1, F_2 (eigenvectors)
     dist: np.ndarray  # |w_j - w_k|, inf on the diagonal
     pairs: tuple  # ((a, b, x), ...)
+    mirror: bool = True  # real matrices: eigenvalues in conjugate pairs (see _Parts.mirror)
+
+    def tracked(self) -> np.ndarray:
+        """The eigenvalues that can cross the axis on their own: those with ``Im > 0`` of a
+        real family (each stands for its mirror image), every one of a complex family."""
+        return self.w.imag > 0 if self.mirror else np.ones(len(self.w), dtype=bool)
 
     @functools.cached_property
     def margins(self) -> tuple[np.ndarray, np.ndarray]:
@@ -213,7 +227,7 @@ def sample(parts: _Parts, s: float, origin: int = 0) -> Sample:
     dF = sum(c * Fk for c, Fk in zip(coef, F, strict=True) if Fk is not None)
     absF = [np.abs(R0), np.abs(dF) if any(Fk is not None for Fk in F) else None,
             None if F[0] is None else np.abs(F[0]), None if F[2] is None else np.abs(F[2])]
-    return Sample(s, w, X, absF, diagF, dist, tuple(pairs))
+    return Sample(s, w, X, absF, diagF, dist, tuple(pairs), parts.mirror)
 
 
 def _bound(S: Sample, h: float) -> np.ndarray:
@@ -319,7 +333,7 @@ def _clear(S: Sample, h: float, skip=(), margins=None) -> bool:
     second-order remainder ``(s - s0)^2 (F_-1,ii / (s0^2 s) + F_2,ii)`` of the centre, as
     arrays). ``margins`` default to :attr:`Sample.margins`."""
     margins = S.margins if margins is None else margins
-    crit = np.setdiff1d(np.flatnonzero(margins[1] & (S.w.imag > 0)), skip)
+    crit = np.setdiff1d(np.flatnonzero(margins[1] & S.tracked()), skip)
     r = _scaling(S, h, crit, margins)
     if r is None:
         return False
@@ -617,7 +631,7 @@ class _Cover:
         out = []
         n = self.family.n  # the solver's mode shape: the DOFs, or every state of a StateFamily
         for S in samples:
-            for j in np.flatnonzero(S.w.imag > 0):
+            for j in np.flatnonzero(S.tracked()):
                 d = S.slope(j)
                 if d.real == 0:
                     continue
@@ -635,16 +649,19 @@ class _Cover:
                 continue
             S = self.sample(sol.speed)
             i = int(np.argmin(np.abs(S.w - 1j * sol.omega)))
-            j = int(np.argmin(np.abs(S.w + 1j * sol.omega)))
-            if i == j:
-                continue
+            mine = [i]
+            if S.mirror:  # and its mirror image, crossing with it
+                j = int(np.argmin(np.abs(S.w + 1j * sol.omega)))
+                if i == j:
+                    continue
+                mine.append(j)
             rho, g = crossing_radius(S, i)
             if rho == 0:
                 continue
             half = rho / 2
-            others = S.count - int(S.w[i].real > 0) - int(S.w[j].real > 0)
-            below = others + (2 if g < 0 else 0)
-            above = others + (2 if g > 0 else 0)
+            others = S.count - sum(int(S.w[k].real > 0) for k in mine)
+            below = others + (len(mine) if g < 0 else 0)
+            above = others + (len(mine) if g > 0 else 0)
             self.found.append(ScanCrossing(sol.speed, sol.omega, sol.v, g,
                                            sol.speed - half, sol.speed + half))
             xs = sol.speed

@@ -129,6 +129,9 @@ def state_terms(model) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     fam = as_family(model)
     if not isinstance(fam, StateFamily):
         fam = first_order(fam.dense())
+    if any(np.iscomplexobj(A) for A in fam.terms):
+        raise ValueError("least stable poles need real matrices (they track one pole of each "
+                         "conjugate pair); for a model with complex ones use pole_map or modes")
     return fam.terms
 
 

@@ -2,7 +2,9 @@
 
 The eigenvalues ``lambda`` of the state matrix ``A(speed)`` of the model's speed family
 give one mode per complex pair (listed with ``Im lambda > 0``) and one per real
-eigenvalue (an overdamped or divergent motion, 0 Hz). The mode shape is the displacement
+eigenvalue (an overdamped or divergent motion, 0 Hz); a model with complex matrices
+(hysteretic damping), whose poles come in no pairs, has one mode per pole (a negative
+frequency for ``Im lambda < 0``, e.g. a backward whirl). The mode shape is the displacement
 part ``phi`` of the eigenvector; the DOFs that take part are those holding the largest
 share ``M_ii |phi_i|^2 / sum_j M_jj |phi_j|^2`` (kinetic energy with the diagonal of the
 mass matrix; for a finite-element-reduced model, whose coordinates need not be
@@ -43,7 +45,7 @@ class ModeAtSpeed:
     Attributes
     ----------
     eigenvalue : complex
-        ``lambda`` (1/s), with ``Im >= 0``.
+        ``lambda`` (1/s), with ``Im >= 0`` (any sign for a model with complex matrices).
     frequency_hz : float
         ``Im lambda / 2 pi`` (Hz); 0 for a real eigenvalue.
     damping_ratio : float
@@ -190,12 +192,13 @@ def modes(model: Params | SpeedFamily, speed: float) -> Modes:
     scale = max(float(np.abs(ev).max()), 1.0)
     tol = 1e-9 * scale
     mass = np.abs(np.diag(family.M))
+    mirror = not getattr(family, "is_complex", False)  # complex matrices: every pole a mode
     out = []
-    for i in np.flatnonzero(ev.imag >= -tol):
+    for i in np.flatnonzero(ev.imag >= -tol) if mirror else range(len(ev)):
         lam = complex(ev[i])
-        if abs(lam.imag) <= tol:
+        if mirror and abs(lam.imag) <= tol:
             lam = complex(lam.real, 0.0)
-        elif lam.imag < 0:
+        elif mirror and lam.imag < 0:
             continue
         phi = vec[:n, i]
         share = mass * np.abs(phi) ** 2
