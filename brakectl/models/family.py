@@ -467,6 +467,8 @@ class SpeedFamily:
         object.__setattr__(self, "_sparse", any(is_sparse(getattr(self, key)) for key in MATRICES)
                            or any(is_sparse(t.value) for t in terms))
         object.__setattr__(self, "_state_parts", None)
+        object.__setattr__(self, "_complex", any(np.iscomplexobj(getattr(self, k))
+                                                 for k in MATRICES))
 
     @classmethod
     def from_terms(cls, base: Mapping, factors: Mapping | None = None,
@@ -552,7 +554,7 @@ class SpeedFamily:
     def is_complex(self) -> bool:
         """True when a matrix has nonzero imaginary parts (e.g. hysteretic damping
         ``K (1 + i eta)``): the spectrum is then not symmetric about the real axis."""
-        return any(np.iscomplexobj(getattr(self, k)) for k in MATRICES)
+        return self._complex
 
     @property
     def speed_independent(self) -> bool:
