@@ -333,3 +333,30 @@ def test_npz_with_every_name_and_a_non_skew_g_is_refused(tmp_path):
     with pytest.raises(ValueError, match=r"g.npz: G is not skew-symmetric") as err:
         brakectl.load_model(tmp_path / "g.npz")
     assert "\n" not in str(err.value)
+
+
+def test_study_fingerprints_of_models_without_the_new_terms_are_unchanged():
+    """A study's stored ``model_fingerprint`` decides whether it may be resumed: for a model
+    without ``C2``, ``Km1``, ``K1`` or product terms it must be what the code before them
+    computed (the two hashes below are that code's, commit 1a43862, for these models)."""
+    from brakectl.studies.study import model_fingerprint
+
+    T = np.array([[0.0, 2.0], [-1.0, 0.5]])
+    f = brakectl.SpeedFamily.from_terms(
+        {"M": np.eye(2), "C0": 0.1 * np.eye(2), "K0": np.diag([4.0, 9.0])},
+        {"friction": {"K0": T, "C1": 0.5 * T}, "pad": {"K0": 2 * T}},
+        {"friction": 0.5, "pad": 2.0})
+    assert model_fingerprint(f) == (
+        "0143ddbf13a985645f0d0d613dd5eea541579115974d33809a681e22f68e8ebe")
+    assert model_fingerprint(brakectl.load_model("disk_brake100")) == (
+        "6cf8466953439fdbfd4e7099eff446eee4afcd1fe24e2ad53137ee1a054515bb")
+    # a new term or a product changes it
+    g = brakectl.SpeedFamily.from_terms({"M": np.eye(2), "K0": np.eye(2)},
+                                        terms=[("K0", ("f", "p"), T)])
+    h = brakectl.SpeedFamily.from_terms({"M": np.eye(2), "K0": np.eye(2)},
+                                        terms=[("K0", ("f", "f"), T)], parameters={"f": 1.0})
+    k1 = brakectl.SpeedFamily(M=np.eye(2), C0=np.eye(2), C1=np.zeros((2, 2)),
+                              G=np.zeros((2, 2)), K0=np.eye(2), K2=np.zeros((2, 2)), K1=T)
+    k0 = brakectl.SpeedFamily(M=np.eye(2), C0=np.eye(2), C1=np.zeros((2, 2)),
+                              G=np.zeros((2, 2)), K0=np.eye(2), K2=np.zeros((2, 2)))
+    assert len({model_fingerprint(x) for x in (g, h, k1, k0)}) == 4

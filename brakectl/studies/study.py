@@ -38,7 +38,7 @@ from pathlib import Path
 
 import numpy as np
 
-from brakectl.models.family import MATRICES, SpeedFamily, as_family, batched_eigvals
+from brakectl.models.family import SpeedFamily, as_family, batched_eigvals
 from brakectl.models.params import Params, field_info
 from brakectl.progress import progress as progress_bar
 from brakectl.stability.certification import CertificationError
@@ -205,8 +205,9 @@ def _model_text(model) -> str:
     # is nonzero, so that a fingerprint written before they existed still matches
     extra = any(np.any(getattr(model.dense(), k)) for k in ("C2", "Km1", "K1"))
     for speed in (1.0, 2.0, 3.0) + ((4.0,) if extra else ()):
-        for a in model.matrices(speed):
-            h.update(np.ascontiguousarray(a, dtype=float).tobytes())
+        for a in model.matrices(speed):  # complex matrices hashed with their imaginary parts
+            h.update(np.ascontiguousarray(a, dtype=complex if np.iscomplexobj(a) else float)
+                     .tobytes())
     h.update(repr(model.dofs).encode())
     h.update(repr(sorted(getattr(model, "parameters", {}).items())).encode())
     return f"SpeedFamily with {model.n} DOFs, matrices sha256 {h.hexdigest()}"
@@ -236,7 +237,8 @@ def model_fingerprint(model: Params | SpeedFamily) -> str:
     h = hashlib.sha256(f"SpeedFamily n={model.n}".encode())
 
     def add(label: str, a) -> None:
-        a = sp.csr_array(a, dtype=float).copy()  # canonicalised below; the model untouched
+        a = sp.csr_array(a, dtype=complex if np.iscomplexobj(a.data if sp.issparse(a) else a)
+                         else float).copy()  # canonicalised below; the model untouched
         a.sum_duplicates()
         a.eliminate_zeros()
         a.sort_indices()
@@ -244,8 +246,12 @@ def model_fingerprint(model: Params | SpeedFamily) -> str:
         for part in (a.indptr.astype(np.int64), a.indices.astype(np.int64), a.data):
             h.update(np.ascontiguousarray(part).tobytes())
 
-    for name in MATRICES:
-        add(name, getattr(model, name))
+    for name in ("M", "C0", "C1", "G", "K0", "K2"):  # the order before C2, Km1, K1 existed,
+        add(name, getattr(model, name))  # so a study's fingerprint written then still matches
+    for name in ("C2", "Km1", "K1"):
+        if getattr(model, name).count_nonzero() if sp.issparse(getattr(model, name)) \
+                else np.any(getattr(model, name)):
+            add(name, getattr(model, name))
     grouped: dict = {}  # the terms summed by (factors, matrix): how they multiply the factors
     for t in model.terms:
         key = (t.factors, t.matrix)
