@@ -38,7 +38,7 @@ from pathlib import Path
 
 import numpy as np
 
-from brakectl.models.family import MATRICES, SpeedFamily, as_family, batched_eigvals
+from brakectl.models.family import SpeedFamily, as_family, batched_eigvals
 from brakectl.models.params import Params, field_info
 from brakectl.progress import progress as progress_bar
 from brakectl.stability.certification import CertificationError
@@ -200,10 +200,14 @@ def _model_text(model) -> str:
 
     if isinstance(model, Params):
         return json.dumps(params_to_dict(model), sort_keys=True)
-    h = hashlib.sha256()  # M, C and K at three speeds fix all six matrices of the family
-    for speed in (1.0, 2.0, 3.0):
-        for a in model.matrices(speed):
-            h.update(np.ascontiguousarray(a, dtype=float).tobytes())
+    h = hashlib.sha256()  # M, C and K at three speeds fix the six classic matrices, at four
+    # the nine (C and K are cubics in the speed times 1/speed); four only where C2, Km1 or K1
+    # is nonzero, so that a fingerprint written before they existed still matches
+    extra = any(np.any(getattr(model.dense(), k)) for k in ("C2", "Km1", "K1"))
+    for speed in (1.0, 2.0, 3.0) + ((4.0,) if extra else ()):
+        for a in model.matrices(speed):  # complex matrices hashed with their imaginary parts
+            h.update(np.ascontiguousarray(a, dtype=complex if np.iscomplexobj(a) else float)
+                     .tobytes())
     h.update(repr(model.dofs).encode())
     h.update(repr(sorted(getattr(model, "parameters", {}).items())).encode())
     return f"SpeedFamily with {model.n} DOFs, matrices sha256 {h.hexdigest()}"
@@ -212,7 +216,7 @@ def _model_text(model) -> str:
 def model_fingerprint(model: Params | SpeedFamily) -> str:
     """sha256 of what defines a model's dynamics, kept in a study's ``model_fingerprint``.
 
-    A parameter set: every field's value. A speed family: its six matrices, each named
+    A parameter set: every field's value. A speed family: its matrices, each named
     factor's nominal value and the matrices it multiplies, every matrix hashed by its nonzero
     entries (CSR with sorted indices), so that the same model stored dense, sparse or mixed
     has one fingerprint; its name and DOF names are not part of it.
@@ -233,7 +237,8 @@ def model_fingerprint(model: Params | SpeedFamily) -> str:
     h = hashlib.sha256(f"SpeedFamily n={model.n}".encode())
 
     def add(label: str, a) -> None:
-        a = sp.csr_array(a, dtype=float).copy()  # canonicalised below; the model untouched
+        a = sp.csr_array(a, dtype=complex if np.iscomplexobj(a.data if sp.issparse(a) else a)
+                         else float).copy()  # canonicalised below; the model untouched
         a.sum_duplicates()
         a.eliminate_zeros()
         a.sort_indices()
@@ -241,12 +246,24 @@ def model_fingerprint(model: Params | SpeedFamily) -> str:
         for part in (a.indptr.astype(np.int64), a.indices.astype(np.int64), a.data):
             h.update(np.ascontiguousarray(part).tobytes())
 
-    for name in MATRICES:
-        add(name, getattr(model, name))
-    for factor in sorted(model.factors):
+    for name in ("M", "C0", "C1", "G", "K0", "K2"):  # the order before C2, Km1, K1 existed,
+        add(name, getattr(model, name))  # so a study's fingerprint written then still matches
+    for name in ("C2", "Km1", "K1"):
+        if getattr(model, name).count_nonzero() if sp.issparse(getattr(model, name)) \
+                else np.any(getattr(model, name)):
+            add(name, getattr(model, name))
+    grouped: dict = {}  # the terms summed by (factors, matrix): how they multiply the factors
+    for t in model.terms:
+        key = (t.factors, t.matrix)
+        grouped[key] = t.value if key not in grouped else grouped[key] + t.value
+    for factor in sorted(model.parameters):
         h.update(f"{factor}={float(model.parameters[factor])!r}".encode())
-        for name, term in sorted(model.factors[factor].items()):
-            add(f"{factor}:{name}", term)
+        for (factors, name), term in sorted(grouped.items(), key=lambda kv: kv[0]):
+            if factors == (factor,):
+                add(f"{factor}:{name}", term)
+    for (factors, name), term in sorted(grouped.items(), key=lambda kv: kv[0]):
+        if len(factors) > 1:  # products
+            add(f"{'*'.join(factors)}:{name}", term)
     return h.hexdigest()
 
 
