@@ -31,6 +31,7 @@ _PUBLIC = {
     "brakectl.models.mesh_stiffness": ("MeshStiffness", "mesh_stiffness"),
     "brakectl.stability.certification": ("CertificationError",),
     "brakectl.stability.critical_speed": ("CriticalSpeeds", "Crossing", "critical_speeds"),
+    "brakectl.stability.critical_values": ("CriticalValues", "ValueCrossing", "critical_values"),
     "brakectl.stability.boundary": ("StabilityBoundary", "stability_boundary"),
     "brakectl.stability.stability_map": ("StabilityMap", "stability_map"),
     "brakectl.stability.pole_map": ("PoleMap", "pole_map", "track_branches"),

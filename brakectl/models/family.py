@@ -407,6 +407,15 @@ class SpeedFamily:
         self._check_factor(name)
         return self.parameters[name]
 
+    def parameter_names(self) -> tuple[str, ...]:
+        """The named factors (the model contract, :class:`brakectl.models.contract.Model`)."""
+        return tuple(self.parameters)
+
+    def unit(self, name: str) -> str:
+        """``"-"``: a named factor is a dimensionless multiplier."""
+        self._check_factor(name)
+        return "-"
+
     def with_value(self, name: str, value: float) -> SpeedFamily:
         """A copy with the named factor ``name`` set to ``value``.
 

@@ -331,6 +331,15 @@ class Params:
         new_table = dataclasses.replace(self.tables[table], **{name: value})
         return dataclasses.replace(self, **{table: new_table})
 
+    def parameter_names(self) -> tuple[str, ...]:
+        """Every numeric field, in table order (the model contract,
+        :class:`brakectl.models.contract.Model`)."""
+        return tuple(numeric_fields(self))
+
+    def unit(self, name: str) -> str:
+        """SI unit of the numeric field ``name`` (``"-"``: dimensionless)."""
+        return field_info(self, name)["unit"]
+
 
 def numeric_fields(params: Params) -> list[str]:
     """Names of every numeric parameter, in table order."""

@@ -137,6 +137,10 @@ class StateFamily:
         keep = (np.abs(t.imag) <= 1e-6 * np.abs(t)) & (t.real > 0)
         return np.sort(t.real[keep])
 
+    def parameter_names(self) -> tuple[str, ...]:
+        """The recorded factors (the model contract, :class:`brakectl.models.contract.Model`)."""
+        return tuple(self.parameters)
+
     def unit(self, name: str) -> str:
         """SI unit of the named factor (``"-"``: dimensionless or not recorded)."""
         self.value(name)

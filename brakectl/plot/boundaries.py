@@ -111,6 +111,43 @@ def plot_critical_speeds(critical, ax=None, *, n=600):
     return ax
 
 
+def plot_critical_values(critical, ax=None, *, n=300):
+    """Largest growth rate (1/s) over the swept parameter at the fixed speed, with each
+    certified crossing marked (:func:`brakectl.critical_values`); a model unstable at the
+    range's lower end gets a triangle there.
+
+    Parameters
+    ----------
+    critical : CriticalValues
+    ax : matplotlib Axes, optional
+    n : int
+        Number of values for the growth-rate curve (for the eye only: the crossings come
+        from the certified engines, not from this curve).
+    """
+    lo, hi = critical.value_range
+    v = np.linspace(lo, hi, n)
+    g = critical.growth_rate(v)
+    unit = "" if critical.unit == "-" else f" ({critical.unit})"
+    with style():
+        ax = get_axes(ax)
+        if critical.lower_end:
+            ax.plot(lo, g[0], "v", color=LOWER_END_COLOUR, ms=8, zorder=5,
+                    label=critical.lower_end)
+        ax.plot(v, g, color=PALETTE[0], label="largest growth rate")
+        ax.axhline(0.0, color="0.3", lw=0.8, ls="--")
+        for c in critical.crossings:
+            colour = PALETTE[1] if c.direction == "destabilising" else PALETTE[2]
+            ax.axvline(c.value, color=colour, lw=1.0, ls=":")
+            ax.plot(c.value, 0.0, "o", color=colour,
+                    label=f"{c.direction} {c.value:.4g}{unit}, {c.frequency_hz:.0f} Hz")
+        ax.set_yscale("symlog", linthresh=max(1e-3, float(np.percentile(np.abs(g), 10))))
+        at = f" at {critical.speed:g} rad/s" if critical.speed is not None else ""
+        ax.set_xlabel(f"{critical.name}{unit}")
+        ax.set_ylabel(f"growth rate max Re(λ){at} (1/s)")
+        ax.legend(loc="best")
+    return ax
+
+
 def plot_boundary(boundary, ax=None, *, label=None, color=None, markers=True):
     """Crossing speed against the varied parameter, one line per branch.
 

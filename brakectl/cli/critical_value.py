@@ -1,0 +1,112 @@
+"""``critical-value``: every crossing as one parameter varies at a fixed disc speed."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+
+from brakectl.cli.arguments import (
+    add_controller_option,
+    add_params_options,
+    model_from,
+    model_label,
+    set_text,
+    speed_arg,
+    with_controller,
+)
+
+
+def _vary_arg(text: str) -> tuple[str, str, str]:
+    name, sep, spec = text.partition("=")
+    parts = spec.split(":")
+    if not sep or not name.strip() or len(parts) != 2 or not all(p.strip() for p in parts):
+        raise argparse.ArgumentTypeError(
+            f"--vary {text!r} is not NAME=LO:HI (e.g. mu=0:1, friction=0:2, alpha=10deg:90deg)")
+    return name.strip(), parts[0].strip(), parts[1].strip()
+
+
+def _range(model, name: str, lo: str, hi: str) -> tuple[float, float]:
+    """``LO:HI`` of ``--vary`` in the unit of ``name`` (an angle also as ``30deg``)."""
+    from brakectl.models.paramfile import parse_angle
+
+    unit = "rad/s" if name == "speed" else model.unit(name)  # unknown name: ValueError
+    conv = (lambda t: parse_angle(t, name)) if unit == "rad" else float
+    try:
+        return conv(lo), conv(hi)
+    except ValueError:
+        shown = "dimensionless" if unit == "-" else unit
+        raise ValueError(f"--vary {name}={lo}:{hi}: LO and HI must be numbers ({shown})"
+                         ) from None
+
+
+def _check_writable(path: str, option: str) -> None:
+    """Fail before the computation when ``path`` cannot be written (nothing left behind)."""
+    try:
+        existed = os.path.exists(path)
+        open(path, "a").close()
+        if not existed:
+            os.remove(path)
+    except OSError as exc:
+        raise ValueError(f"cannot write {option} {path!r}: {exc.strerror}") from None
+
+
+def _cmd_critical_value(args) -> int:
+    from brakectl.stability.critical_values import critical_values
+
+    name, lo, hi = args.vary
+    base = model_from(args, varied=(name,))
+    model = with_controller(args, base)
+    value_range = _range(model, name, lo, hi)
+    for path, option in ((args.csv, "--csv"), (args.plot, "--plot")):
+        if path is not None:
+            _check_writable(path, option)
+    result = critical_values(model, name, value_range, speed=args.speed)
+    if result.note:
+        print(f"brakectl: note: {result.note}", file=sys.stderr)
+    if args.csv is not None:
+        result.to_csv(args.csv)
+        print(f"wrote {args.csv}", file=sys.stderr)
+    if args.plot is not None:
+        from brakectl.plot.style import subplots
+
+        fig, ax = subplots()
+        result.plot(ax=ax)
+        fig.savefig(args.plot)
+        print(f"wrote {args.plot}", file=sys.stderr)
+    if args.json:
+        print(json.dumps(result.to_dict()))
+        return 0
+    unit = "" if result.unit == "-" else f" {result.unit}"
+    at = f" at {result.speed:g} rad/s" if result.speed is not None else ""
+    label = model_label(base) + (f" with controller {args.controller}" if args.controller
+                                 else "")
+    r0, r1 = result.value_range
+    print(f"crossings of the {label}{set_text(args)} in {name} = {r0:g}..{r1:g}{unit}{at}")
+    if result.crossings:
+        head = f"{name}{' (' + result.unit + ')' if result.unit != '-' else ''}"
+        print(f"{head:>20} {'direction':>15} {'frequency (Hz)':>15}")
+        for c in result.crossings:
+            print(f"{c.value:20.12g} {c.direction:>15} {c.frequency_hz:15.8g}")
+    print(result.summary)
+    return 0
+
+
+def register(sub) -> None:
+    p = sub.add_parser("critical-value",
+                       help="every crossing as one parameter varies at a fixed disc speed "
+                       "(critical friction, gain, stiffness, ...)")
+    add_params_options(p, model=True)
+    p.add_argument("--vary", type=_vary_arg, required=True, metavar="NAME=LO:HI",
+                   help="the parameter and its range: a field of --params/--preset "
+                   "(mu=0:1, alpha=10deg:90deg), a named factor of --model (friction=0:2), "
+                   "with --controller gain or actuator_lag, or speed")
+    p.add_argument("--speed", type=speed_arg,
+                   help="disc speed (rad/s) at which the parameter varies (needed when the "
+                   "model depends on the speed)")
+    add_controller_option(p)
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--csv", metavar="FILE", help="also write the crossings as CSV")
+    p.add_argument("--plot", metavar="FILE", help="also plot the growth rate over the range")
+    p.set_defaults(func=_cmd_critical_value)
