@@ -185,9 +185,21 @@ def _states(model) -> tuple[str, ...]:
 
 
 def _matrices_at(model, name: str, value: float, speed: float | None):
-    """``(M, C, K)`` of a quadratic model at ``value`` (dense)."""
+    """``(M, C, K)`` of a quadratic model at ``value`` (dense; a closed loop with a static
+    controller through its quadratic form, ``ClosedLoop.second_order``)."""
     fam = as_family(model.with_value(name, value))
+    if isinstance(fam, StateFamily):
+        fam = fam.second_order()
     return fam.matrices(1.0 if speed is None else speed)
+
+
+def _two_dof_quadratic(model) -> bool:
+    """The paper's brake, a 2-DOF speed family, or a closed loop that is one."""
+    if isinstance(model, Params):
+        return True
+    if isinstance(model, StateFamily):
+        model = model.second_order()
+    return isinstance(model, SpeedFamily) and model.n == 2
 
 
 def _state_at(model, name: str, value: float, speed: float | None) -> np.ndarray:
@@ -345,8 +357,7 @@ def sweep(model, name: str, value_range, speed: float | None = None) -> Sweep:
     for v in (lo, hi):
         model.with_value(name, v)  # the model's own validation: a one-line ValueError
     unit = model.unit(name)
-    quadratic = isinstance(model, Params) or (
-        isinstance(model, SpeedFamily) and model.n == 2)
+    quadratic = _two_dof_quadratic(model)
     if name == "alpha" and isinstance(model, Params):
         pieces, err = _alpha_pieces(model, lo, hi, speed)
         return Sweep(model, name, unit, (lo, hi), speed, 0.0, 1.0, "tan half-angle", err,

@@ -24,11 +24,11 @@ returned (:class:`~brakectl.stability.certification.CertificationError`).
 Examples
 --------
 >>> import brakectl
->>> cv = brakectl.critical_values(brakectl.preset("paper"), "mu", (0.0, 1.0), speed=5.0)
->>> [(round(c.value, 4), c.direction) for c in cv]
-[(0.3302, 'destabilising')]
->>> round(cv.critical_value, 4), cv.unstable_poles
-(0.3302, (0, 2))
+>>> cv = brakectl.critical_values(brakectl.preset("paper"), "mu", (0.0, 1.0), speed=7.0)
+>>> [(round(c.value, 4), c.direction) for c in cv]   # friction damping stabilises
+[(0.39, 'stabilising')]
+>>> cv.critical_value, cv.unstable_poles   # unstable at mu = 0 already
+(0.0, (2, 0))
 """
 
 from __future__ import annotations
@@ -279,16 +279,42 @@ def _speed(model, value_range, speed) -> CriticalValues:
 
 
 def _scanned(sw: Sweep):
-    """The certified scan of the first-order family in ``s``, mapped back to values."""
-    from brakectl.stability.critical_speed import critical_speeds
+    """The certified scan of the first-order family in ``s``, mapped back to values.
 
+    As :func:`brakectl.critical_speeds` with ``method="scan"``, except the rigid-body test:
+    a vector in the null space of ``A(s)`` at every ``s`` is in that of ``A`` at the middle
+    of the range (or an end), so one SVD there (instead of that of the stacked terms,
+    :func:`~brakectl.stability.critical_speed.rigid_body_modes`) clears the model when that
+    matrix is well away from singular; only otherwise the full test runs.
+    """
+    from brakectl.models.family import one_blas_thread
+    from brakectl.stability.critical_speed import (
+        RIGID_RTOL,
+        certified_result,
+        check_no_rigid_body,
+        scan_crossings,
+    )
+
+    fam = sw.family
     a, b = sw.variable_range
+    where = (f"{sw.name} swept as the variable s = ({sw.name} + {sw.shift:g}) / {sw.scale:g} "
+             "(its values shown as rad/s): ")
+    # |A(s) v| <= 4 |[A0; A1/a; b A2; b^2 A3] v| on [a, b]: a smallest singular value of
+    # A(s) at one s (the middle or an end) above 4 RIGID_RTOL times a bound on the stack's largest clears the full test
+    stack = math.sqrt(sum(np.linalg.norm(X) ** 2 for X in
+                          (fam.A0, fam.A1 / a, b * fam.A2, b * b * fam.A3)))
+    with one_blas_thread():
+        cleared = any(np.linalg.svd(fam.state_matrix(x), compute_uv=False)[-1]
+                      > 4 * RIGID_RTOL * stack for x in (0.5 * (a + b), b, a))
+    if not cleared:
+        check_no_rigid_body(fam, a, b, where=where)
     try:
-        cs = critical_speeds(sw.family, (a, b), method="scan")
+        crossings, ends = scan_crossings(fam, a, b)
+        cs = certified_result(fam, crossings, (a, b), "scan", ends=ends)
+    except np.linalg.LinAlgError as exc:
+        raise CertificationError(f"{where}a linear-algebra step failed ({exc})") from None
     except CertificationError as exc:
-        raise CertificationError(f"{sw.name} swept as the variable s = ({sw.name} + "
-                                 f"{sw.shift:g}) / {sw.scale:g} (its values shown as rad/s): "
-                                 f"{exc}") from None
+        raise CertificationError(f"{where}{exc}") from None
     crossings = [ValueCrossing(float(sw.value_of(c.speed)), c.direction, c.frequency_hz,
                                c.growth_slope / sw.scale, c.poles, sw.name, sw.unit)
                  for c in cs.crossings]
@@ -376,10 +402,13 @@ def _polish(piece, t0: float, omega: float, a: float, b: float) -> tuple[float, 
 
 
 def _bisect(c: np.ndarray, a: float, b: float) -> float:
+    """A sign change of the polynomial ``c`` in ``[a, b]`` to ``1e-10`` of the bracket (the
+    eigenvalue polish takes it from there)."""
     fa = np.sign(P.polyval(a, c))
+    tol = 1e-10 * (b - a)
     for _ in range(200):
         m = 0.5 * (a + b)
-        if m in (a, b):
+        if b - a <= tol or m in (a, b):
             break
         fm = np.sign(P.polyval(m, c))
         if fm == 0:

@@ -1,0 +1,407 @@
+"""Critical values of any parameter (``brakectl.critical_values``) against independent references.
+
+* The paper brake's critical ``mu``, ``k``, ``d_t``, ``r``, ``I_D1`` at a fixed speed: ``brentq``
+  on the largest real part of ``numpy.linalg.eigvals`` of the state matrix typed from the model
+  spec in ``tests/reference_crossings.py`` (mpmath entries, no brakectl), bracketed on a dense
+  grid of the parameter.
+* ``alpha``: the same on a dense grid of 3000 angles (the Hurwitz determinant in
+  ``tan(alpha/2)`` is what brakectl uses; the reference knows nothing of it).
+* A model file's friction factor: at each crossing the model is rebuilt by hand from the
+  ``.npz`` matrices written by the test (numpy only) and must have an eigenvalue on the axis,
+  with the unstable count changing across it as the crossing says.
+* A closed loop's critical velocity gain: ``brakectl.smallest_velocity_gain`` (IPOPT on the
+  crossing curves, a different algorithm) with the speed range ending at the fixed speed, and
+  the brake's own ``d_t`` (the velocity feedback ``g I`` adds ``g`` to ``d_t``).
+* ``name="speed"``: ``brakectl.critical_speeds``.
+* The sweep family (``brakectl.models.sweep``) against ``with_value`` state matrices at values
+  the fit never saw.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+from conftest import TABLE1
+from reference_crossings import state_matrix
+from scipy.optimize import brentq
+
+import brakectl
+from brakectl.cli import main
+from brakectl.models.contract import Model
+from brakectl.models.sweep import FIT_RTOL, sweep
+
+RTOL = 1e-11
+"""On the crossing values (the issue asks for 1e-9): the largest error measured against the
+brentq references below is 1.6e-12 (the paper brake's k at 10 rad/s; mu: 1.4e-13)."""
+
+
+def growth(values: dict, speed: float) -> float:
+    """Largest real part of the spec brake's poles (numpy eigvals of the typed matrices)."""
+    return float(np.linalg.eigvals(state_matrix(values, "four_contact", speed)).real.max())
+
+
+def brentq_crossings(eigs, grid) -> list[tuple[float, str]]:
+    """Every change of the unstable count of ``eigs(x)`` (an array of eigenvalues) between
+    neighbours of ``grid``, located by ``brentq`` on the real part of the eigenvalue that
+    crosses there: the ``c``-th largest real part (0-based) for a count rising from ``c``,
+    the ``c``-th for one falling to ``c``."""
+    counts = [int(np.sum(eigs(x).real > 0)) for x in grid]
+    out = []
+    for a, b, ca, cb in zip(grid[:-1], grid[1:], counts[:-1], counts[1:], strict=True):
+        if ca == cb:
+            continue
+        k = min(ca, cb)
+
+        def f(x, k=k):
+            return float(np.sort(eigs(x).real)[::-1][k])
+
+        out.append((brentq(f, a, b, xtol=1e-15, rtol=1e-15, maxiter=200),
+                    "destabilising" if cb > ca else "stabilising"))
+    return out
+
+
+def reference_values(name: str, lo: float, hi: float, speed: float, n: int = 400,
+                     base: dict | None = None) -> list[tuple[float, str]]:
+    """The spec brake's crossings in ``name`` over a grid of ``n`` values, by ``brentq``."""
+    base = dict(TABLE1 if base is None else base)
+    return brentq_crossings(
+        lambda v: np.linalg.eigvals(state_matrix({**base, name: v}, "four_contact", speed)),
+        np.linspace(lo, hi, n))
+
+
+@pytest.mark.parametrize(("name", "lo", "hi", "speed"), [
+    ("mu", 0.0, 1.0, 7.0), ("mu", 0.0, 2.0, 6.0), ("k", 0.0, 1e7, 10.0),
+    ("d_t", 0.0, 10.0, 10.0), ("r", 0.05, 0.3, 10.0), ("I_D1", 0.1, 0.3, 5.0),
+])
+def test_paper_brake_parameters_match_brentq_on_the_spec_eigenvalues(name, lo, hi, speed):
+    cv = brakectl.critical_values(brakectl.preset("paper"), name, (lo, hi), speed=speed)
+    ref = reference_values(name, lo, hi, speed)
+    assert len(ref) >= 1
+    assert [c.direction for c in cv] == [d for _, d in ref]
+    for c, (v, _) in zip(cv, ref, strict=True):
+        assert c.value == pytest.approx(v, rel=RTOL, abs=RTOL * (hi - lo))
+        # the frequency: the crossing eigenvalue of the typed matrices at the reference value
+        p = np.linalg.eigvals(state_matrix({**TABLE1, name: v}, "four_contact", speed))
+        assert c.frequency_hz == pytest.approx(p.imag.max() / (2 * math.pi), rel=1e-9)
+    assert cv.method == "hurwitz"
+    lower = growth({**TABLE1, name: lo}, speed) > 0
+    assert (cv.critical_value == lo) == lower
+
+
+def test_critical_mu_unstable_at_zero_friction_and_the_json_shape():
+    """At 7 rad/s the paper brake is unstable without friction and the friction damping
+    ``mu h^2 N0 / (2 r speed)`` restabilises it: the critical value is the lower end."""
+    cv = brakectl.critical_values(brakectl.preset("paper"), "mu", (0.0, 1.0), speed=7.0)
+    d = json.loads(json.dumps(cv.to_dict()))
+    assert set(d) == {"name", "speed", "value_range", "critical_value", "unstable_poles",
+                      "crossings", "summary"}
+    assert d["name"] == "mu" and d["speed"] == 7.0 and d["value_range"] == [0.0, 1.0]
+    assert d["critical_value"] == 0.0 and d["unstable_poles"] == [2, 0]
+    assert [set(c) for c in d["crossings"]] == [{"value", "direction", "frequency_hz"}]
+    assert "unstable at the range's lower end" in d["summary"]
+    assert cv.unstable_poles == (
+        int(np.sum(np.linalg.eigvals(state_matrix({**TABLE1, "mu": 0.0}, "four_contact",
+                                                  7.0)).real > 0)),
+        int(np.sum(np.linalg.eigvals(state_matrix({**TABLE1, "mu": 1.0}, "four_contact",
+                                                  7.0)).real > 0)))
+
+
+def test_alpha_matches_a_dense_angle_grid_and_brentq():
+    lo, hi = 0.02, 3.12
+    for speed in (5.0, 8.0):
+        cv = brakectl.critical_values(brakectl.preset("paper"), "alpha", (lo, hi), speed=speed)
+        ref = reference_values("alpha", lo, hi, speed, n=3000)
+        assert [c.direction for c in cv] == [d for _, d in ref]
+        for c, (v, _) in zip(cv, ref, strict=True):
+            assert c.value == pytest.approx(v, rel=RTOL)
+        assert cv.sweep.dependence == "tan half-angle"
+
+
+def test_alpha_across_a_right_angle_uses_two_pieces_and_finds_a_crossing_above_it():
+    """With mu = 0.6 at 7 rad/s a crossing lies above alpha = pi/2 (checked by the grid)."""
+    base = {**TABLE1, "mu": 0.6}
+    p = brakectl.preset("paper").with_value("mu", 0.6)
+    ref = reference_values("alpha", 0.1, 3.0, 7.0, n=3000, base=base)
+    cv = brakectl.critical_values(p, "alpha", (0.1, 3.0), speed=7.0)
+    assert len(cv.sweep.pieces) == 2
+    assert [c.direction for c in cv] == [d for _, d in ref]
+    assert [c.value for c in cv] == pytest.approx([v for v, _ in ref], rel=RTOL)
+
+
+def test_a_narrow_unstable_window_a_coarse_grid_misses():
+    """I_D1 at 5 rad/s: unstable only for 0.161 < I_D1 < 0.178, between two points of a
+    grid with step 0.02 (the baseline of analyses/benchmark_critical_values.py misses it)."""
+    cv = brakectl.critical_values(brakectl.preset("paper"), "I_D1", (0.1, 0.3), speed=5.0)
+    assert [c.direction for c in cv] == ["destabilising", "stabilising"]
+    coarse = np.linspace(0.1, 0.3, 11)
+    assert all(growth({**TABLE1, "I_D1": v}, 5.0) < 0 for v in coarse)
+    mid = 0.5 * (cv[0].value + cv[1].value)
+    assert growth({**TABLE1, "I_D1": mid}, 5.0) > 0
+
+
+# --- a model file with a named friction factor --------------------------------------------
+
+def _toy_matrices():
+    """Four modes, two pairs coupled by a circulatory friction stiffness (mode coupling),
+    light proportional damping and a friction-direction damping ``C1``."""
+    rng = np.random.default_rng(18)
+    Q, _ = np.linalg.qr(rng.standard_normal((4, 4)))
+    K0 = Q @ np.diag([1.0e6, 1.3e6, 4.0e6, 4.6e6]) @ Q.T
+    S = np.zeros((4, 4))
+    S[0, 1], S[1, 0], S[2, 3], S[3, 2] = 2.0e5, -2.0e5, 5.0e5, -5.0e5
+    KR = Q @ S @ Q.T
+    M = np.eye(4)
+    C0 = 2e-5 * K0 + 0.5 * np.eye(4)
+    C1 = Q @ np.diag([30.0, 0.0, 60.0, 0.0]) @ Q.T
+    return {"M": M, "C0": C0, "C1": C1, "K0": K0, "KR": KR}
+
+
+@pytest.fixture
+def toy_file(tmp_path):
+    m = _toy_matrices()
+    np.savez(tmp_path / "toy.npz", **m)
+    (tmp_path / "toy.toml").write_text(
+        'name = "toy"\n[parameters]\nfriction = 0.3\n[matrices]\n'
+        'M = "toy.npz:M"\nC0 = "toy.npz:C0"\nC1 = { file = "toy.npz:C1", times = "friction" }\n'
+        'K0 = ["toy.npz:K0", { file = "toy.npz:KR", times = "friction" }]\n')
+    return tmp_path / "toy.toml"
+
+
+def _toy_state(f: float, speed: float) -> np.ndarray:
+    m = _toy_matrices()
+    C = m["C0"] + f * m["C1"] / speed
+    K = m["K0"] + f * m["KR"]
+    Minv = np.linalg.inv(m["M"])
+    return np.block([[np.zeros((4, 4)), np.eye(4)], [-Minv @ K, -Minv @ C]])
+
+
+def test_model_file_friction_factor_against_the_model_rebuilt_by_hand(toy_file):
+    model = brakectl.load_model(toy_file)
+    speed = 20.0
+    cv = brakectl.critical_values(model, "friction", (0.0, 3.0), speed=speed)
+    assert cv.method == "scan" and cv.sweep.dependence == "affine" and len(cv) >= 2
+    counts = [int(np.sum(np.linalg.eigvals(_toy_state(f, speed)).real > 0)) for f in (0.0, 3.0)]
+    assert cv.unstable_poles == tuple(counts)
+    for c in cv:
+        p = np.linalg.eigvals(_toy_state(c.value, speed))
+        near = p[np.argmin(np.abs(p - 2j * math.pi * c.frequency_hz))]
+        assert abs(near.real) < 1e-8 * abs(near)  # on the axis, at the stated frequency
+        assert near.imag == pytest.approx(2 * math.pi * c.frequency_hz, rel=1e-9)
+        d = 1e-5 * c.value
+        below, above = (int(np.sum(np.linalg.eigvals(_toy_state(x, speed)).real > 0))
+                        for x in (c.value - d, c.value + d))
+        assert above - below == (2 if c.direction == "destabilising" else -2)
+
+
+def test_speed_independent_model_needs_no_speed_and_a_given_one_is_noted(tmp_path):
+    m = _toy_matrices()
+    np.savez(tmp_path / "still.npz", **m)
+    (tmp_path / "still.toml").write_text(
+        '[parameters]\nfriction = 0.3\n[matrices]\nM = "still.npz:M"\nC0 = "still.npz:C0"\n'
+        'K0 = ["still.npz:K0", { file = "still.npz:KR", times = "friction" }]\n')
+    model = brakectl.load_model(tmp_path / "still.toml")
+    cv = brakectl.critical_values(model, "friction", (0.0, 3.0))
+    assert cv.speed is None and cv.to_dict()["speed"] is None and cv.note is None
+    noted = brakectl.critical_values(model, "friction", (0.0, 3.0), speed=10.0)
+    assert noted.speed is None and "does not depend on the speed" in noted.note
+    assert [c.value for c in noted] == [c.value for c in cv]
+    # the reference: the hand-built matrices (no C1), brentq on the crossing eigenvalue
+
+    def eigs(f):
+        A = _toy_state(f, 1.0)
+        A[4:, 4:] = -m["C0"]
+        return np.linalg.eigvals(A)
+
+    ref = brentq_crossings(eigs, np.linspace(0.0, 3.0, 600))
+    assert [c.direction for c in cv] == [d for _, d in ref]
+    assert [c.value for c in cv] == pytest.approx([v for v, _ in ref], rel=RTOL)
+
+
+def test_a_range_through_zero_is_shifted_and_gives_the_crossings_of_a_positive_range(toy_file):
+    model = brakectl.load_model(toy_file)
+    through = brakectl.critical_values(model, "friction", (-0.5, 3.0), speed=20.0)
+    above = brakectl.critical_values(model, "friction", (0.05, 3.0), speed=20.0)
+    assert through.sweep.shift > 0 and above.sweep.shift == 0
+    assert through.sweep.variable_range[0] > 0
+    kept = [c for c in through if c.value >= 0.05]
+    assert [c.value for c in kept] == pytest.approx([c.value for c in above], rel=1e-9)
+    p = brakectl.preset("paper")  # the Hurwitz path with a shift: mu from 0
+    assert brakectl.critical_values(p, "mu", (0.0, 1.0), speed=7.0).sweep.shift == 1.0
+
+
+# --- closed loops -------------------------------------------------------------------------
+
+def test_closed_loop_gain_matches_smallest_velocity_gain_and_the_brakes_own_d_t():
+    p = brakectl.preset("paper")
+    loop = brakectl.closed_loop(p, np.eye(2), sensors=("q1_dot", "q2_dot"))
+    for speed in (10.0, 30.0):
+        cv = brakectl.critical_values(loop, "gain", (0.0, 20.0), speed=speed)
+        (c,) = cv.crossings
+        assert c.direction == "stabilising"
+        # IPOPT on the crossing curves over speeds 1..speed: the range end is active
+        best = brakectl.smallest_velocity_gain(p, (1.0, speed))
+        assert best.active == "range end"
+        assert c.value == pytest.approx(best.scale, rel=1e-8)
+        # velocity feedback g I adds g to the tilt damping d_t (docs/model.md)
+        (dt,) = reference_values("d_t", 0.0, 10.0, speed)
+        assert c.value + TABLE1["d_t"] == pytest.approx(dt[0], rel=RTOL)
+
+
+def test_closed_loop_with_actuator_lag_is_scanned_and_matches_its_own_eigenvalues():
+    p = brakectl.preset("paper")
+    loop = brakectl.closed_loop(p, np.eye(2), sensors=("q1_dot", "q2_dot"), actuator_lag=1e-4)
+    for name, lo, hi in (("gain", 0.0, 20.0), ("actuator_lag", 1e-6, 1e-2)):
+        cv = brakectl.critical_values(loop, name, (lo, hi), speed=10.0)
+        assert cv.method == "scan" and len(cv) == 1
+
+        ref = brentq_crossings(lambda v, name=name: loop.with_value(name, v).poles(10.0),
+                               np.geomspace(lo if lo > 0 else 1e-3, hi, 400))
+        assert [c.direction for c in cv] == [d for _, d in ref]
+        assert [c.value for c in cv] == pytest.approx([v for v, _ in ref], rel=1e-8)
+
+
+def test_speed_gives_the_crossings_of_critical_speeds():
+    p = brakectl.preset("paper")
+    loop = brakectl.closed_loop(p, np.eye(2), sensors=("q1_dot", "q2_dot"))
+    for model in (p, loop):
+        cv = brakectl.critical_values(model, "speed", (0.01, 1e4))
+        cs = brakectl.critical_speeds(model, (0.01, 1e4))
+        assert [(c.value, c.direction, c.frequency_hz) for c in cv] == \
+            [(c.speed, c.direction, c.frequency_hz) for c in cs]
+        assert cv.unstable_poles == cs.unstable_poles and cv.speed is None
+        assert cv.critical_value == cs.critical_speed
+
+
+# --- the sweep family and the model contract -------------------------------------------
+
+@pytest.mark.parametrize(("name", "lo", "hi"), [
+    ("mu", 0.0, 1.0), ("r", 0.05, 0.3), ("I_D1", 0.05, 0.5), ("h", 0.005, 0.05),
+    ("N0", 0.0, 1e4)])
+def test_sweep_family_equals_with_value_state_matrices_at_unseen_values(name, lo, hi):
+    p = brakectl.preset("paper")
+    sw = sweep(p, name, (lo, hi), speed=9.0)
+    fam = sw.family
+    for v in np.linspace(lo, hi, 13)[1:-1] * (1 + 1e-3):
+        if v > hi:
+            continue
+        A = state_matrix({**TABLE1, name: float(v)}, "four_contact", 9.0)
+        Af = fam.state_matrix(float(sw.variable_of(v)))
+        size = np.maximum(np.abs(A), 1e-12 * np.abs(A).max())
+        assert np.all(np.abs(Af - A) <= 10 * FIT_RTOL * size + 1e-13 * np.abs(A).max())
+    assert (sw.shift > 0) == (lo <= 0)
+
+
+def test_closed_loop_sweep_family_in_actuator_lag_has_its_1_over_tau_term():
+    loop = brakectl.closed_loop(brakectl.preset("paper"), np.eye(2),
+                                sensors=("q1_dot", "q2_dot"), actuator_lag=1e-4)
+    sw = sweep(loop, "actuator_lag", (1e-5, 1e-3), speed=10.0)
+    assert np.any(sw.family.A1) and sw.shift == 0
+    for tau in (2.3e-5, 3.1e-4, 8.7e-4):
+        ref = loop.with_value("actuator_lag", tau).state_matrix(10.0)
+        got = sw.family.state_matrix(float(sw.variable_of(tau)))
+        assert np.abs(got - ref).max() <= 1e-9 * np.abs(ref).max()
+
+
+def test_every_model_kind_satisfies_the_contract(toy_file):
+    p = brakectl.preset("paper")
+    fam = brakectl.load_model(toy_file)
+    loop = brakectl.closed_loop(p, np.eye(2), sensors=("q1_dot", "q2_dot"), actuator_lag=1e-4)
+    state = brakectl.models.state_family.first_order(fam)
+    from brakectl.models.family import parameter_unit
+
+    for model, name, unit in ((p, "k", "N/m"), (fam, "friction", "-"),
+                              (loop, "actuator_lag", "s"), (loop, "mu", "-")):
+        assert isinstance(model, Model)
+        assert name in model.parameter_names()
+        assert model.unit(name) == unit == parameter_unit(model, name)
+        changed = model.with_value(name, 2 * model.value(name))
+        assert changed.value(name) == 2 * model.value(name)
+    assert isinstance(state, Model) and state.parameter_names() == ()
+    assert not isinstance(np.eye(2), Model)
+
+
+# --- one-line errors --------------------------------------------------------------------
+
+@pytest.mark.parametrize(("args", "kwargs", "match"), [
+    (("xx", (0, 1)), {"speed": 5.0}, "unknown parameter 'xx'"),
+    (("mu", (0, 1)), {}, "depends on the disc speed"),
+    (("mu", (1, 0)), {"speed": 5.0}, "lo < hi"),
+    (("mu", (0, math.inf)), {"speed": 5.0}, "finite"),
+    (("mu", (0, 3)), {"speed": 5.0}, r"brake.mu = 3.0 is out of range"),
+    (("mu", "ab"), {"speed": 5.0}, "two numbers"),
+    (("T_m", (1, 2)), {"speed": 5.0}, "does not depend on it"),
+    (("mu", (0, 1)), {"speed": 0.0}, "not > 0"),
+    (("speed", (1, 10)), {"speed": 5.0}, "leave speed out"),
+])
+def test_bad_input_is_a_one_line_value_error(args, kwargs, match):
+    with pytest.raises(ValueError, match=match) as err:
+        brakectl.critical_values(brakectl.preset("paper"), *args, **kwargs)
+    assert "\n" not in str(err.value)
+
+
+def test_a_parameter_that_is_not_laurent_is_refused_with_the_reason():
+    """A first-order family whose A depends on p as 1/(p + 2): not Laurent in p."""
+    A0 = np.array([[0.0, 1.0], [-4.0, -0.1]])
+    A1 = np.array([[0.0, 0.0], [0.0, 1.0]])
+
+    def make(p):
+        return brakectl.StateFamily(A0 + A1 / (p + 2.0), np.zeros((2, 2)), np.zeros((2, 2)),
+                                    np.zeros((2, 2)), states=("x", "v"), parameters={"p": p},
+                                    rebuild=lambda name, v: make(v))
+
+    model = make(1.0)
+    for rng, why in (((-1.0, 1.0), "a term in 1/p needs a range above 0"),
+                     ((0.5, 1.0), "powers -1..2")):
+        with pytest.raises(ValueError, match=why) as err:
+            brakectl.critical_values(model, "p", rng)
+        assert "\n" not in str(err.value)
+    with pytest.raises(ValueError, match="alpha is unused by the two_contact model"):
+        brakectl.critical_values(brakectl.preset("two_contact"), "alpha", (0.1, 1), speed=5.0)
+
+
+# --- command line -------------------------------------------------------------------------
+
+def _run(capsys, argv):
+    rc = main(argv)
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def test_cli_json_matches_the_api_and_params_file(capsys, tmp_path):
+    path = tmp_path / "brake.toml"
+    brakectl.save_params(brakectl.preset("paper"), path)
+    rc, out, _ = _run(capsys, ["critical-value", "--params", str(path), "--vary", "mu=0:1",
+                               "--speed", "7", "--json"])
+    assert rc == 0
+    api = brakectl.critical_values(brakectl.preset("paper"), "mu", (0.0, 1.0), speed=7.0)
+    assert json.loads(out) == json.loads(json.dumps(api.to_dict()))
+    rc, out, _ = _run(capsys, ["critical-value", "--preset", "paper", "--vary", "mu=0:1",
+                               "--speed", "7", "--set", "k=8e6"])
+    assert rc == 0 and "(set k=8e6)" in out and "stabilising" in out
+
+
+def test_cli_model_file_csv_plot_and_exit_statuses(capsys, tmp_path, toy_file):
+    csv_path, png = tmp_path / "cv.csv", tmp_path / "cv.png"
+    rc, out, err = _run(capsys, ["critical-value", "--model", str(toy_file), "--vary",
+                                 "friction=0:3", "--speed", "20", "--csv", str(csv_path),
+                                 "--plot", str(png)])
+    assert rc == 0 and png.stat().st_size > 0
+    rows = csv_path.read_text().splitlines()
+    api = brakectl.critical_values(brakectl.load_model(toy_file), "friction", (0.0, 3.0),
+                                   speed=20.0)
+    assert rows[0] == "friction,direction,frequency_hz,growth_slope" and len(rows) == 1 + len(api)
+    assert [float(r.split(",")[0]) for r in rows[1:]] == [c.value for c in api]
+    for argv, status, text in (
+            (["--vary", "mu=0:1"], 2, "depends on the disc speed"),
+            (["--vary", "mu=0:1:3", "--speed", "5"], 2, "not NAME=LO:HI"),
+            (["--vary", "mu=a:1", "--speed", "5"], 2, "must be numbers"),
+            (["--vary", "nope=0:1", "--speed", "5"], 2, "unknown parameter 'nope'"),
+            (["--vary", "alpha=10deg:170deg", "--speed", "5", "--json"], 0, '"alpha"')):
+        rc, out, err = _run(capsys, ["critical-value", *argv])
+        assert rc == status, err
+        assert text in (err if status else out)
+        if status:
+            assert err.count("\n") == 1
