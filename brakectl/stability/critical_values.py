@@ -299,8 +299,9 @@ def _scanned(sw: Sweep):
     a, b = sw.variable_range
     where = (f"{sw.name} swept as the variable s = ({sw.name} + {sw.shift:g}) / {sw.scale:g} "
              "(its values shown as rad/s): ")
-    # |A(s) v| <= 4 |[A0; A1/a; b A2; b^2 A3] v| on [a, b]: a smallest singular value of
-    # A(s) at one s (the middle or an end) above 4 RIGID_RTOL times a bound on the stack's largest clears the full test
+    # |A(s) v| <= 2 |[A0; A1/a; b A2; b^2 A3] v| on [a, b]: a smallest singular value of
+    # A(s) at one s (the middle or an end) above 4 RIGID_RTOL times the stack's Frobenius
+    # norm (>= its largest singular value) leaves no vector the full test would count
     stack = math.sqrt(sum(np.linalg.norm(X) ** 2 for X in
                           (fam.A0, fam.A1 / a, b * fam.A2, b * b * fam.A3)))
     with one_blas_thread():
