@@ -131,6 +131,22 @@ def test_alpha_across_a_right_angle_uses_two_pieces_and_finds_a_crossing_above_i
     assert [c.value for c in cv] == pytest.approx([v for v, _ in ref], rel=RTOL)
 
 
+def test_alpha_of_a_static_loop_is_counted_in_tan_half_alpha_and_of_a_dynamic_one_refused():
+    """A velocity feedback g I adds g to d_t: the loop's alpha crossings are the brake's
+    with d_t + g (brentq on the spec's matrices)."""
+    p = brakectl.preset("paper")
+    loop = brakectl.closed_loop(p, 0.2 * np.eye(2), sensors=("q1_dot", "q2_dot"))
+    cv = brakectl.critical_values(loop, "alpha", (0.02, 3.12), speed=6.0)
+    ref = reference_values("alpha", 0.02, 3.12, 6.0, n=3000, base={**TABLE1, "d_t": 0.3})
+    assert cv.sweep.dependence == "tan half-angle" and len(ref) >= 1
+    assert [c.direction for c in cv] == [d for _, d in ref]
+    assert [c.value for c in cv] == pytest.approx([v for v, _ in ref], rel=RTOL)
+    lagged = brakectl.closed_loop(p, np.eye(2), sensors=("q1_dot", "q2_dot"),
+                                  actuator_lag=1e-4)
+    with pytest.raises(ValueError, match="not enter as a Laurent polynomial"):
+        brakectl.critical_values(lagged, "alpha", (0.1, 1.0), speed=6.0)
+
+
 def test_a_narrow_unstable_window_a_coarse_grid_misses():
     """I_D1 at 5 rad/s: unstable only for 0.161 < I_D1 < 0.178, between two points of a
     grid with step 0.02 (the baseline of analyses/benchmark_critical_values.py misses it)."""
@@ -194,6 +210,38 @@ def test_model_file_friction_factor_against_the_model_rebuilt_by_hand(toy_file):
         below, above = (int(np.sum(np.linalg.eigvals(_toy_state(x, speed)).real > 0))
                         for x in (c.value - d, c.value + d))
         assert above - below == (2 if c.direction == "destabilising" else -2)
+
+
+def test_disk_brake100_critical_friction_against_the_generalised_eigenvalues_of_K():
+    """disk_brake100 (NLEVP; K = K1 + friction KR does not depend on the speed): at 4 pi rad/s
+    its crossings in friction 0..1.5 are real poles through 0 where det K vanishes, i.e. the
+    real generalised eigenvalues of (K1, -KR) (scipy, from the .mat file read here); the
+    unstable counts at the ends from numpy eigvals of the state matrix built by hand."""
+    import scipy.io
+    import scipy.linalg
+
+    from brakectl.models.model_file import DATA
+
+    mat = scipy.io.loadmat(DATA / "disk_brake100" / "disk_brake100.mat")
+    speed = 4 * math.pi
+    t = scipy.linalg.eigvals(mat["K1"], -mat["KR"])
+    t = np.sort(t[np.abs(t.imag) <= 1e-9 * np.abs(t)].real)
+    ref = t[(t > 0) & (t < 1.5)]
+    cv = brakectl.critical_values(brakectl.load_model("disk_brake100"), "friction", (0.0, 1.5),
+                                  speed=speed)
+    assert [c.frequency_hz for c in cv] == [0.0] * len(ref) and len(ref) == 2
+    assert [c.value for c in cv] == pytest.approx(list(ref), rel=1e-9)  # cond K ~ 1.5e8
+
+    def count(f):
+        M, D1, DR, DG = (mat[k] for k in ("M", "D1", "DR", "DG"))
+        K = mat["K1"] + f * mat["KR"]
+        C = D1 + f * DR / speed + speed * DG
+        A = np.block([[np.zeros_like(M), np.eye(len(M))],
+                      [-np.linalg.solve(M, K), -np.linalg.solve(M, C)]])
+        return int(np.sum(np.linalg.eigvals(A).real > 0))
+
+    assert cv.unstable_poles == (count(0.0), count(1.5))
+    assert [c.direction for c in cv] == ["destabilising", "destabilising"]
 
 
 def test_speed_independent_model_needs_no_speed_and_a_given_one_is_noted(tmp_path):

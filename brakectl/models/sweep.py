@@ -269,8 +269,8 @@ def _check_fit(sw: Sweep, err: float) -> None:
         why = (f"it is not a polynomial of degree 2 in {sw.name} over {lo:g}..{hi:g} (a term "
                f"in 1/{sw.name} needs a range above 0; or it enters otherwise)")
     else:
-        why = ("it does not enter as a Laurent polynomial with powers -1..2 (e.g. a factor "
-               "that scales part of M)")
+        why = (f"it does not enter as a Laurent polynomial with powers -1..2 in {sw.name} "
+               "(as a factor that scales part of M, or an angle, does not)")
     raise ValueError(f"cannot sweep {sw.name}: {why}; misfit {err:.2g} at the check values "
                      f"(allowed {FIT_RTOL:g})")
 
@@ -286,11 +286,10 @@ def _affine_terms(model: SpeedFamily, name: str, sw_shift: float, scale: float,
     T = np.zeros((2 * n, 2 * n))
     T[n:, :n] = -np.linalg.solve(fam.M, part.stiffness(S))
     T[n:, n:] = -np.linalg.solve(fam.M, part.damping(S))
-    A = fam.state_matrix(S)  # at the current value v0 = fam.value(name)
-    v0 = fam.value(name)
-    # A(v) = A - v0 T + v T, v = s scale - shift
-    A0 = A - (v0 + sw_shift) * T
-    Z = np.zeros_like(A)
+    base = model.with_value(name, 0.0).state_matrix(S)  # the factor's terms times 0: exact
+    # A(v) = base + v T with v = s scale - shift
+    A0 = base - sw_shift * T if sw_shift else base
+    Z = np.zeros_like(A0)
     return (A0, Z, scale * T, Z)
 
 
@@ -358,7 +357,10 @@ def sweep(model, name: str, value_range, speed: float | None = None) -> Sweep:
         model.with_value(name, v)  # the model's own validation: a one-line ValueError
     unit = model.unit(name)
     quadratic = _two_dof_quadratic(model)
-    if name == "alpha" and isinstance(model, Params):
+    brake = model if isinstance(model, Params) else getattr(model, "model", None)
+    if name == "alpha" and isinstance(brake, Params) and quadratic:  # the brake or its loop
+        if brake.model == "two_contact":
+            raise ValueError("alpha is unused by the two_contact model")
         pieces, err = _alpha_pieces(model, lo, hi, speed)
         return Sweep(model, name, unit, (lo, hi), speed, 0.0, 1.0, "tan half-angle", err,
                      pieces)
@@ -415,11 +417,9 @@ def _laurent_pieces(sw: Sweep) -> tuple[tuple[Piece, ...], float]:
     return (Piece(a, b, M, C, K, sw.value_of),), err
 
 
-def _alpha_pieces(model: Params, lo: float, hi: float, speed):
+def _alpha_pieces(model, lo: float, hi: float, speed):
     """``(1 + t^2) (M, C, K)`` as quadratics in ``t = tan(alpha/2)`` on ``alpha <= pi/2``
     and in ``t = tan((pi - alpha)/2)`` above, so that ``t`` stays in ``[0, 1]``."""
-    if model.model == "two_contact":
-        raise ValueError("alpha is unused by the two_contact model")
     pieces, err = [], 0.0
     half = math.pi / 2
     for a, b, low in ((lo, min(hi, half), True), (max(lo, half), hi, False)):
