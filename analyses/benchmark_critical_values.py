@@ -8,8 +8,9 @@ returns the crossing values:
   determinant in the parameter for the paper's brake, the certified scan of the derived
   family for ``disk_brake100``);
 * the baseline (the ratio is quoted against it): the state matrices at ``N`` equally spaced
-  values from the model's own ``with_value`` (the only general way to a parameter's matrices;
-  the parameter may enter in any way), their eigenvalues in one batched
+  values (log-spaced for a range over two decades or more) from the model's own
+  ``with_value`` (the only general way to a parameter's matrices: the parameter may enter
+  in any way), their eigenvalues in one batched
   ``numpy.linalg.eigvals`` call, then ``scipy.optimize.brentq`` on the largest real part in
   each grid cell where its sign changes, to ``RTOL`` relative (brakectl's crossings agree with
   independent references to 1.6e-12, ``tests/test_critical_values.py``).
@@ -50,7 +51,8 @@ def baseline(model, name: str, lo: float, hi: float, speed: float, points: int) 
         return brakectl.models.family.as_family(model.with_value(name, float(v))
                                                  ).state_matrix(speed)
 
-    grid = np.linspace(lo, hi, points)
+    geometric = lo > 0 and hi / lo >= 100  # a range over decades: log-spaced, as a user would
+    grid = np.geomspace(lo, hi, points) if geometric else np.linspace(lo, hi, points)
     g = np.linalg.eigvals(np.stack([state(v) for v in grid])).real.max(axis=1)
     cells = np.flatnonzero(np.sign(g[:-1]) != np.sign(g[1:]))
 
@@ -92,23 +94,29 @@ def _error(ours: list[float], theirs: list[float]) -> float:
                default=0.0) if ours else math.nan
 
 
-def missed_on_random(n_sets: int, grids=PAPER_GRIDS) -> tuple[int, int, dict[int, int]]:
-    """On random brake parameter sets (``benchmark_boundary.draw_brake``), ``mu`` over
-    0..2 at a speed log-uniform in 1..100 rad/s: ``(sets, sets with crossings, {grid
-    points: sets where the grid misses one of brakectl's crossings})``."""
+def missed_on_random(n_sets: int, grids=PAPER_GRIDS) -> dict[str, tuple[int, int, dict]]:
+    """On random brake parameter sets (``benchmark_boundary.draw_brake``) at a speed
+    log-uniform in 1..100 rad/s, ``mu`` over 0..2 and ``k`` over 1e4..1e8 N/m: per parameter
+    ``(sets, sets with crossings, {grid points: sets where the grid misses one of brakectl's
+    crossings})``."""
     rng = np.random.default_rng(SEED)
-    missed = dict.fromkeys(grids, 0)
-    with_crossings = 0
-    for i in range(n_sets):
-        params = brakectl.Params(model=("four_contact", "two_contact")[i % 2],
-                                 brake=brakectl.BrakeParams(**draw_brake(rng)))
-        speed = float(np.exp(rng.uniform(0.0, math.log(100.0))))
-        ours = [c.value for c in brakectl.critical_values(params, "mu", (0.0, 2.0),
-                                                          speed=speed)]
-        with_crossings += bool(ours)
-        for n in grids:
-            missed[n] += _missed(ours, baseline(params, "mu", 0.0, 2.0, speed, n), 2.0) > 0
-    return n_sets, with_crossings, missed
+    out = {}
+    for name, lo, hi in (("mu", 0.0, 2.0), ("k", 1e4, 1e8)):
+        missed = dict.fromkeys(grids, 0)
+        with_crossings = 0
+        for i in range(n_sets):
+            params = brakectl.Params(model=("four_contact", "two_contact")[i % 2],
+                                     brake=brakectl.BrakeParams(**draw_brake(rng)))
+            speed = float(np.exp(rng.uniform(0.0, math.log(100.0))))
+            ours = [c.value for c in brakectl.critical_values(params, name, (lo, hi),
+                                                              speed=speed)]
+            with_crossings += bool(ours)
+            for n in grids:
+                theirs = baseline(params, name, lo, hi, speed, n)
+                missed[n] += any(not any(abs(o - t) <= 1e-6 * abs(o) for t in theirs)
+                                 for o in ours)
+        out[name] = (n_sets, with_crossings, missed)
+    return out
 
 
 def main(quick: bool = False) -> dict:
@@ -150,11 +158,13 @@ def main(quick: bool = False) -> dict:
     for (label, name), r in out.items():
         print(f"{label}, {name}: {r['summary']}; baseline's largest difference from it "
               + ", ".join(f"N={n}: {e:.1e}" for n, e in r["error"].items()))
-    sets, with_crossings, missed = missed_on_random(4 if quick else N_RANDOM)
-    print(f"{sets} random brake parameter sets, mu over 0..2 at a random speed in 1..100 rad/s "
-          f"({with_crossings} with crossings): sets where a grid misses a crossing: "
-          + ", ".join(f"N={n}: {m} ({100 * m / sets:.0f} %)" for n, m in missed.items()))
-    out["random"] = {"sets": sets, "with_crossings": with_crossings, "missed": missed}
+    for name, (sets, with_crossings, missed) in missed_on_random(
+            4 if quick else N_RANDOM, PAPER_GRIDS).items():
+        print(f"{sets} random brake parameter sets, {name} at a random speed in 1..100 rad/s "
+              f"({with_crossings} with crossings): sets where a grid misses a crossing: "
+              + ", ".join(f"N={n}: {m} ({100 * m / sets:.0f} %)" for n, m in missed.items()))
+        out[f"random {name}"] = {"sets": sets, "with_crossings": with_crossings,
+                                 "missed": missed}
     return out
 
 

@@ -410,6 +410,16 @@ def test_a_parameter_that_is_not_laurent_is_refused_with_the_reason():
         brakectl.critical_values(brakectl.preset("two_contact"), "alpha", (0.1, 1), speed=5.0)
 
 
+def test_a_factor_scaling_part_of_the_mass_of_a_larger_model_is_refused():
+    m = _toy_matrices()
+    part = np.diag([0.5, 0.0, 0.0, 0.0])
+    fam = brakectl.SpeedFamily.from_terms({"M": m["M"], "C0": m["C0"], "K0": m["K0"]},
+                                          {"added_mass": {"M": part}}, {"added_mass": 1.0})
+    with pytest.raises(ValueError, match="cannot sweep added_mass") as err:
+        brakectl.critical_values(fam, "added_mass", (0.0, 2.0))
+    assert "\n" not in str(err.value)
+
+
 # --- command line -------------------------------------------------------------------------
 
 def _run(capsys, argv):
@@ -453,3 +463,22 @@ def test_cli_model_file_csv_plot_and_exit_statuses(capsys, tmp_path, toy_file):
         assert text in (err if status else out)
         if status:
             assert err.count("\n") == 1
+
+
+def test_benchmark_critical_values_quick(monkeypatch):
+    """The smoke run of analyses/benchmark_critical_values.py: where the grid finds a crossing
+    it agrees with brakectl's (a different algorithm: eigenvalue grid + brentq)."""
+    from pathlib import Path
+
+    monkeypatch.syspath_prepend(str(Path(__file__).resolve().parent.parent / "analyses"))
+    import benchmark_critical_values as bench
+
+    monkeypatch.setattr(bench, "PAPER_GRIDS", (20,))
+    out = bench.main(quick=True)
+    cases = [k for k in out if isinstance(k, tuple)]
+    assert len(cases) == 3
+    for key in cases:
+        r = out[key]
+        assert r["crossings"] and r["brakectl_s"] > 0
+        assert all(e <= 1e-7 for e in r["error"].values()), (key, r["error"])  # FE: ~1e-8
+    assert out["random mu"]["sets"] == out["random k"]["sets"] == 4
