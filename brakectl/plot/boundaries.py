@@ -76,6 +76,25 @@ LOWER_END_COLOUR = "#C0392B"
 at that speed: its critical speed)."""
 
 
+def _growth_with_crossings(ax, x, g, lower_end, marks, xlabel, ylabel):
+    """The largest growth rate ``g`` over ``x``, a triangle at ``x[0]`` labelled
+    ``lower_end`` (if any; first in the legend), and each crossing of ``marks`` (``(position,
+    direction, label)``) as a dotted line and a dot on the axis."""
+    if lower_end:  # first in the legend: the critical value is the lower end
+        ax.plot(x[0], g[0], "v", color=LOWER_END_COLOUR, ms=8, zorder=5, label=lower_end)
+    ax.plot(x, g, color=PALETTE[0], label="largest growth rate")
+    ax.axhline(0.0, color="0.3", lw=0.8, ls="--")
+    for at, direction, label in marks:
+        colour = PALETTE[1] if direction == "destabilising" else PALETTE[2]
+        ax.axvline(at, color=colour, lw=1.0, ls=":")
+        ax.plot(at, 0.0, "o", color=colour, label=label)
+    ax.set_yscale("symlog", linthresh=max(1e-3, float(np.percentile(np.abs(g), 10))))
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.legend(loc="best")
+    return ax
+
+
 def plot_critical_speeds(critical, ax=None, *, n=600):
     """Largest growth rate (1/s) over the speed range, with each certified crossing marked;
     a model unstable at the range's lower end gets a triangle there, first in the legend.
@@ -90,25 +109,14 @@ def plot_critical_speeds(critical, ax=None, *, n=600):
     """
     lo, hi = critical.speed_range
     s = np.geomspace(lo, hi, n)
-    g = critical.growth_rate(s)
+    marks = [(c.speed, c.direction,
+              f"{c.direction} {c.speed:.4g} rad/s, {c.frequency_hz:.0f} Hz")
+             for c in critical.crossings]
     with style():
         ax = get_axes(ax)
-        if critical.lower_end:  # first in the legend: the critical speed is the lower end
-            ax.plot(lo, g[0], "v", color=LOWER_END_COLOUR, ms=8, zorder=5,
-                    label=critical.lower_end)
-        ax.plot(s, g, color=PALETTE[0], label="largest growth rate")
-        ax.axhline(0.0, color="0.3", lw=0.8, ls="--")
-        for c in critical.crossings:
-            colour = PALETTE[1] if c.direction == "destabilising" else PALETTE[2]
-            ax.axvline(c.speed, color=colour, lw=1.0, ls=":")
-            ax.plot(c.speed, 0.0, "o", color=colour,
-                    label=f"{c.direction} {c.speed:.4g} rad/s, {c.frequency_hz:.0f} Hz")
         ax.set_xscale("log")
-        ax.set_yscale("symlog", linthresh=max(1e-3, float(np.percentile(np.abs(g), 10))))
-        ax.set_xlabel("disc speed Ω (rad/s)")
-        ax.set_ylabel("growth rate max Re(λ) (1/s)")
-        ax.legend(loc="best")
-    return ax
+        return _growth_with_crossings(ax, s, critical.growth_rate(s), critical.lower_end, marks,
+                                      "disc speed Ω (rad/s)", "growth rate max Re(λ) (1/s)")
 
 
 def plot_critical_values(critical, ax=None, *, n=300):
@@ -125,27 +133,20 @@ def plot_critical_values(critical, ax=None, *, n=300):
         from the certified engines, not from this curve).
     """
     lo, hi = critical.value_range
-    v = np.linspace(lo, hi, n)
-    g = critical.growth_rate(v)
+    geometric = lo > 0 and hi / lo >= 100  # a range over decades (the speed): log axis
+    v = np.geomspace(lo, hi, n) if geometric else np.linspace(lo, hi, n)
     unit = "" if critical.unit == "-" else f" ({critical.unit})"
+    per = "" if critical.unit == "-" else f" {critical.unit}"
+    marks = [(c.value, c.direction, f"{c.direction} {c.value:.4g}{per}, {c.frequency_hz:.0f} Hz")
+             for c in critical.crossings]
+    at = f" at {critical.speed:g} rad/s" if critical.speed is not None else ""
     with style():
         ax = get_axes(ax)
-        if critical.lower_end:
-            ax.plot(lo, g[0], "v", color=LOWER_END_COLOUR, ms=8, zorder=5,
-                    label=critical.lower_end)
-        ax.plot(v, g, color=PALETTE[0], label="largest growth rate")
-        ax.axhline(0.0, color="0.3", lw=0.8, ls="--")
-        for c in critical.crossings:
-            colour = PALETTE[1] if c.direction == "destabilising" else PALETTE[2]
-            ax.axvline(c.value, color=colour, lw=1.0, ls=":")
-            ax.plot(c.value, 0.0, "o", color=colour,
-                    label=f"{c.direction} {c.value:.4g}{unit}, {c.frequency_hz:.0f} Hz")
-        ax.set_yscale("symlog", linthresh=max(1e-3, float(np.percentile(np.abs(g), 10))))
-        at = f" at {critical.speed:g} rad/s" if critical.speed is not None else ""
-        ax.set_xlabel(f"{critical.name}{unit}")
-        ax.set_ylabel(f"growth rate max Re(λ){at} (1/s)")
-        ax.legend(loc="best")
-    return ax
+        if geometric:
+            ax.set_xscale("log")
+        return _growth_with_crossings(ax, v, critical.growth_rate(v),
+                                      critical.lower_end, marks, f"{critical.name}{unit}",
+                                      f"growth rate max Re(λ){at} (1/s)")
 
 
 def plot_boundary(boundary, ax=None, *, label=None, color=None, markers=True):
