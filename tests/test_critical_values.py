@@ -35,7 +35,9 @@ from brakectl.models.sweep import FIT_RTOL, sweep
 
 RTOL = 1e-11
 """On the crossing values (the issue asks for 1e-9): the largest error measured against the
-brentq references below is 1.6e-12 (the paper brake's k at 10 rad/s; mu: 1.4e-13)."""
+references below is 1.6e-12 (the paper brake's k at 10 rad/s; mu: 1.4e-13; closed loops
+and model files: at most 9e-13). disk_brake100 has its own (1e-9: ``K`` is conditioned
+1.5e8 at its divergences, measured 1.7e-10)."""
 
 
 def growth(values: dict, speed: float) -> float:
@@ -292,7 +294,7 @@ def test_closed_loop_gain_matches_smallest_velocity_gain_and_the_brakes_own_d_t(
         # IPOPT on the crossing curves over speeds 1..speed: the range end is active
         best = brakectl.smallest_velocity_gain(p, (1.0, speed))
         assert best.active == "range end"
-        assert c.value == pytest.approx(best.scale, rel=1e-8)
+        assert c.value == pytest.approx(best.scale, rel=RTOL)  # measured 3.3e-13
         # velocity feedback g I adds g to the tilt damping d_t (docs/model.md)
         (dt,) = reference_values("d_t", 0.0, 10.0, speed)
         assert c.value + TABLE1["d_t"] == pytest.approx(dt[0], rel=RTOL)
@@ -308,7 +310,7 @@ def test_closed_loop_with_actuator_lag_is_scanned_and_matches_its_own_eigenvalue
         ref = brentq_crossings(lambda v, name=name: loop.with_value(name, v).poles(10.0),
                                np.geomspace(lo if lo > 0 else 1e-3, hi, 400))
         assert [c.direction for c in cv] == [d for _, d in ref]
-        assert [c.value for c in cv] == pytest.approx([v for v, _ in ref], rel=1e-8)
+        assert [c.value for c in cv] == pytest.approx([v for v, _ in ref], rel=RTOL)  # 9e-13
 
 
 def test_speed_gives_the_crossings_of_critical_speeds():
@@ -410,6 +412,23 @@ def test_a_parameter_that_is_not_laurent_is_refused_with_the_reason():
         brakectl.critical_values(brakectl.preset("two_contact"), "alpha", (0.1, 1), speed=5.0)
 
 
+def test_an_undamped_mode_at_a_range_end_is_refused_not_counted_by_rounding():
+    """examples/my_brake.toml at damping = 0: its pad modes are undamped, a pole sits on the
+    axis (Re ~ 1e-9 of rounding); from damping = 0.01 on the crossing matches brentq on the
+    model's poles."""
+    from pathlib import Path
+
+    model = brakectl.load_model(Path(__file__).resolve().parent.parent / "examples"
+                                / "my_brake.toml")
+    with pytest.raises(brakectl.CertificationError, match="on the imaginary axis within"):
+        brakectl.critical_values(model, "damping", (0.0, 2.0), speed=10.0)
+    cv = brakectl.critical_values(model, "damping", (0.01, 2.0), speed=10.0)
+    ref = brentq_crossings(lambda v: model.with_value("damping", v).poles(10.0),
+                           np.linspace(0.01, 2.0, 200))
+    assert [c.direction for c in cv] == [d for _, d in ref] and len(ref) == 1
+    assert [c.value for c in cv] == pytest.approx([v for v, _ in ref], rel=RTOL)  # 2e-13
+
+
 def test_a_factor_scaling_part_of_the_mass_of_a_larger_model_is_refused():
     m = _toy_matrices()
     part = np.diag([0.5, 0.0, 0.0, 0.0])
@@ -457,6 +476,9 @@ def test_cli_model_file_csv_plot_and_exit_statuses(capsys, tmp_path, toy_file):
             (["--vary", "mu=0:1:3", "--speed", "5"], 2, "not NAME=LO:HI"),
             (["--vary", "mu=a:1", "--speed", "5"], 2, "must be numbers"),
             (["--vary", "nope=0:1", "--speed", "5"], 2, "unknown parameter 'nope'"),
+            (["--vary", "alpha=0.1:1", "--alpha", "30deg", "--speed", "5"], 2, "--alpha"),
+            (["--vary", "speed=1:100", "--speed", "5"], 2, "leave speed out"),
+            (["--vary", "speed=1:100", "--json"], 0, '"speed": null'),
             (["--vary", "alpha=10deg:170deg", "--speed", "5", "--json"], 0, '"alpha"')):
         rc, out, err = _run(capsys, ["critical-value", *argv])
         assert rc == status, err

@@ -56,6 +56,8 @@ def _cmd_critical_value(args) -> int:
     from brakectl.stability.critical_values import critical_values
 
     name, lo, hi = args.vary
+    if name == "alpha" and args.alpha is not None:
+        raise ValueError("--alpha cannot be combined with --vary alpha=...")
     base = model_from(args, varied=(name,))
     model = with_controller(args, base)
     value_range = _range(model, name, lo, hi)

@@ -295,6 +295,7 @@ def _scanned(sw: Sweep):
         scan_crossings,
     )
 
+    end_counts(sw)  # no pole on the axis at an end (the scan's counts there are its own)
     fam = sw.family
     a, b = sw.variable_range
     where = (f"{sw.name} swept as the variable s = ({sw.name} + {sw.shift:g}) / {sw.scale:g} "
@@ -425,6 +426,34 @@ def _unstable(A: np.ndarray) -> int:
     return int(np.sum(np.linalg.eigvals(A).real > 0))
 
 
+AXIS_RTOL = 1e-13
+"""A pole at a range end with ``|Re| <= AXIS_RTOL |A|_F`` lies on the imaginary axis within
+the rounding of its computation (about ``eps |A|`` for a well-conditioned eigenvalue, with a
+margin of a few hundred): the unstable count there, which the crossings must account for,
+would be decided by rounding."""
+
+
+def end_counts(sw: Sweep) -> tuple[int, int]:
+    """Unstable poles of the model's own matrices at both ends of the range, or a
+    ``CertificationError`` where a pole lies on the axis within rounding (e.g. an undamped
+    mode at ``damping = 0``)."""
+    out = []
+    for v in sw.value_range:
+        A = sw.state_matrix(v)
+        p = np.linalg.eigvals(A)
+        tol = AXIS_RTOL * np.linalg.norm(A)
+        on = p[np.abs(p.real) <= tol]
+        if on.size:
+            z = on[np.argmax(np.abs(on.imag))]
+            raise CertificationError(
+                f"at {sw.name} = {v:g} (an end of the range) a pole lies on the imaginary axis "
+                f"within rounding (Re = {z.real:.2g} 1/s at {abs(z.imag) / (2 * math.pi):.6g} "
+                "Hz; an undamped mode?): the unstable count there would be decided by rounding;"
+                f" start or end the range elsewhere")
+        out.append(int(np.sum(p.real > 0)))
+    return out[0], out[1]
+
+
 def _step(sw: Sweep, v: float) -> float:
     lo, hi = sw.value_range
     return min(1e-6 * max(abs(v), hi - lo), 0.5 * (v - lo) if v > lo else math.inf,
@@ -486,7 +515,7 @@ def _pencil_crossings(sw: Sweep) -> tuple[list[ValueCrossing], tuple[int, int]]:
                  if not (i and abs(c.value - crossings[i - 1].value)
                          <= 1e-12 * max(abs(c.value), 1.0))]
     lo, hi = sw.value_range
-    ends = (_unstable(sw.state_matrix(lo)), _unstable(sw.state_matrix(hi)))
+    ends = end_counts(sw)
     if ends[0] + sum(map(_signed, crossings)) != ends[1]:
         raise CertificationError(
             f"crossings found ({len(crossings)}) do not account for the unstable poles at the "
