@@ -93,6 +93,43 @@ def test_paper_brake_parameters_match_brentq_on_the_spec_eigenvalues(name, lo, h
     assert (cv.critical_value == lo) == lower
 
 
+SWEPT = {"mu": (0.0, 2.0), "k": (0.0, 1e8), "d": (0.0, 1e3), "alpha": (0.01, 3.13),
+         "I_D1": (0.02, 2.0), "r": (0.05, 0.3), "h": (0.005, 0.05), "N0": (0.0, 3e4),
+         "d_t": (0.0, 10.0), "k_t": (1e5, 1e8), "I_D3": (0.02, 2.0)}
+
+
+def test_random_brakes_every_field_against_grid_counts_of_the_spec_matrices():
+    """Seeded brake parameter sets far from the presets (the distribution of
+    test_critical_speed.py) at random speeds, every field swept: the unstable counts at both
+    ends equal those of the spec's typed matrices, every count change on a 150-point grid is
+    accounted for by the crossings, and across each crossing the count changes as it says."""
+    from test_critical_speed import draw_brake, params_of
+
+    rng = np.random.default_rng(1818)
+    for i in range(6):
+        model = ("four_contact", "two_contact")[i % 2]
+        values = draw_brake(rng)
+        params = params_of(values, model)
+        speed = float(np.exp(rng.uniform(0.0, math.log(1000.0))))
+        for name, (lo, hi) in SWEPT.items():
+            if name == "alpha" and model == "two_contact":
+                continue
+
+            def count(v, name=name):
+                A = state_matrix({**values, name: float(v)}, model, speed)
+                return int(np.sum(np.linalg.eigvals(A).real > 0))
+
+            cv = brakectl.critical_values(params, name, (lo, hi), speed=speed)
+            grid = [count(v) for v in np.linspace(lo, hi, 150)]
+            assert cv.unstable_poles == (grid[0], grid[-1]), (i, name)
+            assert sum(abs(b - a) for a, b in zip(grid[:-1], grid[1:], strict=True)) <= \
+                sum(c.poles for c in cv), (i, name)
+            for c in cv:
+                d = 1e-7 * (hi - lo)
+                step = count(c.value + d) - count(c.value - d)
+                assert step == (c.poles if c.direction == "destabilising" else -c.poles)
+
+
 def test_critical_mu_unstable_at_zero_friction_and_the_json_shape():
     """At 7 rad/s the paper brake is unstable without friction and the friction damping
     ``mu h^2 N0 / (2 r speed)`` restabilises it: the critical value is the lower end."""

@@ -320,6 +320,7 @@ def _scanned(sw: Sweep):
     crossings = [ValueCrossing(float(sw.value_of(c.speed)), c.direction, c.frequency_hz,
                                c.growth_slope / sw.scale, c.poles, sw.name, sw.unit)
                  for c in cs.crossings]
+    _check_not_at_ends(sw, crossings)
     return crossings, tuple(int(x) for x in cs.unstable_poles), cs.method
 
 
@@ -426,11 +427,27 @@ def _unstable(A: np.ndarray) -> int:
     return int(np.sum(np.linalg.eigvals(A).real > 0))
 
 
-AXIS_RTOL = 1e-13
-"""A pole at a range end with ``|Re| <= AXIS_RTOL |A|_F`` lies on the imaginary axis within
-the rounding of its computation (about ``eps |A|`` for a well-conditioned eigenvalue, with a
-margin of a few hundred): the unstable count there, which the crossings must account for,
-would be decided by rounding."""
+AXIS_RTOL = 1e-16
+"""A pole at a range end with ``|Re| <= AXIS_RTOL |A|_F`` is on the imaginary axis up to the
+rounding of its computation (about half a unit in the last place of the largest entries):
+the unstable count there, which the crossings must account for, would be decided by
+rounding. Measured: the undamped pad mode of ``examples/my_brake.toml`` at ``damping = 0``
+has ``|Re| = 1.1e-18 |A|_F``; the smallest genuine growth rate at ``d_t = 0`` of 150 random
+brake parameter sets (``benchmark_boundary.draw_brake``, speeds 1..1000 rad/s) was
+``6e-15 |A|_F``. A pole closer to the axis than rounding but above this shows instead as a
+crossing at the range's end, which is refused too (:func:`_check_not_at_ends`)."""
+
+
+def _check_not_at_ends(sw: Sweep, crossings) -> None:
+    """``CertificationError`` for a crossing within ``1e-9`` of the range's width of one of
+    its ends: the unstable count at that end would be decided by rounding."""
+    lo, hi = sw.value_range
+    for c in crossings:
+        if min(c.value - lo, hi - c.value) <= 1e-9 * (hi - lo):
+            raise CertificationError(
+                f"a crossing lies at an end of the range ({sw.name} = {c.value:.10g}, "
+                f"{c.frequency_hz:.6g} Hz): the unstable count at that end would be decided "
+                "by rounding; start or end the range elsewhere")
 
 
 def end_counts(sw: Sweep) -> tuple[int, int]:
@@ -516,6 +533,7 @@ def _pencil_crossings(sw: Sweep) -> tuple[list[ValueCrossing], tuple[int, int]]:
                          <= 1e-12 * max(abs(c.value), 1.0))]
     lo, hi = sw.value_range
     ends = end_counts(sw)
+    _check_not_at_ends(sw, crossings)
     if ends[0] + sum(map(_signed, crossings)) != ends[1]:
         raise CertificationError(
             f"crossings found ({len(crossings)}) do not account for the unstable poles at the "
