@@ -41,6 +41,7 @@ from pathlib import Path
 import numpy as np
 from numpy.polynomial import polynomial as P
 
+from brakectl.models.params import Params
 from brakectl.models.sweep import Sweep, check_name, depends_on_speed, sweep
 from brakectl.results import ResultSequence, count, describe_model
 from brakectl.stability.certification import CertificationError
@@ -252,16 +253,31 @@ def critical_values(model, name: str, value_range, *, speed: float | None = None
     if speed is not None and not depends_on_speed(model):
         check_name(model, name)
         note = f"the model does not depend on the speed: speed = {speed:g} rad/s not used"
-    sw = sweep(model, name, value_range, speed)
-    if sw.pieces is not None:
-        crossings, ends = _pencil_crossings(sw)
-        method = "hurwitz"
-    else:
-        crossings, ends, method = _scanned(sw)
+    with _blas_for(model):
+        sw = sweep(model, name, value_range, speed)
+        if sw.pieces is not None:
+            crossings, ends = _pencil_crossings(sw)
+            method = "hurwitz"
+        else:
+            crossings, ends, method = _scanned(sw)
     return CriticalValues(crossings=tuple(crossings), name=name, unit=sw.unit,
                           value_range=sw.value_range, speed=sw.speed, unstable_poles=ends,
                           method=method, dependence=sw.dependence, model=model, note=note,
                           sweep=sw)
+
+
+def _blas_for(model):
+    """One BLAS thread for a model larger than a few states (its eigen-decompositions and
+    solves of size 2n are too small for threads to pay; on a loaded machine OpenBLAS's
+    waiting threads made the two end eigenvalue problems of disk_brake100 0.7 s instead of
+    0.04 s), nothing for a small one (the limit itself costs a fraction of a millisecond)."""
+    import contextlib
+
+    from brakectl.models.family import as_family, one_blas_thread
+
+    if isinstance(model, Params) or as_family(model).n <= 8:
+        return contextlib.nullcontext()
+    return one_blas_thread()
 
 
 def _speed(model, value_range, speed) -> CriticalValues:
@@ -287,7 +303,6 @@ def _scanned(sw: Sweep):
     :func:`~brakectl.stability.critical_speed.rigid_body_modes`) clears the model when that
     matrix is well away from singular; only otherwise the full test runs.
     """
-    from brakectl.models.family import one_blas_thread
     from brakectl.stability.critical_speed import (
         RIGID_RTOL,
         certified_result,
@@ -305,9 +320,8 @@ def _scanned(sw: Sweep):
     # norm (>= its largest singular value) leaves no vector the full test would count
     stack = math.sqrt(sum(np.linalg.norm(X) ** 2 for X in
                           (fam.A0, fam.A1 / a, b * fam.A2, b * b * fam.A3)))
-    with one_blas_thread():
-        cleared = any(np.linalg.svd(fam.state_matrix(x), compute_uv=False)[-1]
-                      > 4 * RIGID_RTOL * stack for x in (0.5 * (a + b), b, a))
+    cleared = any(np.linalg.svd(fam.state_matrix(x), compute_uv=False)[-1]
+                  > 4 * RIGID_RTOL * stack for x in (0.5 * (a + b), b, a))
     if not cleared:
         check_no_rigid_body(fam, a, b, where=where)
     try:
