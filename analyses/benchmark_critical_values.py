@@ -16,10 +16,10 @@ returns the crossing values:
   independent references to 1.6e-12, ``tests/test_critical_values.py``).
 
 Both are timed the same way: the best of ``ROUNDS`` interleaved rounds (``time.perf_counter``
-around the whole call). The baseline's missed crossings are counted against brakectl's
-certified ones (a grid sees only sign changes of the largest real part: a narrow unstable
-window between two grid values, and a crossing while another mode is already unstable, go
-unseen, and nothing tells).
+around the whole call), both with one BLAS thread for the 100-DOF model. The baseline's
+missed crossings are counted against brakectl's certified ones (a grid sees only sign
+changes of the largest real part: a narrow unstable window between two grid values, and a
+crossing while another mode is already unstable, go unseen, and nothing tells).
 
 Run: ``python analyses/benchmark_critical_values.py`` (about a minute on a quiet machine);
 ``main(quick=True)`` is the few-second smoke run of the tests.
@@ -35,6 +35,7 @@ from benchmark_boundary import draw_brake
 from scipy.optimize import brentq
 
 import brakectl
+from brakectl.models.family import one_blas_thread
 
 RTOL = 1e-11
 ROUNDS = 3
@@ -46,7 +47,14 @@ SEED = 2035
 
 
 def baseline(model, name: str, lo: float, hi: float, speed: float, points: int) -> list[float]:
-    """``points`` values, batched eigenvalues, ``brentq`` on the largest real part."""
+    """``points`` values, batched eigenvalues, ``brentq`` on the largest real part (with one
+    BLAS thread, as brakectl runs a large model: on the shared machine OpenBLAS's threads
+    made the 50-point grid of disk_brake100 3 to 10 s from run to run)."""
+    with one_blas_thread():
+        return _baseline(model, name, lo, hi, speed, points)
+
+
+def _baseline(model, name, lo, hi, speed, points):
     def state(v):
         return brakectl.models.family.as_family(model.with_value(name, float(v))
                                                  ).state_matrix(speed)
