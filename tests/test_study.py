@@ -7,6 +7,7 @@ brakectl), python-control's poles, and a serial run in one process for the same 
 import json
 import math
 import os
+import re
 import signal
 import socket
 import sys
@@ -220,6 +221,89 @@ def test_resume_after_interruption(cluster, reference_ds, tmp_path, write_toml):
     assert ds.attrs["batches_resumed"] == len(kept)  # only the missing batches were computed
     _same(ds, reference_ds)
     assert out.exists() and not parts.exists()
+
+
+def test_second_study_on_a_running_parts_folder(cluster, reference_ds, tmp_path, monkeypatch):
+    """A resume started while the first run still writes its parts folder is refused in one
+    line, and the first run finishes with the serial run's dataset. Without the refusal both
+    computed the missing batches and the first to finish removed the folder under the other,
+    which then stopped on ``FileNotFoundError: .batch-NNNNNN.nc.tmp-PID -> batch-NNNNNN.nc``
+    (seen once under load, exit 3). Deterministic: the first run (a thread here) pauses after
+    writing its first batch file (the real write) until the second study has been refused."""
+    import threading
+
+    from brakectl.studies import study as study_module
+
+    out = tmp_path / "s.nc"
+    parts = tmp_path / "s.nc.parts"
+    written, go = threading.Event(), threading.Event()
+    real_write = study_module._write
+
+    def paused_write(ds, path):
+        real_write(ds, path)
+        if threading.current_thread() is thread:
+            written.set()
+            go.wait(120)
+
+    monkeypatch.setattr(study_module, "_write", paused_write)
+    result = {}
+
+    def first():
+        try:
+            result["ds"] = brakectl.study(brakectl.preset("paper"), scatter_from_dict(SCATTER),
+                                          SPEEDS, batch_size=BATCH, client=cluster, out=out)
+        except BaseException as exc:  # noqa: BLE001 - reported by the main thread
+            result["error"] = exc
+
+    thread = threading.Thread(target=first)
+    thread.start()
+    try:
+        assert written.wait(120), ("no batch written within 120 s", result)
+        assert len(list(parts.glob("batch-*.nc"))) == 1 and not out.exists()
+        with pytest.raises(ValueError, match=r"^'[^\n]*s.nc.parts' is in use by another "
+                           rf"study running now \(process {os.getpid()}\); wait"):
+            brakectl.study(brakectl.preset("paper"), scatter_from_dict(SCATTER), SPEEDS,
+                           batch_size=BATCH, client=cluster, out=out, resume=True)
+    finally:
+        go.set()
+        thread.join(timeout=300)
+    assert "error" not in result, result
+    _same(result["ds"], reference_ds)
+    assert not parts.exists()
+
+
+def test_lock_released_by_a_killed_study(cluster, reference_ds, tmp_path):
+    """The parts folder's lock dies with its process: a study killed outright (SIGKILL: no
+    clean-up runs) leaves a folder that resumes; the resumed study is the serial run's."""
+    import subprocess
+
+    out = tmp_path / "s.nc"
+    parts = tmp_path / "s.nc.parts"
+    code = ("import sys, os, brakectl\n"
+            "from brakectl.studies.study import _lock\n"
+            "from pathlib import Path\n"
+            "p = Path(sys.argv[1]); p.mkdir(); _lock(p)\n"
+            "print('locked', flush=True); sys.stdin.read()\n")
+    with subprocess.Popen([sys.executable, "-c", code, str(parts)], stdin=subprocess.PIPE,
+                          stdout=subprocess.PIPE, text=True) as proc:
+        try:
+            assert proc.stdout.readline().strip() == "locked"
+            from brakectl.studies.study import _fingerprint
+
+            key = _fingerprint(brakectl.preset("paper"), scatter_from_dict(SCATTER), SPEEDS,
+                               (0.01, 1e4), BATCH)
+            (parts / "study.json").write_text(json.dumps({"fingerprint": key, "batches": 6}))
+            with pytest.raises(ValueError, match=rf"in use by another study running now "
+                               rf"\(process {proc.pid}\)"):
+                brakectl.study(brakectl.preset("paper"), scatter_from_dict(SCATTER), SPEEDS,
+                               batch_size=BATCH, client=cluster, out=out, resume=True)
+        finally:
+            proc.kill()
+            proc.wait(timeout=60)
+    ds = brakectl.study(brakectl.preset("paper"), scatter_from_dict(SCATTER), SPEEDS,
+                        batch_size=BATCH, client=cluster, out=out, resume=True)
+    _same(ds, reference_ds)
+    assert not parts.exists()
 
 
 def _dead_address() -> str:
@@ -464,6 +548,14 @@ preload = { dist = "uniform", low = 1500.0, high = 4500.0 }
         ref = reference_critical_speed(_values({"N0": ds.preload.values[i]}))
         # achieved: ~1e-14 relative
         assert ds.critical_speed.values[i] == pytest.approx(ref, rel=1e-12)
+    # the model file is recorded as given (it was recorded as '' and the report's refusal
+    # then named "a parameter set or model given in code")
+    assert ds.attrs["model_file"] == str(model)
+    assert ds.attrs["model_toml"] == model.read_text(encoding="utf-8")
+    from brakectl.report.study import check_study_model
+
+    with pytest.raises(ValueError, match=r"its model: " + re.escape(str(model))):
+        check_study_model(ds, fam.with_value("preload", 2000.0), str(out))
     # the console line counts in the singular where there is one (issue 17, 12: "1 batches")
     code = cli.main(["study", "--model", str(model), "--scatter", str(scatter), "--out",
                      str(tmp_path / "one.nc"), "--speeds", "2:10:3", "--batch-size", "8",

@@ -60,7 +60,8 @@ def _cmd_study(args) -> int:
     try:
         ds = study(model, args.scatter, args.speeds, speed_range=args.range, n=args.n,
                    batch_size=args.batch_size, client=args.scheduler, out=args.out,
-                   resume=args.resume, connect_timeout=args.connect_timeout)
+                   resume=args.resume, connect_timeout=args.connect_timeout,
+                   model_file=args.model)
     except KeyboardInterrupt:
         kept = len(list(parts.glob("batch-*.nc"))) if parts.is_dir() else 0
         print(f"brakectl: interrupted; kept {count(kept, 'finished batch', 'finished batches')}"

@@ -34,6 +34,7 @@ import json
 import math
 import os
 import shutil
+import uuid
 from pathlib import Path
 
 import numpy as np
@@ -277,7 +278,7 @@ def _speeds(speeds, lo, hi) -> np.ndarray:
 
 def _write(ds, path: Path) -> None:
     """netCDF written to a temporary name and renamed: a file present is complete."""
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}-{uuid.uuid4().hex[:8]}")
     try:
         ds.to_netcdf(tmp, engine="netcdf4")
         os.replace(tmp, path)
@@ -370,6 +371,35 @@ def _combine_files(paths: list[Path], starts: list[int], n: int, out: Path,
         tmp.unlink(missing_ok=True)
 
 
+def _lock(parts_dir: Path) -> int:
+    """An exclusive lock on ``parts_dir`` for this study's lifetime (its file descriptor).
+
+    Two studies on one parts folder (a resume started while the first run still writes, or
+    two resumes) would compute the same batches and the first to finish would remove the
+    folder under the other ("No such file or directory: .batch-NNNNNN.nc.tmp-PID"). The lock
+    (``flock``) is released when its descriptor is closed or its process dies, even killed,
+    so it never blocks the resume of a crashed study."""
+    import fcntl
+
+    path = parts_dir / "study.lock"
+    try:
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    except FileNotFoundError:
+        raise ValueError(f"{str(parts_dir)!r} was removed meanwhile: another study finished "
+                         "it; its output is complete") from None
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        holder = os.pread(fd, 32, 0).decode(errors="replace").strip() or "unknown"
+        os.close(fd)
+        raise ValueError(f"{str(parts_dir)!r} is in use by another study running now "
+                         f"(process {holder}); wait for it to finish or stop it, then "
+                         "resume") from None
+    os.ftruncate(fd, 0)
+    os.pwrite(fd, str(os.getpid()).encode(), 0)
+    return fd
+
+
 def _client(client, connect_timeout: float):
     """``(client, owned)``: the given client, one connected to an address, or a new cluster."""
     from distributed import Client, LocalCluster
@@ -418,7 +448,7 @@ def study(model: Params | SpeedFamily | str | Path, scatter: Scatter | str | Pat
           speeds=None, *, speed_range=DEFAULT_RANGE, n: int | None = None,
           batch_size: int = BATCH_SIZE, client=None, out: str | Path | None = None,
           resume: bool = False, connect_timeout: float = 10.0,
-          progress: bool | None = None):
+          progress: bool | None = None, model_file: str | Path | None = None):
     """Certified crossings, critical speed and least stable mode of every scatter sample.
 
     Parameters
@@ -449,6 +479,10 @@ def study(model: Params | SpeedFamily | str | Path, scatter: Scatter | str | Pat
         Seconds to wait for a scheduler given by address.
     progress : bool, optional
         Progress bar over the batches, on a terminal (stderr) only; ``False``: none.
+    model_file : str or Path, optional
+        The file a ``model`` given as an object was read from (``brakectl study --model
+        FILE``), recorded in ``attrs["model_file"]`` (and its text in ``model_toml`` for a
+        TOML file); a model given as a path records that path.
 
     Returns
     -------
@@ -476,15 +510,19 @@ def study(model: Params | SpeedFamily | str | Path, scatter: Scatter | str | Pat
     """
     from brakectl import __version__
 
-    model_file = ""
     if isinstance(model, (str, Path)):
         from brakectl.models.paramfile import load_params
 
-        model_file = str(model)
-        model_toml = Path(model).read_text(encoding="utf-8") if Path(model).is_file() else ""
-        model = load_params(model)
+        if model_file is not None:
+            raise ValueError("model_file names the file of a model given as an object; the "
+                             f"model is already the path {str(model)!r}")
+        model_file, model = model, load_params(model)
+        is_text = True  # a parameter file
     else:
-        model_toml = ""
+        is_text = model_file is not None and Path(model_file).suffix == ".toml"
+    model_file = "" if model_file is None else str(model_file)
+    model_toml = Path(model_file).read_text(encoding="utf-8") \
+        if is_text and Path(model_file).is_file() else ""
     if not isinstance(model, (Params, SpeedFamily)):
         raise ValueError(f"model must be Params or a SpeedFamily, got {type(model).__name__}")
     if not isinstance(scatter, Scatter):
@@ -507,67 +545,74 @@ def study(model: Params | SpeedFamily | str | Path, scatter: Scatter | str | Pat
     parts_dir = done = None
     created = False  # the parts folder is this call's
     found: dict[int, object] = {}
-    if out is not None:
-        out = Path(out)
-        if out.is_dir():
-            raise ValueError(f"output {str(out)!r} is a folder; give a file name like study.nc")
-        if not out.parent.is_dir():
-            raise ValueError(f"output folder {str(out.parent)!r} does not exist")
-        parts_dir = out.with_name(out.name + ".parts")
-        manifest = parts_dir / "study.json"
-        if parts_dir.exists() and not resume:
-            raise ValueError(f"{str(parts_dir)!r} holds the finished batches of an interrupted "
-                             "study; resume it (--resume) or delete the folder")
-        if parts_dir.exists():
+    lock = None  # the parts folder's lock, held until the study ends
+    try:
+        if out is not None:
+            out = Path(out)
+            if out.is_dir():
+                raise ValueError(f"output {str(out)!r} is a folder; give a file name like study.nc")
+            if not out.parent.is_dir():
+                raise ValueError(f"output folder {str(out.parent)!r} does not exist")
+            parts_dir = out.with_name(out.name + ".parts")
+            manifest = parts_dir / "study.json"
+            if parts_dir.exists() and not resume:
+                raise ValueError(f"{str(parts_dir)!r} holds the finished batches of an interrupted "
+                                 "study; resume it (--resume) or delete the folder")
+            if parts_dir.exists():
+                lock = _lock(parts_dir)  # before reading it: refused while another study runs
+                try:
+                    old = json.loads(manifest.read_text())["fingerprint"]
+                except (OSError, ValueError, KeyError):
+                    old = None
+                if old != key:
+                    raise ValueError(f"{str(parts_dir)!r} belongs to a different study (model, "
+                                     "scatter, speeds or batch size differ); cannot resume it")
+            else:
+                parts_dir.mkdir()
+                created = True
+                lock = _lock(parts_dir)
+                manifest.write_text(json.dumps({"fingerprint": key, "batches": len(batches)}))
+            done = {int(p.stem.split("-")[1]) for p in parts_dir.glob("batch-*.nc")}
+        resumed = len(done or ())
+        todo = [b for b in batches if b[0] not in (done or set())]
+
+        if todo:
             try:
-                old = json.loads(manifest.read_text())["fingerprint"]
-            except (OSError, ValueError, KeyError):
-                old = None
-            if old != key:
-                raise ValueError(f"{str(parts_dir)!r} belongs to a different study (model, "
-                                 "scatter, speeds or batch size differ); cannot resume it")
-        else:
-            parts_dir.mkdir()
-            created = True
-            manifest.write_text(json.dumps({"fingerprint": key, "batches": len(batches)}))
-        done = {int(p.stem.split("-")[1]) for p in parts_dir.glob("batch-*.nc")}
-    resumed = len(done or ())
-    todo = [b for b in batches if b[0] not in (done or set())]
+                c, owned = _client(client, connect_timeout)
+            except BaseException:
+                if created:
+                    shutil.rmtree(parts_dir)  # nothing ran: leave no folder that asks to resume
+                raise
+            try:
+                _run(c, model, scatter, speeds, (lo, hi), todo, key, parts_dir, found, progress)
+            finally:
+                if owned:
+                    _close(c)
+        import xarray as xr
 
-    if todo:
-        try:
-            c, owned = _client(client, connect_timeout)
-        except BaseException:
-            if created:
-                shutil.rmtree(parts_dir)  # nothing ran: leave no folder that asks to resume
-            raise
-        try:
-            _run(c, model, scatter, speeds, (lo, hi), todo, key, parts_dir, found, progress)
-        finally:
-            if owned:
-                _close(c)
-    import xarray as xr
-
-    attrs = {
-        "title": "brakectl study: certified crossings under parameter scatter",
-        "brakectl_version": __version__,
-        "created": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
-        "sampling_method": scatter.method, "seed": scatter.seed, "n_samples": scatter.n,
-        "parameters": " ".join(scatter.names),
-        "scatter": repr(scatter), "scatter_file": scatter.source, "scatter_toml": scatter.text,
-        "model_file": model_file, "model_toml": model_toml, "model": print_,
-        "model_fingerprint": model_fingerprint(model),
-        "speed_range": [lo, hi], "batch_size": batch_size, "fingerprint": key,
-        "batches_resumed": resumed,
-    }
-    if out is None:
-        ds = _combine([found[b] for b, _, _ in batches])
-        ds.attrs.update(attrs)
-        return ds
-    _combine_files([parts_dir / f"batch-{b:06d}.nc" for b, _, _ in batches],
-                   [s for _, s, _ in batches], scatter.n, out, attrs)
-    shutil.rmtree(parts_dir)
-    return xr.open_dataset(out, engine="netcdf4")
+        attrs = {
+            "title": "brakectl study: certified crossings under parameter scatter",
+            "brakectl_version": __version__,
+            "created": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
+            "sampling_method": scatter.method, "seed": scatter.seed, "n_samples": scatter.n,
+            "parameters": " ".join(scatter.names),
+            "scatter": repr(scatter), "scatter_file": scatter.source, "scatter_toml": scatter.text,
+            "model_file": model_file, "model_toml": model_toml, "model": print_,
+            "model_fingerprint": model_fingerprint(model),
+            "speed_range": [lo, hi], "batch_size": batch_size, "fingerprint": key,
+            "batches_resumed": resumed,
+        }
+        if out is None:
+            ds = _combine([found[b] for b, _, _ in batches])
+            ds.attrs.update(attrs)
+            return ds
+        _combine_files([parts_dir / f"batch-{b:06d}.nc" for b, _, _ in batches],
+                       [s for _, s, _ in batches], scatter.n, out, attrs)
+        shutil.rmtree(parts_dir)
+        return xr.open_dataset(out, engine="netcdf4")
+    finally:
+        if lock is not None:
+            os.close(lock)
 
 
 def _run(client, model, scatter, speeds, speed_range, todo, key, parts_dir, found,
@@ -578,8 +623,12 @@ def _run(client, model, scatter, speeds, speed_range, todo, key, parts_dir, foun
     # a fresh key per run: a hashed key is shared with an earlier run of the same model,
     # whose release would delete the data under this run's tasks ("lost dependencies")
     model_f = client.scatter(model, broadcast=True, hash=False)
+    # and a fresh task key per run: two runs of one study on one client would share keys,
+    # and the first to end would cancel the other's tasks (FutureCancelledError)
+    run = uuid.uuid4().hex[:8]
     futures = {client.submit(evaluate_batch, model_f, scatter, speeds, speed_range, s, e,
-                             key=f"brakectl-study-{key[:16]}-{b:06d}"): b for b, s, e in todo}
+                             key=f"brakectl-study-{key[:16]}-{run}-{b:06d}"): b
+               for b, s, e in todo}
     with progress_bar(total=len(todo), desc="study", unit="batch",
                       show=progress) as bar:
         try:
