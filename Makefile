@@ -20,7 +20,7 @@ $(STAMP): pyproject.toml | $(BIN)/python
 install: $(STAMP)
 
 test: install
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n auto
 
 reproduce: install
 	@set -e; for f in $(FIGURES); do echo "== $$f"; MPLBACKEND=Agg $(BIN)/python $$f; done

@@ -242,3 +242,36 @@ def write_toml(tmp_path):
         return path
 
     return write
+
+
+# -- pytest-xdist -------------------------------------------------------------------------
+# `make test` runs the suite on every core (`-n auto --dist loadgroup`, pyproject.toml): a
+# test goes to whichever worker is free, except the tests of one xdist group, which run on one
+# worker, in their order. Grouped here:
+# - every test of a module that uses a module- or session-scoped fixture of that module (a
+#   dask cluster, a built report, a large model's scan): the fixture is built once, not once
+#   per worker, and the module's tests see it as they do in a serial run;
+# - tests/test_readme.py as a whole: its python blocks share one namespace and its command
+#   lines one working folder, each reading what the blocks before it wrote.
+# Nothing else is shared between tests: files go to tmp_path (one base folder per worker),
+# dask clusters bind free ports (port 0), the compiled-simulation cache is written atomically.
+ORDERED = {"tests/test_readme.py"}
+"""Modules whose tests depend on each other's order (one group, whatever their fixtures)."""
+
+
+def _module_fixture_group(item) -> str | None:
+    module = item.nodeid.split("::")[0]
+    if module in ORDERED:
+        return module
+    for defs in item._fixtureinfo.name2fixturedefs.values():
+        fd = defs[-1]
+        if fd.scope in ("module", "session") and fd.baseid == module:
+            return module
+    return None
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        group = _module_fixture_group(item)
+        if group is not None:
+            item.add_marker(pytest.mark.xdist_group(group))
