@@ -16,6 +16,11 @@ import os
 import types
 
 os.environ.setdefault("MPLBACKEND", "Agg")  # before anything imports matplotlib.pyplot
+if os.environ.get("PYTEST_XDIST_WORKER"):
+    # one BLAS thread per pytest-xdist worker (and the processes its tests start): a worker
+    # per core already keeps every core busy, and two busy-waiting OpenBLAS threads per
+    # worker would make the workers take the cores from each other
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import mpmath
 import numpy as np
@@ -268,6 +273,13 @@ def _module_fixture_group(item) -> str | None:
         if fd.scope in ("module", "session") and fd.baseid == module:
             return module
     return None
+
+
+def pytest_configure(config):
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        from threadpoolctl import threadpool_limits
+
+        threadpool_limits(1, user_api="blas")  # in case numpy was loaded before this file
 
 
 def pytest_collection_modifyitems(config, items):
