@@ -223,6 +223,12 @@ def test_resume_after_interruption(cluster, reference_ds, tmp_path, write_toml):
     assert out.exists() and not parts.exists()
 
 
+def _paper_study(client, out, **kwargs):
+    """The SCATTER study of the paper's brake into ``out``."""
+    return brakectl.study(brakectl.preset("paper"), scatter_from_dict(SCATTER), SPEEDS,
+                          batch_size=BATCH, client=client, out=out, **kwargs)
+
+
 def test_second_study_on_a_running_parts_folder(cluster, reference_ds, tmp_path, monkeypatch):
     """A resume started while the first run still writes its parts folder is refused in one
     line, and the first run finishes with the serial run's dataset. Without the refusal both
@@ -250,8 +256,7 @@ def test_second_study_on_a_running_parts_folder(cluster, reference_ds, tmp_path,
 
     def first():
         try:
-            result["ds"] = brakectl.study(brakectl.preset("paper"), scatter_from_dict(SCATTER),
-                                          SPEEDS, batch_size=BATCH, client=cluster, out=out)
+            result["ds"] = _paper_study(cluster, out)
         except BaseException as exc:  # noqa: BLE001 - reported by the main thread
             result["error"] = exc
 
@@ -262,8 +267,7 @@ def test_second_study_on_a_running_parts_folder(cluster, reference_ds, tmp_path,
         assert len(list(parts.glob("batch-*.nc"))) == 1 and not out.exists()
         with pytest.raises(ValueError, match=r"^'[^\n]*s.nc.parts' is in use by another "
                            rf"study running now \(process {os.getpid()}\); wait"):
-            brakectl.study(brakectl.preset("paper"), scatter_from_dict(SCATTER), SPEEDS,
-                           batch_size=BATCH, client=cluster, out=out, resume=True)
+            _paper_study(cluster, out, resume=True)
     finally:
         go.set()
         thread.join(timeout=300)
@@ -295,13 +299,11 @@ def test_lock_released_by_a_killed_study(cluster, reference_ds, tmp_path):
             (parts / "study.json").write_text(json.dumps({"fingerprint": key, "batches": 6}))
             with pytest.raises(ValueError, match=rf"in use by another study running now "
                                rf"\(process {proc.pid}\)"):
-                brakectl.study(brakectl.preset("paper"), scatter_from_dict(SCATTER), SPEEDS,
-                               batch_size=BATCH, client=cluster, out=out, resume=True)
+                _paper_study(cluster, out, resume=True)
         finally:
             proc.kill()
             proc.wait(timeout=60)
-    ds = brakectl.study(brakectl.preset("paper"), scatter_from_dict(SCATTER), SPEEDS,
-                        batch_size=BATCH, client=cluster, out=out, resume=True)
+    ds = _paper_study(cluster, out, resume=True)
     _same(ds, reference_ds)
     assert not parts.exists()
 
