@@ -16,6 +16,11 @@ import os
 import types
 
 os.environ.setdefault("MPLBACKEND", "Agg")  # before anything imports matplotlib.pyplot
+if os.environ.get("PYTEST_XDIST_WORKER"):
+    # one BLAS thread per pytest-xdist worker (and the processes its tests start): a worker
+    # per core already keeps every core busy, and two busy-waiting OpenBLAS threads per
+    # worker would make the workers take the cores from each other
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import mpmath
 import numpy as np
@@ -242,3 +247,43 @@ def write_toml(tmp_path):
         return path
 
     return write
+
+
+# -- pytest-xdist -------------------------------------------------------------------------
+# `make test` runs the suite on every core (`-n auto --dist loadgroup`, pyproject.toml): a
+# test goes to whichever worker is free, except the tests of one xdist group, which run on one
+# worker, in their order. Grouped here:
+# - every test of a module that uses a module- or session-scoped fixture of that module (a
+#   dask cluster, a built report, a large model's scan): the fixture is built once, not once
+#   per worker, and the module's tests see it as they do in a serial run;
+# - tests/test_readme.py as a whole: its python blocks share one namespace and its command
+#   lines one working folder, each reading what the blocks before it wrote.
+# Nothing else is shared between tests: files go to tmp_path (one base folder per worker),
+# dask clusters bind free ports (port 0), the compiled-simulation cache is written atomically.
+ORDERED = {"tests/test_readme.py"}
+"""Modules whose tests depend on each other's order (one group, whatever their fixtures)."""
+
+
+def _module_fixture_group(item) -> str | None:
+    module = item.nodeid.split("::")[0]
+    if module in ORDERED:
+        return module
+    for defs in item._fixtureinfo.name2fixturedefs.values():
+        fd = defs[-1]
+        if fd.scope in ("module", "session") and fd.baseid == module:
+            return module
+    return None
+
+
+def pytest_configure(config):
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        from threadpoolctl import threadpool_limits
+
+        threadpool_limits(1, user_api="blas")  # in case numpy was loaded before this file
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        group = _module_fixture_group(item)
+        if group is not None:
+            item.add_marker(pytest.mark.xdist_group(group))
