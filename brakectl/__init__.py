@@ -33,6 +33,7 @@ _PUBLIC = {
     "brakectl.stability.critical_speed": ("CriticalSpeeds", "Crossing", "critical_speeds"),
     "brakectl.stability.boundary": ("StabilityBoundary", "stability_boundary"),
     "brakectl.stability.stability_map": ("StabilityMap", "stability_map"),
+    "brakectl.stability.chart": ("ChartCurve", "ChartRegion", "StabilityChart", "stability_chart"),
     "brakectl.stability.pole_map": ("PoleMap", "pole_map", "track_branches"),
     "brakectl.stability.root_locus": ("contact_locus", "contact_loop"),
     "brakectl.stability.modal": ("ModalTable", "ModalTableRow", "modal_table"),

@@ -21,7 +21,7 @@ import traceback
 from pathlib import Path
 
 from brakectl import __version__
-from brakectl.cli import coupled, design, floquet, report, stability, study
+from brakectl.cli import chart, coupled, design, floquet, report, stability, study
 from brakectl.cli.arguments import EXIT_USAGE, Parser, UsageError
 from brakectl.stability.certification import CertificationError
 
@@ -45,7 +45,7 @@ DEBUG = "--debug"
 
 _PACKAGE = Path(__file__).resolve().parent.parent
 
-COMMANDS = (stability, design, report, coupled, floquet, study)
+COMMANDS = (stability, chart, design, report, coupled, floquet, study)
 """Modules whose ``register(sub)`` adds their sub-commands, in the order of ``--help``."""
 
 

@@ -60,8 +60,10 @@ from brakectl.stability.range import check_range
 
 LINES = 5
 """Scan lines per axis by default (the two edges and three inside: a 4 x 4 grid of cells)."""
-RASTER = 61
-"""Raster points per axis on which the regions are found."""
+RASTER = 201
+"""Raster points per axis on which the regions are found (from the curves alone)."""
+CHECK_EVERY = 4
+"""The unstable count is checked at every this-many-th raster point per axis (51 x 51)."""
 RASTER_CHECK_STATES = 40
 """Up to this many states the unstable count is computed at every raster point and checked
 against its region's (more: only at each region's sample point)."""
@@ -133,6 +135,10 @@ class StabilityChart:
     line_crossings : int
         Certified crossings found on the scan lines (each on a traced curve).
     model : Params, SpeedFamily or StateFamily
+    raster : (ndarray, ndarray, ndarray)
+        ``(xs, ys, poles)``: the raster the regions were found on and the unstable count of
+        each point's region, ``poles[i, j]`` at ``(xs[i], ys[j])`` (a point on a curve takes
+        its nearest region's); for drawing the regions.
     """
 
     x_name: str
@@ -145,6 +151,7 @@ class StabilityChart:
     lines: tuple[tuple[float, ...], tuple[float, ...]]
     line_crossings: int
     model: object
+    raster: tuple = ()
 
     def __repr__(self) -> str:
         return (f"StabilityChart({self.x_name} x {self.y_name}, "
@@ -343,7 +350,7 @@ def stability_chart(model, x, y, *, speed: float | None = None,
     grid = [list(np.linspace(0.0, 1.0, int(nx))), list(np.linspace(0.0, 1.0, int(ny)))]
     for _ in range(REFINE_ROUNDS + 1):
         curves, n_cross = _trace_all(model, plane, grid)
-        regions, extra = _regions(plane, curves)
+        regions, extra, raster = _regions(plane, curves)
         if not extra:
             break
         X, Y = extra
@@ -359,7 +366,8 @@ def stability_chart(model, x, y, *, speed: float | None = None,
     ys = tuple(float(v) for v in plane.from_box(0.0, np.array(grid[1]))[1])
     return StabilityChart(x_name=x[0], x_range=(x[1], x[2]), y_name=y[0], y_range=(y[1], y[2]),
                           speed=speed, curves=tuple(curves), regions=tuple(regions),
-                          lines=(xs, ys), line_crossings=n_cross, model=model)
+                          lines=(xs, ys), line_crossings=n_cross, model=model,
+                          raster=raster)
 
 
 def _trace_all(model, plane: Plane, grid) -> tuple[list[ChartCurve], int]:
@@ -465,8 +473,8 @@ def _verified(plane: Plane, curve) -> ChartCurve:
 
 def _regions(plane: Plane, curves):
     """The regions between the curves (raster of :data:`RASTER` points per axis) with their
-    unstable counts, and ``(X, Y)`` (box units) of a raster point whose count disagrees
-    with its region's (``None``: none does)."""
+    unstable counts, ``(X, Y)`` (box units) of a raster point whose count disagrees with its
+    region's (``None``: none does), and the raster ``(xs, ys, poles)``."""
     from scipy import ndimage
 
     R = RASTER
@@ -491,25 +499,35 @@ def _regions(plane: Plane, curves):
         where = np.argwhere(node == lab)
         if not where.size:
             continue  # a sliver between curves with no raster point
-        i, j = where[np.argmax(node_dist[where[:, 0], where[:, 1]])]
+        d = node_dist[where[:, 0], where[:, 1]]
+        deep = where[d >= 0.5 * d.max()]  # well inside: of these, the nearest the centroid
+        i, j = deep[np.argmin(np.sum((deep - where.mean(axis=0)) ** 2, axis=1))]
         xv, yv = plane.from_box(t[i], t[j])
         poles = int(np.sum(np.linalg.eigvals(plane.state_matrix(float(xv), float(yv))).real
                            > 0))
         samples[lab] = poles
         regions.append(ChartRegion(x=float(xv), y=float(yv), unstable_poles=poles,
                                    area=float(len(where)) / R**2))
-    if plane.N > RASTER_CHECK_STATES:
-        return regions, None
-    counts = _raster_counts(plane, t)
-    away = (node > 0) & (node_dist > 1.5)  # not next to a curve
-    expected = np.zeros_like(counts)
+    expected = np.full(node.shape, -1)
     for lab, poles in samples.items():
         expected[node == lab] = poles
-    bad = np.argwhere(away & (counts != expected))
+    idx = ndimage.distance_transform_edt(expected < 0, return_distances=False,
+                                         return_indices=True)
+    filled = expected[idx[0], idx[1]] if np.any(expected >= 0) else np.zeros_like(expected)
+    xs, ys = plane.from_box(t, t)
+    for a in (xs, ys, filled):
+        a.setflags(write=False)
+    raster = (xs, ys, filled)
+    if plane.N > RASTER_CHECK_STATES:
+        return regions, None, raster
+    sub = slice(None, None, CHECK_EVERY)
+    counts = _raster_counts(plane, t[sub])
+    away = (node[sub, sub] > 0) & (node_dist[sub, sub] > 1.5)  # not next to a curve
+    bad = np.argwhere(away & (counts != expected[sub, sub]))
     if bad.size:
-        i, j = bad[0]
-        return regions, (float(t[i]), float(t[j]))
-    return regions, None
+        i, j = bad[0] * CHECK_EVERY
+        return regions, (float(t[i]), float(t[j])), raster
+    return regions, None, raster
 
 
 def _raster_counts(plane: Plane, t) -> np.ndarray:

@@ -158,7 +158,8 @@ class Plane:
 
     # --- box units ------------------------------------------------------------------
     def to_box(self, x, y):
-        return (np.asarray(x) - self.lo[0]) / self.span[0], (np.asarray(y) - self.lo[1]) / self.span[1]
+        return ((np.asarray(x) - self.lo[0]) / self.span[0],
+                (np.asarray(y) - self.lo[1]) / self.span[1])
 
     def from_box(self, X, Y):
         return self.lo[0] + np.asarray(X) * self.span[0], self.lo[1] + np.asarray(Y) * self.span[1]

@@ -1,0 +1,117 @@
+"""``chart``: the stability chart of a model in two parameters."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+
+from brakectl.cli.arguments import (
+    add_controller_option,
+    add_params_options,
+    model_from,
+    model_label,
+    set_text,
+    speed_arg,
+    with_controller,
+)
+
+
+def _axis_arg(text: str) -> tuple[str, str, str]:
+    """``NAME=LO:HI`` (the numbers are read against the model later: angles may carry a
+    unit, e.g. ``alpha=10deg:90deg``)."""
+    name, sep, spec = text.partition("=")
+    parts = spec.split(":")
+    if not sep or not name.strip() or len(parts) != 2 or not all(p.strip() for p in parts):
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not NAME=LO:HI (e.g. speed=1:100, mu=0:1.5, friction=0:2)")
+    return name.strip(), parts[0].strip(), parts[1].strip()
+
+
+def _axis(model, spec, option: str) -> tuple[str, float, float]:
+    from brakectl.models.family import parameter_unit
+    from brakectl.models.paramfile import parse_angle
+
+    name, lo, hi = spec
+    unit = "rad/s" if name == "speed" else parameter_unit(model, name)  # unknown: ValueError
+    conv = (lambda t: parse_angle(t, name)) if unit == "rad" else float
+    try:
+        return name, conv(lo), conv(hi)
+    except ValueError:
+        raise ValueError(f"{option} {name}={lo}:{hi}: LO and HI must be numbers "
+                         f"({unit})") from None
+
+
+def _check_writable(path: str, option: str) -> None:
+    """Fail now, not after the computation (an existing file keeps its content, a new one
+    is not left behind)."""
+    try:
+        existed = os.path.exists(path)
+        open(path, "a").close()
+        if not existed:
+            os.remove(path)
+    except OSError as exc:
+        raise ValueError(f"cannot write {option} {path!r}: {exc.strerror}") from None
+
+
+def _cmd_chart(args) -> int:
+    from brakectl.stability.chart import stability_chart
+
+    names = (args.x[0], args.y[0])
+    if "alpha" in names and args.alpha is not None:
+        raise ValueError("--alpha cannot be combined with an alpha axis")
+    base = model_from(args, varied=tuple(n for n in names if n != "speed"))
+    model = with_controller(args, base)
+    x = _axis(model, args.x, "--x")
+    y = _axis(model, args.y, "--y")
+    for path, option in ((args.csv, "--csv"), (args.plot, "--plot")):
+        if path is not None:
+            _check_writable(path, option)
+    chart = stability_chart(model, x, y, speed=args.speed, lines=args.lines)
+    if args.csv is not None:
+        chart.to_csv(args.csv)
+        print(f"wrote {args.csv}", file=sys.stderr)
+    if args.plot is not None:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        from brakectl.plot.style import style
+
+        ax = chart.plot()
+        with style():
+            ax.figure.savefig(args.plot)
+        print(f"wrote {args.plot}", file=sys.stderr)
+    if args.json:
+        print(json.dumps(chart.to_dict()))
+        return 0
+    print(f"stability chart of the {model_label(base)}{set_text(args)}: {x[0]} x {y[0]}")
+    for i, c in enumerate(chart.curves):
+        print(f"curve {i}: {len(c.x)} points, {x[0]} {c.x.min():.6g}..{c.x.max():.6g}, "
+              f"{y[0]} {c.y.min():.6g}..{c.y.max():.6g}, {c.frequency_hz.min():.6g}.."
+              f"{c.frequency_hz.max():.6g} Hz" + (", closed" if c.closed else ""))
+    for r in sorted(chart.regions, key=lambda r: -r.area):
+        print(f"region at {x[0]} = {r.x:.6g}, {y[0]} = {r.y:.6g}: {r.unstable_poles} unstable "
+              f"poles ({100 * r.area:.3g}% of the box)")
+    print(chart.summary)
+    return 0
+
+
+def register(sub) -> None:
+    p = sub.add_parser("chart", help="stability chart in two parameters: every curve of "
+                       "the crossing set and the unstable poles of each region")
+    add_params_options(p, model=True)
+    p.add_argument("--x", type=_axis_arg, required=True, metavar="NAME=LO:HI",
+                   help="horizontal axis: speed (rad/s) or a parameter, e.g. speed=1:100")
+    p.add_argument("--y", type=_axis_arg, required=True, metavar="NAME=LO:HI",
+                   help="vertical axis, e.g. mu=0:1.5 or friction=0:2")
+    p.add_argument("--speed", type=speed_arg,
+                   help="disc speed (rad/s) of a chart of two other parameters (needed when "
+                   "the model depends on the speed)")
+    p.add_argument("--lines", type=int, default=5, metavar="N",
+                   help="certified scan lines per axis, the edges included (default 5)")
+    add_controller_option(p)
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--csv", metavar="PATH", help="write one row per curve point")
+    p.add_argument("--plot", metavar="PATH", help="save the chart as an image (e.g. chart.png)")
+    p.set_defaults(func=_cmd_chart)
