@@ -15,10 +15,19 @@ UNSTABLE_SHADE = "#D55E00"
 
 
 def _label(chart, name: str) -> str:
+    """``disc speed Ω (rad/s)``, ``friction coefficient mu`` (a field's meaning), ``k (N/m)``."""
     if name == "speed":
         return "disc speed Ω (rad/s)"
     unit = chart.unit(name)
-    return name if unit == "-" else f"{name} ({unit})"
+    text = name
+    from brakectl.models.params import Params, field_info
+
+    if isinstance(chart.model, Params):
+        try:
+            text = f"{field_info(chart.model, name)['doc']} {name}"
+        except (KeyError, ValueError):
+            pass
+    return text if unit == "-" else f"{text} ({unit})"
 
 
 def plot_chart(chart, ax=None, *, colorbar=True, labels=True):
