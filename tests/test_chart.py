@@ -244,3 +244,30 @@ def test_uncertified_when_a_line_scan_cannot_be_certified():
     with pytest.raises(CertificationError):
         brakectl.stability_chart(fam.with_value("c_y", 0.0), ("friction", 0.0, 1.0),
                                  ("c_y", 0.0, 1.0))
+
+
+def test_analysis_and_benchmark_scripts_run(monkeypatch, tmp_path):
+    """Smoke run of analyses/fig_critical_friction.py (one alpha) and benchmark_chart.py
+    (quick): they write their figures and data; the analysis's Hoffmann curve is the closed
+    form (its own check, printed)."""
+    import importlib
+    from pathlib import Path
+
+    import matplotlib.pyplot as plt
+
+    monkeypatch.syspath_prepend(str(Path(__file__).resolve().parent.parent / "analyses"))
+    fig = importlib.import_module("fig_critical_friction")
+    monkeypatch.setattr(fig, "OUT", tmp_path)
+    monkeypatch.setattr(fig, "ALPHAS", {"π/6": math.pi / 6})
+    fig.main()
+    for name in ("fig_critical_friction_paper.png", "fig_critical_friction_paper.csv",
+                 "fig_critical_friction_hoffmann.png", "fig_critical_friction_hoffmann.csv"):
+        assert (tmp_path / name).stat().st_size > 0, name
+    text = (tmp_path / "fig_critical_friction.txt").read_text()
+    err = float(text.split("largest difference ")[1].split()[0])
+    assert err < 1e-9
+    bench = importlib.import_module("benchmark_chart")
+    monkeypatch.setattr(bench, "OUT", tmp_path)
+    rows = bench.main(quick=True)
+    assert rows and (tmp_path / "benchmark_chart.csv").is_file()
+    plt.close("all")

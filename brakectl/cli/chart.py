@@ -73,14 +73,9 @@ def _cmd_chart(args) -> int:
         chart.to_csv(args.csv)
         print(f"wrote {args.csv}", file=sys.stderr)
     if args.plot is not None:
-        import matplotlib
+        from brakectl.plot.charts import save_chart
 
-        matplotlib.use("Agg")
-        from brakectl.plot.style import style
-
-        ax = chart.plot()
-        with style():
-            ax.figure.savefig(args.plot)
+        save_chart(chart, args.plot)
         print(f"wrote {args.plot}", file=sys.stderr)
     if args.json:
         print(json.dumps(chart.to_dict()))
