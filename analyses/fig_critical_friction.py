@@ -105,8 +105,10 @@ def paper_charts(lines):
                          + (", ".join(f"{m:.4f}" for m in mus) if mus else "none in 0..2")
                          + f" (unstable poles {ends[0]} at mu = {MU[1]:g}, {ends[1]} at "
                          f"mu = {MU[2]:g})")
-    fig, axes = plot.subplots(2, 2, figsize=(plot.A4_WIDTH, 0.8 * plot.A4_WIDTH),
-                              sharex=True, sharey=True)
+    cols = min(2, len(charts))
+    rows = math.ceil(len(charts) / cols)
+    fig, axes = plot.subplots(rows, cols, figsize=(plot.A4_WIDTH, 0.4 * rows * plot.A4_WIDTH),
+                              sharex=True, sharey=True, squeeze=False)
     for ax, (label, ch) in zip(axes.ravel(), charts.items(), strict=True):
         ch.plot(ax=ax)
         ax.set_title(f"α = {label}: {ch.curves[0].frequency_hz.mean():.0f} Hz mode",

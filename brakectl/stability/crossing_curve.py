@@ -349,7 +349,7 @@ class Tracer:
             curve.ends = ("closed", "closed")
             return curve
         back_pts, back_hits = halves[1]
-        curve.points = back_pts[::-1] + [start] + fwd_pts
+        curve.points = _distinct(back_pts[::-1] + [start] + fwd_pts)
         curve.hits = back_hits + fwd_hits
         curve.ends = (ends[1], ends[0])
         return curve
@@ -483,6 +483,18 @@ class Tracer:
                     out.append(Hit(axis, k, pt, float(frac)))
         out.sort(key=lambda hh: hh.s)
         return out
+
+
+def _distinct(points: list) -> list:
+    """``points`` without a point equal to the one before (a seed on a box edge is also the
+    exit point of the way out of the box)."""
+    out = points[:1]
+    for p in points[1:]:
+        q = out[-1]
+        if max(abs(p.X - q.X), abs(p.Y - q.Y)) > 1e-13 or abs(p.omega - q.omega) > 1e-13 * (
+                1 + abs(q.omega)):
+            out.append(p)
+    return out
 
 
 def _interpolate(a: Point, b: Point, frac: float) -> Point:
