@@ -208,7 +208,7 @@ def test_bad_input_is_a_one_line_value_error():
 
 def test_result_exports(paper_chart, tmp_path):
     d = json.loads(json.dumps(paper_chart.to_dict()))
-    assert d["x"] == {"name": "speed", "range": [1.0, 100.0], "unit": "rad/s"}
+    assert d["x"] == {"name": "speed", "range": [1.0, 100.0], "unit": "rad/s", "log": False}
     assert d["y"]["name"] == "mu" and d["speed"] is None
     assert len(d["curves"][0]["x"]) == len(paper_chart.curves[0].x)
     assert {r["unstable_poles"] for r in d["regions"]} == {0, 2}

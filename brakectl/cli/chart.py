@@ -68,7 +68,8 @@ def _cmd_chart(args) -> int:
     for path, option in ((args.csv, "--csv"), (args.plot, "--plot")):
         if path is not None:
             _check_writable(path, option)
-    chart = stability_chart(model, x, y, speed=args.speed, lines=args.lines)
+    log = [a[0] for a, flag in ((x, args.logx), (y, args.logy)) if flag]
+    chart = stability_chart(model, x, y, speed=args.speed, lines=args.lines, log=log)
     if args.csv is not None:
         chart.to_csv(args.csv)
         print(f"wrote {args.csv}", file=sys.stderr)
@@ -103,6 +104,8 @@ def register(sub) -> None:
     p.add_argument("--speed", type=speed_arg,
                    help="disc speed (rad/s) of a chart of two other parameters (needed when "
                    "the model depends on the speed)")
+    p.add_argument("--logx", action="store_true", help="logarithmic x axis (LO > 0)")
+    p.add_argument("--logy", action="store_true", help="logarithmic y axis (LO > 0)")
     p.add_argument("--lines", type=int, default=5, metavar="N",
                    help="certified scan lines per axis, the edges included (default 5)")
     add_controller_option(p)

@@ -84,6 +84,10 @@ def plot_chart(chart, ax=None, *, colorbar=True, labels=True):
                                 fontsize=8, color="0.15",
                                 bbox=dict(boxstyle="round,pad=0.2", fc="white", ec="0.6",
                                           lw=0.5, alpha=0.8))
+        if chart.log[0]:
+            ax.set_xscale("log")
+        if chart.log[1]:
+            ax.set_yscale("log")
         ax.set_xlim(*chart.x_range)
         ax.set_ylim(*chart.y_range)
         ax.set_xlabel(_label(chart, chart.x_name))

@@ -73,8 +73,8 @@ VERIFY_RTOL = 1e-8
 """A curve point is kept when an eigenvalue lies within this times the size of the state
 matrix's spectrum (at least 1) of ``i omega``."""
 MATCH_RTOL = 1e-6
-"""A curve meets a line in a certified crossing when it lies within this (relative to the
-axis span, and to the frequency) of it."""
+"""A curve meets a line in a certified crossing when it lies within this of it (box units
+along the line, and relative to the frequency)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -139,6 +139,8 @@ class StabilityChart:
         ``(xs, ys, poles)``: the raster the regions were found on and the unstable count of
         each point's region, ``poles[i, j]`` at ``(xs[i], ys[j])`` (a point on a curve takes
         its nearest region's); for drawing the regions.
+    log : (bool, bool)
+        Whether each axis is logarithmic (lines, steps and raster uniform in the log).
     """
 
     x_name: str
@@ -152,6 +154,7 @@ class StabilityChart:
     line_crossings: int
     model: object
     raster: tuple = ()
+    log: tuple[bool, bool] = (False, False)
 
     def __repr__(self) -> str:
         return (f"StabilityChart({self.x_name} x {self.y_name}, "
@@ -207,13 +210,13 @@ class StabilityChart:
                             for a, b, f in zip(c.x, c.y, c.frequency_hz, strict=True))
 
     def to_dict(self) -> dict:
-        """JSON-ready: ``{"x": {"name", "range", "unit"}, "y": {...}, "speed", "curves":
+        """JSON-ready: ``{"x": {"name", "range", "unit", "log"}, "y": {...}, "speed", "curves":
         [{"x", "y", "frequency_hz", "closed", "ends"}], "regions": [{"x", "y",
         "unstable_poles", "area"}], "lines", "line_crossings", "summary"}``."""
         return {"x": {"name": self.x_name, "range": list(self.x_range),
-                      "unit": self.unit(self.x_name)},
+                      "unit": self.unit(self.x_name), "log": self.log[0]},
                 "y": {"name": self.y_name, "range": list(self.y_range),
-                      "unit": self.unit(self.y_name)},
+                      "unit": self.unit(self.y_name), "log": self.log[1]},
                 "speed": self.speed,
                 "curves": [c.to_dict() for c in self.curves],
                 "regions": [r.to_dict() for r in self.regions],
@@ -257,8 +260,8 @@ def _axis(model, spec, what: str) -> tuple[str, float, float]:
     return name, lo, hi
 
 
-def _plane(model, x, y, speed):
-    return Plane(model, x, y, speed)
+def _plane(model, x, y, speed, log=(False, False)):
+    return Plane(model, x, y, speed, log=log)
 
 
 # --- line scans ----------------------------------------------------------------------------
@@ -290,7 +293,7 @@ def _line_scan(model, plane: Plane, axis: int, value: float):
 
 
 def stability_chart(model, x, y, *, speed: float | None = None,
-                    lines: int | tuple[int, int] = LINES) -> StabilityChart:
+                    lines: int | tuple[int, int] = LINES, log=()) -> StabilityChart:
     """Every curve of the crossing set of ``model`` in a box of two parameters, and the
     unstable-pole count of each region between them.
 
@@ -305,6 +308,10 @@ def stability_chart(model, x, y, *, speed: float | None = None,
         when the model depends on the speed, refused when an axis is the speed.
     lines : int or (int, int)
         Scan lines per axis, the two edges included (at least 2).
+    log : sequence of str
+        Names of the axes spaced logarithmically (e.g. ``("speed",)`` for a speed range of
+        several decades): the scan lines, the continuation's step and the raster are then
+        uniform in the logarithm. Such an axis needs ``lo > 0``.
 
     Returns
     -------
@@ -346,7 +353,16 @@ def stability_chart(model, x, y, *, speed: float | None = None,
     nx, ny = (lines, lines) if isinstance(lines, int) else lines
     if int(nx) < 2 or int(ny) < 2:
         raise ValueError(f"lines must be at least 2 per axis (the edges), got {lines!r}")
-    plane = _plane(model, x, y, speed)
+    log = (log,) if isinstance(log, str) else tuple(log)
+    unknown = set(log) - {x[0], y[0]}
+    if unknown:
+        raise ValueError(f"log names {sorted(unknown)[0]!r}, not an axis of this chart "
+                         f"({x[0]}, {y[0]})")
+    logs = (x[0] in log, y[0] in log)
+    for axis, lg in zip((x, y), logs, strict=True):
+        if lg and axis[1] <= 0:
+            raise ValueError(f"a logarithmic {axis[0]} axis needs lo > 0, got {axis[1]:g}")
+    plane = _plane(model, x, y, speed, logs)
     grid = [list(np.linspace(0.0, 1.0, int(nx))), list(np.linspace(0.0, 1.0, int(ny)))]
     for _ in range(REFINE_ROUNDS + 1):
         curves, n_cross = _trace_all(model, plane, grid)
@@ -362,12 +378,12 @@ def stability_chart(model, x, y, *, speed: float | None = None,
             f"near {x[0]} = {float(xv):.6g}, {y[0]} = {float(yv):.6g} the unstable count "
             "differs from its region's after refining the scan lines: a component of the "
             "crossing set could not be traced")
-    xs = tuple(float(v) for v in plane.from_box(np.array(grid[0]), 0.0)[0])
-    ys = tuple(float(v) for v in plane.from_box(0.0, np.array(grid[1]))[1])
+    xs = tuple(plane.value(0, u) for u in grid[0])
+    ys = tuple(plane.value(1, u) for u in grid[1])
     return StabilityChart(x_name=x[0], x_range=(x[1], x[2]), y_name=y[0], y_range=(y[1], y[2]),
                           speed=speed, curves=tuple(curves), regions=tuple(regions),
                           lines=(xs, ys), line_crossings=n_cross, model=model,
-                          raster=raster)
+                          raster=raster, log=logs)
 
 
 def _trace_all(model, plane: Plane, grid) -> tuple[list[ChartCurve], int]:
@@ -378,7 +394,7 @@ def _trace_all(model, plane: Plane, grid) -> tuple[list[ChartCurve], int]:
     certified = {}
     for axis in (0, 1):
         for k, u in enumerate(grid[axis]):
-            value = float(plane.lo[axis] + u * plane.span[axis])
+            value = plane.value(axis, u)
             certified[axis, k] = _line_scan(model, plane, axis, value)
     todo = [(axis, k, j) for (axis, k), cr in certified.items() for j in range(len(cr))]
     matched: set = set()
@@ -388,7 +404,7 @@ def _trace_all(model, plane: Plane, grid) -> tuple[list[ChartCurve], int]:
             continue
         axis, k, j = key
         u, f_hz = certified[axis, k][j]
-        fixed = float(plane.lo[axis] + grid[axis][k] * plane.span[axis])
+        fixed = plane.value(axis, grid[axis][k])
         xy = (fixed, u) if axis == 0 else (u, fixed)
         start = tracer.seed(xy[0], xy[1], 2 * math.pi * f_hz, axis)
         if start is None:
@@ -398,6 +414,8 @@ def _trace_all(model, plane: Plane, grid) -> tuple[list[ChartCurve], int]:
                 "point of the crossing set")
         curve = tracer.trace(start)
         hits = curve.hits + [_start_hit(axis, k, start)]
+        before = set(matched)
+        keys = set()
         for hit in hits:
             m = _match(plane, certified, hit)
             if m is None:
@@ -408,7 +426,8 @@ def _trace_all(model, plane: Plane, grid) -> tuple[list[ChartCurve], int]:
                     f"{plane.names[0]} = {float(hx):.6g}, {plane.names[1]} = {float(hy):.6g} "
                     f"({hit.point.omega / (2 * math.pi):.6g} Hz), where the certified scan "
                     "found no crossing")
-            matched.add(m)
+            keys.add(m)
+        matched |= keys
         if key not in matched:
             raise CertificationError(
                 f"the curve traced from the crossing at {plane.names[0]} = {xy[0]:.6g}, "
@@ -418,6 +437,8 @@ def _trace_all(model, plane: Plane, grid) -> tuple[list[ChartCurve], int]:
                 f"the curve through {plane.names[0]} = {xy[0]:.6g}, {plane.names[1]} = "
                 f"{xy[1]:.6g} ({f_hz:.6g} Hz) could not be followed to the box edge (the "
                 "continuation step fell below its minimum)")
+        if keys & before:
+            continue  # the component of a curve already traced (a pass it did not see)
         traced.append(_verified(plane, curve))
     return traced, len(todo)
 
@@ -431,13 +452,11 @@ def _start_hit(axis, k, start):
 def _match(plane: Plane, certified, hit):
     """The key ``(axis, line, j)`` of the certified crossing the curve point ``hit`` is."""
     axis = hit.axis
-    x, y = plane.from_box(hit.point.X, hit.point.Y)
-    u = float((x, y)[1 - axis])
+    u = (hit.point.X, hit.point.Y)[1 - axis]  # box units along the line
     f = hit.point.omega / (2 * math.pi)
-    span = plane.span[1 - axis]
     best = None
     for j, (uc, fc) in enumerate(certified[axis, hit.line]):
-        du = abs(u - uc) / span
+        du = abs(u - float(plane._to(1 - axis, uc)))
         if du <= MATCH_RTOL and abs(f - fc) <= MATCH_RTOL * max(fc, 1.0):
             if best is None or du < best[0]:
                 best = (du, j)

@@ -81,12 +81,17 @@ class Plane:
     ``with_value`` accepts; ``speed`` is the speed of a plane of two other parameters.
     """
 
-    def __init__(self, model, x, y, speed: float | None = None, cache: int = 4096):
+    def __init__(self, model, x, y, speed: float | None = None, cache: int = 4096,
+                 log: tuple[bool, bool] = (False, False)):
         self.model = model
         self.names = (x[0], y[0])
         self.lo = np.array([float(x[1]), float(y[1])])
         self.hi = np.array([float(x[2]), float(y[2])])
         self.span = self.hi - self.lo
+        self.log = tuple(bool(v) for v in log)
+        if any(lg and lo <= 0 for lg, lo in zip(self.log, self.lo, strict=True)):
+            raise ValueError("a logarithmic axis needs lo > 0")
+        self._ratio = np.log(self.hi / np.where(self.lo > 0, self.lo, 1.0))
         self.speed = speed
         self._cache: dict = {}
         self._cache_size = cache
@@ -96,7 +101,7 @@ class Plane:
     def _some_speed(self) -> float:
         for k in range(2):
             if self.names[k] == SPEED:
-                return float(self.lo[k] + 0.5 * self.span[k])
+                return float(np.sqrt(self.lo[k] * self.hi[k]))
         return 1.0
 
     # --- the matrices ---------------------------------------------------------------
@@ -156,13 +161,32 @@ class Plane:
             except ValueError:
                 return (3 * at(0.0) - 4 * at(-h) + at(-2 * h)) / (2 * h)
 
-    # --- box units ------------------------------------------------------------------
+    # --- box units: each axis 0..1, linear or logarithmic ------------------------------
+    def _to(self, k, v):
+        v = np.asarray(v, dtype=float)
+        if self.log[k]:
+            return np.log(v / self.lo[k]) / self._ratio[k]
+        return (v - self.lo[k]) / self.span[k]
+
+    def _from(self, k, u):
+        u = np.asarray(u, dtype=float)
+        if self.log[k]:
+            return self.lo[k] * np.exp(u * self._ratio[k])
+        return self.lo[k] + u * self.span[k]
+
     def to_box(self, x, y):
-        return ((np.asarray(x) - self.lo[0]) / self.span[0],
-                (np.asarray(y) - self.lo[1]) / self.span[1])
+        return self._to(0, x), self._to(1, y)
 
     def from_box(self, X, Y):
-        return self.lo[0] + np.asarray(X) * self.span[0], self.lo[1] + np.asarray(Y) * self.span[1]
+        return self._from(0, X), self._from(1, Y)
+
+    def value(self, k: int, u: float) -> float:
+        """Coordinate ``k`` (0: x, 1: y) at box coordinate ``u``."""
+        return float(self._from(k, u))
+
+    def stretch(self, k: int, v: float) -> float:
+        """``d(value) / d(box coordinate)`` of axis ``k`` at the value ``v``."""
+        return float(v * self._ratio[k]) if self.log[k] else float(self.span[k])
 
 
 @dataclass
@@ -219,7 +243,8 @@ class Tracer:
         N = self.N
         B = A - 1j * w * np.eye(N)
         R = B @ v / scale
-        cols = np.column_stack([Ax @ v * p.span[0], Ay @ v * p.span[1], -1j * v]) / scale
+        cols = np.column_stack([Ax @ v * p.stretch(0, float(x)), Ay @ v * p.stretch(1, float(y)),
+                                -1j * v]) / scale
         return A, R, B / scale, cols
 
     def correct(self, z: Point, c: np.ndarray, fix, scale: float, wref: float):
@@ -369,6 +394,10 @@ class Tracer:
             if not self._inside(*p0, tol=0.0):  # the step would leave the box
                 exit_hit = self._exit(z, zt, c, scale, wref)
                 if exit_hit is not None:
+                    for hh in self._hits(z, exit_hit.point, c, scale, wref):
+                        if not self._is_edge(hh):  # lines passed on the way to the edge
+                            pts.append(hh.point)
+                            hits.append(hh)
                     pts.append(exit_hit.point)
                     hits.append(exit_hit)
                     return pts, hits, "edge"
