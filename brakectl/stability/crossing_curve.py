@@ -428,9 +428,11 @@ class Tracer:
             for hh in step_hits:
                 pts.append(hh.point)
                 hits.append(hh)
-            travelled += math.hypot(new.X - z.X, new.Y - z.Y)
-            # closing on itself: the step passes the start again (same frequency)
-            if travelled > 4 * STEP_MAX and self._passes(z, new, start, wref):
+            length = math.hypot(new.X - z.X, new.Y - z.Y)
+            travelled += length
+            # closing on itself: the step passes the start again (same frequency, same way)
+            if (travelled > 3 * length and tn[:2] @ t[:2] > 0.5
+                    and self._passes(z, new, start, wref)):
                 return pts, hits, "closed"
             pts.append(new)
             z, zt = new, tn
