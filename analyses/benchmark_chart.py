@@ -112,14 +112,14 @@ def run(label, model, x, y, grids, rounds):
     print(f"  brakectl stability_chart: {t_ours:.3f} s, {len(chart.curves)} curves, "
           f"{sum(len(c.x) for c in chart.curves)} points, regions "
           f"{sorted(r.unstable_poles for r in chart.regions)}")
-    print(f"  {'baseline grid':>14} {'time (s)':>9} {'ratio':>7} {'error':>10} "
-          f"{'missed':>8}")
+    print(f"  {'baseline grid':>14} {'time (s)':>9} {'speed-up':>9} {'error':>10} "
+          f"{'missed':>8}   (speed-up: baseline time / brakectl time)")
     rows = []
     for n in grids:
         t_base, lines = _best(lambda n=n: baseline(model, x, y, n), rounds)
         far, missed = compare(ours, _box(lines, x, y))
         rows.append((label, n, t_base, t_ours, far, missed))
-        print(f"  {f'{n} x {n}':>14} {t_base:9.3f} {t_ours / t_base:7.2f} {far:10.2e} "
+        print(f"  {f'{n} x {n}':>14} {t_base:9.3f} {t_base / t_ours:9.2f} {far:10.2e} "
               f"{100 * missed:7.1f}%")
     return rows
 

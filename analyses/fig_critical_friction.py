@@ -5,6 +5,7 @@
    0.1..20 rad/s x friction coefficient mu 0..2 (its physical range). Each chart's one
    curve is at once "critical speed over mu" (the paper's Fig. 10) and "critical mu over
    speed"; the regions carry their unstable-pole counts.
+   Also Fig. 11's question as one chart: alpha 0..pi x speed 0.1..1e4 rad/s (log axis).
 2. **A Hoffmann-type 2-DOF mode-coupling model** (Hoffmann, Fischer, Allgaier & Gaul 2002,
    Mech. Res. Commun. 29:197-205: a mass pressed on a moving belt, two inclined springs,
    a contact spring, the friction force proportional to the normal force): built here in
@@ -18,7 +19,8 @@
 
 Writes to ``analyses/out/``: ``fig_critical_friction_paper.png`` (four panels),
 ``fig_critical_friction_paper.csv`` (alpha, curve, speed, mu, frequency),
-``fig_critical_friction_hoffmann.png``, ``fig_critical_friction_hoffmann.csv`` and
+``fig_critical_friction_alpha.png`` and ``.csv``, ``fig_critical_friction_hoffmann.png``,
+``fig_critical_friction_hoffmann.csv`` and
 ``fig_critical_friction.txt`` (the numbers quoted in analyses/README.md).
 """
 
@@ -37,6 +39,8 @@ OUT = Path(__file__).resolve().parent / "out"
 ALPHAS = {"π/6": math.pi / 6, "π/4": math.pi / 4, "π/3": math.pi / 3, "π/2": math.pi / 2}
 SPEED = ("speed", 0.1, 20.0)
 MU = ("mu", 0.0, 2.0)
+ALPHA = ("alpha", 0.0, math.pi)
+SPEED_WIDE = ("speed", 0.1, 1e4)
 SPEEDS_QUOTED = (5.0, 6.0, 7.0, 8.0)
 """Speeds (rad/s) at which the critical friction is quoted."""
 HOFFMANN = {"m": 1.0, "k1": 1e6, "k2": 5e5, "k3": 1e6, "alpha1_deg": 30.0,
@@ -125,6 +129,29 @@ def paper_charts(lines):
     return charts, times
 
 
+def alpha_chart(lines):
+    """Fig. 11's question as a chart: alpha 0..pi x speed 0.1..1e4 rad/s (log), mu = 0.3."""
+    t = time.perf_counter()
+    ch = brakectl.stability_chart(brakectl.preset("paper"), ALPHA, SPEED_WIDE, log=("speed",))
+    dt = time.perf_counter() - t
+    lines.append(f"alpha x speed (mu = 0.3): {ch.summary} ({dt:.2f} s)")
+    for c in ch.curves:
+        i = int(np.argmin(c.y))
+        lines.append(f"  curve {c.frequency_hz.min():.5g}..{c.frequency_hz.max():.5g} Hz: lowest "
+                     f"speed {c.y[i]:.5g} rad/s at alpha = {math.degrees(c.x[i]):.2f} deg; "
+                     f"at alpha = 0: {c.y[int(np.argmin(c.x))]:.6g} rad/s")
+    fig, ax = plot.subplots(figsize=(plot.A4_WIDTH, 0.62 * plot.A4_WIDTH))
+    ch.plot(ax=ax)
+    with plot.style():
+        plot.degree_ticks(ax, step=30, minor=10)
+        ax.set_xlabel("phase angle α between the two contacts of a pad (°)")
+        ax.set_title("Fig. 11 as a chart: critical and re-stabilising speeds over α "
+                     "(paper preset, μ = 0.3)", fontsize=9)
+    plot.save(fig, str(OUT / "fig_critical_friction_alpha"))
+    ch.to_csv(OUT / "fig_critical_friction_alpha.csv")
+    return ch
+
+
 def hoffmann_chart(lines):
     fam, k = hoffmann_model()
     cx = HOFFMANN["c_x"]
@@ -170,6 +197,7 @@ def main() -> None:
     OUT.mkdir(parents=True, exist_ok=True)
     lines = []
     paper_charts(lines)
+    alpha_chart(lines)
     hoffmann_chart(lines)
     text = "\n".join(lines)
     (OUT / "fig_critical_friction.txt").write_text(text + "\n")
