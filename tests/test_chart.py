@@ -133,6 +133,25 @@ def test_paper_chart_region_counts_match_dense_eigenvalues(paper_chart):
         assert poles[i, j] == count
 
 
+def test_alpha_chart_on_a_log_speed_axis_matches_the_exact_crossings():
+    """Fig. 11's plane, alpha 0..pi x speed 0.1..1e4 rad/s (log axis): on every scan line
+    of fixed alpha the curves pass at the exact (50-digit Hurwitz) crossing speeds, and
+    nowhere else; every point is on the spec's imaginary axis."""
+    ch = brakectl.stability_chart(brakectl.preset("paper"), ("alpha", 0.0, math.pi),
+                                  ("speed", 0.1, 1e4), log=("speed",))
+    assert ch.log == (False, True)
+    for a in ch.lines[0]:
+        exact = ref.reference_crossings({**PAPER, "alpha": a}, "four_contact", 0.1, 1e4)
+        got = sorted(float(c.y[i]) for c in ch.curves for i in np.flatnonzero(c.x == a))
+        assert len(got) == len(exact)
+        for s, e in zip(got, sorted(e.speed for e in exact), strict=True):
+            assert abs(s - e) <= 1e-9 * e
+    for c in ch.curves:
+        for a, s, f in zip(c.x, c.y, c.frequency_hz, strict=True):
+            A = ref.state_matrix({**PAPER, "alpha": float(a)}, "four_contact", float(s))
+            assert _on_axis_gap(A, f) < 1e-9
+
+
 def test_a_component_no_scan_line_meets_is_found_by_the_raster_check():
     """The small ellipse (s 8.3..8.7, g 2.5..2.7) lies inside one cell of the 5 x 5 lines: the
     raster's count there disagrees, lines are added through it and both ellipses are
@@ -235,6 +254,11 @@ def test_cli_chart(tmp_path, capsys):
     assert main(["chart", "--preset", "paper", "--x", "speed=1:100", "--y", "mu=0:1.5",
                  "--speed", "5"]) == 2
     assert main(["chart", "--preset", "paper", "--x", "speed", "--y", "mu=0:1.5"]) == 2
+    capsys.readouterr()
+    assert main(["chart", "--preset", "paper", "--x", "speed=1:100", "--y", "mu=0:1.5",
+                 "--logx", "--set", "alpha=45deg", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["x"]["log"] and abs(min(out["curves"][0]["x"]) - 2.935) < 1e-3  # alpha = pi/4
 
 
 def test_uncertified_when_a_line_scan_cannot_be_certified():
