@@ -55,7 +55,7 @@ import numpy as np
 from brakectl.models.family import as_family, batched_eigvals, parameter_unit
 from brakectl.results import count, describe_model
 from brakectl.stability.certification import CertificationError
-from brakectl.stability.crossing_curve import SPEED, Plane, Tracer, depends_on_speed
+from brakectl.stability.crossing_curve import SPEED, Hit, Plane, Tracer, depends_on_speed
 from brakectl.stability.range import check_range
 
 LINES = 5
@@ -364,8 +364,9 @@ def stability_chart(model, x, y, *, speed: float | None = None,
             raise ValueError(f"a logarithmic {axis[0]} axis needs lo > 0, got {axis[1]:g}")
     plane = _plane(model, x, y, speed, logs)
     grid = [list(np.linspace(0.0, 1.0, int(nx))), list(np.linspace(0.0, 1.0, int(ny)))]
+    scans: dict = {}  # (axis, box coordinate) -> certified crossings, kept over refinements
     for _ in range(REFINE_ROUNDS + 1):
-        curves, n_cross = _trace_all(model, plane, grid)
+        curves, n_cross = _trace_all(model, plane, grid, scans)
         regions, extra, raster = _regions(plane, curves)
         if not extra:
             break
@@ -386,7 +387,7 @@ def stability_chart(model, x, y, *, speed: float | None = None,
                           raster=raster, log=logs)
 
 
-def _trace_all(model, plane: Plane, grid) -> tuple[list[ChartCurve], int]:
+def _trace_all(model, plane: Plane, grid, scans: dict) -> tuple[list[ChartCurve], int]:
     """Scan every line, trace a curve from each crossing not yet on a traced curve, check
     that the curves meet the lines only in certified crossings; the curves (verified) and
     the number of line crossings."""
@@ -394,8 +395,9 @@ def _trace_all(model, plane: Plane, grid) -> tuple[list[ChartCurve], int]:
     certified = {}
     for axis in (0, 1):
         for k, u in enumerate(grid[axis]):
-            value = plane.value(axis, u)
-            certified[axis, k] = _line_scan(model, plane, axis, value)
+            if (axis, u) not in scans:
+                scans[axis, u] = _line_scan(model, plane, axis, plane.value(axis, u))
+            certified[axis, k] = scans[axis, u]
     todo = [(axis, k, j) for (axis, k), cr in certified.items() for j in range(len(cr))]
     matched: set = set()
     traced = []
@@ -413,7 +415,7 @@ def _trace_all(model, plane: Plane, grid) -> tuple[list[ChartCurve], int]:
                 f"{plane.names[1]} = {xy[1]:.6g} ({f_hz:.6g} Hz) could not be solved as a "
                 "point of the crossing set")
         curve = tracer.trace(start)
-        hits = curve.hits + [_start_hit(axis, k, start)]
+        hits = curve.hits + [Hit(axis, k, start, 0.0)]
         before = set(matched)
         keys = set()
         for hit in hits:
@@ -443,12 +445,6 @@ def _trace_all(model, plane: Plane, grid) -> tuple[list[ChartCurve], int]:
     return traced, len(todo)
 
 
-def _start_hit(axis, k, start):
-    from brakectl.stability.crossing_curve import Hit
-
-    return Hit(axis, k, start, 0.0)
-
-
 def _match(plane: Plane, certified, hit):
     """The key ``(axis, line, j)`` of the certified crossing the curve point ``hit`` is."""
     axis = hit.axis
@@ -456,7 +452,7 @@ def _match(plane: Plane, certified, hit):
     f = hit.point.omega / (2 * math.pi)
     best = None
     for j, (uc, fc) in enumerate(certified[axis, hit.line]):
-        du = abs(u - float(plane._to(1 - axis, uc)))
+        du = abs(u - plane.box(1 - axis, uc))
         if du <= MATCH_RTOL and abs(f - fc) <= MATCH_RTOL * max(fc, 1.0):
             if best is None or du < best[0]:
                 best = (du, j)

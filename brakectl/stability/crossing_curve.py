@@ -180,6 +180,10 @@ class Plane:
     def from_box(self, X, Y):
         return self._from(0, X), self._from(1, Y)
 
+    def box(self, k: int, v: float) -> float:
+        """Box coordinate of the value ``v`` of axis ``k`` (0: x, 1: y)."""
+        return float(self._to(k, v))
+
     def value(self, k: int, u: float) -> float:
         """Coordinate ``k`` (0: x, 1: y) at box coordinate ``u``."""
         return float(self._from(k, u))
