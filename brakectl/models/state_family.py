@@ -127,6 +127,10 @@ class StateFamily:
         """
         return polynomial_speeds([self.A1, self.A0, self.A2, self.A3])
 
+    def parameter_names(self) -> tuple[str, ...]:
+        """The recorded factors (the model contract, :class:`brakectl.models.contract.Model`)."""
+        return tuple(self.parameters)
+
     def unit(self, name: str) -> str:
         """SI unit of the named factor (``"-"``: dimensionless or not recorded)."""
         self.value(name)

@@ -53,9 +53,10 @@ from pathlib import Path
 import numpy as np
 
 from brakectl.models.family import as_family, batched_eigvals, parameter_unit
+from brakectl.models.sweep import depends_on_speed
 from brakectl.results import count, describe_model
 from brakectl.stability.certification import CertificationError
-from brakectl.stability.crossing_curve import SPEED, Hit, Plane, Tracer, depends_on_speed
+from brakectl.stability.crossing_curve import SPEED, Hit, Plane, Tracer
 from brakectl.stability.range import check_range
 
 LINES = 5

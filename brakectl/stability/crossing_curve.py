@@ -63,17 +63,6 @@ FD_REL = 1e-6
 """Relative step of the central difference in a named parameter."""
 
 
-def depends_on_speed(model) -> bool:
-    """True when the state matrix of ``model`` changes with the speed.
-
-    ``A(s)`` is a Laurent polynomial with powers ``-1..2`` of the speed, four coefficient
-    matrices: equal values at four distinct speeds mean every speed term is zero.
-    """
-    fam = as_family(model)
-    A = fam.state_matrix(np.array([0.5, 1.0, 2.0, 3.0]))
-    return not all(np.array_equal(A[0], A[k]) for k in range(1, 4))
-
-
 class Plane:
     """A model in the plane of two parameters ``x`` and ``y`` (each ``(name, lo, hi)``).
 
