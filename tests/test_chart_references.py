@@ -1,0 +1,202 @@
+"""The paper brake's stability chart over speed x mu against independent references.
+
+References, none computed through the chart:
+
+* every curve point is a crossing: the state matrix at that ``(speed, mu)`` is built here
+  from the matrices typed from the model spec (:mod:`reference_crossings`, mpmath, not from
+  brakectl) and LAPACK's eigenvalue nearest ``i 2 pi f`` has ``|Re|`` ~ 0 relative to ``|Im|``;
+  a sample of points is also checked against the exact roots of the Hurwitz polynomial in mu
+  at the point's speed (:mod:`exact_sweep`, Fractions);
+* the chart's crossings on its scan lines equal those of dense certified line scans
+  (``critical_values`` at a fixed speed, ``critical_speeds`` at a fixed mu) to 1e-7 and those
+  of the exact references (:mod:`exact_sweep` in mu, :func:`reference_crossings.reference_crossings`
+  in speed, 50-digit roots of the Hurwitz polynomial in the speed);
+* on lines between the scan lines, the curves cross as often as the exact references say;
+* each region's unstable-pole count is the number of eigenvalues with ``Re > 0`` at its
+  sample point, and on a grid of points the dense count changes between neighbours exactly
+  where a curve passes between them.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from exact_sweep import TABLE1
+from exact_sweep import reference_crossings as exact_mu_crossings
+from reference_crossings import reference_crossings, state_matrix
+
+import brakectl
+
+X = ("speed", 1.0, 100.0)
+Y = ("mu", 0.05, 1.0)
+POINT_RTOL = 1e-9
+"""|Re| of the crossing eigenvalue at a curve point, relative to its |Im|."""
+LINE_RTOL = 1e-7
+
+
+@pytest.fixture(scope="module")
+def chart():
+    return brakectl.stability_chart(brakectl.preset("paper"), X, Y)
+
+
+def spec_A(speed: float, mu: float) -> np.ndarray:
+    return state_matrix({**TABLE1, "mu": mu}, "four_contact", speed)
+
+
+def points(chart):
+    for c in chart.curves:
+        yield from zip(c.x, c.y, c.frequency_hz, strict=True)
+
+
+def test_chart_has_curves_inside_the_box(chart):
+    assert chart.curves
+    for x, y, f in points(chart):
+        assert X[1] <= x <= X[2] and Y[1] <= y <= Y[2]
+        assert f > 0
+
+
+def test_every_curve_point_is_a_crossing(chart):
+    """At every curve point an eigenvalue of the spec's state matrix sits on the imaginary
+    axis at the point's frequency."""
+    worst_re, worst_f = 0.0, 0.0
+    for x, y, f in points(chart):
+        ev = np.linalg.eigvals(spec_A(float(x), float(y)))
+        w = 2 * math.pi * f
+        e = ev[np.argmin(np.abs(ev - 1j * w))]
+        worst_re = max(worst_re, abs(e.real) / abs(e.imag))
+        worst_f = max(worst_f, abs(abs(e.imag) - w) / w)
+    assert worst_re <= POINT_RTOL
+    assert worst_f <= POINT_RTOL
+
+
+def test_curve_points_are_exact_roots_in_mu(chart):
+    """A sample of curve points (about 12 per curve): the point's mu is a root of the exact
+    Hurwitz polynomial in mu at the point's speed, at the same frequency."""
+    for c in chart.curves:
+        for i in np.unique(np.linspace(0, len(c.x) - 1, 12).astype(int)):
+            x, y, f = float(c.x[i]), float(c.y[i]), float(c.frequency_hz[i])
+            roots, _ = exact_mu_crossings("mu", x, 0.0, 2.0)
+            near = min(roots, key=lambda r: abs(r[0] - y))
+            assert near[0] == pytest.approx(y, rel=LINE_RTOL, abs=LINE_RTOL * (Y[2] - Y[1]))
+            assert near[2] == pytest.approx(f, rel=LINE_RTOL)
+
+
+def on_line(chart, axis: int, value: float) -> list[tuple[float, float]]:
+    """Curve points lying on the scan line where coordinate ``axis`` is ``value``:
+    ``[(other coordinate, frequency_hz)]``, sorted."""
+    out = []
+    for c in chart.curves:
+        fixed, other = (c.x, c.y) if axis == 0 else (c.y, c.x)
+        hit = np.abs(fixed - value) <= 1e-12 * max(abs(value), 1.0)
+        out += list(zip(other[hit].tolist(), c.frequency_hz[hit].tolist(), strict=True))
+    # a closed curve repeats its first point; one crossing is one point
+    uniq = []
+    for u, f in sorted(out):
+        if not uniq or abs(u - uniq[-1][0]) > 1e-12 * max(abs(u), 1.0):
+            uniq.append((u, f))
+    return uniq
+
+
+def assert_same(found, expected, span):
+    assert len(found) == len(expected), (found, expected)
+    for (u, f), (v, g) in zip(found, expected, strict=True):
+        assert u == pytest.approx(v, rel=LINE_RTOL, abs=LINE_RTOL * span)
+        assert f == pytest.approx(g, rel=LINE_RTOL)
+
+
+def test_crossings_on_vertical_scan_lines(chart):
+    """Lines of fixed speed: the chart's points on them are the crossings of the certified
+    mu scan and of the exact Hurwitz polynomial in mu."""
+    paper = brakectl.preset("paper")
+    speeds = chart.lines[0]
+    assert len(speeds) >= 2 and min(speeds) == X[1] and max(speeds) == X[2]
+    for s in speeds:
+        found = on_line(chart, 0, s)
+        cv = brakectl.critical_values(paper, "mu", Y[1:], speed=s)
+        assert_same(found, [(c.value, c.frequency_hz) for c in cv], Y[2] - Y[1])
+        exact, _ = exact_mu_crossings("mu", s, *Y[1:])
+        assert_same(found, [(v, f) for v, _, f in exact], Y[2] - Y[1])
+
+
+def test_crossings_on_horizontal_scan_lines(chart):
+    """Lines of fixed mu: the chart's points on them are the crossings of the certified
+    speed scan and of the exact (50-digit) roots of the Hurwitz polynomial in the speed."""
+    paper = brakectl.preset("paper")
+    mus = chart.lines[1]
+    assert len(mus) >= 2 and min(mus) == Y[1] and max(mus) == Y[2]
+    for mu in mus:
+        found = on_line(chart, 1, mu)
+        cs = brakectl.critical_speeds(paper.with_value("mu", mu), X[1:])
+        assert_same(found, [(c.speed, c.frequency_hz) for c in cs], X[2] - X[1])
+        exact = reference_crossings({**TABLE1, "mu": mu}, "four_contact", *X[1:])
+        assert_same(found, [(c.speed, c.frequency_hz) for c in exact], X[2] - X[1])
+
+
+def polyline_crossings(chart, axis: int, value: float) -> list[float]:
+    """Where the curves (as polylines) cross the line ``coordinate axis = value``: the other
+    coordinate, by linear interpolation between the two curve points around it."""
+    out = []
+    for c in chart.curves:
+        fixed, other = (c.x, c.y) if axis == 0 else (c.y, c.x)
+        d = fixed - value
+        for i in range(len(d) - 1):
+            if d[i] == 0:
+                out.append(float(other[i]))
+            elif d[i] * d[i + 1] < 0:
+                t = d[i] / (d[i] - d[i + 1])
+                out.append(float(other[i] + t * (other[i + 1] - other[i])))
+        if len(d) and d[-1] == 0 and not c.closed:
+            out.append(float(other[-1]))
+    return sorted(out)
+
+
+@pytest.mark.parametrize("speed", [3.0, 5.6, 6.658, 7.3, 8.1, 30.0])
+def test_vertical_lines_between_scan_lines(chart, speed):
+    """Between the scan lines the curves cross a line of fixed speed as often as the exact
+    polynomial in mu has crossings on it, each within the polyline's chord error."""
+    exact, _ = exact_mu_crossings("mu", speed, *Y[1:])
+    found = polyline_crossings(chart, 0, speed)
+    assert len(found) == len(exact), (found, exact)
+    for u, (v, _, _) in zip(found, exact, strict=True):
+        assert abs(u - v) <= 2e-3 * (Y[2] - Y[1])
+
+
+@pytest.mark.parametrize("mu", [0.1, 0.3, 0.55, 0.9])
+def test_horizontal_lines_between_scan_lines(chart, mu):
+    """The same for lines of fixed mu against the exact crossings in speed."""
+    exact = reference_crossings({**TABLE1, "mu": mu}, "four_contact", *X[1:])
+    found = polyline_crossings(chart, 1, mu)
+    assert len(found) == len(exact), (found, exact)
+    for u, c in zip(found, exact, strict=True):
+        assert abs(u - c.speed) <= 2e-3 * c.speed
+
+
+def dense_count(speed: float, mu: float) -> int:
+    return int(np.sum(np.linalg.eigvals(spec_A(speed, mu)).real > 0))
+
+
+def test_region_counts_are_dense_counts(chart):
+    """Each region's label is the dense unstable count at its sample point, and the labels
+    are the counts seen on a grid of points (the paper brake: 0 and 2)."""
+    assert chart.regions
+    for r in chart.regions:
+        assert r.unstable_poles == dense_count(r.x, r.y)
+    grid = {dense_count(s, m) for s in np.geomspace(*X[1:], 15) for m in np.linspace(*Y[1:], 15)}
+    assert {r.unstable_poles for r in chart.regions} == grid == {0, 2}
+    assert sum(r.area for r in chart.regions) == pytest.approx(1.0, abs=0.05)
+
+
+def test_counts_change_only_across_curves(chart):
+    """On a grid of points along lines of fixed speed, the dense count changes between two
+    neighbours exactly when an odd number of curve crossings lies between them (each
+    crossing moves one pair: the count changes by 2)."""
+    for s in np.geomspace(2.0, 60.0, 9):
+        cuts = polyline_crossings(chart, 0, float(s))
+        mus = np.linspace(*Y[1:], 25)
+        counts = [dense_count(float(s), float(m)) for m in mus]
+        for a, b, na, nb in zip(mus, mus[1:], counts, counts[1:], strict=False):
+            between = sum(a < u < b for u in cuts)
+            assert (na != nb) == (between % 2 == 1), (s, a, b, na, nb, cuts)
+            assert abs(na - nb) in (0, 2)
