@@ -59,7 +59,12 @@ def test_critical_mu_at_fixed_speed(speed):
         assert c.frequency_hz == pytest.approx(freq, rel=RTOL)
     assert tuple(cv.unstable_poles) == ends
     first = next((e[0] for e in expected if e[1] == "destabilising"), None)
-    assert cv.critical_value == pytest.approx(0.0 if ends[0] else first, rel=RTOL)
+    if ends[0]:
+        assert cv.critical_value == 0.0  # unstable at the range's lower end
+    elif first is None:
+        assert cv.critical_value is None  # stable throughout
+    else:
+        assert cv.critical_value == pytest.approx(first, rel=RTOL)
 
 
 @pytest.mark.parametrize("speed", K_SPEEDS)
