@@ -76,7 +76,9 @@ K12 = K1 * math.cos(A1) * math.sin(A1) + K2 * math.cos(A2) * math.sin(A2)
 K21 = K12
 K22 = K1 * math.sin(A1) ** 2 + K2 * math.sin(A2) ** 2 + K3
 
-RTOL = 1e-9
+RTOL = 1e-12
+"""Relative tolerance on the critical friction and frequency (the 2-DOF Hurwitz path achieves
+about 2e-14)."""
 
 
 def mu_undamped() -> float:
@@ -196,9 +198,10 @@ def test_vanishing_proportional_damping_tends_to_the_coalescence(tmp_path):
     assert 0 < mu - mu0 < 3e-10 * mu0
     model = brakectl.load_model(write_model(tmp_path, c, c))
     cv = brakectl.critical_values(model, "friction", (0, 2))
-    assert cv.critical_value == pytest.approx(mu0, rel=RTOL)
+    assert cv.critical_value == pytest.approx(mu, rel=RTOL)
+    assert cv.critical_value == pytest.approx(mu0, rel=1e-9)
     assert cv[0].frequency_hz == pytest.approx(
-        math.sqrt((K11 + K22) / (2 * M_KG)) / (2 * math.pi), rel=RTOL)
+        math.sqrt((K11 + K22) / (2 * M_KG)) / (2 * math.pi), rel=1e-9)
 
 
 def test_undamped_model(tmp_path):

@@ -26,7 +26,9 @@ WITH_MU_CROSSING = (5.0, 6.0, 7.0, 8.0)
 K_SPEEDS = (5.0, 7.0, 10.0, 50.0)
 """Speeds of the contact-stiffness sweeps over (0, 1e8) N/m: no crossing at 5 rad/s, one
 destabilising crossing at the others."""
-RTOL = 1e-9
+RTOL = 1e-11
+"""Relative tolerance on crossing values and frequencies (the Hurwitz path in the swept
+parameter achieves about 7e-13 against the exact roots)."""
 
 
 def test_table1_is_the_preset():
@@ -49,7 +51,7 @@ def test_reference_at_nominal_speed_is_consistent():
 @pytest.mark.parametrize("speed", SPEEDS)
 def test_critical_mu_at_fixed_speed(speed):
     """``critical_values(paper, "mu", (0, 1), speed=S)``: the same crossings as the exact
-    Hurwitz polynomial in mu (values and frequencies to 1e-9, directions, end counts)."""
+    Hurwitz polynomial in mu (values and frequencies to 1e-11, directions, end counts)."""
     expected, ends = reference_crossings("mu", speed, 0.0, 1.0)
     assert bool(expected) == (speed in WITH_MU_CROSSING)
     cv = brakectl.critical_values(brakectl.preset("paper"), "mu", (0, 1), speed=speed)

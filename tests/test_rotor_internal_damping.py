@@ -51,7 +51,8 @@ OMEGA_TH = OMEGA_N * (1 + C_E / C_I)
 SLOPE = 2 * M_KG * OMEGA_N * C_I / ((C_E + C_I) ** 2 + 4 * M_KG ** 2 * OMEGA_N ** 2)
 J = np.array([[0.0, 1.0], [-1.0, 0.0]])
 RANGE = (1.0, 10 * OMEGA_TH)
-RTOL = 1e-9
+RTOL = 1e-12
+"""Relative tolerance on the threshold and frequency (both engines achieve about 2e-16)."""
 
 
 def state_matrix(speed: float) -> np.ndarray:
@@ -115,7 +116,7 @@ def test_model_file_holds_the_speed_proportional_stiffness(tmp_path):
 
 @pytest.mark.parametrize("kind", sorted(MODELS))
 def test_critical_speed_is_the_threshold(tmp_path, kind):
-    """``critical_speeds`` finds one destabilising crossing at ``Omega_th`` (1e-9 relative)
+    """``critical_speeds`` finds one destabilising crossing at ``Omega_th`` (1e-12 relative)
     at ``omega_n / 2 pi`` Hz, with the slope ``d Re(lambda) / d Omega`` of the closed form."""
     model = MODELS[kind](tmp_path)
     cs = brakectl.critical_speeds(model, RANGE)
@@ -124,7 +125,7 @@ def test_critical_speed_is_the_threshold(tmp_path, kind):
     assert c.direction == "destabilising"
     assert c.speed == pytest.approx(OMEGA_TH, rel=RTOL)
     assert c.frequency_hz == pytest.approx(OMEGA_N / (2 * math.pi), rel=RTOL)
-    assert c.growth_slope == pytest.approx(SLOPE, rel=1e-6)
+    assert c.growth_slope == pytest.approx(SLOPE, rel=1e-12)
     assert c.poles == 2
     assert tuple(cs.unstable_poles) == (0, 2)
     assert cs.critical_speed == pytest.approx(OMEGA_TH, rel=RTOL)
