@@ -137,13 +137,17 @@ def sign_changes(seq, x: F) -> int:
 
 
 def real_roots(p, lo: F, hi: F) -> list[F]:
-    """Every distinct real root of ``p`` in ``(lo, hi]``, bisected by Sturm counts to
-    1e-15 relative."""
+    """Every distinct real root of ``p`` in ``(lo, hi]``: isolated by Sturm counts, then
+    bisected on the sign of ``p`` (a simple root changes sign; a multiple one by Sturm
+    counts) to 1e-15 relative."""
     seq = sturm(p)
     roots = []
 
     def count(a, b):
         return sign_changes(seq, a) - sign_changes(seq, b)
+
+    def narrow(a, b):
+        return b - a <= F(1, 10**15) * max(abs(b), F(1, 10**6))
 
     stack = [(lo, hi)]
     while stack:
@@ -151,9 +155,26 @@ def real_roots(p, lo: F, hi: F) -> list[F]:
         n = count(a, b)
         if n == 0:
             continue
-        if n == 1 and b - a <= F(1, 10**15) * max(abs(b), F(1, 10**6)):
-            roots.append((a + b) / 2)
-            continue
+        if n == 1:
+            pa, pb = peval(p, a), peval(p, b)
+            if pb == 0:
+                roots.append(b)
+                continue
+            if pa * pb < 0:  # simple root: bisect on the sign of p
+                while not narrow(a, b):
+                    m = (a + b) / 2
+                    pm = peval(p, m)
+                    if pm == 0:
+                        a = b = m
+                    elif (pm > 0) == (pa > 0):
+                        a = m
+                    else:
+                        b = m
+                roots.append((a + b) / 2)
+                continue
+            if narrow(a, b):
+                roots.append((a + b) / 2)
+                continue
         m = (a + b) / 2
         stack += [(m, b), (a, m)]
     return sorted(roots)

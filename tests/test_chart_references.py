@@ -29,16 +29,27 @@ from reference_crossings import reference_crossings, state_matrix
 
 import brakectl
 
-X = ("speed", 1.0, 100.0)
-Y = ("mu", 0.05, 1.0)
-POINT_RTOL = 1e-9
-"""|Re| of the crossing eigenvalue at a curve point, relative to its |Im|."""
-LINE_RTOL = 1e-7
+BOXES = {"wide": (("speed", 1.0, 100.0), ("mu", 0.05, 1.0)),
+         "narrow": (("speed", 4.0, 10.0), ("mu", 0.05, 1.0))}
+"""Two boxes: the issue's (its default scan lines at 1, 25.75, ... rad/s miss the curve, which
+lies in 5.3..8.5 rad/s) and a narrow one whose lines of fixed speed cross it."""
+POINT_RTOL = 1e-12
+"""|Re| of the crossing eigenvalue at a curve point, relative to its |Im| (achieved: 1e-16)."""
+LINE_RTOL = 1e-11
+"""Crossings on scan lines and sampled points against the certified scans and the exact
+roots (achieved: 2e-13)."""
+CHORD = 1e-3
+"""Polyline crossings between scan lines: relative to the range (achieved: 1.5e-4)."""
 
 
-@pytest.fixture(scope="module")
-def chart():
-    return brakectl.stability_chart(brakectl.preset("paper"), X, Y)
+@pytest.fixture(scope="module", params=sorted(BOXES))
+def chart(request):
+    x, y = BOXES[request.param]
+    return brakectl.stability_chart(brakectl.preset("paper"), x, y)
+
+
+def box(chart):
+    return ("speed", *chart.x_range), ("mu", *chart.y_range)
 
 
 def spec_A(speed: float, mu: float) -> np.ndarray:
@@ -50,8 +61,18 @@ def points(chart):
         yield from zip(c.x, c.y, c.frequency_hz, strict=True)
 
 
-def test_chart_has_curves_inside_the_box(chart):
-    assert chart.curves
+def test_chart_has_one_curve_inside_the_box(chart):
+    """The crossing set in both boxes is one curve from edge to edge: each line of fixed mu
+    in the box meets it exactly once (the exact references in speed, below), so it is the
+    graph of one continuous function of mu -- one component, traced once (no second curve
+    repeating it)."""
+    X, Y = box(chart)
+    for mu in np.linspace(*Y[1:], 7):
+        assert len(reference_crossings({**TABLE1, "mu": float(mu)}, "four_contact",
+                                       *X[1:])) == 1
+    assert len(chart.curves) == 1
+    (c,) = chart.curves
+    assert not c.closed and tuple(c.ends) == ("edge", "edge")
     for x, y, f in points(chart):
         assert X[1] <= x <= X[2] and Y[1] <= y <= Y[2]
         assert f > 0
@@ -79,7 +100,7 @@ def test_curve_points_are_exact_roots_in_mu(chart):
             x, y, f = float(c.x[i]), float(c.y[i]), float(c.frequency_hz[i])
             roots, _ = exact_mu_crossings("mu", x, 0.0, 2.0)
             near = min(roots, key=lambda r: abs(r[0] - y))
-            assert near[0] == pytest.approx(y, rel=LINE_RTOL, abs=LINE_RTOL * (Y[2] - Y[1]))
+            assert near[0] == pytest.approx(y, rel=LINE_RTOL)
             assert near[2] == pytest.approx(f, rel=LINE_RTOL)
 
 
@@ -109,6 +130,7 @@ def assert_same(found, expected, span):
 def test_crossings_on_vertical_scan_lines(chart):
     """Lines of fixed speed: the chart's points on them are the crossings of the certified
     mu scan and of the exact Hurwitz polynomial in mu."""
+    X, Y = box(chart)
     paper = brakectl.preset("paper")
     speeds = chart.lines[0]
     assert len(speeds) >= 2 and min(speeds) == X[1] and max(speeds) == X[2]
@@ -123,6 +145,7 @@ def test_crossings_on_vertical_scan_lines(chart):
 def test_crossings_on_horizontal_scan_lines(chart):
     """Lines of fixed mu: the chart's points on them are the crossings of the certified
     speed scan and of the exact (50-digit) roots of the Hurwitz polynomial in the speed."""
+    X, Y = box(chart)
     paper = brakectl.preset("paper")
     mus = chart.lines[1]
     assert len(mus) >= 2 and min(mus) == Y[1] and max(mus) == Y[2]
@@ -152,25 +175,29 @@ def polyline_crossings(chart, axis: int, value: float) -> list[float]:
     return sorted(out)
 
 
-@pytest.mark.parametrize("speed", [3.0, 5.6, 6.658, 7.3, 8.1, 30.0])
-def test_vertical_lines_between_scan_lines(chart, speed):
+def test_vertical_lines_between_scan_lines(chart):
     """Between the scan lines the curves cross a line of fixed speed as often as the exact
     polynomial in mu has crossings on it, each within the polyline's chord error."""
-    exact, _ = exact_mu_crossings("mu", speed, *Y[1:])
-    found = polyline_crossings(chart, 0, speed)
-    assert len(found) == len(exact), (found, exact)
-    for u, (v, _, _) in zip(found, exact, strict=True):
-        assert abs(u - v) <= 2e-3 * (Y[2] - Y[1])
+    X, Y = box(chart)
+    for speed in (3.0, 5.6, 6.658, 7.3, 8.1, 9.5, 30.0):
+        if not X[1] < speed < X[2]:
+            continue
+        exact, _ = exact_mu_crossings("mu", speed, *Y[1:])
+        found = polyline_crossings(chart, 0, speed)
+        assert len(found) == len(exact), (speed, found, exact)
+        for u, (v, _, _) in zip(found, exact, strict=True):
+            assert abs(u - v) <= CHORD * (Y[2] - Y[1])
 
 
-@pytest.mark.parametrize("mu", [0.1, 0.3, 0.55, 0.9])
-def test_horizontal_lines_between_scan_lines(chart, mu):
+def test_horizontal_lines_between_scan_lines(chart):
     """The same for lines of fixed mu against the exact crossings in speed."""
-    exact = reference_crossings({**TABLE1, "mu": mu}, "four_contact", *X[1:])
-    found = polyline_crossings(chart, 1, mu)
-    assert len(found) == len(exact), (found, exact)
-    for u, c in zip(found, exact, strict=True):
-        assert abs(u - c.speed) <= 2e-3 * c.speed
+    X, _ = box(chart)
+    for mu in (0.1, 0.3, 0.55, 0.9):
+        exact = reference_crossings({**TABLE1, "mu": mu}, "four_contact", *X[1:])
+        found = polyline_crossings(chart, 1, mu)
+        assert len(found) == len(exact), (mu, found, exact)
+        for u, c in zip(found, exact, strict=True):
+            assert abs(u - c.speed) <= CHORD * c.speed
 
 
 def dense_count(speed: float, mu: float) -> int:
@@ -180,7 +207,8 @@ def dense_count(speed: float, mu: float) -> int:
 def test_region_counts_are_dense_counts(chart):
     """Each region's label is the dense unstable count at its sample point, and the labels
     are the counts seen on a grid of points (the paper brake: 0 and 2)."""
-    assert chart.regions
+    X, Y = box(chart)
+    assert len(chart.regions) == 2  # one curve from edge to edge cuts the box in two
     for r in chart.regions:
         assert r.unstable_poles == dense_count(r.x, r.y)
     grid = {dense_count(s, m) for s in np.geomspace(*X[1:], 15) for m in np.linspace(*Y[1:], 15)}
@@ -192,7 +220,8 @@ def test_counts_change_only_across_curves(chart):
     """On a grid of points along lines of fixed speed, the dense count changes between two
     neighbours exactly when an odd number of curve crossings lies between them (each
     crossing moves one pair: the count changes by 2)."""
-    for s in np.geomspace(2.0, 60.0, 9):
+    X, Y = box(chart)
+    for s in np.geomspace(X[1] * 1.01, X[2] * 0.99, 9):
         cuts = polyline_crossings(chart, 0, float(s))
         mus = np.linspace(*Y[1:], 25)
         counts = [dense_count(float(s), float(m)) for m in mus]
