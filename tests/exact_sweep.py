@@ -14,9 +14,11 @@ Independent of brakectl (nothing here imports it). Exact rational arithmetic
    ``omega^2 = a1 / a3 > 0``; a real root through 0 iff ``a0 = 0``).
 3. ``D3`` is a polynomial in the swept parameter: in ``mu``, ``C`` is affine and ``K``
    quadratic, so ``a3, a2, a1, a0`` have degrees 1, 2, 3, 2 and ``D3`` degree <= 6; in the
-   contact stiffness ``k`` ``K`` is affine and ``D3`` has degree <= 2. It is recovered exactly
-   by Lagrange interpolation through ``degree + 2`` rational points (the extra point checks the
-   degree: the top coefficient must vanish) and checked at one more point.
+   contact stiffness ``k`` ``K`` is affine and ``D3`` has degree <= 2; in the contact damping
+   ``d`` ``C`` is affine, ``a3, a2, a1`` have degree 1, ``a0`` none, ``D3`` degree <= 3. It is
+   recovered exactly by Lagrange interpolation through ``degree + 2`` rational points (the
+   extra point checks the degree: the top coefficient must vanish) and checked at one more
+   point.
 4. Its real roots in the range are isolated by a Sturm sequence and bisected in Fractions
    to a width of 1e-15 relative; a root is a crossing when ``a1 / a3 > 0`` there. The number
    of unstable poles at a rational value is the exact Routh count (sign changes of the first
@@ -122,10 +124,15 @@ def prem(p, q) -> list[F]:
 
 
 def sturm(p) -> list[list[F]]:
-    seq = [trim(p), trim([i * c for i, c in enumerate(p)][1:])]
-    while len(seq[-1]) > 1 or seq[-1][0] != 0:
+    """The Sturm sequence ``p, p', -rem(p, p'), ...`` (a constant ``p``: just ``p``)."""
+    seq = [trim(p)]
+    deriv = trim([i * c for i, c in enumerate(seq[0])][1:] or [F(0)])
+    if deriv == [0]:
+        return seq
+    seq.append(deriv)
+    while len(seq[-1]) > 1:
         r = prem(seq[-2], seq[-1])
-        if len(r) == 1 and r[0] == 0:
+        if r == [0]:
             break
         seq.append([-c for c in r])
     return seq
@@ -183,7 +190,7 @@ def real_roots(p, lo: F, hi: F) -> list[F]:
 # -- the reference crossings --------------------------------------------------------------
 
 
-DEGREE = {"mu": 6, "k": 2}
+DEGREE = {"mu": 6, "k": 2, "d": 3}
 
 
 def d3_polynomial(name: str, speed: float) -> list[F]:

@@ -5,7 +5,7 @@ Reference: :mod:`exact_sweep` (in this folder), exact rational arithmetic indepe
 brakectl: the brake matrices typed from ``docs/model.md`` section 2 with the rational values of
 Table 1's doubles, the characteristic quartic expanded exactly, its Hurwitz determinant
 ``D3 = a1 a2 a3 - a0 a3^2 - a1^2 a4`` recovered as an exact polynomial in the parameter by
-Lagrange interpolation (degree 6 in mu, 2 in k), its real roots isolated by a Sturm sequence
+Lagrange interpolation (degree 6 in mu, 2 in k, 3 in d), its real roots isolated by a Sturm sequence
 and bisected in Fractions, kept where ``a1 / a3 > 0`` (a pair on the axis), each crossing's
 direction and the end counts from exact Routh counts.
 """
@@ -26,6 +26,9 @@ WITH_MU_CROSSING = (5.0, 6.0, 7.0, 8.0)
 K_SPEEDS = (5.0, 7.0, 10.0, 50.0)
 """Speeds of the contact-stiffness sweeps over (0, 1e8) N/m: no crossing at 5 rad/s, one
 destabilising crossing at the others."""
+D_SPEEDS = (3.0, 6.0, 10.0, 50.0)
+"""Speeds of the contact-damping sweeps over (0, 200) N s/m: stable throughout at 3 rad/s,
+one stabilising crossing at the others (more contact damping stabilises)."""
 RTOL = 1e-11
 """Relative tolerance on crossing values and frequencies (the Hurwitz path in the swept
 parameter achieves about 7e-13 against the exact roots)."""
@@ -69,13 +72,17 @@ def test_critical_mu_at_fixed_speed(speed):
         assert cv.critical_value == pytest.approx(first, rel=RTOL)
 
 
-@pytest.mark.parametrize("speed", K_SPEEDS)
-def test_critical_contact_stiffness_at_fixed_speed(speed):
-    """The same for the contact stiffness ``k`` over ``(0, 1e8)`` N/m (D3 of degree 2)."""
-    lo, hi = 0.0, 1e8
-    expected, ends = reference_crossings("k", speed, lo, hi)
-    assert bool(expected) == (speed != 5.0)
-    cv = brakectl.critical_values(brakectl.preset("paper"), "k", (lo, hi), speed=speed)
+CONTACT_CASES = [("k", (0.0, 1e8), s, s != 5.0) for s in K_SPEEDS] + [
+    ("d", (0.0, 200.0), s, s != 3.0) for s in D_SPEEDS]
+
+
+@pytest.mark.parametrize(("name", "value_range", "speed", "crosses"), CONTACT_CASES)
+def test_critical_contact_parameter_at_fixed_speed(name, value_range, speed, crosses):
+    """The same for the contact stiffness ``k`` over ``(0, 1e8)`` N/m (D3 of degree 2) and
+    the contact damping ``d`` over ``(0, 200)`` N s/m (degree 3)."""
+    expected, ends = reference_crossings(name, speed, *value_range)
+    assert bool(expected) == crosses
+    cv = brakectl.critical_values(brakectl.preset("paper"), name, value_range, speed=speed)
     assert [c.direction for c in cv] == [e[1] for e in expected]
     for c, (value, _, freq) in zip(cv, expected, strict=True):
         assert c.value == pytest.approx(value, rel=RTOL)
