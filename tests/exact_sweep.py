@@ -18,7 +18,9 @@ Independent of brakectl (nothing here imports it). Exact rational arithmetic
    ``d`` ``C`` is affine, ``a3, a2, a1`` have degree 1, ``a0`` none, ``D3`` degree <= 3. It is
    recovered exactly by Lagrange interpolation through ``degree + 2`` rational points (the
    extra point checks the degree: the top coefficient must vanish) and checked at one more
-   point.
+   point. The phase angle ``alpha`` enters through ``cos`` and ``sin``: it is swept as
+   ``t = tan(alpha / 2)``, with ``1 + cos alpha = 2 / (1 + t^2)``, ``sin alpha = 2 t / (1 +
+   t^2)``, and ``(1 + t^2)^4 D3`` is a polynomial of degree <= 8 in ``t``.
 4. Its real roots in the range are isolated by a Sturm sequence and bisected in Fractions
    to a width of 1e-15 relative; a root is a crossing when ``a1 / a3 > 0`` there. The number
    of unstable poles at a rational value is the exact Routh count (sign changes of the first
@@ -39,9 +41,13 @@ TABLE1 = {"r": 0.13, "h": 0.02, "I_D1": 0.16, "I_D2": 0.16, "I_D3": 0.32, "k_t":
 
 def exact_quartic(values: dict, speed: F) -> tuple[F, F, F, F, F]:
     """``(a0, a1, a2, a3, a4)`` of the four-contact brake of docs/model.md section 2, exact."""
-    v = {name: F(x) for name, x in values.items() if name != "alpha"}
-    c = F(1.0 + math.cos(values["alpha"]))
-    s = F(math.sin(values["alpha"]))
+    v = {name: F(x) for name, x in values.items() if name not in ("alpha", "t")}
+    if "t" in values:  # alpha given as t = tan(alpha / 2): cos, sin rational in t
+        t = F(values["t"])
+        c, s = 2 / (1 + t * t), 2 * t / (1 + t * t)
+    else:
+        c = F(1.0 + math.cos(values["alpha"]))
+        s = F(math.sin(values["alpha"]))
     r, h, mu, N0, k, d = v["r"], v["h"], v["mu"], v["N0"], v["k"], v["d"]
     W = speed
     M = ((v["I_D1"], F(0)), (F(0), v["I_D2"]))
@@ -190,45 +196,76 @@ def real_roots(p, lo: F, hi: F) -> list[F]:
 # -- the reference crossings --------------------------------------------------------------
 
 
-DEGREE = {"mu": 6, "k": 2, "d": 3}
+DEGREE = {"mu": 6, "k": 2, "d": 3, "alpha": 8}
+"""Degree of ``D3`` in each swept variable (for alpha: of ``(1 + t^2)^4 D3`` in ``t``)."""
+
+
+def quartic_at(name: str, x: F, speed: F) -> tuple:
+    """The exact quartic at ``name = x`` (for ``alpha``: ``x`` is ``t = tan(alpha/2)``)."""
+    if name == "alpha":
+        return exact_quartic({**TABLE1, "t": x}, speed)
+    return exact_quartic({**TABLE1, name: x}, speed)
+
+
+def weighted_d3(name: str, x: F, speed: F) -> F:
+    """``D3`` times a positive factor that makes it a polynomial in the variable: for
+    alpha, ``(1 + t^2)^4`` (each of ``1 + cos alpha = 2 / (1 + t^2)``,
+    ``sin alpha = 2 t / (1 + t^2)`` enters ``a3, a2`` once and ``a1, a0`` at most twice, so
+    every term of ``D3`` has at most ``(1 + t^2)^4`` below it)."""
+    w = (1 + x * x) ** 4 if name == "alpha" else 1
+    return w * hurwitz_d3(quartic_at(name, x, speed))
 
 
 def d3_polynomial(name: str, speed: float) -> list[F]:
-    """``D3`` as an exact polynomial in the parameter ``name`` at ``speed``."""
-    scale = F(TABLE1[name])
+    """``D3`` (weighted) as an exact polynomial in the variable of ``name`` at ``speed``."""
+    scale = F(1, 2) if name == "alpha" else F(TABLE1[name])
+    S = F(speed)
     xs = [scale * F(i, 4) for i in range(DEGREE[name] + 2)]
-    ys = [hurwitz_d3(exact_quartic({**TABLE1, name: x}, F(speed))) for x in xs]
-    p = lagrange(xs, ys)
+    p = lagrange(xs, [weighted_d3(name, x, S) for x in xs])
     assert p[-1] == 0  # the degree claimed in the module docstring
     # and it is the polynomial: one more point off the interpolation nodes
     x = scale * F(7, 3)
-    assert peval(p, x) == hurwitz_d3(exact_quartic({**TABLE1, name: x}, F(speed)))
+    assert peval(p, x) == weighted_d3(name, x, S)
     return trim(p)
 
 
 def a0_polynomial(name: str, speed: float) -> list[F]:
-    scale = F(TABLE1[name])
-    xs = [scale * F(i, 4) for i in range(4)]
-    return trim(lagrange(xs, [exact_quartic({**TABLE1, name: x}, F(speed))[0] for x in xs]))
+    """``a0`` (times ``(1 + t^2)^2`` for alpha) as an exact polynomial in the variable."""
+    scale = F(1, 2) if name == "alpha" else F(TABLE1[name])
+    S = F(speed)
+    xs = [scale * F(i, 4) for i in range(6)]
+
+    def a0(x):
+        return ((1 + x * x) ** 2 if name == "alpha" else 1) * quartic_at(name, x, S)[0]
+
+    p = lagrange(xs, [a0(x) for x in xs])
+    assert peval(p, scale * F(7, 3)) == a0(scale * F(7, 3))
+    return trim(p)
 
 
 def reference_crossings(name: str, speed: float, lo: float, hi: float) -> tuple[list, tuple]:
     """``[(value, direction, frequency_hz)]`` of every crossing in ``(lo, hi)`` and the
-    exact unstable counts at ``lo`` and ``hi``."""
-    L, H = F(lo), F(hi)
+    exact unstable counts at ``lo`` and ``hi`` (for alpha, in radians, ``0 < lo < hi < pi``,
+    swept as ``t = tan(alpha / 2)``, which rises with alpha)."""
+    if name == "alpha":
+        L, H = F(math.tan(lo / 2)), F(math.tan(hi / 2))
+    else:
+        L, H = F(lo), F(hi)
+    S = F(speed)
     out = []
     for root in real_roots(d3_polynomial(name, speed), L, H):
-        a = exact_quartic({**TABLE1, name: root}, F(speed))
+        a = quartic_at(name, root, S)
         if a[1] / a[3] <= 0:
             continue  # D3 vanishes without a pair on the axis
         omega = math.sqrt(a[1] / a[3])
         step = F(1, 10**9) * root
-        below = routh_unstable(exact_quartic({**TABLE1, name: root - step}, F(speed)))
-        above = routh_unstable(exact_quartic({**TABLE1, name: root + step}, F(speed)))
+        below = routh_unstable(quartic_at(name, root - step, S))
+        above = routh_unstable(quartic_at(name, root + step, S))
         assert abs(above - below) == 2
-        out.append((float(root), "destabilising" if above > below else "stabilising",
+        value = 2 * math.atan(root) if name == "alpha" else float(root)
+        out.append((value, "destabilising" if above > below else "stabilising",
                     omega / (2 * math.pi)))
     # a real pole through 0 would be a root of a0: none in the ranges used
     assert real_roots(a0_polynomial(name, speed), L, H) == []
-    ends = tuple(routh_unstable(exact_quartic({**TABLE1, name: x}, F(speed))) for x in (L, H))
+    ends = tuple(routh_unstable(quartic_at(name, x, S)) for x in (L, H))
     return out, ends

@@ -12,6 +12,8 @@ direction and the end counts from exact Routh counts.
 
 from __future__ import annotations
 
+import math
+
 import pytest
 from exact_sweep import TABLE1, reference_crossings
 
@@ -29,6 +31,9 @@ destabilising crossing at the others."""
 D_SPEEDS = (3.0, 6.0, 10.0, 50.0)
 """Speeds of the contact-damping sweeps over (0, 200) N s/m: stable throughout at 3 rad/s,
 one stabilising crossing at the others (more contact damping stabilises)."""
+ALPHA_SPEEDS = (2.0, 5.0, 10.0, 50.0)
+"""Speeds of the phase-angle sweeps over (0.05, 3) rad: one destabilising crossing, none at
+50 rad/s (unstable throughout)."""
 RTOL = 1e-11
 """Relative tolerance on crossing values and frequencies (the Hurwitz path in the swept
 parameter achieves about 7e-13 against the exact roots)."""
@@ -49,6 +54,15 @@ def test_reference_at_nominal_speed_is_consistent():
     crossings, ends = reference_crossings("mu", 6.6577, 0.0, 1.0)
     assert [d for _, d, _ in crossings] == ["stabilising"] and ends == (2, 0)
     assert crossings[0][0] == pytest.approx(0.3, rel=1e-4)
+
+
+def test_reference_in_alpha_at_nominal_speed():
+    """Self-check of the alpha reference: at the nominal critical speed (6.6577 rad/s, 5
+    digits) the alpha sweep crosses at the nominal alpha = pi / 6, destabilising as alpha
+    rises (the brake is stable at the nominal point below that speed)."""
+    crossings, ends = reference_crossings("alpha", 6.6577, 0.05, 3.0)
+    assert [d for _, d, _ in crossings] == ["destabilising"] and ends == (0, 2)
+    assert crossings[0][0] == pytest.approx(math.pi / 6, rel=1e-4)
 
 
 @pytest.mark.parametrize("speed", SPEEDS)
@@ -72,14 +86,16 @@ def test_critical_mu_at_fixed_speed(speed):
         assert cv.critical_value == pytest.approx(first, rel=RTOL)
 
 
-CONTACT_CASES = [("k", (0.0, 1e8), s, s != 5.0) for s in K_SPEEDS] + [
-    ("d", (0.0, 200.0), s, s != 3.0) for s in D_SPEEDS]
+PARAMETER_CASES = ([("k", (0.0, 1e8), s, s != 5.0) for s in K_SPEEDS]
+                   + [("d", (0.0, 200.0), s, s != 3.0) for s in D_SPEEDS]
+                   + [("alpha", (0.05, 3.0), s, s != 50.0) for s in ALPHA_SPEEDS])
 
 
-@pytest.mark.parametrize(("name", "value_range", "speed", "crosses"), CONTACT_CASES)
-def test_critical_contact_parameter_at_fixed_speed(name, value_range, speed, crosses):
-    """The same for the contact stiffness ``k`` over ``(0, 1e8)`` N/m (D3 of degree 2) and
-    the contact damping ``d`` over ``(0, 200)`` N s/m (degree 3)."""
+@pytest.mark.parametrize(("name", "value_range", "speed", "crosses"), PARAMETER_CASES)
+def test_critical_value_of_another_parameter(name, value_range, speed, crosses):
+    """The same for the contact stiffness ``k`` over ``(0, 1e8)`` N/m (D3 of degree 2), the
+    contact damping ``d`` over ``(0, 200)`` N s/m (degree 3) and the phase angle ``alpha``
+    over ``(0.05, 3)`` rad (``(1 + t^2)^4 D3`` of degree 8 in ``t = tan(alpha/2)``)."""
     expected, ends = reference_crossings(name, speed, *value_range)
     assert bool(expected) == crosses
     cv = brakectl.critical_values(brakectl.preset("paper"), name, value_range, speed=speed)
