@@ -57,10 +57,12 @@ from __future__ import annotations
 
 import json
 import math
+from fractions import Fraction as F
 from pathlib import Path
 
 import numpy as np
 import pytest
+from exact_sweep import lagrange, real_roots, trim
 
 import brakectl
 from brakectl.cli import main
@@ -267,3 +269,86 @@ def test_from_terms_family_matches_the_model_file(tmp_path):
         {"friction": NOMINAL_FRICTION})
     cv = brakectl.critical_values(fam, "friction", (0, 2))
     assert cv.critical_value == pytest.approx(mu, rel=RTOL)
+
+
+# -- products of named factors: the contact pressure scales k3 and the friction term ------
+#
+# With a pressure factor ``p`` scaling the contact stiffness (``k3 -> p k3``, as a higher
+# pad pressure stiffens the contact), the model file holds
+#     K0 = K_springs + p * K3n + friction * p * Kf,   K3n = [[0, 0], [0, k3]],
+#     Kf = [[0, -k3], [0, 0]]   (times = ["friction", "pressure"]),
+# and every closed form above holds with ``k3 -> p k3``. Swept in ``p`` at fixed friction,
+# ``k22 = k22s + p k3`` enters ``a1, a2, a0``: ``D3`` is a quadratic in ``p``, found exactly
+# here (Fractions, three points) and solved exactly (Sturm bisection, ``exact_sweep``).
+
+
+def write_pressure_model(folder: Path, c1: float, c2: float, square: bool = False) -> Path:
+    """``times = ["friction", "pressure"]`` on the friction term (or, with ``square``,
+    ``["friction", "friction"]``: a friction coupling ``mu^2 k3``)."""
+    Ks = np.array([[K11, K12], [K21, K22 - K3]])
+    np.save(folder / "M.npy", M_KG * np.eye(2))
+    np.save(folder / "C.npy", np.diag([c1, c2]))
+    np.save(folder / "Ks.npy", Ks)
+    np.save(folder / "K3n.npy", np.array([[0.0, 0.0], [0.0, K3]]))
+    np.save(folder / "Kf.npy", np.array([[0.0, -K3], [0.0, 0.0]]))
+    times = '["friction", "friction"]' if square else '["friction", "pressure"]'
+    path = folder / "hoffmann_p.toml"
+    path.write_text('name = "hoffmann_p"\n[parameters]\nfriction = 0.3\npressure = 1.0\n'
+                    '[matrices]\nM = "M.npy"\nC0 = "C.npy"\n'
+                    'K0 = ["Ks.npy", { file = "K3n.npy", times = "pressure" }, '
+                    f'{{ file = "Kf.npy", times = {times} }}]\n')
+    return path
+
+
+def exact_d3(c1, c2, mu, p):
+    """``D3`` of the pressure model, exact (Fractions), from the coefficients above."""
+    m, c1, c2, mu, p, k3 = F(M_KG), F(c1), F(c2), F(mu), F(p), F(K3)
+    k11, k12, k21 = F(K11), F(K12), F(K21)
+    k22 = F(K22) - k3 + p * k3
+    a4, a3, a2 = m * m, m * (c1 + c2), m * (k11 + k22) + c1 * c2
+    a1, a0 = c1 * k22 + c2 * k11, k11 * k22 - k21 * (k12 - mu * p * k3)
+    return a1 * a2 * a3 - a0 * a3 * a3 - a1 * a1 * a4
+
+
+def test_product_factor_rescales_the_critical_friction(tmp_path):
+    """At pressure ``p`` the critical friction is the closed form with ``k3 -> p k3``: the
+    root of ``D3``, affine in mu, found exactly from two points."""
+    model = brakectl.load_model(write_pressure_model(tmp_path, *PARADOX))
+    for p in (0.5, 1.0, 1.5):
+        d_0, d_1 = exact_d3(*PARADOX, 0, p), exact_d3(*PARADOX, 1, p)
+        mu = float(-d_0 / (d_1 - d_0))
+        cv = brakectl.critical_values(model.with_value("pressure", p), "friction", (0, 2))
+        assert cv.critical_value == pytest.approx(mu, rel=RTOL), p
+        if p == 1.0:
+            assert mu == pytest.approx(mu_damped(*PARADOX)[0], rel=1e-14)
+
+
+def test_critical_pressure_at_fixed_friction(tmp_path):
+    """Swept in the factor ``pressure`` (which scales two terms, one of them a product with
+    ``friction``): the crossings are the roots of the exact quadratic ``D3(p)``."""
+    friction = 0.5
+    model = brakectl.load_model(write_pressure_model(tmp_path, *PARADOX))
+    xs = [F(0), F(1), F(2), F(3)]
+    poly = trim(lagrange(xs, [exact_d3(*PARADOX, friction, x) for x in xs]))
+    assert len(poly) == 3  # a quadratic in p
+    roots = real_roots(poly, F(1, 10), F(5))
+    assert len(roots) == 2  # a stiffer contact first couples the modes, then parts them
+    # a0..a4 > 0 throughout, so the model is stable exactly where D3 > 0
+    stable = [exact_d3(*PARADOX, friction, x) > 0 for x in (F(1, 10), sum(roots) / 2, F(5))]
+    assert stable == [True, False, True]
+    cv = brakectl.critical_values(model.with_value("friction", friction), "pressure", (0.1, 5))
+    assert [c.direction for c in cv] == ["destabilising", "stabilising"]
+    assert [c.value for c in cv] == pytest.approx([float(r) for r in roots], rel=RTOL)
+    assert tuple(cv.unstable_poles) == (0, 0)
+
+
+def test_factor_named_twice_is_quadratic(tmp_path):
+    """``times = ["friction", "friction"]``: the coupling is ``mu^2 k3``, so the critical
+    friction is the square root of the closed form's."""
+    mu, omega = mu_damped(*PARADOX)
+    model = brakectl.load_model(write_pressure_model(tmp_path, *PARADOX, square=True))
+    cv = brakectl.critical_values(model, "friction", (0, 2))
+    assert len(cv) == 1
+    assert cv[0].direction == "destabilising"
+    assert cv.critical_value == pytest.approx(math.sqrt(mu), rel=RTOL)
+    assert cv[0].frequency_hz == pytest.approx(omega / (2 * math.pi), rel=RTOL)
