@@ -127,34 +127,36 @@ def assert_same(found, expected, span):
         assert f == pytest.approx(g, rel=LINE_RTOL)
 
 
-def test_crossings_on_vertical_scan_lines(chart):
-    """Lines of fixed speed: the chart's points on them are the crossings of the certified
-    mu scan and of the exact Hurwitz polynomial in mu."""
-    X, Y = box(chart)
+def line_references(box_xy, axis: int, value: float) -> tuple[list, list]:
+    """``(certified, exact)`` crossings ``[(other coordinate, frequency_hz)]`` on the line
+    where coordinate ``axis`` is ``value``: a line of fixed speed (axis 0) is scanned in mu
+    by ``critical_values`` and by the exact Hurwitz polynomial in mu; a line of fixed mu
+    (axis 1) in speed by ``critical_speeds`` and by the 50-digit roots in the speed."""
+    X, Y = box_xy
     paper = brakectl.preset("paper")
-    speeds = chart.lines[0]
-    assert len(speeds) >= 2 and min(speeds) == X[1] and max(speeds) == X[2]
-    for s in speeds:
-        found = on_line(chart, 0, s)
-        cv = brakectl.critical_values(paper, "mu", Y[1:], speed=s)
-        assert_same(found, [(c.value, c.frequency_hz) for c in cv], Y[2] - Y[1])
-        exact, _ = exact_mu_crossings("mu", s, *Y[1:])
-        assert_same(found, [(v, f) for v, _, f in exact], Y[2] - Y[1])
+    if axis == 0:
+        cv = brakectl.critical_values(paper, "mu", Y[1:], speed=value)
+        exact, _ = exact_mu_crossings("mu", value, *Y[1:])
+        return [(c.value, c.frequency_hz) for c in cv], [(v, f) for v, _, f in exact]
+    cs = brakectl.critical_speeds(paper.with_value("mu", value), X[1:])
+    exact = reference_crossings({**TABLE1, "mu": value}, "four_contact", *X[1:])
+    return ([(c.speed, c.frequency_hz) for c in cs],
+            [(c.speed, c.frequency_hz) for c in exact])
 
 
-def test_crossings_on_horizontal_scan_lines(chart):
-    """Lines of fixed mu: the chart's points on them are the crossings of the certified
-    speed scan and of the exact (50-digit) roots of the Hurwitz polynomial in the speed."""
-    X, Y = box(chart)
-    paper = brakectl.preset("paper")
-    mus = chart.lines[1]
-    assert len(mus) >= 2 and min(mus) == Y[1] and max(mus) == Y[2]
-    for mu in mus:
-        found = on_line(chart, 1, mu)
-        cs = brakectl.critical_speeds(paper.with_value("mu", mu), X[1:])
-        assert_same(found, [(c.speed, c.frequency_hz) for c in cs], X[2] - X[1])
-        exact = reference_crossings({**TABLE1, "mu": mu}, "four_contact", *X[1:])
-        assert_same(found, [(c.speed, c.frequency_hz) for c in exact], X[2] - X[1])
+@pytest.mark.parametrize("axis", [0, 1], ids=["fixed_speed", "fixed_mu"])
+def test_crossings_on_scan_lines(chart, axis):
+    """The chart's points on each of its scan lines are the crossings of the certified
+    line scan and of the exact reference on that line (:func:`line_references`)."""
+    xy = box(chart)
+    lines = chart.lines[axis]
+    assert len(lines) >= 2 and (min(lines), max(lines)) == xy[axis][1:]
+    span = xy[1 - axis][2] - xy[1 - axis][1]
+    for value in lines:
+        found = on_line(chart, axis, value)
+        certified, exact = line_references(xy, axis, value)
+        assert_same(found, certified, span)
+        assert_same(found, exact, span)
 
 
 def polyline_crossings(chart, axis: int, value: float) -> list[float]:
