@@ -12,12 +12,14 @@ direction and the end counts from exact Routh counts.
 
 from __future__ import annotations
 
+import json
 import math
 
 import pytest
 from exact_sweep import TABLE1, reference_crossings
 
 import brakectl
+from brakectl.cli import main
 
 SPEEDS = (2.0, 5.0, 6.0, 7.0, 8.0, 10.0, 50.0)
 """Speeds (rad/s) of the mu sweeps over (0, 1). In this reading of the paper a larger mu
@@ -118,3 +120,33 @@ def test_critical_mu_and_critical_speed_agree(speed):
     near = min(cs, key=lambda c: abs(c.speed - speed))
     assert near.speed == pytest.approx(speed, rel=RTOL)
     assert near.frequency_hz == pytest.approx(cv[0].frequency_hz, rel=RTOL)
+
+
+@pytest.mark.parametrize(("vary", "name", "value_range"),
+                         [("mu=0:1", "mu", (0.0, 1.0)),
+                          ("alpha=10deg:170deg", "alpha",
+                           (math.radians(10.0), math.radians(170.0)))])
+def test_cli_critical_value_json(tmp_path, capsys, vary, name, value_range):
+    """``brakectl critical-value --params FILE --vary ... --speed 6 --json``: the issue's JSON
+    keys and the exact reference's crossings (an angle range may carry a unit)."""
+    path = tmp_path / "brake.toml"
+    path.write_text('model = "four_contact"\n[brake]\n' + "".join(
+        f"{k} = {v!r}\n" for k, v in TABLE1.items()))
+    rc = main(["critical-value", "--params", str(path), "--vary", vary, "--speed", "6",
+               "--json"])
+    out, err = capsys.readouterr()
+    assert rc == 0, err
+    obj = json.loads(out)
+    assert set(obj) == {"name", "speed", "value_range", "critical_value", "unstable_poles",
+                        "crossings", "summary"}
+    assert obj["name"] == name and obj["speed"] == 6.0
+    assert obj["value_range"] == pytest.approx(list(value_range), rel=1e-15)
+    expected, ends = reference_crossings(name, 6.0, *value_range)
+    assert obj["unstable_poles"] == list(ends)
+    assert [c["direction"] for c in obj["crossings"]] == [e[1] for e in expected]
+    for c, (value, _, freq) in zip(obj["crossings"], expected, strict=True):
+        assert c["value"] == pytest.approx(value, rel=RTOL)
+        assert c["frequency_hz"] == pytest.approx(freq, rel=RTOL)
+    first = next((e[0] for e in expected if e[1] == "destabilising"), None)
+    assert obj["critical_value"] == (value_range[0] if ends[0] else pytest.approx(first,
+                                                                                 rel=RTOL))
