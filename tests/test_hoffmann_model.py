@@ -352,3 +352,33 @@ def test_factor_named_twice_is_quadratic(tmp_path):
     assert cv[0].direction == "destabilising"
     assert cv.critical_value == pytest.approx(math.sqrt(mu), rel=RTOL)
     assert cv[0].frequency_hz == pytest.approx(omega / (2 * math.pi), rel=RTOL)
+
+
+def test_chart_of_friction_and_pressure_is_the_closed_form(tmp_path):
+    """``stability_chart`` over friction x pressure (a speed-independent model, no speed):
+    every curve point satisfies ``D3(mu, p) = 0``, i.e. ``mu = mu*(p)``, the root of the
+    affine ``D3`` in mu (exact, Fractions), at ``sqrt(a1 / a3) / 2 pi`` Hz. The curve is
+    U-shaped in mu (a fold: a line of fixed friction 0.5 meets it twice, at the two roots of
+    the quadratic ``D3(p)``), one component from the edge p = 0.2 to the edge p = 3."""
+    model = brakectl.load_model(write_pressure_model(tmp_path, *PARADOX))
+    ch = brakectl.stability_chart(model, ("friction", 0.0, 2.0), ("pressure", 0.2, 3.0))
+    assert ch.speed is None
+    assert len(ch.curves) == 1
+    (c,) = ch.curves
+    worst = 0.0
+    for mu, p, f in zip(c.x, c.y, c.frequency_hz, strict=True):
+        d_0, d_1 = exact_d3(*PARADOX, 0, p), exact_d3(*PARADOX, 1, p)
+        worst = max(worst, abs(float(-d_0 / (d_1 - d_0)) / mu - 1))
+        k22 = K22 - K3 + p * K3
+        omega = math.sqrt((PARADOX[0] * k22 + PARADOX[1] * K11) / (M_KG * sum(PARADOX)))
+        assert f == pytest.approx(omega / (2 * math.pi), rel=1e-12)
+    assert worst <= 1e-12
+    assert (float(c.y.min()), float(c.y.max())) == pytest.approx((0.2, 3.0), rel=1e-12)
+    fold = int(np.argmin(c.x))  # traced through the fold in friction
+    assert 0 < fold < len(c.x) - 1
+    assert c.x[0] > c.x[fold] < c.x[-1]
+    # regions: stable below the curve (small friction), one unstable pair above it
+    assert sorted(r.unstable_poles for r in ch.regions) == [0, 2]
+    for r in ch.regions:
+        d = exact_d3(*PARADOX, r.x, r.y)
+        assert r.unstable_poles == (0 if d > 0 else 2)

@@ -165,3 +165,31 @@ def test_threshold_moves_with_the_internal_damping(tmp_path):
     cs = brakectl.critical_speeds(brakectl.load_model(path), RANGE)
     assert len(cs) == 1
     assert cs.critical_speed == pytest.approx(OMEGA_N * (1 + C_E / (2 * C_I)), rel=RTOL)
+
+
+def test_chart_of_speed_and_internal_damping_is_the_closed_form(tmp_path):
+    """``stability_chart`` over speed x a factor ``ci`` scaling the internal damping (both
+    its damping term and its speed-proportional stiffness, ``times = "ci"``): every curve
+    point lies on ``Omega = omega_n (1 + c_e / (ci c_i))`` at ``omega_n / 2 pi`` Hz, one curve
+    from the edge ci = 0.2 to the edge ci = 3; below it stable, above it one unstable pair."""
+    np.save(tmp_path / "M.npy", M_KG * np.eye(2))
+    np.save(tmp_path / "Ce.npy", C_E * np.eye(2))
+    np.save(tmp_path / "Ci.npy", C_I * np.eye(2))
+    np.save(tmp_path / "K.npy", K_N_M * np.eye(2))
+    np.save(tmp_path / "CiJ.npy", C_I * J)
+    path = tmp_path / "rotor_ci.toml"
+    path.write_text('[parameters]\nci = 1.0\n[matrices]\nM = "M.npy"\n'
+                    'C0 = ["Ce.npy", { file = "Ci.npy", times = "ci" }]\n'
+                    'K0 = ["K.npy", { file = "CiJ.npy", speed = 1, times = "ci" }]\n')
+    model = brakectl.load_model(path)
+    ch = brakectl.stability_chart(model, ("speed", 100.0, 5000.0), ("ci", 0.2, 3.0))
+    assert len(ch.curves) == 1
+    (c,) = ch.curves
+    threshold = OMEGA_N * (1 + C_E / (c.y * C_I))
+    np.testing.assert_allclose(c.x, threshold, rtol=1e-12)
+    np.testing.assert_allclose(c.frequency_hz, OMEGA_N / (2 * math.pi), rtol=1e-12)
+    assert (float(c.y.min()), float(c.y.max())) == pytest.approx((0.2, 3.0), rel=1e-12)
+    for r in ch.regions:
+        above = r.x > OMEGA_N * (1 + C_E / (r.y * C_I))
+        assert r.unstable_poles == (2 if above else 0)
+    assert sorted(r.unstable_poles for r in ch.regions) == [0, 2]
