@@ -103,7 +103,7 @@ def mu_damped(c1: float, c2: float) -> tuple[float, float]:
     return (a0_star - K11 * K22 + K12 * K21) / (K3 * K21), math.sqrt(a1 / a3)
 
 
-def write_model(folder: Path, c1: float, c2: float, fmt: str = "toml") -> Path:
+def write_model(folder: Path, c1: float, c2: float) -> Path:
     """The model as a brakectl model file: ``K0 = K(0) + friction * Kf``."""
     K = np.array([[K11, K12], [K21, K22]])
     Kf = np.array([[0.0, -K3], [0.0, 0.0]])
@@ -127,7 +127,7 @@ def state_matrix(c1: float, c2: float, mu: float) -> np.ndarray:
     return np.block([[np.zeros((2, 2)), np.eye(2)], [-K / M_KG, -C / M_KG]])
 
 
-# Damping cases: (c1, c2) in N s/m, about 1e-3 of critical damping sqrt(k m) = 1e3.
+# Damping cases: (c1, c2) in N s/m, 2e-3 .. 4e-2 of sqrt(k m) = 1e3 N s/m.
 PROPORTIONAL = (20.0, 20.0)
 PARADOX = (2.0, 40.0)
 
