@@ -35,12 +35,14 @@ crossing is destabilising, and the only one (below ``Omega_th`` every pole has
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
 import pytest
 
 import brakectl
+from brakectl.cli import main
 
 M_KG = 2.0          # kg
 K_N_M = 8.0e5       # N/m
@@ -167,21 +169,26 @@ def test_threshold_moves_with_the_internal_damping(tmp_path):
     assert cs.critical_speed == pytest.approx(OMEGA_N * (1 + C_E / (2 * C_I)), rel=RTOL)
 
 
-def test_chart_of_speed_and_internal_damping_is_the_closed_form(tmp_path):
-    """``stability_chart`` over speed x a factor ``ci`` scaling the internal damping (both
-    its damping term and its speed-proportional stiffness, ``times = "ci"``): every curve
-    point lies on ``Omega = omega_n (1 + c_e / (ci c_i))`` at ``omega_n / 2 pi`` Hz, one curve
-    from the edge ci = 0.2 to the edge ci = 3; below it stable, above it one unstable pair."""
-    np.save(tmp_path / "M.npy", M_KG * np.eye(2))
-    np.save(tmp_path / "Ce.npy", C_E * np.eye(2))
-    np.save(tmp_path / "Ci.npy", C_I * np.eye(2))
-    np.save(tmp_path / "K.npy", K_N_M * np.eye(2))
-    np.save(tmp_path / "CiJ.npy", C_I * J)
-    path = tmp_path / "rotor_ci.toml"
+def write_ci_model(folder):
+    """The rotor with a factor ``ci`` on its internal damping: on both its damping term and
+    its speed-proportional stiffness (``times = "ci"``), so ``c_i -> ci c_i``."""
+    np.save(folder / "M.npy", M_KG * np.eye(2))
+    np.save(folder / "Ce.npy", C_E * np.eye(2))
+    np.save(folder / "Ci.npy", C_I * np.eye(2))
+    np.save(folder / "K.npy", K_N_M * np.eye(2))
+    np.save(folder / "CiJ.npy", C_I * J)
+    path = folder / "rotor_ci.toml"
     path.write_text('[parameters]\nci = 1.0\n[matrices]\nM = "M.npy"\n'
                     'C0 = ["Ce.npy", { file = "Ci.npy", times = "ci" }]\n'
                     'K0 = ["K.npy", { file = "CiJ.npy", speed = 1, times = "ci" }]\n')
-    model = brakectl.load_model(path)
+    return path
+
+
+def test_chart_of_speed_and_internal_damping_is_the_closed_form(tmp_path):
+    """``stability_chart`` over speed x the factor ``ci``: every curve point lies on
+    ``Omega = omega_n (1 + c_e / (ci c_i))`` at ``omega_n / 2 pi`` Hz, one curve from the
+    edge ci = 0.2 to the edge ci = 3; below it stable, above it one unstable pair."""
+    model = brakectl.load_model(write_ci_model(tmp_path))
     ch = brakectl.stability_chart(model, ("speed", 100.0, 5000.0), ("ci", 0.2, 3.0))
     assert len(ch.curves) == 1
     (c,) = ch.curves
@@ -193,3 +200,21 @@ def test_chart_of_speed_and_internal_damping_is_the_closed_form(tmp_path):
         above = r.x > OMEGA_N * (1 + C_E / (r.y * C_I))
         assert r.unstable_poles == (2 if above else 0)
     assert sorted(r.unstable_poles for r in ch.regions) == [0, 2]
+
+
+def test_chart_cli_json_is_the_closed_form(tmp_path, capsys):
+    """``brakectl chart --model FILE --x speed=100:5000 --y ci=0.2:3 --json``: the JSON curve
+    points lie on the closed-form threshold."""
+    path = write_ci_model(tmp_path)
+    rc = main(["chart", "--model", str(path), "--x", "speed=100:5000", "--y", "ci=0.2:3",
+               "--json"])
+    out, err = capsys.readouterr()
+    assert rc == 0, err
+    obj = json.loads(out)
+    assert obj["x"]["name"] == "speed" and obj["y"]["name"] == "ci"
+    assert len(obj["curves"]) == 1
+    (c,) = obj["curves"]
+    y = np.array(c["y"])
+    np.testing.assert_allclose(c["x"], OMEGA_N * (1 + C_E / (y * C_I)), rtol=1e-12)
+    np.testing.assert_allclose(c["frequency_hz"], OMEGA_N / (2 * math.pi), rtol=1e-12)
+    assert sorted(r["unstable_poles"] for r in obj["regions"]) == [0, 2]
