@@ -6,6 +6,7 @@ References, none computed through the chart:
   from the matrices typed from the model spec (:mod:`reference_crossings`, mpmath, not from
   brakectl) and LAPACK's eigenvalue nearest ``i 2 pi f`` has ``|Re|`` ~ 0 relative to ``|Im|``;
   a sample of points is also checked against the exact roots of the Hurwitz polynomial in mu
+  (and in alpha, for a chart with an alpha axis)
   at the point's speed (:mod:`exact_sweep`, Fractions);
 * the chart's crossings on its scan lines equal those of dense certified line scans
   (``critical_values`` at a fixed speed, ``critical_speeds`` at a fixed mu) to 1e-7 and those
@@ -24,7 +25,7 @@ import math
 import numpy as np
 import pytest
 from exact_sweep import TABLE1
-from exact_sweep import reference_crossings as exact_mu_crossings
+from exact_sweep import reference_crossings as exact_crossings
 from reference_crossings import reference_crossings, state_matrix
 
 import brakectl
@@ -98,7 +99,7 @@ def test_curve_points_are_exact_roots_in_mu(chart):
     for c in chart.curves:
         for i in np.unique(np.linspace(0, len(c.x) - 1, 12).astype(int)):
             x, y, f = float(c.x[i]), float(c.y[i]), float(c.frequency_hz[i])
-            roots, _ = exact_mu_crossings("mu", x, 0.0, 2.0)
+            roots, _ = exact_crossings("mu", x, 0.0, 2.0)
             near = min(roots, key=lambda r: abs(r[0] - y))
             assert near[0] == pytest.approx(y, rel=LINE_RTOL)
             assert near[2] == pytest.approx(f, rel=LINE_RTOL)
@@ -136,7 +137,7 @@ def line_references(box_xy, axis: int, value: float) -> tuple[list, list]:
     paper = brakectl.preset("paper")
     if axis == 0:
         cv = brakectl.critical_values(paper, "mu", Y[1:], speed=value)
-        exact, _ = exact_mu_crossings("mu", value, *Y[1:])
+        exact, _ = exact_crossings("mu", value, *Y[1:])
         return [(c.value, c.frequency_hz) for c in cv], [(v, f) for v, _, f in exact]
     cs = brakectl.critical_speeds(paper.with_value("mu", value), X[1:])
     exact = reference_crossings({**TABLE1, "mu": value}, "four_contact", *X[1:])
@@ -184,7 +185,7 @@ def test_vertical_lines_between_scan_lines(chart):
     for speed in (3.0, 5.6, 6.658, 7.3, 8.1, 9.5, 30.0):
         if not X[1] < speed < X[2]:
             continue
-        exact, _ = exact_mu_crossings("mu", speed, *Y[1:])
+        exact, _ = exact_crossings("mu", speed, *Y[1:])
         found = polyline_crossings(chart, 0, speed)
         assert len(found) == len(exact), (speed, found, exact)
         for u, (v, _, _) in zip(found, exact, strict=True):
@@ -231,3 +232,22 @@ def test_counts_change_only_across_curves(chart):
             between = sum(a < u < b for u in cuts)
             assert (na != nb) == (between % 2 == 1), (s, a, b, na, nb, cuts)
             assert abs(na - nb) in (0, 2)
+
+
+def test_chart_over_the_phase_angle():
+    """A chart with the non-polynomial parameter alpha on an axis (speed 1..100 x alpha
+    0.2..2.5 rad): a sample of curve points are exact roots of ``(1 + t^2)^4 D3`` in
+    ``t = tan(alpha / 2)`` at the point's speed (:mod:`exact_sweep`), at the same
+    frequency; the region labels are dense counts at their sample points."""
+    paper = brakectl.preset("paper")
+    ch = brakectl.stability_chart(paper, ("speed", 1.0, 100.0), ("alpha", 0.2, 2.5))
+    assert ch.curves
+    for c in ch.curves:
+        for i in np.unique(np.linspace(0, len(c.x) - 1, 12).astype(int)):
+            roots, _ = exact_crossings("alpha", float(c.x[i]), 0.05, 3.0)
+            near = min(roots, key=lambda r: abs(r[0] - c.y[i]))
+            assert near[0] == pytest.approx(float(c.y[i]), rel=LINE_RTOL)
+            assert near[2] == pytest.approx(float(c.frequency_hz[i]), rel=LINE_RTOL)
+    for r in ch.regions:
+        A = state_matrix({**TABLE1, "alpha": r.y}, "four_contact", r.x)
+        assert r.unstable_poles == int(np.sum(np.linalg.eigvals(A).real > 0))
