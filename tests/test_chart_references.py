@@ -6,10 +6,10 @@ References, none computed through the chart:
   from the matrices typed from the model spec (:mod:`reference_crossings`, mpmath, not from
   brakectl) and LAPACK's eigenvalue nearest ``i 2 pi f`` has ``|Re|`` ~ 0 relative to ``|Im|``;
   a sample of points is also checked against the exact roots of the Hurwitz polynomial in mu
-  (and in alpha, for a chart with an alpha axis)
-  at the point's speed (:mod:`exact_sweep`, Fractions);
+  at the point's speed (:mod:`exact_sweep`, Fractions; in ``t = tan(alpha / 2)`` for a chart
+  with an alpha axis);
 * the chart's crossings on its scan lines equal those of dense certified line scans
-  (``critical_values`` at a fixed speed, ``critical_speeds`` at a fixed mu) to 1e-7 and those
+  (``critical_values`` at a fixed speed, ``critical_speeds`` at a fixed mu) to 1e-11 and those
   of the exact references (:mod:`exact_sweep` in mu, :func:`reference_crossings.reference_crossings`
   in speed, 50-digit roots of the Hurwitz polynomial in the speed);
 * on lines between the scan lines, the curves cross as often as the exact references say;
