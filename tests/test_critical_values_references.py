@@ -1,20 +1,19 @@
 """The critical friction of the bundled NLEVP model ``disk_brake100`` at a fixed speed against
-LAPACK, by two algorithms other than brakectl's certified scan.
+dense LAPACK eigenvalues (an algorithm other than brakectl's certified scan).
 
 Model (``brakectl/data/disk_brake100``, NLEVP collection): ``lambda^2 M + lambda (D1 + f DR /
 Omega + Omega DG) + K1 + f KR`` with the friction factor ``f``; the matrices are read here
 with ``scipy.io.loadmat``, not through brakectl.
 
-References:
+The divergences (real poles through 0 where ``K1 + f KR`` is singular) are checked against
+the QZ eigenvalues of ``(K1, -KR)`` in ``tests/test_critical_values.py``; measured here: the
+scan's values lie within 6e-10 of QZ's, while QZ and a Newton polish on the smallest
+eigenvalue of ``K(f)`` agree to 4e-13.
 
-* *divergences*: a real pole passes through 0 exactly where ``K(f) = K1 + f KR`` is
-  singular, i.e. at the real generalised eigenvalues ``f`` of the pencil ``(K1, -KR)``
-  (QZ, ``scipy.linalg.eigvals``) -- independent of the speed, since the stiffness does not
-  depend on it;
-* *bookkeeping*: at every point of a grid in ``f`` the number of eigenvalues with
-  ``Re > 0`` of the state matrix built here (``numpy.linalg.eigvals``) equals the count at the
-  range's lower end plus the signed poles of the crossings below the point (a missed or
-  wrong crossing between grid points changes the count there).
+Reference here, *bookkeeping*: at every point of a grid in ``f`` the number of eigenvalues
+with ``Re > 0`` of the state matrix built here (``numpy.linalg.eigvals``) equals the count at
+the range's lower end plus the signed poles of the crossings below the point (a missed or
+wrong crossing between grid points changes the count there).
 """
 
 from __future__ import annotations
@@ -25,16 +24,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 import scipy.io
-import scipy.linalg
 
 import brakectl
 
 MAT = Path(brakectl.__file__).parent / "data" / "disk_brake100" / "disk_brake100.mat"
 SPEED = 5 * math.pi  # rad/s, inside NLEVP's suggested 2 pi .. 8 pi
 RANGE = (0.0, 2.0)
-RTOL = 1e-9
-"""The certified scan places the divergences within 6e-10 relative of the QZ values (QZ and a
-Newton polish on the smallest eigenvalue of K(f) agree to 4e-13)."""
 
 
 @pytest.fixture(scope="module")
@@ -58,22 +53,10 @@ def state_matrix(m, f: float) -> np.ndarray:
     return np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ K, -Minv @ C]])
 
 
-def test_divergences_are_where_the_stiffness_is_singular(matrices, critical):
-    """The crossings at 0 Hz are the real generalised eigenvalues of ``(K1, -KR)`` in the
-    range (QZ), to 1e-9 relative; each moves one real pole."""
-    f = scipy.linalg.eigvals(matrices["K1"], -matrices["KR"])
-    f = f[np.isfinite(f)]
-    real = np.sort(f[np.abs(f.imag) <= 1e-9 * np.abs(f)].real)
-    expected = real[(real > RANGE[0]) & (real < RANGE[1])]
-    assert len(expected) >= 1
-    divergences = [c for c in critical if c.frequency_hz == 0]
-    assert [c.value for c in divergences] == pytest.approx(list(expected), rel=RTOL)
-    assert all(c.poles == 1 for c in divergences)
-
-
 def test_counts_along_the_range_follow_the_crossings(matrices, critical):
-    """Dense unstable counts on a grid in ``f`` against the crossings' bookkeeping, and the
-    counts at the two ends."""
+    """Dense unstable counts on a grid in ``f`` against the crossings' bookkeeping (a crossing
+    missed between the divergences, or one of the wrong direction, changes a count), and
+    the counts at the two ends."""
     def dense(f):
         return int(np.sum(np.linalg.eigvals(state_matrix(matrices, f)).real > 0))
 

@@ -218,3 +218,28 @@ def test_chart_cli_json_is_the_closed_form(tmp_path, capsys):
     np.testing.assert_allclose(c["x"], OMEGA_N * (1 + C_E / (y * C_I)), rtol=1e-12)
     np.testing.assert_allclose(c["frequency_hz"], OMEGA_N / (2 * math.pi), rtol=1e-12)
     assert sorted(r["unstable_poles"] for r in obj["regions"]) == [0, 2]
+
+
+@pytest.mark.parametrize("whirl", [-1, 1], ids=["z", "conjugate"])
+def test_complex_coordinates_one_pole_crosses(tmp_path, whirl):
+    """The same rotor in complex coordinates, the 1-DOF equation of the derivation
+    ``m z'' + (c_e + c_i) z' + (k - i Omega c_i) z = 0`` (``K1 = -i c_i``; its conjugate,
+    ``K1 = +i c_i``, is the equation of ``conj(z)``): a complex model, whose spectrum has no
+    mirror image, so one pole crosses alone -- at ``+i omega_n`` (``-i omega_n`` for the
+    conjugate) at the same ``Omega_th``. The real 2-DOF model's pair is these two poles."""
+    path = tmp_path / "rotor_z.npz"
+    np.savez(path, M=np.array([[M_KG]]), C0=np.array([[C_E + C_I]]),
+             K0=np.array([[K_N_M]]), K1=np.array([[whirl * 1j * C_I]]))
+    model = brakectl.load_model(path)
+    cs = brakectl.critical_speeds(model, RANGE)
+    assert len(cs) == 1
+    (c,) = cs
+    assert (c.direction, c.poles) == ("destabilising", 1)
+    assert c.speed == pytest.approx(OMEGA_TH, rel=RTOL)
+    assert c.frequency_hz == pytest.approx(OMEGA_N / (2 * math.pi), rel=RTOL)
+    assert tuple(cs.unstable_poles) == (0, 1)
+    # the unstable pole above the threshold is in the half-plane the derivation says
+    (top,) = [p for p in np.asarray(model.poles(1.01 * OMEGA_TH)) if p.real > 0]
+    assert np.sign(top.imag) == -whirl
+    cv = brakectl.critical_values(model, "speed", RANGE)
+    assert cv.critical_value == pytest.approx(OMEGA_TH, rel=RTOL)
