@@ -34,6 +34,7 @@ _PUBLIC = {
     "brakectl.stability.critical_values": ("CriticalValues", "ValueCrossing", "critical_values"),
     "brakectl.stability.boundary": ("StabilityBoundary", "stability_boundary"),
     "brakectl.stability.stability_map": ("StabilityMap", "stability_map"),
+    "brakectl.stability.mac": ("MacTable", "mac"),
     "brakectl.stability.pole_map": ("PoleMap", "pole_map", "track_branches"),
     "brakectl.stability.root_locus": ("contact_locus", "contact_loop"),
     "brakectl.stability.modal": ("ModalTable", "ModalTableRow", "modal_table"),

@@ -97,18 +97,6 @@ def test_a_mode_leaving_the_range_is_not_joined_to_one_entering_it():
     assert f"{label}: branch 1 (destabilising) appears" in b.events
 
 
-def test_mac_against_its_definition():
-    from brakectl.stability.boundary import mac
-
-    rng = np.random.default_rng(3)
-    a = rng.standard_normal(4) + 1j * rng.standard_normal(4)
-    assert mac(a, (2 - 3j) * a) == pytest.approx(1.0, rel=1e-15)  # a complex factor
-    b = np.array([a[1].conjugate(), -a[0].conjugate(), 0, 0])  # orthogonal to a[:2]
-    assert mac(np.r_[a[:2], 0, 0], b) == pytest.approx(0.0, abs=1e-30)
-    x, y = np.array([1.0, 0.0]), np.array([1.0, 1.0])
-    assert mac(x, y) == pytest.approx(0.5, rel=1e-15)  # cos^2 45 deg
-
-
 @pytest.fixture(scope="module")
 def boundary():
     return stability_boundary(family(), "friction", FRICTION, progress=False)

@@ -70,6 +70,7 @@ from brakectl.stability.hurwitz import (
     hurwitz_numerator,
     polyval,
 )
+from brakectl.stability.mac import mac_matrix
 
 
 @dataclass(frozen=True)
@@ -119,8 +120,8 @@ class StabilityBoundary(ResultSequence):
         For each value, the branch number of each of its crossings (same order). A branch
         follows one mode: from one value to the next it continues by the crossing of the
         same direction with the nearest frequency and mode shape (modal assurance
-        criterion, :func:`mac`, at least :data:`MAC_MIN`; frequencies within a factor
-        :data:`FREQUENCY_RATIO_MAX`), never by speed alone; where the critical speed moves
+        criterion, :func:`~brakectl.mac`, at least :data:`MAC_MIN`; frequencies within a
+        factor :data:`FREQUENCY_RATIO_MAX`), never by speed alone; where the critical speed moves
         to another branch, :attr:`switches` says so.
     model : Params, SpeedFamily or StateFamily
         The base model (``name`` replaced by each value in turn).
@@ -322,12 +323,6 @@ FREQUENCY_RATIO_MAX = 1.25
 grid to the next)."""
 
 
-def mac(a: np.ndarray, b: np.ndarray) -> float:
-    """Modal assurance criterion ``|a^H b|^2 / (|a|^2 |b|^2)`` of two mode shapes (1: the
-    same shape up to a complex factor, 0: orthogonal)."""
-    return float(abs(np.vdot(a, b)) ** 2 / (np.vdot(a, a).real * np.vdot(b, b).real))
-
-
 def _continuation_cost(p: Crossing, c: Crossing) -> float | None:
     """How far crossing ``c`` is from continuing ``p`` (smaller: likelier), ``None`` where it
     cannot be the same mode.
@@ -349,7 +344,7 @@ def _continuation_cost(p: Crossing, c: Crossing) -> float | None:
     cost = freq + 0.1 * speed
     a, b = p.mode_shape, c.mode_shape
     if a is not None and b is not None and np.shape(a) == np.shape(b):
-        m = mac(a, b)
+        m = float(mac_matrix(a, b)[0, 0])
         if m < MAC_MIN:
             return None
         cost += 1.0 - m
