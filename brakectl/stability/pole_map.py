@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from brakectl.models.family import SpeedFamily, as_family, check_speed_limits
+from brakectl.models.family import SpeedFamily, as_family, check_speed_limits, one_blas_thread
 from brakectl.models.params import Params
 from brakectl.models.state_family import StateFamily
 from brakectl.results import describe_model
@@ -35,7 +35,26 @@ from brakectl.stability.least_stable import least_stable_poles
 _MAX_ENUMERATED = 6  # up to this many poles, assignments are enumerated in one batch
 
 
-def track_branches(values: np.ndarray) -> np.ndarray:
+CLOSE = 1.5
+"""Pole ``b`` of the next sample is *close* to pole ``a`` when ``|a - b|`` exceeds the
+distance to ``a``'s distance match by at most this times how far ``a`` moves per step (the
+largest distance-matched step of ``a`` over this step and its two neighbours): the poles
+are nearer to each other than a few steps' motion, so distance alone cannot tell them
+apart (at a crossing the wrong match can even be the shorter one). Two matched poles whose
+frequency order swaps from one sample to the next are taken as close to each other's match
+too when that is within ``CLOSE**2`` times the matched distance. Only oscillatory poles
+(``|Im| > 1e-6 |lambda|``, the same sign of ``Im`` at both samples) are compared by shape:
+real poles and the two poles of an exceptional point (where two real poles become a
+complex pair, the eigenvectors nearly parallel) keep their distance match."""
+
+TIE = 1e-3
+"""Weight of the (relative) eigenvalue distance added to ``1 - MAC`` where shapes decide, so
+that only equal MAC values fall back on distance."""
+
+_OSCILLATORY = 1e-6
+
+
+def track_branches(values: np.ndarray, shapes=None) -> np.ndarray:
     """Re-order each row of ``values`` (steps x m, complex) so columns are continuous.
 
     Consecutive rows are matched by the assignment that minimises the total distance
@@ -43,6 +62,15 @@ def track_branches(values: np.ndarray) -> np.ndarray:
     once (no Python loop over the expensive part); for larger ``m`` each step solves a
     linear assignment problem. The step assignments are then composed into one order
     per row by a vectorised prefix scan.
+
+    With ``shapes`` (``shapes(row, columns)``: the eigenvectors of ``values[row, columns]``
+    as columns), steps where distance is ambiguous
+    are matched by mode shape instead: where a pole has more than one *close* pole at the
+    next row (:data:`CLOSE`), or two matched poles swap their frequency order (``Im``),
+    those poles are matched by the largest modal assurance criterion
+    (:func:`~brakectl.mac`) among their close poles (and their swap partners); every other
+    pole of the step keeps its distance match. ``shapes`` is called only for the poles of
+    such steps, so well-separated poles cost no eigenvectors.
     """
     values = np.asarray(values)
     steps, m = values.shape
@@ -55,11 +83,80 @@ def track_branches(values: np.ndarray) -> np.ndarray:
         perms, table = _permutations(m)
         cost = dist[:, np.arange(m)[None, :], perms].sum(axis=-1)  # (steps-1, m!)
         step = np.argmin(cost, axis=1)  # column a of row i -> column perms[step[i]][a] of i+1
+        if shapes is not None:
+            codes = perms @ (m ** np.arange(m - 1, -1, -1))
+            for i, perm in _by_shape(values, dist, perms[step], shapes).items():
+                step[i] = np.searchsorted(codes, perm @ (m ** np.arange(m - 1, -1, -1)))
         order[1:] = perms[_compose_prefix(step, lambda p, q: table[p, q])]
     else:
         step_perm = np.array([linear_sum_assignment(d)[1] for d in dist])
+        if shapes is not None:
+            for i, perm in _by_shape(values, dist, step_perm, shapes).items():
+                step_perm[i] = perm
         order[1:] = _compose_prefix(step_perm, lambda p, q: np.take_along_axis(p, q, axis=1))
     return np.take_along_axis(values, order, axis=1)
+
+
+def _by_shape(values, dist, step_perm, shapes) -> dict[int, np.ndarray]:
+    """The step assignments to replace, ``{step: permutation}``, where shapes decide (see
+    :func:`track_branches`); ``step_perm`` holds the distance assignments."""
+    from brakectl.stability.mac import mac_matrix
+
+    m = values.shape[1]
+    osc = np.abs(values.imag) > _OSCILLATORY * np.abs(values)
+    sign = np.sign(values.imag)
+    eligible = (osc[:-1, :, None] & osc[1:, None, :]
+                & (sign[:-1, :, None] == sign[1:, None, :]))  # (steps-1, m, m)
+    # how far each pole moves per step (distance match), the largest of this step and its
+    # neighbours: at a crossing the wrong match can be short, the neighbouring steps are not
+    steps = np.arange(len(dist))[:, None]
+    move = dist[steps, np.arange(values.shape[1])[None, :], step_perm]  # (steps-1, m)
+    around = move.copy()
+    around[:-1] = np.maximum(around[:-1], np.take_along_axis(move[1:], step_perm[:-1], axis=1))
+    around[1:] = np.maximum(around[1:], np.take_along_axis(move[:-1],
+                                                           np.argsort(step_perm[:-1], axis=1),
+                                                           axis=1))
+    matched = move[:, :, None]
+    close = (dist <= matched + CLOSE * around[:, :, None]) & eligible
+    nearest = matched
+    # frequency order of the matched poles: where it changes, find the pairs that swap
+    im0, im1 = values[:-1].imag, np.take_along_axis(values[1:].imag, step_perm, axis=1)
+    by0 = np.argsort(im0, axis=1, kind="stable")
+    swapped = np.flatnonzero(np.any(np.diff(np.take_along_axis(im1, by0, axis=1), axis=1) < 0,
+                                    axis=1))
+    for i in swapped:
+        a, b = np.nonzero((im0[i][:, None] - im0[i][None, :])
+                          * (im1[i][:, None] - im1[i][None, :]) < 0)
+        crossed = step_perm[i][b]
+        near = (dist[i, a, crossed] <= CLOSE**2 * nearest[i, a, 0]) & eligible[i, a, crossed]
+        close[i, a[near], crossed[near]] = True
+    ambiguous = close.sum(axis=2) > 1  # (steps-1, m)
+    known: dict[tuple[int, int], np.ndarray] = {}  # (row, column) -> eigenvector
+
+    def vectors(row, columns):
+        todo = [c for c in columns if (row, c) not in known]
+        if todo:
+            known.update(zip(((row, c) for c in todo), shapes(row, np.array(todo)).T,
+                             strict=True))
+        return np.column_stack([known[row, c] for c in columns])
+
+    out = {}
+    for i in np.flatnonzero(ambiguous.any(axis=1)):
+        rows = np.flatnonzero(ambiguous[i])
+        cols = np.flatnonzero(close[i, rows].any(axis=0))
+        mac = np.zeros((m, m))
+        mac[np.ix_(rows, cols)] = mac_matrix(vectors(i, rows), vectors(i + 1, cols))
+        big = 2.0 + TIE
+        cost = np.full((m, m), big + 1.0)
+        fixed = np.flatnonzero(~ambiguous[i])
+        cost[fixed, step_perm[i][fixed]] = 0.0
+        near = np.where(close[i, rows], dist[i, rows], 0.0).max(axis=1, keepdims=True)
+        shaped = 1.0 - mac[rows] + TIE * dist[i, rows] / np.where(near > 0, near, 1.0)
+        cost[rows] = np.where(close[i, rows], shaped, big + 1.0)
+        r, c = linear_sum_assignment(cost)
+        if cost[r, c].max() < big and not np.array_equal(c, step_perm[i]):
+            out[int(i)] = c
+    return out
 
 
 @functools.lru_cache(maxsize=_MAX_ENUMERATED)
@@ -236,9 +333,31 @@ def pole_map(model: Params | SpeedFamily | StateFamily, speeds, modes: int | Non
     (2, 200)
     """
     s = np.sort(np.atleast_1d(check_speed_limits(speeds)).ravel())
+    family = as_family(model)
     if modes is None:
-        poles = as_family(model).poles(s)
-        return PoleMap(speeds=s, poles=track_branches(poles), model=model)
+        poles = family.poles(s)
+        return PoleMap(speeds=s, poles=track_branches(poles, _eigenvectors(family, s, poles)),
+                       model=model)
     found = least_stable_poles(model, s, modes)
-    return PoleMap(speeds=s, poles=track_branches(found.poles), model=model, modes=found.k,
-                   residual=found.residual, dense_speeds=found.dense_speeds)
+    return PoleMap(speeds=s, poles=track_branches(found.poles,
+                                                  _eigenvectors(family, s, found.poles)),
+                   model=model, modes=found.k, residual=found.residual,
+                   dense_speeds=found.dense_speeds)
+
+
+def _eigenvectors(family, speeds, poles):
+    """For :func:`track_branches`: ``shapes(i, columns)``, the (state-space) eigenvectors of
+    ``poles[i, columns]`` at ``speeds[i]``, by one step of inverse iteration with the shift
+    ``pole + 1e-10 max |pole|`` (one LU per pole, no eigen-decomposition; the vector's error
+    is about that shift over the distance to the next pole)."""
+    offset = 1e-10 * max(float(np.abs(poles).max()), 1.0)
+
+    def shapes(i, columns):
+        a = family.state_matrix(speeds[i])
+        size = a.shape[0]
+        start = np.broadcast_to(np.exp(1j * np.arange(size))[:, None], (len(columns), size, 1))
+        with one_blas_thread():
+            x = np.linalg.solve(a[None] - (poles[i][columns] + offset)[:, None, None]
+                                * np.eye(size), start)[:, :, 0]
+        return x.T
+    return shapes
