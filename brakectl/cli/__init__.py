@@ -21,7 +21,7 @@ import traceback
 from pathlib import Path
 
 from brakectl import __version__
-from brakectl.cli import coupled, critical_value, design, floquet, report, stability, study
+from brakectl.cli import coupled, critical_value, design, floquet, mac, report, stability, study
 from brakectl.cli.arguments import EXIT_USAGE, Parser, UsageError
 from brakectl.stability.certification import CertificationError
 
@@ -45,7 +45,7 @@ DEBUG = "--debug"
 
 _PACKAGE = Path(__file__).resolve().parent.parent
 
-COMMANDS = (stability, critical_value, design, report, coupled, floquet, study)
+COMMANDS = (stability, critical_value, mac, design, report, coupled, floquet, study)
 """Modules whose ``register(sub)`` adds their sub-commands, in the order of ``--help``."""
 
 

@@ -37,7 +37,8 @@ def plot_mac(table, ax=None, *, annotate=True, colorbar=True, pairs=True):
                               (ax.xaxis, table.frequency_hz_b, table.damping_ratio_b, nb)):
             ticks = np.arange(n)
             names = [_label(a, b) or str(k) for k, (a, b) in enumerate(zip(f, z, strict=True))]
-            axis.set_ticks(ticks, names if n <= 30 else None, fontsize=6)
+            if n <= 30:
+                axis.set_ticks(ticks, names, fontsize=6)
         where = lambda s: "" if s is None else f" at {s:g} rad/s"  # noqa: E731
         ax.set_ylabel(f"modes a{where(table.speed_a)}")
         ax.set_xlabel(f"modes b{where(table.speed_b)}")

@@ -1,0 +1,62 @@
+"""``mac``: the modal assurance criterion between the modes of a model at two speeds."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from brakectl.cli.arguments import add_params_options, model_from, model_label, set_text, speed_arg
+from brakectl.cli.critical_value import _check_writable
+
+
+def _two_speeds(text: str) -> tuple[float, float]:
+    parts = text.split(",")
+    if len(parts) != 2:
+        raise argparse.ArgumentTypeError(f"--speeds {text!r} is not two speeds A,B (rad/s), "
+                                         "e.g. 10,20")
+    return speed_arg(parts[0].strip()), speed_arg(parts[1].strip())
+
+
+def _cmd_mac(args) -> int:
+    from brakectl.stability.mac import mac
+    from brakectl.stability.modes import modes
+
+    model = model_from(args)
+    for path, option in ((args.csv, "--csv"), (args.plot, "--plot")):
+        if path is not None:
+            _check_writable(path, option)
+    sa, sb = args.speeds
+    table = mac(modes(model, sa), modes(model, sb))
+    if args.csv is not None:
+        table.to_csv(args.csv)
+        print(f"wrote {args.csv}", file=sys.stderr)
+    if args.plot is not None:
+        from brakectl.plot.style import subplots
+
+        fig, ax = subplots()
+        table.plot(ax=ax)
+        fig.savefig(args.plot)
+        print(f"wrote {args.plot}", file=sys.stderr)
+    if args.json:
+        print(json.dumps(table.to_dict()))
+        return 0
+    print(f"MAC of the modes of the {model_label(model)}{set_text(args)} at {sa:g} and "
+          f"{sb:g} rad/s (best one-to-one pairs)")
+    print(f"{'Hz at ' + format(sa, 'g'):>16} {'Hz at ' + format(sb, 'g'):>16} {'MAC':>8}")
+    for i, j, m in table.pairs:
+        print(f"{table.frequency_hz_a[i]:16.6g} {table.frequency_hz_b[j]:16.6g} {m:8.4f}")
+    print(table.summary)
+    return 0
+
+
+def register(sub) -> None:
+    p = sub.add_parser("mac", help="modal assurance criterion (MAC) between the modes of a "
+                       "model at two disc speeds")
+    add_params_options(p, model=True)
+    p.add_argument("--speeds", type=_two_speeds, required=True, metavar="A,B",
+                   help="the two disc speeds (rad/s), e.g. 10,20")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--csv", metavar="FILE", help="also write the MAC table as CSV")
+    p.add_argument("--plot", metavar="FILE", help="also draw the MAC matrix (heat map)")
+    p.set_defaults(func=_cmd_mac)
