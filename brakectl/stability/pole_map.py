@@ -1,7 +1,10 @@
 """Poles of the brake over a grid of disc speeds (root locus in speed, paper Fig. 6).
 
 All speeds go through one batched eigenvalue call; the poles are then re-ordered so
-that column ``j`` is one continuous branch in speed (not sorted by value or index).
+that column ``j`` is one continuous branch in speed (not sorted by value or index): by
+distance, and by mode shape (MAC of the eigenvectors) where neighbouring poles are close or
+swap their frequency order (:func:`track_branches`, docs/stability.md "Modes followed by
+shape").
 With ``modes=k`` only the ``k`` least stable modes are computed, by the verified subspace
 method of :mod:`brakectl.stability.least_stable`.
 
