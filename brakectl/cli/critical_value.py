@@ -52,21 +52,15 @@ def _check_writable(path: str, option: str) -> None:
         raise ValueError(f"cannot write {option} {path!r}: {exc.strerror}") from None
 
 
-def _cmd_critical_value(args) -> int:
-    from brakectl.stability.critical_values import critical_values
-
-    name, lo, hi = args.vary
-    if name == "alpha" and args.alpha is not None:
-        raise ValueError("--alpha cannot be combined with --vary alpha=...")
-    base = model_from(args, varied=(name,))
-    model = with_controller(args, base)
-    value_range = _range(model, name, lo, hi)
+def check_outputs(args) -> None:
+    """Fail before the computation when ``--csv`` or ``--plot`` cannot be written."""
     for path, option in ((args.csv, "--csv"), (args.plot, "--plot")):
         if path is not None:
             _check_writable(path, option)
-    result = critical_values(model, name, value_range, speed=args.speed)
-    if result.note:
-        print(f"brakectl: note: {result.note}", file=sys.stderr)
+
+
+def write_outputs(result, args) -> None:
+    """Write ``result`` to ``--csv`` and its ``plot()`` to ``--plot`` where given."""
     if args.csv is not None:
         result.to_csv(args.csv)
         print(f"wrote {args.csv}", file=sys.stderr)
@@ -77,6 +71,22 @@ def _cmd_critical_value(args) -> int:
         result.plot(ax=ax)
         fig.savefig(args.plot)
         print(f"wrote {args.plot}", file=sys.stderr)
+
+
+def _cmd_critical_value(args) -> int:
+    from brakectl.stability.critical_values import critical_values
+
+    name, lo, hi = args.vary
+    if name == "alpha" and args.alpha is not None:
+        raise ValueError("--alpha cannot be combined with --vary alpha=...")
+    base = model_from(args, varied=(name,))
+    model = with_controller(args, base)
+    value_range = _range(model, name, lo, hi)
+    check_outputs(args)
+    result = critical_values(model, name, value_range, speed=args.speed)
+    if result.note:
+        print(f"brakectl: note: {result.note}", file=sys.stderr)
+    write_outputs(result, args)
     if args.json:
         print(json.dumps(result.to_dict()))
         return 0

@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 
 from brakectl.cli.arguments import add_params_options, model_from, model_label, set_text, speed_arg
-from brakectl.cli.critical_value import _check_writable
+from brakectl.cli.critical_value import check_outputs, write_outputs
 
 
 def _two_speeds(text: str) -> tuple[float, float]:
@@ -23,21 +22,10 @@ def _cmd_mac(args) -> int:
     from brakectl.stability.modes import modes
 
     model = model_from(args)
-    for path, option in ((args.csv, "--csv"), (args.plot, "--plot")):
-        if path is not None:
-            _check_writable(path, option)
+    check_outputs(args)
     sa, sb = args.speeds
     table = mac(modes(model, sa), modes(model, sb))
-    if args.csv is not None:
-        table.to_csv(args.csv)
-        print(f"wrote {args.csv}", file=sys.stderr)
-    if args.plot is not None:
-        from brakectl.plot.style import subplots
-
-        fig, ax = subplots()
-        table.plot(ax=ax)
-        fig.savefig(args.plot)
-        print(f"wrote {args.plot}", file=sys.stderr)
+    write_outputs(table, args)
     if args.json:
         print(json.dumps(table.to_dict()))
         return 0
