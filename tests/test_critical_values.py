@@ -115,7 +115,7 @@ def test_random_brakes_every_field_against_grid_counts_of_the_spec_matrices():
             if name == "alpha" and model == "two_contact":
                 continue
 
-            def count(v, name=name):
+            def count(v, name=name, values=values, model=model, speed=speed):
                 A = state_matrix({**values, name: float(v)}, model, speed)
                 return int(np.sum(np.linalg.eigvals(A).real > 0))
 
