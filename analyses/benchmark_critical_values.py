@@ -56,7 +56,7 @@ def baseline(model, name: str, lo: float, hi: float, speed: float, points: int) 
 
 def _baseline(model, name, lo, hi, speed, points):
     def state(v):
-        return brakectl.models.family.as_family(model.with_value(name, float(v))
+        return brakectl.models.contract.as_family(model.with_value(name, float(v))
                                                  ).state_matrix(speed)
 
     geometric = lo > 0 and hi / lo >= 100  # a range over decades: log-spaced, as a user would

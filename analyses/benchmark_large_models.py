@@ -54,11 +54,9 @@ from scipy.optimize import brentq, linear_sum_assignment
 import brakectl
 from brakectl.models.family import SpeedFamily
 from brakectl.stability.certification import CertificationError
-from brakectl.stability.critical_speed import (
-    Crossing,
-    _solve_in_bracket,
-    divergences,
-)
+from brakectl.stability.crossing_record import Crossing
+from brakectl.stability.divergence import divergences
+from brakectl.stability.hurwitz_crossings import _solve_in_bracket
 from brakectl.stability.interval_certificate import axis_free
 
 OUT = Path(__file__).parent / "out"

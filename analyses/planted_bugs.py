@@ -64,7 +64,9 @@ class Bug:
 
 IC = "brakectl/stability/interval_certificate.py"
 HW = "brakectl/stability/hurwitz.py"
-CS = "brakectl/stability/critical_speed.py"
+HC = "brakectl/stability/hurwitz_crossings.py"
+EN = "brakectl/stability/engines.py"
+REC = "brakectl/stability/crossing_record.py"
 CR = "brakectl/stability/crossing.py"
 RD = "brakectl/models/reduction.py"
 RS = "brakectl/stability/reduced_scan.py"
@@ -156,24 +158,24 @@ BUGS: tuple[Bug, ...] = (
         "- _pmul(_pmul(A0, A3), A3)", "+ _pmul(_pmul(A0, A3), A3)", (CRIT,),
         "D3 = a3 a2 a1 - a4 a1^2 + a0 a3^2"),
     # --- critical_speed.py --------------------------------------------------------------
-    Bug("window_margin_not_checked", CS,
+    Bug("window_margin_not_checked", HC,
         "if not abs(d3) > bound:", "if not abs(d3) > 0:", (FOLDS,),
         "the exact fold decision taken even where the rounding of the entries could flip it"),
-    Bug("window_extrema_skipped", CS,
+    Bug("window_extrema_skipped", HC,
         "for s in [a, b, *(e.speed for e in extrema)]:", "for s in [a, b]:", (FOLDS,),
         "the rounding margin checked at the window's ends only, not at D3's extrema inside"),
-    Bug("touch_checkpoints_ignored", CS,
-        "        if _unstable_count(family, s) != expected:",
+    Bug("touch_checkpoints_ignored", EN,
+        "        if unstable_count(family, s) != expected:",
         "        if False:", (CERTIFICATION, CRIT),
         "a touching root of D3 (two crossings closer than resolved) not checked"),
-    Bug("omega2_sign_not_required", CS,
+    Bug("omega2_sign_not_required", HC,
         "crossing = (signs[:, :-1] * signs[:, 1:] < 0) & (w2 > 0)",
         "crossing = signs[:, :-1] * signs[:, 1:] < 0", (CROSSING, CRIT),
         "a sign change of D3 from a pair of real roots +-a taken as a crossing"),
-    Bug("verification_tolerance_loose", CS,
+    Bug("verification_tolerance_loose", HC,
         "if near > 1e-7 * max(sol.omega, 1.0):", "if near > 1e-1 * max(sol.omega, 1.0):",
         (CROSSING,), "a solution 10 % off any eigenvalue accepted as a crossing"),
-    Bug("divergence_single_count", CS,
+    Bug("divergence_single_count", REC,
         'object.__setattr__(self, "poles", 2 if self.frequency_hz > 0 else 1)',
         'object.__setattr__(self, "poles", 2)', (CRIT, "tests/test_origin_crossing.py"),
         "a divergence (one real eigenvalue) counted as a pair"),

@@ -140,3 +140,59 @@ def test_compute_rooms_import_plot_only_when_plotting():
 def test_plot_modules_stay_small():
     sizes = {p.name: len(p.read_text().splitlines()) for p in (PACKAGE / "plot").glob("*.py")}
     assert max(sizes.values()) <= PLOT_MODULE_LINES, sizes
+
+
+def _room_circles() -> list[list[str]]:
+    """Every circle of imports (at module level or in a function) between modules of one room,
+    as the modules on it: found as the strongly connected components of the room's graph."""
+    modules = set(IMPORTS)
+    edges: dict[str, set[str]] = {}
+    for name, imports in IMPORTS.items():
+        out = set()
+        for mod, names, _ in imports:
+            targets = [f"{mod}.{n}" for n in names if f"{mod}.{n}" in modules] or [mod]
+            out.update(t for t in targets if t in modules and t != name
+                       and _room(t) == _room(name) and t.count(".") >= 2)
+        edges[name] = out
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    circles = []
+
+    def connect(v):  # Tarjan's algorithm
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        for w in edges[v]:
+            if w not in index:
+                connect(w)
+                low[v] = min(low[v], low[w])
+            elif w in stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while True:
+                w = stack.pop()
+                component.append(w)
+                if w == v:
+                    break
+            if len(component) > 1:
+                circles.append(sorted(component))
+
+    for v in sorted(edges):
+        if v not in index and v.count(".") >= 2:
+            connect(v)
+    return circles
+
+
+def test_no_circle_inside_a_room():
+    # issue 18, point 6: each room's front door sits above its engines, so no two modules of
+    # a room import each other, even in a function (a circle hides which one is the engine)
+    assert _room_circles() == []
+
+
+def test_a_planted_circle_is_found(monkeypatch):
+    # the check itself, on a circle planted between two modules of one room
+    a, b = "brakectl.stability.range", "brakectl.stability.certification"
+    monkeypatch.setitem(IMPORTS, a, IMPORTS[a] + [(b, (), True)])
+    monkeypatch.setitem(IMPORTS, b, IMPORTS[b] + [(a, (), True)])
+    assert sorted([a, b]) in _room_circles()

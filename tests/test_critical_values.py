@@ -397,7 +397,7 @@ def test_every_model_kind_satisfies_the_contract(toy_file):
     fam = brakectl.load_model(toy_file)
     loop = brakectl.closed_loop(p, np.eye(2), sensors=("q1_dot", "q2_dot"), actuator_lag=1e-4)
     state = brakectl.models.state_family.first_order(fam)
-    from brakectl.models.family import parameter_unit
+    from brakectl.models.contract import parameter_unit
 
     for model, name, unit in ((p, "k", "N/m"), (fam, "friction", "-"),
                               (loop, "actuator_lag", "s"), (loop, "mu", "-")):

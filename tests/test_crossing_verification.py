@@ -9,6 +9,8 @@ eigenvalue of ``A(speed)`` by the eigenvalue test of the critical-speed verifica
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 from conftest import TABLE1
@@ -16,8 +18,8 @@ from reference_crossings import reference_crossings, state_matrix
 
 import brakectl
 from brakectl.stability import crossing
-from brakectl.stability.critical_speed import _verified
-from brakectl.stability.crossing import CrossingSolution, solve_crossing
+from brakectl.stability.crossing import solve_crossing
+from brakectl.stability.hurwitz_crossings import _verified
 
 
 @pytest.fixture(scope="module")
@@ -38,9 +40,10 @@ def test_a_newton_answer_off_the_crossing_is_refused(monkeypatch, family, refere
     speed, omega = reference
     good = solve_crossing(family, speed, omega)
     assert good.speed == pytest.approx(speed, rel=1e-13)
-    x = np.concatenate([[good.speed * (1 + rel), good.omega], good.v.real, good.v.imag])
+    v = good.mode_shape
+    x = np.concatenate([[good.speed * (1 + rel), good.omega], v.real, v.imag])
     monkeypatch.setattr(crossing, "crossing_rootfinder", lambda n: lambda x0, p: x)
-    got = solve_crossing(family, speed, omega, good.v)
+    got = solve_crossing(family, speed, omega, good.mode_shape)
     if rel == 0:
         assert got is not None and got.residual <= crossing.RESIDUAL_TOL
     else:  # residuals 1.3e-12 and 1.3e-10 (scaled), Newton reaches 2e-17
@@ -58,9 +61,9 @@ def test_a_solution_that_is_no_eigenvalue_is_not_verified(family, reference, rel
 
     bracket = (0.9 * speed, 1.1 * speed)
     assert _verified(family, sol, bracket, sign)
-    off = CrossingSolution(sol.speed, sol.omega * (1 + rel), sol.v, sol.residual)
+    off = dataclasses.replace(sol, omega=sol.omega * (1 + rel))
     assert not _verified(family, off, bracket, sign)
-    outside = CrossingSolution(sol.speed, sol.omega, sol.v, sol.residual)
+    outside = sol
     assert not _verified(family, outside, (1.1 * speed, 1.2 * speed), sign)
 
 

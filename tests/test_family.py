@@ -8,7 +8,8 @@ import pytest
 import scipy.sparse as sp
 
 import brakectl
-from brakectl.models.family import SpeedFamily, as_family
+from brakectl.models.contract import as_family
+from brakectl.models.family import SpeedFamily
 
 rng = np.random.default_rng(9)
 N = 5

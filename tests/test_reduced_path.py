@@ -18,7 +18,7 @@ from hidden_blocks import NAMES
 import brakectl
 from brakectl.cli import main
 from brakectl.models.reduction import _count_below, undamped_modes
-from brakectl.stability.critical_speed import divergences
+from brakectl.stability.divergence import divergences
 
 
 def _coupled_with_divergence(seed=3, s_div=500.0, w_div=2 * math.pi * 1500, n_stiff=0):

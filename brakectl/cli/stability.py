@@ -20,7 +20,8 @@ from brakectl.cli.arguments import (
     vary_arg,
     with_controller,
 )
-from brakectl.models.family import SpeedFamily, as_family, parameter_unit
+from brakectl.models.contract import as_family, parameter_unit
+from brakectl.models.family import SpeedFamily
 from brakectl.models.paramfile import parse_angle
 from brakectl.models.params import Params
 from brakectl.models.state_family import StateFamily

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from brakectl.design.space import DesignSpace, relative_size
-from brakectl.models.family import as_family
+from brakectl.models.contract import as_family
 
 _ACTIVE_TOL = 1e-6
 """A parameter within this fraction of its bound's width of a bound has that bound active."""

@@ -29,7 +29,8 @@ from pathlib import Path
 import numpy as np
 
 from brakectl.design.space import design_space
-from brakectl.models.family import SpeedFamily, as_family
+from brakectl.models.contract import as_family
+from brakectl.models.family import SpeedFamily
 from brakectl.models.params import Params
 from brakectl.results import count
 from brakectl.stability.range import DEFAULT_RANGE

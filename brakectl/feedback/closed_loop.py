@@ -35,7 +35,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from brakectl.models.brake import INPUTS, brake_family
-from brakectl.models.family import SpeedFamily, as_family, check_speed, real_matrix
+from brakectl.models.contract import as_family
+from brakectl.models.family import SpeedFamily, check_speed, real_matrix
 from brakectl.models.params import Params
 from brakectl.models.state_family import StateFamily, first_order
 from brakectl.stability.range import check_range

@@ -5,7 +5,9 @@ a quadratic speed family (:class:`~brakectl.SpeedFamily`, e.g. a model file) and
 first-order family (:class:`~brakectl.StateFamily`, e.g. a closed loop). Each names its
 parameters, gives the value and the SI unit of one, and builds a copy with one changed;
 that is all a sweep over a parameter needs (:mod:`brakectl.models.sweep`), so it is written
-down once here as a :class:`typing.Protocol`.
+down once here as a :class:`typing.Protocol`. This module is the room's front door: it
+also turns any model into the family every analysis works on (:func:`as_family`) and
+gives a parameter's unit (:func:`parameter_unit`), above the model kinds it names.
 
 Examples
 --------
@@ -21,6 +23,11 @@ True
 from __future__ import annotations
 
 from typing import Protocol, runtime_checkable
+
+from brakectl.models.brake import brake_family
+from brakectl.models.family import SpeedFamily
+from brakectl.models.params import Params, field_info
+from brakectl.models.state_family import StateFamily
 
 
 @runtime_checkable
@@ -50,3 +57,45 @@ class Model(Protocol):
     def unit(self, name: str) -> str:
         """SI unit of ``name`` (``"-"``: dimensionless)."""
         ...
+
+
+def as_family(model):
+    """The speed family of ``model``: a :class:`~brakectl.Params` (the paper's brake, via
+    :func:`brakectl.brake_family`), or already a :class:`SpeedFamily` or a first-order
+    :class:`~brakectl.StateFamily` (e.g. a closed loop, :func:`brakectl.closed_loop`),
+    returned unchanged.
+
+    Every analysis calls this on its ``model`` argument, so each takes any kind.
+
+    Raises
+    ------
+    ValueError
+        For anything else.
+
+    Examples
+    --------
+    >>> import brakectl
+    >>> from brakectl.models.contract import as_family
+    >>> as_family(brakectl.preset("paper")).dofs
+    ('q1', 'q2')
+    """
+    if isinstance(model, SpeedFamily | StateFamily):
+        return model
+    if isinstance(model, Params):
+        return brake_family(model)
+    raise ValueError("expected a model (Params, SpeedFamily or StateFamily), got "
+                     f"{type(model).__name__}")
+
+
+def parameter_unit(model, name: str) -> str:
+    """SI unit of the parameter ``name`` of ``model``: the field's unit for
+    :class:`~brakectl.Params`, ``"-"`` for a named factor of a :class:`SpeedFamily`
+    (factors are dimensionless multipliers), the recorded unit of a factor of a
+    :class:`~brakectl.StateFamily` (a closed loop's ``actuator_lag`` is in s). Unknown names
+    raise ``ValueError``."""
+    if isinstance(model, StateFamily):
+        return model.unit(name)
+    if isinstance(model, SpeedFamily):
+        model.value(name)
+        return "-"
+    return field_info(model, name)["unit"]

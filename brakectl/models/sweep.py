@@ -53,7 +53,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from brakectl.models.family import MATRICES, SpeedFamily, as_family, check_speed_limits
+from brakectl.models.contract import as_family
+from brakectl.models.family import MATRICES, SpeedFamily, check_speed_limits
 from brakectl.models.params import Params
 from brakectl.models.state_family import StateFamily
 

@@ -39,7 +39,8 @@ from pathlib import Path
 import numpy as np
 
 from brakectl.dynamics.simulation import simulate
-from brakectl.models.family import MATRICES, SpeedFamily, is_sparse, parameter_unit
+from brakectl.models.contract import parameter_unit
+from brakectl.models.family import MATRICES, SpeedFamily, is_sparse
 from brakectl.models.params import DERIVED_DAMPING, Params
 from brakectl.plot.boundaries import plot_boundaries
 from brakectl.plot.poles import plot_campbell, plot_root_loci

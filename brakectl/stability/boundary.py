@@ -30,27 +30,18 @@ from pathlib import Path
 import numpy as np
 
 from brakectl.models.brake import check_brake_parameter
-from brakectl.models.family import SpeedFamily, as_family, parameter_unit, state_matrices
+from brakectl.models.contract import as_family, parameter_unit
+from brakectl.models.family import SpeedFamily, state_matrices
 from brakectl.models.params import Params
 from brakectl.models.state_family import StateFamily
 from brakectl.progress import progress as progress_bar
 from brakectl.results import ResultSequence, count, describe_model
+from brakectl.stability.certification import CertificationError
 from brakectl.stability.critical_speed import (
-    DEFAULT_RANGE,
-    DESTABILISING,
-    RIGID_DENSE_MAX_DOF,
-    STABILISING,
-    CertificationError,
     CriticalSpeeds,
-    Crossing,
     certified_result,
     check_band,
-    check_damped,
-    check_no_rigid_body,
-    check_range,
     critical_speeds,
-    divergences,
-    hurwitz_brackets,
     restrict_to_band,
 )
 from brakectl.stability.crossing import (
@@ -64,12 +55,21 @@ from brakectl.stability.crossing import (
     residual_scale,
     unpack_solution,
 )
+from brakectl.stability.crossing_record import DESTABILISING, STABILISING, Crossing
+from brakectl.stability.divergence import divergences
 from brakectl.stability.hurwitz import (
     characteristic_coefficients,
     family_arrays,
     hurwitz_numerator,
     polyval,
 )
+from brakectl.stability.hurwitz_crossings import hurwitz_brackets
+from brakectl.stability.preconditions import (
+    RIGID_DENSE_MAX_DOF,
+    check_damped,
+    check_no_rigid_body,
+)
+from brakectl.stability.range import DEFAULT_RANGE, check_range
 
 
 @dataclass(frozen=True)
@@ -446,7 +446,7 @@ def _continuation_2dof(families, lo, hi, models=None) -> list[CriticalSpeeds]:
                 failed.add(i)
                 continue
             found[i].append(Crossing(
-                speed=float(s[k]), direction=DESTABILISING if slope[k] > 0 else STABILISING,
+                value=float(s[k]), direction=DESTABILISING if slope[k] > 0 else STABILISING,
                 frequency_hz=float(w[k] / (2 * math.pi)), growth_slope=float(slope[k]),
                 mode_shape=v[k] / np.linalg.norm(v[k])))
     ends = np.sum(np.linalg.eigvals(np.concatenate([

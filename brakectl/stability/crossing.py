@@ -27,13 +27,13 @@ Examples
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from brakectl.models.family import MATRICES, SpeedFamily, laurent, laurent_derivative, split
 from brakectl.models.state_family import StateFamily
+from brakectl.stability.crossing_record import Crossing
 
 if TYPE_CHECKING:
     import casadi as ca
@@ -223,17 +223,6 @@ def continuation_solver(n: int, length: int) -> ca.Function:
     return step.mapaccum("crossing_continuation", length)
 
 
-@dataclass(frozen=True)
-class CrossingSolution:
-    """A solved crossing: speed (rad/s), frequency ``omega`` (rad/s), mode shape ``v``
-    (``omega >= 0`` for a real family; signed, ``lambda = i omega``, for a complex one)."""
-
-    speed: float
-    omega: float
-    v: np.ndarray
-    residual: float
-
-
 def qep_matrix(mats, lam, speed) -> np.ndarray:
     """``Q(lambda, s) = lambda^2 M + lambda C(s) + K(s)``; batched over leading axes.
 
@@ -309,13 +298,18 @@ def unpack_solution(x: np.ndarray, n: int):
 
 
 def solve_crossing(family: SpeedFamily | StateFamily, speed0: float, omega0: float,
-                   v0: np.ndarray | None = None) -> CrossingSolution | None:
+                   v0: np.ndarray | None = None) -> Crossing | None:
     """Newton solve of the crossing equations from ``(speed0, omega0, v0)``.
 
     ``family`` is quadratic (``v`` of the DOFs) or first order (``v`` of the states).
     ``v0`` defaults to the null vector of ``Q(i omega0, speed0)``. Returns ``None`` when
     Newton does not converge to a positive speed with a small residual; the caller then
     refines its bracket (nothing unverified is ever returned to a user).
+
+    The :class:`~brakectl.stability.crossing_record.Crossing` it returns holds the speed
+    (``value``), ``omega`` (``>= 0`` for a real family; signed, ``lambda = i omega``, for a
+    complex one), the unit mode shape and the residual; the engine that called it adds the
+    direction, the slope and its bracket.
     """
     n = family.n
     if v0 is None:
@@ -335,10 +329,11 @@ def solve_crossing(family: SpeedFamily | StateFamily, speed0: float, omega0: flo
     residual = float(crossing_residual(family, s, w, v, scale))
     if residual > RESIDUAL_TOL:
         return None
+    v = v / np.linalg.norm(v)
     if cplx:  # no mirror image: the sign of omega says which half of the axis
-        return CrossingSolution(speed=s, omega=w, v=v, residual=residual)
-    return CrossingSolution(speed=s, omega=abs(w), v=v if w >= 0 else v.conj(),
-                            residual=residual)
+        return Crossing(value=s, omega=w, mode_shape=v, residual=residual)
+    return Crossing(value=s, omega=abs(w), mode_shape=v if w >= 0 else v.conj(),
+                    residual=residual)
 
 
 def is_complex(family) -> bool:

@@ -40,13 +40,14 @@ from __future__ import annotations
 
 import functools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from brakectl.models.family import SpeedFamily
 from brakectl.models.state_family import StateFamily
 from brakectl.stability.certification import CertificationError
+from brakectl.stability.crossing_record import Crossing
 
 _ISOLATED = 1e6
 """Right-hand side weight of a crossing eigenvalue's row: its disc radius becomes second order."""
@@ -467,22 +468,10 @@ def axis_free(A: np.ndarray, eps: float) -> bool:
 
 
 @dataclass(frozen=True)
-class ScanCrossing:
-    """A crossing proven unique in ``[lo, hi]``: solved speed, frequency, mode shape, slope."""
-
-    speed: float
-    omega: float
-    v: np.ndarray
-    slope: float
-    lo: float
-    hi: float
-
-
-@dataclass(frozen=True)
 class Scan:
     """Result of :func:`certified_scan`."""
 
-    crossings: tuple[ScanCrossing, ...]
+    crossings: tuple[Crossing, ...]  # each with its bracket, slope and direction
     ends: tuple[int, int]  # unstable eigenvalues at lo and hi
     samples: int
 
@@ -504,7 +493,7 @@ def certified_scan(family: SpeedFamily | StateFamily, lo: float, hi: float, dive
         rotor's): :func:`origin_clear` certifies the speeds within :data:`ORIGIN_WINDOW` of
         it, the scan the rest.
     solve : callable
-        ``solve(speed0, omega0, v0) -> CrossingSolution | None`` (the crossing solver).
+        ``solve(speed0, omega0, v0) -> Crossing | None`` (the crossing solver).
 
     Raises
     ------
@@ -529,7 +518,7 @@ class _Cover:
         self.origins = sorted((s, sign) for s, sign in self.div if abs(sign) >= 2)
         self.solve = solve
         self.count = 0
-        self.found: list[ScanCrossing] = []
+        self.found: list[Crossing] = []
         self.guess = 0.05
 
     def sample(self, s, origin: int = 0):
@@ -662,8 +651,8 @@ class _Cover:
             others = S.count - sum(int(S.w[k].real > 0) for k in mine)
             below = others + (len(mine) if g < 0 else 0)
             above = others + (len(mine) if g > 0 else 0)
-            self.found.append(ScanCrossing(sol.speed, sol.omega, sol.v, g,
-                                           sol.speed - half, sol.speed + half))
+            self.found.append(replace(sol, bracket=(sol.speed - half, sol.speed + half))
+                              .directed(g))
             xs = sol.speed
             self.gap(a, xs - half, left, (xs - half, below + self.div_net(xs, xs - half), S),
                      depth + 1)
@@ -671,3 +660,27 @@ class _Cover:
                      depth + 1)
             return True
         return False
+
+
+def scan_crossings(family: SpeedFamily | StateFamily, lo: float, hi: float
+                    ) -> tuple[list[Crossing], tuple[int, int]]:
+    """Every crossing in ``[lo, hi]`` by :func:`certified_scan` with the divergences of
+    :mod:`brakectl.stability.divergence`, and the unstable counts at the ends.
+
+    The scan runs with one BLAS thread: its matrices (2n = 200 for a 100-DOF model) are too
+    small for threads to pay, and on a loaded machine OpenBLAS's waiting threads made the
+    ``disk_brake100`` scan 48 s instead of 0.9 s (2 cores, load 10).
+    """
+    from brakectl.models.family import one_blas_thread
+    from brakectl.stability.crossing import is_complex, solve_crossing
+    from brakectl.stability.divergence import divergences
+
+    with one_blas_thread():
+        divs = divergences(family, lo, hi)
+        scan = certified_scan(family, lo, hi, [c.value for c in divs],
+                              [c.signed_poles for c in divs],
+                              solve=lambda s0, w0, v0: solve_crossing(family, s0, w0, v0))
+    found = list(scan.crossings)
+    if is_complex(family):  # no mirror image: one pole crosses
+        found = [replace(c, poles=1) for c in found]
+    return found + divs, scan.ends

@@ -59,7 +59,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from brakectl.models.family import as_family, one_blas_thread
+from brakectl.models.contract import as_family
+from brakectl.models.family import one_blas_thread
 from brakectl.models.state_family import StateFamily, first_order
 
 RESIDUAL_TOL = 1e-12

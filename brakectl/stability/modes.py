@@ -30,7 +30,8 @@ from pathlib import Path
 
 import numpy as np
 
-from brakectl.models.family import SpeedFamily, as_family, check_speed_limits
+from brakectl.models.contract import as_family
+from brakectl.models.family import SpeedFamily, check_speed_limits
 from brakectl.models.params import Params
 from brakectl.results import ResultSequence, describe_model
 

@@ -26,7 +26,8 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from brakectl.models.family import SpeedFamily, as_family, check_speed_limits
+from brakectl.models.contract import as_family
+from brakectl.models.family import SpeedFamily, check_speed_limits
 from brakectl.models.params import Params
 from brakectl.models.state_family import StateFamily
 from brakectl.results import describe_model

@@ -57,6 +57,7 @@ from brakectl.models.family import (
 )
 from brakectl.models.reduction import UndampedModes, same_storage, undamped_modes
 from brakectl.stability.certification import CertificationError
+from brakectl.stability.crossing_record import Crossing
 
 TOL = 1e-12
 """Largest backward error ``|Q(lambda) x| / ((|lambda|^2 |M| + |lambda| |C| + |K|) |x|)``
@@ -89,23 +90,11 @@ the span, to rounding."""
 
 
 @dataclass(frozen=True)
-class ReducedCrossing:
-    """A crossing of the full model: speed, ``omega`` (0 for a divergence), full mode shape,
-    ``d Re lambda / d s`` and the full model's backward error there."""
-
-    speed: float
-    omega: float
-    v: np.ndarray
-    slope: float
-    backward_error: float
-
-
-@dataclass(frozen=True)
 class ReducedScan:
     """Result of :func:`reduced_scan`: the crossings, the unstable counts at the range ends,
     the final reduced family, its basis and the modes it started from."""
 
-    crossings: tuple[ReducedCrossing, ...]
+    crossings: tuple[Crossing, ...]  # of the full model, each with its backward error
     ends: tuple[int, int]
     reduced: SpeedFamily
     basis: np.ndarray
@@ -254,8 +243,8 @@ def _reduced_solution(red: SpeedFamily, s: float, omega: float, y0: np.ndarray):
 
     if omega > 0:
         sol = solve_crossing(red, s, omega, y0)
-        return None if sol is None else (sol.speed, sol.omega, sol.v)
-    from brakectl.stability.critical_speed import divergences
+        return None if sol is None else (sol.speed, sol.omega, sol.mode_shape)
+    from brakectl.stability.divergence import divergences
 
     near = [c for c in divergences(red, 0.5 * s, 2 * s)]
     if not near:
@@ -283,11 +272,8 @@ def reduced_scan(family: SpeedFamily, lo: float, hi: float, cutoff_hz: float) ->
         reduced model's and enlarging the basis does not remove the difference.
     """
     from brakectl.models.family import one_blas_thread
-    from brakectl.stability.critical_speed import (
-        check_damped,
-        check_no_rigid_body,
-        scan_crossings,
-    )
+    from brakectl.stability.interval_certificate import scan_crossings
+    from brakectl.stability.preconditions import check_damped, check_no_rigid_body
 
     with one_blas_thread():
         modes = undamped_modes(family, cutoff_hz)
@@ -308,9 +294,9 @@ def reduced_scan(family: SpeedFamily, lo: float, hi: float, cutoff_hz: float) ->
                 x = V @ y
                 eta = full.backward_error(1j * omega, c.speed, x)
                 if eta <= TOL:
-                    accepted.append(ReducedCrossing(
-                        c.speed, omega, x / np.linalg.norm(x),
-                        full.slope(1j * omega, c.speed, x), eta))
+                    accepted.append(Crossing(
+                        value=c.speed, omega=omega, mode_shape=x / np.linalg.norm(x),
+                        backward_error=eta).directed(full.slope(1j * omega, c.speed, x)))
                 else:
                     todo.append((c.speed, omega, x))
             poor = _poor_end_poles(red, V, full, (lo, hi))

@@ -26,14 +26,8 @@ from pathlib import Path
 import numpy as np
 
 from brakectl.models.brake import check_brake_parameter
-from brakectl.models.family import (
-    _CHUNK_BYTES,
-    SpeedFamily,
-    as_family,
-    batched_eigvals,
-    check_speed_limits,
-    parameter_unit,
-)
+from brakectl.models.contract import as_family, parameter_unit
+from brakectl.models.family import _CHUNK_BYTES, SpeedFamily, batched_eigvals, check_speed_limits
 from brakectl.models.params import Params
 from brakectl.models.state_family import StateFamily
 from brakectl.progress import progress as progress_bar

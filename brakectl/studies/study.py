@@ -38,11 +38,13 @@ from pathlib import Path
 
 import numpy as np
 
-from brakectl.models.family import SpeedFamily, as_family, batched_eigvals
+from brakectl.models.contract import as_family
+from brakectl.models.family import SpeedFamily, batched_eigvals
 from brakectl.models.params import Params, field_info
 from brakectl.progress import progress as progress_bar
 from brakectl.stability.certification import CertificationError
-from brakectl.stability.critical_speed import DESTABILISING, critical_speeds
+from brakectl.stability.critical_speed import critical_speeds
+from brakectl.stability.crossing_record import DESTABILISING
 from brakectl.stability.range import DEFAULT_RANGE, check_range
 from brakectl.studies.scatter import Scatter, load_scatter
 

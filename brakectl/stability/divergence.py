@@ -1,0 +1,112 @@
+"""Divergences: real poles through the origin, where ``det K(s) = 0`` (``det A(s) = 0`` for a
+first-order family), found exactly as eigenvalues of a companion pencil, and poles through
+the origin together (a pair of an isotropic rotor). Every engine takes them from here: the
+Hurwitz determinant and the interval scan count only pairs ``+-i omega``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import scipy.linalg
+
+from brakectl.models.family import SpeedFamily, polynomial_speeds
+from brakectl.models.state_family import StateFamily
+from brakectl.stability.crossing import eigenvalue_slope, is_complex
+from brakectl.stability.crossing_record import DESTABILISING, STABILISING, Crossing
+
+
+def unstable_count(family: SpeedFamily, s: float) -> int:
+    return int(np.sum(family.poles(s).real > 0))
+
+
+ORIGIN_RTOL = 1e-11
+"""Speeds of ``det K(s) = 0`` closer together than this (relative) are one event: as many
+poles at the origin at once (a pair through it, e.g. an isotropic rotor at its critical
+speed, where ``K(s)`` vanishes on a plane; ``det K`` touches zero, so its sign cannot tell)."""
+
+
+def divergences(family, lo, hi) -> list[Crossing]:
+    """Real eigenvalues through 0: speeds where ``det K(s) = 0``,
+    ``K(s) = Km1/s + K0 + s K1 + s^2 K2``.
+
+    ``s K(s) = Km1 + s K0 + s^2 K1 + s^3 K2`` is a matrix polynomial: every such ``s`` is an
+    eigenvalue of its companion pencil (:func:`~brakectl.models.family.polynomial_speeds`;
+    with ``K2`` alone, ``s^2`` of the pencil ``K0 v = -s^2 K2 v``), so all are found
+    at once however close two lie (a grid of ``det K`` signs misses a pair between two
+    samples, e.g. a narrow stable window). Each real one in range is kept where ``det K``
+    changes sign across it and polished by ``brentq``. ``K`` is constant for every brake.
+    Several at one speed (within :data:`ORIGIN_RTOL`, below the scan's
+    :data:`~brakectl.stability.interval_certificate.ORIGIN_WINDOW`) are poles through the
+    origin together (:func:`_origin_crossing`).
+
+    A first-order family (:class:`StateFamily`) has an eigenvalue at 0 where
+    ``det A(s) = 0``: the candidates are :meth:`StateFamily.singular_speeds`.
+    """
+    if is_complex(family):
+        return []  # no mirror image: a pole through 0 is a crossing like any other (scan)
+    if isinstance(family, StateFamily):
+        cands = family.singular_speeds()
+
+        def det(x):
+            return np.linalg.det(family.state_matrix(x))
+    else:
+        laurent_terms = np.any(family.Km1) or np.any(family.K1)
+        if not (laurent_terms or np.any(family.K2)):
+            return []
+        if laurent_terms:
+            cands = polynomial_speeds([family.Km1, family.K0, family.K1, family.K2])
+        else:
+            t = scipy.linalg.eigvals(family.K0, -family.K2)
+            t = t[np.isfinite(t)]
+            cands = np.sqrt(np.sort(t.real[(np.abs(t.imag) <= 1e-6 * np.abs(t))
+                                           & (t.real > 0)]))
+
+        def det(x):
+            return np.linalg.det(family.stiffness(x))
+    cands = cands[(cands >= lo) & (cands <= hi)]
+    if not cands.size:
+        return []
+    from scipy.optimize import brentq  # scipy.optimize costs ~0.2 s to import: only here
+
+    groups = np.split(cands, np.flatnonzero(np.diff(cands) > ORIGIN_RTOL * cands[1:]) + 1)
+    cands = np.array([g.mean() for g in groups])
+    out = []
+    for i, s0 in enumerate(cands):
+        others = np.abs(np.delete(cands, i) - s0)
+        d = min(1e-6 * s0, others.min() / 3 if len(others) else math.inf)
+        a, b = max(lo, s0 - d), min(hi, s0 + d)
+        if len(groups[i]) > 1:
+            out.extend(_origin_crossing(family, float(s0), len(groups[i]), a, b))
+            continue
+        if not det(a) * det(b) < 0:
+            continue  # a touching (double) root or a near-real complex pair: no crossing
+        s = brentq(det, a, b, xtol=1e-14, rtol=1e-14)
+        slope = float(eigenvalue_slope(family, 0.0, s).real)
+        out.append(Crossing(value=s, direction=DESTABILISING if slope > 0 else STABILISING,
+                            frequency_hz=0.0, growth_slope=slope))
+    return out
+
+
+def _origin_crossing(family, s0: float, r: int, a: float, b: float) -> list[Crossing]:
+    """The crossing of ``r`` poles at the origin at speed ``s0`` (``[a, b]`` around it holds
+    no other zero of ``det K``), or none where as many leave as enter.
+
+    Its direction is the change of the unstable count from ``a`` to ``b`` (a pair of an
+    isotropic rotor: +2, both poles at once; the scan or the Hurwitz count then checks it).
+    Its slope is first-order perturbation theory of the semisimple eigenvalue 0 of ``A(s0)``:
+    the poles leave the origin as ``lambda = (s - s0) mu`` with ``mu`` the eigenvalues of
+    ``(W^H Z)^-1 W^H A'(s0) Z``, ``Z`` and ``W`` its right and left null spaces.
+    """
+    net = unstable_count(family, b) - unstable_count(family, a)
+    if net == 0:
+        return []  # as many poles leave the right half-plane as enter it: a touch
+    U, _, Vh = np.linalg.svd(family.state_matrix(s0))
+    Z, W = Vh[-r:].conj().T, U[:, -r:]
+    mu = np.linalg.eigvals(np.linalg.solve(W.conj().T @ Z,
+                                           W.conj().T @ family.state_matrix_derivative(s0) @ Z))
+    along = mu.real[np.sign(mu.real) == np.sign(net)]
+    slope = float(along.mean()) if along.size else 0.0
+    return [Crossing(value=s0, direction=DESTABILISING if net > 0 else STABILISING,
+                     frequency_hz=0.0, growth_slope=slope, poles=abs(net))]

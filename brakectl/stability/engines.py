@@ -1,0 +1,254 @@
+"""The certified engines behind one interface, chosen from a table (as ``scipy.integrate``'s
+``solve_ivp`` picks its method by name).
+
+Each engine of :data:`ENGINES` says whether it can run a :class:`Problem` (``refusal``: the
+one-line reason it cannot), whether ``method="auto"`` picks it (``auto``), and runs it
+(``run``: the crossings, each a :class:`~brakectl.stability.crossing_record.Crossing`, and
+the unstable counts at the ends):
+
+============  ==========================================================================
+``hurwitz``   the exact Hurwitz count of a 2-DOF quadratic model, in the speed or in any
+              parameter (the pencil of a :class:`~brakectl.models.sweep.Sweep`)
+              (:mod:`brakectl.stability.hurwitz_crossings`)
+``reduced``   a large quadratic model on its modal basis, checked and repaired on the full
+              model (:mod:`brakectl.stability.reduced_scan`); auto above
+              :data:`REDUCE_ABOVE_DOF` DOFs with a cutoff
+``scan``      the certified interval scan of any family
+              (:mod:`brakectl.stability.interval_certificate`), the fallback
+============  ==========================================================================
+
+:func:`choose` is the one dispatcher of :func:`brakectl.critical_speeds` and
+:func:`brakectl.critical_values`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from brakectl.models.family import SpeedFamily
+from brakectl.models.state_family import StateFamily
+from brakectl.models.sweep import Sweep
+from brakectl.stability.certification import CertificationError
+from brakectl.stability.crossing import is_complex
+from brakectl.stability.crossing_record import Crossing
+from brakectl.stability.divergence import unstable_count
+
+REDUCE_ABOVE_DOF = 150
+"""``method="auto"`` takes the reduced path above this size when a band or cutoff is given
+(the dense scan of the 100-DOF ``disk_brake100`` takes about 1 s; of 400 DOF about a
+minute)."""
+
+
+@dataclass(frozen=True, eq=False)
+class Problem:
+    """What an engine runs on: a family in one variable ``s`` over ``[lo, hi]``.
+
+    For a speed sweep ``family`` is the model's speed family and ``s`` the speed; for a
+    sweep in another parameter ``sweep`` is set (its family, or its 2-DOF pencil, in the
+    engine variable; ``family`` then ``None`` for a pencil without one, e.g. ``alpha``) and
+    the engines return crossings in the parameter's values. ``cutoff_hz``: the reduced
+    path's modal cutoff, if any.
+    """
+
+    family: SpeedFamily | StateFamily | None
+    lo: float
+    hi: float
+    cutoff_hz: float | None = None
+    sweep: Sweep | None = None
+
+    @classmethod
+    def of_sweep(cls, sw: Sweep) -> Problem:
+        a, b = sw.variable_range
+        return cls(None if sw.pieces is not None else sw.family, a, b, sweep=sw)
+
+
+@dataclass(frozen=True)
+class Run:
+    """An engine's answer: the crossings, the unstable counts at the range ends (``None``:
+    to be counted on the family), the speeds where the count is to be checked as well (the
+    Hurwitz polynomial's touching roots), and the reduced path's scan (``details``)."""
+
+    crossings: tuple[Crossing, ...]
+    ends: tuple[int, int] | None
+    checkpoints: tuple[float, ...] = ()
+    details: object = None
+
+
+def _real_only(method: str, problem: Problem) -> str | None:
+    if problem.family is not None and is_complex(problem.family):
+        return (f"method={method!r} needs real matrices; a model with complex ones "
+                "(hysteretic damping) is certified by method='scan'")
+    return None
+
+
+class HurwitzEngine:
+    """The exact Hurwitz count of a 2-DOF quadratic model
+    (:mod:`~brakectl.stability.hurwitz_crossings`)."""
+
+    name = "hurwitz"
+
+    def refusal(self, problem: Problem) -> str | None:
+        return _real_only(self.name, problem)
+
+    def auto(self, problem: Problem) -> bool:
+        if problem.sweep is not None:
+            return problem.sweep.pieces is not None
+        fam = problem.family
+        return isinstance(fam, SpeedFamily) and not fam.is_complex and fam.n == 2
+
+    def run(self, problem: Problem) -> Run:
+        from brakectl.stability.hurwitz_crossings import hurwitz_crossings, pencil_crossings
+
+        if problem.sweep is not None:
+            crossings, ends = pencil_crossings(problem.sweep)
+            return Run(tuple(crossings), ends)
+        if isinstance(problem.family, StateFamily):
+            raise ValueError("the Hurwitz count needs a 2-DOF quadratic model; use "
+                             "method='scan' for a first-order family")
+        crossings, touches = hurwitz_crossings(problem.family, problem.lo, problem.hi)
+        return Run(tuple(crossings), None, tuple(touches))
+
+
+class ScanEngine:
+    """The certified interval scan of any family
+    (:mod:`~brakectl.stability.interval_certificate`)."""
+
+    name = "scan"
+
+    def refusal(self, problem: Problem) -> str | None:
+        return None
+
+    def auto(self, problem: Problem) -> bool:
+        return True
+
+    def run(self, problem: Problem) -> Run:
+        from brakectl.stability.interval_certificate import scan_crossings
+
+        if problem.sweep is not None:
+            return _scan_sweep(problem.sweep)
+        crossings, ends = scan_crossings(problem.family, problem.lo, problem.hi)
+        return Run(tuple(crossings), ends)
+
+
+class ReducedEngine:
+    """A large quadratic model on its modal basis, checked on the full model
+    (:mod:`~brakectl.stability.reduced_scan`)."""
+
+    name = "reduced"
+
+    def refusal(self, problem: Problem) -> str | None:
+        return _real_only(self.name, problem)
+
+    def auto(self, problem: Problem) -> bool:
+        fam = problem.family
+        return (problem.sweep is None and isinstance(fam, SpeedFamily) and not fam.is_complex
+                and fam.n > REDUCE_ABOVE_DOF and problem.cutoff_hz is not None)
+
+    def run(self, problem: Problem) -> Run:
+        if not isinstance(problem.family, SpeedFamily):
+            raise ValueError("method='reduced' needs a quadratic model (a SpeedFamily); a "
+                             "first-order family is scanned whole (method='scan')")
+        if problem.cutoff_hz is None:
+            raise ValueError("method='reduced' needs a cutoff_hz (the highest undamped mode "
+                             "kept) or a frequency_band (the cutoff is then twice its upper "
+                             "end)")
+        from brakectl.stability.reduced_scan import reduced_scan
+
+        scan = reduced_scan(problem.family, problem.lo, problem.hi, problem.cutoff_hz)
+        return Run(scan.crossings, scan.ends, details=scan)
+
+
+ENGINES = {e.name: e for e in (HurwitzEngine(), ScanEngine(), ReducedEngine())}
+"""The engines by the name ``method=`` takes."""
+AUTO_ORDER = ("hurwitz", "reduced", "scan")
+"""``method="auto"``: the first engine of these whose ``auto`` accepts the problem."""
+
+
+def choose(method: str, problem: Problem):
+    """The engine ``method`` names (``"auto"``: by :data:`AUTO_ORDER`), or a one-line
+    ``ValueError``: an unknown method, or one that cannot run this problem."""
+    if method == "auto":
+        return next(ENGINES[k] for k in AUTO_ORDER if ENGINES[k].auto(problem))
+    if method not in ENGINES:
+        raise ValueError(f"method must be 'auto', 'hurwitz', 'scan' or 'reduced', got "
+                         f"{method!r}")
+    engine = ENGINES[method]
+    reason = engine.refusal(problem)
+    if reason is not None:
+        raise ValueError(reason)
+    return engine
+
+
+def account(family, crossings, lo: float, hi: float, ends=None, checkpoints=(),
+            unit: str = "rad/s") -> tuple[list[Crossing], tuple[int, int]]:
+    """The crossings sorted, checked to account for the unstable poles.
+
+    The net count of crossings (:attr:`~brakectl.stability.crossing_record.Crossing.signed_poles`)
+    must turn the unstable-pole count at ``lo`` into the one at ``hi`` (``ends``, default
+    counted on ``family``), and give the count of the eigenvalues at every speed of
+    ``checkpoints`` (e.g. the Hurwitz polynomial's touching roots, where two crossings could
+    hide); else a :class:`CertificationError`.
+    """
+    crossings = sorted(crossings, key=lambda c: c.value)
+    if ends is None:
+        ends = (unstable_count(family, lo), unstable_count(family, hi))
+    if ends[0] + sum(c.signed_poles for c in crossings) != ends[1]:
+        raise CertificationError(
+            f"crossings found ({len(crossings)}) do not account for the unstable poles at the "
+            f"range ends ({ends[0]} at {lo:g}, {ends[1]} at {hi:g} {unit})"
+        )
+    for s in checkpoints:
+        expected = ends[0] + sum(c.signed_poles for c in crossings if c.value < s)
+        if unstable_count(family, s) != expected:
+            raise CertificationError(
+                f"near {s:.10g} rad/s the Hurwitz determinant only touches zero but the "
+                "eigenvalues show an unstable window there: two crossings closer together "
+                "than double precision resolves"
+            )
+    return crossings, tuple(int(e) for e in ends)
+
+
+def _scan_sweep(sw: Sweep) -> Run:
+    """The certified scan of the first-order family of a sweep in ``s``, mapped back to values.
+
+    As :func:`brakectl.critical_speeds` with ``method="scan"``, except the rigid-body test:
+    a vector in the null space of ``A(s)`` at every ``s`` is in that of ``A`` at the middle
+    of the range (or an end), so one SVD there (instead of that of the stacked terms,
+    :func:`~brakectl.stability.preconditions.rigid_body_modes`) clears the model when that
+    matrix is well away from singular; only otherwise the full test runs.
+    """
+    from brakectl.stability.interval_certificate import scan_crossings
+    from brakectl.stability.preconditions import RIGID_RTOL, check_no_rigid_body
+    from brakectl.stability.sweep_ends import check_not_at_ends, end_counts
+
+    end_counts(sw)  # no pole on the axis at an end (the scan's counts there are its own)
+    fam = sw.family
+    a, b = sw.variable_range
+    where = (f"{sw.name} swept as the variable s = ({sw.name} + {sw.shift:g}) / {sw.scale:g} "
+             "(its values shown as rad/s): ")
+    # |A(s) v| <= 2 |[A0; A1/a; b A2; b^2 A3] v| on [a, b]: a smallest singular value of
+    # A(s) at one s (the middle or an end) above 4 RIGID_RTOL times the stack's Frobenius
+    # norm (>= its largest singular value) leaves no vector the full test would count
+    stack = math.sqrt(sum(np.linalg.norm(X) ** 2 for X in
+                          (fam.A0, fam.A1 / a, b * fam.A2, b * b * fam.A3)))
+    cleared = any(np.linalg.svd(fam.state_matrix(x), compute_uv=False)[-1]
+                  > 4 * RIGID_RTOL * stack for x in (0.5 * (a + b), b, a))
+    if not cleared:
+        check_no_rigid_body(fam, a, b, where=where)
+    try:
+        crossings, ends = scan_crossings(fam, a, b)
+        crossings, ends = account(fam, crossings, a, b, ends=ends)
+    except np.linalg.LinAlgError as exc:
+        raise CertificationError(f"{where}a linear-algebra step failed ({exc})") from None
+    except CertificationError as exc:
+        raise CertificationError(f"{where}{exc}") from None
+    crossings = [replace(c, value=float(sw.value_of(c.value)), speed=sw.speed,
+                         growth_slope=c.growth_slope / sw.scale, name=sw.name, unit=sw.unit,
+                         bracket=None if c.bracket is None else
+                         tuple(float(sw.value_of(x)) for x in c.bracket))
+                 for c in crossings]
+    check_not_at_ends(sw, crossings)
+    return Run(tuple(crossings), ends)
