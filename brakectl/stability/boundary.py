@@ -57,6 +57,7 @@ from brakectl.stability.crossing import (
 )
 from brakectl.stability.crossing_record import DESTABILISING, STABILISING, Crossing
 from brakectl.stability.divergence import divergences
+from brakectl.stability.engines import Problem, choose
 from brakectl.stability.hurwitz import (
     characteristic_coefficients,
     family_arrays,
@@ -533,7 +534,8 @@ def stability_boundary(model: Params | SpeedFamily | StateFamily, name: str, val
         check_band(frequency_band)
     variants = [model.with_value(name, v) for v in vals]  # validates every value first
     base = _quadratic(as_family(model))
-    two_dof = isinstance(base, SpeedFamily) and base.n == 2 and not base.is_complex
+    # the engine table decides: where the Hurwitz count applies, the batched continuation
+    two_dof = choose("auto", Problem(base, lo, hi)).name == "hurwitz"
     results: list[CriticalSpeeds] = []
     chunk_size = _CHUNK if two_dof else 1
     with progress_bar(total=len(variants), desc=f"boundary over {name}", unit="pt",

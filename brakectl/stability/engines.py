@@ -211,14 +211,26 @@ def account(family, crossings, lo: float, hi: float, ends=None, checkpoints=(),
     return crossings, tuple(int(e) for e in ends)
 
 
+def _cleared(fam: StateFamily, a: float, b: float, rtol: float) -> bool:
+    """``|A(s) v| <= 2 |[A0; A1/a; b A2; b^2 A3] v|`` on ``[a, b]``: a smallest singular value
+    of ``A(s)`` at one ``s`` (the middle or an end) above ``4 rtol`` times the stack's
+    Frobenius norm (``>=`` its largest singular value) leaves no vector the full rigid-body
+    test would count."""
+    stack = math.sqrt(sum(np.linalg.norm(X) ** 2 for X in
+                          (fam.A0, fam.A1 / a, b * fam.A2, b * b * fam.A3)))
+    return any(np.linalg.svd(fam.state_matrix(x), compute_uv=False)[-1] > 4 * rtol * stack
+               for x in (0.5 * (a + b), b, a))
+
+
 def _scan_sweep(sw: Sweep) -> Run:
     """The certified scan of the first-order family of a sweep in ``s``, mapped back to values.
 
     As :func:`brakectl.critical_speeds` with ``method="scan"``, except the rigid-body test:
-    a vector in the null space of ``A(s)`` at every ``s`` is in that of ``A`` at the middle
-    of the range (or an end), so one SVD there (instead of that of the stacked terms,
-    :func:`~brakectl.stability.preconditions.rigid_body_modes`) clears the model when that
-    matrix is well away from singular; only otherwise the full test runs.
+    a vector in the null space of ``A(s)`` at every ``s`` is in that of
+    ``A`` at the middle of the range (or an end), so one SVD there (instead of that of the
+    stacked terms, :func:`~brakectl.stability.preconditions.rigid_body_modes`) clears the
+    model when that matrix is well away from singular (:func:`_cleared`); only otherwise the
+    full test runs.
     """
     from brakectl.stability.interval_certificate import scan_crossings
     from brakectl.stability.preconditions import RIGID_RTOL, check_no_rigid_body
@@ -229,14 +241,7 @@ def _scan_sweep(sw: Sweep) -> Run:
     a, b = sw.variable_range
     where = (f"{sw.name} swept as the variable s = ({sw.name} + {sw.shift:g}) / {sw.scale:g} "
              "(its values shown as rad/s): ")
-    # |A(s) v| <= 2 |[A0; A1/a; b A2; b^2 A3] v| on [a, b]: a smallest singular value of
-    # A(s) at one s (the middle or an end) above 4 RIGID_RTOL times the stack's Frobenius
-    # norm (>= its largest singular value) leaves no vector the full test would count
-    stack = math.sqrt(sum(np.linalg.norm(X) ** 2 for X in
-                          (fam.A0, fam.A1 / a, b * fam.A2, b * b * fam.A3)))
-    cleared = any(np.linalg.svd(fam.state_matrix(x), compute_uv=False)[-1]
-                  > 4 * RIGID_RTOL * stack for x in (0.5 * (a + b), b, a))
-    if not cleared:
+    if not _cleared(fam, a, b, RIGID_RTOL):
         check_no_rigid_body(fam, a, b, where=where)
     try:
         crossings, ends = scan_crossings(fam, a, b)
