@@ -257,9 +257,10 @@ def critical_speeds(model: Params | SpeedFamily | StateFamily, speed_range=DEFAU
     speed_range : (float, float)
         ``(lo, hi)`` in rad/s, ``0 < lo < hi``.
     method : {"auto", "hurwitz", "scan", "reduced"}
-        ``auto`` uses the exact Hurwitz count for 2-DOF quadratic models; for a quadratic
-        model of more than :data:`REDUCE_ABOVE_DOF` DOFs with a band or a cutoff, the
-        reduced path; the certified interval scan
+        The engine of :data:`brakectl.stability.engines.ENGINES` by name; ``auto`` uses
+        the exact Hurwitz count for 2-DOF quadratic models; for a quadratic model of more
+        than :data:`~brakectl.stability.engines.REDUCE_ABOVE_DOF` DOFs with a band or a
+        cutoff, the reduced path; the certified interval scan
         (:mod:`brakectl.stability.interval_certificate`) else. A first-order family is
         scanned unless it is a closed loop with a static controller
         (``ClosedLoop.second_order()``), which is quadratic again (also for ``reduced``,
@@ -274,8 +275,9 @@ def critical_speeds(model: Params | SpeedFamily | StateFamily, speed_range=DEFAU
     cutoff_hz : float, optional
         Highest undamped mode (Hz) of the reduced path's modal basis; default twice the
         band's upper end. Not used by ``method="auto"`` for a model of at most
-        :data:`REDUCE_ABOVE_DOF` DOF or a first-order family (scanned whole, exactly; the
-        CLI says so on stderr); ``method="reduced"`` uses it whatever the size.
+        :data:`~brakectl.stability.engines.REDUCE_ABOVE_DOF` DOF or a first-order family
+        (scanned whole, exactly; the CLI says so on stderr); ``method="reduced"`` uses it
+        whatever the size.
 
     Returns
     -------
