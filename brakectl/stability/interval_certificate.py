@@ -577,7 +577,7 @@ class _Cover:
             self.gap(start, a - self.radius(S1), left, (a, S1.count, S1), 0)
             left, start = (b, S2.count, S2), b + self.radius(S2)
         self.gap(start, hi - hb, left, (hi, Sb.count, Sb), 0)
-        found = sorted(self.found, key=lambda c: c.speed)
+        found = sorted(self.found, key=lambda c: c.value)
         return Scan(tuple(found), (Sa.count, Sb.count), self.count)
 
     def gap(self, a, b, left, right, depth):
@@ -634,9 +634,9 @@ class _Cover:
     def try_crossing(self, a, b, left, right, depth) -> bool:
         for s0, w0, v0 in self.seeds(a, b, (left[2], right[2])):
             sol = self.solve(s0, w0, v0)
-            if sol is None or not a < sol.speed < b:
+            if sol is None or not a < sol.value < b:
                 continue
-            S = self.sample(sol.speed)
+            S = self.sample(sol.value)
             i = int(np.argmin(np.abs(S.w - 1j * sol.omega)))
             mine = [i]
             if S.mirror:  # and its mirror image, crossing with it
@@ -651,9 +651,9 @@ class _Cover:
             others = S.count - sum(int(S.w[k].real > 0) for k in mine)
             below = others + (len(mine) if g < 0 else 0)
             above = others + (len(mine) if g > 0 else 0)
-            self.found.append(replace(sol, bracket=(sol.speed - half, sol.speed + half))
+            self.found.append(replace(sol, bracket=(sol.value - half, sol.value + half))
                               .directed(g))
-            xs = sol.speed
+            xs = sol.value
             self.gap(a, xs - half, left, (xs - half, below + self.div_net(xs, xs - half), S),
                      depth + 1)
             self.gap(xs + half, b, (xs + half, above + self.div_net(xs, xs + half), S), right,
