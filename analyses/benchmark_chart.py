@@ -33,7 +33,7 @@ from pathlib import Path
 import numpy as np
 
 import brakectl
-from brakectl.models.family import as_family
+from brakectl.models.contract import as_family
 
 ROUNDS = 3
 GRIDS = (50, 200, 800)

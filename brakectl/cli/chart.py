@@ -30,7 +30,7 @@ def _axis_arg(text: str) -> tuple[str, str, str]:
 
 
 def _axis(model, spec, option: str) -> tuple[str, float, float]:
-    from brakectl.models.family import parameter_unit
+    from brakectl.models.contract import parameter_unit
     from brakectl.models.paramfile import parse_angle
 
     name, lo, hi = spec

@@ -52,7 +52,8 @@ from pathlib import Path
 
 import numpy as np
 
-from brakectl.models.family import as_family, batched_eigvals, parameter_unit
+from brakectl.models.contract import as_family, parameter_unit
+from brakectl.models.family import batched_eigvals
 from brakectl.models.sweep import depends_on_speed
 from brakectl.results import count, describe_model
 from brakectl.stability.certification import CertificationError

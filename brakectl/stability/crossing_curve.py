@@ -37,7 +37,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from brakectl.models.family import as_family
+from brakectl.models.contract import as_family
 
 SPEED = "speed"
 """The name of the disc speed as an axis of the plane."""
