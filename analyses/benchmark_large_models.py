@@ -3,7 +3,7 @@
 Every method returns the crossings in a speed range:
 
 * brakectl: ``critical_speeds`` — for the small models the certified interval scan
-  (:mod:`brakectl.stability.interval_certificate`); for the large ones (``--large``) the
+  (:mod:`brakectl.stability.engines.interval_certificate`); for the large ones (``--large``) the
   reduced-model path (``frequency_band=`` given, more than 150 DOF: modal basis below twice the
   band's upper end, certified scan of the reduced model, every crossing repaired on the full
   model);
@@ -55,9 +55,9 @@ import brakectl
 from brakectl.models.family import SpeedFamily
 from brakectl.stability.certification import CertificationError
 from brakectl.stability.crossing_record import Crossing
-from brakectl.stability.divergence import divergences
-from brakectl.stability.hurwitz_crossings import _solve_in_bracket
-from brakectl.stability.interval_certificate import axis_free
+from brakectl.stability.engines.divergence import divergences
+from brakectl.stability.engines.hurwitz_crossings import _solve_in_bracket
+from brakectl.stability.engines.interval_certificate import axis_free
 
 OUT = Path(__file__).parent / "out"
 DISK_BRAKE = Path("/work/shared/data/nlevp/disk_brake100.mat")

@@ -62,14 +62,14 @@ class Bug:
     """Why this edit changes neither an answer nor a bound (an equivalent mutant), if so."""
 
 
-IC = "brakectl/stability/interval_certificate.py"
-HW = "brakectl/stability/hurwitz.py"
-HC = "brakectl/stability/hurwitz_crossings.py"
-EN = "brakectl/stability/engines.py"
+IC = "brakectl/stability/engines/interval_certificate.py"
+HW = "brakectl/stability/engines/hurwitz.py"
+HC = "brakectl/stability/engines/hurwitz_crossings.py"
+EN = "brakectl/stability/engines/table.py"
 REC = "brakectl/stability/crossing_record.py"
-CR = "brakectl/stability/crossing.py"
+CR = "brakectl/stability/engines/crossing.py"
 RD = "brakectl/models/reduction.py"
-RS = "brakectl/stability/reduced_scan.py"
+RS = "brakectl/stability/engines/reduced_scan.py"
 BD = "brakectl/stability/boundary.py"
 
 BUGS: tuple[Bug, ...] = (

@@ -126,7 +126,7 @@ def test_matplotlib_only_in_the_plot_package():
 
 
 def test_compute_rooms_import_plot_only_when_plotting():
-    # import brakectl.stability.pole_map must not load matplotlib: plot/ is imported at
+    # import brakectl.stability.poles.pole_map must not load matplotlib: plot/ is imported at
     # module level only by the rooms the table allows (report)
     for name, imports in IMPORTS.items():
         room = _room(name)

@@ -95,8 +95,8 @@ def test_a_newton_jump_to_the_neighbour_crossing_is_refused(near_fold, monkeypat
 def test_the_planted_jump_passes_every_check_but_the_bracket(near_fold):
     """The planted answer is a genuine crossing of the member: residual, eigenvalue and the
     sign change of D3 across it hold, so only its bracket can refuse it."""
-    from brakectl.stability.crossing import crossing_residual, residual_scale
-    from brakectl.stability.hurwitz import family_arrays, hurwitz_numerator, polyval
+    from brakectl.stability.engines.crossing import crossing_residual, residual_scale
+    from brakectl.stability.engines.hurwitz import family_arrays, hurwitz_numerator, polyval
 
     k, point, ref = near_fold
     second = ref[1]

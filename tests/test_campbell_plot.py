@@ -19,7 +19,7 @@ from two_mode_model import family
 
 import brakectl
 from brakectl.plot.poles import plot_campbell
-from brakectl.stability.pole_map import PoleMap
+from brakectl.stability.poles.pole_map import PoleMap
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402

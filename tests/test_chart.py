@@ -27,7 +27,7 @@ import reference_crossings as ref
 
 import brakectl
 from brakectl.stability.certification import CertificationError
-from brakectl.stability.crossing_curve import Plane, Tracer
+from brakectl.stability.engines.crossing_curve import Plane, Tracer
 
 PAPER = {k: getattr(brakectl.preset("paper").brake, k) for k in ref.BRAKE_KEYS}
 

@@ -130,7 +130,7 @@ def test_modes_of_a_complex_model_are_every_pole():
     assert np.max(np.min(np.abs(got[:, None] - w[None, :]), axis=1)) <= 1e-12 * np.abs(w).max()
     assert len(m.unstable) == int(np.sum(w.real > 0)) > 0
     assert sorted(np.sign([x.frequency_hz for x in m.modes])) == [-1, -1, 1, 1]
-    from brakectl.stability.least_stable import least_stable_poles
+    from brakectl.stability.poles.least_stable import least_stable_poles
 
     with pytest.raises(ValueError, match="least stable poles need real matrices"):
         least_stable_poles(fam, np.array([1.0, 2.0]), 2)

@@ -18,8 +18,8 @@ from reference_crossings import reference_crossings, state_matrix
 
 import brakectl
 from brakectl.stability import crossing
-from brakectl.stability.crossing import solve_crossing
-from brakectl.stability.hurwitz_crossings import _verified
+from brakectl.stability.engines.crossing import solve_crossing
+from brakectl.stability.engines.hurwitz_crossings import _verified
 
 
 @pytest.fixture(scope="module")

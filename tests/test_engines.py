@@ -1,8 +1,8 @@
-"""The engine table (:mod:`brakectl.stability.engines`): every engine hands back the one
+"""The engine table (:mod:`brakectl.stability.engines.table`): every engine hands back the one
 crossing record, and two engines that both apply to a model give the same crossings.
 
 References: the exact Hurwitz count of the 2-DOF paper brake (its determinant, a polynomial
-in the speed or in ``mu``, :mod:`brakectl.stability.hurwitz`) against the certified interval
+in the speed or in ``mu``, :mod:`brakectl.stability.engines.hurwitz`) against the certified interval
 scan (eigenvalue enclosures of the state matrix, a different algorithm) on the same model;
 the reduced path (a modal basis checked on the full model) against both on the same brake.
 """
@@ -13,7 +13,7 @@ import pytest
 
 import brakectl
 from brakectl.stability.crossing_record import Crossing
-from brakectl.stability.engines import ENGINES, Problem, choose
+from brakectl.stability.engines.table import ENGINES, Problem, choose
 
 
 def _same(a, b, tol=1e-9):

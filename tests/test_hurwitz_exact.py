@@ -9,7 +9,7 @@ import pytest
 from reference_crossings import char_coefficients, hurwitz_d3
 
 import brakectl
-from brakectl.stability.hurwitz import (
+from brakectl.stability.engines.hurwitz import (
     ENTRY_RTOL,
     ExactRoot,
     exact_numerator,

@@ -1,10 +1,11 @@
 """The bounds of the certified interval scan, each against a direct computation of what it bounds.
 
-``brakectl.stability.interval_certificate`` proves statements about whole speed intervals from
-one eigen-decomposition; each statement is checked here on samples where the bound is nearly
-tight, against dense numpy eigenvalues (or the exact projected matrix ``X^-1 A(s) X``) at many
-speeds, real and complex. The state matrices are built here from the family's matrices
-(``[[0, I], [-M^-1 K(s), -M^-1 C(s)]]``, or ``A0 + A1/s + s A2 + s^2 A3``), not by the module.
+``brakectl.stability.engines.interval_certificate`` proves statements about whole speed
+intervals from one eigen-decomposition; each statement is checked here on samples where the
+bound is nearly tight, against dense numpy eigenvalues (or the exact projected matrix
+``X^-1 A(s) X``) at many speeds, real and complex. The state matrices are built here from the
+family's matrices (``[[0, I], [-M^-1 K(s), -M^-1 C(s)]]``, or ``A0 + A1/s + s A2 + s^2 A3``),
+not by the module.
 
 Models:
 

@@ -141,7 +141,7 @@ def test_crossing_solver_of_either_symbol_kind_finds_the_blocks_exact_crossing(n
     """``solve_crossing`` from a seed 1 % off lands on the mpmath Hurwitz crossing of a block
     hidden in a congruence-mixed family, with the SX graph (small n) and the MX graph (large n).
     """
-    from brakectl.stability.crossing import SX_MAX_N, solve_crossing
+    from brakectl.stability.engines.crossing import SX_MAX_N, solve_crossing
 
     family = hidden_family([params_of(v, m) for v, m in BLOCKS], n_damped=n_damped, seed=3)
     assert (family.n <= SX_MAX_N) == (n_damped == 4)

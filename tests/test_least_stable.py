@@ -1,6 +1,6 @@
 """The k least stable modes over speed (``pole_map(model, speeds, modes=k)``).
 
-References, all independent of ``brakectl.stability.least_stable``:
+References, all independent of ``brakectl.stability.poles.least_stable``:
 
 - closed-form roots of decoupled 1-DOF oscillators ``lambda^2 + c(s) lambda + k = 0``
   (hidden by a random congruence, which leaves the poles unchanged), two of them with

@@ -136,7 +136,7 @@ def test_an_instability_above_the_cutoff_between_stable_ends_is_found(window_bra
 def test_the_count_check_refuses_when_the_basis_may_not_grow(window_brake, monkeypatch):
     """With a single scan allowed the basis cannot be enlarged: the count check is what
     refuses, in one line that says what to do."""
-    import brakectl.stability.reduced_scan as reduced_scan
+    import brakectl.stability.engines.reduced_scan as reduced_scan
 
     monkeypatch.setattr(reduced_scan, "_MAX_ROUNDS", 1)
     p, _ = window_brake
@@ -162,7 +162,7 @@ def test_above_500_dof_the_poles_near_the_cutoff_are_counted(window_brake):
 def test_poles_near_a_shift_against_numpy_eigenvalues(window_brake):
     """The full model's poles nearest a shift on the axis (shift-invert Arnoldi through one
     LU of ``Q``) are the nearest of numpy's eigenvalues of the whole state matrix."""
-    from brakectl.stability.reduced_scan import _Full
+    from brakectl.stability.engines.reduced_scan import _Full
 
     p, _ = window_brake
     for sparse in (False, True):
@@ -214,7 +214,7 @@ def test_the_backward_error_is_tisseurs_on_any_vector(window_brake, sparse):
     """``_Full.backward_error`` (what the repair tolerance and the reported bound are measured
     in) against the formula evaluated here with numpy on random complex vectors and poles,
     away from any eigenvalue (so both are far above rounding)."""
-    from brakectl.stability.reduced_scan import _Full
+    from brakectl.stability.engines.reduced_scan import _Full
 
     p, _ = window_brake
     fam = mixed(p, 48, seed=3, sparse=sparse)
@@ -240,7 +240,7 @@ def test_checkpoints_cover_every_stretch_between_crossings(lo, hi, cuts):
     """The checkpoints' contract (docs/stability.md, "Large models"): both ends, at least
     two per decade (no gap wider than a factor 10^0.5), one strictly inside every stretch
     between neighbouring crossings, none within 1e-6 (relative) of a crossing."""
-    from brakectl.stability.reduced_scan import checkpoints
+    from brakectl.stability.engines.reduced_scan import checkpoints
 
     got = checkpoints(lo, hi, cuts)
     assert got == sorted(got) and got[0] == lo and got[-1] == hi

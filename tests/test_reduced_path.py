@@ -18,7 +18,7 @@ from hidden_blocks import NAMES
 import brakectl
 from brakectl.cli import main
 from brakectl.models.reduction import _count_below, undamped_modes
-from brakectl.stability.divergence import divergences
+from brakectl.stability.engines.divergence import divergences
 
 
 def _coupled_with_divergence(seed=3, s_div=500.0, w_div=2 * math.pi * 1500, n_stiff=0):
@@ -184,7 +184,7 @@ def test_lanczos_with_negative_stiffness_modes_against_closed_form():
 def test_enrich_keeps_a_direction_down_to_rounding_and_drops_one_in_the_span():
     """``_enrich`` against explicit linear algebra: a vector in the span adds nothing; one
     with a 1e-10 component out of the span adds exactly that direction (M-normalised)."""
-    from brakectl.stability.reduced_scan import _enrich
+    from brakectl.stability.engines.reduced_scan import _enrich
 
     rng = np.random.default_rng(0)
     n = 50

@@ -96,7 +96,7 @@ def test_six_dof_hidden_free_mode_is_refused(method):
 
 def test_reduced_scan_itself_refuses_a_free_mode_of_its_basis():
     """Above RIGID_DENSE_MAX_DOF only the reduced path checks: its basis holds the 0 Hz mode."""
-    from brakectl.stability.reduced_scan import reduced_scan
+    from brakectl.stability.engines.reduced_scan import reduced_scan
 
     with pytest.raises(CertificationError, match="1 rigid-body mode"):
         reduced_scan(_family(_six_dof()), *RANGE, cutoff_hz=50.0)

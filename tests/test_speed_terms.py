@@ -186,7 +186,7 @@ def test_divergence_of_a_laurent_stiffness():
 def test_pencil_hurwitz_against_numpy_characteristic_polynomials():
     """Any polynomial pencil in ``t`` (M varying too): ``a_k(t)`` vs ``det M(t) *
     numpy.poly(A(t))`` and ``D3`` from those numbers."""
-    from brakectl.stability.hurwitz import pencil_hurwitz, polyval
+    from brakectl.stability.engines.hurwitz import pencil_hurwitz, polyval
 
     rng = np.random.default_rng(3)
     L = 3

@@ -51,7 +51,7 @@ def test_critical_speed_command_needs_only_casadi():
 
 def test_crossing_module_defers_casadi():
     # no crossing solved, no casadi: importing the solver's module is light
-    mods = _modules_after("import brakectl.stability.crossing, brakectl.stability.boundary")
+    mods = _modules_after("import brakectl.stability.engines.crossing, brakectl.stability.boundary")
     assert _heavy(mods) == []
 
 

@@ -19,7 +19,7 @@ from brakectl.cli.arguments import (
 
 
 def _cmd_modes(args) -> int:
-    from brakectl.stability.modal import modal_table
+    from brakectl.stability.poles.modal import modal_table
 
     table = modal_table(params_from(args), args.speed)
     if args.json:

@@ -18,8 +18,8 @@ def _two_speeds(text: str) -> tuple[float, float]:
 
 
 def _cmd_mac(args) -> int:
-    from brakectl.stability.mac import mac
-    from brakectl.stability.modes import modes
+    from brakectl.stability.poles.mac import mac
+    from brakectl.stability.poles.modes import modes
 
     model = model_from(args)
     check_outputs(args)

@@ -49,7 +49,7 @@ def _cmd_poles(args) -> int:
     if args.modes is None:
         poles = as_family(model).poles(args.speed)
     else:  # the --modes least stable (Im >= 0), verified subspace poles or dense ones
-        from brakectl.stability.pole_map import pole_map
+        from brakectl.stability.poles.pole_map import pole_map
 
         poles = pole_map(model, [args.speed], modes=args.modes).poles[0]
     poles = sorted(poles, key=(lambda z: (-z.imag, -z.real)) if args.modes is None

@@ -1,7 +1,7 @@
 """The crossing equations with the model parameters as further unknowns (CasADi).
 
 ``F(x, theta) = 0`` with ``x = (s, omega, Re v, Im v)`` are the equations of
-:func:`brakectl.stability.crossing.crossing_equations` with the matrices as expressions of
+:func:`brakectl.stability.engines.crossing.crossing_equations` with the matrices as expressions of
 the parameters ``theta`` (:mod:`brakectl.design.space`). Two CasADi objects are built
 from them, each once per model kind and size:
 
@@ -24,7 +24,7 @@ from them, each once per model kind and size:
 from __future__ import annotations
 
 from brakectl.design.space import BRAKE_FIELDS, DesignSpace
-from brakectl.stability.crossing import crossing_equations
+from brakectl.stability.engines.crossing import crossing_equations
 
 CONSTRAINTS = {"braking_torque": "mu N0 r (N m), per contact pair"}
 """Engineering constraints of the brake (inequalities on functions of the fields)."""

@@ -163,7 +163,7 @@ class _Start:
 
 
 def _start(space: DesignSpace, start: Candidate, box: dict) -> _Start:
-    from brakectl.stability.crossing import null_vectors, qep_matrix, residual_scale
+    from brakectl.stability.engines.crossing import null_vectors, qep_matrix, residual_scale
 
     crossing = start.critical_crossing()
     family = as_family(start.result.model)

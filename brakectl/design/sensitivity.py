@@ -156,7 +156,7 @@ def crossing_derivatives(space, speed: float, omega: float, v: np.ndarray,
         If the crossing sits on a fold (``dF/dx`` singular: the derivative is unbounded).
     """
     from brakectl.design.equations import jacobians
-    from brakectl.stability.crossing import residual_scale
+    from brakectl.stability.engines.crossing import residual_scale
 
     v = v / np.linalg.norm(v)
     x = np.concatenate([[speed, omega], v.real, v.imag])
@@ -201,7 +201,7 @@ def sensitivity(model: Params | SpeedFamily, speed_range=DEFAULT_RANGE) -> Sensi
     ['I_D1', 'I_D2']
     """
     from brakectl.stability.critical_speed import critical_speeds
-    from brakectl.stability.crossing import null_vectors, qep_matrix
+    from brakectl.stability.engines.crossing import null_vectors, qep_matrix
 
     space = design_space(model)
     cs = critical_speeds(model, speed_range)

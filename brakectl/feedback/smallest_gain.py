@@ -3,7 +3,7 @@
 Velocity feedback ``M = -t G q_dot`` with a fixed gain pattern ``G = diag(direction)`` (the
 tilt rate ``q_i_dot`` drives the moment ``M_i``) and a scalar size ``t >= 0``. The closed loop
 is ``A(s; t) = A(s; 0) + t dA``. Its crossings ``(A(s; t) - i omega I) v = 0``, ``c^H v = 1``
-(:func:`brakectl.stability.crossing.state_crossing_equations`) form curves in the
+(:func:`brakectl.stability.engines.crossing.state_crossing_equations`) form curves in the
 ``(t, s)`` plane; more feedback removes the unstable speeds, so the smallest ``t`` that leaves
 no crossing in ``[lo, hi]`` is the largest ``t`` on those curves with ``lo <= s <= hi``:
 
@@ -34,7 +34,7 @@ import numpy as np
 
 from brakectl.feedback.closed_loop import ClosedLoop, closed_loop
 from brakectl.stability.critical_speed import CriticalSpeeds, critical_speeds
-from brakectl.stability.crossing import (
+from brakectl.stability.engines.crossing import (
     null_vectors,
     pack_parameters,
     qep_matrix,

@@ -6,7 +6,7 @@ projected onto the undamped modes of ``(sym K0, M)`` below the cutoff
 (:meth:`brakectl.SpeedFamily.project`), and the small reduced family is analysed instead.
 The speed dependence stays exact (every matrix is projected, so the reduced family is again
 ``lambda^2 M_r + lambda C_r(s) + K_r(s)``); only the truncation of modes above the cutoff is an
-approximation, which :mod:`brakectl.stability.reduced_scan` checks and repairs on the full
+approximation, which :mod:`brakectl.stability.engines.reduced_scan` checks and repairs on the full
 model.
 
 How many modes lie below the cutoff is not left to the eigensolver: it is the number of

@@ -53,9 +53,9 @@ from brakectl.report.pdf import to_pdf
 from brakectl.results import count
 from brakectl.stability.boundary import stability_boundary
 from brakectl.stability.critical_speed import critical_speeds
-from brakectl.stability.modal import modal_table
-from brakectl.stability.modes import modes
-from brakectl.stability.pole_map import pole_map
+from brakectl.stability.poles.modal import modal_table
+from brakectl.stability.poles.modes import modes
+from brakectl.stability.poles.pole_map import pole_map
 from brakectl.stability.stability_map import stability_map
 
 ALPHA_NAMES = {ALPHAS[0]: "π/6", ALPHAS[1]: "π/4", ALPHAS[2]: "π/3", ALPHAS[3]: "π/2"}

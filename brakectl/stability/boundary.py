@@ -2,7 +2,7 @@
 
 The parameter (a field of the paper's brake or a named factor of any speed family, set
 with ``model.with_value``) steps through ``values``. For 2-DOF models all values are
-bracketed at once from their Hurwitz polynomials (:mod:`brakectl.stability.hurwitz`);
+bracketed at once from their Hurwitz polynomials (:mod:`brakectl.stability.engines.hurwitz`);
 brackets of neighbouring values are chained into branches, and each branch is one CasADi
 ``mapaccum`` call in which every Newton solve starts from the previous value's mode shape
 (continuation). Every solution is verified as
@@ -44,7 +44,8 @@ from brakectl.stability.critical_speed import (
     critical_speeds,
     restrict_to_band,
 )
-from brakectl.stability.crossing import (
+from brakectl.stability.crossing_record import DESTABILISING, STABILISING, Crossing
+from brakectl.stability.engines.crossing import (
     RESIDUAL_TOL,
     continuation_solver,
     crossing_residual,
@@ -55,22 +56,21 @@ from brakectl.stability.crossing import (
     residual_scale,
     unpack_solution,
 )
-from brakectl.stability.crossing_record import DESTABILISING, STABILISING, Crossing
-from brakectl.stability.divergence import divergences
-from brakectl.stability.engines import Problem, choose
-from brakectl.stability.hurwitz import (
+from brakectl.stability.engines.divergence import divergences
+from brakectl.stability.engines.hurwitz import (
     characteristic_coefficients,
     family_arrays,
     hurwitz_numerator,
     polyval,
 )
-from brakectl.stability.hurwitz_crossings import hurwitz_brackets
-from brakectl.stability.mac import mac_matrix
-from brakectl.stability.preconditions import (
+from brakectl.stability.engines.hurwitz_crossings import hurwitz_brackets
+from brakectl.stability.engines.preconditions import (
     RIGID_DENSE_MAX_DOF,
     check_damped,
     check_no_rigid_body,
 )
+from brakectl.stability.engines.table import Problem, choose
+from brakectl.stability.poles.mac import mac_matrix
 from brakectl.stability.range import DEFAULT_RANGE, check_range
 
 

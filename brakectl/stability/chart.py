@@ -13,7 +13,7 @@ How it works, and what is proven
    along any other parameter. Every crossing on a scan line is certified (found with its
    count of unstable poles checked at both ends of the line).
 2. **Continuation.** Each line crossing seeds the pseudo-arclength continuation of
-   :mod:`brakectl.stability.crossing_curve` in ``(x, y, omega, v)``, which follows the curve
+   :mod:`brakectl.stability.engines.crossing_curve` in ``(x, y, omega, v)``, which follows the curve
    through folds until it leaves the box or closes on itself; where it passes a scan line
    the point on the line is solved exactly.
 3. **Every line crossing lies on a traced curve, and every traced curve meets the lines
@@ -57,7 +57,7 @@ from brakectl.models.family import batched_eigvals
 from brakectl.models.sweep import depends_on_speed
 from brakectl.results import count, describe_model
 from brakectl.stability.certification import CertificationError
-from brakectl.stability.crossing_curve import SPEED, Hit, Plane, Tracer
+from brakectl.stability.engines.crossing_curve import SPEED, Hit, Plane, Tracer
 from brakectl.stability.range import check_range
 
 LINES = 5

@@ -1,11 +1,12 @@
 """Critical speeds: every crossing of an eigenvalue through the imaginary axis in a range.
 
 The front door of the speed sweep: it checks the model (damping, rigid-body modes:
-:mod:`brakectl.stability.preconditions`), lets :func:`brakectl.stability.engines.choose` pick
-the engine from its table (the exact Hurwitz count of a 2-DOF model,
-:mod:`brakectl.stability.hurwitz_crossings`; the certified interval scan of any model,
-:mod:`brakectl.stability.interval_certificate`; the reduced path of a large one,
-:mod:`brakectl.stability.reduced_scan`), and returns the engine's crossings (each a
+:mod:`brakectl.stability.engines.preconditions`), lets
+:func:`brakectl.stability.engines.table.choose` pick the engine from its table (the exact
+Hurwitz count of a 2-DOF model,
+:mod:`brakectl.stability.engines.hurwitz_crossings`; the certified interval scan of any model,
+:mod:`brakectl.stability.engines.interval_certificate`; the reduced path of a large one,
+:mod:`brakectl.stability.engines.reduced_scan`), and returns the engine's crossings (each a
 :class:`~brakectl.stability.crossing_record.Crossing`) once they account for the unstable
 poles at the range ends.
 
@@ -40,12 +41,12 @@ from brakectl.models.state_family import StateFamily
 from brakectl.results import ResultSequence, count, describe_model
 from brakectl.stability.certification import CertificationError
 from brakectl.stability.crossing_record import DESTABILISING, Crossing
-from brakectl.stability.engines import Problem, account, choose
-from brakectl.stability.preconditions import (
+from brakectl.stability.engines.preconditions import (
     RIGID_DENSE_MAX_DOF,
     check_damped,
     check_no_rigid_body,
 )
+from brakectl.stability.engines.table import Problem, account, choose
 from brakectl.stability.range import DEFAULT_RANGE, check_range
 
 
@@ -64,7 +65,7 @@ class CriticalSpeeds(ResultSequence):
         Number of poles with positive real part at the two ends of the range.
     method : {"hurwitz", "scan", "reduced"}
         How the crossings were found (``reduced``: on a modal basis checked on the full
-        model, :mod:`brakectl.stability.reduced_scan`).
+        model, :mod:`brakectl.stability.engines.reduced_scan`).
     model : Params, SpeedFamily or StateFamily
         The model that was analysed.
     frequency_band : (float, float) or None
@@ -257,16 +258,16 @@ def critical_speeds(model: Params | SpeedFamily | StateFamily, speed_range=DEFAU
     speed_range : (float, float)
         ``(lo, hi)`` in rad/s, ``0 < lo < hi``.
     method : {"auto", "hurwitz", "scan", "reduced"}
-        The engine of :data:`brakectl.stability.engines.ENGINES` by name; ``auto`` uses
+        The engine of :data:`brakectl.stability.engines.table.ENGINES` by name; ``auto`` uses
         the exact Hurwitz count for 2-DOF quadratic models; for a quadratic model of more
-        than :data:`~brakectl.stability.engines.REDUCE_ABOVE_DOF` DOFs with a band or a
+        than :data:`~brakectl.stability.engines.table.REDUCE_ABOVE_DOF` DOFs with a band or a
         cutoff, the reduced path; the certified interval scan
-        (:mod:`brakectl.stability.interval_certificate`) else. A first-order family is
+        (:mod:`brakectl.stability.engines.interval_certificate`) else. A first-order family is
         scanned unless it is a closed loop with a static controller
         (``ClosedLoop.second_order()``), which is quadratic again (also for ``reduced``,
         which needs a quadratic model). ``reduced`` analyses the
         model on its undamped modes below ``cutoff_hz``, with every crossing repaired and
-        checked on the full model (:mod:`brakectl.stability.reduced_scan`; what it proves
+        checked on the full model (:mod:`brakectl.stability.engines.reduced_scan`; what it proves
         and assumes is in ``docs/stability.md``).
     frequency_band : (float, float), optional
         ``(lo, hi)`` in Hz: report crossings and unstable poles of modes in this band only
@@ -275,7 +276,7 @@ def critical_speeds(model: Params | SpeedFamily | StateFamily, speed_range=DEFAU
     cutoff_hz : float, optional
         Highest undamped mode (Hz) of the reduced path's modal basis; default twice the
         band's upper end. Not used by ``method="auto"`` for a model of at most
-        :data:`~brakectl.stability.engines.REDUCE_ABOVE_DOF` DOF or a first-order family
+        :data:`~brakectl.stability.engines.table.REDUCE_ABOVE_DOF` DOF or a first-order family
         (scanned whole, exactly; the CLI says so on stderr); ``method="reduced"`` uses it
         whatever the size.
 
@@ -324,7 +325,7 @@ def critical_speeds(model: Params | SpeedFamily | StateFamily, speed_range=DEFAU
 
 def _reduced_result(model, family, lo, hi, cutoff_hz, band, engine) -> CriticalSpeeds:
     """:func:`critical_speeds` by the reduced engine
-    (:func:`brakectl.stability.reduced_scan.reduced_scan`)."""
+    (:func:`brakectl.stability.engines.reduced_scan.reduced_scan`)."""
     if (isinstance(family, SpeedFamily) and band is not None and cutoff_hz is not None
             and cutoff_hz < float(band[1])):
         raise ValueError(f"cutoff_hz = {cutoff_hz:g} Hz lies below the band's upper end "
@@ -345,7 +346,7 @@ def certified_result(family: SpeedFamily, crossings, speed_range, method: str,
                      ends: tuple[int, int] | None = None, checkpoints=(),
                      model=None) -> CriticalSpeeds:
     """The :class:`CriticalSpeeds` of ``crossings``, sorted and checked to account for the
-    unstable poles (:func:`brakectl.stability.engines.account`; ``model`` is what the
+    unstable poles (:func:`brakectl.stability.engines.table.account`; ``model`` is what the
     result names as analysed, default ``family``)."""
     lo, hi = speed_range
     crossings, ends = account(family, crossings, lo, hi, ends, checkpoints)

@@ -13,7 +13,7 @@ engine variable ``s = (value + shift) / scale``) and the certified engines of
   ``i omega`` there, and its real part changing sign across. For ``alpha`` the variable is
   ``t = tan(alpha/2)``;
 * any other model: the certified interval scan of the first-order family in ``s``
-  (:mod:`brakectl.stability.interval_certificate`), as for the speed;
+  (:mod:`brakectl.stability.engines.interval_certificate`), as for the speed;
 * ``name="speed"``: :func:`brakectl.critical_speeds` itself.
 
 In every case the net count of the crossings must turn the unstable poles at the range's
@@ -43,7 +43,7 @@ from brakectl.models.params import Params
 from brakectl.models.sweep import Sweep, check_name, depends_on_speed, sweep
 from brakectl.results import ResultSequence, count, describe_model
 from brakectl.stability.crossing_record import DESTABILISING, Crossing
-from brakectl.stability.engines import Problem, choose
+from brakectl.stability.engines.table import Problem, choose
 
 
 def _fmt(value: float, unit: str) -> str:

@@ -1,7 +1,7 @@
 """The crossing record: one eigenvalue through the imaginary axis, from solver to result.
 
 Every stage that finds a crossing hands on the same frozen :class:`Crossing`: the CasADi
-solver (:func:`brakectl.stability.crossing.solve_crossing`) creates it with the swept value,
+solver (:func:`brakectl.stability.engines.crossing.solve_crossing`) creates it with the swept value,
 ``omega``, the mode shape and its residual; the certified scan adds its bracket and the
 growth slope, the reduced path the full model's backward error, the engine the direction
 (each by :func:`dataclasses.replace`); :class:`~brakectl.CriticalSpeeds` and

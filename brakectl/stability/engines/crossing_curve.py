@@ -23,7 +23,7 @@ Newton steps use derivatives; every point is accepted on the residual of the exa
 Examples
 --------
 >>> import brakectl
->>> from brakectl.stability.crossing_curve import Plane
+>>> from brakectl.stability.engines.crossing_curve import Plane
 >>> plane = Plane(brakectl.preset("paper"), ("speed", 1.0, 100.0), ("mu", 0.0, 1.5))
 >>> plane.state_matrix(10.0, 0.3).shape
 (4, 4)

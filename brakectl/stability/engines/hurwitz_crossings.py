@@ -2,17 +2,17 @@
 in the speed or in any other parameter (a polynomial pencil), exactly.
 
 In the speed (:func:`hurwitz_crossings`): the Hurwitz determinant ``D3(s)`` is a rational
-function of the speed (:mod:`brakectl.stability.hurwitz`): crossings of a pair ``+-i omega``
+function of the speed (:mod:`brakectl.stability.engines.hurwitz`): crossings of a pair ``+-i omega``
 are exactly the sign changes of the polynomial ``s^6 D3(s)`` with ``a1/a3 > 0``, so its real
 roots give an exact count; where two of them nearly coincide (next to a fold) the window is
 decided in exact rational arithmetic, or refused (:func:`_window_crossings`). Each bracket
-seeds the CasADi Newton problem of :mod:`brakectl.stability.crossing`; a root is returned
+seeds the CasADi Newton problem of :mod:`brakectl.stability.engines.crossing`; a root is returned
 only after verification: it lies in its bracket, ``i omega`` is an eigenvalue of ``A(speed)``,
 and the real part of that eigenvalue changes sign across it.
 
 In another parameter (:func:`pencil_crossings`): the Hurwitz determinant of the pencil
 ``w(t) (lambda^2 M(t) + lambda C(t) + K(t))`` of a :class:`~brakectl.models.sweep.Sweep`
-(:func:`~brakectl.stability.hurwitz.pencil_hurwitz`), a polynomial in ``t``, counts every
+(:func:`~brakectl.stability.engines.hurwitz.pencil_hurwitz`), a polynomial in ``t``, counts every
 crossing of a pair ``+-i omega`` exactly, ``det K(t)`` every divergence; each root is polished
 on the eigenvalues and verified on the model's own matrices (``with_value``).
 """
@@ -28,10 +28,10 @@ from numpy.polynomial import polynomial as P
 from brakectl.models.family import SpeedFamily
 from brakectl.models.sweep import Sweep
 from brakectl.stability.certification import CertificationError
-from brakectl.stability.crossing import eigenvalue_slope, solve_crossing
 from brakectl.stability.crossing_record import DESTABILISING, STABILISING, Crossing
-from brakectl.stability.divergence import ORIGIN_RTOL, divergences
-from brakectl.stability.hurwitz import (
+from brakectl.stability.engines.crossing import eigenvalue_slope, solve_crossing
+from brakectl.stability.engines.divergence import ORIGIN_RTOL, divergences
+from brakectl.stability.engines.hurwitz import (
     characteristic_coefficients,
     exact_numerator,
     exact_roots,
@@ -43,7 +43,7 @@ from brakectl.stability.hurwitz import (
     real_roots,
     sign_margin,
 )
-from brakectl.stability.sweep_ends import (
+from brakectl.stability.engines.sweep_ends import (
     check_not_at_ends,
     end_counts,
     nearest,
@@ -131,14 +131,14 @@ def hurwitz_brackets(P: np.ndarray, A: np.ndarray, lo: float, hi: float
     """Every crossing of a pair ``+-i omega`` in ``[lo, hi]``, bracketed, for ``m`` models.
 
     ``P`` (m, L) are the coefficients of ``s^6 D3`` and ``A`` (m, 5, 7) those of
-    ``s^2 a_k`` (:mod:`brakectl.stability.hurwitz`). Each candidate root of ``P`` gets the bracket
-    between the midpoints to its neighbours (or the range ends); it is a crossing iff ``P``
-    changes sign across the bracket and ``omega^2 = a1/a3 > 0`` there (else ``D3 = 0``
+    ``s^2 a_k`` (:mod:`brakectl.stability.engines.hurwitz`). Each candidate root of ``P`` gets
+    the bracket between the midpoints to its neighbours (or the range ends); it is a crossing
+    iff ``P`` changes sign across the bracket and ``omega^2 = a1/a3 > 0`` there (else ``D3 = 0``
     comes from a pair of real roots ``+-a``). A double root (touching, no sign change) is
     no crossing — but in floating point it may also be two crossings closer together than
     the polynomial resolves, so those speeds are returned as *touches*, to be checked
     against the eigenvalues (:func:`certified_result`). Where two candidate roots (real or
-    a complex pair) lie closer than :data:`~brakectl.stability.hurwitz.NEAR_DOUBLE`, next to
+    a complex pair) lie closer than :data:`~brakectl.stability.engines.hurwitz.NEAR_DOUBLE`, next to
     a fold, double precision cannot decide: those *windows* are returned too, and the
     brackets inside them are not to be trusted (:func:`_window_crossings` decides exactly).
 
@@ -187,9 +187,9 @@ def _window_crossings(family: SpeedFamily, exact: list, a: float, b: float,
                       omega2) -> list[Crossing]:
     """The crossings in a near-double window ``[a, b]``, decided in exact arithmetic.
 
-    The roots of the exact numerator (:func:`~brakectl.stability.hurwitz.exact_roots`) are
+    The roots of the exact numerator (:func:`~brakectl.stability.engines.hurwitz.exact_roots`) are
     those of the stored float matrices without rounding. They are the model's only if no
-    rounding of the entries (:data:`~brakectl.stability.hurwitz.ENTRY_RTOL`) could add or
+    rounding of the entries (:data:`~brakectl.stability.engines.hurwitz.ENTRY_RTOL`) could add or
     remove a pair: ``|D3|`` must exceed its first-order perturbation bound at the window's
     ends and at every local extremum of ``D3`` inside (the roots of its derivative that
     are not roots of ``D3``). Otherwise a :class:`CertificationError` says so.

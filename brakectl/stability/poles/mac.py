@@ -160,7 +160,7 @@ def _cell(x) -> str:
 def _shapes(modes, which: str):
     """``(shapes as columns, frequencies, damping ratios, speed)`` of a :class:`Modes` or an
     array of shapes."""
-    from brakectl.stability.modes import Modes
+    from brakectl.stability.poles.modes import Modes
 
     if isinstance(modes, Modes):
         if not len(modes):

@@ -13,8 +13,8 @@ import scipy.linalg
 
 from brakectl.models.family import SpeedFamily, polynomial_speeds
 from brakectl.models.state_family import StateFamily
-from brakectl.stability.crossing import eigenvalue_slope, is_complex
 from brakectl.stability.crossing_record import DESTABILISING, STABILISING, Crossing
+from brakectl.stability.engines.crossing import eigenvalue_slope, is_complex
 
 
 def unstable_count(family: SpeedFamily, s: float) -> int:
@@ -38,7 +38,7 @@ def divergences(family, lo, hi) -> list[Crossing]:
     samples, e.g. a narrow stable window). Each real one in range is kept where ``det K``
     changes sign across it and polished by ``brentq``. ``K`` is constant for every brake.
     Several at one speed (within :data:`ORIGIN_RTOL`, below the scan's
-    :data:`~brakectl.stability.interval_certificate.ORIGIN_WINDOW`) are poles through the
+    :data:`~brakectl.stability.engines.interval_certificate.ORIGIN_WINDOW`) are poles through the
     origin together (:func:`_origin_crossing`).
 
     A first-order family (:class:`StateFamily`) has an eigenvalue at 0 where

@@ -6,7 +6,7 @@ distance, and by mode shape (MAC of the eigenvectors) where neighbouring poles a
 swap their frequency order (:func:`track_branches`, docs/stability.md "Modes followed by
 shape").
 With ``modes=k`` only the ``k`` least stable modes are computed, by the verified subspace
-method of :mod:`brakectl.stability.least_stable`.
+method of :mod:`brakectl.stability.poles.least_stable`.
 
 Examples
 --------
@@ -34,7 +34,7 @@ from brakectl.models.family import SpeedFamily, check_speed_limits, one_blas_thr
 from brakectl.models.params import Params
 from brakectl.models.state_family import StateFamily
 from brakectl.results import describe_model
-from brakectl.stability.least_stable import least_stable_poles
+from brakectl.stability.poles.least_stable import least_stable_poles
 
 _MAX_ENUMERATED = 6  # up to this many poles, assignments are enumerated in one batch
 
@@ -104,7 +104,7 @@ def track_branches(values: np.ndarray, shapes=None) -> np.ndarray:
 def _by_shape(values, dist, step_perm, shapes) -> dict[int, np.ndarray]:
     """The step assignments to replace, ``{step: permutation}``, where shapes decide (see
     :func:`track_branches`); ``step_perm`` holds the distance assignments."""
-    from brakectl.stability.mac import mac_matrix
+    from brakectl.stability.poles.mac import mac_matrix
 
     m = values.shape[1]
     osc = np.abs(values.imag) > _OSCILLATORY * np.abs(values)
@@ -313,7 +313,7 @@ def pole_map(model: Params | SpeedFamily | StateFamily, speeds, modes: int | Non
     modes : int, optional
         Only the ``modes`` least stable modes (poles with ``Im >= 0``, largest growth rate)
         at each speed, 1 to ``N // 2`` for a state matrix of size ``N``; computed by a
-        verified subspace method (:mod:`brakectl.stability.least_stable`, docs/stability.md
+        verified subspace method (:mod:`brakectl.stability.poles.least_stable`, docs/stability.md
         "Least stable modes over speed": each pole is verified by its residual; that no
         other pole overtakes the ``modes``-th between the densely computed speeds is
         assumed). ``None``: every pole.

@@ -26,7 +26,7 @@ import numpy as np
 from brakectl.models.brake import brake_family, contact_direction, named_ss
 from brakectl.models.family import check_speed_limits
 from brakectl.models.params import Params
-from brakectl.stability.pole_map import track_branches
+from brakectl.stability.poles.pole_map import track_branches
 
 CONTACT_GAINS = {"k": "q1", "d": "q1_dot"}
 """Contact parameter -> the state it feeds back."""

@@ -27,12 +27,12 @@ varies checks it on the range.
 Examples
 --------
 >>> import brakectl
->>> from brakectl.stability.hurwitz import hurwitz_numerator, polyval
+>>> from brakectl.stability.engines.hurwitz import hurwitz_numerator, polyval
 >>> P = hurwitz_numerator(brakectl.brake_family(brakectl.preset("paper")))
 >>> bool(polyval(P, 5.0) > 0), bool(polyval(P, 8.0) < 0)   # stable at 5, not at 8 rad/s
 (True, True)
 >>> import numpy as np
->>> from brakectl.stability.hurwitz import pencil_hurwitz
+>>> from brakectl.stability.engines.hurwitz import pencil_hurwitz
 >>> M = np.eye(2)[None]                                  # constant mass, L = 2 below
 >>> C = np.stack([0.1 * np.eye(2), np.zeros((2, 2))])    # C(t) = 0.1 I
 >>> K = np.stack([np.diag([1.0, 4.0]), [[0.0, 1.0], [-1.0, 0.0]]])   # K(t) = K0 + t J

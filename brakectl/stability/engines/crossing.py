@@ -17,7 +17,7 @@ loop) has the same equations with ``Q(lambda, s) = lambda I - A(s)``,
 Examples
 --------
 >>> import brakectl
->>> from brakectl.stability.crossing import solve_crossing
+>>> from brakectl.stability.engines.crossing import solve_crossing
 >>> fam = brakectl.brake_family(brakectl.preset("paper"))
 >>> sol = solve_crossing(fam, 6.6, 10948.0)
 >>> round(sol.speed, 3)
@@ -227,7 +227,7 @@ def qep_matrix(mats, lam, speed) -> np.ndarray:
     """``Q(lambda, s) = lambda^2 M + lambda C(s) + K(s)``; batched over leading axes.
 
     ``mats`` is the nine matrices in :data:`~brakectl.models.family.MATRICES` order (see
-    :func:`brakectl.stability.hurwitz.family_arrays`) or a :class:`SpeedFamily`; for a
+    :func:`brakectl.stability.engines.hurwitz.family_arrays`) or a :class:`SpeedFamily`; for a
     :class:`StateFamily` it is ``lambda I - A(s)``.
     """
     if isinstance(mats, StateFamily):

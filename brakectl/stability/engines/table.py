@@ -9,12 +9,12 @@ the unstable counts at the ends):
 ============  ==========================================================================
 ``hurwitz``   the exact Hurwitz count of a 2-DOF quadratic model, in the speed or in any
               parameter (the pencil of a :class:`~brakectl.models.sweep.Sweep`)
-              (:mod:`brakectl.stability.hurwitz_crossings`)
+              (:mod:`brakectl.stability.engines.hurwitz_crossings`)
 ``reduced``   a large quadratic model on its modal basis, checked and repaired on the full
-              model (:mod:`brakectl.stability.reduced_scan`); auto above
+              model (:mod:`brakectl.stability.engines.reduced_scan`); auto above
               :data:`REDUCE_ABOVE_DOF` DOFs with a cutoff
 ``scan``      the certified interval scan of any family
-              (:mod:`brakectl.stability.interval_certificate`), the fallback
+              (:mod:`brakectl.stability.engines.interval_certificate`), the fallback
 ============  ==========================================================================
 
 :func:`choose` is the one dispatcher of :func:`brakectl.critical_speeds` and
@@ -32,9 +32,9 @@ from brakectl.models.family import SpeedFamily
 from brakectl.models.state_family import StateFamily
 from brakectl.models.sweep import Sweep
 from brakectl.stability.certification import CertificationError
-from brakectl.stability.crossing import is_complex
 from brakectl.stability.crossing_record import Crossing
-from brakectl.stability.divergence import unstable_count
+from brakectl.stability.engines.crossing import is_complex
+from brakectl.stability.engines.divergence import unstable_count
 
 REDUCE_ABOVE_DOF = 150
 """``method="auto"`` takes the reduced path above this size when a band or cutoff is given
@@ -86,7 +86,7 @@ def _real_only(method: str, problem: Problem) -> str | None:
 
 class HurwitzEngine:
     """The exact Hurwitz count of a 2-DOF quadratic model
-    (:mod:`~brakectl.stability.hurwitz_crossings`)."""
+    (:mod:`~brakectl.stability.engines.hurwitz_crossings`)."""
 
     name = "hurwitz"
 
@@ -100,7 +100,7 @@ class HurwitzEngine:
         return isinstance(fam, SpeedFamily) and not fam.is_complex and fam.n == 2
 
     def run(self, problem: Problem) -> Run:
-        from brakectl.stability.hurwitz_crossings import hurwitz_crossings, pencil_crossings
+        from brakectl.stability.engines.hurwitz_crossings import hurwitz_crossings, pencil_crossings
 
         if problem.sweep is not None:
             crossings, ends = pencil_crossings(problem.sweep)
@@ -114,7 +114,7 @@ class HurwitzEngine:
 
 class ScanEngine:
     """The certified interval scan of any family
-    (:mod:`~brakectl.stability.interval_certificate`)."""
+    (:mod:`~brakectl.stability.engines.interval_certificate`)."""
 
     name = "scan"
 
@@ -125,7 +125,7 @@ class ScanEngine:
         return True
 
     def run(self, problem: Problem) -> Run:
-        from brakectl.stability.interval_certificate import scan_crossings
+        from brakectl.stability.engines.interval_certificate import scan_crossings
 
         if problem.sweep is not None:
             return _scan_sweep(problem.sweep)
@@ -135,7 +135,7 @@ class ScanEngine:
 
 class ReducedEngine:
     """A large quadratic model on its modal basis, checked on the full model
-    (:mod:`~brakectl.stability.reduced_scan`)."""
+    (:mod:`~brakectl.stability.engines.reduced_scan`)."""
 
     name = "reduced"
 
@@ -155,7 +155,7 @@ class ReducedEngine:
             raise ValueError("method='reduced' needs a cutoff_hz (the highest undamped mode "
                              "kept) or a frequency_band (the cutoff is then twice its upper "
                              "end)")
-        from brakectl.stability.reduced_scan import reduced_scan
+        from brakectl.stability.engines.reduced_scan import reduced_scan
 
         scan = reduced_scan(problem.family, problem.lo, problem.hi, problem.cutoff_hz)
         return Run(scan.crossings, scan.ends, details=scan)
@@ -228,13 +228,13 @@ def _scan_sweep(sw: Sweep) -> Run:
     As :func:`brakectl.critical_speeds` with ``method="scan"``, except the rigid-body test:
     a vector in the null space of ``A(s)`` at every ``s`` is in that of
     ``A`` at the middle of the range (or an end), so one SVD there (instead of that of the
-    stacked terms, :func:`~brakectl.stability.preconditions.rigid_body_modes`) clears the
+    stacked terms, :func:`~brakectl.stability.engines.preconditions.rigid_body_modes`) clears the
     model when that matrix is well away from singular (:func:`_cleared`); only otherwise the
     full test runs.
     """
-    from brakectl.stability.interval_certificate import scan_crossings
-    from brakectl.stability.preconditions import RIGID_RTOL, check_no_rigid_body
-    from brakectl.stability.sweep_ends import check_not_at_ends, end_counts
+    from brakectl.stability.engines.interval_certificate import scan_crossings
+    from brakectl.stability.engines.preconditions import RIGID_RTOL, check_no_rigid_body
+    from brakectl.stability.engines.sweep_ends import check_not_at_ends, end_counts
 
     end_counts(sw)  # no pole on the axis at an end (the scan's counts there are its own)
     fam = sw.family

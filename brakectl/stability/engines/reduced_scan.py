@@ -1,6 +1,6 @@
 """Crossings of a large model through a reduced model that the full model checks and repairs.
 
-The dense certified scan (:mod:`brakectl.stability.interval_certificate`) diagonalises the
+The dense certified scan (:mod:`brakectl.stability.engines.interval_certificate`) diagonalises the
 whole state matrix at every sample: one 800 x 800 eigen-decomposition takes 0.7 s, and a
 400-DOF model needs about sixty. A large finite-element brake is therefore analysed as
 squeal practice does (complex eigenvalue analysis on a modal basis), with the full model kept
@@ -239,12 +239,12 @@ def _enrich(V: np.ndarray, M, vectors) -> np.ndarray:
 def _reduced_solution(red: SpeedFamily, s: float, omega: float, y0: np.ndarray):
     """The crossing of ``red`` near ``(s, omega)`` (CasADi crossing solver) or its divergence
     near ``s``: ``(speed, omega, y)`` or ``None``."""
-    from brakectl.stability.crossing import solve_crossing
+    from brakectl.stability.engines.crossing import solve_crossing
 
     if omega > 0:
         sol = solve_crossing(red, s, omega, y0)
         return None if sol is None else (sol.speed, sol.omega, sol.mode_shape)
-    from brakectl.stability.divergence import divergences
+    from brakectl.stability.engines.divergence import divergences
 
     near = [c for c in divergences(red, 0.5 * s, 2 * s)]
     if not near:
@@ -272,8 +272,8 @@ def reduced_scan(family: SpeedFamily, lo: float, hi: float, cutoff_hz: float) ->
         reduced model's and enlarging the basis does not remove the difference.
     """
     from brakectl.models.family import one_blas_thread
-    from brakectl.stability.interval_certificate import scan_crossings
-    from brakectl.stability.preconditions import check_damped, check_no_rigid_body
+    from brakectl.stability.engines.interval_certificate import scan_crossings
+    from brakectl.stability.engines.preconditions import check_damped, check_no_rigid_body
 
     with one_blas_thread():
         modes = undamped_modes(family, cutoff_hz)

@@ -665,15 +665,15 @@ class _Cover:
 def scan_crossings(family: SpeedFamily | StateFamily, lo: float, hi: float
                     ) -> tuple[list[Crossing], tuple[int, int]]:
     """Every crossing in ``[lo, hi]`` by :func:`certified_scan` with the divergences of
-    :mod:`brakectl.stability.divergence`, and the unstable counts at the ends.
+    :mod:`brakectl.stability.engines.divergence`, and the unstable counts at the ends.
 
     The scan runs with one BLAS thread: its matrices (2n = 200 for a 100-DOF model) are too
     small for threads to pay, and on a loaded machine OpenBLAS's waiting threads made the
     ``disk_brake100`` scan 48 s instead of 0.9 s (2 cores, load 10).
     """
     from brakectl.models.family import one_blas_thread
-    from brakectl.stability.crossing import is_complex, solve_crossing
-    from brakectl.stability.divergence import divergences
+    from brakectl.stability.engines.crossing import is_complex, solve_crossing
+    from brakectl.stability.engines.divergence import divergences
 
     with one_blas_thread():
         divs = divergences(family, lo, hi)

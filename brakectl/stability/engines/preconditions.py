@@ -5,7 +5,7 @@ A model without damping (every damping term skew) has its poles on the imaginary
 whole intervals; a free mode keeps a pole at 0 at every speed. Either way an unstable-pole
 count would be decided by rounding, so :func:`check_damped` and :func:`check_no_rigid_body`
 refuse the model with a one-line reason naming what to change. The engines
-(:mod:`brakectl.stability.engines`) and the reduced path run them.
+(:mod:`brakectl.stability.engines.table`) and the reduced path run them.
 """
 
 from __future__ import annotations
@@ -60,7 +60,7 @@ RIGID_DENSE_MAX_DOF = 2000
 """Up to this size :func:`critical_speeds` looks for a rigid-body mode on the full model (a
 dense SVD of a 2n x n matrix); above it only the reduced path runs, and it checks its
 modal basis, which holds every 0 Hz undamped mode
-(:func:`~brakectl.stability.reduced_scan.reduced_scan`)."""
+(:func:`~brakectl.stability.engines.reduced_scan.reduced_scan`)."""
 
 
 def rigid_body_modes(family: SpeedFamily | StateFamily, lo: float, hi: float) -> int:
