@@ -1,11 +1,10 @@
+# ruff: noqa: E501, B007, B023
 """Reviewer's check: a 2-DOF model with complex (hysteretic) stiffness swept in a named
 factor. The 2-DOF Hurwitz path is chosen (sweep._two_dof_quadratic ignores is_complex) and
 fit_powers casts the matrices to float, discarding the imaginary parts."""
 import sys
 import warnings
 from pathlib import Path
-
-import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parent))
 import models18 as m18  # noqa: E402

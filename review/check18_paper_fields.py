@@ -1,10 +1,9 @@
+# ruff: noqa: E501, B007, B023
 """Reviewer's check: critical_values of the paper brake in each field at several speeds vs a
 fine eigenvalue grid + brentq on brake_family's matrices (numpy eigvals: a different
 algorithm than the Hurwitz polynomial in the field)."""
 import sys
 from pathlib import Path
-
-import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parent))
 import models18 as m18  # noqa: E402
@@ -33,7 +32,7 @@ for name, lo, hi in cases:
         ref, a0, a1 = m18.crossings_ref(asm, lo, hi, n=1501)
         vals = [c.value for c in cv.crossings]
         ok = len(vals) == len(ref) and cv.unstable_poles == (a0, a1)
-        errs = [abs(v - r) / max(abs(r), 1e-12) for v, (r, _) in zip(vals, ref)]
+        errs = [abs(v - r) / max(abs(r), 1e-12) for v, (r, _) in zip(vals, ref, strict=False)]
         worst = max([worst] + errs)
         print(f"{name:5s} S={S:6g} {cv.method:8s} ends {cv.unstable_poles} ref {(a0, a1)} "
               f"n {len(vals)} ref {len(ref)} maxrel {max(errs, default=0):.1e} {'OK' if ok else 'MISMATCH'}")

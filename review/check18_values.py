@@ -1,3 +1,4 @@
+# ruff: noqa: E501, B007, B023
 """Reviewer's check of critical_values on the reviewer's own models against independent
 references (numpy eigenvalues of matrices assembled here, a 4001-point grid + brentq; closed
 forms). Run: .venv/bin/python review/check18_values.py [folder]"""
@@ -26,17 +27,17 @@ M, C, K, KF = m18.fe4()
 ref, n0, n1 = m18.crossings_ref(lambda f: (M, C, K + f * KF), 0.0, 2.0)
 cv = brakectl.critical_values(brakectl.load_model(folder / "fe4.toml"), "friction", (0, 2))
 print("fe4", cv.summary, cv.unstable_poles, "ref ends", n0, n1, "ref", ref)
-for c, (r, d) in zip(cv.crossings, ref):
+for c, (r, d) in zip(cv.crossings, ref, strict=False):
     report("fe4 crossing", c.value, r)
 
 prod = brakectl.load_model(folder / "prod.toml").with_value("pressure", 2.0)
 cvp = brakectl.critical_values(prod, "friction", (0, 2))
 refp, *_ = m18.crossings_ref(lambda f: (M, C, K + 2.0 * f * KF), 0.0, 2.0)
-for c, (r, d) in zip(cvp.crossings, refp):
+for c, (r, d) in zip(cvp.crossings, refp, strict=False):
     report("prod (pressure=2) crossing", c.value, r)
 cvq = brakectl.critical_values(brakectl.load_model(folder / "prod.toml"), "pressure", (0.1, 5))
 refq, *_ = m18.crossings_ref(lambda p: (M, C, K + 0.3 * p * KF), 0.1, 5.0)
-for c, (r, d) in zip(cvq.crossings, refq):
+for c, (r, d) in zip(cvq.crossings, refq, strict=False):
     report("prod pressure crossing (friction=0.3)", c.value, r)
 
 # hysteretic
@@ -44,7 +45,7 @@ Kh = K * (1 + 0.02j)
 refh, h0, h1 = m18.crossings_ref(lambda f: (M, C, Kh + f * KF), 0.0, 2.0)
 cvh = brakectl.critical_values(brakectl.load_model(folder / "hyst.toml"), "friction", (0, 2))
 print("hyst", cvh.summary, cvh.unstable_poles, "ref ends", h0, h1, [(round(r, 12), d) for r, d in refh])
-for c, (r, d) in zip(cvh.crossings, refh):
+for c, (r, d) in zip(cvh.crossings, refh, strict=False):
     report("hyst crossing", c.value, r)
 
 # Hoffmann-type, closed form derived in models18 (damped: b^2 = c^2 a)
@@ -72,5 +73,5 @@ for S in (3.0, 7.0, 10.0, 50.0):
         return brakectl.brake_family(p.with_value("mu", mu)).matrices(S)
     refm, a0, a1 = m18.crossings_ref(asm, 0.0, 1.0, n=2001)
     print(f"paper S={S}", cvm.summary, cvm.unstable_poles, (a0, a1), [(r, d) for r, d in refm])
-    for c, (r, d) in zip(cvm.crossings, refm):
+    for c, (r, d) in zip(cvm.crossings, refm, strict=False):
         report(f"paper mu crossing S={S}", c.value, r)

@@ -363,3 +363,24 @@ def test_bad_input_one_line_status_2(files, capsys, argv, match):
     assert e.value.code == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and match in err and "Traceback" not in err
+
+
+# --- what the output says ---------------------------------------------------------------------
+
+@pytest.mark.xfail(strict=True, reason="review 18 defect: critical_values(..., 'speed', ...) "
+                   "of a speed-independent model says 'no crossing in 1..100 rad/s: stable "
+                   "throughout the range' (issue 18 item 4 asks it to say so, as "
+                   "critical_speeds does)")
+def test_speed_swept_on_a_speed_independent_model_says_so(files):
+    cv = brakectl.critical_values(brakectl.load_model(files / "fe4.toml"), "speed",
+                                  (1.0, 100.0))
+    assert "does not depend on the speed" in cv.summary
+
+
+@pytest.mark.xfail(strict=True, reason="review 18 defect: a complex model's crossing in "
+                   "critical_values says neither 'one pole' (critical_speeds does) nor in "
+                   "which half of the axis it crosses")
+def test_a_complex_crossing_says_one_pole(files):
+    cv = brakectl.critical_values(brakectl.load_model(files / "hyst.toml"), "friction",
+                                  (0.0, 2.0))
+    assert all("one pole" in c.summary for c in cv)
