@@ -123,28 +123,23 @@ def files(tmp_path):
     M, C, K, KF = _fe4()
     for name, X in {"M": M, "C": C, "K": K, "KF": KF, "Kh": K * (1 + 0.02j)}.items():
         np.save(tmp_path / f"{name}.npy", X)
-    head = '[parameters]\nfriction = 0.3\n'
-    (tmp_path / "fe4.toml").write_text(
-        head + '[matrices]\nM = "M.npy"\nC0 = "C.npy"\n'
-        'K0 = ["K.npy", { file = "KF.npy", times = "friction" }]\n')
-    (tmp_path / "prod.toml").write_text(
-        head + 'pressure = 1.0\n[matrices]\nM = "M.npy"\nC0 = "C.npy"\n'
-        'K0 = ["K.npy", { file = "KF.npy", times = ["friction", "pressure"] }]\n')
-    (tmp_path / "square.toml").write_text(
-        head + '[matrices]\nM = "M.npy"\nC0 = "C.npy"\n'
-        'K0 = ["K.npy", { file = "KF.npy", times = ["friction", "friction"] }]\n')
-    (tmp_path / "hyst.toml").write_text(
-        head + '[matrices]\nM = "M.npy"\nC0 = "C.npy"\n'
-        'K0 = ["Kh.npy", { file = "KF.npy", times = "friction" }]\n')
     Mh, Ch, Kh, KFh = _hoffmann()
     np.savez(tmp_path / "hoff.npz", M=Mh, C=Ch, K=Kh, KF=KFh, Kc=Kh * (1 + 1e-2j))
-    for name, k in (("hoff", "K"), ("hoff_complex", "Kc")):
+    once, twice, both = '"friction"', '["friction", "friction"]', '["friction", "pressure"]'
+    models = {  # name: (mass, damping, stiffness, friction term, its times)
+        "fe4": ("M.npy", "C.npy", "K.npy", "KF.npy", once),
+        "prod": ("M.npy", "C.npy", "K.npy", "KF.npy", both),
+        "square": ("M.npy", "C.npy", "K.npy", "KF.npy", twice),
+        "hyst": ("M.npy", "C.npy", "Kh.npy", "KF.npy", once),
+        "hoff": ("hoff.npz:M", "hoff.npz:C", "hoff.npz:K", "hoff.npz:KF", once),
+        "hoff_complex": ("hoff.npz:M", "hoff.npz:C", "hoff.npz:Kc", "hoff.npz:KF", once),
+        "hoff_square": ("hoff.npz:M", "hoff.npz:C", "hoff.npz:K", "hoff.npz:KF", twice),
+    }
+    for name, (m, c, k, kf, times) in models.items():
+        extra = "pressure = 1.0\n" if times == both else ""
         (tmp_path / f"{name}.toml").write_text(
-            head + f'[matrices]\nM = "hoff.npz:M"\nC0 = "hoff.npz:C"\n'
-            f'K0 = ["hoff.npz:{k}", {{ file = "hoff.npz:KF", times = "friction" }}]\n')
-    (tmp_path / "hoff_square.toml").write_text(
-        head + '[matrices]\nM = "hoff.npz:M"\nC0 = "hoff.npz:C"\n'
-        'K0 = ["hoff.npz:K", { file = "hoff.npz:KF", times = ["friction", "friction"] }]\n')
+            f'[parameters]\nfriction = 0.3\n{extra}[matrices]\nM = "{m}"\nC0 = "{c}"\n'
+            f'K0 = ["{k}", {{ file = "{kf}", times = {times} }}]\n')
     return tmp_path
 
 
