@@ -15,7 +15,7 @@ References (all independent of the code under test):
   eigenvalues.
 
 Tolerances are set just above what was measured on main at ff821cf (given at each).
-Tests marked ``xfail(strict=True)`` pin defects found by the review (review/REPORT18.md): they
+Tests marked ``xfail(strict=True)`` pin defects found by the review (review/REPORT18.md on branch review18): they
 fail today and will report XPASS, failing the suite, once fixed, so the mark must be removed
 then.
 """
