@@ -15,9 +15,9 @@ References (all independent of the code under test):
   eigenvalues.
 
 Tolerances are set just above what was measured on main at ff821cf (given at each).
-Tests marked ``xfail(strict=True)`` pin defects found by the review (review/REPORT18.md on branch review18): they
-fail today and will report XPASS, failing the suite, once fixed, so the mark must be removed
-then.
+Tests marked ``xfail(strict=True)`` pin defects found by the review (review/REPORT18.md on
+branch review18): they fail today and will report XPASS, failing the suite, once fixed, so the
+mark must be removed then.
 """
 
 from __future__ import annotations
