@@ -179,7 +179,7 @@ def dense_scan_samples(family, lo, hi):
     it took (counted by wrapping the scan's sample function)."""
     from unittest import mock
 
-    from brakectl.stability import interval_certificate as ic
+    from brakectl.stability.engines import interval_certificate as ic
 
     count = [0]
     original = ic.sample
@@ -197,7 +197,7 @@ def dense_scan_samples(family, lo, hi):
 
 def one_sample_seconds(family, s) -> float:
     """Seconds of one sample of the dense certified scan of ``family`` at speed ``s``."""
-    from brakectl.stability import interval_certificate as ic
+    from brakectl.stability.engines import interval_certificate as ic
 
     parts = ic._Parts.of(family.dense())
     t = time.perf_counter()

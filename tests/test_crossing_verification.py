@@ -17,7 +17,7 @@ from conftest import TABLE1
 from reference_crossings import reference_crossings, state_matrix
 
 import brakectl
-from brakectl.stability import crossing
+from brakectl.stability.engines import crossing
 from brakectl.stability.engines.crossing import solve_crossing
 from brakectl.stability.engines.hurwitz_crossings import _verified
 

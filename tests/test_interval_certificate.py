@@ -33,7 +33,7 @@ import pytest
 
 import brakectl
 from brakectl.models.state_family import StateFamily
-from brakectl.stability import interval_certificate as ic
+from brakectl.stability.engines import interval_certificate as ic
 
 I2 = np.eye(2)
 J = np.array([[0.0, -1.0], [1.0, 0.0]])
