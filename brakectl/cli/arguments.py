@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import os
 
 import numpy as np
 
@@ -310,3 +311,53 @@ def with_controller(args, model: Params | SpeedFamily):
         return closed_loop(model, controller, **changed)
     except ValueError as exc:
         raise ValueError(f"--set: {exc}") from None
+
+
+def parameter_range_arg(option: str):
+    """An argparse type for ``NAME=LO:HI`` of ``option`` (``--vary``, ``--x``): the name and the
+    two texts, read against the model later (:func:`parameter_range`: angles may carry a unit,
+    e.g. ``alpha=10deg:90deg``)."""
+    def parse(text: str) -> tuple[str, str, str]:
+        name, sep, spec = text.partition("=")
+        parts = spec.split(":")
+        if not sep or not name.strip() or len(parts) != 2 or not all(p.strip() for p in parts):
+            raise argparse.ArgumentTypeError(
+                f"{option} {text!r} is not NAME=LO:HI (e.g. speed=1:100, mu=0:1, friction=0:2, "
+                "alpha=10deg:90deg)")
+        return name.strip(), parts[0].strip(), parts[1].strip()
+
+    return parse
+
+
+def parameter_range(model, spec: tuple[str, str, str], option: str) -> tuple[float, float]:
+    """``(lo, hi)`` of a ``NAME=LO:HI`` ``spec`` of ``option`` in the unit of the parameter of
+    ``model`` (``rad/s`` for the speed; an angle also as ``30deg``); an unknown name or a bad
+    number is a one-line ``ValueError``."""
+    name, lo, hi = spec
+    unit = "rad/s" if name == "speed" else model.unit(name)  # unknown name: ValueError
+    conv = (lambda t: parse_angle(t, name)) if unit == "rad" else float
+    try:
+        return conv(lo), conv(hi)
+    except ValueError:
+        shown = "dimensionless" if unit == "-" else unit
+        raise ValueError(f"{option} {name}={lo}:{hi}: LO and HI must be numbers ({shown})"
+                         ) from None
+
+
+def _check_writable(path: str, option: str) -> None:
+    """Fail before the computation when ``path`` cannot be written (an existing file keeps its
+    content, a new one is not left behind)."""
+    try:
+        existed = os.path.exists(path)
+        open(path, "a").close()
+        if not existed:
+            os.remove(path)
+    except OSError as exc:
+        raise ValueError(f"cannot write {option} {path!r}: {exc.strerror}") from None
+
+
+def check_outputs(args) -> None:
+    """Fail before the computation when ``--csv`` or ``--plot`` cannot be written."""
+    for path, option in ((args.csv, "--csv"), (args.plot, "--plot")):
+        if path is not None:
+            _check_writable(path, option)

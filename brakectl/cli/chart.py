@@ -2,57 +2,21 @@
 
 from __future__ import annotations
 
-import argparse
 import json
-import os
 import sys
 
 from brakectl.cli.arguments import (
     add_controller_option,
     add_params_options,
+    check_outputs,
     model_from,
     model_label,
+    parameter_range,
+    parameter_range_arg,
     set_text,
     speed_arg,
     with_controller,
 )
-
-
-def _axis_arg(text: str) -> tuple[str, str, str]:
-    """``NAME=LO:HI`` (the numbers are read against the model later: angles may carry a
-    unit, e.g. ``alpha=10deg:90deg``)."""
-    name, sep, spec = text.partition("=")
-    parts = spec.split(":")
-    if not sep or not name.strip() or len(parts) != 2 or not all(p.strip() for p in parts):
-        raise argparse.ArgumentTypeError(
-            f"{text!r} is not NAME=LO:HI (e.g. speed=1:100, mu=0:1.5, friction=0:2)")
-    return name.strip(), parts[0].strip(), parts[1].strip()
-
-
-def _axis(model, spec, option: str) -> tuple[str, float, float]:
-    from brakectl.models.contract import parameter_unit
-    from brakectl.models.paramfile import parse_angle
-
-    name, lo, hi = spec
-    unit = "rad/s" if name == "speed" else parameter_unit(model, name)  # unknown: ValueError
-    conv = (lambda t: parse_angle(t, name)) if unit == "rad" else float
-    try:
-        return name, conv(lo), conv(hi)
-    except ValueError:
-        raise ValueError(f"{option} {name}={lo}:{hi}: LO and HI must be numbers "
-                         f"({unit})") from None
-
-
-def _check_writable(path: str, option: str) -> None:
-    """Fail now, not after the computation (an existing file keeps its content, a new one
-    is not left behind)."""
-    try:
-        existed = os.path.exists(path)
-        open(path, "a").close()
-        if not existed:
-            os.remove(path)
-    except OSError as exc:
-        raise ValueError(f"cannot write {option} {path!r}: {exc.strerror}") from None
 
 
 def _cmd_chart(args) -> int:
@@ -63,11 +27,9 @@ def _cmd_chart(args) -> int:
         raise ValueError("--alpha cannot be combined with an alpha axis")
     base = model_from(args, varied=tuple(n for n in names if n != "speed"))
     model = with_controller(args, base)
-    x = _axis(model, args.x, "--x")
-    y = _axis(model, args.y, "--y")
-    for path, option in ((args.csv, "--csv"), (args.plot, "--plot")):
-        if path is not None:
-            _check_writable(path, option)
+    x = (args.x[0], *parameter_range(model, args.x, "--x"))
+    y = (args.y[0], *parameter_range(model, args.y, "--y"))
+    check_outputs(args)
     log = [a[0] for a, flag in ((x, args.logx), (y, args.logy)) if flag]
     chart = stability_chart(model, x, y, speed=args.speed, lines=args.lines, log=log)
     if args.csv is not None:
@@ -97,9 +59,9 @@ def register(sub) -> None:
     p = sub.add_parser("chart", help="stability chart in two parameters: every curve of "
                        "the crossing set and the unstable poles of each region")
     add_params_options(p, model=True)
-    p.add_argument("--x", type=_axis_arg, required=True, metavar="NAME=LO:HI",
+    p.add_argument("--x", type=parameter_range_arg("--x"), required=True, metavar="NAME=LO:HI",
                    help="horizontal axis: speed (rad/s) or a parameter, e.g. speed=1:100")
-    p.add_argument("--y", type=_axis_arg, required=True, metavar="NAME=LO:HI",
+    p.add_argument("--y", type=parameter_range_arg("--y"), required=True, metavar="NAME=LO:HI",
                    help="vertical axis, e.g. mu=0:1.5 or friction=0:2")
     p.add_argument("--speed", type=speed_arg,
                    help="disc speed (rad/s) of a chart of two other parameters (needed when "

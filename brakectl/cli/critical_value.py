@@ -2,61 +2,21 @@
 
 from __future__ import annotations
 
-import argparse
 import json
-import os
 import sys
 
 from brakectl.cli.arguments import (
     add_controller_option,
     add_params_options,
+    check_outputs,
     model_from,
     model_label,
+    parameter_range,
+    parameter_range_arg,
     set_text,
     speed_arg,
     with_controller,
 )
-
-
-def _vary_arg(text: str) -> tuple[str, str, str]:
-    name, sep, spec = text.partition("=")
-    parts = spec.split(":")
-    if not sep or not name.strip() or len(parts) != 2 or not all(p.strip() for p in parts):
-        raise argparse.ArgumentTypeError(
-            f"--vary {text!r} is not NAME=LO:HI (e.g. mu=0:1, friction=0:2, alpha=10deg:90deg)")
-    return name.strip(), parts[0].strip(), parts[1].strip()
-
-
-def _range(model, name: str, lo: str, hi: str) -> tuple[float, float]:
-    """``LO:HI`` of ``--vary`` in the unit of ``name`` (an angle also as ``30deg``)."""
-    from brakectl.models.paramfile import parse_angle
-
-    unit = "rad/s" if name == "speed" else model.unit(name)  # unknown name: ValueError
-    conv = (lambda t: parse_angle(t, name)) if unit == "rad" else float
-    try:
-        return conv(lo), conv(hi)
-    except ValueError:
-        shown = "dimensionless" if unit == "-" else unit
-        raise ValueError(f"--vary {name}={lo}:{hi}: LO and HI must be numbers ({shown})"
-                         ) from None
-
-
-def _check_writable(path: str, option: str) -> None:
-    """Fail before the computation when ``path`` cannot be written (nothing left behind)."""
-    try:
-        existed = os.path.exists(path)
-        open(path, "a").close()
-        if not existed:
-            os.remove(path)
-    except OSError as exc:
-        raise ValueError(f"cannot write {option} {path!r}: {exc.strerror}") from None
-
-
-def check_outputs(args) -> None:
-    """Fail before the computation when ``--csv`` or ``--plot`` cannot be written."""
-    for path, option in ((args.csv, "--csv"), (args.plot, "--plot")):
-        if path is not None:
-            _check_writable(path, option)
 
 
 def write_outputs(result, args) -> None:
@@ -81,7 +41,7 @@ def _cmd_critical_value(args) -> int:
         raise ValueError("--alpha cannot be combined with --vary alpha=...")
     base = model_from(args, varied=(name,))
     model = with_controller(args, base)
-    value_range = _range(model, name, lo, hi)
+    value_range = parameter_range(model, args.vary, "--vary")
     check_outputs(args)
     result = critical_values(model, name, value_range, speed=args.speed)
     if result.note:
@@ -110,7 +70,8 @@ def register(sub) -> None:
                        help="every crossing as one parameter varies at a fixed disc speed "
                        "(critical friction, gain, stiffness, ...)")
     add_params_options(p, model=True)
-    p.add_argument("--vary", type=_vary_arg, required=True, metavar="NAME=LO:HI",
+    p.add_argument("--vary", type=parameter_range_arg("--vary"), required=True,
+                   metavar="NAME=LO:HI",
                    help="the parameter and its range: a field of --params/--preset "
                    "(mu=0:1, alpha=10deg:90deg), a named factor of --model (friction=0:2), "
                    "with --controller gain or actuator_lag, or speed")

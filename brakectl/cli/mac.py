@@ -5,8 +5,15 @@ from __future__ import annotations
 import argparse
 import json
 
-from brakectl.cli.arguments import add_params_options, model_from, model_label, set_text, speed_arg
-from brakectl.cli.critical_value import check_outputs, write_outputs
+from brakectl.cli.arguments import (
+    add_params_options,
+    check_outputs,
+    model_from,
+    model_label,
+    set_text,
+    speed_arg,
+)
+from brakectl.cli.critical_value import write_outputs
 
 
 def _two_speeds(text: str) -> tuple[float, float]:
