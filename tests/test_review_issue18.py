@@ -302,10 +302,6 @@ def test_hysteretic_fe_brake_friction_sweep_against_numpy(files):
     assert cv.critical_value == 0.0  # unstable at the lower end
 
 
-@pytest.mark.xfail(strict=True, reason="review 18 defect: a 2-DOF complex model swept in a "
-                   "factor takes the Hurwitz pencil (sweep._two_dof_quadratic ignores "
-                   "is_complex) and fit_powers casts to float: ComplexWarning, then a false "
-                   "CertificationError (for eta ~1e-8 a silent real-part answer)")
 def test_two_dof_hysteretic_factor_sweep_against_numpy(files):
     M, C, K, KF = _hoffmann()
     Kc = K * (1 + 1e-2j)

@@ -195,12 +195,13 @@ def _matrices_at(model, name: str, value: float, speed: float | None):
 
 
 def _two_dof_quadratic(model) -> bool:
-    """The paper's brake, a 2-DOF speed family, or a closed loop that is one."""
+    """The paper's brake, a real 2-DOF speed family, or a closed loop that is one (a complex
+    family goes to the complex scan: the Hurwitz count is for real matrices)."""
     if isinstance(model, Params):
         return True
     if isinstance(model, StateFamily):
         model = model.second_order()
-    return isinstance(model, SpeedFamily) and model.n == 2
+    return isinstance(model, SpeedFamily) and model.n == 2 and not model.is_complex
 
 
 def _state_at(model, name: str, value: float, speed: float | None) -> np.ndarray:
@@ -220,12 +221,12 @@ def _nodes(lo: float, hi: float, k: int, geometric: bool) -> np.ndarray:
 def fit_powers(evaluate: Callable, nodes, checks, powers) -> tuple[np.ndarray, float]:
     """Coefficients ``X_p`` of ``evaluate(s) = sum_p s^p X_p`` from its values at ``nodes``
     (as many as ``powers``), and the largest relative misfit at ``checks`` (entrywise, see
-    :data:`FIT_RTOL`)."""
+    :data:`FIT_RTOL`); complex values keep their dtype."""
     nodes, checks = np.asarray(nodes, float), np.asarray(checks, float)
-    Y = np.stack([np.asarray(evaluate(s), dtype=float) for s in nodes])
+    Y = np.stack([np.asarray(evaluate(s)) for s in nodes])
     V = nodes[:, None] ** np.asarray(powers)[None, :]
     coef = np.linalg.solve(V, Y.reshape(len(nodes), -1)).reshape(Y.shape)
-    R = np.stack([np.asarray(evaluate(s), dtype=float) for s in checks])
+    R = np.stack([np.asarray(evaluate(s)) for s in checks])
     W = checks[:, None] ** np.asarray(powers)[None, :]
     F = np.tensordot(W, coef, axes=(1, 0))
     size = np.maximum(np.abs(Y).max(axis=0), np.abs(R).max(axis=0))
@@ -284,7 +285,7 @@ def _affine_terms(model: SpeedFamily, name: str, sw_shift: float, scale: float,
     S = 1.0 if speed is None else speed
     part = SpeedFamily.from_terms({"M": fam.M, **terms}, dofs=fam.dofs)
     n = fam.n
-    T = np.zeros((2 * n, 2 * n))
+    T = np.zeros((2 * n, 2 * n), dtype=complex if part.is_complex else float)
     T[n:, :n] = -np.linalg.solve(fam.M, part.stiffness(S))
     T[n:, n:] = -np.linalg.solve(fam.M, part.damping(S))
     base = model.with_value(name, 0.0).state_matrix(S)  # the factor's terms times 0: exact
