@@ -319,7 +319,7 @@ def test_a_crossing_lost_by_the_root_finder_is_refused_not_reported(monkeypatch)
     the root of the Hurwitz determinant (a destabilising crossing in k at 7 rad/s: ends
     (0, 2), numpy) and nothing may be returned. A check ``ends[0] + net > ends[1]`` alone
     would let a lost destabilising crossing through."""
-    import brakectl.stability.critical_values as cvmod
+    import brakectl.stability.engines.hurwitz_crossings as cvmod
 
     p = brakectl.preset("paper")
     full = brakectl.critical_values(p, "k", (1e5, 2e7), speed=7.0)
