@@ -316,13 +316,11 @@ def _polish(piece, t0: float, omega: float, a: float, b: float) -> tuple[float, 
 
 
 def _bisect(c: np.ndarray, a: float, b: float) -> float:
-    """A sign change of the polynomial ``c`` in ``[a, b]`` to ``1e-10`` of the bracket (the
-    eigenvalue polish takes it from there)."""
+    """A sign change of the polynomial ``c`` in ``[a, b]``, to the last bit."""
     fa = np.sign(P.polyval(a, c))
-    tol = 1e-10 * (b - a)
-    for _ in range(200):
+    for _ in range(2100):
         m = 0.5 * (a + b)
-        if b - a <= tol or m in (a, b):
+        if m in (a, b):
             break
         fm = np.sign(P.polyval(m, c))
         if fm == 0:
