@@ -234,9 +234,6 @@ def test_a_factor_given_twice_enters_squared_in_a_two_dof_sweep(files):
     assert c.value == pytest.approx(math.sqrt(_hoffmann_mu()), rel=1e-13)
 
 
-@pytest.mark.xfail(strict=True, reason="review 18 defect: a factor named twice is taken for "
-                   "affine (sweep._affine_terms) in a model above 2 DOF and refused with "
-                   "'not a polynomial of degree 2' (misfit 0.56)")
 def test_a_factor_given_twice_enters_squared_in_a_larger_model(files):
     M, C, K, KF = _fe4()
     ref, n0, n1 = _reference(lambda f: (M, C, K + f * f * KF), 0.0, 2.0)

@@ -374,7 +374,8 @@ def sweep(model, name: str, value_range, speed: float | None = None) -> Sweep:
     terms = None
     dependence = "laurent"
     if (isinstance(model, SpeedFamily) and name in model.factors
-            and "M" not in model.factors[name] and not quadratic):
+            and "M" not in model.factors[name] and not quadratic
+            and all(t.factors.count(name) <= 1 for t in model.terms)):  # affine: named once
         terms, dependence = _affine_terms(model, name, shift, scale, speed), "affine"
     sw = Sweep(model, name, unit, (lo, hi), speed, shift, scale, dependence, 0.0, None, terms)
     if terms is not None:  # the factor's own terms, checked against with_value at both ends
