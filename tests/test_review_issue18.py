@@ -355,14 +355,11 @@ def test_bad_input_one_line_status_2(files, capsys, argv, match):
 
 # --- what the output says ---------------------------------------------------------------------
 
-@pytest.mark.xfail(strict=True, reason="review 18 defect: critical_values(..., 'speed', ...) "
-                   "of a speed-independent model says 'no crossing in 1..100 rad/s: stable "
-                   "throughout the range' (issue 18 item 4 asks it to say so, as "
-                   "critical_speeds does)")
 def test_speed_swept_on_a_speed_independent_model_says_so(files):
     cv = brakectl.critical_values(brakectl.load_model(files / "fe4.toml"), "speed",
                                   (1.0, 100.0))
     assert "does not depend on the speed" in cv.summary
+    assert cv.to_dict()["speed_independent"] is True
 
 
 @pytest.mark.xfail(strict=True, reason="review 18 defect: a complex model's crossing in "

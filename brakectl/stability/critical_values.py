@@ -111,6 +111,12 @@ class CriticalValues(ResultSequence):
         return first[0] if first else None
 
     @property
+    def speed_independent(self) -> bool:
+        """True for ``name="speed"`` on a model that does not depend on the speed (its
+        poles, and so its stability, are the same at every speed)."""
+        return self.name == "speed" and not depends_on_speed(self.model)
+
+    @property
     def lower_end(self) -> str | None:
         """``"unstable at the range's lower end, mu = 0 (2 unstable poles)"``, or ``None``."""
         n = self.unstable_poles[0]
@@ -127,6 +133,11 @@ class CriticalValues(ResultSequence):
         unit = "" if self.unit == "-" else f" {self.unit}"
         at = f" at {self.speed:g} rad/s" if self.speed is not None else ""
         parts = ([self.lower_end] if self.lower_end else []) + [_summary(c) for c in self.crossings]
+        if not self.crossings and self.speed_independent:  # as critical_speeds says it
+            n = self.unstable_poles[0]
+            state = (f"unstable at every speed ({count(n, 'unstable pole')})" if n else
+                     "stable at every speed")
+            return f"the model does not depend on the speed: {state}"
         if not self.crossings:
             state = "unstable" if self.unstable_poles[0] else "stable"
             parts.append(f"no crossing in {lo:g}..{hi:g}{unit}: {state} throughout the range")
@@ -135,14 +146,18 @@ class CriticalValues(ResultSequence):
 
     def to_dict(self) -> dict:
         """``{"name", "speed", "value_range", "critical_value", "unstable_poles",
-        "crossings": [{"value", "direction", "frequency_hz"}], "summary"}`` (JSON-ready)."""
-        return {"name": self.name, "speed": self.speed,
-                "value_range": [float(x) for x in self.value_range],
-                "critical_value": self.critical_value,
-                "unstable_poles": [int(x) for x in self.unstable_poles],
-                "crossings": [{"value": c.value, "direction": c.direction,
-                               "frequency_hz": c.frequency_hz} for c in self.crossings],
-                "summary": self.summary}
+        "crossings": [{"value", "direction", "frequency_hz"}], "summary"}`` (JSON-ready),
+        for ``name="speed"`` also ``"speed_independent"`` (see there)."""
+        out = {"name": self.name, "speed": self.speed,
+               "value_range": [float(x) for x in self.value_range],
+               "critical_value": self.critical_value,
+               "unstable_poles": [int(x) for x in self.unstable_poles],
+               "crossings": [{"value": c.value, "direction": c.direction,
+                              "frequency_hz": c.frequency_hz} for c in self.crossings],
+               "summary": self.summary}
+        if self.name == "speed":
+            out["speed_independent"] = self.speed_independent
+        return out
 
     @property
     def csv_header(self) -> tuple[str, ...]:
