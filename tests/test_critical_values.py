@@ -139,7 +139,7 @@ def test_critical_mu_unstable_at_zero_friction_and_the_json_shape():
                       "crossings", "summary"}
     assert d["name"] == "mu" and d["speed"] == 7.0 and d["value_range"] == [0.0, 1.0]
     assert d["critical_value"] == 0.0 and d["unstable_poles"] == [2, 0]
-    assert [set(c) for c in d["crossings"]] == [{"value", "direction", "frequency_hz"}]
+    assert [set(c) for c in d["crossings"]] == [{"value", "direction", "frequency_hz", "poles"}]
     assert "unstable at the range's lower end" in d["summary"]
     assert cv.unstable_poles == (
         int(np.sum(np.linalg.eigvals(state_matrix({**TABLE1, "mu": 0.0}, "four_contact",

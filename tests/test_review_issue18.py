@@ -362,10 +362,12 @@ def test_speed_swept_on_a_speed_independent_model_says_so(files):
     assert cv.to_dict()["speed_independent"] is True
 
 
-@pytest.mark.xfail(strict=True, reason="review 18 defect: a complex model's crossing in "
-                   "critical_values says neither 'one pole' (critical_speeds does) nor in "
-                   "which half of the axis it crosses")
 def test_a_complex_crossing_says_one_pole(files):
     cv = brakectl.critical_values(brakectl.load_model(files / "hyst.toml"), "friction",
                                   (0.0, 2.0))
     assert all("one pole" in c.summary for c in cv)
+    # numpy (the reviewer's reference): the first a backward pole (-1205.9i), the second forward
+    assert [c.omega < 0 for c in cv] == [True, False]
+    assert "one pole at -i omega" in cv.summary and "one pole at +i omega" in cv.summary
+    assert [c["poles"] for c in cv.to_dict()["crossings"]] == [1, 1]
+    assert [c["omega"] < 0 for c in cv.to_dict()["crossings"]] == [True, False]

@@ -51,10 +51,10 @@ def _fmt(value: float, unit: str) -> str:
 
 
 def _summary(c: Crossing) -> str:
-    """``"destabilising at mu = 0.3302 (1741 Hz)"`` (``speed = ...`` for the speed too)."""
-    how = (f"{c.frequency_hz:.6g} Hz" if c.frequency_hz > 0 else
-           "0 Hz: a real pole through the origin")
-    return f"{c.direction} at {c.name} = {_fmt(c.value, c.unit)} ({how})"
+    """``"destabilising at mu = 0.3302 (1741 Hz)"`` (``speed = ...`` for the speed too); a
+    complex model's pole says ``one pole at +i omega`` (or ``-i omega``), as
+    :attr:`Crossing.what_crosses`."""
+    return f"{c.direction} at {c.name} = {_fmt(c.value, c.unit)} ({c.what_crosses})"
 
 
 @dataclass(frozen=True, eq=False)
@@ -146,14 +146,14 @@ class CriticalValues(ResultSequence):
 
     def to_dict(self) -> dict:
         """``{"name", "speed", "value_range", "critical_value", "unstable_poles",
-        "crossings": [{"value", "direction", "frequency_hz"}], "summary"}`` (JSON-ready),
+        "crossings": [{"value", "direction", "frequency_hz", "poles"}], "summary"}`` (JSON-ready;
+        a complex model's pole also its signed ``"omega"``),
         for ``name="speed"`` also ``"speed_independent"`` (see there)."""
         out = {"name": self.name, "speed": self.speed,
                "value_range": [float(x) for x in self.value_range],
                "critical_value": self.critical_value,
                "unstable_poles": [int(x) for x in self.unstable_poles],
-               "crossings": [{"value": c.value, "direction": c.direction,
-                              "frequency_hz": c.frequency_hz} for c in self.crossings],
+               "crossings": [c.to_dict() for c in self.crossings],
                "summary": self.summary}
         if self.name == "speed":
             out["speed_independent"] = self.speed_independent

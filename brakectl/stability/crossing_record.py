@@ -116,26 +116,36 @@ class Crossing:
 
     def to_dict(self) -> dict:
         """A speed crossing: ``{"speed", "direction", "frequency_hz", "poles"}``; a crossing
-        in another parameter: ``{"value", "direction", "frequency_hz"}`` (the forms of
-        :meth:`CriticalSpeeds.to_dict` and :meth:`CriticalValues.to_dict`)."""
-        if self.name == "speed":
-            return {"speed": self.value, "direction": self.direction,
-                    "frequency_hz": self.frequency_hz, "poles": self.poles}
-        return {"value": self.value, "direction": self.direction,
-                "frequency_hz": self.frequency_hz}
+        in another parameter: ``{"value", "direction", "frequency_hz", "poles"}`` (the forms
+        of :meth:`CriticalSpeeds.to_dict` and :meth:`CriticalValues.to_dict`); a complex
+        model's single pole also ``"omega"`` (rad/s, signed: which half of the axis)."""
+        key = "speed" if self.name == "speed" else "value"
+        out = {key: self.value, "direction": self.direction,
+               "frequency_hz": self.frequency_hz, "poles": self.poles}
+        if self.frequency_hz > 0 and self.poles == 1 and not math.isnan(self.omega):
+            out["omega"] = self.omega
+        return out
+
+    @property
+    def what_crosses(self) -> str:
+        """``"1741 Hz"``; ``"191.9 Hz, one pole at -i omega"`` for a complex model's pole
+        (which half of the axis); at 0 Hz how many poles pass through the origin."""
+        if self.frequency_hz > 0 and self.poles == 1:  # a complex model's: no mirror image
+            how = f"{self.frequency_hz:.6g} Hz, one pole"
+            if not math.isnan(self.omega):  # which half of the axis: the sign of omega
+                how += f" at {'-' if self.omega < 0 else '+'}i omega"
+            return how
+        if self.frequency_hz > 0:
+            return f"{self.frequency_hz:.6g} Hz"
+        if self.poles == 1:
+            return "0 Hz: a real pole through the origin"
+        return f"0 Hz: {self.poles} poles through the origin together"
 
     @property
     def summary(self) -> str:
         """``"destabilising at 6.658 rad/s (1741 Hz)"``, ``"stabilising at mu = 0.39 (1741
-        Hz)"``; a crossing at 0 Hz says how many poles pass through the origin."""
-        if self.frequency_hz > 0 and self.poles == 1:  # a complex model's: no mirror image
-            how = f"{self.frequency_hz:.6g} Hz, one pole"
-        elif self.frequency_hz > 0:
-            how = f"{self.frequency_hz:.6g} Hz"
-        elif self.poles == 1:
-            how = "0 Hz: a real pole through the origin"
-        else:
-            how = f"0 Hz: {self.poles} poles through the origin together"
+        Hz)"`` (:attr:`what_crosses` in the brackets)."""
+        how = self.what_crosses
         if self.name == "speed":
             return f"{self.direction} at {self.value:.10g} rad/s ({how})"
         unit = "" if self.unit == "-" else f" {self.unit}"
