@@ -371,3 +371,28 @@ def test_a_complex_crossing_says_one_pole(files):
     assert "one pole at -i omega" in cv.summary and "one pole at +i omega" in cv.summary
     assert [c["poles"] for c in cv.to_dict()["crossings"]] == [1, 1]
     assert [c["omega"] < 0 for c in cv.to_dict()["crossings"]] == [True, False]
+
+
+# --- D5: a rigid-body mode or no damping, said as critical_speeds says it --------------------
+
+@pytest.mark.parametrize(("free", "what"), [(True, "rigid-body mode"), (False, "no damping")])
+def test_a_free_or_undamped_model_is_diagnosed_as_critical_speeds_does(free, what):
+    """The 4-DOF chain with its last spring to ground and its coupling to DOF 3 removed
+    (DOF 4 free: ``K`` singular by construction, a rigid-body mode), or without damping:
+    critical_values refuses in critical_speeds' own words, not as 'an undamped mode?'."""
+    M, C, K, KF = _fe4()
+    if free:
+        K[3, :] = K[:, 3] = 0.0
+        KF[1, 3] = KF[3, 1] = 0.0
+    else:
+        C = np.zeros_like(C)
+    fam = brakectl.SpeedFamily.from_terms({"M": M, "C0": C, "K0": K},
+                                          factors={"friction": {"K0": KF}},
+                                          parameters={"friction": 0.3})
+    with pytest.raises(brakectl.CertificationError) as speed_err:
+        brakectl.critical_speeds(fam, (1.0, 10.0))
+    with pytest.raises(brakectl.CertificationError) as value_err:
+        brakectl.critical_values(fam, "friction", (0.1, 2.0))
+    assert what in str(speed_err.value)
+    body = str(speed_err.value).split("nothing reported: ")[-1]
+    assert str(value_err.value).endswith(body) and "friction = 0.1" in str(value_err.value)

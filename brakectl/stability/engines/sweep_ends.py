@@ -58,14 +58,33 @@ def end_counts(sw: Sweep) -> tuple[int, int]:
         tol = AXIS_RTOL * np.linalg.norm(A)
         on = p[np.abs(p.real) <= tol]
         if on.size:
+            _diagnose(sw, v)  # a rigid-body mode or no damping: said as critical_speeds does
             z = on[np.argmax(np.abs(on.imag))]
             raise CertificationError(
-                f"at {sw.name} = {v:g} (an end of the range) a pole lies on the imaginary axis "
+                f"at {sw.name} = {v:.10g} (an end of the range) a pole lies on the imaginary axis "
                 f"within rounding (Re = {z.real:.2g} 1/s at {abs(z.imag) / (2 * math.pi):.6g} "
                 "Hz; an undamped mode?): the unstable count there would be decided by rounding;"
                 f" start or end the range elsewhere")
         out.append(int(np.sum(p.real > 0)))
     return out[0], out[1]
+
+
+def _diagnose(sw: Sweep, v: float) -> None:
+    """The preconditions of :func:`brakectl.critical_speeds` on the model at the end value
+    ``v`` (run once a pole there is found on the axis, so they cost nothing otherwise): a
+    rigid-body mode, or no damping, is refused in its own words."""
+    from brakectl.models.contract import as_family
+    from brakectl.models.family import SpeedFamily
+    from brakectl.stability.engines.preconditions import check_damped, check_no_rigid_body
+
+    fam = as_family(sw.model.with_value(sw.name, v))
+    if not isinstance(fam, SpeedFamily):
+        return
+    where = f"at {sw.name} = {v:.10g} (an end of the range): "
+    S = 1.0 if sw.speed is None else sw.speed
+    check_no_rigid_body(fam, S, S, where=where)
+    if not fam.is_complex:
+        check_damped(fam, where=where, model=sw.model.with_value(sw.name, v))
 
 
 def step(sw: Sweep, v: float) -> float:
