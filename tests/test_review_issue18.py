@@ -338,6 +338,9 @@ def test_a_crossing_lost_by_the_root_finder_is_refused_not_reported(monkeypatch)
     (["--model", "{d}/badt.toml", "--vary", "friction=0:1"], "unknown factor 'pressur'"),
     (["--model", "{d}/prod.toml", "--vary", "friction=0:2", "--set", "pressur=2"],
      "unknown factor 'pressur'"),
+    # D6: an overflowing range, one line naming the range (no RuntimeWarning lines)
+    (["--model", "{d}/fe4.toml", "--vary", "friction=-1e308:1e308"], "range of friction"),
+    (["--model", "{d}/fe4.toml", "--vary", "friction=0:1e305"], "range of friction too wide"),
 ])
 def test_bad_input_one_line_status_2(files, capsys, argv, match):
     (files / "bad3.toml").write_text('[matrices]\nM = "M.npy"\nC0 = "C.npy"\n'

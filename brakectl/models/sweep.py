@@ -305,6 +305,8 @@ def _range(name: str, value_range) -> tuple[float, float]:
         raise ValueError(f"range of {name} must be finite, got {lo:g}..{hi:g}")
     if not lo < hi:
         raise ValueError(f"range of {name} must have lo < hi, got {lo:g}..{hi:g}")
+    if not math.isfinite(hi - lo):
+        raise ValueError(f"range of {name} is too wide for double precision: {lo:g}..{hi:g}")
     return lo, hi
 
 
@@ -355,8 +357,15 @@ def sweep(model, name: str, value_range, speed: float | None = None) -> Sweep:
         speed = float(check_speed_limits(speed))
     else:
         speed = None
-    for v in (lo, hi):
-        model.with_value(name, v)  # the model's own validation: a one-line ValueError
+    for v in (lo, hi):  # the model's own validation: a one-line ValueError
+        with np.errstate(over="ignore", invalid="ignore"):  # an overflow: said below
+            try:
+                model.with_value(name, v)
+            except ValueError as exc:
+                if "non-finite" not in str(exc):
+                    raise
+                raise ValueError(f"range of {name} too wide: at {name} = {v:g} the model's "
+                                 f"matrices overflow ({exc})") from None
     unit = model.unit(name)
     quadratic = _two_dof_quadratic(model)
     brake = model if isinstance(model, Params) else getattr(model, "model", None)

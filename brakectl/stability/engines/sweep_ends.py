@@ -54,8 +54,12 @@ def end_counts(sw: Sweep) -> tuple[int, int]:
     out = []
     for v in sw.value_range:
         A = sw.state_matrix(v)
+        with np.errstate(over="ignore"):
+            tol = AXIS_RTOL * np.linalg.norm(A)
+        if not math.isfinite(tol):
+            raise CertificationError(f"at {sw.name} = {v:.10g} (an end of the range) the state "
+                                     "matrix overflows double precision: the range is too wide")
         p = np.linalg.eigvals(A)
-        tol = AXIS_RTOL * np.linalg.norm(A)
         on = p[np.abs(p.real) <= tol]
         if on.size:
             _diagnose(sw, v)  # a rigid-body mode or no damping: said as critical_speeds does
