@@ -36,8 +36,8 @@ def test_jeffcott_rotor_in_complex_coordinates():
     assert fam.is_complex
     omega_n = math.sqrt(k / m)
     (c,) = cs = brakectl.critical_speeds(fam, (0.1, 1000.0))
-    assert c.speed == pytest.approx(omega_n * (1 + c_e / c_i), rel=1e-9)  # measured: 1e-15
-    assert c.frequency_hz == pytest.approx(omega_n / (2 * math.pi), rel=1e-9)
+    assert c.speed == pytest.approx(omega_n * (1 + c_e / c_i), rel=1e-14)  # measured: 1e-15
+    assert c.frequency_hz == pytest.approx(omega_n / (2 * math.pi), rel=1e-14)  # measured: 9.8e-16
     assert c.direction == "destabilising" and c.poles == 1
     assert cs.unstable_poles == (0, 1) and "one pole" in cs.summary
     real = brakectl.SpeedFamily(M=m * np.eye(2), C0=(c_e + c_i) * np.eye(2),
@@ -85,8 +85,8 @@ def test_hysteretic_crossings_in_both_half_planes_against_numpy(first):
     for c in cs:
         w = np.linalg.eigvals(fam.state_matrix(c.speed))
         j = int(np.argmin(np.abs(w.real)))
-        assert abs(w[j].real) <= 1e-9 * abs(w[j])
-        assert abs(abs(w[j].imag) / (2 * math.pi) - c.frequency_hz) <= 1e-9 * c.frequency_hz
+        assert abs(w[j].real) <= 1e-14 * abs(w[j])  # measured: 3.6e-16
+        assert abs(abs(w[j].imag) / (2 * math.pi) - c.frequency_hz) <= 1e-14 * c.frequency_hz
         halves.append(np.sign(w[j].imag))
     assert sorted(halves) == [-1.0, 1.0]  # no mirror image: one crossing in each half
 

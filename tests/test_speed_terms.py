@@ -71,9 +71,9 @@ def test_jeffcott_rotor_with_internal_damping_loses_stability_at_the_closed_form
         cs = brakectl.critical_speeds(fam, (0.1, 1000.0))
         assert len(cs) == 1 and cs.unstable_poles == (0, 2)
         (c,) = cs
-        assert c.speed == pytest.approx(expected, rel=1e-9)  # measured: exact to rounding
+        assert c.speed == pytest.approx(expected, rel=1e-14)  # measured: 0
         assert c.direction == "destabilising"
-        assert c.frequency_hz == pytest.approx(omega_n / (2 * math.pi), rel=1e-9)
+        assert c.frequency_hz == pytest.approx(omega_n / (2 * math.pi), rel=1e-14)  # measured: 0
         results.append(cs.to_dict())
     assert results[0] == results[1]  # the two files make the same family, bit for bit
 
@@ -84,7 +84,7 @@ def test_jeffcott_threshold_by_the_scan_too():
                                C1=np.zeros((2, 2)), G=np.zeros((2, 2)), K0=k * np.eye(2),
                                K2=np.zeros((2, 2)), K1=c_i * J)
     (c,) = brakectl.critical_speeds(fam, (0.1, 1000.0), method="scan")
-    assert c.speed == pytest.approx(rotor_threshold(m, k, c_e, c_i), rel=1e-9)
+    assert c.speed == pytest.approx(rotor_threshold(m, k, c_e, c_i), rel=1e-14)  # measured: 2.2e-16
     assert c.direction == "destabilising"
 
 
@@ -160,8 +160,8 @@ def test_hurwitz_count_agrees_with_the_scan_with_every_term():
     assert [c.direction for c in s] == [c.direction for c in h]
     assert h.unstable_poles == s.unstable_poles == (0, 0)
     for a, b in zip(h, s, strict=True):
-        assert a.speed == pytest.approx(b.speed, rel=1e-9)  # measured: 2e-15
-        assert a.frequency_hz == pytest.approx(b.frequency_hz, rel=1e-9)
+        assert a.speed == pytest.approx(b.speed, rel=1e-14)  # measured: 1.6e-15
+        assert a.frequency_hz == pytest.approx(b.frequency_hz, rel=1e-14)  # measured: 1.7e-15
     # between the crossings the eigenvalues (numpy) have the unstable pair
     mid = math.sqrt(h[0].speed * h[1].speed)
     assert int(np.sum(np.linalg.eigvals(_by_hand(fam, mid)[0]).real > 0)) == 2
@@ -205,7 +205,7 @@ def test_pencil_hurwitz_against_numpy_characteristic_polynomials():
         np.testing.assert_allclose(got, ref, rtol=1e-10, atol=1e-12)
         a0, a1, a2, a3, a4 = ref
         d3 = a3 * a2 * a1 - a4 * a1**2 - a0 * a3**2
-        assert float(polyval(D3, t)) == pytest.approx(d3, rel=1e-9)  # measured: 1e-15
+        assert float(polyval(D3, t)) == pytest.approx(d3, rel=1e-13)  # measured: 1.05e-14
 
 
 def test_a_product_of_factors_scales_its_term_by_both(tmp_path):
