@@ -399,3 +399,27 @@ def test_a_free_or_undamped_model_is_diagnosed_as_critical_speeds_does(free, wha
     assert what in str(speed_err.value)
     body = str(speed_err.value).split("nothing reported: ")[-1]
     assert str(value_err.value).endswith(body) and "friction = 0.1" in str(value_err.value)
+
+
+def test_a_lost_pair_of_roots_between_equal_end_counts_is_refused(monkeypatch):
+    """Section 3 of the review: the root finder loses the destabilising root of the paper
+    brake's Hurwitz determinant in ``r`` at 7 rad/s on 0.05..0.3 m (ends both stable, so
+    the net count cannot see it). The eigenvalue count in each stretch between candidate
+    roots does: nothing is returned. Reference: numpy has 2 unstable poles at r = 0.1 m."""
+    import brakectl.stability.engines.hurwitz_crossings as hc
+    from brakectl.models.contract import as_family
+
+    p = brakectl.preset("paper")
+    full = brakectl.critical_values(p, "r", (0.05, 0.3), speed=7.0)
+    assert full.unstable_poles == (0, 0) and len(full) == 2
+    A = as_family(p.with_value("r", 0.1)).state_matrix(7.0)
+    assert int(np.sum(np.linalg.eigvals(A).real > 0)) == 2
+    real_roots = hc._real_roots
+
+    def lose_first(c, a, b):
+        r = real_roots(c, a, b)
+        return r[1:] if len(c) > 6 else r  # D3 (the determinant), not a0 = det K
+
+    monkeypatch.setattr(hc, "_real_roots", lose_first)
+    with pytest.raises(brakectl.CertificationError, match="root finder lost"):
+        brakectl.critical_values(p, "r", (0.05, 0.3), speed=7.0)

@@ -365,8 +365,10 @@ def pencil_crossings(sw: Sweep) -> tuple[list[Crossing], tuple[int, int]]:
             raise CertificationError(f"the Hurwitz determinant vanishes identically in "
                                      f"{sw.name}: poles stay on the imaginary axis (no damping?)"
                                      ", so no crossing is isolated")
+        stretch = [a, b]  # the ends and every candidate root: a count check in each stretch
         for c, poles in ((D3, 2), (a0, 1)):
             roots = _real_roots(c, a, b)
+            stretch += list(roots)
             pts = np.concatenate([[a], 0.5 * (roots[1:] + roots[:-1]), [b]])
             signs = np.sign(P.polyval(pts, c))
             for j, r in enumerate(roots):
@@ -381,6 +383,9 @@ def pencil_crossings(sw: Sweep) -> tuple[list[Crossing], tuple[int, int]]:
                 t, omega = _polish(piece, t, omega, pts[j], pts[j + 1]) if poles == 2 else \
                     (t, 0.0)
                 crossings.append(_verified_value(sw, float(piece.value(t)), omega, poles))
+        stretch.sort()
+        checks += [float(piece.value(0.5 * (x + y)))
+                   for x, y in zip(stretch[:-1], stretch[1:], strict=True) if y > x]
     crossings.sort(key=lambda c: c.value)
     crossings = [c for i, c in enumerate(crossings)  # a crossing at the joint of two pieces
                  if not (i and abs(c.value - crossings[i - 1].value)
@@ -401,6 +406,6 @@ def pencil_crossings(sw: Sweep) -> tuple[list[Crossing], tuple[int, int]]:
         if unstable(sw.state_matrix(v)) != expected:
             raise CertificationError(
                 f"near {sw.name} = {v:.10g} the eigenvalues show {unstable(sw.state_matrix(v))}"
-                f" unstable poles, the Hurwitz count {expected}: two crossings closer together "
-                "than double precision resolves")
+                f" unstable poles, the Hurwitz count {expected}: a root the root finder lost, or "
+                "two crossings closer together than double precision resolves")
     return crossings, ends
