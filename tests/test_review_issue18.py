@@ -234,9 +234,6 @@ def test_a_factor_given_twice_enters_squared_in_a_two_dof_sweep(files):
     assert c.value == pytest.approx(math.sqrt(_hoffmann_mu()), rel=1e-13)
 
 
-@pytest.mark.xfail(strict=True, reason="review 18 defect: a factor named twice is taken for "
-                   "affine (sweep._affine_terms) in a model above 2 DOF and refused with "
-                   "'not a polynomial of degree 2' (misfit 0.56)")
 def test_a_factor_given_twice_enters_squared_in_a_larger_model(files):
     M, C, K, KF = _fe4()
     ref, n0, n1 = _reference(lambda f: (M, C, K + f * f * KF), 0.0, 2.0)
@@ -302,10 +299,6 @@ def test_hysteretic_fe_brake_friction_sweep_against_numpy(files):
     assert cv.critical_value == 0.0  # unstable at the lower end
 
 
-@pytest.mark.xfail(strict=True, reason="review 18 defect: a 2-DOF complex model swept in a "
-                   "factor takes the Hurwitz pencil (sweep._two_dof_quadratic ignores "
-                   "is_complex) and fit_powers casts to float: ComplexWarning, then a false "
-                   "CertificationError (for eta ~1e-8 a silent real-part answer)")
 def test_two_dof_hysteretic_factor_sweep_against_numpy(files):
     M, C, K, KF = _hoffmann()
     Kc = K * (1 + 1e-2j)
@@ -323,7 +316,7 @@ def test_a_crossing_lost_by_the_root_finder_is_refused_not_reported(monkeypatch)
     the root of the Hurwitz determinant (a destabilising crossing in k at 7 rad/s: ends
     (0, 2), numpy) and nothing may be returned. A check ``ends[0] + net > ends[1]`` alone
     would let a lost destabilising crossing through."""
-    import brakectl.stability.critical_values as cvmod
+    import brakectl.stability.engines.hurwitz_crossings as cvmod
 
     p = brakectl.preset("paper")
     full = brakectl.critical_values(p, "k", (1e5, 2e7), speed=7.0)
@@ -345,6 +338,9 @@ def test_a_crossing_lost_by_the_root_finder_is_refused_not_reported(monkeypatch)
     (["--model", "{d}/badt.toml", "--vary", "friction=0:1"], "unknown factor 'pressur'"),
     (["--model", "{d}/prod.toml", "--vary", "friction=0:2", "--set", "pressur=2"],
      "unknown factor 'pressur'"),
+    # D6: an overflowing range, one line naming the range (no RuntimeWarning lines)
+    (["--model", "{d}/fe4.toml", "--vary", "friction=-1e308:1e308"], "range of friction"),
+    (["--model", "{d}/fe4.toml", "--vary", "friction=0:1e305"], "range of friction too wide"),
 ])
 def test_bad_input_one_line_status_2(files, capsys, argv, match):
     (files / "bad3.toml").write_text('[matrices]\nM = "M.npy"\nC0 = "C.npy"\n'
@@ -362,20 +358,68 @@ def test_bad_input_one_line_status_2(files, capsys, argv, match):
 
 # --- what the output says ---------------------------------------------------------------------
 
-@pytest.mark.xfail(strict=True, reason="review 18 defect: critical_values(..., 'speed', ...) "
-                   "of a speed-independent model says 'no crossing in 1..100 rad/s: stable "
-                   "throughout the range' (issue 18 item 4 asks it to say so, as "
-                   "critical_speeds does)")
 def test_speed_swept_on_a_speed_independent_model_says_so(files):
     cv = brakectl.critical_values(brakectl.load_model(files / "fe4.toml"), "speed",
                                   (1.0, 100.0))
     assert "does not depend on the speed" in cv.summary
+    assert cv.to_dict()["speed_independent"] is True
 
 
-@pytest.mark.xfail(strict=True, reason="review 18 defect: a complex model's crossing in "
-                   "critical_values says neither 'one pole' (critical_speeds does) nor in "
-                   "which half of the axis it crosses")
 def test_a_complex_crossing_says_one_pole(files):
     cv = brakectl.critical_values(brakectl.load_model(files / "hyst.toml"), "friction",
                                   (0.0, 2.0))
     assert all("one pole" in c.summary for c in cv)
+    # numpy (the reviewer's reference): the first a backward pole (-1205.9i), the second forward
+    assert [c.omega < 0 for c in cv] == [True, False]
+    assert "one pole at -i omega" in cv.summary and "one pole at +i omega" in cv.summary
+    assert [c["poles"] for c in cv.to_dict()["crossings"]] == [1, 1]
+    assert [c["omega"] < 0 for c in cv.to_dict()["crossings"]] == [True, False]
+
+
+# --- D5: a rigid-body mode or no damping, said as critical_speeds says it --------------------
+
+@pytest.mark.parametrize(("free", "what"), [(True, "rigid-body mode"), (False, "no damping")])
+def test_a_free_or_undamped_model_is_diagnosed_as_critical_speeds_does(free, what):
+    """The 4-DOF chain with its last spring to ground and its coupling to DOF 3 removed
+    (DOF 4 free: ``K`` singular by construction, a rigid-body mode), or without damping:
+    critical_values refuses in critical_speeds' own words, not as 'an undamped mode?'."""
+    M, C, K, KF = _fe4()
+    if free:
+        K[3, :] = K[:, 3] = 0.0
+        KF[1, 3] = KF[3, 1] = 0.0
+    else:
+        C = np.zeros_like(C)
+    fam = brakectl.SpeedFamily.from_terms({"M": M, "C0": C, "K0": K},
+                                          factors={"friction": {"K0": KF}},
+                                          parameters={"friction": 0.3})
+    with pytest.raises(brakectl.CertificationError) as speed_err:
+        brakectl.critical_speeds(fam, (1.0, 10.0))
+    with pytest.raises(brakectl.CertificationError) as value_err:
+        brakectl.critical_values(fam, "friction", (0.1, 2.0))
+    assert what in str(speed_err.value)
+    body = str(speed_err.value).split("nothing reported: ")[-1]
+    assert str(value_err.value).endswith(body) and "friction = 0.1" in str(value_err.value)
+
+
+def test_a_lost_pair_of_roots_between_equal_end_counts_is_refused(monkeypatch):
+    """Section 3 of the review: the root finder loses the destabilising root of the paper
+    brake's Hurwitz determinant in ``r`` at 7 rad/s on 0.05..0.3 m (ends both stable, so
+    the net count cannot see it). The eigenvalue count in each stretch between candidate
+    roots does: nothing is returned. Reference: numpy has 2 unstable poles at r = 0.1 m."""
+    import brakectl.stability.engines.hurwitz_crossings as hc
+    from brakectl.models.contract import as_family
+
+    p = brakectl.preset("paper")
+    full = brakectl.critical_values(p, "r", (0.05, 0.3), speed=7.0)
+    assert full.unstable_poles == (0, 0) and len(full) == 2
+    A = as_family(p.with_value("r", 0.1)).state_matrix(7.0)
+    assert int(np.sum(np.linalg.eigvals(A).real > 0)) == 2
+    real_roots = hc._real_roots
+
+    def lose_first(c, a, b):
+        r = real_roots(c, a, b)
+        return r[1:] if len(c) > 6 else r  # D3 (the determinant), not a0 = det K
+
+    monkeypatch.setattr(hc, "_real_roots", lose_first)
+    with pytest.raises(brakectl.CertificationError, match="root finder lost"):
+        brakectl.critical_values(p, "r", (0.05, 0.3), speed=7.0)
