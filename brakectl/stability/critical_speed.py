@@ -40,7 +40,11 @@ from brakectl.models.params import Params
 from brakectl.models.state_family import StateFamily
 from brakectl.results import ResultSequence, count, describe_model
 from brakectl.stability.certification import CertificationError
-from brakectl.stability.crossing_record import DESTABILISING, Crossing
+from brakectl.stability.crossing_record import (
+    Crossing,
+    first_instability,
+    speed_independent_summary,
+)
 from brakectl.stability.engines.preconditions import (
     RIGID_DENSE_MAX_DOF,
     check_damped,
@@ -149,10 +153,7 @@ model=Params(four_contact))
     @property
     def critical_speed(self) -> float | None:
         """Lowest speed at which the model loses stability in the range (``None``: never)."""
-        if self.unstable_poles[0] > 0:
-            return float(self.speed_range[0])
-        first = [c.speed for c in self.crossings if c.direction == DESTABILISING]
-        return first[0] if first else None
+        return first_instability(self.speed_range[0], self.unstable_poles[0], self.crossings)
 
     @property
     def summary(self) -> str:
@@ -170,10 +171,7 @@ model=Params(four_contact))
             return (f"band {a:g}..{b:g} Hz: {found}; unstable poles in the band {u0} at "
                     f"{lo:g}, {u1} at {hi:g} rad/s, outside it {o0} and {o1}")
         if not parts and self.speed_independent:
-            n = self.unstable_poles[0]
-            state = f"unstable at every speed ({count(n, 'unstable pole')})" if n else \
-                "stable at every speed"
-            return f"the model does not depend on the speed: {state}"
+            return speed_independent_summary(self.unstable_poles[0])
         if not parts:
             state = "unstable" if self.unstable_poles[0] else "stable"
             return "; ".join(first + [f"no crossing in {lo:g}..{hi:g} rad/s: {state} "

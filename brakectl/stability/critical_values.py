@@ -42,7 +42,11 @@ import numpy as np
 from brakectl.models.params import Params
 from brakectl.models.sweep import Sweep, check_name, depends_on_speed, sweep
 from brakectl.results import ResultSequence, count, describe_model
-from brakectl.stability.crossing_record import DESTABILISING, Crossing
+from brakectl.stability.crossing_record import (
+    Crossing,
+    first_instability,
+    speed_independent_summary,
+)
 from brakectl.stability.engines.table import Problem, choose
 
 
@@ -105,10 +109,7 @@ class CriticalValues(ResultSequence):
     def critical_value(self) -> float | None:
         """Lowest value at which the model is unstable in the range: the lower end if it is
         unstable there, else the first destabilising crossing (``None``: stable throughout)."""
-        if self.unstable_poles[0] > 0:
-            return float(self.value_range[0])
-        first = [c.value for c in self.crossings if c.direction == DESTABILISING]
-        return first[0] if first else None
+        return first_instability(self.value_range[0], self.unstable_poles[0], self.crossings)
 
     @property
     def speed_independent(self) -> bool:
@@ -134,10 +135,7 @@ class CriticalValues(ResultSequence):
         at = f" at {self.speed:g} rad/s" if self.speed is not None else ""
         parts = ([self.lower_end] if self.lower_end else []) + [_summary(c) for c in self.crossings]
         if not self.crossings and self.speed_independent:  # as critical_speeds says it
-            n = self.unstable_poles[0]
-            state = (f"unstable at every speed ({count(n, 'unstable pole')})" if n else
-                     "stable at every speed")
-            return f"the model does not depend on the speed: {state}"
+            return speed_independent_summary(self.unstable_poles[0])
         if not self.crossings:
             state = "unstable" if self.unstable_poles[0] else "stable"
             parts.append(f"no crossing in {lo:g}..{hi:g}{unit}: {state} throughout the range")

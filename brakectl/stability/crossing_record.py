@@ -150,3 +150,23 @@ class Crossing:
             return f"{self.direction} at {self.value:.10g} rad/s ({how})"
         unit = "" if self.unit == "-" else f" {self.unit}"
         return f"{self.direction} at {self.name} = {self.value:.10g}{unit} ({how})"
+
+
+def first_instability(lo: float, unstable_at_lo: int, crossings) -> float | None:
+    """The lowest value of a sweep at which the model is unstable: ``lo`` when it is unstable
+    there, else the first destabilising crossing's value (``None``: stable throughout). The
+    critical speed of :class:`~brakectl.CriticalSpeeds` and the critical value of
+    :class:`~brakectl.CriticalValues`."""
+    if unstable_at_lo > 0:
+        return float(lo)
+    first = [c.value for c in crossings if c.direction == DESTABILISING]
+    return first[0] if first else None
+
+
+def speed_independent_summary(unstable_poles: int) -> str:
+    """The summary of a speed sweep of a model that does not depend on the speed."""
+    from brakectl.results import count
+
+    state = (f"unstable at every speed ({count(unstable_poles, 'unstable pole')})"
+             if unstable_poles else "stable at every speed")
+    return f"the model does not depend on the speed: {state}"
