@@ -113,7 +113,8 @@ def _brakes(rng, n_brakes: int, speed_range, band) -> list[Params]:
     return out
 
 
-def _check_inputs(n_brakes, n_extra, coupling, speed_range, band, extra_hz, damping_ratio):
+def _check_inputs(n_brakes, n_extra, coupling, speed_range, band, extra_hz, damping_ratio,
+                  gyroscopic):
     if not (isinstance(n_brakes, int | np.integer) and n_brakes >= 1):
         raise ValueError(f"n_brakes must be a positive integer, got {n_brakes!r}")
     if not (isinstance(n_extra, int | np.integer) and n_extra >= 0):
@@ -123,6 +124,8 @@ def _check_inputs(n_brakes, n_extra, coupling, speed_range, band, extra_hz, damp
                                                             0.0)):
         if not (math.isfinite(a) and math.isfinite(b) and low < a <= b):
             raise ValueError(f"{name} must be two finite numbers 0 < lo <= hi, got {a!r}, {b!r}")
+    if not (math.isfinite(gyroscopic) and gyroscopic >= 0.0):
+        raise ValueError(f"gyroscopic must be a finite number >= 0, got {gyroscopic!r}")
     if not (math.isfinite(coupling) and 0.0 <= coupling <= 0.2):
         raise ValueError(f"coupling must be in 0..0.2 (a weak coupling), got {coupling!r}")
     if coupling > 0 and n_extra == 0:
@@ -135,7 +138,8 @@ def _check_inputs(n_brakes, n_extra, coupling, speed_range, band, extra_hz, damp
 def hidden_brakes(n_brakes: int, n_extra: int, *, seed: int, sparse: bool = False,
                   coupling: float = 0.0, speed_range=(1.0, 1e3),
                   frequency_band=(500.0, 8000.0), extra_hz=None,
-                  damping_ratio=(0.01, 0.2)) -> tuple[SpeedFamily, tuple[Params, ...]]:
+                  damping_ratio=(0.01, 0.2), gyroscopic: float = 0.0
+                  ) -> tuple[SpeedFamily, tuple[Params, ...]]:
     """A large family made of 2-DOF brakes and stable extra modes, hidden by a congruence.
 
     Parameters
@@ -172,6 +176,12 @@ def hidden_brakes(n_brakes: int, n_extra: int, *, seed: int, sparse: bool = Fals
         upper end.
     damping_ratio : (float, float)
         Damping ratios of the extra modes, uniform (``0 < lo <= hi < 1``).
+    gyroscopic : float
+        ``0`` (default): the extra modes do not depend on the speed. ``> 0``: the extra DOFs
+        in pairs ``(a, b)`` (in the order drawn) are coupled by a speed-proportional
+        gyroscopic term ``G_ab = -G_ba = 2 gyroscopic sqrt(m_a m_b)`` (the Coriolis coupling
+        of a disc's doublet modes, ``gyroscopic`` playing the number of nodal diameters), so
+        the extra poles move and split with the speed, as a rotating disc's do.
 
     Returns
     -------
@@ -185,7 +195,12 @@ def hidden_brakes(n_brakes: int, n_extra: int, *, seed: int, sparse: bool = Fals
     -----
     Why the extra modes never cross: an extra DOF is a speed-independent oscillator
     ``m q'' + 2 zeta m w q' + m w^2 q = 0`` whose poles ``-zeta w +- i w sqrt(1 - zeta^2)``
-    have ``Re = -zeta w < 0`` at every speed. With ``coupling = 0`` the unmixed family is
+    have ``Re = -zeta w < 0`` at every speed. With ``gyroscopic > 0`` the extra block is
+    ``M q'' + (C + speed G) q' + K q = 0`` with ``M, C, K`` diagonal positive and ``G`` skew:
+    its energy ``E = (q'^T M q' + q^T K q) / 2`` has ``dE/dt = -q'^T C q' <= 0`` (``G``
+    does no work) and ``C`` is definite, so every extra pole has ``Re < 0`` at every speed
+    (Thomson-Tait-Chetaev; e.g. Kirillov, *Nonconservative Stability Problems of Modern
+    Physics*, 2013, ch. 1). With ``coupling = 0`` the unmixed family is
     block diagonal, so its poles are the brakes' and these. With ``coupling > 0`` that
     argument no longer holds; the coupling is symmetric and weak, and ``sym(K0)`` of the
     unmixed family is checked to be positive definite (else a ``ValueError``).
@@ -208,8 +223,9 @@ def hidden_brakes(n_brakes: int, n_extra: int, *, seed: int, sparse: bool = Fals
     band = tuple(float(x) for x in frequency_band)
     extra_hz = (2 * band[1], 20 * band[1]) if extra_hz is None else tuple(map(float, extra_hz))
     damping_ratio = tuple(float(x) for x in damping_ratio)
-    coupling = float(coupling)
-    _check_inputs(n_brakes, n_extra, coupling, speed_range, band, extra_hz, damping_ratio)
+    coupling, gyroscopic = float(coupling), float(gyroscopic)
+    _check_inputs(n_brakes, n_extra, coupling, speed_range, band, extra_hz, damping_ratio,
+                  gyroscopic)
     rng = np.random.default_rng(seed)
     brakes = _brakes(rng, int(n_brakes), speed_range, band)
     fams = [brake_family(p) for p in brakes]
@@ -226,6 +242,11 @@ def hidden_brakes(n_brakes: int, n_extra: int, *, seed: int, sparse: bool = Fals
         [getattr(f, key) for f in fams]
         + ([scipy.sparse.diags(extra.get(key, np.zeros(n_extra)))] if n_extra else []),
         format="csr") for key in MATRICES}
+    if gyroscopic > 0 and n_extra >= 2:
+        a = nb + np.arange(0, n_extra - 1, 2)  # extra DOFs in pairs (a, a + 1)
+        g = 2 * gyroscopic * np.sqrt(m[a - nb] * m[a - nb + 1])
+        X = scipy.sparse.coo_matrix((g, (a, a + 1)), shape=(n, n)).tocsr()
+        blocks["G"] = (blocks["G"] + X - X.T).tocsr()
     if coupling > 0:
         # brake DOFs 0..nb-1, extra DOFs nb..n-1; extras taken without repeats while they last
         picks = rng.permutation(np.resize(rng.permutation(n_extra),
@@ -255,5 +276,6 @@ def hidden_brakes(n_brakes: int, n_extra: int, *, seed: int, sparse: bool = Fals
         mats = {key: T.T @ (blocks[key] @ T) for key in MATRICES}
     mats["M"] = 0.5 * (mats["M"] + mats["M"].T)  # symmetric to rounding: make it exact
     name = f"hidden_brakes({n_brakes}, {n_extra}, seed={seed}{', sparse' if sparse else ''}" + (
-        f", coupling={coupling:g})" if coupling else ")")
+        f", coupling={coupling:g}" if coupling else "") + (
+        f", gyroscopic={gyroscopic:g})" if gyroscopic else ")")
     return SpeedFamily(**mats, name=name), tuple(brakes)
