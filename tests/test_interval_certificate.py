@@ -407,3 +407,19 @@ def test_scan_refuses_an_eigenvalue_that_stays_on_the_axis():
     fam = StateFamily(100.0 * J, Z, Z, Z, states=("x", "y"))
     with pytest.raises(brakectl.CertificationError, match="on or touches the imaginary axis"):
         brakectl.critical_speeds(fam, (1.0, 10.0), method="scan")
+
+
+def test_undecidable_count_at_the_origin_is_said_so():
+    """disk_brake100 near 6924 rad/s: an eigenvalue of size ~5e-5 next to ones of ~1e5 sits at
+    the origin, so the sign of its real part is rounding and the unstable count flips with no
+    crossing. Reference, independent of the scan: numpy's eigenvalues of the state matrix there
+    hold one of relative size below sqrt(eps). The error must say the count is undecidable
+    rather than that a crossing was missed."""
+    import brakectl
+    from brakectl.stability.certification import CertificationError
+
+    fam = brakectl.load_model("disk_brake100")
+    w = np.linalg.eigvals(fam.state_matrix(6924.1677))
+    assert np.abs(w).min() < np.sqrt(np.finfo(float).eps) * np.abs(w).max()
+    with pytest.raises(CertificationError, match="not decidable in double precision"):
+        brakectl.critical_speeds(fam, (6900, 6950))

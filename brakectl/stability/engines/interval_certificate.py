@@ -178,6 +178,24 @@ class Sample:
                                        if f is not None))
 
 
+def _count_change_message(a: float, net: int, *samples) -> str:
+    """Why the unstable count changes by ``net`` across a point ``a`` with no crossing: an
+    eigenvalue so near the origin that the sign of its real part is rounding (its size
+    below ``sqrt(eps)`` of the largest eigenvalue's) makes the count undecidable in double
+    precision; otherwise a crossing was not resolved."""
+    tiny = [(abs(x), float(np.abs(S.w).max())) for S in samples if S is not None
+            for x in S.w if abs(x) < 1.5e-8 * float(np.abs(S.w).max())]
+    if tiny:
+        size, scale = min(tiny)
+        return (f"near {a:.10g} rad/s the unstable-pole count changes by {net} with no "
+                f"crossing: an eigenvalue of size {size:.3g} lies at the origin (relative "
+                f"{size / scale:.1g} to the largest, {scale:.3g}), where the sign of its real "
+                "part is rounding: the count is not decidable in double precision there "
+                "(a free or nearly free mode: check the model's constraints)")
+    return (f"near {a:.10g} rad/s the unstable-pole count changes by {net} with no "
+            "crossing found")
+
+
 def _close_pairs(w: np.ndarray, dist: np.ndarray) -> list[tuple[int, int]]:
     """Mutually nearest eigenvalues on one side of the axis, closer than three times their
     distance to it."""
@@ -587,9 +605,7 @@ class _Cover:
         net = cb - ca - self.div_net(xa, xb)
         if a >= b:
             if net != 0:
-                raise CertificationError(
-                    f"near {a:.10g} rad/s the unstable-pole count changes by {net} with no "
-                    "crossing found")
+                raise CertificationError(_count_change_message(a, net, left[2], right[2]))
             return
         if depth > 200 or b - a < 1e-12 * b:
             if net == 0 and depth <= 200 and self.sliver(a, b, ca):
