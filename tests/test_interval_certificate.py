@@ -415,7 +415,6 @@ def test_undecidable_count_at_the_origin_is_said_so():
     crossing. Reference, independent of the scan: numpy's eigenvalues of the state matrix there
     hold one of relative size below sqrt(eps). The error must say the count is undecidable
     rather than that a crossing was missed."""
-    import brakectl
     from brakectl.stability.certification import CertificationError
 
     fam = brakectl.load_model("disk_brake100")
