@@ -59,11 +59,44 @@ class Model(Protocol):
         ...
 
 
+@runtime_checkable
+class NonlinearModel(Protocol):
+    """A model with nonlinear forces: ``M q'' + C(s) q' + K(s) q + f(q, q', s) = 0``.
+
+    ``q = 0`` is the equilibrium, ``f(0, 0, s) = 0`` and ``f`` has no linear part there, so
+    that :meth:`linear_family` is the exact linearisation every linear analysis uses
+    (:func:`as_family` returns it). The limit-cycle analyses (:mod:`brakectl.nonlinear`) use
+    nothing else: they build ``x' = F(x, s)``, ``x = [q; q']``, once from
+    :meth:`linear_family` and :meth:`force`. The contract in full, with how a nonsmooth
+    model (pad lift-off) joins, is in ``docs/nonlinear.md``. Model kinds: the cubic springs
+    of a model file (:class:`~brakectl.models.cubic.NonlinearFamily`).
+    """
+
+    smooth: bool
+    """``True`` if ``f`` is three times differentiable at ``q = 0`` (the first Lyapunov
+    coefficient is then computed from its derivatives)."""
+
+    @property
+    def dofs(self) -> tuple[str, ...]:
+        """The DOF names (those of :meth:`linear_family`)."""
+        ...
+
+    def linear_family(self) -> SpeedFamily:
+        """The linearisation at the equilibrium, a :class:`SpeedFamily`."""
+        ...
+
+    def force(self, q, v, speed):
+        """``f(q, v, speed)`` (n x 1) as a CasADi expression of column vectors ``q``, ``v``
+        and a scalar ``speed``, all SX or all MX (or numbers, DM)."""
+        ...
+
+
 def as_family(model):
     """The speed family of ``model``: a :class:`~brakectl.Params` (the paper's brake, via
     :func:`brakectl.brake_family`), or already a :class:`SpeedFamily` or a first-order
     :class:`~brakectl.StateFamily` (e.g. a closed loop, :func:`brakectl.closed_loop`),
-    returned unchanged.
+    returned unchanged, or the linearisation of a :class:`NonlinearModel` at its
+    equilibrium (e.g. a model file with cubic springs).
 
     Every analysis calls this on its ``model`` argument, so each takes any kind.
 
@@ -81,9 +114,12 @@ def as_family(model):
     """
     if isinstance(model, SpeedFamily | StateFamily):
         return model
+    if isinstance(model, NonlinearModel):
+        return model.linear_family()
     if isinstance(model, Params):
         return brake_family(model)
-    raise ValueError("expected a model (Params, SpeedFamily or StateFamily), got "
+    raise ValueError("expected a model (Params, SpeedFamily, StateFamily or a nonlinear "
+                     "model), got "
                      f"{type(model).__name__}")
 
 
@@ -95,7 +131,7 @@ def parameter_unit(model, name: str) -> str:
     raise ``ValueError``."""
     if isinstance(model, StateFamily):
         return model.unit(name)
-    if isinstance(model, SpeedFamily):
+    if isinstance(model, SpeedFamily | NonlinearModel):
         model.value(name)
         return "-"
     return field_info(model, name)["unit"]

@@ -17,6 +17,8 @@
       M  = "disk_brake100.mat:M"
       C1 = { file = "disk_brake100.mat:DR", times = "friction" }
       K0 = ["disk_brake100.mat:K1", { file = "disk_brake100.mat:KR", times = "friction" }]
+      [nonlinear]                            # optional: cubic springs (docs/nonlinear.md)
+      cubic = [{ between = ["x1", "x2"], k3 = 1e12 }, { between = ["x1"], k3 = 5e11 }]
 
   Paths are relative to the TOML file; a list is summed; ``times`` multiplies a term by a
   named factor, or by the product of a list of them (``times = ["friction", "pressure"]``;
@@ -29,6 +31,11 @@
 
 Sparse matrices (MatrixMarket files, sparse matrices in ``.mat`` files) stay sparse in
 the family. Every problem is a one-line ``ValueError`` naming the file and the matrix.
+
+A ``[nonlinear]`` table makes the model a :class:`~brakectl.models.cubic.NonlinearFamily`:
+the linear family plus cubic springs ``{ between = [A, B], k3 = ... }`` (force ``-k3 (qA -
+qB)^3`` on ``A``, ``+k3 (qA - qB)^3`` on ``B``; one DOF: to ground), DOFs by name from
+``dofs`` or by 0-based index, ``k3`` in N/m^3 (negative: softening).
 
 Examples
 --------
@@ -46,6 +53,7 @@ from pathlib import Path
 
 import numpy as np
 
+from brakectl.models.cubic import CubicSpring, NonlinearFamily
 from brakectl.models.family import (
     DAMPING,
     MATRICES,
@@ -62,7 +70,9 @@ DATA = Path(__file__).resolve().parent.parent / "data"
 BUNDLED = ("disk_brake100",)
 """Models that ship with brakectl; ``load_model(name)`` finds them by name."""
 
-_TOP_KEYS = ("name", "dofs", "parameters", "matrices")
+_TOP_KEYS = ("name", "dofs", "parameters", "matrices", "nonlinear")
+_NONLINEAR_KEYS = ("cubic",)
+_CUBIC_KEYS = ("between", "k3")
 _TERM_KEYS = ("file", "times", "speed")
 _SPEED_POWERS = (-1, 0, 1, 2)
 _BY_SPEED = {"C0": DAMPING, "K0": STIFFNESS}
@@ -78,7 +88,7 @@ def bundled_model(name: str) -> Path:
     return DATA / name / f"{name}.toml"
 
 
-def load_model(path: str | Path) -> SpeedFamily:
+def load_model(path: str | Path) -> SpeedFamily | NonlinearFamily:
     """A :class:`~brakectl.SpeedFamily` from a model file.
 
     Parameters
@@ -91,8 +101,10 @@ def load_model(path: str | Path) -> SpeedFamily:
 
     Returns
     -------
-    SpeedFamily
-        Named after the TOML ``name`` (else the file name), with the file's named factors.
+    SpeedFamily or NonlinearFamily
+        Named after the TOML ``name`` (else the file name), with the file's named factors;
+        a :class:`~brakectl.models.cubic.NonlinearFamily` (that family plus its cubic
+        springs) for a TOML file with a ``[nonlinear]`` table.
 
     Raises
     ------
@@ -204,7 +216,7 @@ def _toml_table(data: dict, key: str, source: str) -> dict:
     return value
 
 
-def _load_toml(path: Path) -> SpeedFamily:
+def _load_toml(path: Path) -> SpeedFamily | NonlinearFamily:
     source = str(path)
     try:
         with open(path, "rb") as fh:
@@ -265,7 +277,60 @@ def _load_toml(path: Path) -> SpeedFamily:
                              or not all(isinstance(d, str) for d in dofs)):
         raise ValueError(f"{source}: dofs must be a list of {n} names, one per degree of "
                          "freedom")
-    return _family(base, terms, parameters, dofs, name, source)
+    family = _family(base, terms, parameters, dofs, name, source)
+    if "nonlinear" not in data:
+        return family
+    return NonlinearFamily(family, _cubic_springs(_toml_table(data, "nonlinear", source),
+                                                  family.dofs, source))
+
+
+def _cubic_springs(table: dict, dofs: tuple[str, ...], source: str) -> tuple[CubicSpring, ...]:
+    """The cubic springs of a ``[nonlinear]`` table, DOFs by name or 0-based index."""
+    for key in table:
+        if key not in _NONLINEAR_KEYS:
+            raise ValueError(f"{source}: [nonlinear]: unknown key {key!r}; [nonlinear] has "
+                             f"{', '.join(_NONLINEAR_KEYS)}")
+    entries = table.get("cubic")
+    if not isinstance(entries, list) or not entries:
+        raise ValueError(f"{source}: [nonlinear]: cubic must be a non-empty list of "
+                         "{ between = [DOF, DOF] or [DOF], k3 = N/m^3 }")
+    springs = []
+    for number, entry in enumerate(entries, 1):
+        where = f"{source}: [nonlinear] cubic spring {number}"
+        if not isinstance(entry, dict):
+            raise ValueError(f"{where}: must be {{ between = [...], k3 = ... }}, got {entry!r}")
+        for k in entry:
+            if k not in _CUBIC_KEYS:
+                raise ValueError(f"{where}: unknown key {k!r}; a cubic spring has "
+                                 f"{', '.join(_CUBIC_KEYS)}")
+        between, k3 = entry.get("between"), entry.get("k3")
+        if not isinstance(between, list) or len(between) not in (1, 2):
+            raise ValueError(f"{where}: between must list one DOF (to ground) or two, got "
+                             f"{between!r}")
+        idx = [_dof_index(d, dofs, where) for d in between]
+        if len(idx) == 2 and idx[0] == idx[1]:
+            raise ValueError(f"{where}: between names DOF {between[0]!r} twice; give one DOF "
+                             "for a spring to ground")
+        if isinstance(k3, bool) or not isinstance(k3, (int, float)) or not math.isfinite(k3):
+            raise ValueError(f"{where}: k3 must be a finite number (N/m^3), got {k3!r}")
+        if k3 == 0:
+            raise ValueError(f"{where}: k3 = 0 is no spring; remove the entry")
+        springs.append(CubicSpring(idx[0], idx[1] if len(idx) == 2 else None, float(k3)))
+    return tuple(springs)
+
+
+def _dof_index(d, dofs: tuple[str, ...], where: str) -> int:
+    """The 0-based index of a DOF given by name or by index."""
+    if isinstance(d, str):
+        if d not in dofs:
+            raise ValueError(f"{where}: unknown DOF {d!r}; the DOFs are "
+                             f"{', '.join(dofs[:8])}{', ...' if len(dofs) > 8 else ''}")
+        return dofs.index(d)
+    if isinstance(d, bool) or not isinstance(d, int):
+        raise ValueError(f"{where}: a DOF is a name or a 0-based index, got {d!r}")
+    if not 0 <= d < len(dofs):
+        raise ValueError(f"{where}: DOF index {d} is outside 0..{len(dofs) - 1}")
+    return d
 
 
 def _term(term, key: str, source: str) -> tuple[str, tuple[str, ...], int | None]:
