@@ -1,0 +1,225 @@
+"""Pseudo-arclength continuation of a branch of cycles from a Hopf point, in the speed.
+
+The first cycle is the normal form's (:mod:`brakectl.nonlinear.lyapunov`): ``x = 2 Re(z q
+e^{2 pi i tau})`` at a speed ``1e-3`` of the range beyond the Hopf point on the side where
+small cycles exist, corrected by Newton at that speed. From there each step predicts along the
+unit tangent ``t`` of the branch in the scaled unknowns (inner product: the mean square of
+the scaled node states plus the squares of the scaled period and speed) and corrects by
+Newton on the collocation equations plus ``<t, y - y_pred> = 0``; the step grows by 1.5 after
+a quick correction and halves after a failed one. The tangent solves ``[G_y; t_prev] t = [0;
+1]``. A fold is where the speed component of the tangent changes sign; it is located by
+bisecting the step along the earlier point's tangent (each trial a corrected point). Each
+cycle's Floquet multipliers are the eigenvalues of its monodromy matrix (the collocated
+variational equation, :meth:`~brakectl.nonlinear.collocation.Collocation.monodromy`); the
+trivial multiplier (the one nearest 1) is dropped, and a cycle is stable when every other
+one lies inside the unit circle.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+NEWTON_TOL = 1e-10
+"""Newton stops when the largest scaled update is below this (scaled unknowns are O(1))."""
+NEWTON_ITERATIONS = 8
+
+
+@dataclass
+class RawBranch:
+    """What the continuation found along one branch (plain lists; the result freezes them)."""
+
+    hopf_index: int
+    speed: list = field(default_factory=list)
+    period: list = field(default_factory=list)
+    amplitude: list = field(default_factory=list)
+    stable: list = field(default_factory=list)
+    max_floquet_exponent: list = field(default_factory=list)
+    multipliers: list = field(default_factory=list)
+    folds: list = field(default_factory=list)   # (speed, amplitude per DOF)
+    end: str = ""
+    cycles: list = field(default_factory=list)  # (physical node states (N, nodes), T, s)
+
+
+class Branch:
+    """The state of one continuation (scales, reference, the CasADi problem)."""
+
+    def __init__(self, coll, hopf, speed_range, n: int):
+        self.coll, self.hopf, self.n = coll, hopf, n
+        lo, hi = speed_range
+        self.lo, self.hi = lo, hi
+        self.W = hi - lo
+        om = hopf.omega
+        l1 = hopf.lyapunov_coefficient
+        self.side = -math.copysign(1.0, l1)
+        z_ref = math.sqrt(abs(hopf.growth_slope) * 0.1 * self.W / (om * abs(l1)))
+        q = hopf.eigenvector
+        a_ref = 2 * z_ref * float(np.max(np.abs(q[:n])))
+        self.S = np.concatenate([np.full(n, a_ref), np.full(n, om * a_ref)])
+        self.T0 = 2 * math.pi / om
+        self.s0 = hopf.speed
+        nodes = coll.m * (coll.d + 1)
+        self.w = np.concatenate([np.full(coll.N * nodes, 1.0 / nodes), [1.0, 1.0]])
+        self.nodes = nodes
+
+    def params(self, y) -> np.ndarray:
+        """The phase reference of the cycle ``y``: its scaled derivative at the collocation
+        points."""
+        return self.coll.reference_derivative(self.coll.nodes(y))
+
+    @property
+    def scales(self):
+        return (self.S, self.T0, self.s0, self.W)
+
+    def guess(self, s: float) -> np.ndarray:
+        """The normal form's cycle at speed ``s`` as scaled unknowns."""
+        c = self.coll
+        z = math.sqrt(max(float(self.hopf.squared_amplitude(s)), 0.0))
+        t = (np.arange(c.m)[:, None] + c.tau[None, :]).ravel() / c.m
+        x = 2 * np.real(z * self.hopf.eigenvector[:, None] * np.exp(2j * np.pi * t)[None, :])
+        return c.pack(x / self.S[:, None], 1.0, (s - self.s0) / self.W)
+
+    def newton(self, y_pred, a, p):
+        """Corrected unknowns of ``G(y) = 0, <a, y - y_pred> = 0``, or ``None``; the
+        iterations used; the LU factors of the last ``[G_y; a^T]`` (at the solution to
+        within the last update: the tangent's matrix when ``a = w t``)."""
+        import scipy.sparse.linalg as sla
+
+        y = y_pred.copy()
+        lu = None
+        for it in range(1, NEWTON_ITERATIONS + 1):
+            r = self.coll.residual(y, self.scales, p)
+            try:
+                lu = sla.splu(self.coll.augmented(y, self.scales, p, a))
+            except RuntimeError:
+                return None, it, None
+            dy = lu.solve(-np.concatenate([r, [a @ (y - y_pred)]]))
+            if not np.all(np.isfinite(dy)):
+                return None, it, None
+            y = y + dy
+            if np.max(np.abs(dy)) < NEWTON_TOL:
+                return y, it, lu
+        return None, NEWTON_ITERATIONS, None
+
+    def tangent(self, y, p, t_prev, lu=None) -> np.ndarray:
+        """Unit tangent at ``y``, oriented along ``t_prev`` (``lu``: factors of ``[G_y(y);
+        (w t_prev)^T]`` if known)."""
+        import scipy.sparse.linalg as sla
+
+        if lu is None:
+            lu = sla.splu(self.coll.augmented(y, self.scales, p, self.w * t_prev))
+        rhs = np.zeros(self.coll.size)
+        rhs[-1] = 1.0
+        t = lu.solve(rhs)
+        return t / math.sqrt(t @ (self.w * t))
+
+    def record(self, out: RawBranch, y) -> None:
+        c = self.coll
+        X = c.nodes(y)
+        T = self.T0 * y[-2]
+        s = self.s0 + self.W * y[-1]
+        amp = c.half_range(X, range(self.n)) * self.S[: self.n]
+        Phi = c.monodromy(X, T, s, self.S)
+        mu = np.linalg.eigvals(Phi)
+        mu = np.delete(mu, int(np.argmin(np.abs(mu - 1.0))))
+        exps = np.log(np.abs(mu)) / T if mu.size else np.array([-np.inf])
+        out.speed.append(s)
+        out.period.append(T)
+        out.amplitude.append(amp)
+        out.max_floquet_exponent.append(float(np.max(exps)))
+        out.stable.append(bool(np.max(exps) < 0))
+        out.multipliers.append(mu)
+        out.cycles.append((self.S[:, None] * X, T, s))
+
+    def amplitude_of(self, y) -> np.ndarray:
+        return self.coll.half_range(self.coll.nodes(y), range(self.n)) * self.S[: self.n]
+
+    def locate_fold(self, y, t, h, ts_a, ts_b) -> np.ndarray | None:
+        """The fold between ``y`` and ``y + h t`` (along ``t``): the root of the speed
+        component of the tangent in the step (regula falsi, Illinois variant; ``ts_a``,
+        ``ts_b`` its values at the two ends)."""
+        a, b, fa, fb = 0.0, h, ts_a, ts_b
+        best, side = None, 0
+        p = self.params(y)
+        for _ in range(30):
+            mid = (a * fb - b * fa) / (fb - fa)
+            ym, _, lu = self.newton(y + mid * t, self.w * t, p)
+            if ym is None:
+                return best
+            fm = self.tangent(ym, p, t, lu)[-1]
+            best = ym
+            if abs(fm) < 1e-10 or b - a < 1e-12 * h:
+                break
+            if math.copysign(1.0, fm) == math.copysign(1.0, fa):
+                a, fa = mid, fm
+                if side == -1:
+                    fb /= 2
+                side = -1
+            else:
+                b, fb = mid, fm
+                if side == 1:
+                    fa /= 2
+                side = 1
+        return best
+
+
+def continue_branch(coll, hopf, index: int, speed_range, n: int, *, points: int = 100,
+                    step: float = 0.02, max_step: float = 0.2) -> RawBranch:
+    """The branch of cycles from ``hopf`` (see the module documentation).
+
+    It ends when ``points`` cycles are found, the speed leaves ``speed_range``, the amplitude
+    returns to zero (another Hopf point), the period exceeds 20 times the Hopf period, or the
+    step falls below ``1e-6`` (``RawBranch.end`` says which).
+    """
+    out = RawBranch(index)
+    if not math.isfinite(hopf.lyapunov_coefficient) or hopf.lyapunov_coefficient == 0:
+        out.end = "degenerate Hopf point: no normal-form start"
+        return out
+    br = Branch(coll, hopf, speed_range, n)
+    s1 = hopf.speed + br.side * 1e-3 * br.W
+    y0 = br.guess(s1)
+    e_s = np.zeros(coll.size)
+    e_s[-1] = 1.0
+    y, _, _ = br.newton(y0, e_s, br.params(y0))
+    if y is None:
+        out.end = "the first cycle near the Hopf point did not converge"
+        return out
+    p = br.params(y)
+    hopf_point = coll.pack(np.zeros((coll.N, br.nodes)), 1.0, 0.0)
+    t = br.tangent(y, p, y - hopf_point)
+    br.record(out, y)
+    h = step
+    a_first = float(np.max(out.amplitude[0]))
+    while len(out.speed) < points:
+        y_new, it, lu = br.newton(y + h * t, br.w * t, p)
+        if y_new is None:
+            h /= 2
+            if h < 1e-6:
+                out.end = "step too small"
+                break
+            continue
+        s_new = br.s0 + br.W * y_new[-1]
+        if not br.lo <= s_new <= br.hi:
+            out.end = "speed range"
+            break
+        p_new = br.params(y_new)
+        t_new = br.tangent(y_new, p_new, t, lu)
+        if math.copysign(1.0, t_new[-1]) != math.copysign(1.0, t[-1]):
+            yf = br.locate_fold(y, t, h, t[-1], t_new[-1])
+            if yf is not None:
+                out.folds.append((br.s0 + br.W * yf[-1], br.amplitude_of(yf)))
+        y, t, p = y_new, t_new, p_new
+        br.record(out, y)
+        if float(np.max(out.amplitude[-1])) < 0.5 * a_first and len(out.speed) > 2:
+            out.end = "amplitude back to zero (another Hopf point)"
+            break
+        if out.period[-1] > 20 * br.T0:
+            out.end = "period beyond 20 Hopf periods"
+            break
+        if it <= 3:
+            h = min(1.5 * h, max_step)
+    else:
+        out.end = "points"
+    return out
