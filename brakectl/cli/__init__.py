@@ -27,6 +27,7 @@ from brakectl.cli import (
     critical_value,
     design,
     floquet,
+    limit_cycles,
     mac,
     report,
     stability,
@@ -55,7 +56,8 @@ DEBUG = "--debug"
 
 _PACKAGE = Path(__file__).resolve().parent.parent
 
-COMMANDS = (stability, critical_value, chart, mac, design, report, coupled, floquet, study)
+COMMANDS = (stability, critical_value, chart, mac, design, report, coupled, floquet, study,
+            limit_cycles)
 """Modules whose ``register(sub)`` adds their sub-commands, in the order of ``--help``."""
 
 

@@ -506,12 +506,16 @@ beyond, ``simulate`` refuses instead of running out of memory."""
 
 
 def simulate(params: Params, speed: float, duration: float, *, sample_rate: float = 20000.0,
-             max_step: float = 5e-5, progress: bool | None = None) -> SimulationResult:
-    """Time response of the coupled nonlinear model (docs/model.md).
+             max_step: float = 5e-5, progress: bool | None = None, x0=None) -> SimulationResult:
+    """Time response of the coupled nonlinear model (docs/model.md), or of a model file.
 
     Parameters
     ----------
-    params : Params
+    params : Params, SpeedFamily or NonlinearModel
+        The paper's brake (the coupled brake-gear model), or a model file, linear or with a
+        ``[nonlinear]`` table: then :func:`brakectl.dynamics.model_response.simulate_model`
+        integrates it from ``x0`` (``max_step`` and ``progress`` do not apply) and returns
+        a :class:`~brakectl.dynamics.model_response.ModelResponse`.
     speed : float
         Nominal disc speed Omega (rad/s > 0).
     duration : float
@@ -528,6 +532,9 @@ def simulate(params: Params, speed: float, duration: float, *, sample_rate: floa
         fixed-order step for the tilts and for the drivetrain's frequencies in ``W(t)``).
     progress : bool, optional
         Show a progress bar; default: only when stderr is a terminal.
+    x0 : array_like, optional
+        For a model file only (required there): its DOFs (n) or DOFs and velocities (2n)
+        at ``t = 0``. The coupled model starts from ``params.initial``.
 
     Returns
     -------
@@ -552,6 +559,13 @@ def simulate(params: Params, speed: float, duration: float, *, sample_rate: floa
     >>> round(float(res.time[-1]), 6)
     0.02
     """
+    if not isinstance(params, Params):
+        from brakectl.dynamics.model_response import simulate_model
+
+        return simulate_model(params, speed, duration, x0=x0, sample_rate=sample_rate)
+    if x0 is not None:
+        raise ValueError("x0 is for a model file; the coupled model starts from "
+                         "params.initial (its static equilibrium and the disc tilt q1)")
     speed = float(check_speed_limits(speed))
     duration = _positive(duration, "duration", "s")
     sample_rate = _positive(sample_rate, "sample_rate", "Hz")

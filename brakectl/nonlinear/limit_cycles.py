@@ -1,0 +1,275 @@
+"""Limit cycles of a nonlinear model: Hopf points, branches of cycles over the speed, folds.
+
+The front door :func:`limit_cycles` takes any
+:class:`~brakectl.models.contract.NonlinearModel` (today: a model file with cubic springs),
+finds the Hopf points (:mod:`brakectl.nonlinear.lyapunov`) and continues a branch of cycles
+from each (:mod:`brakectl.nonlinear.continuation` on :mod:`brakectl.nonlinear.collocation`).
+What is computed and what is verified: ``docs/nonlinear.md``.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from brakectl.nonlinear.lyapunov import SUBCRITICAL, SUPERCRITICAL, Hopf
+from brakectl.results import count, describe_model
+
+
+@dataclass(frozen=True, eq=False)
+class CycleBranch:
+    """One branch of cycles, from its Hopf point, in the order of the continuation.
+
+    Attributes
+    ----------
+    hopf : Hopf
+        The Hopf point the branch starts from.
+    speed, period : ndarray (k,)
+        Speed (rad/s) and period (s) of each cycle.
+    amplitude : ndarray (k, n)
+        Half the peak-to-peak excursion of each DOF over one period (the DOFs' unit: m).
+    stable : ndarray of bool (k,)
+        Every Floquet multiplier but the trivial one inside the unit circle.
+    max_floquet_exponent : ndarray (k,)
+        Largest ``log|mu| / period`` (1/s) over the non-trivial multipliers.
+    multipliers : tuple of ndarray
+        The non-trivial Floquet multipliers of each cycle.
+    orbits : ndarray (k, 2n, samples)
+        Each cycle's states ``[q; q']`` at ``samples`` equal time steps over one period,
+        from the phase the continuation fixed.
+    dofs : tuple of str
+    end : str
+        Why the continuation stopped (``"speed range"``, ``"points"``, ...).
+    """
+
+    hopf: Hopf
+    speed: np.ndarray
+    period: np.ndarray
+    amplitude: np.ndarray
+    stable: np.ndarray
+    max_floquet_exponent: np.ndarray
+    multipliers: tuple = field(repr=False)
+    orbits: np.ndarray = field(repr=False)
+    dofs: tuple[str, ...] = ()
+    end: str = ""
+
+    def __len__(self) -> int:
+        return int(self.speed.size)
+
+    def orbit(self, index: int) -> tuple[np.ndarray, np.ndarray]:
+        """``(time, states)`` of cycle ``index`` over one period (``states``: (2n, samples))."""
+        x = self.orbits[index]
+        return np.arange(x.shape[1]) * self.period[index] / x.shape[1], x
+
+    def to_dict(self) -> dict:
+        return {"points": [
+            {"speed": float(self.speed[i]), "period": float(self.period[i]),
+             "amplitude": {d: float(a) for d, a in zip(self.dofs, self.amplitude[i],
+                                                       strict=True)},
+             "stable": bool(self.stable[i]),
+             "max_floquet_exponent": float(self.max_floquet_exponent[i])}
+            for i in range(len(self))]}
+
+
+@dataclass(frozen=True)
+class Fold:
+    """A fold (saddle-node of cycles) on a branch: where the branch turns back in speed."""
+
+    speed: float
+    amplitude: dict
+    branch: int
+
+    def to_dict(self) -> dict:
+        return {"speed": self.speed, "amplitude": dict(self.amplitude)}
+
+
+@dataclass(frozen=True, eq=False)
+class LimitCycles:
+    """Hopf points, branches of cycles and their folds over a speed range.
+
+    Attributes
+    ----------
+    model : NonlinearModel
+    speed_range : (float, float)
+    hopf : tuple of Hopf
+        Each destabilising crossing with its first Lyapunov coefficient and kind.
+    branches : tuple of CycleBranch
+        One per Hopf point (empty for a degenerate one).
+    folds : tuple of Fold
+
+    Examples
+    --------
+    >>> import numpy as np, brakectl
+    >>> from brakectl.models.cubic import CubicSpring, NonlinearFamily
+    >>> lin = brakectl.SpeedFamily.from_terms({"M": np.eye(2), "C0": 0.02 * np.eye(2),
+    ...     "C1": 0.2 * np.eye(2), "K0": np.array([[1.0, 0.1], [-0.1, 1.1]])})
+    >>> lc = brakectl.limit_cycles(NonlinearFamily(lin, (CubicSpring(0, None, 1.0),)),
+    ...                            (1.0, 30.0), points=20)
+    >>> lc.hopf[0].kind, bool(lc.branches[0].stable[0])
+    ('supercritical', True)
+    """
+
+    model: object
+    speed_range: tuple[float, float]
+    hopf: tuple[Hopf, ...]
+    branches: tuple[CycleBranch, ...]
+    folds: tuple[Fold, ...]
+
+    CSV_HEADER = ("branch", "speed", "period", "stable", "max_floquet_exponent")
+
+    @property
+    def dofs(self) -> tuple[str, ...]:
+        return tuple(self.model.dofs)
+
+    def __repr__(self) -> str:
+        return (f"LimitCycles({count(len(self.hopf), 'Hopf point')}, "
+                f"{count(sum(len(b) for b in self.branches), 'cycle')}, "
+                f"{count(len(self.folds), 'fold')}, model={describe_model(self.model)})")
+
+    @property
+    def summary(self) -> str:
+        """One sentence per Hopf point an engineer can act on."""
+        if not self.hopf:
+            lo, hi = self.speed_range
+            return f"no Hopf point in {lo:g}..{hi:g} rad/s: no squeal onset, no limit cycle"
+        out = []
+        for i, h in enumerate(self.hopf):
+            folds = [f for f in self.folds if f.branch == i]
+            if h.kind == SUBCRITICAL and folds:
+                low = min(f.speed for f in folds)
+                out.append(f"squeal, once started, persists down to {low:.4g} rad/s, "
+                           f"{100 * (h.speed - low) / h.speed:.3g} % below the certified "
+                           f"critical speed {h.speed:.4g} rad/s (subcritical onset, "
+                           f"{h.frequency_hz:.4g} Hz)")
+            elif h.kind == SUBCRITICAL:
+                out.append(f"the onset at {h.speed:.4g} rad/s ({h.frequency_hz:.4g} Hz) is "
+                           "subcritical and no fold was found in the range: squeal started "
+                           "by a disturbance may persist below the critical speed")
+            elif h.kind == SUPERCRITICAL:
+                out.append(f"the onset at {h.speed:.4g} rad/s ({h.frequency_hz:.4g} Hz) is "
+                           "supercritical: amplitude grows as sqrt(speed - critical speed)")
+            else:
+                out.append(f"the onset at {h.speed:.4g} rad/s is degenerate (l1 = 0): the "
+                           "cubic terms do not decide its kind")
+        return "; ".join(out)
+
+    def to_dict(self) -> dict:
+        """The JSON of the issue: ``{"hopf": [...], "branches": [{"points": [...]}],
+        "folds": [...]}`` plus ``speed_range`` and ``summary``."""
+        return {"hopf": [h.to_dict() for h in self.hopf],
+                "branches": [b.to_dict() for b in self.branches],
+                "folds": [f.to_dict() for f in self.folds],
+                "speed_range": [float(x) for x in self.speed_range],
+                "summary": self.summary}
+
+    def to_csv(self, path: str | Path) -> None:
+        """One row per cycle: branch, speed, period, stable, exponent, amplitude per DOF."""
+        with open(path, "w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow([*self.CSV_HEADER, *(f"amplitude_{d}" for d in self.dofs)])
+            for k, b in enumerate(self.branches):
+                for i in range(len(b)):
+                    w.writerow([k, repr(float(b.speed[i])), repr(float(b.period[i])),
+                                bool(b.stable[i]), repr(float(b.max_floquet_exponent[i])),
+                                *(repr(float(a)) for a in b.amplitude[i])])
+
+    def plot(self, ax=None, *, dof: str | None = None):
+        """Bifurcation diagram: amplitude of ``dof`` (default: the largest) over the speed,
+        stable cycles solid, unstable dashed, Hopf points and folds marked."""
+        from brakectl.plot.cycles import plot_limit_cycles
+
+        return plot_limit_cycles(self, ax=ax, dof=dof)
+
+
+def _check_model(model):
+    from brakectl.models.contract import NonlinearModel
+    from brakectl.models.family import SpeedFamily
+
+    if isinstance(model, NonlinearModel) and not isinstance(model, SpeedFamily):
+        return model
+    if isinstance(model, SpeedFamily):
+        raise ValueError("limit_cycles: a linear model has no limit cycles; give a model file "
+                         "with a [nonlinear] table (docs/nonlinear.md)")
+    raise ValueError(f"limit_cycles: cannot analyse a {type(model).__name__}; give a nonlinear "
+                     "model (a model file with a [nonlinear] table)")
+
+
+def _count(value, name: str, low: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < low:
+        raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
+    return int(value)
+
+
+def limit_cycles(model, speed_range, *, points: int = 100, intervals: int = 40,
+                 degree: int = 4, step: float = 0.02, max_step: float = 0.2) -> LimitCycles:
+    """Hopf points and the branches of limit cycles from them over ``speed_range``.
+
+    Parameters
+    ----------
+    model : NonlinearModel
+        E.g. a model file with a ``[nonlinear]`` table (:func:`brakectl.load_model`).
+    speed_range : (float, float)
+        ``(lo, hi)`` in rad/s; Hopf points are the certified destabilising crossings of the
+        linearisation in it (:func:`brakectl.critical_speeds`), branches stop at its ends.
+    points : int
+        Most cycles per branch.
+    intervals, degree : int
+        The collocation mesh: equal intervals per period, Gauss-Legendre points per interval.
+    step, max_step : float
+        First and longest pseudo-arclength step, in the scaled unknowns (the speed scaled by
+        the range's width, the period by the Hopf period, the states by the normal form's
+        amplitude a tenth of the range beyond the Hopf point).
+
+    Returns
+    -------
+    LimitCycles
+
+    Raises
+    ------
+    ValueError
+        A linear model or another kind of model, a bad range or mesh.
+    """
+    from brakectl.models.nonlinear_rhs import first_order_rhs
+    from brakectl.nonlinear.collocation import Collocation
+    from brakectl.nonlinear.continuation import continue_branch
+    from brakectl.nonlinear.lyapunov import hopf_points
+    from brakectl.stability.range import check_range
+
+    model = _check_model(model)
+    lo, hi = check_range(speed_range)
+    points = _count(points, "points", 2)
+    intervals = _count(intervals, "intervals", 4)
+    degree = _count(degree, "degree", 1)
+    for name, v in (("step", step), ("max_step", max_step)):
+        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v) or v <= 0:
+            raise ValueError(f"{name} must be a positive number, got {v!r}")
+    F = first_order_rhs(model)
+    hopf = hopf_points(model, (lo, hi), F)
+    coll = Collocation(F, intervals, degree) if hopf else None
+    n = len(model.dofs)
+    branches, folds = [], []
+    for k, h in enumerate(hopf):
+        raw = continue_branch(coll, h, k, (lo, hi), n, points=points, step=step,
+                              max_step=max_step)
+        orbits = (np.stack([_dense(coll, X, T) for X, T, _ in raw.cycles])
+                  if raw.cycles else np.zeros((0, 2 * n, 0)))
+        branches.append(CycleBranch(
+            hopf=h, speed=np.asarray(raw.speed, float), period=np.asarray(raw.period, float),
+            amplitude=np.asarray(raw.amplitude, float).reshape(-1, n),
+            stable=np.asarray(raw.stable, bool),
+            max_floquet_exponent=np.asarray(raw.max_floquet_exponent, float),
+            multipliers=tuple(raw.multipliers), orbits=orbits, dofs=tuple(model.dofs),
+            end=raw.end))
+        folds += [Fold(float(s), {d: float(a) for d, a in zip(model.dofs, amp, strict=True)},
+                       k) for s, amp in raw.folds]
+    return LimitCycles(model=model, speed_range=(lo, hi), hopf=hopf, branches=tuple(branches),
+                       folds=tuple(folds))
+
+
+def _dense(coll, X, T) -> np.ndarray:
+    """Physical states at equal time steps over the period (8 per collocation interval)."""
+    return coll.dense_states(X, 8)

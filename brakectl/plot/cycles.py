@@ -1,0 +1,55 @@
+"""Bifurcation diagram of limit cycles: amplitude over speed (:class:`brakectl.LimitCycles`)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from brakectl.plot.style import get_axes, style
+
+
+def plot_limit_cycles(cycles, ax=None, *, dof: str | None = None):
+    """Amplitude of ``dof`` over the speed: stable cycles solid, unstable dashed, each
+    Hopf point (amplitude 0) and fold marked; ``dof`` defaults to the DOF with the largest
+    amplitude anywhere. Returns the axes."""
+    dofs = cycles.dofs
+    if dof is None:
+        peaks = [max((float(b.amplitude[:, j].max()) for b in cycles.branches if len(b)),
+                     default=0.0) for j in range(len(dofs))]
+        j = int(np.argmax(peaks))
+    elif dof in dofs:
+        j = dofs.index(dof)
+    else:
+        raise ValueError(f"unknown DOF {dof!r}; the DOFs are: {', '.join(dofs)}")
+    with style():
+        ax = get_axes(ax)
+        labelled = set()
+        for k, b in enumerate(cycles.branches):
+            if not len(b):
+                continue
+            s = np.concatenate([[b.hopf.speed], b.speed])
+            a = np.concatenate([[0.0], b.amplitude[:, j]])
+            st = np.concatenate([[b.stable[0]], b.stable])
+            color = f"C{k % 10}"
+            start = 0
+            for i in range(1, s.size + 1):
+                if i == s.size or st[i] != st[start]:
+                    stop = min(i + 1, s.size)  # overlap one point: no gap in the curve
+                    key = "stable" if st[start] else "unstable"
+                    ax.plot(s[start:stop], a[start:stop], color=color,
+                            ls="-" if st[start] else "--",
+                            label=f"{key} cycles" if key not in labelled and k == 0 else None)
+                    labelled.add(key)
+                    start = i
+        for h in cycles.hopf:
+            ax.plot([h.speed], [0.0], "kx", ms=8,
+                    label=None if "hopf" in labelled else "Hopf point")
+            labelled.add("hopf")
+        for f in cycles.folds:
+            ax.plot([f.speed], [f.amplitude[dofs[j]]], "ko", mfc="none", ms=7,
+                    label=None if "fold" in labelled else "fold")
+            labelled.add("fold")
+        ax.set_xlabel("disc speed Ω (rad/s)")
+        ax.set_ylabel(f"amplitude of {dofs[j]} (half peak-to-peak)")
+        if labelled:
+            ax.legend()
+    return ax
