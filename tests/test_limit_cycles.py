@@ -1,0 +1,313 @@
+"""Limit cycles of a 2-DOF model file with cubic springs, against independent references.
+
+The model (tests/cubic_model.py) has a closed-form critical speed (10 rad/s, 100 Hz) and is
+written out there a second time as a numpy right-hand side. References:
+
+- the first Lyapunov coefficient from Kuznetsov's formula (Elements of Applied Bifurcation
+  Theory, eq. 3.20) evaluated with finite differences of that numpy right-hand side, the
+  eigenvectors of its closed-form Jacobian from scipy and ``dlambda/ds`` from the closed-form
+  characteristic equation (nothing of brakectl);
+- the normal form's amplitude law ``a_k^2 = 4 |q_k|^2 (-Re dlambda/ds)(s - s_c) / (w l1)``
+  with that coefficient;
+- one-harmonic balance (scipy ``fsolve`` on the first-harmonic equations, the cubic's first
+  harmonic ``(3/4) |D|^2 D`` in closed form) for amplitude, period and the fold;
+- long ``solve_ivp`` (DOP853) integrations of the numpy right-hand side started near a
+  computed stable cycle, converging to it.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+import scipy.linalg
+from scipy.integrate import solve_ivp
+from scipy.optimize import brentq, fsolve, minimize_scalar
+
+import brakectl
+import cubic_model as cm
+from brakectl.cli import main
+
+HARDENING = [(0, None, 1e12)]
+SOFTENING = [(0, None, -1e12)]
+MIXED = [(0, 1, 1e12), (1, None, 5e11)]
+
+
+@pytest.fixture
+def model_file(tmp_path):
+    def make(springs, **kw):
+        return cm.write_model(tmp_path, springs, **kw)
+    return make
+
+
+# ---- the independent first Lyapunov coefficient ---------------------------------------------
+
+def _jacobian(s):
+    """Closed-form Jacobian of ``F`` at ``x = 0``."""
+    return np.block([[np.zeros((2, 2)), np.eye(2)], [-cm.K, -cm.damping(s) * np.eye(2)]])
+
+
+def _trilinear(F, a, b, c, h=1.0):
+    """``d^3 F(t1 a + t2 b + t3 c) / dt1 dt2 dt3`` at 0 by the 8-point central difference
+    (exact for a cubic ``F``: the linear part cancels, every cubic monomial is resolved)."""
+    out = 0.0
+    for sa in (1, -1):
+        for sb in (1, -1):
+            for sc in (1, -1):
+                out = out + sa * sb * sc * F(0.0, h * (sa * a + sb * b + sc * c))
+    return out / (8 * h**3)
+
+
+def reference_hopf(springs, s=cm.S_C):
+    """``(l1, q, Re dlambda/ds)``: Kuznetsov 3.20 with ``B = 0`` (cubic forces), ``|q| = 1``,
+    ``p^H q = 1``; ``C(q, q, qb) = C(a,a,a) + C(a,b,b) + i (C(a,a,b) + C(b,b,b))`` for ``q = a +
+    i b`` (symmetric trilinear form)."""
+    A = _jacobian(s)
+    lam, VL, VR = scipy.linalg.eig(A, left=True)
+    k = int(np.argmin(np.abs(lam - 1j * cm.W)))
+    q = VR[:, k] / np.linalg.norm(VR[:, k])
+    p = VL[:, k]                      # left: p^H A = lam p^H, i.e. A^H p = conj(lam) p
+    p = p / np.conj(np.vdot(p, q))
+    F = cm.rhs(s, springs)
+    a, b = q.real, q.imag
+
+    def C(u, v, w):
+        # unit steps: |q_k| ~ 1/W, so the cubic force outweighs the linear part's rounding
+        return _trilinear(lambda t, x: F(t, x) - A @ x, u, v, w, h=1.0)
+
+    g = np.vdot(p, C(a, a, a) + C(a, b, b) + 1j * (C(a, a, b) + C(b, b, b)))
+    l1 = float(np.real(g)) / (2 * cm.W)
+    # lambda^2 + c lambda + kappa = 0, kappa fixed: dlambda/dc = -lambda / (2 lambda + c)
+    lam0 = 1j * cm.W
+    dc_ds = -cm.E / s**2
+    slope = float(np.real(-lam0 / (2 * lam0 + cm.damping(s)) * dc_ds))
+    return l1, q, slope
+
+
+@pytest.mark.parametrize("springs", [HARDENING, SOFTENING, MIXED],
+                         ids=["hardening", "softening", "mixed"])
+def test_hopf_point_and_lyapunov_coefficient(model_file, springs):
+    m = brakectl.load_model(model_file(springs))
+    (h,) = brakectl.hopf_points(m, (1.0, 50.0))
+    l1, q, slope = reference_hopf(springs)
+    # the critical speed and frequency in closed form (tests/cubic_model.py)
+    assert h.speed == pytest.approx(cm.S_C, rel=1e-10)
+    assert h.frequency_hz == pytest.approx(100.0, rel=1e-10)
+    assert h.growth_slope == pytest.approx(slope, rel=1e-6)
+    assert h.lyapunov_coefficient == pytest.approx(l1, rel=1e-6)
+    assert h.kind == ("supercritical" if l1 < 0 else "subcritical")
+
+
+def test_softening_is_subcritical_hardening_supercritical(model_file):
+    # the sign of a grounded cubic spring flips l1 (it enters linearly)
+    hard = brakectl.hopf_points(brakectl.load_model(model_file(HARDENING)), (1.0, 50.0))[0]
+    soft = brakectl.hopf_points(brakectl.load_model(model_file(SOFTENING)), (1.0, 50.0))[0]
+    assert (hard.kind, soft.kind) == ("supercritical", "subcritical")
+    assert soft.lyapunov_coefficient == pytest.approx(-hard.lyapunov_coefficient, rel=1e-12)
+
+
+@pytest.mark.parametrize("springs", [HARDENING, SOFTENING], ids=["super", "sub"])
+def test_amplitude_law_near_hopf_matches_normal_form(model_file, springs):
+    m = brakectl.load_model(model_file(springs))
+    lc = brakectl.limit_cycles(m, (9.0, 11.0), points=6, step=0.01, max_step=0.01)
+    b = lc.branches[0]
+    l1, q, slope = reference_hopf(springs)
+    ds = b.speed - cm.S_C
+    assert np.all(np.sign(ds) == -np.sign(l1))          # cycles on the side the kind says
+    for k in range(2):
+        predicted = 4 * abs(q[k]) ** 2 * (-slope) / (cm.W * l1)
+        # a^2 = c1 ds + c2 ds^2 + ...: c1 from a quadratic fit through the first points
+        c1 = np.polyfit(ds, b.amplitude[:, k] ** 2, 2)[1]
+        assert c1 == pytest.approx(predicted, rel=2e-5)
+
+
+# ---- one-harmonic balance -------------------------------------------------------------------
+
+def _hb_residual(X, w, s, springs):
+    """First-harmonic balance of ``x = Re(X e^{i w t})``: ``(-w^2 + i w c + K) X + f1 = 0``,
+    ``f1`` the cubic springs' first harmonic ``(3/4) k3 |D|^2 D`` on ``i`` (minus on ``j``)."""
+    Z = (-w**2 + 1j * w * cm.damping(s)) * np.eye(2) + cm.K
+    r = Z @ X
+    for i, j, k3 in springs:
+        Dd = X[i] - (X[j] if j is not None else 0.0)
+        g = 0.75 * k3 * abs(Dd) ** 2 * Dd
+        r[i] += g
+        if j is not None:
+            r[j] -= g
+    return r
+
+
+def harmonic_balance(s, springs, guess):
+    """``(|X1|, |X2|, period)`` of the one-harmonic cycle at speed ``s`` (``X1`` real)."""
+    sc = 1e-4
+
+    def eqs(u):
+        X = np.array([u[0], u[1] + 1j * u[2]]) * sc
+        r = _hb_residual(X, u[3] * cm.W, s, springs) / (cm.W**2 * sc)
+        return [r[0].real, r[0].imag, r[1].real, r[1].imag]
+
+    u = fsolve(eqs, guess, xtol=1e-13)
+    assert np.max(np.abs(eqs(u))) < 1e-10
+    return abs(u[0]) * sc, abs(u[1] + 1j * u[2]) * sc, 2 * math.pi / (u[3] * cm.W), u
+
+
+def test_cycles_match_one_harmonic_balance(model_file):
+    m = brakectl.load_model(model_file(MIXED))
+    lc = brakectl.limit_cycles(m, (1.0, 30.0), points=40)
+    b = lc.branches[0]
+    guess = None
+    for i in range(0, len(b), 4):
+        a1, a2 = b.amplitude[i]
+        if guess is None:
+            t, x = b.orbit(i)
+            guess = [a1 / 1e-4, a2 / 1e-4, 0.0, 2 * math.pi / b.period[i] / cm.W]
+        h1, h2, T, guess = harmonic_balance(b.speed[i], MIXED, guess)
+        # the one-harmonic solution leaves out the third harmonic: agreement to about
+        # (k3 a^2 / K)^2, here below 1e-3 of the amplitude and 1e-5 of the period
+        assert b.amplitude[i, 0] == pytest.approx(h1, rel=1e-3)
+        assert b.amplitude[i, 1] == pytest.approx(h2, rel=1e-3)
+        assert b.period[i] == pytest.approx(T, rel=1e-5)
+
+
+def test_subcritical_fold_matches_harmonic_balance(model_file):
+    m = brakectl.load_model(model_file(SOFTENING))
+    lc = brakectl.limit_cycles(m, (1.0, 50.0))
+    (h,), (b,), (fold,) = lc.hopf, lc.branches, lc.folds
+    assert h.kind == "subcritical"
+    assert fold.speed < cm.S_C
+    # unstable cycles from the Hopf point to the fold, stable beyond it (saddle-node)
+    before = b.speed < cm.S_C
+    i_fold = int(np.argmin(b.speed))
+    assert not b.stable[:i_fold].any() and b.stable[i_fold + 1:].all()
+    assert before[:i_fold].all()
+
+    # the fold by harmonic balance: the least speed over the amplitude of x1
+    def speed_at(a1, guess=[0.0, 0.0, 1.0, 9.5]):
+        def eqs(u):
+            X = np.array([a1, (u[0] + 1j * u[1]) * 1e-4])
+            r = _hb_residual(X, u[2] * cm.W, u[3], SOFTENING) / (cm.W**2 * 1e-4)
+            return [r[0].real, r[0].imag, r[1].real, r[1].imag]
+        g = [fold.amplitude["x2"] / 1e-4, 0.0, 1.0, fold.speed]
+        u = fsolve(eqs, g, xtol=1e-13)
+        return u[3]
+
+    a_fold = fold.amplitude["x1"]
+    res = minimize_scalar(speed_at, bounds=(0.7 * a_fold, 1.3 * a_fold), method="bounded",
+                          options={"xatol": 1e-12})
+    assert fold.speed == pytest.approx(res.fun, rel=2e-4)
+    assert a_fold == pytest.approx(res.x, rel=2e-2)  # a fold's amplitude is flat in speed
+
+
+# ---- long integrations converge to the computed cycle ---------------------------------------
+
+def _period_and_amplitude(sol, t0, t1, k):
+    """Period (upward zero crossings of DOF ``k``) and half peak-to-peak over ``[t0, t1]``,
+    from the dense output, every extremum refined."""
+    t = np.linspace(t0, t1, 20001)
+    x = sol.sol(t)[k]
+    up = np.nonzero((x[:-1] < 0) & (x[1:] >= 0))[0]
+    zeros = [brentq(lambda tt: sol.sol(tt)[k], t[i], t[i + 1], xtol=1e-15) for i in up]
+    period = (zeros[-1] - zeros[0]) / (len(zeros) - 1)
+    last = (t >= zeros[-2]) & (t <= zeros[-1])
+    tt, xx = t[last], x[last]
+    ext = []
+    for sign in (1, -1):
+        i = int(np.argmax(sign * xx))
+        r = minimize_scalar(lambda u: -sign * sol.sol(u)[k], bounds=(tt[i - 1], tt[i + 1]),
+                            method="bounded", options={"xatol": 1e-14})
+        ext.append(sol.sol(r.x)[k])
+    return period, (ext[0] - ext[1]) / 2
+
+
+def test_solve_ivp_converges_to_the_computed_cycle(model_file):
+    m = brakectl.load_model(model_file(HARDENING))
+    lc = brakectl.limit_cycles(m, (1.0, 20.0))
+    b = lc.branches[0]
+    i = int(np.argmin(b.max_floquet_exponent))          # the most strongly attracting cycle
+    assert b.stable[i] and b.max_floquet_exponent[i] < -3
+    t, x = b.orbit(i)
+    x0 = x[:, 0] * (1 + 1e-4)                            # near the cycle, not on it
+    s = float(b.speed[i])
+    duration = 12.0 / -b.max_floquet_exponent[i]          # perturbation decays by e^-12
+    sol = solve_ivp(cm.rhs(s, HARDENING), (0, duration), x0, method="DOP853", rtol=1e-12,
+                    atol=1e-18, dense_output=True)
+    for k in range(2):
+        T, amp = _period_and_amplitude(sol, duration - 10 * b.period[i], duration, k)
+        assert T == pytest.approx(b.period[i], rel=1e-6)
+        assert amp == pytest.approx(b.amplitude[i, k], rel=1e-6)
+
+
+def test_simulate_model_file_converges_to_stable_cycle(model_file):
+    # brakectl.simulate of a nonlinear model file (cvodes) against the computed cycle
+    m = brakectl.load_model(model_file(HARDENING))
+    b = brakectl.limit_cycles(m, (1.0, 20.0)).branches[0]
+    i = int(np.argmin(b.max_floquet_exponent))
+    t, x = b.orbit(i)
+    res = brakectl.simulate(m, float(b.speed[i]), 12.0 / -b.max_floquet_exponent[i],
+                            x0=x[:, 0] * 1.05, sample_rate=2e5)
+    tail = res.time >= res.time[-1] - 3 * b.period[i]
+    for k, dof in enumerate(("x1", "x2")):
+        y = res.state(dof)[tail]
+        # sampled peaks: 2e5 Hz on a 100 Hz cycle resolves the peak to (pi/2000)^2/2 ~ 1e-6
+        assert (y.max() - y.min()) / 2 == pytest.approx(b.amplitude[i, k], rel=1e-5)
+
+
+def test_simulate_linear_model_file_against_matrix_exponential(tmp_path):
+    # a linear family: x(t) = expm(A t) x0 (scipy), independent of the integrator
+    fam = brakectl.SpeedFamily.from_terms({"M": np.eye(2), "C0": cm.C0 * np.eye(2),
+                                           "C1": cm.E * np.eye(2), "K0": cm.K})
+    x0 = np.array([1e-5, 0.0, 0.0, 0.0])
+    res = brakectl.simulate(fam, 12.0, 0.05, x0=x0, sample_rate=1000)
+    ref = scipy.linalg.expm(_jacobian(12.0) * 0.05) @ x0
+    # cvodes at rtol 1e-10 over five periods: about 1e-8 of each kind of state
+    for part in (slice(0, 2), slice(2, 4)):
+        got, want = res.states[part, -1], ref[part]
+        assert np.abs(got - want).max() < 3e-8 * np.abs(want).max()
+
+
+# ---- result, CLI, refusals -------------------------------------------------------------------
+
+def test_result_json_shape_and_csv(model_file, tmp_path):
+    m = brakectl.load_model(model_file(SOFTENING))
+    lc = brakectl.limit_cycles(m, (1.0, 50.0), points=30)
+    d = json.loads(json.dumps(lc.to_dict()))
+    assert set(d["hopf"][0]) == {"speed", "frequency_hz", "lyapunov_coefficient", "kind"}
+    pt = d["branches"][0]["points"][0]
+    assert set(pt) == {"speed", "period", "amplitude", "stable", "max_floquet_exponent"}
+    assert set(pt["amplitude"]) == {"x1", "x2"}
+    assert set(d["folds"][0]) == {"speed", "amplitude"}
+    # half peak-to-peak of the stored orbit over one period (an independent reading)
+    t, x = lc.branches[0].orbit(3)
+    assert pt["amplitude"]["x1"] == pytest.approx(
+        lc.branches[0].amplitude[0, 0], rel=1e-15)
+    assert (x[0].max() - x[0].min()) / 2 == pytest.approx(lc.branches[0].amplitude[3, 0],
+                                                          rel=1e-3)
+    lc.to_csv(tmp_path / "c.csv")
+    rows = (tmp_path / "c.csv").read_text().splitlines()
+    assert len(rows) == 1 + len(lc.branches[0])
+    assert "persists down to" in lc.summary
+
+
+def test_cli_limit_cycles_json_and_plot(model_file, tmp_path, capsys):
+    path = model_file(SOFTENING)
+    assert main(["limit-cycles", "--model", str(path), "--range", "1:50", "--points", "30",
+                 "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["hopf"][0]["kind"] == "subcritical"
+    assert d["folds"][0]["speed"] < cm.S_C
+    png = tmp_path / "cycles.png"
+    assert main(["limit-cycles", "--model", str(path), "--range", "1:50", "--points", "30",
+                 "--plot", str(png)]) == 0
+    assert png.stat().st_size > 1000
+
+
+@pytest.mark.parametrize("argv, text", [
+    (["limit-cycles", "--range", "1:50"], "paper's brake"),
+    (["limit-cycles", "--model", "disk_brake100", "--range", "1:50"], "linear model"),
+], ids=["paper", "linear-file"])
+def test_cli_refusals(argv, text, capsys):
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert text in err and len(err.strip().splitlines()) == 1
