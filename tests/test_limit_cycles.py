@@ -95,8 +95,9 @@ def test_hopf_point_and_lyapunov_coefficient(model_file, springs):
     # the critical speed and frequency in closed form (tests/cubic_model.py)
     assert h.speed == pytest.approx(cm.S_C, rel=1e-10)
     assert h.frequency_hz == pytest.approx(100.0, rel=1e-10)
-    assert h.growth_slope == pytest.approx(slope, rel=1e-6)
-    assert h.lyapunov_coefficient == pytest.approx(l1, rel=1e-6)
+    # measured: 3e-11 and 1e-13 (the crossing speed is solved to about 5e-14)
+    assert h.growth_slope == pytest.approx(slope, rel=1e-9)
+    assert h.lyapunov_coefficient == pytest.approx(l1, rel=1e-10)
     assert h.kind == ("supercritical" if l1 < 0 else "subcritical")
 
 
@@ -120,7 +121,7 @@ def test_amplitude_law_near_hopf_matches_normal_form(model_file, springs):
         predicted = 4 * abs(q[k]) ** 2 * (-slope) / (cm.W * l1)
         # a^2 = c1 ds + c2 ds^2 + ...: c1 from a quadratic fit through the first points
         c1 = np.polyfit(ds, b.amplitude[:, k] ** 2, 2)[1]
-        assert c1 == pytest.approx(predicted, rel=2e-5)
+        assert c1 == pytest.approx(predicted, rel=1.5e-5)   # measured 8e-6
 
 
 # ---- one-harmonic balance -------------------------------------------------------------------
@@ -148,27 +149,37 @@ def harmonic_balance(s, springs, guess):
         r = _hb_residual(X, u[3] * cm.W, s, springs) / (cm.W**2 * sc)
         return [r[0].real, r[0].imag, r[1].real, r[1].imag]
 
-    u = fsolve(eqs, guess, xtol=1e-13)
+    u = fsolve(eqs, guess, xtol=1e-13, full_output=True)[0]  # judged by the residual below
     assert np.max(np.abs(eqs(u))) < 1e-10
     return abs(u[0]) * sc, abs(u[1] + 1j * u[2]) * sc, 2 * math.pi / (u[3] * cm.W), u
 
 
-def test_cycles_match_one_harmonic_balance(model_file):
-    m = brakectl.load_model(model_file(MIXED))
-    lc = brakectl.limit_cycles(m, (1.0, 30.0), points=40)
-    b = lc.branches[0]
-    guess = None
-    for i in range(0, len(b), 4):
-        a1, a2 = b.amplitude[i]
-        if guess is None:
-            t, x = b.orbit(i)
-            guess = [a1 / 1e-4, a2 / 1e-4, 0.0, 2 * math.pi / b.period[i] / cm.W]
-        h1, h2, T, guess = harmonic_balance(b.speed[i], MIXED, guess)
-        # the one-harmonic solution leaves out the third harmonic: agreement to about
-        # (k3 a^2 / K)^2, here below 1e-3 of the amplitude and 1e-5 of the period
-        assert b.amplitude[i, 0] == pytest.approx(h1, rel=1e-3)
-        assert b.amplitude[i, 1] == pytest.approx(h2, rel=1e-3)
-        assert b.period[i] == pytest.approx(T, rel=1e-5)
+def _first_harmonic_guess(branch, i):
+    """A start for ``fsolve``: the first Fourier coefficient of the computed orbit, turned so
+    that ``X1`` is real (only a start: the balance is solved on its own)."""
+    t, x = branch.orbit(i)
+    X = 2 * np.fft.fft(x[:2], axis=1)[:, 1] / x.shape[1]
+    X = X * np.exp(-1j * np.angle(X[0]))
+    return [X[0].real / 1e-4, X[1].real / 1e-4, X[1].imag / 1e-4,
+            2 * math.pi / branch.period[i] / cm.W]
+
+
+@pytest.mark.parametrize("springs, amp_tol, period_tol", [(MIXED, 3e-3, 5e-6),
+                                                          (HARDENING, 5e-4, 1e-7)],
+                         ids=["mixed", "hardening"])
+def test_cycles_match_one_harmonic_balance(model_file, springs, amp_tol, period_tol):
+    m = brakectl.load_model(model_file(springs))
+    b = brakectl.limit_cycles(m, (1.0, 30.0), points=40).branches[0]
+    checked = 0
+    for i in range(0, len(b), 3):
+        h1, h2, T, _ = harmonic_balance(b.speed[i], springs, _first_harmonic_guess(b, i))
+        # the one-harmonic solution leaves out the third harmonic: agreement to about its
+        # share (measured: 2.3e-3 / 3e-6 mixed, 3.7e-4 / 4e-8 hardening)
+        assert b.amplitude[i, 0] == pytest.approx(h1, rel=amp_tol)
+        assert b.amplitude[i, 1] == pytest.approx(h2, rel=amp_tol)
+        assert b.period[i] == pytest.approx(T, rel=period_tol)
+        checked += 1
+    assert checked >= 5
 
 
 def test_subcritical_fold_matches_harmonic_balance(model_file):
@@ -190,7 +201,7 @@ def test_subcritical_fold_matches_harmonic_balance(model_file):
             r = _hb_residual(X, u[2] * cm.W, u[3], SOFTENING) / (cm.W**2 * 1e-4)
             return [r[0].real, r[0].imag, r[1].real, r[1].imag]
         g = [fold.amplitude["x2"] / 1e-4, 0.0, 1.0, fold.speed]
-        u = fsolve(eqs, g, xtol=1e-13)
+        u = fsolve(eqs, g, xtol=1e-13, full_output=True)[0]
         return u[3]
 
     a_fold = fold.amplitude["x1"]

@@ -2,7 +2,9 @@
 
 The first cycle is the normal form's (:mod:`brakectl.nonlinear.lyapunov`): ``x = 2 Re(z q
 e^{2 pi i tau})`` at a speed ``1e-3`` of the range beyond the Hopf point on the side where
-small cycles exist, corrected by Newton at that speed. From there each step predicts along the
+small cycles exist (closer, down to ``1e-8``, where the corrected cycle is not the normal
+form's: its validity can be small when the fold is near), corrected by Newton on the hyperplane through it normal to its offset from
+the Hopf point (so that it cannot fall back onto the equilibrium; the speed moves freely). From there each step predicts along the
 unit tangent ``t`` of the branch in the scaled unknowns (inner product: the mean square of
 the scaled node states plus the squares of the scaled period and speed) and corrects by
 Newton on the collocation equations plus ``<t, y - y_pred> = 0``; the step grows by 1.5 after
@@ -25,6 +27,10 @@ import numpy as np
 NEWTON_TOL = 1e-10
 """Newton stops when the largest scaled update is below this (scaled unknowns are O(1))."""
 NEWTON_ITERATIONS = 8
+FIRST_OFFSETS = (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8)
+"""Distances from the Hopf point (fractions of the speed range) tried for the first cycle,
+until the corrected cycle is the normal form's (speed within 10 % of the offset, amplitude
+within 25 %)."""
 
 
 @dataclass
@@ -178,17 +184,27 @@ def continue_branch(coll, hopf, index: int, speed_range, n: int, *, points: int 
         out.end = "degenerate Hopf point: no normal-form start"
         return out
     br = Branch(coll, hopf, speed_range, n)
-    s1 = hopf.speed + br.side * 1e-3 * br.W
-    y0 = br.guess(s1)
-    e_s = np.zeros(coll.size)
-    e_s[-1] = 1.0
-    y, _, _ = br.newton(y0, e_s, br.params(y0))
-    if y is None:
+    hopf_point = coll.pack(np.zeros((coll.N, br.nodes)), 1.0, 0.0)
+    for frac in FIRST_OFFSETS:
+        s1 = hopf.speed + br.side * frac * br.W
+        y0 = br.guess(s1)
+        # corrected on the hyperplane through the guess normal to its offset from the Hopf
+        # point (the equilibrium, X = 0, is not on it); the speed moves freely
+        d0 = y0 - hopf_point
+        y, _, _ = br.newton(y0, br.w * d0, br.params(y0))
+        if y is None:
+            continue
+        a0, a1 = float(np.max(br.amplitude_of(y0))), float(np.max(br.amplitude_of(y)))
+        s_new = br.s0 + br.W * y[-1]
+        # the normal form holds: speed and amplitude close to the guess's
+        if abs(s_new - s1) < 0.1 * abs(s1 - hopf.speed) and 0.8 < a1 / a0 < 1.25:
+            break
+    else:
         out.end = "the first cycle near the Hopf point did not converge"
         return out
+    step = min(step, 0.2 * math.sqrt(d0 @ (br.w * d0)))
     p = br.params(y)
-    hopf_point = coll.pack(np.zeros((coll.N, br.nodes)), 1.0, 0.0)
-    t = br.tangent(y, p, y - hopf_point)
+    t = br.tangent(y, p, d0)
     br.record(out, y)
     h = step
     a_first = float(np.max(out.amplitude[0]))
