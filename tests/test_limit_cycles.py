@@ -202,13 +202,16 @@ def test_subcritical_fold_matches_harmonic_balance(model_file):
             return [r[0].real, r[0].imag, r[1].real, r[1].imag]
         g = [fold.amplitude["x2"] / 1e-4, 0.0, 1.0, fold.speed]
         u = fsolve(eqs, g, xtol=1e-13, full_output=True)[0]
+        assert np.max(np.abs(eqs(u))) < 1e-10
         return u[3]
 
     a_fold = fold.amplitude["x1"]
     res = minimize_scalar(speed_at, bounds=(0.7 * a_fold, 1.3 * a_fold), method="bounded",
                           options={"xatol": 1e-12})
-    assert fold.speed == pytest.approx(res.fun, rel=2e-4)
-    assert a_fold == pytest.approx(res.x, rel=2e-2)  # a fold's amplitude is flat in speed
+    # measured: 1.6e-6 in speed, 2.3e-4 in amplitude (the third harmonic's share; the
+    # amplitude at a fold is ill-determined by the speed, which is flat there)
+    assert fold.speed == pytest.approx(res.fun, rel=5e-6)
+    assert a_fold == pytest.approx(res.x, rel=1e-3)
 
 
 # ---- long integrations converge to the computed cycle ---------------------------------------
