@@ -20,6 +20,7 @@ from __future__ import annotations
 import json
 import math
 
+import cubic_model as cm
 import numpy as np
 import pytest
 import scipy.linalg
@@ -27,7 +28,6 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq, fsolve, minimize_scalar
 
 import brakectl
-import cubic_model as cm
 from brakectl.cli import main
 
 HARDENING = [(0, None, 1e12)]
@@ -195,7 +195,7 @@ def test_subcritical_fold_matches_harmonic_balance(model_file):
     assert before[:i_fold].all()
 
     # the fold by harmonic balance: the least speed over the amplitude of x1
-    def speed_at(a1, guess=[0.0, 0.0, 1.0, 9.5]):
+    def speed_at(a1):
         def eqs(u):
             X = np.array([a1, (u[0] + 1j * u[1]) * 1e-4])
             r = _hb_residual(X, u[2] * cm.W, u[3], SOFTENING) / (cm.W**2 * 1e-4)
@@ -229,7 +229,8 @@ def _period_and_amplitude(sol, t0, t1, k):
     ext = []
     for sign in (1, -1):
         i = int(np.argmax(sign * xx))
-        r = minimize_scalar(lambda u: -sign * sol.sol(u)[k], bounds=(tt[i - 1], tt[i + 1]),
+        r = minimize_scalar(lambda u, sign=sign: -sign * sol.sol(u)[k],
+                            bounds=(tt[i - 1], tt[i + 1]),
                             method="bounded", options={"xatol": 1e-14})
         ext.append(sol.sol(r.x)[k])
     return period, (ext[0] - ext[1]) / 2

@@ -4,11 +4,11 @@ and one-line errors for bad entries."""
 
 from __future__ import annotations
 
+import cubic_model as cm
 import numpy as np
 import pytest
 
 import brakectl
-import cubic_model as cm
 from brakectl.models.contract import NonlinearModel, as_family
 from brakectl.models.nonlinear_rhs import first_order_rhs
 

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from brakectl.models.family import DAMPING, STIFFNESS, POWER, SpeedFamily
+from brakectl.models.family import DAMPING, POWER, STIFFNESS, SpeedFamily
 
 
 def _linear_part(model) -> SpeedFamily:

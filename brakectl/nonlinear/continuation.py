@@ -3,8 +3,9 @@
 The first cycle is the normal form's (:mod:`brakectl.nonlinear.lyapunov`): ``x = 2 Re(z q
 e^{2 pi i tau})`` at a speed ``1e-3`` of the range beyond the Hopf point on the side where
 small cycles exist (closer, down to ``1e-8``, where the corrected cycle is not the normal
-form's: its validity can be small when the fold is near), corrected by Newton on the hyperplane through it normal to its offset from
-the Hopf point (so that it cannot fall back onto the equilibrium; the speed moves freely). From there each step predicts along the
+form's: its validity can be small when the fold is near), corrected by Newton on the
+hyperplane through it normal to its offset from the Hopf point (so that it cannot fall back
+onto the equilibrium; the speed moves freely). From there each step predicts along the
 unit tangent ``t`` of the branch in the scaled unknowns (inner product: the mean square of
 the scaled node states plus the squares of the scaled period and speed) and corrects by
 Newton on the collocation equations plus ``<t, y - y_pred> = 0``; the step grows by 1.5 after
