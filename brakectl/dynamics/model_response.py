@@ -40,10 +40,10 @@ class ModelResponse:
     Examples
     --------
     >>> import numpy as np, brakectl
-    >>> fam = brakectl.SpeedFamily.from_terms({"M": np.eye(1), "K0": 4 * np.eye(1)})
-    >>> res = brakectl.simulate(fam, 1.0, np.pi, x0=[1.0, 0.0], sample_rate=100)
-    >>> round(float(res.state("q1")[-1]), 6)      # cos(2 pi) = 1
-    1.0
+    >>> fam = brakectl.SpeedFamily.from_terms({"M": np.eye(1), "K0": np.pi**2 * np.eye(1)})
+    >>> res = brakectl.simulate(fam, 1.0, 1.0, x0=[1.0, 0.0], sample_rate=100)
+    >>> round(float(res.state("q1")[-1]), 6)      # cos(pi t) at t = 1
+    -1.0
     """
 
     time: np.ndarray

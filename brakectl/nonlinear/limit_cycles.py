@@ -107,7 +107,7 @@ class LimitCycles:
     >>> from brakectl.models.cubic import CubicSpring, NonlinearFamily
     >>> lin = brakectl.SpeedFamily.from_terms({"M": np.eye(2), "C0": 0.02 * np.eye(2),
     ...     "C1": 0.2 * np.eye(2), "K0": np.array([[1.0, 0.1], [-0.1, 1.1]])})
-    >>> lc = brakectl.limit_cycles(NonlinearFamily(lin, (CubicSpring(0, None, 1.0),)),
+    >>> lc = brakectl.limit_cycles(NonlinearFamily(lin, (CubicSpring(1, None, 1.0),)),
     ...                            (1.0, 30.0), points=20)
     >>> lc.hopf[0].kind, bool(lc.branches[0].stable[0])
     ('supercritical', True)

@@ -156,7 +156,7 @@ def hopf_points(model, speed_range, F=None) -> tuple[Hopf, ...]:
     >>> from brakectl.nonlinear.lyapunov import hopf_points
     >>> lin = brakectl.SpeedFamily.from_terms({"M": np.eye(2), "C0": 0.02 * np.eye(2),
     ...     "C1": 0.2 * np.eye(2), "K0": np.array([[1.0, 0.1], [-0.1, 1.1]])})
-    >>> h = hopf_points(NonlinearFamily(lin, (CubicSpring(0, None, 1.0),)), (1.0, 100.0))
+    >>> h = hopf_points(NonlinearFamily(lin, (CubicSpring(1, None, 1.0),)), (1.0, 100.0))
     >>> h[0].kind
     'supercritical'
     """
