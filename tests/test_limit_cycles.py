@@ -326,3 +326,95 @@ def test_cli_refusals(argv, text, capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert text in err and len(err.strip().splitlines()) == 1
+
+
+# ---- a 4-DOF model with a full mass matrix, two Hopf points ---------------------------------
+
+FOUR_DOF_SPRINGS = [(0, 3, 1e12), (1, None, -5e11), (2, None, 2e12)]
+"""The springs of the 4-DOF test's model file (x1-y2, y1 to ground, DOF 2 by index)."""
+
+
+def test_four_dof_mixed_model_two_branches(tmp_path):
+    import two_mode_model as tm
+
+    path = tm.write_model(tmp_path)           # two 2-DOF blocks behind a congruence
+    path.write_text(path.read_text() + '[nonlinear]\ncubic = [{ between = ["x1", "y2"], '
+                    'k3 = 1e12 }, { between = ["y1"], k3 = -5e11 }, { between = [2], '
+                    'k3 = 2e12 }]\n')
+    model = brakectl.load_model(path)
+    lc = brakectl.limit_cycles(model, (1.0, 200.0), points=20)
+    # Hopf points at the closed-form crossings of the blocks (tests/two_mode_model.py)
+    ref = tm.closed_form(0.4)
+    assert [h.speed for h in lc.hopf] == pytest.approx([ref["A"][0], ref["B"][0]], rel=1e-10)
+    mats = tm.matrices(True)
+    M = mats["M"]
+    C1 = mats["C1"] + 0.4 * mats["C1R"]
+    K0 = mats["K0"] + 0.4 * mats["KR"]
+    Minv = np.linalg.inv(M)
+
+    def rhs(s):
+        C = mats["C0"] + C1 / s
+
+        def F(t, x):
+            q, v = x[:4], x[4:]
+            f = np.zeros(4)
+            for i, j, k3 in FOUR_DOF_SPRINGS:
+                dd = q[i] - (q[j] if j is not None else 0.0)
+                f[i] += k3 * dd**3
+                if j is not None:
+                    f[j] -= k3 * dd**3
+            return np.concatenate([v, -Minv @ (C @ v + K0 @ q + f)])
+
+        return F
+
+    for b in lc.branches:
+        for i in (0, len(b) // 2, len(b) - 1):
+            t, x = b.orbit(i)
+            sol = solve_ivp(rhs(b.speed[i]), (0, b.period[i]), x[:, 0], method="DOP853",
+                            rtol=1e-12, atol=1e-18)
+            # one period of an independent integration returns to the start
+            for part in (slice(0, 4), slice(4, 8)):
+                scale = np.abs(x[part]).max()
+                assert np.abs(sol.y[part, -1] - x[part, 0]).max() < 2e-12 * scale  # 7e-13
+    # at the second Hopf point the 592 Hz mode of the equilibrium is already unstable: the
+    # small cycle inherits its growth rate as its largest Floquet exponent (the equilibrium's
+    # poles from numpy; the cycle's amplitude shifts it by O(a^2), i.e. O(s - s_c): a cycle
+    # 2e-4 rad/s from the Hopf point)
+    assert not lc.branches[1].stable[0] and lc.branches[0].stable[0]
+    (b,) = brakectl.limit_cycles(model, (6.1, 6.3), points=3).branches
+    poles = brakectl.as_family(model).poles(b.speed[0])
+    other = poles[np.abs(np.abs(poles.imag) / (2 * math.pi) - 592.0) < 20]
+    assert b.max_floquet_exponent[0] == pytest.approx(other.real.max(), rel=4e-4)  # 2e-4
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"points": 1}, "points must be an integer >= 2"),
+    ({"intervals": 2}, "intervals must be an integer >= 4"),
+    ({"step": -0.1}, "step must be a positive number"),
+    ({"max_step": float("nan")}, "max_step must be a positive number"),
+], ids=["points", "intervals", "step", "max_step"])
+def test_bad_arguments_are_one_line_errors(model_file, kwargs, message):
+    m = brakectl.load_model(model_file(HARDENING))
+    with pytest.raises(ValueError, match=message):
+        brakectl.limit_cycles(m, (1.0, 50.0), **kwargs)
+
+
+def test_linear_models_and_params_are_refused():
+    with pytest.raises(ValueError, match="a linear model has no limit cycles"):
+        brakectl.limit_cycles(brakectl.load_model("disk_brake100"), (1.0, 50.0))
+    with pytest.raises(ValueError, match="cannot analyse a Params"):
+        brakectl.limit_cycles(brakectl.preset("paper"), (1.0, 50.0))
+    with pytest.raises(ValueError, match="x0 is for a model file"):
+        brakectl.simulate(brakectl.preset("paper"), 10.0, 0.01, x0=[0.0])
+    fam = brakectl.SpeedFamily.from_terms({"M": np.eye(2), "K0": cm.K})
+    with pytest.raises(ValueError, match="needs x0"):
+        brakectl.simulate(fam, 10.0, 0.01)
+    with pytest.raises(ValueError, match="x0 must hold 2 DOFs or 4"):
+        brakectl.simulate(fam, 10.0, 0.01, x0=[1.0, 2.0, 3.0])
+
+
+def test_no_hopf_point_in_range(model_file):
+    # the closed-form crossing is at 10 rad/s: none in 1..9
+    lc = brakectl.limit_cycles(brakectl.load_model(model_file(HARDENING)), (1.0, 9.0))
+    assert (lc.hopf, lc.branches, lc.folds) == ((), (), ())
+    assert lc.summary.startswith("no Hopf point")
