@@ -2,7 +2,7 @@
 
 Problem: the 2-DOF mode-coupling brake with a hardening cubic spring to ground on x1
 (M = I, C = (c0 + e / s) I, K = [[W^2 + D, a], [-a, W^2 - D]], W = 2 pi 100 Hz, Hopf point at
-10 rad/s; the model of tests/cubic_model.py), read as a model file with a ``[nonlinear]``
+10 rad/s; the model of analyses/cubic_brake.py and tests/cubic_model.py), read as a model file with a ``[nonlinear]``
 table. Ours: ``brakectl.limit_cycles(model, (1, 60), points=100)`` with a step that gives 100
 cycles (Hopf point, CasADi build, collocation continuation, Floquet multipliers, all
 included).
@@ -34,24 +34,10 @@ from scipy.optimize import minimize_scalar
 
 import brakectl
 
-W = 2 * math.pi * 100.0
-D, A = 0.005 * W**2, 0.02 * W**2
-G = math.sqrt(A**2 - D**2) / W
-C0, E = 0.5 * G, 10.0 * 0.5 * G
-K = np.array([[W**2 + D, A], [-A, W**2 - D]])
+from cubic_brake import C0, E, K, write_model
+
 K3 = 1e12
 RANGE = (1.0, 60.0)
-
-
-def write_model(folder: Path) -> Path:
-    for name, X in (("M", np.eye(2)), ("C0", C0 * np.eye(2)), ("C1", E * np.eye(2)),
-                    ("K0", K)):
-        np.save(folder / f"{name}.npy", X)
-    path = folder / "cubic.toml"
-    path.write_text('dofs = ["x1", "x2"]\n[matrices]\nM = "M.npy"\nC0 = "C0.npy"\n'
-                    'C1 = "C1.npy"\nK0 = "K0.npy"\n[nonlinear]\n'
-                    f'cubic = [{{ between = ["x1"], k3 = {K3!r} }}]\n')
-    return path
 
 
 def ours(model):
@@ -143,7 +129,7 @@ def best_of(n, fun):
 
 def main():
     folder = Path(tempfile.mkdtemp())
-    model = brakectl.load_model(write_model(folder))
+    model = brakectl.load_model(write_model(folder, f'[{{ between = ["x1"], k3 = {K3!r} }}]'))
     t_ours, lc = best_of(2, lambda: ours(model))
     b = lc.branches[0]
     speeds = b.speed

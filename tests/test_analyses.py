@@ -154,3 +154,14 @@ def test_benchmark_simulate_quick(load, monkeypatch):
     m = load("benchmark_simulate")
     monkeypatch.setattr(m, "DURATION", 0.01)
     m.main()
+
+
+def test_fig_limit_cycles_quick(load, tmp_path):
+    """Both diagrams and their CSVs; the softening case's fold lies below the closed-form
+    critical speed of analyses/cubic_brake.py (10 rad/s)."""
+    m = load("fig_limit_cycles")
+    m.main(points=8)
+    _written(tmp_path, "fig_limit_cycles.png", "fig_limit_cycles_hardening.csv",
+             "fig_limit_cycles_softening.csv")
+    rows = _rows(tmp_path / "fig_limit_cycles_hardening.csv")
+    assert all(float(r[1]) > 10.0 for r in rows[1:])  # supercritical: cycles above s_c

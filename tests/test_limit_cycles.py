@@ -418,3 +418,19 @@ def test_no_hopf_point_in_range(model_file):
     lc = brakectl.limit_cycles(brakectl.load_model(model_file(HARDENING)), (1.0, 9.0))
     assert (lc.hopf, lc.branches, lc.folds) == ((), (), ())
     assert lc.summary.startswith("no Hopf point")
+
+
+def test_plot_draws_stable_solid_unstable_dashed(model_file):
+    import matplotlib.pyplot as plt
+
+    lc = brakectl.limit_cycles(brakectl.load_model(model_file(SOFTENING)), (1.0, 50.0))
+    ax = lc.plot(dof="x1")
+    assert "x1" in ax.get_ylabel()
+    styles = {ln.get_label(): ln.get_linestyle() for ln in ax.get_lines()}
+    assert styles["stable cycles"] == "-" and styles["unstable cycles"] == "--"
+    marks = {ln.get_label(): (ln.get_xdata()[0], ln.get_ydata()[0]) for ln in ax.get_lines()}
+    assert marks["Hopf point"] == (lc.hopf[0].speed, 0.0)
+    assert marks["fold"] == (lc.folds[0].speed, lc.folds[0].amplitude["x1"])
+    with pytest.raises(ValueError, match="unknown DOF 'x7'"):
+        lc.plot(dof="x7")
+    plt.close("all")

@@ -45,7 +45,7 @@ class RawBranch:
     stable: list = field(default_factory=list)
     max_floquet_exponent: list = field(default_factory=list)
     multipliers: list = field(default_factory=list)
-    folds: list = field(default_factory=list)   # (speed, amplitude per DOF)
+    folds: list = field(default_factory=list)   # (speed, amplitude per DOF, after cycle)
     end: str = ""
     cycles: list = field(default_factory=list)  # (physical node states (N, nodes), T, s)
 
@@ -226,7 +226,8 @@ def continue_branch(coll, hopf, index: int, speed_range, n: int, *, points: int 
         if math.copysign(1.0, t_new[-1]) != math.copysign(1.0, t[-1]):
             yf = br.locate_fold(y, t, h, t[-1], t_new[-1])
             if yf is not None:
-                out.folds.append((br.s0 + br.W * yf[-1], br.amplitude_of(yf)))
+                out.folds.append((br.s0 + br.W * yf[-1], br.amplitude_of(yf),
+                                  len(out.speed) - 1))
         y, t, p = y_new, t_new, p_new
         br.record(out, y)
         if float(np.max(out.amplitude[-1])) < 0.5 * a_first and len(out.speed) > 2:

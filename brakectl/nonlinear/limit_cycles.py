@@ -77,11 +77,24 @@ class CycleBranch:
 
 @dataclass(frozen=True)
 class Fold:
-    """A fold (saddle-node of cycles) on a branch: where the branch turns back in speed."""
+    """A fold (saddle-node of cycles) on a branch: where the branch turns back in speed.
+
+    Attributes
+    ----------
+    speed : float
+        Speed of the fold (rad/s).
+    amplitude : dict of str to float
+        Amplitude of each DOF there.
+    branch : int
+        Index of its branch in :attr:`LimitCycles.branches`.
+    after : int
+        Index of the branch's cycle before the fold (the fold lies between it and the next).
+    """
 
     speed: float
     amplitude: dict
     branch: int
+    after: int = -1
 
     def to_dict(self) -> dict:
         return {"speed": self.speed, "amplitude": dict(self.amplitude)}
@@ -265,7 +278,7 @@ def limit_cycles(model, speed_range, *, points: int = 100, intervals: int = 40,
             multipliers=tuple(raw.multipliers), orbits=orbits, dofs=tuple(model.dofs),
             end=raw.end))
         folds += [Fold(float(s), {d: float(a) for d, a in zip(model.dofs, amp, strict=True)},
-                       k) for s, amp in raw.folds]
+                       k, int(after)) for s, amp, after in raw.folds]
     return LimitCycles(model=model, speed_range=(lo, hi), hopf=hopf, branches=tuple(branches),
                        folds=tuple(folds))
 

@@ -29,6 +29,13 @@ def plot_limit_cycles(cycles, ax=None, *, dof: str | None = None):
             s = np.concatenate([[b.hopf.speed], b.speed])
             a = np.concatenate([[0.0], b.amplitude[:, j]])
             st = np.concatenate([[b.stable[0]], b.stable])
+            # each fold drawn on the curve (between its cycles; index + 1: the Hopf point)
+            for f in sorted((f for f in cycles.folds if f.branch == k and f.after >= 0),
+                            key=lambda f: -f.after):
+                i = f.after + 2
+                s = np.insert(s, i, f.speed)
+                a = np.insert(a, i, f.amplitude[dofs[j]])
+                st = np.insert(st, i, st[i - 1])
             color = f"C{k % 10}"
             start = 0
             for i in range(1, s.size + 1):
