@@ -2,17 +2,18 @@
 
 Problem: the 2-DOF mode-coupling brake with a hardening cubic spring to ground on x1
 (M = I, C = (c0 + e / s) I, K = [[W^2 + D, a], [-a, W^2 - D]], W = 2 pi 100 Hz, Hopf point at
-10 rad/s; the model of analyses/cubic_brake.py and tests/cubic_model.py), read as a model file with a ``[nonlinear]``
-table. Ours: ``brakectl.limit_cycles(model, (1, 60), points=100)`` with a step that gives 100
-cycles (Hopf point, CasADi build, collocation continuation, Floquet multipliers, all
-included).
+10 rad/s; the model of analyses/cubic_brake.py and tests/cubic_model.py), read as a model file
+with a ``[nonlinear]`` table. Ours: ``brakectl.limit_cycles(model, (1, 60), points=100)``
+with a step that gives 100 cycles (Hopf point, CasADi build, collocation continuation,
+Floquet multipliers, all included).
 
 What a user would write instead: single shooting at each of the same 100 speeds, natural
 continuation (the previous cycle as the guess): unknowns ``q1, q2, q2', T`` with ``q1'(0) = 0``
 (the phase), residual ``x(T) - x(0)`` from ``solve_ivp`` (DOP853) of the state and its
 variational equations together (the exact Newton Jacobian, the monodromy also giving the
-Floquet multipliers), Newton until the scaled update is below ``10 rtol``, then one more integration of the cycle with dense
-output for its amplitude (ours also gives amplitude and multipliers of every cycle).
+Floquet multipliers), Newton until the scaled update is below ``10 rtol``, then one more
+integration of the cycle with dense output for its amplitude (ours also gives amplitude and
+multipliers of every cycle).
 
 Accuracy, against shooting at ``rtol = 1e-13`` at every 10th speed: the largest relative error
 of the period and of the x1 amplitude (half peak-to-peak, refined on the dense output). The
@@ -29,12 +30,11 @@ import time
 from pathlib import Path
 
 import numpy as np
+from cubic_brake import C0, E, K, write_model
 from scipy.integrate import solve_ivp
 from scipy.optimize import minimize_scalar
 
 import brakectl
-
-from cubic_brake import C0, E, K, write_model
 
 K3 = 1e12
 RANGE = (1.0, 60.0)

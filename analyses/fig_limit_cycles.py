@@ -13,9 +13,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from cubic_brake import write_model
+
 import brakectl
 from brakectl import plot
-from cubic_brake import write_model
 
 OUT = Path(__file__).resolve().parent / "out"
 RANGE = (1.0, 50.0)
