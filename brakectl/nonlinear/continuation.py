@@ -53,15 +53,16 @@ class RawBranch:
 class Branch:
     """The state of one continuation (scales, reference, the CasADi problem)."""
 
-    def __init__(self, coll, hopf, speed_range, n: int):
+    def __init__(self, coll, hopf, speed_range, n: int, z_ref: float | None = None):
         self.coll, self.hopf, self.n = coll, hopf, n
         lo, hi = speed_range
         self.lo, self.hi = lo, hi
         self.W = hi - lo
         om = hopf.omega
         l1 = hopf.lyapunov_coefficient
-        self.side = -math.copysign(1.0, l1)
-        z_ref = math.sqrt(abs(hopf.growth_slope) * 0.1 * self.W / (om * abs(l1)))
+        if z_ref is None:
+            self.side = -math.copysign(1.0, l1)
+            z_ref = math.sqrt(abs(hopf.growth_slope) * 0.1 * self.W / (om * abs(l1)))
         q = hopf.eigenvector
         a_ref = 2 * z_ref * float(np.max(np.abs(q[:n])))
         self.S = np.concatenate([np.full(n, a_ref), np.full(n, om * a_ref)])
@@ -80,10 +81,12 @@ class Branch:
     def scales(self):
         return (self.S, self.T0, self.s0, self.W)
 
-    def guess(self, s: float) -> np.ndarray:
-        """The normal form's cycle at speed ``s`` as scaled unknowns."""
+    def guess(self, s: float, z: float | None = None) -> np.ndarray:
+        """The normal form's cycle at speed ``s`` as scaled unknowns (``z``: the mode's
+        amplitude instead of the normal form's)."""
         c = self.coll
-        z = math.sqrt(max(float(self.hopf.squared_amplitude(s)), 0.0))
+        if z is None:
+            z = math.sqrt(max(float(self.hopf.squared_amplitude(s)), 0.0))
         t = (np.arange(c.m)[:, None] + c.tau[None, :]).ravel() / c.m
         x = 2 * np.real(z * self.hopf.eigenvector[:, None] * np.exp(2j * np.pi * t)[None, :])
         return c.pack(x / self.S[:, None], 1.0, (s - self.s0) / self.W)
@@ -173,20 +176,36 @@ class Branch:
 
 
 def continue_branch(coll, hopf, index: int, speed_range, n: int, *, points: int = 100,
-                    step: float = 0.02, max_step: float = 0.2) -> RawBranch:
-    """The branch of cycles from ``hopf`` (see the module documentation).
+                    step: float = 0.02, max_step: float = 0.2,
+                    linear_start: float | None = None) -> RawBranch:
+    """The branch of cycles from ``hopf`` (see the module documentation; ``linear_start``:
+    the mode amplitude ``|z|`` up to which the model is linear, for a start on the linear
+    cycles instead of the normal form's).
 
     It ends when ``points`` cycles are found, the speed leaves ``speed_range``, the amplitude
     returns to zero (another Hopf point), the period exceeds 20 times the Hopf period, or the
     step falls below ``1e-6`` (``RawBranch.end`` says which).
     """
     out = RawBranch(index)
-    if not math.isfinite(hopf.lyapunov_coefficient) or hopf.lyapunov_coefficient == 0:
+    if linear_start is not None:
+        # a model that is linear up to an amplitude (pad lift-off): the critical mode at the
+        # crossing is an exact cycle of every amplitude below it; start there, at half of it,
+        # with the tangent along the amplitude (the branch is vertical up to the lift-off)
+        br = Branch(coll, hopf, speed_range, n, z_ref=linear_start)
+        hopf_point = coll.pack(np.zeros((coll.N, br.nodes)), 1.0, 0.0)
+        y0 = br.guess(hopf.speed, 0.5 * linear_start)
+        d0 = y0 - hopf_point
+        y, _, _ = br.newton(y0, br.w * d0, br.params(y0))
+        if y is None:
+            out.end = "the first cycle near the Hopf point did not converge"
+            return out
+    elif not math.isfinite(hopf.lyapunov_coefficient) or hopf.lyapunov_coefficient == 0:
         out.end = "degenerate Hopf point: no normal-form start"
         return out
-    br = Branch(coll, hopf, speed_range, n)
-    hopf_point = coll.pack(np.zeros((coll.N, br.nodes)), 1.0, 0.0)
-    for frac in FIRST_OFFSETS:
+    else:
+        br = Branch(coll, hopf, speed_range, n)
+        hopf_point = coll.pack(np.zeros((coll.N, br.nodes)), 1.0, 0.0)
+    for frac in (() if linear_start is not None else FIRST_OFFSETS):
         s1 = hopf.speed + br.side * frac * br.W
         y0 = br.guess(s1)
         # corrected on the hyperplane through the guess normal to its offset from the Hopf
@@ -201,8 +220,9 @@ def continue_branch(coll, hopf, index: int, speed_range, n: int, *, points: int 
         if abs(s_new - s1) < 0.1 * abs(s1 - hopf.speed) and 0.8 < a1 / a0 < 1.25:
             break
     else:
-        out.end = "the first cycle near the Hopf point did not converge"
-        return out
+        if linear_start is None:
+            out.end = "the first cycle near the Hopf point did not converge"
+            return out
     step = min(step, 0.2 * math.sqrt(d0 @ (br.w * d0)))
     p = br.params(y)
     t = br.tangent(y, p, d0)
@@ -223,7 +243,9 @@ def continue_branch(coll, hopf, index: int, speed_range, n: int, *, points: int 
             break
         p_new = br.params(y_new)
         t_new = br.tangent(y_new, p_new, t, lu)
-        if math.copysign(1.0, t_new[-1]) != math.copysign(1.0, t[-1]):
+        # (a vertical stretch, a model linear up to an amplitude, has t_s = 0 to rounding)
+        if (math.copysign(1.0, t_new[-1]) != math.copysign(1.0, t[-1])
+                and max(abs(t_new[-1]), abs(t[-1])) > 1e-8):
             yf = br.locate_fold(y, t, h, t[-1], t_new[-1])
             if yf is not None:
                 out.folds.append((br.s0 + br.W * yf[-1], br.amplitude_of(yf),

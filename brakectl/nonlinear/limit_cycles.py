@@ -44,6 +44,10 @@ class CycleBranch:
     dofs : tuple of str
     end : str
         Why the continuation stopped (``"speed range"``, ``"points"``, ...).
+    lift_off : ndarray of bool (k, points) or None
+        For a model with unilateral contact (:class:`~brakectl.models.contact.LiftOffBrake`):
+        whether each contact point lifts off somewhere on each cycle (its normal force
+        reaches zero); ``None`` for a smooth model.
     """
 
     hopf: Hopf
@@ -56,6 +60,7 @@ class CycleBranch:
     orbits: np.ndarray = field(repr=False)
     dofs: tuple[str, ...] = ()
     end: str = ""
+    lift_off: np.ndarray | None = None
 
     def __len__(self) -> int:
         return int(self.speed.size)
@@ -199,9 +204,13 @@ class LimitCycles:
 
 
 def _check_model(model):
+    from brakectl.models.contact import LiftOffBrake
     from brakectl.models.contract import NonlinearModel
     from brakectl.models.family import SpeedFamily
+    from brakectl.models.params import Params
 
+    if isinstance(model, Params):
+        return LiftOffBrake(model)
     if isinstance(model, NonlinearModel) and not isinstance(model, SpeedFamily):
         return model
     if isinstance(model, SpeedFamily):
@@ -266,17 +275,26 @@ def limit_cycles(model, speed_range, *, points: int = 100, intervals: int = 40,
     n = len(model.dofs)
     branches, folds = [], []
     for k, h in enumerate(hopf):
+        start = None
+        if not getattr(model, "smooth", True):
+            # linear below the lift-off: start on the critical mode (x = 2 Re(z q e^{iwt}))
+            a = model.lift_off_amplitude(h)
+            start = float(a[0] / (2 * abs(h.eigenvector[0])))
         raw = continue_branch(coll, h, k, (lo, hi), n, points=points, step=step,
-                              max_step=max_step)
+                              max_step=max_step, linear_start=start)
         orbits = (np.stack([_dense(coll, X, T) for X, T, _ in raw.cycles])
                   if raw.cycles else np.zeros((0, 2 * n, 0)))
+        lift = None
+        if hasattr(model, "normal_force_values"):
+            lift = np.array([np.min(model.normal_force_values(o[:n], o[n:]), axis=1) <= 0.0
+                             for o in orbits], dtype=bool).reshape(len(orbits), -1)
         branches.append(CycleBranch(
             hopf=h, speed=np.asarray(raw.speed, float), period=np.asarray(raw.period, float),
             amplitude=np.asarray(raw.amplitude, float).reshape(-1, n),
             stable=np.asarray(raw.stable, bool),
             max_floquet_exponent=np.asarray(raw.max_floquet_exponent, float),
             multipliers=tuple(raw.multipliers), orbits=orbits, dofs=tuple(model.dofs),
-            end=raw.end))
+            end=raw.end, lift_off=lift))
         folds += [Fold(float(s), {d: float(a) for d, a in zip(model.dofs, amp, strict=True)},
                        k, int(after)) for s, amp, after in raw.folds]
     return LimitCycles(model=model, speed_range=(lo, hi), hopf=hopf, branches=tuple(branches),
