@@ -319,9 +319,8 @@ def test_cli_limit_cycles_json_and_plot(model_file, tmp_path, capsys):
 
 
 @pytest.mark.parametrize("argv, text", [
-    (["limit-cycles", "--range", "1:50"], "paper's brake"),
     (["limit-cycles", "--model", "disk_brake100", "--range", "1:50"], "linear model"),
-], ids=["paper", "linear-file"])
+], ids=["linear-file"])
 def test_cli_refusals(argv, text, capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err
@@ -402,8 +401,8 @@ def test_bad_arguments_are_one_line_errors(model_file, kwargs, message):
 def test_linear_models_and_params_are_refused():
     with pytest.raises(ValueError, match="a linear model has no limit cycles"):
         brakectl.limit_cycles(brakectl.load_model("disk_brake100"), (1.0, 50.0))
-    with pytest.raises(ValueError, match="cannot analyse a Params"):
-        brakectl.limit_cycles(brakectl.preset("paper"), (1.0, 50.0))
+    with pytest.raises(ValueError, match="cannot analyse a dict"):
+        brakectl.limit_cycles({}, (1.0, 50.0))
     with pytest.raises(ValueError, match="x0 is for a model file"):
         brakectl.simulate(brakectl.preset("paper"), 10.0, 0.01, x0=[0.0])
     fam = brakectl.SpeedFamily.from_terms({"M": np.eye(2), "K0": cm.K})

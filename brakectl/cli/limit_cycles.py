@@ -9,14 +9,14 @@ from brakectl.cli.arguments import add_params_options, check_outputs, model_from
 
 
 def _cmd_limit_cycles(args) -> int:
+    from brakectl.models.contact import LiftOffBrake
     from brakectl.models.params import Params
     from brakectl.nonlinear.limit_cycles import limit_cycles
 
     check_outputs(args)
     model = model_from(args)
     if isinstance(model, Params):
-        raise ValueError("limit-cycles: the paper's brake has no nonlinear model here yet; "
-                         "give --model FILE with a [nonlinear] table (docs/nonlinear.md)")
+        model = LiftOffBrake(model)   # the paper's brake with pad lift-off
     lo, hi = args.range
     res = limit_cycles(model, (lo, hi), points=args.points)
     if args.json:

@@ -76,7 +76,9 @@ class CycleBranch:
              "amplitude": {d: float(a) for d, a in zip(self.dofs, self.amplitude[i],
                                                        strict=True)},
              "stable": bool(self.stable[i]),
-             "max_floquet_exponent": float(self.max_floquet_exponent[i])}
+             "max_floquet_exponent": float(self.max_floquet_exponent[i]),
+             **({} if self.lift_off is None else
+                {"lift_off": [bool(x) for x in self.lift_off[i]]})}
             for i in range(len(self))]}
 
 
@@ -157,7 +159,10 @@ class LimitCycles:
         out = []
         for i, h in enumerate(self.hopf):
             folds = [f for f in self.folds if f.branch == i]
-            if h.kind == SUBCRITICAL and folds:
+            b = self.branches[i] if i < len(self.branches) else None
+            if b is not None and b.lift_off is not None:
+                out.append(_lift_off_sentence(self.model, h, b))
+            elif h.kind == SUBCRITICAL and folds:
                 low = min(f.speed for f in folds)
                 out.append(f"squeal, once started, persists down to {low:.4g} rad/s, "
                            f"{100 * (h.speed - low) / h.speed:.3g} % below the certified "
@@ -201,6 +206,26 @@ class LimitCycles:
         from brakectl.plot.cycles import plot_limit_cycles
 
         return plot_limit_cycles(self, ax=ax, dof=dof)
+
+
+def _lift_off_sentence(model, h, b) -> str:
+    """The engineer's sentence for a branch of a model with unilateral contact."""
+    a = float(model.lift_off_amplitude(h)[0])
+    lifted = np.any(b.lift_off, axis=1) if len(b) else np.zeros(0, bool)
+    head = (f"pads lift off from a {b.dofs[0]} amplitude of {a:.3g} at the critical speed "
+            f"{h.speed:.4g} rad/s ({h.frequency_hz:.4g} Hz); ")
+    if not np.any(lifted):
+        return head + "no cycle with lift-off was computed (the branch ended: " + b.end + ")"
+    s = b.speed[lifted]
+    if h.kind == SUBCRITICAL:
+        low = float(s.min())
+        return head + (f"squeal, once started, persists down to {low:.4g} rad/s, "
+                       f"{100 * (h.speed - low) / h.speed:.3g} % below the certified critical "
+                       "speed (subcritical through the lift-off: unstable cycles; the lowest "
+                       f"speed of the {int(lifted.sum())} computed cycles with lift-off, up "
+                       f"to a {b.dofs[0]} amplitude of {float(b.amplitude[lifted, 0].max()):.3g})")
+    return head + ("the onset is supercritical through the lift-off: above the critical "
+                   f"speed the cycles with lift-off reach {float(s.max()):.4g} rad/s")
 
 
 def _check_model(model):
@@ -284,6 +309,8 @@ def limit_cycles(model, speed_range, *, points: int = 100, intervals: int = 40,
                               max_step=max_step, linear_start=start)
         orbits = (np.stack([_dense(coll, X, T) for X, T, _ in raw.cycles])
                   if raw.cycles else np.zeros((0, 2 * n, 0)))
+        if not getattr(model, "smooth", True) and raw.cycles:
+            _neutral_linear_stretch(model, raw)
         lift = None
         if hasattr(model, "normal_force_values"):
             lift = np.array([np.min(model.normal_force_values(o[:n], o[n:]), axis=1) <= 0.0
@@ -299,6 +326,16 @@ def limit_cycles(model, speed_range, *, points: int = 100, intervals: int = 40,
                        k, int(after)) for s, amp, after in raw.folds]
     return LimitCycles(model=model, speed_range=(lo, hi), hopf=hopf, branches=tuple(branches),
                        folds=tuple(folds))
+
+
+def _neutral_linear_stretch(model, raw) -> None:
+    """A cycle of a nonsmooth model on which no contact point switches lies on the linear
+    stretch of the branch (a member of the critical mode's family of cycles at the
+    crossing): neutrally stable, not marked stable."""
+    n = len(model.dofs)
+    for i, (X, _, _) in enumerate(raw.cycles):
+        if np.min(model.normal_force_values(X[:n], X[n:])) > 0.0:
+            raw.stable[i] = False
 
 
 def _dense(coll, X, T) -> np.ndarray:

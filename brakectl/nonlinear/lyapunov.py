@@ -70,7 +70,9 @@ class Hopf:
 
     def to_dict(self) -> dict:
         return {"speed": self.speed, "frequency_hz": self.frequency_hz,
-                "lyapunov_coefficient": self.lyapunov_coefficient, "kind": self.kind}
+                "lyapunov_coefficient": (self.lyapunov_coefficient
+                                         if math.isfinite(self.lyapunov_coefficient) else None),
+                "kind": self.kind}
 
 
 def _multilinear(fun, args) -> np.ndarray:
