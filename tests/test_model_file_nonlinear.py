@@ -100,3 +100,24 @@ def test_cli_bad_nonlinear_entry_exits_2(tmp_path, capsys):
     assert main(["limit-cycles", "--model", str(path), "--range", "1:50"]) == 2
     err = capsys.readouterr().err
     assert "unknown DOF 'x9'" in err and len(err.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize("argv", [
+    ["critical-speed", "--range", "1:50", "--json"],
+    ["boundary", "--vary", "friction=0.5:1.5:3", "--range", "1:50", "--json"],
+    ["poles", "--speed", "12", "--json"],
+], ids=["critical-speed", "boundary", "poles"])
+def test_linear_commands_see_the_matrices_of_a_nonlinear_file(tmp_path, capsys, argv):
+    from brakectl.cli import main
+
+    # the same file with and without [nonlinear]: the linear commands answer alike
+    path = cm.write_model(tmp_path, SPRINGS)
+    text = path.read_text().replace('C1 = "C1.npy"', 'C1 = { file = "C1.npy", times = "friction" }')
+    path.write_text(text.replace("[matrices]", "[parameters]\nfriction = 1.0\n[matrices]"))
+    linear = tmp_path / "linear.toml"
+    linear.write_text(path.read_text().split("[nonlinear]")[0])
+    outs = []
+    for p in (path, linear):
+        assert main([*argv, "--model", str(p)]) == 0
+        outs.append(capsys.readouterr().out)
+    assert outs[0] == outs[1]

@@ -230,10 +230,12 @@ def set_factors(family: SpeedFamily, values: dict[str, str]) -> SpeedFamily:
 
 
 def model_from(args, override_alpha: bool = True, *, brake_only: bool = True,
-               varied: tuple[str, ...] = ()) -> Params | SpeedFamily:
+               varied: tuple[str, ...] = (), nonlinear: bool = False) -> Params | SpeedFamily:
     """The ``--model`` file's speed family, else the parameters of :func:`params_from`;
     with the ``--set`` values (see :func:`params_from` for ``brake_only`` and
-    ``varied``)."""
+    ``varied``). A model file with a ``[nonlinear]`` table gives its linearisation (the
+    family of its matrices), or with ``nonlinear=True`` the nonlinear model itself
+    (``limit-cycles``)."""
     if getattr(args, "model", None) is None:
         return params_from(args, override_alpha, brake_only=brake_only, varied=varied)
     if override_alpha and getattr(args, "alpha", None) is not None:
@@ -242,7 +244,10 @@ def model_from(args, override_alpha: bool = True, *, brake_only: bool = True,
     from brakectl.models.model_file import load_model
 
     values = set_values(args, varied)
-    return set_factors(load_model(args.model), values)
+    model = set_factors(load_model(args.model), values)
+    if not nonlinear and not isinstance(model, SpeedFamily):
+        return model.linear_family()
+    return model
 
 
 def model_label(model: Params | SpeedFamily) -> str:

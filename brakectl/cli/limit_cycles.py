@@ -9,14 +9,18 @@ from brakectl.cli.arguments import add_params_options, check_outputs, model_from
 
 
 def _cmd_limit_cycles(args) -> int:
+    from brakectl.models.family import SpeedFamily
     from brakectl.models.params import Params
     from brakectl.nonlinear.limit_cycles import limit_cycles
 
     check_outputs(args)
-    model = model_from(args)
+    model = model_from(args, nonlinear=True)
     if isinstance(model, Params):
         raise ValueError("limit-cycles: the paper's brake has no nonlinear model here yet; "
                          "give --model FILE with a [nonlinear] table (docs/nonlinear.md)")
+    if isinstance(model, SpeedFamily):
+        raise ValueError(f"limit-cycles: {args.model} is a linear model (no [nonlinear] "
+                         "table): it has no limit cycles")
     lo, hi = args.range
     res = limit_cycles(model, (lo, hi), points=args.points)
     if args.json:
