@@ -434,3 +434,33 @@ def test_plot_draws_stable_solid_unstable_dashed(model_file):
     with pytest.raises(ValueError, match="unknown DOF 'x7'"):
         lc.plot(dof="x7")
     plt.close("all")
+
+
+def test_nonsmooth_contract_path_gives_the_same_cycles(model_file):
+    # the contract's path for a nonsmooth model (no l1: the model names the kind and the first
+    # amplitude), exercised with the cubic model dressed as one: same F, so the same cycles
+    from dataclasses import dataclass
+
+    from brakectl.models.cubic import NonlinearFamily
+
+    @dataclass(frozen=True, eq=False)
+    class Dressed(NonlinearFamily):
+        smooth = False
+
+        def hopf_kind(self, crossing):
+            return "supercritical"
+
+        def start_amplitude(self, hopf):
+            return 1e-3
+
+    m = brakectl.load_model(model_file(HARDENING))
+    rough = brakectl.limit_cycles(Dressed(m.family, m.springs), (1.0, 20.0))
+    (h,) = rough.hopf
+    assert math.isnan(h.lyapunov_coefficient) and h.kind == "supercritical"
+    b = rough.branches[0]
+    assert len(b) > 5
+    for i in range(0, len(b), 2):
+        # a cycle of the model: one-harmonic balance at its speed (as for the smooth path)
+        h1, h2, T, _ = harmonic_balance(b.speed[i], HARDENING, _first_harmonic_guess(b, i))
+        assert b.amplitude[i] == pytest.approx([h1, h2], rel=5e-4)
+        assert b.period[i] == pytest.approx(T, rel=1e-7)

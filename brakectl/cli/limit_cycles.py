@@ -26,7 +26,8 @@ def _cmd_limit_cycles(args) -> int:
     if args.json:
         print(json.dumps(res.to_dict()))
     else:
-        print(f"limit cycles of {model.name or 'the model'} in {lo:g}..{hi:g} rad/s")
+        label = getattr(model, "name", None) or "the model"
+        print(f"limit cycles of {label} in {lo:g}..{hi:g} rad/s")
         for k, h in enumerate(res.hopf):
             b = res.branches[k]
             print(f"Hopf point {k + 1}: {h.speed:.6g} rad/s, {h.frequency_hz:.6g} Hz, "

@@ -53,15 +53,18 @@ class RawBranch:
 class Branch:
     """The state of one continuation (scales, reference, the CasADi problem)."""
 
-    def __init__(self, coll, hopf, speed_range, n: int):
+    def __init__(self, coll, hopf, speed_range, n: int, z_start: float | None = None):
         self.coll, self.hopf, self.n = coll, hopf, n
         lo, hi = speed_range
         self.lo, self.hi = lo, hi
         self.W = hi - lo
         om = hopf.omega
-        l1 = hopf.lyapunov_coefficient
-        self.side = -math.copysign(1.0, l1)
-        z_ref = math.sqrt(abs(hopf.growth_slope) * 0.1 * self.W / (om * abs(l1)))
+        if z_start is None:
+            l1 = hopf.lyapunov_coefficient
+            self.side = -math.copysign(1.0, l1)
+            z_ref = math.sqrt(abs(hopf.growth_slope) * 0.1 * self.W / (om * abs(l1)))
+        else:  # a model-given start (a nonsmooth model: no normal form)
+            self.side, z_ref = 1.0, 10.0 * z_start
         q = hopf.eigenvector
         a_ref = 2 * z_ref * float(np.max(np.abs(q[:n])))
         self.S = np.concatenate([np.full(n, a_ref), np.full(n, om * a_ref)])
@@ -80,10 +83,12 @@ class Branch:
     def scales(self):
         return (self.S, self.T0, self.s0, self.W)
 
-    def guess(self, s: float) -> np.ndarray:
-        """The normal form's cycle at speed ``s`` as scaled unknowns."""
+    def guess(self, s: float, z: float | None = None) -> np.ndarray:
+        """The normal form's cycle at speed ``s`` (or the linear mode with ``|z| = z``) as
+        scaled unknowns."""
         c = self.coll
-        z = math.sqrt(max(float(self.hopf.squared_amplitude(s)), 0.0))
+        if z is None:
+            z = math.sqrt(max(float(self.hopf.squared_amplitude(s)), 0.0))
         t = (np.arange(c.m)[:, None] + c.tau[None, :]).ravel() / c.m
         x = 2 * np.real(z * self.hopf.eigenvector[:, None] * np.exp(2j * np.pi * t)[None, :])
         return c.pack(x / self.S[:, None], 1.0, (s - self.s0) / self.W)
@@ -173,22 +178,29 @@ class Branch:
 
 
 def continue_branch(coll, hopf, index: int, speed_range, n: int, *, points: int = 100,
-                    step: float = 0.02, max_step: float = 0.2) -> RawBranch:
+                    step: float = 0.02, max_step: float = 0.2,
+                    start_amplitude: float | None = None) -> RawBranch:
     """The branch of cycles from ``hopf`` (see the module documentation).
+
+    ``start_amplitude``: for a Hopf point without a usable normal form (``l1`` NaN or 0, a
+    nonsmooth model), ``|z|`` of the first guess ``2 Re(z q e^{i w t})`` at the critical speed
+    (the model's ``start_amplitude(hopf)``, e.g. just beyond lift-off); the first cycle is
+    then accepted when it converges with its amplitude within a factor 2 of the guess's.
 
     It ends when ``points`` cycles are found, the speed leaves ``speed_range``, the amplitude
     returns to zero (another Hopf point), the period exceeds 20 times the Hopf period, or the
     step falls below ``1e-6`` (``RawBranch.end`` says which).
     """
     out = RawBranch(index)
-    if not math.isfinite(hopf.lyapunov_coefficient) or hopf.lyapunov_coefficient == 0:
+    smooth_start = math.isfinite(hopf.lyapunov_coefficient) and hopf.lyapunov_coefficient != 0
+    if not smooth_start and start_amplitude is None:
         out.end = "degenerate Hopf point: no normal-form start"
         return out
-    br = Branch(coll, hopf, speed_range, n)
+    br = Branch(coll, hopf, speed_range, n, None if smooth_start else start_amplitude)
     hopf_point = coll.pack(np.zeros((coll.N, br.nodes)), 1.0, 0.0)
-    for frac in FIRST_OFFSETS:
+    for frac in FIRST_OFFSETS if smooth_start else (0.0,):
         s1 = hopf.speed + br.side * frac * br.W
-        y0 = br.guess(s1)
+        y0 = br.guess(s1) if smooth_start else br.guess(s1, start_amplitude)
         # corrected on the hyperplane through the guess normal to its offset from the Hopf
         # point (the equilibrium, X = 0, is not on it); the speed moves freely
         d0 = y0 - hopf_point
@@ -197,6 +209,8 @@ def continue_branch(coll, hopf, index: int, speed_range, n: int, *, points: int 
             continue
         a0, a1 = float(np.max(br.amplitude_of(y0))), float(np.max(br.amplitude_of(y)))
         s_new = br.s0 + br.W * y[-1]
+        if not smooth_start and 0.5 < a1 / a0 < 2.0:
+            break
         # the normal form holds: speed and amplitude close to the guess's
         if abs(s_new - s1) < 0.1 * abs(s1 - hopf.speed) and 0.8 < a1 / a0 < 1.25:
             break

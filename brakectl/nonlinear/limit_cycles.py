@@ -266,8 +266,10 @@ def limit_cycles(model, speed_range, *, points: int = 100, intervals: int = 40,
     n = len(model.dofs)
     branches, folds = [], []
     for k, h in enumerate(hopf):
+        start = (None if getattr(model, "smooth", True) or not hasattr(model, "start_amplitude")
+                 else float(model.start_amplitude(h)))
         raw = continue_branch(coll, h, k, (lo, hi), n, points=points, step=step,
-                              max_step=max_step)
+                              max_step=max_step, start_amplitude=start)
         orbits = (np.stack([_dense(coll, X, T) for X, T, _ in raw.cycles])
                   if raw.cycles else np.zeros((0, 2 * n, 0)))
         branches.append(CycleBranch(
