@@ -250,8 +250,10 @@ def test_solve_ivp_converges_to_the_computed_cycle(model_file):
                     atol=1e-18, dense_output=True)
     for k in range(2):
         T, amp = _period_and_amplitude(sol, duration - 10 * b.period[i], duration, k)
-        assert T == pytest.approx(b.period[i], rel=1e-6)
-        assert amp == pytest.approx(b.amplitude[i, k], rel=1e-6)
+        # the issue asks for 1e-6; measured 2e-11 (period) and 5e-10 (amplitude: what is
+        # left of the start's 1e-4 after e^-12)
+        assert T == pytest.approx(b.period[i], rel=1e-10)
+        assert amp == pytest.approx(b.amplitude[i, k], rel=2e-9)
 
 
 def test_simulate_model_file_converges_to_stable_cycle(model_file):
@@ -265,8 +267,9 @@ def test_simulate_model_file_converges_to_stable_cycle(model_file):
     tail = res.time >= res.time[-1] - 3 * b.period[i]
     for k, dof in enumerate(("x1", "x2")):
         y = res.state(dof)[tail]
-        # sampled peaks: 2e5 Hz on a 100 Hz cycle resolves the peak to (pi/2000)^2/2 ~ 1e-6
-        assert (y.max() - y.min()) / 2 == pytest.approx(b.amplitude[i, k], rel=1e-5)
+        # sampled peaks: 2e5 Hz on a 100 Hz cycle resolves a peak to (pi/2000)^2/2 ~ 1e-6 at
+        # worst (measured 2e-7)
+        assert (y.max() - y.min()) / 2 == pytest.approx(b.amplitude[i, k], rel=1e-6)
 
 
 def test_simulate_linear_model_file_against_matrix_exponential(tmp_path):
