@@ -467,3 +467,12 @@ def test_nonsmooth_contract_path_gives_the_same_cycles(model_file):
         h1, h2, T, _ = harmonic_balance(b.speed[i], HARDENING, _first_harmonic_guess(b, i))
         assert b.amplitude[i] == pytest.approx([h1, h2], rel=5e-4)
         assert b.period[i] == pytest.approx(T, rel=1e-7)
+
+
+def test_branch_stays_inside_the_range(model_file):
+    # the Hopf point (10 rad/s) a hair inside the range's lower end, subcritical: the cycles
+    # lie below it, so the branch has no room; every cycle found lies in the range
+    m = brakectl.load_model(model_file(SOFTENING))
+    lc = brakectl.limit_cycles(m, (9.9999, 50.0), points=10)
+    b = lc.branches[0]
+    assert np.all((b.speed >= 9.9999) & (b.speed <= 50.0))

@@ -200,6 +200,8 @@ def continue_branch(coll, hopf, index: int, speed_range, n: int, *, points: int 
     hopf_point = coll.pack(np.zeros((coll.N, br.nodes)), 1.0, 0.0)
     for frac in FIRST_OFFSETS if smooth_start else (0.0,):
         s1 = hopf.speed + br.side * frac * br.W
+        if not br.lo <= s1 <= br.hi:  # a Hopf point at the range's end: start closer
+            continue
         y0 = br.guess(s1) if smooth_start else br.guess(s1, start_amplitude)
         # corrected on the hyperplane through the guess normal to its offset from the Hopf
         # point (the equilibrium, X = 0, is not on it); the speed moves freely
