@@ -476,3 +476,46 @@ def test_branch_stays_inside_the_range(model_file):
     lc = brakectl.limit_cycles(m, (9.9999, 50.0), points=10)
     b = lc.branches[0]
     assert np.all((b.speed >= 9.9999) & (b.speed <= 50.0))
+
+
+def _monodromy(s, springs, x0, T):
+    """Monodromy of the numpy rhs along the cycle from ``x0``: the variational equations with
+    a finite-difference-free Jacobian written out by hand (cubic springs: ``3 k3 d^2``)."""
+    c = cm.damping(s)
+    F = cm.rhs(s, springs)
+
+    def jac(q):
+        Kt = cm.K.copy()
+        for i, j, k3 in springs:
+            d = q[i] - (q[j] if j is not None else 0.0)
+            g = 3 * k3 * d**2
+            Kt[i, i] += g
+            if j is not None:
+                Kt[i, j] -= g
+                Kt[j, i] -= g
+                Kt[j, j] += g
+        return np.block([[np.zeros((2, 2)), np.eye(2)], [-Kt, -c * np.eye(2)]])
+
+    def f(t, z):
+        x, Phi = z[:4], z[4:].reshape(4, 4)
+        return np.concatenate([F(t, x), (jac(x[:2]) @ Phi).ravel()])
+
+    sol = solve_ivp(f, (0, T), np.concatenate([x0, np.eye(4).ravel()]), method="DOP853",
+                    rtol=1e-12, atol=1e-14)
+    return sol.y[4:, -1].reshape(4, 4)
+
+
+@pytest.mark.parametrize("springs, index", [(HARDENING, 5), (SOFTENING, 2)],
+                         ids=["stable", "unstable"])
+def test_floquet_multipliers_against_integrated_monodromy(model_file, springs, index):
+    b = brakectl.limit_cycles(brakectl.load_model(model_file(springs)), (1.0, 50.0)
+                              ).branches[0]
+    t, x = b.orbit(index)
+    mu = np.linalg.eigvals(_monodromy(b.speed[index], springs, x[:, 0], b.period[index]))
+    mu = np.delete(mu, int(np.argmin(np.abs(mu - 1))))     # the trivial multiplier
+    ours = b.multipliers[index]
+    # measured 1.3e-12 (multipliers) and 1.3e-10 1/s (exponent)
+    assert np.sort_complex(ours) == pytest.approx(np.sort_complex(mu), abs=5e-12)
+    assert b.max_floquet_exponent[index] == pytest.approx(
+        np.log(np.abs(mu)).max() / b.period[index], abs=5e-10)
+    assert b.stable[index] == (springs is HARDENING)
