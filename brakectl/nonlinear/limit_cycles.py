@@ -158,10 +158,17 @@ class LimitCycles:
                            f"{100 * (h.speed - low) / h.speed:.3g} % below the certified "
                            f"critical speed {h.speed:.4g} rad/s (subcritical onset, "
                            f"{h.frequency_hz:.4g} Hz)")
+            elif h.kind == SUBCRITICAL and len(self.branches[i]):
+                low = float(self.branches[i].speed.min())
+                out.append(f"the onset at {h.speed:.4g} rad/s ({h.frequency_hz:.4g} Hz) is "
+                           f"subcritical: its unstable cycles reach down to {low:.4g} rad/s "
+                           f"({100 * (h.speed - low) / h.speed:.3g} % below) without a fold "
+                           "in the range, so below the critical speed a disturbance of their "
+                           "size can start squeal")
             elif h.kind == SUBCRITICAL:
                 out.append(f"the onset at {h.speed:.4g} rad/s ({h.frequency_hz:.4g} Hz) is "
-                           "subcritical and no fold was found in the range: squeal started "
-                           "by a disturbance may persist below the critical speed")
+                           "subcritical: squeal started by a disturbance may persist below "
+                           "the critical speed (no branch of cycles was computed)")
             elif h.kind == SUPERCRITICAL:
                 out.append(f"the onset at {h.speed:.4g} rad/s ({h.frequency_hz:.4g} Hz) is "
                            "supercritical: amplitude grows as sqrt(speed - critical speed)")
