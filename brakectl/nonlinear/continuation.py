@@ -28,6 +28,10 @@ import numpy as np
 NEWTON_TOL = 1e-10
 """Newton stops when the largest scaled update is below this (scaled unknowns are O(1))."""
 NEWTON_ITERATIONS = 8
+ORDERING = "NATURAL"
+"""SuperLU's column ordering: the collocation matrix is block-banded with a border (the
+periodic wrap, the period and speed columns, the phase and arclength rows), so its own order
+fills in little; it factors faster than COLAMD's (analyses/README.md)."""
 FIRST_OFFSETS = (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8)
 """Distances from the Hopf point (fractions of the speed range) tried for the first cycle,
 until the corrected cycle is the normal form's (speed within 10 % of the offset, amplitude
@@ -104,7 +108,7 @@ class Branch:
         for it in range(1, NEWTON_ITERATIONS + 1):
             r = self.coll.residual(y, self.scales, p)
             try:
-                lu = sla.splu(self.coll.augmented(y, self.scales, p, a))
+                lu = sla.splu(self.coll.augmented(y, self.scales, p, a), permc_spec=ORDERING)
             except RuntimeError:
                 return None, it, None
             dy = lu.solve(-np.concatenate([r, [a @ (y - y_pred)]]))
@@ -121,7 +125,8 @@ class Branch:
         import scipy.sparse.linalg as sla
 
         if lu is None:
-            lu = sla.splu(self.coll.augmented(y, self.scales, p, self.w * t_prev))
+            lu = sla.splu(self.coll.augmented(y, self.scales, p, self.w * t_prev),
+                           permc_spec=ORDERING)
         rhs = np.zeros(self.coll.size)
         rhs[-1] = 1.0
         t = lu.solve(rhs)
