@@ -407,6 +407,8 @@ def test_linear_models_and_params_are_refused():
         brakectl.limit_cycles(brakectl.load_model("disk_brake100"), (1.0, 50.0))
     with pytest.raises(ValueError, match="cannot analyse a Params"):
         brakectl.limit_cycles(brakectl.preset("paper"), (1.0, 50.0))
+    with pytest.raises(ValueError, match="hopf_points: a linear model"):
+        brakectl.hopf_points(brakectl.load_model("disk_brake100"), (1.0, 50.0))
     with pytest.raises(ValueError, match="x0 is for a model file"):
         brakectl.simulate(brakectl.preset("paper"), 10.0, 0.01, x0=[0.0])
     fam = brakectl.SpeedFamily.from_terms({"M": np.eye(2), "K0": cm.K})

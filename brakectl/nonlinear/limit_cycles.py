@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from brakectl.nonlinear.lyapunov import SUBCRITICAL, SUPERCRITICAL, Hopf
+from brakectl.nonlinear.lyapunov import SUBCRITICAL, SUPERCRITICAL, Hopf, checked_model
 from brakectl.results import count, describe_model
 
 
@@ -205,19 +205,6 @@ class LimitCycles:
         return plot_limit_cycles(self, ax=ax, dof=dof)
 
 
-def _check_model(model):
-    from brakectl.models.contract import NonlinearModel
-    from brakectl.models.family import SpeedFamily
-
-    if isinstance(model, NonlinearModel) and not isinstance(model, SpeedFamily):
-        return model
-    if isinstance(model, SpeedFamily):
-        raise ValueError("limit_cycles: a linear model has no limit cycles; give a model file "
-                         "with a [nonlinear] table (docs/nonlinear.md)")
-    raise ValueError(f"limit_cycles: cannot analyse a {type(model).__name__}; give a nonlinear "
-                     "model (a model file with a [nonlinear] table)")
-
-
 def _count(value, name: str, low: int) -> int:
     if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < low:
         raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
@@ -259,7 +246,7 @@ def limit_cycles(model, speed_range, *, points: int = 100, intervals: int = 40,
     from brakectl.nonlinear.lyapunov import hopf_points
     from brakectl.stability.range import check_range
 
-    model = _check_model(model)
+    model = checked_model(model, "limit_cycles")
     lo, hi = check_range(speed_range)
     points = _count(points, "points", 2)
     intervals = _count(intervals, "intervals", 4)
@@ -268,7 +255,7 @@ def limit_cycles(model, speed_range, *, points: int = 100, intervals: int = 40,
         if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v) or v <= 0:
             raise ValueError(f"{name} must be a positive number, got {v!r}")
     F = first_order_rhs(model)
-    hopf = hopf_points(model, (lo, hi), F)
+    hopf = hopf_points(model, (lo, hi), rhs=F)
     coll = Collocation(F, intervals, degree) if hopf else None
     n = len(model.dofs)
     branches, folds = [], []

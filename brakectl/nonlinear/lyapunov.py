@@ -145,9 +145,26 @@ def kind_of(l1: float) -> str:
     return SUPERCRITICAL if l1 < 0 else SUBCRITICAL if l1 > 0 else DEGENERATE
 
 
-def hopf_points(model, speed_range, F=None) -> tuple[Hopf, ...]:
+def checked_model(model, what: str):
+    """``model`` if it is a nonlinear model, else a one-line ``ValueError`` naming ``what``."""
+    from brakectl.models.contract import NonlinearModel
+    from brakectl.models.family import SpeedFamily
+
+    if isinstance(model, SpeedFamily):
+        raise ValueError(f"{what}: a linear model has no limit cycles; give a model file "
+                         "with a [nonlinear] table (docs/nonlinear.md)")
+    if not isinstance(model, NonlinearModel):
+        raise ValueError(f"{what}: cannot analyse a {type(model).__name__}; give a nonlinear "
+                         "model (a model file with a [nonlinear] table)")
+    return model
+
+
+def hopf_points(model, speed_range, *, rhs=None) -> tuple[Hopf, ...]:
     """Every Hopf point of ``model`` (a :class:`~brakectl.models.contract.NonlinearModel`) in
     ``speed_range``: the certified destabilising crossings of a pair of poles, with ``l1``.
+
+    ``rhs``: the model's :func:`~brakectl.models.nonlinear_rhs.first_order_rhs` if already
+    built (:func:`brakectl.limit_cycles` builds it once for both steps).
 
     Examples
     --------
@@ -164,9 +181,9 @@ def hopf_points(model, speed_range, F=None) -> tuple[Hopf, ...]:
     from brakectl.stability.critical_speed import critical_speeds
     from brakectl.stability.crossing_record import DESTABILISING
 
-    fam = model.linear_family()
-    cs = critical_speeds(fam, speed_range)
-    F = first_order_rhs(model) if F is None else F
+    model = checked_model(model, "hopf_points")
+    cs = critical_speeds(model.linear_family(), speed_range)
+    F = first_order_rhs(model) if rhs is None else rhs
     derivatives = derivative_functions(F)
     out = []
     for c in cs.crossings:
