@@ -462,6 +462,8 @@ def test_nonsmooth_contract_path_gives_the_same_cycles(model_file):
     rough = brakectl.limit_cycles(Dressed(m.family, m.springs), (1.0, 20.0))
     (h,) = rough.hopf
     assert math.isnan(h.lyapunov_coefficient) and h.kind == "supercritical"
+    assert json.loads(json.dumps(rough.to_dict(), allow_nan=False))["hopf"][0][
+        "lyapunov_coefficient"] is None
     b = rough.branches[0]
     assert len(b) > 5
     for i in range(0, len(b), 2):

@@ -69,8 +69,11 @@ class Hopf:
                 / (self.omega * self.lyapunov_coefficient))
 
     def to_dict(self) -> dict:
+        """``{"speed", "frequency_hz", "lyapunov_coefficient", "kind"}`` (JSON-ready:
+        ``lyapunov_coefficient`` is ``None`` for a nonsmooth model, never NaN)."""
+        l1 = self.lyapunov_coefficient
         return {"speed": self.speed, "frequency_hz": self.frequency_hz,
-                "lyapunov_coefficient": self.lyapunov_coefficient, "kind": self.kind}
+                "lyapunov_coefficient": l1 if math.isfinite(l1) else None, "kind": self.kind}
 
 
 def _multilinear(fun, args) -> np.ndarray:
