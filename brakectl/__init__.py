@@ -57,6 +57,8 @@ _PUBLIC = {
     "brakectl.feedback.simulation": ("ClosedLoopResponse", "simulate_closed_loop"),
     "brakectl.feedback.performance": ("LoopPerformance", "loop_performance"),
     "brakectl.feedback.smallest_gain": ("SmallestGain", "smallest_velocity_gain"),
+    "brakectl.feedback.state_space": ("state_space",),
+    "brakectl.feedback.response": ("TimeResponse", "time_response"),
     "brakectl.report.build": ("ReportSettings", "build_report"),
     "brakectl.studies.scatter": ("Scatter", "load_scatter"),
     "brakectl.studies.study": ("study",),

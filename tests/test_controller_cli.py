@@ -157,13 +157,14 @@ def test_missing_controller_file_and_switch_on_without_controller(capsys, tmp_pa
     assert rc == 2 and "need --controller" in err and err.count("\n") == 1
 
 
-def test_controller_with_a_model_file_is_refused(capsys, write_toml):
-    """A model file names no actuator inputs: one line, exit status 2, nothing computed."""
+def test_controller_with_a_model_file_without_io_is_refused(capsys, write_toml):
+    """A model file without an [io] table names no actuator inputs: one line, exit status 2,
+    nothing computed (with one, tests/test_state_space.py closes the loop)."""
     path = write_toml(STATIC, "k.toml")
     rc, out, err = _run(capsys, ["critical-speed", "--model", "disk_brake100",
                                  "--controller", path])
     assert rc == 2 and out == ""
-    assert err.count("\n") == 1 and "a --model file names no actuator inputs" in err, err
+    assert err.count("\n") == 1 and "declares no actuators; add an [io] table" in err, err
 
 
 @pytest.mark.parametrize("target", ["k.npy", "notes.txt"])

@@ -242,6 +242,8 @@ def model_from(args, override_alpha: bool = True, *, brake_only: bool = True,
     from brakectl.models.model_file import load_model
 
     values = set_values(args, varied)
+    if getattr(args, "controller", None) is not None:  # gain, actuator_lag: the loop's
+        values = {k: v for k, v in values.items() if k not in LOOP_VALUES}
     return set_factors(load_model(args.model), values)
 
 
@@ -291,9 +293,10 @@ def with_controller(args, model: Params | SpeedFamily):
     ``actuator_lag``; a bad file or value is a one-line ``ValueError``."""
     if getattr(args, "controller", None) is None:
         return model
-    if not isinstance(model, Params):
-        raise ValueError("--controller closes the loop of the paper's brake (actuators M1, M2);"
-                         " a --model file names no actuator inputs")
+    if not isinstance(model, Params) and not model.inputs:
+        raise ValueError(f"--controller: the {model_label(model)} declares no "
+                         "actuators; add an [io] table (inputs = { NAME = \"B.npy\" }, "
+                         "docs/model_files.md)")
     from brakectl.feedback.closed_loop import closed_loop
     from brakectl.feedback.controller_file import load_controller
 

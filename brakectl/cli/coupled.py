@@ -1,9 +1,11 @@
-"""``modes`` and ``simulate``: the coupled brake-gear model."""
+"""``modes`` and ``simulate``: the coupled brake-gear model, or with ``--model`` a model
+file (its modes and linear time response at one speed)."""
 
 from __future__ import annotations
 
 import json
 import sys
+from pathlib import Path
 
 import numpy as np
 
@@ -11,8 +13,11 @@ from brakectl.cli.arguments import (
     UsageError,
     add_controller_option,
     add_params_options,
+    model_from,
+    model_label,
     params_from,
     positive_arg,
+    set_text,
     speed_arg,
     with_controller,
 )
@@ -21,7 +26,14 @@ from brakectl.cli.arguments import (
 def _cmd_modes(args) -> int:
     from brakectl.stability.poles.modal import modal_table
 
+    if args.csv is not None:
+        _check_writable(Path(args.csv), "modes")
+    if args.model is not None:
+        return _model_modes(args)
     table = modal_table(params_from(args), args.speed)
+    if args.csv is not None:
+        table.to_csv(args.csv)
+        print(f"wrote {args.csv}", file=sys.stderr)
     if args.json:
         print(json.dumps(table.to_dict()))
         return 0
@@ -35,9 +47,73 @@ def _cmd_modes(args) -> int:
     return 0
 
 
-def _cmd_simulate(args) -> int:
-    from pathlib import Path
+def _model_modes(args) -> int:
+    from brakectl.stability.poles.modes import modes
 
+    base = model_from(args)
+    result = modes(base, args.speed)
+    if args.csv is not None:
+        result.to_csv(args.csv)
+        print(f"wrote {args.csv}", file=sys.stderr)
+    if args.json:
+        print(json.dumps(result.to_dict()))
+        return 0
+    print(f"modes of the {model_label(base)}{set_text(args)} at speed {args.speed:g} rad/s")
+    print(f"{'mode':>4} {'frequency (Hz)':>15} {'damping ratio':>14} {'growth rate (1/s)':>18}"
+          "  DOFs taking part (share)")
+    for i, m in enumerate(result):
+        zeta = "-" if np.isnan(m.damping_ratio) else f"{m.damping_ratio:.4g}"
+        part = " ".join(f"{d}:{s:.2f}" for d, s in m.participating[:4])
+        print(f"{i + 1:4d} {m.frequency_hz:15.6g} {zeta:>14} {m.growth_rate:18.6g}  {part}")
+    unstable = len(result.unstable)
+    print("stable" if not unstable else f"unstable: {unstable} growing mode"
+          f"{'s' if unstable > 1 else ''}")
+    return 0
+
+
+def _model_response(args):
+    """The linear time response of ``--model`` (or its closed loop with ``--controller``)."""
+    from brakectl.feedback.response import time_response
+
+    for option, value in (("--switch-on", args.switch_on), ("--saturation", args.saturation),
+                          ("--max-step", args.max_step)):
+        if value is not None:
+            raise ValueError(f"{option} is for the coupled brake-gear model; with --model the "
+                             "response is linear and exact (no integration step)")
+    model = with_controller(args, model_from(args))
+    x0 = dict(args.x0 or ())
+    inputs = {}
+    for name, text in args.input or ():
+        if name in inputs:
+            raise ValueError(f"--input {name} given twice")
+        inputs[name] = _signal(name, text)
+    if len(x0) < len(args.x0 or ()):
+        raise ValueError("--x0: a state given twice")
+    if not x0 and not inputs:
+        raise ValueError("simulate --model needs --x0 NAME=VALUE (an initial displacement or "
+                         "velocity) or --input NAME=SIGNAL (a force on an [io] input)")
+    return time_response(model, args.speed, args.duration, x0=x0, inputs=inputs,
+                         sample_rate=args.sample_rate)
+
+
+def _signal(name: str, text: str):
+    """``VALUE`` (a constant from t = 0), ``step:VALUE:T0`` or ``sine:AMPLITUDE:HZ``."""
+    kind, _, rest = text.partition(":")
+    try:
+        if kind == "sine":
+            amp, hz = (float(x) for x in rest.split(":"))
+            return lambda t: amp * np.sin(2 * np.pi * hz * t)
+        if kind == "step":
+            value, t0 = (float(x) for x in rest.split(":"))
+            return lambda t: np.where(t >= t0, value, 0.0)
+        value = float(text)
+    except ValueError:
+        raise ValueError(f"--input {name}={text}: a signal is VALUE (constant from t = 0), "
+                         "step:VALUE:T0 or sine:AMPLITUDE:HZ") from None
+    return value
+
+
+def _cmd_simulate(args) -> int:
     from brakectl.dynamics.simulation import SimulationError, simulate
 
     out = None if args.out == "-" else Path(args.out)  # "-": the CSV on stdout
@@ -45,21 +121,26 @@ def _cmd_simulate(args) -> int:
     # and remove the file again if this created it
     if out is not None:
         _check_writable(out)
-    params = params_from(args)
+    if args.model is None and (args.x0 or args.input):
+        raise ValueError("--x0 and --input are for --model FILE (the coupled brake-gear model "
+                         "starts from its static equilibrium)")
     stopped = None
     try:
-        if args.controller is None:
+        if args.model is not None:
+            result = _model_response(args)
+        elif args.controller is None:
             if args.switch_on is not None or args.saturation is not None:
                 raise ValueError("--switch-on and --saturation need --controller FILE")
-            result = simulate(params, args.speed, args.duration, sample_rate=args.sample_rate,
-                              max_step=args.max_step)
+            result = simulate(params_from(args), args.speed, args.duration,
+                              sample_rate=args.sample_rate,
+                              max_step=args.max_step or MAX_STEP)
         else:
             from brakectl.feedback.simulation import simulate_closed_loop
 
             result = simulate_closed_loop(
-                with_controller(args, params), args.speed, args.duration,
+                with_controller(args, params_from(args)), args.speed, args.duration,
                 switch_on=args.switch_on or 0.0, saturation=args.saturation,
-                sample_rate=args.sample_rate, max_step=args.max_step)
+                sample_rate=args.sample_rate, max_step=args.max_step or MAX_STEP)
     except SimulationError as exc:  # keep what was computed up to the stop
         stopped, result = exc, exc.partial
     try:
@@ -79,17 +160,17 @@ def _cmd_simulate(args) -> int:
     return 0
 
 
-def _check_writable(out) -> None:
+def _check_writable(out, command: str = "simulate") -> None:
     try:
         if out.is_dir() or not out.parent.is_dir():
-            raise UsageError(f"simulate: cannot write {str(out)!r}: "
+            raise UsageError(f"{command}: cannot write {str(out)!r}: "
                              "no such folder or it is a folder")
         existed = out.exists()
         open(out, "a", encoding="utf-8").close()
         if not existed:
             out.unlink()
     except OSError as exc:
-        raise UsageError(f"simulate: cannot write {str(out)!r}: "
+        raise UsageError(f"{command}: cannot write {str(out)!r}: "
                          f"{exc.strerror or exc}") from None
 
 
@@ -103,26 +184,67 @@ def _csv_to_stdout(result) -> None:
         sys.stdout.write(path.read_text(encoding="utf-8"))
 
 
+def _state_value(text: str) -> tuple[str, float]:
+    import argparse
+
+    name, sep, value = text.partition("=")
+    try:
+        v = float(value)
+    except ValueError:
+        v = float("nan")
+    if not sep or not name.strip() or not np.isfinite(v):
+        raise argparse.ArgumentTypeError(f"--x0 {text!r} is not NAME=VALUE with a finite "
+                                         "number (e.g. x3=1e-6, x3_dot=0.01)")
+    return name.strip(), v
+
+
+def _input_signal(text: str) -> tuple[str, str]:
+    import argparse
+
+    name, sep, value = text.partition("=")
+    if not sep or not name.strip() or not value.strip():
+        raise argparse.ArgumentTypeError(f"--input {text!r} is not NAME=SIGNAL (e.g. F_pad=10,"
+                                         " F_pad=step:10:0.001, F_pad=sine:10:1500)")
+    return name.strip(), value.strip()
+
+
+MAX_STEP = 5e-5
+"""Default longest integration step (s) of the coupled model's simulation."""
+
+
 def register(sub) -> None:
-    p = sub.add_parser("modes", help="modes of the coupled brake-gear model (paper Table 4)")
-    add_params_options(p)
+    p = sub.add_parser("modes", help="modes of the coupled brake-gear model (paper Table 4), "
+                       "or with --model of a model file")
+    add_params_options(p, model=True)
     p.add_argument("--speed", type=speed_arg, required=True, help="disc speed (rad/s, > 0)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--csv", metavar="FILE",
+                   help="also write the modes as CSV (with --model: frequency, damping ratio, "
+                   "growth rate, DOFs taking part and the mode shapes)")
     p.set_defaults(func=_cmd_modes)
 
-    p = sub.add_parser("simulate", help="time response of the coupled brake-gear model (CSV)")
-    add_params_options(p)
+    p = sub.add_parser("simulate", help="time response of the coupled brake-gear model, or "
+                       "with --model the linear response of a model file (CSV)")
+    add_params_options(p, model=True)
     p.add_argument("--speed", type=speed_arg, required=True, help="disc speed (rad/s, > 0)")
     p.add_argument("--duration", type=positive_arg("duration", "s"), required=True,
                    help="simulated time (s, > 0)")
     p.add_argument("--sample-rate", type=positive_arg("sample rate", "Hz"), default=20000.0,
                    metavar="HZ", help="output samples per second (default 20000)")
-    p.add_argument("--max-step", type=positive_arg("max step", "s"), default=5e-5, metavar="S",
-                   help="longest integration step (s, default 5e-5); stiffer parameters "
-                   "need a shorter one (the error names the longest admissible)")
+    p.add_argument("--max-step", type=positive_arg("max step", "s"), metavar="S",
+                   help="longest integration step (s, default 5e-5) of the coupled model; "
+                   "stiffer parameters need a shorter one (the error names the longest "
+                   "admissible)")
     p.add_argument("--out", metavar="PATH.csv", required=True,
                    help="CSV file (- for stdout): t, the eight coordinates and their "
-                   "velocities (_dot); with --controller also the applied moments")
+                   "velocities (_dot); with --controller also the applied moments; with "
+                   "--model time_s, the states, sensors and inputs")
+    p.add_argument("--x0", type=_state_value, action="append", metavar="NAME=VALUE",
+                   help="with --model: initial value of a state (a DOF's displacement, or "
+                   "NAME_dot its velocity; repeatable; the others start at 0)")
+    p.add_argument("--input", type=_input_signal, action="append", metavar="NAME=SIGNAL",
+                   help="with --model: a force on an [io] input, VALUE (constant from t = 0), "
+                   "step:VALUE:T0 or sine:AMPLITUDE:HZ (repeatable)")
     add_controller_option(p)
     p.add_argument("--switch-on", type=positive_arg("switch-on time", "s"), metavar="S",
                    help="with --controller: apply its moments from this time on (default 0)")

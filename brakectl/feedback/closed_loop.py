@@ -39,6 +39,7 @@ from brakectl.models.contract import as_family
 from brakectl.models.family import SpeedFamily, check_speed, real_matrix
 from brakectl.models.params import Params
 from brakectl.models.state_family import StateFamily, first_order
+from brakectl.results import describe_model
 from brakectl.stability.range import check_range
 
 SCHEDULE_SAMPLES = 33
@@ -170,12 +171,24 @@ class Controller:
                      outputs=list(self.outputs), name="controller")
 
 
-def as_controller(controller, sensors=None, actuators=None) -> Controller:
+def declared_plant(family: SpeedFamily) -> Plant:
+    """The plant of a family's own named inputs and sensors (a model file's ``[io]``)."""
+    n = family.n
+    B = (np.column_stack(list(family.inputs.values())) if family.inputs
+         else np.zeros((n, 0)))
+    C = np.vstack(list(family.outputs.values())) if family.outputs else None
+    return family_plant(family.dense(), B, C, inputs=tuple(family.inputs),
+                        outputs=tuple(family.outputs) if family.outputs else None)
+
+
+def as_controller(controller, sensors=None, actuators=None, *,
+                  default_actuators=INPUTS) -> Controller:
     """A :class:`Controller` from a ``control`` LTI system or a static gain matrix.
 
     Signal names come from the system's labels unless ``sensors`` (its inputs) and
     ``actuators`` (its outputs) are given; a gain matrix (actuators x sensors) needs
-    ``sensors``.
+    ``sensors`` and drives the first of ``default_actuators`` unless ``actuators`` are
+    given.
     """
     if isinstance(controller, Controller):
         A, B, C, D = controller.A, controller.B, controller.C, controller.D
@@ -198,7 +211,7 @@ def as_controller(controller, sensors=None, actuators=None) -> Controller:
     if ins is None:
         raise ValueError("a gain matrix needs sensors=(...): the plant outputs it measures")
     if outs is None:
-        outs = INPUTS[: D.shape[0]]
+        outs = tuple(default_actuators)[: D.shape[0]]
     if len(ins) != D.shape[1] or len(outs) != D.shape[0]:
         raise ValueError(f"the controller has {D.shape[1]} inputs and {D.shape[0]} outputs, "
                          f"but {len(ins)} sensors and {len(outs)} actuators are named")
@@ -355,8 +368,9 @@ def closed_loop(model: Params | SpeedFamily, controller, *, sensors=None, actuat
     ----------
     model : Params or SpeedFamily
         The paper's brake (inputs ``M1, M2``; sensors ``q1, q2, q1_dot, q2_dot, w_rim,
-        w_rim_dot``, docs/model.md), or a quadratic family with input matrix ``B`` and
-        optional output matrix ``C`` (its states are sensors by name).
+        w_rim_dot``, docs/model.md), or a quadratic family with its named inputs and
+        sensors (a model file's ``[io]`` table) or an input matrix ``B`` and optional
+        output matrix ``C`` given here (its states are sensors by name).
     controller : control.StateSpace, array_like, or callable
         An LTI controller in the negative-feedback convention ``u = -(Cc xc + Dc y)``; a
         static gain matrix (actuators x sensors); or a callable ``speed -> controller``
@@ -372,7 +386,8 @@ def closed_loop(model: Params | SpeedFamily, controller, *, sensors=None, actuat
         Scalar loop gain multiplying the controller's output (a parameter of the family).
     B, C, inputs, outputs
         Input and output matrices and their signal names of a :class:`SpeedFamily` model
-        (see :func:`family_plant`).
+        (see :func:`family_plant`), instead of the family's own ``inputs`` and
+        ``outputs``.
     rim_angle : float
         Angle (rad) from the d1 axis of the rim point whose displacement ``w_rim`` is
         sensed (paper brake).
@@ -411,20 +426,30 @@ def closed_loop(model: Params | SpeedFamily, controller, *, sensors=None, actuat
             raise ValueError("B and C are for a SpeedFamily model; the paper brake has its own")
         plant = brake_plant(model, rim_angle=rim_angle)
     elif isinstance(model, SpeedFamily):
-        if B is None:
-            raise ValueError("a SpeedFamily model needs its input matrix B")
-        plant = family_plant(model.dense(), B, C, inputs=inputs, outputs=outputs)
+        if B is not None:
+            plant = family_plant(model.dense(), B, C, inputs=inputs, outputs=outputs)
+        elif C is not None or inputs is not None or outputs is not None:
+            raise ValueError("C, inputs and outputs go with B; without B the model's own "
+                             "[io] inputs and outputs are used")
+        elif not model.inputs:
+            raise ValueError(f"{describe_model(model)} has no inputs to close the loop on: "
+                             "declare actuators in its model file ([io] inputs = { NAME = "
+                             "\"B.npy\" }) or give B")
+        else:
+            plant = declared_plant(model)
     else:
         raise ValueError(f"closed_loop needs Params or a SpeedFamily, got {type(model).__name__}")
     lo, hi = check_range(schedule_range)
     scheduled = callable(controller) and not hasattr(controller, "ninputs")
+    acts = plant.inputs
     if scheduled:
         speeds = np.geomspace(lo, hi, SCHEDULE_SAMPLES)
-        samples = [as_controller(controller(float(s)), sensors, actuators) for s in speeds]
+        samples = [as_controller(controller(float(s)), sensors, actuators,
+                                 default_actuators=acts) for s in speeds]
         ctrl_terms, fit_error = _fit_schedule(samples, speeds)
         ref = samples[0]
     else:
-        ref = as_controller(controller, sensors, actuators)
+        ref = as_controller(controller, sensors, actuators, default_actuators=acts)
         ctrl_terms = [(ref.A, ref.B, ref.C, ref.D)] + [
             tuple(np.zeros_like(x) for x in (ref.A, ref.B, ref.C, ref.D))] * 3
         fit_error = 0.0

@@ -33,6 +33,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from brakectl.feedback.closed_loop import ClosedLoop, closed_loop
+from brakectl.models.brake import INPUTS
+from brakectl.models.family import SpeedFamily
 from brakectl.stability.critical_speed import CriticalSpeeds, critical_speeds
 from brakectl.stability.engines.crossing import (
     null_vectors,
@@ -128,19 +130,24 @@ def _maximise(n: int, x0, p, s_lo: float, s_hi: float) -> np.ndarray | None:
     return np.asarray(sol["x"]).ravel() if solver.stats()["success"] else None
 
 
-def smallest_velocity_gain(model, speed_range, *, direction=(1.0, 1.0), sensors=RATES,
-                           actuators=("M1", "M2"), margin: float = 1e-5) -> SmallestGain:
+def smallest_velocity_gain(model, speed_range, *, direction=None, sensors=None,
+                           actuators=None, margin: float = 1e-5) -> SmallestGain:
     """The smallest ``t`` with ``M = -t diag(direction) q_dot`` stable over ``speed_range``.
 
     Parameters
     ----------
-    model : Params
-        The brake (any model :func:`brakectl.closed_loop` takes with ``sensors``).
+    model : Params or SpeedFamily
+        The brake, or a model file's family with ``[io]`` inputs and sensors (any model
+        :func:`brakectl.closed_loop` takes).
     speed_range : (float, float)
         ``(lo, hi)`` in rad/s over which the closed loop must be stable.
-    direction : sequence of float
+    direction : sequence of float, optional
         Gain pattern: ``direction[i]`` weights the feedback of ``sensors[i]`` onto
-        ``actuators[i]`` (non-negative, not all zero).
+        ``actuators[i]`` (non-negative, not all zero; default all ones).
+    sensors, actuators : sequence of str, optional
+        The velocities fed back and the inputs they drive, in pairs. Default: the paper
+        brake's ``q1_dot, q2_dot`` onto ``M1, M2``; a family's ``[io]`` outputs onto its
+        ``[io]`` inputs (as many of each).
     margin : float
         Relative step in ``t`` for the certification on both sides.
 
@@ -155,7 +162,8 @@ def smallest_velocity_gain(model, speed_range, *, direction=(1.0, 1.0), sensors=
         from (it is then stable or unstable throughout; the message says which).
     """
     lo, hi = check_range(speed_range)
-    d = np.asarray(direction, dtype=float)
+    sensors, actuators = _pairs(model, sensors, actuators)
+    d = np.ones(len(sensors)) if direction is None else np.asarray(direction, dtype=float)
     if d.ndim != 1 or len(d) != len(sensors) or not np.all(np.isfinite(d)) or np.any(d < 0) \
             or not np.any(d):
         raise ValueError(f"direction must be {len(sensors)} non-negative numbers, not all zero; "
@@ -196,3 +204,19 @@ def smallest_velocity_gain(model, speed_range, *, direction=(1.0, 1.0), sensors=
                         active="range end" if at_end else "fold", speed_range=(lo, hi),
                         above=above, below=below, certified=certified,
                         loop=base.with_value("gain", t))
+
+
+def _pairs(model, sensors, actuators) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """The sensors and actuators of the feedback (see :func:`smallest_velocity_gain`)."""
+    if isinstance(model, SpeedFamily):
+        default = tuple(model.outputs), tuple(model.inputs)
+    else:
+        default = RATES, INPUTS
+    sensors = default[0] if sensors is None else tuple(sensors)
+    actuators = default[1] if actuators is None else tuple(actuators)
+    if not sensors or len(sensors) != len(actuators):
+        raise ValueError(f"velocity feedback needs one sensor per actuator, got "
+                         f"{len(sensors)} sensors ({', '.join(sensors) or 'none'}) and "
+                         f"{len(actuators)} actuators ({', '.join(actuators) or 'none'}); "
+                         "name them with sensors=(...) and actuators=(...)")
+    return sensors, actuators

@@ -127,6 +127,10 @@ def brake_system(params: Params, speed: float):
     ValueError
         If ``speed`` is not a finite number > 0 (the model is singular at standstill).
     """
+    if not isinstance(params, Params):
+        raise ValueError(f"brake_system takes the paper brake's Params, got "
+                         f"{type(params).__name__}; brakectl.state_space(model, speed) gives "
+                         "the StateSpace of any model")
     speed = float(check_speed_limits(speed))
     fam = brake_family(params)
     A = fam.state_matrix(speed)

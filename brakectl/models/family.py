@@ -292,6 +292,40 @@ def checked_matrix(a, name: str, n: int | None, allow_complex: bool = False):
     return a
 
 
+def _signals(signals, what: str, size: int, dofs: tuple[str, ...]) -> Mapping:
+    """Named input columns (``size = n``) or sensor rows (``size = 2n``) as read-only real
+    vectors, checked; a state's name (``<dof>``, ``<dof>_dot``) is refused as a signal name."""
+    if not isinstance(signals, Mapping):
+        raise ValueError(f"{what} must map signal names to vectors, got {signals!r}")
+    states = {*dofs, *(f"{q}_dot" for q in dofs)}
+    out = {}
+    for name, vec in signals.items():
+        if not isinstance(name, str) or not name.strip():
+            raise ValueError(f"{what}: signal names must be non-empty strings, got {name!r}")
+        if name in states:
+            raise ValueError(f"{what}: {name!r} is the name of a state (states are sensors "
+                             "by name already); name the signal otherwise")
+        if is_sparse(vec):
+            vec = vec.toarray()
+        try:
+            a = np.array(real_matrix(vec, f"{what} {name}"), dtype=float)
+        except (TypeError, ValueError) as exc:
+            if "complex" in str(exc):
+                raise
+            raise ValueError(f"{what} {name} is not a numeric vector") from None
+        if a.size != size or (a.ndim == 2 and 1 not in a.shape) or a.ndim > 2:
+            shape = " x ".join(map(str, a.shape)) or "a single number"
+            raise ValueError(f"{what} {name} must have {size} entries "
+                             f"({'one per DOF' if what == 'inputs' else 'q and q_dot'}), "
+                             f"got shape {shape}")
+        if not np.isfinite(a).all():
+            raise ValueError(f"{what} {name} has non-finite entries")
+        a = a.reshape(size)
+        a.setflags(write=False)
+        out[name] = a
+    return MappingProxyType(out)
+
+
 def _check_mass(M) -> None:
     """``M`` symmetric positive definite, else a one-line ``ValueError``."""
     size = abs(M).max() if M.shape[0] else 0.0
@@ -389,6 +423,12 @@ class SpeedFamily:
     terms : tuple of Term
         Every named-factor term ``(matrix name, factor names, matrix)`` (affine ones from
         ``factors`` included).
+    inputs : mapping of str to ndarray (n,)
+        Named force inputs (actuators): each a column of ``B`` in ``M q'' + C q' + K q =
+        B u`` (a model file's ``[io] inputs``; empty: none).
+    outputs : mapping of str to ndarray (2n,)
+        Named sensors: each a row ``c`` of ``y = c [q, q']`` (a model file's ``[io]
+        outputs``; the states ``<dof>``, ``<dof>_dot`` are sensors by name besides these).
 
     Examples
     --------
@@ -413,6 +453,8 @@ class SpeedFamily:
     parameters: Mapping[str, float] = field(default_factory=dict)
     factors: Mapping[str, Mapping[str, np.ndarray]] = field(default_factory=dict)
     terms: tuple = ()
+    inputs: Mapping[str, np.ndarray] = field(default_factory=dict)
+    outputs: Mapping[str, np.ndarray] = field(default_factory=dict)
 
     def __post_init__(self):
         n = len(self.dofs) if self.dofs is not None else None
@@ -429,6 +471,11 @@ class SpeedFamily:
             raise ValueError("dofs must be distinct non-empty names")
         object.__setattr__(self, "dofs", dofs)
         _check_mass(self.M)
+        for what, size in (("inputs", n), ("outputs", 2 * n)):
+            object.__setattr__(self, what, _signals(getattr(self, what), what, size, dofs))
+        clash = sorted(set(self.inputs) & set(self.outputs))
+        if clash:
+            raise ValueError(f"signal {clash[0]!r} is named both as an input and an output")
         params = {str(k): _check_value(k, v) for k, v in dict(self.parameters).items()}
         raw = (list(self.terms) if self.terms else
                [(key, (f,), t) for f, ts in self.factors.items() for key, t in ts.items()])
@@ -473,7 +520,8 @@ class SpeedFamily:
     @classmethod
     def from_terms(cls, base: Mapping, factors: Mapping | None = None,
                    parameters: Mapping | None = None, *, terms=(), dofs=None,
-                   name: str | None = None) -> SpeedFamily:
+                   name: str | None = None, inputs: Mapping | None = None,
+                   outputs: Mapping | None = None) -> SpeedFamily:
         """A family whose matrices are ``base[X]`` plus its factor terms at ``parameters``.
 
         Parameters
@@ -488,7 +536,7 @@ class SpeedFamily:
         terms : sequence of (str, tuple of str, matrix), optional
             Product terms ``(matrix name, factor names, matrix)``: the matrix times the
             product of the factors' values (a name given twice: its square).
-        dofs, name : optional
+        dofs, name, inputs, outputs : optional
             As for :class:`SpeedFamily`.
 
         Examples
@@ -536,7 +584,8 @@ class SpeedFamily:
                     term = _coefficient(t.factors, values) * t.value
                     total = term if total is None else total + term
             mats[key] = np.zeros((n, n)) if total is None else total
-        fam = cls(**mats, dofs=dofs, name=name, parameters=values, terms=tuple(checked))
+        fam = cls(**mats, dofs=dofs, name=name, parameters=values, terms=tuple(checked),
+                  inputs=inputs or {}, outputs=outputs or {})
         object.__setattr__(fam, "_base", MappingProxyType(dict(base)))
         return fam
 
@@ -578,7 +627,7 @@ class SpeedFamily:
                                else t.value) for t in self.terms)
             object.__setattr__(self, "_dense", SpeedFamily(
                 **mats, dofs=self.dofs, name=self.name, parameters=self.parameters,
-                terms=terms))
+                terms=terms, inputs=self.inputs, outputs=self.outputs))
         return self._dense
 
     def value(self, name: str) -> float:
@@ -606,7 +655,8 @@ class SpeedFamily:
         value = _check_value(name, value)
         return SpeedFamily.from_terms(self._factor_free(), terms=self.terms,
                                       parameters={**self.parameters, name: value},
-                                      dofs=self.dofs, name=self.name)
+                                      dofs=self.dofs, name=self.name, inputs=self.inputs,
+                                      outputs=self.outputs)
 
     def _factor_free(self) -> Mapping:
         """The factor-free part of each matrix (the totals minus the factor terms)."""
@@ -628,9 +678,10 @@ class SpeedFamily:
 
         ``V`` is real, ``n x k`` with independent columns (e.g. undamped modes,
         :func:`brakectl.models.reduction.undamped_modes`), so the reduced mass stays
-        symmetric positive definite; the reduced DOFs are ``r1 ... rk``. Eigenvalues of the
-        reduced family approximate those of this one whose mode shapes lie near the span of
-        ``V`` (exactly, for a mode shape in the span).
+        symmetric positive definite; the reduced DOFs are ``r1 ... rk``; a named input
+        ``b`` becomes ``V^T b`` and a sensor row ``[cq, cv]`` becomes ``[cq V, cv V]``.
+        Eigenvalues of the reduced family approximate those of this one whose mode shapes
+        lie near the span of ``V`` (exactly, for a mode shape in the span).
 
         Examples
         --------
@@ -650,9 +701,13 @@ class SpeedFamily:
 
         base = {k: proj(X) for k, X in self._factor_free().items()}
         terms = [(t.matrix, t.factors, proj(t.value)) for t in self.terms]
+        n = self.n
         return SpeedFamily.from_terms(base, terms=terms, parameters=self.parameters,
                                       dofs=tuple(f"r{i + 1}" for i in range(V.shape[1])),
-                                      name=name if name is not None else self.name)
+                                      name=name if name is not None else self.name,
+                                      inputs={u: V.T @ b for u, b in self.inputs.items()},
+                                      outputs={y: np.concatenate([c[:n] @ V, c[n:] @ V])
+                                               for y, c in self.outputs.items()})
 
     def _check_factor(self, name: str) -> None:
         if name not in self.parameters:

@@ -27,6 +27,17 @@
   ``C0`` with ``speed = 1`` is a damping proportional to the speed, not necessarily skew). A
   ``G`` key is the gyroscopic matrix and must be skew-symmetric.
 
+  An optional ``[io]`` table names actuators and sensors (for :func:`brakectl.state_space`,
+  :func:`brakectl.closed_loop` and ``--controller``)::
+
+      [io]
+      inputs  = { F_pad = "B_pad.npy" }         # a force input: a column of B (n x 1)
+      outputs = { v_rim = "C_rim.npy",          # a velocity sensor: a row (1 x n) on q'
+                  x_pad = "q:x3", v_pad = "v:x3" }  # the displacement / velocity of a DOF
+
+  An input or sensor file is ``FILE.npy``, ``FILE.mtx`` or ``FILE.mat:NAME`` /
+  ``FILE.npz:NAME`` as for a matrix.
+
 Sparse matrices (MatrixMarket files, sparse matrices in ``.mat`` files) stay sparse in
 the family. Every problem is a one-line ``ValueError`` naming the file and the matrix.
 
@@ -62,7 +73,10 @@ DATA = Path(__file__).resolve().parent.parent / "data"
 BUNDLED = ("disk_brake100",)
 """Models that ship with brakectl; ``load_model(name)`` finds them by name."""
 
-_TOP_KEYS = ("name", "dofs", "parameters", "matrices")
+_TOP_KEYS = ("name", "dofs", "parameters", "matrices", "io")
+_IO_KEYS = ("inputs", "outputs")
+_DOF_SENSORS = {"q": 0, "v": 1}
+"""``"q:NAME"`` / ``"v:NAME"``: the displacement / velocity of one DOF (block of ``[q, q']``)."""
 _TERM_KEYS = ("file", "times", "speed")
 _SPEED_POWERS = (-1, 0, 1, 2)
 _BY_SPEED = {"C0": DAMPING, "K0": STIFFNESS}
@@ -265,7 +279,64 @@ def _load_toml(path: Path) -> SpeedFamily:
                              or not all(isinstance(d, str) for d in dofs)):
         raise ValueError(f"{source}: dofs must be a list of {n} names, one per degree of "
                          "freedom")
-    return _family(base, terms, parameters, dofs, name, source)
+    dof_names = tuple(dofs) if dofs is not None else tuple(f"q{i + 1}" for i in range(n))
+    inputs, outputs = _io(_toml_table(data, "io", source), path.parent, files, source,
+                          dof_names)
+    try:
+        return SpeedFamily.from_terms(base, terms=terms, parameters=parameters, dofs=dofs,
+                                      name=name, inputs=inputs, outputs=outputs)
+    except ValueError as exc:
+        raise ValueError(f"{source}: {exc}") from None
+
+
+def _io(table: dict, folder: Path, files: dict, source: str,
+        dofs: tuple[str, ...]) -> tuple[dict, dict]:
+    """The named input columns ``(n,)`` and sensor rows ``(2n,)`` of the ``[io]`` table."""
+    for key in table:
+        if key not in _IO_KEYS:
+            raise ValueError(f"{source}: unknown key {key!r} in [io]; [io] has "
+                             f"{', '.join(_IO_KEYS)}")
+    n = len(dofs)
+    out: dict[str, dict] = {"inputs": {}, "outputs": {}}
+    for key in _IO_KEYS:
+        entries = table.get(key, {})
+        if not isinstance(entries, dict):
+            raise ValueError(f"{source}: [io] {key} must be a table {{ NAME = \"FILE\" }}, "
+                             f"got {entries!r}")
+        for name, ref in entries.items():
+            where = f"{source}: [io] {key} {name}"
+            if not isinstance(ref, str) or not ref:
+                raise ValueError(f"{where} must be \"FILE\"" + (
+                    "" if key == "inputs" else ", \"q:DOF\" or \"v:DOF\"") + f", got {ref!r}")
+            kind, sep, dof = ref.partition(":")
+            if key == "outputs" and sep and kind in _DOF_SENSORS:
+                if dof not in dofs:
+                    shown = ", ".join(dofs[:8]) + (", ..." if n > 8 else "")
+                    raise ValueError(f"{where}: unknown DOF {dof!r} in {ref!r}; the DOFs are "
+                                     f"{shown}")
+                row = np.zeros(2 * n)
+                row[_DOF_SENSORS[kind] * n + dofs.index(dof)] = 1.0
+                out[key][name] = row
+                continue
+            a = _resolve(ref, folder, files, where)
+            a = a.toarray() if is_sparse(a) else np.asarray(a)
+            want = (n, 1) if key == "inputs" else (1, n)
+            if a.shape not in (want, (n,)):
+                got = " x ".join(map(str, a.shape)) or "a single number"
+                what = "a column of B" if key == "inputs" else "a velocity sensor row"
+                raise ValueError(f"{where} ({ref}): shape {got}, expected "
+                                 f"{want[0]} x {want[1]} ({what}, one entry per DOF)")
+            if np.iscomplexobj(a) and np.any(np.imag(a) != 0):
+                raise ValueError(f"{where} ({ref}): complex entries; inputs and sensors are "
+                                 "real")
+            try:
+                a = np.real(a).astype(float).reshape(n)
+            except (TypeError, ValueError):
+                raise ValueError(f"{where} ({ref}): not a real numeric vector") from None
+            if not np.isfinite(a).all():
+                raise ValueError(f"{where} ({ref}): non-finite entries")
+            out[key][name] = a if key == "inputs" else np.concatenate([np.zeros(n), a])
+    return out["inputs"], out["outputs"]
 
 
 def _term(term, key: str, source: str) -> tuple[str, tuple[str, ...], int | None]:

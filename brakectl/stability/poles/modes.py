@@ -143,16 +143,21 @@ class Modes(ResultSequence):
         return {"speed": self.speed, "modes": [m.to_dict() for m in self.modes]}
 
     def to_csv(self, path: str | Path) -> None:
-        """One row per mode: frequency, damping ratio, growth rate, DOFs taking part."""
-        with open(path, "w", newline="") as fh:
-            w = csv.writer(fh)
+        """One row per mode: frequency, damping ratio, growth rate, DOFs taking part
+        (``dof:share``), then the mode shape: ``shape_<dof>_re``, ``shape_<dof>_im`` for each
+        DOF (the displacement part of the eigenvector, unit length, largest entry real)."""
+        dofs = self.modes[0].dofs if self.modes else ()
+        with open(path, "w", newline="", encoding="utf-8") as fh:
+            w = csv.writer(fh, lineterminator="\n")
             w.writerow(["mode", "frequency_hz", "damping_ratio", "growth_rate_1_s",
-                        "dominant_dof", "dofs"])
+                        "dominant_dof", "dofs",
+                        *(f"shape_{d}_{part}" for d in dofs for part in ("re", "im"))])
             for i, m in enumerate(self.modes):
                 w.writerow([i + 1, repr(m.frequency_hz),
                             "" if math.isnan(m.damping_ratio) else repr(m.damping_ratio),
                             repr(m.growth_rate), m.dominant_dof,
-                            " ".join(f"{d}:{s:.3f}" for d, s in m.participating)])
+                            " ".join(f"{d}:{s:.3f}" for d, s in m.participating),
+                            *(repr(float(x)) for z in m.shape for x in (z.real, z.imag))])
 
     def plot(self, ax=None, **kwargs):
         """Growth rate against frequency of every mode; see :mod:`brakectl.plot.poles`."""
