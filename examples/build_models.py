@@ -6,7 +6,8 @@
   ``mu = 0`` under ``damping``, plus two pad modes (3 and 4 kHz, 2 % damping) coupled to
   the disc tilts by weak springs; dense ``.npy`` matrices. Friction makes ``K0``
   non-symmetric; ``C1`` is the ``1/speed`` friction damping. With both factors 1 it crosses
-  at 6.658 rad/s (1742 Hz), as the paper's brake alone.
+  at 6.658 rad/s (1742 Hz), as the paper's brake alone. Its ``[io]`` table names the moments
+  ``M1, M2`` on the tilts and the rim velocity sensor ``w_rim_dot``.
 * ``big_brake.toml``: a 200-DOF sparse model (MatrixMarket files, kilobytes): the same brake
   plus 198 modes of 20..100 kHz (2 % damping) on a chain of weak springs, for the reduced path
   (above 150 DOF: analysed on its undamped modes below the cutoff, checked on the full model).
@@ -60,6 +61,11 @@ def my_brake():
     np.save(out / "K0.npy", K0)
     for name in ("C0", "C1", "K0"):
         np.save(out / f"{name}_friction.npy", embed(n, friction[name]))
+    # [io]: the moments M1, M2 on the tilts (columns of B) and the axial velocity of the rim
+    # point on the d1 axis, w_rim_dot = -r q2_dot (paper's Table 1 radius), a sensor row
+    np.save(out / "B_M1.npy", np.eye(n)[:, :1])
+    np.save(out / "B_M2.npy", np.eye(n)[:, 1:2])
+    np.save(out / "C_rim.npy", -brakectl.preset("paper").brake.r * np.eye(n)[1:2])
 
 
 def big_brake(n=200):
