@@ -377,3 +377,21 @@ def test_modes_model_against_numpy_eig(model_file, capsys, tmp_path):
         assert np.linalg.norm(phi) == pytest.approx(1.0, abs=1e-14)
     rc, out, err = _run(capsys, ["modes", "--model", model_file, "--speed", SPEED])
     assert rc == 0 and "modes of the model three (3 DOF) at speed 7 rad/s" in out, err
+
+
+def test_time_response_plot_dict_and_csv_hold_the_samples(model_file, tmp_path):
+    import matplotlib.pyplot as plt  # Agg: tests/conftest.py sets MPLBACKEND
+
+    fam = brakectl.load_model(model_file)
+    res = brakectl.time_response(fam, SPEED, 0.1, x0={"x3": 1e-3}, sample_rate=100.0)
+    ax = res.plot()
+    lines = ax.get_lines()
+    assert [ln.get_label() for ln in lines] == ["v_rim", "x_pad"]
+    np.testing.assert_array_equal(lines[1].get_ydata(), res.signal("x_pad"))
+    plt.close(ax.figure)
+    d = json.loads(json.dumps(res.to_dict(), allow_nan=False))
+    assert d["columns"]["x3"] == res.states[2].tolist() and d["speed"] == SPEED
+    res.to_csv(tmp_path / "r.csv")
+    cols, _ = _read_csv(tmp_path / "r.csv")
+    np.testing.assert_array_equal(cols["x_pad"], res.outputs[1])  # repr round-trips floats
+    assert "TimeResponse(11 samples to 0.1 s" in repr(res) and "three" in repr(res)
