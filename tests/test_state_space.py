@@ -395,3 +395,33 @@ def test_time_response_plot_dict_and_csv_hold_the_samples(model_file, tmp_path):
     cols, _ = _read_csv(tmp_path / "r.csv")
     np.testing.assert_array_equal(cols["x_pad"], res.outputs[1])  # repr round-trips floats
     assert "TimeResponse(11 samples to 0.1 s" in repr(res) and "three" in repr(res)
+
+
+def test_boundary_over_the_gain_with_controller_and_model_file(tmp_path, capsys):
+    """``boundary --model --controller`` sweeps the closed loop (it used to sweep the open
+    loop of a model file): the paper brake written as a model file gives the paper brake's
+    boundary, and each critical speed separates stable from unstable eigenvalues of the
+    hand-built loop ``A(s) - g M^-1 D`` on the rates."""
+    path, fam = _paper_as_model_file(tmp_path)
+    k = tmp_path / "k.toml"
+    k.write_text('inputs = ["q1_dot", "q2_dot"]\noutputs = ["M1", "M2"]\n'
+                 'D = [[2.0, 0.0], [0.0, 2.0]]\n')
+    runs = []
+    for source in (["--model", path], ["--preset", "paper"]):
+        rc, out, err = _run(capsys, ["boundary", *source, "--controller", k, "--vary",
+                                     "gain=0.5:2:4", "--range", "0.01:1000", "--json"])
+        assert rc == 0, err
+        runs.append([pt["critical_speed"] for pt in json.loads(out)["boundaries"][0]["points"]])
+    assert all(s is not None for s in runs[0])
+    np.testing.assert_allclose(runs[0], runs[1], rtol=1e-9)
+    M = np.asarray(fam.M)
+
+    def growth(gain, s):
+        C = (np.asarray(fam.C0) + np.asarray(fam.C1) / s + s * np.asarray(fam.G)
+             + 2.0 * gain * np.eye(2))
+        A = np.block([[np.zeros((2, 2)), np.eye(2)],
+                      [-np.linalg.solve(M, np.asarray(fam.K0)), -np.linalg.solve(M, C)]])
+        return np.linalg.eigvals(A).real.max()
+
+    for gain, s in zip(np.linspace(0.5, 2, 4), runs[0], strict=True):
+        assert growth(gain, s * (1 - 1e-6)) < 0 < growth(gain, s * (1 + 1e-6))

@@ -157,7 +157,7 @@ def _cmd_boundary(args) -> int:
     if name == "alpha" and args.alpha is not None:
         raise ValueError("--alpha cannot be combined with --vary alpha=...")
     if isinstance(model, SpeedFamily):  # one boundary; "alpha": null as when alpha varies
-        alphas, bases = [None], [model]
+        alphas, bases = [None], [loop]
     else:
         alphas = args.alpha if args.alpha is not None else [model.brake.alpha]
         bases = [with_controller(args, model.with_value("alpha", a)) for a in alphas]
