@@ -1,7 +1,8 @@
 """The brake with a controller in the loop, as a first-order speed family.
 
 The plant is the brake (the paper's :class:`~brakectl.Params`, or any
-:class:`~brakectl.SpeedFamily` with given input and output matrices) in first-order form
+:class:`~brakectl.SpeedFamily` with its model file's ``[io]`` inputs and sensors or given
+input and output matrices) in first-order form
 ``x' = A(s) x + B u``, ``y = C x``; the controller is an LTI system in python-control's
 negative-feedback convention (as ``control.feedback(plant, controller)``)
 
