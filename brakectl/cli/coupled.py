@@ -24,41 +24,37 @@ from brakectl.cli.arguments import (
 
 
 def _cmd_modes(args) -> int:
-    from brakectl.stability.poles.modal import modal_table
-
     if args.csv is not None:
         _check_writable(Path(args.csv), "modes")
     if args.model is not None:
-        return _model_modes(args)
-    table = modal_table(params_from(args), args.speed)
-    if args.csv is not None:
-        table.to_csv(args.csv)
-        print(f"wrote {args.csv}", file=sys.stderr)
-    if args.json:
-        print(json.dumps(table.to_dict()))
-        return 0
-    print(f"modes of the coupled brake-gear model at speed {args.speed:g} rad/s, "
-          f"mean mesh stiffness {table.k:.4g} N/m")
-    print(f"{'mode':>4} {'frequency (Hz)':>15} {'damping ratio':>14} {'dominant DOF':>13}")
-    for i, (f, z, d) in enumerate(zip(table.frequency_hz, table.damping_ratio,
-                                      table.dominant_dof, strict=True)):
-        zeta = "rigid body" if np.isnan(z) else f"{z:.4g}"
-        print(f"{i + 1:4d} {f:15.6g} {zeta:>14} {d:>13}")
-    return 0
+        from brakectl.stability.poles.modes import modes
 
+        result = modes(model_from(args), args.speed)
+    else:
+        from brakectl.stability.poles.modal import modal_table
 
-def _model_modes(args) -> int:
-    from brakectl.stability.poles.modes import modes
-
-    base = model_from(args)
-    result = modes(base, args.speed)
+        result = modal_table(params_from(args), args.speed)
     if args.csv is not None:
         result.to_csv(args.csv)
         print(f"wrote {args.csv}", file=sys.stderr)
     if args.json:
         print(json.dumps(result.to_dict()))
-        return 0
-    print(f"modes of the {model_label(base)}{set_text(args)} at speed {args.speed:g} rad/s")
+    elif args.model is not None:
+        _print_model_modes(result, args)
+    else:
+        print(f"modes of the coupled brake-gear model at speed {args.speed:g} rad/s, "
+              f"mean mesh stiffness {result.k:.4g} N/m")
+        print(f"{'mode':>4} {'frequency (Hz)':>15} {'damping ratio':>14} {'dominant DOF':>13}")
+        for i, (f, z, d) in enumerate(zip(result.frequency_hz, result.damping_ratio,
+                                          result.dominant_dof, strict=True)):
+            zeta = "rigid body" if np.isnan(z) else f"{z:.4g}"
+            print(f"{i + 1:4d} {f:15.6g} {zeta:>14} {d:>13}")
+    return 0
+
+
+def _print_model_modes(result, args) -> None:
+    print(f"modes of the {model_label(result.model)}{set_text(args)} at speed "
+          f"{args.speed:g} rad/s")
     print(f"{'mode':>4} {'frequency (Hz)':>15} {'damping ratio':>14} {'growth rate (1/s)':>18}"
           "  DOFs taking part (share)")
     for i, m in enumerate(result):
@@ -68,7 +64,6 @@ def _model_modes(args) -> int:
     unstable = len(result.unstable)
     print("stable" if not unstable else f"unstable: {unstable} growing mode"
           f"{'s' if unstable > 1 else ''}")
-    return 0
 
 
 def _model_response(args):

@@ -104,10 +104,13 @@ class TimeResponse:
                         for row in np.column_stack(list(cols.values())))
 
     def plot(self, names=None, ax=None):
-        """The named signals (default: the sensors, or the first state) over time."""
-        from brakectl.plot.responses import plot_linear_response
+        """The named signals (default: the sensors, at most six, else the first state) over
+        time."""
+        from brakectl.plot.responses import plot_response
 
-        return plot_linear_response(self, names=names, ax=ax)
+        if names is None:
+            names = self.output_labels[:6] or self.state_labels[:1]
+        return plot_response(self, names=names, ax=ax)
 
 
 def time_response(model, speed: float, duration: float, *, x0=None, inputs=None,

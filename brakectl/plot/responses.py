@@ -352,18 +352,3 @@ def plot_response(result, names=("theta_M_dot", "q3_dot", "q1"), ax=None):
         ax.legend(loc="upper right")
     return ax
 
-
-def plot_linear_response(result, names=None, ax=None):
-    """Time signals of a :class:`~brakectl.feedback.response.TimeResponse`, one line per
-    name (default: its sensors, at most six, else its first state)."""
-    if names is None:
-        names = result.output_labels[:6] or result.state_labels[:1]
-    with style():
-        ax = get_axes(ax)
-        for i, name in enumerate(names):
-            ax.plot(result.time, result.signal(name), color=PALETTE[i % len(PALETTE)], lw=0.9,
-                    label=name)
-        ax.set_xlabel("time t (s)")
-        ax.set_ylabel("signal (SI units)")
-        ax.legend(loc="upper right")
-    return ax
