@@ -425,3 +425,18 @@ def test_boundary_over_the_gain_with_controller_and_model_file(tmp_path, capsys)
 
     for gain, s in zip(np.linspace(0.5, 2, 4), runs[0], strict=True):
         assert growth(gain, s * (1 - 1e-6)) < 0 < growth(gain, s * (1 + 1e-6))
+
+
+def test_closed_loop_and_smallest_gain_refusals_name_the_missing_signals(model_file):
+    fam = brakectl.load_model(model_file)
+    bare = brakectl.SpeedFamily(M=MASS, C0=DAMP, C1=np.zeros((3, 3)), G=GYRO, K0=STIFF,
+                                K2=np.zeros((3, 3)))
+    with pytest.raises(ValueError, match=r"has no inputs to close the loop on: declare"):
+        brakectl.closed_loop(bare, [[1.0]], sensors=["q1_dot"])
+    with pytest.raises(ValueError, match="C, inputs and outputs go with B"):
+        brakectl.closed_loop(fam, [[1.0]], sensors=["v_rim"], C=np.ones((1, 6)))
+    with pytest.raises(ValueError, match="unknown actuator 'M1'; the brake's inputs are: F_pad"):
+        brakectl.closed_loop(fam, [[1.0]], sensors=["v_rim"], actuators=["M1"])
+    with pytest.raises(ValueError, match=r"one sensor per actuator, got 2 sensors \(v_rim, "
+                                         r"x_pad\) and 1 actuators \(F_pad\)"):
+        brakectl.smallest_velocity_gain(fam, (0.1, 100.0))
