@@ -9,7 +9,7 @@ import os
 import numpy as np
 
 from brakectl.models.family import SpeedFamily, check_speed_limits
-from brakectl.models.paramfile import load_params, parse_angle
+from brakectl.models.paramfile import load_params, parse_angle, parse_speed
 from brakectl.models.params import PRESETS, Params, field_info, preset
 from brakectl.stability.range import check_range
 
@@ -28,15 +28,11 @@ class Parser(argparse.ArgumentParser):
 
 
 def speed_arg(text: str) -> float:
+    """A disc speed in rad/s, or with a unit (``600rpm``), inside the model's limits."""
     try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"speed {text!r} is not a number (rad/s)") from None
-    try:
-        check_speed_limits(value)
+        return check_speed_limits(parse_speed(text))
     except ValueError as exc:
         raise argparse.ArgumentTypeError(str(exc)) from None
-    return value
 
 
 def angle_arg(text: str) -> float:
@@ -47,16 +43,15 @@ def angle_arg(text: str) -> float:
 
 
 def range_arg(text: str) -> tuple[float, float]:
-    try:
-        lo, hi = (float(x) for x in text.split(":"))
-    except ValueError:
+    """``LO:HI`` in rad/s, each end also with a unit (``10rpm:1000rpm``)."""
+    parts = text.split(":")
+    if len(parts) != 2:
         raise argparse.ArgumentTypeError(
-            f"range {text!r} is not LO:HI in rad/s (e.g. 0.01:1e4)") from None
+            f"range {text!r} is not LO:HI in rad/s (e.g. 0.01:1e4 or 10rpm:1000rpm)")
     try:
-        check_range((lo, hi))
+        return check_range([parse_speed(p, "range end") for p in parts])
     except ValueError as exc:
-        raise argparse.ArgumentTypeError(str(exc)) from None
-    return lo, hi
+        raise argparse.ArgumentTypeError(f"range {text!r}: {exc}") from None
 
 
 def angles_arg(text: str) -> list[float]:
@@ -334,15 +329,16 @@ def parameter_range_arg(option: str):
 
 def parameter_range(model, spec: tuple[str, str, str], option: str) -> tuple[float, float]:
     """``(lo, hi)`` of a ``NAME=LO:HI`` ``spec`` of ``option`` in the unit of the parameter of
-    ``model`` (``rad/s`` for the speed; an angle also as ``30deg``); an unknown name or a bad
-    number is a one-line ``ValueError``."""
+    ``model`` (``rad/s`` for the speed, also as ``600rpm``; an angle also as ``30deg``); an
+    unknown name or a bad number is a one-line ``ValueError``."""
     name, lo, hi = spec
     unit = "rad/s" if name == "speed" else model.unit(name)  # unknown name: ValueError
-    conv = (lambda t: parse_angle(t, name)) if unit == "rad" else float
+    conv = {"rad": lambda t: parse_angle(t, name),
+            "rad/s": lambda t: parse_speed(t, name)}.get(unit, float)
     try:
         return conv(lo), conv(hi)
     except ValueError:
-        shown = "dimensionless" if unit == "-" else unit
+        shown = {"-": "dimensionless", "rad/s": "rad/s, or e.g. 600rpm"}.get(unit, unit)
         raise ValueError(f"{option} {name}={lo}:{hi}: LO and HI must be numbers ({shown})"
                          ) from None
 
@@ -361,6 +357,7 @@ def _check_writable(path: str, option: str) -> None:
 
 def check_outputs(args) -> None:
     """Fail before the computation when ``--csv`` or ``--plot`` cannot be written."""
-    for path, option in ((args.csv, "--csv"), (args.plot, "--plot")):
+    for option in ("--csv", "--plot"):
+        path = getattr(args, option[2:], None)
         if path is not None:
             _check_writable(path, option)

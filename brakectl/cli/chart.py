@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import sys
 
 from brakectl.cli.arguments import (
     add_controller_option,
@@ -17,6 +16,7 @@ from brakectl.cli.arguments import (
     speed_arg,
     with_controller,
 )
+from brakectl.cli.outputs import add_plot_option, write_outputs
 
 
 def _cmd_chart(args) -> int:
@@ -32,14 +32,7 @@ def _cmd_chart(args) -> int:
     check_outputs(args)
     log = [a[0] for a, flag in ((x, args.logx), (y, args.logy)) if flag]
     chart = stability_chart(model, x, y, speed=args.speed, lines=args.lines, log=log)
-    if args.csv is not None:
-        chart.to_csv(args.csv)
-        print(f"wrote {args.csv}", file=sys.stderr)
-    if args.plot is not None:
-        from brakectl.plot.charts import save_chart
-
-        save_chart(chart, args.plot)
-        print(f"wrote {args.plot}", file=sys.stderr)
+    write_outputs(chart, args)
     if args.json:
         print(json.dumps(chart.to_dict()))
         return 0
@@ -73,5 +66,5 @@ def register(sub) -> None:
     add_controller_option(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--csv", metavar="PATH", help="write one row per curve point")
-    p.add_argument("--plot", metavar="PATH", help="save the chart as an image (e.g. chart.png)")
+    add_plot_option(p, "the chart")
     p.set_defaults(func=_cmd_chart)

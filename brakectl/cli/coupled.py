@@ -13,6 +13,7 @@ from brakectl.cli.arguments import (
     UsageError,
     add_controller_option,
     add_params_options,
+    check_outputs,
     model_from,
     model_label,
     params_from,
@@ -21,6 +22,7 @@ from brakectl.cli.arguments import (
     speed_arg,
     with_controller,
 )
+from brakectl.cli.outputs import add_plot_option, write_plot
 
 
 def _cmd_modes(args) -> int:
@@ -29,14 +31,19 @@ def _cmd_modes(args) -> int:
     if args.model is not None:
         from brakectl.stability.poles.modes import modes
 
-        result = modes(model_from(args), args.speed)
+        model = model_from(args)
+        check_outputs(args)
+        result = modes(model, args.speed)
     else:
         from brakectl.stability.poles.modal import modal_table
 
-        result = modal_table(params_from(args), args.speed)
+        params = params_from(args)
+        check_outputs(args)
+        result = modal_table(params, args.speed)
     if args.csv is not None:
         result.to_csv(args.csv)
         print(f"wrote {args.csv}", file=sys.stderr)
+    write_plot(result.plot, args)
     if args.json:
         print(json.dumps(result.to_dict()))
     elif args.model is not None:
@@ -116,6 +123,7 @@ def _cmd_simulate(args) -> int:
     # and remove the file again if this created it
     if out is not None:
         _check_writable(out)
+    check_outputs(args)
     if args.model is None and (args.x0 or args.input):
         raise ValueError("--x0 and --input are for --model FILE (the coupled brake-gear model "
                          "starts from its static equilibrium)")
@@ -146,6 +154,7 @@ def _cmd_simulate(args) -> int:
     except OSError as exc:
         raise UsageError(f"simulate: cannot write {str(out)!r}: "
                          f"{exc.strerror or exc}") from None
+    write_plot(result.plot, args)
     if stopped is not None:
         print(f"brakectl: error: simulate: {stopped}; wrote the {result.time.size} samples "
               f"up to t = {result.time[-1]:g} s to {out or 'stdout'}", file=sys.stderr)
@@ -216,6 +225,8 @@ def register(sub) -> None:
     p.add_argument("--csv", metavar="FILE",
                    help="also write the modes as CSV (with --model: frequency, damping ratio, "
                    "growth rate, DOFs taking part and the mode shapes)")
+    add_plot_option(p, "the modes (with --model: growth rate against frequency; else each "
+                    "mode's energy share by DOF)")
     p.set_defaults(func=_cmd_modes)
 
     p = sub.add_parser("simulate", help="time response of the coupled brake-gear model, or "
@@ -245,4 +256,7 @@ def register(sub) -> None:
                    help="with --controller: apply its moments from this time on (default 0)")
     p.add_argument("--saturation", type=positive_arg("saturation", "N m"), metavar="NM",
                    help="with --controller: largest moment each actuator applies (N m)")
+    add_plot_option(p, "the response over time (with --model: the sensors, else the first "
+                    "state; the coupled model: theta_M_dot, q3_dot, q1; with --controller: "
+                    "q1 and the moments)")
     p.set_defaults(func=_cmd_simulate)

@@ -17,20 +17,7 @@ from brakectl.cli.arguments import (
     speed_arg,
     with_controller,
 )
-
-
-def write_outputs(result, args) -> None:
-    """Write ``result`` to ``--csv`` and its ``plot()`` to ``--plot`` where given."""
-    if args.csv is not None:
-        result.to_csv(args.csv)
-        print(f"wrote {args.csv}", file=sys.stderr)
-    if args.plot is not None:
-        from brakectl.plot.style import subplots
-
-        fig, ax = subplots()
-        result.plot(ax=ax)
-        fig.savefig(args.plot)
-        print(f"wrote {args.plot}", file=sys.stderr)
+from brakectl.cli.outputs import add_plot_option, write_outputs
 
 
 def _cmd_critical_value(args) -> int:
@@ -81,5 +68,5 @@ def register(sub) -> None:
     add_controller_option(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--csv", metavar="FILE", help="also write the crossings as CSV")
-    p.add_argument("--plot", metavar="FILE", help="also plot the growth rate over the range")
+    add_plot_option(p, "the growth rate over the range")
     p.set_defaults(func=_cmd_critical_value)

@@ -6,13 +6,17 @@ import json
 
 import numpy as np
 
-from brakectl.cli.arguments import add_params_options, params_from, speed_arg
+from brakectl.cli.arguments import add_params_options, check_outputs, params_from, speed_arg
+from brakectl.cli.outputs import add_plot_option, write_plot
 
 
 def _cmd_floquet(args) -> int:
     from brakectl.dynamics.floquet import floquet
 
-    res = floquet(params_from(args), args.speed)
+    params = params_from(args)
+    check_outputs(args)
+    res = floquet(params, args.speed)
+    write_plot(res.plot, args)
     if args.json:
         d = res.to_dict()
         print(json.dumps({key: d[key] for key in ("speed", "period", "max_exponent", "verdict",
@@ -48,4 +52,5 @@ def register(sub) -> None:
     add_params_options(p)
     p.add_argument("--speed", type=speed_arg, required=True, help="disc speed (rad/s, > 0)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_plot_option(p, "the multipliers and the unit circle")
     p.set_defaults(func=_cmd_floquet)

@@ -13,7 +13,7 @@ from brakectl.cli.arguments import (
     set_text,
     speed_arg,
 )
-from brakectl.cli.critical_value import write_outputs
+from brakectl.cli.outputs import add_plot_option, write_outputs
 
 
 def _two_speeds(text: str) -> tuple[float, float]:
@@ -53,5 +53,5 @@ def register(sub) -> None:
                    help="the two disc speeds (rad/s), e.g. 10,20")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--csv", metavar="FILE", help="also write the MAC table as CSV")
-    p.add_argument("--plot", metavar="FILE", help="also draw the MAC matrix (heat map)")
+    add_plot_option(p, "the MAC matrix (heat map)")
     p.set_defaults(func=_cmd_mac)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
 import sys
 
 import numpy as np
@@ -12,6 +11,7 @@ from brakectl.cli.arguments import (
     add_controller_option,
     add_params_options,
     angles_arg,
+    check_outputs,
     model_from,
     model_label,
     range_arg,
@@ -20,6 +20,7 @@ from brakectl.cli.arguments import (
     vary_arg,
     with_controller,
 )
+from brakectl.cli.outputs import add_plot_option, write_plot
 from brakectl.models.contract import as_family, parameter_unit
 from brakectl.models.family import SpeedFamily
 from brakectl.models.paramfile import parse_angle
@@ -44,14 +45,18 @@ def _band_arg(text: str) -> tuple[float, float]:
 def _cmd_poles(args) -> int:
     base = model_from(args)
     model = with_controller(args, base)
+    check_outputs(args)
     # the eigenvalues of the state matrix (for the paper's brake: brake_system's A; for a
     # closed loop: its A(speed)), without paying for importing python-control
-    if args.modes is None:
+    if args.modes is None and args.plot is None:
         poles = as_family(model).poles(args.speed)
-    else:  # the --modes least stable (Im >= 0), verified subspace poles or dense ones
+    else:  # the --modes least stable (Im >= 0), verified subspace poles or dense ones;
+        # --plot: the pole map at this one speed draws them
         from brakectl.stability.poles.pole_map import pole_map
 
-        poles = pole_map(model, [args.speed], modes=args.modes).poles[0]
+        at_speed = pole_map(model, [args.speed], modes=args.modes)
+        poles = at_speed.poles[0]
+        write_plot(at_speed.plot, args)
     poles = sorted(poles, key=(lambda z: (-z.imag, -z.real)) if args.modes is None
                    else (lambda z: -z.real))  # modes: least stable first
     if args.json:
@@ -106,9 +111,11 @@ def _cmd_critical_speed(args) -> int:
     from brakectl.stability.critical_speed import critical_speeds
 
     base = model_from(args)
-    result = critical_speeds(with_controller(args, base), args.range, frequency_band=args.band,
-                             cutoff_hz=args.cutoff)
+    model = with_controller(args, base)
+    check_outputs(args)
+    result = critical_speeds(model, args.range, frequency_band=args.band, cutoff_hz=args.cutoff)
     _cutoff_note(args, [result])
+    write_plot(result.plot, args)
     if args.json:
         print(json.dumps(result.to_dict()))
         return 0
@@ -164,20 +171,12 @@ def _cmd_boundary(args) -> int:
     for b in bases:  # validate every parameter set before any work is done
         for v in values:
             b.with_value(name, v)
-    if args.csv is not None:  # '' too: an empty path is an error, not "no --csv"
-        # fail now, not after the computation; an existing file keeps its content and a
-        # new one is not left behind (empty) if the computation fails
-        try:
-            existed = os.path.exists(args.csv)
-            open(args.csv, "a").close()
-            if not existed:
-                os.remove(args.csv)
-        except OSError as exc:
-            raise ValueError(f"cannot write --csv {args.csv!r}: {exc.strerror}") from None
+    check_outputs(args)  # '' too: an empty path is an error, not "no --csv"
     results = [stability_boundary(b, name, values, args.range, frequency_band=args.band,
                                   cutoff_hz=args.cutoff)
                for b in bases]
     _cutoff_note(args, [r.results[0] for r in results])
+    write_plot(lambda: _plot_boundaries(results, alphas), args)
     if args.csv is not None:
         with open(args.csv, "w", newline="") as out:
             w = csv.writer(out)
@@ -214,6 +213,18 @@ def _cmd_boundary(args) -> int:
     return 0
 
 
+def _plot_boundaries(results, alphas):
+    """The boundary's ``.plot()``; with several ``--alpha`` each on the same axes, labelled."""
+    if len(results) == 1:
+        return results[0].plot()
+    from brakectl.plot.style import PALETTE
+
+    ax = None
+    for i, (a, r) in enumerate(zip(alphas, results, strict=True)):
+        ax = r.plot(ax=ax, label=f"α = {np.degrees(a):.4g}°", color=PALETTE[i % len(PALETTE)])
+    return ax
+
+
 def register(sub) -> None:
     p = sub.add_parser("poles", help="poles of the brake (or a model file) at one disc speed")
     add_params_options(p, model=True)
@@ -223,6 +234,7 @@ def register(sub) -> None:
                    help="only the K least stable modes (poles with Im >= 0, largest growth "
                    "rate)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_plot_option(p, "the poles in the complex plane (PoleMap.plot at this speed)")
     p.set_defaults(func=_cmd_poles)
 
     p = sub.add_parser("critical-speed",
@@ -235,6 +247,7 @@ def register(sub) -> None:
                    help="report only modes with frequency in LO..HI Hz, e.g. 1000:16000")
     _add_cutoff(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_plot_option(p, "the largest growth rate over the range, crossings marked")
     p.set_defaults(func=_cmd_critical_speed)
 
     p = sub.add_parser("boundary", help="critical speeds as a function of a second parameter")
@@ -254,4 +267,5 @@ def register(sub) -> None:
     out = p.add_mutually_exclusive_group()
     out.add_argument("--json", action="store_true", help="print one JSON object")
     out.add_argument("--csv", metavar="PATH", help="write the boundary as CSV")
+    add_plot_option(p, "the critical speed over the parameter (one line per --alpha)")
     p.set_defaults(func=_cmd_boundary)

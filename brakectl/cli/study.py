@@ -10,24 +10,33 @@ import numpy as np
 
 from brakectl.cli.arguments import (
     add_params_options,
+    check_outputs,
     model_from,
     params_from,
     positive_arg,
     range_arg,
 )
+from brakectl.cli.outputs import add_plot_option, write_plot
 from brakectl.stability.range import DEFAULT_RANGE
 
 
 def speeds_arg(text: str) -> np.ndarray:
-    """``LO:HI:N``: N evenly spaced operating speeds (rad/s)."""
+    """``LO:HI:N``: N evenly spaced operating speeds (rad/s; LO and HI also e.g. ``600rpm``)."""
+    from brakectl.models.paramfile import parse_speed
+
     parts = text.split(":")
     try:
-        lo, hi, n = float(parts[0]), float(parts[1]), int(parts[2])
         if len(parts) != 3:
             raise ValueError
-    except (ValueError, IndexError):
+        n = int(parts[2])
+    except ValueError:
         raise argparse.ArgumentTypeError(
-            f"--speeds {text!r} is not LO:HI:N in rad/s (e.g. 1:100:50)") from None
+            f"--speeds {text!r} is not LO:HI:N in rad/s (e.g. 1:100:50 or 10rpm:900rpm:50)"
+        ) from None
+    try:
+        lo, hi = (parse_speed(p, "--speeds end") for p in parts[:2])
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f"--speeds {text!r}: {exc}") from None
     if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo < hi and n >= 2):
         raise argparse.ArgumentTypeError(f"--speeds {text!r} needs 0 < LO < HI and N >= 2")
     return np.linspace(lo, hi, n)
@@ -56,6 +65,7 @@ def _cmd_study(args) -> int:
         model = args.params
     else:
         model = params_from(args, override_alpha=False)
+    check_outputs(args)
     parts = Path(args.out).with_name(Path(args.out).name + ".parts")
     try:
         ds = study(model, args.scatter, args.speeds, speed_range=args.range, n=args.n,
@@ -69,6 +79,7 @@ def _cmd_study(args) -> int:
               file=sys.stderr)
         return 130
     prop = propensity(ds)
+    write_plot(prop.plot, args)
     sens = rank_correlation(ds) if prop.n_ok >= 3 else None
     n = ds.sizes["sample"]
     batches = -(-n // args.batch_size)
@@ -114,4 +125,5 @@ def register(sub) -> None:
     p.add_argument("--resume", action="store_true",
                    help="finish an interrupted study from OUT.parts/")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_plot_option(p, "the squeal propensity over the speeds, with its confidence band")
     p.set_defaults(func=_cmd_study)

@@ -3,7 +3,9 @@
 A parameter file has a top-level ``model = "four_contact" | "two_contact"`` and one
 table per subsystem (``[brake]``, ...). Keys left out take the ``paper`` preset's
 values; an unknown key is an error that names it. Angles (fields in rad) take a
-number in radians or a string with a unit: ``alpha = "30 deg"``.
+number in radians or a string with a unit: ``alpha = "30 deg"``. Disc speeds (on the
+command line) take a number in rad/s or a string with a unit: ``"600 rpm"``
+(:func:`parse_speed`).
 
 Examples
 --------
@@ -26,9 +28,14 @@ import tomli_w
 
 from brakectl.models.params import Params, preset
 
-_ANGLE = re.compile(
-    r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(deg|degree|degrees|°|rad)?\s*$"
-)
+_NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
+
+_ANGLE = re.compile(rf"^\s*({_NUMBER})\s*(deg|degree|degrees|°|rad)?\s*$")
+
+_SPEED = re.compile(rf"^\s*({_NUMBER})\s*(rpm|rad/s)?\s*$")
+
+RPM = 2 * math.pi / 60
+"""One revolution per minute in rad/s."""
 
 
 def parse_angle(value: float | str, what: str = "angle") -> float:
@@ -56,6 +63,30 @@ def parse_angle(value: float | str, what: str = "angle") -> float:
     raise ValueError(
         f"{what} = {value!r} is not an angle; give radians or a number with a unit, like '30 deg'"
     )
+
+
+def parse_speed(value: float | str, what: str = "speed") -> float:
+    """A disc speed in rad/s from a number (rad/s) or a string such as ``"600 rpm"``
+    (``rpm``: revolutions per minute, 1 rpm = 2 pi / 60 rad/s; ``rad/s`` may be written).
+
+    Only the unit is read here; the speed's limits are the model's
+    (:func:`brakectl.models.family.check_speed_limits`).
+
+    Examples
+    --------
+    >>> parse_speed("60rpm") == 2 * math.pi
+    True
+    >>> parse_speed("12.5 rad/s"), parse_speed(3)
+    (12.5, 3.0)
+    """
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return float(value)
+    m = _SPEED.match(value) if isinstance(value, str) else None
+    if m is None:
+        raise ValueError(f"{what} {value!r} is not a speed; give rad/s or a number with a "
+                         "unit, like '600rpm'")
+    number = float(m.group(1))
+    return number * RPM if m.group(2) == "rpm" else number
 
 
 def params_from_dict(data: dict, source: str = "parameters") -> Params:

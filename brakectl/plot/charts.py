@@ -96,19 +96,3 @@ def plot_chart(chart, ax=None, *, colorbar=True, labels=True):
         if chart.speed is not None:
             ax.set_title(f"at {chart.speed:g} rad/s", fontsize=8)
     return ax
-
-
-def save_chart(chart, path) -> None:
-    """Draw ``chart`` (:func:`plot_chart`) on a new figure and save it to ``path`` (the
-    format from its suffix, e.g. ``chart.png``); the figure is closed."""
-    import matplotlib.pyplot as plt
-
-    from brakectl.plot.style import subplots
-
-    fig, ax = subplots()
-    try:
-        plot_chart(chart, ax=ax)
-        with style():
-            fig.savefig(path)
-    finally:
-        plt.close(fig)

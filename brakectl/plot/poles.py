@@ -98,6 +98,8 @@ def plot_pole_map(pole_map, ax=None, *, upper=True, arrows=3, colorbar=True, mar
             lc.set_array(np.sqrt(s[:-1] * s[1:]))
             ax.add_collection(lc)
             ax.plot(x, y, lw=0)  # invisible twin: lets legend(loc="best") avoid the branch
+            if s.size == 1:  # one speed (e.g. ``poles --plot``): no segment, a dot per pole
+                ax.scatter(x, y, c=s, cmap=SPEED_CMAP, norm=norm, s=30, zorder=4)
             for i in _arrow_indices(x, y, scale, arrows):
                 ax.annotate("", xy=(x[i + 1], y[i + 1]), xytext=(x[i], y[i]),
                             arrowprops=dict(arrowstyle="-|>", color="k", lw=0.8,
@@ -118,8 +120,10 @@ def plot_pole_map(pole_map, ax=None, *, upper=True, arrows=3, colorbar=True, mar
         ax.set_xlabel("growth rate Re(λ) (1/s)")
         ax.set_ylabel("frequency Im(λ)/2π (Hz)")
         ax.ticklabel_format(axis="y", useOffset=False, style="plain")
-        if colorbar and lc is not None:
+        if colorbar and lc is not None and s.size > 1:
             speed_colorbar(s, ax)
+        elif s.size == 1:
+            ax.set_title(f"poles at {s[0]:g} rad/s", fontsize=8)
         if legend and len(labels) < 2:
             ax.legend(loc="best")
     return ax

@@ -70,6 +70,27 @@ def save(fig, stem, formats=("png",)) -> list[str]:
     return paths
 
 
+def save_plot(draw, path, fmt: str) -> None:
+    """Save the figure ``draw()`` makes (e.g. a result's ``.plot``: it returns the axes it
+    drew on, or an array of them) to ``path`` in format ``fmt`` (``png``, ``svg``, ``pdf``).
+
+    Headless: matplotlib is switched to the Agg backend first (no window, no display
+    needed). The figure is made with the constrained layout (so that its labels fit) and
+    saved at its own size and dpi, without a tight bounding box: a PNG is ``figsize * dpi``
+    pixels. The figure is closed afterwards.
+    """
+    mpl.use("Agg")
+    with mpl.rc_context({"figure.constrained_layout.use": True}):
+        drawn = draw()
+    first = np.ravel(drawn)[0] if np.ndim(drawn) else drawn
+    fig = first.get_figure(root=True)
+    try:
+        with style(), mpl.rc_context({"savefig.bbox": "standard"}):
+            fig.savefig(path, format=fmt, dpi=fig.dpi)
+    finally:
+        plt.close(fig)
+
+
 def subplots(nrows=1, ncols=1, **kwargs):
     """``(fig, axes)`` of ``plt.subplots`` in the brakectl style, constrained layout."""
     with style():
