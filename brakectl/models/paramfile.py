@@ -18,6 +18,7 @@ Examples
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
 import re
@@ -81,6 +82,9 @@ def parse_speed(value: float | str, what: str = "speed") -> float:
     """
     if isinstance(value, (int, float)) and not isinstance(value, bool):
         return float(value)
+    if isinstance(value, str):
+        with contextlib.suppress(ValueError):  # a bare number ("nan" too: the limits refuse it)
+            return float(value)
     m = _SPEED.match(value) if isinstance(value, str) else None
     if m is None:
         raise ValueError(f"{what} {value!r} is not a speed; give rad/s or a number with a "
