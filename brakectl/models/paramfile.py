@@ -33,7 +33,7 @@ _NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
 
 _ANGLE = re.compile(rf"^\s*({_NUMBER})\s*(deg|degree|degrees|°|rad)?\s*$")
 
-_SPEED = re.compile(rf"^\s*({_NUMBER})\s*(rpm|rad/s)?\s*$")
+_SPEED = re.compile(rf"^\s*({_NUMBER})\s*(rpm|rad/s)?\s*$", re.IGNORECASE)
 
 RPM = 2 * math.pi / 60
 """One revolution per minute in rad/s."""
@@ -90,7 +90,7 @@ def parse_speed(value: float | str, what: str = "speed") -> float:
         raise ValueError(f"{what} {value!r} is not a speed; give rad/s or a number with a "
                          "unit, like '600rpm'")
     number = float(m.group(1))
-    return number * RPM if m.group(2) == "rpm" else number
+    return number * RPM if (m.group(2) or "").lower() == "rpm" else number
 
 
 def params_from_dict(data: dict, source: str = "parameters") -> Params:
