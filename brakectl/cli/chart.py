@@ -53,12 +53,13 @@ def register(sub) -> None:
                        "the crossing set and the unstable poles of each region")
     add_params_options(p, model=True)
     p.add_argument("--x", type=parameter_range_arg("--x"), required=True, metavar="NAME=LO:HI",
-                   help="horizontal axis: speed (rad/s) or a parameter, e.g. speed=1:100")
+                   help="horizontal axis: speed (rad/s, or rpm: speed=10rpm:1000rpm) or a "
+                   "parameter, e.g. speed=1:100")
     p.add_argument("--y", type=parameter_range_arg("--y"), required=True, metavar="NAME=LO:HI",
                    help="vertical axis, e.g. mu=0:1.5 or friction=0:2")
     p.add_argument("--speed", type=speed_arg,
-                   help="disc speed (rad/s) of a chart of two other parameters (needed when "
-                   "the model depends on the speed)")
+                   help="disc speed (rad/s or e.g. 600rpm) of a chart of two other parameters "
+                   "(needed when the model depends on the speed)")
     p.add_argument("--logx", action="store_true", help="logarithmic x axis (LO > 0)")
     p.add_argument("--logy", action="store_true", help="logarithmic y axis (LO > 0)")
     p.add_argument("--lines", type=int, default=5, metavar="N",

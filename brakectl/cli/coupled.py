@@ -220,7 +220,8 @@ def register(sub) -> None:
     p = sub.add_parser("modes", help="modes of the coupled brake-gear model (paper Table 4), "
                        "or with --model of a model file")
     add_params_options(p, model=True)
-    p.add_argument("--speed", type=speed_arg, required=True, help="disc speed (rad/s, > 0)")
+    p.add_argument("--speed", type=speed_arg, required=True,
+                   help="disc speed (rad/s, > 0; or e.g. 600rpm)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--csv", metavar="FILE",
                    help="also write the modes as CSV (with --model: frequency, damping ratio, "
@@ -232,7 +233,8 @@ def register(sub) -> None:
     p = sub.add_parser("simulate", help="time response of the coupled brake-gear model, or "
                        "with --model the linear response of a model file (CSV)")
     add_params_options(p, model=True)
-    p.add_argument("--speed", type=speed_arg, required=True, help="disc speed (rad/s, > 0)")
+    p.add_argument("--speed", type=speed_arg, required=True,
+                   help="disc speed (rad/s, > 0; or e.g. 600rpm)")
     p.add_argument("--duration", type=positive_arg("duration", "s"), required=True,
                    help="simulated time (s, > 0)")
     p.add_argument("--sample-rate", type=positive_arg("sample rate", "Hz"), default=20000.0,

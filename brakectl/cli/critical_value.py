@@ -63,8 +63,8 @@ def register(sub) -> None:
                    "(mu=0:1, alpha=10deg:90deg), a named factor of --model (friction=0:2), "
                    "with --controller gain or actuator_lag, or speed")
     p.add_argument("--speed", type=speed_arg,
-                   help="disc speed (rad/s) at which the parameter varies (needed when the "
-                   "model depends on the speed)")
+                   help="disc speed (rad/s or e.g. 600rpm) at which the parameter varies "
+                   "(needed when the model depends on the speed)")
     add_controller_option(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--csv", metavar="FILE", help="also write the crossings as CSV")

@@ -126,7 +126,7 @@ _FOUND_BY = {"nlp": "the NLP (certified)",
 
 def _range_and_json(p) -> None:
     p.add_argument("--range", type=range_arg, default=DEFAULT_RANGE, metavar="LO:HI",
-                   help="speed range in rad/s (default 0.01:1e4)")
+                   help="speed range in rad/s or rpm (default 0.01:1e4; e.g. 10rpm:1000rpm)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 

@@ -50,7 +50,8 @@ def register(sub) -> None:
     p = sub.add_parser("floquet", help="Floquet multipliers of the coupled model (periodic "
                        "steady state at a speed)")
     add_params_options(p)
-    p.add_argument("--speed", type=speed_arg, required=True, help="disc speed (rad/s, > 0)")
+    p.add_argument("--speed", type=speed_arg, required=True,
+                   help="disc speed (rad/s, > 0; or e.g. 600rpm)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     add_plot_option(p, "the multipliers and the unit circle")
     p.set_defaults(func=_cmd_floquet)

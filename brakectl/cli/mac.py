@@ -19,7 +19,7 @@ from brakectl.cli.outputs import add_plot_option, write_outputs
 def _two_speeds(text: str) -> tuple[float, float]:
     parts = text.split(",")
     if len(parts) != 2:
-        raise argparse.ArgumentTypeError(f"--speeds {text!r} is not two speeds A,B (rad/s), "
+        raise argparse.ArgumentTypeError(f"--speeds {text!r} is not two speeds A,B (rad/s or rpm), "
                                          "e.g. 10,20")
     return speed_arg(parts[0].strip()), speed_arg(parts[1].strip())
 
@@ -50,7 +50,7 @@ def register(sub) -> None:
                        "model at two disc speeds")
     add_params_options(p, model=True)
     p.add_argument("--speeds", type=_two_speeds, required=True, metavar="A,B",
-                   help="the two disc speeds (rad/s), e.g. 10,20")
+                   help="the two disc speeds (rad/s or rpm), e.g. 10,20 or 600rpm,1200rpm")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--csv", metavar="FILE", help="also write the MAC table as CSV")
     add_plot_option(p, "the MAC matrix (heat map)")

@@ -47,7 +47,7 @@ def register(sub) -> None:
     p = sub.add_parser("report", help="engineering report (HTML and PDF) of a brake design")
     add_params_options(p, alpha=False, model=True)
     p.add_argument("--range", type=range_arg, default=None, metavar="LO:HI",
-                   help="disc speed range in rad/s of the crossings (default 0.01:1e4; for "
+                   help="disc speed range in rad/s or rpm of the crossings (default 0.01:1e4; for "
                    "--model also of the root locus and the stability map)")
     p.add_argument("--out", metavar="DIR", default="report",
                    help="report folder to write report.html and report.pdf to (default: report)")

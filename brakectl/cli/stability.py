@@ -228,7 +228,8 @@ def _plot_boundaries(results, alphas):
 def register(sub) -> None:
     p = sub.add_parser("poles", help="poles of the brake (or a model file) at one disc speed")
     add_params_options(p, model=True)
-    p.add_argument("--speed", type=speed_arg, required=True, help="disc speed (rad/s, > 0)")
+    p.add_argument("--speed", type=speed_arg, required=True,
+                   help="disc speed (rad/s, > 0; or e.g. 600rpm)")
     add_controller_option(p)
     p.add_argument("--modes", type=int, metavar="K",
                    help="only the K least stable modes (poles with Im >= 0, largest growth "
@@ -241,7 +242,7 @@ def register(sub) -> None:
                        help="every crossing of an eigenvalue through the imaginary axis")
     add_params_options(p, model=True)
     p.add_argument("--range", type=range_arg, default=DEFAULT_RANGE, metavar="LO:HI",
-                   help="disc speed range in rad/s (default 0.01:1e4)")
+                   help="disc speed range in rad/s or rpm (default 0.01:1e4; e.g. 10rpm:1000rpm)")
     add_controller_option(p)
     p.add_argument("--band", type=_band_arg, metavar="LO:HI",
                    help="report only modes with frequency in LO..HI Hz, e.g. 1000:16000")
@@ -259,7 +260,7 @@ def register(sub) -> None:
     p.add_argument("--alpha", type=angles_arg, metavar="A1[,A2...]",
                    help="one boundary per phase angle, e.g. 30deg,45deg")
     p.add_argument("--range", type=range_arg, default=DEFAULT_RANGE, metavar="LO:HI",
-                   help="disc speed range in rad/s (default 0.01:1e4)")
+                   help="disc speed range in rad/s or rpm (default 0.01:1e4; e.g. 10rpm:1000rpm)")
     add_controller_option(p)
     p.add_argument("--band", type=_band_arg, metavar="LO:HI",
                    help="report only modes with frequency in LO..HI Hz, e.g. 1000:16000")

@@ -112,9 +112,9 @@ def register(sub) -> None:
     p.add_argument("--n", type=count_arg, metavar="N",
                    help="number of samples (default: the scatter file's n)")
     p.add_argument("--speeds", type=speeds_arg, metavar="LO:HI:N", default=None,
-                   help="operating speeds, N evenly spaced (rad/s; default 1:100:50)")
+                   help="operating speeds, N evenly spaced (rad/s or rpm; default 1:100:50)")
     p.add_argument("--range", type=range_arg, metavar="LO:HI", default=DEFAULT_RANGE,
-                   help="speed range searched for crossings (rad/s; default 0.01:1e4)")
+                   help="speed range searched for crossings (rad/s or rpm; default 0.01:1e4)")
     p.add_argument("--batch-size", type=count_arg, metavar="N", default=1024,
                    help="samples per task (default 1024)")
     p.add_argument("--scheduler", metavar="ADDRESS",
