@@ -17,13 +17,12 @@ from brakectl.cli.arguments import (
     range_arg,
 )
 from brakectl.cli.outputs import add_plot_option, write_plot
+from brakectl.models.paramfile import parse_speed
 from brakectl.stability.range import DEFAULT_RANGE
 
 
 def speeds_arg(text: str) -> np.ndarray:
     """``LO:HI:N``: N evenly spaced operating speeds (rad/s; LO and HI also e.g. ``600rpm``)."""
-    from brakectl.models.paramfile import parse_speed
-
     parts = text.split(":")
     try:
         if len(parts) != 3:
