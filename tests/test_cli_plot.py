@@ -199,3 +199,21 @@ def test_the_suffix_may_be_upper_case(capsys, tmp_path):
     path = tmp_path / "POLES.PNG"
     assert main(["poles", "--speed", "5", "--plot", str(path)]) == 0, capsys.readouterr().err
     _check_png(path, lambda: brakectl.pole_map(PAPER, [5.0]).plot())
+
+
+def test_drawn_on_agg_whatever_backend_the_user_set(tmp_path):
+    # a backend matplotlib cannot load: pyplot itself fails with it (checked in the same
+    # environment first), --plot draws on Agg all the same (no window, no display)
+    import os
+    import subprocess
+    import sys
+
+    env = dict(os.environ, MPLBACKEND="module://no_such_backend")
+    plain = subprocess.run([sys.executable, "-c", "import matplotlib.pyplot as p; p.subplots()"],
+                           env=env, capture_output=True, text=True)
+    assert plain.returncode != 0 and "no_such_backend" in plain.stderr
+    path = tmp_path / "poles.png"
+    proc = subprocess.run([sys.executable, "-m", "brakectl.cli", "poles", "--speed", "5",
+                           "--plot", str(path)], env=env, capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    _check_png(path, lambda: brakectl.pole_map(PAPER, [5.0]).plot())
