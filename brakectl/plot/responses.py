@@ -351,3 +351,4 @@ def plot_response(result, names=("theta_M_dot", "q3_dot", "q1"), ax=None):
         ax.set_ylabel("signal (SI units)")
         ax.legend(loc="upper right")
     return ax
+
