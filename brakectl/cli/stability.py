@@ -140,9 +140,8 @@ def _grid(model: Params | SpeedFamily | StateFamily, name: str, lo: str, hi: str
 
 
 def _cmd_boundary(args) -> int:
-    import csv
-
     from brakectl.models.brake import check_brake_parameter
+    from brakectl.results import write_csv
     from brakectl.stability.boundary import StabilityBoundary, stability_boundary
 
     name, lo, hi, n = args.vary
@@ -179,15 +178,14 @@ def _cmd_boundary(args) -> int:
                for b in bases]
     _cutoff_note(args, [r.results[0] for r in results])
     if args.csv is not None:
-        with open(args.csv, "w", newline="") as out:
-            w = csv.writer(out)
-            if alphas == [None] or name == "alpha":
-                w.writerow([name, *StabilityBoundary.CSV_HEADER])
-                w.writerows(results[0].rows())
-            else:
-                w.writerow(["alpha_rad", name, *StabilityBoundary.CSV_HEADER])
-                for a, r in zip(alphas, results, strict=True):
-                    w.writerows([repr(a), *row] for row in r.rows())
+        first = results[0]
+        if alphas == [None] or name == "alpha":
+            write_csv(args.csv, [first.value_column, *StabilityBoundary.CSV_HEADER],
+                      first.rows())
+        else:
+            write_csv(args.csv, ["alpha_rad", first.value_column, *StabilityBoundary.CSV_HEADER],
+                      ([a, *row] for a, r in zip(alphas, results, strict=True)
+                       for row in r.rows()))
         print(f"wrote {args.csv}", file=sys.stderr)
         return 0
     if args.json:

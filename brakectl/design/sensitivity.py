@@ -21,7 +21,6 @@ Examples
 
 from __future__ import annotations
 
-import csv
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -32,7 +31,7 @@ from brakectl.design.space import design_space
 from brakectl.models.contract import as_family
 from brakectl.models.family import SpeedFamily
 from brakectl.models.params import Params
-from brakectl.results import count
+from brakectl.results import count, write_csv
 from brakectl.stability.range import DEFAULT_RANGE
 
 _FOLD_COND = 1e13
@@ -105,8 +104,10 @@ class Sensitivity:
     values: dict
     model: Params | SpeedFamily
 
-    CSV_HEADER = ("crossing_speed", "direction", "parameter", "value", "d_speed_d_p",
+    CSV_HEADER = ("crossing_speed_rad_s", "direction", "parameter", "value", "d_speed_d_p",
                   "elasticity", "d_frequency_hz_d_p")
+    """Columns of :meth:`to_csv`; ``value`` is in the unit of the row's parameter, the two
+    derivatives in rad/s and Hz per that unit (docs/results.md)."""
 
     def __len__(self) -> int:
         return len(self.crossings)
@@ -134,10 +135,7 @@ class Sensitivity:
 
     def to_csv(self, path: str | Path) -> None:
         """One row per crossing and parameter (:attr:`CSV_HEADER`)."""
-        with open(path, "w", newline="") as out:
-            w = csv.writer(out)
-            w.writerow(self.CSV_HEADER)
-            w.writerows(self.rows())
+        write_csv(path, self.CSV_HEADER, self.rows())
 
     def plot(self, ax=None, crossing: int = 0, **kwargs):
         """Tornado chart of the elasticities of one crossing (default: the lowest)."""

@@ -29,7 +29,6 @@ Examples
 
 from __future__ import annotations
 
-import csv
 import math
 from dataclasses import dataclass
 
@@ -39,6 +38,7 @@ from brakectl.dynamics.coupled_floquet import drivetrain_matrix, rigid_body_vect
 from brakectl.models.coupled import DRIVETRAIN, coupled_matrices
 from brakectl.models.family import check_speed
 from brakectl.models.params import Params
+from brakectl.results import column, write_csv
 
 SECOND = ("k_ratio", "epsilon", "c_m")
 """Second parameters with a meaning here; ``k_ratio`` is ``k_max / k_min`` at constant mean
@@ -236,6 +236,17 @@ class FloquetChart:
     def __iter__(self):
         return iter(self.tongues)
 
+    @property
+    def unit(self) -> str | None:
+        """SI unit of the second parameter (``"-"`` for ``k_ratio``; ``None`` without one)."""
+        if self.name is None:
+            return None
+        if self.name == "k_ratio":
+            return "-"
+        from brakectl.models.contract import parameter_unit
+
+        return parameter_unit(self.model, self.name)
+
     def to_dict(self) -> dict:
         return {"name": self.name, "speeds": self.speeds.tolist(),
                 "values": None if self.values is None else self.values.tolist(),
@@ -244,18 +255,15 @@ class FloquetChart:
                 "tongues": [t.__dict__ for t in self.tongues]}
 
     def to_csv(self, path) -> None:
-        """One row per grid point: ``speed`` (and the parameter), ``max_exponent``."""
-        with open(path, "w", encoding="utf-8", newline="") as fh:
-            w = csv.writer(fh, lineterminator="\n")
-            if self.values is None:
-                w.writerow(["speed", "max_exponent"])
-                w.writerows([repr(float(s)), repr(float(e))]
-                            for s, e in zip(self.speeds, self.max_exponent, strict=True))
-                return
-            w.writerow(["speed", self.name, "max_exponent"])
-            for v, row in zip(self.values, self.max_exponent, strict=True):
-                w.writerows([repr(float(s)), repr(float(v)), repr(float(e))]
-                            for s, e in zip(self.speeds, row, strict=True))
+        """One row per grid point: ``speed_rad_s`` (and the parameter with its unit, values
+        outer), ``max_exponent_1_s``."""
+        if self.values is None:
+            write_csv(path, ["speed_rad_s", "max_exponent_1_s"],
+                      zip(self.speeds, self.max_exponent, strict=True))
+            return
+        write_csv(path, ["speed_rad_s", column(self.name, self.unit), "max_exponent_1_s"],
+                  ([s, v, e] for v, row in zip(self.values, self.max_exponent, strict=True)
+                   for s, e in zip(self.speeds, row, strict=True)))
 
     def plot(self, ax=None):
         """The chart, tongues labelled (:func:`brakectl.plot.floquet.plot_floquet_chart`)."""

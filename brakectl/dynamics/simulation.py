@@ -27,7 +27,6 @@ Examples
 
 from __future__ import annotations
 
-import csv
 import functools
 import hashlib
 import math
@@ -55,7 +54,7 @@ from brakectl.models.coupled import (
 from brakectl.models.family import check_speed_limits
 from brakectl.models.mesh_stiffness import MeshStiffness, mesh_stiffness
 from brakectl.models.params import Params
-from brakectl.results import describe_model
+from brakectl.results import column, describe_model, write_csv
 
 PATTERN = tuple(sorted(
     ((0, 0), (1, 1), (2, 2), (2, 3), (3, 2), (3, 3), (4, 4), (4, 7), (7, 4), (7, 7),
@@ -281,6 +280,8 @@ class Spectrum:
     amplitude: np.ndarray
     signal: str
     unit: str
+    model: Params | None = None
+    """The model whose response was analysed (``None`` for a spectrum of a given array)."""
 
     def __repr__(self) -> str:
         f, a = self.peaks(1)
@@ -294,12 +295,9 @@ class Spectrum:
                 "frequency_hz": self.frequency_hz.tolist(), "amplitude": self.amplitude.tolist()}
 
     def to_csv(self, path: str | Path) -> None:
-        """Write columns ``frequency_hz`` and ``amplitude_<unit>``."""
-        with open(path, "w", newline="", encoding="utf-8") as fh:
-            w = csv.writer(fh, lineterminator="\n")
-            w.writerow(["frequency_hz", f"amplitude_{self.unit.replace('/', '_')}"])
-            w.writerows([repr(float(f)), repr(float(x))]
-                        for f, x in zip(self.frequency_hz, self.amplitude, strict=True))
+        """Write columns ``frequency_hz`` and ``amplitude_<unit>`` (``amplitude_rad``)."""
+        write_csv(path, ["frequency_hz", column("amplitude", self.unit)],
+                  zip(self.frequency_hz, self.amplitude, strict=True))
 
     def plot(self, ax=None, **kwargs):
         """Amplitude against frequency (see :func:`brakectl.plot.plot_spectrum`)."""
@@ -332,7 +330,16 @@ class Spectrum:
         return f[i], a[i]
 
 
-_UNITS = {"y1": "m", "y2": "m"}
+def signal_unit(name: str) -> str:
+    """SI unit of a state or output of :class:`SimulationResult`: m and m/s for the bearing
+    coordinates ``y1, y2``, rad and rad/s for the rotations, N for ``mesh_force``."""
+    if name == "mesh_force":
+        return "N"
+    base = name.removesuffix("_dot")
+    length = base in ("y1", "y2")
+    if name.endswith(("_dot", "_speed")):
+        return "m/s" if length else "rad/s"
+    return "m" if length else "rad"
 
 
 _OUTPUTS = ("motor_speed", "pinion_speed", "wheel_speed", "disc_speed", "mesh_force")
@@ -441,17 +448,18 @@ class SimulationResult:
         w = np.hanning(x.size)
         amp = 2 * np.abs(np.fft.rfft((x - x.mean()) * w)) / w.sum()
         freq = np.fft.rfftfreq(x.size, dt)
-        unit = _UNITS.get(name, "N" if name == "mesh_force" else
-                          "rad/s" if name.endswith(("_dot", "_speed")) else "rad")
-        return Spectrum(frequency_hz=freq, amplitude=amp, signal=name, unit=unit)
+        return Spectrum(frequency_hz=freq, amplitude=amp, signal=name, unit=signal_unit(name),
+                        model=self.model)
+
+    @property
+    def csv_header(self) -> tuple[str, ...]:
+        """``time_s``, then each state with its unit: ``y1_m``, ..., ``q3_rad``, ``y1_dot_m_s``,
+        ..., ``q3_dot_rad_s`` (docs/results.md)."""
+        return ("time_s", *(column(k, signal_unit(k)) for k in self.state_labels))
 
     def to_csv(self, path: str | Path) -> None:
-        """Write columns ``t``, the eight coordinates and their velocities (suffix ``_dot``)."""
-        with open(path, "w", newline="", encoding="utf-8") as fh:
-            w = csv.writer(fh, lineterminator="\n")
-            w.writerow(["t", *self.state_labels])
-            w.writerows([repr(float(v)) for v in row]
-                        for row in np.column_stack([self.time, self.states.T]))
+        """Write :attr:`csv_header`: the time, the eight coordinates and their velocities."""
+        write_csv(path, self.csv_header, np.column_stack([self.time, self.states.T]))
 
     def plot(self, names=("theta_M_dot", "q3_dot", "q1"), ax=None):
         """Time signals of the named states/outputs (see :func:`brakectl.plot.plot_response`)."""

@@ -20,7 +20,6 @@ crossover margins are not the Nyquist margins, and the disk margin is the one to
 
 from __future__ import annotations
 
-import csv
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -28,6 +27,7 @@ import numpy as np
 
 from brakectl.feedback.closed_loop import ClosedLoop
 from brakectl.models.family import check_speed
+from brakectl.results import finite_or_none, write_csv
 
 
 @dataclass(frozen=True, eq=False)
@@ -48,6 +48,8 @@ class LoopPerformance:
         Loop-at-a-time crossover margins (``control.stability_margins``).
     intensity : float
         Intensity of each white-noise disturbance moment (N^2 m^2 s).
+    model : ClosedLoop
+        The closed loop that was analysed.
     """
 
     speeds: np.ndarray
@@ -60,25 +62,37 @@ class LoopPerformance:
     gain_margin_db: np.ndarray
     phase_margin_deg: np.ndarray
     intensity: float
+    model: ClosedLoop
 
     def __repr__(self) -> str:
         return (f"LoopPerformance({self.speeds.size} speeds {self.speeds[0]:g}.."
                 f"{self.speeds[-1]:g} rad/s, actuators={self.actuators})")
 
-    COLUMNS = ("rms_moment_N_m", "disk_margin", "disk_gain_margin_dB",
-               "disk_phase_margin_deg", "gain_margin_dB", "phase_margin_deg")
+    COLUMNS = ("rms_moment_n_m", "disk_margin", "disk_gain_margin_db",
+               "disk_phase_margin_deg", "gain_margin_db", "phase_margin_deg")
+    """The per-actuator columns of :meth:`to_csv`, in the order of :meth:`_arrays`."""
+
+    def _arrays(self) -> tuple[np.ndarray, ...]:
+        return (self.rms_moment, self.disk_margin, self.disk_gain_margin_db,
+                self.disk_phase_margin_deg, self.gain_margin_db, self.phase_margin_deg)
+
+    def to_dict(self) -> dict:
+        """JSON-ready: ``{"speeds", "actuators", "stable", "intensity", "rms_moment_n_m",
+        "disk_margin", ...}`` (:attr:`COLUMNS`, each a list of rows, one per speed, one entry
+        per actuator); an infinite or undefined value (an unstable loop's RMS moment, a
+        margin without crossover) is ``null``."""
+        return {"speeds": self.speeds.tolist(), "actuators": list(self.actuators),
+                "stable": [bool(x) for x in self.stable], "intensity": self.intensity,
+                **{k: [[finite_or_none(x) for x in row] for row in a.tolist()]
+                   for k, a in zip(self.COLUMNS, self._arrays(), strict=True)}}
 
     def to_csv(self, path: str | Path) -> None:
-        """One row per (speed, actuator)."""
-        with open(path, "w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow(["speed_rad_s", "actuator", "stable", *self.COLUMNS])
-            arrays = (self.rms_moment, self.disk_margin, self.disk_gain_margin_db,
-                      self.disk_phase_margin_deg, self.gain_margin_db, self.phase_margin_deg)
-            for k, s in enumerate(self.speeds):
-                for i, a in enumerate(self.actuators):
-                    w.writerow([repr(float(s)), a, bool(self.stable[k]),
-                                *(repr(float(x[k, i])) for x in arrays)])
+        """One row per (speed, actuator): ``speed_rad_s, actuator, stable`` (1/0) and
+        :attr:`COLUMNS` (``inf`` where infinite, empty where undefined)."""
+        arrays = self._arrays()
+        write_csv(path, ["speed_rad_s", "actuator", "stable", *self.COLUMNS],
+                  ([s, a, bool(self.stable[k]), *(x[k, i] for x in arrays)]
+                   for k, s in enumerate(self.speeds) for i, a in enumerate(self.actuators)))
 
     def plot(self, ax=None):
         """Disk margin and RMS moment over speed (see :func:`brakectl.plot.feedback`)."""
@@ -158,4 +172,4 @@ def loop_performance(loop: ClosedLoop, speeds, *, intensity: float = 1.0) -> Loo
                            rms_moment=out["rms"], disk_margin=out["dm"],
                            disk_gain_margin_db=out["dgm"], disk_phase_margin_deg=out["dpm"],
                            gain_margin_db=out["gm"], phase_margin_deg=out["pm"],
-                           intensity=intensity)
+                           intensity=intensity, model=loop)

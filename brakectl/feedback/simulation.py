@@ -52,6 +52,7 @@ from brakectl.models.family import check_speed
 from brakectl.models.mesh_stiffness import mesh_stiffness
 from brakectl.models.params import Params
 from brakectl.progress import progress as progress_bar
+from brakectl.results import column, write_csv
 
 _TILT_STATES = (BRAKE.start, BRAKE.start + 1, 8 + BRAKE.start, 8 + BRAKE.start + 1)
 """Where ``q1, q2, q1_dot, q2_dot`` (the 2-DOF brake's states) sit in the coupled state."""
@@ -96,21 +97,25 @@ class ClosedLoopResponse:
         """Time (s) of the samples (the response's)."""
         return self.response.time
 
+    def to_dict(self) -> dict:
+        """JSON-ready: the response's :meth:`SimulationResult.to_dict`, plus ``"switch_on"``,
+        ``"saturation"`` and ``"moments": {actuator: [...]}`` (N m)."""
+        return {**self.response.to_dict(), "switch_on": self.switch_on,
+                "saturation": self.saturation,
+                "moments": {a: self.moments[:, i].tolist()
+                            for i, a in enumerate(self.actuators)}}
+
     def rms_moment(self, start: float = 0.0) -> np.ndarray:
         """RMS of each applied moment from time ``start`` (s) on (N m)."""
         m = self.moments[self.time >= start]
         return np.sqrt(np.mean(m**2, axis=0))
 
     def to_csv(self, path) -> None:
-        """The response's columns (see :meth:`SimulationResult.to_csv`) and the moments."""
-        import csv
-
+        """The response's columns (:attr:`SimulationResult.csv_header`) and the moment of
+        each actuator (``M1_n_m``, ...)."""
         r = self.response
-        with open(path, "w", newline="", encoding="utf-8") as fh:
-            w = csv.writer(fh, lineterminator="\n")
-            w.writerow(["t", *r.state_labels, *self.actuators])
-            w.writerows([repr(float(v)) for v in row]
-                        for row in np.column_stack([r.time, r.states.T, self.moments]))
+        write_csv(path, [*r.csv_header, *(column(a, "N m") for a in self.actuators)],
+                  np.column_stack([r.time, r.states.T, self.moments]))
 
     def plot(self, ax=None):
         """Disc tilt ``q1`` and the applied moments over time, switch-on marked."""

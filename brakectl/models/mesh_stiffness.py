@@ -18,7 +18,7 @@ Examples
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -40,6 +40,8 @@ class MeshStiffness:
         One-pair and two-pair stiffness (N/m).
     epsilon : float
         Contact ratio; the two-pair part lasts ``(epsilon - 1) T_mesh``.
+    model : Params or None
+        The parameters the wave was computed from (not compared, not in the repr).
     """
 
     speed: float
@@ -47,6 +49,7 @@ class MeshStiffness:
     k_min: float
     k_max: float
     epsilon: float
+    model: Params | None = field(default=None, compare=False, repr=False)
 
     @property
     def two_pair_duration(self) -> float:
@@ -130,4 +133,4 @@ def mesh_stiffness(params: Params, speed: float) -> MeshStiffness:
     pinion_speed = speed * g.R_r / g.R_p
     period = 2 * math.pi / (g.Z_p * pinion_speed)
     return MeshStiffness(speed=speed, period=period, k_min=g.k_min, k_max=g.k_max,
-                         epsilon=g.epsilon)
+                         epsilon=g.epsilon, model=params)

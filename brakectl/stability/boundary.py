@@ -22,7 +22,6 @@ Examples
 
 from __future__ import annotations
 
-import csv
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -35,7 +34,7 @@ from brakectl.models.family import SpeedFamily, state_matrices
 from brakectl.models.params import Params
 from brakectl.models.state_family import StateFamily
 from brakectl.progress import progress as progress_bar
-from brakectl.results import ResultSequence, count, describe_model
+from brakectl.results import ResultSequence, column, count, describe_model, write_csv
 from brakectl.stability.certification import CertificationError
 from brakectl.stability.critical_speed import (
     CriticalSpeeds,
@@ -244,6 +243,12 @@ class StabilityBoundary(ResultSequence):
         return self.results[i].summary
 
     CSV_HEADER = ("branch", "speed_rad_s", "direction", "frequency_hz", "status")
+    """Columns of :meth:`rows` after the varied value (:attr:`value_column`)."""
+
+    @property
+    def value_column(self) -> str:
+        """The first column: the varied parameter with its unit (``k_n_m``, ``mu``)."""
+        return column(self.name, self.unit)
 
     def rows(self):
         """CSV rows ``[value, branch, speed, direction, frequency_hz, status]``: one per
@@ -253,12 +258,12 @@ class StabilityBoundary(ResultSequence):
         crosses above it: a value unstable throughout also has its critical speed)."""
         for v, r, ids in zip(self.values, self.results, self.branch_ids, strict=True):
             if r.lower_end:  # the critical speed, also where nothing crosses above it
-                yield [repr(float(v)), "", repr(float(r.speed_range[0])), "", "",
+                yield [float(v), None, float(r.speed_range[0]), "", None,
                        r.lower_end if r.crossings else r.summary]
             elif not r.crossings:
-                yield [repr(float(v)), "", "", "", "", r.summary]
+                yield [float(v), None, None, "", None, r.summary]
             for c, b in zip(r.crossings, ids, strict=True):
-                yield [repr(float(v)), b, repr(c.speed), c.direction, repr(c.frequency_hz),
+                yield [float(v), b, c.speed, c.direction, c.frequency_hz,
                        self._crossing_status(v, b)]
 
     def _crossing_status(self, value, branch: int) -> str:
@@ -270,11 +275,8 @@ class StabilityBoundary(ResultSequence):
         return "crossing"
 
     def to_csv(self, path: str | Path) -> None:
-        """Write :meth:`rows` under a header naming the varied parameter."""
-        with open(path, "w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow([self.name, *self.CSV_HEADER])
-            w.writerows(self.rows())
+        """Write :meth:`rows` under :attr:`value_column` and :attr:`CSV_HEADER`."""
+        write_csv(path, [self.value_column, *self.CSV_HEADER], self.rows())
 
     def to_dict(self) -> dict:
         """JSON-ready: ``{"name", "speed_range", "points": [{"value", "critical_speed",

@@ -45,7 +45,6 @@ Examples
 
 from __future__ import annotations
 
-import csv
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -55,7 +54,7 @@ import numpy as np
 from brakectl.models.contract import as_family, parameter_unit
 from brakectl.models.family import batched_eigvals
 from brakectl.models.sweep import depends_on_speed
-from brakectl.results import count, describe_model
+from brakectl.results import column, count, describe_model, write_csv
 from brakectl.stability.certification import CertificationError
 from brakectl.stability.engines.crossing_curve import SPEED, Hit, Plane, Tracer
 from brakectl.stability.range import check_range
@@ -203,13 +202,11 @@ class StabilityChart:
 
     def to_csv(self, path: str | Path) -> None:
         """One row per curve point: curve number, x, y, frequency (Hz); the header names
-        the axes (``curve,speed,mu,frequency_hz``)."""
-        with open(path, "w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow(["curve", self.x_name, self.y_name, "frequency_hz"])
-            for i, c in enumerate(self.curves):
-                w.writerows([i, repr(float(a)), repr(float(b)), repr(float(f))]
-                            for a, b, f in zip(c.x, c.y, c.frequency_hz, strict=True))
+        the axes with their units (``curve,speed_rad_s,mu,frequency_hz``)."""
+        write_csv(path, ["curve", column(self.x_name, self.unit(self.x_name)),
+                         column(self.y_name, self.unit(self.y_name)), "frequency_hz"],
+                  ([i, a, b, f] for i, c in enumerate(self.curves)
+                   for a, b, f in zip(c.x, c.y, c.frequency_hz, strict=True)))
 
     def to_dict(self) -> dict:
         """JSON-ready: ``{"x": {"name", "range", "unit", "log"}, "y": {...}, "speed", "curves":

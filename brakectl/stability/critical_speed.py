@@ -24,7 +24,6 @@ Examples
 
 from __future__ import annotations
 
-import csv
 import dataclasses
 import math
 from collections.abc import Mapping
@@ -38,7 +37,7 @@ from brakectl.models.contract import as_family
 from brakectl.models.family import SpeedFamily
 from brakectl.models.params import Params
 from brakectl.models.state_family import StateFamily
-from brakectl.results import ResultSequence, count, describe_model
+from brakectl.results import ResultSequence, count, describe_model, write_csv
 from brakectl.stability.certification import CertificationError
 from brakectl.stability.crossing_record import (
     Crossing,
@@ -140,15 +139,14 @@ model=Params(four_contact))
         """Largest real part of the poles (1/s) at each of ``speeds`` (rad/s)."""
         return as_family(self.model).poles(np.asarray(speeds, dtype=float)).real.max(axis=-1)
 
-    CSV_HEADER = ("speed_rad_s", "direction", "frequency_hz", "growth_slope")
+    CSV_HEADER = ("speed_rad_s", "direction", "frequency_hz", "growth_slope_1_s_per_rad_s")
+    """Columns of :meth:`to_csv` (``growth_slope``: ``d Re(lambda) / d speed``)."""
 
     def to_csv(self, path: str | Path) -> None:
         """Write one row per crossing under :attr:`CSV_HEADER`."""
-        with open(path, "w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow(self.CSV_HEADER)
-            w.writerows([repr(c.speed), c.direction, repr(c.frequency_hz), repr(c.growth_slope)]
-                        for c in self.crossings)
+        write_csv(path, self.CSV_HEADER,
+                  ([c.speed, c.direction, c.frequency_hz, c.growth_slope]
+                   for c in self.crossings))
 
     @property
     def critical_speed(self) -> float | None:

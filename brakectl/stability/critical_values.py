@@ -33,7 +33,6 @@ Examples
 
 from __future__ import annotations
 
-import csv
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -41,7 +40,7 @@ import numpy as np
 
 from brakectl.models.params import Params
 from brakectl.models.sweep import Sweep, check_name, depends_on_speed, sweep
-from brakectl.results import ResultSequence, count, describe_model
+from brakectl.results import ResultSequence, column, count, describe_model, write_csv
 from brakectl.stability.crossing_record import (
     Crossing,
     first_instability,
@@ -159,16 +158,18 @@ class CriticalValues(ResultSequence):
 
     @property
     def csv_header(self) -> tuple[str, ...]:
-        unit = "" if self.unit == "-" else "_" + self.unit.replace(" ", "_").replace("/", "_per_")
-        return (f"{self.name}{unit}", "direction", "frequency_hz", "growth_slope")
+        """Columns of :meth:`to_csv`: the value with its unit (``k_n_m``, ``friction``),
+        ``direction``, ``frequency_hz``, ``growth_slope_1_s_per_<unit>`` (``d Re(lambda) /
+        d value``; ``growth_slope_1_s`` for a dimensionless parameter)."""
+        per = "1/s" if self.unit == "-" else f"1/s per {self.unit}"
+        return (column(self.name, self.unit), "direction", "frequency_hz",
+                column("growth_slope", per))
 
     def to_csv(self, path: str | Path) -> None:
         """One row per crossing under :attr:`csv_header`."""
-        with open(path, "w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow(self.csv_header)
-            w.writerows([repr(c.value), c.direction, repr(c.frequency_hz), repr(c.growth_slope)]
-                        for c in self.crossings)
+        write_csv(path, self.csv_header,
+                  ([c.value, c.direction, c.frequency_hz, c.growth_slope]
+                   for c in self.crossings))
 
     def growth_rate(self, values) -> np.ndarray:
         """Largest real part of the poles (1/s) at each of ``values`` (the model's own

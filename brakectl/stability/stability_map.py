@@ -19,7 +19,6 @@ True
 
 from __future__ import annotations
 
-import csv
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -31,7 +30,7 @@ from brakectl.models.family import _CHUNK_BYTES, SpeedFamily, batched_eigvals, c
 from brakectl.models.params import Params
 from brakectl.models.state_family import StateFamily
 from brakectl.progress import progress as progress_bar
-from brakectl.results import describe_model
+from brakectl.results import column, describe_model, write_csv
 
 
 def _grid_axis(values, what: str) -> np.ndarray:
@@ -120,14 +119,13 @@ class StabilityMap:
         return plot_stability_map(self, ax=ax, boundary=boundary, **kwargs)
 
     def to_csv(self, path: str | Path) -> None:
-        """One row per grid point: ``<name>, speed_rad_s, growth_rate_1_s, frequency_hz``."""
-        with open(path, "w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow([self.name, "speed_rad_s", "growth_rate_1_s", "frequency_hz"])
-            for v, g_row, f_row in zip(self.values, self.growth_rate, self.frequency_hz,
-                                       strict=True):
-                for s, g, f in zip(self.speeds, g_row, f_row, strict=True):
-                    w.writerow([repr(float(v)), repr(float(s)), repr(float(g)), repr(float(f))])
+        """One row per grid point, values outer: ``<name>_<unit>`` (``mu``, ``k_n_m``),
+        ``speed_rad_s, growth_rate_1_s, frequency_hz``."""
+        write_csv(path, [column(self.name, self.unit), "speed_rad_s", "growth_rate_1_s",
+                         "frequency_hz"],
+                  ([v, s, g, f] for v, g_row, f_row in zip(self.values, self.growth_rate,
+                                                           self.frequency_hz, strict=True)
+                   for s, g, f in zip(self.speeds, g_row, f_row, strict=True)))
 
 
 def stability_map(model: Params | SpeedFamily | StateFamily, name: str, values, speeds, *,

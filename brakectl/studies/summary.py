@@ -26,14 +26,13 @@ Examples
 
 from __future__ import annotations
 
-import csv
 import math
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from brakectl.results import ResultSequence
+from brakectl.results import ResultSequence, write_csv
 
 
 def wilson_interval(k, n, confidence: float = 0.95) -> tuple[np.ndarray, np.ndarray]:
@@ -93,6 +92,9 @@ class Propensity:
     n_ok, n_failed : int
         Certified samples, and samples left out (status not ok).
     confidence : float
+    model : xarray.Dataset or None
+        The study that was summarised (its base model and scatter in its ``attrs``);
+        ``None`` for a propensity built by hand.
     """
 
     speeds: np.ndarray
@@ -103,6 +105,7 @@ class Propensity:
     n_ok: int
     n_failed: int
     confidence: float
+    model: object = None
 
     def __repr__(self) -> str:
         return (f"Propensity({len(self.speeds)} speeds {self.speeds[0]:g}..{self.speeds[-1]:g} "
@@ -151,12 +154,10 @@ class Propensity:
                          "speeds": self.peak_speeds.tolist()}}
 
     def to_csv(self, path: str | Path) -> None:
-        with open(path, "w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow(["speed_rad_s", "propensity", "lower", "upper", "squealing", "n_ok"])
-            for row in zip(self.speeds, self.fraction, self.lower, self.upper, self.squealing,
-                           strict=True):
-                w.writerow([*map(repr, map(float, row[:4])), int(row[4]), self.n_ok])
+        """One row per speed: ``speed_rad_s, propensity, lower, upper, squealing, n_ok``."""
+        write_csv(path, ["speed_rad_s", "propensity", "lower", "upper", "squealing", "n_ok"],
+                  ([*row, self.n_ok] for row in zip(self.speeds, self.fraction, self.lower,
+                                                    self.upper, self.squealing, strict=True)))
 
     def plot(self, ax=None, **kwargs):
         """Propensity over speed with its confidence band."""
@@ -190,7 +191,7 @@ def propensity(ds, confidence: float = 0.95) -> Propensity:
         raise ValueError("no sample of the study is certified (every status is not ok)")
     lo, hi = wilson_interval(k, n, confidence)
     return Propensity(np.asarray(ds["speed"].values, dtype=float), k / n, lo, hi, k, n,
-                      failed, confidence)
+                      failed, confidence, model=ds)
 
 
 @dataclass(frozen=True, eq=False)
@@ -210,6 +211,8 @@ class RankCorrelation(ResultSequence):
     critical_speed : ndarray
         Their critical speeds (rad/s; inf: stable throughout the range).
     units : dict of str
+    model : xarray.Dataset or None
+        The study that was summarised (``None`` when built by hand).
     """
 
     names: tuple[str, ...]
@@ -218,6 +221,7 @@ class RankCorrelation(ResultSequence):
     values: dict
     critical_speed: np.ndarray
     units: dict
+    model: object = None
 
     def __repr__(self) -> str:
         top = ", ".join(f"{n} {r:+.2f}" for n, r in zip(self.names, self.rho, strict=True))
@@ -236,11 +240,9 @@ class RankCorrelation(ResultSequence):
                                                 strict=True)]}
 
     def to_csv(self, path: str | Path) -> None:
-        with open(path, "w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow(["parameter", "spearman_rho", "p_value"])
-            for n, r, p in zip(self.names, self.rho, self.p_value, strict=True):
-                w.writerow([n, repr(float(r)), repr(float(p))])
+        """One row per parameter, strongest first: ``parameter, spearman_rho, p_value``."""
+        write_csv(path, ["parameter", "spearman_rho", "p_value"],
+                  zip(self.names, self.rho, self.p_value, strict=True))
 
     def plot(self, ax=None, **kwargs):
         """Tornado chart of the rank correlations."""
@@ -293,4 +295,4 @@ def rank_correlation(ds) -> RankCorrelation:
     order = np.argsort(-np.abs(rho), kind="stable")
     return RankCorrelation(tuple(names[i] for i in order), np.asarray(rho)[order],
                        np.asarray(p)[order], values, cs,
-                       {n: str(ds[n].attrs.get("units", "")) for n in names})
+                       {n: str(ds[n].attrs.get("units", "")) for n in names}, model=ds)

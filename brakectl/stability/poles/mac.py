@@ -18,12 +18,13 @@ Examples
 
 from __future__ import annotations
 
-import csv
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+
+from brakectl.results import write_csv
 
 
 def mac_matrix(a, b) -> np.ndarray:
@@ -76,6 +77,8 @@ class MacTable:
         ``lambda = 0``).
     speed_a, speed_b : float or None
         Disc speeds (rad/s) of :class:`~brakectl.Modes` inputs; ``None`` for arrays.
+    model : (model_a, model_b)
+        The models of the two sets (each ``None`` for shapes given as an array).
     """
 
     matrix: np.ndarray
@@ -85,6 +88,7 @@ class MacTable:
     damping_ratio_b: np.ndarray
     speed_a: float | None = None
     speed_b: float | None = None
+    model: tuple = (None, None)
     _pairs: tuple = field(default=None, init=False, repr=False)
 
     def __repr__(self) -> str:
@@ -133,14 +137,11 @@ class MacTable:
         frequency_b_hz, damping_ratio_b, mac, paired`` (``paired``: 1 for :attr:`pairs`);
         utf-8, ``\\n`` line ends, empty cells for missing labels."""
         paired = {(i, j) for i, j, _ in self.pairs}
-        with open(path, "w", newline="", encoding="utf-8") as fh:
-            w = csv.writer(fh, lineterminator="\n")
-            w.writerow(["mode_a", "frequency_a_hz", "damping_ratio_a", "mode_b",
-                        "frequency_b_hz", "damping_ratio_b", "mac", "paired"])
-            for i, j in np.ndindex(*self.matrix.shape):
-                w.writerow([i, _cell(self.frequency_hz_a[i]), _cell(self.damping_ratio_a[i]),
-                            j, _cell(self.frequency_hz_b[j]), _cell(self.damping_ratio_b[j]),
-                            repr(float(self.matrix[i, j])), int((i, j) in paired)])
+        write_csv(path, ["mode_a", "frequency_a_hz", "damping_ratio_a", "mode_b",
+                         "frequency_b_hz", "damping_ratio_b", "mac", "paired"],
+                  ([i, self.frequency_hz_a[i], self.damping_ratio_a[i], j,
+                    self.frequency_hz_b[j], self.damping_ratio_b[j], self.matrix[i, j],
+                    (i, j) in paired] for i, j in np.ndindex(*self.matrix.shape)))
 
     def plot(self, ax=None, **kwargs):
         """MAC matrix as a heat map; see :func:`brakectl.plot.mac.plot_mac`."""
@@ -153,22 +154,19 @@ def _num(x) -> float | None:
     return None if math.isnan(x) else float(x)
 
 
-def _cell(x) -> str:
-    return "" if math.isnan(x) else repr(float(x))
-
-
 def _shapes(modes, which: str):
-    """``(shapes as columns, frequencies, damping ratios, speed)`` of a :class:`Modes` or an
-    array of shapes."""
+    """``(shapes as columns, frequencies, damping ratios, speed, model)`` of a
+    :class:`Modes` or an array of shapes."""
     from brakectl.stability.poles.modes import Modes
 
     if isinstance(modes, Modes):
         if not len(modes):
             raise ValueError(f"the {which} set of modes is empty")
         return (np.column_stack([m.shape for m in modes]), modes.frequency_hz,
-                modes.damping_ratio, modes.speed)
+                modes.damping_ratio, modes.speed, modes.model)
     shapes = _columns(modes, which)
-    return shapes, np.full(shapes.shape[1], math.nan), np.full(shapes.shape[1], math.nan), None
+    nan = np.full(shapes.shape[1], math.nan)
+    return shapes, nan, nan.copy(), None, None
 
 
 def mac(modes_a, modes_b) -> MacTable:
@@ -190,7 +188,8 @@ def mac(modes_a, modes_b) -> MacTable:
     ValueError
         For shapes of different lengths, an empty set, a non-finite or a zero shape.
     """
-    a, fa, za, sa = _shapes(modes_a, "first")
-    b, fb, zb, sb = _shapes(modes_b, "second")
+    a, fa, za, sa, ma = _shapes(modes_a, "first")
+    b, fb, zb, sb, mb = _shapes(modes_b, "second")
     return MacTable(matrix=mac_matrix(a, b), frequency_hz_a=fa, frequency_hz_b=fb,
-                    damping_ratio_a=za, damping_ratio_b=zb, speed_a=sa, speed_b=sb)
+                    damping_ratio_a=za, damping_ratio_b=zb, speed_a=sa, speed_b=sb,
+                    model=(ma, mb))

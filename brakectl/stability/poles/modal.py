@@ -10,7 +10,6 @@ Examples
 
 from __future__ import annotations
 
-import csv
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -22,7 +21,7 @@ from brakectl.models.coupled import DOFS, coupled_matrices
 from brakectl.models.family import check_speed_limits
 from brakectl.models.mesh_stiffness import mesh_stiffness
 from brakectl.models.params import Params
-from brakectl.results import ResultSequence, describe_model
+from brakectl.results import ResultSequence, describe_model, write_csv
 
 
 class ModalTableRow(NamedTuple):
@@ -99,18 +98,12 @@ class ModalTable(ResultSequence):
 
     def to_csv(self, path: str | Path) -> None:
         """Write the table as CSV: columns mode, frequency_hz, damping_ratio, dominant_dof
-        and the energy share of each DOF."""
-        with open(path, "w", newline="", encoding="utf-8") as fh:
-            self._write_csv(fh)
-
-    def _write_csv(self, fh) -> None:
-        w = csv.writer(fh, lineterminator="\n")
-        w.writerow(["mode", "frequency_hz", "damping_ratio", "dominant_dof",
-                    *(f"share_{q}" for q in DOFS)])
-        for i, (f, z, d) in enumerate(zip(self.frequency_hz, self.damping_ratio,
-                                          self.dominant_dof, strict=True)):
-            w.writerow([i + 1, f"{f:.6g}", "" if math.isnan(z) else f"{z:.6g}", d,
-                        *(f"{s:.4f}" for s in self.energy_share[i])])
+        and the energy share of each DOF (``share_y1``, ...), every digit."""
+        write_csv(path, ["mode", "frequency_hz", "damping_ratio", "dominant_dof",
+                         *(f"share_{q}" for q in DOFS)],
+                  ([i + 1, f, z, d, *self.energy_share[i]]
+                   for i, (f, z, d) in enumerate(zip(self.frequency_hz, self.damping_ratio,
+                                                     self.dominant_dof, strict=True))))
 
     def plot(self, ax=None):
         """Bar chart of each mode's kinetic-energy share by DOF (see :mod:`brakectl.plot`)."""

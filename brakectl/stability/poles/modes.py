@@ -23,7 +23,6 @@ Examples
 
 from __future__ import annotations
 
-import csv
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -33,7 +32,7 @@ import numpy as np
 from brakectl.models.contract import as_family
 from brakectl.models.family import SpeedFamily, check_speed_limits
 from brakectl.models.params import Params
-from brakectl.results import ResultSequence, describe_model
+from brakectl.results import ResultSequence, describe_model, write_csv
 
 _SHARE = 0.05
 """A DOF takes part in a mode when it holds at least this share of it."""
@@ -144,15 +143,11 @@ class Modes(ResultSequence):
 
     def to_csv(self, path: str | Path) -> None:
         """One row per mode: frequency, damping ratio, growth rate, DOFs taking part."""
-        with open(path, "w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow(["mode", "frequency_hz", "damping_ratio", "growth_rate_1_s",
-                        "dominant_dof", "dofs"])
-            for i, m in enumerate(self.modes):
-                w.writerow([i + 1, repr(m.frequency_hz),
-                            "" if math.isnan(m.damping_ratio) else repr(m.damping_ratio),
-                            repr(m.growth_rate), m.dominant_dof,
-                            " ".join(f"{d}:{s:.3f}" for d, s in m.participating)])
+        write_csv(path, ["mode", "frequency_hz", "damping_ratio", "growth_rate_1_s",
+                         "dominant_dof", "dofs"],
+                  ([i + 1, m.frequency_hz, m.damping_ratio, m.growth_rate, m.dominant_dof,
+                    " ".join(f"{d}:{s:.3f}" for d, s in m.participating)]
+                   for i, m in enumerate(self.modes)))
 
     def plot(self, ax=None, **kwargs):
         """Growth rate against frequency of every mode; see :mod:`brakectl.plot.poles`."""

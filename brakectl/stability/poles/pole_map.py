@@ -20,7 +20,6 @@ True
 
 from __future__ import annotations
 
-import csv
 import functools
 import itertools
 from dataclasses import dataclass, field
@@ -33,7 +32,7 @@ from brakectl.models.contract import as_family
 from brakectl.models.family import SpeedFamily, check_speed_limits, one_blas_thread
 from brakectl.models.params import Params
 from brakectl.models.state_family import StateFamily
-from brakectl.results import describe_model
+from brakectl.results import describe_model, write_csv
 from brakectl.stability.poles.least_stable import least_stable_poles
 
 _MAX_ENUMERATED = 6  # up to this many poles, assignments are enumerated in one batch
@@ -290,13 +289,10 @@ class PoleMap:
 
     def to_csv(self, path: str | Path) -> None:
         """Write one row per (speed, branch): ``speed, branch, re, im, frequency_hz``."""
-        with open(path, "w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow(["speed_rad_s", "branch", "re_1_s", "im_rad_s", "frequency_hz"])
-            for s, row in zip(self.speeds, self.poles, strict=True):
-                for j, p in enumerate(row):
-                    w.writerow([repr(float(s)), j, repr(float(p.real)), repr(float(p.imag)),
-                                repr(float(p.imag) / (2 * np.pi))])
+        write_csv(path, ["speed_rad_s", "branch", "re_1_s", "im_rad_s", "frequency_hz"],
+                  ([s, j, p.real, p.imag, float(p.imag) / (2 * np.pi)]
+                   for s, row in zip(self.speeds, self.poles, strict=True)
+                   for j, p in enumerate(row)))
 
 
 def pole_map(model: Params | SpeedFamily | StateFamily, speeds, modes: int | None = None
