@@ -153,12 +153,13 @@ def test_to_csv_writes_and_returns_none(results, name, tmp_path):
         got = num("re_1_s") + 1j * num("im_rad_s")
         assert got.tolist() == r.poles.ravel().tolist()
     elif name == "modes":
-        freq = [m.frequency_hz for m in r]  # a table as printed: 6 significant digits
-        np.testing.assert_allclose(num("frequency_hz"), freq, rtol=5e-6, atol=0)
-    else:  # simulation: t, then the 16 states in state_labels order
-        assert rows[0][1:17] == list(r.state_labels)
-        assert num("t").tolist() == r.time.tolist()
-        assert num("q1").tolist() == r.state("q1").tolist()
+        freq = [m.frequency_hz for m in r]  # every digit (repr), as every other result
+        assert num("frequency_hz").tolist() == freq
+    else:  # simulation: time_s, then the 16 states in state_labels order, with their units
+        assert [h.rsplit("_", 1)[0] for h in rows[0][1:9]] == list(r.state_labels[:8])
+        assert rows[0][6] == "q1_rad" and rows[0][9] == "y1_dot_m_s"
+        assert num("time_s").tolist() == r.time.tolist()
+        assert num("q1_rad").tolist() == r.state("q1").tolist()
 
 
 def test_spectrum_and_mesh_stiffness_follow_the_convention(results, tmp_path):
@@ -185,7 +186,7 @@ def test_critical_speeds_csv_values(results, tmp_path):
     cs = results["critical"]
     cs.to_csv(tmp_path / "c.csv")
     rows = list(csv.reader((tmp_path / "c.csv").read_text().splitlines()))
-    assert rows[0] == ["speed_rad_s", "direction", "frequency_hz", "growth_slope"]
+    assert rows[0] == ["speed_rad_s", "direction", "frequency_hz", "growth_slope_1_s_per_rad_s"]
     assert [float(r[0]) for r in rows[1:]] == [c.speed for c in cs]  # repr: exact
 
 

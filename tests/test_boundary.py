@@ -179,7 +179,9 @@ def test_csv_parses_back_with_the_reference_at_every_value(boundaries, spec, tmp
     boundaries[key].to_csv(path)
     with open(path, newline="") as fh:
         rows = list(csv.reader(fh))
-    assert rows[0] == [name, "branch", "speed_rad_s", "direction", "frequency_hz", "status"]
+    # docs/results.md: the varied parameter with its unit (k in N/m: k_n_m)
+    assert rows[0] == [f"{name}_n_m", "branch", "speed_rad_s", "direction", "frequency_hz",
+                       "status"]
     by_value: dict[float, list[list[str]]] = {}
     for row in rows[1:]:
         assert len(row) == 6, row

@@ -234,7 +234,7 @@ def test_result_exports(paper_chart, tmp_path):
     path = tmp_path / "chart.csv"
     paper_chart.to_csv(path)
     rows = path.read_text().splitlines()
-    assert rows[0] == "curve,speed,mu,frequency_hz"
+    assert rows[0] == "curve,speed_rad_s,mu,frequency_hz"
     assert len(rows) == 1 + len(paper_chart.curves[0].x)
     assert "1 curve" in paper_chart.summary and "each on a traced curve" in paper_chart.summary
 
@@ -247,7 +247,7 @@ def test_cli_chart(tmp_path, capsys):
                  "--json", "--plot", str(png), "--csv", str(csv)]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["y"]["name"] == "mu" and len(out["curves"]) == 1
-    assert png.stat().st_size > 10_000 and csv.read_text().startswith("curve,speed,mu")
+    assert png.stat().st_size > 10_000 and csv.read_text().startswith("curve,speed_rad_s,mu")
     assert main(["chart", "--preset", "paper", "--x", "speed=1:100", "--y", "bogus=0:1"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "bogus" in err

@@ -172,7 +172,7 @@ def test_boundary_csv(capsys, spec, tmp_path):
     assert err.count("\n") == 1 and str(path) in err
     with open(path, newline="") as fh:
         rows = list(csv.reader(fh))
-    assert rows[0] == ["alpha_rad", "k", "branch", "speed_rad_s", "direction",
+    assert rows[0] == ["alpha_rad", "k_n_m", "branch", "speed_rad_s", "direction",
                        "frequency_hz", "status"]
     groups: dict[tuple[float, float], list[list[str]]] = {}
     for row in rows[1:]:

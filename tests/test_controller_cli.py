@@ -108,7 +108,7 @@ def test_simulate_with_a_controller(capsys, write_toml, tmp_path):
                              path, "--switch-on", 0.001, "--saturation", 1e-3, "--out", out])
     assert rc == 0
     rows = list(csv.reader(out.read_text().splitlines()))
-    assert rows[0][-2:] == ["M1", "M2"]
+    assert rows[0][-2:] == ["M1_n_m", "M2_n_m"]
     data = np.array(rows[1:], dtype=float)
     t, m = data[:, 0], data[:, -2:]
     assert not np.any(m[t < 0.001]) and np.all(np.abs(m) <= 1e-3)

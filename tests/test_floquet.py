@@ -640,7 +640,7 @@ def test_fig_floquet_smoke(tmp_path, monkeypatch):
     mod.main(quick=True)
     assert (tmp_path / "fig_floquet.png").stat().st_size > 10000
     rows = (tmp_path / "fig_floquet_speed.csv").read_text().splitlines()
-    assert rows[0] == "speed,max_exponent" and len(rows) == 301
+    assert rows[0] == "speed_rad_s,max_exponent_1_s" and len(rows) == 301
     brake = (tmp_path / "fig_floquet_brake.csv").read_text()
     alone = float(brake.split("critical_speed_alone,")[1].split()[0])
     assert alone == pytest.approx(6.658, abs=5e-4)  # the spec's reference value

@@ -136,7 +136,7 @@ def test_cli_simulate_writes_csv(tmp_path):
     out = tmp_path / "r.csv"
     assert main(["simulate", "--speed", "12", "--duration", "0.005", "--out", str(out)]) == 0
     header = out.read_text().splitlines()[0].split(",")
-    assert header[0] == "t" and header[-1] == "q3_dot" and len(header) == 17
+    assert header[0] == "time_s" and header[-1] == "q3_dot_rad_s" and len(header) == 17
 
 
 @pytest.mark.parametrize("argv, words", [

@@ -231,8 +231,12 @@ def test_csv_columns_and_values(paper, tmp_path):
     path = tmp_path / "r.csv"
     res.to_csv(path)
     rows = list(csv.reader(io.StringIO(path.read_text())))
-    dofs = ["y1", "y2", "theta_M", "theta_P", "theta_R", "q1", "q2", "q3"]
-    assert rows[0] == ["t", *dofs, *(f"{d}_dot" for d in dofs)]
+    # docs/results.md: time_s, the coordinates in m (y1, y2) or rad, velocities in m/s, rad/s
+    dofs = ["y1_m", "y2_m", "theta_M_rad", "theta_P_rad", "theta_R_rad", "q1_rad", "q2_rad",
+            "q3_rad"]
+    rates = ["y1_dot_m_s", "y2_dot_m_s", *(f"{d}_dot_rad_s" for d in
+                                           ("theta_M", "theta_P", "theta_R", "q1", "q2", "q3"))]
+    assert rows[0] == ["time_s", *dofs, *rates]
     assert len(rows) == res.time.size + 1
     assert float(rows[-1][6]) == res.states[5, -1] and float(rows[-1][-1]) == res.states[15, -1]
 

@@ -198,8 +198,6 @@ class StabilityChart:
                 f"{counts} unstable poles; {self.line_crossings} certified crossings on "
                 f"{count(sum(map(len, self.lines)), 'scan line')}, each on a traced curve")
 
-    CSV_HEADER = ("curve", "x", "y", "frequency_hz")
-
     def to_csv(self, path: str | Path) -> None:
         """One row per curve point: curve number, x, y, frequency (Hz); the header names
         the axes with their units (``curve,speed_rad_s,mu,frequency_hz``)."""
