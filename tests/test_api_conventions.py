@@ -418,10 +418,12 @@ def test_cli_report_refuses_a_missing_parent(capsys, tmp_path):
 
 
 def test_report_parameter_table_says_derived_or_set():
-    from brakectl.report.build import ReportSettings, section_parameters
+    from brakectl.report.build import ReportSettings
+    from brakectl.report.inputs import ReportInputs
+    from brakectl.report.sections.brake import section_parameters
 
     p = brakectl.preset("paper").with_value("C_y2", 1200.0).with_value("k_y1", 4e8)
-    table = next(b for b in section_parameters(p, ReportSettings.quick(), {}).blocks
+    table = next(b for b in section_parameters(ReportInputs(p, ReportSettings.quick())).blocks
                  if hasattr(b, "rows"))
     rows = {r[0]: r for r in table.rows}
     assert rows["gear.C_y2"][1] == "1200" and rows["gear.C_y2"][4] == "set by the user"

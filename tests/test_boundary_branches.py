@@ -176,10 +176,12 @@ def test_report_compares_the_boundary_with_the_map_like_with_like():
     """The report's line: the crossings that change the model's stability lie on the map's
     zero contour within the map's speed step (the old line compared every crossing, also the
     961 Hz mode's inside the unstable region, and claimed 66.8 %)."""
-    from brakectl.report.build import ReportSettings, section_stability_map
+    from brakectl.report.build import ReportSettings
+    from brakectl.report.inputs import ReportInputs
+    from brakectl.report.sections.family import section_stability_map
 
     settings = ReportSettings(speed_range=(1.0, 30.0))
-    sec = section_stability_map(family(), settings, {})
+    sec = section_stability_map(ReportInputs(family(), settings))
     (text,) = [b.text for b in sec.blocks if "certified stability boundary" in getattr(
         b, "text", "")]
     m = re.search(r"within ([\d.]+) % of the speed \(the map's speed step is ([\d.]+) %\)",

@@ -196,7 +196,9 @@ def test_modes_with_gear_values_set_together(capsys, paper):
 
 def test_report_marks_set_values_set_by_the_user(capsys, monkeypatch, tmp_path):
     import brakectl.report.build as build
-    from brakectl.report.build import ReportSettings, section_parameters
+    from brakectl.report.build import ReportSettings
+    from brakectl.report.inputs import ReportInputs
+    from brakectl.report.sections import brake, family
 
     seen = {}
 
@@ -210,8 +212,8 @@ def test_report_marks_set_values_set_by_the_user(capsys, monkeypatch, tmp_path):
     assert rc == 0, err
     assert seen["params"] == brakectl.preset("paper").with_value("k", 7e6)
     assert seen["source"] == "preset paper, with --set mu=0.3 k=7e6"
-    ctx = {"set_by_user": seen["set_by_user"]}
-    rows = section_parameters(seen["params"], ReportSettings.quick(), ctx).blocks[1].rows
+    inputs = ReportInputs(seen["params"], ReportSettings.quick(), seen["set_by_user"])
+    rows = brake.section_parameters(inputs).blocks[1].rows
     origin = {r[0]: r[4] for r in rows}
     # mu = 0.3 is the paper's value, but the user set it: so the report says
     assert origin["brake.mu"] == origin["brake.k"] == "set by the user"
@@ -222,8 +224,8 @@ def test_report_marks_set_values_set_by_the_user(capsys, monkeypatch, tmp_path):
                                "--set", "friction=0.5"])
     assert rc == 0, err
     assert seen["params"].value("friction") == 0.5
-    ctx = {"set_by_user": seen["set_by_user"]}
-    table = section_parameters(seen["params"], ReportSettings.quick(), ctx).blocks[2]
+    inputs = ReportInputs(seen["params"], ReportSettings.quick(), seen["set_by_user"])
+    table = family.section_parameters(inputs).blocks[2]
     assert {r[0]: (r[1], r[3]) for r in table.rows} == {
         "friction": ("0.5", "set by the user"), "damping": ("1", "model file")}
 

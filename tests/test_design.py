@@ -500,9 +500,11 @@ def test_cli_bad_input_one_line(capsys, argv, match):
 
 
 def test_report_section_ranks_by_exact_elasticity():
-    from brakectl.report.build import ReportSettings, section_sensitivity
+    from brakectl.report.build import ReportSettings
+    from brakectl.report.inputs import ReportInputs
+    from brakectl.report.sections.brake import section_sensitivity
 
-    sec = section_sensitivity(brakectl.preset("paper"), ReportSettings.quick(), {})
+    sec = section_sensitivity(ReportInputs(brakectl.preset("paper"), ReportSettings.quick()))
     table = [b for b in sec.blocks if hasattr(b, "rows")][0]
     speed = reference_crossings(TABLE1, "four_contact", 0.01, 1e4)[0].speed
     exact = {k: abs(TABLE1[k] * _central(TABLE1, k) / speed) for k in ("I_D1", "mu", "k")}

@@ -194,11 +194,13 @@ def test_plots_mark_the_lower_end_first(result, model_file):
 
 
 def test_report_table_says_the_lower_end_first(model_file):
-    from brakectl.report.build import ReportSettings, section_critical_speeds
+    from brakectl.report.build import ReportSettings
     from brakectl.report.document import Table
+    from brakectl.report.inputs import ReportInputs
+    from brakectl.report.sections.family import section_critical_speeds
 
     fam = brakectl.load_model(model_file)
-    section = section_critical_speeds(fam, ReportSettings.quick(), {})
+    section = section_critical_speeds(ReportInputs(fam, ReportSettings.quick()))
     (table,) = [b for b in section.blocks if isinstance(b, Table)]
     first = table.rows[0]
     assert first[0] == f"{ReportSettings.quick().speed_range[0]:.10g}"
@@ -216,17 +218,13 @@ def test_worst_case_json_gives_the_unstable_poles(model_file, capsys):
 
 
 def test_report_sensitivity_does_not_call_a_crossing_above_the_critical_speed(model_file):
-    from brakectl.report.build import (
-        ReportSettings,
-        section_critical_speeds,
-        section_sensitivity,
-    )
+    from brakectl.report.build import ReportSettings
     from brakectl.report.document import Paragraph
+    from brakectl.report.inputs import ReportInputs
+    from brakectl.report.sections.family import section_sensitivity
 
-    fam = brakectl.load_model(model_file)
-    settings, ctx = ReportSettings.quick(), {}
-    section_critical_speeds(fam, settings, ctx)
-    text = " ".join(b.text for b in section_sensitivity(fam, settings, ctx).blocks
+    inputs = ReportInputs(brakectl.load_model(model_file), ReportSettings.quick())
+    text = " ".join(b.text for b in section_sensitivity(inputs).blocks
                     if isinstance(b, Paragraph))
     assert "unstable at the range's lower end" in text and "no derivative" in text
 

@@ -10,7 +10,8 @@ from pypdf import PdfReader
 
 import brakectl
 from brakectl import cli
-from brakectl.report.build import SECTIONS, ReportSettings, build_report
+from brakectl.report.build import ReportSettings, build_report
+from brakectl.report.sections.brake import SECTIONS
 
 TITLES = ["Parameters", "Critical speeds per phase angle", "Root locus over speed",
           "Stability map (speed x friction)", "Stability boundaries",
@@ -146,8 +147,8 @@ def test_failed_build_leaves_no_report(tmp_path, monkeypatch):
     def boom(doc):
         raise RuntimeError("disk full")
 
-    monkeypatch.setattr("brakectl.report.build.to_pdf", boom)
-    monkeypatch.setattr("brakectl.report.build.SECTIONS", SECTIONS[:1])
+    monkeypatch.setattr("brakectl.report.folder.to_pdf", boom)
+    monkeypatch.setattr("brakectl.report.sections.brake.SECTIONS", SECTIONS[:1])
     with pytest.raises(RuntimeError, match="disk full"):
         build_report(brakectl.preset("paper"), tmp_path / "report")
     assert [p.name for p in tmp_path.iterdir()] == ["report"]
@@ -156,7 +157,7 @@ def test_failed_build_leaves_no_report(tmp_path, monkeypatch):
 
 
 def test_cli_writes_report(tmp_path, monkeypatch, capsys):
-    monkeypatch.setattr("brakectl.report.build.SECTIONS", SECTIONS[:2])
+    monkeypatch.setattr("brakectl.report.sections.brake.SECTIONS", SECTIONS[:2])
     out = tmp_path / "r"
     assert cli.main(["report", "--preset", "paper", "--out", str(out), "--quick"]) == 0
     assert sorted(p.name for p in out.iterdir()) == ["report.html", "report.pdf"]

@@ -19,28 +19,30 @@ from reference_crossings import reference_crossings, unstable_count
 from test_modal import qz_modes
 
 import brakectl
-from brakectl.report.build import (
-    ReportSettings,
+from brakectl.report.build import ReportSettings
+from brakectl.report.comparison import paper_comparison
+from brakectl.report.document import Paragraph, Table
+from brakectl.report.inputs import ReportInputs
+from brakectl.report.sections.brake import (
     section_comparison,
     section_critical_speeds,
     section_modal_table,
     section_parameters,
     section_stability_map,
 )
-from brakectl.report.comparison import paper_comparison
-from brakectl.report.document import Paragraph, Table
 
 ALPHAS = (math.pi / 6, math.pi / 4, math.pi / 3, math.pi / 2)
 
 
 @pytest.fixture(scope="module")
 def full():
-    """The five sections at the default settings, computed once in order (shared context)."""
-    params, settings, ctx = brakectl.preset("paper"), ReportSettings(), {}
-    out = {fn.__name__: fn(params, settings, ctx) for fn in (
+    """The five sections at the default settings, computed once (shared inputs)."""
+    params, settings = brakectl.preset("paper"), ReportSettings()
+    inputs = ReportInputs(params, settings)
+    out = {fn.__name__: fn(inputs) for fn in (
         section_parameters, section_critical_speeds, section_stability_map,
         section_modal_table, section_comparison)}
-    return params, settings, ctx, out
+    return params, settings, inputs, out
 
 
 def _table(section) -> Table:
@@ -96,7 +98,7 @@ def test_critical_speed_rows_equal_the_reference_for_each_alpha(full, spec):
 
 
 def test_modal_section_at_half_the_critical_speed_equals_qz(full, spec):
-    params, _, ctx, out = full
+    params, _, _, out = full
     (first,) = reference_crossings(spec.TABLE1, "four_contact", 0.01, 1e4)
     speed = 0.5 * first.speed  # the lower operating point of the default settings
     assert f"disc speed {speed:.4g} rad/s" in _text(out["section_modal_table"])
@@ -117,9 +119,9 @@ def test_stability_map_section_states_a_boundary_within_the_map_resolution(full)
 
 
 def test_comparison_section_shows_every_claim_with_the_modal_frequencies(full):
-    params, settings, ctx, out = full
+    params, settings, inputs, out = full
     rows = _table(out["section_comparison"]).rows
-    expected = paper_comparison(params, settings.speed_range, ctx["modal_frequencies_hz"])
+    expected = paper_comparison(params, settings.speed_range, inputs.modal.frequency_hz)
     assert rows == tuple((r.source, r.claim, r.model, r.verdict) for r in expected)
     assert [r[0] for r in rows] == ["Fig. 7, 11", "Fig. 7", "Fig. 8", "Fig. 9", "Fig. 10",
                                     "Table 4"]

@@ -25,7 +25,9 @@ import numpy as np
 import pytest
 
 import brakectl
-from brakectl.report.build import ReportSettings, section_parameters
+from brakectl.report.build import ReportSettings
+from brakectl.report.inputs import ReportInputs
+from brakectl.report.sections.brake import section_parameters
 
 SINGLE_SPEED = {
     "brake_matrices": lambda p, s: brakectl.brake_matrices(p, s),
@@ -67,7 +69,7 @@ def test_brake_system_at_the_speed_limits_is_finite():
 
 
 def _table_rows(params):
-    section = section_parameters(params, ReportSettings.quick(), {})
+    section = section_parameters(ReportInputs(params, ReportSettings.quick()))
     table = next(b for b in section.blocks if hasattr(b, "rows"))
     text = next(b for b in section.blocks if not hasattr(b, "rows")).text
     return {r[0]: r for r in table.rows}, text

@@ -8,7 +8,7 @@ import json
 import pytest
 
 from brakectl import cli
-from brakectl.report.build import SECTIONS
+from brakectl.report.sections.brake import SECTIONS
 
 BAD_FILES = {
     "malformed": ('model = "four_contact"\n[brake\nk = 1\n', "not valid TOML"),
@@ -61,7 +61,7 @@ def test_bad_parameter_file(tmp_path, capsys, command, case):
 
 @pytest.fixture
 def small_report(monkeypatch):
-    monkeypatch.setattr("brakectl.report.build.SECTIONS", SECTIONS[:2])
+    monkeypatch.setattr("brakectl.report.sections.brake.SECTIONS", SECTIONS[:2])
 
 
 def test_report_into_a_folder_with_other_files_keeps_them(tmp_path, capsys, small_report):
