@@ -100,8 +100,8 @@ def one_blas_thread():
 
     The libraries are found once per process (a cached ``ThreadpoolController``; numpy's and
     scipy's BLAS are loaded before it looks): ``threadpool_limits`` rescans every loaded
-    library on each call, 0.9 ms, which was half the time of a 2-DOF ``critical_speeds``
-    (three calls per result; analyses/README.md, "Fixed cost of a small model").
+    library on each call, a cost of the order of a whole 2-DOF ``critical_speeds`` (three
+    calls per result; analyses/README.md, "Fixed cost of a small model").
     """
     global _BLAS_CONTROLLER
     if _BLAS_CONTROLLER is None:
@@ -120,8 +120,8 @@ def batched_eigvals(A: np.ndarray) -> np.ndarray:
     are identical. Small stacks (< about 500 4x4 matrices per CPU) stay in one call, and
     below :data:`_MIN_EIG_WORK` BLAS is left alone (it does not thread such small work).
     Otherwise BLAS runs with one thread: the parallelism is over the stack, and OpenBLAS's
-    own threads on top of it made 40 eigenproblems of size 200 take 44 s instead of a
-    few on this shared 2-core machine (load 11).
+    own threads on top of it slow a loaded machine down many times
+    (analyses/README.md, "Timings behind choices in the code").
     """
     A = np.asarray(A)
     size = A.shape[-1] if A.ndim else 0

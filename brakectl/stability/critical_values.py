@@ -239,8 +239,9 @@ def critical_values(model, name: str, value_range, *, speed: float | None = None
 def _blas_for(model):
     """One BLAS thread for a model larger than a few states (its eigen-decompositions and
     solves of size 2n are too small for threads to pay; on a loaded machine OpenBLAS's
-    waiting threads made the two end eigenvalue problems of disk_brake100 0.7 s instead of
-    0.04 s), nothing for a small one (the limit itself costs a fraction of a millisecond)."""
+    waiting threads make the two end eigenvalue problems of disk_brake100 many times slower:
+    analyses/README.md, "Timings behind choices in the code"), nothing for a small one (the
+    limit itself costs a fraction of a millisecond)."""
     import contextlib
 
     from brakectl.models.contract import as_family

@@ -57,10 +57,10 @@ _MX_MAX_ITER = 20
 SX_MAX_N = 16
 """Up to this size the rootfinder is built on scalar (SX) symbols, which solve fastest;
 above it on matrix (MX) symbols: SX needs ``6 n^2`` scalar symbols and its graph takes
-seconds to build at n = 100 (8 s), the MX graph is a handful of matrix nodes (0.1 s at
-n = 100, 1.5 s at n = 400, most of it the Jacobian's sparsity). Same equations either way.
-The MX rootfinder factors its dense Jacobian with LAPACK LU (``csparse`` took 24 s per solve
-at n = 400, LU 4 s at load 12; the removed numpy Newton took 1.8 s there)."""
+seconds to build at n = 100, the MX graph is a handful of matrix nodes (built in a fraction
+of that, most of it the Jacobian's sparsity). Same equations either way.
+The MX rootfinder factors its dense Jacobian with LAPACK LU, several times faster than
+``csparse`` at n = 400 (analyses/README.md, "Timings behind choices in the code")."""
 
 
 def crossing_equations(x, mats, c, scale, imag=None):

@@ -668,8 +668,9 @@ def scan_crossings(family: SpeedFamily | StateFamily, lo: float, hi: float
     :mod:`brakectl.stability.engines.divergence`, and the unstable counts at the ends.
 
     The scan runs with one BLAS thread: its matrices (2n = 200 for a 100-DOF model) are too
-    small for threads to pay, and on a loaded machine OpenBLAS's waiting threads made the
-    ``disk_brake100`` scan 48 s instead of 0.9 s (2 cores, load 10).
+    small for threads to pay, and on a loaded machine OpenBLAS's waiting threads make the
+    ``disk_brake100`` scan tens of times slower (analyses/README.md, "Timings behind
+    choices in the code").
     """
     from brakectl.models.family import one_blas_thread
     from brakectl.stability.engines.crossing import is_complex, solve_crossing

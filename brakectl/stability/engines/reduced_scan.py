@@ -187,7 +187,8 @@ class _Full:
         T = scipy.sparse.linalg.LinearOperator((2 * n, 2 * n), matvec=op, dtype=complex)
         k = min(k, 2 * n - 2)
         # three Lanczos vectors per pole: fewer restarts where the poles beyond the k-th
-        # cluster (a 602-DOF model: 0.2 s instead of 0.35 s per call)
+        # cluster (faster on a 602-DOF model: analyses/README.md, "Timings behind choices
+        # in the code")
         try:
             mu = scipy.sparse.linalg.eigs(T, k=k, ncv=min(3 * k, 2 * n), which="LM",
                                           v0=np.ones(2 * n, complex), return_eigenvectors=False)
