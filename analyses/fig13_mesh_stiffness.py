@@ -5,7 +5,7 @@ first), k_min = 1e8 N/m (one pair, share 0.4), mean 1.6e8 N/m. Shown at the two 
 points of Figs. 14-16 (4 and 12 rad/s disc speed), three mesh periods each.
 
 Writes ``analyses/out/fig13_mesh_stiffness.png`` and ``fig13_mesh_stiffness.csv``
-(t, k at each speed on a common relative grid: columns speed, t_s, k_N_per_m).
+(t, k at each speed on a common relative grid: columns speed_rad_s, time_s, k_n_m).
 """
 
 from __future__ import annotations
@@ -40,7 +40,7 @@ def main() -> None:
         plot.save(fig, str(OUT / "fig13_mesh_stiffness"))
     with open(OUT / "fig13_mesh_stiffness.csv", "w", newline="", encoding="utf-8") as fh:
         w = csv.writer(fh)
-        w.writerow(["speed_rad_s", "t_s", "k_N_per_m"])
+        w.writerow(["speed_rad_s", "time_s", "k_n_m"])
         w.writerows(rows)
 
 

@@ -92,7 +92,8 @@ def main(out: Path = OUT, speed_range=SPEED_RANGE, n_speeds: int = N_SPEEDS,
                             repr(float(p.real))])
     with open(out / "fig_disk_brake100_crossings.csv", "w", newline="", encoding="utf-8") as fh:
         w = csv.writer(fh)
-        w.writerow(["speed_rad_s", "direction", "frequency_hz", "growth_slope"])
+        w.writerow(["speed_rad_s", "direction", "frequency_hz",
+                    "growth_slope_1_s_per_rad_s"])
         for c in cs.crossings if cs is not None else ():
             w.writerow([repr(c.speed), c.direction, repr(c.frequency_hz), repr(c.growth_slope)])
     sm.to_csv(out / "fig_disk_brake100_map.csv")

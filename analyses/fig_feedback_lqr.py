@@ -87,7 +87,7 @@ def main(out: Path = OUT) -> dict:
              "scheduled": _stack(parts)}
     with open(out / "fig_feedback_lqr_performance.csv", "w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow(["design", "speed_rad_s", "actuator", "rms_moment_N_m", "disk_margin"])
+        w.writerow(["design", "speed_rad_s", "actuator", "rms_moment_n_m", "disk_margin"])
         for name, perf in perfs.items():
             for k, s in enumerate(perf.speeds):
                 for i, a in enumerate(perf.actuators):

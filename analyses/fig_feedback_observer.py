@@ -78,7 +78,7 @@ def main(out: Path = OUT) -> dict:
              "observer, fixed": brakectl.loop_performance(fixed, PERF_SPEEDS, intensity=W)}
     with open(out / "fig_feedback_observer_performance.csv", "w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow(["design", "speed_rad_s", "actuator", "stable", "rms_moment_N_m",
+        w.writerow(["design", "speed_rad_s", "actuator", "stable", "rms_moment_n_m",
                     "disk_margin"])
         for name, perf in perfs.items():
             for k, s in enumerate(perf.speeds):

@@ -54,8 +54,8 @@ def main(out: Path = OUT) -> dict:
     t = runs["unlimited"].time
     with open(out / "fig_feedback_quieting.csv", "w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow(["t_s", *(f"{col}_{name.replace(' ', '_')}" for name in runs
-                             for col in ("q1_rad", "M1_N_m"))])
+        w.writerow(["time_s", *(f"{col}_{name.replace(' ', '_')}" for name in runs
+                             for col in ("q1_rad", "M1_n_m"))])
         cols = [t]
         for run in runs.values():
             cols += [run.response.state("q1"), run.moments[:, 0]]

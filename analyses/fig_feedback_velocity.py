@@ -79,8 +79,8 @@ def main(out: Path = OUT) -> dict:
     rows.sort()
     with open(out / "fig_feedback_velocity_patterns.csv", "w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow(["theta_deg", "g1_N_m_s", "g2_N_m_s", "norm_N_m_s", "limiting_speed_rad_s",
-                    "kind", "certified"])
+        w.writerow(["theta_deg", "g1_n_m_s_rad", "g2_n_m_s_rad", "norm_n_m_s_rad",
+                    "limiting_speed_rad_s", "kind", "certified"])
         w.writerows(rows)
 
     design = brakectl.closed_loop(params, 1.01 * uniform.scale * np.eye(2), sensors=RATES)

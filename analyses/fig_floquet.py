@@ -58,8 +58,8 @@ def main(quick: bool = False) -> None:
 
     with open(OUT / "fig_floquet_tongues.csv", "w", encoding="utf-8", newline="") as fh:
         w = csv.writer(fh, lineterminator="\n")
-        w.writerow(["chart", "value", "speed_lo", "speed_hi", "peak_speed", "peak_exponent",
-                    "label", "ratio"])
+        w.writerow(["chart", "value", "speed_lo_rad_s", "speed_hi_rad_s", "peak_speed_rad_s",
+                    "peak_exponent_1_s", "label", "ratio"])
         for name, ch in (("speed", chart), *maps.items()):
             for t in ch:
                 w.writerow([name, "" if t.value is None else repr(t.value), repr(t.speed_lo),
@@ -71,7 +71,7 @@ def main(quick: bool = False) -> None:
               f"at {t.peak_speed:9.3f}  {t.label:>16}  (ratio {t.ratio:.4f})")
     with open(OUT / "fig_floquet_brake.csv", "w", encoding="utf-8", newline="") as fh:
         w = csv.writer(fh, lineterminator="\n")
-        w.writerow(["speed", "tilt_floquet_exponent", "brake_alone_growth"])
+        w.writerow(["speed_rad_s", "tilt_floquet_exponent_1_s", "brake_alone_growth_1_s"])
         w.writerows([repr(float(s)), repr(float(a)), repr(float(b))] for s, a, b in
                     zip(shift.speeds, shift.coupled_growth, shift.alone_growth, strict=True))
         w.writerow([])
