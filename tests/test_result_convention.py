@@ -230,6 +230,17 @@ def test_cli_boundary_csv_goes_through_the_one_writer(recorded, tmp_path, capsys
     assert {float(r[0]) for r in rows[1:]} == {math.radians(30), math.radians(45)}
 
 
+def test_signal_units():
+    # docs/model.md: y1, y2 are bearing displacements (m), the rest rotations (rad); the
+    # spectrum of y1_dot was once labelled rad/s
+    from brakectl.dynamics.simulation import signal_unit
+
+    assert [signal_unit(n) for n in ("y1", "y2_dot", "q1", "theta_M_dot", "disc_speed",
+                                     "mesh_force")] == ["m", "m/s", "rad", "rad/s", "rad/s", "N"]
+    sp, _ = _example("Spectrum")
+    assert sp.unit == "m/s"
+
+
 @pytest.mark.parametrize(("quantity", "unit", "name"), [
     ("time", "s", "time_s"), ("speed", "rad/s", "speed_rad_s"),
     ("growth_rate", "1/s", "growth_rate_1_s"), ("frequency", "Hz", "frequency_hz"),

@@ -10,11 +10,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
+from typing import TYPE_CHECKING
 
 from brakectl.models.family import SpeedFamily
 from brakectl.models.params import Params
 from brakectl.report.comparison import ALPHAS
 from brakectl.stability.critical_speed import CriticalSpeeds, critical_speeds
+
+if TYPE_CHECKING:
+    from brakectl.report.build import ReportSettings
 
 
 @dataclass(frozen=True, eq=False)
@@ -30,7 +34,7 @@ class ReportInputs:
     """
 
     model: Params | SpeedFamily
-    settings: object
+    settings: ReportSettings
     set_by_user: tuple[str, ...] = ()
 
     @property
