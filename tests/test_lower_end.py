@@ -239,7 +239,7 @@ def test_boundary_csv_gives_the_lower_end_where_nothing_crosses(model_file):
         assert reference_unstable(LO, friction=v) == reference_unstable(hi, friction=v) == 2
     bd = brakectl.stability_boundary(brakectl.load_model(model_file), "friction", [0.5, 1.0],
                                      (LO, hi))
-    rows = list(bd.rows())
-    assert [r[0] for r in rows] == ["0.5", "1.0"]
+    rows = list(bd.rows())  # the values the CSV writer gets (it writes floats by repr)
+    assert [r[0] for r in rows] == [0.5, 1.0]
     for r in rows:
-        assert r[2] == repr(LO) and r[5].startswith(_lower_end(2, LO) + "; no crossing in ")
+        assert r[2] == LO and r[5].startswith(_lower_end(2, LO) + "; no crossing in ")

@@ -233,8 +233,10 @@ def test_report_of_a_sparse_and_a_mixed_model_says_what_the_dense_one_says(model
     these results), but for the storage column of the model's table."""
     from brakectl.report import build
     from brakectl.report.document import Table
+    from brakectl.report.sections import brake, common, family
 
-    monkeypatch.setattr(build, "_figure", lambda draw, width, height, caption: None)
+    for module in (brake, common, family):  # every section module that draws
+        monkeypatch.setattr(module, "figure", lambda draw, width, height, caption: None)
     settings = build.ReportSettings(speed_range=RANGE, locus_speeds=(0.5, 50.0, 12),
                                     map_speeds=(1.0, 30.0, 8), map_mu=(0.05, 0.8, 5),
                                     boundary_points=3)
