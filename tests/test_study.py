@@ -699,6 +699,7 @@ def test_report_refuses_a_study_of_another_model(serial, tmp_path, write_toml, c
     before it was kept) is accepted with a one-line warning."""
     from brakectl.models.paramfile import save_params
     from brakectl.report import build
+    from brakectl.report.sections import brake
     from brakectl.report.study import UncheckedStudyWarning, check_study_model
 
     scatter = scatter_from_dict({"sampling": {"n": 4, "seed": 2}, "scatter": {
@@ -709,7 +710,7 @@ def test_report_refuses_a_study_of_another_model(serial, tmp_path, write_toml, c
     save_params(brakectl.preset("paper").with_value("mu", 0.31), other)
     same = tmp_path / "same.toml"
     save_params(brakectl.preset("paper"), same)
-    monkeypatch.setattr(build, "SECTIONS", ())  # the study section alone: a fast report
+    monkeypatch.setattr(brake, "SECTIONS", ())  # the study section alone: a fast report
     code = cli.main(["report", "--quick", "--params", str(other), "--study", str(out),
                      "--out", str(tmp_path / "r")])
     err = capsys.readouterr().err
