@@ -506,7 +506,8 @@ def test_cli_model_file_csv_plot_and_exit_statuses(capsys, tmp_path, toy_file):
     rows = csv_path.read_text().splitlines()
     api = brakectl.critical_values(brakectl.load_model(toy_file), "friction", (0.0, 3.0),
                                    speed=20.0)
-    assert rows[0] == "friction,direction,frequency_hz,growth_slope_1_s" and len(rows) == 1 + len(api)
+    assert rows[0] == "friction,direction,frequency_hz,growth_slope_1_s"
+    assert len(rows) == 1 + len(api)
     assert [float(r.split(",")[0]) for r in rows[1:]] == [c.value for c in api]
     for argv, status, text in (
             (["--vary", "mu=0:1"], 2, "depends on the disc speed"),

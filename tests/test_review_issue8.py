@@ -162,7 +162,8 @@ def test_simulate_out_dash_writes_the_csv_to_stdout(capsys, tmp_path, monkeypatc
     assert main([*argv, "--out", "file.csv"]) == 0
     capsys.readouterr()
     assert out == (tmp_path / "file.csv").read_text()
-    assert out.startswith("time_s,y1_m,y2_m,") and len(out.splitlines()) == 41 + 1  # 0..2 ms at 20 kHz
+    assert out.startswith("time_s,y1_m,y2_m,")
+    assert len(out.splitlines()) == 41 + 1  # 0..2 ms at 20 kHz
     assert err == "wrote stdout (41 samples, 0.002 s)\n"
     assert not (tmp_path / "-").exists()
 
