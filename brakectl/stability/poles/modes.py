@@ -23,7 +23,6 @@ Examples
 
 from __future__ import annotations
 
-import csv
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -33,7 +32,7 @@ import numpy as np
 from brakectl.models.contract import as_family
 from brakectl.models.family import SpeedFamily, check_speed_limits
 from brakectl.models.params import Params
-from brakectl.results import ResultSequence, describe_model
+from brakectl.results import ResultSequence, describe_model, write_csv
 
 _SHARE = 0.05
 """A DOF takes part in a mode when it holds at least this share of it."""
@@ -143,16 +142,17 @@ class Modes(ResultSequence):
         return {"speed": self.speed, "modes": [m.to_dict() for m in self.modes]}
 
     def to_csv(self, path: str | Path) -> None:
-        """One row per mode: frequency, damping ratio, growth rate, DOFs taking part."""
-        with open(path, "w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow(["mode", "frequency_hz", "damping_ratio", "growth_rate_1_s",
-                        "dominant_dof", "dofs"])
-            for i, m in enumerate(self.modes):
-                w.writerow([i + 1, repr(m.frequency_hz),
-                            "" if math.isnan(m.damping_ratio) else repr(m.damping_ratio),
-                            repr(m.growth_rate), m.dominant_dof,
-                            " ".join(f"{d}:{s:.3f}" for d, s in m.participating)])
+        """One row per mode: frequency, damping ratio, growth rate, DOFs taking part
+        (``dof:share``), then the mode shape: ``shape_<dof>_re``, ``shape_<dof>_im`` for each
+        DOF (the displacement part of the eigenvector, unit length, largest entry real)."""
+        dofs = self.modes[0].dofs if self.modes else ()
+        write_csv(path, ["mode", "frequency_hz", "damping_ratio", "growth_rate_1_s",
+                         "dominant_dof", "dofs",
+                         *(f"shape_{d}_{part}" for d in dofs for part in ("re", "im"))],
+                  ([i + 1, m.frequency_hz, m.damping_ratio, m.growth_rate, m.dominant_dof,
+                    " ".join(f"{d}:{s:.3f}" for d, s in m.participating),
+                    *(float(x) for z in m.shape for x in (z.real, z.imag))]
+                   for i, m in enumerate(self.modes)))
 
     def plot(self, ax=None, **kwargs):
         """Growth rate against frequency of every mode; see :mod:`brakectl.plot.poles`."""
