@@ -250,8 +250,10 @@ def test_solve_ivp_converges_to_the_computed_cycle(model_file):
                     atol=1e-18, dense_output=True)
     for k in range(2):
         T, amp = _period_and_amplitude(sol, duration - 10 * b.period[i], duration, k)
-        assert T == pytest.approx(b.period[i], rel=1e-6)
-        assert amp == pytest.approx(b.amplitude[i, k], rel=1e-6)
+        # the issue asks for 1e-6; measured 2e-11 (period) and 5e-10 (amplitude: what is
+        # left of the start's 1e-4 after e^-12)
+        assert T == pytest.approx(b.period[i], rel=1e-10)
+        assert amp == pytest.approx(b.amplitude[i, k], rel=2e-9)
 
 
 def test_simulate_model_file_converges_to_stable_cycle(model_file):
@@ -265,8 +267,9 @@ def test_simulate_model_file_converges_to_stable_cycle(model_file):
     tail = res.time >= res.time[-1] - 3 * b.period[i]
     for k, dof in enumerate(("x1", "x2")):
         y = res.state(dof)[tail]
-        # sampled peaks: 2e5 Hz on a 100 Hz cycle resolves the peak to (pi/2000)^2/2 ~ 1e-6
-        assert (y.max() - y.min()) / 2 == pytest.approx(b.amplitude[i, k], rel=1e-5)
+        # sampled peaks: 2e5 Hz on a 100 Hz cycle resolves a peak to (pi/2000)^2/2 ~ 1e-6 at
+        # worst (measured 2e-7)
+        assert (y.max() - y.min()) / 2 == pytest.approx(b.amplitude[i, k], rel=1e-6)
 
 
 def test_simulate_linear_model_file_against_matrix_exponential(tmp_path):
@@ -403,6 +406,8 @@ def test_linear_models_and_params_are_refused():
         brakectl.limit_cycles(brakectl.load_model("disk_brake100"), (1.0, 50.0))
     with pytest.raises(ValueError, match="cannot analyse a dict"):
         brakectl.limit_cycles({}, (1.0, 50.0))
+    with pytest.raises(ValueError, match="hopf_points: a linear model"):
+        brakectl.hopf_points(brakectl.load_model("disk_brake100"), (1.0, 50.0))
     with pytest.raises(ValueError, match="x0 is for a model file"):
         brakectl.simulate(brakectl.preset("paper"), 10.0, 0.01, x0=[0.0])
     fam = brakectl.SpeedFamily.from_terms({"M": np.eye(2), "K0": cm.K})
@@ -433,3 +438,87 @@ def test_plot_draws_stable_solid_unstable_dashed(model_file):
     with pytest.raises(ValueError, match="unknown DOF 'x7'"):
         lc.plot(dof="x7")
     plt.close("all")
+
+
+def test_nonsmooth_contract_path_gives_the_same_cycles(model_file):
+    # the contract's path for a nonsmooth model (no l1: the model names the kind and the first
+    # amplitude), exercised with the cubic model dressed as one: same F, so the same cycles
+    from dataclasses import dataclass
+
+    from brakectl.models.cubic import NonlinearFamily
+
+    @dataclass(frozen=True, eq=False)
+    class Dressed(NonlinearFamily):
+        smooth = False
+
+        def hopf_kind(self, crossing):
+            return "supercritical"
+
+        def start_amplitude(self, hopf):
+            return 1e-3
+
+    m = brakectl.load_model(model_file(HARDENING))
+    rough = brakectl.limit_cycles(Dressed(m.family, m.springs), (1.0, 20.0))
+    (h,) = rough.hopf
+    assert math.isnan(h.lyapunov_coefficient) and h.kind == "supercritical"
+    assert json.loads(json.dumps(rough.to_dict(), allow_nan=False))["hopf"][0][
+        "lyapunov_coefficient"] is None
+    b = rough.branches[0]
+    assert len(b) > 5
+    for i in range(0, len(b), 2):
+        # a cycle of the model: one-harmonic balance at its speed (as for the smooth path)
+        h1, h2, T, _ = harmonic_balance(b.speed[i], HARDENING, _first_harmonic_guess(b, i))
+        assert b.amplitude[i] == pytest.approx([h1, h2], rel=5e-4)
+        assert b.period[i] == pytest.approx(T, rel=1e-7)
+
+
+def test_branch_stays_inside_the_range(model_file):
+    # the Hopf point (10 rad/s) a hair inside the range's lower end, subcritical: the cycles
+    # lie below it, so the branch has no room; every cycle found lies in the range
+    m = brakectl.load_model(model_file(SOFTENING))
+    lc = brakectl.limit_cycles(m, (9.9999, 50.0), points=10)
+    b = lc.branches[0]
+    assert np.all((b.speed >= 9.9999) & (b.speed <= 50.0))
+
+
+def _monodromy(s, springs, x0, T):
+    """Monodromy of the numpy rhs along the cycle from ``x0``: the variational equations with
+    a finite-difference-free Jacobian written out by hand (cubic springs: ``3 k3 d^2``)."""
+    c = cm.damping(s)
+    F = cm.rhs(s, springs)
+
+    def jac(q):
+        Kt = cm.K.copy()
+        for i, j, k3 in springs:
+            d = q[i] - (q[j] if j is not None else 0.0)
+            g = 3 * k3 * d**2
+            Kt[i, i] += g
+            if j is not None:
+                Kt[i, j] -= g
+                Kt[j, i] -= g
+                Kt[j, j] += g
+        return np.block([[np.zeros((2, 2)), np.eye(2)], [-Kt, -c * np.eye(2)]])
+
+    def f(t, z):
+        x, Phi = z[:4], z[4:].reshape(4, 4)
+        return np.concatenate([F(t, x), (jac(x[:2]) @ Phi).ravel()])
+
+    sol = solve_ivp(f, (0, T), np.concatenate([x0, np.eye(4).ravel()]), method="DOP853",
+                    rtol=1e-12, atol=1e-14)
+    return sol.y[4:, -1].reshape(4, 4)
+
+
+@pytest.mark.parametrize("springs, index", [(HARDENING, 5), (SOFTENING, 2)],
+                         ids=["stable", "unstable"])
+def test_floquet_multipliers_against_integrated_monodromy(model_file, springs, index):
+    b = brakectl.limit_cycles(brakectl.load_model(model_file(springs)), (1.0, 50.0)
+                              ).branches[0]
+    t, x = b.orbit(index)
+    mu = np.linalg.eigvals(_monodromy(b.speed[index], springs, x[:, 0], b.period[index]))
+    mu = np.delete(mu, int(np.argmin(np.abs(mu - 1))))     # the trivial multiplier
+    ours = b.multipliers[index]
+    # measured 1.3e-12 (multipliers) and 1.3e-10 1/s (exponent)
+    assert np.sort_complex(ours) == pytest.approx(np.sort_complex(mu), abs=5e-12)
+    assert b.max_floquet_exponent[index] == pytest.approx(
+        np.log(np.abs(mu)).max() / b.period[index], abs=5e-10)
+    assert b.stable[index] == (springs is HARDENING)

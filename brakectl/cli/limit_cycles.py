@@ -10,19 +10,24 @@ from brakectl.cli.arguments import add_params_options, check_outputs, model_from
 
 def _cmd_limit_cycles(args) -> int:
     from brakectl.models.contact import LiftOffBrake
+    from brakectl.models.family import SpeedFamily
     from brakectl.models.params import Params
     from brakectl.nonlinear.limit_cycles import limit_cycles
 
     check_outputs(args)
-    model = model_from(args)
+    model = model_from(args, nonlinear=True)
     if isinstance(model, Params):
         model = LiftOffBrake(model)   # the paper's brake with pad lift-off
+    if isinstance(model, SpeedFamily):
+        raise ValueError(f"limit-cycles: {args.model} is a linear model (no [nonlinear] "
+                         "table): it has no limit cycles")
     lo, hi = args.range
     res = limit_cycles(model, (lo, hi), points=args.points)
     if args.json:
         print(json.dumps(res.to_dict()))
     else:
-        print(f"limit cycles of {model.name or 'the model'} in {lo:g}..{hi:g} rad/s")
+        label = getattr(model, "name", None) or "the model"
+        print(f"limit cycles of {label} in {lo:g}..{hi:g} rad/s")
         for k, h in enumerate(res.hopf):
             b = res.branches[k]
             print(f"Hopf point {k + 1}: {h.speed:.6g} rad/s, {h.frequency_hz:.6g} Hz, "

@@ -218,6 +218,12 @@ class LiftOffBrake:
         g1 = 2 * np.mean(g * np.exp(-1j * theta)[None, :], axis=1)   # x ~ Re(c phi e^{it})
         return float(np.real(np.vdot(hopf.adjoint, g1)) / c)
 
+    def start_amplitude(self, hopf) -> float:
+        """``|z|`` of the first cycle of a branch (``x = 2 Re(z q e^{i w t})``, ``q`` the
+        Hopf point's unit eigenvector): half the lift-off amplitude, on the linear stretch,
+        where the critical mode at the crossing is an exact cycle."""
+        return 0.5 * float(self.lift_off_amplitude(hopf)[0]) / (2 * abs(hopf.eigenvector[0]))
+
     def hopf_kind(self, crossing) -> str:
         """The kind decided by the lift-off: the model is linear below the lift-off
         amplitude (the branch of cycles is vertical at the crossing up to it); beyond it the

@@ -28,6 +28,10 @@ import numpy as np
 NEWTON_TOL = 1e-10
 """Newton stops when the largest scaled update is below this (scaled unknowns are O(1))."""
 NEWTON_ITERATIONS = 8
+ORDERING = "NATURAL"
+"""SuperLU's column ordering: the collocation matrix is block-banded with a border (the
+periodic wrap, the period and speed columns, the phase and arclength rows), so its own order
+fills in little; it factors faster than COLAMD's (analyses/README.md)."""
 FIRST_OFFSETS = (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8)
 """Distances from the Hopf point (fractions of the speed range) tried for the first cycle,
 until the corrected cycle is the normal form's (speed within 10 % of the offset, amplitude
@@ -53,16 +57,18 @@ class RawBranch:
 class Branch:
     """The state of one continuation (scales, reference, the CasADi problem)."""
 
-    def __init__(self, coll, hopf, speed_range, n: int, z_ref: float | None = None):
+    def __init__(self, coll, hopf, speed_range, n: int, z_start: float | None = None):
         self.coll, self.hopf, self.n = coll, hopf, n
         lo, hi = speed_range
         self.lo, self.hi = lo, hi
         self.W = hi - lo
         om = hopf.omega
-        l1 = hopf.lyapunov_coefficient
-        if z_ref is None:
+        if z_start is None:
+            l1 = hopf.lyapunov_coefficient
             self.side = -math.copysign(1.0, l1)
             z_ref = math.sqrt(abs(hopf.growth_slope) * 0.1 * self.W / (om * abs(l1)))
+        else:  # a model-given start (a nonsmooth model: no normal form)
+            self.side, z_ref = 1.0, 10.0 * z_start
         q = hopf.eigenvector
         a_ref = 2 * z_ref * float(np.max(np.abs(q[:n])))
         self.S = np.concatenate([np.full(n, a_ref), np.full(n, om * a_ref)])
@@ -82,8 +88,8 @@ class Branch:
         return (self.S, self.T0, self.s0, self.W)
 
     def guess(self, s: float, z: float | None = None) -> np.ndarray:
-        """The normal form's cycle at speed ``s`` as scaled unknowns (``z``: the mode's
-        amplitude instead of the normal form's)."""
+        """The normal form's cycle at speed ``s`` (or the linear mode with ``|z| = z``) as
+        scaled unknowns."""
         c = self.coll
         if z is None:
             z = math.sqrt(max(float(self.hopf.squared_amplitude(s)), 0.0))
@@ -102,7 +108,7 @@ class Branch:
         for it in range(1, NEWTON_ITERATIONS + 1):
             r = self.coll.residual(y, self.scales, p)
             try:
-                lu = sla.splu(self.coll.augmented(y, self.scales, p, a))
+                lu = sla.splu(self.coll.augmented(y, self.scales, p, a), permc_spec=ORDERING)
             except RuntimeError:
                 return None, it, None
             dy = lu.solve(-np.concatenate([r, [a @ (y - y_pred)]]))
@@ -119,7 +125,8 @@ class Branch:
         import scipy.sparse.linalg as sla
 
         if lu is None:
-            lu = sla.splu(self.coll.augmented(y, self.scales, p, self.w * t_prev))
+            lu = sla.splu(self.coll.augmented(y, self.scales, p, self.w * t_prev),
+                           permc_spec=ORDERING)
         rhs = np.zeros(self.coll.size)
         rhs[-1] = 1.0
         t = lu.solve(rhs)
@@ -177,37 +184,30 @@ class Branch:
 
 def continue_branch(coll, hopf, index: int, speed_range, n: int, *, points: int = 100,
                     step: float = 0.02, max_step: float = 0.2,
-                    linear_start: float | None = None) -> RawBranch:
-    """The branch of cycles from ``hopf`` (see the module documentation; ``linear_start``:
-    the mode amplitude ``|z|`` up to which the model is linear, for a start on the linear
-    cycles instead of the normal form's).
+                    start_amplitude: float | None = None) -> RawBranch:
+    """The branch of cycles from ``hopf`` (see the module documentation).
+
+    ``start_amplitude``: for a Hopf point without a usable normal form (``l1`` NaN or 0, a
+    nonsmooth model), ``|z|`` of the first guess ``2 Re(z q e^{i w t})`` at the critical speed
+    (the model's ``start_amplitude(hopf)``, e.g. just beyond lift-off); the first cycle is
+    then accepted when it converges with its amplitude within a factor 2 of the guess's.
 
     It ends when ``points`` cycles are found, the speed leaves ``speed_range``, the amplitude
     returns to zero (another Hopf point), the period exceeds 20 times the Hopf period, or the
     step falls below ``1e-6`` (``RawBranch.end`` says which).
     """
     out = RawBranch(index)
-    if linear_start is not None:
-        # a model that is linear up to an amplitude (pad lift-off): the critical mode at the
-        # crossing is an exact cycle of every amplitude below it; start there, at half of it,
-        # with the tangent along the amplitude (the branch is vertical up to the lift-off)
-        br = Branch(coll, hopf, speed_range, n, z_ref=linear_start)
-        hopf_point = coll.pack(np.zeros((coll.N, br.nodes)), 1.0, 0.0)
-        y0 = br.guess(hopf.speed, 0.5 * linear_start)
-        d0 = y0 - hopf_point
-        y, _, _ = br.newton(y0, br.w * d0, br.params(y0))
-        if y is None:
-            out.end = "the first cycle near the Hopf point did not converge"
-            return out
-    elif not math.isfinite(hopf.lyapunov_coefficient) or hopf.lyapunov_coefficient == 0:
+    smooth_start = math.isfinite(hopf.lyapunov_coefficient) and hopf.lyapunov_coefficient != 0
+    if not smooth_start and start_amplitude is None:
         out.end = "degenerate Hopf point: no normal-form start"
         return out
-    else:
-        br = Branch(coll, hopf, speed_range, n)
-        hopf_point = coll.pack(np.zeros((coll.N, br.nodes)), 1.0, 0.0)
-    for frac in (() if linear_start is not None else FIRST_OFFSETS):
+    br = Branch(coll, hopf, speed_range, n, None if smooth_start else start_amplitude)
+    hopf_point = coll.pack(np.zeros((coll.N, br.nodes)), 1.0, 0.0)
+    for frac in FIRST_OFFSETS if smooth_start else (0.0,):
         s1 = hopf.speed + br.side * frac * br.W
-        y0 = br.guess(s1)
+        if not br.lo <= s1 <= br.hi:  # a Hopf point at the range's end: start closer
+            continue
+        y0 = br.guess(s1) if smooth_start else br.guess(s1, start_amplitude)
         # corrected on the hyperplane through the guess normal to its offset from the Hopf
         # point (the equilibrium, X = 0, is not on it); the speed moves freely
         d0 = y0 - hopf_point
@@ -216,13 +216,14 @@ def continue_branch(coll, hopf, index: int, speed_range, n: int, *, points: int 
             continue
         a0, a1 = float(np.max(br.amplitude_of(y0))), float(np.max(br.amplitude_of(y)))
         s_new = br.s0 + br.W * y[-1]
+        if not smooth_start and 0.5 < a1 / a0 < 2.0:
+            break
         # the normal form holds: speed and amplitude close to the guess's
         if abs(s_new - s1) < 0.1 * abs(s1 - hopf.speed) and 0.8 < a1 / a0 < 1.25:
             break
     else:
-        if linear_start is None:
-            out.end = "the first cycle near the Hopf point did not converge"
-            return out
+        out.end = "the first cycle near the Hopf point did not converge"
+        return out
     step = min(step, 0.2 * math.sqrt(d0 @ (br.w * d0)))
     p = br.params(y)
     t = br.tangent(y, p, d0)

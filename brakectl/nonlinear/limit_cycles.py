@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from brakectl.nonlinear.lyapunov import SUBCRITICAL, SUPERCRITICAL, Hopf
+from brakectl.nonlinear.lyapunov import SUBCRITICAL, SUPERCRITICAL, Hopf, checked_model
 from brakectl.results import count, describe_model
 
 
@@ -168,10 +168,17 @@ class LimitCycles:
                            f"{100 * (h.speed - low) / h.speed:.3g} % below the certified "
                            f"critical speed {h.speed:.4g} rad/s (subcritical onset, "
                            f"{h.frequency_hz:.4g} Hz)")
+            elif h.kind == SUBCRITICAL and len(self.branches[i]):
+                low = float(self.branches[i].speed.min())
+                out.append(f"the onset at {h.speed:.4g} rad/s ({h.frequency_hz:.4g} Hz) is "
+                           f"subcritical: its unstable cycles reach down to {low:.4g} rad/s "
+                           f"({100 * (h.speed - low) / h.speed:.3g} % below) without a fold "
+                           "in the range, so below the critical speed a disturbance of their "
+                           "size can start squeal")
             elif h.kind == SUBCRITICAL:
                 out.append(f"the onset at {h.speed:.4g} rad/s ({h.frequency_hz:.4g} Hz) is "
-                           "subcritical and no fold was found in the range: squeal started "
-                           "by a disturbance may persist below the critical speed")
+                           "subcritical: squeal started by a disturbance may persist below "
+                           "the critical speed (no branch of cycles was computed)")
             elif h.kind == SUPERCRITICAL:
                 out.append(f"the onset at {h.speed:.4g} rad/s ({h.frequency_hz:.4g} Hz) is "
                            "supercritical: amplitude grows as sqrt(speed - critical speed)")
@@ -228,21 +235,14 @@ def _lift_off_sentence(model, h, b) -> str:
                    f"speed the cycles with lift-off reach {float(s.max()):.4g} rad/s")
 
 
-def _check_model(model):
-    from brakectl.models.contact import LiftOffBrake
-    from brakectl.models.contract import NonlinearModel
-    from brakectl.models.family import SpeedFamily
-    from brakectl.models.params import Params
-
-    if isinstance(model, Params):
-        return LiftOffBrake(model)
-    if isinstance(model, NonlinearModel) and not isinstance(model, SpeedFamily):
-        return model
-    if isinstance(model, SpeedFamily):
-        raise ValueError("limit_cycles: a linear model has no limit cycles; give a model file "
-                         "with a [nonlinear] table (docs/nonlinear.md)")
-    raise ValueError(f"limit_cycles: cannot analyse a {type(model).__name__}; give a nonlinear "
-                     "model (a model file with a [nonlinear] table)")
+def _neutral_linear_stretch(model, raw) -> None:
+    """A cycle of a nonsmooth model on which no contact point switches lies on the linear
+    stretch of the branch (a member of the critical mode's family of cycles at the
+    crossing): neutrally stable, not marked stable."""
+    n = len(model.dofs)
+    for i, (X, _, _) in enumerate(raw.cycles):
+        if np.min(model.normal_force_values(X[:n], X[n:])) > 0.0:
+            raw.stable[i] = False
 
 
 def _count(value, name: str, low: int) -> int:
@@ -286,7 +286,7 @@ def limit_cycles(model, speed_range, *, points: int = 100, intervals: int = 40,
     from brakectl.nonlinear.lyapunov import hopf_points
     from brakectl.stability.range import check_range
 
-    model = _check_model(model)
+    model = checked_model(model, "limit_cycles")
     lo, hi = check_range(speed_range)
     points = _count(points, "points", 2)
     intervals = _count(intervals, "intervals", 4)
@@ -295,22 +295,19 @@ def limit_cycles(model, speed_range, *, points: int = 100, intervals: int = 40,
         if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v) or v <= 0:
             raise ValueError(f"{name} must be a positive number, got {v!r}")
     F = first_order_rhs(model)
-    hopf = hopf_points(model, (lo, hi), F)
+    hopf = hopf_points(model, (lo, hi), rhs=F)
     coll = Collocation(F, intervals, degree) if hopf else None
     n = len(model.dofs)
     branches, folds = [], []
     for k, h in enumerate(hopf):
-        start = None
-        if not getattr(model, "smooth", True):
-            # linear below the lift-off: start on the critical mode (x = 2 Re(z q e^{iwt}))
-            a = model.lift_off_amplitude(h)
-            start = float(a[0] / (2 * abs(h.eigenvector[0])))
+        start = (None if getattr(model, "smooth", True) or not hasattr(model, "start_amplitude")
+                 else float(model.start_amplitude(h)))
         raw = continue_branch(coll, h, k, (lo, hi), n, points=points, step=step,
-                              max_step=max_step, linear_start=start)
+                              max_step=max_step, start_amplitude=start)
+        if not getattr(model, "smooth", True) and hasattr(model, "normal_force_values"):
+            _neutral_linear_stretch(model, raw)
         orbits = (np.stack([_dense(coll, X, T) for X, T, _ in raw.cycles])
                   if raw.cycles else np.zeros((0, 2 * n, 0)))
-        if not getattr(model, "smooth", True) and raw.cycles:
-            _neutral_linear_stretch(model, raw)
         lift = None
         if hasattr(model, "normal_force_values"):
             lift = np.array([np.min(model.normal_force_values(o[:n], o[n:]), axis=1) <= 0.0
@@ -326,16 +323,6 @@ def limit_cycles(model, speed_range, *, points: int = 100, intervals: int = 40,
                        k, int(after)) for s, amp, after in raw.folds]
     return LimitCycles(model=model, speed_range=(lo, hi), hopf=hopf, branches=tuple(branches),
                        folds=tuple(folds))
-
-
-def _neutral_linear_stretch(model, raw) -> None:
-    """A cycle of a nonsmooth model on which no contact point switches lies on the linear
-    stretch of the branch (a member of the critical mode's family of cycles at the
-    crossing): neutrally stable, not marked stable."""
-    n = len(model.dofs)
-    for i, (X, _, _) in enumerate(raw.cycles):
-        if np.min(model.normal_force_values(X[:n], X[n:])) > 0.0:
-            raw.stable[i] = False
 
 
 def _dense(coll, X, T) -> np.ndarray:

@@ -69,10 +69,11 @@ class Hopf:
                 / (self.omega * self.lyapunov_coefficient))
 
     def to_dict(self) -> dict:
+        """``{"speed", "frequency_hz", "lyapunov_coefficient", "kind"}`` (JSON-ready:
+        ``lyapunov_coefficient`` is ``None`` for a nonsmooth model, never NaN)."""
+        l1 = self.lyapunov_coefficient
         return {"speed": self.speed, "frequency_hz": self.frequency_hz,
-                "lyapunov_coefficient": (self.lyapunov_coefficient
-                                         if math.isfinite(self.lyapunov_coefficient) else None),
-                "kind": self.kind}
+                "lyapunov_coefficient": l1 if math.isfinite(l1) else None, "kind": self.kind}
 
 
 def _multilinear(fun, args) -> np.ndarray:
@@ -147,6 +148,26 @@ def kind_of(l1: float) -> str:
     return SUPERCRITICAL if l1 < 0 else SUBCRITICAL if l1 > 0 else DEGENERATE
 
 
+def checked_model(model, what: str):
+    """``model`` if it is a nonlinear model (a :class:`~brakectl.Params`: the paper's brake
+    with pad lift-off, :class:`~brakectl.models.contact.LiftOffBrake`), else a one-line
+    ``ValueError`` naming ``what``."""
+    from brakectl.models.contact import LiftOffBrake
+    from brakectl.models.contract import NonlinearModel
+    from brakectl.models.family import SpeedFamily
+    from brakectl.models.params import Params
+
+    if isinstance(model, Params):
+        return LiftOffBrake(model)
+    if isinstance(model, SpeedFamily):
+        raise ValueError(f"{what}: a linear model has no limit cycles; give a model file "
+                         "with a [nonlinear] table (docs/nonlinear.md)")
+    if not isinstance(model, NonlinearModel):
+        raise ValueError(f"{what}: cannot analyse a {type(model).__name__}; give a nonlinear "
+                         "model (a model file with a [nonlinear] table)")
+    return model
+
+
 def hopf_at(model, crossing, F=None) -> Hopf:
     """The Hopf point of ``model`` at one certified crossing, without its kind (``l1`` NaN,
     kind ``"degenerate"``): the eigenvector, adjoint and growth slope a nonsmooth model's
@@ -160,9 +181,12 @@ def hopf_at(model, crossing, F=None) -> Hopf:
                 slope, q, p)
 
 
-def hopf_points(model, speed_range, F=None) -> tuple[Hopf, ...]:
+def hopf_points(model, speed_range, *, rhs=None) -> tuple[Hopf, ...]:
     """Every Hopf point of ``model`` (a :class:`~brakectl.models.contract.NonlinearModel`) in
     ``speed_range``: the certified destabilising crossings of a pair of poles, with ``l1``.
+
+    ``rhs``: the model's :func:`~brakectl.models.nonlinear_rhs.first_order_rhs` if already
+    built (:func:`brakectl.limit_cycles` builds it once for both steps).
 
     Examples
     --------
@@ -179,9 +203,9 @@ def hopf_points(model, speed_range, F=None) -> tuple[Hopf, ...]:
     from brakectl.stability.critical_speed import critical_speeds
     from brakectl.stability.crossing_record import DESTABILISING
 
-    fam = model.linear_family()
-    cs = critical_speeds(fam, speed_range)
-    F = first_order_rhs(model) if F is None else F
+    model = checked_model(model, "hopf_points")
+    cs = critical_speeds(model.linear_family(), speed_range)
+    F = first_order_rhs(model) if rhs is None else rhs
     derivatives = derivative_functions(F)
     out = []
     for c in cs.crossings:
