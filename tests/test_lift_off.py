@@ -154,7 +154,7 @@ def test_jacobian_at_equilibrium_is_the_linear_brake(model):
 @pytest.fixture(scope="module")
 def branch():
     nl = LiftOffBrake(PAPER)
-    lc = brakectl.limit_cycles(nl, (1.0, 20.0), points=30, step=0.005, max_step=0.05)
+    lc = brakectl.limit_cycles(nl, (1.0, 20.0), points=30, step=0.001, max_step=0.01)
     return nl, lc
 
 
@@ -220,7 +220,7 @@ def test_hopf_kind_from_the_branch_beyond_lift_off(branch):
             [x[2:], -ref.Minv @ (ref.C @ x[2:] + ref.K @ x[:2])])
         g1 = 2 * np.mean(g * np.exp(-1j * theta), axis=1)
         s_df = h.speed - np.real(np.vdot(h.adjoint, g1)) / c / h.growth_slope
-        # measured: up to 4.2e-2 of the shift, scattered from point to point (the
+        # measured: up to 3.9e-2 of the shift, scattered from point to point (the
         # collocation's error at the kinks; the averaged curve is smooth); 11 % at 1.03 a_L,
         # where the lift-off window is shorter than a mesh interval
         assert br.speed[i] - h.speed == pytest.approx(s_df - h.speed, rel=0.05), a / a_L
@@ -230,26 +230,28 @@ def test_hopf_kind_from_the_branch_beyond_lift_off(branch):
 
 def test_lift_off_cycle_against_shooting_and_mesh_refinement():
     nl = LiftOffBrake(PAPER)
-    # measured (load 12 on 2 cores): speed error at matched amplitude 1.6e-2 rad/s with 40
-    # intervals, 4.3e-3 with 80, 1.3e-4 with 160 (and 320); period 2e-8; amplitude 2e-6
-    bounds = {40: 2e-2, 160: 2e-4}
+    # measured at q1 ~ 2.46 a_L: speed error at matched amplitude 8.5e-3 rad/s with 40
+    # intervals, 3.9e-4 with 80, 2.3e-4 with 160, 4.4e-5 with 320 (the shift from the
+    # crossing is 0.61 rad/s); period 1e-7 .. 2e-10; amplitude 6e-6 .. 5e-7
+    bounds = {40: 1e-2, 160: 3e-4}
     for m, bound in bounds.items():
-        lc = brakectl.limit_cycles(nl, (1.0, 20.0), points=12, intervals=m)
+        lc = brakectl.limit_cycles(nl, (1.0, 20.0), points=12, intervals=m, max_step=0.04)
         br = lc.branches[0]
-        i = len(br) - 1                       # well beyond lift-off (q1 ~ 1.9 a_L)
+        i = len(br) - 1                       # well beyond lift-off (q1 ~ 2.46 a_L)
         s, T, amp, X = br.speed[i], br.period[i], br.amplitude[i], br.orbits[i]
         assert np.all(br.lift_off[i])
         k = int(np.argmax(X[0]))              # start near the maximum of q1
         x0, T_ref, s_ref = shoot(PAPER, X[:, k], T, s)
         ref = Reference(PAPER, s_ref)
-        assert np.max(np.abs(ref.flow(x0, T_ref) - x0)) < 1e-9 * np.abs(x0).max()
+        # shooting converged (measured 3e-9 .. 6e-12 of the state)
+        assert np.max(np.abs(ref.flow(x0, T_ref) - x0)) < 1e-8 * np.abs(x0).max()
         sol = solve_ivp(ref.rhs, (0, T_ref), x0, method="DOP853", rtol=1e-12, atol=1e-16,
                         t_eval=np.linspace(0, T_ref, 4001))
         a_ref = (sol.y[0].max() - sol.y[0].min()) / 2
         assert abs(s - s_ref) < bound
-        assert T == pytest.approx(T_ref, rel=1e-6)
+        assert T == pytest.approx(T_ref, rel=3e-7)
         assert amp[0] == pytest.approx(a_ref, rel=1e-5)
-        assert s_ref < lc.hopf[0].speed - 0.3     # the subcritical branch, independently
+        assert s_ref < lc.hopf[0].speed - 0.5     # the subcritical branch, independently
 
 
 # ---- results and CLI ------------------------------------------------------------------------

@@ -9,7 +9,8 @@ from brakectl.plot.style import get_axes, style
 
 def plot_limit_cycles(cycles, ax=None, *, dof: str | None = None):
     """Amplitude of ``dof`` over the speed: stable cycles solid, unstable dashed, each
-    Hopf point (amplitude 0) and fold marked; ``dof`` defaults to the DOF with the largest
+    Hopf point (amplitude 0) and fold marked, the amplitudes of cycles with pad lift-off
+    shaded (a branch with ``lift_off``); ``dof`` defaults to the DOF with the largest
     amplitude anywhere. Returns the axes."""
     dofs = cycles.dofs
     if dof is None:
@@ -47,6 +48,19 @@ def plot_limit_cycles(cycles, ax=None, *, dof: str | None = None):
                             label=f"{key} cycles" if key not in labelled and k == 0 else None)
                     labelled.add(key)
                     start = i
+        # cycles on which a contact point lifts off (a model with unilateral contact): the
+        # amplitudes from the first such cycle up, shaded
+        for b in cycles.branches:
+            lifted = (np.any(b.lift_off, axis=1) if getattr(b, "lift_off", None) is not None
+                      and len(b) else np.zeros(0, bool))
+            if np.any(lifted):
+                low = (float(cycles.model.lift_off_amplitude(b.hopf)[j])
+                       if hasattr(cycles.model, "lift_off_amplitude")
+                       else float(b.amplitude[lifted, j].min()))
+                ax.axhspan(low,
+                           float(b.amplitude[lifted, j].max()), color="0.85", zorder=0,
+                           label=None if "lift" in labelled else "pad lift-off")
+                labelled.add("lift")
         for h in cycles.hopf:
             ax.plot([h.speed], [0.0], "kx", ms=8,
                     label=None if "hopf" in labelled else "Hopf point")
