@@ -17,9 +17,11 @@ TITLES = ["Parameters", "Critical speeds per phase angle", "Root locus over spee
           "Stability map (speed x friction)", "Stability boundaries",
           "Sensitivity of the critical speed", "Modes of the coupled system",
           "Time responses and spectra", "Floquet stability of the periodic coupled model",
+          "Squeal amplitude and persistence: limit cycles with pad lift-off",
           "Paper versus model"]
 IDS = ["parameters", "critical-speeds", "root-locus", "stability-map", "boundaries",
-       "sensitivity", "modal-table", "time-responses", "floquet", "comparison"]
+       "sensitivity", "modal-table", "time-responses", "floquet", "limit-cycles",
+       "comparison"]
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 
 PROBE = """

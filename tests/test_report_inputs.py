@@ -62,5 +62,5 @@ def test_a_family_shares_one_analysis(counted):
 def test_sections_follow_the_model_kind():
     assert sections_of(brakectl.preset("paper")) is brake.SECTIONS
     assert sections_of(brakectl.load_model("disk_brake100")) is family.SECTIONS
-    # the same ten sections in the same order for both kinds (the report's layout)
+    # the same eleven sections in the same order for both kinds (the report's layout)
     assert [f.__name__ for f in brake.SECTIONS] == [f.__name__ for f in family.SECTIONS]

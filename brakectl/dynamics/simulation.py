@@ -51,6 +51,7 @@ from brakectl.models.coupled import (
     coupled_matrices,
     static_equilibrium,
 )
+from brakectl.models.contact import CONTACT_DATA, remainder_from_data
 from brakectl.models.family import check_speed_limits
 from brakectl.models.mesh_stiffness import MeshStiffness, mesh_stiffness
 from brakectl.models.params import Params
@@ -63,8 +64,12 @@ PATTERN = tuple(sorted(
 ))
 """Structural nonzeros of ``K_s`` and ``C_s`` (column-major, CasADi's storage order)."""
 
-N_DATA = 8 + 2 * len(PATTERN) + 8 + 4 + 8
-"""Length of the model-data vector ``p``: 1/M, K_s, C_s, L, (c_m, C1, I_D3, speed), F."""
+N_DATA = 8 + 2 * len(PATTERN) + 8 + 4 + 8 + CONTACT_DATA
+"""Length of the model-data vector ``p``: 1/M, K_s, C_s, L, (c_m, C1, I_D3, speed), F, the
+contact law (:func:`brakectl.models.contact.contact_data`)."""
+
+CONTACT = slice(28 + 2 * len(PATTERN), 28 + 2 * len(PATTERN) + CONTACT_DATA)
+"""Where the contact law sits in ``p``."""
 
 CHUNK = 2000
 """Pieces (output samples plus switches) integrated per call into CasADi."""
@@ -100,6 +105,7 @@ def model_data(cm: CoupledMatrices, speed: float) -> np.ndarray:
     return np.concatenate([
         1.0 / np.diag(cm.M), cm.K_s[rows, cols], cm.C_s[rows, cols], cm.L,
         [cm.c_m, cm.C1[5, 5], cm.G[5, 6], speed], cm.F,
+        np.zeros(CONTACT_DATA) if cm.contact is None else cm.contact,
     ])
 
 
@@ -119,13 +125,15 @@ def _functions() -> tuple[ca.Function, ca.Function]:
     L = p[8 + 2 * n:16 + 2 * n]
     c_m, c1, i_d3, speed = (p[16 + 2 * n + i] for i in range(4))
     F = p[20 + 2 * n:28 + 2 * n]
+    law = p[CONTACT]
 
     def f(xx):
         q, v = xx[:8], xx[8:]
         W = speed + v[I_Q3]
         mesh = k * ca.dot(L, q) + c_m * ca.dot(L, v)
-        brake = ca.vertcat(0, 0, 0, 0, 0, c1 / W * v[5] + W * i_d3 * v[6],
-                           -W * i_d3 * v[5], 0)
+        lift = remainder_from_data(law, q[5:7], v[5:7])   # pad lift-off (models/contact.py)
+        brake = ca.vertcat(0, 0, 0, 0, 0, c1 / W * v[5] + W * i_d3 * v[6] + lift[0],
+                           -W * i_d3 * v[5] + lift[1], 0)
         force = F - ca.mtimes(Ks, q) - ca.mtimes(Cs, v) - L * mesh - brake
         return ca.vertcat(v, minv * force)
 
@@ -205,12 +213,15 @@ def _tilt_step() -> ca.Function:
     Cs = ca.densify(ca.SX(sp, p[8 + n:8 + 2 * n]))[5:7, 5:7]
     c1, i_d3 = p[16 + 2 * n + 1], p[16 + 2 * n + 2]
     F = p[20 + 2 * n + 5:20 + 2 * n + 7]
+    law = p[CONTACT]
     where = {s: i for i, s in enumerate(NODES)}
 
     def f(z, s):
         q, v = z[:2], z[2:]
         W = w[where[s]]
-        brake = ca.vertcat(c1 / W * v[0] + W * i_d3 * v[1], -W * i_d3 * v[0])
+        lift = remainder_from_data(law, q, v)   # pad lift-off (models/contact.py)
+        brake = ca.vertcat(c1 / W * v[0] + W * i_d3 * v[1] + lift[0],
+                           -W * i_d3 * v[0] + lift[1])
         return ca.vertcat(v, minv * (F - ca.mtimes(Ks, q) - ca.mtimes(Cs, v) - brake))
 
     return ca.Function("tilt_step", [xt, p, w, h], [_extrapolation_step(f, xt, h, timed=True)],

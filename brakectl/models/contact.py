@@ -119,6 +119,33 @@ def contact_remainder(points, N0, k, d, q, v) -> list:
     return f
 
 
+MAX_POINTS = 4
+"""Contact points of the brake (the two-contact variant fills two; the others are empty)."""
+
+CONTACT_DATA = 3 + 4 * MAX_POINTS
+"""Length of :func:`contact_data`: ``N0, k, d``, then ``g`` (2) and ``a`` (2) per point."""
+
+
+def contact_data(params: Params) -> np.ndarray:
+    """The law as numbers, for a CasADi function that takes it as data (the coupled
+    simulation): ``[N0, k, d, g_1, a_1, ..., g_4, a_4]``; an absent point has ``g = a = 0``
+    (its normal force stays ``N0``, its remainder zero)."""
+    b = params.brake
+    out = np.zeros(CONTACT_DATA)
+    out[:3] = b.N0, b.k, b.d
+    for i, p in enumerate(contact_points(params)):
+        out[3 + 4 * i:7 + 4 * i] = (*p.penetration, *p.arm)
+    return out
+
+
+def remainder_from_data(data, q, v) -> list:
+    """:func:`contact_remainder` with the law given as :func:`contact_data` (numbers or a
+    CasADi vector)."""
+    pts = [ContactPoint(f"P{i + 1}", (data[3 + 4 * i], data[4 + 4 * i]),
+                        (data[5 + 4 * i], data[6 + 4 * i])) for i in range(MAX_POINTS)]
+    return contact_remainder(pts, data[0], data[1], data[2], q, v)
+
+
 @dataclass(frozen=True, eq=False)
 class LiftOffBrake:
     """The paper's 2-DOF brake with unilateral contact (module documentation).

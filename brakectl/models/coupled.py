@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from brakectl.models.brake import brake_family
+from brakectl.models.contact import contact_data
 from brakectl.models.family import check_speed_limits
 from brakectl.models.mesh_stiffness import mesh_stiffness
 from brakectl.models.params import Params
@@ -82,6 +83,10 @@ class CoupledMatrices:
     F : ndarray (8,)
         Constant generalised forces: ``T_m`` on theta_M, ``T_L = T_m R_r / R_p`` on q3.
     dofs : tuple of str
+    contact : ndarray or None
+        The brake's unilateral contact law (:func:`brakectl.models.contact.contact_data`):
+        the tilt rows carry the lift-off remainder ``f(q1, q2, q1', q2')`` of the 2-DOF
+        brake on top of the linear rows (``None``: bilateral, linear contact).
     """
 
     M: np.ndarray
@@ -93,6 +98,7 @@ class CoupledMatrices:
     G: np.ndarray
     F: np.ndarray
     dofs: tuple[str, ...] = DOFS
+    contact: np.ndarray | None = None
 
     def damping(self, W: float) -> np.ndarray:
         """``C(W) = C_s + c_m L^T L + C1 / W + W G`` at disc speed ``W`` (rad/s)."""
@@ -152,7 +158,7 @@ def coupled_matrices(params: Params) -> CoupledMatrices:
     F[2] = params.load.T_m
     F[I_Q3] = params.load.T_m * g.R_r / g.R_p
     return CoupledMatrices(M=M, C_s=C, K_s=K, L=mesh_vector(params), c_m=g.damping("c_m"),
-                           C1=C1, G=G, F=F)
+                           C1=C1, G=G, F=F, contact=contact_data(params))
 
 
 def linear_matrices(params: Params, speed: float, k: float | None = None):

@@ -214,6 +214,33 @@ def section_floquet(inputs) -> Section:
     return Section("floquet", "Floquet stability of the periodic coupled model", blocks)
 
 
+def section_limit_cycles(inputs) -> Section:
+    """Limit cycles of the brake with pad lift-off: bifurcation diagram, the sentence."""
+    from brakectl.models.contact import LiftOffBrake
+    from brakectl.nonlinear.limit_cycles import limit_cycles
+
+    crit = inputs.critical.critical_speed
+    title = "Squeal amplitude and persistence: limit cycles with pad lift-off"
+    if crit is None:
+        return Section("limit-cycles", title, [Paragraph(
+            "No destabilising crossing in the speed range: no Hopf point, no limit cycle.")])
+    model = LiftOffBrake(inputs.model)
+    lc = limit_cycles(model, (0.5 * crit, 1.5 * crit), points=40, intervals=80,
+                      max_step=0.05)
+    return Section("limit-cycles", title, [
+        Paragraph("Each contact point's normal force is its preload plus contact stiffness and "
+                  "damping times its penetration and cannot pull: where it would, the pad "
+                  "has lifted off and carries neither normal nor friction force. Below the "
+                  "lift-off amplitude the brake is linear (a vertical branch at the critical "
+                  "speed); the cycles with lift-off decide whether squeal persists below the "
+                  "critical speed (docs/nonlinear.md). " + lc.summary[0].upper()
+                  + lc.summary[1:] + "."),
+        figure(lambda f: lc.plot(ax=f.add_subplot()), 6.3, 3.4,
+               "Bifurcation diagram: q1 amplitude of the limit cycles over the disc speed "
+               "(dashed: unstable; shaded: cycles with pad lift-off; cross: Hopf point)."),
+    ])
+
+
 def section_comparison(inputs) -> Section:
     """The paper's claims recomputed for these parameters."""
     rows = paper_comparison(inputs.model, inputs.settings.speed_range,
@@ -238,6 +265,7 @@ SECTIONS = (
     section_modal_table,
     section_time_responses,
     section_floquet,
+    section_limit_cycles,
     section_comparison,
 )
 """The sections of a report of the paper's brake, in order; each takes the inputs."""

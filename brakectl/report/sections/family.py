@@ -172,6 +172,14 @@ def section_floquet(inputs) -> Section:
                           "the periodic brake-gear model")
 
 
+def section_limit_cycles(inputs) -> Section:
+    """Limit cycles need a nonlinear model: a speed family is linear."""
+    return Section("limit-cycles", "Squeal amplitude and persistence: limit cycles", [
+        Paragraph("A speed family is linear: it has no limit cycles. For a model file with a "
+                  "[nonlinear] table, brakectl limit-cycles --model FILE computes the Hopf "
+                  "points and the branches of cycles (docs/nonlinear.md).")])
+
+
 def section_comparison(inputs) -> Section:
     return not_applicable("comparison", "Paper versus model", "recomputing the paper's claims")
 
@@ -186,6 +194,7 @@ SECTIONS = (
     section_modal_table,
     section_time_responses,
     section_floquet,
+    section_limit_cycles,
     section_comparison,
 )
 """The sections of a report of a speed family, in order; each takes the inputs."""
