@@ -20,6 +20,7 @@ _PUBLIC = {
     "brakectl.models.paramfile": ("load_params", "parse_angle", "save_params"),
     "brakectl.models.family": ("SpeedFamily",),
     "brakectl.models.model_file": ("load_model",),
+    "brakectl.models.contact": ("LiftOffBrake",),
     "brakectl.models.cubic": ("CubicSpring", "NonlinearFamily"),
     "brakectl.models.contract": ("NonlinearModel", "as_family"),
     "brakectl.models.state_family": ("StateFamily",),

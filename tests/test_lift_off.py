@@ -266,3 +266,21 @@ def test_json_and_cli(branch, capsys):
     assert main(["limit-cycles", "--range", "5:8", "--points", "12", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["hopf"][0]["speed"] == pytest.approx(6.658, abs=5e-4)  # the paper reference
+
+
+def test_coupled_model_uses_the_same_contact_law():
+    from brakectl.dynamics.simulation import coupled_rhs, model_data
+
+    cm = brakectl.coupled_matrices(PAPER)
+    speed = 6.0
+    ref = Reference(PAPER, speed)
+    rhs = coupled_rhs()
+    # tilt states with pad A lifted off, then pad B, then both in contact; drivetrain at
+    # rest (q3' = 0: the disc speed is the nominal one, the brake rows are the 2-DOF brake's)
+    for tilt in ([6e-3, 1e-3, 3.0, 0.0], [-6e-3, 2e-3, -5.0, 1.0], [1e-3, -1e-3, 0.5, 0.2]):
+        x = np.zeros(16)
+        x[[5, 6, 13, 14]] = tilt
+        xd = np.asarray(rhs(x, model_data(cm, speed), 1.6e8)).ravel()
+        expected = ref.rhs(0.0, np.asarray(tilt))[2:]
+        np.testing.assert_allclose(xd[[13, 14]], expected, rtol=1e-12,
+                                   atol=1e-12 * np.abs(expected).max())

@@ -42,6 +42,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from brakectl.models.contact import CONTACT_DATA, remainder_from_data
 from brakectl.models.coupled import (
     BRAKE,
     DOFS,
@@ -51,7 +52,6 @@ from brakectl.models.coupled import (
     coupled_matrices,
     static_equilibrium,
 )
-from brakectl.models.contact import CONTACT_DATA, remainder_from_data
 from brakectl.models.family import check_speed_limits
 from brakectl.models.mesh_stiffness import MeshStiffness, mesh_stiffness
 from brakectl.models.params import Params
