@@ -83,8 +83,22 @@ def _periodic():
     return PeriodicSystem.piecewise([(0.3, A), (0.7, 2 * A)])
 
 
+@functools.cache
+def _cubic():
+    """A 2-DOF mode-coupling family with a cubic spring (supercritical Hopf point)."""
+    from brakectl.models.cubic import CubicSpring, NonlinearFamily
+
+    lin = brakectl.SpeedFamily.from_terms({"M": np.eye(2), "C0": 0.02 * np.eye(2),
+                                           "C1": 0.2 * np.eye(2),
+                                           "K0": np.array([[1.0, 0.1], [-0.1, 1.1]])})
+    return NonlinearFamily(lin, (CubicSpring(1, None, 1.0),))
+
+
 # name -> () -> (result, the model it must name)
 EXAMPLES = {
+    "LimitCycles": lambda: (brakectl.limit_cycles(_cubic(), (1.0, 30.0), points=5), _cubic()),
+    "ModelResponse": lambda: (brakectl.simulate(_cubic(), 12.0, 1.0, x0=[0.1, 0.0],
+                                                sample_rate=20.0), _cubic()),
     "CriticalSpeeds": lambda: (brakectl.critical_speeds(_paper(), RANGE), _paper()),
     "CriticalValues": lambda: (brakectl.critical_values(_paper(), "mu", (0.0, 1.0), speed=7.0),
                                _paper()),

@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import json
-import sys
 
 from brakectl.cli.arguments import add_params_options, check_outputs, model_from, range_arg
+from brakectl.cli.outputs import add_plot_option, write_outputs
 
 
 def _cmd_limit_cycles(args) -> int:
@@ -37,16 +37,7 @@ def _cmd_limit_cycles(args) -> int:
             amp = ", ".join(f"{d} {a:.4g}" for d, a in f.amplitude.items())
             print(f"fold at {f.speed:.6g} rad/s (amplitude {amp})")
         print(res.summary)
-    if args.csv is not None:
-        res.to_csv(args.csv)
-        print(f"wrote {args.csv}", file=sys.stderr)
-    if args.plot is not None:
-        from brakectl.plot.style import subplots
-
-        fig, ax = subplots()
-        res.plot(ax=ax)
-        fig.savefig(args.plot)
-        print(f"wrote {args.plot}", file=sys.stderr)
+    write_outputs(res, args)
     return 0
 
 
@@ -70,5 +61,5 @@ def register(sub) -> None:
                    "(default 100)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--csv", metavar="FILE", help="write one row per cycle")
-    p.add_argument("--plot", metavar="FILE", help="write the bifurcation diagram (PNG, PDF)")
+    add_plot_option(p, "the bifurcation diagram (amplitude over speed)")
     p.set_defaults(func=_cmd_limit_cycles)

@@ -9,7 +9,6 @@ every model that is not the paper's brake.
 
 from __future__ import annotations
 
-import csv
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -97,12 +96,12 @@ class ModelResponse:
                                                          strict=True)}}
 
     def to_csv(self, path: str | Path) -> None:
-        """Write columns ``t`` and every state."""
-        with open(path, "w", newline="", encoding="utf-8") as fh:
-            w = csv.writer(fh, lineterminator="\n")
-            w.writerow(["t", *self.state_labels])
-            w.writerows([repr(float(v)) for v in row]
-                        for row in np.column_stack([self.time, self.states.T]))
+        """Write columns ``time_s`` and every state by label (docs/results.md; in the DOFs'
+        units: a model file does not name them)."""
+        from brakectl.results import column, write_csv
+
+        write_csv(path, [column("time", "s"), *self.state_labels],
+                  [[float(v) for v in row] for row in np.column_stack([self.time, self.states.T])])
 
     def plot(self, names=None, ax=None):
         """Time signals of the named states (default: every DOF)."""

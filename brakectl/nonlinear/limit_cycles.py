@@ -9,7 +9,6 @@ What is computed and what is verified: ``docs/nonlinear.md``.
 
 from __future__ import annotations
 
-import csv
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -17,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from brakectl.nonlinear.lyapunov import SUBCRITICAL, SUPERCRITICAL, Hopf, checked_model
-from brakectl.results import count, describe_model
+from brakectl.results import count, describe_model, finite_or_none
 
 
 @dataclass(frozen=True, eq=False)
@@ -71,7 +70,7 @@ class CycleBranch:
              "amplitude": {d: float(a) for d, a in zip(self.dofs, self.amplitude[i],
                                                        strict=True)},
              "stable": bool(self.stable[i]),
-             "max_floquet_exponent": float(self.max_floquet_exponent[i])}
+             "max_floquet_exponent": finite_or_none(self.max_floquet_exponent[i])}
             for i in range(len(self))]}
 
 
@@ -132,8 +131,6 @@ class LimitCycles:
     branches: tuple[CycleBranch, ...]
     folds: tuple[Fold, ...]
 
-    CSV_HEADER = ("branch", "speed", "period", "stable", "max_floquet_exponent")
-
     @property
     def dofs(self) -> tuple[str, ...]:
         return tuple(self.model.dofs)
@@ -187,15 +184,17 @@ class LimitCycles:
                 "summary": self.summary}
 
     def to_csv(self, path: str | Path) -> None:
-        """One row per cycle: branch, speed, period, stable, exponent, amplitude per DOF."""
-        with open(path, "w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow([*self.CSV_HEADER, *(f"amplitude_{d}" for d in self.dofs)])
-            for k, b in enumerate(self.branches):
-                for i in range(len(b)):
-                    w.writerow([k, repr(float(b.speed[i])), repr(float(b.period[i])),
-                                bool(b.stable[i]), repr(float(b.max_floquet_exponent[i])),
-                                *(repr(float(a)) for a in b.amplitude[i])])
+        """One row per cycle (docs/results.md): ``branch, speed_rad_s, period_s, stable,
+        max_floquet_exponent_1_s``, then ``amplitude_<dof>`` per DOF (in the DOF's unit:
+        a model file does not name it)."""
+        from brakectl.results import column, write_csv
+
+        header = ["branch", column("speed", "rad/s"), column("period", "s"), "stable",
+                  column("max_floquet_exponent", "1/s"), *(f"amplitude_{d}" for d in self.dofs)]
+        write_csv(path, header, [
+            [k, float(b.speed[i]), float(b.period[i]), bool(b.stable[i]),
+             float(b.max_floquet_exponent[i]), *(float(a) for a in b.amplitude[i])]
+            for k, b in enumerate(self.branches) for i in range(len(b))])
 
     def plot(self, ax=None, *, dof: str | None = None):
         """Bifurcation diagram: amplitude of ``dof`` (default: the largest) over the speed,
