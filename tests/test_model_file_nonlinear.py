@@ -121,3 +121,28 @@ def test_linear_commands_see_the_matrices_of_a_nonlinear_file(tmp_path, capsys, 
         assert main([*argv, "--model", str(p)]) == 0
         outs.append(capsys.readouterr().out)
     assert outs[0] == outs[1]
+
+
+def test_cli_simulate_integrates_the_nonlinear_model(tmp_path, capsys):
+    # simulate --model of a [nonlinear] file is the nonlinear response (brakectl.simulate),
+    # not the linearisation's; the linear file's response differs once the cubic acts
+    from brakectl.cli import main
+
+    path = cm.write_model(tmp_path, [(0, None, 1e12)])
+    out = tmp_path / "r.csv"
+    assert main(["simulate", "--model", str(path), "--speed", "12", "--duration", "0.05",
+                 "--x0", "x1=1e-4", "--sample-rate", "2000", "--out", str(out)]) == 0
+    rows = np.loadtxt(out, delimiter=",", skiprows=1)
+    assert out.read_text().splitlines()[0] == "time_s,x1,x2,x1_dot,x2_dot"
+    res = brakectl.simulate(brakectl.load_model(path), 12.0, 0.05, x0=[1e-4, 0.0],
+                            sample_rate=2000)
+    assert np.array_equal(rows[:, 1:].T, res.states)
+    # the same start, integrated here with the cubic spring written out: scipy agrees
+    from scipy.integrate import solve_ivp
+
+    sol = solve_ivp(cm.rhs(12.0, [(0, None, 1e12)]), (0, 0.05), [1e-4, 0, 0, 0],
+                    method="DOP853", rtol=1e-12, atol=1e-16, t_eval=res.time)
+    assert np.abs(sol.y[0] - res.states[0]).max() < 5e-8 * 1e-4  # measured 1.6e-8
+    assert main(["simulate", "--model", str(path), "--speed", "12", "--duration", "0.05",
+                 "--x0", "x3=1e-4", "--out", str(out)]) == 2
+    assert "unknown state" in capsys.readouterr().err

@@ -74,14 +74,19 @@ def _print_model_modes(result, args) -> None:
 
 
 def _model_response(args):
-    """The linear time response of ``--model`` (or its closed loop with ``--controller``)."""
+    """The linear time response of ``--model`` (or its closed loop with ``--controller``);
+    a model file with ``[nonlinear]`` terms integrated as it is."""
     from brakectl.feedback.response import time_response
+    from brakectl.models.family import SpeedFamily
 
     for option, value in (("--switch-on", args.switch_on), ("--saturation", args.saturation),
                           ("--max-step", args.max_step)):
         if value is not None:
             raise ValueError(f"{option} is for the coupled brake-gear model; with --model the "
                              "response is linear and exact (no integration step)")
+    nonlinear = model_from(args, nonlinear=True)
+    if not isinstance(nonlinear, SpeedFamily):  # a [nonlinear] table: integrate it as it is
+        return _nonlinear_response(args, nonlinear)
     model = with_controller(args, model_from(args))
     x0 = dict(args.x0 or ())
     inputs = {}
@@ -96,6 +101,32 @@ def _model_response(args):
                          "velocity) or --input NAME=SIGNAL (a force on an [io] input)")
     return time_response(model, args.speed, args.duration, x0=x0, inputs=inputs,
                          sample_rate=args.sample_rate)
+
+
+def _nonlinear_response(args, model):
+    """The response of a model file with ``[nonlinear]`` terms from ``--x0`` (cvodes,
+    :func:`brakectl.dynamics.model_response.simulate_model`)."""
+    from brakectl.dynamics.model_response import simulate_model
+
+    if args.controller is not None or args.input:
+        raise ValueError("--controller and --input act on a linear model; a model file with "
+                         "[nonlinear] terms is simulated from --x0 only")
+    dofs = tuple(model.dofs)
+    labels = (*dofs, *(f"{d}_dot" for d in dofs))
+    x0 = np.zeros(len(labels))
+    given = set()
+    for name, value in args.x0 or ():
+        if name not in labels:
+            raise ValueError(f"--x0 {name}: unknown state; the states are {', '.join(labels)}")
+        if name in given:
+            raise ValueError(f"--x0: {name} given twice")
+        given.add(name)
+        x0[labels.index(name)] = value
+    if not given:
+        raise ValueError("simulate --model needs --x0 NAME=VALUE (an initial displacement or "
+                         "velocity)")
+    return simulate_model(model, args.speed, args.duration, x0=x0,
+                          sample_rate=args.sample_rate)
 
 
 def _signal(name: str, text: str):
