@@ -112,6 +112,8 @@ EXAMPLES = {
     "FloquetResult": lambda: (lambda s: (brakectl.floquet(s), s))(_periodic()),
     "FloquetChart": lambda: (brakectl.floquet_chart(_paper(), np.geomspace(1.0, 100.0, 4),
                                                     "epsilon", [1.4, 1.6]), _paper()),
+    "TimeResponse": lambda: (brakectl.time_response(_paper(), 12.0, 0.002,
+                                                              x0={"q1": 1e-6}), _paper()),
     "ClosedLoopResponse": lambda: (brakectl.simulate_closed_loop(_loop(), 12.0, 0.002),
                                    _loop()),
     "LoopPerformance": lambda: (brakectl.loop_performance(_loop(), [50.0, 60.0]), _loop()),

@@ -17,7 +17,6 @@ Examples
 
 from __future__ import annotations
 
-import csv
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -27,7 +26,7 @@ import numpy as np
 
 from brakectl.feedback.state_space import state_space
 from brakectl.models.family import check_speed_limits
-from brakectl.results import describe_model
+from brakectl.results import describe_model, write_csv
 
 MAX_SAMPLES = 2_000_000
 """Largest number of output samples (duration times sample rate) accepted."""
@@ -97,11 +96,8 @@ class TimeResponse:
     def to_csv(self, path: str | Path) -> None:
         """One row per sample: ``time_s``, the states, the sensors and the inputs."""
         cols = self.columns()
-        with open(path, "w", newline="", encoding="utf-8") as fh:
-            w = csv.writer(fh, lineterminator="\n")
-            w.writerow(list(cols))
-            w.writerows([repr(float(v)) for v in row]
-                        for row in np.column_stack(list(cols.values())))
+        write_csv(path, list(cols), ([float(v) for v in row]
+                                     for row in np.column_stack(list(cols.values()))))
 
     def plot(self, names=None, ax=None):
         """The named signals (default: the sensors, at most six, else the first state) over
