@@ -352,16 +352,37 @@ def pole_map(model: Params | SpeedFamily | StateFamily, speeds, modes: int | Non
 def _eigenvectors(family, speeds, poles):
     """For :func:`track_branches`: ``shapes(i, columns)``, the (state-space) eigenvectors of
     ``poles[i, columns]`` at ``speeds[i]``, by one step of inverse iteration with the shift
-    ``pole + 1e-10 max |pole|`` (one LU per pole, no eigen-decomposition; the vector's error
-    is about that shift over the distance to the next pole)."""
+    ``theta = pole + 1e-10 max |pole|`` (no eigen-decomposition; the vector's error is about
+    that shift over the distance to the next pole): ``x = (A(s) - theta I)^-1 x0``.
+
+    For a second-order family the same vector comes from the ``n x n`` quadratic instead of
+    the ``2n x 2n`` state matrix (a quarter of the memory, an eighth of the LU's flops):
+    ``x0 = [b1; b2]``, ``x = [u; b1 + theta u]`` with
+    ``(theta^2 M + theta C(s) + K(s)) u = -(M b2 + (C(s) + theta M) b1)``. The requested
+    poles of a row go through one batched solve.
+    """
     offset = 1e-10 * max(float(np.abs(poles).max()), 1.0)
+    quadratic = isinstance(family, SpeedFamily)
+    if quadratic:
+        d = family.dense()
+        mass = np.asarray(d.M)
 
     def shapes(i, columns):
-        a = family.state_matrix(speeds[i])
-        size = a.shape[0]
-        start = np.broadcast_to(np.exp(1j * np.arange(size))[:, None], (len(columns), size, 1))
+        theta = (poles[i][columns] + offset)[:, None, None]
         with one_blas_thread():
-            x = np.linalg.solve(a[None] - (poles[i][columns] + offset)[:, None, None]
-                                * np.eye(size), start)[:, :, 0]
-        return x.T
+            if not quadratic:
+                a = family.state_matrix(speeds[i])
+                size = a.shape[0]
+                start = np.exp(1j * np.arange(size))
+                x = np.linalg.solve(a[None] - theta * np.eye(size),
+                                    np.broadcast_to(start[:, None], (len(columns), size, 1)))
+                return x[:, :, 0].T
+            n = mass.shape[0]
+            start = np.exp(1j * np.arange(2 * n))
+            b1, b2 = start[:n], start[n:]
+            damping, stiffness = d.damping(speeds[i]), d.stiffness(speeds[i])
+            rhs = -(mass @ b2 + damping @ b1)[None, :] - theta[:, :, 0] * (mass @ b1)[None, :]
+            u = np.linalg.solve(theta * theta * mass + theta * damping + stiffness,
+                                rhs[:, :, None])[:, :, 0]
+        return np.concatenate([u, b1[None, :] + theta[:, :, 0] * u], axis=1).T
     return shapes
