@@ -250,3 +250,28 @@ def test_weakly_coupled_veering_keeps_its_branches():
     w, x = np.linalg.eig(fam.state_matrix(SPEEDS[-1]))
     shape = x[:2, np.argmin(abs(w - upper[-1, 0]))]
     assert brakectl.mac(shape, q[:, 1]).matrix[0, 0] > 0.99
+
+
+def test_shapes_of_a_second_order_family_are_its_state_eigenvectors():
+    """The shapes ``pole_map`` compares come, for a second-order family, from the ``n x n``
+    quadratic (``pole_map._eigenvectors``). References: ``numpy.linalg.eig`` of the state
+    matrix (LAPACK's QR algorithm, no inverse iteration), and the same inverse iteration
+    written on the ``2n x 2n`` state matrix (the path of a first-order family). Measured on
+    ``disk_brake100`` at 13 rad/s, its 20 least stable modes and its largest pole: 1 - MAC
+    up to 5.9e-6 against numpy (poles 1.4e-4 apart, next to an exceptional point: the shift
+    offset over that gap) and 7e-16 against the state-matrix iteration."""
+    from brakectl.models.state_family import first_order
+    from brakectl.stability.poles.pole_map import _eigenvectors
+
+    fam = brakectl.load_model("disk_brake100").dense()
+    speeds = np.array([7.0, 13.0])
+    poles = fam.poles(speeds)
+    key = np.where(poles[1].imag >= 0, poles[1].real, -np.inf)
+    cols = np.r_[np.argsort(-key)[:20], np.argmax(np.abs(poles[1]))]
+    x = _eigenvectors(fam, speeds, poles)(1, cols)
+    w, vectors = np.linalg.eig(fam.state_matrix(speeds[1]))
+    ref = vectors[:, [np.argmin(abs(w - p)) for p in poles[1][cols]]]
+    by_state = _eigenvectors(first_order(fam), speeds, poles)(1, cols)
+    assert x.shape == (2 * fam.n, cols.size)
+    assert np.max(1 - np.diag(brakectl.mac(x, ref).matrix)) < 1e-5
+    assert np.max(1 - np.diag(brakectl.mac(x, by_state).matrix)) < 1e-12
