@@ -275,3 +275,35 @@ def test_shapes_of_a_second_order_family_are_its_state_eigenvectors():
     assert x.shape == (2 * fam.n, cols.size)
     assert np.max(1 - np.diag(brakectl.mac(x, ref).matrix)) < 1e-5
     assert np.max(1 - np.diag(brakectl.mac(x, by_state).matrix)) < 1e-12
+
+
+def test_least_stable_map_and_campbell_diagram_follow_the_crossing_modes():
+    """The ``modes=k`` path (subspace method, then :func:`track_branches` with shapes) and
+    the Campbell diagram drawn from it keep each crossing mode on its own curve. Model: the
+    uncoupled crossing pair plus three extra modes damped 5x harder (``C0 = diag(C, C, 10,
+    10, 10)``: the rotation only mixes the pair, whose block is ``C I``), so the pair is
+    the 2 least stable modes; reference: the closed-form poles of each mode (above), the
+    Campbell curves compared with ``Im / 2 pi`` of those."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    base, q, (k0, k1) = _crossing_model(0.0, extra=3)
+    fam = brakectl.SpeedFamily(M=base.M, C0=np.diag([C, C, 10.0, 10.0, 10.0]), C1=base.C1,
+                               G=base.G, K0=base.K0, K1=base.K1, K2=base.K2)
+    ref = _closed_form_poles(k0, k1, SPEEDS)  # column i: the mode of shape q[:, i]
+    pm = brakectl.pole_map(fam, SPEEDS, modes=2)
+    got = pm.poles[:, np.argsort(pm.poles[0].imag)]
+    np.testing.assert_allclose(got, ref, rtol=1e-12)
+    # distance alone swaps the two at the crossing (the check that the case is a real one)
+    by_distance = brakectl.track_branches(pm.poles)
+    by_distance = by_distance[:, np.argsort(by_distance[0].imag)]
+    assert np.abs(by_distance - ref).max() > 1.0
+    axes = pm.plot_campbell(count=2)
+    curves = [np.asarray(ln.get_ydata(), float) for ln in axes[0].get_lines()
+              if np.isfinite(np.asarray(ln.get_ydata(), float)).all()]  # the thin lines
+    assert len(curves) == 2
+    for f in curves:  # each curve is one mode's closed-form frequency over every speed
+        err = min(np.abs(f - ref[:, i].imag / (2 * math.pi)).max() for i in range(2))
+        assert err < 1e-9 * F2
+    plt.close(axes[0].figure)
