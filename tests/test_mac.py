@@ -307,3 +307,33 @@ def test_least_stable_map_and_campbell_diagram_follow_the_crossing_modes():
         err = min(np.abs(f - ref[:, i].imag / (2 * math.pi)).max() for i in range(2))
         assert err < 1e-9 * F2
     plt.close(axes[0].figure)
+
+
+def test_a_real_pole_leaving_does_not_take_the_continuing_modes_pole():
+    """Where a real pole leaves the ``k`` least stable and a mode enters, the least total
+    distance can join the leaving pole to the continuing mode's pole (seen on
+    ``disk_brake100`` at 10.6 rad/s of the geometric grid 1..100, MAC 0.03 along that join
+    against 0.9999 along the other). Closed form: three decoupled coordinates (``M = I``,
+    diagonal ``C``, ``K0 + s K1``, rotated by a fixed orthogonal ``Q``), so each pole is the
+    root of ``lambda^2 + c lambda + k(s) = 0`` and each shape a column of ``Q``: a real pole
+    R (``c = 10``) at -0.1 then -0.2 1/s, a mode P at -0.13 + 0.32i then -0.13 + 0.33i, a mode
+    E fixed at -0.145 + 0.495i. R, P(2) and E lie on one line, so joining R to P(2) and P(1)
+    to E is 4e-5 shorter than the right joins; ``modes=2`` is {R, P} at 1 rad/s and {P, E} at 2."""
+    q, _ = np.linalg.qr(np.random.default_rng(7).standard_normal((3, 3)))
+    c = np.array([10.0, 0.26, 0.29])
+    # R: lambda(1) = -0.1, lambda(2) = -0.2 -> k = -lambda^2 - c lambda = 0.99, 1.96
+    # P: omega(1) = 0.32, omega(2) = 0.33 -> k = omega^2 + c^2/4; E: omega = 0.495
+    k_at1 = np.array([0.99, 0.32**2 + 0.13**2, 0.495**2 + 0.145**2])
+    k_at2 = np.array([1.96, 0.33**2 + 0.13**2, k_at1[2]])
+    k1 = k_at2 - k_at1
+    z = np.zeros((3, 3))
+    fam = brakectl.SpeedFamily(M=np.eye(3), C0=q @ np.diag(c) @ q.T, C1=z, G=z,
+                               K0=q @ np.diag(k_at1 - k1) @ q.T, K1=q @ np.diag(k1) @ q.T,
+                               K2=z)
+    r1, p1, p2, e = -0.1, -0.13 + 0.32j, -0.13 + 0.33j, -0.145 + 0.495j
+    wrong = abs(r1 - p2) + abs(p1 - e)
+    assert wrong < abs(p1 - p2) + abs(r1 - e) - 3e-5  # the case is a real one
+    pm = brakectl.pole_map(fam, [1.0, 2.0], modes=2)
+    p_col = int(np.argmin(abs(pm.poles[0] - p1)))
+    np.testing.assert_allclose(pm.poles[:, p_col], [p1, p2], rtol=1e-12)
+    np.testing.assert_allclose(pm.poles[:, 1 - p_col], [r1, e], rtol=1e-12)

@@ -148,15 +148,27 @@ def _by_shape(values, dist, step_perm, shapes) -> dict[int, np.ndarray]:
     for i in np.flatnonzero(ambiguous.any(axis=1)):
         rows = np.flatnonzero(ambiguous[i])
         cols = np.flatnonzero(close[i, rows].any(axis=0))
+        fixed = np.flatnonzero(~ambiguous[i])
+        # a pole that is not ambiguous but whose distance match is a close pole of an
+        # ambiguous one: where a real pole leaves the k and a mode enters, the least total
+        # distance can give the leaving pole the continuing mode's pole. Such a pole takes
+        # part by shape too (MAC 0 where it is not oscillatory), among the contested poles
+        displaced = fixed[np.isin(step_perm[i][fixed], cols)]
+        fixed = np.setdiff1d(fixed, displaced)
+        both = np.r_[rows, displaced]
         mac = np.zeros((m, m))
-        mac[np.ix_(rows, cols)] = mac_matrix(vectors(i, rows), vectors(i + 1, cols))
+        mac[np.ix_(both, cols)] = mac_matrix(vectors(i, both), vectors(i + 1, cols))
+        mac[displaced] = np.where(eligible[i, displaced], mac[displaced], 0.0)
         big = 2.0 + TIE
         cost = np.full((m, m), big + 1.0)
-        fixed = np.flatnonzero(~ambiguous[i])
         cost[fixed, step_perm[i][fixed]] = 0.0
         near = np.where(close[i, rows], dist[i, rows], 0.0).max(axis=1, keepdims=True)
         shaped = 1.0 - mac[rows] + TIE * dist[i, rows] / np.where(near > 0, near, 1.0)
         cost[rows] = np.where(close[i, rows], shaped, big + 1.0)
+        far = dist[i, displaced][:, cols].max(axis=1, keepdims=True)
+        cost[np.ix_(displaced, cols)] = (1.0 - mac[np.ix_(displaced, cols)] + TIE
+                                         * dist[i][np.ix_(displaced, cols)]
+                                         / np.where(far > 0, far, 1.0))
         r, c = linear_sum_assignment(cost)
         if cost[r, c].max() < big and not np.array_equal(c, step_perm[i]):
             out[int(i)] = c
