@@ -73,7 +73,10 @@ def track_branches(values: np.ndarray, shapes=None) -> np.ndarray:
     next row (:data:`CLOSE`), or two matched poles swap their frequency order (``Im``),
     those poles are matched by the largest modal assurance criterion
     (:func:`~brakectl.mac`) among their close poles (and their swap partners); every other
-    pole of the step keeps its distance match. ``shapes`` is called only for the poles of
+    pole of the step keeps its distance match, unless that match is one of the contested
+    poles: then it takes part by shape too (MAC 0 for a real pole), so that a real pole
+    leaving the ``k`` least stable cannot keep a continuing mode's pole (docs/stability.md
+    "Modes followed by shape"). ``shapes`` is called only for the poles of
     such steps, so well-separated poles cost no eigenvectors.
     """
     values = np.asarray(values)
