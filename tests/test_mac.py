@@ -337,3 +337,31 @@ def test_a_real_pole_leaving_does_not_take_the_continuing_modes_pole():
     p_col = int(np.argmin(abs(pm.poles[0] - p1)))
     np.testing.assert_allclose(pm.poles[:, p_col], [p1, p2], rtol=1e-12)
     np.testing.assert_allclose(pm.poles[:, 1 - p_col], [r1, e], rtol=1e-12)
+
+
+def test_real_poles_keep_their_branches_when_one_leaves_and_one_enters():
+    """On the real line the least total distance ties or beats shifting a chain of real poles
+    by one column when one leaves the ``k`` and another enters (seen on ``disk_brake100`` at
+    34.5 rad/s of the geometric grid 1..100: MAC 0 along a join, 1.0 for the pole 1e-5
+    away). Closed form: four decoupled overdamped coordinates (``M = I``, ``c = 10``,
+    ``K0 + s K1``, rotated by a fixed orthogonal ``Q``): the slow root of
+    ``lambda^2 + 10 lambda + k(s) = 0`` goes R1 -0.1 -> -0.5, R2 -0.2 -> -0.199,
+    R3 -0.3 -> -0.299, E -0.6 -> -0.34 from 1 to 2 rad/s; ``modes=3`` is {R1, R2, R3}, then
+    {R2, R3, E}. The chain R1 -> R2, R2 -> R3, R3 -> E is 4e-3 shorter than the right joins."""
+    q, _ = np.linalg.qr(np.random.default_rng(8).standard_normal((4, 4)))
+    at1 = np.array([-0.1, -0.2, -0.3, -0.6])
+    at2 = np.array([-0.5, -0.199, -0.299, -0.34])
+    k_at1, k_at2 = -at1**2 - 10 * at1, -at2**2 - 10 * at2  # k = -lambda^2 - c lambda
+    k1 = k_at2 - k_at1
+    z = np.zeros((4, 4))
+    fam = brakectl.SpeedFamily(M=np.eye(4), C0=10 * np.eye(4), C1=z, G=z,
+                               K0=q @ np.diag(k_at1 - k1) @ q.T, K1=q @ np.diag(k1) @ q.T,
+                               K2=z)
+    chain = abs(at1[0] - at2[1]) + abs(at1[1] - at2[2]) + abs(at1[2] - at2[3])
+    right = abs(at1[0] - at2[3]) + abs(at1[1] - at2[1]) + abs(at1[2] - at2[2])
+    assert chain < right - 3e-3  # the case is a real one
+    pm = brakectl.pole_map(fam, [1.0, 2.0], modes=3)
+    order = np.argsort(-pm.poles[0].real)  # columns of R1, R2, R3
+    np.testing.assert_allclose(pm.poles[:, order].real, [at1[:3], at2[[3, 1, 2]]],
+                               rtol=1e-10)
+    np.testing.assert_allclose(pm.poles.imag, 0.0, atol=1e-12)

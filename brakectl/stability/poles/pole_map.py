@@ -46,10 +46,12 @@ largest distance-matched step of ``a`` over this step and its two neighbours): t
 are nearer to each other than a few steps' motion, so distance alone cannot tell them
 apart (at a crossing the wrong match can even be the shorter one). Two matched poles whose
 frequency order swaps from one sample to the next are taken as close to each other's match
-too when that is within ``CLOSE**2`` times the matched distance. Only oscillatory poles
-(``|Im| > 1e-6 |lambda|``, the same sign of ``Im`` at both samples) are compared by shape:
-real poles and the two poles of an exceptional point (where two real poles become a
-complex pair, the eigenvectors nearly parallel) keep their distance match."""
+too when that is within ``CLOSE**2`` times the matched distance. Poles are compared by
+shape when both are oscillatory (``|Im| > 1e-6 |lambda|``, the same sign of ``Im`` at both
+samples) or both real; a real pole and an oscillatory one (the two sides of an exceptional
+point, where two real poles become a complex pair, the eigenvectors nearly parallel) are
+not close to each other, though a contested pole that is close to no ambiguous pole (one
+entering the ``k``) is open to each of them at MAC 0."""
 
 TIE = 1e-3
 """Weight of the (relative) eigenvalue distance added to ``1 - MAC`` where shapes decide, so
@@ -112,8 +114,10 @@ def _by_shape(values, dist, step_perm, shapes) -> dict[int, np.ndarray]:
     m = values.shape[1]
     osc = np.abs(values.imag) > _OSCILLATORY * np.abs(values)
     sign = np.sign(values.imag)
-    eligible = (osc[:-1, :, None] & osc[1:, None, :]
-                & (sign[:-1, :, None] == sign[1:, None, :]))  # (steps-1, m, m)
+    real = ~osc
+    eligible = ((osc[:-1, :, None] & osc[1:, None, :]
+                 & (sign[:-1, :, None] == sign[1:, None, :]))
+                | (real[:-1, :, None] & real[1:, None, :]))  # (steps-1, m, m)
     # how far each pole moves per step (distance match), the largest of this step and its
     # neighbours: at a crossing the wrong match can be short, the neighbouring steps are not
     steps = np.arange(len(dist))[:, None]
@@ -168,6 +172,11 @@ def _by_shape(values, dist, step_perm, shapes) -> dict[int, np.ndarray]:
         near = np.where(close[i, rows], dist[i, rows], 0.0).max(axis=1, keepdims=True)
         shaped = 1.0 - mac[rows] + TIE * dist[i, rows] / np.where(near > 0, near, 1.0)
         cost[rows] = np.where(close[i, rows], shaped, big + 1.0)
+        # a contested pole that is not close (a mode entering the k) is open to every
+        # ambiguous pole as a shape of MAC 0: the one leaving the k takes it
+        spare = (1.0 + TIE * dist[i, rows] / np.where(near > 0, near, 1.0))[:, cols]
+        cost[np.ix_(rows, cols)] = np.where(close[i][np.ix_(rows, cols)],
+                                            cost[np.ix_(rows, cols)], spare)
         far = dist[i, displaced][:, cols].max(axis=1, keepdims=True)
         cost[np.ix_(displaced, cols)] = (1.0 - mac[np.ix_(displaced, cols)] + TIE
                                          * dist[i][np.ix_(displaced, cols)]
