@@ -250,3 +250,118 @@ def test_weakly_coupled_veering_keeps_its_branches():
     w, x = np.linalg.eig(fam.state_matrix(SPEEDS[-1]))
     shape = x[:2, np.argmin(abs(w - upper[-1, 0]))]
     assert brakectl.mac(shape, q[:, 1]).matrix[0, 0] > 0.99
+
+
+def test_shapes_of_a_second_order_family_are_its_state_eigenvectors():
+    """The shapes ``pole_map`` compares come, for a second-order family, from the ``n x n``
+    quadratic (``pole_map._eigenvectors``). References: ``numpy.linalg.eig`` of the state
+    matrix (LAPACK's QR algorithm, no inverse iteration), and the same inverse iteration
+    written on the ``2n x 2n`` state matrix (the path of a first-order family). Measured on
+    ``disk_brake100`` at 13 rad/s, its 20 least stable modes and its largest pole: 1 - MAC
+    up to 5.9e-6 against numpy (poles 1.4e-4 apart, next to an exceptional point: the shift
+    offset over that gap) and 7e-16 against the state-matrix iteration."""
+    from brakectl.models.state_family import first_order
+    from brakectl.stability.poles.pole_map import _eigenvectors
+
+    fam = brakectl.load_model("disk_brake100").dense()
+    speeds = np.array([7.0, 13.0])
+    poles = fam.poles(speeds)
+    key = np.where(poles[1].imag >= 0, poles[1].real, -np.inf)
+    cols = np.r_[np.argsort(-key)[:20], np.argmax(np.abs(poles[1]))]
+    x = _eigenvectors(fam, speeds, poles)(1, cols)
+    w, vectors = np.linalg.eig(fam.state_matrix(speeds[1]))
+    ref = vectors[:, [np.argmin(abs(w - p)) for p in poles[1][cols]]]
+    by_state = _eigenvectors(first_order(fam), speeds, poles)(1, cols)
+    assert x.shape == (2 * fam.n, cols.size)
+    assert np.max(1 - np.diag(brakectl.mac(x, ref).matrix)) < 1e-5
+    assert np.max(1 - np.diag(brakectl.mac(x, by_state).matrix)) < 1e-12
+
+
+def test_least_stable_map_and_campbell_diagram_follow_the_crossing_modes():
+    """The ``modes=k`` path (subspace method, then :func:`track_branches` with shapes) and
+    the Campbell diagram drawn from it keep each crossing mode on its own curve. Model: the
+    uncoupled crossing pair plus three extra modes damped 5x harder (``C0 = diag(C, C, 10,
+    10, 10)``: the rotation only mixes the pair, whose block is ``C I``), so the pair is
+    the 2 least stable modes; reference: the closed-form poles of each mode (above), the
+    Campbell curves compared with ``Im / 2 pi`` of those."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    base, q, (k0, k1) = _crossing_model(0.0, extra=3)
+    fam = brakectl.SpeedFamily(M=base.M, C0=np.diag([C, C, 10.0, 10.0, 10.0]), C1=base.C1,
+                               G=base.G, K0=base.K0, K1=base.K1, K2=base.K2)
+    ref = _closed_form_poles(k0, k1, SPEEDS)  # column i: the mode of shape q[:, i]
+    pm = brakectl.pole_map(fam, SPEEDS, modes=2)
+    got = pm.poles[:, np.argsort(pm.poles[0].imag)]
+    np.testing.assert_allclose(got, ref, rtol=1e-12)
+    # distance alone swaps the two at the crossing (the check that the case is a real one)
+    by_distance = brakectl.track_branches(pm.poles)
+    by_distance = by_distance[:, np.argsort(by_distance[0].imag)]
+    assert np.abs(by_distance - ref).max() > 1.0
+    axes = pm.plot_campbell(count=2)
+    curves = [np.asarray(ln.get_ydata(), float) for ln in axes[0].get_lines()
+              if np.isfinite(np.asarray(ln.get_ydata(), float)).all()]  # the thin lines
+    assert len(curves) == 2
+    for f in curves:  # each curve is one mode's closed-form frequency over every speed
+        err = min(np.abs(f - ref[:, i].imag / (2 * math.pi)).max() for i in range(2))
+        assert err < 1e-9 * F2
+    plt.close(axes[0].figure)
+
+
+def test_a_real_pole_leaving_does_not_take_the_continuing_modes_pole():
+    """Where a real pole leaves the ``k`` least stable and a mode enters, the least total
+    distance can join the leaving pole to the continuing mode's pole (seen on
+    ``disk_brake100`` at 10.6 rad/s of the geometric grid 1..100, MAC 0.03 along that join
+    against 0.9999 along the other). Closed form: three decoupled coordinates (``M = I``,
+    diagonal ``C``, ``K0 + s K1``, rotated by a fixed orthogonal ``Q``), so each pole is the
+    root of ``lambda^2 + c lambda + k(s) = 0`` and each shape a column of ``Q``: a real pole
+    R (``c = 10``) at -0.1 then -0.2 1/s, a mode P at -0.13 + 0.32i then -0.13 + 0.33i, a mode
+    E fixed at -0.145 + 0.495i. R, P(2) and E lie on one line, so joining R to P(2) and P(1)
+    to E is 4e-5 shorter than the right joins; ``modes=2`` is {R, P} at 1 rad/s and {P, E} at 2."""
+    q, _ = np.linalg.qr(np.random.default_rng(7).standard_normal((3, 3)))
+    c = np.array([10.0, 0.26, 0.29])
+    # R: lambda(1) = -0.1, lambda(2) = -0.2 -> k = -lambda^2 - c lambda = 0.99, 1.96
+    # P: omega(1) = 0.32, omega(2) = 0.33 -> k = omega^2 + c^2/4; E: omega = 0.495
+    k_at1 = np.array([0.99, 0.32**2 + 0.13**2, 0.495**2 + 0.145**2])
+    k_at2 = np.array([1.96, 0.33**2 + 0.13**2, k_at1[2]])
+    k1 = k_at2 - k_at1
+    z = np.zeros((3, 3))
+    fam = brakectl.SpeedFamily(M=np.eye(3), C0=q @ np.diag(c) @ q.T, C1=z, G=z,
+                               K0=q @ np.diag(k_at1 - k1) @ q.T, K1=q @ np.diag(k1) @ q.T,
+                               K2=z)
+    r1, p1, p2, e = -0.1, -0.13 + 0.32j, -0.13 + 0.33j, -0.145 + 0.495j
+    wrong = abs(r1 - p2) + abs(p1 - e)
+    assert wrong < abs(p1 - p2) + abs(r1 - e) - 3e-5  # the case is a real one
+    pm = brakectl.pole_map(fam, [1.0, 2.0], modes=2)
+    p_col = int(np.argmin(abs(pm.poles[0] - p1)))
+    np.testing.assert_allclose(pm.poles[:, p_col], [p1, p2], rtol=1e-12)
+    np.testing.assert_allclose(pm.poles[:, 1 - p_col], [r1, e], rtol=1e-12)
+
+
+def test_real_poles_keep_their_branches_when_one_leaves_and_one_enters():
+    """On the real line the least total distance ties or beats shifting a chain of real poles
+    by one column when one leaves the ``k`` and another enters (seen on ``disk_brake100`` at
+    34.5 rad/s of the geometric grid 1..100: MAC 0 along a join, 1.0 for the pole 1e-5
+    away). Closed form: four decoupled overdamped coordinates (``M = I``, ``c = 10``,
+    ``K0 + s K1``, rotated by a fixed orthogonal ``Q``): the slow root of
+    ``lambda^2 + 10 lambda + k(s) = 0`` goes R1 -0.1 -> -0.5, R2 -0.2 -> -0.199,
+    R3 -0.3 -> -0.299, E -0.6 -> -0.34 from 1 to 2 rad/s; ``modes=3`` is {R1, R2, R3}, then
+    {R2, R3, E}. The chain R1 -> R2, R2 -> R3, R3 -> E is 4e-3 shorter than the right joins."""
+    q, _ = np.linalg.qr(np.random.default_rng(8).standard_normal((4, 4)))
+    at1 = np.array([-0.1, -0.2, -0.3, -0.6])
+    at2 = np.array([-0.5, -0.199, -0.299, -0.34])
+    k_at1, k_at2 = -at1**2 - 10 * at1, -at2**2 - 10 * at2  # k = -lambda^2 - c lambda
+    k1 = k_at2 - k_at1
+    z = np.zeros((4, 4))
+    fam = brakectl.SpeedFamily(M=np.eye(4), C0=10 * np.eye(4), C1=z, G=z,
+                               K0=q @ np.diag(k_at1 - k1) @ q.T, K1=q @ np.diag(k1) @ q.T,
+                               K2=z)
+    chain = abs(at1[0] - at2[1]) + abs(at1[1] - at2[2]) + abs(at1[2] - at2[3])
+    right = abs(at1[0] - at2[3]) + abs(at1[1] - at2[1]) + abs(at1[2] - at2[2])
+    assert chain < right - 3e-3  # the case is a real one
+    pm = brakectl.pole_map(fam, [1.0, 2.0], modes=3)
+    order = np.argsort(-pm.poles[0].real)  # columns of R1, R2, R3
+    np.testing.assert_allclose(pm.poles[:, order].real, [at1[:3], at2[[3, 1, 2]]],
+                               rtol=1e-10)
+    np.testing.assert_allclose(pm.poles.imag, 0.0, atol=1e-12)
