@@ -83,8 +83,22 @@ def _periodic():
     return PeriodicSystem.piecewise([(0.3, A), (0.7, 2 * A)])
 
 
+@functools.cache
+def _cubic():
+    """A 2-DOF mode-coupling family with a cubic spring (supercritical Hopf point)."""
+    from brakectl.models.cubic import CubicSpring, NonlinearFamily
+
+    lin = brakectl.SpeedFamily.from_terms({"M": np.eye(2), "C0": 0.02 * np.eye(2),
+                                           "C1": 0.2 * np.eye(2),
+                                           "K0": np.array([[1.0, 0.1], [-0.1, 1.1]])})
+    return NonlinearFamily(lin, (CubicSpring(1, None, 1.0),))
+
+
 # name -> () -> (result, the model it must name)
 EXAMPLES = {
+    "LimitCycles": lambda: (brakectl.limit_cycles(_cubic(), (1.0, 30.0), points=5), _cubic()),
+    "ModelResponse": lambda: (brakectl.simulate(_cubic(), 12.0, 1.0, x0=[0.1, 0.0],
+                                                sample_rate=20.0), _cubic()),
     "CriticalSpeeds": lambda: (brakectl.critical_speeds(_paper(), RANGE), _paper()),
     "CriticalValues": lambda: (brakectl.critical_values(_paper(), "mu", (0.0, 1.0), speed=7.0),
                                _paper()),
@@ -112,6 +126,8 @@ EXAMPLES = {
     "FloquetResult": lambda: (lambda s: (brakectl.floquet(s), s))(_periodic()),
     "FloquetChart": lambda: (brakectl.floquet_chart(_paper(), np.geomspace(1.0, 100.0, 4),
                                                     "epsilon", [1.4, 1.6]), _paper()),
+    "TimeResponse": lambda: (brakectl.time_response(_paper(), 12.0, 0.002,
+                                                              x0={"q1": 1e-6}), _paper()),
     "ClosedLoopResponse": lambda: (brakectl.simulate_closed_loop(_loop(), 12.0, 0.002),
                                    _loop()),
     "LoopPerformance": lambda: (brakectl.loop_performance(_loop(), [50.0, 60.0]), _loop()),

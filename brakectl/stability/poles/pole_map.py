@@ -45,10 +45,12 @@ largest distance-matched step of ``a`` over this step and its two neighbours): t
 are nearer to each other than a few steps' motion, so distance alone cannot tell them
 apart (at a crossing the wrong match can even be the shorter one). Two matched poles whose
 frequency order swaps from one sample to the next are taken as close to each other's match
-too when that is within ``CLOSE**2`` times the matched distance. Only oscillatory poles
-(``|Im| > 1e-6 |lambda|``, the same sign of ``Im`` at both samples) are compared by shape:
-real poles and the two poles of an exceptional point (where two real poles become a
-complex pair, the eigenvectors nearly parallel) keep their distance match."""
+too when that is within ``CLOSE**2`` times the matched distance. Poles are compared by
+shape when both are oscillatory (``|Im| > 1e-6 |lambda|``, the same sign of ``Im`` at both
+samples) or both real; a real pole and an oscillatory one (the two sides of an exceptional
+point, where two real poles become a complex pair, the eigenvectors nearly parallel) are
+not close to each other, though a contested pole that is close to no ambiguous pole (one
+entering the ``k``) is open to each of them at MAC 0."""
 
 TIE = 1e-3
 """Weight of the (relative) eigenvalue distance added to ``1 - MAC`` where shapes decide, so
@@ -72,7 +74,10 @@ def track_branches(values: np.ndarray, shapes=None) -> np.ndarray:
     next row (:data:`CLOSE`), or two matched poles swap their frequency order (``Im``),
     those poles are matched by the largest modal assurance criterion
     (:func:`~brakectl.mac`) among their close poles (and their swap partners); every other
-    pole of the step keeps its distance match. ``shapes`` is called only for the poles of
+    pole of the step keeps its distance match, unless that match is one of the contested
+    poles: then it takes part by shape too (MAC 0 for a real pole), so that a real pole
+    leaving the ``k`` least stable cannot keep a continuing mode's pole (docs/stability.md
+    "Modes followed by shape"). ``shapes`` is called only for the poles of
     such steps, so well-separated poles cost no eigenvectors.
     """
     values = np.asarray(values)
@@ -108,8 +113,10 @@ def _by_shape(values, dist, step_perm, shapes) -> dict[int, np.ndarray]:
     m = values.shape[1]
     osc = np.abs(values.imag) > _OSCILLATORY * np.abs(values)
     sign = np.sign(values.imag)
-    eligible = (osc[:-1, :, None] & osc[1:, None, :]
-                & (sign[:-1, :, None] == sign[1:, None, :]))  # (steps-1, m, m)
+    real = ~osc
+    eligible = ((osc[:-1, :, None] & osc[1:, None, :]
+                 & (sign[:-1, :, None] == sign[1:, None, :]))
+                | (real[:-1, :, None] & real[1:, None, :]))  # (steps-1, m, m)
     # how far each pole moves per step (distance match), the largest of this step and its
     # neighbours: at a crossing the wrong match can be short, the neighbouring steps are not
     steps = np.arange(len(dist))[:, None]
@@ -147,15 +154,32 @@ def _by_shape(values, dist, step_perm, shapes) -> dict[int, np.ndarray]:
     for i in np.flatnonzero(ambiguous.any(axis=1)):
         rows = np.flatnonzero(ambiguous[i])
         cols = np.flatnonzero(close[i, rows].any(axis=0))
+        fixed = np.flatnonzero(~ambiguous[i])
+        # a pole that is not ambiguous but whose distance match is a close pole of an
+        # ambiguous one: where a real pole leaves the k and a mode enters, the least total
+        # distance can give the leaving pole the continuing mode's pole. Such a pole takes
+        # part by shape too (MAC 0 where it is not oscillatory), among the contested poles
+        displaced = fixed[np.isin(step_perm[i][fixed], cols)]
+        fixed = np.setdiff1d(fixed, displaced)
+        both = np.r_[rows, displaced]
         mac = np.zeros((m, m))
-        mac[np.ix_(rows, cols)] = mac_matrix(vectors(i, rows), vectors(i + 1, cols))
+        mac[np.ix_(both, cols)] = mac_matrix(vectors(i, both), vectors(i + 1, cols))
+        mac[displaced] = np.where(eligible[i, displaced], mac[displaced], 0.0)
         big = 2.0 + TIE
         cost = np.full((m, m), big + 1.0)
-        fixed = np.flatnonzero(~ambiguous[i])
         cost[fixed, step_perm[i][fixed]] = 0.0
         near = np.where(close[i, rows], dist[i, rows], 0.0).max(axis=1, keepdims=True)
         shaped = 1.0 - mac[rows] + TIE * dist[i, rows] / np.where(near > 0, near, 1.0)
         cost[rows] = np.where(close[i, rows], shaped, big + 1.0)
+        # a contested pole that is not close (a mode entering the k) is open to every
+        # ambiguous pole as a shape of MAC 0: the one leaving the k takes it
+        spare = (1.0 + TIE * dist[i, rows] / np.where(near > 0, near, 1.0))[:, cols]
+        cost[np.ix_(rows, cols)] = np.where(close[i][np.ix_(rows, cols)],
+                                            cost[np.ix_(rows, cols)], spare)
+        far = dist[i, displaced][:, cols].max(axis=1, keepdims=True)
+        cost[np.ix_(displaced, cols)] = (1.0 - mac[np.ix_(displaced, cols)] + TIE
+                                         * dist[i][np.ix_(displaced, cols)]
+                                         / np.where(far > 0, far, 1.0))
         r, c = linear_sum_assignment(cost)
         if cost[r, c].max() < big and not np.array_equal(c, step_perm[i]):
             out[int(i)] = c
@@ -348,16 +372,37 @@ def pole_map(model: Params | SpeedFamily | StateFamily, speeds, modes: int | Non
 def _eigenvectors(family, speeds, poles):
     """For :func:`track_branches`: ``shapes(i, columns)``, the (state-space) eigenvectors of
     ``poles[i, columns]`` at ``speeds[i]``, by one step of inverse iteration with the shift
-    ``pole + 1e-10 max |pole|`` (one LU per pole, no eigen-decomposition; the vector's error
-    is about that shift over the distance to the next pole)."""
+    ``theta = pole + 1e-10 max |pole|`` (no eigen-decomposition; the vector's error is about
+    that shift over the distance to the next pole): ``x = (A(s) - theta I)^-1 x0``.
+
+    For a second-order family the same vector comes from the ``n x n`` quadratic instead of
+    the ``2n x 2n`` state matrix (a quarter of the memory, an eighth of the LU's flops):
+    ``x0 = [b1; b2]``, ``x = [u; b1 + theta u]`` with
+    ``(theta^2 M + theta C(s) + K(s)) u = -(M b2 + (C(s) + theta M) b1)``. The requested
+    poles of a row go through one batched solve.
+    """
     offset = 1e-10 * max(float(np.abs(poles).max()), 1.0)
+    quadratic = isinstance(family, SpeedFamily)
+    if quadratic:
+        d = family.dense()
+        mass = np.asarray(d.M)
 
     def shapes(i, columns):
-        a = family.state_matrix(speeds[i])
-        size = a.shape[0]
-        start = np.broadcast_to(np.exp(1j * np.arange(size))[:, None], (len(columns), size, 1))
+        theta = (poles[i][columns] + offset)[:, None, None]
         with one_blas_thread():
-            x = np.linalg.solve(a[None] - (poles[i][columns] + offset)[:, None, None]
-                                * np.eye(size), start)[:, :, 0]
-        return x.T
+            if not quadratic:
+                a = family.state_matrix(speeds[i])
+                size = a.shape[0]
+                start = np.exp(1j * np.arange(size))
+                x = np.linalg.solve(a[None] - theta * np.eye(size),
+                                    np.broadcast_to(start[:, None], (len(columns), size, 1)))
+                return x[:, :, 0].T
+            n = mass.shape[0]
+            start = np.exp(1j * np.arange(2 * n))
+            b1, b2 = start[:n], start[n:]
+            damping, stiffness = d.damping(speeds[i]), d.stiffness(speeds[i])
+            rhs = -(mass @ b2 + damping @ b1)[None, :] - theta[:, :, 0] * (mass @ b1)[None, :]
+            u = np.linalg.solve(theta * theta * mass + theta * damping + stiffness,
+                                rhs[:, :, None])[:, :, 0]
+        return np.concatenate([u, b1[None, :] + theta[:, :, 0] * u], axis=1).T
     return shapes
