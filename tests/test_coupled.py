@@ -240,7 +240,8 @@ def test_matrices_equal_independent_transcription(spec, model):
 def test_casadi_rhs_uses_actual_disc_speed(spec, model):
     """The CasADi right-hand side at states with q3' far from 0: every brake term takes
     ``W = speed + q3'`` (a nominal-speed ``C1 / speed`` would be far off at speed 0.8)."""
-    from brakectl.dynamics.simulation import coupled_rhs, model_data
+    from brakectl.dynamics.coupled_data import model_data
+    from brakectl.dynamics.simulation import coupled_rhs
 
     params = _odd_params(spec, model)
     speed = 0.8

@@ -269,7 +269,8 @@ def test_json_and_cli(branch, capsys):
 
 
 def test_coupled_model_uses_the_same_contact_law():
-    from brakectl.dynamics.simulation import coupled_rhs, model_data
+    from brakectl.dynamics.coupled_data import model_data
+    from brakectl.dynamics.simulation import coupled_rhs
 
     cm = brakectl.coupled_matrices(PAPER)
     speed = 6.0

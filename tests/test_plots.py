@@ -14,7 +14,7 @@ from matplotlib.collections import LineCollection
 from reference_crossings import reference_crossings
 
 import brakectl
-from brakectl.dynamics.simulation import SimulationResult
+from brakectl.dynamics.simulation_result import SimulationResult
 
 pytest.importorskip("matplotlib")
 

@@ -13,7 +13,7 @@ import pytest
 
 import brakectl
 from brakectl import plot
-from brakectl.dynamics.simulation import SimulationResult, Spectrum
+from brakectl.dynamics.simulation_result import SimulationResult, Spectrum
 from brakectl.models.coupled import static_equilibrium
 from brakectl.plot.responses import RESPONSE_PANELS, plot_envelope, plot_response_report
 

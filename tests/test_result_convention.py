@@ -249,7 +249,7 @@ def test_cli_boundary_csv_goes_through_the_one_writer(recorded, tmp_path, capsys
 def test_signal_units():
     # docs/model.md: y1, y2 are bearing displacements (m), the rest rotations (rad); the
     # spectrum of y1_dot was once labelled rad/s
-    from brakectl.dynamics.simulation import signal_unit
+    from brakectl.dynamics.simulation_result import signal_unit
 
     assert [signal_unit(n) for n in ("y1", "y2_dot", "q1", "theta_M_dot", "disc_speed",
                                      "mesh_force")] == ["m", "m/s", "rad", "rad/s", "rad/s", "N"]

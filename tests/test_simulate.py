@@ -28,7 +28,7 @@ from scipy.linalg import expm
 from test_coupled import _spec_coupled
 
 import brakectl
-from brakectl.dynamics.simulation import SimulationResult
+from brakectl.dynamics.simulation_result import SimulationResult
 from brakectl.models.coupled import DRIVETRAIN, static_equilibrium
 from brakectl.models.coupled_system import coupled_system, state_order
 

@@ -147,7 +147,8 @@ def _signal(name: str, text: str):
 
 
 def _cmd_simulate(args) -> int:
-    from brakectl.dynamics.simulation import SimulationError, simulate
+    from brakectl.dynamics.simulation import simulate
+    from brakectl.dynamics.simulation_result import SimulationError
 
     out = None if args.out == "-" else Path(args.out)  # "-": the CSV on stdout
     # fail now, not after the run: open for appending (an existing file keeps its content)

@@ -36,16 +36,10 @@ import numpy as np
 from brakectl.dynamics.floquet_spectrum import FloquetResult, spectrum
 from brakectl.dynamics.periodic import PeriodicSystem
 from brakectl.models.brake import brake_family
-from brakectl.models.coupled import DRIVETRAIN, I_Q3, coupled_matrices
+from brakectl.models.coupled import DRIVE, DRIVETRAIN, I_Q3, TILT, coupled_matrices
 from brakectl.models.family import check_speed
 from brakectl.models.mesh_stiffness import MeshStiffness, mesh_stiffness
 from brakectl.models.params import Params
-
-DRIVE = np.array([*DRIVETRAIN, *(8 + i for i in DRIVETRAIN)])
-"""Drivetrain coordinates and velocities in the 16-state vector."""
-
-TILT = np.array([5, 6, 13, 14])
-"""Tilts ``q1, q2`` and their velocities in the 16-state vector."""
 
 Q3_DOT = int(np.flatnonzero(DRIVE == 8 + I_Q3)[0])
 """Index of ``q3'`` among the drivetrain states."""

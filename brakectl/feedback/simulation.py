@@ -33,29 +33,23 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from brakectl.dynamics.codegen import STEP_LIMIT, _compiled, _extrapolation_step
+from brakectl.dynamics.coupled_data import model_data, unpack
 from brakectl.dynamics.simulation import (
     CHUNK,
-    STEP_LIMIT,
-    SimulationError,
-    SimulationResult,
-    _compiled,
-    _extrapolation_step,
     _pieces,
     _positive,
     coupled_rhs,
     initial_state,
-    model_data,
 )
+from brakectl.dynamics.simulation_result import SimulationError, SimulationResult
 from brakectl.feedback.closed_loop import ClosedLoop
-from brakectl.models.coupled import BRAKE, I_Q3, coupled_matrices
+from brakectl.models.coupled import BRAKE, I_Q3, TILT, coupled_matrices
 from brakectl.models.family import check_speed
 from brakectl.models.mesh_stiffness import mesh_stiffness
 from brakectl.models.params import Params
 from brakectl.progress import progress as progress_bar
 from brakectl.results import column, write_csv
-
-_TILT_STATES = (BRAKE.start, BRAKE.start + 1, 8 + BRAKE.start, 8 + BRAKE.start + 1)
-"""Where ``q1, q2, q1_dot, q2_dot`` (the 2-DOF brake's states) sit in the coupled state."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -145,7 +139,7 @@ def _functions(nc: int, ny: int, m: int, lag: bool) -> tuple[ca.Function, ca.Fun
     on = ca.SX.sym("on")
     h = ca.SX.sym("h")
     rhs = coupled_rhs()
-    minv = p[0:8]
+    minv = unpack(p)["minv"]
 
     def f(z):
         xm, xc = z[:16], z[16:16 + nc]
@@ -181,7 +175,7 @@ def _controller_data(loop: ClosedLoop, speed: float, saturation) -> tuple[np.nda
     ctrl = loop.controller_at(speed)
     plant = loop.plant
     E = np.zeros((4, 16))
-    E[np.arange(4), _TILT_STATES] = 1.0
+    E[np.arange(4), TILT] = 1.0
     Cy = plant.C[[plant.outputs.index(y) for y in ctrl.inputs]] @ E
     Su = np.zeros((8, len(ctrl.outputs)))
     for j, u in enumerate(ctrl.outputs):
@@ -313,7 +307,7 @@ def _applied_moments(loop, speed, X, c, sizes, on, saturation) -> np.ndarray:
         return X[:, 16 + nc:]
     ctrl = loop.controller_at(speed)
     E = np.zeros((4, 16))
-    E[np.arange(4), _TILT_STATES] = 1.0
+    E[np.arange(4), TILT] = 1.0
     plant = loop.plant
     Cy = plant.C[[plant.outputs.index(y) for y in ctrl.inputs]] @ E
     u = -loop.gain * (X[:, 16:16 + nc] @ ctrl.C.T + X[:, :16] @ Cy.T @ ctrl.D.T)

@@ -46,6 +46,12 @@ DRIVETRAIN = (0, 1, 2, 3, 4, 7)
 I_Q3 = 7
 """Index of the disc rotation q3."""
 
+DRIVE = np.array([*DRIVETRAIN, *(8 + i for i in DRIVETRAIN)])
+"""Drivetrain coordinates and velocities in the state vector ``[q; q']`` (16)."""
+
+TILT = np.array([BRAKE.start, BRAKE.start + 1, 8 + BRAKE.start, 8 + BRAKE.start + 1])
+"""Tilts ``q1, q2`` and their velocities in the state vector (the 2-DOF brake's states)."""
+
 
 def mesh_vector(params: Params) -> np.ndarray:
     """``L`` with mesh deflection ``delta = L q``: ``[s1, -s1, 0, s2, s3, 0, 0, 0]``.
