@@ -285,3 +285,20 @@ def test_coupled_model_uses_the_same_contact_law():
         expected = ref.rhs(0.0, np.asarray(tilt))[2:]
         np.testing.assert_allclose(xd[[13, 14]], expected, rtol=1e-12,
                                    atol=1e-12 * np.abs(expected).max())
+
+
+def test_below_the_critical_speed_a_disturbance_larger_than_the_cycle_grows():
+    # the engineer's claim of the subcritical branch, by a different integrator (CVODES on
+    # the model's rhs, brakectl.simulate) than the collocation: at 6.05 rad/s, 9 % below
+    # the critical speed, a start at 0.8 times the unstable cycle decays and at 1.25 times
+    # grows (measured over 0.4 s: q1 amplitude 7.54e-3 -> 7.35e-3, 11.79e-3 -> 12.00e-3)
+    nl = LiftOffBrake(PAPER)
+    lc = brakectl.limit_cycles(nl, (1.0, 20.0), points=12, intervals=160, max_step=0.04)
+    br = lc.branches[0]
+    s, X, T = br.speed[-1], br.orbits[-1], br.period[-1]
+    assert s < 0.92 * lc.hopf[0].speed
+    n = int(40000 * T) + 2
+    for factor, grows in ((0.8, False), (1.25, True)):
+        q = brakectl.simulate(nl, s, 0.4, x0=factor * X[:, 0], sample_rate=40000).states[0]
+        first, last = np.ptp(q[:n]) / 2, np.ptp(q[-n:]) / 2
+        assert (last > 1.01 * first) if grows else (last < 0.99 * first)

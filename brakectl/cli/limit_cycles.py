@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 
 from brakectl.cli.arguments import add_params_options, check_outputs, model_from, range_arg
 from brakectl.cli.outputs import add_plot_option, write_outputs
@@ -30,9 +31,10 @@ def _cmd_limit_cycles(args) -> int:
         print(f"limit cycles of {label} in {lo:g}..{hi:g} rad/s")
         for k, h in enumerate(res.hopf):
             b = res.branches[k]
+            l1 = (f"l1 = {h.lyapunov_coefficient:.4g}" if math.isfinite(h.lyapunov_coefficient)
+                  else "l1 undefined (nonsmooth: the kind is the lift-off's)")
             print(f"Hopf point {k + 1}: {h.speed:.6g} rad/s, {h.frequency_hz:.6g} Hz, "
-                  f"l1 = {h.lyapunov_coefficient:.4g}, {h.kind}; branch of {len(b)} cycles"
-                  f" (ended: {b.end})")
+                  f"{l1}, {h.kind}; branch of {len(b)} cycles (ended: {b.end})")
         for f in res.folds:
             amp = ", ".join(f"{d} {a:.4g}" for d, a in f.amplitude.items())
             print(f"fold at {f.speed:.6g} rad/s (amplitude {amp})")
