@@ -256,13 +256,18 @@ def test_lift_off_cycle_against_shooting_and_mesh_refinement():
 
 # ---- results and CLI ------------------------------------------------------------------------
 
-def test_json_and_cli(branch, capsys):
+def test_json_csv_and_cli(branch, capsys, tmp_path):
     _, lc = branch
     d = json.loads(json.dumps(lc.to_dict(), allow_nan=False))
     assert d["hopf"][0]["lyapunov_coefficient"] is None
     assert d["hopf"][0]["kind"] == "subcritical"
     assert len(d["branches"][0]["points"][-1]["lift_off"]) == 4
     assert "persists down to" in lc.summary
+    path = tmp_path / "cycles.csv"
+    lc.to_csv(path)
+    rows = path.read_text().splitlines()
+    assert rows[0].endswith("lift_off_P1,lift_off_P2,lift_off_P3,lift_off_P4")
+    assert len(rows) == 1 + len(lc.branches[0])
     assert main(["limit-cycles", "--range", "5:8", "--points", "12", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["hopf"][0]["speed"] == pytest.approx(6.658, abs=5e-4)  # the paper reference

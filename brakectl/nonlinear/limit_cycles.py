@@ -196,14 +196,18 @@ class LimitCycles:
     def to_csv(self, path: str | Path) -> None:
         """One row per cycle (docs/results.md): ``branch, speed_rad_s, period_s, stable,
         max_floquet_exponent_1_s``, then ``amplitude_<dof>`` per DOF (in the DOF's unit:
-        a model file does not name it)."""
+        a model file does not name it), and for the brake with pad lift-off
+        ``lift_off_<point>`` per contact point."""
         from brakectl.results import column, write_csv
 
+        points = [p.name for p in getattr(self.model, "points", ())]
         header = ["branch", column("speed", "rad/s"), column("period", "s"), "stable",
-                  column("max_floquet_exponent", "1/s"), *(f"amplitude_{d}" for d in self.dofs)]
+                  column("max_floquet_exponent", "1/s"), *(f"amplitude_{d}" for d in self.dofs),
+                  *(f"lift_off_{p}" for p in points)]
         write_csv(path, header, [
             [k, float(b.speed[i]), float(b.period[i]), bool(b.stable[i]),
-             float(b.max_floquet_exponent[i]), *(float(a) for a in b.amplitude[i])]
+             float(b.max_floquet_exponent[i]), *(float(a) for a in b.amplitude[i]),
+             *(bool(x) for x in (b.lift_off[i] if points else ()))]
             for k, b in enumerate(self.branches) for i in range(len(b))])
 
     def plot(self, ax=None, *, dof: str | None = None):
@@ -256,8 +260,10 @@ def limit_cycles(model, speed_range, *, points: int = 100, intervals: int = 40,
 
     Parameters
     ----------
-    model : NonlinearModel
-        E.g. a model file with a ``[nonlinear]`` table (:func:`brakectl.load_model`).
+    model : NonlinearModel or Params
+        E.g. a model file with a ``[nonlinear]`` table (:func:`brakectl.load_model`); a
+        :class:`~brakectl.Params` is the paper's brake with pad lift-off
+        (:class:`~brakectl.models.contact.LiftOffBrake`).
     speed_range : (float, float)
         ``(lo, hi)`` in rad/s; Hopf points are the certified destabilising crossings of the
         linearisation in it (:func:`brakectl.critical_speeds`), branches stop at its ends.
