@@ -523,3 +523,12 @@ def test_floquet_multipliers_against_integrated_monodromy(model_file, springs, i
     assert b.max_floquet_exponent[index] == pytest.approx(
         np.log(np.abs(mu)).max() / b.period[index], abs=5e-10)
     assert b.stable[index] == (springs is HARDENING)
+
+
+def test_simulate_refuses_a_response_that_blows_up(model_file):
+    # a softening spring: x'' ~ -W^2 x + |k3| x^3 escapes to infinity in finite time from an
+    # x0 far beyond sqrt(W^2 / |k3|) = 6e-4 m; one line, no hang, no NaN
+    m = brakectl.load_model(model_file(SOFTENING))
+    with pytest.raises(ValueError, match="grows without bound") as err:
+        brakectl.simulate(m, 12.0, 0.1, x0=[1e-2, 0.0])
+    assert "\n" not in str(err.value)

@@ -21,6 +21,10 @@ from brakectl.results import describe_model
 MAX_SAMPLES = 10_000_000
 """Most output samples one response keeps."""
 
+MAX_STEPS_PER_SAMPLE = 50_000
+"""Most cvodes steps between two output samples; beyond, the response is refused as
+diverging (a finite-time blow-up shrinks the steps without end)."""
+
 
 @dataclass(frozen=True, eq=False)
 class ModelResponse:
@@ -195,8 +199,19 @@ def simulate_model(model, speed: float, duration: float, *, x0=None,
     # scaled states: cvodes' scalar absolute tolerance then fits displacements and velocities
     sc = np.where(scale > 0, scale, 1.0)
     ode = F(sc * xs, ps) / sc
-    opts = {"abstol": 1e-3 * rtol, "reltol": rtol, "max_num_steps": 10**7}
+    opts = {"abstol": 1e-3 * rtol, "reltol": rtol, "max_num_steps": MAX_STEPS_PER_SAMPLE,
+            "disable_internal_warnings": True}
     integ = ca.integrator("I", "cvodes", {"x": xs, "p": ps, "ode": ode}, 0.0, t_out[1:], opts)
-    out = integ(x0=x / sc, p=speed)
+    try:
+        out = integ(x0=x / sc, p=speed)
+    except RuntimeError:
+        raise ValueError(
+            f"simulate: the integration of {describe_model(model)} from this x0 failed "
+            f"(cvodes took more than {MAX_STEPS_PER_SAMPLE} steps for one sample): the state "
+            "grows without bound (a softening spring can) or the model is too stiff for "
+            "the tolerance") from None
     X = np.column_stack([x, sc[:, None] * np.asarray(out["xf"])])
+    if not np.all(np.isfinite(X)):
+        raise ValueError(f"simulate: the response of {describe_model(model)} from this x0 is "
+                         "no longer finite: the state grows without bound")
     return ModelResponse(time=t_out, states=X, model=model, speed=speed)
