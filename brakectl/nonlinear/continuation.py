@@ -226,7 +226,11 @@ def continue_branch(coll, hopf, index: int, speed_range, n: int, *, points: int 
         return out
     step = min(step, 0.2 * math.sqrt(d0 @ (br.w * d0)))
     p = br.params(y)
-    t = br.tangent(y, p, d0)
+    try:
+        t = br.tangent(y, p, d0)
+    except RuntimeError:  # SuperLU: a singular Jacobian at the first cycle
+        out.end = "singular collocation Jacobian at the first cycle"
+        return out
     br.record(out, y)
     h = step
     a_first = float(np.max(out.amplitude[0]))
