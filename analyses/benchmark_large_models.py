@@ -56,7 +56,7 @@ from brakectl.models.family import SpeedFamily
 from brakectl.stability.certification import CertificationError
 from brakectl.stability.crossing_record import Crossing
 from brakectl.stability.engines.divergence import divergences
-from brakectl.stability.engines.hurwitz_crossings import _solve_in_bracket
+from brakectl.stability.engines.hurwitz_crossings import solve_in_bracket
 from brakectl.stability.engines.interval_certificate import axis_free
 
 OUT = Path(__file__).parent / "out"
@@ -199,7 +199,7 @@ def one_sample_seconds(family, s) -> float:
     """Seconds of one sample of the dense certified scan of ``family`` at speed ``s``."""
     from brakectl.stability.engines import interval_certificate as ic
 
-    parts = ic._Parts.of(family.dense())
+    parts = ic.Parts.of(family.dense())
     t = time.perf_counter()
     ic.sample(parts, s)
     return time.perf_counter() - t
@@ -344,7 +344,7 @@ def old_scan(family: SpeedFamily, lo: float, hi: float) -> list[Crossing]:
 
         if omega < 1e-9 * max(1.0, np.abs(sa.w).max()):
             continue  # a real eigenvalue through 0: handled by _divergences
-        out.append(_solve_in_bracket(family, (sa.s, sb.s), guess, lambda s, w=omega: w,
+        out.append(solve_in_bracket(family, (sa.s, sb.s), guess, lambda s, w=omega: w,
                                      sign_re, v0))
     out.extend(divergences(family, lo, hi))
     return out

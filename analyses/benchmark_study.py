@@ -34,7 +34,7 @@ import brakectl
 from brakectl.models.brake import brake_family
 from brakectl.models.family import MATRICES, SpeedFamily
 from brakectl.studies.scatter import scatter_from_dict
-from brakectl.studies.study import _write, evaluate_batch, study
+from brakectl.studies.study import evaluate_batch, study, write_batch
 
 SPEEDS = np.linspace(1.0, 100.0, 50)
 RANGE = (0.01, 1e4)
@@ -144,7 +144,7 @@ def main() -> None:
         part = evaluate_batch(brakectl.preset("paper"), scatter_from_dict(BRAKE_SCATTER),
                               SPEEDS, RANGE, 0, 1024)
         path = Path(tmp) / "part.nc"
-        t_write = best(lambda: _write(part, path))
+        t_write = best(lambda: write_batch(part, path))
         print(f"scheduler overhead per batch: task round trip {1e3 * t_task:.2f} ms + writing "
               f"one 1024-sample batch {1e3 * t_write:.1f} ms = {1e3 * (t_task + t_write):.1f} ms")
 

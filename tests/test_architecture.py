@@ -196,3 +196,94 @@ def test_a_planted_circle_is_found(monkeypatch):
     monkeypatch.setitem(IMPORTS, a, IMPORTS[a] + [(b, (), True)])
     monkeypatch.setitem(IMPORTS, b, IMPORTS[b] + [(a, (), True)])
     assert sorted([a, b]) in _room_circles()
+
+
+def _private(name: str) -> bool:
+    return name.startswith("_") and not (name.startswith("__") and name.endswith("__"))
+
+
+def _defined_private(path: Path) -> set[str]:
+    """The ``_private`` names a module defines: functions, classes, methods, assignments."""
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef | ast.ClassDef):
+            out.add(node.name)
+        elif isinstance(node, ast.Assign | ast.AnnAssign):
+            targets = node.targets if isinstance(node, ast.Assign) else [node.target]
+            for t in targets:
+                for leaf in ast.walk(t):
+                    if isinstance(leaf, ast.Name):
+                        out.add(leaf.id)
+                    elif isinstance(leaf, ast.Attribute) and isinstance(leaf.value, ast.Name) \
+                            and leaf.value.id in ("self", "cls"):
+                        out.add(leaf.attr)  # self._base = ...
+    return {n for n in out if _private(n)}
+
+
+PRIVATE = {name: _defined_private(path) for name, path in _modules()}
+"""The ``_private`` names each module of brakectl defines."""
+
+
+def _private_uses(path: Path, package: str | None):
+    """``(imported module or None, name)`` of every ``_private`` name a file takes from
+    brakectl: imported by name, or read as ``something._name`` (not ``self``/``cls``)."""
+    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        if isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".")[: len(package.split(".")) - node.level + 1]
+                mod = ".".join(base + ([node.module] if node.module else []))
+            else:
+                mod = node.module or ""
+            if mod == "brakectl" or mod.startswith("brakectl."):
+                for a in node.names:
+                    if _private(a.name):
+                        yield mod, a.name
+        elif isinstance(node, ast.Attribute) and _private(node.attr) and not (
+                isinstance(node.value, ast.Name) and node.value.id in ("self", "cls")):
+            yield None, node.attr
+
+
+def _crossings(files) -> list[str]:
+    """Each use of a ``_private`` name of one room in a module of another (or in a file
+    outside the package, room ``None``); an attribute counts when its name is defined in
+    some other room and nowhere in the user's own room (``family._factor_free()``)."""
+    by_room: dict[str, set[str]] = {}
+    for name, names in PRIVATE.items():
+        by_room.setdefault(_room(name), set()).update(names)
+    everywhere = set().union(*by_room.values())
+    wrong = []
+    for name, path in files:
+        room = _room(name) if name.startswith("brakectl") else None
+        package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+        for mod, attr in _private_uses(path, package):
+            if mod is not None:
+                if _room(mod) != room:
+                    wrong.append(f"{name} imports {attr} from {mod}")
+            elif attr in everywhere and attr not in by_room.get(room, set()):
+                wrong.append(f"{name} reads .{attr} (a private name of another room)")
+    return sorted(set(wrong))
+
+
+def _analyses():
+    for path in sorted((ROOT / "analyses").glob("*.py")):
+        yield f"analyses.{path.stem}", path
+
+
+def test_no_private_name_crosses_a_room():
+    # issue 20, point 4: what one room uses of another is public (and so documented)
+    assert _crossings(_modules()) == []
+
+
+def test_analyses_use_public_names_only():
+    # issue 20, point 4: the analyses are examples of the API; they use none of its _names
+    assert _crossings(_analyses()) == []
+
+
+def test_a_planted_private_use_is_found(tmp_path):
+    # the check itself, on a file that does both things the rule forbids
+    planted = tmp_path / "planted.py"
+    planted.write_text("from brakectl.dynamics.simulation import _tilt_step\n"
+                       "def f(family):\n    return family._check_factor('mu')\n")
+    assert _crossings([("analyses.planted", planted)]) == [
+        "analyses.planted imports _tilt_step from brakectl.dynamics.simulation",
+        "analyses.planted reads ._check_factor (a private name of another room)"]

@@ -129,7 +129,7 @@ def test_bound_is_exact_for_a_1_over_speed_family_at_the_lower_end():
     # with a 1/speed part alone, F(s) - R0 = (1/s - 1/s0) F_-1 exactly, and
     # B(h) - |R0| = |F_-1| h / (s0 (s0 - h)) is attained at s = s0 - h: the bound is tight
     fam = two_modes(a=5.0, b=50.0, eps=0.0)
-    S = ic.sample(ic._Parts.of(fam), 12.0)
+    S = ic.sample(ic.Parts.of(fam), 12.0)
     for h in (1.0, 4.0, 6.0):
         B = ic._bound(S, h)
         F = projected(S, fam, S.s - h)
@@ -145,7 +145,7 @@ def test_bound_holds_on_the_complex_disc_and_is_nearly_tight(case):
                "coupled": (two_modes(), 90.0),
                "curved": (two_modes(kappa=0.004), 90.0),
                "friction": (two_modes(a=5.0, b=50.0), 12.0)}[case]
-    S = ic.sample(ic._Parts.of(fam), s0)
+    S = ic.sample(ic.Parts.of(fam), s0)
     for h in (1e-3 * s0, 0.1 * s0, 0.45 * s0):
         B = ic._bound(S, h)
         worst = np.zeros_like(B)
@@ -162,7 +162,7 @@ def test_bound_counts_the_rounding_residual(monkeypatch):
     # a decomposition off by delta: R0 holds -delta on the diagonal, and B must cover it
     fam = two_modes()
     with moved_eigenvalues(monkeypatch, lambda w: w.imag > 0, 0.3):
-        S = ic.sample(ic._Parts.of(fam), 90.0)
+        S = ic.sample(ic.Parts.of(fam), 90.0)
     for h in (0.01, 1.0):
         B = ic._bound(S, h)
         for s in speeds_around(90.0, h, 16):
@@ -191,7 +191,7 @@ def crossing_index(S, omega):
 @pytest.mark.parametrize("rho", [2.0, 10.0, 20.0])
 def test_radius_bounds_the_eigenvalue_displacement_on_the_complex_disc(rho):
     fam = two_modes()
-    S = ic.sample(ic._Parts.of(fam), 100.0)
+    S = ic.sample(ic.Parts.of(fam), 100.0)
     i = crossing_index(S, 100.0)
     t, B = ic._scaling(S, rho, (i,))
     radius = ic._radius(t[:, 1], B, i)
@@ -233,7 +233,7 @@ def check_crossing_claim(S, family, i, rho, g):
 @pytest.mark.parametrize("g", [0.02, 0.05])
 def test_crossing_radius_where_the_cauchy_estimate_binds(g):
     fam = two_modes(g=g)
-    S = ic.sample(ic._Parts.of(fam), 100.0)
+    S = ic.sample(ic.Parts.of(fam), 100.0)
     i = crossing_index(S, 100.0)
     rho, slope = ic.crossing_radius(S, i)
     assert slope == pytest.approx(g, rel=1e-9)  # d Re lambda / ds at s*: g, exactly
@@ -256,7 +256,7 @@ def test_crossing_radius_of_a_curved_growth_rate(eps, kappa):
     # rad/s: with a weak coupling the certified interval stops just short of it; with a
     # strong one both the curvature (var) and the Gershgorin radius limit it
     fam = two_modes(g=0.05, kappa=kappa, eps=eps)
-    S = ic.sample(ic._Parts.of(fam), 100.0)
+    S = ic.sample(ic.Parts.of(fam), 100.0)
     i = crossing_index(S, 100.0)
     rho, g = ic.crossing_radius(S, i)
     turn = 0.025 / abs(kappa)
@@ -269,7 +269,7 @@ def test_crossing_radius_of_a_curved_growth_rate(eps, kappa):
 def test_crossing_radius_of_the_paper_brake():
     fam = brakectl.brake_family(brakectl.preset("paper"))
     cs = brakectl.critical_speeds(fam, (1.0, 100.0))
-    S = ic.sample(ic._Parts.of(fam), cs[0].speed)
+    S = ic.sample(ic.Parts.of(fam), cs[0].speed)
     i = crossing_index(S, 2 * np.pi * cs[0].frequency_hz)
     rho, g = ic.crossing_radius(S, i)
     assert rho > 0.1 * S.s
@@ -282,9 +282,9 @@ def test_crossing_radius_counts_the_rounding_residual(monkeypatch):
     # interval the certificate claims must still hold the true crossing (here none can be
     # proven: rho = 0 is the honest answer)
     fam = two_modes()
-    delta = -ic.sample(ic._Parts.of(fam), 110.0).w.real.max()
+    delta = -ic.sample(ic.Parts.of(fam), 110.0).w.real.max()
     with moved_eigenvalues(monkeypatch, lambda w: (w.real > 0), delta):
-        S = ic.sample(ic._Parts.of(fam), 110.0)
+        S = ic.sample(ic.Parts.of(fam), 110.0)
     i = crossing_index(S, 100.0)
     assert abs(S.w[i].real) < 1e-9  # the sample's (wrong) eigenvalue on the axis
     rho, g = ic.crossing_radius(S, i)
@@ -308,7 +308,7 @@ def test_clear_radius_stops_short_of_the_crossing_and_close_to_it(case):
         "friction": (two_modes(a=5.0, b=50.0, eps=0.0, s_star=10.0), 14.0, 10.0, 0.95),
         "coupled": (two_modes(), 130.0, 100.0, 0.6),
         "paper": (brakectl.brake_family(brakectl.preset("paper")), 9.0, 6.658, 0.6)}[case]
-    S = ic.sample(ic._Parts.of(fam), s0)
+    S = ic.sample(ic.Parts.of(fam), s0)
     h = ic.clear_radius(S, 0.05 * s0)
     check_clear(fam, s0, h, S.count)
     # measured: 0.99 (exact but for the bisection's resolution), 0.67, 0.70 of the distance
@@ -318,7 +318,7 @@ def test_clear_radius_stops_short_of_the_crossing_and_close_to_it(case):
 @pytest.mark.parametrize("g, s0", [(0.2, 59.8), (0.2, 60.2), (0.05, 60.2)])
 def test_clear_radius_next_to_an_exceptional_point(g, s0):
     fam = near_exceptional_point(g)
-    S = ic.sample(ic._Parts.of(fam), s0)
+    S = ic.sample(ic.Parts.of(fam), s0)
     assert len(S.pairs) == 2  # the pair and its conjugate, each one block
     assert min(abs(x) for _, _, x in S.pairs) > 3.9  # strongly non-normal
     h = ic.clear_radius(S, 0.05 * s0)
@@ -333,7 +333,7 @@ def test_clear_counts_the_rounding_residual(monkeypatch):
     # axis at 10 rad/s; what the sample believes (growth 1 + 5 - 50/s) would reach it at 8.33
     fam = two_modes(a=5.0, b=50.0, eps=0.0, s_star=10.0)
     with moved_eigenvalues(monkeypatch, lambda w: w.real > 0, 1.0):
-        S = ic.sample(ic._Parts.of(fam), 12.0)
+        S = ic.sample(ic.Parts.of(fam), 12.0)
     h = ic.clear_radius(S, 0.6)
     check_clear(fam, 12.0, h, S.count)
     assert h > 0.5  # still a useful interval, only shorter
@@ -341,7 +341,7 @@ def test_clear_counts_the_rounding_residual(monkeypatch):
 
 def test_nothing_is_clear_next_to_an_eigenvalue_on_the_axis():
     fam = two_modes(a=5.0, b=50.0, eps=0.0, s_star=10.0)
-    S = ic.sample(ic._Parts.of(fam), 10.0)  # the pair exactly on the axis
+    S = ic.sample(ic.Parts.of(fam), 10.0)  # the pair exactly on the axis
     assert ic.clear_radius(S, 0.5) == 0.0
 
 
@@ -376,7 +376,7 @@ def test_norm_bound_covers_the_change_of_the_state_matrix(case):
                   "friction": (two_modes(a=5.0, b=50.0), 1.15),
                   "curved": (two_modes(kappa=0.004), 2.4)}[case]
     for a, b in [(1.0, 1.5), (5.0, 9.0), (100.0, 400.0)]:
-        bound = ic._Parts.of(fam).norm_bound(a, b)
+        bound = ic.Parts.of(fam).norm_bound(a, b)
         change = max(np.linalg.norm(state_matrix(fam, s) - state_matrix(fam, a), 2)
                      for s in np.linspace(a, b, 200))
         assert change <= bound <= tight * change, (a, b, bound / change)

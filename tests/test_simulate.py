@@ -302,7 +302,7 @@ def test_without_a_c_compiler_casadi_interprets_the_same_steps(paper, tmp_path, 
     sim._chunk_function.cache_clear()
     try:
         step = sim._functions()[1]
-        assert sim._compiled(step) is step  # really the interpreted function
+        assert sim.compiled(step) is step  # really the interpreted function
         interpreted = brakectl.simulate(paper, 12.0, 0.005)
     finally:
         sim._chunk_function.cache_clear()  # later tests load the compiled one again

@@ -243,7 +243,7 @@ def test_second_study_on_a_running_parts_folder(cluster, reference_ds, tmp_path,
     out = tmp_path / "s.nc"
     parts = tmp_path / "s.nc.parts"
     written, go = threading.Event(), threading.Event()
-    real_write = study_module._write
+    real_write = study_module.write_batch
 
     def paused_write(ds, path):
         real_write(ds, path)
@@ -251,7 +251,7 @@ def test_second_study_on_a_running_parts_folder(cluster, reference_ds, tmp_path,
             written.set()
             go.wait(120)
 
-    monkeypatch.setattr(study_module, "_write", paused_write)
+    monkeypatch.setattr(study_module, "write_batch", paused_write)
     result = {}
 
     def first():
@@ -749,7 +749,7 @@ def test_model_fingerprint_of_a_family():
     from brakectl.studies.study import model_fingerprint
 
     fam = _preload_family()
-    base = fam._factor_free()
+    base = fam.factor_free()
     slope = fam.factors["preload"]
 
     def build(store, factors=None, value=3000.0, nudge=0.0):

@@ -157,7 +157,7 @@ def _dense(a) -> np.ndarray:
 def _factor_terms(family: SpeedFamily, names) -> tuple[np.ndarray, tuple]:
     """The data (factor-free matrices, then each term's matrix) and the structure
     ``((matrix index, power of each factor), ...)`` of the family's terms."""
-    base = family._factor_free()
+    base = family.factor_free()
     n = family.n
     F0 = [_dense(base.get(key, np.zeros((n, n)))) for key in MATRICES]
     structure = tuple((MATRICES.index(t.matrix), tuple(t.factors.count(f) for f in names))

@@ -131,7 +131,7 @@ def _functions() -> tuple[ca.Function, ca.Function]:
         return ca.vertcat(v, minv * force)
 
     rhs = ca.Function("coupled_rhs", [x, p, k], [f(x)], ["x", "p", "k"], ["xdot"])
-    step = ca.Function("coupled_step", [x, p, k, h], [_extrapolation_step(f, x, h)],
+    step = ca.Function("coupled_step", [x, p, k, h], [extrapolation_step(f, x, h)],
                        ["x0", "p", "k", "h"], ["xf"])
     return rhs, step
 
@@ -154,7 +154,7 @@ limit is no longer an accuracy limit (it is exact at any step); the paper preset
 step has ``h |lambda| = 2.2`` (7.1 kHz at ``k_max``).
 """
 
-def _extrapolation_step(f, x, h, timed=False):
+def extrapolation_step(f, x, h, timed=False):
     """One step of Gragg-Bulirsch-Stoer extrapolation (fixed order 14, no step control).
 
     Gragg's modified midpoint rule with ``n`` substeps has an error expansion in even
@@ -214,11 +214,11 @@ def _tilt_step() -> ca.Function:
         brake = ca.vertcat(c1 / W * v[0] + W * i_d3 * v[1], -W * i_d3 * v[0])
         return ca.vertcat(v, minv * (F - ca.mtimes(Ks, q) - ca.mtimes(Cs, v) - brake))
 
-    return ca.Function("tilt_step", [xt, p, w, h], [_extrapolation_step(f, xt, h, timed=True)],
+    return ca.Function("tilt_step", [xt, p, w, h], [extrapolation_step(f, xt, h, timed=True)],
                        ["xt0", "p", "w", "h"], ["xt"])
 
 
-def _compiled(fn: ca.Function) -> ca.Function:
+def compiled(fn: ca.Function) -> ca.Function:
     """``fn`` compiled to C and loaded, cached on disk by a hash of its source; ``fn``
     itself when no C compiler works (the results are the same, only slower)."""
     cc = shutil.which(os.environ.get("CC", "cc")) or shutil.which("gcc")
@@ -250,7 +250,7 @@ def _compiled(fn: ca.Function) -> ca.Function:
 def _chunk_function() -> ca.Function:
     """:data:`CHUNK` tilt steps chained: ``(xt0, p, w[36 x CHUNK], h[1 x CHUNK]) ->
     xt[4 x CHUNK]`` (:func:`_tilt_step`, compiled when a C compiler is found)."""
-    return _compiled(_tilt_step()).mapaccum("tilt_chunk", CHUNK)
+    return compiled(_tilt_step()).mapaccum("tilt_chunk", CHUNK)
 
 
 def coupled_rhs() -> ca.Function:
@@ -302,7 +302,7 @@ class Spectrum:
                         for f, x in zip(self.frequency_hz, self.amplitude, strict=True))
 
     def plot(self, ax=None, **kwargs):
-        """Amplitude against frequency (see :func:`brakectl.plot.plot_spectrum`)."""
+        """Amplitude against frequency (see :func:`brakectl.plot.responses.plot_spectrum`)."""
         from brakectl.plot.responses import plot_spectrum
 
         return plot_spectrum(self, ax=ax, **kwargs)
@@ -454,7 +454,8 @@ class SimulationResult:
                         for row in np.column_stack([self.time, self.states.T]))
 
     def plot(self, names=("theta_M_dot", "q3_dot", "q1"), ax=None):
-        """Time signals of the named states/outputs (see :func:`brakectl.plot.plot_response`)."""
+        """Time signals of the named states/outputs (see
+        :func:`brakectl.plot.responses.plot_response`)."""
         from brakectl.plot.responses import plot_response
 
         return plot_response(self, names=names, ax=ax)
@@ -484,7 +485,7 @@ def _check_step(cm: CoupledMatrices, speed: float, mesh: MeshStiffness, h: float
         )
 
 
-def _pieces(mesh: MeshStiffness, t_out: np.ndarray, per_sample: int):
+def mesh_pieces(mesh: MeshStiffness, t_out: np.ndarray, per_sample: int):
     """Piece ends (samples, ``per_sample - 1`` points between samples, switches), the
     stiffness on each piece and the index of each output sample among the piece ends."""
     dt = t_out[1] - t_out[0]
@@ -553,9 +554,9 @@ def simulate(params: Params, speed: float, duration: float, *, sample_rate: floa
     0.02
     """
     speed = float(check_speed_limits(speed))
-    duration = _positive(duration, "duration", "s")
-    sample_rate = _positive(sample_rate, "sample_rate", "Hz")
-    max_step = _positive(max_step, "max_step", "s")
+    duration = positive_value(duration, "duration", "s")
+    sample_rate = positive_value(sample_rate, "sample_rate", "Hz")
+    max_step = positive_value(max_step, "max_step", "s")
     n_out = int(math.floor(duration * sample_rate + 1e-9)) + 1
     if n_out < 2:
         raise ValueError(
@@ -572,7 +573,7 @@ def simulate(params: Params, speed: float, duration: float, *, sample_rate: floa
     per_sample = math.ceil(1.0 / (sample_rate * max_step) - 1e-9)
     _check_step(cm, speed, mesh, 1.0 / (sample_rate * per_sample), max_step)
     p = model_data(cm, speed)
-    cuts, k, idx = _pieces(mesh, t_out, per_sample)
+    cuts, k, idx = mesh_pieces(mesh, t_out, per_sample)
     h = np.diff(cuts)
     n = h.size
     X = np.empty((n + 1, 16))
@@ -783,7 +784,9 @@ def _stop(message, time, reason, X, cuts, idx, last, params, speed, mesh):
     raise SimulationError(message, time=float(time), reason=reason, partial=partial)
 
 
-def _positive(value, name: str, unit: str) -> float:
+def positive_value(value, name: str, unit: str) -> float:
+    """``value`` as a float, or a one-line ``ValueError`` naming ``name`` and its ``unit``
+    when it is not a finite number > 0 (the simulators' durations, rates and steps)."""
     try:
         v = float(value)
     except (TypeError, ValueError):

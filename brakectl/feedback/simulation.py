@@ -38,13 +38,13 @@ from brakectl.dynamics.simulation import (
     STEP_LIMIT,
     SimulationError,
     SimulationResult,
-    _compiled,
-    _extrapolation_step,
-    _pieces,
-    _positive,
+    compiled,
     coupled_rhs,
+    extrapolation_step,
     initial_state,
+    mesh_pieces,
     model_data,
+    positive_value,
 )
 from brakectl.feedback.closed_loop import ClosedLoop
 from brakectl.models.coupled import BRAKE, I_Q3, coupled_matrices
@@ -158,7 +158,7 @@ def _functions(nc: int, ny: int, m: int, lag: bool) -> tuple[ca.Function, ca.Fun
 
     rhs_c = ca.Function("controlled_rhs", [x, p, c, k, on], [f(x)])
     step = ca.Function("controlled_step", [x, p, c, k, on, h],
-                       [_extrapolation_step(f, x, h)])
+                       [extrapolation_step(f, x, h)])
     return rhs_c, step
 
 
@@ -169,7 +169,7 @@ def model_data_size() -> int:
 
 @functools.cache
 def _chunk_function(nc: int, ny: int, m: int, lag: bool) -> ca.Function:
-    return _compiled(_functions(nc, ny, m, lag)[1]).mapaccum("controlled_chunk", CHUNK)
+    return compiled(_functions(nc, ny, m, lag)[1]).mapaccum("controlled_chunk", CHUNK)
 
 
 def _controller_data(loop: ClosedLoop, speed: float, saturation) -> tuple[np.ndarray, tuple]:
@@ -234,14 +234,14 @@ def simulate_closed_loop(loop: ClosedLoop, speed: float, duration: float, *,
                          "(brakectl.closed_loop(Params, ...))")
     params = loop.model
     speed = float(check_speed(speed))
-    duration = _positive(duration, "duration", "s")
-    sample_rate = _positive(sample_rate, "sample_rate", "Hz")
-    max_step = _positive(max_step, "max_step", "s")
+    duration = positive_value(duration, "duration", "s")
+    sample_rate = positive_value(sample_rate, "sample_rate", "Hz")
+    max_step = positive_value(max_step, "max_step", "s")
     switch_on = float(switch_on)
     if not math.isfinite(switch_on) or switch_on < 0:
         raise ValueError(f"switch_on = {switch_on!r} s must be a finite time >= 0")
     if saturation is not None:
-        saturation = _positive(saturation, "saturation", "N m")
+        saturation = positive_value(saturation, "saturation", "N m")
     n_out = int(math.floor(duration * sample_rate + 1e-9)) + 1
     if n_out < 2:
         raise ValueError(f"duration = {duration:g} s is shorter than one sample "
@@ -259,7 +259,7 @@ def simulate_closed_loop(loop: ClosedLoop, speed: float, duration: float, *,
     per_sample = math.ceil(1.0 / (sample_rate * max_step) - 1e-9)
     h_max = 1.0 / (sample_rate * per_sample)
     _check_step(_functions(*sizes)[0], x0, p, c, (mesh.k_min, mesh.k_max), h_max, max_step)
-    cuts, k, _ = _pieces(mesh, t_out, per_sample)
+    cuts, k, _ = mesh_pieces(mesh, t_out, per_sample)
     if 0 < switch_on < t_out[-1] and np.min(np.abs(cuts - switch_on)) > 1e-9 * h_max:
         cuts = np.union1d(cuts, [switch_on])
         k = mesh.k(0.5 * (cuts[:-1] + cuts[1:]))

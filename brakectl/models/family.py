@@ -230,7 +230,7 @@ def polynomial_speeds(coef) -> np.ndarray:
     return np.sort(t.real[keep])
 
 
-_CHUNK_BYTES = 64 * 2**20
+CHUNK_BYTES = 64 * 2**20
 """Largest stack of state matrices built at once by :meth:`SpeedFamily.poles`."""
 
 
@@ -604,11 +604,11 @@ class SpeedFamily:
         """
         self._check_factor(name)
         value = _check_value(name, value)
-        return SpeedFamily.from_terms(self._factor_free(), terms=self.terms,
+        return SpeedFamily.from_terms(self.factor_free(), terms=self.terms,
                                       parameters={**self.parameters, name: value},
                                       dofs=self.dofs, name=self.name)
 
-    def _factor_free(self) -> Mapping:
+    def factor_free(self) -> Mapping:
         """The factor-free part of each matrix (the totals minus the factor terms)."""
         base = getattr(self, "_base", None)
         if base is None:  # built directly
@@ -648,7 +648,7 @@ class SpeedFamily:
         def proj(X):
             return V.T @ np.asarray(X @ V)
 
-        base = {k: proj(X) for k, X in self._factor_free().items()}
+        base = {k: proj(X) for k, X in self.factor_free().items()}
         terms = [(t.matrix, t.factors, proj(t.value)) for t in self.terms]
         return SpeedFamily.from_terms(base, terms=terms, parameters=self.parameters,
                                       dofs=tuple(f"r{i + 1}" for i in range(V.shape[1])),
@@ -718,7 +718,7 @@ class SpeedFamily:
         over many speeds does not build every matrix at once.
         """
         s = check_speed(speed)
-        per = max(1, _CHUNK_BYTES // (8 * (2 * self.n) ** 2))
+        per = max(1, CHUNK_BYTES // (8 * (2 * self.n) ** 2))
         if s.ndim == 0 or s.size <= per:
             return batched_eigvals(self.state_matrix(s))
         flat = s.ravel()

@@ -290,14 +290,15 @@ class StabilityBoundary(ResultSequence):
                 "events": self.events, "switches": [s.to_dict() for s in self.switches]}
 
     def plot(self, ax=None, **kwargs):
-        """Critical speed(s) against the parameter; see :func:`brakectl.plot.plot_boundary`."""
+        """Critical speed(s) against the parameter; see
+        :func:`brakectl.plot.boundaries.plot_boundary`."""
         from brakectl.plot.boundaries import plot_boundary
 
         return plot_boundary(self, ax=ax, **kwargs)
 
 
 _CHUNK = 256
-"""Values per batch of :func:`_continuation_2dof` (the progress bar moves per batch)."""
+"""Values per batch of :func:`continuation_2dof` (the progress bar moves per batch)."""
 
 
 def _join(prev, cur) -> list[int]:
@@ -391,7 +392,7 @@ def _runs(brackets) -> list[list[tuple[int, int]]]:
     return runs
 
 
-def _continuation_2dof(families, lo, hi, models=None) -> list[CriticalSpeeds]:
+def continuation_2dof(families, lo, hi, models=None) -> list[CriticalSpeeds]:
     """Certified crossings at every member of ``families`` (2-DOF), batched.
 
     Brackets come from each member's Hurwitz polynomial; brackets at consecutive values
@@ -546,7 +547,7 @@ def stability_boundary(model: Params | SpeedFamily | StateFamily, name: str, val
                 if fam.n <= RIGID_DENSE_MAX_DOF:  # the range ends' counts would be rounding
                     check_no_rigid_body(fam, lo, hi, where=f"at {name} = {v:g}: ")
             if two_dof:
-                found = _continuation_2dof(chunk, lo, hi, models)
+                found = continuation_2dof(chunk, lo, hi, models)
                 if frequency_band is not None:
                     found = [restrict_to_band(r, frequency_band) for r in found]
                 results.extend(found)

@@ -27,7 +27,7 @@ import numpy as np
 
 from brakectl.models.brake import check_brake_parameter
 from brakectl.models.contract import as_family, parameter_unit
-from brakectl.models.family import _CHUNK_BYTES, SpeedFamily, batched_eigvals, check_speed_limits
+from brakectl.models.family import CHUNK_BYTES, SpeedFamily, batched_eigvals, check_speed_limits
 from brakectl.models.params import Params
 from brakectl.models.state_family import StateFamily
 from brakectl.progress import progress as progress_bar
@@ -114,7 +114,8 @@ class StabilityMap:
         return out
 
     def plot(self, ax=None, boundary=None, **kwargs):
-        """Filled map of the growth rate; see :func:`brakectl.plot.plot_stability_map`."""
+        """Filled map of the growth rate; see
+        :func:`brakectl.plot.boundaries.plot_stability_map`."""
         from brakectl.plot.boundaries import plot_stability_map
 
         return plot_stability_map(self, ax=ax, boundary=boundary, **kwargs)
@@ -178,7 +179,7 @@ def stability_map(model: Params | SpeedFamily | StateFamily, name: str, values, 
     variants = [as_family(model.with_value(name, float(x))).dense() for x in v]  # validated
     first = variants[0]  # a first-order family's states; else positions and velocities
     n2 = first.n if isinstance(first, StateFamily) else 2 * first.n
-    rows = max(1, _CHUNK_BYTES // (8 * n2 * n2 * s.size))  # values per batched call
+    rows = max(1, CHUNK_BYTES // (8 * n2 * n2 * s.size))  # values per batched call
     least = np.empty((v.size, s.size), dtype=complex)
     bar = progress_bar(range(0, v.size, rows), desc=f"stability map ({name})", unit="chunk",
                        show=progress)

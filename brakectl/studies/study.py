@@ -68,11 +68,11 @@ def _variant(model, names, row):
 
 def _certified(families, lo, hi):
     """``CriticalSpeeds`` or the reason it could not be certified, per family (batched)."""
-    from brakectl.stability.boundary import _continuation_2dof
+    from brakectl.stability.boundary import continuation_2dof
 
     if families and all(f.n == 2 for f in families):
         try:
-            return _continuation_2dof(families, lo, hi)
+            return continuation_2dof(families, lo, hi)
         except CertificationError:
             pass  # one member failed even on its own: redo each, keeping every reason
     out = []
@@ -295,7 +295,7 @@ def _speeds(speeds, lo, hi) -> np.ndarray:
     return s
 
 
-def _write(ds, path: Path) -> None:
+def write_batch(ds, path: Path) -> None:
     """netCDF written to a temporary name and renamed: a file present is complete."""
     tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}-{uuid.uuid4().hex[:8]}")
     try:
@@ -655,7 +655,7 @@ def _run(client, model, scatter, speeds, speed_range, todo, key, parts_dir, foun
                 b = futures[fut]
                 part = fut.result()
                 if parts_dir is not None:
-                    _write(part, parts_dir / f"batch-{b:06d}.nc")
+                    write_batch(part, parts_dir / f"batch-{b:06d}.nc")
                 else:
                     found[b] = part
                 fut.release()

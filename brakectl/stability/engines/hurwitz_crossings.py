@@ -87,7 +87,7 @@ def _verified(family, sol, bracket, sign_fn) -> bool:
     return _verify_sides(family, sol, bracket, sign_fn)
 
 
-def _solve_in_bracket(family, bracket, guess, omega_of, sign_fn, v0=None) -> Crossing:
+def solve_in_bracket(family, bracket, guess, omega_of, sign_fn, v0=None) -> Crossing:
     """Newton from ``guess``; on failure bisect the sign certificate and retry."""
     a, b = bracket
     s0 = guess
@@ -217,7 +217,7 @@ def _window_crossings(family: SpeedFamily, exact: list, a: float, b: float,
             continue
         lo_j = 0.5 * (speeds[j - 1] + r.speed) if j else a
         hi_j = 0.5 * (speeds[j + 1] + r.speed) if j + 1 < len(roots) else b
-        out.append(_solve_in_bracket(family, (lo_j, hi_j), r.speed, omega_of, sign_exact))
+        out.append(solve_in_bracket(family, (lo_j, hi_j), r.speed, omega_of, sign_exact))
     return out
 
 
@@ -242,7 +242,7 @@ def hurwitz_crossings(family: SpeedFamily, lo: float, hi: float
     at = [c.speed for c in divs if c.poles > 1]
     kept = [br for br in (_outside(br, windows) for br in brackets)
             if br is not None and not _near_any(br.speed, at)]
-    out = [_solve_in_bracket(family, (br.lo, br.hi), br.speed, omega_of, sign_p)
+    out = [solve_in_bracket(family, (br.lo, br.hi), br.speed, omega_of, sign_p)
            for br in kept]
     if windows:
         exact = exact_numerator(family)

@@ -57,7 +57,7 @@ _BYERS_MAX_STATES = 400
 
 
 @dataclass(frozen=True)
-class _Parts:
+class Parts:
     """``A(s) = A0 + A1/s + s A2 + s^2 A3`` of either model kind, built once per family, so
     ``A(s)`` is a few multiply-adds.
 
@@ -87,7 +87,7 @@ class _Parts:
         return self.a0.shape[0]
 
     @classmethod
-    def of(cls, family: SpeedFamily | StateFamily) -> _Parts:
+    def of(cls, family: SpeedFamily | StateFamily) -> Parts:
         if isinstance(family, StateFamily):
             full = slice(None)
             return cls(np.array(family.A0), tuple(
@@ -147,7 +147,7 @@ class Sample:
     diagF: list  # eigenvalue derivatives' pieces: diagonals of F_-1, F_1, F_2 (eigenvectors)
     dist: np.ndarray  # |w_j - w_k|, inf on the diagonal
     pairs: tuple  # ((a, b, x), ...)
-    mirror: bool = True  # real matrices: eigenvalues in conjugate pairs (see _Parts.mirror)
+    mirror: bool = True  # real matrices: eigenvalues in conjugate pairs (see Parts.mirror)
 
     def tracked(self) -> np.ndarray:
         """The eigenvalues that can cross the axis on their own: those with ``Im > 0`` of a
@@ -189,7 +189,7 @@ def _close_pairs(w: np.ndarray, dist: np.ndarray) -> list[tuple[int, int]]:
     return list(zip(a[ok], b[ok], strict=True))
 
 
-def sample(parts: _Parts, s: float, origin: int = 0) -> Sample:
+def sample(parts: Parts, s: float, origin: int = 0) -> Sample:
     """Diagonalise ``A(s)`` and project the speed-dependent parts onto its eigenvectors.
 
     ``origin = r > 0``: the ``r`` eigenvalues nearest 0 are a cluster at the origin (a pair
@@ -513,7 +513,7 @@ rest of the range up to its ends."""
 class _Cover:
     def __init__(self, family, lo, hi, div_s, div_sign, solve):
         self.family, self.lo, self.hi = family, lo, hi
-        self.parts = _Parts.of(family)
+        self.parts = Parts.of(family)
         self.div = list(zip(div_s, div_sign, strict=True))
         self.origins = sorted((s, sign) for s, sign in self.div if abs(sign) >= 2)
         self.solve = solve

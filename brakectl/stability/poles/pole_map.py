@@ -264,7 +264,8 @@ class PoleMap:
         return self.poles.imag / (2 * np.pi)
 
     def plot(self, ax=None, **kwargs):
-        """Root locus over speed (upper half-plane); see :func:`brakectl.plot.plot_pole_map`."""
+        """Root locus over speed (upper half-plane); see
+        :func:`brakectl.plot.poles.plot_pole_map`."""
         from brakectl.plot.poles import plot_pole_map
 
         return plot_pole_map(self, ax=ax, **kwargs)
