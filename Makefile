@@ -1,13 +1,15 @@
 # Two commands do all the set-up on a fresh machine with Python 3 and make:
 #   make reproduce   venv + install + every analysis figure and its data (analyses/out/)
 #   make test        venv + install + the test suite
+#   make docs        venv + install + the documentation site (docs/_build/html/index.html)
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
+DOCS_STAMP := $(VENV)/.docs-stamp
 FIGURES := $(sort $(wildcard analyses/fig*.py))
 
-.PHONY: install test reproduce benchmark lint clean
+.PHONY: install test reproduce benchmark lint docs clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -30,8 +32,17 @@ reproduce: install
 benchmark: install
 	@set -e; for f in $(sort $(wildcard analyses/benchmark_*.py)); do echo "== $$f"; $(BIN)/python $$f; done
 
+# -W: a warning (a broken reference, a docstring docutils cannot read) fails the build
+$(DOCS_STAMP): pyproject.toml | $(STAMP)
+	$(BIN)/python -m pip install --quiet -e ".[docs]"
+	touch $(DOCS_STAMP)
+
+docs: $(DOCS_STAMP)
+	$(BIN)/sphinx-build -W --keep-going -q -b html -d docs/_build/doctrees docs docs/_build/html
+	@echo "open docs/_build/html/index.html"
+
 lint: install
 	$(BIN)/ruff check .
 
 clean:
-	rm -rf $(VENV) analyses/out
+	rm -rf $(VENV) analyses/out docs/_build docs/api docs/gallery

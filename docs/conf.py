@@ -5,10 +5,12 @@ repository as they are, so that nothing is listed by hand:
 
 - ``api/``: a page for every public name of ``brakectl/__init__.py`` (its ``_PUBLIC``
   table), from its docstring (numpydoc), grouped by the room that defines it;
-- ``gallery/``: a page for every figure script ``analyses/fig*.py``, with the figures it
-  wrote to ``analyses/out/`` (``make reproduce``; the folder ``BRAKECTL_FIGURES`` names
-  instead, if set) and its code. The analyses are not run here (they take minutes): a figure
-  not made yet is a note saying how to make it;
+- ``gallery/``: a page for every figure script ``analyses/fig*.py``, with its figures and
+  its code. The figures are the ones ``make reproduce`` wrote to ``analyses/out/`` (the
+  folder ``BRAKECTL_FIGURES`` names instead, if set); the quick scripts (``RENDERED``, a few
+  seconds each) are run here, next to the build, when their figures are not there; the
+  others (ten seconds to an hour each) are not, and a figure not made yet is a note saying
+  how to make it;
 - the README, ``analyses/README.md`` and ``examples/README.md`` are included as pages, their
   links between repository files rewritten to links between pages (``include-read``).
 """
@@ -57,6 +59,7 @@ html_theme = "pydata_sphinx_theme"
 html_title = f"brakectl {release}"
 html_theme_options = {"navigation_with_keys": False, "show_toc_level": 2,
                       "secondary_sidebar_items": ["page-toc"]}
+html_context = {"default_mode": "auto"}  # else the theme logs "invalid theme mode" once
 html_show_sourcelink = False
 html_copy_source = False
 
@@ -117,6 +120,16 @@ def _api() -> None:
 
 # -- gallery --------------------------------------------------------------------------------
 
+RENDERED = ("fig06_root_locus", "fig13_mesh_stiffness", "fig_feedback_quieting")
+"""The figure scripts run while the site is built (each a few seconds on one core), when
+``FIGURES`` has no figure of theirs. The others take from ten seconds to an hour: their page
+shows the figures ``make reproduce`` wrote, or a note saying how to make them."""
+
+RENDER_LIMIT = float(os.environ.get("BRAKECTL_GALLERY_LIMIT") or 300)
+"""Seconds each rendered script may take (they run side by side, one thread each); a script
+that fails or overruns is a warning, so ``-W`` fails the build."""
+
+
 def figure_scripts() -> list[Path]:
     """The figure scripts of ``analyses/`` in the order of ``make reproduce``."""
     return sorted((ROOT / "analyses").glob("fig*.py"))
@@ -134,24 +147,100 @@ def figures_of(script: Path, folder: Path = FIGURES) -> list[Path]:
                   if not any(p.stem.startswith(o) for o in others))
 
 
-def _gallery() -> None:
+def _fingerprint(script: Path) -> str:
+    """What a rendered figure depends on: the analyses' code and the package's."""
+    import hashlib
+
+    digest = hashlib.sha256()
+    for path in sorted([*script.parent.glob("*.py"), *(ROOT / "brakectl").rglob("*.py")]):
+        digest.update(path.name.encode() + path.read_bytes())
+    return f"{script.stem} {digest.hexdigest()}"
+
+
+def render(scripts: list[Path], run: Path) -> dict[str, Path]:
+    """Run ``scripts`` side by side, each in ``run/<stem>/`` on a copy of its folder
+    (``analyses/``: so that its ``out/`` is there, not in the tree), unless a run of the
+    same code is there already. Returns ``{stem: folder of its figures}`` of those that
+    finished in ``RENDER_LIMIT``; the seconds written next to each are wall time, with the
+    others running beside it."""
+    import subprocess
+    import sys
+    import time
+
+    from sphinx.util import logging
+
+    log = logging.getLogger(__name__)
+    env = {**os.environ, "MPLBACKEND": "Agg", "OMP_NUM_THREADS": "1",
+           "OPENBLAS_NUM_THREADS": "1"}
+    running = {}
+    for script in scripts:
+        home = run / script.stem
+        key = home / "fingerprint.txt"
+        if key.is_file() and key.read_text(encoding="utf-8") == _fingerprint(script):
+            continue
+        shutil.rmtree(home, ignore_errors=True)
+        (home / "analyses").mkdir(parents=True)
+        for path in script.parent.glob("*.py"):
+            shutil.copy2(path, home / "analyses" / path.name)
+        with open(home / "stdout.txt", "w", encoding="utf-8") as out, \
+                open(home / "stderr.txt", "w", encoding="utf-8") as err:
+            running[script] = subprocess.Popen([sys.executable, f"analyses/{script.name}"],
+                                               cwd=home, env=env, stdout=out, stderr=err)
+    t0 = time.monotonic()
+    while running:
+        time.sleep(0.05)
+        seconds = time.monotonic() - t0
+        for script, proc in list(running.items()):
+            home = run / script.stem
+            if proc.poll() is None and seconds < RENDER_LIMIT:
+                continue
+            del running[script]
+            if proc.returncode is None:
+                proc.kill()
+                proc.wait()
+                log.warning("gallery: %s did not finish in %g s (BRAKECTL_GALLERY_LIMIT)",
+                            script.name, RENDER_LIMIT)
+            elif proc.returncode != 0:
+                log.warning("gallery: %s failed:\n%s", script.name,
+                            (home / "stderr.txt").read_text(encoding="utf-8")[-2000:])
+            else:
+                (home / "seconds.txt").write_text(f"{seconds:.1f}", encoding="utf-8")
+                (home / "fingerprint.txt").write_text(_fingerprint(script), encoding="utf-8")
+    return {s.stem: run / s.stem / "analyses" / "out" for s in scripts
+            if (run / s.stem / "fingerprint.txt").is_file()}
+
+
+def _gallery(run: Path) -> None:
     out = DOCS / "gallery"
     figures = out / "figures"
     shutil.rmtree(figures, ignore_errors=True)
     figures.mkdir(parents=True)
+    scripts = figure_scripts()
+    rendered = render([s for s in scripts if s.stem in RENDERED and not figures_of(s)], run)
+    quick = ", ".join(f":doc:`{s}`" for s in RENDERED)
     index = ["Gallery", "=======", "",
-             "Each figure of ``analyses/`` with the script that made it. The figures are the "
-             "ones ``make reproduce`` wrote to ``analyses/out/``; the scripts are not run "
-             "while the site is built. A script whose figures are not there yet shows how to "
-             "make them. The numbers behind the figures are in :doc:`../analyses`.", "",
+             "Each figure of ``analyses/`` with the script that made it. The quick scripts "
+             f"({quick}) are run while the site is built, unless ``make reproduce`` has "
+             "written their figures to ``analyses/out/`` already; the others take from ten "
+             "seconds to an hour and show the figures of ``make reproduce``, or a note "
+             "saying how to make them. The numbers behind the figures are in "
+             ":doc:`../analyses`.", "",
              ".. toctree::", "   :maxdepth: 1", ""]
-    index += [f"   {s.stem}" for s in figure_scripts()]
+    index += [f"   {s.stem}" for s in scripts]
     index.append("")
-    for script in figure_scripts():
+    for script in scripts:
         doc = ast.get_docstring(ast.parse(script.read_text(encoding="utf-8"))) or ""
         title = script.stem
         page = [title, "=" * len(title), "", doc, ""]
-        pngs = figures_of(script)
+        folder = rendered.get(script.stem, FIGURES)
+        pngs = figures_of(script, folder)
+        if pngs and script.stem in rendered:
+            seconds = (folder.parent.parent / "seconds.txt").read_text(encoding="utf-8")
+            page += [f"These figures were made by running ``analyses/{script.name}`` while "
+                     f"this site was built ({seconds} s).", ""]
+        elif pngs:
+            page += ["These figures are the ones ``make reproduce`` wrote to "
+                     "``analyses/out/``.", ""]
         for png in pngs:
             shutil.copy2(png, figures / png.name)
             page += [f".. figure:: figures/{png.name}", f"   :alt: {png.stem}", "",
@@ -160,6 +249,12 @@ def _gallery() -> None:
             page += [".. note::", f"   ``{script.stem}.py`` has not been run in this tree: "
                      "``make reproduce`` writes its figures to ``analyses/out/``, then "
                      "``make docs`` shows them here.", ""]
+        printed = folder.parent.parent / "stdout.txt"
+        said = printed.read_text(encoding="utf-8") if script.stem in rendered else ""
+        if said.strip():
+            page += ["What it printed", "---------------", "", ".. code-block:: text", ""]
+            page += [f"   {line}" for line in said.splitlines()]
+            page.append("")
         page += ["The code", "--------", "",
                  f".. literalinclude:: ../../analyses/{script.name}", "   :language: python",
                  ""]
@@ -258,6 +353,6 @@ def _internal_reference(app, env, node, contnode):
 
 def setup(app):
     _api()
-    _gallery()
+    _gallery(Path(app.doctreedir).parent / "gallery-run")
     app.connect("include-read", _rewrite_links)
     app.connect("missing-reference", _internal_reference)

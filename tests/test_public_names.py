@@ -2,8 +2,15 @@
 ``brakectl/__init__.py``'s table would silently hand users whichever came last."""
 
 import ast
+import inspect
+import os
+import re
+import subprocess
+import sys
 from collections import Counter
 from pathlib import Path
+
+import pytest
 
 import brakectl
 
@@ -37,3 +44,125 @@ def test_the_two_mode_classes_are_what_the_results_hold():
     assert type(brakectl.modes(p, 8.0)[0]) is brakectl.ModeAtSpeed
     assert type(brakectl.modal_table(p, 12.0)[0]) is brakectl.ModalTableRow
     assert not hasattr(brakectl, "Mode")  # no alias left behind
+
+
+# -- the stub brakectl/__init__.pyi (issue 20, point 4) ----------------------------------------
+
+ROOT = Path(brakectl.__file__).parent
+STUB = ROOT / "__init__.pyi"
+
+
+def _stub_exports(text: str) -> dict[str, str]:
+    """``{name: module}`` of every ``from MODULE import NAME as NAME`` of a stub (the form
+    that re-exports a name to type checkers; ``import X`` or ``as OTHER`` would not)."""
+    out = {}
+    for node in ast.parse(text).body:
+        if isinstance(node, ast.ImportFrom):
+            for a in node.names:
+                assert a.asname == a.name, f"stub: {a.name} as {a.asname} is not re-exported"
+                out[a.name] = f"{node.module}.{a.name}" if node.module == "brakectl" \
+                    else node.module
+    return out
+
+
+def _static_kind(module: str, name: str) -> str:
+    """What a type checker sees ``name`` of ``module`` to be, read from the source (``ast``,
+    no import): the statement that binds it, followed through ``from X import name``."""
+    path = ROOT.parent.joinpath(*module.split(".")).with_suffix(".py")
+    if not path.exists():
+        path = path.with_suffix("") / "__init__.py"
+    for node in ast.parse(path.read_text(encoding="utf-8")).body:
+        if isinstance(node, ast.ClassDef) and node.name == name:
+            return "class"
+        if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef) and node.name == name:
+            return "function"
+        if isinstance(node, ast.Assign | ast.AnnAssign):
+            targets = node.targets if isinstance(node, ast.Assign) else [node.target]
+            if any(isinstance(t, ast.Name) and t.id == name for t in targets):
+                return "constant"
+        if isinstance(node, ast.ImportFrom) and any((a.asname or a.name) == name
+                                                     for a in node.names):
+            original = next(a.name for a in node.names if (a.asname or a.name) == name)
+            return _static_kind(node.module, original)
+    raise AssertionError(f"{module} binds no {name} at module level")
+
+
+def _runtime_kind(obj) -> str:
+    if inspect.isclass(obj):
+        return "class"
+    return "function" if callable(obj) else "constant"
+
+
+def _rooms() -> set[str]:
+    """The sub-packages and single modules of ``brakectl/``, from the file system."""
+    return ({p.parent.name for p in ROOT.glob("*/__init__.py")}
+            | {p.stem for p in ROOT.glob("*.py")} - {"__init__"})
+
+
+def test_the_stub_lists_exactly_the_public_names_and_the_rooms():
+    exports = _stub_exports(STUB.read_text(encoding="utf-8"))
+    rooms = {name for name, module in exports.items() if module == f"brakectl.{name}"}
+    names = {name: module for name, module in exports.items() if name not in rooms}
+    where = {name: module for module, ns in brakectl._PUBLIC.items() for name in ns}
+    missing = sorted(set(where) - set(names))
+    assert not missing, "add to brakectl/__init__.pyi: " + "; ".join(
+        f"from {where[n]} import {n} as {n}" for n in missing)
+    assert sorted(set(names) - set(where)) == []  # nothing the package does not export
+    assert names == where  # each from the module the table names
+    assert rooms == _rooms()
+
+
+def test_the_stub_declares_the_version_and_all():
+    declared = {node.target.id: ast.unparse(node.annotation)
+                for node in ast.parse(STUB.read_text(encoding="utf-8")).body
+                if isinstance(node, ast.AnnAssign)}
+    assert declared == {"__version__": "str", "__all__": "list[str]"}
+    assert isinstance(brakectl.__version__, str) and isinstance(brakectl.__all__, list)
+
+
+def test_a_type_checker_sees_each_name_as_the_kind_it_is():
+    # static (the source the stub points to, as a checker reads it) against runtime
+    # (the object `import brakectl` hands out, inspected)
+    for name, module in _stub_exports(STUB.read_text(encoding="utf-8")).items():
+        if module == f"brakectl.{name}":
+            assert inspect.ismodule(getattr(brakectl, name))
+            continue
+        assert _static_kind(module, name) == _runtime_kind(getattr(brakectl, name)), name
+
+
+def test_a_wrong_stub_line_is_found():
+    # the checks themselves, on planted lines: a name from the wrong module, not re-exported
+    wrong = "from brakectl.models.family import critical_speeds as critical_speeds\n"
+    with pytest.raises(AssertionError, match="binds no critical_speeds"):
+        _static_kind(_stub_exports(wrong)["critical_speeds"], "critical_speeds")
+    with pytest.raises(AssertionError, match="not re-exported"):
+        _stub_exports("from brakectl.stability.critical_speed import critical_speeds\n")
+
+
+def test_mypy_sees_every_public_name_with_its_type(tmp_path):
+    # the independent reader: a type checker, which cannot follow __getattr__ (it would give
+    # `Any` for every name) and reads the stub instead
+    pytest.importorskip("mypy")
+    exports = _stub_exports(STUB.read_text(encoding="utf-8"))
+    names = sorted(exports)
+    snippet = tmp_path / "use.py"
+    snippet.write_text("import brakectl\n" + "".join(f"reveal_type(brakectl.{n})\n"
+                                                     for n in names)
+                       + "brakectl.no_such_name\n", encoding="utf-8")
+    env = {**os.environ, "MYPYPATH": str(ROOT.parent)}
+    done = subprocess.run([sys.executable, "-m", "mypy", "--follow-imports=silent",
+                           "--ignore-missing-imports", "--no-error-summary",
+                           "--cache-dir", str(tmp_path / "cache"), str(snippet)],
+                          capture_output=True, text=True, env=env, cwd=tmp_path, check=False)
+    revealed = re.findall(r"use\.py:(\d+): note: Revealed type is \"(.*)\"", done.stdout)
+    assert [int(line) for line, _ in revealed] == list(range(2, len(names) + 2)), done.stdout
+    for name, (_, kind) in zip(names, revealed, strict=True):
+        module = exports[name]
+        if module == f"brakectl.{name}":
+            assert kind == "types.ModuleType", (name, kind)
+        elif inspect.isclass(getattr(brakectl, name)):
+            assert f"{module}.{name}" in kind, (name, kind)  # the class: its constructor
+        else:
+            assert kind.startswith(("def ", "Overload(")), (name, kind)
+    last = len(names) + 2
+    assert f'use.py:{last}: error: Module has no attribute "no_such_name"' in done.stdout
