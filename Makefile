@@ -6,7 +6,6 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
-DOCS_STAMP := $(VENV)/.docs-stamp
 FIGURES := $(sort $(wildcard analyses/fig*.py))
 
 .PHONY: install test reproduce benchmark lint docs clean
@@ -32,12 +31,9 @@ reproduce: install
 benchmark: install
 	@set -e; for f in $(sort $(wildcard analyses/benchmark_*.py)); do echo "== $$f"; $(BIN)/python $$f; done
 
-# -W: a warning (a broken reference, a docstring docutils cannot read) fails the build
-$(DOCS_STAMP): pyproject.toml | $(STAMP)
-	$(BIN)/python -m pip install --quiet -e ".[docs]"
-	touch $(DOCS_STAMP)
-
-docs: $(DOCS_STAMP)
+# the test extra holds the docs extra (the suite builds the site too). -W: a warning (a broken
+# reference, a docstring docutils cannot read, a gallery script that fails) fails the build
+docs: install
 	$(BIN)/sphinx-build -W --keep-going -q -b html -d docs/_build/doctrees docs docs/_build/html
 	@echo "open docs/_build/html/index.html"
 

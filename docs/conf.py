@@ -103,7 +103,7 @@ def _api() -> None:
              "(:doc:`../architecture`).", "",
              ".. currentmodule:: brakectl", ""]
     for room, names in rooms.items():
-        title = ROOM_TITLES[room]
+        title = ROOM_TITLES.get(room, room.capitalize())  # a room added since
         lines += [title, "-" * len(title), "", ".. autosummary::", ""]
         lines += [f"   {name}" for name in sorted(names, key=str.lower)]
         lines += ["", ".. toctree::", "   :hidden:", ""]

@@ -37,7 +37,7 @@ CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 CHEAP = "fig13_mesh_stiffness"
 """A script the build runs (``RENDERED`` in docs/conf.py) with one figure."""
 
-pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("docs_site")]
+pytestmark = pytest.mark.slow  # one xdist worker: tests/conftest.py groups module fixtures
 
 
 def _conf():
