@@ -60,6 +60,8 @@ html_title = f"brakectl {release}"
 html_theme_options = {"navigation_with_keys": False, "show_toc_level": 2,
                       "secondary_sidebar_items": ["page-toc"]}
 html_context = {"default_mode": "auto"}  # else the theme logs "invalid theme mode" once
+html_static_path = ["gallery/_static"]  # written with the gallery (setup below)
+html_css_files = ["gallery.css"]
 html_show_sourcelink = False
 html_copy_source = False
 
@@ -210,6 +212,14 @@ def render(scripts: list[Path], run: Path) -> dict[str, Path]:
             if (run / s.stem / "fingerprint.txt").is_file()}
 
 
+GALLERY_CSS = """/* the gallery's front page: its thumbnails in a grid (docs/conf.py writes this) */
+.brakectl-gallery { display: grid; gap: 1.5rem 1rem;
+                    grid-template-columns: repeat(auto-fill, minmax(16rem, 1fr)); }
+.brakectl-gallery figure { margin: 0; text-align: center; }
+.brakectl-gallery img { width: 100%; height: 12rem; object-fit: contain; }
+"""
+
+
 def _gallery(run: Path) -> None:
     out = DOCS / "gallery"
     figures = out / "figures"
@@ -225,9 +235,10 @@ def _gallery(run: Path) -> None:
              "seconds to an hour and show the figures of ``make reproduce``, or a note "
              "saying how to make them. The numbers behind the figures are in "
              ":doc:`../analyses`.", "",
-             ".. toctree::", "   :maxdepth: 1", ""]
+             ".. toctree::", "   :hidden:", ""]
     index += [f"   {s.stem}" for s in scripts]
     index.append("")
+    thumbnails, waiting = [], []
     for script in scripts:
         doc = ast.get_docstring(ast.parse(script.read_text(encoding="utf-8"))) or ""
         title = script.stem
@@ -237,7 +248,8 @@ def _gallery(run: Path) -> None:
         if pngs and script.stem in rendered:
             seconds = (folder.parent.parent / "seconds.txt").read_text(encoding="utf-8")
             page += [f"These figures were made by running ``analyses/{script.name}`` while "
-                     f"this site was built ({seconds} s).", ""]
+                     f"this site was built ({seconds} s of wall time, beside the other quick "
+                     "scripts).", ""]
         elif pngs:
             page += ["These figures are the ones ``make reproduce`` wrote to "
                      "``analyses/out/``.", ""]
@@ -260,10 +272,18 @@ def _gallery(run: Path) -> None:
                  ""]
         _write(out / f"{script.stem}.rst", "\n".join(page))
         if pngs:
-            index += [f".. figure:: figures/{pngs[0].name}", "   :width: 45%",
-                      f"   :target: {script.stem}.html", f"   :alt: {script.stem}", "",
-                      f"   :doc:`{script.stem}`", ""]
+            thumbnails += [f"   .. figure:: figures/{pngs[0].name}",
+                      f"      :target: {script.stem}.html", f"      :alt: {script.stem}", "",
+                      f"      :doc:`{script.stem}`", ""]
+        else:
+            waiting.append(script.stem)
+    if thumbnails:
+        index += [".. container:: brakectl-gallery", "", *thumbnails]
+    if waiting:
+        index += ["Not run in this tree yet (``make reproduce``):", ""]
+        index += [f"- :doc:`{stem}`" for stem in waiting] + [""]
     _write(out / "index.rst", "\n".join(index))
+    _write(out / "_static" / "gallery.css", GALLERY_CSS)
 
 
 # -- pages outside docs/ ----------------------------------------------------------------------

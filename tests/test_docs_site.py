@@ -130,17 +130,18 @@ def test_a_gallery_script_that_fails_or_overruns_is_a_warning(tmp_path, caplog, 
         "out = Path(__file__).parent / 'out'\nout.mkdir()\n"
         "plt.plot([0, 1]); plt.savefig(out / 'fig_fine.png')\nprint('drawn')\n",
         encoding="utf-8")
-    monkeypatch.setattr(conf, "RENDER_LIMIT", 10.0)
-    scripts = sorted(folder.glob("fig_*.py"))
+    scripts = sorted(folder.glob("fig_*.py"))  # broken, fine, slow
     with caplog.at_level("WARNING"):
-        done = conf.render(scripts, tmp_path / "run")
+        done = conf.render(scripts[:2], tmp_path / "run")
+        monkeypatch.setattr(conf, "RENDER_LIMIT", 1.0)
+        assert conf.render(scripts[2:], tmp_path / "run") == {}
     assert sorted(done) == ["fig_fine"]
     assert (done["fig_fine"] / "fig_fine.png").is_file()
     assert (tmp_path / "run" / "fig_fine" / "stdout.txt").read_text(encoding="utf-8") == \
         "drawn\n"
     messages = " | ".join(r.getMessage() for r in caplog.records)
     assert "fig_broken.py failed" in messages and "planted" in messages
-    assert "fig_slow.py did not finish in 10 s" in messages
+    assert "fig_slow.py did not finish in 1 s" in messages
     # a second call with the same code runs nothing again
     (tmp_path / "run" / "fig_fine" / "stdout.txt").write_text("kept", encoding="utf-8")
     assert sorted(conf.render(scripts[1:2], tmp_path / "run")) == ["fig_fine"]
