@@ -99,17 +99,51 @@ def _rooms() -> set[str]:
             | {p.stem for p in ROOT.glob("*.py")} - {"__init__"})
 
 
-def test_the_stub_lists_exactly_the_public_names_and_the_rooms():
-    exports = _stub_exports(STUB.read_text(encoding="utf-8"))
-    rooms = {name for name, module in exports.items() if module == f"brakectl.{name}"}
-    names = {name: module for name, module in exports.items() if name not in rooms}
-    where = {name: module for module, ns in brakectl._PUBLIC.items() for name in ns}
+def _check_stub(public: dict, text: str, rooms: set[str]) -> None:
+    """The stub ``text`` lists exactly the names of the table ``public``, each from the
+    module the table names, and the ``rooms``; an ``AssertionError`` says the line to add,
+    remove or change."""
+    exports = _stub_exports(text)
+    listed_rooms = {name for name, module in exports.items() if module == f"brakectl.{name}"}
+    names = {name: module for name, module in exports.items() if name not in listed_rooms}
+    where = {name: module for module, ns in public.items() for name in ns}
     missing = sorted(set(where) - set(names))
     assert not missing, "add to brakectl/__init__.pyi: " + "; ".join(
         f"from {where[n]} import {n} as {n}" for n in missing)
-    assert sorted(set(names) - set(where)) == []  # nothing the package does not export
-    assert names == where  # each from the module the table names
-    assert rooms == _rooms()
+    extra = sorted(set(names) - set(where))
+    assert not extra, "brakectl/__init__.pyi lists names that _PUBLIC does not, remove: " + \
+        "; ".join(f"from {names[n]} import {n} as {n}" for n in extra)
+    moved = sorted(n for n in where if names[n] != where[n])
+    assert not moved, "brakectl/__init__.pyi: " + "; ".join(
+        f"{n} is imported from {names[n]}, _PUBLIC has it in {where[n]}" for n in moved)
+    assert listed_rooms == rooms, "brakectl/__init__.pyi: the rooms are " + ", ".join(
+        sorted(rooms)) + "; it lists " + ", ".join(sorted(listed_rooms))
+
+
+def test_the_stub_lists_exactly_the_public_names_and_the_rooms():
+    _check_stub(brakectl._PUBLIC, STUB.read_text(encoding="utf-8"), _rooms())
+
+
+def test_a_name_missing_from_the_stub_or_left_in_it_is_named_with_its_line():
+    # planted: the table as another branch may change it (a name added, one removed, one
+    # moved), against this stub
+    text, rooms = STUB.read_text(encoding="utf-8"), _rooms()
+    added = {**brakectl._PUBLIC, "brakectl.models.state_space": ("state_space",)}
+    with pytest.raises(AssertionError, match=re.escape(
+            "add to brakectl/__init__.pyi: from brakectl.models.state_space import "
+            "state_space as state_space")):
+        _check_stub(added, text, rooms)
+    removed = {m: tuple(n for n in ns if n != "mac") for m, ns in brakectl._PUBLIC.items()}
+    with pytest.raises(AssertionError, match=re.escape(
+            "remove: from brakectl.stability.poles.mac import mac as mac")):
+        _check_stub(removed, text, rooms)
+    moved = {**removed, "brakectl.stability.mac": ("mac",)}
+    with pytest.raises(AssertionError, match=re.escape(
+            "mac is imported from brakectl.stability.poles.mac, _PUBLIC has it in "
+            "brakectl.stability.mac")):
+        _check_stub(moved, text, rooms)
+    with pytest.raises(AssertionError, match="the rooms are"):
+        _check_stub(brakectl._PUBLIC, text, rooms | {"io"})
 
 
 def test_the_stub_declares_the_version_and_all():
