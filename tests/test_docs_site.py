@@ -261,6 +261,7 @@ def _drive(url: str, profile: Path, limit: float = 400.0) -> tuple[str, str, boo
     machine stopped at a different page each run."""
     import fcntl
     import select
+    import signal
     import time
 
     def high(fd):  # a copy numbered 10 or above, so that dup2 to 3 and 4 clobbers neither
@@ -271,18 +272,22 @@ def _drive(url: str, profile: Path, limit: float = 400.0) -> tuple[str, str, boo
     to_chromium, chromium_in = map(high, os.pipe())
     chromium_out, from_chromium = map(high, os.pipe())
 
-    def descriptors():  # in the child, before exec: the pipe's ends as 3 and 4 (inherited)
-        os.dup2(to_chromium, 3)
-        os.dup2(from_chromium, 4)
-
     log = open(profile.parent / "chromium.log", "w+", encoding="utf-8")  # noqa: SIM115
-    proc = subprocess.Popen(
+    null = os.open(os.devnull, os.O_RDONLY)
+    # posix_spawn, not Popen(preexec_fn=...): the HTTP server's thread is running, and the
+    # descriptors 3 and 4 are set up by the spawn itself (copies of inheritable ends)
+    pid = os.posix_spawn(
+        CHROMIUM,
         [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--remote-debugging-pipe",
          "--disable-background-networking", "--disable-component-update", "--disable-sync",
          "--no-first-run", f"--user-data-dir={profile}", "--window-size=1300,1000",
          "--enable-logging=stderr", "--v=0", "about:blank"],
-        stdin=subprocess.DEVNULL, stdout=log, stderr=log, preexec_fn=descriptors,
-        close_fds=False)  # Python's own descriptors are not inherited (PEP 446); 3, 4 are
+        os.environ,
+        file_actions=[(os.POSIX_SPAWN_DUP2, null, 0), (os.POSIX_SPAWN_DUP2, log.fileno(), 1),
+                      (os.POSIX_SPAWN_DUP2, log.fileno(), 2),
+                      (os.POSIX_SPAWN_DUP2, to_chromium, 3),
+                      (os.POSIX_SPAWN_DUP2, from_chromium, 4)])
+    os.close(null)
     os.close(to_chromium)
     os.close(from_chromium)
     buffer = b""
@@ -329,12 +334,14 @@ def _drive(url: str, profile: Path, limit: float = 400.0) -> tuple[str, str, boo
         except (RuntimeError, TimeoutError):
             pass
     finally:
-        os.close(chromium_in)
-        try:
-            proc.wait(timeout=30)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
+        os.close(chromium_in)  # Chromium exits when its pipe closes, if Browser.close failed
+        for _ in range(300):
+            if os.waitpid(pid, os.WNOHANG)[0]:
+                break
+            time.sleep(0.1)
+        else:
+            os.kill(pid, signal.SIGKILL)
+            os.waitpid(pid, 0)
         os.close(chromium_out)
         log.seek(0)
         text = log.read()
