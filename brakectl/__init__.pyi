@@ -45,10 +45,13 @@ from brakectl.feedback.closed_loop import closed_loop as closed_loop
 from brakectl.feedback.controller_file import load_controller as load_controller
 from brakectl.feedback.performance import LoopPerformance as LoopPerformance
 from brakectl.feedback.performance import loop_performance as loop_performance
+from brakectl.feedback.response import TimeResponse as TimeResponse
+from brakectl.feedback.response import time_response as time_response
 from brakectl.feedback.simulation import ClosedLoopResponse as ClosedLoopResponse
 from brakectl.feedback.simulation import simulate_closed_loop as simulate_closed_loop
 from brakectl.feedback.smallest_gain import SmallestGain as SmallestGain
 from brakectl.feedback.smallest_gain import smallest_velocity_gain as smallest_velocity_gain
+from brakectl.feedback.state_space import state_space as state_space
 from brakectl.models.brake import brake_family as brake_family
 from brakectl.models.brake import brake_matrices as brake_matrices
 from brakectl.models.brake import brake_system as brake_system
@@ -77,7 +80,7 @@ from brakectl.models.params import LoadParams as LoadParams
 from brakectl.models.params import Params as Params
 from brakectl.models.params import preset as preset
 from brakectl.models.state_family import StateFamily as StateFamily
-from brakectl.report.build import ReportSettings as ReportSettings
+from brakectl.report.settings import ReportSettings as ReportSettings
 from brakectl.report.build import build_report as build_report
 from brakectl.stability.boundary import StabilityBoundary as StabilityBoundary
 from brakectl.stability.boundary import stability_boundary as stability_boundary

@@ -128,10 +128,10 @@ def test_a_name_missing_from_the_stub_or_left_in_it_is_named_with_its_line():
     # planted: the table as another branch may change it (a name added, one removed, one
     # moved), against this stub
     text, rooms = STUB.read_text(encoding="utf-8"), _rooms()
-    added = {**brakectl._PUBLIC, "brakectl.models.state_space": ("state_space",)}
+    added = {**brakectl._PUBLIC, "brakectl.models.squeal_index": ("squeal_index",)}
     with pytest.raises(AssertionError, match=re.escape(
-            "add to brakectl/__init__.pyi: from brakectl.models.state_space import "
-            "state_space as state_space")):
+            "add to brakectl/__init__.pyi: from brakectl.models.squeal_index import "
+            "squeal_index as squeal_index")):
         _check_stub(added, text, rooms)
     removed = {m: tuple(n for n in ns if n != "mac") for m, ns in brakectl._PUBLIC.items()}
     with pytest.raises(AssertionError, match=re.escape(

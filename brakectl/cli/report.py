@@ -11,7 +11,8 @@ def _cmd_report(args) -> int:
     import warnings
     from pathlib import Path
 
-    from brakectl.report.build import ReportSettings, build_report
+    from brakectl.report.build import build_report
+    from brakectl.report.settings import ReportSettings
     from brakectl.report.study import UncheckedStudyWarning
 
     params = model_from(args, brake_only=False)

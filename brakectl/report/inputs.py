@@ -18,7 +18,7 @@ from brakectl.report.comparison import ALPHAS
 from brakectl.stability.critical_speed import CriticalSpeeds, critical_speeds
 
 if TYPE_CHECKING:
-    from brakectl.report.build import ReportSettings
+    from brakectl.report.settings import ReportSettings
 
 
 @dataclass(frozen=True, eq=False)
