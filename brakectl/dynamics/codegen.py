@@ -1,9 +1,9 @@
 """Code generation for the coupled model's tilt integration: the fixed-order extrapolation
 step as a CasADi expression and its compilation to C.
 
-One Gragg-Bulirsch-Stoer extrapolation step of fixed order 14 (:func:`_extrapolation_step`,
+One Gragg-Bulirsch-Stoer extrapolation step of fixed order 14 (:func:`extrapolation_step`,
 its substeps :data:`SEQUENCE`, evaluation times :data:`NODES`, accuracy limit
-:data:`STEP_LIMIT`) is written as a CasADi graph of any right-hand side; :func:`_compiled`
+:data:`STEP_LIMIT`) is written as a CasADi graph of any right-hand side; :func:`compiled`
 compiles a CasADi function to C once per machine when a compiler is found (cached in
 ``~/.cache/brakectl``), else returns it for CasADi's virtual machine (same results).
 """
@@ -38,7 +38,7 @@ limit is no longer an accuracy limit (it is exact at any step); the paper preset
 step has ``h |lambda| = 2.2`` (7.1 kHz at ``k_max``).
 """
 
-def _extrapolation_step(f, x, h, timed=False):
+def extrapolation_step(f, x, h, timed=False):
     """One step of Gragg-Bulirsch-Stoer extrapolation (fixed order 14, no step control).
 
     Gragg's modified midpoint rule with ``n`` substeps has an error expansion in even
@@ -71,7 +71,7 @@ NODES = tuple(sorted({Fraction(j, n) for n in SEQUENCE for j in range(n)}))
 
 
 
-def _compiled(fn: ca.Function) -> ca.Function:
+def compiled(fn: ca.Function) -> ca.Function:
     """``fn`` compiled to C and loaded, cached on disk by a hash of its source; ``fn``
     itself when no C compiler works (the results are the same, only slower)."""
     cc = shutil.which(os.environ.get("CC", "cc")) or shutil.which("gcc")

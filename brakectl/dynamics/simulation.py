@@ -40,7 +40,7 @@ import sys
 import casadi as ca
 import numpy as np
 
-from brakectl.dynamics.codegen import NODES, STEP_LIMIT, _compiled, _extrapolation_step
+from brakectl.dynamics.codegen import NODES, STEP_LIMIT, compiled, extrapolation_step
 from brakectl.dynamics.coupled_data import N_DATA, PATTERN, model_data, unpack
 from brakectl.dynamics.drivetrain import _drivetrain, _q3_dot_at_nodes
 from brakectl.dynamics.simulation_result import SimulationError, SimulationResult
@@ -88,7 +88,7 @@ def _functions() -> tuple[ca.Function, ca.Function]:
         return ca.vertcat(v, minv * force)
 
     rhs = ca.Function("coupled_rhs", [x, p, k], [f(x)], ["x", "p", "k"], ["xdot"])
-    step = ca.Function("coupled_step", [x, p, k, h], [_extrapolation_step(f, x, h)],
+    step = ca.Function("coupled_step", [x, p, k, h], [extrapolation_step(f, x, h)],
                        ["x0", "p", "k", "h"], ["xf"])
     return rhs, step
 
@@ -122,7 +122,7 @@ def _tilt_step() -> ca.Function:
                            -W * i_d3 * v[0] + lift[1])
         return ca.vertcat(v, minv * (F - ca.mtimes(Ks, q) - ca.mtimes(Cs, v) - brake))
 
-    return ca.Function("tilt_step", [xt, p, w, h], [_extrapolation_step(f, xt, h, timed=True)],
+    return ca.Function("tilt_step", [xt, p, w, h], [extrapolation_step(f, xt, h, timed=True)],
                        ["xt0", "p", "w", "h"], ["xt"])
 
 
@@ -130,7 +130,7 @@ def _tilt_step() -> ca.Function:
 def _chunk_function() -> ca.Function:
     """:data:`CHUNK` tilt steps chained: ``(xt0, p, w[36 x CHUNK], h[1 x CHUNK]) ->
     xt[4 x CHUNK]`` (:func:`_tilt_step`, compiled when a C compiler is found)."""
-    return _compiled(_tilt_step()).mapaccum("tilt_chunk", CHUNK)
+    return compiled(_tilt_step()).mapaccum("tilt_chunk", CHUNK)
 
 
 def coupled_rhs() -> ca.Function:
@@ -175,7 +175,7 @@ def _check_step(cm: CoupledMatrices, speed: float, mesh: MeshStiffness, h: float
         )
 
 
-def _pieces(mesh: MeshStiffness, t_out: np.ndarray, per_sample: int):
+def mesh_pieces(mesh: MeshStiffness, t_out: np.ndarray, per_sample: int):
     """Piece ends (samples, ``per_sample - 1`` points between samples, switches), the
     stiffness on each piece and the index of each output sample among the piece ends."""
     dt = t_out[1] - t_out[0]
@@ -258,9 +258,9 @@ def simulate(params: Params, speed: float, duration: float, *, sample_rate: floa
         raise ValueError("x0 is for a model file; the coupled model starts from "
                          "params.initial (its static equilibrium and the disc tilt q1)")
     speed = float(check_speed_limits(speed))
-    duration = _positive(duration, "duration", "s")
-    sample_rate = _positive(sample_rate, "sample_rate", "Hz")
-    max_step = _positive(max_step, "max_step", "s")
+    duration = positive_value(duration, "duration", "s")
+    sample_rate = positive_value(sample_rate, "sample_rate", "Hz")
+    max_step = positive_value(max_step, "max_step", "s")
     n_out = int(math.floor(duration * sample_rate + 1e-9)) + 1
     if n_out < 2:
         raise ValueError(
@@ -277,7 +277,7 @@ def simulate(params: Params, speed: float, duration: float, *, sample_rate: floa
     per_sample = math.ceil(1.0 / (sample_rate * max_step) - 1e-9)
     _check_step(cm, speed, mesh, 1.0 / (sample_rate * per_sample), max_step)
     p = model_data(cm, speed)
-    cuts, k, idx = _pieces(mesh, t_out, per_sample)
+    cuts, k, idx = mesh_pieces(mesh, t_out, per_sample)
     h = np.diff(cuts)
     n = h.size
     X = np.empty((n + 1, 16))
@@ -346,7 +346,9 @@ def _stop(message, time, reason, X, cuts, idx, last, params, speed, mesh):
     raise SimulationError(message, time=float(time), reason=reason, partial=partial)
 
 
-def _positive(value, name: str, unit: str) -> float:
+def positive_value(value, name: str, unit: str) -> float:
+    """``value`` as a float, or a one-line ``ValueError`` naming ``name`` and its ``unit``
+    when it is not a finite number > 0 (the simulators' durations, rates and steps)."""
     try:
         v = float(value)
     except (TypeError, ValueError):

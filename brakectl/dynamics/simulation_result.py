@@ -68,7 +68,7 @@ class Spectrum:
                   zip(self.frequency_hz, self.amplitude, strict=True))
 
     def plot(self, ax=None, **kwargs):
-        """Amplitude against frequency (see :func:`brakectl.plot.plot_spectrum`)."""
+        """Amplitude against frequency (see :func:`brakectl.plot.responses.plot_spectrum`)."""
         from brakectl.plot.responses import plot_spectrum
 
         return plot_spectrum(self, ax=ax, **kwargs)
@@ -230,7 +230,8 @@ class SimulationResult:
         write_csv(path, self.csv_header, np.column_stack([self.time, self.states.T]))
 
     def plot(self, names=("theta_M_dot", "q3_dot", "q1"), ax=None):
-        """Time signals of the named states/outputs (see :func:`brakectl.plot.plot_response`)."""
+        """Time signals of the named states/outputs (see
+        :func:`brakectl.plot.responses.plot_response`)."""
         from brakectl.plot.responses import plot_response
 
         return plot_response(self, names=names, ax=ax)
