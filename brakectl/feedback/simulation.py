@@ -37,10 +37,10 @@ from brakectl.dynamics.codegen import STEP_LIMIT, compiled, extrapolation_step
 from brakectl.dynamics.coupled_data import model_data, unpack
 from brakectl.dynamics.simulation import (
     CHUNK,
-    mesh_pieces,
-    positive_value,
     coupled_rhs,
     initial_state,
+    mesh_pieces,
+    positive_value,
 )
 from brakectl.dynamics.simulation_result import SimulationError, SimulationResult
 from brakectl.feedback.closed_loop import ClosedLoop

@@ -146,6 +146,16 @@ def remainder_from_data(data, q, v) -> list:
     return contact_remainder(pts, data[0], data[1], data[2], q, v)
 
 
+@dataclass(frozen=True)
+class _Mode:
+    """The critical mode at a crossing, as :meth:`LiftOffBrake.lift_off_amplitude` and
+    :meth:`LiftOffBrake.first_harmonic_drift` read it from a Hopf point."""
+
+    omega: float
+    eigenvector: np.ndarray
+    adjoint: np.ndarray
+
+
 @dataclass(frozen=True, eq=False)
 class LiftOffBrake:
     """The paper's 2-DOF brake with unilateral contact (module documentation).
@@ -230,6 +240,24 @@ class LiftOffBrake:
         worst = max(abs((k + 1j * w * d) * (np.asarray(p.penetration) @ phi)) for p in pts)
         return N0 * np.abs(phi) / worst
 
+    def critical_mode(self, speed: float, frequency_hz: float):
+        """``(q, p, slope)`` of the linearisation at a crossing: ``A q = i w q`` (unit norm,
+        states ``[q; q']``), ``A^H p = -i w p`` with ``p^H q = 1``, and ``Re dlambda/ds =
+        Re p^H A'(s) q`` (central difference of ``A(s)``): the data of a Hopf point
+        (:class:`brakectl.nonlinear.lyapunov.Hopf`) that :meth:`hopf_kind` works from."""
+        fam = self.linear_family()
+        A = fam.state_matrix(speed)
+        w = 2 * math.pi * frequency_hz
+        lam, V = np.linalg.eig(A)
+        q = V[:, int(np.argmin(np.abs(lam - 1j * w)))]
+        q = q / np.linalg.norm(q)
+        lamL, W = np.linalg.eig(A.conj().T)
+        p = W[:, int(np.argmin(np.abs(lamL + 1j * w)))]
+        p = p / np.conj(np.vdot(p, q))
+        h = 1e-6 * speed
+        dA = (fam.state_matrix(speed + h) - fam.state_matrix(speed - h)) / (2 * h)
+        return q, p, float(np.real(np.vdot(p, dA @ q)))
+
     def first_harmonic_drift(self, hopf, amplitude: float) -> float:
         """``Re <p, g_1>`` of the critical mode at q1 amplitude ``amplitude`` (rad): the
         averaged (describing-function) effect of the lift-off on the mode's growth, per
@@ -258,13 +286,11 @@ class LiftOffBrake:
         branch's direction: ``"supercritical"`` if the cycles move to the unstable side
         (speeds above a destabilising crossing), ``"subcritical"`` if they fold back below
         it (docs/nonlinear.md)."""
-        from brakectl.nonlinear.lyapunov import SUBCRITICAL, SUPERCRITICAL, hopf_at
-
-        h = hopf_at(self, crossing)
-        a = 1.05 * float(self.lift_off_amplitude(h)[0])
-        drift = self.first_harmonic_drift(h, a)
-        # the cycle's speed moves by -drift / growth_slope beyond lift-off
-        return SUPERCRITICAL if -drift / h.growth_slope > 0 else SUBCRITICAL
+        q, p, slope = self.critical_mode(crossing.value, crossing.frequency_hz)
+        h = _Mode(2 * math.pi * crossing.frequency_hz, q, p)
+        drift = self.first_harmonic_drift(h, 1.05 * float(self.lift_off_amplitude(h)[0]))
+        # the cycle's speed moves by -drift / slope beyond lift-off
+        return "supercritical" if -drift / slope > 0 else "subcritical"
 
     # the model contract: the brake's parameters
     def parameter_names(self) -> tuple[str, ...]:

@@ -168,19 +168,6 @@ def checked_model(model, what: str):
     return model
 
 
-def hopf_at(model, crossing, F=None) -> Hopf:
-    """The Hopf point of ``model`` at one certified crossing, without its kind (``l1`` NaN,
-    kind ``"degenerate"``): the eigenvector, adjoint and growth slope a nonsmooth model's
-    ``hopf_kind`` works from."""
-    from brakectl.models.nonlinear_rhs import first_order_rhs
-
-    F = first_order_rhs(model) if F is None else F
-    omega = 2 * math.pi * crossing.frequency_hz
-    _, q, p, slope = lyapunov_coefficient(F, derivative_functions(F), crossing.value, omega)
-    return Hopf(float(crossing.value), float(crossing.frequency_hz), math.nan, DEGENERATE,
-                slope, q, p)
-
-
 def hopf_points(model, speed_range, *, rhs=None) -> tuple[Hopf, ...]:
     """Every Hopf point of ``model`` (a :class:`~brakectl.models.contract.NonlinearModel`) in
     ``speed_range``: the certified destabilising crossings of a pair of poles, with ``l1``.
