@@ -58,6 +58,33 @@ class Reference:
         f = (max(-NA, 0.0) - max(-NB, 0.0)) * self.pad
         return np.concatenate([v, -self.Minv @ (self.C @ v + self.K @ q + f)])
 
+    def jacobian(self, x):
+        """``F_x``: the linear brake's, minus the stiffness and damping of a lifted pad."""
+        A = np.block([[np.zeros((2, 2)), np.eye(2)], [-self.Minv @ self.K, -self.Minv @ self.C]])
+        lifted = float(np.sum(self.normal(x) < 0))
+        du = self.r * np.array([self.k, 0.0, self.d, 0.0])   # du/dx, u = r (k q1 + d q1')
+        A[2:] += lifted * np.outer(self.Minv @ self.pad, du)
+        return A
+
+    def monodromy(self, x0, T):
+        """The exact product of the pieces' ``expm(F_x dt)`` along the cycle from ``x0``
+        (switch times from a dense solution; ``F_x`` constant on a piece)."""
+        from scipy.linalg import expm
+
+        sol = solve_ivp(self.rhs, (0, T), x0, method="DOP853", rtol=1e-12, atol=1e-16,
+                        dense_output=True)
+        t = np.linspace(0, T, 100001)
+        N = self.normal(sol.sol(t))
+        cuts = [0.0, T]
+        for row in N:
+            for j in np.flatnonzero(np.sign(row[:-1]) != np.sign(row[1:])):
+                cuts.append(t[j] + (t[j + 1] - t[j]) * row[j] / (row[j] - row[j + 1]))
+        cuts = np.unique(cuts)
+        Phi = np.eye(4)
+        for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+            Phi = expm(self.jacobian(sol.sol(0.5 * (a + b))) * (b - a)) @ Phi
+        return Phi
+
     def flow(self, x0, T, dense=False):
         """``x(T)`` from ``x0`` (restarted at every switch); with ``dense``, the normal
         forces' minimum over ``[0, T]`` too."""
@@ -252,6 +279,17 @@ def test_lift_off_cycle_against_shooting_and_mesh_refinement():
         assert T == pytest.approx(T_ref, rel=3e-7)
         assert amp[0] == pytest.approx(a_ref, rel=1e-5)
         assert s_ref < lc.hopf[0].speed - 0.5     # the subcritical branch, independently
+        if m == 160:
+            # Floquet: the exact piecewise monodromy along the shot cycle (trivial multiplier
+            # 1 to 1e-9, the amplitude's 1 + 1.3e-4: unstable) against the branch's
+            mu = np.linalg.eigvals(ref.monodromy(x0, T_ref))
+            trivial = int(np.argmin(np.abs(mu - 1)))
+            assert abs(mu[trivial] - 1) < 1e-8
+            rest = np.delete(mu, trivial)
+            exponent = float(np.max(np.log(np.abs(rest)))) / T_ref
+            # measured: 0.228 1/s (shot cycle) against 0.244 (collocated cycle, 160 intervals)
+            assert exponent > 0.1 and not br.stable[i]
+            assert br.max_floquet_exponent[i] == pytest.approx(exponent, rel=0.1)
 
 
 # ---- results and CLI ------------------------------------------------------------------------

@@ -248,6 +248,49 @@ def _neutral_linear_stretch(model, raw) -> None:
             raw.stable[i] = False
 
 
+def _piecewise_floquet(model, F, coll, raw) -> None:
+    """Floquet multipliers of the cycles of a piecewise-linear model (pad lift-off) from the
+    exact product of its pieces' transition matrices, replacing the collocated monodromy
+    (first-order accurate at the switches: 1e-3 on multipliers within 2e-4 of 1).
+
+    Between switches (sign changes of ``model.events``, located on the cycle by linear
+    interpolation of the normal forces between 32 samples per mesh interval) the Jacobian
+    ``F_x`` is constant; the field is continuous across a switch, so the monodromy is
+    ``prod_j expm(F_x(piece j) dt_j)`` with no saltation matrix."""
+    import casadi as ca
+    from scipy.linalg import expm
+
+    N = F.size1_in(0)
+    n = N // 2
+    x, s = ca.SX.sym("x", N), ca.SX.sym("s")
+    J = ca.Function("J", [x, s], [ca.jacobian(F(x, s), x)])
+    for i, (X, T, spd) in enumerate(raw.cycles):
+        D = coll.dense_states(X, 32)                       # (N, S) at tau = j / S
+        S = D.shape[1]
+        Nf = model.normal_force_values(D[:n], D[n:])      # (points, S)
+        taus = [0.0]
+        for row in Nf:
+            nxt = np.roll(row, -1)
+            for j in np.flatnonzero(np.sign(row) != np.sign(nxt)):
+                taus.append((j + row[j] / (row[j] - nxt[j])) / S)
+        taus = np.unique(np.clip(taus + [1.0], 0.0, 1.0))
+        Phi = np.eye(N)
+        for a, b in zip(taus[:-1], taus[1:], strict=True):
+            if b - a <= 0:
+                continue
+            u = 0.5 * (a + b) * S
+            j0 = int(np.floor(u)) % S
+            w = u - np.floor(u)
+            xm = (1 - w) * D[:, j0] + w * D[:, (j0 + 1) % S]
+            Phi = expm(np.asarray(J(xm, spd)) * (T * (b - a))) @ Phi
+        mu = np.linalg.eigvals(Phi)
+        mu = np.delete(mu, int(np.argmin(np.abs(mu - 1.0))))
+        exps = np.log(np.abs(mu)) / T
+        raw.multipliers[i] = mu
+        raw.max_floquet_exponent[i] = float(np.max(exps))
+        raw.stable[i] = bool(np.max(exps) < 0)
+
+
 def _count(value, name: str, low: int) -> int:
     if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < low:
         raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
@@ -310,6 +353,7 @@ def limit_cycles(model, speed_range, *, points: int = 100, intervals: int = 40,
         raw = continue_branch(coll, h, k, (lo, hi), n, points=points, step=step,
                               max_step=max_step, start_amplitude=start)
         if not getattr(model, "smooth", True) and hasattr(model, "normal_force_values"):
+            _piecewise_floquet(model, F, coll, raw)
             _neutral_linear_stretch(model, raw)
         orbits = (np.stack([_dense(coll, X, T) for X, T, _ in raw.cycles])
                   if raw.cycles else np.zeros((0, 2 * n, 0)))
