@@ -14,6 +14,7 @@ from brakectl import design as design
 from brakectl import dynamics as dynamics
 from brakectl import feedback as feedback
 from brakectl import models as models
+from brakectl import nonlinear as nonlinear
 from brakectl import plot as plot
 from brakectl import progress as progress
 from brakectl import report as report
@@ -34,6 +35,7 @@ from brakectl.dynamics.floquet_chart import FloquetChart as FloquetChart
 from brakectl.dynamics.floquet_chart import Tongue as Tongue
 from brakectl.dynamics.floquet_chart import floquet_chart as floquet_chart
 from brakectl.dynamics.floquet_spectrum import FloquetResult as FloquetResult
+from brakectl.dynamics.model_response import ModelResponse as ModelResponse
 from brakectl.dynamics.periodic import PeriodicSystem as PeriodicSystem
 from brakectl.dynamics.simulation import SimulationError as SimulationError
 from brakectl.dynamics.simulation import SimulationResult as SimulationResult
@@ -56,6 +58,7 @@ from brakectl.models.brake import brake_family as brake_family
 from brakectl.models.brake import brake_matrices as brake_matrices
 from brakectl.models.brake import brake_system as brake_system
 from brakectl.models.brake import contact_direction as contact_direction
+from brakectl.models.contract import NonlinearModel as NonlinearModel
 from brakectl.models.contract import as_family as as_family
 from brakectl.models.coupled import CoupledMatrices as CoupledMatrices
 from brakectl.models.coupled import coupled_matrices as coupled_matrices
@@ -65,6 +68,8 @@ from brakectl.models.coupled import static_equilibrium as static_equilibrium
 from brakectl.models.coupled_system import coupled_state_space as coupled_state_space
 from brakectl.models.coupled_system import coupled_subsystems as coupled_subsystems
 from brakectl.models.coupled_system import coupled_system as coupled_system
+from brakectl.models.cubic import CubicSpring as CubicSpring
+from brakectl.models.cubic import NonlinearFamily as NonlinearFamily
 from brakectl.models.family import SpeedFamily as SpeedFamily
 from brakectl.models.hidden_brakes import hidden_brakes as hidden_brakes
 from brakectl.models.mesh_stiffness import MeshStiffness as MeshStiffness
@@ -80,8 +85,14 @@ from brakectl.models.params import LoadParams as LoadParams
 from brakectl.models.params import Params as Params
 from brakectl.models.params import preset as preset
 from brakectl.models.state_family import StateFamily as StateFamily
-from brakectl.report.settings import ReportSettings as ReportSettings
+from brakectl.nonlinear.limit_cycles import CycleBranch as CycleBranch
+from brakectl.nonlinear.limit_cycles import Fold as Fold
+from brakectl.nonlinear.limit_cycles import LimitCycles as LimitCycles
+from brakectl.nonlinear.limit_cycles import limit_cycles as limit_cycles
+from brakectl.nonlinear.lyapunov import Hopf as Hopf
+from brakectl.nonlinear.lyapunov import hopf_points as hopf_points
 from brakectl.report.build import build_report as build_report
+from brakectl.report.settings import ReportSettings as ReportSettings
 from brakectl.stability.boundary import StabilityBoundary as StabilityBoundary
 from brakectl.stability.boundary import stability_boundary as stability_boundary
 from brakectl.stability.certification import CertificationError as CertificationError
