@@ -258,6 +258,16 @@ def _null_vector(K: np.ndarray) -> np.ndarray:
     return np.linalg.svd(K)[2][-1].conj().astype(complex)
 
 
+def inner_scan(red: SpeedFamily, lo: float, hi: float):
+    """The certified scan of the reduced model: ``(crossings, unstable counts at lo and hi)``
+    with the meaning of :func:`~brakectl.stability.engines.interval_certificate.scan_crossings`
+    (every crossing of ``red`` in ``[lo, hi]``, each proven unique in its bracket). The one
+    place the reduced path names its inner engine."""
+    from brakectl.stability.engines.interval_certificate import scan_crossings
+
+    return scan_crossings(red, lo, hi)
+
+
 def reduced_scan(family: SpeedFamily, lo: float, hi: float, cutoff_hz: float) -> ReducedScan:
     """Every crossing in ``[lo, hi]`` of a large family by the steps of the module docstring.
 
@@ -272,7 +282,6 @@ def reduced_scan(family: SpeedFamily, lo: float, hi: float, cutoff_hz: float) ->
         reduced model's and enlarging the basis does not remove the difference.
     """
     from brakectl.models.family import one_blas_thread
-    from brakectl.stability.engines.interval_certificate import scan_crossings
     from brakectl.stability.engines.preconditions import check_damped, check_no_rigid_body
 
     with one_blas_thread():
@@ -284,7 +293,7 @@ def reduced_scan(family: SpeedFamily, lo: float, hi: float, cutoff_hz: float) ->
             red = family.project(V)
             check_damped(red)
             check_no_rigid_body(red, lo, hi)  # a free mode of the full model is in the basis
-            crossings, ends = scan_crossings(red, lo, hi)
+            crossings, ends = inner_scan(red, lo, hi)
             todo = []  # (speed, omega, reduced mode shape) to repair on the full model
             accepted = []
             for c in crossings:
