@@ -138,8 +138,8 @@ def _check_inputs(n_brakes, n_extra, coupling, speed_range, band, extra_hz, damp
 def hidden_brakes(n_brakes: int, n_extra: int, *, seed: int, sparse: bool = False,
                   coupling: float = 0.0, speed_range=(1.0, 1e3),
                   frequency_band=(500.0, 8000.0), extra_hz=None,
-                  damping_ratio=(0.01, 0.2), gyroscopic: float = 0.0
-                  ) -> tuple[SpeedFamily, tuple[Params, ...]]:
+                  damping_ratio=(0.01, 0.2), gyroscopic: float = 0.0,
+                  friction_factor: bool = False) -> tuple[SpeedFamily, tuple[Params, ...]]:
     """A large family made of 2-DOF brakes and stable extra modes, hidden by a congruence.
 
     Parameters
@@ -182,6 +182,16 @@ def hidden_brakes(n_brakes: int, n_extra: int, *, seed: int, sparse: bool = Fals
         gyroscopic term ``G_ab = -G_ba = 2 gyroscopic sqrt(m_a m_b)`` (the Coriolis coupling
         of a disc's doublet modes, ``gyroscopic`` playing the number of nodal diameters), so
         the extra poles move and split with the speed, as a rotating disc's do.
+    friction_factor : bool
+        ``False`` (default): a family without named factors. ``True``: every brake's
+        friction-dependent part (:func:`friction_terms`: its matrices minus those at
+        ``mu = 0``, linear and quadratic in ``mu``) is a term of the named factor
+        ``"friction"``, value 1 the drawn friction coefficients, so that ``friction = f``
+        is the family with each brake's ``mu`` times ``f`` (the extra modes do not depend on
+        it). Then ``brakectl.critical_values(family, "friction", (lo, hi), speed=S)`` is
+        known exactly: the union over the brakes of ``critical_values(p, "mu", (lo mu, hi
+        mu), speed=S)`` divided by each brake's ``mu``. The matrices at ``friction = 1``
+        equal those without the option to rounding (the parts are mixed separately).
 
     Returns
     -------
@@ -216,6 +226,9 @@ def hidden_brakes(n_brakes: int, n_extra: int, *, seed: int, sparse: bool = Fals
     >>> fam, brakes = brakectl.hidden_brakes(2, 200, seed=3, sparse=True)
     >>> fam.is_sparse, fam.n, fam.K0.nnz / fam.n**2 < 0.05
     (True, 204, True)
+    >>> fam, _ = brakectl.hidden_brakes(2, 20, seed=3, friction_factor=True)
+    >>> fam.parameters["friction"], sorted({t.factors for t in fam.terms})
+    (1.0, [('friction',), ('friction', 'friction')])
     """
     import scipy.sparse
 
@@ -228,20 +241,30 @@ def hidden_brakes(n_brakes: int, n_extra: int, *, seed: int, sparse: bool = Fals
                   gyroscopic)
     rng = np.random.default_rng(seed)
     brakes = _brakes(rng, int(n_brakes), speed_range, band)
-    fams = [brake_family(p) for p in brakes]
+    if friction_factor:  # the mu-free part here, the friction terms mixed alongside
+        fams = [brake_family(p.with_value("mu", 0.0)) for p in brakes]
+        parts = [friction_terms(p) for p in brakes]
+    else:
+        fams = [brake_family(p) for p in brakes]
     w = 2 * math.pi * _log_uniform(rng, *extra_hz, n_extra)
     zeta = rng.uniform(*damping_ratio, n_extra)
     # modal stiffnesses in the brakes' range (a small modal mass makes a mode high): mixed
     # entries of one size, so the congruence's rounding stays at rounding level for the brakes
-    kb = np.concatenate([np.diag(f.K0) for f in fams])
+    kb = np.concatenate([np.diag(brake_family(p).K0) for p in brakes])
     m = _log_uniform(rng, kb.min(), kb.max(), n_extra) / w**2
     nb = 2 * len(brakes)
     n = nb + n_extra
     extra = {"M": m, "C0": 2 * zeta * m * w, "K0": m * w**2}
-    blocks = {key: scipy.sparse.block_diag(
-        [getattr(f, key) for f in fams]
-        + ([scipy.sparse.diags(extra.get(key, np.zeros(n_extra)))] if n_extra else []),
-        format="csr") for key in MATRICES}
+    def diagonal(brake_blocks, extra_diagonals):
+        return {key: scipy.sparse.block_diag(
+            list(brake_blocks(key))
+            + ([scipy.sparse.diags(extra_diagonals.get(key, np.zeros(n_extra)))]
+               if n_extra else []), format="csr") for key in MATRICES}
+
+    blocks = diagonal(lambda key: (getattr(f, key) for f in fams), extra)
+    terms = [(power, diagonal(lambda key, i=i: (part[i][key] for part in parts), {}))
+             for i, power in enumerate((("friction",), ("friction", "friction")))
+             ] if friction_factor else []
     if gyroscopic > 0 and n_extra >= 2:
         a = nb + np.arange(0, n_extra - 1, 2)  # extra DOFs in pairs (a, a + 1)
         g = 2 * gyroscopic * np.sqrt(m[a - nb] * m[a - nb + 1])
@@ -270,12 +293,46 @@ def hidden_brakes(n_brakes: int, n_extra: int, *, seed: int, sparse: bool = Fals
                                 for k in range(1, BANDWIDTH + 1)],
                                list(range(1, BANDWIDTH + 1)), shape=(n, n))
         T = (P.T @ (scipy.sparse.identity(n) + E)).tocsr()
-        mats = {key: (T.T @ blocks[key] @ T).tocsr() for key in MATRICES}
+
+        def mix(X):
+            return (T.T @ X @ T).tocsr()
     else:
         T = P.T @ (np.eye(n) + 0.3 * rng.standard_normal((n, n)) / math.sqrt(n))
-        mats = {key: T.T @ (blocks[key] @ T) for key in MATRICES}
+
+        def mix(X):
+            return T.T @ (X @ T)
+    mats = {key: mix(blocks[key]) for key in MATRICES}
     mats["M"] = 0.5 * (mats["M"] + mats["M"].T)  # symmetric to rounding: make it exact
     name = f"hidden_brakes({n_brakes}, {n_extra}, seed={seed}{', sparse' if sparse else ''}" + (
         f", coupling={coupling:g}" if coupling else "") + (
-        f", gyroscopic={gyroscopic:g})" if gyroscopic else ")")
-    return SpeedFamily(**mats, name=name), tuple(brakes)
+        f", gyroscopic={gyroscopic:g}" if gyroscopic else "") + (
+        ", friction_factor)" if friction_factor else ")")
+    if not friction_factor:
+        return SpeedFamily(**mats, name=name), tuple(brakes)
+    mixed = [(key, power, mix(X[key])) for power, X in terms for key in MATRICES
+             if X[key].count_nonzero()]
+    return SpeedFamily.from_terms(mats, terms=mixed, parameters={"friction": 1.0},
+                                  name=name), tuple(brakes)
+
+
+def friction_terms(params: Params) -> tuple[dict, dict]:
+    """``(L, Q)``: the brake's matrices are ``B + mu' / mu L + (mu' / mu)^2 Q`` at friction
+    coefficient ``mu'`` (``mu`` its own, ``B`` the brake at ``mu = 0``), each a dict by
+    :data:`~brakectl.models.family.MATRICES` name.
+
+    From :func:`brakectl.brake_family` at ``mu = 0``, ``mu`` and ``2 mu``: with ``D(x)`` the
+    difference to ``mu = 0`` at ``x mu``, ``D(x) = x L + x^2 Q`` (the brake is a polynomial
+    of degree 2 in ``mu``: ``mu`` in the friction terms and the contact direction, ``mu^2``
+    in ``K_22``), so ``Q = (D(2) - 2 D(1)) / 2`` (entries at rounding level of the matrices
+    set to 0) and ``L = D(1) - Q``.
+    """
+    at = [brake_family(params.with_value("mu", x * params.brake.mu)) for x in (0.0, 1.0, 2.0)]
+    L, Q = {}, {}
+    for key in MATRICES:
+        base, one, two = (np.asarray(getattr(f, key), dtype=float) for f in at)
+        d1, d2 = one - base, two - base
+        q = 0.5 * (d2 - 2 * d1)
+        # an entry linear in mu leaves rounding of the differences in q: exactly 0 there
+        q[np.abs(q) <= 1e-10 * (np.abs(base) + np.abs(one) + np.abs(two))] = 0.0
+        Q[key], L[key] = q, d1 - q
+    return L, Q
