@@ -148,12 +148,14 @@ class BandPoles:
         return lam[near & (f >= self.band[0]) & (f <= self.band[1]) & (lam.imag > 0)]
 
 
-def sparse_grid_brentq(family, lo, hi, band, points=GRID) -> list[float]:
+def sparse_grid_brentq(family, lo, hi, band, points=GRID, poles=None, rtol=1e-12
+                       ) -> list[float]:
     """``eigs`` of the poles in the band on a log grid; in each cell where their unstable count
-    changes, ``brentq`` on the real part of the pole nearest ``i omega`` of the crossing mode
-    (``omega`` interpolated between the mode's frequencies at the cell's ends)."""
+    changes, ``brentq`` (to ``rtol``) on the real part of the pole nearest ``i omega`` of the
+    crossing mode (``omega`` interpolated between the mode's frequencies at the cell's ends).
+    ``poles(family, s)``: the poles in the band with ``Im > 0`` (default :class:`BandPoles`)."""
     s = np.geomspace(lo, hi, points)
-    poles = BandPoles(band)
+    poles = BandPoles(band) if poles is None else poles
     at = [poles(family, x) for x in s]
     counts = [int(np.sum(p.real > 0)) for p in at]
     out = []
@@ -170,7 +172,7 @@ def sparse_grid_brentq(family, lo, hi, band, points=GRID) -> list[float]:
                 return float(_eigs_near(family, x, 1j * omega, 1)[0].real)
 
             if f(a) * f(b) < 0:
-                out.append(brentq(f, a, b, xtol=1e-14, rtol=1e-12))
+                out.append(brentq(f, a, b, xtol=1e-14, rtol=rtol))
     return sorted(out)
 
 
