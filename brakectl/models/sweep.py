@@ -17,6 +17,9 @@ How the dependence is known (:attr:`Sweep.dependence`):
 
 * ``"affine"``: a named factor of a :class:`~brakectl.SpeedFamily` that does not scale
   ``M`` -- the terms are the family's own (``family.factors``), exact;
+* ``"polynomial"``: the same for a factor that some terms name twice (enters squared, as
+  a brake's friction coefficient does in its stiffness): the state matrix is quadratic in
+  the value, its three coefficients built from the family's own terms, exact;
 * ``"laurent"``: any other parameter, interpolated at four values and **verified** at
   three more against the model's own ``with_value(...)`` matrices, entry by entry, to
   :data:`FIT_RTOL` of each entry's size over the range; a parameter that fails is refused
@@ -118,10 +121,11 @@ class Sweep:
         The fixed disc speed (rad/s); ``None`` for a model that does not depend on it.
     shift, scale : float
         Engine variable ``s = (value + shift) / scale``.
-    dependence : {"affine", "laurent", "tan half-angle"}
+    dependence : {"affine", "polynomial", "laurent", "tan half-angle"}
         How the dependence on ``name`` is known (module docstring).
     fit_error : float
-        Largest relative misfit at the check values (0 for ``"affine"``).
+        Largest relative misfit at the check values (for ``"affine"`` and ``"polynomial"``:
+        of the exact terms against ``with_value`` at both ends, rounding level).
     pieces : tuple of Piece or None
         For a 2-DOF quadratic model: the pencil as polynomial matrices.
     """
@@ -277,22 +281,45 @@ def _check_fit(sw: Sweep, err: float) -> None:
                      f"(allowed {FIT_RTOL:g})")
 
 
-def _affine_terms(model: SpeedFamily, name: str, sw_shift: float, scale: float,
+def _factor_terms(model: SpeedFamily, name: str, shift: float, scale: float,
                   speed: float | None):
-    """``(A0, 0, A2, 0)`` of a named factor that does not scale ``M``: exact."""
+    """``(A0, 0, A2, A3)`` in ``s`` of a named factor that does not scale ``M`` and enters
+    each term at most squared: exact, from the family's own terms.
+
+    At the speed, ``C(v) = C_0 + v C_1 + v^2 C_2`` and ``K(v)`` likewise (``C_k``, ``K_k``
+    the terms with ``name`` named ``k`` times, times the other factors' values), so
+    ``A(v) = B + v T_1 + v^2 T_2`` with ``T_k = [[0, 0], [-M^-1 K_k, -M^-1 C_k]]`` and ``B``
+    the state matrix at ``v = 0``; with ``v = s scale - shift`` that is a quadratic in ``s``.
+    """
     fam = model.dense()
-    terms = fam.factors[name]
     S = 1.0 if speed is None else speed
-    part = SpeedFamily.from_terms({"M": fam.M, **terms}, dofs=fam.dofs)
     n = fam.n
-    T = np.zeros((2 * n, 2 * n), dtype=complex if part.is_complex else float)
-    T[n:, :n] = -np.linalg.solve(fam.M, part.stiffness(S))
-    T[n:, n:] = -np.linalg.solve(fam.M, part.damping(S))
+    others = {f: v for f, v in fam.parameters.items() if f != name}
+    T = []
+    for k in (1, 2):
+        parts: dict = {}
+        for t in fam.terms:
+            if t.factors.count(name) == k:
+                rest = [f for f in t.factors if f != name]
+                X = math.prod(others[f] for f in rest) * t.value
+                parts[t.matrix] = X if t.matrix not in parts else parts[t.matrix] + X
+        if not parts:
+            T.append(None)
+            continue
+        part = SpeedFamily.from_terms({"M": fam.M, **parts}, dofs=fam.dofs)
+        Tk = np.zeros((2 * n, 2 * n), dtype=complex if part.is_complex else float)
+        Tk[n:, :n] = -np.linalg.solve(fam.M, part.stiffness(S))
+        Tk[n:, n:] = -np.linalg.solve(fam.M, part.damping(S))
+        T.append(Tk)
     base = model.with_value(name, 0.0).state_matrix(S)  # the factor's terms times 0: exact
-    # A(v) = base + v T with v = s scale - shift
-    A0 = base - sw_shift * T if sw_shift else base
-    Z = np.zeros_like(A0)
-    return (A0, Z, scale * T, Z)
+    T1, T2 = (np.zeros_like(base) if X is None else X for X in T)
+    if np.iscomplexobj(T1) or np.iscomplexobj(T2):
+        base = base.astype(complex)
+    # A = B + v T1 + v^2 T2 with v = s scale - shift
+    A0 = base - shift * T1 + shift**2 * T2 if shift else base
+    A2 = scale * T1 - 2 * shift * scale * T2 if shift else scale * T1
+    A3 = scale**2 * T2
+    return (A0, np.zeros_like(A0), A2, A3), ("affine" if T[1] is None else "polynomial")
 
 
 def _range(name: str, value_range) -> tuple[float, float]:
@@ -384,8 +411,8 @@ def sweep(model, name: str, value_range, speed: float | None = None) -> Sweep:
     dependence = "laurent"
     if (isinstance(model, SpeedFamily) and name in model.factors
             and "M" not in model.factors[name] and not quadratic
-            and all(t.factors.count(name) <= 1 for t in model.terms)):  # affine: named once
-        terms, dependence = _affine_terms(model, name, shift, scale, speed), "affine"
+            and all(t.factors.count(name) <= 2 for t in model.terms)):  # named once or twice
+        terms, dependence = _factor_terms(model, name, shift, scale, speed)
     sw = Sweep(model, name, unit, (lo, hi), speed, shift, scale, dependence, 0.0, None, terms)
     if terms is not None:  # the factor's own terms, checked against with_value at both ends
         err = max(_misfit(sw.family.state_matrix(float(sw.variable_of(v))),
