@@ -81,6 +81,11 @@ NEAR_CUTOFF_POLES = 16
 found at each checkpoint (shift-invert Arnoldi on the full model, one sparse or dense LU of
 ``Q(i 2 pi cutoff_hz, s)``): the modes about the cutoff, where a truncated mode is likeliest to
 carry an instability."""
+REDUCED_DENSE_MAX_DOF = 60
+"""Above this size the reduced model's poles in the disc of :data:`NEAR_CUTOFF_POLES` are found
+by shift-invert Arnoldi (one dense LU of its quadratic matrix, 0.02 s at 374 DOF) instead of
+all its eigenvalues at every checkpoint (0.6 s at 374 DOF, load 6: 9 of the 26 s outside the
+inner scan of a 2010-DOF model with 374 modes below the cutoff)."""
 MATCH = 1e-6
 """A full-model pole has a reduced counterpart when one lies within this relative distance."""
 _MAX_ROUNDS = 8
@@ -178,10 +183,17 @@ class _Full:
             sigma = sigma * (1 + 1e-8) + 1e-8 * abs(sigma)
             solve = self.factor(sigma, s)
 
+        # complex once: a real dense matrix times a complex vector is cast at every product
+        if is_sparse(M):
+            Mc, Cs = M.astype(complex), (C + sigma * M).astype(complex)
+        else:
+            Mc = np.asarray(M, dtype=complex)
+            Cs = np.asarray(C, dtype=complex) + sigma * Mc
+
         def op(z):
             z = np.asarray(z).ravel()
             a, b = z[:n], z[n:]
-            x = solve(-(M @ b) - C @ a - sigma * (M @ a))
+            x = solve(-(Mc @ b) - Cs @ a)
             return np.concatenate([x, a + sigma * x])
 
         T = scipy.sparse.linalg.LinearOperator((2 * n, 2 * n), matvec=op, dtype=complex)
@@ -411,6 +423,29 @@ def checkpoints(lo: float, hi: float, crossing_speeds) -> list[float]:
     return sorted(out)
 
 
+def _poles_within(red: SpeedFamily, model: _Full, sigma: complex, s: float, radius: float
+                  ) -> np.ndarray:
+    """Every pole of the reduced model ``red`` (``model`` its quadratic matrix) within
+    ``radius`` of ``sigma`` at speed ``s``: from all its eigenvalues up to
+    :data:`REDUCED_DENSE_MAX_DOF` DOFs, else the nearest by shift-invert Arnoldi, their number
+    doubled from :data:`NEAR_CUTOFF_POLES` until the farthest found lies outside the disc (so
+    none inside is left out; all eigenvalues where Arnoldi does not converge)."""
+    import scipy.linalg
+
+    n = red.n
+    k = NEAR_CUTOFF_POLES
+    while n > REDUCED_DENSE_MAX_DOF and 2 * k < 2 * n - 2:
+        try:
+            w = model.poles_near(sigma, s, k)
+        except CertificationError:  # no convergence: count them all
+            break
+        if np.abs(w - sigma).max() >= radius:
+            return w[np.abs(w - sigma) < radius]
+        k *= 2
+    w = scipy.linalg.eigvals(red.state_matrix(s), check_finite=False)
+    return w[np.abs(w - sigma) < radius]
+
+
 def full_count_check(family: SpeedFamily, full: _Full, red: SpeedFamily, V, speeds,
                      cutoff_hz: float) -> list:
     """The checkpoints where the full model's unstable count differs from the reduced model's:
@@ -425,13 +460,13 @@ def full_count_check(family: SpeedFamily, full: _Full, red: SpeedFamily, V, spee
     import scipy.linalg
 
     sigma = 2j * math.pi * cutoff_hz
+    reduced = _Full(red)
     out = []
     for s in speeds:
-        w_red = scipy.linalg.eigvals(red.state_matrix(s), check_finite=False)
         if family.n <= DENSE_COUNT_MAX_DOF or (family.n <= FULL_COUNT_MAX_DOF
                                                and s in (speeds[0], speeds[-1])):
+            w_red = scipy.linalg.eigvals(red.state_matrix(s), check_finite=False)
             w_full = scipy.linalg.eigvals(family.dense().state_matrix(s), check_finite=False)
-            inside = np.ones(len(w_red), bool)
         else:
             w_full = full.poles_near(sigma, s, NEAR_CUTOFF_POLES)
             # the disc's edge halfway between the two farthest found: a reduced pole of the
@@ -439,9 +474,9 @@ def full_count_check(family: SpeedFamily, full: _Full, red: SpeedFamily, V, spee
             d = np.sort(np.abs(w_full - sigma))
             radius = 0.5 * (d[-2] + d[-1])
             w_full = w_full[np.abs(w_full - sigma) < radius]
-            inside = np.abs(w_red - sigma) < radius
+            w_red = _poles_within(red, reduced, sigma, s, radius)
         f_unst = w_full[w_full.real > 0]
-        r_unst = w_red[(w_red.real > 0) & inside]
+        r_unst = w_red[w_red.real > 0]
         if len(f_unst) == len(r_unst):
             continue
         # the full unstable poles without a reduced counterpart: their full mode shapes

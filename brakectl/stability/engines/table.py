@@ -222,6 +222,20 @@ def _cleared(fam: StateFamily, a: float, b: float, rtol: float) -> bool:
                for x in (0.5 * (a + b), b, a))
 
 
+def _balanced(fam: StateFamily, s: float) -> StateFamily:
+    """``fam`` under the diagonal similarity ``D^-1 (.) D`` that balances ``A(s)`` (LAPACK's
+    ``gebal``, scaling only; ``D`` holds powers of 2, so the scaling is exact). The null
+    vectors of every term map by ``D^-1``, so the rigid-body test counts the same ones, but
+    its tolerance relative to the largest singular value no longer mistakes the identity
+    block of a model whose ``M^-1 K`` is ``(2 pi 5 kHz)^2`` for a null space (the 400-DOF
+    in-band family's friction sweep: "400 rigid-body modes")."""
+    import scipy.linalg
+
+    _, (d, _) = scipy.linalg.matrix_balance(fam.state_matrix(s), permute=False, separate=True)
+    ratio = d[None, :] / d[:, None]
+    return StateFamily(*(X * ratio for X in fam.terms), states=fam.states)
+
+
 def _scan_sweep(sw: Sweep) -> Run:
     """The certified scan of the first-order family of a sweep in ``s``, mapped back to values.
 
@@ -230,7 +244,7 @@ def _scan_sweep(sw: Sweep) -> Run:
     ``A`` at the middle of the range (or an end), so one SVD there (instead of that of the
     stacked terms, :func:`~brakectl.stability.engines.preconditions.rigid_body_modes`) clears the
     model when that matrix is well away from singular (:func:`_cleared`); only otherwise the
-    full test runs.
+    full test runs. Both run on the balanced family (:func:`_balanced`).
     """
     from brakectl.stability.engines.interval_certificate import scan_crossings
     from brakectl.stability.engines.preconditions import RIGID_RTOL, check_no_rigid_body
@@ -241,8 +255,9 @@ def _scan_sweep(sw: Sweep) -> Run:
     a, b = sw.variable_range
     where = (f"{sw.name} swept as the variable s = ({sw.name} + {sw.shift:g}) / {sw.scale:g} "
              "(its values shown as rad/s): ")
-    if not _cleared(fam, a, b, RIGID_RTOL):
-        check_no_rigid_body(fam, a, b, where=where)
+    balanced = _balanced(fam, 0.5 * (a + b))
+    if not _cleared(balanced, a, b, RIGID_RTOL):
+        check_no_rigid_body(balanced, a, b, where=where)
     try:
         crossings, ends = scan_crossings(fam, a, b)
         crossings, ends = account(fam, crossings, a, b, ends=ends)
