@@ -5,7 +5,11 @@ brakes plus 392 (F400, 800 states) or 996 (F1000, 2000 states) extra modes betwe
 5 kHz, in pairs coupled by a skew speed-proportional term (a disc's doublets: the extra poles
 move with the speed), mixed by one random congruence; F400 also sparse (``sparse=True``, CSR);
 F400 also with the brakes' friction as the named factor ``friction`` (``friction_factor=True``;
-value 1 the drawn friction coefficients).
+value 1 the drawn friction coefficients). R350, the reduced path's case: ``hidden_brakes(10,
+1990, seed=3, sparse=True, extra_hz=(1e4, 2e5))`` (2010 DOF, CSR), ten brakes in 500 Hz..8 kHz
+and extra modes from 10 kHz up, so that 374 undamped modes lie below the 16 kHz cutoff and
+1636 above it (the issue's "reduced model with about 350 modes below the cutoff"), over
+1..1000 rad/s.
 
 Reference (exact, independent of the large model): the union of the hidden brakes' own
 crossings, each from its 2-DOF Hurwitz count (``critical_speeds(p, range)``; for the friction,
@@ -15,7 +19,8 @@ unstable counts at the range ends.
 Methods, each in a child process of its own (timed inside it, around the call only, wall and
 CPU seconds; the child's peak resident memory ``ru_maxrss`` before and after the call):
 
-* brakectl: ``critical_speeds(family, range)`` (``method="auto"``), and
+* brakectl: ``critical_speeds(family, range)`` (``method="auto"``; R350 with
+  ``cutoff_hz=16000``, so the reduced path), and
   ``critical_values(family, "friction", FRICTION_RANGE, speed=FRICTION_SPEED)``; the number of
   samples of the dense certified scan (``interval_certificate.sample``) it took, if any;
 * the user's grid: ``numpy.linalg.eigvals`` of the state matrices on a log grid of the
@@ -65,6 +70,13 @@ COMMON = {"seed": 19, "speed_range": RANGE, "frequency_band": BAND,
           "extra_hz": (50.0, 5000.0), "gyroscopic": 0.05}
 EXTRA = {"F400": 392, "F1000": 996}
 """Extra modes next to the four hidden brakes."""
+REDUCED = {"n_brakes": 10, "n_extra": 1990, "seed": 3, "sparse": True,
+           "extra_hz": (1e4, 2e5)}
+"""R350: 2010 DOF, 374 undamped modes below :data:`REDUCED_CUTOFF` (hidden_brakes' default band
+500 Hz..8 kHz and speed range 1..1000 rad/s)."""
+REDUCED_RANGE = (1.0, 1000.0)  # rad/s
+REDUCED_BAND = (500.0, 8000.0)  # Hz: the brakes' poles (the baseline's eigs slices)
+REDUCED_CUTOFF = 16000.0  # Hz: twice the band's upper end
 FRICTION_SPEED = 16.5  # rad/s: two of the brakes cross in friction there (0.42, 2.47)
 FRICTION_RANGE = (0.05, 3.3)  # times the drawn friction coefficients (mu stays in 0..2)
 RTOL = 1e-9
@@ -78,6 +90,9 @@ frequency (poles with damping ratios up to about 0.1 either side of the axis).""
 
 
 def family(name: str, sparse: bool = False, friction: bool = False):
+    if name == "R350":
+        kw = dict(REDUCED)
+        return brakectl.hidden_brakes(kw.pop("n_brakes"), kw.pop("n_extra"), **kw)
     return brakectl.hidden_brakes(4, EXTRA[name], sparse=sparse, friction_factor=friction,
                                   **COMMON)
 
@@ -204,12 +219,14 @@ def child(spec: dict) -> dict:
             res = brakectl.critical_values(fam, "friction", (lo, hi), speed=FRICTION_SPEED)
             values, ends, method = [c.value for c in res.crossings], res.unstable_poles, res.method
         elif spec["job"] == "brakectl":
-            res = brakectl.critical_speeds(fam, (lo, hi), method=spec["method"])
+            res = brakectl.critical_speeds(fam, (lo, hi), method=spec["method"],
+                                           cutoff_hz=spec.get("cutoff_hz"))
             values, ends, method = [c.value for c in res.crossings], res.unstable_poles, res.method
         elif spec["job"] == "grid":
             values, ends = grid_brentq(state, lo, hi, spec["grid"])
         else:  # "eigs"
-            values = sparse_grid_brentq(fam, lo, hi, BAND, spec["grid"], poles=SlicedPoles(BAND),
+            band = tuple(spec.get("band", BAND))
+            values = sparse_grid_brentq(fam, lo, hi, band, spec["grid"], poles=SlicedPoles(band),
                                         rtol=RTOL)
         wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
@@ -285,13 +302,14 @@ class Table:
 
 
 def run_case(table, case, name, lo, hi, grid, *, sparse=False, friction=False,
-             brakectl_range=None, timeout=None, estimate_grid=None):
+             brakectl_range=None, timeout=None, estimate_grid=None, cutoff_hz=None,
+             band=BAND):
     """brakectl and the user's grid on one family; returns brakectl's measurement. A grid
     shorter than ``estimate_grid`` has its time at that grid ESTIMATED (per point)."""
     _, brakes = family(name, sparse=False)  # the brakes only depend on the seed
     expected, ends = reference(brakes, lo, hi, friction)
     spec = {"family": name, "sparse": sparse, "friction": friction, "lo": lo, "hi": hi,
-            "method": "auto", "grid": grid}
+            "method": "auto", "grid": grid, "cutoff_hz": cutoff_hz, "band": list(band)}
     blo, bhi = brakectl_range or (lo, hi)
     short = (blo, bhi) != (lo, hi)
     if short:
@@ -322,7 +340,8 @@ def main(argv=None) -> None:
     ap.add_argument("--sparse-grid", type=int, default=GRID,
                     help="grid points of the sparse eigs baseline (its 400-point time is then "
                          "estimated from its time per point)")
-    ap.add_argument("--only", nargs="+", choices=("dense", "sparse", "friction", "F1000"),
+    ap.add_argument("--only", nargs="+",
+                    choices=("dense", "sparse", "friction", "F1000", "reduced"),
                     help="run these cases only")
     ap.add_argument("--timeout", type=float, default=None,
                     help="stop a brakectl run after this many seconds")
@@ -335,7 +354,8 @@ def main(argv=None) -> None:
     lo, hi = QUICK["range"] if args.quick else RANGE
     grid = QUICK["grid"] if args.quick else GRID
     cases = ("dense",) if args.quick else tuple(args.only or
-                                                ("dense", "F1000", "friction", "sparse"))
+                                                ("dense", "F1000", "friction", "sparse",
+                                                 "reduced"))
     table = Table()
     f400 = None
     if "dense" in cases:
@@ -356,6 +376,10 @@ def main(argv=None) -> None:
         run_case(table, "F400 sparse", "F400", lo, hi, args.sparse_grid if not args.quick else
                  grid, sparse=True, brakectl_range=args.short_range, timeout=args.timeout,
                  estimate_grid=grid)
+    if "reduced" in cases:
+        run_case(table, "R350 (reduced, 374 modes)", "R350", *REDUCED_RANGE, args.sparse_grid,
+                 sparse=True, timeout=args.timeout, estimate_grid=GRID,
+                 cutoff_hz=REDUCED_CUTOFF, band=REDUCED_BAND)
     with open(OUT / "benchmark_inband.csv", "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["case", "method", "seconds", "cpu_seconds", "ratio", "found",
