@@ -128,7 +128,7 @@ class ScanEngine:
         from brakectl.stability.engines.interval_certificate import scan_crossings
 
         if problem.sweep is not None:
-            return _scan_sweep(problem.sweep)
+            return _scan_sweep(problem.sweep, scan_crossings)
         crossings, ends = scan_crossings(problem.family, problem.lo, problem.hi)
         return Run(tuple(crossings), ends)
 
@@ -236,8 +236,12 @@ def _balanced(fam: StateFamily, s: float) -> StateFamily:
     return StateFamily(*(X * ratio for X in fam.terms), states=fam.states)
 
 
-def _scan_sweep(sw: Sweep) -> Run:
+def _scan_sweep(sw: Sweep, scan) -> Run:
     """The certified scan of the first-order family of a sweep in ``s``, mapped back to values.
+
+    ``scan(family, lo, hi) -> (crossings, ends)``: the engine's certified scan
+    (:func:`~brakectl.stability.engines.interval_certificate.scan_crossings` or one with its
+    contract).
 
     As :func:`brakectl.critical_speeds` with ``method="scan"``, except the rigid-body test:
     a vector in the null space of ``A(s)`` at every ``s`` is in that of
@@ -246,7 +250,6 @@ def _scan_sweep(sw: Sweep) -> Run:
     model when that matrix is well away from singular (:func:`_cleared`); only otherwise the
     full test runs. Both run on the balanced family (:func:`_balanced`).
     """
-    from brakectl.stability.engines.interval_certificate import scan_crossings
     from brakectl.stability.engines.preconditions import RIGID_RTOL, check_no_rigid_body
     from brakectl.stability.engines.sweep_ends import check_not_at_ends, end_counts
 
@@ -259,7 +262,7 @@ def _scan_sweep(sw: Sweep) -> Run:
     if not _cleared(balanced, a, b, RIGID_RTOL):
         check_no_rigid_body(balanced, a, b, where=where)
     try:
-        crossings, ends = scan_crossings(fam, a, b)
+        crossings, ends = scan(fam, a, b)
         crossings, ends = account(fam, crossings, a, b, ends=ends)
     except np.linalg.LinAlgError as exc:
         raise CertificationError(f"{where}a linear-algebra step failed ({exc})") from None

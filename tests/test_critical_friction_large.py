@@ -1,0 +1,134 @@
+"""The critical friction of large in-band modal families (issue 19): ``critical_values(family,
+"friction", range, speed=S)`` on :func:`brakectl.hidden_brakes` with ``friction_factor=True``.
+
+References:
+
+* the crossings: each hidden brake's own critical friction coefficients, the real roots of
+  its Hurwitz determinant ``D3(mu)`` in exact rational arithmetic (``exact_sweep``: the
+  four-contact brake of docs/model.md typed with Fractions, which imports nothing of
+  brakectl; ``D3`` a polynomial of degree 6 in ``mu``, interpolated exactly and checked at
+  one more point, roots by a Sturm sequence), divided by the brake's drawn ``mu``
+  (``friction = f`` is the family with every brake's ``mu`` times ``f``; the extra modes do
+  not depend on it and are stable, ``hidden_brakes`` docstring); the unstable counts at the
+  range ends: the sum of the brakes' (numpy eigenvalues of each spec-typed 4x4 state matrix,
+  ``reference_crossings.unstable_count``);
+* the sweep's first-order terms: numpy's state matrix of the model at the value
+  (``with_value``), assembled here from the quadratic matrices.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from fractions import Fraction
+
+import numpy as np
+import pytest
+from exact_sweep import (
+    exact_quartic,
+    hurwitz_d3,
+    lagrange,
+    peval,
+    real_roots,
+    routh_unstable,
+    trim,
+)
+from reference_crossings import unstable_count
+
+import brakectl
+from brakectl.models.sweep import sweep
+from brakectl.stability.certification import CertificationError
+
+RTOL = 1e-9  # the issue's accuracy for every crossing
+FRICTION_RANGE = (0.05, 3.3)  # times the drawn mu (0.2..0.6): mu stays in 0..2
+
+
+def family(n_brakes, n_extra, seed, **kw):
+    return brakectl.hidden_brakes(n_brakes, n_extra, seed=seed, friction_factor=True, **kw)
+
+
+def mu_crossings(values: dict, lo: float, hi: float, speed: float):
+    """``[(mu, signed poles)]``: the roots of the brake's ``D3(mu)`` in ``(lo, hi)`` with a
+    pair on the axis (``a1 / a3 > 0``), each with the exact Routh count's change across it."""
+    S = Fraction(speed)
+
+    def quartic(m):
+        return exact_quartic(values | {"mu": m}, S)
+
+    xs = [Fraction(i, 8) for i in range(8)]  # degree 6: the eighth node checks the degree
+    p = lagrange(xs, [hurwitz_d3(quartic(x)) for x in xs])
+    assert p[-1] == 0 and peval(p, Fraction(7, 3)) == hurwitz_d3(quartic(Fraction(7, 3)))
+    out = []
+    for root in real_roots(trim(p), Fraction(lo), Fraction(hi)):
+        a = quartic(root)
+        if a[1] / a[3] <= 0:
+            continue
+        step = Fraction(1, 10**9) * root
+        out.append((float(root), routh_unstable(quartic(root + step))
+                    - routh_unstable(quartic(root - step))))
+    return out
+
+
+def brakes_reference(brakes, lo, hi, speed):
+    """The brakes' critical friction factors (sorted) with their signed pole counts, and the
+    unstable counts at ``lo``, ``hi``."""
+    found = []
+    for p in brakes:
+        mu = p.brake.mu
+        for value, signed in mu_crossings(dataclasses.asdict(p.brake), lo * mu, hi * mu, speed):
+            found.append((value / mu, signed))
+    ends = tuple(sum(unstable_count(dataclasses.asdict(p.brake) | {"mu": f * p.brake.mu},
+                                    p.model, speed) for p in brakes) for f in (lo, hi))
+    return sorted(found), ends
+
+
+def state_matrix(fam, speed) -> np.ndarray:
+    """``[[0, I], [-M^-1 K, -M^-1 C]]`` from the family's quadratic matrices (numpy)."""
+    d = fam.dense()
+    C = d.C0 + d.C1 / speed + speed * d.G + speed**2 * d.C2
+    K = d.Km1 / speed + d.K0 + speed * d.K1 + speed**2 * d.K2
+    n = d.n
+    return np.block([[np.zeros((n, n)), np.eye(n)],
+                     [-np.linalg.solve(d.M, K), -np.linalg.solve(d.M, C)]])
+
+
+def test_a_squared_factor_is_swept_by_its_exact_terms():
+    """The friction enters each brake linearly and squared: the sweep's first-order family is
+    quadratic in the value, exact (no fit), at every value, not only at the fitted ones."""
+    fam, _ = family(2, 10, seed=3)
+    sw = sweep(fam, "friction", FRICTION_RANGE, speed=12.0)
+    assert sw.dependence == "polynomial"
+    for f in (0.05, 0.41, 1.234, 2.9, 3.3):
+        want = state_matrix(fam.with_value("friction", f), 12.0)
+        got = sw.family.state_matrix(float(sw.variable_of(f)))
+        # achieved: 3e-15 of the largest entry
+        assert np.abs(got - want).max() <= 1e-14 * np.abs(want).max(), f
+
+
+def test_a_high_frequency_model_is_not_mistaken_for_a_free_one():
+    """Extra modes at 10..20 kHz: ``M^-1 K`` of the first-order family reaches ``(2 pi 20
+    kHz)^2 = 1.6e10`` beside its identity block; the rigid-body test (relative to the largest
+    singular value) refused it as "rigid-body modes" before it ran on the balanced family."""
+    fam, brakes = family(2, 10, seed=3, extra_hz=(1e4, 2e4))
+    speed = 30.0
+    ref, ends = brakes_reference(brakes, *FRICTION_RANGE, speed)
+    assert len(ref) == 1 and ends == (0, 2)
+    res = brakectl.critical_values(fam, "friction", FRICTION_RANGE, speed=speed)
+    assert [c.signed_poles for c in res.crossings] == [s for _, s in ref]
+    for c, (value, _) in zip(res.crossings, ref, strict=True):
+        # achieved: 1.1e-10 relative (the 20 kHz modes mixed in: rounding of M^-1 K)
+        assert abs(c.value - value) <= RTOL * value
+    assert tuple(res.unstable_poles) == ends
+
+
+def test_a_free_mode_is_still_refused_in_a_friction_sweep():
+    """A DOF without stiffness (a true null vector of every term) stays refused after the
+    balancing (a similarity keeps null vectors)."""
+    M = np.eye(3)
+    K0 = np.diag([0.0, 4e8, 9e8])  # q1 free
+    C0 = np.diag([1.0, 2.0, 3.0])
+    C1 = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 50.0], [0.0, -50.0, 0.0]])
+    K1 = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 1e6], [0.0, -1e6, 0.0]])
+    fam = brakectl.SpeedFamily.from_terms({"M": M, "C0": C0, "K0": K0},
+                                          {"friction": {"C1": C1, "K1": K1}})
+    with pytest.raises(CertificationError, match="1 rigid-body mode"):
+        brakectl.critical_values(fam, "friction", (0.5, 1.0), speed=10.0)
