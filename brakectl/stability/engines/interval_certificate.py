@@ -189,13 +189,18 @@ def _close_pairs(w: np.ndarray, dist: np.ndarray) -> list[tuple[int, int]]:
     return list(zip(a[ok], b[ok], strict=True))
 
 
-def sample(parts: _Parts, s: float, origin: int = 0) -> Sample:
+def sample(parts: _Parts, s: float, origin: int = 0, extra: np.ndarray | None = None) -> Sample:
     """Diagonalise ``A(s)`` and project the speed-dependent parts onto its eigenvectors.
 
     ``origin = r > 0``: the ``r`` eigenvalues nearest 0 are a cluster at the origin (a pair
     through it, :func:`origin_clear`); their columns of the basis are the null space of
     ``A(s)`` (an orthonormal basis of their invariant subspace where 0 is semisimple, with no
     nearly parallel eigenvectors), the coupling left by that basis is in ``R0``.
+
+    ``extra``: an entrywise bound ``|Phi| <= extra`` on an unknown perturbation of ``A(s)``
+    (the far modes' effect on a near block, :mod:`~brakectl.stability.engines.block_scan`),
+    carried into the basis as ``|Y| extra |X|`` on top of ``|R0|``, so every certificate of
+    the sample holds for ``A(s) + Phi``.
     """
     A = parts.state_matrix(s)
     w, X = np.linalg.eig(A)
@@ -226,7 +231,8 @@ def sample(parts: _Parts, s: float, origin: int = 0) -> Sample:
     F = [None if T is None else Yb[:, T[0]] @ (T[1] @ Xb[T[2]]) for T in parts.terms]
     coef = (-1 / s**2, 1.0, 2 * s)
     dF = sum(c * Fk for c, Fk in zip(coef, F, strict=True) if Fk is not None)
-    absF = [np.abs(R0), np.abs(dF) if any(Fk is not None for Fk in F) else None,
+    absR0 = np.abs(R0) if extra is None else np.abs(R0) + np.abs(Yb) @ extra @ np.abs(Xb)
+    absF = [absR0, np.abs(dF) if any(Fk is not None for Fk in F) else None,
             None if F[0] is None else np.abs(F[0]), None if F[2] is None else np.abs(F[2])]
     return Sample(s, w, X, absF, diagF, dist, tuple(pairs), parts.mirror)
 

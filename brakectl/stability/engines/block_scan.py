@@ -1,0 +1,496 @@
+"""Certified block scan of a large speed family: one eigen-decomposition per anchor, the
+near-axis modes re-diagonalised as a small block, the far ones excluded with a bound.
+
+Same question and answer as :func:`~brakectl.stability.engines.interval_certificate.scan_crossings`
+(every crossing in ``[lo, hi]``, the unstable counts at the ends), at a cost that grows with
+the number of modes that can come near the imaginary axis rather than with all of them.
+
+**Anchors.** At a speed ``s0`` the state matrix is diagonalised once, ``A(s0) = X diag(d)
+X^-1``, and the parts of ``A(s) = A0 + A1/s + s A2 + s^2 A3`` are projected, ``P_k = X^-1
+A_k X``. For every ``s``, exactly,
+
+    X^-1 A(s) X = diag(d) + E(s),   E(s) = R0 + (1/s - 1/s0) P_1 + (s - s0) P_2
+                                           + (s^2 - s0^2) P_3,
+
+``R0`` the rounding residual of the decomposition. Over a speed interval ``I`` the
+coefficients lie in known ranges, so ``|E(s)| <= B_I`` entrywise (off the diagonal) and the
+centres ``c_j(s) = d_j + E_jj(s)`` lie in known boxes: a few scaled adds of fixed matrices.
+
+**Far exclusion.** The eigenvalues split into a near set ``N`` (``k`` of them) and a far set
+``F``. A far centre keeps a distance ``m_j > 0`` from the part of the axis to be searched (the
+whole axis; for real matrices, whose spectrum is symmetric, the half ``{i omega, omega >= 0}``,
+so the mirror image of a near eigenvalue is far) on all of ``I``. The far rows satisfy
+``sum_{l in F} (B_I)_jl < m_j / 2``, so ``t = 1`` is a Collatz-Wielandt vector of
+``diag(1/m) B_FF``: for every ``s`` in ``I`` and every point ``z`` of the axis part, ``z -
+X^-1 A(s) X`` restricted to ``F`` is invertible with ``|(z - Ã_FF)^-1| <= (M - B_FF)^-1``
+(Neumann series of nonnegative majorants, ``M = diag(m)``), and ``z`` is an eigenvalue of
+``A(s)`` iff it is one of the ``k x k`` matrix ``Ã_NN(s) + Phi(s, z)``, the Schur complement,
+with
+
+    |Phi(s, z)| = |E_NF (z - Ã_FF)^-1 E_FN| <= P = B_NF (M - B_FF)^-1 B_FN
+
+(one LU of size ``N - k`` with ``k`` right-hand sides per interval; its rounding bounded by
+the residual through ``(M - B_FF)^-1 x <= max(x / u) 1``, ``u = (M - B_FF) 1 > 0``). Rows
+that fail the test move to ``N``; more than :data:`NEAR_MAX_FRACTION` of them and the
+interval is shortened about a new anchor.
+
+**Near block.** ``Ã_NN(s) = D_N + E_NN(s)`` is itself a family in ``s`` of size ``k``: it is
+sampled, diagonalised and cleared by the interval certificate
+(:func:`~brakectl.stability.engines.interval_certificate.sample` with ``|Phi| <= P`` carried in
+its ``R0`` slot, :func:`~brakectl.stability.engines.interval_certificate._clear`; complex
+matrices, so every eigenvalue is tracked and no disc may touch the axis). Its certificate
+holds pointwise in ``(s, z)``: at a point ``z = i omega`` outside every Gershgorin disc of
+``Ã_NN(s) + Phi`` for every ``Phi`` within the bound, ``z`` is no eigenvalue of ``A(s)``. A
+*clear* near interval is therefore clear for the whole family.
+
+**Crossings.** Seeds come from the near block, the crossing is solved on the full model
+(:func:`~brakectl.stability.engines.crossing.solve_crossing`) and certified there by a full
+sample at the crossing (:func:`~brakectl.stability.engines.interval_certificate.crossing_radius`,
+the dense scan's own argument), which becomes the next anchor. A piece the block cannot
+certify (a near block too large, a refined gap too deep) is handed to the dense scan.
+
+**Counts.** The unstable count is exact (full eigenvalues) at every anchor; the crossings
+between anchors must turn one count into the next, else :class:`CertificationError`. Only
+the current anchor and the near samples of the current interval are held at once.
+See ``docs/stability.md``.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from brakectl.models.family import SpeedFamily
+from brakectl.models.state_family import StateFamily
+from brakectl.stability.certification import CertificationError
+from brakectl.stability.crossing_record import Crossing
+from brakectl.stability.engines.interval_certificate import (
+    Sample,
+    _clear,
+    _Cover,
+    _largest,
+    _Parts,
+    crossing_radius,
+    sample,
+)
+
+NEAR_MAX_FRACTION = 1 / 3
+"""Largest share of the eigenvalues the near block may hold; above it the interval is
+shortened about a new anchor."""
+REUSE_MAX_FRACTION = 1 / 6
+"""An anchor is kept for the next interval while its near block stays below this share."""
+BLOCK_ABOVE_STATES = 400
+"""``method="auto"`` takes the block scan for families with more states than this (the dense
+scan of 200 states, ``disk_brake100``, takes about a second)."""
+_FAR_SHARE = 0.5
+"""A far row's coupling to the other far rows stays below this share of its margin."""
+_EPS = np.finfo(float).eps
+_MAX_DEPTH = 60
+
+
+def _real_times(A: np.ndarray, X: np.ndarray) -> np.ndarray:
+    """``A @ X`` for a real ``A`` and a complex ``X`` in real arithmetic (half the flops)."""
+    if np.iscomplexobj(A) or not np.iscomplexobj(X):
+        return A @ X
+    return (A @ X.real) + 1j * (A @ X.imag)
+
+
+@dataclass
+class Anchor:
+    """One full diagonalisation ``A(s) = X diag(w) X^-1`` with the projected parts."""
+
+    s: float
+    w: np.ndarray
+    X: np.ndarray
+    R0: np.ndarray  # X^-1 A(s) X - diag(w)
+    P: tuple  # X^-1 A_k X for A1, A2, A3 (None where zero)
+    mirror: bool
+
+    @functools.cached_property
+    def partner(self) -> np.ndarray:
+        """Index of each eigenvalue's mirror image (LAPACK returns a real matrix's conjugate
+        pairs next to each other, ``Im > 0`` first; a real eigenvalue is its own)."""
+        w = self.w
+        p = np.arange(len(w))
+        up = np.flatnonzero(w.imag > 0)
+        if len(up) and (up[-1] + 1 >= len(w) or np.any(w[up + 1] != w[up].conj())):
+            return np.array([int(np.argmin(np.abs(w - x.conj()))) for x in w])
+        p[up], p[up + 1] = up + 1, up
+        return p
+
+    @property
+    def count(self) -> int:
+        return int(np.sum(self.w.real > 0))
+
+    def as_sample(self) -> Sample:
+        """The dense interval certificate's sample of this decomposition (no pair blocks)."""
+        s, w = self.s, self.w
+        dist = np.abs(w[:, None] - w[None, :])
+        np.fill_diagonal(dist, np.inf)
+        coef = (-1 / s**2, 1.0, 2 * s)
+        parts = [c * P for c, P in zip(coef, self.P, strict=True) if P is not None]
+        absF = [np.abs(self.R0), np.abs(sum(parts)) if parts else None,
+                None if self.P[0] is None else np.abs(self.P[0]),
+                None if self.P[2] is None else np.abs(self.P[2])]
+        diagF = [None if P is None else np.diagonal(P).copy() for P in self.P]
+        return Sample(s, w, self.X, absF, diagF, dist, (), self.mirror)
+
+
+def anchor(parts: _Parts, s: float) -> Anchor:
+    """Diagonalise ``A(s)`` and project ``A1, A2, A3`` onto its eigenvectors."""
+    A = parts.state_matrix(s)
+    w, X = np.linalg.eig(A)
+    Y = np.linalg.inv(X)
+    R0 = Y @ _real_times(A, X)
+    R0[np.diag_indices_from(R0)] -= w
+    P = tuple(None if T is None else Y[:, T[0]] @ _real_times(T[1], X[T[2]])
+              for T in parts.terms)
+    return Anchor(float(s), w, X, R0, P, parts.mirror)
+
+
+@dataclass
+class Block:
+    """The near block of an anchor on ``[lo, hi]``: indices, its own family (``parts``, size
+    ``k``) and the bound ``extra >= |Phi|`` of the far modes' effect (with the rounding of
+    forming ``parts``)."""
+
+    anchor: Anchor
+    lo: float
+    hi: float
+    near: np.ndarray
+    parts: _Parts | None
+    extra: np.ndarray | None
+
+    @property
+    def k(self) -> int:
+        return len(self.near)
+
+
+def _coefficient_ranges(s0: float, lo: float, hi: float):
+    """Ranges of ``1/s - 1/s0``, ``s - s0``, ``s^2 - s0^2`` over ``[lo, hi]`` (monotone)."""
+    return ((1 / hi - 1 / s0, 1 / lo - 1 / s0), (lo - s0, hi - s0),
+            (lo * lo - s0 * s0, hi * hi - s0 * s0))
+
+
+def far_margins(an: Anchor, lo: float, hi: float) -> tuple[np.ndarray, np.ndarray]:
+    """``(m, B)``: for each eigenvalue a lower bound of the distance of its centre
+    ``c_j(s)`` to the axis part searched (the half ``omega >= 0`` for real matrices), and
+    the off-diagonal bound ``B >= |E(s)|``, both over ``[lo, hi]``."""
+    d = an.w + np.diagonal(an.R0)
+    re = [d.real.copy(), d.real.copy()]
+    im = [d.imag.copy(), d.imag.copy()]
+    size = np.abs(d)
+    B = np.abs(an.R0)
+    for (a, b), P in zip(_coefficient_ranges(an.s, lo, hi), an.P, strict=True):
+        if P is None:
+            continue
+        p = np.diagonal(P)
+        for box, part in ((re, p.real), (im, p.imag)):
+            box[0] += np.minimum(a * part, b * part)
+            box[1] += np.maximum(a * part, b * part)
+        c = max(abs(a), abs(b))
+        size += c * np.abs(p)
+        B += c * np.abs(P)
+    np.fill_diagonal(B, 0.0)
+    slack = 8 * _EPS * size  # rounding of the boxes
+    low = np.where(re[0] > 0, re[0], np.where(re[1] < 0, -re[1], 0.0))
+    if an.mirror:  # below the real axis all along: the distance to the upper half-axis
+        low = np.where(im[1] < 0, np.hypot(low, im[1]), low)
+    return np.maximum(low - slack, 0.0), B
+
+
+def block(an: Anchor, lo: float, hi: float, kmax: int) -> Block | None:
+    """The near block of ``an`` on ``[lo, hi]`` with the far exclusion proven (module
+    docstring), or ``None`` when more than ``kmax`` eigenvalues would be near."""
+    import scipy.linalg
+
+    m, B = far_margins(an, lo, hi)
+    far = m > 0
+    while True:  # rows too strongly coupled to the far rows leave them (monotone)
+        r = B[:, far].sum(axis=1)
+        keep = far & (r < _FAR_SHARE * m)
+        if an.mirror:
+            keep &= keep[an.partner]
+        if np.array_equal(keep, far):
+            break
+        far = keep
+    near = np.flatnonzero(~far)
+    if len(near) > kmax:
+        return None
+    if not len(near):
+        return Block(an, lo, hi, near, None, None)
+    F = np.flatnonzero(far)
+    rhs = B[np.ix_(F, near)]
+    if len(F):
+        L = -B[np.ix_(F, F)]
+        L[np.diag_indices_from(L)] += m[F]
+        Z = scipy.linalg.lu_solve(scipy.linalg.lu_factor(L, check_finite=False), rhs,
+                                  check_finite=False)
+        # (M - B_FF)^-1 >= 0 and (M - B_FF)^-1 u = 1: the exact solution is at most Z plus
+        # the residual's (and its rounding's) max ratio to u in every column
+        u = m[F] - r[F]
+        res = np.abs(L @ Z - rhs) + 4 * len(F) * _EPS * (np.abs(L) @ np.abs(Z) + rhs)
+        Z = np.maximum(Z, 0.0) + (res / u[:, None]).max(axis=0)
+        Phi = B[np.ix_(near, F)] @ Z
+    else:
+        Phi = np.zeros((len(near), len(near)))
+    sub = np.ix_(near, near)
+    a0 = np.diag(an.w[near]).astype(complex) + an.R0[sub]
+    err = np.abs(a0)
+    terms = []
+    for c0, P in zip((1 / an.s, an.s, an.s * an.s), an.P, strict=True):
+        if P is None:
+            terms.append(None)
+            continue
+        Pn = np.array(P[sub], dtype=complex)
+        a0 -= c0 * Pn
+        err += c0 * np.abs(Pn)
+        terms.append((slice(None), Pn, slice(None)))
+    return Block(an, lo, hi, near, _Parts(a0, tuple(terms)), Phi + 8 * _EPS * err)
+
+
+@dataclass
+class _Side:
+    """A position with a near sample and its (indicative) near count."""
+
+    x: float
+    count: int
+    S: Sample | None
+
+
+class _BlockCover:
+    def __init__(self, family, lo, hi, solve):
+        self.family, self.lo, self.hi, self.solve = family, lo, hi, solve
+        self.parts = _Parts.of(family)
+        self.N = self.parts.size
+        self.dense = _Cover(family, lo, hi, (), (), solve)
+        self.kmax = max(8, int(NEAR_MAX_FRACTION * self.N))
+        self.kreuse = max(8, int(REUSE_MAX_FRACTION * self.N))
+        self.found: list[Crossing] = []
+        self.checks: list[tuple[float, int]] = []
+        self.anchors = 0
+        self.near_samples = 0
+        self.dense_pieces = 0
+        self.guess = 0.05
+        self.covered = lo  # [lo, covered] is certified
+        self.open: float | None = lo  # a joint of two intervals not yet covered
+
+    # -- samples ------------------------------------------------------------------------------
+    def anchor(self, s: float, check: bool = True) -> Anchor:
+        self.anchors += 1
+        an = anchor(self.parts, s)
+        if check:
+            self.checks.append((s, an.count))
+        return an
+
+    def near(self, blk: Block, s: float) -> _Side:
+        self.near_samples += 1
+        S = sample(blk.parts, s, extra=blk.extra)
+        return _Side(s, int(np.sum(S.w.real > 0)), S)
+
+    def radius(self, blk: Block, side: _Side) -> float:
+        S = side.S
+        cap = min(S.s - blk.lo, blk.hi - S.s)
+        if cap <= 0:
+            return 0.0
+        h = _largest(lambda h: h <= cap and _clear(S, h), S.s, min(self.guess * S.s, cap))
+        if h > 0:
+            self.guess = max(h / S.s, 1e-6)
+        return h
+
+    # -- the walk over the range --------------------------------------------------------------
+    def run(self) -> tuple[list[Crossing], tuple[int, int]]:
+        lo, hi = self.lo, self.hi
+        cur = self.anchor(lo)
+        start = cur.count
+        ratio = 1.5
+        x = lo
+        while x < hi:
+            y = min(hi, x * ratio)
+            if y * 1.05 > hi:
+                y = hi
+            blk = self.block(cur, x, y, self.kreuse)
+            while blk is None:
+                cur = self.anchor(math.sqrt(x * y))
+                blk = self.block(cur, x, y, self.kmax)
+                if blk is None:
+                    if y - x < 1e-3 * x:
+                        break
+                    ratio = 1 + (ratio - 1) / 4
+                    y = x * ratio
+            if blk is None:
+                self.fallback(x, y)
+                self.open = None
+            else:
+                latest = self.cover(blk, x, y)
+                if latest is not None:
+                    cur = latest
+                ratio = min(1.5 * ratio, 4.0)
+            x = max(y, self.covered)
+            self.covered = x
+        end = int(np.sum(np.linalg.eigvals(self.parts.state_matrix(hi)).real > 0))
+        self.checks.append((hi, end))
+        return self.found, (start, end)
+
+    def block(self, an, x, y, kmax):
+        pad = 0.02 * (y - x)
+        return block(an, max(x - pad, 0.5 * x), y + pad, kmax)
+
+    def cover(self, blk: Block, x: float, y: float) -> Anchor | None:
+        """Certify ``[x, y]`` with the near block; returns the last crossing's full sample
+        (the next anchor) if there was a crossing."""
+        self.latest = None
+        if blk.k == 0:  # every eigenvalue excluded on the whole interval
+            self.open = None
+            return None
+        left, right = self.near(blk, x), self.near(blk, y)
+        hx, hy = self.radius(blk, left), self.radius(blk, right)
+        if hx == 0 and self.open == x:  # neither neighbour covers the joint
+            self.point(x)
+        self.open = y if hy == 0 else None
+        self.gap(blk, x + hx, y - hy, left, right, 0)
+        if self.open == self.hi:
+            self.point(self.hi)
+        return self.latest
+
+    def point(self, x):
+        """A single speed the near block left open (an interval end with radius 0)."""
+        S = self.dense.sample(x)
+        if self.dense.radius(S) <= 0:
+            raise CertificationError(f"cannot certify the speed {x:.10g} rad/s: an eigenvalue "
+                                     "lies on or touches the imaginary axis there")
+
+    def gap(self, blk: Block, a: float, b: float, left: _Side, right: _Side, depth: int):
+        if a >= b:
+            return
+        if depth > _MAX_DEPTH or b - a < 1e-10 * b:
+            self.fallback(a, b)
+            return
+        if right.count != left.count and self.try_crossing(blk, a, b, left, right, depth):
+            return
+        m = math.sqrt(a * b) if b > 2 * a else 0.5 * (a + b)
+        mid = self.near(blk, m)
+        h = self.radius(blk, mid)
+        self.gap(blk, a, m - h, left, mid, depth + 1)
+        self.gap(blk, m + h, b, mid, right, depth + 1)
+
+    def seeds(self, blk: Block, a, b, sides):
+        out = []
+        XN = blk.anchor.X[: self.family.n, blk.near]
+        for side in sides:
+            S = side.S
+            # a real family's near block holds both members of a pair: the upper one seeds
+            for j in np.flatnonzero(S.w.imag > 0) if self.parts.mirror else range(len(S.w)):
+                d = S.slope(j)
+                if d.real == 0:
+                    continue
+                sp = S.s - S.w[j].real / d.real
+                if a < sp < b:
+                    out.append((abs(sp - S.s), sp, S.w[j].imag + (sp - S.s) * d.imag, j, XN, S))
+        out.sort(key=lambda x: x[0])
+        return [(sp, w0, XN @ S.X[:, j]) for _, sp, w0, j, XN, S in out[:4]]
+
+    def try_crossing(self, blk, a, b, left, right, depth) -> bool:
+        for s0, w0, v0 in self.seeds(blk, a, b, (left, right)):
+            sol = self.solve(s0, w0, v0)
+            if sol is None or not a < sol.value < b:
+                continue
+            an = self.anchor(sol.value, check=False)
+            certified = self.certify(an.as_sample(), sol)
+            if certified is None:  # the dense sample with pair blocks, as the scan takes it
+                certified = self.certify(self.dense.sample(sol.value), sol)
+            if certified is None:
+                continue
+            half, g = certified
+            self.found.append(replace(sol, bracket=(sol.value - half, sol.value + half))
+                              .directed(g))
+            self.latest = an
+            xs = sol.value
+            if xs - half > a:
+                side = self.near(blk, xs - half)
+                self.gap(blk, a, xs - half, left, side, depth + 1)
+            if xs + half < b:
+                side = self.near(blk, xs + half)
+                self.gap(blk, xs + half, b, side, right, depth + 1)
+            self.covered = max(self.covered, xs + half)
+            return True
+        return False
+
+    def certify(self, S: Sample, sol: Crossing):
+        """``(half, slope)`` of the crossing interval proven on the full sample ``S``."""
+        i = int(np.argmin(np.abs(S.w - 1j * sol.omega)))
+        if S.mirror and i == int(np.argmin(np.abs(S.w + 1j * sol.omega))):
+            return None
+        rho, g = crossing_radius(S, i)
+        return None if rho == 0 else (rho / 2, g)
+
+    def fallback(self, a, b):
+        """``[a, b]`` by the dense scan (full samples at both ends, its gap between)."""
+        self.dense_pieces += 1
+        d = self.dense
+        Sa, Sb = d.sample(a), d.sample(b)
+        self.checks += [(a, Sa.count), (b, Sb.count)]
+        ha, hb = d.radius(Sa), d.radius(Sb)
+        d.gap(a + ha, b - hb, (a, Sa.count, Sa), (b, Sb.count, Sb), 0)
+        self.found.extend(d.found)
+        d.found = []
+
+
+def _check_counts(checks, start, crossings):
+    """Every exact count agrees with the start count and the crossings below its speed."""
+    for s, c in checks:
+        expected = start + sum(x.signed_poles for x in crossings if x.value < s)
+        if c != expected:
+            raise CertificationError(
+                f"at {s:.10g} rad/s the unstable-pole count is {c}, but the crossings found "
+                f"below it give {expected}: a crossing was not resolved")
+
+
+@dataclass(frozen=True)
+class BlockScan:
+    """Result of :func:`block_scan`: the crossings, the counts at the ends and the work done."""
+
+    crossings: tuple[Crossing, ...]
+    ends: tuple[int, int]
+    anchors: int
+    near_samples: int
+    dense_samples: int
+    dense_pieces: int
+
+
+def block_scan(family: SpeedFamily | StateFamily, lo: float, hi: float) -> BlockScan:
+    """Every crossing in ``[lo, hi]`` of a family without divergences (module docstring)."""
+    from brakectl.stability.engines.crossing import is_complex, solve_crossing
+
+    cover = _BlockCover(family, lo, hi,
+                        lambda s0, w0, v0: solve_crossing(family, s0, w0, v0))
+    found, ends = cover.run()
+    if is_complex(family):  # no mirror image: one pole crosses
+        found = [replace(c, poles=1) for c in found]
+    found = sorted(found, key=lambda c: c.value)
+    _check_counts(cover.checks, ends[0], found)
+    return BlockScan(tuple(found), ends, cover.anchors, cover.near_samples,
+                     cover.dense.count, cover.dense_pieces)
+
+
+def block_scan_crossings(family: SpeedFamily | StateFamily, lo: float, hi: float
+                         ) -> tuple[list[Crossing], tuple[int, int]]:
+    """As :func:`~brakectl.stability.engines.interval_certificate.scan_crossings`: every
+    crossing in ``[lo, hi]`` (with the divergences of
+    :mod:`~brakectl.stability.engines.divergence`) and the unstable counts at the ends.
+
+    A family with a divergence in range (a real pole through the origin) is scanned by the
+    dense scan, which handles poles through the origin.
+    """
+    from brakectl.models.family import one_blas_thread
+    from brakectl.stability.engines.divergence import divergences
+    from brakectl.stability.engines.interval_certificate import scan_crossings
+
+    with one_blas_thread():
+        if divergences(family, lo, hi):
+            return scan_crossings(family, lo, hi)
+        scan = block_scan(family, lo, hi)
+    return list(scan.crossings), scan.ends
