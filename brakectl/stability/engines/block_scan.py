@@ -86,7 +86,13 @@ BLOCK_ABOVE_STATES = 400
 """``method="auto"`` takes the block scan for families with more states than this (the dense
 scan of 200 states, ``disk_brake100``, takes about a second)."""
 _FAR_SHARE = 0.5
-"""A far row's coupling to the other far rows stays below this share of its margin."""
+"""A far row's coupling to the other far rows stays below this share of its margin (the
+proof needs less than 1)."""
+_NEAR_SHARE = 0.05
+"""A far row's coupling to the near rows stays below this share of its margin, else it joins
+them; so does a far row whose term ``B_ji (sum_l B_il) / m_i`` in a near row ``j`` of the
+Schur bound exceeds this share of ``|Re d_j|`` (not needed by the proof: it keeps the bound
+``P`` small against the near eigenvalues' distances to the axis)."""
 _EPS = np.finfo(float).eps
 _MAX_DEPTH = 60
 
@@ -108,18 +114,6 @@ class Anchor:
     R0: np.ndarray  # X^-1 A(s) X - diag(w)
     P: tuple  # X^-1 A_k X for A1, A2, A3 (None where zero)
     mirror: bool
-
-    @functools.cached_property
-    def partner(self) -> np.ndarray:
-        """Index of each eigenvalue's mirror image (LAPACK returns a real matrix's conjugate
-        pairs next to each other, ``Im > 0`` first; a real eigenvalue is its own)."""
-        w = self.w
-        p = np.arange(len(w))
-        up = np.flatnonzero(w.imag > 0)
-        if len(up) and (up[-1] + 1 >= len(w) or np.any(w[up + 1] != w[up].conj())):
-            return np.array([int(np.argmin(np.abs(w - x.conj()))) for x in w])
-        p[up], p[up + 1] = up + 1, up
-        return p
 
     @property
     def count(self) -> int:
@@ -209,14 +203,22 @@ def block(an: Anchor, lo: float, hi: float, kmax: int) -> Block | None:
 
     m, B = far_margins(an, lo, hi)
     far = m > 0
-    while True:  # rows too strongly coupled to the far rows leave them (monotone)
+    # how close each eigenvalue may come to the axis: the far modes' effect on a near row
+    # must stay well below it (a small share of |Re| at the anchor, or a relative floor)
+    reach = np.maximum(np.abs(an.w.real), 1e-6 * np.abs(an.w))
+    while True:  # rows too strongly coupled to the others leave the far set (monotone)
         r = B[:, far].sum(axis=1)
-        keep = far & (r < _FAR_SHARE * m)
-        if an.mirror:
-            keep &= keep[an.partner]
+        rn = B[:, ~far].sum(axis=1)
+        keep = far & (r < _FAR_SHARE * m) & (rn < _NEAR_SHARE * m)
+        if (~far).any():  # and those whose share of the Schur bound on a near row is large
+            F = np.flatnonzero(keep)
+            share = B[np.ix_(~far, F)] * (rn[F] / m[F]) / reach[~far][:, None]
+            keep[F[share.max(axis=0) > _NEAR_SHARE]] = False
         if np.array_equal(keep, far):
             break
         far = keep
+        if np.count_nonzero(~far) > kmax:
+            return None
     near = np.flatnonzero(~far)
     if len(near) > kmax:
         return None
@@ -261,6 +263,27 @@ class _Side:
     S: Sample | None
 
 
+class _Abort(Exception):
+    """The near block failed to certify a gap (too deep, too many samples) whose left end is
+    ``at``: everything left of it is certified (the gaps are taken left to right)."""
+
+    def __init__(self, at: float):
+        super().__init__(at)
+        self.at = at
+
+
+_ATTEMPT_DEPTH = 12
+"""Deepest bisection of an interval by its near block before the attempt is dropped."""
+_ATTEMPT_BLIND = 6
+"""Near samples with no clear radius an attempt may take before it is dropped."""
+_SHRINK = 4.0
+"""A failed interval is shortened to this fraction of its log-length, about a new anchor."""
+_FIRST_RATIO = 1.5
+_MAX_RATIO = 4.0
+_SMALLEST = 1e-4
+"""Relative length below which a failed interval goes to the dense scan."""
+
+
 class _BlockCover:
     def __init__(self, family, lo, hi, solve):
         self.family, self.lo, self.hi, self.solve = family, lo, hi, solve
@@ -274,9 +297,13 @@ class _BlockCover:
         self.anchors = 0
         self.near_samples = 0
         self.dense_pieces = 0
+        self.attempts_failed = 0
         self.guess = 0.05
         self.covered = lo  # [lo, covered] is certified
         self.open: float | None = lo  # a joint of two intervals not yet covered
+        self.latest: Anchor | None = None
+        self.known: list = []  # (crossing, half width, anchor) of every certified crossing
+        self.budget = self.spend = 0
 
     # -- samples ------------------------------------------------------------------------------
     def anchor(self, s: float, check: bool = True) -> Anchor:
@@ -288,6 +315,7 @@ class _BlockCover:
 
     def near(self, blk: Block, s: float) -> _Side:
         self.near_samples += 1
+        self.budget -= 1
         S = sample(blk.parts, s, extra=blk.extra)
         return _Side(s, int(np.sum(S.w.real > 0)), S)
 
@@ -299,62 +327,91 @@ class _BlockCover:
         h = _largest(lambda h: h <= cap and _clear(S, h), S.s, min(self.guess * S.s, cap))
         if h > 0:
             self.guess = max(h / S.s, 1e-6)
+        else:
+            self.blind -= 1
         return h
 
     # -- the walk over the range --------------------------------------------------------------
     def run(self) -> tuple[list[Crossing], tuple[int, int]]:
         lo, hi = self.lo, self.hi
-        cur = self.anchor(lo)
+        cur: Anchor | None = self.anchor(lo)
         start = cur.count
-        ratio = 1.5
+        ratio = _FIRST_RATIO
         x = lo
         while x < hi:
             y = min(hi, x * ratio)
-            if y * 1.05 > hi:
+            if hi - y < 0.05 * (y - x):
                 y = hi
-            blk = self.block(cur, x, y, self.kreuse)
-            while blk is None:
-                cur = self.anchor(math.sqrt(x * y))
-                blk = self.block(cur, x, y, self.kmax)
-                if blk is None:
-                    if y - x < 1e-3 * x:
-                        break
-                    ratio = 1 + (ratio - 1) / 4
-                    y = x * ratio
-            if blk is None:
+            if y - x < _SMALLEST * x:  # the block failed on ever shorter pieces: dense
                 self.fallback(x, y)
                 self.open = None
+                self.covered = x = y
+                ratio = 1 + 8 * _SMALLEST
+                continue
+            blk = None if cur is None else self.block(cur, x, y, self.kreuse)
+            fresh = blk is None
+            if fresh:
+                cur = self.anchor(math.sqrt(x * y))
+                blk = self.block(cur, x, y, self.kmax)
+            if blk is not None and self.attempt(blk, x, y):
+                if self.budget > 0.5 * self.spend:
+                    ratio = min(ratio ** 1.5, _MAX_RATIO)
+                cur = self.latest or cur
             else:
-                latest = self.cover(blk, x, y)
-                if latest is not None:
-                    cur = latest
-                ratio = min(1.5 * ratio, 4.0)
-            x = max(y, self.covered)
-            self.covered = x
-        end = int(np.sum(np.linalg.eigvals(self.parts.state_matrix(hi)).real > 0))
-        self.checks.append((hi, end))
+                if fresh:
+                    self.attempts_failed += 1
+                    ratio = math.exp(math.log(y / x) / _SHRINK)
+                cur = self.latest  # the last crossing's anchor, else a new one
+            x = self.covered
+        if self.checks[-1][0] == hi:
+            end = self.checks[-1][1]
+        else:
+            end = int(np.sum(np.linalg.eigvals(self.parts.state_matrix(hi)).real > 0))
+            self.checks.append((hi, end))
         return self.found, (start, end)
 
     def block(self, an, x, y, kmax):
         pad = 0.02 * (y - x)
         return block(an, max(x - pad, 0.5 * x), y + pad, kmax)
 
-    def cover(self, blk: Block, x: float, y: float) -> Anchor | None:
-        """Certify ``[x, y]`` with the near block; returns the last crossing's full sample
-        (the next anchor) if there was a crossing."""
+    def attempt(self, blk: Block, x: float, y: float) -> bool:
+        """Certify ``[x, y]`` with the near block (True), or the part ``[x, p]`` left of the
+        gap where it failed (False; ``covered = p``, the crossings beyond ``p`` dropped)."""
         self.latest = None
+        # near samples allowed: about the cost of two anchors (a near sample costs (k/N)^3 of one)
+        self.spend = self.budget = int(min(400, max(40, 2 * (self.N / max(blk.k, 1)) ** 3)))
+        self.blind = _ATTEMPT_BLIND
+        self.span = y - x
+        try:
+            self.cover(blk, x, y)
+            self.covered = max(self.covered, y)
+            return True
+        except _Abort as stop:
+            p = stop.at
+            self.found = [c for c in self.found if c.value < p]
+            self.checks = [(s, c) for s, c in self.checks if s <= p or s == self.lo]
+            self.covered = max(self.covered, p)
+            self.open = None if p > x else self.open
+            if self.latest is not None and self.latest.s > p:
+                self.latest = None
+            return False
+
+    def cover(self, blk: Block, x: float, y: float) -> None:
+        """Certify ``[x, y]`` with the near block (raises :class:`_Abort` where it cannot)."""
         if blk.k == 0:  # every eigenvalue excluded on the whole interval
             self.open = None
-            return None
-        left, right = self.near(blk, x), self.near(blk, y)
-        hx, hy = self.radius(blk, left), self.radius(blk, right)
+            return
+        left = self.near(blk, x)
+        hx = self.radius(blk, left)
         if hx == 0 and self.open == x:  # neither neighbour covers the joint
-            self.point(x)
-        self.open = y if hy == 0 else None
+            raise _Abort(x)
+        right = self.near(blk, y)
+        hy = self.radius(blk, right)
         self.gap(blk, x + hx, y - hy, left, right, 0)
+        self.open = y if hy == 0 else None
         if self.open == self.hi:
             self.point(self.hi)
-        return self.latest
+            self.open = None
 
     def point(self, x):
         """A single speed the near block left open (an interval end with radius 0)."""
@@ -366,9 +423,9 @@ class _BlockCover:
     def gap(self, blk: Block, a: float, b: float, left: _Side, right: _Side, depth: int):
         if a >= b:
             return
-        if depth > _MAX_DEPTH or b - a < 1e-10 * b:
-            self.fallback(a, b)
-            return
+        if (depth > _ATTEMPT_DEPTH or b - a < 1e-10 * b or b - a < 1e-6 * self.span
+                or self.budget <= 0 or self.blind <= 0):
+            raise _Abort(a)
         if right.count != left.count and self.try_crossing(blk, a, b, left, right, depth):
             return
         m = math.sqrt(a * b) if b > 2 * a else 0.5 * (a + b)
@@ -394,6 +451,10 @@ class _BlockCover:
         return [(sp, w0, XN @ S.X[:, j]) for _, sp, w0, j, XN, S in out[:4]]
 
     def try_crossing(self, blk, a, b, left, right, depth) -> bool:
+        for c, half, an in self.known:  # certified in an attempt that was dropped later
+            if a < c.value < b and not any(f is c for f in self.found):
+                self.use(blk, a, b, left, right, depth, c, half, an)
+                return True
         for s0, w0, v0 in self.seeds(blk, a, b, (left, right)):
             sol = self.solve(s0, w0, v0)
             if sol is None or not a < sol.value < b:
@@ -405,19 +466,25 @@ class _BlockCover:
             if certified is None:
                 continue
             half, g = certified
-            self.found.append(replace(sol, bracket=(sol.value - half, sol.value + half))
-                              .directed(g))
-            self.latest = an
-            xs = sol.value
-            if xs - half > a:
-                side = self.near(blk, xs - half)
-                self.gap(blk, a, xs - half, left, side, depth + 1)
-            if xs + half < b:
-                side = self.near(blk, xs + half)
-                self.gap(blk, xs + half, b, side, right, depth + 1)
-            self.covered = max(self.covered, xs + half)
+            c = replace(sol, bracket=(sol.value - half, sol.value + half)).directed(g)
+            self.known.append((c, half, an))
+            self.use(blk, a, b, left, right, depth, c, half, an)
             return True
         return False
+
+    def use(self, blk, a, b, left, right, depth, c, half, an):
+        """Record the certified crossing ``c`` (its interval ``value -+ half``) in ``(a, b)``
+        and certify the rest of the gap on both sides."""
+        self.found.append(c)
+        self.latest = an
+        xs = c.value
+        if xs - half > a:
+            side = self.near(blk, xs - half)
+            self.gap(blk, a, xs - half, left, side, depth + 1)
+        if xs + half < b:
+            side = self.near(blk, xs + half)
+            self.gap(blk, xs + half, b, side, right, depth + 1)
+        self.covered = max(self.covered, xs + half)
 
     def certify(self, S: Sample, sol: Crossing):
         """``(half, slope)`` of the crossing interval proven on the full sample ``S``."""
