@@ -13,6 +13,11 @@ the unstable counts at the ends):
 ``reduced``   a large quadratic model on its modal basis, checked and repaired on the full
               model (:mod:`brakectl.stability.engines.reduced_scan`); auto above
               :data:`REDUCE_ABOVE_DOF` DOFs with a cutoff
+``block``     the certified block scan of a large family: one eigen-decomposition reused
+              over long intervals, only the near-axis modes re-diagonalised
+              (:mod:`brakectl.stability.engines.block_scan`); auto above
+              :data:`~brakectl.stability.engines.block_scan.BLOCK_ABOVE_STATES` states
+              without a cutoff
 ``scan``      the certified interval scan of any family
               (:mod:`brakectl.stability.engines.interval_certificate`), the fallback
 ============  ==========================================================================
@@ -133,6 +138,39 @@ class ScanEngine:
         return Run(tuple(crossings), ends)
 
 
+def _states(family) -> int:
+    """State dimension of a family (``2 n`` for a quadratic one)."""
+    return family.A0.shape[0] if isinstance(family, StateFamily) else 2 * family.n
+
+
+class BlockEngine:
+    """The certified block scan of a large family
+    (:mod:`~brakectl.stability.engines.block_scan`)."""
+
+    name = "block"
+
+    def refusal(self, problem: Problem) -> str | None:
+        if problem.sweep is not None and problem.family is None:
+            return ("method='block' needs the sweep's family in one variable; this sweep is "
+                    "a 2-DOF pencil (method='hurwitz')")
+        return None
+
+    def auto(self, problem: Problem) -> bool:
+        from brakectl.stability.engines.block_scan import BLOCK_ABOVE_STATES
+
+        fam = problem.family
+        return (fam is not None and problem.cutoff_hz is None
+                and _states(fam) > BLOCK_ABOVE_STATES)
+
+    def run(self, problem: Problem) -> Run:
+        from brakectl.stability.engines.block_scan import block_scan_crossings
+
+        if problem.sweep is not None:
+            return _scan_sweep(problem.sweep, block_scan_crossings)
+        crossings, ends = block_scan_crossings(problem.family, problem.lo, problem.hi)
+        return Run(tuple(crossings), ends)
+
+
 class ReducedEngine:
     """A large quadratic model on its modal basis, checked on the full model
     (:mod:`~brakectl.stability.engines.reduced_scan`)."""
@@ -161,9 +199,9 @@ class ReducedEngine:
         return Run(scan.crossings, scan.ends, details=scan)
 
 
-ENGINES = {e.name: e for e in (HurwitzEngine(), ScanEngine(), ReducedEngine())}
+ENGINES = {e.name: e for e in (HurwitzEngine(), ScanEngine(), ReducedEngine(), BlockEngine())}
 """The engines by the name ``method=`` takes."""
-AUTO_ORDER = ("hurwitz", "reduced", "scan")
+AUTO_ORDER = ("hurwitz", "reduced", "block", "scan")
 """``method="auto"``: the first engine of these whose ``auto`` accepts the problem."""
 
 
@@ -173,8 +211,8 @@ def choose(method: str, problem: Problem):
     if method == "auto":
         return next(ENGINES[k] for k in AUTO_ORDER if ENGINES[k].auto(problem))
     if method not in ENGINES:
-        raise ValueError(f"method must be 'auto', 'hurwitz', 'scan' or 'reduced', got "
-                         f"{method!r}")
+        raise ValueError(f"method must be 'auto', 'hurwitz', 'scan' or a large-model engine "
+                         f"('reduced', 'block'), got {method!r}")
     engine = ENGINES[method]
     reason = engine.refusal(problem)
     if reason is not None:
@@ -222,7 +260,7 @@ def _cleared(fam: StateFamily, a: float, b: float, rtol: float) -> bool:
                for x in (0.5 * (a + b), b, a))
 
 
-def _scan_sweep(sw: Sweep) -> Run:
+def _scan_sweep(sw: Sweep, scan=None) -> Run:
     """The certified scan of the first-order family of a sweep in ``s``, mapped back to values.
 
     As :func:`brakectl.critical_speeds` with ``method="scan"``, except the rigid-body test:
@@ -236,6 +274,7 @@ def _scan_sweep(sw: Sweep) -> Run:
     from brakectl.stability.engines.preconditions import RIGID_RTOL, check_no_rigid_body
     from brakectl.stability.engines.sweep_ends import check_not_at_ends, end_counts
 
+    scan = scan_crossings if scan is None else scan  # or the block scan (BlockEngine)
     end_counts(sw)  # no pole on the axis at an end (the scan's counts there are its own)
     fam = sw.family
     a, b = sw.variable_range
@@ -244,7 +283,7 @@ def _scan_sweep(sw: Sweep) -> Run:
     if not _cleared(fam, a, b, RIGID_RTOL):
         check_no_rigid_body(fam, a, b, where=where)
     try:
-        crossings, ends = scan_crossings(fam, a, b)
+        crossings, ends = scan(fam, a, b)
         crossings, ends = account(fam, crossings, a, b, ends=ends)
     except np.linalg.LinAlgError as exc:
         raise CertificationError(f"{where}a linear-algebra step failed ({exc})") from None
