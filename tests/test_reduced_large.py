@@ -68,16 +68,33 @@ def test_the_reduced_poles_in_the_count_disc_are_all_of_them(many_modes):
         assert np.abs(np.sort_complex(got) - want).max() <= 1e-10 * abs(sigma)
 
 
-def test_many_modes_below_the_cutoff_give_the_brakes_crossings(many_modes):
+@pytest.mark.parametrize("inner", ["scan", "block"])
+def test_many_modes_below_the_cutoff_give_the_brakes_crossings(many_modes, inner, monkeypatch):
+    """The reduced model (80 modes, 160 states) scanned by the dense interval scan, and by the
+    block scan (its threshold lowered below 160 states, as for a reduced model with hundreds
+    of modes)."""
+    from brakectl.stability.engines import block_scan
+
     fam, brakes = many_modes
+    calls = []
+    original = block_scan.block_scan_crossings
+
+    def counted(*args):
+        calls.append(args[0].n)
+        return original(*args)
+
+    monkeypatch.setattr(block_scan, "block_scan_crossings", counted)
+    if inner == "block":
+        monkeypatch.setattr(block_scan, "BLOCK_ABOVE_STATES", 100)
     res = brakectl.critical_speeds(fam, RANGE, cutoff_hz=CUTOFF)
     assert res.method == "reduced" and res.reduction["modes"] > 50
+    assert calls == ([res.reduction["basis"]] if inner == "block" else [])
     ref = sorted((c for p in brakes
                   for c in reference_crossings(dataclasses.asdict(p.brake), p.model, *RANGE)),
                  key=lambda c: c.speed)
     assert len(res.crossings) == len(ref) >= 2
     for c, r in zip(res.crossings, ref, strict=True):
-        # achieved: 6e-14 in speed, 1.3e-16 in frequency (the 80-mode reduction)
+        # achieved: 6e-14 in speed, 1.3e-16 in frequency (the 80-mode reduction; block 7e-15)
         assert abs(c.speed - r.speed) <= RTOL * r.speed
         assert abs(2 * math.pi * c.frequency_hz - r.omega) <= RTOL * r.omega
         assert c.direction == r.direction

@@ -10,8 +10,10 @@ in the loop:
    twice the upper end of the frequency band), their number fixed by Sylvester's inertia
    (:func:`brakectl.models.reduction.undamped_modes`). The reduced family
    ``V^T (.) V`` keeps the exact speed dependence.
-2. The reduced family is scanned by the certified interval scan: every crossing of the
-   *reduced* model in the range is found and proven unique in its interval.
+2. The reduced family is scanned by the certified interval scan (the block scan,
+   :mod:`brakectl.stability.engines.block_scan`, when it has more states than its
+   ``BLOCK_ABOVE_STATES``; :func:`inner_scan`): every crossing of the *reduced* model in the
+   range is found and proven unique in its interval.
 3. Every crossing is repaired on the *full* model: its full residual
    ``|Q(i omega, s) V y|`` is measured (``Q`` the full quadratic matrix, sparse or dense); if
    the backward error exceeds :data:`TOL`, one step of inverse iteration on the full model
@@ -274,9 +276,15 @@ def inner_scan(red: SpeedFamily, lo: float, hi: float):
     """The certified scan of the reduced model: ``(crossings, unstable counts at lo and hi)``
     with the meaning of :func:`~brakectl.stability.engines.interval_certificate.scan_crossings`
     (every crossing of ``red`` in ``[lo, hi]``, each proven unique in its bracket). The one
-    place the reduced path names its inner engine."""
+    place the reduced path names its inner engine: the block scan
+    (:mod:`~brakectl.stability.engines.block_scan`) above its
+    :data:`~brakectl.stability.engines.block_scan.BLOCK_ABOVE_STATES` states (a reduced model
+    with hundreds of modes below the cutoff), the dense interval scan below."""
+    from brakectl.stability.engines import block_scan
     from brakectl.stability.engines.interval_certificate import scan_crossings
 
+    if 2 * red.n > block_scan.BLOCK_ABOVE_STATES:
+        return block_scan.block_scan_crossings(red, lo, hi)
     return scan_crossings(red, lo, hi)
 
 
