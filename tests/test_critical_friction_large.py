@@ -132,3 +132,26 @@ def test_a_free_mode_is_still_refused_in_a_friction_sweep():
                                           {"friction": {"C1": C1, "K1": K1}})
     with pytest.raises(CertificationError, match="1 rigid-body mode"):
         brakectl.critical_values(fam, "friction", (0.5, 1.0), speed=10.0)
+
+
+@pytest.mark.parametrize("engine", ["scan", "block"])
+def test_critical_friction_of_an_in_band_family_is_the_brakes_own(engine, monkeypatch):
+    """46 DOF, every extra mode in the band (50 Hz..5 kHz, gyroscopic pairs): the sweep's
+    92-state family by the dense interval scan, and by the block scan (its threshold
+    lowered below 92 states, as for the 800 states of the issue's 400-DOF family)."""
+    from brakectl.stability.engines import block_scan
+
+    if engine == "block":
+        monkeypatch.setattr(block_scan, "BLOCK_ABOVE_STATES", 50)
+    fam, brakes = family(3, 40, seed=4, speed_range=(1.0, 100.0), frequency_band=(30.0, 5000.0),
+                         extra_hz=(50.0, 5000.0), gyroscopic=0.05)
+    speed = 15.6  # two of the three brakes cross in friction here
+    ref, ends = brakes_reference(brakes, *FRICTION_RANGE, speed)
+    assert len(ref) == 2 and {s for _, s in ref} == {-2, 2}  # both directions
+    res = brakectl.critical_values(fam, "friction", FRICTION_RANGE, speed=speed)
+    assert res.method == engine
+    assert [c.signed_poles for c in res.crossings] == [s for _, s in ref]
+    for c, (value, _) in zip(res.crossings, ref, strict=True):
+        # achieved: 1.0e-12 (scan), 7.0e-12 (block) relative
+        assert abs(c.value - value) <= RTOL * value
+    assert tuple(res.unstable_poles) == ends
