@@ -262,7 +262,9 @@ def _margins(S: Sample) -> tuple[np.ndarray, np.ndarray]:
     iso = beta > np.abs(w.real)
     m = np.abs(w.real)
     if iso.any():
-        m = np.minimum(m, (S.dist[:, iso] - beta[iso]).min(axis=1))
+        with np.errstate(invalid="ignore"):  # a lone eigenvalue (a 1x1 near block): inf - inf
+            gap = S.dist[:, iso] - beta[iso]
+        m = np.minimum(m, np.where(np.isnan(gap), np.inf, gap).min(axis=1))
     m[iso] = beta[iso]
     return m, iso
 
