@@ -302,7 +302,7 @@ class _BlockCover:
         self.covered = lo  # [lo, covered] is certified
         self.open: float | None = lo  # a joint of two intervals not yet covered
         self.latest: Anchor | None = None
-        self.known: list = []  # (crossing, half width, anchor) of every certified crossing
+        self.known: list = []  # (crossing, half width) of every certified crossing
         self.budget = self.spend = 0
 
     # -- samples ------------------------------------------------------------------------------
@@ -451,9 +451,9 @@ class _BlockCover:
         return [(sp, w0, XN @ S.X[:, j]) for _, sp, w0, j, XN, S in out[:4]]
 
     def try_crossing(self, blk, a, b, left, right, depth) -> bool:
-        for c, half, an in self.known:  # certified in an attempt that was dropped later
+        for c, half in self.known:  # certified in an attempt that was dropped later
             if a < c.value < b and not any(f is c for f in self.found):
-                self.use(blk, a, b, left, right, depth, c, half, an)
+                self.use(blk, a, b, left, right, depth, c, half, None)
                 return True
         for s0, w0, v0 in self.seeds(blk, a, b, (left, right)):
             sol = self.solve(s0, w0, v0)
@@ -467,7 +467,7 @@ class _BlockCover:
                 continue
             half, g = certified
             c = replace(sol, bracket=(sol.value - half, sol.value + half)).directed(g)
-            self.known.append((c, half, an))
+            self.known.append((c, half))
             self.use(blk, a, b, left, right, depth, c, half, an)
             return True
         return False
@@ -476,7 +476,8 @@ class _BlockCover:
         """Record the certified crossing ``c`` (its interval ``value -+ half``) in ``(a, b)``
         and certify the rest of the gap on both sides."""
         self.found.append(c)
-        self.latest = an
+        if an is not None:  # None for a cached crossing: its anchor is not kept (memory)
+            self.latest = an
         xs = c.value
         if xs - half > a:
             side = self.near(blk, xs - half)
