@@ -31,8 +31,10 @@ with
 
 (one LU of size ``N - k`` with ``k`` right-hand sides per interval; its rounding bounded by
 the residual through ``(M - B_FF)^-1 x <= max(x / u) 1``, ``u = (M - B_FF) 1 > 0``). Rows
-that fail the test move to ``N``; more than :data:`NEAR_MAX_FRACTION` of them and the
-interval is shortened about a new anchor.
+that fail the test move to ``N``, and so do far rows coupled to the near ones by more than
+:data:`_NEAR_SHARE` of their margin or whose term in ``P`` is large against a near row's
+``|Re|`` (to keep ``P`` small where it matters; not needed by the proof); more than
+:data:`NEAR_MAX_FRACTION` of them and the interval is shortened about a new anchor.
 
 **Near block.** ``Ã_NN(s) = D_N + E_NN(s)`` is itself a family in ``s`` of size ``k``: it is
 sampled, diagonalised and cleared by the interval certificate
@@ -49,9 +51,17 @@ sample at the crossing (:func:`~brakectl.stability.engines.interval_certificate.
 the dense scan's own argument), which becomes the next anchor. A piece the block cannot
 certify (a near block too large, a refined gap too deep) is handed to the dense scan.
 
+**Attempts.** An interval is certified by its near block left to right; where that fails
+(deeper than :data:`_ATTEMPT_DEPTH` bisections, more near samples than about two anchors
+cost, :data:`_ATTEMPT_BLIND` samples without a clear radius) the part left of the failing gap
+is kept and the rest retried with a new anchor on an interval :data:`_SHRINK` times shorter
+(in log-length); below :data:`_SMALLEST` relative length the piece goes to the dense scan
+(which raises :class:`CertificationError` where it cannot certify either).
+
 **Counts.** The unstable count is exact (full eigenvalues) at every anchor; the crossings
 between anchors must turn one count into the next, else :class:`CertificationError`. Only
-the current anchor and the near samples of the current interval are held at once.
+the current anchor, the last crossing's and the near samples of the current bisection path
+are held at once.
 See ``docs/stability.md``.
 """
 
