@@ -17,7 +17,8 @@ CPU seconds; the child's peak resident memory ``ru_maxrss`` before and after the
 
 * brakectl: ``critical_speeds(family, range)`` (``method="auto"``), and
   ``critical_values(family, "friction", FRICTION_RANGE, speed=FRICTION_SPEED)``; the number of
-  samples of the dense certified scan (``interval_certificate.sample``) it took, if any;
+  samples of the dense certified scan (``interval_certificate.sample``) it took, if any, or
+  the block scan's full decompositions and near-block samples;
 * the user's grid: ``numpy.linalg.eigvals`` of the state matrices on a log grid of the
   variable, in batches of at most :data:`CHUNK_BYTES`, then ``brentq`` to :data:`RTOL` on the
   ``c+1``-th largest real part in every grid cell where the unstable count changes (``c`` the
@@ -172,17 +173,23 @@ class SlicedPoles:
 
 
 def _count_samples():
-    """A counter of the dense certified scan's samples (wraps ``interval_certificate.sample``)."""
+    """Counters ``[samples, anchors]``: the certified scans' samples (wraps
+    ``interval_certificate.sample``: the dense scan's full samples, the block scan's near-block
+    samples) and the block scan's full decompositions (wraps ``block_scan.anchor``)."""
+    from brakectl.stability.engines import block_scan as bs
     from brakectl.stability.engines import interval_certificate as ic
 
-    count = [0]
-    original = ic.sample
+    count = [0, 0]
 
-    def counting(*args, **kwargs):
-        count[0] += 1
-        return original(*args, **kwargs)
+    def counting(original, k):
+        def wrapped(*args, **kwargs):
+            count[k] += 1
+            return original(*args, **kwargs)
+        return wrapped
 
-    ic.sample = counting
+    ic.sample = counting(ic.sample, 0)
+    bs.sample = counting(bs.sample, 0)
+    bs.anchor = counting(bs.anchor, 1)
     return count
 
 
@@ -215,7 +222,8 @@ def child(spec: dict) -> dict:
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     return {"seconds": wall, "cpu": cpu, "values": [float(v) for v in values],
             "ends": None if ends is None else [int(e) for e in ends], "method": method,
-            "samples": samples[0], "rss_before_mb": before / 1024, "rss_peak_mb": peak / 1024}
+            "samples": samples[0], "anchors": samples[1], "rss_before_mb": before / 1024,
+            "rss_peak_mb": peak / 1024}
 
 
 def measure(spec: dict, timeout: float | None = None) -> dict:
@@ -266,7 +274,10 @@ class Table:
             notes.append(f"largest error {err:.1g}")
         if out["method"] not in ("grid", "eigs"):
             notes.append(f"method {out['method']}")
-        if out["samples"]:
+        if out.get("anchors"):
+            notes.append(f"{out['anchors']} full decompositions, {out['samples']} near-block "
+                         "samples")
+        elif out["samples"]:
             notes.append(f"{out['samples']} scan samples "
                          f"({out['seconds'] / out['samples']:.3g} s each)")
         if out["ends"] is not None:

@@ -67,7 +67,6 @@ See ``docs/stability.md``.
 
 from __future__ import annotations
 
-import functools
 import math
 from dataclasses import dataclass, replace
 
