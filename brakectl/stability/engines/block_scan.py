@@ -86,10 +86,12 @@ from brakectl.stability.engines.interval_certificate import (
     sample,
 )
 
-NEAR_MAX_FRACTION = 1 / 3
+NEAR_MAX_FRACTION = 1 / 6
 """Largest share of the eigenvalues the near block may hold; above it the interval is
-shortened about a new anchor."""
-REUSE_MAX_FRACTION = 1 / 6
+shortened about a new anchor (F400 over 200..3000 rad/s: 19 CPU s at 1/6, 27 at 1/3, 21 at
+1/10: a near sample costs ``(k/N)^3`` of an anchor and the number of samples hardly depends
+on ``k``)."""
+REUSE_MAX_FRACTION = 1 / 12
 """An anchor is kept for the next interval while its near block stays below this share."""
 BLOCK_ABOVE_STATES = 400
 """``method="auto"`` takes the block scan for families with more states than this (the dense
