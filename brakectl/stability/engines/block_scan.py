@@ -31,8 +31,10 @@ with
 
 (one LU of size ``N - k`` with ``k`` right-hand sides per interval; its rounding bounded by
 the residual through ``(M - B_FF)^-1 x <= max(x / u) 1``, ``u = (M - B_FF) 1 > 0``). Rows
-that fail the test move to ``N``; more than :data:`NEAR_MAX_FRACTION` of them and the
-interval is shortened about a new anchor.
+that fail the test move to ``N``, and so do far rows coupled to the near ones by more than
+:data:`_NEAR_SHARE` of their margin or whose term in ``P`` is large against a near row's
+``|Re|`` (to keep ``P`` small where it matters; not needed by the proof); more than
+:data:`NEAR_MAX_FRACTION` of them and the interval is shortened about a new anchor.
 
 **Near block.** ``Ã_NN(s) = D_N + E_NN(s)`` is itself a family in ``s`` of size ``k``: it is
 sampled, diagonalised and cleared by the interval certificate
@@ -49,15 +51,22 @@ sample at the crossing (:func:`~brakectl.stability.engines.interval_certificate.
 the dense scan's own argument), which becomes the next anchor. A piece the block cannot
 certify (a near block too large, a refined gap too deep) is handed to the dense scan.
 
+**Attempts.** An interval is certified by its near block left to right; where that fails
+(deeper than :data:`_ATTEMPT_DEPTH` bisections, more near samples than about two anchors
+cost, :data:`_ATTEMPT_BLIND` samples without a clear radius) the part left of the failing gap
+is kept and the rest retried with a new anchor on an interval :data:`_SHRINK` times shorter
+(in log-length); below :data:`_SMALLEST` relative length the piece goes to the dense scan
+(which raises :class:`CertificationError` where it cannot certify either).
+
 **Counts.** The unstable count is exact (full eigenvalues) at every anchor; the crossings
 between anchors must turn one count into the next, else :class:`CertificationError`. Only
-the current anchor and the near samples of the current interval are held at once.
+the current anchor, the last crossing's and the near samples of the current bisection path
+are held at once.
 See ``docs/stability.md``.
 """
 
 from __future__ import annotations
 
-import functools
 import math
 from dataclasses import dataclass, replace
 
@@ -77,10 +86,12 @@ from brakectl.stability.engines.interval_certificate import (
     sample,
 )
 
-NEAR_MAX_FRACTION = 1 / 3
+NEAR_MAX_FRACTION = 1 / 6
 """Largest share of the eigenvalues the near block may hold; above it the interval is
-shortened about a new anchor."""
-REUSE_MAX_FRACTION = 1 / 6
+shortened about a new anchor (F400 over 200..3000 rad/s: 19 CPU s at 1/6, 27 at 1/3, 21 at
+1/10: a near sample costs ``(k/N)^3`` of an anchor and the number of samples hardly depends
+on ``k``)."""
+REUSE_MAX_FRACTION = 1 / 12
 """An anchor is kept for the next interval while its near block stays below this share."""
 BLOCK_ABOVE_STATES = 400
 """``method="auto"`` takes the block scan for families with more states than this (the dense
@@ -302,7 +313,7 @@ class _BlockCover:
         self.covered = lo  # [lo, covered] is certified
         self.open: float | None = lo  # a joint of two intervals not yet covered
         self.latest: Anchor | None = None
-        self.known: list = []  # (crossing, half width, anchor) of every certified crossing
+        self.known: list = []  # (crossing, half width) of every certified crossing
         self.budget = self.spend = 0
 
     # -- samples ------------------------------------------------------------------------------
@@ -451,9 +462,9 @@ class _BlockCover:
         return [(sp, w0, XN @ S.X[:, j]) for _, sp, w0, j, XN, S in out[:4]]
 
     def try_crossing(self, blk, a, b, left, right, depth) -> bool:
-        for c, half, an in self.known:  # certified in an attempt that was dropped later
+        for c, half in self.known:  # certified in an attempt that was dropped later
             if a < c.value < b and not any(f is c for f in self.found):
-                self.use(blk, a, b, left, right, depth, c, half, an)
+                self.use(blk, a, b, left, right, depth, c, half, None)
                 return True
         for s0, w0, v0 in self.seeds(blk, a, b, (left, right)):
             sol = self.solve(s0, w0, v0)
@@ -467,7 +478,7 @@ class _BlockCover:
                 continue
             half, g = certified
             c = replace(sol, bracket=(sol.value - half, sol.value + half)).directed(g)
-            self.known.append((c, half, an))
+            self.known.append((c, half))
             self.use(blk, a, b, left, right, depth, c, half, an)
             return True
         return False
@@ -476,7 +487,8 @@ class _BlockCover:
         """Record the certified crossing ``c`` (its interval ``value -+ half``) in ``(a, b)``
         and certify the rest of the gap on both sides."""
         self.found.append(c)
-        self.latest = an
+        if an is not None:  # None for a cached crossing: its anchor is not kept (memory)
+            self.latest = an
         xs = c.value
         if xs - half > a:
             side = self.near(blk, xs - half)
