@@ -13,7 +13,10 @@ engine variable ``s = (value + shift) / scale``) and the certified engines of
   ``i omega`` there, and its real part changing sign across. For ``alpha`` the variable is
   ``t = tan(alpha/2)``;
 * any other model: the certified interval scan of the first-order family in ``s``
-  (:mod:`brakectl.stability.engines.interval_certificate`), as for the speed;
+  (:mod:`brakectl.stability.engines.interval_certificate`), as for the speed; above
+  ``BLOCK_ABOVE_STATES`` states (a modal model of hundreds of DOFs) the certified block scan
+  (:mod:`brakectl.stability.engines.block_scan`), whose cost grows with the modes near the
+  axis rather than with all of them;
 * ``name="speed"``: :func:`brakectl.critical_speeds` itself.
 
 In every case the net count of the crossings must turn the unstable poles at the range's
@@ -77,8 +80,11 @@ class CriticalValues(ResultSequence):
         for ``name="speed"``).
     unstable_poles : (int, int)
         Poles with positive real part at the two ends of the range.
-    method : {"hurwitz", "scan", "reduced"}
-        The engine (``hurwitz``: the 2-DOF Hurwitz determinant in the swept parameter).
+    method : {"hurwitz", "scan", "block"}
+        The engine (``hurwitz``: the 2-DOF Hurwitz determinant in the swept parameter;
+        ``block``: the block scan of a family with more states than
+        :data:`~brakectl.stability.engines.block_scan.BLOCK_ABOVE_STATES`; for
+        ``name="speed"`` that of :func:`brakectl.critical_speeds`).
     dependence : str
         How the model depends on ``name`` (:class:`brakectl.models.sweep.Sweep`;
         ``"speed"`` for the speed).
