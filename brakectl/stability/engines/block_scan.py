@@ -389,6 +389,7 @@ class _BlockCover:
         """Certify ``[x, y]`` with the near block (True), or the part ``[x, p]`` left of the
         gap where it failed (False; ``covered = p``, the crossings beyond ``p`` dropped)."""
         self.latest = None
+        before = self.covered
         # near samples allowed: about the cost of two anchors (a near sample costs (k/N)^3 of one)
         self.spend = self.budget = int(min(400, max(40, 2 * (self.N / max(blk.k, 1)) ** 3)))
         self.blind = _ATTEMPT_BLIND
@@ -401,7 +402,7 @@ class _BlockCover:
             p = stop.at
             self.found = [c for c in self.found if c.value < p]
             self.checks = [(s, c) for s, c in self.checks if s <= p or s == self.lo]
-            self.covered = max(self.covered, p)
+            self.covered = max(before, p)  # not a dropped crossing's interval end
             self.open = None if p > x else self.open
             if self.latest is not None and self.latest.s > p:
                 self.latest = None
