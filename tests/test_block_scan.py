@@ -184,3 +184,23 @@ def test_a_pole_on_the_axis_is_refused():
     sf = StateFamily(grow(parts.a0, osc), *terms, states=tuple(f"x{i}" for i in range(N + 2)))
     with pytest.raises(CertificationError):
         bs.block_scan(sf, 5.0, 8.0)
+
+
+def test_a_friction_sweep_by_the_block_scan():
+    """The block engine on a sweep's first-order family (``critical_values``' problem): each
+    brake's critical friction (its 2-DOF Hurwitz pencil, ``critical_values(p, "mu", ...)``)
+    divided by its ``mu``, as ``tests/test_inband_families.py`` takes it."""
+    from brakectl.models.sweep import sweep
+    from brakectl.stability.engines.table import ENGINES, Problem
+
+    fam, brakes = brakectl.hidden_brakes(3, 24, gyroscopic=0.05, friction_factor=True,
+                                         **{**INBAND, "seed": 4, "speed_range": (1.0, 100.0)})
+    lo, hi, speed = 0.05, 3.3, 15.6
+    own = [(brakectl.critical_values(p, "mu", (lo * p.brake.mu, hi * p.brake.mu), speed=speed),
+            p.brake.mu) for p in brakes]
+    ref = sorted(c.value / mu for r, mu in own for c in r.crossings)
+    run = ENGINES["block"].run(Problem.of_sweep(sweep(fam, "friction", (lo, hi), speed)))
+    assert len(ref) == 2
+    # achieved: 2.4e-9 relative, as the dense scan (the sweep's Laurent fit in the factor,
+    # tests/test_inband_families.py)
+    assert [c.value for c in run.crossings] == pytest.approx(ref, rel=5 * RTOL)
