@@ -362,6 +362,7 @@ class _BlockCover:
             blk = None if cur is None else self.block(cur, x, y, self.kreuse)
             fresh = blk is None
             if fresh:
+                blk = cur = None  # the old anchor's arrays freed before the new one's (memory)
                 cur = self.anchor(math.sqrt(x * y))
                 blk = self.block(cur, x, y, self.kmax)
             if blk is not None and self.attempt(blk, x, y):
