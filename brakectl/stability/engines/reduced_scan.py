@@ -10,8 +10,10 @@ in the loop:
    twice the upper end of the frequency band), their number fixed by Sylvester's inertia
    (:func:`brakectl.models.reduction.undamped_modes`). The reduced family
    ``V^T (.) V`` keeps the exact speed dependence.
-2. The reduced family is scanned by the certified interval scan: every crossing of the
-   *reduced* model in the range is found and proven unique in its interval.
+2. The reduced family is scanned by the certified interval scan (the block scan,
+   :mod:`brakectl.stability.engines.block_scan`, when it has more states than its
+   ``BLOCK_ABOVE_STATES``; :func:`inner_scan`): every crossing of the *reduced* model in the
+   range is found and proven unique in its interval.
 3. Every crossing is repaired on the *full* model: its full residual
    ``|Q(i omega, s) V y|`` is measured (``Q`` the full quadratic matrix, sparse or dense); if
    the backward error exceeds :data:`TOL`, one step of inverse iteration on the full model
@@ -81,6 +83,11 @@ NEAR_CUTOFF_POLES = 16
 found at each checkpoint (shift-invert Arnoldi on the full model, one sparse or dense LU of
 ``Q(i 2 pi cutoff_hz, s)``): the modes about the cutoff, where a truncated mode is likeliest to
 carry an instability."""
+REDUCED_DENSE_MAX_DOF = 60
+"""Above this size the reduced model's poles in the disc of :data:`NEAR_CUTOFF_POLES` are found
+by shift-invert Arnoldi (one dense LU of its quadratic matrix, 0.02 s at 374 DOF) instead of
+all its eigenvalues at every checkpoint (0.6 s at 374 DOF, load 6: 9 of the 26 s outside the
+inner scan of a 2010-DOF model with 374 modes below the cutoff)."""
 MATCH = 1e-6
 """A full-model pole has a reduced counterpart when one lies within this relative distance."""
 _MAX_ROUNDS = 8
@@ -178,10 +185,17 @@ class _Full:
             sigma = sigma * (1 + 1e-8) + 1e-8 * abs(sigma)
             solve = self.factor(sigma, s)
 
+        # complex once: a real dense matrix times a complex vector is cast at every product
+        if is_sparse(M):
+            Mc, Cs = M.astype(complex), (C + sigma * M).astype(complex)
+        else:
+            Mc = np.asarray(M, dtype=complex)
+            Cs = np.asarray(C, dtype=complex) + sigma * Mc
+
         def op(z):
             z = np.asarray(z).ravel()
             a, b = z[:n], z[n:]
-            x = solve(-(M @ b) - C @ a - sigma * (M @ a))
+            x = solve(-(Mc @ b) - Cs @ a)
             return np.concatenate([x, a + sigma * x])
 
         T = scipy.sparse.linalg.LinearOperator((2 * n, 2 * n), matvec=op, dtype=complex)
@@ -259,6 +273,22 @@ def _null_vector(K: np.ndarray) -> np.ndarray:
     return np.linalg.svd(K)[2][-1].conj().astype(complex)
 
 
+def inner_scan(red: SpeedFamily, lo: float, hi: float):
+    """The certified scan of the reduced model: ``(crossings, unstable counts at lo and hi)``
+    with the meaning of :func:`~brakectl.stability.engines.interval_certificate.scan_crossings`
+    (every crossing of ``red`` in ``[lo, hi]``, each proven unique in its bracket). The one
+    place the reduced path names its inner engine: the block scan
+    (:mod:`~brakectl.stability.engines.block_scan`) above its
+    :data:`~brakectl.stability.engines.block_scan.BLOCK_ABOVE_STATES` states (a reduced model
+    with hundreds of modes below the cutoff), the dense interval scan below."""
+    from brakectl.stability.engines import block_scan
+    from brakectl.stability.engines.interval_certificate import scan_crossings
+
+    if 2 * red.n > block_scan.BLOCK_ABOVE_STATES:
+        return block_scan.block_scan_crossings(red, lo, hi)
+    return scan_crossings(red, lo, hi)
+
+
 def reduced_scan(family: SpeedFamily, lo: float, hi: float, cutoff_hz: float) -> ReducedScan:
     """Every crossing in ``[lo, hi]`` of a large family by the steps of the module docstring.
 
@@ -273,7 +303,6 @@ def reduced_scan(family: SpeedFamily, lo: float, hi: float, cutoff_hz: float) ->
         reduced model's and enlarging the basis does not remove the difference.
     """
     from brakectl.models.family import one_blas_thread
-    from brakectl.stability.engines.interval_certificate import scan_crossings
     from brakectl.stability.engines.preconditions import check_damped, check_no_rigid_body
 
     with one_blas_thread():
@@ -285,7 +314,7 @@ def reduced_scan(family: SpeedFamily, lo: float, hi: float, cutoff_hz: float) ->
             red = family.project(V)
             check_damped(red)
             check_no_rigid_body(red, lo, hi)  # a free mode of the full model is in the basis
-            crossings, ends = scan_crossings(red, lo, hi)
+            crossings, ends = inner_scan(red, lo, hi)
             todo = []  # (speed, omega, reduced mode shape) to repair on the full model
             accepted = []
             for c in crossings:
@@ -403,6 +432,29 @@ def checkpoints(lo: float, hi: float, crossing_speeds) -> list[float]:
     return sorted(out)
 
 
+def _poles_within(red: SpeedFamily, model: _Full, sigma: complex, s: float, radius: float
+                  ) -> np.ndarray:
+    """Every pole of the reduced model ``red`` (``model`` its quadratic matrix) within
+    ``radius`` of ``sigma`` at speed ``s``: from all its eigenvalues up to
+    :data:`REDUCED_DENSE_MAX_DOF` DOFs, else the nearest by shift-invert Arnoldi, their number
+    doubled from :data:`NEAR_CUTOFF_POLES` until the farthest found lies outside the disc (so
+    none inside is left out; all eigenvalues where Arnoldi does not converge)."""
+    import scipy.linalg
+
+    n = red.n
+    k = NEAR_CUTOFF_POLES
+    while n > REDUCED_DENSE_MAX_DOF and 2 * k < 2 * n - 2:
+        try:
+            w = model.poles_near(sigma, s, k)
+        except CertificationError:  # no convergence: count them all
+            break
+        if np.abs(w - sigma).max() >= radius:
+            return w[np.abs(w - sigma) < radius]
+        k *= 2
+    w = scipy.linalg.eigvals(red.state_matrix(s), check_finite=False)
+    return w[np.abs(w - sigma) < radius]
+
+
 def full_count_check(family: SpeedFamily, full: _Full, red: SpeedFamily, V, speeds,
                      cutoff_hz: float) -> list:
     """The checkpoints where the full model's unstable count differs from the reduced model's:
@@ -417,13 +469,13 @@ def full_count_check(family: SpeedFamily, full: _Full, red: SpeedFamily, V, spee
     import scipy.linalg
 
     sigma = 2j * math.pi * cutoff_hz
+    reduced = _Full(red)
     out = []
     for s in speeds:
-        w_red = scipy.linalg.eigvals(red.state_matrix(s), check_finite=False)
         if family.n <= DENSE_COUNT_MAX_DOF or (family.n <= FULL_COUNT_MAX_DOF
                                                and s in (speeds[0], speeds[-1])):
+            w_red = scipy.linalg.eigvals(red.state_matrix(s), check_finite=False)
             w_full = scipy.linalg.eigvals(family.dense().state_matrix(s), check_finite=False)
-            inside = np.ones(len(w_red), bool)
         else:
             w_full = full.poles_near(sigma, s, NEAR_CUTOFF_POLES)
             # the disc's edge halfway between the two farthest found: a reduced pole of the
@@ -431,9 +483,9 @@ def full_count_check(family: SpeedFamily, full: _Full, red: SpeedFamily, V, spee
             d = np.sort(np.abs(w_full - sigma))
             radius = 0.5 * (d[-2] + d[-1])
             w_full = w_full[np.abs(w_full - sigma) < radius]
-            inside = np.abs(w_red - sigma) < radius
+            w_red = _poles_within(red, reduced, sigma, s, radius)
         f_unst = w_full[w_full.real > 0]
-        r_unst = w_red[(w_red.real > 0) & inside]
+        r_unst = w_red[w_red.real > 0]
         if len(f_unst) == len(r_unst):
             continue
         # the full unstable poles without a reduced counterpart: their full mode shapes
