@@ -23,6 +23,8 @@ from brakectl.cli import main
 ROOT = Path(__file__).resolve().parents[1]
 MODEL = str(ROOT / "examples" / "my_brake.toml")
 """A 4-DOF model file with an [io] table (examples/README.md)."""
+# A PNG is also compared pixel for pixel with the API result's figure saved the same way
+# (brakectl.plot.style.save_plot), so that the file shows that result, not only its size.
 
 PAPER = brakectl.preset("paper")
 RPM = 2 * np.pi / 60
@@ -40,7 +42,7 @@ def _figure_size(result_plot) -> tuple[float, float, float]:
     return float(w), float(h), float(dpi)
 
 
-def _check_png(path: Path, result_plot) -> None:
+def _check_png(path: Path, result_plot, same_figure: bool = True) -> None:
     import matplotlib.image as mpimg
 
     w, h, dpi = _figure_size(result_plot)
@@ -51,6 +53,16 @@ def _check_png(path: Path, result_plot) -> None:
     # something was drawn: more than a blank page (background plus a few colours)
     colours = np.unique(img.reshape(-1, img.shape[2]).round(3), axis=0)
     assert len(colours) > 20
+    # and it is the API result's figure: the same result drawn by its .plot() and saved the
+    # same way gives the same pixels (a figure of other data, e.g. poles at another speed,
+    # differs)
+    if not same_figure:
+        return
+    from brakectl.plot.style import save_plot
+
+    reference = path.with_name("reference.png")
+    save_plot(result_plot, reference, "png")
+    assert np.array_equal(mpimg.imread(reference), img)
 
 
 def _check_svg(path: Path, result_plot) -> None:
@@ -139,7 +151,7 @@ def test_boundary_of_several_angles_on_one_figure(capsys, tmp_path):
                  "--alpha", "30deg,45deg", "--plot", str(path)])
     assert code == 0, capsys.readouterr().err
     _check_png(path, lambda: brakectl.stability_boundary(PAPER, "k", np.linspace(1e6, 1e7, 3),
-                                                         (1, 100)).plot())
+                                                         (1, 100)).plot(), same_figure=False)
 
 
 def test_study_plot_is_the_propensity_figure(capsys, tmp_path, write_toml):
