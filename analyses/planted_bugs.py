@@ -34,17 +34,17 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 
-CERT = "tests/test_interval_certificate.py"
-CRIT = "tests/test_critical_speed.py"
-HURWITZ = "tests/test_hurwitz_exact.py"
-CERTIFICATION = "tests/test_certification.py"
-FOLDS = "tests/test_critical_speed.py::test_fold_answer_is_the_reference_or_a_refusal"
-REDUCTION = "tests/test_reduction.py"
-BOUNDARY = "tests/test_boundary.py"
-CROSSING = "tests/test_crossing_verification.py"
-JUMP = "tests/test_boundary_continuation.py"
-REDUCED = "tests/test_reduced_counts.py"
-REDUCED_PATH = "tests/test_reduced_path.py"
+CERT = "tests/stability/engines/test_interval_certificate.py"
+CRIT = "tests/stability/test_critical_speed.py"
+HURWITZ = "tests/stability/engines/test_hurwitz_exact.py"
+CERTIFICATION = "tests/stability/test_certification.py"
+FOLDS = "tests/stability/test_critical_speed.py::test_fold_answer_is_the_reference_or_a_refusal"
+REDUCTION = "tests/models/test_reduction.py"
+BOUNDARY = "tests/stability/test_boundary.py"
+CROSSING = "tests/stability/engines/test_crossing_verification.py"
+JUMP = "tests/stability/test_boundary_continuation.py"
+REDUCED = "tests/stability/engines/test_reduced_counts.py"
+REDUCED_PATH = "tests/stability/engines/test_reduced_path.py"
 
 
 @dataclass(frozen=True)
@@ -177,7 +177,7 @@ BUGS: tuple[Bug, ...] = (
         (CROSSING,), "a solution 10 % off any eigenvalue accepted as a crossing"),
     Bug("divergence_single_count", REC,
         'object.__setattr__(self, "poles", 2 if self.frequency_hz > 0 else 1)',
-        'object.__setattr__(self, "poles", 2)', (CRIT, "tests/test_origin_crossing.py"),
+        'object.__setattr__(self, "poles", 2)', (CRIT, "tests/stability/test_origin_crossing.py"),
         "a divergence (one real eigenvalue) counted as a pair"),
     # --- crossing.py --------------------------------------------------------------------
     Bug("residual_tolerance_loose", CR,
@@ -221,11 +221,11 @@ BUGS: tuple[Bug, ...] = (
         "a negative-stiffness mode's undamped frequency loses its sign"),
     # --- Floquet and worst case (listed by f17, who checked them by hand) ----------------
     Bug("coupled_floquet_q3_sign", "brakectl/dynamics/coupled_floquet.py",
-        "W[sel] += np.real(", "W[sel] -= np.real(", ("tests/test_floquet.py",),
+        "W[sel] += np.real(", "W[sel] -= np.real(", ("tests/dynamics/test_floquet.py",),
         "the coupled Floquet tilts see the disc speed W = speed - q3' instead of + q3'"),
     Bug("worst_case_one_start_fewer", "brakectl/design/worst_case.py",
         "c.critical_crossing() is not None][:starts]",
-        "c.critical_crossing() is not None][:starts - 1]", ("tests/test_design.py",),
+        "c.critical_crossing() is not None][:starts - 1]", ("tests/design/test_design.py",),
         "the worst-case search makes one NLP start fewer than asked"),
     # --- boundary.py --------------------------------------------------------------------
     Bug("continuation_sides_unchecked", BD,

@@ -256,11 +256,11 @@ def write_toml(tmp_path):
 # - every test of a module that uses a module- or session-scoped fixture of that module (a
 #   dask cluster, a built report, a large model's scan): the fixture is built once, not once
 #   per worker, and the module's tests see it as they do in a serial run;
-# - tests/test_readme.py as a whole: its python blocks share one namespace and its command
+# - tests/package/test_readme.py as a whole: its python blocks share one namespace and its command
 #   lines one working folder, each reading what the blocks before it wrote.
 # Nothing else is shared between tests: files go to tmp_path (one base folder per worker),
 # dask clusters bind free ports (port 0), the compiled-simulation cache is written atomically.
-ORDERED = {"tests/test_readme.py"}
+ORDERED = {"tests/package/test_readme.py"}
 """Modules whose tests depend on each other's order (one group, whatever their fixtures)."""
 
 

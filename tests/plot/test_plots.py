@@ -3,7 +3,7 @@
 A smoke run only shows that drawing does not fail; these read the drawn artists back and
 compare them with independent numbers: the roots of the spec's characteristic quartic
 (``conftest``, mpmath), the 50-digit crossing reference (``reference_crossings``), QZ mode
-shapes (``test_modal.qz_modes``), and a sinusoid of known amplitude.
+shapes (``coupled_modes.qz_modes``), and a sinusoid of known amplitude.
 """
 
 from __future__ import annotations
@@ -80,7 +80,7 @@ def test_critical_speeds_plot_marks_each_reference_crossing(spec):
 
 
 def test_modal_table_plot_bars_are_the_qz_energy_shares(paper):
-    from test_modal import DOFS, qz_modes
+    from coupled_modes import DOFS, qz_modes
 
     table = brakectl.modal_table(paper, 4.0)
     _, _, share, _ = qz_modes(paper, 4.0)

@@ -279,7 +279,7 @@ def test_analysis_and_benchmark_scripts_run(monkeypatch, tmp_path):
 
     import matplotlib.pyplot as plt
 
-    monkeypatch.syspath_prepend(str(Path(__file__).resolve().parent.parent / "analyses"))
+    monkeypatch.syspath_prepend(str(Path(__file__).resolve().parents[2] / "analyses"))
     fig = importlib.import_module("fig_critical_friction")
     monkeypatch.setattr(fig, "OUT", tmp_path)
     monkeypatch.setattr(fig, "ALPHAS", {"π/6": math.pi / 6})

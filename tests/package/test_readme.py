@@ -26,7 +26,7 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 README = ROOT / "README.md"
 
 SLOW = ("brakectl.study(", "brakectl.simulate(", "brakectl.closed_loop(", "brakectl.sensitivity(",

@@ -519,7 +519,7 @@ def test_fig_design_smoke(tmp_path, monkeypatch):
     import importlib.util
     from pathlib import Path
 
-    path = Path(__file__).resolve().parents[1] / "analyses" / "fig_design.py"
+    path = Path(__file__).resolve().parents[2] / "analyses" / "fig_design.py"
     spec_ = importlib.util.spec_from_file_location("fig_design", path)
     mod = importlib.util.module_from_spec(spec_)
     spec_.loader.exec_module(mod)

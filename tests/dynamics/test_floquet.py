@@ -632,7 +632,7 @@ def test_fig_floquet_smoke(tmp_path, monkeypatch):
     import importlib.util
     from pathlib import Path
 
-    path = Path(__file__).resolve().parents[1] / "analyses" / "fig_floquet.py"
+    path = Path(__file__).resolve().parents[2] / "analyses" / "fig_floquet.py"
     spec = importlib.util.spec_from_file_location("fig_floquet", path)
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)

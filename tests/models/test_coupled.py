@@ -7,6 +7,7 @@ import math
 import control as ct
 import numpy as np
 import pytest
+from coupled_spec import spec_coupled
 
 import brakectl
 from brakectl.models.coupled import DRIVETRAIN, coupled_matrices, static_equilibrium
@@ -185,40 +186,6 @@ ODD_GEAR = {
 """Every gear value distinct and away from the preset, so a swapped symbol or sign shows."""
 
 
-def _spec_coupled(params, spec, W, k):
-    """``M, C(W), K(k), F`` typed entry by entry from spec section 3 (no brakectl matrices).
-
-    The brake block is the conftest transcription of spec section 1 at disc speed ``W``.
-    """
-    g, b, T_m = params.gear, params.brake, params.load.T_m
-    s1 = math.cos(g.beta) * math.cos(g.alpha_g)
-    s2, s3 = g.R_p * math.cos(g.beta), g.R_r * math.cos(g.beta)
-    L = np.array([s1, -s1, 0, s2, s3, 0, 0, 0])
-    M = np.diag([g.m_b1, g.m_b2, g.I_M, g.I_P, g.I_R, b.I_D1, b.I_D2, b.I_D3])
-    C, K = np.zeros((8, 8)), np.zeros((8, 8))
-    # damping coefficients left unset are the spec's assumptions (spec table, section 3):
-    # C_y = 2 zeta sqrt(k_y m_b), c_m = 2 zeta_m sqrt(k_mean m_eq)
-    C_y1 = g.C_y1 if g.C_y1 is not None else 2 * g.zeta_y1 * math.sqrt(g.k_y1 * g.m_b1)
-    C_y2 = g.C_y2 if g.C_y2 is not None else 2 * g.zeta_y2 * math.sqrt(g.k_y2 * g.m_b2)
-    k_mean = (g.epsilon - 1) * g.k_max + (2 - g.epsilon) * g.k_min
-    m_eq = 1 / (g.R_p**2 / g.I_P + g.R_r**2 / g.I_R)
-    c_m = g.c_m if g.c_m is not None else 2 * g.zeta_m * math.sqrt(k_mean * m_eq)
-    K[0, 0], C[0, 0] = g.k_y1, C_y1
-    K[1, 1], C[1, 1] = g.k_y2 + 4 * b.k * g.cst, C_y2 + 4 * b.d * g.cst
-    K[2, 2], K[2, 3], K[3, 2], K[3, 3] = g.k_s1, -g.k_s1, -g.k_s1, g.k_s1
-    K[4, 4], K[4, 7], K[7, 4], K[7, 7] = g.k_s2, -g.k_s2, -g.k_s2, g.k_s2
-    C[2, 2], C[2, 3], C[3, 2], C[3, 3] = g.C_s1 + g.C_p1, -g.C_s1, -g.C_s1, g.C_s1 + g.C_p1
-    C[4, 4], C[4, 7], C[7, 4], C[7, 7] = g.C_s2 + g.C_p2, -g.C_s2, -g.C_s2, g.C_s2 + g.C_p2
-    values = {f: getattr(b, f) for f in spec.TABLE1}
-    _, Cb, Kb = spec.matrices(values, W, params.model)
-    C[5:7, 5:7], K[5:7, 5:7] = np.array(Cb), np.array(Kb)
-    C += c_m * np.outer(L, L)
-    K += k * np.outer(L, L)
-    F = np.zeros(8)
-    F[2], F[7] = T_m, T_m * g.R_r / g.R_p
-    return M, C, K, F
-
-
 def _odd_params(spec, model):
     return brakectl.Params(model=model, brake=brakectl.BrakeParams(**spec.ODD),
                            gear=brakectl.GearParams(**ODD_GEAR),
@@ -230,7 +197,7 @@ def test_matrices_equal_independent_transcription(spec, model):
     params = _odd_params(spec, model)
     cm = coupled_matrices(params)
     for W, k in ((0.7, ODD_GEAR["k_min"]), (9.0, ODD_GEAR["k_max"]), (31.0, 1.7e8)):
-        M, C, K, F = _spec_coupled(params, spec, W, k)
+        M, C, K, F = spec_coupled(params, spec, W, k)
         assert np.abs(cm.damping(W) - C).max() <= 1e-14 * np.abs(C).max()
         assert np.abs(cm.stiffness(k) - K).max() <= 1e-14 * np.abs(K).max()
         assert np.array_equal(cm.M, M) and np.array_equal(cm.F, F)
@@ -250,7 +217,7 @@ def test_casadi_rhs_uses_actual_disc_speed(spec, model):
     for k, q3_dot in ((ODD_GEAR["k_min"], -0.55), (ODD_GEAR["k_max"], 1.9), (1.2e8, 0.0)):
         x = np.concatenate([rng.normal(scale=1e-6, size=8), rng.normal(scale=1e-3, size=8)])
         x[15] = q3_dot
-        M, C, K, F = _spec_coupled(params, spec, speed + q3_dot, k)
+        M, C, K, F = spec_coupled(params, spec, speed + q3_dot, k)
         expected = np.concatenate([x[8:], np.linalg.solve(M, F - K @ x[:8] - C @ x[8:])])
         got = np.asarray(rhs(x, p, k)).ravel()
         assert np.abs(got - expected).max() <= 1e-12 * np.abs(expected).max()
@@ -262,7 +229,7 @@ def test_static_equilibrium_equals_independent_solution(spec):
     params = _odd_params(spec, "four_contact")
     g = params.gear
     k_mean = (g.epsilon - 1) * g.k_max + (2 - g.epsilon) * g.k_min
-    _, _, K, F = _spec_coupled(params, spec, 5.0, k_mean)
+    _, _, K, F = spec_coupled(params, spec, 5.0, k_mean)
     e = np.zeros(8)
     e[2] = 1.0
     sol = np.linalg.solve(np.block([[K, e[:, None]], [e[None, :], np.zeros((1, 1))]]),

@@ -3,7 +3,7 @@
 ``test_report`` renders the whole document at the quick settings; here the sections whose
 numbers a reader relies on are computed with the default ``ReportSettings()`` and every
 number is checked against an independent reference: the 50-digit crossing reference
-(``reference_crossings``), QZ of the coupled pencil (``test_modal.qz_modes``). The figure
+(``reference_crossings``), QZ of the coupled pencil (``coupled_modes.qz_modes``). The figure
 sections (root locus, boundaries, time responses) take about 40 s at full settings and are
 covered by ``test_report`` (quick settings) and ``test_plots``.
 """
@@ -15,8 +15,8 @@ import math
 import re
 
 import pytest
+from coupled_modes import qz_modes
 from reference_crossings import reference_crossings, unstable_count
-from test_modal import qz_modes
 
 import brakectl
 from brakectl.report.build import ReportSettings

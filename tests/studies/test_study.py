@@ -424,7 +424,7 @@ def test_fig_study_propensity_smoke(cluster, tmp_path):
     import importlib.util
     from pathlib import Path
 
-    path = Path(__file__).resolve().parents[1] / "analyses" / "fig_study_propensity.py"
+    path = Path(__file__).resolve().parents[2] / "analyses" / "fig_study_propensity.py"
     spec = importlib.util.spec_from_file_location("fig_study_propensity", path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)

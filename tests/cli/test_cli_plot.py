@@ -20,7 +20,7 @@ import pytest
 import brakectl
 from brakectl.cli import main
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 MODEL = str(ROOT / "examples" / "my_brake.toml")
 """A 4-DOF model file with an [io] table (examples/README.md)."""
 

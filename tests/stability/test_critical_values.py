@@ -455,7 +455,7 @@ def test_an_undamped_mode_at_a_range_end_is_refused_not_counted_by_rounding():
     model's poles."""
     from pathlib import Path
 
-    model = brakectl.load_model(Path(__file__).resolve().parent.parent / "examples"
+    model = brakectl.load_model(Path(__file__).resolve().parents[2] / "examples"
                                 / "my_brake.toml")
     with pytest.raises(brakectl.CertificationError, match="on the imaginary axis within"):
         brakectl.critical_values(model, "damping", (0.0, 2.0), speed=10.0)
@@ -530,7 +530,7 @@ def test_benchmark_critical_values_quick(monkeypatch):
     it agrees with brakectl's (a different algorithm: eigenvalue grid + brentq)."""
     from pathlib import Path
 
-    monkeypatch.syspath_prepend(str(Path(__file__).resolve().parent.parent / "analyses"))
+    monkeypatch.syspath_prepend(str(Path(__file__).resolve().parents[2] / "analyses"))
     import benchmark_critical_values as bench
 
     monkeypatch.setattr(bench, "PAPER_GRIDS", (20,))

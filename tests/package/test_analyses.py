@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-ANALYSES = Path(__file__).resolve().parent.parent / "analyses"
+ANALYSES = Path(__file__).resolve().parents[2] / "analyses"
 
 
 @pytest.fixture

@@ -17,7 +17,7 @@ from reference_crossings import reference_crossings
 
 import brakectl
 
-ANALYSES = Path(__file__).resolve().parents[1] / "analyses"
+ANALYSES = Path(__file__).resolve().parents[2] / "analyses"
 
 
 def _load(name):

@@ -24,8 +24,8 @@ import numpy as np
 import pytest
 import scipy.linalg
 from conftest import TABLE1, spec_matrices
+from coupled_spec import spec_coupled
 from scipy.linalg import expm
-from test_coupled import _spec_coupled
 
 import brakectl
 from brakectl.dynamics.simulation import SimulationResult
@@ -60,7 +60,7 @@ def test_a_constant_stiffness_tilts_equal_matrix_exponential(paper, spec):
 def _drivetrain_expm(params, speed, t_out):
     """Drivetrain states at ``t_out`` from products of matrix exponentials.
 
-    The matrices are typed from the spec in ``test_coupled._spec_coupled`` (not brakectl's
+    The matrices are typed from the spec in ``coupled_spec.spec_coupled`` (not brakectl's
     ``coupled_matrices``); only the switching instants of the wave and the initial static
     equilibrium come from brakectl (each checked against closed forms in ``test_coupled``).
     """
@@ -69,7 +69,7 @@ def _drivetrain_expm(params, speed, t_out):
     spec = types.SimpleNamespace(TABLE1=TABLE1, matrices=spec_matrices)
 
     def augmented(k):
-        M, C, K, F = _spec_coupled(params, spec, speed, k)  # drivetrain rows: W not used
+        M, C, K, F = spec_coupled(params, spec, speed, k)  # drivetrain rows: W not used
         Minv = np.diag(1 / np.diag(M))
         A = np.block([[np.zeros((8, 8)), np.eye(8)], [-Minv @ K, -Minv @ C]])[np.ix_(idx, idx)]
         b = np.concatenate([np.zeros(8), Minv @ F])[idx]

@@ -12,7 +12,7 @@ import pytest
 import scipy.io
 import scipy.linalg
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def _script():
