@@ -237,3 +237,22 @@ def test_console_script_bad_input(tmp_path):
     assert proc.stderr.count("\n") == 1 and str(missing) in proc.stderr
     assert "Traceback" not in proc.stderr
 
+
+# From the outside review of issue 8 (formerly tests/test_review_issue8.py):
+def test_simulate_out_dash_writes_the_csv_to_stdout(capsys, tmp_path, monkeypatch):
+    # '-' is stdout, as for most command-line tools; it created a file named '-' before.
+    # Reference: the CSV that --out FILE writes for the same run (a deterministic
+    # fixed-step integration)
+    from brakectl.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    argv = ["simulate", "--speed", "12", "--duration", "0.002"]
+    assert main([*argv, "--out", "-"]) == 0
+    out, err = capsys.readouterr()
+    assert main([*argv, "--out", "file.csv"]) == 0
+    capsys.readouterr()
+    assert out == (tmp_path / "file.csv").read_text()
+    assert out.startswith("time_s,y1_m,y2_m,")
+    assert len(out.splitlines()) == 41 + 1  # 0..2 ms at 20 kHz
+    assert err == "wrote stdout (41 samples, 0.002 s)\n"
+    assert not (tmp_path / "-").exists()

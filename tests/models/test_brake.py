@@ -9,6 +9,7 @@ response ``(s^2 M + s C + K)^-1`` and the static gain ``K^-1``.
 from __future__ import annotations
 
 import math
+import warnings
 
 import control as ct
 import numpy as np
@@ -225,3 +226,20 @@ def test_invalid_speed_raises(paper, func, speed, why):
 def test_non_numeric_speed_raises(paper, func):
     with pytest.raises(ValueError, match="speed must be a number"):
         func(paper, "fast")
+
+
+# From the outside review of issue 8 (formerly tests/test_review_issue8.py): the edges of the
+# accepted speed range (1e-6..1e6 rad/s) are answered.
+def test_brake_system_at_the_speed_limits_is_finite():
+    # the edges of the accepted range are answered: A(speed) is finite, and its trace is
+    # -tr(M^-1 C) with C = C0 + C1/speed + speed G (G skew, so it adds nothing): for the
+    # paper's diagonal M = diag(I_D1, I_D2) that is -(C_11/I_D1 + C_22/I_D2)
+    p = brakectl.preset("paper")
+    for s in (1e-6, 1e6):
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            a = brakectl.brake_system(p, s).A
+            M, C, _ = brakectl.brake_matrices(p, s)
+        assert np.all(np.isfinite(a))
+        expected = -(C[0, 0] / M[0, 0] + C[1, 1] / M[1, 1])
+        assert np.trace(a) == pytest.approx(expected, rel=1e-12)  # achieved: ~1e-16

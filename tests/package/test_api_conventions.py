@@ -11,6 +11,7 @@ model against closed-form facts (the brake's matrices do not contain ``T_m``; wi
 
 from __future__ import annotations
 
+import collections.abc
 import csv
 import json
 import math
@@ -443,3 +444,51 @@ def test_repr_names_a_named_family():
     anonymous = brakectl.SpeedFamily.from_terms({"M": np.eye(2), "C0": np.eye(2),
                                                   "K0": np.eye(2)})
     assert "model=SpeedFamily(n=2)" in repr(brakectl.pole_map(anonymous, [1.0]))
+
+
+# From the outside review of issue 8 (formerly tests/test_review_issue8.py): every public function
+# of one disc speed refuses a speed outside 1e-6..1e6 rad/s in one line (README "Results": the
+# documented limits), as pole_map and the CLI already did, instead of numpy overflow warnings and
+# a matrix of NaN or inf.
+SINGLE_SPEED = {
+    "brake_matrices": lambda p, s: brakectl.brake_matrices(p, s),
+    "brake_system": lambda p, s: brakectl.brake_system(p, s),
+    "modes": lambda p, s: brakectl.modes(p, s),
+    "contact_loop": lambda p, s: brakectl.contact_loop(p, s, "k"),
+    "contact_locus": lambda p, s: brakectl.contact_locus(p, s, "k", [1e6, 2e6]),
+    "mesh_stiffness": lambda p, s: brakectl.mesh_stiffness(p, s),
+    "linear_matrices": lambda p, s: brakectl.linear_matrices(p, s),
+    "coupled_system": lambda p, s: brakectl.coupled_system(p, s),
+    "coupled_state_space": lambda p, s: brakectl.coupled_state_space(p, s),
+    "simulate": lambda p, s: brakectl.simulate(p, s, 1e-3),
+}
+
+
+@pytest.mark.parametrize("speed", [1e300, 1e7, 1e-7, 1e-300])
+@pytest.mark.parametrize("name", sorted(SINGLE_SPEED))
+def test_single_speed_functions_refuse_speeds_outside_the_limits(name, speed):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no numpy overflow warning on the way
+        with pytest.raises(ValueError, match=r"outside 1e-06\.\.1e\+06 rad/s") as info:
+            SINGLE_SPEED[name](brakectl.preset("paper"), speed)
+    assert "\n" not in str(info.value)
+
+
+# From the outside review of issue 8 (formerly tests/test_review_issue8.py): the modes results are
+# sequences with one-line reprs that name the model and print no arrays (the result convention of
+# README "Results").
+def test_modes_is_a_sequence_with_a_one_line_repr():
+    p = brakectl.preset("paper")
+    m = brakectl.modes(p, 8.0)
+    assert isinstance(m, collections.abc.Sequence)
+    assert len(m) == 2 and list(m) == list(m.modes) and m[-1] is m.modes[-1]
+    assert m[:1] == m.modes[:1]
+    # at 8 rad/s, above the critical speed 6.658 rad/s (test_critical_speed), one mode grows
+    assert repr(m) == "Modes(2 modes at speed 8 rad/s, 1 unstable, model=Params(four_contact))"
+
+
+def test_modal_table_rows_print_no_arrays():
+    row = brakectl.modal_table(brakectl.preset("paper"), 12.0)[1]
+    text = repr(row)
+    assert "array" not in text and "\n" not in text and len(text) < 120
+    assert text.startswith("ModalTableRow(frequency_hz=") and repr(row.dominant_dof) in text

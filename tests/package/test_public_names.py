@@ -5,6 +5,8 @@ import ast
 from collections import Counter
 from pathlib import Path
 
+import pytest
+
 import brakectl
 
 
@@ -37,3 +39,10 @@ def test_the_two_mode_classes_are_what_the_results_hold():
     assert type(brakectl.modes(p, 8.0)[0]) is brakectl.ModeAtSpeed
     assert type(brakectl.modal_table(p, 12.0)[0]) is brakectl.ModalTableRow
     assert not hasattr(brakectl, "Mode")  # no alias left behind
+
+
+# From the outside review of issue 8 (formerly tests/test_review_issue8.py):
+def test_unknown_attribute_is_an_attribute_error():
+    with pytest.raises(AttributeError, match="has no attribute 'no_such_name'"):
+        brakectl.no_such_name  # noqa: B018
+    assert not hasattr(brakectl, "_private")

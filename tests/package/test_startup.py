@@ -9,6 +9,7 @@ fact of the run, not a timing; timings are in ``analyses/benchmark_startup.py``)
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 
@@ -84,3 +85,17 @@ def test_python_dash_m_runs_the_command_line():
     ref = subprocess.run([sys.executable, "-c", code, *argv], capture_output=True, text=True,
                          timeout=120, check=True)
     assert proc.stdout == ref.stdout and json.loads(proc.stdout)["speed"] == 5.0
+
+
+# From the outside review of issue 8 (formerly tests/test_review_issue8.py): ``import brakectl;
+# brakectl.plot.save(fig, ...)`` worked only after some result had been drawn (AttributeError
+# before): the rooms of the package load on first use.
+def test_plot_save_after_a_bare_import(tmp_path):
+    # README: "brakectl.plot.save(fig, stem, formats=...)"; a user's own figure, no result
+    # drawn first, in a fresh interpreter (nothing of brakectl.plot imported before)
+    code = ("import sys, brakectl\nassert 'matplotlib' not in sys.modules\n"
+            "from matplotlib.figure import Figure\nfig = Figure()\nfig.add_subplot().plot([0, 1])\n"
+            f"brakectl.plot.save(fig, {str(tmp_path / 'own')!r}, formats=('png',))\n")
+    subprocess.run([sys.executable, "-c", code], check=True, timeout=120,
+                   env={**os.environ, "MPLBACKEND": "Agg"})
+    assert (tmp_path / "own.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -126,3 +126,35 @@ def test_comparison_section_shows_every_claim_with_the_modal_frequencies(full):
     assert [r[0] for r in rows] == ["Fig. 7, 11", "Fig. 7", "Fig. 8", "Fig. 9", "Fig. 10",
                                     "Table 4"]
     assert [r[3] for r in rows] == ["reproduced"] * 5 + ["differs"]
+
+
+# From the outside review of issue 8 (formerly tests/test_review_issue8.py): the report's
+# parameter table says "set by the user" for every value the user changed, not the published
+# source of the value it replaced.
+def _parameter_rows(params):
+    section = section_parameters(ReportInputs(params, ReportSettings.quick()))
+    table = next(b for b in section.blocks if hasattr(b, "rows"))
+    text = next(b for b in section.blocks if not hasattr(b, "rows")).text
+    return {r[0]: r for r in table.rows}, text
+
+
+def test_report_says_set_by_the_user_for_every_changed_value():
+    # the user's own input is the reference: k_y1 and mu changed, C_y2 set explicitly
+    p = (brakectl.preset("paper").with_value("k_y1", 4e8).with_value("mu", 0.35)
+         .with_value("C_y2", 1200.0))
+    rows, text = _parameter_rows(p)
+    for name in ("gear.k_y1", "brake.mu", "gear.C_y2"):
+        assert rows[name][4] == "set by the user", rows[name]
+    # unchanged values keep their origin; C_y1 follows k_y1 and says it is derived
+    assert rows["brake.k"][4] == "paper"
+    assert rows["gear.k_y2"][4].startswith("cited source")
+    assert "derived from the damping ratio zeta_y1" in rows["gear.C_y1"][4]
+    assert float(rows["gear.C_y1"][1]) == pytest.approx(2 * 0.05 * math.sqrt(4e8 * 1.8),
+                                                        rel=1e-5)  # 6 digits printed
+    assert "3 set by the user" in text
+
+
+def test_report_of_the_paper_values_has_nothing_set_by_the_user():
+    rows, text = _parameter_rows(brakectl.preset("paper"))
+    assert not [r for r in rows.values() if r[4] == "set by the user"]
+    assert "set by the user" not in text

@@ -292,3 +292,12 @@ def test_a_value_within_rounding_of_the_fold_is_refused_not_guessed(spec):
         ref = reference_crossings(dict(spec.TABLE1, k=float(v)), "four_contact", *RANGE)
         assert [c.direction for c in r.crossings] == [c.direction for c in ref]
     assert len(b.results[1].crossings) == 2
+
+
+# From the outside review of issue 8 (formerly tests/test_review_issue8.py):
+def test_boundary_repr_reads_like_the_others():
+    # one branch over mu = 0.1..0.5 (one destabilising crossing at each, 5.637 and 7.359
+    # rad/s, the lines of the critical-speed plot); ranges "lo..hi" as in StabilityMap
+    b = brakectl.stability_boundary(brakectl.preset("paper"), "mu", [0.1, 0.5],
+                                    progress=False)
+    assert repr(b).startswith("StabilityBoundary(mu = 0.1..0.5, 2 points, 1 branch, ")

@@ -192,3 +192,15 @@ def test_cli_simulate_check_keeps_existing_file_and_leaves_no_new_one(tmp_path, 
             "--max-step", step, "--out", str(new)]
     assert main(argv) == 0
     assert np.loadtxt(new, delimiter=",", skiprows=1).shape == (41, 17)
+
+
+# From the outside review of issue 8 (formerly tests/test_review_issue8.py):
+def test_modal_table_to_dict_says_where_it_was_taken(capsys):
+    # like Modes.to_dict, the dict stands alone: the speed and the mesh stiffness of the
+    # table; spec section 3: k_mean = (epsilon - 1) k_max + (2 - epsilon) k_min = 1.6e8 N/m
+    from brakectl.cli import main
+
+    d = brakectl.modal_table(brakectl.preset("paper"), 4.0).to_dict()
+    assert d["speed"] == 4.0 and d["k"] == pytest.approx(1.6e8, rel=1e-15)
+    assert main(["modes", "--speed", "4", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out) == json.loads(json.dumps(d))

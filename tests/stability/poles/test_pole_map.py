@@ -263,3 +263,14 @@ def test_track_branches_keeps_input_and_handles_short_input():
     one = brakectl.track_branches(scrambled[:1])
     np.testing.assert_array_equal(one, scrambled[:1])
     assert one is not scrambled
+
+
+# From the outside review of issue 8 (formerly tests/test_review_issue8.py):
+def test_pole_map_repr_says_where_it_is_unstable():
+    # the paper brake: destabilising at 6.658 rad/s, stabilising at 1.076e5 rad/s (the
+    # crossings of test_critical_speed); "unstable from" only if it stays unstable
+    p = brakectl.preset("paper")
+    assert "unstable from 10 rad/s" in repr(brakectl.pole_map(p, [1.0, 10.0, 100.0]))
+    text = repr(brakectl.pole_map(p, [1.0, 10.0, 1e6]))
+    assert "unstable at 1 of 3 speeds, first 10 rad/s" in text
+    assert repr(brakectl.pole_map(p, 5.0)).startswith("PoleMap(5 rad/s x 4 poles, stable")
