@@ -360,3 +360,41 @@ def test_study_fingerprints_of_models_without_the_new_terms_are_unchanged():
     k0 = brakectl.SpeedFamily(M=np.eye(2), C0=np.eye(2), C1=np.zeros((2, 2)),
                               G=np.zeros((2, 2)), K0=np.eye(2), K2=np.zeros((2, 2)))
     assert len({model_fingerprint(x) for x in (g, h, k1, k0)}) == 4
+
+
+# From the outside review of issue 18 (formerly tests/test_review_issue18.py): the rotor
+# with internal damping from a TOML ``speed`` term, against the closed-form threshold.
+@pytest.mark.parametrize("n3", [False, True], ids=["2-DOF", "3-DOF"])
+def test_rotor_speed_term_in_toml_threshold_and_critical_value_speed(tmp_path, n3):
+    """``K0 = [K, { file = Kr, speed = 1 }]`` with ``Kr = c_i J``: the threshold speed of
+    internal damping (closed form). The 3-DOF variant (a decoupled housing DOF) takes the
+    scan; the 2-DOF one the Hurwitz count. Also ``speed = -1`` and ``speed = 2`` land in
+    ``Km1`` and ``K2`` (checked on the family's matrices). Measured: 2e-16."""
+    m, k, c_e, c_i = 2.0, 8.0e4, 3.0, 12.0
+    M, C, K, Kr = m * np.eye(2), (c_e + c_i) * np.eye(2), k * np.eye(2), c_i * J
+    if n3:
+        M, C, K = np.diag([m, m, 1.0]), np.diag([c_e + c_i, c_e + c_i, 4.0]), \
+            np.diag([k, k, 3e5])
+        Kr = np.pad(Kr, ((0, 1), (0, 1)))
+    np.savez(tmp_path / "r.npz", M=M, C=C, K=K, Kr=Kr, Z=np.zeros_like(M))
+    (tmp_path / "r.toml").write_text(
+        '[matrices]\nM = "r.npz:M"\nC0 = "r.npz:C"\nK0 = ["r.npz:K", { file = "r.npz:Kr", '
+        'speed = 1 }]\n')
+    fam = brakectl.load_model(tmp_path / "r.toml")
+    np.testing.assert_array_equal(fam.K1, Kr)
+    np.testing.assert_array_equal(fam.K0, K)
+    threshold = math.sqrt(k / m) * (1 + c_e / c_i)
+    cs = brakectl.critical_speeds(fam, (1.0, 2000.0))
+    assert not cs.to_dict().get("speed_independent", False)
+    (c,) = cs
+    assert c.speed == pytest.approx(threshold, rel=1e-12)
+    assert c.direction == "destabilising"
+    cv = brakectl.critical_values(fam, "speed", (1.0, 2000.0))
+    assert cv.critical_value == pytest.approx(threshold, rel=1e-12)
+    (tmp_path / "p.toml").write_text(
+        '[matrices]\nM = "r.npz:M"\nC0 = "r.npz:C"\nK0 = ["r.npz:K", { file = "r.npz:Kr", '
+        'speed = -1 }, { file = "r.npz:C", speed = 2 }]\n')
+    other = brakectl.load_model(tmp_path / "p.toml")
+    np.testing.assert_array_equal(other.Km1, Kr)
+    np.testing.assert_array_equal(other.K2, C)
+    assert not np.any(other.K1)
