@@ -381,3 +381,16 @@ def test_boundary_range_and_status_of_each_value(capsys, spec):
         assert point["summary"] == result.status(i)
     # the range cuts crossings off, leaving values with none (stable and unstable), one, two
     assert cut >= 2 and kinds == {"stable", "unstable", 1, 2}, (cut, kinds)
+
+
+# From tests/test_user_flows.py (what a newcomer types, from the README):
+def test_boundary_over_alpha_claims_no_fixed_alpha(capsys):
+    rc, out, _ = _run(capsys, ["boundary", "--vary", "alpha=10deg:90deg:2", "--json"])
+    assert rc == 0
+    (boundary,) = json.loads(out)["boundaries"]
+    assert boundary["alpha"] is None
+    rc, out, _ = _run(capsys, ["boundary", "--vary", "alpha=10deg:90deg:2"])
+    assert rc == 0
+    assert out.splitlines()[0] == "critical speed over alpha (range 0.01..10000 rad/s)"
+    rc, out, _ = _run(capsys, ["boundary", "--vary", "k=1e5:1e8:2", "--alpha", "45deg"])
+    assert out.splitlines()[0] == "critical speed over k (alpha = 45 deg, range 0.01..10000 rad/s)"
