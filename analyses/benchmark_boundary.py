@@ -17,7 +17,7 @@ the whole grid of 120 values. All are compared with an exact reference, the real
 the Hurwitz determinant's numerator polynomial in speed, computed with mpmath at 50 digits
 from the same matrices. The risk a grid carries (two crossings between neighbouring
 speeds go unseen, and nothing tells) is measured, not asserted: on ``N_RANDOM`` random
-brake parameter sets (the distribution of ``tests/test_critical_speed.py``: log-uniform
+brake parameter sets (the distribution of ``tests/stability/test_critical_speed.py``: log-uniform
 over decades) the number of sets where a 100-, 200- or 1000-point grid counts a different
 number of crossings than the exact roots.
 
@@ -154,7 +154,7 @@ def dense_bisection(fam, points=1000) -> list[float]:
 def draw_brake(rng) -> dict:
     """Brake parameters far from the presets (log-uniform over decades where they span).
 
-    The distribution of ``tests/test_critical_speed.py``, written out again on purpose: an
+    The distribution of ``tests/stability/test_critical_speed.py``, written out again on purpose: an
     analysis script imports the installed package only, never the tests.
     """
 

@@ -13,7 +13,7 @@ returns the crossing values:
   in any way), their eigenvalues in one batched
   ``numpy.linalg.eigvals`` call, then ``scipy.optimize.brentq`` on the largest real part in
   each grid cell where its sign changes, to ``RTOL`` relative (brakectl's crossings agree with
-  independent references to 1.6e-12, ``tests/test_critical_values.py``).
+  independent references to 1.6e-12, ``tests/stability/test_critical_values.py``).
 
 Both are timed the same way: the best of ``ROUNDS`` interleaved rounds (``time.perf_counter``
 around the whole call), both with one BLAS thread for the 100-DOF model. The baseline's

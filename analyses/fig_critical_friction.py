@@ -14,7 +14,7 @@
    Chart: friction 0..1 x c_y 0.05..5 N s/m. The undamped critical friction, where the two
    eigenfrequencies merge, is the closed form ``mu_0 = (k12 + (k11 - k22)^2 / (4 k12)) / k3``
    (k22 with the contact spring); the damped one is the zero of the Hurwitz determinant,
-   linear in mu (written out in ``tests/test_chart.py``); both are printed beside the
+   linear in mu (written out in ``tests/stability/test_chart.py``); both are printed beside the
    chart's curve.
 
 Writes to ``analyses/out/``: ``fig_critical_friction_paper.png`` (four panels),

@@ -159,7 +159,7 @@ def test_missing_controller_file_and_switch_on_without_controller(capsys, tmp_pa
 
 def test_controller_with_a_model_file_without_io_is_refused(capsys, write_toml):
     """A model file without an [io] table names no actuator inputs: one line, exit status 2,
-    nothing computed (with one, tests/test_state_space.py closes the loop)."""
+    nothing computed (with one, tests/feedback/test_state_space.py closes the loop)."""
     path = write_toml(STATIC, "k.toml")
     rc, out, err = _run(capsys, ["critical-speed", "--model", "disk_brake100",
                                  "--controller", path])

@@ -47,7 +47,7 @@ CASES = ["npz", "mat", "toml k.npy", "toml k.mtx", "toml parts.mat:K", "toml m.n
 
 @pytest.mark.parametrize("case", CASES)
 def test_a_complex_stiffness_is_read_by_every_loader(tmp_path, capsys, case):
-    """Hysteretic damping is a complex stiffness (tests/test_complex_matrices.py analyses
+    """Hysteretic damping is a complex stiffness (tests/stability/test_complex_matrices.py analyses
     it): every loader keeps it complex, none cuts it to its real part."""
     name = _files(tmp_path)[case]
     fam = brakectl.load_model(tmp_path / name)

@@ -60,7 +60,7 @@ def _loop():
 
 @functools.cache
 def _study():
-    """A study as :func:`brakectl.study` lays it out (tests/test_summary.py's layout): 40
+    """A study as :func:`brakectl.study` lays it out (tests/studies/test_summary.py's layout): 40
     samples of mu, those with mu > 0.3 squealing from the 3rd of 6 speeds on."""
     import xarray as xr
 

@@ -24,7 +24,7 @@ J = np.array([[0.0, 1.0], [-1.0, 0.0]])
 
 def test_jeffcott_rotor_in_complex_coordinates():
     """``m z'' + (c_e + c_i) z' + k z - i Omega c_i z = 0`` (the internal damping acts on the
-    velocity relative to the rotating frame, ``z' - i Omega z``; tests/test_speed_terms.py
+    velocity relative to the rotating frame, ``z' - i Omega z``; tests/models/test_speed_terms.py
     derives it): one complex DOF, ``K0 = k``, ``K1 = -i c_i``. At ``z ~ exp(i omega t)``:
     ``omega^2 = k / m`` and ``omega (c_e + c_i) = Omega c_i``, so the forward whirl
     ``omega = +omega_n`` crosses at ``Omega = omega_n (1 + c_e / c_i)``, one pole (the

@@ -6,8 +6,8 @@ Omega + Omega DG) + K1 + f KR`` with the friction factor ``f``; the matrices are
 with ``scipy.io.loadmat``, not through brakectl.
 
 The divergences (real poles through 0 where ``K1 + f KR`` is singular) are checked against
-the QZ eigenvalues of ``(K1, -KR)`` in ``tests/test_critical_values.py``; measured here: the
-scan's values lie within 6e-10 of QZ's, while QZ and a Newton polish on the smallest
+the QZ eigenvalues of ``(K1, -KR)`` in ``tests/stability/test_critical_values.py``; measured
+here: the scan's values lie within 6e-10 of QZ's, while QZ and a Newton polish on the smallest
 eigenvalue of ``K(f)`` agree to 4e-13.
 
 Reference here, *bookkeeping*: at every point of a grid in ``f`` the number of eigenvalues
