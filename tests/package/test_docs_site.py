@@ -31,7 +31,7 @@ import pytest
 
 import brakectl
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 DOCS = ROOT / "docs"
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 CHEAP = "fig13_mesh_stiffness"
