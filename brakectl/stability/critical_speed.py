@@ -45,6 +45,8 @@ from brakectl.stability.crossing_record import (
     first_instability,
     speed_independent_summary,
 )
+from brakectl.stability.engines.cluster import check_scheduler
+from brakectl.stability.engines.distributed import Distribution, distributed_run, scan_session
 from brakectl.stability.engines.preconditions import (
     RIGID_DENSE_MAX_DOF,
     check_damped,
@@ -82,6 +84,12 @@ class CriticalSpeeds(ResultSequence):
         ``basis`` (size of the final basis, with the full-model mode shapes added),
         ``rounds`` (scans of the reduced model) and ``backward_error`` (largest of the
         crossings on the full model; ``None`` without a crossing).
+    cluster : mapping or None
+        For a scan run on a dask cluster (``scheduler=``): ``pieces``, ``workers``,
+        ``tasks_run``, ``moved_split_points``, ``split_points``, ``piece_seconds`` (each
+        piece on its worker), ``pilot_speeds``, ``pilot_seconds``
+        (:class:`~brakectl.stability.engines.distributed.Distribution`); ``None`` when the
+        scan ran here.
 
     Examples
     --------
@@ -102,6 +110,7 @@ model=Params(four_contact))
     frequency_band: tuple[float, float] | None = None
     unstable_outside_band: tuple[int, int] | None = None
     reduction: Mapping | None = None
+    cluster: Mapping | None = None
 
     def _items(self) -> tuple:
         return self.crossings
@@ -197,6 +206,8 @@ model=Params(four_contact))
             out["unstable_outside_band"] = [int(x) for x in self.unstable_outside_band]
         if self.reduction is not None:
             out["reduction"] = dict(self.reduction)
+        if self.cluster is not None:
+            out["cluster"] = dict(self.cluster)
         return out
 
     def plot(self, ax=None, **kwargs):
@@ -238,14 +249,15 @@ def restrict_to_band(result: CriticalSpeeds, band, family=None) -> CriticalSpeed
                           unstable_poles=(counts[0][0], counts[1][0]), method=result.method,
                           model=result.model, frequency_band=(lo_hz, hi_hz),
                           unstable_outside_band=(counts[0][1], counts[1][1]),
-                          reduction=result.reduction)
+                          reduction=result.reduction, cluster=result.cluster)
 
 
 
 
 def critical_speeds(model: Params | SpeedFamily | StateFamily, speed_range=DEFAULT_RANGE, *,
                     method: str = "auto", frequency_band=None,
-                    cutoff_hz: float | None = None) -> CriticalSpeeds:
+                    cutoff_hz: float | None = None, scheduler=None,
+                    workers: int | None = None) -> CriticalSpeeds:
     """Every crossing of an eigenvalue through the imaginary axis in ``speed_range``.
 
     Parameters
@@ -277,6 +289,20 @@ def critical_speeds(model: Params | SpeedFamily | StateFamily, speed_range=DEFAU
         :data:`~brakectl.stability.engines.table.REDUCE_ABOVE_DOF` DOF or a first-order family
         (scanned whole, exactly; the CLI says so on stderr); ``method="reduced"`` uses it
         whatever the size.
+    scheduler : distributed.Client, str or None
+        Scan on a dask cluster: a client, a scheduler address (``"tcp://host:8786"``) or
+        ``"local"`` (a local cluster of ``workers`` processes, default one per core, started
+        and stopped here). Sub-intervals of the range are tasks
+        (:mod:`brakectl.stability.engines.distributed`): the same crossings as the serial
+        scan, a worker lost mid-scan costing only its sub-interval. Only the certified scan
+        of a model of more than
+        :data:`~brakectl.stability.engines.distributed.DISTRIBUTE_ABOVE_STATES` states is
+        distributed; a smaller model, the Hurwitz count and the reduced path run here (no
+        local cluster is started for them; an address is still connected to, so a wrong
+        one is an error at once). ``result.cluster`` says how it ran (``None``: here).
+        Default ``None``: no cluster.
+    workers : int, optional
+        Worker processes of ``scheduler="local"``.
 
     Returns
     -------
@@ -287,12 +313,14 @@ def critical_speeds(model: Params | SpeedFamily | StateFamily, speed_range=DEFAU
     Raises
     ------
     ValueError
-        For an invalid range or model.
+        For an invalid range, model or scheduler, or a scheduler address that does not
+        answer.
     CertificationError
         If a crossing cannot be solved and verified.
     """
     family = as_family(model)
     lo, hi = check_range(speed_range)
+    check_scheduler(scheduler, workers)
     if method in ("auto", "reduced") and isinstance(family, StateFamily):
         family = family.second_order() or family  # static feedback: quadratic again
     if frequency_band is not None:
@@ -306,18 +334,24 @@ def critical_speeds(model: Params | SpeedFamily | StateFamily, speed_range=DEFAU
     engine = choose(method, Problem(family, lo, hi, cutoff_hz))
     if family.n <= RIGID_DENSE_MAX_DOF:  # larger: the reduced path checks its modal basis
         check_no_rigid_body(family, lo, hi)  # every path: a pole pinned at 0 decides no count
-    if engine.name == "reduced":
-        return _reduced_result(model, family, lo, hi, cutoff_hz, frequency_band, engine)
+    if engine.name == "reduced":  # runs here (an address is still checked)
+        with scan_session(scheduler, workers, family, None):
+            return _reduced_result(model, family, lo, hi, cutoff_hz, frequency_band, engine)
     family = family.dense()  # the scan and the solver are dense algorithms
     if isinstance(family, SpeedFamily) and not family.is_complex:  # complex: not mirrored
         check_damped(family, model=model)  # a first-order family has no C0, C1: its scan decides
+    problem = Problem(family, lo, hi, cutoff_hz)
     try:
-        run = engine.run(Problem(family, lo, hi, cutoff_hz))
+        with scan_session(scheduler, workers, family, engine.name) as client:
+            run = (engine.run(problem) if client is None else
+                   distributed_run(client, problem, engine.name))
     except np.linalg.LinAlgError as exc:  # e.g. an SVD of a non-finite Newton iterate
         raise CertificationError(f"a linear-algebra step failed ({exc}) in {lo:g}..{hi:g} "
                                  "rad/s: no crossing could be verified") from None
     result = certified_result(family, run.crossings, (lo, hi), engine.name, ends=run.ends,
                               checkpoints=run.checkpoints, model=model)
+    if isinstance(run.details, Distribution):
+        result = dataclasses.replace(result, cluster=MappingProxyType(run.details.to_dict()))
     return result if frequency_band is None else restrict_to_band(result, frequency_band)
 
 

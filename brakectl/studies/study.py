@@ -46,6 +46,7 @@ from brakectl.progress import progress as progress_bar
 from brakectl.stability.certification import CertificationError
 from brakectl.stability.critical_speed import critical_speeds
 from brakectl.stability.crossing_record import DESTABILISING
+from brakectl.stability.engines.cluster import LOCAL, close, connect
 from brakectl.stability.range import DEFAULT_RANGE, check_range
 from brakectl.studies.scatter import Scatter, load_scatter
 
@@ -419,50 +420,6 @@ def _lock(parts_dir: Path) -> int:
     return fd
 
 
-def _client(client, connect_timeout: float):
-    """``(client, owned)``: the given client, one connected to an address, or a new cluster."""
-    from distributed import Client, LocalCluster
-
-    if client is None:
-        workers = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") \
-            else os.cpu_count() or 1
-        # The worker processes are started with SIGINT ignored: a Ctrl-C on the terminal
-        # reaches the whole process group, and this process alone should stop the study
-        # (keeping the finished batches) and close the cluster, without every worker
-        # printing its own KeyboardInterrupt traceback. The cluster's own log lines (on an
-        # interruption: "still alive, killing", heartbeat errors of workers being stopped)
-        # are silenced for the same reason; an error inside a batch still reaches the caller
-        # through its future.
-        import logging
-        import signal
-        import threading
-
-        main = threading.current_thread() is threading.main_thread()
-        old = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
-        try:
-            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                   dashboard_address=":0", silence_logs=logging.CRITICAL)
-        finally:
-            if main:
-                signal.signal(signal.SIGINT, old)
-        return Client(cluster), True
-    if isinstance(client, str):
-        try:
-            return Client(client, timeout=connect_timeout), True
-        except (OSError, TimeoutError, ValueError) as exc:
-            reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-            raise ValueError(f"cannot reach the dask scheduler at {client!r} within "
-                             f"{connect_timeout:g} s: {reason}") from None
-    return client, False
-
-
-def _close(client) -> None:
-    cluster = client.cluster
-    client.close()
-    if cluster is not None:
-        cluster.close()
-
-
 def study(model: Params | SpeedFamily | str | Path, scatter: Scatter | str | Path,
           speeds=None, *, speed_range=DEFAULT_RANGE, n: int | None = None,
           batch_size: int = BATCH_SIZE, client=None, out: str | Path | None = None,
@@ -597,7 +554,8 @@ def study(model: Params | SpeedFamily | str | Path, scatter: Scatter | str | Pat
 
         if todo:
             try:
-                c, owned = _client(client, connect_timeout)
+                c, owned = connect(LOCAL if client is None else client,
+                                   timeout=connect_timeout)
             except BaseException:
                 if created:
                     shutil.rmtree(parts_dir)  # nothing ran: leave no folder that asks to resume
@@ -606,7 +564,7 @@ def study(model: Params | SpeedFamily | str | Path, scatter: Scatter | str | Pat
                 _run(c, model, scatter, speeds, (lo, hi), todo, key, parts_dir, found, progress)
             finally:
                 if owned:
-                    _close(c)
+                    close(c)
         import xarray as xr
 
         attrs = {

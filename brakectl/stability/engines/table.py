@@ -222,8 +222,12 @@ def _cleared(fam: StateFamily, a: float, b: float, rtol: float) -> bool:
                for x in (0.5 * (a + b), b, a))
 
 
-def _scan_sweep(sw: Sweep) -> Run:
+def _scan_sweep(sw: Sweep, scan=None) -> Run:
     """The certified scan of the first-order family of a sweep in ``s``, mapped back to values.
+
+    ``scan(family, a, b) -> (crossings, ends)`` is the scan run on the family (default
+    :func:`~brakectl.stability.engines.interval_certificate.scan_crossings`; the distributed
+    scan passes its own).
 
     As :func:`brakectl.critical_speeds` with ``method="scan"``, except the rigid-body test:
     a vector in the null space of ``A(s)`` at every ``s`` is in that of
@@ -237,6 +241,7 @@ def _scan_sweep(sw: Sweep) -> Run:
     from brakectl.stability.engines.sweep_ends import check_not_at_ends, end_counts
 
     end_counts(sw)  # no pole on the axis at an end (the scan's counts there are its own)
+    scan = scan_crossings if scan is None else scan
     fam = sw.family
     a, b = sw.variable_range
     where = (f"{sw.name} swept as the variable s = ({sw.name} + {sw.shift:g}) / {sw.scale:g} "
@@ -244,7 +249,7 @@ def _scan_sweep(sw: Sweep) -> Run:
     if not _cleared(fam, a, b, RIGID_RTOL):
         check_no_rigid_body(fam, a, b, where=where)
     try:
-        crossings, ends = scan_crossings(fam, a, b)
+        crossings, ends = scan(fam, a, b)
         crossings, ends = account(fam, crossings, a, b, ends=ends)
     except np.linalg.LinAlgError as exc:
         raise CertificationError(f"{where}a linear-algebra step failed ({exc})") from None

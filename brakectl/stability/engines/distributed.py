@@ -1,0 +1,320 @@
+"""The certified scan on a dask cluster: independent sub-intervals of the range as tasks.
+
+``[lo, hi]`` is cut at split points ``lo = p_0 < p_1 < ... < p_k = hi`` of equal expected
+work (a pilot: the dense scan's certified step length at a few speeds, as tasks,
+:func:`balanced_split_points`), and each piece ``[p_i, p_i+1]`` is one task: the engine of :data:`ENGINES` (today the
+certified interval scan, :func:`~brakectl.stability.engines.interval_certificate.scan_crossings`)
+run on it, returning its crossings and the unstable counts at its two ends. A task is a
+pure function of the family and its piece, so a worker lost mid-scan costs only the piece
+it held: the scheduler runs it again elsewhere, with the same answer.
+
+The pieces are joined only when they agree (else the split point is moved and its two
+neighbours scanned again, at most :data:`MOVES` times):
+
+* each piece's crossings account for the unstable counts at its own ends;
+* the count at every shared split point is the same from both neighbours (both count the
+  eigenvalues of the same matrix);
+* no crossing (a pair through the axis or a real pole through 0) lies within
+  :data:`SPLIT_GUARD` (relative) of a split point, and no piece failed to certify: a split
+  point on a crossing, or closer to it than the solver resolves, is moved away, so a
+  crossing is never reported at a piece's end, nor counted by two pieces.
+
+The whole then passes :func:`brakectl.stability.engines.table.account` as a serial scan
+does: the net crossings turn the count at ``lo`` into the count at ``hi``. Divergences (real
+poles through 0, :mod:`brakectl.stability.engines.divergence`) are found by each task on its
+own piece (inclusive ends: one on a split point would be found twice, and is moved off).
+
+Below :data:`DISTRIBUTE_ABOVE_STATES` states the front doors scan serially whatever
+``scheduler`` says (a piece's fixed costs, the cluster's start and the model's transfer
+outweigh the gain; ``docs/stability.md``, "The scan on a cluster", has the measured costs).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import time
+import uuid
+from dataclasses import dataclass
+
+from brakectl.models.family import SpeedFamily
+from brakectl.stability.certification import CertificationError
+from brakectl.stability.engines.cluster import LOCAL, check_scheduler, session, worker_count
+from brakectl.stability.engines.table import Problem, Run, _scan_sweep, account
+
+
+def _scan(family, lo, hi):
+    from brakectl.stability.engines.interval_certificate import scan_crossings
+
+    return scan_crossings(family, lo, hi)
+
+
+ENGINES = {"scan": _scan}
+"""The engines that run on a piece of the range, by the name of
+:data:`brakectl.stability.engines.table.ENGINES`: ``f(family, lo, hi) -> (crossings,
+(count at lo, count at hi))``."""
+
+DISTRIBUTE_ABOVE_STATES = 200
+"""Models of more states than this (100 DOF of a quadratic model) are scanned on the cluster
+when a ``scheduler`` is given; smaller ones serially (the dense scan of the 200-state
+``disk_brake100`` takes about 1 s, less than a local cluster takes to start)."""
+
+TASKS_PER_WORKER = 2
+"""Pieces per worker thread: more than one, so that a worker done with a cheap piece takes
+another while a piece the pilot underestimated is still running; not many more, since
+every piece samples its own ends and starts its steps afresh (6 pieces of the 28-DOF
+hidden family 0.5..3000 rad/s took 697 samples, the whole range 570)."""
+
+SPLIT_GUARD = 1e-9
+"""A crossing closer than this (relative) to a split point moves the split point: the
+crossing solver resolves a crossing to about 1e-12, so a piece's end this close could be
+on either side of it."""
+
+MOVES = 2
+"""Times a split point is moved before the pieces' disagreement is an error."""
+
+MOVE_FRACTION = 0.1
+"""A moved split point goes up by this fraction of its (logarithmic) distance to the next."""
+
+PILOT_MIN = 4
+"""Pilot intervals (their ends are the pilot speeds) at least; else two per worker."""
+
+
+def states(family) -> int:
+    """The state dimension: ``2 n`` of a quadratic family, ``n`` of a first-order one."""
+    return 2 * family.n if isinstance(family, SpeedFamily) else family.n
+
+
+def pays(family) -> bool:
+    """True when the scan of ``family`` is worth distributing (:data:`DISTRIBUTE_ABOVE_STATES`)."""
+    return family is not None and states(family) > DISTRIBUTE_ABOVE_STATES
+
+
+@contextlib.contextmanager
+def scan_session(scheduler, workers, family, engine: str | None = "scan"):
+    """The client a front door scans ``family`` with by ``engine`` (``None`` where the
+    scan stays serial): a cluster only for an engine of :data:`ENGINES` and a model that
+    :func:`pays`; a local cluster is not started otherwise, but an address is connected to
+    whatever the model, so that a wrong one is reported at once (a one-line ``ValueError``),
+    not at the first large model."""
+    check_scheduler(scheduler, workers)
+    distribute = scheduler is not None and engine in ENGINES and pays(family)
+    if not distribute and (scheduler is None or scheduler == LOCAL):
+        yield None
+        return
+    with session(scheduler, workers) as client:
+        yield client if distribute else None
+
+
+@dataclass(frozen=True)
+class Piece:
+    """What a task returns: the crossings of ``[lo, hi]`` and the counts at its ends, or why
+    it could not be certified (``failure``); ``seconds`` of the engine on its worker."""
+
+    lo: float
+    hi: float
+    crossings: tuple = ()
+    ends: tuple[int, int] | None = None
+    failure: str | None = None
+    seconds: float = 0.0
+
+
+def run_piece(engine: str, family, lo: float, hi: float) -> Piece:
+    """The engine ``engine`` on ``[lo, hi]`` (a pure function: a dask task)."""
+    import numpy as np
+
+    t0 = time.perf_counter()
+    try:
+        crossings, ends = ENGINES[engine](family, lo, hi)
+        crossings, ends = account(family, crossings, lo, hi, ends=ends)
+    except (CertificationError, np.linalg.LinAlgError) as exc:
+        return Piece(lo, hi, failure=str(exc), seconds=time.perf_counter() - t0)
+    return Piece(lo, hi, tuple(crossings), ends, seconds=time.perf_counter() - t0)
+
+
+def split_points(lo: float, hi: float, pieces: int) -> list[float]:
+    """``pieces + 1`` points from ``lo`` to ``hi``, uniform in the logarithm."""
+    r = math.log(hi / lo)
+    return [lo] + [lo * math.exp(r * i / pieces) for i in range(1, pieces)] + [hi]
+
+
+PILOT_CLIP = 10.0
+"""A pilot density above this many times the second largest is clipped to it (a pilot
+speed on or next to a crossing has a clear radius near 0: a spike, not a cost)."""
+
+
+def pilot_density(family, s: float) -> float:
+    """Scan samples per unit of ``log s`` near ``s``: ``s / h`` with ``h`` the certified clear
+    radius of one sample there (:func:`~brakectl.stability.engines.interval_certificate.
+    clear_radius`; a dask task). The dense scan's step is the cost proxy of any engine."""
+    from brakectl.models.family import one_blas_thread
+    from brakectl.stability.engines.interval_certificate import _Parts, clear_radius, sample
+
+    with one_blas_thread():
+        h = clear_radius(sample(_Parts.of(family), s), 0.05 * s)
+    return s / h if h > 0 else math.inf
+
+
+def balanced_split_points(lo: float, hi: float, pieces: int, speeds, densities
+                          ) -> list[float]:
+    """Split points cutting ``[lo, hi]`` into ``pieces`` of equal expected cost: the pilot
+    ``densities`` at ``speeds`` (samples per unit of ``log s``, :func:`pilot_density`)
+    interpolated linearly in ``log`` of both, integrated, and cut at equal quantiles.
+
+    The certified scan's clear radius grows with the speed where the poles move slowly, and
+    is bounded where a speed-proportional term (e.g. gyroscopic coupling) moves them fast:
+    in 0.5..3000 rad/s of a hidden in-band family 3 samples per unit of ``log s`` at the low
+    end, 900 at the top, so pieces uniform in ``log s`` leave one piece with most of the work.
+    """
+    import numpy as np
+
+    d = np.asarray(densities, dtype=float)
+    finite = np.sort(d[np.isfinite(d)])
+    cap = PILOT_CLIP * (finite[-2] if finite.size > 1 else finite[-1] if finite.size else 1.0)
+    d = np.clip(np.where(np.isfinite(d), d, cap), 1e-300, cap)
+    u = np.linspace(math.log(lo), math.log(hi), 64 * pieces + 1)
+    rho = np.exp(np.interp(u, np.log(np.asarray(speeds, dtype=float)), np.log(d)))
+    cum = np.concatenate([[0.0], np.cumsum(0.5 * (rho[1:] + rho[:-1]) * np.diff(u))])
+    cuts = np.interp(cum[-1] * np.arange(1, pieces) / pieces, cum, u)
+    inner = [float(math.exp(c)) for c in cuts]
+    return [lo] + [min(max(x, lo), hi) for x in inner] + [hi]
+
+
+def _bad_split(left: Piece, right: Piece, p: float) -> str | None:
+    """Why the split point ``p`` between two pieces must move, or ``None``."""
+    for piece in (left, right):
+        if piece.failure is not None:
+            return piece.failure
+    if left.ends[1] != right.ends[0]:
+        return (f"the unstable count at {p:.10g} is {left.ends[1]} from below and "
+                f"{right.ends[0]} from above")
+    near = [c for c in left.crossings + right.crossings
+            if abs(c.value - p) <= SPLIT_GUARD * abs(p)]
+    if near:
+        return f"a crossing at {near[0].value:.12g} lies on the split point {p:.12g}"
+    return None
+
+
+@dataclass(frozen=True)
+class Distribution:
+    """How a distributed scan ran: its final split points, the seconds of each piece on its
+    worker, how many pieces were run (moved split points scan two again) and the workers."""
+
+    split_points: tuple[float, ...]
+    piece_seconds: tuple[float, ...]
+    tasks_run: int
+    moved: int
+    workers: int
+    pilot_speeds: tuple[float, ...] = ()
+    pilot_seconds: float = 0.0
+
+    def to_dict(self) -> dict:
+        return {"pieces": len(self.piece_seconds), "workers": self.workers,
+                "tasks_run": self.tasks_run, "moved_split_points": self.moved,
+                "split_points": list(self.split_points),
+                "piece_seconds": list(self.piece_seconds),
+                "pilot_speeds": list(self.pilot_speeds), "pilot_seconds": self.pilot_seconds}
+
+
+def distributed_crossings(client, family, lo: float, hi: float, engine: str = "scan",
+                          pieces: int | None = None, splits=None):
+    """Every crossing in ``[lo, hi]`` with the counts at its ends, scanned piecewise on the
+    cluster of ``client`` (module docstring): ``(crossings, ends, Distribution)``.
+
+    ``pieces`` defaults to :data:`TASKS_PER_WORKER` per worker thread, cut where the pilot
+    says the work is even; ``splits`` gives the interior split points instead (increasing,
+    inside the range; still moved off a crossing).
+
+    Raises
+    ------
+    CertificationError
+        A piece that cannot be certified wherever its split points are (the message is the
+        engine's), or neighbours that still disagree after :data:`MOVES` moves.
+    """
+    from distributed import as_completed
+
+    if engine not in ENGINES:
+        raise ValueError(f"engine {engine!r} does not run on pieces of the range; these do: "
+                         f"{', '.join(sorted(ENGINES))}")
+    workers = worker_count(client)
+    k = max(1, pieces if pieces is not None else TASKS_PER_WORKER * workers)
+    run = uuid.uuid4().hex[:8]  # fresh keys per run (as studies: no run shares another's)
+    fam_f = client.scatter(family, broadcast=True, hash=False)
+    pilot = ()
+    t0 = time.perf_counter()
+    if splits is not None:
+        pts = [lo, *sorted(float(x) for x in splits), hi]
+        if any(not a < b for a, b in zip(pts[:-1], pts[1:], strict=True)):
+            raise ValueError(f"split points must lie strictly inside {lo:g}..{hi:g}, "
+                             f"each once, got {list(splits)!r}")
+    elif k > 1:  # a pilot: the scan's step length at a few speeds, cut where the work is even
+        pilot = split_points(lo, hi, max(PILOT_MIN, 2 * workers))
+        density = client.gather([client.submit(pilot_density, fam_f, s,
+                                               key=f"brakectl-pilot-{run}-{i}")
+                                 for i, s in enumerate(pilot)])
+        pts = balanced_split_points(lo, hi, k, pilot, density)
+    else:
+        pts = [lo, hi]
+    pilot_seconds = time.perf_counter() - t0
+    moves = [0] * len(pts)
+    done: dict[tuple[float, float], Piece] = {}
+    tasks = 0
+    try:
+        while True:
+            todo = [(a, b) for a, b in zip(pts[:-1], pts[1:], strict=True)
+                    if (a, b) not in done]
+            futures = [client.submit(run_piece, engine, fam_f, a, b,
+                                     key=f"brakectl-scan-{run}-{tasks + i}")
+                       for i, (a, b) in enumerate(todo)]
+            tasks += len(futures)
+            try:
+                for fut in as_completed(futures):
+                    piece = fut.result()
+                    done[(piece.lo, piece.hi)] = piece
+                    fut.release()
+            finally:
+                client.cancel(futures)
+            got = [done[(a, b)] for a, b in zip(pts[:-1], pts[1:], strict=True)]
+            if len(got) == 1 and got[0].failure is not None:
+                raise CertificationError(got[0].failure)
+            bad = {}
+            for i in range(1, len(pts) - 1):
+                why = _bad_split(got[i - 1], got[i], pts[i])
+                if why is not None:
+                    bad[i] = why
+            if not bad:
+                break
+            for i, why in bad.items():
+                if moves[i] >= MOVES:
+                    failed = [g.failure for g in (got[i - 1], got[i]) if g.failure]
+                    raise CertificationError(failed[0] if failed else
+                                             f"pieces of the scan disagree: {why}")
+                moves[i] += 1
+                pts[i] = pts[i] * (pts[i + 1] / pts[i]) ** MOVE_FRACTION
+    finally:
+        client.cancel([fam_f])
+    crossings = [c for g in got for c in g.crossings]
+    ends = (got[0].ends[0], got[-1].ends[1])
+    crossings, ends = account(family, crossings, lo, hi, ends=ends)
+    return crossings, ends, Distribution(tuple(pts), tuple(g.seconds for g in got), tasks,
+                                         sum(moves), workers, tuple(pilot), pilot_seconds)
+
+
+def distributed_run(client, problem: Problem, engine: str = "scan", pieces: int | None = None
+                    ) -> Run:
+    """:meth:`Engine.run` of ``problem`` with the scan distributed: a speed sweep, or the
+    first-order family of a sweep in another parameter (its values mapped back as a serial
+    run does, :func:`~brakectl.stability.engines.table._scan_sweep`). ``details`` holds the
+    :class:`Distribution`."""
+    info = []
+
+    def scan(family, lo, hi):
+        crossings, ends, dist = distributed_crossings(client, family, lo, hi, engine, pieces)
+        info.append(dist)
+        return crossings, ends
+
+    if problem.sweep is not None:
+        r = _scan_sweep(problem.sweep, scan=scan)
+        return Run(r.crossings, r.ends, details=info[0])
+    crossings, ends = scan(problem.family, problem.lo, problem.hi)
+    return Run(tuple(crossings), ends, details=info[0])
