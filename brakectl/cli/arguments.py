@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import os
+import sys
 
 import numpy as np
 
@@ -361,3 +362,47 @@ def check_outputs(args) -> None:
     for path, option in ((args.csv, "--csv"), (args.plot, "--plot")):
         if path is not None:
             _check_writable(path, option)
+
+
+def _workers_arg(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--workers {text!r} is not a whole number") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"--workers {text} must be >= 1")
+    return n
+
+
+def add_cluster_options(p: argparse.ArgumentParser) -> None:
+    """``--scheduler ADDRESS`` and ``--workers N``: the certified scan of a large model on a
+    dask cluster (sub-intervals of the range as tasks)."""
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="scan a large model on the dask scheduler at ADDRESS (tcp://host:8786), "
+                   "or 'local' for a local cluster; default: no cluster")
+    p.add_argument("--workers", type=_workers_arg, metavar="N",
+                   help="worker processes of a local cluster (alone: a local cluster of N)")
+
+
+def cluster_from(args) -> tuple[object, int | None]:
+    """``(scheduler, workers)`` of the API from ``--scheduler`` and ``--workers``."""
+    if args.workers is not None and args.scheduler not in (None, "local"):
+        raise ValueError(f"--workers {args.workers} sets the size of a local cluster; the "
+                         f"scheduler at {args.scheduler!r} has its own workers")
+    if args.workers is not None:
+        return "local", args.workers
+    return args.scheduler, None
+
+
+def cluster_note(args, distributed: bool, model) -> None:
+    """One stderr line when a cluster was asked for but the scan ran here (a model too small
+    for sub-intervals to pay, the 2-DOF Hurwitz count, or the reduced path)."""
+    if distributed or (args.scheduler is None and args.workers is None):
+        return
+    from brakectl.models.contract import as_family
+    from brakectl.stability.engines.distributed import DISTRIBUTE_ABOVE_STATES, states
+
+    fam = as_family(model)
+    print(f"brakectl: note: no cluster used: the model ({states(fam)} states) is analysed "
+          f"here (the certified scan is distributed above {DISTRIBUTE_ABOVE_STATES} states, "
+          "not the 2-DOF Hurwitz count or the reduced path)", file=sys.stderr)

@@ -6,9 +6,12 @@ import json
 import sys
 
 from brakectl.cli.arguments import (
+    add_cluster_options,
     add_controller_option,
     add_params_options,
     check_outputs,
+    cluster_from,
+    cluster_note,
     model_from,
     model_label,
     parameter_range,
@@ -31,7 +34,13 @@ def _cmd_chart(args) -> int:
     y = (args.y[0], *parameter_range(model, args.y, "--y"))
     check_outputs(args)
     log = [a[0] for a, flag in ((x, args.logx), (y, args.logy)) if flag]
-    chart = stability_chart(model, x, y, speed=args.speed, lines=args.lines, log=log)
+    scheduler, workers = cluster_from(args)
+    chart = stability_chart(model, x, y, speed=args.speed, lines=args.lines, log=log,
+                            scheduler=scheduler, workers=workers)
+    from brakectl.models.contract import as_family
+    from brakectl.stability.engines.distributed import pays
+
+    cluster_note(args, pays(as_family(model)), model)
     if args.csv is not None:
         chart.to_csv(args.csv)
         print(f"wrote {args.csv}", file=sys.stderr)
@@ -71,6 +80,7 @@ def register(sub) -> None:
     p.add_argument("--lines", type=int, default=5, metavar="N",
                    help="certified scan lines per axis, the edges included (default 5)")
     add_controller_option(p)
+    add_cluster_options(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--csv", metavar="PATH", help="write one row per curve point")
     p.add_argument("--plot", metavar="PATH", help="save the chart as an image (e.g. chart.png)")

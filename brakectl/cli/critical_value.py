@@ -6,9 +6,12 @@ import json
 import sys
 
 from brakectl.cli.arguments import (
+    add_cluster_options,
     add_controller_option,
     add_params_options,
     check_outputs,
+    cluster_from,
+    cluster_note,
     model_from,
     model_label,
     parameter_range,
@@ -43,7 +46,10 @@ def _cmd_critical_value(args) -> int:
     model = with_controller(args, base)
     value_range = parameter_range(model, args.vary, "--vary")
     check_outputs(args)
-    result = critical_values(model, name, value_range, speed=args.speed)
+    scheduler, workers = cluster_from(args)
+    result = critical_values(model, name, value_range, speed=args.speed, scheduler=scheduler,
+                             workers=workers)
+    cluster_note(args, result.cluster is not None, model)
     if result.note:
         print(f"brakectl: note: {result.note}", file=sys.stderr)
     write_outputs(result, args)
@@ -79,6 +85,7 @@ def register(sub) -> None:
                    help="disc speed (rad/s) at which the parameter varies (needed when the "
                    "model depends on the speed)")
     add_controller_option(p)
+    add_cluster_options(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--csv", metavar="FILE", help="also write the crossings as CSV")
     p.add_argument("--plot", metavar="FILE", help="also plot the growth rate over the range")

@@ -9,9 +9,12 @@ import sys
 import numpy as np
 
 from brakectl.cli.arguments import (
+    add_cluster_options,
     add_controller_option,
     add_params_options,
     angles_arg,
+    cluster_from,
+    cluster_note,
     model_from,
     model_label,
     range_arg,
@@ -106,9 +109,11 @@ def _cmd_critical_speed(args) -> int:
     from brakectl.stability.critical_speed import critical_speeds
 
     base = model_from(args)
+    scheduler, workers = cluster_from(args)
     result = critical_speeds(with_controller(args, base), args.range, frequency_band=args.band,
-                             cutoff_hz=args.cutoff)
+                             cutoff_hz=args.cutoff, scheduler=scheduler, workers=workers)
     _cutoff_note(args, [result])
+    cluster_note(args, result.cluster is not None, result.model)
     if args.json:
         print(json.dumps(result.to_dict()))
         return 0
@@ -174,10 +179,13 @@ def _cmd_boundary(args) -> int:
                 os.remove(args.csv)
         except OSError as exc:
             raise ValueError(f"cannot write --csv {args.csv!r}: {exc.strerror}") from None
+    scheduler, workers = cluster_from(args)
     results = [stability_boundary(b, name, values, args.range, frequency_band=args.band,
-                                  cutoff_hz=args.cutoff)
+                                  cutoff_hz=args.cutoff, scheduler=scheduler, workers=workers)
                for b in bases]
     _cutoff_note(args, [r.results[0] for r in results])
+    cluster_note(args, any(x.cluster is not None for r in results for x in r.results),
+                 results[0].model)
     if args.csv is not None:
         with open(args.csv, "w", newline="") as out:
             w = csv.writer(out)
@@ -234,6 +242,7 @@ def register(sub) -> None:
     p.add_argument("--band", type=_band_arg, metavar="LO:HI",
                    help="report only modes with frequency in LO..HI Hz, e.g. 1000:16000")
     _add_cutoff(p)
+    add_cluster_options(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_cmd_critical_speed)
 
@@ -251,6 +260,7 @@ def register(sub) -> None:
     p.add_argument("--band", type=_band_arg, metavar="LO:HI",
                    help="report only modes with frequency in LO..HI Hz, e.g. 1000:16000")
     _add_cutoff(p)
+    add_cluster_options(p)
     out = p.add_mutually_exclusive_group()
     out.add_argument("--json", action="store_true", help="print one JSON object")
     out.add_argument("--csv", metavar="PATH", help="write the boundary as CSV")

@@ -56,6 +56,7 @@ from brakectl.stability.engines.crossing import (
     residual_scale,
     unpack_solution,
 )
+from brakectl.stability.engines.distributed import scan_session
 from brakectl.stability.engines.divergence import divergences
 from brakectl.stability.engines.hurwitz import (
     characteristic_coefficients,
@@ -472,8 +473,8 @@ def _quadratic(family):
 
 def stability_boundary(model: Params | SpeedFamily | StateFamily, name: str, values,
                        speed_range=DEFAULT_RANGE, *, progress: bool | None = None,
-                       frequency_band=None, cutoff_hz: float | None = None
-                       ) -> StabilityBoundary:
+                       frequency_band=None, cutoff_hz: float | None = None,
+                       scheduler=None, workers: int | None = None) -> StabilityBoundary:
     """Crossing speeds in ``speed_range`` for each value of parameter ``name``.
 
     Parameters
@@ -499,6 +500,15 @@ def stability_boundary(model: Params | SpeedFamily | StateFamily, name: str, val
         A model above 150 DOF is analysed at each value on its undamped modes below this
         (Hz; default with a band: twice its upper end), checked on the full model (see
         :func:`brakectl.critical_speeds`, ``method="reduced"``).
+    scheduler : distributed.Client, str or None
+        Scan each value on a dask cluster (a client, an address or ``"local"``; one cluster
+        for the whole boundary), sub-intervals of the speed range as tasks
+        (:func:`brakectl.critical_speeds`): only a model of more than
+        :data:`~brakectl.stability.engines.distributed.DISTRIBUTE_ABOVE_STATES` states
+        scanned whole; a 2-DOF model (batched continuation), a smaller model and the reduced
+        path run here. Default ``None``: no cluster.
+    workers : int, optional
+        Worker processes of ``scheduler="local"``.
 
     Returns
     -------
@@ -530,7 +540,28 @@ def stability_boundary(model: Params | SpeedFamily | StateFamily, name: str, val
     variants = [model.with_value(name, v) for v in vals]  # validates every value first
     base = _quadratic(as_family(model))
     # the engine table decides: where the Hurwitz count applies, the batched continuation
-    two_dof = choose("auto", Problem(base, lo, hi)).name == "hurwitz"
+    engine = choose("auto", Problem(base, lo, hi, _cutoff(cutoff_hz, frequency_band)))
+    with scan_session(scheduler, workers, base, engine.name) as client:
+        results = _results(variants, vals, name, lo, hi, engine.name == "hurwitz", progress,
+                           frequency_band, cutoff_hz, client)
+    branch_ids = []
+    prev, prev_ids, next_id = (), (), 0
+    for r in results:
+        ids, next_id = _assign_branches(prev, prev_ids, r.crossings, next_id)
+        branch_ids.append(ids)
+        prev, prev_ids = r.crossings, ids
+    return StabilityBoundary(name=name, values=vals, results=tuple(results),
+                             branch_ids=tuple(branch_ids), model=model)
+
+
+def _cutoff(cutoff_hz, band):
+    """The reduced path's cutoff as :func:`brakectl.critical_speeds` takes it."""
+    return cutoff_hz if cutoff_hz is not None or band is None else 2 * float(band[1])
+
+
+def _results(variants, vals, name, lo, hi, two_dof, progress, frequency_band, cutoff_hz,
+             client) -> list[CriticalSpeeds]:
+    """The certified crossings at every value (``client``: each scan on that cluster)."""
     results: list[CriticalSpeeds] = []
     chunk_size = _CHUNK if two_dof else 1
     with progress_bar(total=len(variants), desc=f"boundary over {name}", unit="pt",
@@ -552,13 +583,7 @@ def stability_boundary(model: Params | SpeedFamily | StateFamily, name: str, val
                 results.extend(found)
             else:  # m: a result's model; with a band, a large model takes the reduced path
                 results.extend(critical_speeds(m, (lo, hi), frequency_band=frequency_band,
-                                               cutoff_hz=cutoff_hz) for m in models)
+                                               cutoff_hz=cutoff_hz, scheduler=client)
+                               for m in models)
             bar.update(len(chunk))
-    branch_ids = []
-    prev, prev_ids, next_id = (), (), 0
-    for r in results:
-        ids, next_id = _assign_branches(prev, prev_ids, r.crossings, next_id)
-        branch_ids.append(ids)
-        prev, prev_ids = r.crossings, ids
-    return StabilityBoundary(name=name, values=vals, results=tuple(results),
-                             branch_ids=tuple(branch_ids), model=model)
+    return results

@@ -58,6 +58,7 @@ from brakectl.models.sweep import depends_on_speed
 from brakectl.results import count, describe_model
 from brakectl.stability.certification import CertificationError
 from brakectl.stability.engines.crossing_curve import SPEED, Hit, Plane, Tracer
+from brakectl.stability.engines.distributed import scan_session
 from brakectl.stability.range import check_range
 
 LINES = 5
@@ -269,7 +270,7 @@ def _plane(model, x, y, speed, log=(False, False)):
 # --- line scans ----------------------------------------------------------------------------
 
 
-def _line_scan(model, plane: Plane, axis: int, value: float):
+def _line_scan(model, plane: Plane, axis: int, value: float, client=None):
     """Certified crossings on the line where coordinate ``axis`` is fixed at ``value``:
     ``[(u, frequency_hz), ...]`` with ``u`` the other coordinate."""
     fixed, along = plane.names[axis], plane.names[1 - axis]
@@ -283,11 +284,11 @@ def _line_scan(model, plane: Plane, axis: int, value: float):
     if along == SPEED:
         from brakectl.stability.critical_speed import critical_speeds
 
-        res = critical_speeds(m, (lo, hi))
+        res = critical_speeds(m, (lo, hi), scheduler=client)
         return [(c.speed, c.frequency_hz) for c in res.crossings]
     from brakectl.stability.critical_values import critical_values
 
-    res = critical_values(m, along, (lo, hi), speed=speed)
+    res = critical_values(m, along, (lo, hi), speed=speed, scheduler=client)
     return [(c.value, c.frequency_hz) for c in res.crossings]
 
 
@@ -295,7 +296,8 @@ def _line_scan(model, plane: Plane, axis: int, value: float):
 
 
 def stability_chart(model, x, y, *, speed: float | None = None,
-                    lines: int | tuple[int, int] = LINES, log=()) -> StabilityChart:
+                    lines: int | tuple[int, int] = LINES, log=(), scheduler=None,
+                    workers: int | None = None) -> StabilityChart:
     """Every curve of the crossing set of ``model`` in a box of two parameters, and the
     unstable-pole count of each region between them.
 
@@ -314,6 +316,14 @@ def stability_chart(model, x, y, *, speed: float | None = None,
         Names of the axes spaced logarithmically (e.g. ``("speed",)`` for a speed range of
         several decades): the scan lines, the continuation's step and the raster are then
         uniform in the logarithm. Such an axis needs ``lo > 0``.
+    scheduler : distributed.Client, str or None
+        Run each line scan on a dask cluster (a client, an address or ``"local"``; one
+        cluster for the whole chart), sub-intervals of the line as tasks
+        (:func:`brakectl.critical_speeds`, :func:`brakectl.critical_values`), for a model of
+        more than :data:`~brakectl.stability.engines.distributed.DISTRIBUTE_ABOVE_STATES`
+        states; the tracing of the curves runs here. Default ``None``: no cluster.
+    workers : int, optional
+        Worker processes of ``scheduler="local"``.
 
     Returns
     -------
@@ -367,15 +377,16 @@ def stability_chart(model, x, y, *, speed: float | None = None,
     plane = _plane(model, x, y, speed, logs)
     grid = [list(np.linspace(0.0, 1.0, int(nx))), list(np.linspace(0.0, 1.0, int(ny)))]
     scans: dict = {}  # (axis, box coordinate) -> certified crossings, kept over refinements
-    for _ in range(REFINE_ROUNDS + 1):
-        curves, n_cross = _trace_all(model, plane, grid, scans)
-        regions, extra, raster = _regions(plane, curves)
-        if not extra:
-            break
-        X, Y = extra
-        grid[0] = sorted(set(grid[0]) | {X})
-        grid[1] = sorted(set(grid[1]) | {Y})
-    else:
+    with scan_session(scheduler, workers, as_family(model), "scan") as client:
+        for _ in range(REFINE_ROUNDS + 1):
+            curves, n_cross = _trace_all(model, plane, grid, scans, client)
+            regions, extra, raster = _regions(plane, curves)
+            if not extra:
+                break
+            X, Y = extra
+            grid[0] = sorted(set(grid[0]) | {X})
+            grid[1] = sorted(set(grid[1]) | {Y})
+    if extra:
         xv, yv = plane.from_box(*extra)
         raise CertificationError(
             f"near {x[0]} = {float(xv):.6g}, {y[0]} = {float(yv):.6g} the unstable count "
@@ -389,7 +400,8 @@ def stability_chart(model, x, y, *, speed: float | None = None,
                           raster=raster, log=logs)
 
 
-def _trace_all(model, plane: Plane, grid, scans: dict) -> tuple[list[ChartCurve], int]:
+def _trace_all(model, plane: Plane, grid, scans: dict, client=None
+               ) -> tuple[list[ChartCurve], int]:
     """Scan every line, trace a curve from each crossing not yet on a traced curve, check
     that the curves meet the lines only in certified crossings; the curves (verified) and
     the number of line crossings."""
@@ -398,7 +410,7 @@ def _trace_all(model, plane: Plane, grid, scans: dict) -> tuple[list[ChartCurve]
     for axis in (0, 1):
         for k, u in enumerate(grid[axis]):
             if (axis, u) not in scans:
-                scans[axis, u] = _line_scan(model, plane, axis, plane.value(axis, u))
+                scans[axis, u] = _line_scan(model, plane, axis, plane.value(axis, u), client)
             certified[axis, k] = scans[axis, u]
     todo = [(axis, k, j) for (axis, k), cr in certified.items() for j in range(len(cr))]
     matched: set = set()

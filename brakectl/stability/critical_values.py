@@ -13,7 +13,8 @@ engine variable ``s = (value + shift) / scale``) and the certified engines of
   ``i omega`` there, and its real part changing sign across. For ``alpha`` the variable is
   ``t = tan(alpha/2)``;
 * any other model: the certified interval scan of the first-order family in ``s``
-  (:mod:`brakectl.stability.engines.interval_certificate`), as for the speed;
+  (:mod:`brakectl.stability.engines.interval_certificate`), as for the speed (on a dask
+  cluster with ``scheduler=``, :mod:`brakectl.stability.engines.distributed`);
 * ``name="speed"``: :func:`brakectl.critical_speeds` itself.
 
 In every case the net count of the crossings must turn the unstable poles at the range's
@@ -34,8 +35,10 @@ Examples
 from __future__ import annotations
 
 import csv
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+from types import MappingProxyType
 
 import numpy as np
 
@@ -47,6 +50,8 @@ from brakectl.stability.crossing_record import (
     first_instability,
     speed_independent_summary,
 )
+from brakectl.stability.engines.cluster import check_scheduler
+from brakectl.stability.engines.distributed import Distribution, distributed_run, scan_session
 from brakectl.stability.engines.table import Problem, choose
 
 
@@ -85,6 +90,9 @@ class CriticalValues(ResultSequence):
     model : Params, SpeedFamily or StateFamily
     note : str or None
         E.g. that a speed was given for a model that does not depend on it.
+    cluster : mapping or None
+        How the scan ran on a dask cluster (``scheduler=``; as
+        :attr:`brakectl.CriticalSpeeds.cluster`), ``None`` when it ran here.
     """
 
     crossings: tuple[Crossing, ...]
@@ -98,6 +106,7 @@ class CriticalValues(ResultSequence):
     model: object
     note: str | None = None
     sweep: Sweep | None = field(default=None, repr=False)
+    cluster: Mapping | None = field(default=None, repr=False)
 
     def _items(self) -> tuple:
         return self.crossings
@@ -155,6 +164,8 @@ class CriticalValues(ResultSequence):
                "summary": self.summary}
         if self.name == "speed":
             out["speed_independent"] = self.speed_independent
+        if self.cluster is not None:
+            out["cluster"] = dict(self.cluster)
         return out
 
     @property
@@ -188,8 +199,8 @@ class CriticalValues(ResultSequence):
         return plot_critical_values(self, ax=ax, **kwargs)
 
 
-def critical_values(model, name: str, value_range, *, speed: float | None = None
-                    ) -> CriticalValues:
+def critical_values(model, name: str, value_range, *, speed: float | None = None,
+                    scheduler=None, workers: int | None = None) -> CriticalValues:
     """Every crossing of an eigenvalue through the imaginary axis as ``name`` varies.
 
     Parameters
@@ -205,6 +216,14 @@ def critical_values(model, name: str, value_range, *, speed: float | None = None
     speed : float, optional
         The disc speed (rad/s) at which ``name`` is swept: required when the model depends
         on the speed; ignored, with a note, when it does not; not given for ``"speed"``.
+    scheduler : distributed.Client, str or None
+        Scan on a dask cluster (a client, an address or ``"local"``), sub-intervals of the
+        range as tasks, as :func:`brakectl.critical_speeds` does: only the certified scan of
+        a model of more than
+        :data:`~brakectl.stability.engines.distributed.DISTRIBUTE_ABOVE_STATES` states; the
+        2-DOF Hurwitz count and smaller models run here. Default ``None``: no cluster.
+    workers : int, optional
+        Worker processes of ``scheduler="local"``.
 
     Returns
     -------
@@ -218,8 +237,9 @@ def critical_values(model, name: str, value_range, *, speed: float | None = None
     CertificationError
         If the crossings cannot be solved and verified.
     """
+    check_scheduler(scheduler, workers)
     if name == "speed":
-        return _speed(model, value_range, speed)
+        return _speed(model, value_range, speed, scheduler, workers)
     note = None
     if speed is not None and not depends_on_speed(model):
         check_name(model, name)
@@ -228,11 +248,15 @@ def critical_values(model, name: str, value_range, *, speed: float | None = None
         sw = sweep(model, name, value_range, speed)
         problem = Problem.of_sweep(sw)
         engine = choose("auto", problem)  # the 2-DOF pencil's Hurwitz count, else the scan
-        run = engine.run(problem)
+        with scan_session(scheduler, workers, problem.family, engine.name) as client:
+            run = (engine.run(problem) if client is None else
+                   distributed_run(client, problem, engine.name))
+    cluster = (MappingProxyType(run.details.to_dict())
+               if isinstance(run.details, Distribution) else None)
     return CriticalValues(crossings=run.crossings, name=name, unit=sw.unit,
                           value_range=sw.value_range, speed=sw.speed, unstable_poles=run.ends,
                           method=engine.name, dependence=sw.dependence, model=model, note=note,
-                          sweep=sw)
+                          sweep=sw, cluster=cluster)
 
 
 def _blas_for(model):
@@ -250,13 +274,13 @@ def _blas_for(model):
     return one_blas_thread()
 
 
-def _speed(model, value_range, speed) -> CriticalValues:
+def _speed(model, value_range, speed, scheduler, workers) -> CriticalValues:
     from brakectl.stability.critical_speed import critical_speeds
 
     if speed is not None:
         raise ValueError("name='speed' sweeps the speed itself: leave speed out")
-    cs = critical_speeds(model, value_range)
+    cs = critical_speeds(model, value_range, scheduler=scheduler, workers=workers)
     return CriticalValues(crossings=cs.crossings, name="speed", unit="rad/s",
                           value_range=cs.speed_range, speed=None,
                           unstable_poles=cs.unstable_poles, method=cs.method,
-                          dependence="speed", model=model)
+                          dependence="speed", model=model, cluster=cs.cluster)

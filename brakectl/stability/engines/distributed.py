@@ -2,11 +2,12 @@
 
 ``[lo, hi]`` is cut at split points ``lo = p_0 < p_1 < ... < p_k = hi`` of equal expected
 work (a pilot: the dense scan's certified step length at a few speeds, as tasks,
-:func:`balanced_split_points`), and each piece ``[p_i, p_i+1]`` is one task: the engine of :data:`ENGINES` (today the
-certified interval scan, :func:`~brakectl.stability.engines.interval_certificate.scan_crossings`)
-run on it, returning its crossings and the unstable counts at its two ends. A task is a
-pure function of the family and its piece, so a worker lost mid-scan costs only the piece
-it held: the scheduler runs it again elsewhere, with the same answer.
+:func:`balanced_split_points`), and each piece ``[p_i, p_i+1]`` is one task: the engine of
+:data:`ENGINES` (today the certified interval scan,
+:func:`~brakectl.stability.engines.interval_certificate.scan_crossings`) run on it,
+returning its crossings and the unstable counts at its two ends. A task is a pure function
+of the family and its piece, so a worker lost mid-scan costs only the piece it held: the
+scheduler runs it again elsewhere, with the same answer.
 
 The pieces are joined only when they agree (else the split point is moved and its two
 neighbours scanned again, at most :data:`MOVES` times):
