@@ -24,6 +24,7 @@ from brakectl import cli
 from brakectl.models.family import SpeedFamily
 from brakectl.stability.engines import cluster as cluster_module
 from brakectl.stability.engines import distributed as dist
+from brakectl.stability.certification import CertificationError
 from brakectl.stability.engines.interval_certificate import scan_crossings
 
 cloudpickle.register_pickle_by_value(sys.modules[__name__])  # the plugin travels by value
@@ -77,66 +78,6 @@ def test_distributed_equals_serial_and_the_hidden_brakes(client, hidden, serial)
         assert min(abs(c.value - p) for c in crossings) > dist.SPLIT_GUARD * p
 
 
-class KillOnce(WorkerPlugin):
-    """SIGKILLs its worker process when the first piece of the distributed scan starts
-    there (once per marker file: a machine lost mid-scan), after writing its pid and the
-    piece's key to the marker; every start of a piece is logged to ``log`` (one line each)."""
-
-    name = "kill-once-scan"
-
-    def __init__(self, marker, log):
-        self.marker, self.log = marker, log
-
-    def transition(self, key, start, finish, **kwargs):
-        if finish != "executing" or "brakectl-scan" not in str(key):
-            return
-        with open(self.log, "a") as f:
-            f.write(f"{key}\n")
-        try:
-            fd = os.open(self.marker, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
-        except FileExistsError:
-            return
-        os.write(fd, f"{os.getpid()} {key}".encode())
-        os.close(fd)
-        os.kill(os.getpid(), signal.SIGKILL)  # no cleanup: the nanny starts a new process
-
-
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    return True
-
-
-def test_worker_killed_mid_scan_costs_only_its_piece(client, hidden, serial, tmp_path):
-    fam, exact = hidden
-    ref, _, ref_info = dist.distributed_crossings(client, fam, *RANGE)
-    pids = set(client.run(os.getpid).values())
-    marker, log = tmp_path / "killed", tmp_path / "started"
-    client.register_plugin(KillOnce(str(marker), str(log)))
-    try:
-        crossings, ends, info = dist.distributed_crossings(client, fam, *RANGE)
-    finally:
-        client.unregister_worker_plugin("kill-once-scan")
-    client.wait_for_workers(2, timeout=60)  # the nanny's new process (for the next tests)
-    pid, key = marker.read_text().split()
-    pid = int(pid)
-    assert pid in pids and not _alive(pid)  # a worker process of the scan really died
-    assert pid not in set(client.run(os.getpid).values())
-    started = log.read_text().split()
-    # the killed piece ran twice (killed at its start, then on a live worker), every other
-    # piece once: the loss cost that one sub-interval, and the client submitted nothing more
-    assert started.count(key) == 2
-    assert all(started.count(k) == 1 for k in set(started) - {key})
-    assert len(set(started)) == info.tasks_run == len(info.piece_seconds)
-    assert info.split_points == ref_info.split_points  # the same pieces
-    assert [c.value for c in crossings] == [c.value for c in ref]  # the lost piece redone
-    _same(crossings, serial[0])
-    assert [c.value for c in crossings] == pytest.approx(exact, rel=1e-12)
-    assert ends == serial[1]
-
-
 @pytest.mark.parametrize("offset", [0.0, 1e-13, 1e-10])
 def test_split_point_on_a_crossing_is_moved(client, hidden, serial, offset):
     """A split point on a crossing (or closer than the solver resolves) moves off it: the
@@ -185,14 +126,14 @@ def test_front_doors_on_the_cluster(client, hidden, serial, monkeypatch):
         assert r.crossings[0].value == pytest.approx(1.6800071645765156, rel=3e-10)
         assert r.crossings[0].frequency_hz == pytest.approx(343.71976676663747, rel=1e-11)
     assert there.unstable_poles == here.unstable_poles
-    # a boundary: each value's scan on the one cluster, equal to the serial boundary
-    b_here = brakectl.stability_boundary(fac, "friction", [0.8, 1.0], RANGE, progress=False)
+    # a boundary: each value's scan on the one cluster, equal to the serial scans (friction
+    # 1 is the family itself: the serial fixture)
+    b_here = brakectl.stability_boundary(fac, "friction", [0.8], RANGE, progress=False)
     b_there = brakectl.stability_boundary(fac, "friction", [0.8, 1.0], RANGE, progress=False,
                                           scheduler=client)
     assert all(r.cluster is not None for r in b_there.results)
-    for r1, r2 in zip(b_there.results, b_here.results, strict=True):
-        _same(r1.crossings, r2.crossings)
-    _same(b_here.results[1].crossings, serial[0])  # friction 1: the family itself
+    _same(b_there.results[0].crossings, b_here.results[0].crossings)
+    _same(b_there.results[1].crossings, serial[0])
 
 
 def _dead_address() -> str:
@@ -242,3 +183,83 @@ def test_small_model_runs_here_with_a_note(capsys):
     out = capsys.readouterr()
     assert code == 0 and json.loads(out.out) == plain
     assert out.err.count("\n") == 1 and "no cluster used" in out.err
+
+
+# The last tests: they kill worker processes (the nannies start new ones, seconds later).
+
+
+class KillOnce(WorkerPlugin):
+    """SIGKILLs its worker process when the first piece of the distributed scan starts
+    there (once per marker file: a machine lost mid-scan), after writing its pid and the
+    piece's key to the marker; every start of a piece is logged to ``log`` (one line each)."""
+
+    name = "kill-once-scan"
+
+    def __init__(self, marker, log):
+        self.marker, self.log = marker, log
+
+    def transition(self, key, start, finish, **kwargs):
+        if finish != "executing" or "brakectl-scan" not in str(key):
+            return
+        with open(self.log, "a") as f:
+            f.write(f"{key}\n")
+        try:
+            fd = os.open(self.marker, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+        except FileExistsError:
+            return
+        os.write(fd, f"{os.getpid()} {key}".encode())
+        os.close(fd)
+        os.kill(os.getpid(), signal.SIGKILL)  # no cleanup: the nanny starts a new process
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    return True
+
+
+def test_worker_killed_mid_scan_costs_only_its_piece(client, hidden, serial, tmp_path):
+    fam, exact = hidden
+    ref, _, ref_info = dist.distributed_crossings(client, fam, *RANGE)
+    pids = set(client.run(os.getpid).values())
+    marker, log = tmp_path / "killed", tmp_path / "started"
+    client.register_plugin(KillOnce(str(marker), str(log)))
+    try:
+        crossings, ends, info = dist.distributed_crossings(client, fam, *RANGE)
+    finally:
+        client.unregister_worker_plugin("kill-once-scan")
+    pid, key = marker.read_text().split()
+    pid = int(pid)
+    assert pid in pids and not _alive(pid)  # a worker process of the scan really died
+    started = log.read_text().split()
+    # the killed piece ran twice (killed at its start, then on a live worker), every other
+    # piece once: the loss cost that one sub-interval, and the client submitted nothing more
+    assert started.count(key) == 2
+    assert all(started.count(k) == 1 for k in set(started) - {key})
+    assert len(set(started)) == info.tasks_run == len(info.piece_seconds)
+    assert info.split_points == ref_info.split_points  # the same pieces
+    assert [c.value for c in crossings] == [c.value for c in ref]  # the lost piece redone
+    _same(crossings, serial[0])
+    assert [c.value for c in crossings] == pytest.approx(exact, rel=1e-12)
+    assert ends == serial[1]
+
+
+def test_a_piece_that_keeps_killing_its_worker_is_an_error(client, hidden, tmp_path):
+    """Past the scheduler's allowed-failures (0 here, 3 by default) the lost piece is a
+    one-line CertificationError naming it (dask's KilledWorker), nothing reported."""
+    fam, _ = hidden
+    scheduler = client.cluster.scheduler  # the LocalCluster's scheduler, in this process
+    allowed = scheduler.allowed_failures
+    marker = tmp_path / "killed"
+    scheduler.allowed_failures = 0
+    client.register_plugin(KillOnce(str(marker), str(tmp_path / "started")))
+    try:
+        with pytest.raises(CertificationError, match=r"^the piece [0-9.]+\.\.[0-9.]+ of the "
+                           r"scan lost its worker more times than the scheduler allows"):
+            dist.distributed_crossings(client, fam, *RANGE)
+    finally:
+        client.unregister_worker_plugin("kill-once-scan")
+        scheduler.allowed_failures = allowed
+    assert not _alive(int(marker.read_text().split()[0]))

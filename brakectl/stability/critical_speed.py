@@ -87,7 +87,7 @@ class CriticalSpeeds(ResultSequence):
     cluster : mapping or None
         For a scan run on a dask cluster (``scheduler=``): ``pieces``, ``workers``,
         ``tasks_run``, ``moved_split_points``, ``split_points``, ``piece_seconds`` (each
-        piece on its worker), ``pilot_speeds``, ``pilot_seconds``
+        piece on its worker), ``piece_cpu_seconds``, ``pilot_speeds``, ``pilot_seconds``
         (:class:`~brakectl.stability.engines.distributed.Distribution`); ``None`` when the
         scan ran here.
 

@@ -27,7 +27,7 @@ own piece (inclusive ends: one on a split point would be found twice, and is mov
 
 Below :data:`DISTRIBUTE_ABOVE_STATES` states the front doors scan serially whatever
 ``scheduler`` says (a piece's fixed costs, the cluster's start and the model's transfer
-outweigh the gain; ``docs/stability.md``, "The scan on a cluster", has the measured costs).
+outweigh the gain; ``docs/distributed.md`` has the measured costs).
 """
 
 from __future__ import annotations
@@ -110,7 +110,9 @@ def scan_session(scheduler, workers, family, engine: str | None = "scan"):
 @dataclass(frozen=True)
 class Piece:
     """What a task returns: the crossings of ``[lo, hi]`` and the counts at its ends, or why
-    it could not be certified (``failure``); ``seconds`` of the engine on its worker."""
+    it could not be certified (``failure``); ``seconds`` of the engine on its worker (wall
+    clock) and ``cpu_seconds`` of its process (on a loaded machine the wall clock counts the
+    waits for a core, the CPU time only the piece's own work)."""
 
     lo: float
     hi: float
@@ -118,19 +120,22 @@ class Piece:
     ends: tuple[int, int] | None = None
     failure: str | None = None
     seconds: float = 0.0
+    cpu_seconds: float = 0.0
 
 
 def run_piece(engine: str, family, lo: float, hi: float) -> Piece:
     """The engine ``engine`` on ``[lo, hi]`` (a pure function: a dask task)."""
     import numpy as np
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     try:
         crossings, ends = ENGINES[engine](family, lo, hi)
         crossings, ends = account(family, crossings, lo, hi, ends=ends)
     except (CertificationError, np.linalg.LinAlgError) as exc:
-        return Piece(lo, hi, failure=str(exc), seconds=time.perf_counter() - t0)
-    return Piece(lo, hi, tuple(crossings), ends, seconds=time.perf_counter() - t0)
+        return Piece(lo, hi, failure=str(exc), seconds=time.perf_counter() - t0,
+                     cpu_seconds=time.process_time() - c0)
+    return Piece(lo, hi, tuple(crossings), ends, seconds=time.perf_counter() - t0,
+                 cpu_seconds=time.process_time() - c0)
 
 
 def split_points(lo: float, hi: float, pieces: int) -> list[float]:
@@ -199,7 +204,8 @@ def _bad_split(left: Piece, right: Piece, p: float) -> str | None:
 @dataclass(frozen=True)
 class Distribution:
     """How a distributed scan ran: its final split points, the seconds of each piece on its
-    worker, how many pieces were run (moved split points scan two again) and the workers."""
+    worker (wall clock, and CPU time of the worker process), how many pieces were run (moved
+    split points scan two again) and the workers."""
 
     split_points: tuple[float, ...]
     piece_seconds: tuple[float, ...]
@@ -208,12 +214,14 @@ class Distribution:
     workers: int
     pilot_speeds: tuple[float, ...] = ()
     pilot_seconds: float = 0.0
+    piece_cpu_seconds: tuple[float, ...] = ()
 
     def to_dict(self) -> dict:
         return {"pieces": len(self.piece_seconds), "workers": self.workers,
                 "tasks_run": self.tasks_run, "moved_split_points": self.moved,
                 "split_points": list(self.split_points),
                 "piece_seconds": list(self.piece_seconds),
+                "piece_cpu_seconds": list(self.piece_cpu_seconds),
                 "pilot_speeds": list(self.pilot_speeds), "pilot_seconds": self.pilot_seconds}
 
 
@@ -230,9 +238,11 @@ def distributed_crossings(client, family, lo: float, hi: float, engine: str = "s
     ------
     CertificationError
         A piece that cannot be certified wherever its split points are (the message is the
-        engine's), or neighbours that still disagree after :data:`MOVES` moves.
+        engine's), neighbours that still disagree after :data:`MOVES` moves, or a piece
+        whose worker died more often than the scheduler's ``allowed-failures`` (dask's
+        ``KilledWorker``: a piece that kills every worker it runs on, e.g. out of memory).
     """
-    from distributed import as_completed
+    from distributed import KilledWorker, as_completed
 
     if engine not in ENGINES:
         raise ValueError(f"engine {engine!r} does not run on pieces of the range; these do: "
@@ -270,7 +280,14 @@ def distributed_crossings(client, family, lo: float, hi: float, engine: str = "s
             tasks += len(futures)
             try:
                 for fut in as_completed(futures):
-                    piece = fut.result()
+                    try:
+                        piece = fut.result()
+                    except KilledWorker:
+                        a, b = todo[futures.index(fut)]
+                        raise CertificationError(
+                            f"the piece {a:.6g}..{b:.6g} of the scan lost its worker more "
+                            "times than the scheduler allows (allowed-failures): nothing "
+                            "reported") from None
                     done[(piece.lo, piece.hi)] = piece
                     fut.release()
             finally:
@@ -298,7 +315,8 @@ def distributed_crossings(client, family, lo: float, hi: float, engine: str = "s
     ends = (got[0].ends[0], got[-1].ends[1])
     crossings, ends = account(family, crossings, lo, hi, ends=ends)
     return crossings, ends, Distribution(tuple(pts), tuple(g.seconds for g in got), tasks,
-                                         sum(moves), workers, tuple(pilot), pilot_seconds)
+                                         sum(moves), workers, tuple(pilot), pilot_seconds,
+                                         tuple(g.cpu_seconds for g in got))
 
 
 def distributed_run(client, problem: Problem, engine: str = "scan", pieces: int | None = None
