@@ -161,11 +161,28 @@ def pilot_density(family, s: float) -> float:
     return s / h if h > 0 else math.inf
 
 
+def work_profile(lo: float, hi: float, speeds, densities, points: int = 257):
+    """``(u, cum)``: ``points`` values of ``u = log s`` from ``lo`` to ``hi`` and the expected
+    scan samples from ``lo`` up to each, the pilot ``densities`` at ``speeds`` (samples per
+    unit of ``log s``, :func:`pilot_density`; spikes clipped, :data:`PILOT_CLIP`) interpolated
+    linearly in ``log`` of both and integrated by the trapezoidal rule. ``cum[-1]`` estimates
+    the samples of the whole range (``analyses/benchmark_distributed.py`` checks it against
+    a count)."""
+    import numpy as np
+
+    d = np.asarray(densities, dtype=float)
+    finite = np.sort(d[np.isfinite(d)])
+    cap = PILOT_CLIP * (finite[-2] if finite.size > 1 else finite[-1] if finite.size else 1.0)
+    d = np.clip(np.where(np.isfinite(d), d, cap), 1e-300, cap)
+    u = np.linspace(math.log(lo), math.log(hi), points)
+    rho = np.exp(np.interp(u, np.log(np.asarray(speeds, dtype=float)), np.log(d)))
+    return u, np.concatenate([[0.0], np.cumsum(0.5 * (rho[1:] + rho[:-1]) * np.diff(u))])
+
+
 def balanced_split_points(lo: float, hi: float, pieces: int, speeds, densities
                           ) -> list[float]:
-    """Split points cutting ``[lo, hi]`` into ``pieces`` of equal expected cost: the pilot
-    ``densities`` at ``speeds`` (samples per unit of ``log s``, :func:`pilot_density`)
-    interpolated linearly in ``log`` of both, integrated, and cut at equal quantiles.
+    """Split points cutting ``[lo, hi]`` into ``pieces`` of equal expected cost: the
+    :func:`work_profile` of the pilot cut at equal quantiles.
 
     The certified scan's clear radius grows with the speed where the poles move slowly, and
     is bounded where a speed-proportional term (e.g. gyroscopic coupling) moves them fast:
@@ -174,13 +191,7 @@ def balanced_split_points(lo: float, hi: float, pieces: int, speeds, densities
     """
     import numpy as np
 
-    d = np.asarray(densities, dtype=float)
-    finite = np.sort(d[np.isfinite(d)])
-    cap = PILOT_CLIP * (finite[-2] if finite.size > 1 else finite[-1] if finite.size else 1.0)
-    d = np.clip(np.where(np.isfinite(d), d, cap), 1e-300, cap)
-    u = np.linspace(math.log(lo), math.log(hi), 64 * pieces + 1)
-    rho = np.exp(np.interp(u, np.log(np.asarray(speeds, dtype=float)), np.log(d)))
-    cum = np.concatenate([[0.0], np.cumsum(0.5 * (rho[1:] + rho[:-1]) * np.diff(u))])
+    u, cum = work_profile(lo, hi, speeds, densities, 64 * pieces + 1)
     cuts = np.interp(cum[-1] * np.arange(1, pieces) / pieces, cum, u)
     inner = [float(math.exp(c)) for c in cuts]
     return [lo] + [min(max(x, lo), hi) for x in inner] + [hi]
