@@ -22,9 +22,9 @@ from distributed import Client, LocalCluster, WorkerPlugin
 import brakectl
 from brakectl import cli
 from brakectl.models.family import SpeedFamily
+from brakectl.stability.certification import CertificationError
 from brakectl.stability.engines import cluster as cluster_module
 from brakectl.stability.engines import distributed as dist
-from brakectl.stability.certification import CertificationError
 from brakectl.stability.engines.interval_certificate import scan_crossings
 
 cloudpickle.register_pickle_by_value(sys.modules[__name__])  # the plugin travels by value
@@ -97,7 +97,7 @@ def test_split_point_on_a_crossing_is_moved(client, hidden, serial, offset):
 
 
 def test_front_doors_on_the_cluster(client, hidden, serial, monkeypatch):
-    fam, _ = hidden
+    fam, exact = hidden
     cs = brakectl.critical_speeds(fam, RANGE, scheduler=client)
     assert cs.cluster is None  # 56 states: scanned here (not worth the cluster)
     _same(cs.crossings, serial[0], rtol=0)
@@ -106,6 +106,11 @@ def test_front_doors_on_the_cluster(client, hidden, serial, monkeypatch):
     assert cs.method == "scan" and cs.cluster["workers"] == 2
     _same(cs.crossings, serial[0])
     assert cs.to_dict()["cluster"]["pieces"] == 2 * dist.TASKS_PER_WORKER
+    # the block scan's pieces (helper block19's engine) against the hidden brakes
+    cb = brakectl.critical_speeds(fam, RANGE, method="block", scheduler=client)
+    assert cb.method == "block" and cb.cluster is not None
+    assert cb.unstable_poles == serial[1]
+    assert [c.value for c in cb.crossings] == pytest.approx(exact, rel=1e-11)
     # a sweep in another parameter: the hidden family's C1 as a named factor at speed 10
     d = fam.dense()
     fac = SpeedFamily.from_terms({"M": d.M, "C0": d.C0, "G": d.G, "K0": d.K0},

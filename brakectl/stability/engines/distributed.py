@@ -3,8 +3,9 @@
 ``[lo, hi]`` is cut at split points ``lo = p_0 < p_1 < ... < p_k = hi`` of equal expected
 work (a pilot: the dense scan's certified step length at a few speeds, as tasks,
 :func:`balanced_split_points`), and each piece ``[p_i, p_i+1]`` is one task: the engine of
-:data:`ENGINES` (today the certified interval scan,
-:func:`~brakectl.stability.engines.interval_certificate.scan_crossings`) run on it,
+:data:`ENGINES` (the certified interval scan,
+:func:`~brakectl.stability.engines.interval_certificate.scan_crossings`, or the block scan,
+:func:`~brakectl.stability.engines.block_scan.block_scan_crossings`) run on it,
 returning its crossings and the unstable counts at its two ends. A task is a pure function
 of the family and its piece, so a worker lost mid-scan costs only the piece it held: the
 scheduler runs it again elsewhere, with the same answer.
@@ -50,7 +51,13 @@ def _scan(family, lo, hi):
     return scan_crossings(family, lo, hi)
 
 
-ENGINES = {"scan": _scan}
+def _block(family, lo, hi):
+    from brakectl.stability.engines.block_scan import block_scan_crossings
+
+    return block_scan_crossings(family, lo, hi)
+
+
+ENGINES = {"scan": _scan, "block": _block}
 """The engines that run on a piece of the range, by the name of
 :data:`brakectl.stability.engines.table.ENGINES`: ``f(family, lo, hi) -> (crossings,
 (count at lo, count at hi))``."""
