@@ -43,6 +43,7 @@ def local_cluster(workers: int | None = None):
     import signal
     import threading
 
+    import dask
     from distributed import Client, LocalCluster
 
     # The worker processes are started with SIGINT ignored: a Ctrl-C on the terminal reaches
@@ -51,12 +52,16 @@ def local_cluster(workers: int | None = None):
     # traceback. The cluster's own log lines (on an interruption: "still alive, killing",
     # heartbeat errors of workers being stopped) are silenced for the same reason; an error
     # inside a task still reaches the caller through its future.
+    # The workers' statistical profiler (stack samples every 10 ms, for the dashboard) is
+    # off: with it a piece of the scan took 1.6-1.8 s of CPU in a worker instead of 1.4 s
+    # (the same piece 0.66 s in a plain process; 2 cores at load 14, docs/distributed.md).
     main = threading.current_thread() is threading.main_thread()
     old = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
     try:
-        cluster = LocalCluster(n_workers=workers or cores(), threads_per_worker=1,
-                               processes=True, dashboard_address=":0",
-                               silence_logs=logging.CRITICAL)
+        with dask.config.set({"distributed.worker.profile.enabled": False}):
+            cluster = LocalCluster(n_workers=workers or cores(), threads_per_worker=1,
+                                   processes=True, dashboard_address=":0",
+                                   silence_logs=logging.CRITICAL)
     finally:
         if main:
             signal.signal(signal.SIGINT, old)
