@@ -70,8 +70,9 @@ when a ``scheduler`` is given; smaller ones serially (the dense scan of the 200-
 TASKS_PER_WORKER = 2
 """Pieces per worker thread: more than one, so that a worker done with a cheap piece takes
 another while a piece the pilot underestimated is still running; not many more, since
-every piece samples its own ends and starts its steps afresh (6 pieces of the 28-DOF
-hidden family 0.5..3000 rad/s took 697 samples, the whole range 570)."""
+every piece samples its own ends and starts its steps afresh (4 pieces of the 208-state
+F100 over 0.5..3000 rad/s took 597 samples, the whole range 594; of F400 over 5..20 rad/s,
+31 and 27; 6 pieces of the 28-DOF hidden family over 0.5..3000 rad/s, 697 and 570)."""
 
 SPLIT_GUARD = 1e-9
 """A crossing closer than this (relative) to a split point moves the split point: the
