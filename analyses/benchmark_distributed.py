@@ -62,7 +62,7 @@ EXTRA = {"F100": 96, "F400": 392, "F1000": 996}
 RTOL = 1e-9
 PILOT_SPEEDS = 9
 """Pilot speeds (log-spaced, ends included) of the sample estimate."""
-EIG_SIZES = (250, 500, 1000, 2000)
+EIG_SIZES = (250, 500, 1000, 1500, 2000, 3000)
 
 
 def family(name: str):
@@ -131,9 +131,11 @@ def estimate() -> None:
         print(f"eig {n:5d} x {n:<5d} {t:8.3f} s cpu  load {rows[-1]['load']:.1f}", flush=True)
     n = np.array([r["n"] for r in rows], float)
     t = np.array([r["cpu_s"] for r in rows])
-    c = float(np.exp(np.mean(np.log(t / n**3))))
-    slope = float(np.polyfit(np.log(n), np.log(t), 1)[0])
-    print(f"fit t = c n^3: c = {c:.3e} s (free slope {slope:.2f}); n = 10000: {c * 1e12:.0f} s")
+    big = n >= 1000  # below, the cubic term does not dominate yet
+    c = float(np.exp(np.mean(np.log(t[big] / n[big] ** 3))))
+    slope = float(np.polyfit(np.log(n[big]), np.log(t[big]), 1)[0])
+    print(f"fit t = c n^3 over n >= 1000: c = {c:.3e} s (free slope {slope:.2f}); "
+          f"n = 10000: {c * 1e12:.0f} s")
     lo, hi = COMMON["speed_range"]
     for name in ("F400", "F1000"):
         fam = family(name)[0].dense()
