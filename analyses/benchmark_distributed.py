@@ -7,8 +7,9 @@ brakes plus 392 (F400, 800 states) or 996 (F1000, 2000 states) extra modes betwe
 Both sides answer the same question the same way: ``brakectl.critical_speeds(family, range,
 method=METHOD)``, every certified crossing in the range and the unstable counts at its ends;
 serially in this process, and with ``scheduler=client`` on a warm local cluster of
-``--workers`` single-threaded worker processes (started before the clock, brakectl imported
-in every worker; the clock includes the family's transfer, the pilot and the pieces). One
+``--workers`` single-threaded worker processes (brakectl's own local cluster, as
+``scheduler="local"`` starts it; started before the clock, brakectl imported in every
+worker; the clock includes the family's transfer, the pilot and the pieces). One
 BLAS thread everywhere (the scan's own setting; the fair one on a shared machine). Serial and
 distributed runs alternate (``--repeat`` rounds) so that both see the same load; the best of
 each is compared. The answers must agree: the same crossings (1e-9 relative: the issue's
@@ -181,7 +182,7 @@ def main(argv=None) -> None:
 
         with one_blas_thread():
             return estimate()
-    from distributed import Client, LocalCluster
+    from brakectl.stability.engines.cluster import close, local_cluster
 
     lo, hi = args.range
     fam, brakes = family(args.family)
@@ -191,8 +192,8 @@ def main(argv=None) -> None:
           f"method={args.method}, {args.workers} workers, {os.cpu_count()} cores; "
           f"hidden brakes' crossings {[f'{x:.6g}' for x in exact]}")
     rows = []
-    with LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True,
-                      dashboard_address=":0") as cluster, Client(cluster) as client:
+    client = local_cluster(args.workers)  # brakectl's own: what scheduler="local" starts
+    try:
         client.run(lambda: __import__("brakectl.stability.engines.interval_certificate"))
         reference = None
         for r in range(args.repeat):
@@ -229,6 +230,8 @@ def main(argv=None) -> None:
                       + (f"  pilot {row['pilot_s']:.2f} s, {row['pieces']} pieces, cpu "
                          f"{row['piece_cpu']} s, wall {row['piece_wall']} s"
                          if mode != "serial" else ""), flush=True)
+    finally:
+        close(client)
     expected, per = pilot(fam, lo, hi)
     print(f"samples of the serial scan: {rows[0]['samples']} counted, {expected:.0f} expected "
           f"by the pilot ({PILOT_SPEEDS} speeds; {per:.2f} s cpu per pilot sample)")
