@@ -8,10 +8,13 @@ import sys
 import numpy as np
 
 from brakectl.cli.arguments import (
+    add_cluster_options,
     add_controller_option,
     add_params_options,
     angles_arg,
     check_outputs,
+    cluster_from,
+    cluster_note,
     model_from,
     model_label,
     range_arg,
@@ -113,8 +116,11 @@ def _cmd_critical_speed(args) -> int:
     base = model_from(args)
     model = with_controller(args, base)
     check_outputs(args)
-    result = critical_speeds(model, args.range, frequency_band=args.band, cutoff_hz=args.cutoff)
+    scheduler, workers = cluster_from(args)
+    result = critical_speeds(model, args.range, frequency_band=args.band,
+                             cutoff_hz=args.cutoff, scheduler=scheduler, workers=workers)
     _cutoff_note(args, [result])
+    cluster_note(args, result.cluster is not None, result.model)
     write_plot(result.plot, args)
     if args.json:
         print(json.dumps(result.to_dict()))
@@ -171,11 +177,14 @@ def _cmd_boundary(args) -> int:
         for v in values:
             b.with_value(name, v)
     check_outputs(args)  # '' too: an empty path is an error, not "no --csv"
+    scheduler, workers = cluster_from(args)
     results = [stability_boundary(b, name, values, args.range, frequency_band=args.band,
-                                  cutoff_hz=args.cutoff)
+                                  cutoff_hz=args.cutoff, scheduler=scheduler, workers=workers)
                for b in bases]
     _cutoff_note(args, [r.results[0] for r in results])
     write_plot(lambda: _plot_boundaries(results, alphas), args)
+    cluster_note(args, any(x.cluster is not None for r in results for x in r.results),
+                 results[0].model)
     if args.csv is not None:
         first = results[0]
         if alphas == [None] or name == "alpha":
@@ -245,6 +254,7 @@ def register(sub) -> None:
     p.add_argument("--band", type=_band_arg, metavar="LO:HI",
                    help="report only modes with frequency in LO..HI Hz, e.g. 1000:16000")
     _add_cutoff(p)
+    add_cluster_options(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     add_plot_option(p, "the largest growth rate over the range, crossings marked")
     p.set_defaults(func=_cmd_critical_speed)
@@ -263,6 +273,7 @@ def register(sub) -> None:
     p.add_argument("--band", type=_band_arg, metavar="LO:HI",
                    help="report only modes with frequency in LO..HI Hz, e.g. 1000:16000")
     _add_cutoff(p)
+    add_cluster_options(p)
     out = p.add_mutually_exclusive_group()
     out.add_argument("--json", action="store_true", help="print one JSON object")
     out.add_argument("--csv", metavar="PATH", help="write the boundary as CSV")

@@ -279,7 +279,7 @@ def _scan_sweep(sw: Sweep, scan) -> Run:
 
     ``scan(family, lo, hi) -> (crossings, ends)``: the engine's certified scan
     (:func:`~brakectl.stability.engines.interval_certificate.scan_crossings` or one with its
-    contract).
+    contract; the distributed scan passes its own).
 
     As :func:`brakectl.critical_speeds` with ``method="scan"``, except the rigid-body test:
     a vector in the null space of ``A(s)`` at every ``s`` is in that of
@@ -292,6 +292,7 @@ def _scan_sweep(sw: Sweep, scan) -> Run:
     from brakectl.stability.engines.sweep_ends import check_not_at_ends, end_counts
 
     end_counts(sw)  # no pole on the axis at an end (the scan's counts there are its own)
+    scan = scan_crossings if scan is None else scan
     fam = sw.family
     a, b = sw.variable_range
     where = (f"{sw.name} swept as the variable s = ({sw.name} + {sw.shift:g}) / {sw.scale:g} "
