@@ -116,7 +116,7 @@ def scan_session(scheduler, workers, family, engine: str | None = "scan"):
 
 
 @dataclass(frozen=True)
-class Piece:
+class PieceResult:
     """What a task returns: the crossings of ``[lo, hi]`` and the counts at its ends, or why
     it could not be certified (``failure``); ``seconds`` of the engine on its worker (wall
     clock) and ``cpu_seconds`` of its process (on a loaded machine the wall clock counts the
@@ -131,7 +131,7 @@ class Piece:
     cpu_seconds: float = 0.0
 
 
-def run_piece(engine: str, family, lo: float, hi: float) -> Piece:
+def run_piece(engine: str, family, lo: float, hi: float) -> PieceResult:
     """The engine ``engine`` on ``[lo, hi]`` (a pure function: a dask task)."""
     import numpy as np
 
@@ -140,9 +140,9 @@ def run_piece(engine: str, family, lo: float, hi: float) -> Piece:
         crossings, ends = ENGINES[engine](family, lo, hi)
         crossings, ends = account(family, crossings, lo, hi, ends=ends)
     except (CertificationError, np.linalg.LinAlgError) as exc:
-        return Piece(lo, hi, failure=str(exc), seconds=time.perf_counter() - t0,
+        return PieceResult(lo, hi, failure=str(exc), seconds=time.perf_counter() - t0,
                      cpu_seconds=time.process_time() - c0)
-    return Piece(lo, hi, tuple(crossings), ends, seconds=time.perf_counter() - t0,
+    return PieceResult(lo, hi, tuple(crossings), ends, seconds=time.perf_counter() - t0,
                  cpu_seconds=time.process_time() - c0)
 
 
@@ -162,10 +162,10 @@ def pilot_density(family, s: float) -> float:
     radius of one sample there (:func:`~brakectl.stability.engines.interval_certificate.
     clear_radius`; a dask task). The dense scan's step is the cost proxy of any engine."""
     from brakectl.models.family import one_blas_thread
-    from brakectl.stability.engines.interval_certificate import _Parts, clear_radius, sample
+    from brakectl.stability.engines.interval_certificate import Parts, clear_radius, sample
 
     with one_blas_thread():
-        h = clear_radius(sample(_Parts.of(family), s), 0.05 * s)
+        h = clear_radius(sample(Parts.of(family), s), 0.05 * s)
     return s / h if h > 0 else math.inf
 
 
@@ -205,7 +205,7 @@ def balanced_split_points(lo: float, hi: float, pieces: int, speeds, densities
     return [lo] + [min(max(x, lo), hi) for x in inner] + [hi]
 
 
-def _bad_split(left: Piece, right: Piece, p: float) -> str | None:
+def _bad_split(left: PieceResult, right: PieceResult, p: float) -> str | None:
     """Why the split point ``p`` between two pieces must move, or ``None``."""
     for piece in (left, right):
         if piece.failure is not None:
@@ -287,7 +287,7 @@ def distributed_crossings(client, family, lo: float, hi: float, engine: str = "s
         pts = [lo, hi]
     pilot_seconds = time.perf_counter() - t0
     moves = [0] * len(pts)
-    done: dict[tuple[float, float], Piece] = {}
+    done: dict[tuple[float, float], PieceResult] = {}
     tasks = 0
     try:
         while True:
