@@ -229,10 +229,11 @@ class LiftOffBrake:
 
     def lift_off_amplitude(self, hopf) -> np.ndarray:
         """Amplitude per DOF (half peak-to-peak) of the critical mode at the Hopf point
-        ``hopf`` at which the first point's normal force reaches zero (docs/nonlinear.md):
+        ``hopf`` at which the first point's normal force reaches zero (docs/nonlinear.md).
 
-            x = Re(c phi e^{i w t}):  N_i = N0 + Re(c (k + i w d) g_i.phi_q e^{i w t}),
-            |c|* = N0 / max_i |(k + i w d) g_i.phi_q|,   amplitude_j = |c|* |phi_qj|.
+        With ``x = Re(c phi e^{i w t})`` the normal force of point ``i`` is
+        ``N_i = N0 + Re(c (k + i w d) g_i.phi_q e^{i w t})``; it first reaches zero at
+        ``|c|* = N0 / max_i |(k + i w d) g_i.phi_q|``, and ``amplitude_j = |c|* |phi_qj|``.
         """
         pts, N0, k, d = self._law()
         phi = np.asarray(hopf.eigenvector)[:2]
