@@ -132,11 +132,13 @@ class Branch:
         t = lu.solve(rhs)
         return t / math.sqrt(t @ (self.w * t))
 
-    def record(self, out: RawBranch, y) -> None:
+    def record(self, out: RawBranch, y, speed: float | None = None) -> None:
+        """Append the cycle ``y`` (``speed``: its exact speed when it was fixed, else read
+        from ``y``)."""
         c = self.coll
         X = c.nodes(y)
         T = self.T0 * y[-2]
-        s = self.s0 + self.W * y[-1]
+        s = self.s0 + self.W * y[-1] if speed is None else speed
         amp = c.half_range(X, range(self.n)) * self.S[: self.n]
         Phi = c.monodromy(X, T, s, self.S)
         mu = np.linalg.eigvals(Phi)
@@ -149,6 +151,26 @@ class Branch:
         out.stable.append(bool(np.max(exps) < 0))
         out.multipliers.append(mu)
         out.cycles.append((self.S[:, None] * X, T, s))
+
+    def land_on_end(self, out: RawBranch, y, y_out) -> bool:
+        """Record the cycle at the end of the speed range that the step from ``y`` (inside)
+        to ``y_out`` (beyond it) crossed: Newton with the speed fixed at the end (the extra
+        row picks the speed unknown), from the point of the chord at that speed. False (and
+        nothing recorded) when it does not converge, e.g. at a fold right on the end."""
+        s_in, s_out = (self.s0 + self.W * v[-1] for v in (y, y_out))
+        end = self.hi if s_out > self.hi else self.lo
+        if s_in == end:
+            return False
+        u = (end - s_in) / (s_out - s_in)
+        y_pred = y + u * (y_out - y)
+        y_pred[-1] = (end - self.s0) / self.W
+        a = np.zeros(self.coll.size)
+        a[-1] = 1.0
+        y_end, _, _ = self.newton(y_pred, a, self.params(y))
+        if y_end is None:
+            return False
+        self.record(out, y_end, speed=end)
+        return True
 
     def amplitude_of(self, y) -> np.ndarray:
         return self.coll.half_range(self.coll.nodes(y), range(self.n)) * self.S[: self.n]
@@ -192,9 +214,10 @@ def continue_branch(coll, hopf, index: int, speed_range, n: int, *, points: int 
     (the model's ``start_amplitude(hopf)``, e.g. just beyond lift-off); the first cycle is
     then accepted when it converges with its amplitude within a factor 2 of the guess's.
 
-    It ends when ``points`` cycles are found, the speed leaves ``speed_range``, the amplitude
-    returns to zero (another Hopf point), the period exceeds 20 times the Hopf period, or the
-    step falls below ``1e-6`` (``RawBranch.end`` says which).
+    It ends when ``points`` cycles are found, the speed leaves ``speed_range`` (the last
+    cycle is then the one exactly on the range's end, by Newton with the speed fixed), the
+    amplitude returns to zero (another Hopf point), the period exceeds 20 times the Hopf
+    period, or the step falls below ``1e-6`` (``RawBranch.end`` says which).
     """
     out = RawBranch(index)
     smooth_start = math.isfinite(hopf.lyapunov_coefficient) and hopf.lyapunov_coefficient != 0
@@ -244,7 +267,9 @@ def continue_branch(coll, hopf, index: int, speed_range, n: int, *, points: int 
             continue
         s_new = br.s0 + br.W * y_new[-1]
         if not br.lo <= s_new <= br.hi:
-            out.end = "speed range"
+            # the step left the range: a last cycle exactly on its end
+            out.end = ("speed range" if br.land_on_end(out, y, y_new)
+                       else "speed range (no cycle converged on its end)")
             break
         p_new = br.params(y_new)
         t_new = br.tangent(y_new, p_new, t, lu)

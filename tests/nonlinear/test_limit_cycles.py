@@ -481,6 +481,29 @@ def test_branch_stays_inside_the_range(model_file):
     assert np.all((b.speed >= 9.9999) & (b.speed <= 50.0))
 
 
+@pytest.mark.parametrize("springs, speed_range, end", [
+    (HARDENING, (1.0, 20.0), 20.0),      # supercritical: the branch leaves at the upper end
+    (SOFTENING, (9.7, 50.0), 9.7),       # subcritical, the lower end between the fold (9.34
+], ids=["upper-end", "lower-end"])       # rad/s by harmonic balance) and the Hopf point
+def test_branch_reaches_the_end_of_the_range(model_file, springs, speed_range, end):
+    # review of issue 21, #1: the step that overshot the end was thrown away, so a branch
+    # stopped up to 8 % of the range short of it while saying "speed range"
+    b = brakectl.limit_cycles(brakectl.load_model(model_file(springs)), speed_range
+                              ).branches[0]
+    assert b.end == "speed range"
+    assert b.speed[-1] == end
+    assert np.all((b.speed >= speed_range[0]) & (b.speed <= speed_range[1]))
+    # the last cycle is a cycle of the model at exactly that speed: one period of an
+    # independent integration (the numpy rhs of tests/cubic_model.py) returns to its start
+    t, x = b.orbit(len(b) - 1)
+    assert np.abs(x[0]).max() > 1e-6                      # a cycle, not the equilibrium
+    sol = solve_ivp(cm.rhs(end, springs), (0, b.period[-1]), x[:, 0], method="DOP853",
+                    rtol=1e-12, atol=1e-18)
+    for part in (slice(0, 2), slice(2, 4)):
+        scale = np.abs(x[part]).max()
+        assert np.abs(sol.y[part, -1] - x[part, 0]).max() < 2e-12 * scale  # measured 7e-13
+
+
 def _monodromy(s, springs, x0, T):
     """Monodromy of the numpy rhs along the cycle from ``x0``: the variational equations with
     a finite-difference-free Jacobian written out by hand (cubic springs: ``3 k3 d^2``)."""
