@@ -190,6 +190,11 @@ class LiftOffBrake:
         return ("q1", "q2")
 
     @property
+    def dof_units(self) -> tuple[str, ...]:
+        """The DOFs' unit: the disc tilts are angles (rad)."""
+        return ("rad", "rad")
+
+    @property
     def name(self) -> str:
         return f"paper brake with pad lift-off ({self.params.model})"
 

@@ -70,6 +70,9 @@ class NonlinearModel(Protocol):
     :meth:`linear_family` and :meth:`force`. The contract in full, with how a nonsmooth
     model (pad lift-off) joins, is in ``docs/nonlinear.md``. Model kinds: the cubic springs
     of a model file (:class:`~brakectl.models.cubic.NonlinearFamily`).
+
+    Optional: ``dof_units``, the unit of each DOF (e.g. ``("rad", "rad")``), for the axes of
+    the bifurcation diagram; without it the DOFs are in "model units".
     """
 
     smooth: bool

@@ -30,7 +30,9 @@ class CycleBranch:
     speed, period : ndarray (k,)
         Speed (rad/s) and period (s) of each cycle.
     amplitude : ndarray (k, n)
-        Half the peak-to-peak excursion of each DOF over one period (the DOFs' unit: m).
+        Half the peak-to-peak excursion of each DOF over one period, in the DOF's unit
+        (the model's ``dof_units`` where it has them, e.g. rad for the brake's tilts; a
+        model file's DOFs are in the units of its matrices).
     stable : ndarray of bool (k,)
         Every Floquet multiplier but the trivial one inside the unit circle.
     max_floquet_exponent : ndarray (k,)
@@ -161,14 +163,16 @@ class LimitCycles:
                 out.append(_lift_off_sentence(self.model, h, b))
             elif h.kind == SUBCRITICAL and folds:
                 low = min(f.speed for f in folds)
-                out.append(f"squeal, once started, persists down to {low:.4g} rad/s, "
+                t_low, t_crit = speed_pair(low, h.speed)
+                out.append(f"squeal, once started, persists down to {t_low} rad/s, "
                            f"{100 * (h.speed - low) / h.speed:.3g} % below the certified "
-                           f"critical speed {h.speed:.4g} rad/s (subcritical onset, "
+                           f"critical speed {t_crit} rad/s (subcritical onset, "
                            f"{h.frequency_hz:.4g} Hz)")
             elif h.kind == SUBCRITICAL and len(self.branches[i]):
                 low = float(self.branches[i].speed.min())
-                out.append(f"the onset at {h.speed:.4g} rad/s ({h.frequency_hz:.4g} Hz) is "
-                           f"subcritical: its unstable cycles reach down to {low:.4g} rad/s "
+                t_low, t_crit = speed_pair(low, h.speed)
+                out.append(f"the onset at {t_crit} rad/s ({h.frequency_hz:.4g} Hz) is "
+                           f"subcritical: its unstable cycles reach down to {t_low} rad/s "
                            f"({100 * (h.speed - low) / h.speed:.3g} % below) without a fold "
                            "in the range, so below the critical speed a disturbance of their "
                            "size can start squeal")
@@ -218,6 +222,26 @@ class LimitCycles:
         return plot_limit_cycles(self, ax=ax, dof=dof)
 
 
+def speed_pair(a: float, b: float) -> tuple[str, str]:
+    """``a`` and ``b`` printed with the same decimals: at least 4 significant digits of the
+    larger, and one decimal beyond the first where they differ (at most 17 significant), so
+    that two close speeds do not print alike.
+
+    >>> speed_pair(11.830957708692, 11.832159566199)
+    ('11.8310', '11.8322')
+    >>> speed_pair(6.1, 6.658)
+    ('6.100', '6.658')
+    """
+    if not (math.isfinite(a) and math.isfinite(b)) or max(abs(a), abs(b)) == 0:
+        return f"{a:.4g}", f"{b:.4g}"
+    lead = math.floor(math.log10(max(abs(a), abs(b))))
+    decimals = 3 - lead
+    if a != b:
+        decimals = max(decimals, 1 - math.floor(math.log10(abs(a - b))))
+    decimals = max(0, min(decimals, 16 - lead))
+    return f"{a:.{decimals}f}", f"{b:.{decimals}f}"
+
+
 def _lift_off_sentence(model, h, b) -> str:
     """The engineer's sentence for a branch of a model with unilateral contact."""
     a = float(model.lift_off_amplitude(h)[0])
@@ -229,7 +253,8 @@ def _lift_off_sentence(model, h, b) -> str:
     s = b.speed[lifted]
     if h.kind == SUBCRITICAL:
         low = float(s.min())
-        return head + (f"squeal, once started, persists down to {low:.4g} rad/s, "
+        return head + (f"squeal, once started, persists down to {speed_pair(low, h.speed)[0]}"
+                       " rad/s, "
                        f"{100 * (h.speed - low) / h.speed:.3g} % below the certified critical "
                        "speed (subcritical through the lift-off: unstable cycles; the lowest "
                        f"speed of the {int(lifted.sum())} computed cycles with lift-off, up "

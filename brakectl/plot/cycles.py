@@ -70,7 +70,11 @@ def plot_limit_cycles(cycles, ax=None, *, dof: str | None = None):
                     label=None if "fold" in labelled else "fold")
             labelled.add("fold")
         ax.set_xlabel("disc speed Ω (rad/s)")
-        ax.set_ylabel(f"amplitude of {dofs[j]} (half peak-to-peak)")
+        # the DOF's unit where the model names it (the brake's tilts: rad); a model file's
+        # DOFs are in the units its matrices were written in
+        units = getattr(cycles.model, "dof_units", None)
+        unit = units[j] if units else "model units"
+        ax.set_ylabel(f"amplitude of {dofs[j]} ({unit}, half peak-to-peak)")
         if labelled:
             ax.legend()
     return ax

@@ -311,6 +311,16 @@ def test_json_csv_and_cli(branch, capsys, tmp_path):
     assert out["hopf"][0]["speed"] == pytest.approx(6.658, abs=5e-4)  # the paper reference
 
 
+def test_plot_amplitude_axis_is_in_rad(branch):
+    # the brake's DOFs are disc tilts, angles (docs/model.md); review of issue 21, #2: the
+    # amplitude axis had no unit
+    import matplotlib.pyplot as plt
+
+    _, lc = branch
+    assert lc.plot(dof="q1").get_ylabel() == "amplitude of q1 (rad, half peak-to-peak)"
+    plt.close("all")
+
+
 def test_coupled_model_uses_the_same_contact_law():
     from brakectl.dynamics.coupled_data import model_data
     from brakectl.dynamics.simulation import coupled_rhs

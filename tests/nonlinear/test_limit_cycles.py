@@ -429,7 +429,8 @@ def test_plot_draws_stable_solid_unstable_dashed(model_file):
 
     lc = brakectl.limit_cycles(brakectl.load_model(model_file(SOFTENING)), (1.0, 50.0))
     ax = lc.plot(dof="x1")
-    assert "x1" in ax.get_ylabel()
+    # a model file does not name its DOFs' unit (review of issue 21, #2: the axis had none)
+    assert ax.get_ylabel() == "amplitude of x1 (model units, half peak-to-peak)"
     styles = {ln.get_label(): ln.get_linestyle() for ln in ax.get_lines()}
     assert styles["stable cycles"] == "-" and styles["unstable cycles"] == "--"
     marks = {ln.get_label(): (ln.get_xdata()[0], ln.get_ydata()[0]) for ln in ax.get_lines()}
@@ -502,6 +503,54 @@ def test_branch_reaches_the_end_of_the_range(model_file, springs, speed_range, e
     for part in (slice(0, 2), slice(2, 4)):
         scale = np.abs(x[part]).max()
         assert np.abs(sol.y[part, -1] - x[part, 0]).max() < 2e-12 * scale  # measured 7e-13
+
+
+def _near_fold_model(folder):
+    """A 2-DOF follower-force model (the review of issue 21's): ``M = diag(1, 1.5)``, ``C0 =
+    diag(0.5, 0.8)``, ``K(s) = [[k1, kc + s], [kc - s, k2]]`` with ``k1, k2, kc = 100, 150,
+    10``, a softening cubic spring ``k3 = -1e3`` on ``u``: its fold lies 0.01 % below the
+    Hopf point."""
+    np.save(folder / "M.npy", np.diag([1.0, 1.5]))
+    np.save(folder / "C0.npy", np.diag([0.5, 0.8]))
+    np.save(folder / "K0.npy", np.array([[100.0, 10.0], [10.0, 150.0]]))
+    np.save(folder / "K1.npy", np.array([[0.0, 1.0], [-1.0, 0.0]]))
+    path = folder / "near_fold.toml"
+    path.write_text('dofs = ["u", "w"]\n[matrices]\nM = "M.npy"\nC0 = "C0.npy"\n'
+                    'K0 = "K0.npy"\nK1 = "K1.npy"\n[nonlinear]\n'
+                    'cubic = [{ between = ["u"], k3 = -1e3 }]\n')
+    return path
+
+
+def _hurwitz_speed(k1, m=(1.0, 1.5), c=(0.5, 0.8), k2=150.0, kc=10.0):
+    """Critical speed of ``det(l^2 M + l C + K(s))`` with the stiffness ``k1`` on ``u``:
+    ``a0 = k1 k2 - kc^2 + s^2`` is the only speed-dependent coefficient, and the Hurwitz
+    boundary ``a1 a2 a3 - a0 a3^2 - a1^2 a4 = 0`` gives ``s^2`` in closed form."""
+    a4, a3 = m[0] * m[1], m[0] * c[1] + m[1] * c[0]
+    a2 = m[0] * k2 + m[1] * k1 + c[0] * c[1]
+    a1 = c[0] * k2 + c[1] * k1
+    return math.sqrt((a1 * a2 * a3 - a1**2 * a4) / a3**2 - (k1 * k2 - kc**2))
+
+
+def test_summary_separates_a_fold_close_to_the_critical_speed(tmp_path):
+    # review of issue 21, #3: "persists down to 11.83 rad/s, 0.0102 % below the certified
+    # critical speed 11.83 rad/s" -- both speeds printed alike
+    import re
+
+    lc = brakectl.limit_cycles(brakectl.load_model(_near_fold_model(tmp_path)), (5.0, 20.0))
+    low, crit = re.search(r"persists down to ([\d.]+) rad/s, .* critical speed ([\d.]+) "
+                          r"rad/s", lc.summary).groups()
+    assert low != crit
+    assert len(low.replace(".", "").lstrip("0")) >= 4
+    # references: the Hurwitz critical speed sqrt(140) (closed form), and the fold by
+    # one-harmonic balance in closed form (u = A cos wt: the spring adds (3/4) k3 A^2 to k1,
+    # the fold is the least critical speed over A; 11.8309575 rad/s); the printed digits
+    # are the references rounded to them
+    decimals = len(low.split(".")[1])
+    assert _hurwitz_speed(100.0) == pytest.approx(math.sqrt(140.0), rel=1e-14)
+    fold = minimize_scalar(lambda k1: _hurwitz_speed(k1), bounds=(50.0, 100.0),
+                           method="bounded", options={"xatol": 1e-12}).fun
+    assert float(crit) == round(math.sqrt(140.0), decimals)
+    assert float(low) == round(fold, decimals)
 
 
 def _monodromy(s, springs, x0, T):
