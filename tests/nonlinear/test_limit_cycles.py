@@ -505,6 +505,69 @@ def test_branch_reaches_the_end_of_the_range(model_file, springs, speed_range, e
         assert np.abs(sol.y[part, -1] - x[part, 0]).max() < 2e-12 * scale  # measured 7e-13
 
 
+QUADRATIC = 3e8
+"""``k2`` (N/m^2) of a quadratic spring ``k2 q1^2`` on ``x1``, added to the hardening model."""
+
+
+def test_amplitude_of_an_asymmetric_cycle_is_half_peak_to_peak(model_file):
+    # review of issue 21, planted bug P3: amplitude = max|x| instead of half the peak-to-peak
+    # passed, as every cycle of the other tests is symmetric (x -> -x: odd forces). The brake
+    # with pad lift-off does not help: its contact law is odd as well (pad B mirrors pad A),
+    # so its cycles are symmetric too (max + min of q1 is 1e-16 of the range). A quadratic
+    # spring, through the nonlinear model contract (the [nonlinear] table has none), shifts
+    # the cycle's mean: max|x1| is 2.6 % above the half peak-to-peak at 20 rad/s.
+    from dataclasses import dataclass
+
+    import casadi as ca
+
+    from brakectl.models.cubic import NonlinearFamily
+
+    @dataclass(frozen=True, eq=False)
+    class WithQuadratic(NonlinearFamily):
+        def force(self, q, v, speed):
+            return super().force(q, v, speed) + ca.vertcat(QUADRATIC * q[0]**2, 0 * q[0])
+
+    m = brakectl.load_model(model_file(HARDENING))
+    b = brakectl.limit_cycles(WithQuadratic(m.family, m.springs), (1.0, 20.0)).branches[0]
+
+    def rhs(s):
+        # the numpy rhs of tests/cubic_model.py plus the quadratic spring (nothing of brakectl)
+        F = cm.rhs(s, HARDENING)
+
+        def G(t, x):
+            r = F(t, x)
+            r[2] -= QUADRATIC * x[0]**2
+            return r
+
+        return G
+
+    checked = 0
+    for i in (len(b) // 2, len(b) - 1):
+        t, x = b.orbit(i)
+        T = b.period[i]
+        sol = solve_ivp(rhs(b.speed[i]), (0, T), x[:, 0], method="DOP853", rtol=1e-12,
+                        atol=1e-18, dense_output=True)
+        grid = np.linspace(0, T, 4001)
+        for k in range(2):
+            q = sol.sol(grid)[k]
+            ext = []
+            for sign in (1, -1):      # each extremum refined on the dense output
+                j = int(np.argmax(sign * q))
+                r = minimize_scalar(lambda u, k=k, sign=sign: -sign * sol.sol(u)[k],
+                                    bounds=(grid[max(j - 1, 0)], grid[min(j + 1, 4000)]),
+                                    method="bounded", options={"xatol": 1e-14})
+                ext.append(float(sol.sol(r.x)[k]))
+            half = (ext[0] - ext[1]) / 2
+            # measured 1.3e-10 (the collocation's error; sampled peaks would add 1e-7)
+            assert b.amplitude[i, k] == pytest.approx(half, rel=5e-10)
+            if k == 0:
+                # the definitions differ here by far more than the tolerance (measured 1.3 %
+                # and 2.7 %; with max|x| as the amplitude this test fails)
+                assert max(abs(ext[0]), abs(ext[1])) > 1.01 * half
+            checked += 1
+    assert checked == 4
+
+
 def _near_fold_model(folder):
     """A 2-DOF follower-force model (the review of issue 21's): ``M = diag(1, 1.5)``, ``C0 =
     diag(0.5, 0.8)``, ``K(s) = [[k1, kc + s], [kc - s, k2]]`` with ``k1, k2, kc = 100, 150,
