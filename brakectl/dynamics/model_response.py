@@ -144,7 +144,7 @@ def initial_state(model, x0) -> np.ndarray:
 
 
 def simulate_model(model, speed: float, duration: float, *, x0=None,
-                   sample_rate: float = 20000.0, rtol: float = 1e-10) -> ModelResponse:
+                   sample_rate: float = 20000.0, rtol: float = 1e-12) -> ModelResponse:
     """Time response of a model file (see the module documentation).
 
     Parameters
@@ -157,9 +157,11 @@ def simulate_model(model, speed: float, duration: float, *, x0=None,
     sample_rate : float
         Output samples per second (Hz).
     rtol : float
-        Relative tolerance of ``cvodes``; the absolute tolerance is ``rtol`` times
-        ``1e-3`` of the largest initial displacement and velocity (per kind of state; at
-        rest, the displacement times the fastest undamped frequency).
+        Relative tolerance of ``cvodes`` (of each step: the error of the response grows
+        with the periods integrated, measured 1e-10 of the largest displacement after a
+        few periods and 2e-9 after 30, ``docs/nonlinear.md``); the absolute tolerance is
+        ``rtol`` times ``1e-3`` of the largest initial displacement and velocity (per kind
+        of state; at rest, the displacement times the fastest undamped frequency).
 
     Raises
     ------

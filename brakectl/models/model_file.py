@@ -324,7 +324,11 @@ def _cubic_springs(table: dict, dofs: tuple[str, ...], source: str) -> tuple[Cub
             if k not in _CUBIC_KEYS:
                 raise ValueError(f"{where}: unknown key {k!r}; a cubic spring has "
                                  f"{', '.join(_CUBIC_KEYS)}")
-        between, k3 = entry.get("between"), entry.get("k3")
+        for k in _CUBIC_KEYS:
+            if k not in entry:
+                raise ValueError(f"{where}: missing {k}; a cubic spring is "
+                                 "{ between = [DOF, DOF] or [DOF], k3 = N/m^3 }")
+        between, k3 = entry["between"], entry["k3"]
         if not isinstance(between, list) or len(between) not in (1, 2):
             raise ValueError(f"{where}: between must list one DOF (to ground) or two, got "
                              f"{between!r}")

@@ -76,7 +76,9 @@ def test_with_value_keeps_the_springs(tmp_path):
     ('cubic = [{ between = [], k3 = 1.0 }]', "between must list one DOF"),
     ('cubic = [{ between = ["x1", "x2", "x1"], k3 = 1.0 }]', "between must list one DOF"),
     ('cubic = [{ between = ["x1"], k3 = 1.0, k5 = 2.0 }]', "unknown key 'k5'"),
-    ('cubic = [{ k3 = 1.0 }]', "between must list"),
+    ('cubic = [{ k3 = 1.0 }]', "cubic spring 1: missing between;"),
+    # review of issue 21, #6: a missing k3 said "k3 must be a finite number, got None"
+    ('cubic = [{ between = ["x1"] }]', "cubic spring 1: missing k3;"),
     ("cubic = []", "cubic must be a non-empty list"),
     ("quadratic = 1", "unknown key 'quadratic'"),
     ('cubic = [{ between = [1.5], k3 = 1.0 }]', "a DOF is a name or a 0-based index"),

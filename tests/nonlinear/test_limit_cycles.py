@@ -272,6 +272,37 @@ def test_simulate_model_file_converges_to_stable_cycle(model_file):
         assert (y.max() - y.min()) / 2 == pytest.approx(b.amplitude[i, k], rel=1e-6)
 
 
+@pytest.mark.parametrize("k3, speed, x0", [(1e3, 15.0, [0.05, 0.0]),
+                                          (-1e3, 12.0, [0.02, 0.0, 0.0, 0.1])],
+                         ids=["hard", "soft"])
+def test_simulate_model_file_accuracy_over_thirty_periods(tmp_path, k3, speed, x0):
+    # review of issue 21, #5: with cvodes at rtol 1e-10 the response drifted 1e-9 after 1 s
+    # and 1e-7 after 20 s from a DOP853 reference; rtol is now 1e-12 (1.5-1.7 times the
+    # cost) and docs/nonlinear.md states the accuracy measured here. The model: the 2-DOF
+    # follower-force model (_near_fold_model) with the cubic spring k3 on u, 1.6 Hz, 20 s;
+    # the reference: solve_ivp DOP853 at rtol 1e-13 of a numpy rhs written here
+    path = _near_fold_model(tmp_path)
+    path.write_text(path.read_text().replace("k3 = -1e3", f"k3 = {k3!r}"))
+    model = brakectl.load_model(path)
+    M, C = np.diag([1.0, 1.5]), np.diag([0.5, 0.8])
+    K = np.array([[100.0, 10.0 + speed], [10.0 - speed, 150.0]])
+
+    def rhs(t, x):
+        q, v = x[:2], x[2:]
+        return np.concatenate([v, -np.linalg.solve(M, C @ v + K @ q
+                                                   + np.array([k3 * q[0]**3, 0.0]))])
+
+    res = brakectl.simulate(model, speed, 20.0, x0=x0, sample_rate=200)
+    start = np.concatenate([x0, np.zeros(4 - len(x0))])
+    ref = solve_ivp(rhs, (0, 20.0), start, method="DOP853", rtol=1e-13, atol=1e-16,
+                    t_eval=res.time).y
+    err = np.abs(res.states[:2] - ref[:2]).max(axis=0) / np.abs(ref[:2]).max()
+    # measured: 3.4e-11 (hard) and 1.4e-10 (soft) up to 1 s, 2.2e-9 (both) over 20 s; at
+    # the old rtol 1e-10: 3e-9 and 1e-7
+    assert err[res.time <= 1.0].max() < 2e-10
+    assert err.max() < 4e-9
+
+
 def test_simulate_linear_model_file_against_matrix_exponential(tmp_path):
     # a linear family: x(t) = expm(A t) x0 (scipy), independent of the integrator
     fam = brakectl.SpeedFamily.from_terms({"M": np.eye(2), "C0": cm.C0 * np.eye(2),
@@ -279,10 +310,11 @@ def test_simulate_linear_model_file_against_matrix_exponential(tmp_path):
     x0 = np.array([1e-5, 0.0, 0.0, 0.0])
     res = brakectl.simulate(fam, 12.0, 0.05, x0=x0, sample_rate=1000)
     ref = scipy.linalg.expm(_jacobian(12.0) * 0.05) @ x0
-    # cvodes at rtol 1e-10 over five periods: about 1e-8 of each kind of state
+    # cvodes at rtol 1e-12 over five periods: measured 1.6e-10 of each kind of state (at
+    # rtol 1e-10 it was about 1e-8)
     for part in (slice(0, 2), slice(2, 4)):
         got, want = res.states[part, -1], ref[part]
-        assert np.abs(got - want).max() < 3e-8 * np.abs(want).max()
+        assert np.abs(got - want).max() < 3e-10 * np.abs(want).max()
 
 
 # ---- result, CLI, refusals -------------------------------------------------------------------
