@@ -290,7 +290,10 @@ def register(sub) -> None:
                    help="with --controller: apply its moments from this time on (default 0)")
     p.add_argument("--saturation", type=positive_arg("saturation", "N m"), metavar="NM",
                    help="with --controller: largest moment each actuator applies (N m)")
-    add_plot_option(p, "the response over time (with --model: the sensors, else the first "
-                    "state; the coupled model: theta_M_dot, q3_dot, q1; with --controller: "
-                    "q1 and the moments)")
+    add_plot_option(p, "the response over time, one axes per kind of signal (with --model: "
+                    "the [io] sensors, split into displacements and velocities, and with "
+                    "--controller the actuator forces on a third; without sensors, and for a "
+                    "[nonlinear] file, the DOFs' displacements; the coupled model: "
+                    "theta_M_dot and q3_dot (rad/s) above q1 (rad); with --controller: q1 and "
+                    "the applied moments on a second scale)")
     p.set_defaults(func=_cmd_simulate)

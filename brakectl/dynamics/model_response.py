@@ -108,11 +108,18 @@ class ModelResponse:
                   [[float(v) for v in row] for row in np.column_stack([self.time, self.states.T])])
 
     def plot(self, names=None, ax=None):
-        """Time signals of the named states (default: every DOF)."""
+        """Time signals of the named states (default: every DOF's displacement), one axes
+        for the displacements and one for the velocities (``<dof>_dot``) if both are named;
+        in the DOFs' unit (the model's ``dof_units``, else "model units")."""
         from brakectl.plot.responses import plot_response
 
-        return plot_response(self, names=self.output_labels if names is None else names,
-                             ax=ax)
+        names = self.output_labels if names is None else tuple(names)
+        units = dict(zip(self.model.dofs, getattr(self.model, "dof_units", None)
+                         or ["model units"] * len(self.model.dofs), strict=True))
+        kinds = {n: (f"velocity ({units[n[:-4]]}/s)" if n.endswith("_dot")
+                     and n[:-4] in units else f"displacement ({units.get(n, 'model units')})")
+                 for n in names}
+        return plot_response(self, names=names, ax=ax, kinds=kinds)
 
 
 def _positive(value, name: str, unit: str) -> float:

@@ -100,13 +100,49 @@ class TimeResponse:
                                      for row in np.column_stack(list(cols.values()))))
 
     def plot(self, names=None, ax=None):
-        """The named signals (default: the sensors, at most six, else the first state) over
-        time."""
+        """The named signals over time, one axes per kind (displacements, velocities,
+        forces / moments, other): default the sensors that are not states, at most six (a
+        closed loop's: its plant's sensors and the actuator commands), else the
+        displacements of the DOFs (at most six). Returns the axes (an array for several
+        kinds)."""
         from brakectl.plot.responses import plot_response
 
         if names is None:
-            names = self.output_labels[:6] or self.state_labels[:1]
-        return plot_response(self, names=names, ax=ax)
+            states = set(self.state_labels)
+            names = tuple(n for n in self.output_labels if n not in states)[:6]
+            names = names or tuple(n for n in self.state_labels
+                                   if f"{n}_dot" in states)[:6] or self.state_labels[:1]
+        return plot_response(self, names=names, ax=ax, kinds=self.signal_kinds(names))
+
+    def signal_kinds(self, names) -> dict[str, str]:
+        """The axis label of each named signal's kind: ``displacement``, ``velocity``
+        (``<dof>_dot``, or a sensor row on velocities only), ``force or moment`` (an input,
+        or a closed loop's actuator command), else ``other``; in the model's units (SI for
+        the paper's brake, the matrices' units for a model file)."""
+        states = self.state_labels
+        disp = {i for i, n in enumerate(states) if f"{n}_dot" in states}
+        vel = {i for i, n in enumerate(states) if n.endswith("_dot") and n[:-4] in states}
+        forces = set(self.input_labels) | set(getattr(self.model, "actuators", ()))
+        sensors = [n for n in names if n not in states and n not in forces]
+        rows = {}
+        if sensors:
+            sys = state_space(self.model, self.speed, outputs=sensors)
+            D = np.asarray(sys.D).reshape(len(sensors), -1)
+            for k, n in enumerate(sensors):
+                used = set(np.flatnonzero(np.asarray(sys.C)[k]))
+                rows[n] = ("other" if D.size and np.any(D[k]) else
+                           "displacement" if used <= disp else
+                           "velocity" if used <= vel else "other")
+        out = {}
+        for n in names:
+            if n in forces:
+                out[n] = "force or moment"
+            elif n in states:
+                i = states.index(n)
+                out[n] = "displacement" if i in disp else "velocity" if i in vel else "other"
+            else:
+                out[n] = rows[n]
+        return out
 
 
 def time_response(model, speed: float, duration: float, *, x0=None, inputs=None,

@@ -339,16 +339,44 @@ def plot_spectrum(spectrum, ax=None, *, label=None, color=None, fmax=None, log=T
     return ax
 
 
-def plot_response(result, names=("theta_M_dot", "q3_dot", "q1"), ax=None):
-    """Time signals of a :class:`~brakectl.dynamics.simulation.SimulationResult`, one line
-    per name."""
+def plot_response(result, names=("theta_M_dot", "q3_dot", "q1"), ax=None, *, kinds=None):
+    """Time signals of a response, one line per name and one axes per kind of signal.
+
+    ``kinds`` maps each name to the label of its axes (e.g. ``"displacement (rad)"``,
+    ``"velocity (rad/s)"``; default: the coupled model's SI unit of the signal,
+    :func:`~brakectl.dynamics.simulation_result.signal_unit`), so that a velocity does not
+    flatten a displacement on a shared axis. One kind: one axes (``ax`` if given), returned;
+    several: a column of axes sharing the time axis, in the order the kinds first appear
+    (``ax``: as many axes), returned as an array."""
+    from brakectl.dynamics.simulation_result import signal_unit
+
+    names = tuple(names)
+    if kinds is None:
+        kinds = {n: f"signal ({signal_unit(n)})" for n in names}
+    groups: dict[str, list[str]] = {}
+    for name in names:
+        groups.setdefault(kinds[name], []).append(name)
     with style():
-        ax = get_axes(ax)
-        for i, name in enumerate(names):
-            ax.plot(result.time, result.signal(name), color=PALETTE[i % len(PALETTE)], lw=0.9,
-                    label=name)
-        ax.set_xlabel("time t (s)")
-        ax.set_ylabel("signal (SI units)")
-        ax.legend(loc="upper right")
-    return ax
+        if len(groups) == 1:
+            axes = [get_axes(ax)]
+        elif ax is not None:
+            axes = list(np.ravel(ax))
+            if len(axes) != len(groups):
+                raise ValueError(f"the signals are of {len(groups)} kinds (one axes each: "
+                                 f"{', '.join(groups)}); pass {len(groups)} axes or ax=None")
+        else:
+            fig, axs = plt.subplots(len(groups), 1, sharex=True,
+                                    figsize=(mpl.rcParams["figure.figsize"][0],
+                                             1.2 + 1.5 * len(groups)))
+            axes = list(np.ravel(axs))
+        i = 0
+        for a, (label, members) in zip(axes, groups.items(), strict=True):
+            for name in members:
+                a.plot(result.time, result.signal(name), color=PALETTE[i % len(PALETTE)],
+                       lw=0.9, label=name)
+                i += 1
+            a.set_ylabel(label)
+            a.legend(loc="upper right")
+        axes[-1].set_xlabel("time t (s)")
+    return axes[0] if len(axes) == 1 else np.array(axes, dtype=object)
 

@@ -384,11 +384,10 @@ def test_time_response_plot_dict_and_csv_hold_the_samples(model_file, tmp_path):
 
     fam = brakectl.load_model(model_file)
     res = brakectl.time_response(fam, SPEED, 0.1, x0={"x3": 1e-3}, sample_rate=100.0)
-    ax = res.plot()
-    lines = ax.get_lines()
-    assert [ln.get_label() for ln in lines] == ["v_rim", "x_pad"]
-    np.testing.assert_array_equal(lines[1].get_ydata(), res.signal("x_pad"))
-    plt.close(ax.figure)
+    axes = res.plot()      # a velocity and a displacement: one axes each (review of issue 20)
+    assert [[ln.get_label() for ln in a.get_lines()] for a in axes] == [["v_rim"], ["x_pad"]]
+    np.testing.assert_array_equal(axes[1].get_lines()[0].get_ydata(), res.signal("x_pad"))
+    plt.close(axes[0].figure)
     d = json.loads(json.dumps(res.to_dict(), allow_nan=False))
     assert d["columns"]["x3"] == res.states[2].tolist() and d["speed"] == SPEED
     res.to_csv(tmp_path / "r.csv")

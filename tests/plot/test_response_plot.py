@@ -7,6 +7,8 @@ squeal marker) is known without running the model.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import matplotlib.pyplot as plt  # Agg: tests/conftest.py sets MPLBACKEND
 import numpy as np
 import pytest
@@ -102,3 +104,71 @@ def test_response_report_marks_what_the_signals_contain(paper):
     assert axes[bearings, 0].get_ylabel() == "µm"
     assert np.abs(y1).max() == pytest.approx(1.0, rel=1e-2)
     plt.close(fig)
+
+
+# ---- one axes per kind of signal (review of issue 20, #2 and #3) -----------------------------
+# A velocity (~0.4 m/s) drawn on the axis of a displacement (~1e-4 m) flattened it, and the
+# closed loop drew all six states, not its actuator forces. examples/my_brake.toml's sensors:
+# w_rim_dot (a row on velocities: the rim velocity) and x_pad1 = "q:pad1" (a displacement);
+# examples/k.toml drives the moments M1, M2.
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+MY_BRAKE = str(EXAMPLES / "my_brake.toml")
+
+
+def _drawn(axes):
+    return [(a.get_ylabel(), [ln.get_label() for ln in a.get_lines()]) for a in axes]
+
+
+def test_time_response_plot_one_axes_per_kind():
+    model = brakectl.load_model(MY_BRAKE)
+    res = brakectl.time_response(model, 40.0, 0.02, x0={"q1": 1e-6})
+    axes = res.plot()
+    assert _drawn(axes) == [("velocity", ["w_rim_dot"]), ("displacement", ["x_pad1"])]
+    # the kinds from the [io] rows, read here from the state space (python-control's C):
+    # w_rim_dot only on velocity states, x_pad1 the unit row on pad1
+    sys = brakectl.state_space(model, 40.0, outputs=["w_rim_dot", "x_pad1"])
+    C = np.asarray(sys.C)
+    assert not C[0, :4].any() and C[0, 4:].any()
+    assert list(C[1]) == [0, 0, 1, 0, 0, 0, 0, 0]
+    # each line is its signal (x_pad1 is the state pad1)
+    np.testing.assert_array_equal(axes[1].get_lines()[0].get_ydata(), res.states[2])
+    assert axes[0].get_shared_x_axes().joined(axes[0], axes[1])
+    plt.close("all")
+
+
+def test_closed_loop_plot_draws_sensors_and_actuator_moments():
+    loop = brakectl.closed_loop(brakectl.load_model(MY_BRAKE),
+                                                brakectl.load_controller(str(EXAMPLES / "k.toml")))
+    res = brakectl.time_response(loop, 40.0, 0.02, x0={"q1": 1e-6})
+    axes = res.plot()
+    assert _drawn(axes) == [("velocity", ["w_rim_dot"]), ("displacement", ["x_pad1"]),
+                            ("force or moment", ["M1", "M2"])]
+    # the moments the controller applies: M = -D y with y = (q1_dot, q2_dot), D = 2 I
+    # (examples/k.toml), from the states
+    m1 = axes[2].get_lines()[0].get_ydata()
+    np.testing.assert_allclose(m1, -2.0 * res.signal("q1_dot"), rtol=1e-12, atol=0)
+    plt.close("all")
+
+
+def test_coupled_response_plot_splits_speeds_and_tilt(paper):
+    res = brakectl.simulate(paper, 10.0, 0.002, sample_rate=20000.0, max_step=5e-5)
+    axes = res.plot()
+    assert _drawn(axes) == [("signal (rad/s)", ["theta_M_dot", "q3_dot"]),
+                            ("signal (rad)", ["q1"])]
+    with pytest.raises(ValueError, match="of 2 kinds"):
+        res.plot(ax=plt.subplots()[1])
+    plt.close("all")
+
+
+def test_model_response_plot_in_the_dofs_units(tmp_path):
+    import cubic_model as cm
+
+    m = brakectl.load_model(cm.write_model(tmp_path, [(0, None, 1e12)]))
+    res = brakectl.simulate(m, 12.0, 0.01, x0=[1e-5, 0.0], sample_rate=5000)
+    ax = res.plot()
+    assert _drawn([ax]) == [("displacement (model units)", ["x1", "x2"])]
+    axes = res.plot(names=["x1", "x1_dot"])
+    assert _drawn(axes) == [("displacement (model units)", ["x1"]),
+                            ("velocity (model units/s)", ["x1_dot"])]
+    plt.close("all")
