@@ -276,9 +276,11 @@ def register(sub) -> None:
                    "stiffer parameters need a shorter one (the error names the longest "
                    "admissible)")
     p.add_argument("--out", metavar="PATH.csv", required=True,
-                   help="CSV file (- for stdout): t, the eight coordinates and their "
-                   "velocities (_dot); with --controller also the applied moments; with "
-                   "--model time_s, the states, sensors and inputs")
+                   help="CSV file (- for stdout): time_s, the eight coordinates with their "
+                   "units (y1_m, y2_m, theta_M_rad, ..., q3_rad) and their velocities "
+                   "(y1_dot_m_s, ..., q3_dot_rad_s); with --controller also the applied "
+                   "moments (M1_n_m, ...); with --model time_s, the states, sensors and "
+                   "inputs")
     p.add_argument("--x0", type=_state_value, action="append", metavar="NAME=VALUE",
                    help="with --model: initial value of a state (a DOF's displacement, or "
                    "NAME_dot its velocity; repeatable; the others start at 0)")

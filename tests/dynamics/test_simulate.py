@@ -226,7 +226,7 @@ def test_bad_arguments(paper, kwargs, words):
         brakectl.simulate(paper, **args)
 
 
-def test_csv_columns_and_values(paper, tmp_path):
+def test_csv_columns_and_values(paper, tmp_path, capsys):
     res = brakectl.simulate(paper, 4.0, 0.002)
     path = tmp_path / "r.csv"
     res.to_csv(path)
@@ -239,6 +239,20 @@ def test_csv_columns_and_values(paper, tmp_path):
     assert rows[0] == ["time_s", *dofs, *rates]
     assert len(rows) == res.time.size + 1
     assert float(rows[-1][6]) == res.states[5, -1] and float(rows[-1][-1]) == res.states[15, -1]
+    # the help and the README name these columns (review of issue 20, #4: they said "t, y1,
+    # ..."): the help text of --out, without argparse's line breaks
+    from pathlib import Path
+
+    from brakectl.cli import main
+
+    with pytest.raises(SystemExit):
+        main(["simulate", "--help"])
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text()
+    for text in (capsys.readouterr().out, readme):
+        flat = " ".join(text.replace("`", "").split())
+        assert "time_s, the eight coordinates with their units" in flat
+        assert "y1_m, y2_m, theta_M_rad" in flat
+        assert "q3_dot_rad_s" in flat and "writes t," not in flat
 
 
 def test_spectrum_of_a_known_sinusoid(paper):
