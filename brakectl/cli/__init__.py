@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import linecache
 import os
+import re
 import sys
 import traceback
 from pathlib import Path
@@ -84,6 +85,28 @@ def _take_debug(argv: list[str]) -> tuple[list[str], bool]:
     return rest, len(rest) < len(argv)
 
 
+_NEGATIVE_VALUE = re.compile(r"-(\d|\.\d|inf|nan)", re.IGNORECASE)
+
+
+def _join_negative_values(argv: list[str]) -> list[str]:
+    """``--option -1:100`` as ``--option=-1:100``: argparse takes a value that starts with
+    ``-`` and is not a plain negative number (``-1:100``, ``-1e3``, ``-inf``) for an option
+    and says only "expected one argument"; joined, the option's own check names what is
+    wrong with the value (before any ``--``)."""
+    end = argv.index("--") if "--" in argv else len(argv)
+    out, i = [], 0
+    while i < end:
+        a = argv[i]
+        if (a.startswith("--") and "=" not in a and i + 1 < end
+                and _NEGATIVE_VALUE.match(argv[i + 1])):
+            out.append(f"{a}={argv[i + 1]}")
+            i += 2
+        else:
+            out.append(a)
+            i += 1
+    return out + argv[end:]
+
+
 def is_bad_input(exc: ValueError) -> bool:
     """A ``ValueError`` that brakectl raised on purpose (a ``raise`` statement of brakectl
     is its innermost frame): bad input. One raised inside numpy, scipy, CasADi, ... (e.g.
@@ -108,6 +131,7 @@ def _error(text: str, status: int, debug: bool) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     argv, debug = _take_debug(list(sys.argv[1:] if argv is None else argv))
+    argv = _join_negative_values(argv)
     parser = build_parser()
     try:
         args = parser.parse_args(argv)

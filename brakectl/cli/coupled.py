@@ -95,7 +95,9 @@ def _model_response(args):
             raise ValueError(f"--input {name} given twice")
         inputs[name] = _signal(name, text)
     if len(x0) < len(args.x0 or ()):
-        raise ValueError("--x0: a state given twice")
+        names = [name for name, _ in args.x0]
+        twice = next(n for i, n in enumerate(names) if n in names[:i])
+        raise ValueError(f"--x0: {twice} given twice")
     if not x0 and not inputs:
         raise ValueError("simulate --model needs --x0 NAME=VALUE (an initial displacement or "
                          "velocity) or --input NAME=SIGNAL (a force on an [io] input)")
@@ -138,6 +140,9 @@ def _signal(name: str, text: str):
             return lambda t: amp * np.sin(2 * np.pi * hz * t)
         if kind == "step":
             value, t0 = (float(x) for x in rest.split(":"))
+            if not t0 >= 0:
+                raise UsageError(f"--input {name}={text}: the step time T0 = {t0:g} s must be "
+                                 ">= 0 (the response starts at t = 0)")
             return lambda t: np.where(t >= t0, value, 0.0)
         value = float(text)
     except ValueError:

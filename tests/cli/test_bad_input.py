@@ -4,9 +4,13 @@ stderr line, and nothing written. (The report-folder checks of the same origin a
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 
 from brakectl import cli
+
+MY_BRAKE = str(Path(__file__).resolve().parents[2] / "examples" / "my_brake.toml")
 
 BAD_FILES = {
     "malformed": ('model = "four_contact"\n[brake\nk = 1\n', "not valid TOML"),
@@ -75,6 +79,15 @@ def test_boundary_empty_csv_path_is_an_error(capsys):
     (["boundary", "--vary", "nosuch=1:2:3"], "unknown parameter 'nosuch'"),
     (["modes", "--speed", "0"], "speed = 0"),
     (["simulate", "--speed", "12", "--duration", "-1", "--out", "x.csv"], "duration"),
+    # review of issue 20, #7: a value starting with "-" that is not a plain negative number
+    # was taken for an option ("argument --range: expected one argument")
+    (["critical-speed", "--range", "-1:100"], "range '-1:100': speed = -1 rad/s is not > 0"),
+    (["critical-speed", "--range", "-1e3:5"], "speed = -1000 rad/s is not > 0"),
+    # the state given twice is named; a step before the response starts is refused
+    (["simulate", "--model", MY_BRAKE, "--speed", "40", "--duration", "0.01",
+      "--out", "x.csv", "--x0", "q1=1", "--x0", "q1=2"], "--x0: q1 given twice"),
+    (["simulate", "--model", MY_BRAKE, "--speed", "40", "--duration", "0.01",
+      "--out", "x.csv", "--input", "M1=step:1:-1"], "the step time T0 = -1 s must be >= 0"),
 ], ids=lambda v: " ".join(v) if isinstance(v, list) else None)
 def test_bad_arguments(capsys, argv, match):
     rc, out, err = _run(capsys, argv)
