@@ -26,6 +26,7 @@ import numpy as np
 
 from brakectl.feedback.state_space import state_space
 from brakectl.models.family import check_speed_limits
+from brakectl.models.params import Params
 from brakectl.results import describe_model, write_csv
 
 MAX_SAMPLES = 2_000_000
@@ -115,10 +116,33 @@ class TimeResponse:
         return plot_response(self, names=names, ax=ax, kinds=self.signal_kinds(names))
 
     def signal_kinds(self, names) -> dict[str, str]:
-        """The axis label of each named signal's kind: ``displacement``, ``velocity``
-        (``<dof>_dot``, or a sensor row on velocities only), ``force or moment`` (an input,
-        or a closed loop's actuator command), else ``other``; in the model's units (SI for
-        the paper's brake, the matrices' units for a model file)."""
+        """The axis label of each named signal: its kind, ``displacement``, ``velocity``
+        (``<dof>_dot``, or a sensor row on velocities only), ``force`` / ``moment`` (an
+        input, or a closed loop's actuator command) or ``other``, with its unit: SI for the
+        paper's brake (tilts rad, the rim ``w_rim`` m, moments N m), ``model units`` for a
+        model file (its matrices' units)."""
+        kinds = self._kinds(names)
+        from brakectl.feedback.closed_loop import ClosedLoop
+
+        base = self.model.model if isinstance(self.model, ClosedLoop) else self.model
+        if not isinstance(base, Params):
+            units = {"displacement": "model units", "velocity": "model units/s",
+                     "force": "model units"}
+            return {n: f"{k} ({units[k]})" if k in units else k for n, k in kinds.items()}
+        out = {}
+        for n, k in kinds.items():
+            length = n.startswith("w_rim")
+            if k == "displacement":
+                out[n] = f"displacement ({'m' if length else 'rad'})"
+            elif k == "velocity":
+                out[n] = f"velocity ({'m/s' if length else 'rad/s'})"
+            elif k == "force":
+                out[n] = "moment (N m)"
+            else:
+                out[n] = k
+        return out
+
+    def _kinds(self, names) -> dict[str, str]:
         states = self.state_labels
         disp = {i for i, n in enumerate(states) if f"{n}_dot" in states}
         vel = {i for i, n in enumerate(states) if n.endswith("_dot") and n[:-4] in states}
@@ -136,7 +160,7 @@ class TimeResponse:
         out = {}
         for n in names:
             if n in forces:
-                out[n] = "force or moment"
+                out[n] = "force"
             elif n in states:
                 i = states.index(n)
                 out[n] = "displacement" if i in disp else "velocity" if i in vel else "other"

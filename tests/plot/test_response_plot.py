@@ -124,7 +124,8 @@ def test_time_response_plot_one_axes_per_kind():
     model = brakectl.load_model(MY_BRAKE)
     res = brakectl.time_response(model, 40.0, 0.02, x0={"q1": 1e-6})
     axes = res.plot()
-    assert _drawn(axes) == [("velocity", ["w_rim_dot"]), ("displacement", ["x_pad1"])]
+    assert _drawn(axes) == [("velocity (model units/s)", ["w_rim_dot"]),
+                            ("displacement (model units)", ["x_pad1"])]
     # the kinds from the [io] rows, read here from the state space (python-control's C):
     # w_rim_dot only on velocity states, x_pad1 the unit row on pad1
     sys = brakectl.state_space(model, 40.0, outputs=["w_rim_dot", "x_pad1"])
@@ -142,12 +143,24 @@ def test_closed_loop_plot_draws_sensors_and_actuator_moments():
                                                 brakectl.load_controller(str(EXAMPLES / "k.toml")))
     res = brakectl.time_response(loop, 40.0, 0.02, x0={"q1": 1e-6})
     axes = res.plot()
-    assert _drawn(axes) == [("velocity", ["w_rim_dot"]), ("displacement", ["x_pad1"]),
-                            ("force or moment", ["M1", "M2"])]
+    assert _drawn(axes) == [("velocity (model units/s)", ["w_rim_dot"]),
+                            ("displacement (model units)", ["x_pad1"]),
+                            ("force (model units)", ["M1", "M2"])]
     # the moments the controller applies: M = -D y with y = (q1_dot, q2_dot), D = 2 I
     # (examples/k.toml), from the states
     m1 = axes[2].get_lines()[0].get_ydata()
     np.testing.assert_allclose(m1, -2.0 * res.signal("q1_dot"), rtol=1e-12, atol=0)
+    plt.close("all")
+
+
+def test_paper_brake_response_plot_splits_by_si_unit(paper):
+    # the paper's brake (docs/model.md): tilts q in rad, the rim deflection w_rim in m, the
+    # actuators' moments M in N m; rad and m never share an axes
+    res = brakectl.time_response(paper, 5.0, 0.01, x0={"q1": 1e-4})
+    axes = res.plot(names=["q1", "w_rim", "q1_dot", "w_rim_dot", "M1"])
+    assert _drawn(axes) == [("displacement (rad)", ["q1"]), ("displacement (m)", ["w_rim"]),
+                            ("velocity (rad/s)", ["q1_dot"]), ("velocity (m/s)", ["w_rim_dot"]),
+                            ("moment (N m)", ["M1"])]
     plt.close("all")
 
 
