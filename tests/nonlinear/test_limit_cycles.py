@@ -585,7 +585,7 @@ def test_amplitude_of_an_asymmetric_cycle_is_half_peak_to_peak(model_file):
             ext = []
             for sign in (1, -1):      # each extremum refined on the dense output
                 j = int(np.argmax(sign * q))
-                r = minimize_scalar(lambda u, k=k, sign=sign: -sign * sol.sol(u)[k],
+                r = minimize_scalar(lambda u, k=k, sign=sign, sol=sol: -sign * sol.sol(u)[k],
                                     bounds=(grid[max(j - 1, 0)], grid[min(j + 1, 4000)]),
                                     method="bounded", options={"xatol": 1e-14})
                 ext.append(float(sol.sol(r.x)[k]))
