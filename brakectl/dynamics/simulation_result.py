@@ -230,8 +230,9 @@ class SimulationResult:
         write_csv(path, self.csv_header, np.column_stack([self.time, self.states.T]))
 
     def plot(self, names=("theta_M_dot", "q3_dot", "q1"), ax=None):
-        """Time signals of the named states/outputs (see
-        :func:`brakectl.plot.responses.plot_response`)."""
+        """Time signals of the named states/outputs, one axes per SI unit
+        (:func:`signal_unit`; see :func:`brakectl.plot.responses.plot_response`)."""
         from brakectl.plot.responses import plot_response
 
-        return plot_response(self, names=names, ax=ax)
+        return plot_response(self, names=names, ax=ax,
+                             kinds={n: f"signal ({signal_unit(n)})" for n in names})

@@ -343,16 +343,14 @@ def plot_response(result, names=("theta_M_dot", "q3_dot", "q1"), ax=None, *, kin
     """Time signals of a response, one line per name and one axes per kind of signal.
 
     ``kinds`` maps each name to the label of its axes (e.g. ``"displacement (rad)"``,
-    ``"velocity (rad/s)"``; default: the coupled model's SI unit of the signal,
-    :func:`~brakectl.dynamics.simulation_result.signal_unit`), so that a velocity does not
-    flatten a displacement on a shared axis. One kind: one axes (``ax`` if given), returned;
-    several: a column of axes sharing the time axis, in the order the kinds first appear
-    (``ax``: as many axes), returned as an array."""
-    from brakectl.dynamics.simulation_result import signal_unit
-
+    ``"velocity (rad/s)"``; each result's ``plot`` passes its own; default: one axes
+    ``"signal"``), so that a velocity does not flatten a displacement on a shared axis. One
+    kind: one axes (``ax`` if given), returned; several: a column of axes sharing the time
+    axis, in the order the kinds first appear (``ax``: as many axes), returned as an
+    array."""
     names = tuple(names)
     if kinds is None:
-        kinds = {n: f"signal ({signal_unit(n)})" for n in names}
+        kinds = dict.fromkeys(names, "signal")
     groups: dict[str, list[str]] = {}
     for name in names:
         groups.setdefault(kinds[name], []).append(name)
