@@ -95,7 +95,9 @@ def _model_response(args):
             raise ValueError(f"--input {name} given twice")
         inputs[name] = _signal(name, text)
     if len(x0) < len(args.x0 or ()):
-        raise ValueError("--x0: a state given twice")
+        names = [name for name, _ in args.x0]
+        twice = next(n for i, n in enumerate(names) if n in names[:i])
+        raise ValueError(f"--x0: {twice} given twice")
     if not x0 and not inputs:
         raise ValueError("simulate --model needs --x0 NAME=VALUE (an initial displacement or "
                          "velocity) or --input NAME=SIGNAL (a force on an [io] input)")
@@ -138,6 +140,9 @@ def _signal(name: str, text: str):
             return lambda t: amp * np.sin(2 * np.pi * hz * t)
         if kind == "step":
             value, t0 = (float(x) for x in rest.split(":"))
+            if not t0 >= 0:
+                raise UsageError(f"--input {name}={text}: the step time T0 = {t0:g} s must be "
+                                 ">= 0 (the response starts at t = 0)")
             return lambda t: np.where(t >= t0, value, 0.0)
         value = float(text)
     except ValueError:
@@ -276,9 +281,11 @@ def register(sub) -> None:
                    "stiffer parameters need a shorter one (the error names the longest "
                    "admissible)")
     p.add_argument("--out", metavar="PATH.csv", required=True,
-                   help="CSV file (- for stdout): t, the eight coordinates and their "
-                   "velocities (_dot); with --controller also the applied moments; with "
-                   "--model time_s, the states, sensors and inputs")
+                   help="CSV file (- for stdout): time_s, the eight coordinates with their "
+                   "units (y1_m, y2_m, theta_M_rad, ..., q3_rad) and their velocities "
+                   "(y1_dot_m_s, ..., q3_dot_rad_s); with --controller also the applied "
+                   "moments (M1_n_m, ...); with --model time_s, the states, sensors and "
+                   "inputs")
     p.add_argument("--x0", type=_state_value, action="append", metavar="NAME=VALUE",
                    help="with --model: initial value of a state (a DOF's displacement, or "
                    "NAME_dot its velocity; repeatable; the others start at 0)")
@@ -290,7 +297,10 @@ def register(sub) -> None:
                    help="with --controller: apply its moments from this time on (default 0)")
     p.add_argument("--saturation", type=positive_arg("saturation", "N m"), metavar="NM",
                    help="with --controller: largest moment each actuator applies (N m)")
-    add_plot_option(p, "the response over time (with --model: the sensors, else the first "
-                    "state; the coupled model: theta_M_dot, q3_dot, q1; with --controller: "
-                    "q1 and the moments)")
+    add_plot_option(p, "the response over time, one axes per kind of signal (with --model: "
+                    "the [io] sensors, split into displacements and velocities, and with "
+                    "--controller the actuator forces on a third; without sensors, and for a "
+                    "[nonlinear] file, the DOFs' displacements; the coupled model: "
+                    "theta_M_dot and q3_dot (rad/s) above q1 (rad); with --controller: q1 and "
+                    "the applied moments on a second scale)")
     p.set_defaults(func=_cmd_simulate)

@@ -108,11 +108,18 @@ class ModelResponse:
                   [[float(v) for v in row] for row in np.column_stack([self.time, self.states.T])])
 
     def plot(self, names=None, ax=None):
-        """Time signals of the named states (default: every DOF)."""
+        """Time signals of the named states (default: every DOF's displacement), one axes
+        for the displacements and one for the velocities (``<dof>_dot``) if both are named;
+        in the DOFs' unit (the model's ``dof_units``, else "model units")."""
         from brakectl.plot.responses import plot_response
 
-        return plot_response(self, names=self.output_labels if names is None else names,
-                             ax=ax)
+        names = self.output_labels if names is None else tuple(names)
+        units = dict(zip(self.model.dofs, getattr(self.model, "dof_units", None)
+                         or ["model units"] * len(self.model.dofs), strict=True))
+        kinds = {n: (f"velocity ({units[n[:-4]]}/s)" if n.endswith("_dot")
+                     and n[:-4] in units else f"displacement ({units.get(n, 'model units')})")
+                 for n in names}
+        return plot_response(self, names=names, ax=ax, kinds=kinds)
 
 
 def _positive(value, name: str, unit: str) -> float:
@@ -144,7 +151,7 @@ def initial_state(model, x0) -> np.ndarray:
 
 
 def simulate_model(model, speed: float, duration: float, *, x0=None,
-                   sample_rate: float = 20000.0, rtol: float = 1e-10) -> ModelResponse:
+                   sample_rate: float = 20000.0, rtol: float = 1e-12) -> ModelResponse:
     """Time response of a model file (see the module documentation).
 
     Parameters
@@ -157,9 +164,11 @@ def simulate_model(model, speed: float, duration: float, *, x0=None,
     sample_rate : float
         Output samples per second (Hz).
     rtol : float
-        Relative tolerance of ``cvodes``; the absolute tolerance is ``rtol`` times
-        ``1e-3`` of the largest initial displacement and velocity (per kind of state; at
-        rest, the displacement times the fastest undamped frequency).
+        Relative tolerance of ``cvodes`` (of each step: the error of the response grows
+        with the periods integrated, measured 1e-10 of the largest displacement after a
+        few periods and 2e-9 after 30, ``docs/nonlinear.md``); the absolute tolerance is
+        ``rtol`` times ``1e-3`` of the largest initial displacement and velocity (per kind
+        of state; at rest, the displacement times the fastest undamped frequency).
 
     Raises
     ------

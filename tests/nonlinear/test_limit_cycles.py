@@ -272,6 +272,37 @@ def test_simulate_model_file_converges_to_stable_cycle(model_file):
         assert (y.max() - y.min()) / 2 == pytest.approx(b.amplitude[i, k], rel=1e-6)
 
 
+@pytest.mark.parametrize("k3, speed, x0", [(1e3, 15.0, [0.05, 0.0]),
+                                          (-1e3, 12.0, [0.02, 0.0, 0.0, 0.1])],
+                         ids=["hard", "soft"])
+def test_simulate_model_file_accuracy_over_thirty_periods(tmp_path, k3, speed, x0):
+    # review of issue 21, #5: with cvodes at rtol 1e-10 the response drifted 1e-9 after 1 s
+    # and 1e-7 after 20 s from a DOP853 reference; rtol is now 1e-12 (1.5-1.7 times the
+    # cost) and docs/nonlinear.md states the accuracy measured here. The model: the 2-DOF
+    # follower-force model (_near_fold_model) with the cubic spring k3 on u, 1.6 Hz, 20 s;
+    # the reference: solve_ivp DOP853 at rtol 1e-13 of a numpy rhs written here
+    path = _near_fold_model(tmp_path)
+    path.write_text(path.read_text().replace("k3 = -1e3", f"k3 = {k3!r}"))
+    model = brakectl.load_model(path)
+    M, C = np.diag([1.0, 1.5]), np.diag([0.5, 0.8])
+    K = np.array([[100.0, 10.0 + speed], [10.0 - speed, 150.0]])
+
+    def rhs(t, x):
+        q, v = x[:2], x[2:]
+        return np.concatenate([v, -np.linalg.solve(M, C @ v + K @ q
+                                                   + np.array([k3 * q[0]**3, 0.0]))])
+
+    res = brakectl.simulate(model, speed, 20.0, x0=x0, sample_rate=200)
+    start = np.concatenate([x0, np.zeros(4 - len(x0))])
+    ref = solve_ivp(rhs, (0, 20.0), start, method="DOP853", rtol=1e-13, atol=1e-16,
+                    t_eval=res.time).y
+    err = np.abs(res.states[:2] - ref[:2]).max(axis=0) / np.abs(ref[:2]).max()
+    # measured: 3.4e-11 (hard) and 1.4e-10 (soft) up to 1 s, 2.2e-9 (both) over 20 s; at
+    # the old rtol 1e-10: 3e-9 and 1e-7
+    assert err[res.time <= 1.0].max() < 2e-10
+    assert err.max() < 4e-9
+
+
 def test_simulate_linear_model_file_against_matrix_exponential(tmp_path):
     # a linear family: x(t) = expm(A t) x0 (scipy), independent of the integrator
     fam = brakectl.SpeedFamily.from_terms({"M": np.eye(2), "C0": cm.C0 * np.eye(2),
@@ -279,10 +310,11 @@ def test_simulate_linear_model_file_against_matrix_exponential(tmp_path):
     x0 = np.array([1e-5, 0.0, 0.0, 0.0])
     res = brakectl.simulate(fam, 12.0, 0.05, x0=x0, sample_rate=1000)
     ref = scipy.linalg.expm(_jacobian(12.0) * 0.05) @ x0
-    # cvodes at rtol 1e-10 over five periods: about 1e-8 of each kind of state
+    # cvodes at rtol 1e-12 over five periods: measured 1.6e-10 of each kind of state (at
+    # rtol 1e-10 it was about 1e-8)
     for part in (slice(0, 2), slice(2, 4)):
         got, want = res.states[part, -1], ref[part]
-        assert np.abs(got - want).max() < 3e-8 * np.abs(want).max()
+        assert np.abs(got - want).max() < 3e-10 * np.abs(want).max()
 
 
 # ---- result, CLI, refusals -------------------------------------------------------------------
@@ -429,7 +461,8 @@ def test_plot_draws_stable_solid_unstable_dashed(model_file):
 
     lc = brakectl.limit_cycles(brakectl.load_model(model_file(SOFTENING)), (1.0, 50.0))
     ax = lc.plot(dof="x1")
-    assert "x1" in ax.get_ylabel()
+    # a model file does not name its DOFs' unit (review of issue 21, #2: the axis had none)
+    assert ax.get_ylabel() == "amplitude of x1 (model units, half peak-to-peak)"
     styles = {ln.get_label(): ln.get_linestyle() for ln in ax.get_lines()}
     assert styles["stable cycles"] == "-" and styles["unstable cycles"] == "--"
     marks = {ln.get_label(): (ln.get_xdata()[0], ln.get_ydata()[0]) for ln in ax.get_lines()}
@@ -479,6 +512,140 @@ def test_branch_stays_inside_the_range(model_file):
     lc = brakectl.limit_cycles(m, (9.9999, 50.0), points=10)
     b = lc.branches[0]
     assert np.all((b.speed >= 9.9999) & (b.speed <= 50.0))
+
+
+@pytest.mark.parametrize("springs, speed_range, end", [
+    (HARDENING, (1.0, 20.0), 20.0),      # supercritical: the branch leaves at the upper end
+    (SOFTENING, (9.7, 50.0), 9.7),       # subcritical, the lower end between the fold (9.34
+], ids=["upper-end", "lower-end"])       # rad/s by harmonic balance) and the Hopf point
+def test_branch_reaches_the_end_of_the_range(model_file, springs, speed_range, end):
+    # review of issue 21, #1: the step that overshot the end was thrown away, so a branch
+    # stopped up to 8 % of the range short of it while saying "speed range"
+    b = brakectl.limit_cycles(brakectl.load_model(model_file(springs)), speed_range
+                              ).branches[0]
+    assert b.end == "speed range"
+    assert b.speed[-1] == end
+    assert np.all((b.speed >= speed_range[0]) & (b.speed <= speed_range[1]))
+    # the last cycle is a cycle of the model at exactly that speed: one period of an
+    # independent integration (the numpy rhs of tests/cubic_model.py) returns to its start
+    t, x = b.orbit(len(b) - 1)
+    assert np.abs(x[0]).max() > 1e-6                      # a cycle, not the equilibrium
+    sol = solve_ivp(cm.rhs(end, springs), (0, b.period[-1]), x[:, 0], method="DOP853",
+                    rtol=1e-12, atol=1e-18)
+    for part in (slice(0, 2), slice(2, 4)):
+        scale = np.abs(x[part]).max()
+        assert np.abs(sol.y[part, -1] - x[part, 0]).max() < 2e-12 * scale  # measured 7e-13
+
+
+QUADRATIC = 3e8
+"""``k2`` (N/m^2) of a quadratic spring ``k2 q1^2`` on ``x1``, added to the hardening model."""
+
+
+def test_amplitude_of_an_asymmetric_cycle_is_half_peak_to_peak(model_file):
+    # review of issue 21, planted bug P3: amplitude = max|x| instead of half the peak-to-peak
+    # passed, as every cycle of the other tests is symmetric (x -> -x: odd forces). The brake
+    # with pad lift-off does not help: its contact law is odd as well (pad B mirrors pad A),
+    # so its cycles are symmetric too (max + min of q1 is 1e-16 of the range). A quadratic
+    # spring, through the nonlinear model contract (the [nonlinear] table has none), shifts
+    # the cycle's mean: max|x1| is 2.6 % above the half peak-to-peak at 20 rad/s.
+    from dataclasses import dataclass
+
+    import casadi as ca
+
+    from brakectl.models.cubic import NonlinearFamily
+
+    @dataclass(frozen=True, eq=False)
+    class WithQuadratic(NonlinearFamily):
+        def force(self, q, v, speed):
+            return super().force(q, v, speed) + ca.vertcat(QUADRATIC * q[0]**2, 0 * q[0])
+
+    m = brakectl.load_model(model_file(HARDENING))
+    b = brakectl.limit_cycles(WithQuadratic(m.family, m.springs), (1.0, 20.0)).branches[0]
+
+    def rhs(s):
+        # the numpy rhs of tests/cubic_model.py plus the quadratic spring (nothing of brakectl)
+        F = cm.rhs(s, HARDENING)
+
+        def G(t, x):
+            r = F(t, x)
+            r[2] -= QUADRATIC * x[0]**2
+            return r
+
+        return G
+
+    checked = 0
+    for i in (len(b) // 2, len(b) - 1):
+        t, x = b.orbit(i)
+        T = b.period[i]
+        sol = solve_ivp(rhs(b.speed[i]), (0, T), x[:, 0], method="DOP853", rtol=1e-12,
+                        atol=1e-18, dense_output=True)
+        grid = np.linspace(0, T, 4001)
+        for k in range(2):
+            q = sol.sol(grid)[k]
+            ext = []
+            for sign in (1, -1):      # each extremum refined on the dense output
+                j = int(np.argmax(sign * q))
+                r = minimize_scalar(lambda u, k=k, sign=sign, sol=sol: -sign * sol.sol(u)[k],
+                                    bounds=(grid[max(j - 1, 0)], grid[min(j + 1, 4000)]),
+                                    method="bounded", options={"xatol": 1e-14})
+                ext.append(float(sol.sol(r.x)[k]))
+            half = (ext[0] - ext[1]) / 2
+            # measured 1.3e-10 (the collocation's error; sampled peaks would add 1e-7)
+            assert b.amplitude[i, k] == pytest.approx(half, rel=5e-10)
+            if k == 0:
+                # the definitions differ here by far more than the tolerance (measured 1.3 %
+                # and 2.7 %; with max|x| as the amplitude this test fails)
+                assert max(abs(ext[0]), abs(ext[1])) > 1.01 * half
+            checked += 1
+    assert checked == 4
+
+
+def _near_fold_model(folder):
+    """A 2-DOF follower-force model (the review of issue 21's): ``M = diag(1, 1.5)``, ``C0 =
+    diag(0.5, 0.8)``, ``K(s) = [[k1, kc + s], [kc - s, k2]]`` with ``k1, k2, kc = 100, 150,
+    10``, a softening cubic spring ``k3 = -1e3`` on ``u``: its fold lies 0.01 % below the
+    Hopf point."""
+    np.save(folder / "M.npy", np.diag([1.0, 1.5]))
+    np.save(folder / "C0.npy", np.diag([0.5, 0.8]))
+    np.save(folder / "K0.npy", np.array([[100.0, 10.0], [10.0, 150.0]]))
+    np.save(folder / "K1.npy", np.array([[0.0, 1.0], [-1.0, 0.0]]))
+    path = folder / "near_fold.toml"
+    path.write_text('dofs = ["u", "w"]\n[matrices]\nM = "M.npy"\nC0 = "C0.npy"\n'
+                    'K0 = "K0.npy"\nK1 = "K1.npy"\n[nonlinear]\n'
+                    'cubic = [{ between = ["u"], k3 = -1e3 }]\n')
+    return path
+
+
+def _hurwitz_speed(k1, m=(1.0, 1.5), c=(0.5, 0.8), k2=150.0, kc=10.0):
+    """Critical speed of ``det(l^2 M + l C + K(s))`` with the stiffness ``k1`` on ``u``:
+    ``a0 = k1 k2 - kc^2 + s^2`` is the only speed-dependent coefficient, and the Hurwitz
+    boundary ``a1 a2 a3 - a0 a3^2 - a1^2 a4 = 0`` gives ``s^2`` in closed form."""
+    a4, a3 = m[0] * m[1], m[0] * c[1] + m[1] * c[0]
+    a2 = m[0] * k2 + m[1] * k1 + c[0] * c[1]
+    a1 = c[0] * k2 + c[1] * k1
+    return math.sqrt((a1 * a2 * a3 - a1**2 * a4) / a3**2 - (k1 * k2 - kc**2))
+
+
+def test_summary_separates_a_fold_close_to_the_critical_speed(tmp_path):
+    # review of issue 21, #3: "persists down to 11.83 rad/s, 0.0102 % below the certified
+    # critical speed 11.83 rad/s" -- both speeds printed alike
+    import re
+
+    lc = brakectl.limit_cycles(brakectl.load_model(_near_fold_model(tmp_path)), (5.0, 20.0))
+    low, crit = re.search(r"persists down to ([\d.]+) rad/s, .* critical speed ([\d.]+) "
+                          r"rad/s", lc.summary).groups()
+    assert low != crit
+    assert len(low.replace(".", "").lstrip("0")) >= 4
+    # references: the Hurwitz critical speed sqrt(140) (closed form), and the fold by
+    # one-harmonic balance in closed form (u = A cos wt: the spring adds (3/4) k3 A^2 to k1,
+    # the fold is the least critical speed over A; 11.8309575 rad/s); the printed digits
+    # are the references rounded to them
+    decimals = len(low.split(".")[1])
+    assert _hurwitz_speed(100.0) == pytest.approx(math.sqrt(140.0), rel=1e-14)
+    fold = minimize_scalar(lambda k1: _hurwitz_speed(k1), bounds=(50.0, 100.0),
+                           method="bounded", options={"xatol": 1e-12}).fun
+    assert float(crit) == round(math.sqrt(140.0), decimals)
+    assert float(low) == round(fold, decimals)
 
 
 def _monodromy(s, springs, x0, T):
