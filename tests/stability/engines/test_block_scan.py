@@ -204,3 +204,78 @@ def test_a_friction_sweep_by_the_block_scan():
     # achieved: 2.4e-9 relative, as the dense scan (the sweep's Laurent fit in the factor,
     # tests/test_inband_families.py)
     assert [c.value for c in run.crossings] == pytest.approx(ref, rel=5 * RTOL)
+
+
+# -- what the proof needs, checked where the engine uses it (review of issue 19, sections 1
+# and 5: five planted bugs left every answer unchanged and passed the tests above) ----------
+
+SPY_RANGE = (3.0, 20.0)  # rad/s: the four crossings of f68
+
+
+@pytest.fixture(scope="module")
+def spied(f68):
+    """``block_scan`` of f68 on ``SPY_RANGE`` with every block it formed, every near sample
+    (the ``parts`` and ``extra`` passed to ``sample``) and every ``crossing_radius`` call
+    (its sample's speed and the radius) recorded; the engine itself is unchanged."""
+    fam, brakes = f68
+    blocks, samples, radii = [], [], []
+    real_block, real_sample, real_radius = bs.block, bs.sample, bs.crossing_radius
+
+    def block(an, lo, hi, kmax):
+        blk = real_block(an, lo, hi, kmax)
+        if blk is not None:
+            blocks.append(blk)
+        return blk
+
+    def sample(parts, s, origin=0, extra=None):
+        samples.append((parts, s, extra))
+        return real_sample(parts, s, origin, extra)
+
+    def crossing_radius(S, i):
+        rho, g = real_radius(S, i)
+        radii.append((S.s, rho))
+        return rho, g
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(bs, "block", block)
+        mp.setattr(bs, "sample", sample)
+        mp.setattr(bs, "crossing_radius", crossing_radius)
+        scan = bs.block_scan(fam.dense(), *SPY_RANGE)
+    return fam, brakes, scan, blocks, samples, radii
+
+
+def schur_term(T, near, far, z):
+    """``|T_NF (z - T_FF)^-1 T_FN|`` of the full matrix ``T`` in the anchor's basis (numpy)."""
+    TFF = T[np.ix_(far, far)]
+    return np.abs(T[np.ix_(near, far)] @ np.linalg.solve(z * np.eye(len(far)) - TFF,
+                                                         T[np.ix_(far, near)]))
+
+
+def test_near_samples_carry_the_far_bound(spied):
+    """Catches the planted bug B1 of the review (near samples taken with ``extra=None``,
+    the far modes' Schur term dropped): every near sample is taken on a block's own family
+    with that block's bound ``extra``; and that bound dominates the true Schur complement
+    ``|T_NF (z - T_FF)^-1 T_FN|``, ``T = X^-1 A(s) X`` computed densely by numpy, at speeds
+    of each block's interval and axis points at its near eigenvalues' frequencies (where the
+    near discs are tested)."""
+    fam, _, scan, blocks, samples, _ = spied
+    by_parts = {id(b.parts): b for b in blocks if b.parts is not None}
+    assert samples and len(scan.crossings) == 4
+    for parts, _, extra in samples:
+        blk = by_parts[id(parts)]  # a near sample is always of a block's family
+        assert extra is blk.extra
+    parts = Parts.of(fam.dense())
+    used = {id(p) for p, _, _ in samples}
+    worst = 0.0
+    for blk in (b for b in blocks if id(b.parts) in used):
+        far = np.setdiff1d(np.arange(parts.size), blk.near)
+        an = blk.anchor
+        Y = np.linalg.inv(an.X)
+        for s in (blk.lo, 0.5 * (blk.lo + blk.hi), blk.hi):
+            T = Y @ parts.state_matrix(s) @ an.X
+            for w in np.abs(an.w[blk.near].imag)[:3]:
+                phi = schur_term(T, blk.near, far, 1j * w)
+                # rounding of T itself (cond(X) about 1e4..1e5): 1e-9 of the bound's size
+                assert np.all(phi <= blk.extra + 1e-9 * blk.extra.max())
+                worst = max(worst, float((phi / blk.extra).max()))
+    assert worst > 1e-3, worst  # the bound is exercised, not vacuous
