@@ -279,3 +279,25 @@ def test_near_samples_carry_the_far_bound(spied):
                 assert np.all(phi <= blk.extra + 1e-9 * blk.extra.max())
                 worst = max(worst, float((phi / blk.extra).max()))
     assert worst > 1e-3, worst  # the bound is exercised, not vacuous
+
+
+def test_a_lost_crossing_is_refused_by_the_count_check(f68, monkeypatch):
+    """Catches the planted bug B3 of the review (``_check_counts`` skipped): a certified
+    crossing dropped from the record after its interval was covered (the engine losing it
+    silently, as a bookkeeping bug would) must make ``block_scan`` itself refuse: the exact
+    counts of its anchors (numpy eigenvalues of the full matrix) and the brakes' count at
+    the range's end (reference) no longer follow from the crossings found. Only the count
+    check guards this; ``critical_speeds``' check of the ends is not on this path."""
+    fam, brakes = f68
+    ref, ends = brakes_reference(brakes, *SPY_RANGE)
+    lost = ref[1].speed  # the second of the four (7.82 rad/s)
+    real_use = bs._BlockCover.use
+
+    def use(self, blk, a, b, left, right, depth, c, half, an):
+        real_use(self, blk, a, b, left, right, depth, c, half, an)
+        self.found = [x for x in self.found if abs(x.value - lost) > 1e-6 * lost]
+
+    monkeypatch.setattr(bs._BlockCover, "use", use)
+    with pytest.raises(CertificationError, match="not resolved"):
+        bs.block_scan(fam.dense(), *SPY_RANGE)
+    assert len(ref) == 4 and ends == (0, 8)
