@@ -301,3 +301,26 @@ def test_a_lost_crossing_is_refused_by_the_count_check(f68, monkeypatch):
     with pytest.raises(CertificationError, match="not resolved"):
         bs.block_scan(fam.dense(), *SPY_RANGE)
     assert len(ref) == 4 and ends == (0, 8)
+
+
+def test_every_crossing_has_a_certified_bracket(spied):
+    """Catches the planted bug B4 of the review (a Newton crossing accepted without
+    ``crossing_radius``): every returned crossing's bracket is the one ``crossing_radius``
+    proved (``rho > 0``) on a sample at the crossing; independently, the bracket has positive
+    width, holds exactly one of the hidden brakes' Hurwitz crossings (50 digits, the
+    reference), and the unstable count at its ends (numpy eigenvalues of the full matrix)
+    changes by the crossing's signed poles."""
+    fam, brakes, scan, _, _, radii = spied
+    ref, ends = brakes_reference(brakes, *SPY_RANGE)
+    assert len(scan.crossings) == len(ref) == 4 and scan.ends == ends
+    proved = {s: rho for s, rho in radii if rho > 0}
+    A = fam.dense().state_matrix
+    for c, r in zip(scan.crossings, ref, strict=True):
+        a, b = c.bracket
+        assert c.value in proved, c.value
+        assert (a, b) == pytest.approx((c.value - proved[c.value] / 2,
+                                        c.value + proved[c.value] / 2), rel=1e-15)
+        assert a < r.speed < b and b > a
+        assert sum(a < q.speed < b for q in ref) == 1
+        na, nb = (int(np.sum(np.linalg.eigvals(A(x)).real > 0)) for x in (a, b))
+        assert nb - na == c.signed_poles == (2 if r.direction == "destabilising" else -2)
