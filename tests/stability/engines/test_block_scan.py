@@ -324,3 +324,41 @@ def test_every_crossing_has_a_certified_bracket(spied):
         assert sum(a < q.speed < b for q in ref) == 1
         na, nb = (int(np.sum(np.linalg.eigvals(A(x)).real > 0)) for x in (a, b))
         assert nb - na == c.signed_poles == (2 if r.direction == "destabilising" else -2)
+
+
+def test_far_rows_are_dominated_on_the_true_matrix(monkeypatch):
+    """Catches the planted bug B2 of the review (``_FAR_SHARE = 2.0``). The far exclusion's
+    proof takes ``t = 1`` as a Collatz-Wielandt vector: every far row's coupling to the other
+    far rows is below its centre's distance to the half-axis ``{i omega, omega >= 0}``, so
+    ``(M - B_FF) 1 > 0`` and the Neumann series of ``(z - T_FF)^-1`` converges with the
+    rounding bound it uses. Checked here on the true matrix: for every block the scan formed
+    (fast extras, ``gyroscopic=0.2``, where far rows are strongly coupled), at nine speeds of
+    its interval, from ``T = X^-1 A(s) X`` by numpy, ``sum_{l in F, l != j} |T_jl| <
+    dist(T_jj, half-axis)`` for every far row ``j``. Achieved: at most 0.5 of the distance
+    (the engine's share); with the planted share 2.0, rows at 1.85 of it are kept far."""
+    fam, _ = brakectl.hidden_brakes(3, 50, gyroscopic=0.2, **INBAND)
+    blocks = []
+    real_block = bs.block
+
+    def block(an, lo, hi, kmax):
+        blk = real_block(an, lo, hi, kmax)
+        if blk is not None:
+            blocks.append(blk)
+        return blk
+
+    monkeypatch.setattr(bs, "block", block)
+    bs.block_scan(fam.dense(), 50.0, 400.0)
+    parts = Parts.of(fam.dense())
+    worst, tested = 0.0, 0
+    for blk in blocks:
+        far = np.setdiff1d(np.arange(parts.size), blk.near)
+        Y = np.linalg.inv(blk.anchor.X)
+        for s in np.linspace(blk.lo, blk.hi, 9):
+            T = Y @ parts.state_matrix(s) @ blk.anchor.X
+            d = np.diagonal(T)[far]
+            dist = np.where(d.imag >= 0, np.abs(d.real), np.abs(d))
+            off = np.abs(T[np.ix_(far, far)])
+            np.fill_diagonal(off, 0.0)
+            worst = max(worst, float((off.sum(axis=1) / dist).max()))
+            tested += 1
+    assert tested > 20 and worst < 1.0, worst
