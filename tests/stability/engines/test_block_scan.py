@@ -362,3 +362,18 @@ def test_far_rows_are_dominated_on_the_true_matrix(monkeypatch):
             worst = max(worst, float((off.sum(axis=1) / dist).max()))
             tested += 1
     assert tested > 20 and worst < 1.0, worst
+
+
+def test_auto_takes_the_block_scan_above_its_threshold():
+    """Review of issue 19, section 5: every family above was below ``BLOCK_ABOVE_STATES``, so
+    ``method="auto"`` never reached the block engine. 2 brakes + 200 in-band extra modes (408
+    states), on a sub-range with one crossing (kept quick): ``auto`` runs ``block`` and gives
+    the hidden brakes' Hurwitz crossing (50 digits) and their unstable counts at the ends."""
+    fam, brakes = brakectl.hidden_brakes(2, 200, gyroscopic=0.05, **INBAND)
+    lo, hi = 3.0, 10.0
+    assert fam.dense().state_matrix(lo).shape[0] > bs.BLOCK_ABOVE_STATES
+    ref, ends = brakes_reference(brakes, lo, hi)
+    res = brakectl.critical_speeds(fam, (lo, hi), method="auto")
+    assert res.method == "block"
+    assert_crossings(res.crossings, ref)
+    assert tuple(res.unstable_poles) == ends and len(ref) == 1
