@@ -377,3 +377,40 @@ def test_auto_takes_the_block_scan_above_its_threshold():
     assert res.method == "block"
     assert_crossings(res.crossings, ref)
     assert tuple(res.unstable_poles) == ends and len(ref) == 1
+
+
+def test_far_margins_are_lower_bounds_in_exact_arithmetic(f68):
+    """The far margins ``m_j`` are lower bounds of the distance of the centre boxes to the
+    half-axis with their rounding included: the boxes recomputed in exact rational
+    arithmetic (``fractions``, from the anchor's float ``w``, ``R0``, ``P`` and the
+    interval's ends; the coefficient ranges exact) give ``m_j <= exact distance`` for every
+    far row. Achieved: the float boxes err by at most about 1.3 eps |c_j| (the engine's slack
+    is 8 eps |c_j|; a slack of 0 fails here). The review's planted bug B5 (slack halved to
+    4 eps |c_j|) is NOT caught, and cannot be by any exact check: the first-order rounding of
+    these sums is at most about 2.5 eps |c_j| (five roundings of unit roundoff eps/2 on
+    terms of size at most |c_j|), so the halved slack is still a valid bound; it lowers a
+    safety factor, it does not break the proof."""
+    from fractions import Fraction as Fr
+
+    fam, _ = f68
+    parts = Parts.of(fam.dense())
+    for s0, lo, hi in ((1800.0, 1650.0, 1950.0), (10.0, 7.0, 14.0)):
+        an = bs.anchor(parts, s0)
+        m, _ = bs.far_margins(an, lo, hi)
+        S0, L, H = Fr(s0), Fr(lo), Fr(hi)
+        ranges = ((1 / H - 1 / S0, 1 / L - 1 / S0), (L - S0, H - S0),
+                  (L * L - S0 * S0, H * H - S0 * S0))
+        assert np.count_nonzero(m) > parts.size / 2
+        for j in np.flatnonzero(m):
+            c = an.w[j] + an.R0[j, j]  # the centre at s0 (its float sum is part of the box)
+            re = [Fr(an.w[j].real) + Fr(an.R0[j, j].real)] * 2
+            im = [Fr(an.w[j].imag) + Fr(an.R0[j, j].imag)] * 2
+            for (a, b), P in zip(ranges, an.P, strict=True):
+                if P is None:
+                    continue
+                for box, x in ((re, Fr(P[j, j].real)), (im, Fr(P[j, j].imag))):
+                    box[0] += min(a * x, b * x)
+                    box[1] += max(a * x, b * x)
+            low = re[0] if re[0] > 0 else (-re[1] if re[1] < 0 else Fr(0))
+            dist2 = low * low + (im[1] * im[1] if an.mirror and im[1] < 0 else 0)
+            assert Fr(m[j]) ** 2 <= dist2, (j, c)
