@@ -204,3 +204,213 @@ def test_a_friction_sweep_by_the_block_scan():
     # achieved: 2.4e-9 relative, as the dense scan (the sweep's Laurent fit in the factor,
     # tests/test_inband_families.py)
     assert [c.value for c in run.crossings] == pytest.approx(ref, rel=5 * RTOL)
+
+
+# -- what the proof needs, checked where the engine uses it (review of issue 19, sections 1
+# and 5: five planted bugs left every answer unchanged and passed the tests above) ----------
+
+SPY_RANGE = (3.0, 20.0)  # rad/s: the four crossings of f68
+
+
+@pytest.fixture(scope="module")
+def spied(f68):
+    """``block_scan`` of f68 on ``SPY_RANGE`` with every block it formed, every near sample
+    (the ``parts`` and ``extra`` passed to ``sample``) and every ``crossing_radius`` call
+    (its sample's speed and the radius) recorded; the engine itself is unchanged."""
+    fam, brakes = f68
+    blocks, samples, radii = [], [], []
+    real_block, real_sample, real_radius = bs.block, bs.sample, bs.crossing_radius
+
+    def block(an, lo, hi, kmax):
+        blk = real_block(an, lo, hi, kmax)
+        if blk is not None:
+            blocks.append(blk)
+        return blk
+
+    def sample(parts, s, origin=0, extra=None):
+        samples.append((parts, s, extra))
+        return real_sample(parts, s, origin, extra)
+
+    def crossing_radius(S, i):
+        rho, g = real_radius(S, i)
+        radii.append((S.s, rho))
+        return rho, g
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(bs, "block", block)
+        mp.setattr(bs, "sample", sample)
+        mp.setattr(bs, "crossing_radius", crossing_radius)
+        scan = bs.block_scan(fam.dense(), *SPY_RANGE)
+    return fam, brakes, scan, blocks, samples, radii
+
+
+def schur_term(T, near, far, z):
+    """``|T_NF (z - T_FF)^-1 T_FN|`` of the full matrix ``T`` in the anchor's basis (numpy)."""
+    TFF = T[np.ix_(far, far)]
+    return np.abs(T[np.ix_(near, far)] @ np.linalg.solve(z * np.eye(len(far)) - TFF,
+                                                         T[np.ix_(far, near)]))
+
+
+def test_near_samples_carry_the_far_bound(spied):
+    """Catches the planted bug B1 of the review (near samples taken with ``extra=None``,
+    the far modes' Schur term dropped): every near sample is taken on a block's own family
+    with that block's bound ``extra``; and that bound dominates the true Schur complement
+    ``|T_NF (z - T_FF)^-1 T_FN|``, ``T = X^-1 A(s) X`` computed densely by numpy, at speeds
+    of each block's interval and axis points at its near eigenvalues' frequencies (where the
+    near discs are tested)."""
+    fam, _, scan, blocks, samples, _ = spied
+    by_parts = {id(b.parts): b for b in blocks if b.parts is not None}
+    assert samples and len(scan.crossings) == 4
+    for parts, _, extra in samples:
+        blk = by_parts[id(parts)]  # a near sample is always of a block's family
+        assert extra is blk.extra
+    parts = Parts.of(fam.dense())
+    used = {id(p) for p, _, _ in samples}
+    worst = 0.0
+    for blk in (b for b in blocks if id(b.parts) in used):
+        far = np.setdiff1d(np.arange(parts.size), blk.near)
+        an = blk.anchor
+        Y = np.linalg.inv(an.X)
+        for s in (blk.lo, 0.5 * (blk.lo + blk.hi), blk.hi):
+            T = Y @ parts.state_matrix(s) @ an.X
+            for w in np.abs(an.w[blk.near].imag)[:3]:
+                phi = schur_term(T, blk.near, far, 1j * w)
+                # rounding of T itself (cond(X) about 1e4..1e5): 1e-9 of the bound's size
+                assert np.all(phi <= blk.extra + 1e-9 * blk.extra.max())
+                worst = max(worst, float((phi / blk.extra).max()))
+    assert worst > 1e-3, worst  # the bound is exercised, not vacuous
+
+
+def test_a_lost_crossing_is_refused_by_the_count_check(f68, monkeypatch):
+    """Catches the planted bug B3 of the review (``_check_counts`` skipped): a certified
+    crossing dropped from the record after its interval was covered (the engine losing it
+    silently, as a bookkeeping bug would) must make ``block_scan`` itself refuse: the exact
+    counts of its anchors (numpy eigenvalues of the full matrix) and the brakes' count at
+    the range's end (reference) no longer follow from the crossings found. Only the count
+    check guards this; ``critical_speeds``' check of the ends is not on this path."""
+    fam, brakes = f68
+    ref, ends = brakes_reference(brakes, *SPY_RANGE)
+    lost = ref[1].speed  # the second of the four (7.82 rad/s)
+    real_use = bs._BlockCover.use
+
+    def use(self, blk, a, b, left, right, depth, c, half, an):
+        real_use(self, blk, a, b, left, right, depth, c, half, an)
+        self.found = [x for x in self.found if abs(x.value - lost) > 1e-6 * lost]
+
+    monkeypatch.setattr(bs._BlockCover, "use", use)
+    with pytest.raises(CertificationError, match="not resolved"):
+        bs.block_scan(fam.dense(), *SPY_RANGE)
+    assert len(ref) == 4 and ends == (0, 8)
+
+
+def test_every_crossing_has_a_certified_bracket(spied):
+    """Catches the planted bug B4 of the review (a Newton crossing accepted without
+    ``crossing_radius``): every returned crossing's bracket is the one ``crossing_radius``
+    proved (``rho > 0``) on a sample at the crossing; independently, the bracket has positive
+    width, holds exactly one of the hidden brakes' Hurwitz crossings (50 digits, the
+    reference), and the unstable count at its ends (numpy eigenvalues of the full matrix)
+    changes by the crossing's signed poles."""
+    fam, brakes, scan, _, _, radii = spied
+    ref, ends = brakes_reference(brakes, *SPY_RANGE)
+    assert len(scan.crossings) == len(ref) == 4 and scan.ends == ends
+    proved = {s: rho for s, rho in radii if rho > 0}
+    A = fam.dense().state_matrix
+    for c, r in zip(scan.crossings, ref, strict=True):
+        a, b = c.bracket
+        assert c.value in proved, c.value
+        assert (a, b) == pytest.approx((c.value - proved[c.value] / 2,
+                                        c.value + proved[c.value] / 2), rel=1e-15)
+        assert a < r.speed < b and b > a
+        assert sum(a < q.speed < b for q in ref) == 1
+        na, nb = (int(np.sum(np.linalg.eigvals(A(x)).real > 0)) for x in (a, b))
+        assert nb - na == c.signed_poles == (2 if r.direction == "destabilising" else -2)
+
+
+def test_far_rows_are_dominated_on_the_true_matrix(monkeypatch):
+    """Catches the planted bug B2 of the review (``_FAR_SHARE = 2.0``). The far exclusion's
+    proof takes ``t = 1`` as a Collatz-Wielandt vector: every far row's coupling to the other
+    far rows is below its centre's distance to the half-axis ``{i omega, omega >= 0}``, so
+    ``(M - B_FF) 1 > 0`` and the Neumann series of ``(z - T_FF)^-1`` converges with the
+    rounding bound it uses. Checked here on the true matrix: for every block the scan formed
+    (fast extras, ``gyroscopic=0.2``, where far rows are strongly coupled), at nine speeds of
+    its interval, from ``T = X^-1 A(s) X`` by numpy, ``sum_{l in F, l != j} |T_jl| <
+    dist(T_jj, half-axis)`` for every far row ``j``. Achieved: at most 0.5 of the distance
+    (the engine's share); with the planted share 2.0, rows at 1.85 of it are kept far."""
+    fam, _ = brakectl.hidden_brakes(3, 50, gyroscopic=0.2, **INBAND)
+    blocks = []
+    real_block = bs.block
+
+    def block(an, lo, hi, kmax):
+        blk = real_block(an, lo, hi, kmax)
+        if blk is not None:
+            blocks.append(blk)
+        return blk
+
+    monkeypatch.setattr(bs, "block", block)
+    bs.block_scan(fam.dense(), 50.0, 400.0)
+    parts = Parts.of(fam.dense())
+    worst, tested = 0.0, 0
+    for blk in blocks:
+        far = np.setdiff1d(np.arange(parts.size), blk.near)
+        Y = np.linalg.inv(blk.anchor.X)
+        for s in np.linspace(blk.lo, blk.hi, 9):
+            T = Y @ parts.state_matrix(s) @ blk.anchor.X
+            d = np.diagonal(T)[far]
+            dist = np.where(d.imag >= 0, np.abs(d.real), np.abs(d))
+            off = np.abs(T[np.ix_(far, far)])
+            np.fill_diagonal(off, 0.0)
+            worst = max(worst, float((off.sum(axis=1) / dist).max()))
+            tested += 1
+    assert tested > 20 and worst < 1.0, worst
+
+
+def test_auto_takes_the_block_scan_above_its_threshold():
+    """Review of issue 19, section 5: every family above was below ``BLOCK_ABOVE_STATES``, so
+    ``method="auto"`` never reached the block engine. 2 brakes + 200 in-band extra modes (408
+    states), on a sub-range with one crossing (kept quick): ``auto`` runs ``block`` and gives
+    the hidden brakes' Hurwitz crossing (50 digits) and their unstable counts at the ends."""
+    fam, brakes = brakectl.hidden_brakes(2, 200, gyroscopic=0.05, **INBAND)
+    lo, hi = 3.0, 10.0
+    assert fam.dense().state_matrix(lo).shape[0] > bs.BLOCK_ABOVE_STATES
+    ref, ends = brakes_reference(brakes, lo, hi)
+    res = brakectl.critical_speeds(fam, (lo, hi), method="auto")
+    assert res.method == "block"
+    assert_crossings(res.crossings, ref)
+    assert tuple(res.unstable_poles) == ends and len(ref) == 1
+
+
+def test_far_margins_are_lower_bounds_in_exact_arithmetic(f68):
+    """The far margins ``m_j`` are lower bounds of the distance of the centre boxes to the
+    half-axis with their rounding included: the boxes recomputed in exact rational
+    arithmetic (``fractions``, from the anchor's float ``w``, ``R0``, ``P`` and the
+    interval's ends; the coefficient ranges exact) give ``m_j <= exact distance`` for every
+    far row. Achieved: the float boxes err by at most about 1.3 eps |c_j| (the engine's slack
+    is 8 eps |c_j|; a slack of 0 fails here). The review's planted bug B5 (slack halved to
+    4 eps |c_j|) is NOT caught, and cannot be by any exact check: the first-order rounding of
+    these sums is at most about 2.5 eps |c_j| (five roundings of unit roundoff eps/2 on
+    terms of size at most |c_j|), so the halved slack is still a valid bound; it lowers a
+    safety factor, it does not break the proof."""
+    from fractions import Fraction as Fr
+
+    fam, _ = f68
+    parts = Parts.of(fam.dense())
+    for s0, lo, hi in ((1800.0, 1650.0, 1950.0), (10.0, 7.0, 14.0)):
+        an = bs.anchor(parts, s0)
+        m, _ = bs.far_margins(an, lo, hi)
+        S0, L, H = Fr(s0), Fr(lo), Fr(hi)
+        ranges = ((1 / H - 1 / S0, 1 / L - 1 / S0), (L - S0, H - S0),
+                  (L * L - S0 * S0, H * H - S0 * S0))
+        assert np.count_nonzero(m) > parts.size / 2
+        for j in np.flatnonzero(m):
+            c = an.w[j] + an.R0[j, j]  # the centre at s0 (its float sum is part of the box)
+            re = [Fr(an.w[j].real) + Fr(an.R0[j, j].real)] * 2
+            im = [Fr(an.w[j].imag) + Fr(an.R0[j, j].imag)] * 2
+            for (a, b), P in zip(ranges, an.P, strict=True):
+                if P is None:
+                    continue
+                for box, x in ((re, Fr(P[j, j].real)), (im, Fr(P[j, j].imag))):
+                    box[0] += min(a * x, b * x)
+                    box[1] += max(a * x, b * x)
+            low = re[0] if re[0] > 0 else (-re[1] if re[1] < 0 else Fr(0))
+            dist2 = low * low + (im[1] * im[1] if an.mirror and im[1] < 0 else 0)
+            assert Fr(m[j]) ** 2 <= dist2, (j, c)
