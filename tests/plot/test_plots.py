@@ -111,9 +111,10 @@ def test_spectrum_plot_draws_the_sinusoid_peak(paper):
 
 def test_simulation_plot_draws_the_named_signals(paper):
     res = brakectl.simulate(paper, 12.0, 0.002)
-    ax = res.plot(names=("q1", "disc_speed"))
-    lines = ax.get_lines()
-    assert [ln.get_label() for ln in lines] == ["q1", "disc_speed"]
+    axes = res.plot(names=("q1", "disc_speed"))  # rad and rad/s: one axes per unit
+    lines = [ln for ax in np.ravel(axes) for ln in ax.get_lines()]
+    assert sorted(ln.get_label() for ln in lines) == ["disc_speed", "q1"]
+    lines = sorted(lines, key=lambda ln: ln.get_label() != "q1")
     np.testing.assert_array_equal(lines[0].get_xdata(), res.time)
     np.testing.assert_array_equal(lines[0].get_ydata(), res.states[5])
     np.testing.assert_array_equal(lines[1].get_ydata(), 12.0 + res.states[15])
