@@ -77,11 +77,11 @@ from brakectl.models.state_family import StateFamily
 from brakectl.stability.certification import CertificationError
 from brakectl.stability.crossing_record import Crossing
 from brakectl.stability.engines.interval_certificate import (
+    Parts,
     Sample,
     _clear,
     _Cover,
     _largest,
-    Parts,
     crossing_radius,
     sample,
 )

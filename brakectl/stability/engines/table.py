@@ -292,7 +292,6 @@ def _scan_sweep(sw: Sweep, scan) -> Run:
     from brakectl.stability.engines.sweep_ends import check_not_at_ends, end_counts
 
     end_counts(sw)  # no pole on the axis at an end (the scan's counts there are its own)
-    scan = scan_crossings if scan is None else scan
     fam = sw.family
     a, b = sw.variable_range
     where = (f"{sw.name} swept as the variable s = ({sw.name} + {sw.shift:g}) / {sw.scale:g} "
