@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from brakectl.dynamics.positive import positive_value
 from brakectl.models.family import check_speed_limits
 from brakectl.results import describe_model
 
@@ -122,16 +123,6 @@ class ModelResponse:
         return plot_response(self, names=names, ax=ax, kinds=kinds)
 
 
-def _positive(value, name: str, unit: str) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number ({unit}), got {value!r}") from None
-    if not math.isfinite(v) or v <= 0:
-        raise ValueError(f"{name} must be a positive number ({unit}), got {value!r}")
-    return v
-
-
 def initial_state(model, x0) -> np.ndarray:
     """``x0`` as the 2n-state: 2n values (DOFs then velocities) or n (DOFs, at rest)."""
     n = len(model.dofs)
@@ -180,9 +171,9 @@ def simulate_model(model, speed: float, duration: float, *, x0=None,
     from brakectl.models.nonlinear_rhs import first_order_rhs
 
     speed = float(check_speed_limits(speed))
-    duration = _positive(duration, "duration", "s")
-    sample_rate = _positive(sample_rate, "sample_rate", "Hz")
-    rtol = _positive(rtol, "rtol", "-")
+    duration = positive_value(duration, "duration", "s")
+    sample_rate = positive_value(sample_rate, "sample_rate", "Hz")
+    rtol = positive_value(rtol, "rtol", "-")
     x = initial_state(model, x0)
     n_out = int(math.floor(duration * sample_rate + 1e-9)) + 1
     if n_out < 2:

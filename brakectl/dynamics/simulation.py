@@ -43,6 +43,7 @@ import numpy as np
 from brakectl.dynamics.codegen import NODES, STEP_LIMIT, compiled, extrapolation_step
 from brakectl.dynamics.coupled_data import N_DATA, PATTERN, model_data, unpack
 from brakectl.dynamics.drivetrain import _drivetrain, _q3_dot_at_nodes
+from brakectl.dynamics.positive import positive_value
 from brakectl.dynamics.simulation_result import SimulationError, SimulationResult
 from brakectl.models.contact import remainder_from_data
 from brakectl.models.coupled import (
@@ -344,16 +345,4 @@ def _stop(message, time, reason, X, cuts, idx, last, params, speed, mesh):
     partial = SimulationResult(time=cuts[good], states=X[good].T, model=params, speed=speed,
                                mesh=mesh)
     raise SimulationError(message, time=float(time), reason=reason, partial=partial)
-
-
-def positive_value(value, name: str, unit: str) -> float:
-    """``value`` as a float, or a one-line ``ValueError`` naming ``name`` and its ``unit``
-    when it is not a finite number > 0 (the simulators' durations, rates and steps)."""
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number ({unit}), got {value!r}") from None
-    if not math.isfinite(v) or v <= 0:
-        raise ValueError(f"{name} = {value!r} must be a finite number > 0 ({unit})")
-    return v
 

@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from brakectl.dynamics.positive import positive_value
 from brakectl.feedback.state_space import state_space
 from brakectl.models.family import check_speed_limits
 from brakectl.models.params import Params
@@ -203,8 +204,8 @@ def time_response(model, speed: float, duration: float, *, x0=None, inputs=None,
     import control as ct
 
     s = float(check_speed_limits(speed))
-    duration = _positive(duration, "duration", "s")
-    rate = _positive(sample_rate, "sample_rate", "Hz")
+    duration = positive_value(duration, "duration", "s")
+    rate = positive_value(sample_rate, "sample_rate", "Hz")
     k = round(duration * rate)
     if k + 1 > MAX_SAMPLES:
         raise ValueError(f"{k + 1} samples ({duration:g} s at {rate:g} Hz) are more than "
@@ -236,13 +237,6 @@ def time_response(model, speed: float, duration: float, *, x0=None, inputs=None,
                         outputs=np.asarray(res.outputs, dtype=float).reshape(sys.noutputs, -1),
                         inputs=u, state_labels=states, output_labels=tuple(sys.output_labels),
                         input_labels=ins, speed=s, model=model)
-
-
-def _positive(value, name: str, unit: str) -> float:
-    v = _finite(value, name)
-    if v <= 0:
-        raise ValueError(f"{name} = {v:g} {unit} must be > 0")
-    return v
 
 
 def _finite(value, name: str) -> float:

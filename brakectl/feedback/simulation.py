@@ -35,12 +35,12 @@ import numpy as np
 
 from brakectl.dynamics.codegen import STEP_LIMIT, compiled, extrapolation_step
 from brakectl.dynamics.coupled_data import model_data, unpack
+from brakectl.dynamics.positive import positive_value
 from brakectl.dynamics.simulation import (
     CHUNK,
     coupled_rhs,
     initial_state,
     mesh_pieces,
-    positive_value,
 )
 from brakectl.dynamics.simulation_result import SimulationError, SimulationResult
 from brakectl.feedback.closed_loop import ClosedLoop
