@@ -22,10 +22,15 @@ A4_WIDTH = 6.3
 """Text width of an A4 page with 2.5 cm margins, inches."""
 
 
+DPI = 300
+"""Resolution of every saved PNG (:func:`save` and the command line's :func:`save_plot`),
+dots per inch: an A4-wide figure is 1890 pixels wide, sharp in a printed report."""
+
+
 RC = {
     "figure.figsize": (A4_WIDTH, 0.62 * A4_WIDTH),
     "figure.dpi": 100,
-    "savefig.dpi": 300,
+    "savefig.dpi": DPI,
     "savefig.bbox": "tight",
     "font.size": 9,
     "axes.titlesize": 9,
@@ -60,7 +65,7 @@ def get_axes(ax, figsize=None):
 
 
 def save(fig, stem, formats=("png",)) -> list[str]:
-    """Save ``fig`` as ``stem.png`` (300 dpi) and any of ``svg``/``pdf``; returns the paths."""
+    """Save ``fig`` as ``stem.png`` (:data:`DPI`) and any of ``svg``/``pdf``; returns the paths."""
     paths = []
     with style():
         for fmt in formats:
@@ -76,8 +81,8 @@ def save_plot(draw, path, fmt: str) -> None:
 
     Headless: matplotlib is switched to the Agg backend first (no window, no display
     needed). The figure is made with the constrained layout (so that its labels fit) and
-    saved at its own size and dpi, without a tight bounding box: a PNG is ``figsize * dpi``
-    pixels. The figure is closed afterwards.
+    saved at its own size and at :data:`DPI` (as :func:`save`), without a tight bounding box:
+    a PNG is ``figsize * DPI`` pixels. The figure is closed afterwards.
     """
     mpl.use("Agg")
     with mpl.rc_context({"figure.constrained_layout.use": True}):
@@ -86,7 +91,7 @@ def save_plot(draw, path, fmt: str) -> None:
     fig = first.get_figure(root=True)
     try:
         with style(), mpl.rc_context({"savefig.bbox": "standard"}):
-            fig.savefig(path, format=fmt, dpi=fig.dpi)
+            fig.savefig(path, format=fmt, dpi=DPI)
     finally:
         plt.close(fig)
 

@@ -2,7 +2,8 @@
 
 The reference of each file is the figure the result's own ``.plot()`` makes through the API
 (the same result computed with ``brakectl.<function>``, not the CLI): a PNG has its size in
-pixels, ``figsize * dpi`` (matplotlib.image.imread, to within the rounding to whole pixels);
+pixels, ``figsize * dpi`` at the dpi ``brakectl.plot.save`` writes (matplotlib.image.imread, to
+within the rounding to whole pixels);
 an SVG is XML whose ``width``/``height`` are the figure size in points (72 per inch, the SVG
 and PDF unit); a PDF starts with ``%PDF`` and has exactly one page, of the figure's size
 (its ``/MediaBox``). A suffix other than .png/.svg/.pdf is one line, exit 2, nothing written.
@@ -30,22 +31,50 @@ PAPER = brakectl.preset("paper")
 RPM = 2 * np.pi / 60
 
 
-def _figure_size(result_plot) -> tuple[float, float, float]:
-    """``(width_in, height_in, dpi)`` of the figure the result's ``.plot()`` makes."""
+def _figure_size(result_plot) -> tuple[float, float]:
+    """``(width_in, height_in)`` of the figure the result's ``.plot()`` makes."""
     import matplotlib.pyplot as plt
 
     drawn = result_plot()
     fig = (np.ravel(drawn)[0] if np.ndim(drawn) else drawn).get_figure(root=True)
     w, h = fig.get_size_inches()
-    dpi = fig.dpi
     plt.close(fig)
-    return float(w), float(h), float(dpi)
+    return float(w), float(h)
+
+
+def _png_dpi(path: Path) -> tuple[float, float]:
+    """The resolution a PNG file says it has (its pHYs chunk, read by Pillow), dots per inch."""
+    from PIL import Image
+
+    with Image.open(path) as img:
+        return tuple(float(d) for d in img.info["dpi"])
+
+
+def _save_dpi(tmp_path: Path) -> float:
+    """The dpi of a PNG that ``brakectl.plot.save`` (the API's figures, 300 dpi by the README)
+    writes, read back from the file: the reference resolution of the command line's PNGs."""
+    import matplotlib.pyplot as plt
+
+    from brakectl.plot import save
+
+    fig, ax = plt.subplots()
+    ax.plot([0, 1], [0, 1])
+    (png,) = save(fig, str(tmp_path / "api"))
+    plt.close(fig)
+    dpi = _png_dpi(Path(png))
+    assert dpi[0] == pytest.approx(dpi[1], abs=0.01)
+    return dpi[0]
+
+
+DPI = 300
+"""The README's resolution of the PNGs of ``brakectl.plot.save``."""
 
 
 def _check_png(path: Path, result_plot, same_figure: bool = True) -> None:
     import matplotlib.image as mpimg
 
-    w, h, dpi = _figure_size(result_plot)
+    w, h = _figure_size(result_plot)
+    dpi = DPI
     img = mpimg.imread(path)
     assert img.ndim == 3 and img.shape[2] in (3, 4)
     assert abs(img.shape[1] - w * dpi) < 1 and abs(img.shape[0] - h * dpi) < 1, (
@@ -66,7 +95,7 @@ def _check_png(path: Path, result_plot, same_figure: bool = True) -> None:
 
 
 def _check_svg(path: Path, result_plot) -> None:
-    w, h, _ = _figure_size(result_plot)
+    w, h = _figure_size(result_plot)
     root = ET.parse(path).getroot()
     assert root.tag == "{http://www.w3.org/2000/svg}svg"
     width, height = (float(root.attrib[k].removesuffix("pt")) for k in ("width", "height"))
@@ -75,7 +104,7 @@ def _check_svg(path: Path, result_plot) -> None:
 
 
 def _check_pdf(path: Path, result_plot) -> None:
-    w, h, _ = _figure_size(result_plot)
+    w, h = _figure_size(result_plot)
     data = path.read_bytes()
     assert data.startswith(b"%PDF")
     assert len(re.findall(rb"/Type\s*/Page\b", data)) == 1  # /Pages (the tree) not counted
@@ -205,6 +234,20 @@ def test_an_unwritable_plot_file_fails_before_the_computation(capsys, tmp_path):
     code = main(["boundary", "--vary", "k=1e6:1e7:3", "--plot", str(path)])
     err = capsys.readouterr().err
     assert code == 2 and err.count("\n") == 1 and "cannot write --plot" in err
+
+
+def test_the_command_lines_png_has_the_dpi_of_plot_save(capsys, tmp_path):
+    # one resolution for every PNG: the API's brakectl.plot.save writes DPI (read back from
+    # its file), and poles --plot writes figsize * that many pixels, saying that dpi
+    assert _save_dpi(tmp_path) == pytest.approx(DPI, abs=0.01)
+    path = tmp_path / "poles.png"
+    assert main(["poles", "--speed", "5", "--plot", str(path)]) == 0, capsys.readouterr().err
+    import matplotlib.image as mpimg
+
+    w, h = _figure_size(lambda: brakectl.pole_map(PAPER, [5.0]).plot())
+    height, width = mpimg.imread(path).shape[:2]
+    assert abs(width - w * DPI) < 1 and abs(height - h * DPI) < 1, ((width, height), (w, h))
+    assert _png_dpi(path) == pytest.approx((DPI, DPI), abs=0.01)
 
 
 def test_the_suffix_may_be_upper_case(capsys, tmp_path):
