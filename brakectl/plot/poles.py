@@ -18,6 +18,9 @@ from brakectl.plot.style import (
     two_column_grid,
 )
 
+UNSTABLE_LABEL = "unstable (Re > 0)"
+"""Legend entry of the growing poles of a one-speed pole map."""
+
 
 def _crossings(x, y, s):
     """Zero crossings of ``x`` along a branch: ``(speed, y, +1 entering / -1 leaving)``."""
@@ -47,7 +50,9 @@ def plot_pole_map(pole_map, ax=None, *, upper=True, arrows=3, colorbar=True, mar
     arrowheads pointing towards increasing speed. Where a branch crosses the imaginary
     axis the crossing is marked and labelled with its speed (interpolated linearly
     between grid points): a filled marker where it enters the right half-plane (squeal
-    sets in), an open one where it leaves it.
+    sets in), an open one where it leaves it. A map of one speed (``poles --plot``) draws
+    a dot per pole and, only when a pole grows, marks each growing one (``Re λ > 0``) with
+    a larger filled vermilion dot, "unstable (Re > 0)" in the legend.
 
     Parameters
     ----------
@@ -88,6 +93,7 @@ def plot_pole_map(pole_map, ax=None, *, upper=True, arrows=3, colorbar=True, mar
         scale = (np.ptp(shown.real) or 1.0, np.ptp(shown.imag / (2 * np.pi)) or 1.0)
         labels = {1: "enters Re λ > 0 (squeal)", -1: "leaves Re λ > 0"}
         lc = None
+        unstable = False
         for j in keep:
             p = poles[:, j]
             x, y = p.real, p.imag / (2 * np.pi)
@@ -100,6 +106,10 @@ def plot_pole_map(pole_map, ax=None, *, upper=True, arrows=3, colorbar=True, mar
             ax.plot(x, y, lw=0)  # invisible twin: lets legend(loc="best") avoid the branch
             if s.size == 1:  # one speed (e.g. ``poles --plot``): no segment, a dot per pole
                 ax.scatter(x, y, c=s, cmap=SPEED_CMAP, norm=norm, s=30, zorder=4)
+                if x[0] > 0:  # a growing pole: marked, the legend says what the mark is
+                    ax.scatter(x, y, s=70, color=PALETTE[1], edgecolors="k", linewidths=0.6,
+                               zorder=5, label=None if unstable else UNSTABLE_LABEL)
+                    unstable = True
             for i in _arrow_indices(x, y, scale, arrows):
                 ax.annotate("", xy=(x[i + 1], y[i + 1]), xytext=(x[i], y[i]),
                             arrowprops=dict(arrowstyle="-|>", color="k", lw=0.8,
@@ -124,7 +134,7 @@ def plot_pole_map(pole_map, ax=None, *, upper=True, arrows=3, colorbar=True, mar
             speed_colorbar(s, ax)
         elif s.size == 1:
             ax.set_title(f"poles at {s[0]:g} rad/s", fontsize=8)
-        if legend and len(labels) < 2:
+        if legend and (len(labels) < 2 or unstable):
             ax.legend(loc="best")
     return ax
 
@@ -178,6 +188,9 @@ def plot_modal_table(table, ax=None):
 def plot_modes(modes, ax=None, *, label_unstable=5):
     """Growth rate against frequency of every mode at one speed; unstable ones labelled.
 
+    The legend names what is drawn: "stable" for the modes with growth rate <= 0 and
+    "growing (squeal)" for those > 0, each only when there is such a mode.
+
     Parameters
     ----------
     modes : Modes
@@ -192,8 +205,10 @@ def plot_modes(modes, ax=None, *, label_unstable=5):
     with style():
         ax = get_axes(ax)
         f, g = modes.frequency_hz, modes.growth_rate
-        ax.scatter(f[g <= 0], g[g <= 0], s=12, color=PALETTE[0], label="stable")
-        ax.scatter(f[g > 0], g[g > 0], s=18, color=PALETTE[1], label="growing (squeal)")
+        for grows, size, colour, label in ((g <= 0, 12, PALETTE[0], "stable"),
+                                           (g > 0, 18, PALETTE[1], "growing (squeal)")):
+            if grows.any():  # no legend entry for what is not drawn
+                ax.scatter(f[grows], g[grows], s=size, color=colour, label=label)
         for m in modes.unstable[:label_unstable]:
             ax.annotate(f"{m.frequency_hz:.0f} Hz, {m.dominant_dof}",
                         (m.frequency_hz, m.growth_rate), xytext=(4, 4),

@@ -56,6 +56,70 @@ def test_pole_map_plot_draws_the_quartic_roots_and_marks_the_crossing(spec, pape
     assert ax.get_ylabel() == "frequency Im(λ)/2π (Hz)"
 
 
+STABLE_SPEED, GROWING_SPEED = 5.0, 50.0
+"""Disc speeds (rad/s) of the paper brake below and above its critical speed, 6.66 rad/s
+(conftest's bisection of the Hurwitz conditions): at 50 rad/s one pair of the spec's quartic
+roots has Re > 0, at 5 rad/s none."""
+
+
+def _upper_roots(spec, speed):
+    """The spec quartic's roots with Im > 0 (one per mode), the reference of both plots."""
+    roots = spec.roots(spec.TABLE1, speed)
+    return roots[roots.imag > 0]
+
+
+def _sorted_points(points):
+    return np.array(sorted(map(tuple, np.asarray(points, dtype=float).reshape(-1, 2))))
+
+
+@pytest.mark.parametrize("speed", [STABLE_SPEED, GROWING_SPEED])
+def test_one_speed_pole_map_marks_the_unstable_poles_only_when_there_are_any(spec, paper,
+                                                                             speed):
+    # REVIEW20 7: poles --plot drew every pole in one colour. The marks are the poles the
+    # reference says grow, at (Re, Im / 2 pi); none (and no legend entry) when none grows
+    from brakectl.plot.poles import UNSTABLE_LABEL
+
+    upper = _upper_roots(spec, speed)
+    growing = upper[upper.real > 0]
+    assert (growing.size > 0) == (speed == GROWING_SPEED)  # the reference's own check
+    ax = brakectl.pole_map(paper, [speed]).plot()
+    marks = [c for c in ax.collections if c.get_label() == UNSTABLE_LABEL]
+    legend = ax.get_legend()
+    entries = [t.get_text() for t in legend.get_texts()] if legend is not None else []
+    if growing.size == 0:
+        assert marks == [] and UNSTABLE_LABEL not in entries
+        return
+    assert entries.count(UNSTABLE_LABEL) == 1
+    got = _sorted_points(np.concatenate([c.get_offsets() for c in marks]))
+    expected = _sorted_points(np.column_stack([growing.real, growing.imag / (2 * np.pi)]))
+    assert got.shape == expected.shape
+    # achieved (tidy19): Re 1.1e-13, Im 5e-16 relative
+    np.testing.assert_allclose(got[:, 0], expected[:, 0], rtol=1e-12)
+    np.testing.assert_allclose(got[:, 1], expected[:, 1], rtol=2e-15)
+
+
+@pytest.mark.parametrize("speed", [STABLE_SPEED, GROWING_SPEED])
+def test_modes_plot_legend_names_only_what_is_drawn(spec, paper, speed):
+    # REVIEW20 7: the legend said "growing (squeal)" when no mode grows. Each entry's points
+    # are the reference's modes of that kind at (frequency Hz, growth rate 1/s)
+    upper = _upper_roots(spec, speed)
+    ax = brakectl.modes(paper, speed).plot()
+    entries = [t.get_text() for t in ax.get_legend().get_texts()]
+    kinds = {"stable": upper[upper.real <= 0], "growing (squeal)": upper[upper.real > 0]}
+    assert entries == [k for k, roots in kinds.items() if roots.size]
+    for label, roots in kinds.items():
+        drawn = [c for c in ax.collections if c.get_label() == label]
+        if not roots.size:
+            assert drawn == []
+            continue
+        (points,) = drawn
+        got = _sorted_points(points.get_offsets())
+        expected = _sorted_points(np.column_stack([roots.imag / (2 * np.pi), roots.real]))
+        # achieved (tidy19): frequency 5e-16, growth rate 4.8e-13 relative
+        np.testing.assert_allclose(got[:, 0], expected[:, 0], rtol=2e-15)
+        np.testing.assert_allclose(got[:, 1], expected[:, 1], rtol=1e-12)
+
+
 def test_critical_speeds_plot_marks_each_reference_crossing(spec):
     values = dict(spec.TABLE1, k=3.5e5)  # two crossings: destabilising, re-stabilising
     ref = reference_crossings(values, "four_contact", 0.01, 1e4)
