@@ -195,7 +195,6 @@ def _cmd_boundary(args) -> int:
                       ([a, *row] for a, r in zip(alphas, results, strict=True)
                        for row in r.rows()))
         print(f"wrote {args.csv}", file=sys.stderr)
-        return 0
     if args.json:
         print(json.dumps({"name": name, "boundaries": [
             dict(alpha=None if name == "alpha" else a, **r.to_dict())
@@ -274,8 +273,7 @@ def register(sub) -> None:
                    help="report only modes with frequency in LO..HI Hz, e.g. 1000:16000")
     _add_cutoff(p)
     add_cluster_options(p)
-    out = p.add_mutually_exclusive_group()
-    out.add_argument("--json", action="store_true", help="print one JSON object")
-    out.add_argument("--csv", metavar="PATH", help="write the boundary as CSV")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--csv", metavar="PATH", help="also write the boundary as CSV")
     add_plot_option(p, "the critical speed over the parameter (one line per --alpha)")
     p.set_defaults(func=_cmd_boundary)

@@ -168,8 +168,8 @@ def test_boundary_csv(capsys, spec, tmp_path):
     path = tmp_path / "k.csv"
     rc, out, err = _run(capsys, ["boundary", "--vary", "k=1e5:1e8:10", "--log",
                                  "--alpha", "30deg,45deg", "--csv", str(path)])
-    assert rc == 0 and out == ""
-    assert err.count("\n") == 1 and str(path) in err
+    assert rc == 0 and out.startswith("critical speed over k")  # the table, as modes --csv
+    assert err == f"wrote {path}\n"
     with open(path, newline="") as fh:
         rows = list(csv.reader(fh))
     assert rows[0] == ["alpha_rad", "k_n_m", "branch", "speed_rad_s", "direction",
@@ -195,6 +195,39 @@ def test_boundary_csv(capsys, spec, tmp_path):
             assert row[4] == e.direction and row[6] == "crossing"
             assert float(row[5]) == pytest.approx(e.frequency_hz, rel=RTOL)
     assert empty >= 1
+
+
+MODEL = str(Path(__file__).resolve().parents[2] / "examples" / "my_brake.toml")
+
+CSV_COMMANDS = {
+    "boundary": ["boundary", "--vary", "k=1e6:1e7:3", "--range", "1:100"],
+    "boundary-alphas": ["boundary", "--vary", "k=1e6:1e7:2", "--range", "1:100", "--alpha",
+                        "30deg,45deg"],
+    "modes": ["modes", "--model", MODEL, "--speed", "40"],
+    "critical-value": ["critical-value", "--vary", "mu=0:1", "--speed", "20"],
+}
+"""Commands with ``--csv FILE``; REVIEW20 7: boundary --csv printed nothing, modes --csv the
+table."""
+
+
+@pytest.mark.parametrize("command", sorted(CSV_COMMANDS))
+@pytest.mark.parametrize("json_flag", [[], ["--json"]], ids=["table", "json"])
+def test_csv_changes_nothing_on_stdout(capsys, tmp_path, command, json_flag):
+    # the reference is the same command without --csv: --csv FILE adds the file and one
+    # "wrote FILE" line on stderr, and stdout is what it was (the table, or the JSON object)
+    argv = [*CSV_COMMANDS[command], *json_flag]
+    rc, plain, plain_err = _run(capsys, argv)
+    assert rc == 0 and plain_err == ""
+    path = tmp_path / "out.csv"
+    rc, out, err = _run(capsys, [*argv, "--csv", str(path)])
+    assert rc == 0
+    assert out == plain
+    assert err == f"wrote {path}\n"
+    with open(path, newline="", encoding="utf-8") as fh:
+        rows = list(csv.reader(fh))
+    assert rows and rows[0]  # the file was written, with its header
+    if json_flag:
+        _one_json(out)
 
 
 def test_boundary_json_over_alpha(capsys, spec):
@@ -252,8 +285,6 @@ BAD = {
     "boundary-range-reversed": (None, ["boundary", "--vary", "k=1e5:1e6:3", "--range", "5:1"],
                                 "lo < hi"),
     "boundary-vary-missing": (None, ["boundary"], "--vary"),
-    "json-and-csv": (None, ["boundary", "--vary", "k=1e5:1e6:3", "--json", "--csv", "x.csv"],
-                     "not allowed"),
     "csv-no-such-dir": (None, ["boundary", "--vary", "k=1e5:1e6:3", "--csv",
                                "{dir}/nope/out.csv"], "--csv"),
     "csv-is-a-dir": (None, ["boundary", "--vary", "k=1e5:1e6:3", "--csv", "{dir}"], "--csv"),
