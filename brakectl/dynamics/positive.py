@@ -11,6 +11,7 @@ same about the same bad value.
 from __future__ import annotations
 
 import math
+import numbers
 
 
 def positive_value(value, name: str, unit: str) -> float:
@@ -31,5 +32,8 @@ def positive_value(value, name: str, unit: str) -> float:
     except (TypeError, ValueError):
         raise ValueError(f"{name} must be a number ({unit}), got {value!r}") from None
     if not math.isfinite(v) or v <= 0:
-        raise ValueError(f"{name} = {value!r} must be a finite number > 0 ({unit})")
+        # a numpy scalar as the Python number it holds (its repr is "np.float64(0.0)")
+        shown = (value.item() if isinstance(value, numbers.Real) and hasattr(value, "item")
+                 else value)
+        raise ValueError(f"{name} = {shown!r} must be a finite number > 0 ({unit})")
     return v

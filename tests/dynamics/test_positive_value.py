@@ -15,6 +15,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import brakectl
@@ -39,6 +40,15 @@ def test_anything_else_is_one_line_naming_the_setting_the_value_and_the_unit(val
     text = str(err.value)
     assert "\n" not in text and text.startswith("sample_rate")
     assert repr(value) in text and "(Hz)" in text
+
+
+@pytest.mark.parametrize("value, shown", [(np.float64(0.0), "0.0"), (np.int64(-3), "-3"),
+                                          (np.float32("nan"), "nan")], ids=repr)
+def test_a_numpy_scalar_is_shown_as_its_number(value, shown):
+    # np.linspace(...)[0] is np.float64: its repr "np.float64(0.0)" is not what a user typed
+    with pytest.raises(ValueError) as err:
+        positive_value(value, "duration", "s")
+    assert str(err.value) == f"duration = {shown} must be a finite number > 0 (s)"
 
 
 def _message(call) -> str:
