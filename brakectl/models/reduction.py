@@ -82,7 +82,9 @@ def same_storage(mats) -> list:
 
 
 def _count_below(K, M, shift: float) -> int:
-    """Eigenvalues of ``(K, M)`` below ``shift``: negative inertia of ``K - shift M``."""
+    """Eigenvalues of ``(K, M)`` below ``shift`` (``M`` positive definite): negative inertia
+    of ``K - shift M`` (Sylvester: ``K - shift M = M^1/2 (M^-1/2 K M^-1/2 - shift) M^1/2`` is
+    congruent to the shifted pencil, and ``L D L^T`` to ``D``)."""
     A = K - shift * M
     if is_sparse(A):
         import scipy.sparse.linalg
@@ -101,7 +103,29 @@ def _count_below(K, M, shift: float) -> int:
     import scipy.linalg
 
     _, D, _ = scipy.linalg.ldl(np.asarray(A))  # Bunch-Kaufman: 1x1 and 2x2 blocks
-    return int(np.sum(scipy.linalg.eigvalsh(D) < 0)) if D.shape[0] else 0
+    if not D.shape[0]:
+        return 0
+    # D is block diagonal with 1x1 and 2x2 blocks, so tridiagonal: its eigenvalues without
+    # the O(n^3) of a full eigvalsh (0.3 s at 1000 DOF)
+    return int(np.sum(scipy.linalg.eigvalsh_tridiagonal(np.diag(D).copy(),
+                                                        np.diag(D, 1).copy()) < 0))
+
+
+def modes_below(family: SpeedFamily, cutoff_hz: float) -> int:
+    """How many undamped modes of ``(sym K0, M)`` lie below ``cutoff_hz``: the size of the
+    modal basis :func:`undamped_modes` returns, counted without an eigen-decomposition (the
+    negative inertia of ``sym K0 - (2 pi cutoff_hz)^2 sym M``, one sparse or dense
+    ``L D L^T``).
+
+    Examples
+    --------
+    >>> import brakectl
+    >>> from brakectl.models.reduction import modes_below
+    >>> modes_below(brakectl.brake_family(brakectl.preset("paper")), 2000.0)
+    2
+    """
+    K, M = (_symmetric(X) for X in same_storage([family.K0, family.M]))
+    return _count_below(K, M, (2 * math.pi * check_cutoff(cutoff_hz)) ** 2)
 
 
 def check_cutoff(cutoff_hz) -> float:

@@ -68,9 +68,11 @@ class CriticalSpeeds(ResultSequence):
     speed_range : (float, float)
     unstable_poles : (int, int)
         Number of poles with positive real part at the two ends of the range.
-    method : {"hurwitz", "scan", "reduced"}
-        How the crossings were found (``reduced``: on a modal basis checked on the full
-        model, :mod:`brakectl.stability.engines.reduced_scan`).
+    method : {"hurwitz", "scan", "reduced", "block"}
+        How the crossings were found, the engine ``method="auto"`` chose or the one named
+        (``reduced``: on a modal basis checked on the full model,
+        :mod:`brakectl.stability.engines.reduced_scan`; ``block``: the block scan,
+        :mod:`brakectl.stability.engines.block_scan`).
     model : Params, SpeedFamily or StateFamily
         The model that was analysed.
     frequency_band : (float, float) or None
@@ -190,7 +192,7 @@ model=Params(four_contact))
         "speed_range": [lo, hi], "summary": ..., "speed_independent": ...}`` (JSON-ready;
         ``critical_speed`` is ``None`` when stable throughout, the range's lower end when
         unstable there; ``speed_independent`` true for a model whose poles do not depend on
-        the speed); with a
+        the speed), ``"method"`` (the engine that found the crossings); with a
         band also ``"frequency_band": [lo, hi]`` (Hz) and ``"unstable_outside_band"``
         (``unstable_poles`` then counts the band's modes)."""
         out = {"critical_speed": self.critical_speed,
@@ -198,7 +200,8 @@ model=Params(four_contact))
                "crossings": [c.to_dict() for c in self.crossings],
                "speed_range": [float(x) for x in self.speed_range],
                "summary": self.summary,
-               "speed_independent": self.speed_independent}
+               "speed_independent": self.speed_independent,
+               "method": self.method}
         if self.frequency_band is not None:
             out["frequency_band"] = [float(x) for x in self.frequency_band]
             out["unstable_outside_band"] = [int(x) for x in self.unstable_outside_band]
@@ -265,12 +268,16 @@ def critical_speeds(model: Params | SpeedFamily | StateFamily, speed_range=DEFAU
         or a first-order family such as a closed loop (:func:`brakectl.closed_loop`).
     speed_range : (float, float)
         ``(lo, hi)`` in rad/s, ``0 < lo < hi``.
-    method : {"auto", "hurwitz", "scan", "reduced"}
+    method : {"auto", "hurwitz", "scan", "reduced", "block"}
         The engine of :data:`brakectl.stability.engines.table.ENGINES` by name; ``auto`` uses
         the exact Hurwitz count for 2-DOF quadratic models; for a quadratic model of more
         than :data:`~brakectl.stability.engines.table.REDUCE_ABOVE_DOF` DOFs with a band or a
-        cutoff, the reduced path; the certified interval scan
-        (:mod:`brakectl.stability.engines.interval_certificate`) else. A first-order family is
+        cutoff, the reduced path when fewer than
+        :data:`~brakectl.stability.engines.table.REDUCE_BELOW_SHARE` of its undamped modes lie
+        below the cutoff; the block scan above
+        :data:`~brakectl.stability.engines.block_scan.BLOCK_ABOVE_STATES` states; the
+        certified interval scan (:mod:`brakectl.stability.engines.interval_certificate`)
+        else (``result.method`` says which ran). A first-order family is
         scanned unless it is a closed loop with a static controller
         (``ClosedLoop.second_order()``), which is quadratic again (also for ``reduced``,
         which needs a quadratic model). ``reduced`` analyses the
@@ -284,9 +291,10 @@ def critical_speeds(model: Params | SpeedFamily | StateFamily, speed_range=DEFAU
     cutoff_hz : float, optional
         Highest undamped mode (Hz) of the reduced path's modal basis; default twice the
         band's upper end. Not used by ``method="auto"`` for a model of at most
-        :data:`~brakectl.stability.engines.table.REDUCE_ABOVE_DOF` DOF or a first-order family
-        (scanned whole, exactly; the CLI says so on stderr); ``method="reduced"`` uses it
-        whatever the size.
+        :data:`~brakectl.stability.engines.table.REDUCE_ABOVE_DOF` DOF, a first-order family,
+        or a model with at least half its undamped modes below the cutoff (scanned whole,
+        exactly; the CLI says so on stderr); ``method="reduced"`` uses it whatever the
+        size.
     scheduler : distributed.Client, str or None
         Scan on a dask cluster: a client, a scheduler address (``"tcp://host:8786"``) or
         ``"local"`` (a local cluster of ``workers`` processes, default one per core, started

@@ -12,12 +12,13 @@ the unstable counts at the ends):
               (:mod:`brakectl.stability.engines.hurwitz_crossings`)
 ``reduced``   a large quadratic model on its modal basis, checked and repaired on the full
               model (:mod:`brakectl.stability.engines.reduced_scan`); auto above
-              :data:`REDUCE_ABOVE_DOF` DOFs with a cutoff
+              :data:`REDUCE_ABOVE_DOF` DOFs with a cutoff below which lie fewer than
+              :data:`REDUCE_BELOW_SHARE` of the modes
 ``block``     the certified block scan of a large family: one eigen-decomposition reused
               over long intervals, only the near-axis modes re-diagonalised
               (:mod:`brakectl.stability.engines.block_scan`); auto above
               :data:`~brakectl.stability.engines.block_scan.BLOCK_ABOVE_STATES` states
-              without a cutoff
+              (after ``reduced``: without a cutoff, or with one that keeps most modes)
 ``scan``      the certified interval scan of any family
               (:mod:`brakectl.stability.engines.interval_certificate`), the fallback
 ============  ==========================================================================
@@ -45,6 +46,13 @@ REDUCE_ABOVE_DOF = 150
 """``method="auto"`` takes the reduced path above this size when a band or cutoff is given
 (the dense scan of the 100-DOF ``disk_brake100`` takes about 1 s; of 400 DOF about a
 minute)."""
+REDUCE_BELOW_SHARE = 0.5
+"""... and only when fewer than this share of the model's undamped modes lie below the
+cutoff (:func:`brakectl.models.reduction.modes_below`, no eigen-decomposition): the reduced
+path scans its basis at least twice (before and after the repair) and factorises the full
+model at its checks, so a basis of nearly every mode costs several times the block scan of
+the whole model (review of issue 19: 69 against 13 CPU s, 250 DOF all in the band), while
+half the modes make the inner scan's eigen-decompositions 8 times cheaper."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -159,8 +167,7 @@ class BlockEngine:
         from brakectl.stability.engines.block_scan import BLOCK_ABOVE_STATES
 
         fam = problem.family
-        return (fam is not None and problem.cutoff_hz is None
-                and _states(fam) > BLOCK_ABOVE_STATES)
+        return fam is not None and _states(fam) > BLOCK_ABOVE_STATES
 
     def run(self, problem: Problem) -> Run:
         from brakectl.stability.engines.block_scan import block_scan_crossings
@@ -181,9 +188,13 @@ class ReducedEngine:
         return _real_only(self.name, problem)
 
     def auto(self, problem: Problem) -> bool:
+        from brakectl.models.reduction import modes_below
+
         fam = problem.family
+        # the basis is of (sym K0, M) whatever the speed (reduced_scan, step 1), so K0 counts
         return (problem.sweep is None and isinstance(fam, SpeedFamily) and not fam.is_complex
-                and fam.n > REDUCE_ABOVE_DOF and problem.cutoff_hz is not None)
+                and fam.n > REDUCE_ABOVE_DOF and problem.cutoff_hz is not None
+                and modes_below(fam, problem.cutoff_hz) < REDUCE_BELOW_SHARE * fam.n)
 
     def run(self, problem: Problem) -> Run:
         if not isinstance(problem.family, SpeedFamily):
