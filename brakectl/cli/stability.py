@@ -93,11 +93,22 @@ def _add_cutoff(p) -> None:
 
 def _cutoff_note(args, results) -> None:
     """One stderr line when ``--cutoff`` was given but the model was analysed whole (at most
-    150 DOF, or a first-order family such as a closed loop): the certified scan of the full
-    model is exact and cheap there, so the cutoff is not used."""
+    150 DOF, or a first-order family such as a closed loop: the certified scan of the full
+    model is exact and cheap there; or at least half its modes below the cutoff, where the
+    modal basis would keep nearly all of them), so the cutoff is not used."""
     if args.cutoff is None or any(r.method == "reduced" for r in results):
         return
+    from brakectl.stability.engines.table import REDUCE_ABOVE_DOF
+
     model = results[0].model
+    if isinstance(model, SpeedFamily) and model.n > REDUCE_ABOVE_DOF:
+        from brakectl.models.reduction import modes_below
+
+        print(f"brakectl: note: --cutoff {args.cutoff:g} Hz not used: "
+              f"{modes_below(model, args.cutoff)} of the model's {model.n} undamped modes lie "
+              f"below it, too many for the modal basis to pay; the whole model is certified "
+              f"(method {results[0].method!r})", file=sys.stderr)
+        return
     size = (f"{model.n} DOF" if isinstance(model, SpeedFamily) else
             "a first-order model" if isinstance(model, StateFamily) else "2 DOF")
     print(f"brakectl: note: --cutoff {args.cutoff:g} Hz not used: the model ({size}) is "

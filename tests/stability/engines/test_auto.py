@@ -3,8 +3,8 @@ the reduced path only when its basis keeps clearly fewer modes than the model.
 
 References:
 
-* the mode count below a cutoff (Sylvester's inertia, :func:`brakectl.models.reduction.modes_below`):
-  scipy's generalized symmetric eigenvalues ``scipy.linalg.eigh(K, M)`` (LAPACK ``sygvd``, a
+* the mode count below a cutoff (Sylvester's inertia,
+  :func:`brakectl.models.reduction.modes_below`): scipy's generalized symmetric eigenvalues ``scipy.linalg.eigh(K, M)`` (LAPACK ``sygvd``, a
   different algorithm), or the frequencies a family is built from (a congruence keeps them);
 * the crossings: the hidden 2-DOF brakes' own, from the 50-digit mpmath roots of each brake's
   Hurwitz numerator (``reference_crossings``, which imports nothing of brakectl); the extra
@@ -15,7 +15,9 @@ References:
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -24,6 +26,7 @@ import scipy.sparse
 from reference_crossings import reference_crossings, unstable_count
 
 import brakectl
+from brakectl.cli import main
 from brakectl.models.reduction import modes_below, undamped_modes
 from brakectl.stability.engines.table import REDUCE_BELOW_SHARE, Problem, choose
 
@@ -143,15 +146,24 @@ def count_below(fam, cutoff_hz) -> int:
     return int(np.sum(w < (2 * math.pi * cutoff_hz) ** 2))
 
 
-def test_a_band_over_an_in_band_family_takes_the_block_scan():
-    """The review's trap: 2 brakes + 200 extra modes all in 50..5000 Hz (204 DOF, 408
-    states) with ``frequency_band=(30, 5000)``: the cutoff (10 kHz) is above every mode, so
-    ``auto`` runs the block scan (it ran the reduced path with all 204 modes before), and the
-    result says so. One crossing, on a sub-range (kept quick)."""
-    band = (30.0, 5000.0)
-    fam, brakes = brakectl.hidden_brakes(2, 200, gyroscopic=0.05, seed=19,
-                                         speed_range=(0.5, 3000.0), frequency_band=band,
-                                         extra_hz=(50.0, 5000.0))
+BAND = (30.0, 5000.0)  # Hz: the in-band family's band, as the issue's F400
+
+
+@pytest.fixture(scope="module")
+def inband():
+    """2 brakes + 200 extra modes all in 50..5000 Hz, in gyroscopic pairs (204 DOF, 408
+    states: above the block scan's threshold)."""
+    return brakectl.hidden_brakes(2, 200, gyroscopic=0.05, seed=19, speed_range=(0.5, 3000.0),
+                                  frequency_band=BAND, extra_hz=(50.0, 5000.0))
+
+
+def test_a_band_over_an_in_band_family_takes_the_block_scan(inband):
+    """The review's trap: ``frequency_band=(30, 5000)`` over the in-band family: the cutoff
+    (10 kHz) is above every mode, so ``auto`` runs the block scan (it ran the reduced path
+    with all 204 modes before), and the result says so. One crossing, on a sub-range (kept
+    quick)."""
+    band = BAND
+    fam, brakes = inband
     assert count_below(fam, 2 * band[1]) == fam.n  # every mode below the cutoff
     lo, hi = 3.0, 10.0
     ref, ends = brakes_reference(brakes, lo, hi)
@@ -177,3 +189,21 @@ def test_a_band_far_below_the_extra_modes_takes_the_reduced_path():
     assert res.method == "reduced" and res.reduction["modes"] == expected
     assert_crossings(res.crossings, ref)
     assert tuple(res.unstable_poles) == ends and len(ref) >= 2
+
+
+def test_the_cli_says_why_the_cutoff_is_not_used(inband, tmp_path, capsys):
+    """``critical-speed --model F --cutoff 10000`` on the in-band family: the block scan runs
+    (``"method"`` in the JSON), and one stderr line gives scipy's count of modes below the
+    cutoff (all 204) as the reason the modal basis is not used."""
+    fam, brakes = inband
+    path = tmp_path / "inband.npz"
+    np.savez(path, **{k: getattr(fam, k) for k in ("M", "C0", "C1", "G", "K0", "K2")})
+    rc = main(["critical-speed", "--model", str(path), "--range", "3:10", "--cutoff", "10000",
+               "--json"])
+    out, err = capsys.readouterr()
+    assert rc == 0 and json.loads(out)["method"] == "block"
+    assert_crossings([SimpleNamespace(**c) for c in json.loads(out)["crossings"]],
+                     brakes_reference(brakes, 3.0, 10.0)[0])
+    assert err.count("\n") == 1
+    assert err.startswith("brakectl: note: --cutoff 10000 Hz not used: "
+                          f"{count_below(fam, 10000.0)} of the model's 204 undamped modes")
