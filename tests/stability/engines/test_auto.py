@@ -4,8 +4,9 @@ the reduced path only when its basis keeps clearly fewer modes than the model.
 References:
 
 * the mode count below a cutoff (Sylvester's inertia,
-  :func:`brakectl.models.reduction.modes_below`): scipy's generalized symmetric eigenvalues ``scipy.linalg.eigh(K, M)`` (LAPACK ``sygvd``, a
-  different algorithm), or the frequencies a family is built from (a congruence keeps them);
+  :func:`brakectl.models.reduction.modes_below`): scipy's generalized symmetric eigenvalues
+  ``scipy.linalg.eigh(K, M)`` (LAPACK ``sygvd``, a different algorithm), or the frequencies
+  a family is built from (a congruence keeps them);
 * the crossings: the hidden 2-DOF brakes' own, from the 50-digit mpmath roots of each brake's
   Hurwitz numerator (``reference_crossings``, which imports nothing of brakectl); the extra
   modes are stable oscillators and the congruence keeps the eigenvalues, so these are the
