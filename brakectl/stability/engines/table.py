@@ -13,7 +13,8 @@ the unstable counts at the ends):
 ``reduced``   a large quadratic model on its modal basis, checked and repaired on the full
               model (:mod:`brakectl.stability.engines.reduced_scan`); auto above
               :data:`REDUCE_ABOVE_DOF` DOFs with a cutoff below which lie fewer than
-              :data:`REDUCE_BELOW_SHARE` of the modes
+              :data:`REDUCE_BELOW_SHARE` of the modes (a quarter, or half when the basis
+              is large enough for the block scan)
 ``block``     the certified block scan of a large family: one eigen-decomposition reused
               over long intervals, only the near-axis modes re-diagonalised
               (:mod:`brakectl.stability.engines.block_scan`); auto above
@@ -31,6 +32,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from types import MappingProxyType
 
 import numpy as np
 
@@ -46,13 +48,16 @@ REDUCE_ABOVE_DOF = 150
 """``method="auto"`` takes the reduced path above this size when a band or cutoff is given
 (the dense scan of the 100-DOF ``disk_brake100`` takes about 1 s; of 400 DOF about a
 minute)."""
-REDUCE_BELOW_SHARE = 0.5
+REDUCE_BELOW_SHARE = MappingProxyType({"scan": 0.25, "block": 0.5})
 """... and only when fewer than this share of the model's undamped modes lie below the
-cutoff (:func:`brakectl.models.reduction.modes_below`, no eigen-decomposition): the reduced
-path scans its basis at least twice (before and after the repair) and factorises the full
-model at its checks, so a basis of nearly every mode costs several times the block scan of
-the whole model (review of issue 19: 69 against 13 CPU s, 250 DOF all in the band), while
-half the modes make the inner scan's eigen-decompositions 8 times cheaper."""
+cutoff (:func:`brakectl.models.reduction.modes_below`, no eigen-decomposition), by the engine
+that would scan the reduced model (``reduced_scan.inner_scan``: the block scan above
+``BLOCK_ABOVE_STATES`` reduced states, the dense interval scan below). The reduced path
+scans its basis once or twice and factorises the full model at its checks; the dense scan
+costs about 17 times the block scan of the same size, so it pays at a quarter of the modes
+and not at half (docs/stability.md, "When auto reduces": 250 DOF, half the modes, 5.4
+against 2.7 CPU s for the block scan of the whole model; 500 DOF, 22 % of the modes, 6.1
+against 12.6), the block-scanned basis at half (500 DOF, 244 modes: 4.9 against 13.2)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -189,12 +194,16 @@ class ReducedEngine:
 
     def auto(self, problem: Problem) -> bool:
         from brakectl.models.reduction import modes_below
+        from brakectl.stability.engines.block_scan import BLOCK_ABOVE_STATES
 
         fam = problem.family
+        if not (problem.sweep is None and isinstance(fam, SpeedFamily) and not fam.is_complex
+                and fam.n > REDUCE_ABOVE_DOF and problem.cutoff_hz is not None):
+            return False
         # the basis is of (sym K0, M) whatever the speed (reduced_scan, step 1), so K0 counts
-        return (problem.sweep is None and isinstance(fam, SpeedFamily) and not fam.is_complex
-                and fam.n > REDUCE_ABOVE_DOF and problem.cutoff_hz is not None
-                and modes_below(fam, problem.cutoff_hz) < REDUCE_BELOW_SHARE * fam.n)
+        kept = modes_below(fam, problem.cutoff_hz)
+        inner = "block" if 2 * kept > BLOCK_ABOVE_STATES else "scan"
+        return kept < REDUCE_BELOW_SHARE[inner] * fam.n
 
     def run(self, problem: Problem) -> Run:
         if not isinstance(problem.family, SpeedFamily):

@@ -1,5 +1,6 @@
 """``method="auto"`` between the reduced path and the block scan (review of issue 19, point 4):
-the reduced path only when its basis keeps clearly fewer modes than the model.
+the reduced path only when its basis keeps clearly fewer modes than the model (a quarter, or
+half when the basis itself is block-scanned).
 
 References:
 
@@ -105,15 +106,21 @@ def built(n, below, cutoff, seed=0, K2=0.0) -> brakectl.SpeedFamily:
     return family(T.T @ np.diag(m) @ T, T.T @ np.diag(k) @ T, K2 * (T.T @ np.diag(k) @ T))
 
 
-@pytest.mark.parametrize(("below", "engine"), [(124, "reduced"), (125, "block")])
-def test_auto_reduces_only_below_half_the_modes(below, engine):
-    """250 DOF (500 states, above the block scan's threshold): 124 modes below the cutoff
-    (under half) take the reduced path, 125 the block scan. A stiffening ``K2`` that puts
-    every mode far above the cutoff at 100 rad/s changes nothing: the basis is of
-    ``(sym K0, M)`` (``undamped_modes``), so is the count."""
-    assert REDUCE_BELOW_SHARE == 0.5
+@pytest.mark.parametrize(("n", "below", "engine"), [
+    (250, 62, "reduced"), (250, 63, "block"),  # a 124..126-state basis: the dense scan's
+    (450, 112, "reduced"), (450, 150, "block"),  # a third of the modes: still the dense scan's
+    (450, 224, "reduced"), (450, 225, "block"),  # above 400 reduced states: the block scan's
+])
+def test_auto_reduces_below_a_quarter_or_half_of_the_modes(n, below, engine):
+    """``n`` DOF (``2 n`` states, above the block scan's threshold) with ``below`` modes under
+    the cutoff by construction: the reduced path below a quarter of the modes while its basis
+    is scanned densely (at most 200 modes), below half when the basis is block-scanned, else
+    the block scan of the whole model. A stiffening ``K2`` that puts every mode far above the
+    cutoff at 100 rad/s changes nothing: the basis is of ``(sym K0, M)``
+    (``undamped_modes``), so is the count."""
+    assert dict(REDUCE_BELOW_SHARE) == {"scan": 0.25, "block": 0.5}
     cutoff = 1000.0
-    fam = built(250, below, cutoff, K2=1.0)
+    fam = built(n, below, cutoff, K2=1.0)
     assert undamped_modes(fam, cutoff).count == below  # the construction, by the eigensolver
     assert choose("auto", Problem(fam, 1.0, 100.0, cutoff)).name == engine
     assert choose("auto", Problem(fam, 1.0, 100.0, None)).name == "block"  # no cutoff
