@@ -87,7 +87,7 @@ def dense400():
 def test_dense_400_dof_has_the_hidden_brakes_crossings(dense400):
     fam, brakes = dense400
     # method "auto" takes the reduced path above 150 DOF when a band is given and its cutoff
-    # (16 kHz, above every extra mode) keeps fewer than a quarter of the modes (20 of 400)
+    # (16 kHz, below every extra mode) keeps fewer than a quarter of the modes (20 of 400)
     result = brakectl.critical_speeds(fam, RANGE, frequency_band=BAND)
     assert result.method == "reduced"
     # achieved: speeds within 2.4e-12 relative of the 50-digit reference (shallow crossings
