@@ -13,8 +13,9 @@ the unstable counts at the ends):
 ``reduced``   a large quadratic model on its modal basis, checked and repaired on the full
               model (:mod:`brakectl.stability.engines.reduced_scan`); auto above
               :data:`REDUCE_ABOVE_DOF` DOFs with a cutoff below which lie fewer than
-              :data:`REDUCE_BELOW_SHARE` of the modes (a quarter, or half when the basis
-              is large enough for the block scan)
+              :data:`REDUCE_BELOW_SHARE` of the modes (a quarter,
+              :data:`REDUCE_BELOW_SHARE_DENSE_BASIS`, when the basis would be scanned
+              densely and the whole model by the block scan)
 ``block``     the certified block scan of a large family: one eigen-decomposition reused
               over long intervals, only the near-axis modes re-diagonalised
               (:mod:`brakectl.stability.engines.block_scan`); auto above
@@ -32,7 +33,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from types import MappingProxyType
 
 import numpy as np
 
@@ -48,16 +48,20 @@ REDUCE_ABOVE_DOF = 150
 """``method="auto"`` takes the reduced path above this size when a band or cutoff is given
 (the dense scan of the 100-DOF ``disk_brake100`` takes about 1 s; of 400 DOF about a
 minute)."""
-REDUCE_BELOW_SHARE = MappingProxyType({"scan": 0.25, "block": 0.5})
+REDUCE_BELOW_SHARE = 0.5
 """... and only when fewer than this share of the model's undamped modes lie below the
-cutoff (:func:`brakectl.models.reduction.modes_below`, no eigen-decomposition), by the engine
-that would scan the reduced model (``reduced_scan.inner_scan``: the block scan above
-``BLOCK_ABOVE_STATES`` reduced states, the dense interval scan below). The reduced path
-scans its basis once or twice and factorises the full model at its checks; the dense scan
-costs about 17 times the block scan of the same size, so it pays at a quarter of the modes
-and not at half (docs/stability.md, "When auto reduces": 250 DOF, half the modes, 5.4
-against 2.7 CPU s for the block scan of the whole model; 500 DOF, 22 % of the modes, 6.1
-against 12.6), the block-scanned basis at half (500 DOF, 244 modes: 4.9 against 13.2)."""
+cutoff (:func:`brakectl.models.reduction.modes_below`, no eigen-decomposition), where the
+same engine would scan the reduced model (``reduced_scan.inner_scan``) and the whole one
+(both the block scan, above ``BLOCK_ABOVE_STATES`` states, or both the dense interval scan):
+half the modes make its eigen-decompositions 8 times cheaper, which pays for the path's one
+or two scans of the basis and its factorisations of the full model (docs/stability.md, "When
+`auto` reduces": 500 DOF, 244 modes, 4.9 against 13.2 CPU s)."""
+REDUCE_BELOW_SHARE_DENSE_BASIS = 0.25
+"""The share instead when the basis would be scanned densely (at most ``BLOCK_ABOVE_STATES``
+reduced states) but the whole model by the block scan: the dense scan costs about 17 times
+the block scan of a family of the same size, so the reduction pays at a quarter of the modes
+and not at half (250 DOF, half the modes: 5.4 against 2.7 CPU s for the block scan of the
+whole model; 500 DOF, 22 %: 6.1 against 12.6)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -202,8 +206,9 @@ class ReducedEngine:
             return False
         # the basis is of (sym K0, M) whatever the speed (reduced_scan, step 1), so K0 counts
         kept = modes_below(fam, problem.cutoff_hz)
-        inner = "block" if 2 * kept > BLOCK_ABOVE_STATES else "scan"
-        return kept < REDUCE_BELOW_SHARE[inner] * fam.n
+        dense_basis = 2 * kept <= BLOCK_ABOVE_STATES < 2 * fam.n
+        return kept < (REDUCE_BELOW_SHARE_DENSE_BASIS if dense_basis
+                       else REDUCE_BELOW_SHARE) * fam.n
 
     def run(self, problem: Problem) -> Run:
         if not isinstance(problem.family, SpeedFamily):

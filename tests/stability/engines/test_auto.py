@@ -30,7 +30,12 @@ from reference_crossings import reference_crossings, unstable_count
 import brakectl
 from brakectl.cli import main
 from brakectl.models.reduction import modes_below, undamped_modes
-from brakectl.stability.engines.table import REDUCE_BELOW_SHARE, Problem, choose
+from brakectl.stability.engines.table import (
+    REDUCE_BELOW_SHARE,
+    REDUCE_BELOW_SHARE_DENSE_BASIS,
+    Problem,
+    choose,
+)
 
 RTOL = 1e-9  # the issue's accuracy for every crossing
 
@@ -107,23 +112,25 @@ def built(n, below, cutoff, seed=0, K2=0.0) -> brakectl.SpeedFamily:
 
 
 @pytest.mark.parametrize(("n", "below", "engine"), [
+    (200, 99, "reduced"), (200, 100, "scan"),  # 400 states: the dense scan, whole or reduced
     (250, 62, "reduced"), (250, 63, "block"),  # a 124..126-state basis: the dense scan's
     (450, 112, "reduced"), (450, 150, "block"),  # a third of the modes: still the dense scan's
     (450, 224, "reduced"), (450, 225, "block"),  # above 400 reduced states: the block scan's
 ])
 def test_auto_reduces_below_a_quarter_or_half_of_the_modes(n, below, engine):
-    """``n`` DOF (``2 n`` states, above the block scan's threshold) with ``below`` modes under
-    the cutoff by construction: the reduced path below a quarter of the modes while its basis
-    is scanned densely (at most 200 modes), below half when the basis is block-scanned, else
-    the block scan of the whole model. A stiffening ``K2`` that puts every mode far above the
-    cutoff at 100 rad/s changes nothing: the basis is of ``(sym K0, M)``
+    """``n`` DOF with ``below`` modes under the cutoff by construction: the reduced path
+    below a quarter of the modes when its basis would be scanned densely (at most 200 modes)
+    and the whole model by the block scan (above 400 states); below half when the same
+    engine would scan both; else the whole model. A stiffening ``K2`` that puts every mode
+    far above the cutoff at 100 rad/s changes nothing: the basis is of ``(sym K0, M)``
     (``undamped_modes``), so is the count."""
-    assert dict(REDUCE_BELOW_SHARE) == {"scan": 0.25, "block": 0.5}
+    assert (REDUCE_BELOW_SHARE, REDUCE_BELOW_SHARE_DENSE_BASIS) == (0.5, 0.25)
     cutoff = 1000.0
     fam = built(n, below, cutoff, K2=1.0)
     assert undamped_modes(fam, cutoff).count == below  # the construction, by the eigensolver
     assert choose("auto", Problem(fam, 1.0, 100.0, cutoff)).name == engine
-    assert choose("auto", Problem(fam, 1.0, 100.0, None)).name == "block"  # no cutoff
+    whole = "block" if n > 200 else "scan"
+    assert choose("auto", Problem(fam, 1.0, 100.0, None)).name == whole  # no cutoff
 
 
 def test_a_model_of_at_most_150_dof_is_never_reduced():
