@@ -101,7 +101,7 @@ def _cutoff_note(args, results) -> None:
     from brakectl.stability.engines.table import REDUCE_ABOVE_DOF
 
     model = results[0].model
-    if isinstance(model, SpeedFamily) and model.n > REDUCE_ABOVE_DOF:
+    if isinstance(model, SpeedFamily) and not model.is_complex and model.n > REDUCE_ABOVE_DOF:
         from brakectl.models.reduction import modes_below
 
         print(f"brakectl: note: --cutoff {args.cutoff:g} Hz not used: "
