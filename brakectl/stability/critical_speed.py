@@ -273,8 +273,9 @@ def critical_speeds(model: Params | SpeedFamily | StateFamily, speed_range=DEFAU
         the exact Hurwitz count for 2-DOF quadratic models; for a quadratic model of more
         than :data:`~brakectl.stability.engines.table.REDUCE_ABOVE_DOF` DOFs with a band or a
         cutoff, the reduced path when fewer than
-        :data:`~brakectl.stability.engines.table.REDUCE_BELOW_SHARE` of its undamped modes lie
-        below the cutoff; the block scan above
+        :data:`~brakectl.stability.engines.table.REDUCE_BELOW_SHARE` (half) of its undamped
+        modes lie below the cutoff (a quarter when the basis would be scanned densely and the
+        whole model by the block scan); the block scan above
         :data:`~brakectl.stability.engines.block_scan.BLOCK_ABOVE_STATES` states; the
         certified interval scan (:mod:`brakectl.stability.engines.interval_certificate`)
         else (``result.method`` says which ran). A first-order family is
@@ -292,8 +293,9 @@ def critical_speeds(model: Params | SpeedFamily | StateFamily, speed_range=DEFAU
         Highest undamped mode (Hz) of the reduced path's modal basis; default twice the
         band's upper end. Not used by ``method="auto"`` for a model of at most
         :data:`~brakectl.stability.engines.table.REDUCE_ABOVE_DOF` DOF, a first-order family,
-        or a model with at least half its undamped modes below the cutoff (scanned whole,
-        exactly; the CLI says so on stderr); ``method="reduced"`` uses it whatever the
+        or a model with too many of its undamped modes below the cutoff for the basis to
+        pay (at least half, or a quarter: ``method`` above; scanned whole, exactly; the CLI
+        says so on stderr); ``method="reduced"`` uses it whatever the
         size.
     scheduler : distributed.Client, str or None
         Scan on a dask cluster: a client, a scheduler address (``"tcp://host:8786"``) or
