@@ -12,12 +12,15 @@ the unstable counts at the ends):
               (:mod:`brakectl.stability.engines.hurwitz_crossings`)
 ``reduced``   a large quadratic model on its modal basis, checked and repaired on the full
               model (:mod:`brakectl.stability.engines.reduced_scan`); auto above
-              :data:`REDUCE_ABOVE_DOF` DOFs with a cutoff
+              :data:`REDUCE_ABOVE_DOF` DOFs with a cutoff below which lie fewer than
+              :data:`REDUCE_BELOW_SHARE` of the modes (a quarter,
+              :data:`REDUCE_BELOW_SHARE_DENSE_BASIS`, when the basis would be scanned
+              densely and the whole model by the block scan)
 ``block``     the certified block scan of a large family: one eigen-decomposition reused
               over long intervals, only the near-axis modes re-diagonalised
               (:mod:`brakectl.stability.engines.block_scan`); auto above
               :data:`~brakectl.stability.engines.block_scan.BLOCK_ABOVE_STATES` states
-              without a cutoff
+              (after ``reduced``: without a cutoff, or with one that keeps most modes)
 ``scan``      the certified interval scan of any family
               (:mod:`brakectl.stability.engines.interval_certificate`), the fallback
 ============  ==========================================================================
@@ -45,6 +48,20 @@ REDUCE_ABOVE_DOF = 150
 """``method="auto"`` takes the reduced path above this size when a band or cutoff is given
 (the dense scan of the 100-DOF ``disk_brake100`` takes about 1 s; of 400 DOF about a
 minute)."""
+REDUCE_BELOW_SHARE = 0.5
+"""... and only when fewer than this share of the model's undamped modes lie below the
+cutoff (:func:`brakectl.models.reduction.modes_below`, no eigen-decomposition), where the
+same engine would scan the reduced model (``reduced_scan.inner_scan``) and the whole one
+(both the block scan, above ``BLOCK_ABOVE_STATES`` states, or both the dense interval scan):
+half the modes make its eigen-decompositions 8 times cheaper, which pays for the path's one
+or two scans of the basis and its factorisations of the full model (docs/stability.md, "When
+`auto` reduces": 500 DOF, 244 modes, 4.9 against 13.2 CPU s)."""
+REDUCE_BELOW_SHARE_DENSE_BASIS = 0.25
+"""The share instead when the basis would be scanned densely (at most ``BLOCK_ABOVE_STATES``
+reduced states) but the whole model by the block scan: the dense scan costs about 17 times
+the block scan of a family of the same size, so the reduction pays at a quarter of the modes
+and not at half (250 DOF, half the modes: 5.4 against 2.7 CPU s for the block scan of the
+whole model; 500 DOF, 22 %: 6.1 against 12.6)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -159,8 +176,7 @@ class BlockEngine:
         from brakectl.stability.engines.block_scan import BLOCK_ABOVE_STATES
 
         fam = problem.family
-        return (fam is not None and problem.cutoff_hz is None
-                and _states(fam) > BLOCK_ABOVE_STATES)
+        return fam is not None and _states(fam) > BLOCK_ABOVE_STATES
 
     def run(self, problem: Problem) -> Run:
         from brakectl.stability.engines.block_scan import block_scan_crossings
@@ -181,9 +197,18 @@ class ReducedEngine:
         return _real_only(self.name, problem)
 
     def auto(self, problem: Problem) -> bool:
+        from brakectl.models.reduction import modes_below
+        from brakectl.stability.engines.block_scan import BLOCK_ABOVE_STATES
+
         fam = problem.family
-        return (problem.sweep is None and isinstance(fam, SpeedFamily) and not fam.is_complex
-                and fam.n > REDUCE_ABOVE_DOF and problem.cutoff_hz is not None)
+        if not (problem.sweep is None and isinstance(fam, SpeedFamily) and not fam.is_complex
+                and fam.n > REDUCE_ABOVE_DOF and problem.cutoff_hz is not None):
+            return False
+        # the basis is of (sym K0, M) whatever the speed (reduced_scan, step 1), so K0 counts
+        kept = modes_below(fam, problem.cutoff_hz)
+        dense_basis = 2 * kept <= BLOCK_ABOVE_STATES < 2 * fam.n
+        return kept < (REDUCE_BELOW_SHARE_DENSE_BASIS if dense_basis
+                       else REDUCE_BELOW_SHARE) * fam.n
 
     def run(self, problem: Problem) -> Run:
         if not isinstance(problem.family, SpeedFamily):
