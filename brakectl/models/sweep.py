@@ -128,6 +128,9 @@ class Sweep:
         of the exact terms against ``with_value`` at both ends, rounding level).
     pieces : tuple of Piece or None
         For a 2-DOF quadratic model: the pencil as polynomial matrices.
+    exact : SpeedFamily or None
+        For ``"affine"`` and ``"polynomial"``: the model's quadratic family in ``s`` built
+        from its own terms (:attr:`family`).
     """
 
     model: object
@@ -140,7 +143,7 @@ class Sweep:
     dependence: str
     fit_error: float
     pieces: tuple[Piece, ...] | None
-    terms: tuple | None = None
+    exact: SpeedFamily | None = None
 
     def __repr__(self) -> str:
         lo, hi = self.value_range
@@ -163,11 +166,13 @@ class Sweep:
         return tuple(float(self.variable_of(v)) for v in self.value_range)
 
     @functools.cached_property
-    def family(self) -> StateFamily:
-        """The engine family ``A(s) = A0 + A1/s + s A2 + s^2 A3`` (``ValueError`` for
-        ``alpha``, which is not Laurent)."""
-        if self.terms is not None:
-            return StateFamily(*self.terms, states=_states(self.model))
+    def family(self) -> SpeedFamily | StateFamily:
+        """The engine family in ``s``: for ``"affine"`` and ``"polynomial"`` the quadratic
+        :class:`SpeedFamily` ``lambda^2 M + lambda (C0 + s G + s^2 C2) + K0 + s K1 + s^2 K2``
+        of the model's own terms (:attr:`exact`), else the first-order ``A(s) = A0 + A1/s + s
+        A2 + s^2 A3`` of the fit (``ValueError`` for ``alpha``, which is not Laurent)."""
+        if self.exact is not None:
+            return self.exact
         if self.dependence == "tan half-angle":
             raise ValueError(f"{self.name} enters through its cosine and sine, not as a "
                              "Laurent polynomial: it has no first-order family in "
@@ -281,45 +286,49 @@ def _check_fit(sw: Sweep, err: float) -> None:
                      f"(allowed {FIT_RTOL:g})")
 
 
-def _factor_terms(model: SpeedFamily, name: str, shift: float, scale: float,
-                  speed: float | None):
-    """``(A0, 0, A2, A3)`` in ``s`` of a named factor that does not scale ``M`` and enters
-    each term at most squared: exact, from the family's own terms.
+def _factor_family(model: SpeedFamily, name: str, shift: float, scale: float,
+                   speed: float | None) -> tuple[SpeedFamily, str]:
+    """The quadratic family in ``s`` of a named factor that does not scale ``M`` and enters
+    each term at most squared: exact, from the family's own terms, and still second order.
 
-    At the speed, ``C(v) = C_0 + v C_1 + v^2 C_2`` and ``K(v)`` likewise (``C_k``, ``K_k``
-    the terms with ``name`` named ``k`` times, times the other factors' values), so
-    ``A(v) = B + v T_1 + v^2 T_2`` with ``T_k = [[0, 0], [-M^-1 K_k, -M^-1 C_k]]`` and ``B``
-    the state matrix at ``v = 0``; with ``v = s scale - shift`` that is a quadratic in ``s``.
+    At the speed, ``K(v) = K_b + v K_1 + v^2 K_2`` (``K_k`` the terms with ``name`` named
+    ``k`` times, times the other factors' values; ``K_b`` the stiffness at ``v = 0``) and
+    ``C(v)`` likewise, so with ``v = s scale - shift``
+
+        K(s) = (K_b - shift K_1 + shift^2 K_2) + s scale (K_1 - 2 shift K_2) + s^2 scale^2 K_2,
+
+    a :class:`SpeedFamily` in ``s`` (its ``K0, K1, K2`` and ``C0, G, C2``; ``G`` the damping
+    per unit of ``s``, skew or not; ``M`` the model's). Kept second order rather than
+    turned into a first-order :class:`StateFamily`: the engines then project only the lower
+    block row of the state matrix, solve crossings with the matrix rootfinder, and test for
+    rigid-body modes on the stiffness alone; and a factor that enters a few DOFs (a brake's
+    friction among hundreds of modes) keeps terms of that rank.
     """
     fam = model.dense()
     S = 1.0 if speed is None else speed
-    n = fam.n
     others = {f: v for f, v in fam.parameters.items() if f != name}
-    T = []
+    base = model.with_value(name, 0.0).dense()  # the factor's terms times 0: exact
+    parts = []
     for k in (1, 2):
-        parts: dict = {}
+        mats: dict = {}
         for t in fam.terms:
             if t.factors.count(name) == k:
                 rest = [f for f in t.factors if f != name]
                 X = math.prod(others[f] for f in rest) * t.value
-                parts[t.matrix] = X if t.matrix not in parts else parts[t.matrix] + X
-        if not parts:
-            T.append(None)
-            continue
-        part = SpeedFamily.from_terms({"M": fam.M, **parts}, dofs=fam.dofs)
-        Tk = np.zeros((2 * n, 2 * n), dtype=complex if part.is_complex else float)
-        Tk[n:, :n] = -np.linalg.solve(fam.M, part.stiffness(S))
-        Tk[n:, n:] = -np.linalg.solve(fam.M, part.damping(S))
-        T.append(Tk)
-    base = model.with_value(name, 0.0).state_matrix(S)  # the factor's terms times 0: exact
-    T1, T2 = (np.zeros_like(base) if X is None else X for X in T)
-    if np.iscomplexobj(T1) or np.iscomplexobj(T2):
-        base = base.astype(complex)
+                mats[t.matrix] = X if t.matrix not in mats else mats[t.matrix] + X
+        part = SpeedFamily.from_terms({"M": fam.M, **mats}, dofs=fam.dofs)
+        parts.append((part.damping(S), part.stiffness(S)) if mats else None)
+    quadratic = parts[1] is not None
+    zero = (np.zeros_like(base.damping(S)), np.zeros_like(base.stiffness(S)))
+    (C1, K1), (C2, K2) = (zero if p is None else p for p in parts)
+    Cb, Kb = base.damping(S), base.stiffness(S)
     # A = B + v T1 + v^2 T2 with v = s scale - shift
-    A0 = base - shift * T1 + shift**2 * T2 if shift else base
-    A2 = scale * T1 - 2 * shift * scale * T2 if shift else scale * T1
-    A3 = scale**2 * T2
-    return (A0, np.zeros_like(A0), A2, A3), ("affine" if T[1] is None else "polynomial")
+    coef = [(Xb - shift * X1 + shift**2 * X2, scale * (X1 - 2 * shift * X2), scale**2 * X2)
+            for Xb, X1, X2 in ((Cb, C1, C2), (Kb, K1, K2))]
+    (C0s, Gs, C2s), (K0s, K1s, K2s) = coef
+    swept = SpeedFamily(M=np.array(fam.M), C0=C0s, C1=np.zeros_like(C0s), G=Gs, C2=C2s,
+                        K0=K0s, K1=K1s, K2=K2s, dofs=fam.dofs, name=fam.name)
+    return swept, ("polynomial" if quadratic else "affine")
 
 
 def _range(name: str, value_range) -> tuple[float, float]:
@@ -407,14 +416,14 @@ def sweep(model, name: str, value_range, speed: float | None = None) -> Sweep:
     else:
         scale = hi - lo
         shift = scale - lo
-    terms = None
+    exact = None
     dependence = "laurent"
     if (isinstance(model, SpeedFamily) and name in model.factors
             and "M" not in model.factors[name] and not quadratic
             and all(t.factors.count(name) <= 2 for t in model.terms)):  # named once or twice
-        terms, dependence = _factor_terms(model, name, shift, scale, speed)
-    sw = Sweep(model, name, unit, (lo, hi), speed, shift, scale, dependence, 0.0, None, terms)
-    if terms is not None:  # the factor's own terms, checked against with_value at both ends
+        exact, dependence = _factor_family(model, name, shift, scale, speed)
+    sw = Sweep(model, name, unit, (lo, hi), speed, shift, scale, dependence, 0.0, None, exact)
+    if exact is not None:  # the factor's own terms, checked against with_value at both ends
         err = max(_misfit(sw.family.state_matrix(float(sw.variable_of(v))),
                           sw.state_matrix(v)) for v in (lo, hi))
         object.__setattr__(sw, "fit_error", err)

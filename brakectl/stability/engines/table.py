@@ -249,14 +249,19 @@ def account(family, crossings, lo: float, hi: float, ends=None, checkpoints=(),
     return crossings, tuple(int(e) for e in ends)
 
 
-def _cleared(fam: StateFamily, a: float, b: float, rtol: float) -> bool:
+def _cleared(fam: SpeedFamily | StateFamily, a: float, b: float, rtol: float) -> bool:
     """``|A(s) v| <= 2 |[A0; A1/a; b A2; b^2 A3] v|`` on ``[a, b]``: a smallest singular value
     of ``A(s)`` at one ``s`` (the middle or an end) above ``4 rtol`` times the stack's
     Frobenius norm (``>=`` its largest singular value) leaves no vector the full rigid-body
-    test would count."""
-    stack = math.sqrt(sum(np.linalg.norm(X) ** 2 for X in
-                          (fam.A0, fam.A1 / a, b * fam.A2, b * b * fam.A3)))
-    return any(np.linalg.svd(fam.state_matrix(x), compute_uv=False)[-1] > 4 * rtol * stack
+    test would count. A quadratic family has a pole at 0 where ``K(s)`` is singular: the
+    same test on ``K(s)`` and its terms ``Km1/a, K0, b K1, b^2 K2``."""
+    if isinstance(fam, SpeedFamily):
+        d = fam.dense()
+        terms, at = (d.Km1 / a, d.K0, b * d.K1, b * b * d.K2), fam.stiffness
+    else:
+        terms, at = (fam.A0, fam.A1 / a, b * fam.A2, b * b * fam.A3), fam.state_matrix
+    stack = math.sqrt(sum(np.linalg.norm(X) ** 2 for X in terms))
+    return any(np.linalg.svd(at(x), compute_uv=False)[-1] > 4 * rtol * stack
                for x in (0.5 * (a + b), b, a))
 
 
@@ -286,7 +291,9 @@ def _scan_sweep(sw: Sweep, scan) -> Run:
     ``A`` at the middle of the range (or an end), so one SVD there (instead of that of the
     stacked terms, :func:`~brakectl.stability.engines.preconditions.rigid_body_modes`) clears the
     model when that matrix is well away from singular (:func:`_cleared`); only otherwise the
-    full test runs. Both run on the balanced family (:func:`_balanced`).
+    full test runs. Both run on the balanced family (:func:`_balanced`) of a first-order
+    family, on the stiffness of a quadratic one (the exact family of a named factor,
+    :attr:`brakectl.models.sweep.Sweep.exact`).
     """
     from brakectl.stability.engines.preconditions import RIGID_RTOL, check_no_rigid_body
     from brakectl.stability.engines.sweep_ends import check_not_at_ends, end_counts
@@ -296,7 +303,8 @@ def _scan_sweep(sw: Sweep, scan) -> Run:
     a, b = sw.variable_range
     where = (f"{sw.name} swept as the variable s = ({sw.name} + {sw.shift:g}) / {sw.scale:g} "
              "(its values shown as rad/s): ")
-    balanced = _balanced(fam, 0.5 * (a + b))
+    # a quadratic family's test is on K(s) alone, with no identity block to balance against
+    balanced = fam if isinstance(fam, SpeedFamily) else _balanced(fam, 0.5 * (a + b))
     if not _cleared(balanced, a, b, RIGID_RTOL):
         check_no_rigid_body(balanced, a, b, where=where)
     try:
