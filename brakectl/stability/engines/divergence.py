@@ -49,22 +49,23 @@ def divergences(family, lo, hi) -> list[Crossing]:
     if isinstance(family, StateFamily):
         cands = family.singular_speeds()
 
-        def det(x):
-            return np.linalg.det(family.state_matrix(x))
+        def matrix(x):
+            return family.state_matrix(x)
     else:
         laurent_terms = np.any(family.Km1) or np.any(family.K1)
         if not (laurent_terms or np.any(family.K2)):
             return []
-        if laurent_terms:
-            cands = polynomial_speeds([family.Km1, family.K0, family.K1, family.K2])
+        if laurent_terms:  # s K(s), or K(s) itself without Km1 (a pencil of 2n, not 3n)
+            coef = [family.K0, family.K1, family.K2]
+            cands = polynomial_speeds([family.Km1, *coef] if np.any(family.Km1) else coef)
         else:
             t = scipy.linalg.eigvals(family.K0, -family.K2)
             t = t[np.isfinite(t)]
             cands = np.sqrt(np.sort(t.real[(np.abs(t.imag) <= 1e-6 * np.abs(t))
                                            & (t.real > 0)]))
 
-        def det(x):
-            return np.linalg.det(family.stiffness(x))
+        def matrix(x):
+            return family.stiffness(x)
     cands = cands[(cands >= lo) & (cands <= hi)]
     if not cands.size:
         return []
@@ -80,6 +81,14 @@ def divergences(family, lo, hi) -> list[Crossing]:
         if len(groups[i]) > 1:
             out.extend(_origin_crossing(family, float(s0), len(groups[i]), a, b))
             continue
+        # det K of a large model overflows (100 DOF at 1e8 N/m): its sign, scaled by |det|
+        # at a bracket end, is continuous and keeps brentq's root
+        ref = max(np.linalg.slogdet(matrix(x))[1] for x in (a, b))
+
+        def det(x, ref=ref):
+            sign, logabs = np.linalg.slogdet(matrix(x))
+            return float(sign) * math.exp(logabs - ref)
+
         if not det(a) * det(b) < 0:
             continue  # a touching (double) root or a near-real complex pair: no crossing
         s = brentq(det, a, b, xtol=1e-14, rtol=1e-14)
