@@ -12,8 +12,8 @@ References:
   not depend on it and are stable, ``hidden_brakes`` docstring); the unstable counts at the
   range ends: the sum of the brakes' (numpy eigenvalues of each spec-typed 4x4 state matrix,
   ``reference_crossings.unstable_count``);
-* the sweep's first-order terms: numpy's state matrix of the model at the value
-  (``with_value``), assembled here from the quadratic matrices.
+* the sweep's family (second order in the engine variable): numpy's state matrix of the
+  model at the value (``with_value``), assembled here from the quadratic matrices.
 """
 
 from __future__ import annotations
@@ -92,11 +92,14 @@ def state_matrix(fam, speed) -> np.ndarray:
 
 
 def test_a_squared_factor_is_swept_by_its_exact_terms():
-    """The friction enters each brake linearly and squared: the sweep's first-order family is
-    quadratic in the value, exact (no fit), at every value, not only at the fitted ones."""
+    """The friction enters each brake linearly and squared: the sweep's family is quadratic in
+    the value, exact (no fit), at every value, not only at the fitted ones; and it stays a
+    second-order family (``M`` the model's), not a first-order one of twice the size."""
     fam, _ = family(2, 10, seed=3)
     sw = sweep(fam, "friction", FRICTION_RANGE, speed=12.0)
     assert sw.dependence == "polynomial"
+    assert isinstance(sw.family, brakectl.SpeedFamily) and sw.family.n == fam.n
+    assert np.array_equal(sw.family.M, fam.dense().M)
     for f in (0.05, 0.41, 1.234, 2.9, 3.3):
         want = state_matrix(fam.with_value("friction", f), 12.0)
         got = sw.family.state_matrix(float(sw.variable_of(f)))
@@ -153,5 +156,29 @@ def test_critical_friction_of_an_in_band_family_is_the_brakes_own(engine, monkey
     assert [c.signed_poles for c in res.crossings] == [s for _, s in ref]
     for c, (value, _) in zip(res.crossings, ref, strict=True):
         # achieved: 1.0e-12 (scan), 7.0e-12 (block) relative
+        assert abs(c.value - value) <= RTOL * value
+    assert tuple(res.unstable_poles) == ends
+
+
+def test_critical_friction_of_a_408_state_family_by_its_second_order_sweep():
+    """204 DOF (3 brakes, 198 in-band extra modes), 408 states: above the block engine's
+    threshold without lowering it. The friction sweep's family is second order (the brakes'
+    friction terms in ``K1, K2, G, C2`` of the engine variable), so the block scan projects
+    only the state matrix's lower block row and solves each crossing with the matrix
+    rootfinder. Before, the sweep was a first-order family of 408 states, whose crossing
+    rootfinder was built from 4 x 408^2 scalar symbols: the same call did not finish in
+    120 s (measured, 22 Dec 2026; the 800-state family of issue 19 in 10 min). Reference:
+    the brakes' exact rational critical friction (module docstring)."""
+    fam, brakes = family(3, 198, seed=19, speed_range=(1.0, 100.0),
+                         frequency_band=(30.0, 5000.0), extra_hz=(50.0, 5000.0), gyroscopic=0.05)
+    speed = 15.6  # two of the three brakes cross in friction here, one each way
+    ref, ends = brakes_reference(brakes, *FRICTION_RANGE, speed)
+    assert len(ref) == 2 and {s for _, s in ref} == {-2, 2}
+    res = brakectl.critical_values(fam, "friction", FRICTION_RANGE, speed=speed)
+    assert res.method == "block" and res.dependence == "polynomial"
+    assert isinstance(res.sweep.family, brakectl.SpeedFamily) and res.sweep.family.n == 204
+    assert [c.signed_poles for c in res.crossings] == [s for _, s in ref]
+    for c, (value, _) in zip(res.crossings, ref, strict=True):
+        # achieved: 3.7e-12 and 2.6e-13 relative
         assert abs(c.value - value) <= RTOL * value
     assert tuple(res.unstable_poles) == ends

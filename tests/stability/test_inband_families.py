@@ -184,11 +184,8 @@ def test_critical_friction_is_the_brakes_own(friction_family):
     res = brakectl.critical_values(fam, "friction", FRICTION_RANGE, speed=FRICTION_SPEED)
     assert len(res.crossings) == len(ref)
     for c, (value, signed) in zip(res.crossings, ref, strict=True):
-        # achieved: 2.4e-9 relative at friction 0.358 (the family's own eigenvalues there agree
-        # with the brake's root to 4e-13): the sweep fits the state matrix in the factor with
-        # powers -1..2 (friction enters squared, so not its exact affine path), the spurious
-        # 1/friction term amplifies rounding near the range's low end; short of the issue's
-        # 1e-9, reported
-        assert abs(c.value - value) <= 5 * RTOL * value, (c.value, value)
+        # achieved: 2.6e-14 relative (the sweep's exact quadratic family of the factor's own
+        # terms; 2.4e-9 when it was a Laurent fit with a spurious 1/friction term)
+        assert abs(c.value - value) <= RTOL * value, (c.value, value)
         assert c.signed_poles == signed
     assert tuple(res.unstable_poles) == ends
