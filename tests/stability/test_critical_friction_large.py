@@ -118,7 +118,8 @@ def test_a_high_frequency_model_is_not_mistaken_for_a_free_one():
     res = brakectl.critical_values(fam, "friction", FRICTION_RANGE, speed=speed)
     assert [c.signed_poles for c in res.crossings] == [s for _, s in ref]
     for c, (value, _) in zip(res.crossings, ref, strict=True):
-        # achieved: 1.1e-10 relative (the 20 kHz modes mixed in: rounding of M^-1 K)
+        # achieved: 9.3e-14 relative (1.1e-10 when the sweep was first order: the 20 kHz
+        # modes' M^-1 K beside its identity block)
         assert abs(c.value - value) <= RTOL * value
     assert tuple(res.unstable_poles) == ends
 
@@ -155,7 +156,7 @@ def test_critical_friction_of_an_in_band_family_is_the_brakes_own(engine, monkey
     assert res.method == engine
     assert [c.signed_poles for c in res.crossings] == [s for _, s in ref]
     for c, (value, _) in zip(res.crossings, ref, strict=True):
-        # achieved: 1.0e-12 (scan), 7.0e-12 (block) relative
+        # achieved: 1.5e-14 (scan), 2.1e-14 (block) relative
         assert abs(c.value - value) <= RTOL * value
     assert tuple(res.unstable_poles) == ends
 
