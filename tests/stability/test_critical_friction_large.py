@@ -183,3 +183,32 @@ def test_critical_friction_of_a_408_state_family_by_its_second_order_sweep():
         # achieved: 3.7e-12 and 2.6e-13 relative
         assert abs(c.value - value) <= RTOL * value
     assert tuple(res.unstable_poles) == ends
+
+
+def test_divergences_of_a_low_rank_factor_are_the_closed_form_roots():
+    """A factor in one DOF's stiffness among 60 (``K1, K2`` of rank 1 after a random
+    congruence): its divergences come from the pencil of the rank
+    (``divergence._low_rank_speeds``), not of the 60 DOFs. Reference: in the hidden
+    coordinates that DOF's stiffness is ``1 - 3 f + f^2``, zero at ``f = (3 -+ sqrt 5) / 2``,
+    negative between (one real pole in the right half-plane); the congruence ``T^T (.) T``
+    keeps every root (``det T^2 > 0``) and the other DOFs are stiff and damped."""
+    rng = np.random.default_rng(7)
+    n = 60
+    T = np.eye(n) + 0.3 * rng.standard_normal((n, n)) / np.sqrt(n)
+    e = np.zeros((n, n))
+    e[0, 0] = 1.0
+    k = np.concatenate([[1.0], rng.uniform(1e3, 1e5, n - 1)])
+    c = 0.02 * np.sqrt(k)
+    fam = brakectl.SpeedFamily.from_terms(
+        {"M": T.T @ T, "C0": T.T @ np.diag(c) @ T, "K0": T.T @ np.diag(k) @ T},
+        parameters={"friction": 1.0},
+        terms=(("K0", ("friction",), T.T @ (-3 * e) @ T),
+               ("K0", ("friction", "friction"), T.T @ e @ T)))
+    res = brakectl.critical_values(fam, "friction", FRICTION_RANGE)
+    ref = [(3 - np.sqrt(5)) / 2, (3 + np.sqrt(5)) / 2]
+    assert [c.frequency_hz for c in res.crossings] == [0.0, 0.0]
+    assert [c.direction for c in res.crossings] == ["destabilising", "stabilising"]
+    for got, want in zip((c.value for c in res.crossings), ref, strict=True):
+        # achieved: 1.2e-12 and 2.2e-13 relative
+        assert abs(got - want) <= RTOL * want
+    assert tuple(res.unstable_poles) == (0, 0)

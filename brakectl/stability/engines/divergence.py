@@ -55,9 +55,13 @@ def divergences(family, lo, hi) -> list[Crossing]:
         laurent_terms = np.any(family.Km1) or np.any(family.K1)
         if not (laurent_terms or np.any(family.K2)):
             return []
-        if laurent_terms:  # s K(s), or K(s) itself without Km1 (a pencil of 2n, not 3n)
-            coef = [family.K0, family.K1, family.K2]
-            cands = polynomial_speeds([family.Km1, *coef] if np.any(family.Km1) else coef)
+        d = family.dense()
+        low = None if np.any(d.Km1) else _low_rank_speeds(d.K0, d.K1, d.K2, lo, hi)
+        if low is not None:
+            cands = low
+        elif laurent_terms:  # s K(s), or K(s) itself without Km1 (a pencil of 2n, not 3n)
+            coef = [d.K0, d.K1, d.K2]
+            cands = polynomial_speeds([d.Km1, *coef] if np.any(d.Km1) else coef)
         else:
             t = scipy.linalg.eigvals(family.K0, -family.K2)
             t = t[np.isfinite(t)]
@@ -96,6 +100,55 @@ def divergences(family, lo, hi) -> list[Crossing]:
         out.append(Crossing(value=s, direction=DESTABILISING if slope > 0 else STABILISING,
                             frequency_hz=0.0, growth_slope=slope))
     return out
+
+
+LOW_RANK_FRACTION = 0.25
+""":func:`_low_rank_speeds` applies when the terms ``K1, K2`` together have rank at most this
+share of the DOFs (a factor that enters a few DOFs among hundreds: a brake's friction)."""
+
+
+def _low_rank_speeds(K0, K1, K2, lo: float, hi: float) -> np.ndarray | None:
+    """Every real ``s`` in about ``[lo, hi]`` where ``K(s) = K0 + s K1 + s^2 K2`` is singular,
+    from a pencil of twice the rank of ``K1, K2`` instead of twice the DOFs; ``None`` when
+    those terms are not of low rank (:data:`LOW_RANK_FRACTION`) or ``K`` is near singular
+    at the middle of the range (the caller then takes the full pencil).
+
+    With ``c`` the middle, ``K(c + t) = K(c) + t (K1 + 2 c K2) + t^2 K2 = K(c) + Q B(t) P^T``,
+    ``Q`` and ``P`` orthonormal bases of the columns of ``[K1 K2]`` and of the rows of
+    ``[K1; K2]`` (their singular vectors above ``n eps`` times the largest singular value:
+    what is dropped is below the rounding of the terms themselves). By Sylvester's
+    determinant identity ``det K(c + t) = det K(c) det(I + P^T K(c)^-1 Q B(t))``, so with
+    ``K(c)`` invertible the ``s = c + t`` are exactly the eigenvalues ``t`` of the
+    ``r x r`` quadratic ``I + t G B1 + t^2 G B2``, ``G = P^T K(c)^-1 Q``, all found at once by
+    its companion pencil. The caller keeps those where ``det K`` changes sign, as for the
+    full pencil.
+    """
+    n = K0.shape[0]
+    U, su, _ = np.linalg.svd(np.hstack([K1, K2]), full_matrices=False)
+    _, sv, Vh = np.linalg.svd(np.vstack([K1, K2]), full_matrices=False)
+    if not su[0] > 0:
+        return None
+    eps = np.finfo(float).eps
+    r, rr = (int(np.sum(x > n * eps * x[0])) for x in (su, sv))
+    if max(r, rr) > LOW_RANK_FRACTION * n:
+        return None
+    c = 0.5 * (lo + hi)
+    Kc = K0 + c * K1 + c * c * K2
+    if np.linalg.cond(Kc) > 1e10:  # near a divergence at the middle: the full pencil
+        return None
+    Q, P = U[:, :r], Vh[:rr].T
+    B1, B2 = (Q.T @ X @ P for X in (K1 + 2 * c * K2, K2))
+    G = P.T @ np.linalg.solve(Kc, Q)
+    A1, A2 = G @ B1, G @ B2  # rr x rr
+    X = np.eye(2 * rr)
+    X[rr:, rr:] = A2
+    Y = np.zeros((2 * rr, 2 * rr))
+    Y[:rr, rr:] = -np.eye(rr)
+    Y[rr:, :rr], Y[rr:, rr:] = np.eye(rr), A1
+    t = scipy.linalg.eigvals(-Y, X)
+    s = c + t[np.isfinite(t)]
+    keep = (np.abs(s.imag) <= 1e-6 * np.abs(s)) & (s.real > 0)
+    return np.sort(s.real[keep])
 
 
 def _origin_crossing(family, s0: float, r: int, a: float, b: float) -> list[Crossing]:
