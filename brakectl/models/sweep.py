@@ -16,10 +16,12 @@ polynomial in ``value`` with powers 0..2 is one in ``value + c`` too).
 How the dependence is known (:attr:`Sweep.dependence`):
 
 * ``"affine"``: a named factor of a :class:`~brakectl.SpeedFamily` that does not scale
-  ``M`` -- the terms are the family's own (``family.factors``), exact;
+  ``M`` -- the terms are the family's own (``family.factors``), exact, and the family in
+  ``s`` stays second order (a :class:`SpeedFamily` in ``s``, :attr:`Sweep.exact`: half the
+  states of the first-order form, and terms of the factor's own rank);
 * ``"polynomial"``: the same for a factor that some terms name twice (enters squared, as
-  a brake's friction coefficient does in its stiffness): the state matrix is quadratic in
-  the value, its three coefficients built from the family's own terms, exact;
+  a brake's friction coefficient does in its stiffness): ``C`` and ``K`` are quadratic in
+  the value, their three coefficients built from the family's own terms, exact;
 * ``"laurent"``: any other parameter, interpolated at four values and **verified** at
   three more against the model's own ``with_value(...)`` matrices, entry by entry, to
   :data:`FIT_RTOL` of each entry's size over the range; a parameter that fails is refused
