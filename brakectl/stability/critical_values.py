@@ -12,8 +12,10 @@ engine variable ``s = (value + shift) / scale``) and the certified engines of
   eigenvalues and verified on the model's own matrices (``with_value``): an eigenvalue at
   ``i omega`` there, and its real part changing sign across. For ``alpha`` the variable is
   ``t = tan(alpha/2)``;
-* any other model: the certified interval scan of the first-order family in ``s``
-  (:mod:`brakectl.stability.engines.interval_certificate`), as for the speed; above
+* any other model: the certified interval scan of the family in ``s`` (second order for a
+  named factor of a model file, :attr:`brakectl.models.sweep.Sweep.exact`; first order for a
+  fitted parameter) (:mod:`brakectl.stability.engines.interval_certificate`), as for the
+  speed; above
   ``BLOCK_ABOVE_STATES`` states (a modal model of hundreds of DOFs) the certified block scan
   (:mod:`brakectl.stability.engines.block_scan`), whose cost grows with the modes near the
   axis rather than with all of them (either on a dask cluster with ``scheduler=``,
