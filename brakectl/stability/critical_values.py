@@ -159,15 +159,16 @@ class CriticalValues(ResultSequence):
         return text if self.note is None else f"{text} ({self.note})"
 
     def to_dict(self) -> dict:
-        """``{"name", "speed", "value_range", "critical_value", "unstable_poles",
+        """``{"name", "unit", "speed", "value_range", "critical_value", "unstable_poles",
         "crossings": [{"value", "direction", "frequency_hz", "poles"}], "summary"}`` (JSON-ready;
-        a complex model's pole also its signed ``"omega"``),
+        a complex model's pole also its signed ``"omega"``; ``"value"`` in the unit ``"unit"``
+        whatever is varied, the speed too),
         for ``name="speed"`` also ``"speed_independent"`` (see there)."""
-        out = {"name": self.name, "speed": self.speed,
+        out = {"name": self.name, "unit": self.unit, "speed": self.speed,
                "value_range": [float(x) for x in self.value_range],
                "critical_value": self.critical_value,
                "unstable_poles": [int(x) for x in self.unstable_poles],
-               "crossings": [c.to_dict() for c in self.crossings],
+               "crossings": [_crossing_dict(c) for c in self.crossings],
                "summary": self.summary}
         if self.name == "speed":
             out["speed_independent"] = self.speed_independent
@@ -294,3 +295,10 @@ def _speed(model, value_range, speed, scheduler, workers) -> CriticalValues:
                           value_range=cs.speed_range, speed=None,
                           unstable_poles=cs.unstable_poles, method=cs.method,
                           dependence="speed", model=model, cluster=cs.cluster)
+
+
+def _crossing_dict(c) -> dict:
+    """A crossing's JSON form with its value under ``"value"`` whatever was varied (a speed
+    crossing's own form names it ``"speed"``, as :meth:`CriticalSpeeds.to_dict` does)."""
+    d = c.to_dict()
+    return {"value": d.pop("speed", d.pop("value", None)), **d}

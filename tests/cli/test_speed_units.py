@@ -84,8 +84,8 @@ def test_critical_value_over_speed_in_rpm(capsys):
                        "--json"])
     np.testing.assert_allclose(a["value_range"], [60 * RPM, 3000 * RPM], rtol=0)
     assert a["crossings"] and len(a["crossings"]) == len(b["crossings"])
-    np.testing.assert_allclose([c["speed"] for c in a["crossings"]],
-                               [c["speed"] for c in b["crossings"]], rtol=0)
+    np.testing.assert_allclose([c["value"] for c in a["crossings"]],
+                               [c["value"] for c in b["crossings"]], rtol=0)
 
 
 def test_mac_and_modes_at_speeds_in_rpm(capsys):

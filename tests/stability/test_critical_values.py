@@ -135,8 +135,8 @@ def test_critical_mu_unstable_at_zero_friction_and_the_json_shape():
     ``mu h^2 N0 / (2 r speed)`` restabilises it: the critical value is the lower end."""
     cv = brakectl.critical_values(brakectl.preset("paper"), "mu", (0.0, 1.0), speed=7.0)
     d = json.loads(json.dumps(cv.to_dict()))
-    assert set(d) == {"name", "speed", "value_range", "critical_value", "unstable_poles",
-                      "crossings", "summary"}
+    assert set(d) == {"name", "unit", "speed", "value_range", "critical_value",
+                      "unstable_poles", "crossings", "summary"}
     assert d["name"] == "mu" and d["speed"] == 7.0 and d["value_range"] == [0.0, 1.0]
     assert d["critical_value"] == 0.0 and d["unstable_poles"] == [2, 0]
     assert [set(c) for c in d["crossings"]] == [{"value", "direction", "frequency_hz", "poles"}]
@@ -896,3 +896,21 @@ def test_a_lost_pair_of_roots_between_equal_end_counts_is_refused(monkeypatch):
     monkeypatch.setattr(hc, "_real_roots", lose_first)
     with pytest.raises(brakectl.CertificationError, match="root finder lost"):
         brakectl.critical_values(p, "r", (0.05, 0.3), speed=7.0)
+
+
+def test_json_crossings_have_the_same_keys_whatever_is_varied():
+    """REVIEW20 #7: ``--vary speed`` wrote ``{"speed": ...}`` per crossing where every other
+    parameter writes ``{"value": ...}``. The reference for the speed is the paper brake's
+    critical speed from :func:`brakectl.critical_speeds` (the speed scan, another engine
+    than the sweep of ``critical_values``)."""
+    p = brakectl.preset("paper")
+    by_speed = json.loads(json.dumps(brakectl.critical_values(p, "speed", (1.0, 20.0)).to_dict()))
+    by_mu = json.loads(json.dumps(brakectl.critical_values(p, "mu", (0.0, 1.0),
+                                                          speed=7.0).to_dict()))
+    assert set(by_speed) - {"speed_independent"} == set(by_mu)
+    assert {k for c in by_speed["crossings"] for k in c} == \
+        {k for c in by_mu["crossings"] for k in c} == {"value", "direction", "frequency_hz",
+                                                      "poles"}
+    assert by_speed["unit"] == "rad/s" and by_mu["unit"] == "-"
+    ref = brakectl.critical_speeds(p, (1.0, 20.0)).critical_speed
+    assert abs(by_speed["crossings"][0]["value"] - ref) <= 1e-9 * ref
