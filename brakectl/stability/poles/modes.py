@@ -150,7 +150,7 @@ class Modes(ResultSequence):
                          "dominant_dof", "dofs",
                          *(f"shape_{d}_{part}" for d in dofs for part in ("re", "im"))],
                   ([i + 1, m.frequency_hz, m.damping_ratio, m.growth_rate, m.dominant_dof,
-                    " ".join(f"{d}:{s:.3f}" for d, s in m.participating),
+                    " ".join(f"{d}:{float(s)!r}" for d, s in m.participating),
                     *(float(x) for z in m.shape for x in (z.real, z.imag))]
                    for i, m in enumerate(self.modes)))
 

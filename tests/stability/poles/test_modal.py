@@ -204,3 +204,19 @@ def test_modal_table_to_dict_says_where_it_was_taken(capsys):
     assert d["speed"] == 4.0 and d["k"] == pytest.approx(1.6e8, rel=1e-15)
     assert main(["modes", "--speed", "4", "--json"]) == 0
     assert json.loads(capsys.readouterr().out) == json.loads(json.dumps(d))
+
+
+def test_modes_csv_keeps_the_shares_at_full_precision(paper, tmp_path):
+    """REVIEW20 #7: the ``dofs`` column was rounded to 3 digits; every share must read back
+    as the float the API holds (repr round trip), as every other CSV column does."""
+    import csv
+
+    ms = brakectl.modes(paper, 12.0)
+    ms.to_csv(tmp_path / "modes.csv")
+    with open(tmp_path / "modes.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == len(ms.modes)
+    for row, m in zip(rows, ms.modes, strict=True):
+        got = [(d, float(s)) for d, s in (item.split(":") for item in row["dofs"].split())]
+        assert got == [(d, float(s)) for d, s in m.participating]
+    assert any(len(item.split(":")[1]) > 6 for row in rows for item in row["dofs"].split())
