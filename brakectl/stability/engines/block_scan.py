@@ -145,8 +145,11 @@ class Anchor:
 
 
 def anchor(parts: Parts, s: float) -> Anchor:
-    """Diagonalise ``A(s)`` and project ``A1, A2, A3`` onto its eigenvectors."""
+    """Diagonalise ``A(s)`` and project ``A1, A2, A3`` onto its eigenvectors (in real
+    arithmetic for a real family, :func:`_real_anchor`)."""
     A = parts.state_matrix(s)
+    if parts.mirror:
+        return _real_anchor(parts, A, s)
     w, X = np.linalg.eig(A)
     Y = np.linalg.inv(X)
     R0 = Y @ _real_times(A, X)
@@ -154,6 +157,55 @@ def anchor(parts: Parts, s: float) -> Anchor:
     P = tuple(None if T is None else Y[:, T[0]] @ _real_times(T[1], X[T[2]])
               for T in parts.terms)
     return Anchor(float(s), w, X, R0, P, parts.mirror)
+
+
+def _pair_indices(w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Columns ``(u, l)`` of the conjugate pairs of a real matrix's ``np.linalg.eig``:
+    ``Im w[u] > 0``, ``l = u + 1`` its conjugate (LAPACK ``dgeev``'s order)."""
+    u = np.flatnonzero(w.imag > 0)
+    l = u + 1
+    if len(u) and (l[-1] >= len(w) or np.any(w[l] != w[u].conj())):
+        raise np.linalg.LinAlgError("eig returned unpaired complex eigenvalues")
+    return u, l
+
+
+def _to_eigenbasis(Q: np.ndarray, u: np.ndarray, l: np.ndarray) -> np.ndarray:
+    """``T^-1 Q T`` for the real basis ``X_r`` with ``X = X_r T``: per pair
+    ``X[:, u] = X_r[:, u] + i X_r[:, l]``, ``X[:, l]`` its conjugate, so ``T`` is
+    ``[[1, 1], [i, -i]]`` on the pair's columns and ``T^-1 = [[1, -i], [1, i]] / 2``
+    (``O(N^2)``: one add per entry of the pair rows and columns)."""
+    C = Q.astype(complex)
+    C[:, u] = Q[:, u] + 1j * Q[:, l]
+    C[:, l] = C[:, u].conj()
+    top, bottom = C[u], C[l]
+    C[u] = 0.5 * (top - 1j * bottom)
+    C[l] = 0.5 * (top + 1j * bottom)
+    return C
+
+
+def _real_anchor(parts: Parts, A: np.ndarray, s: float) -> Anchor:
+    """:func:`anchor` of a real ``A(s)`` in real arithmetic.
+
+    The real eigenvectors ``X_r`` (``Re v, Im v`` for each pair's upper member, ``v`` for a
+    real eigenvalue: LAPACK ``dgeev``'s own output, which ``np.linalg.eig`` combines into
+    ``X``) are inverted and the parts projected in real arithmetic,
+    ``Q_k = X_r^-1 A_k X_r`` (a real inverse and real products: about a quarter of the
+    complex ones' flops), and mapped to the complex eigenbasis ``X = X_r T`` (exactly,
+    the real and imaginary parts of ``X``) by the fixed pair transforms,
+    ``P_k = T^-1 Q_k T``, ``O(N^2)``: ``R0`` and ``P_k`` are the complex computation's
+    matrices up to rounding.
+    """
+    w, X = np.linalg.eig(A)
+    w, X = w.astype(complex), X.astype(complex)
+    u, l = _pair_indices(w)
+    Xr = X.real.copy()
+    Xr[:, l] = X[:, u].imag
+    Yr = np.linalg.inv(Xr)
+    R0 = _to_eigenbasis(Yr @ (A @ Xr), u, l)
+    R0[np.diag_indices_from(R0)] -= w
+    P = tuple(None if T is None else _to_eigenbasis(Yr[:, T[0]] @ (T[1] @ Xr[T[2]]), u, l)
+              for T in parts.terms)
+    return Anchor(float(s), w, X, R0, P, True)
 
 
 @dataclass
