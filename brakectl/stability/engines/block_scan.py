@@ -343,6 +343,13 @@ _SHRINK = 4.0
 """A failed interval is shortened to this fraction of its log-length, about a new anchor."""
 _FIRST_RATIO = 1.5
 _MAX_RATIO = 4.0
+_KEEP_SHARES = (0.75, 0.5)
+"""A new anchor whose near block is too large on its interval ``[x, y]`` (the anchor at the
+geometric middle) is tried on ``[x, x (y/x)^share]`` before it is dropped: a near block
+costs a fraction of an anchor (F400: 4 of 20 anchors were dropped so)."""
+_GROW_BELOW = 0.5
+"""The next interval is longer only after a near block smaller than this share of the
+largest (a block near the limit on this interval is too large on a longer one)."""
 _SMALLEST = 1e-4
 """Relative length below which a failed interval goes to the dense scan."""
 
@@ -361,6 +368,7 @@ class _BlockCover:
         self.near_samples = 0
         self.dense_pieces = 0
         self.attempts_failed = 0
+        self.shortened = 0
         self.guess = 0.05
         self.covered = lo  # [lo, covered] is certified
         self.open: float | None = lo  # a joint of two intervals not yet covered
@@ -417,8 +425,16 @@ class _BlockCover:
                 blk = cur = None  # the old anchor's arrays freed before the new one's (memory)
                 cur = self.anchor(math.sqrt(x * y))
                 blk = self.block(cur, x, y, self.kmax)
+                for share in _KEEP_SHARES:  # too long for it: shorter, about the same anchor
+                    if blk is not None:
+                        break
+                    z = x * (y / x) ** share
+                    blk = self.block(cur, x, z, self.kmax)
+                    if blk is not None:
+                        self.shortened += 1
+                        y, ratio = z, z / x
             if blk is not None and self.attempt(blk, x, y):
-                if self.budget > 0.5 * self.spend:
+                if self.budget > 0.5 * self.spend and blk.k < _GROW_BELOW * self.kmax:
                     ratio = min(ratio ** 1.5, _MAX_RATIO)
                 cur = self.latest or cur
             else:
