@@ -612,10 +612,12 @@ class BlockScan:
 
 def block_scan(family: SpeedFamily | StateFamily, lo: float, hi: float) -> BlockScan:
     """Every crossing in ``[lo, hi]`` of a family without divergences (module docstring)."""
-    from brakectl.stability.engines.crossing import is_complex, solve_crossing
+    from brakectl.stability.engines.crossing import is_complex, newton_crossing, solve_crossing
 
-    cover = _BlockCover(family, lo, hi,
-                        lambda s0, w0, v0: solve_crossing(family, s0, w0, v0))
+    def solve(s0, w0, v0):  # numpy's Newton first: no rootfinder to build for the family
+        return newton_crossing(family, s0, w0, v0) or solve_crossing(family, s0, w0, v0)
+
+    cover = _BlockCover(family, lo, hi, solve)
     found, ends = cover.run()
     if is_complex(family):  # no mirror image: one pole crosses
         found = [replace(c, poles=1) for c in found]

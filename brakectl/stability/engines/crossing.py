@@ -364,3 +364,80 @@ def eigenvalue_slope(mats, lam, speed) -> np.ndarray:
     num = np.einsum("...i,...ij,...j->...", u.conj(), dQ_ds, v)
     den = np.einsum("...i,...ij,...j->...", u.conj(), dQ_dl, v)
     return -num / den
+
+
+NEWTON_MAX_ITER = 20
+"""Iterations of :func:`newton_crossing` (from a block scan's seed it takes about 5)."""
+
+
+def _pencil(family, arrays, lam: complex, s: float):
+    """``(Q, dQ/ds, dQ/dlambda)`` at ``(lam, s)`` for a quadratic or first-order family."""
+    if isinstance(family, StateFamily):
+        eye = np.eye(family.n)
+        return lam * eye - family.state_matrix(s), -family.state_matrix_derivative(s), eye
+    M, C, K = split(arrays)
+    Cs = laurent(C, s)
+    Q = lam * lam * M + lam * Cs + laurent(K, s)
+    return Q, lam * laurent_derivative(C, s) + laurent_derivative(K, s), 2 * lam * M + Cs
+
+
+def newton_crossing(family: SpeedFamily | StateFamily, speed0: float, omega0: float,
+                    v0: np.ndarray) -> Crossing | None:
+    """:func:`solve_crossing`'s equations solved by a plain Newton iteration in numpy.
+
+    The same ``2n + 2`` real equations and unknowns, the same normalisation ``c = v0`` and
+    residual scale, the same step tolerance (relative in speed and frequency) and the same
+    acceptance (a scaled residual below :data:`RESIDUAL_TOL`); the Jacobian
+    ``[[Q, Q_s v, i Q_lambda v], [c^H, 0, 0]]`` is formed and factored directly (one real
+    LU of size ``2n + 2`` per iteration), with no rootfinder to build. For the block scan,
+    whose crossings are then certified on a full sample: ``None`` where Newton does not
+    converge, and the caller may try :func:`solve_crossing`.
+    """
+    import scipy.linalg
+
+    n = family.n
+    arrays = None if isinstance(family, StateFamily) else _arrays(family)
+    v = np.asarray(v0, dtype=complex)
+    c = v / np.linalg.norm(v)
+    v = c.copy()
+    scale = float(residual_scale(family if arrays is None else arrays, speed0, omega0))
+    s, w = float(speed0), float(omega0)
+    d = np.concatenate([[abs(s), max(abs(w), 1e-300)], np.ones(2 * n)])
+    J = np.zeros((2 * n + 2, 2 * n + 2))
+    for _ in range(NEWTON_MAX_ITER):
+        if not (s > 0 and np.isfinite(s) and np.isfinite(w)):
+            return None
+        Q, Qs, Ql = _pencil(family, arrays, 1j * w, s)
+        F = np.concatenate([(Q @ v) / scale, [np.vdot(c, v) - 1]])
+        cols = (Qs @ v / scale, 1j * (Ql @ v) / scale)
+        Qr, Qi = Q.real / scale, Q.imag / scale
+        J[:n, :n], J[:n, n:2 * n], J[n:2 * n, :n], J[n:2 * n, n:2 * n] = Qr, -Qi, Qi, Qr
+        for k, col in enumerate(cols):
+            J[:n, 2 * n + k], J[n:2 * n, 2 * n + k] = col.real, col.imag
+        J[2 * n, :n], J[2 * n, n:2 * n] = c.real, c.imag  # Re c^H dv
+        J[2 * n + 1, :n], J[2 * n + 1, n:2 * n] = -c.imag, c.real  # Im c^H dv
+        rhs = -np.concatenate([F[:n].real, F[:n].imag, [F[n].real, F[n].imag]])
+        try:
+            step = scipy.linalg.lu_solve(scipy.linalg.lu_factor(J, check_finite=False), rhs,
+                                         check_finite=False)
+        except (ValueError, np.linalg.LinAlgError):
+            return None
+        if not np.all(np.isfinite(step)):
+            return None
+        v = v + step[:n] + 1j * step[n:2 * n]
+        s, w = s + step[2 * n], w + step[2 * n + 1]
+        if np.max(np.abs(step) / d) <= _ABSTOL_STEP:
+            break
+    else:
+        return None
+    if not s > 0:
+        return None
+    s, w = float(s), float(w)
+    residual = float(crossing_residual(family if arrays is None else arrays, s, w, v, scale))
+    if not residual <= RESIDUAL_TOL:
+        return None
+    v = v / np.linalg.norm(v)
+    if is_complex(family):
+        return Crossing(value=s, omega=w, mode_shape=v, residual=residual)
+    return Crossing(value=s, omega=abs(w), mode_shape=v if w >= 0 else v.conj(),
+                    residual=residual)

@@ -230,8 +230,8 @@ def sample(parts: Parts, s: float, origin: int = 0, extra: np.ndarray | None = N
     Xb, Yb = X.copy(), Y.copy()
     T = np.diag(w)
     cluster = np.argsort(np.abs(w))[:origin]
-    ab = np.array([p for p in _close_pairs(w, dist) if not np.isin(p, cluster).any()],
-                  dtype=np.intp).reshape(-1, 2)
+    ab = np.array([p for p in _close_pairs(w, dist)
+                   if not (origin and np.isin(p, cluster).any())], dtype=np.intp).reshape(-1, 2)
     pairs = ()
     if len(ab):
         Q, R = np.linalg.qr(np.moveaxis(X[:, ab], 1, 0))  # (k, N, 2), (k, 2, 2)
@@ -360,7 +360,9 @@ def _clear(S: Sample, h: float, skip=(), margins=None) -> bool:
     second-order remainder ``(s - s0)^2 (F_-1,ii / (s0^2 s) + F_2,ii)`` of the centre, as
     arrays). ``margins`` default to :attr:`Sample.margins`."""
     margins = S.margins if margins is None else margins
-    crit = np.setdiff1d(np.flatnonzero(margins[1] & S.tracked()), skip)
+    mask = margins[1] & S.tracked()
+    mask[np.asarray(skip, dtype=np.intp)] = False
+    crit = np.flatnonzero(mask)
     r = _scaling(S, h, crit, margins)
     if r is None:
         return False

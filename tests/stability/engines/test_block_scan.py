@@ -125,6 +125,10 @@ def test_far_bound_holds_against_the_full_matrix(f68):
         # the rounding of a triple product: cond(X) is about 5e4 here, so T (and the
         # anchor's R0) are known to about 1e-10 absolute, far below every margin
         noise = 4 * len(T) * np.finfo(float).eps * (np.abs(Y) @ np.abs(A) @ np.abs(an.X))
+        # and of the inverse: numpy's complex Y here, the anchor's real one (block_scan's
+        # _real_anchor) there; X^-1 = (I - delta)^-1 Y with delta = I - Y X, so T is
+        # X^-1 A X to |delta| |T| (about 1e-12 relative here)
+        noise += np.abs(np.eye(len(Y)) - Y @ an.X) @ np.abs(T)
         off = np.abs(T)
         np.fill_diagonal(off, 0.0)
         assert np.all(off <= B + noise)
