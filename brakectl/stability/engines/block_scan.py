@@ -160,33 +160,36 @@ def anchor(parts: Parts, s: float) -> Anchor:
 
 
 def _pair_indices(w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Columns ``(u, l)`` of the conjugate pairs of a real matrix's ``np.linalg.eig``:
-    ``Im w[u] > 0``, ``l = u + 1`` its conjugate (LAPACK ``dgeev``'s order)."""
+    """Columns ``(u, v)`` of the conjugate pairs of a real matrix's ``np.linalg.eig``:
+    ``Im w[u] > 0``, ``v = u + 1`` its conjugate (LAPACK ``dgeev``'s order)."""
     u = np.flatnonzero(w.imag > 0)
-    l = u + 1
-    if len(u) and (l[-1] >= len(w) or np.any(w[l] != w[u].conj())):
+    v = u + 1
+    if len(u) and (v[-1] >= len(w) or np.any(w[v] != w[u].conj())):
         raise np.linalg.LinAlgError("eig returned unpaired complex eigenvalues")
-    return u, l
+    return u, v
 
 
-def _to_eigenbasis(Q: np.ndarray, u: np.ndarray, l: np.ndarray) -> np.ndarray:
+def _to_eigenbasis(Q: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
     """``T^-1 Q T`` for the real basis ``X_r`` with ``X = X_r T``: per pair
-    ``X[:, u] = X_r[:, u] + i X_r[:, l]``, ``X[:, l]`` its conjugate, so ``T`` is
+    ``X[:, u] = X_r[:, u] + i X_r[:, v]``, ``X[:, v]`` its conjugate, so ``T`` is
     ``[[1, 1], [i, -i]]`` on the pair's columns and ``T^-1 = [[1, -i], [1, i]] / 2``
     (``O(N^2)``: one add per entry of the pair rows and columns)."""
-    C = Q.astype(complex)
-    C[:, u] = Q[:, u] + 1j * Q[:, l]
-    C[:, l] = C[:, u].conj()
-    top, bottom = C[u], C[l]
-    C[u] = 0.5 * (top - 1j * bottom)
-    C[l] = 0.5 * (top + 1j * bottom)
+    re, im = Q.copy(), np.zeros_like(Q)  # Q T, in real and imaginary parts (real arrays)
+    re[:, v] = Q[:, u]
+    im[:, u] = Q[:, v]
+    im[:, v] = -Q[:, v]
+    tr, ti, br, bi = re[u], im[u], re[v], im[v]  # then T^-1 (Q T): the pair rows
+    re[u], im[u] = 0.5 * (tr + bi), 0.5 * (ti - br)
+    re[v], im[v] = 0.5 * (tr - bi), 0.5 * (ti + br)
+    C = np.empty(Q.shape, dtype=complex)
+    C.real, C.imag = re, im
     return C
 
 
 def _real_anchor(parts: Parts, A: np.ndarray, s: float) -> Anchor:
     """:func:`anchor` of a real ``A(s)`` in real arithmetic.
 
-    The real eigenvectors ``X_r`` (``Re v, Im v`` for each pair's upper member, ``v`` for a
+    The real eigenvectors ``X_r`` (``Re x, Im x`` for each pair's upper member, ``x`` for a
     real eigenvalue: LAPACK ``dgeev``'s own output, which ``np.linalg.eig`` combines into
     ``X``) are inverted and the parts projected in real arithmetic,
     ``Q_k = X_r^-1 A_k X_r`` (a real inverse and real products: about a quarter of the
@@ -197,13 +200,13 @@ def _real_anchor(parts: Parts, A: np.ndarray, s: float) -> Anchor:
     """
     w, X = np.linalg.eig(A)
     w, X = w.astype(complex), X.astype(complex)
-    u, l = _pair_indices(w)
+    u, v = _pair_indices(w)
     Xr = X.real.copy()
-    Xr[:, l] = X[:, u].imag
+    Xr[:, v] = X[:, u].imag
     Yr = np.linalg.inv(Xr)
-    R0 = _to_eigenbasis(Yr @ (A @ Xr), u, l)
+    R0 = _to_eigenbasis(Yr @ (A @ Xr), u, v)
     R0[np.diag_indices_from(R0)] -= w
-    P = tuple(None if T is None else _to_eigenbasis(Yr[:, T[0]] @ (T[1] @ Xr[T[2]]), u, l)
+    P = tuple(None if T is None else _to_eigenbasis(Yr[:, T[0]] @ (T[1] @ Xr[T[2]]), u, v)
               for T in parts.terms)
     return Anchor(float(s), w, X, R0, P, True)
 

@@ -368,6 +368,10 @@ def eigenvalue_slope(mats, lam, speed) -> np.ndarray:
 
 NEWTON_MAX_ITER = 20
 """Iterations of :func:`newton_crossing` (from a block scan's seed it takes about 5)."""
+_NEWTON_NOISE = 1e-9
+"""Below this relative step, a step not half the previous one is rounding noise (e.g.
+1e-11 rad/s steps at 16 rad/s, just above ``_ABSTOL_STEP``): :func:`newton_crossing`
+stops there instead of running all its iterations."""
 
 
 def _pencil(family, arrays, lam: complex, s: float):
@@ -386,8 +390,9 @@ def newton_crossing(family: SpeedFamily | StateFamily, speed0: float, omega0: fl
     """:func:`solve_crossing`'s equations solved by a plain Newton iteration in numpy.
 
     The same ``2n + 2`` real equations and unknowns, the same normalisation ``c = v0`` and
-    residual scale, the same step tolerance (relative in speed and frequency) and the same
-    acceptance (a scaled residual below :data:`RESIDUAL_TOL`); the Jacobian
+    residual scale, the same step tolerance (relative in speed and frequency; or a step
+    that stopped shrinking below :data:`_NEWTON_NOISE`) and the same acceptance (a scaled
+    residual below :data:`RESIDUAL_TOL`); the Jacobian
     ``[[Q, Q_s v, i Q_lambda v], [c^H, 0, 0]]`` is formed and factored directly (one real
     LU of size ``2n + 2`` per iteration), with no rootfinder to build. For the block scan,
     whose crossings are then certified on a full sample: ``None`` where Newton does not
@@ -404,6 +409,7 @@ def newton_crossing(family: SpeedFamily | StateFamily, speed0: float, omega0: fl
     s, w = float(speed0), float(omega0)
     d = np.concatenate([[abs(s), max(abs(w), 1e-300)], np.ones(2 * n)])
     J = np.zeros((2 * n + 2, 2 * n + 2))
+    last = np.inf
     for _ in range(NEWTON_MAX_ITER):
         if not (s > 0 and np.isfinite(s) and np.isfinite(w)):
             return None
@@ -426,8 +432,10 @@ def newton_crossing(family: SpeedFamily | StateFamily, speed0: float, omega0: fl
             return None
         v = v + step[:n] + 1j * step[n:2 * n]
         s, w = s + step[2 * n], w + step[2 * n + 1]
-        if np.max(np.abs(step) / d) <= _ABSTOL_STEP:
-            break
+        size = float(np.max(np.abs(step) / d))
+        if size <= _ABSTOL_STEP or (size < _NEWTON_NOISE and size > 0.5 * last):
+            break  # converged, or no longer converging at the rounding level
+        last = size
     else:
         return None
     if not s > 0:

@@ -418,3 +418,90 @@ def test_far_margins_are_lower_bounds_in_exact_arithmetic(f68):
             low = re[0] if re[0] > 0 else (-re[1] if re[1] < 0 else Fr(0))
             dist2 = low * low + (im[1] * im[1] if an.mirror and im[1] < 0 else 0)
             assert Fr(m[j]) ** 2 <= dist2, (j, c)
+
+
+def _complex_anchor(parts, s):
+    """The anchor's matrices by the complex route (numpy's complex eigenvectors, their
+    complex inverse, complex products of the full matrices): the reference of the real one."""
+    A = parts.state_matrix(s)
+    w, X = np.linalg.eig(A)
+    Y = np.linalg.inv(X)
+    N = parts.size
+    full = []
+    for t in parts.terms:
+        T = np.zeros((N, N))
+        if t is not None:
+            T[t[0], t[2]] = t[1]
+        full.append(T)
+    return A, w, X, Y, [Y @ T @ X for T in full], full
+
+
+@pytest.mark.parametrize("kind", ["quadratic", "first order"])
+def test_the_real_anchor_is_the_complex_decomposition(f68, kind):
+    """The anchor of a real family (real inverse, real projections mapped to the eigenbasis
+    by the pair transforms) against the complex route (``_complex_anchor``): the same
+    eigenvectors (numpy's), ``P_k = X^-1 A_k X`` and ``X^-1 A X = diag(w) + R0`` to the
+    rounding of the complex route itself. On F68 (quadratic: lower-block-row terms) and a
+    random real first-order family (full terms, real eigenvalues among the pairs)."""
+    if kind == "quadratic":
+        parts, s = Parts.of(f68[0].dense()), 900.0
+    else:
+        rng = np.random.default_rng(7)
+        n = 30
+        A0, A1, A2, A3 = (rng.standard_normal((n, n)) * c for c in (1.0, 0.3, 0.01, 1e-4))
+        parts = Parts.of(StateFamily(A0 - 3 * np.eye(n), A1, A2, A3,
+                                     states=tuple(f"x{i}" for i in range(n))))
+        s = 5.0
+    assert parts.mirror
+    an = bs.anchor(parts, s)
+    A, w, X, Y, P, full = _complex_anchor(parts, s)
+    if kind == "first order":
+        assert np.any(w.imag == 0) and np.any(w.imag != 0)
+    np.testing.assert_array_equal(an.w, w)
+    np.testing.assert_array_equal(an.X, X)
+    eps, N = np.finfo(float).eps, parts.size
+    # the two routes' inverses differ by their rounding (about cond(X) eps each): the
+    # reference's Y, and the real route's T^-1 inv(X_r) (X_r: the real and imaginary parts
+    # of X, T^-1 = [[1, -i], [1, i]] / 2 on each pair's rows), so the matrices agree to
+    # |I - Y X| |T| + |I - Y_r X| |T| (X^-1 = (I - delta)^-1 Y for delta = I - Y X)
+    u = np.flatnonzero(w.imag > 0)
+    Xr = X.real.copy()
+    Xr[:, u + 1] = X[:, u].imag
+    Yr = np.linalg.inv(Xr).astype(complex)
+    Yr[u], Yr[u + 1] = 0.5 * (Yr[u] - 1j * Yr[u + 1]), 0.5 * (Yr[u] + 1j * Yr[u + 1])
+    delta = np.abs(np.eye(N) - Y @ X) + np.abs(np.eye(N) - Yr @ X)
+
+    def close(mine, ref, M):
+        noise = 4 * N * eps * (np.abs(Y) @ np.abs(M) @ np.abs(X)) + delta @ np.abs(ref)
+        assert np.all(np.abs(mine - ref) <= 2 * noise)
+
+    close(an.R0 + np.diag(an.w), Y @ A @ X, A)
+    for mine, ref, M in zip(an.P, P, full, strict=True):
+        assert (mine is None) == (not M.any())
+        if mine is not None:
+            close(mine, ref, M)
+            # achieved: about 1e-12 of the largest entry (cond(X) of about 1e4)
+            assert np.abs(mine - ref).max() <= 1e-10 * np.abs(ref).max()
+
+
+def test_numpy_newton_reaches_the_hidden_brakes_crossings(f68):
+    """The block scan's crossing solver (a numpy Newton on the crossing equations) from
+    perturbed seeds, on the quadratic family and on its first-order form, against the
+    hidden brakes' exact crossings (50-digit Hurwitz roots, ``reference_crossings``)."""
+    from brakectl.models.state_family import first_order
+    from brakectl.stability.engines.crossing import newton_crossing, null_vectors, qep_matrix
+
+    fam, brakes = f68
+    ref, _ = brakes_reference(brakes, *RANGE)
+    sf = first_order(fam.dense())
+    assert len(ref) == 4
+    for r in ref:
+        s0, w0 = r.speed * (1 + 1e-3), r.omega * (1 - 3e-4)
+        v0, _ = null_vectors(qep_matrix(fam, 1j * w0, s0))
+        for family, v in ((fam, v0), (sf, np.concatenate([v0, 1j * w0 * v0]))):
+            c = newton_crossing(family, s0, w0, v)
+            assert c is not None
+            # achieved: about 1e-13 relative (the Newton solve on the mixed 68-DOF model)
+            assert abs(c.value - r.speed) <= RTOL * r.speed
+            assert abs(c.omega - r.omega) <= RTOL * r.omega
+            assert c.residual <= 1e-13
