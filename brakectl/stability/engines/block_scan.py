@@ -186,6 +186,20 @@ def _to_eigenbasis(Q: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
     return C
 
 
+def _state_times(A: np.ndarray, X: np.ndarray) -> np.ndarray:
+    """``A @ X``; for a quadratic family's first-order form ``[[0, I], [*, *]]`` the top
+    block row is ``X``'s lower half (the same numbers: sums of exact zeros), so only the
+    lower block row is multiplied (half the flops)."""
+    n = len(A) // 2
+    if not (2 * n == len(A) and n and not A[:n, :n].any()
+            and np.array_equal(A[:n, n:], np.eye(n))):
+        return A @ X
+    out = np.empty_like(X)
+    out[:n] = X[n:]
+    out[n:] = A[n:] @ X
+    return out
+
+
 def _real_anchor(parts: Parts, A: np.ndarray, s: float) -> Anchor:
     """:func:`anchor` of a real ``A(s)`` in real arithmetic.
 
@@ -204,7 +218,7 @@ def _real_anchor(parts: Parts, A: np.ndarray, s: float) -> Anchor:
     Xr = X.real.copy()
     Xr[:, v] = X[:, u].imag
     Yr = np.linalg.inv(Xr)
-    R0 = _to_eigenbasis(Yr @ (A @ Xr), u, v)
+    R0 = _to_eigenbasis(Yr @ _state_times(A, Xr), u, v)
     R0[np.diag_indices_from(R0)] -= w
     P = tuple(None if T is None else _to_eigenbasis(Yr[:, T[0]] @ (T[1] @ Xr[T[2]]), u, v)
               for T in parts.terms)
