@@ -225,8 +225,9 @@ def sample(parts: Parts, s: float, origin: int = 0, extra: np.ndarray | None = N
     Y = np.linalg.inv(X)
     dist = np.abs(w[:, None] - w[None, :])
     np.fill_diagonal(dist, np.inf)
-    diagF = [None if T is None else np.einsum("ij,ji->i", Y[:, T[0]], T[1] @ X[T[2]])
-             for T in parts.terms]
+    TX = [None if T is None else T[1] @ X[T[2]] for T in parts.terms]  # A_k X, once
+    diagF = [None if T is None else np.einsum("ij,ji->i", Y[:, T[0]], tx)
+             for T, tx in zip(parts.terms, TX, strict=True)]
     Xb, Yb = X.copy(), Y.copy()
     T = np.diag(w)
     cluster = np.argsort(np.abs(w))[:origin]
@@ -242,11 +243,16 @@ def sample(parts: Parts, s: float, origin: int = 0, extra: np.ndarray | None = N
         pairs = tuple((int(a), int(b), complex(c)) for (a, b), c in zip(ab, x, strict=True))
     if origin:
         Xb[:, cluster] = np.linalg.svd(A)[2][-origin:].conj().T
-        Yb = np.linalg.inv(Xb)  # and the centres of the others in this very basis:
-        diagF = [None if t is None else np.einsum("ij,ji->i", Yb[:, t[0]], t[1] @ Xb[t[2]])
-                 for t in parts.terms]
+        Yb = np.linalg.inv(Xb)
+    changed = np.concatenate([ab.ravel(), cluster if origin else []]).astype(np.intp)
+    for tx, t in zip(TX, parts.terms, strict=True):  # A_k Xb: only the changed columns anew
+        if tx is not None and len(changed):
+            tx[:, changed] = t[1] @ Xb[t[2]][:, changed]
+    if origin:  # and the centres of the others in this very basis:
+        diagF = [None if t is None else np.einsum("ij,ji->i", Yb[:, t[0]], tx)
+                 for t, tx in zip(parts.terms, TX, strict=True)]
     R0 = Yb @ (A @ Xb) - T
-    F = [None if T is None else Yb[:, T[0]] @ (T[1] @ Xb[T[2]]) for T in parts.terms]
+    F = [None if T is None else Yb[:, T[0]] @ tx for T, tx in zip(parts.terms, TX, strict=True)]
     coef = (-1 / s**2, 1.0, 2 * s)
     dF = sum(c * Fk for c, Fk in zip(coef, F, strict=True) if Fk is not None)
     absR0 = np.abs(R0) if extra is None else np.abs(R0) + np.abs(Yb) @ extra @ np.abs(Xb)
