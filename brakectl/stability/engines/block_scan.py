@@ -590,7 +590,7 @@ class _BlockCover:
         i = int(np.argmin(np.abs(S.w - 1j * sol.omega)))
         if S.mirror and i == int(np.argmin(np.abs(S.w + 1j * sol.omega))):
             return None
-        rho, g = crossing_radius(S, i)
+        rho, g = crossing_radius(S, i, first=True)
         return None if rho == 0 else (rho / 2, g)
 
     def fallback(self, a, b):

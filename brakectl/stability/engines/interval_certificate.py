@@ -429,10 +429,14 @@ def clear_radius(S: Sample, guess: float) -> float:
     return _largest(lambda h: _clear(S, h), S.s, guess)
 
 
-def crossing_radius(S: Sample, i: int) -> tuple[float, float]:
+def crossing_radius(S: Sample, i: int, first: bool = False) -> tuple[float, float]:
     """``(rho, slope)``: on ``[s0 - rho/2, s0 + rho/2]`` eigenvalue ``i`` (with its conjugate)
     is the only one that can be on the axis, and its real part is strictly monotone with
-    ``d Re / ds`` of the sign of ``slope`` (``rho = 0``: not proven)."""
+    ``d Re / ds`` of the sign of ``slope`` (``rho = 0``: not proven).
+
+    ``first``: the first ``rho`` proven of ``1e-3 s0, 4^-1 1e-3 s0, ...`` instead of about the
+    largest (each trial is a Gershgorin system of the sample's size; the block scan, whose
+    samples are full 2000-state ones, covers the rest of the gap with its near block)."""
     g = S.slope(i).real
     s0 = S.s
     f_m1, f_2 = S.diagF[0], S.diagF[2]
@@ -458,6 +462,13 @@ def crossing_radius(S: Sample, i: int) -> tuple[float, float]:
             return False
         return _clear(S, rho, skip=(i,))
 
+    if first:
+        rho = 1e-3 * s0
+        while rho > 1e-13 * s0:
+            if ok(rho):
+                return rho, g
+            rho /= 4
+        return 0.0, g
     return _largest(ok, s0, 1e-3 * s0), g
 
 

@@ -235,8 +235,8 @@ def spied(f68):
         samples.append((parts, s, extra))
         return real_sample(parts, s, origin, extra)
 
-    def crossing_radius(S, i):
-        rho, g = real_radius(S, i)
+    def crossing_radius(S, i, **options):
+        rho, g = real_radius(S, i, **options)
         radii.append((S.s, rho))
         return rho, g
 
