@@ -174,10 +174,12 @@ def _to_eigenbasis(Q: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
     ``X[:, u] = X_r[:, u] + i X_r[:, v]``, ``X[:, v]`` its conjugate, so ``T`` is
     ``[[1, 1], [i, -i]]`` on the pair's columns and ``T^-1 = [[1, -i], [1, i]] / 2``
     (``O(N^2)``: one add per entry of the pair rows and columns)."""
-    re, im = Q.copy(), np.zeros_like(Q)  # Q T, in real and imaginary parts (real arrays)
-    re[:, v] = Q[:, u]
-    im[:, u] = Q[:, v]
-    im[:, v] = -Q[:, v]
+    qt = Q.T  # Q T in real and imaginary parts, built as the rows of its transpose (faster
+    re, im = qt.copy(), np.zeros(Q.shape[::-1])  # than gathering columns), then transposed
+    re[v] = qt[u]
+    im[u] = qt[v]
+    im[v] = -qt[v]
+    re, im = re.T.copy(), im.T.copy()
     tr, ti, br, bi = re[u], im[u], re[v], im[v]  # then T^-1 (Q T): the pair rows
     re[u], im[u] = 0.5 * (tr + bi), 0.5 * (ti - br)
     re[v], im[v] = 0.5 * (tr - bi), 0.5 * (ti + br)
