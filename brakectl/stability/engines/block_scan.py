@@ -46,7 +46,8 @@ holds pointwise in ``(s, z)``: at a point ``z = i omega`` outside every Gershgor
 *clear* near interval is therefore clear for the whole family.
 
 **Crossings.** Seeds come from the near block, the crossing is solved on the full model
-(:func:`~brakectl.stability.engines.crossing.solve_crossing`) and certified there by a full
+(:func:`~brakectl.stability.engines.crossing.newton_crossing`, else
+:func:`~brakectl.stability.engines.crossing.solve_crossing`) and certified there by a full
 sample at the crossing (:func:`~brakectl.stability.engines.interval_certificate.crossing_radius`,
 the dense scan's own argument), which becomes the next anchor. A piece the block cannot
 certify (a near block too large, a refined gap too deep) is handed to the dense scan.
