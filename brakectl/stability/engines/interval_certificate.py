@@ -435,8 +435,9 @@ def crossing_radius(S: Sample, i: int, first: bool = False) -> tuple[float, floa
     ``d Re / ds`` of the sign of ``slope`` (``rho = 0``: not proven).
 
     ``first``: the first ``rho`` proven of ``1e-3 s0, 4^-1 1e-3 s0, ...`` instead of about the
-    largest (each trial is a Gershgorin system of the sample's size; the block scan, whose
-    samples are full 2000-state ones, covers the rest of the gap with its near block)."""
+    largest (each trial is a Gershgorin system of the sample's size: the block scan certifies
+    a crossing on a full sample, 2000 states for F1000, and covers the rest of the gap with
+    its near block)."""
     g = S.slope(i).real
     s0 = S.s
     f_m1, f_2 = S.diagF[0], S.diagF[2]
