@@ -46,7 +46,8 @@ holds pointwise in ``(s, z)``: at a point ``z = i omega`` outside every Gershgor
 *clear* near interval is therefore clear for the whole family.
 
 **Crossings.** Seeds come from the near block, the crossing is solved on the full model
-(:func:`~brakectl.stability.engines.crossing.solve_crossing`) and certified there by a full
+(:func:`~brakectl.stability.engines.crossing.newton_crossing`, else
+:func:`~brakectl.stability.engines.crossing.solve_crossing`) and certified there by a full
 sample at the crossing (:func:`~brakectl.stability.engines.interval_certificate.crossing_radius`,
 the dense scan's own argument), which becomes the next anchor. A piece the block cannot
 certify (a near block too large, a refined gap too deep) is handed to the dense scan.
@@ -145,8 +146,11 @@ class Anchor:
 
 
 def anchor(parts: Parts, s: float) -> Anchor:
-    """Diagonalise ``A(s)`` and project ``A1, A2, A3`` onto its eigenvectors."""
+    """Diagonalise ``A(s)`` and project ``A1, A2, A3`` onto its eigenvectors (in real
+    arithmetic for a real family, :func:`_real_anchor`)."""
     A = parts.state_matrix(s)
+    if parts.mirror:
+        return _real_anchor(parts, A, s)
     w, X = np.linalg.eig(A)
     Y = np.linalg.inv(X)
     R0 = Y @ _real_times(A, X)
@@ -154,6 +158,74 @@ def anchor(parts: Parts, s: float) -> Anchor:
     P = tuple(None if T is None else Y[:, T[0]] @ _real_times(T[1], X[T[2]])
               for T in parts.terms)
     return Anchor(float(s), w, X, R0, P, parts.mirror)
+
+
+def _pair_indices(w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Columns ``(u, v)`` of the conjugate pairs of a real matrix's ``np.linalg.eig``:
+    ``Im w[u] > 0``, ``v = u + 1`` its conjugate (LAPACK ``dgeev``'s order)."""
+    u = np.flatnonzero(w.imag > 0)
+    v = u + 1
+    if len(u) and (v[-1] >= len(w) or np.any(w[v] != w[u].conj())):
+        raise np.linalg.LinAlgError("eig returned unpaired complex eigenvalues")
+    return u, v
+
+
+def _to_eigenbasis(Q: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``T^-1 Q T`` for the real basis ``X_r`` with ``X = X_r T``: per pair
+    ``X[:, u] = X_r[:, u] + i X_r[:, v]``, ``X[:, v]`` its conjugate, so ``T`` is
+    ``[[1, 1], [i, -i]]`` on the pair's columns and ``T^-1 = [[1, -i], [1, i]] / 2``
+    (``O(N^2)``: one add per entry of the pair rows and columns)."""
+    qt = Q.T  # Q T in real and imaginary parts, built as the rows of its transpose (faster
+    re, im = qt.copy(), np.zeros(Q.shape[::-1])  # than gathering columns), then transposed
+    re[v] = qt[u]
+    im[u] = qt[v]
+    im[v] = -qt[v]
+    re, im = re.T.copy(), im.T.copy()
+    tr, ti, br, bi = re[u], im[u], re[v], im[v]  # then T^-1 (Q T): the pair rows
+    re[u], im[u] = 0.5 * (tr + bi), 0.5 * (ti - br)
+    re[v], im[v] = 0.5 * (tr - bi), 0.5 * (ti + br)
+    C = np.empty(Q.shape, dtype=complex)
+    C.real, C.imag = re, im
+    return C
+
+
+def _state_times(A: np.ndarray, X: np.ndarray) -> np.ndarray:
+    """``A @ X``; for a quadratic family's first-order form ``[[0, I], [*, *]]`` the top
+    block row is ``X``'s lower half (the same numbers: sums of exact zeros), so only the
+    lower block row is multiplied (half the flops)."""
+    n = len(A) // 2
+    if not (2 * n == len(A) and n and not A[:n, :n].any()
+            and np.array_equal(A[:n, n:], np.eye(n))):
+        return A @ X
+    out = np.empty_like(X)
+    out[:n] = X[n:]
+    out[n:] = A[n:] @ X
+    return out
+
+
+def _real_anchor(parts: Parts, A: np.ndarray, s: float) -> Anchor:
+    """:func:`anchor` of a real ``A(s)`` in real arithmetic.
+
+    The real eigenvectors ``X_r`` (``Re x, Im x`` for each pair's upper member, ``x`` for a
+    real eigenvalue: LAPACK ``dgeev``'s own output, which ``np.linalg.eig`` combines into
+    ``X``) are inverted and the parts projected in real arithmetic,
+    ``Q_k = X_r^-1 A_k X_r`` (a real inverse and real products: about a quarter of the
+    complex ones' flops), and mapped to the complex eigenbasis ``X = X_r T`` (exactly,
+    the real and imaginary parts of ``X``) by the fixed pair transforms,
+    ``P_k = T^-1 Q_k T``, ``O(N^2)``: ``R0`` and ``P_k`` are the complex computation's
+    matrices up to rounding.
+    """
+    w, X = np.linalg.eig(A)
+    w, X = w.astype(complex), X.astype(complex)
+    u, v = _pair_indices(w)
+    Xr = X.real.copy()
+    Xr[:, v] = X[:, u].imag
+    Yr = np.linalg.inv(Xr)
+    R0 = _to_eigenbasis(Yr @ _state_times(A, Xr), u, v)
+    R0[np.diag_indices_from(R0)] -= w
+    P = tuple(None if T is None else _to_eigenbasis(Yr[:, T[0]] @ (T[1] @ Xr[T[2]]), u, v)
+              for T in parts.terms)
+    return Anchor(float(s), w, X, R0, P, True)
 
 
 @dataclass
@@ -291,6 +363,13 @@ _SHRINK = 4.0
 """A failed interval is shortened to this fraction of its log-length, about a new anchor."""
 _FIRST_RATIO = 1.5
 _MAX_RATIO = 4.0
+_KEEP_SHARES = (0.75, 0.5)
+"""A new anchor whose near block is too large on its interval ``[x, y]`` (the anchor at the
+geometric middle) is tried on ``[x, x (y/x)^share]`` before it is dropped: a near block
+costs a fraction of an anchor (F400: 4 of 20 anchors were dropped so)."""
+_GROW_BELOW = 0.5
+"""The next interval is longer only after a near block smaller than this share of the
+largest (a block near the limit on this interval is too large on a longer one)."""
 _SMALLEST = 1e-4
 """Relative length below which a failed interval goes to the dense scan."""
 
@@ -309,6 +388,7 @@ class _BlockCover:
         self.near_samples = 0
         self.dense_pieces = 0
         self.attempts_failed = 0
+        self.shortened = 0
         self.guess = 0.05
         self.covered = lo  # [lo, covered] is certified
         self.open: float | None = lo  # a joint of two intervals not yet covered
@@ -365,8 +445,16 @@ class _BlockCover:
                 blk = cur = None  # the old anchor's arrays freed before the new one's (memory)
                 cur = self.anchor(math.sqrt(x * y))
                 blk = self.block(cur, x, y, self.kmax)
+                for share in _KEEP_SHARES:  # too long for it: shorter, about the same anchor
+                    if blk is not None:
+                        break
+                    z = x * (y / x) ** share
+                    blk = self.block(cur, x, z, self.kmax)
+                    if blk is not None:
+                        self.shortened += 1
+                        y, ratio = z, z / x
             if blk is not None and self.attempt(blk, x, y):
-                if self.budget > 0.5 * self.spend:
+                if self.budget > 0.5 * self.spend and blk.k < _GROW_BELOW * self.kmax:
                     ratio = min(ratio ** 1.5, _MAX_RATIO)
                 cur = self.latest or cur
             else:
@@ -505,7 +593,7 @@ class _BlockCover:
         i = int(np.argmin(np.abs(S.w - 1j * sol.omega)))
         if S.mirror and i == int(np.argmin(np.abs(S.w + 1j * sol.omega))):
             return None
-        rho, g = crossing_radius(S, i)
+        rho, g = crossing_radius(S, i, first=True)
         return None if rho == 0 else (rho / 2, g)
 
     def fallback(self, a, b):
@@ -544,10 +632,12 @@ class BlockScan:
 
 def block_scan(family: SpeedFamily | StateFamily, lo: float, hi: float) -> BlockScan:
     """Every crossing in ``[lo, hi]`` of a family without divergences (module docstring)."""
-    from brakectl.stability.engines.crossing import is_complex, solve_crossing
+    from brakectl.stability.engines.crossing import is_complex, newton_crossing, solve_crossing
 
-    cover = _BlockCover(family, lo, hi,
-                        lambda s0, w0, v0: solve_crossing(family, s0, w0, v0))
+    def solve(s0, w0, v0):  # numpy's Newton first: no rootfinder to build for the family
+        return newton_crossing(family, s0, w0, v0) or solve_crossing(family, s0, w0, v0)
+
+    cover = _BlockCover(family, lo, hi, solve)
     found, ends = cover.run()
     if is_complex(family):  # no mirror image: one pole crosses
         found = [replace(c, poles=1) for c in found]

@@ -225,13 +225,14 @@ def sample(parts: Parts, s: float, origin: int = 0, extra: np.ndarray | None = N
     Y = np.linalg.inv(X)
     dist = np.abs(w[:, None] - w[None, :])
     np.fill_diagonal(dist, np.inf)
-    diagF = [None if T is None else np.einsum("ij,ji->i", Y[:, T[0]], T[1] @ X[T[2]])
-             for T in parts.terms]
+    TX = [None if T is None else T[1] @ X[T[2]] for T in parts.terms]  # A_k X, once
+    diagF = [None if T is None else np.einsum("ij,ji->i", Y[:, T[0]], tx)
+             for T, tx in zip(parts.terms, TX, strict=True)]
     Xb, Yb = X.copy(), Y.copy()
     T = np.diag(w)
     cluster = np.argsort(np.abs(w))[:origin]
-    ab = np.array([p for p in _close_pairs(w, dist) if not np.isin(p, cluster).any()],
-                  dtype=np.intp).reshape(-1, 2)
+    ab = np.array([p for p in _close_pairs(w, dist)
+                   if not (origin and np.isin(p, cluster).any())], dtype=np.intp).reshape(-1, 2)
     pairs = ()
     if len(ab):
         Q, R = np.linalg.qr(np.moveaxis(X[:, ab], 1, 0))  # (k, N, 2), (k, 2, 2)
@@ -242,11 +243,16 @@ def sample(parts: Parts, s: float, origin: int = 0, extra: np.ndarray | None = N
         pairs = tuple((int(a), int(b), complex(c)) for (a, b), c in zip(ab, x, strict=True))
     if origin:
         Xb[:, cluster] = np.linalg.svd(A)[2][-origin:].conj().T
-        Yb = np.linalg.inv(Xb)  # and the centres of the others in this very basis:
-        diagF = [None if t is None else np.einsum("ij,ji->i", Yb[:, t[0]], t[1] @ Xb[t[2]])
-                 for t in parts.terms]
+        Yb = np.linalg.inv(Xb)
+    changed = np.concatenate([ab.ravel(), cluster if origin else []]).astype(np.intp)
+    for tx, t in zip(TX, parts.terms, strict=True):  # A_k Xb: only the changed columns anew
+        if tx is not None and len(changed):
+            tx[:, changed] = t[1] @ Xb[t[2]][:, changed]
+    if origin:  # and the centres of the others in this very basis:
+        diagF = [None if t is None else np.einsum("ij,ji->i", Yb[:, t[0]], tx)
+                 for t, tx in zip(parts.terms, TX, strict=True)]
     R0 = Yb @ (A @ Xb) - T
-    F = [None if T is None else Yb[:, T[0]] @ (T[1] @ Xb[T[2]]) for T in parts.terms]
+    F = [None if T is None else Yb[:, T[0]] @ tx for T, tx in zip(parts.terms, TX, strict=True)]
     coef = (-1 / s**2, 1.0, 2 * s)
     dF = sum(c * Fk for c, Fk in zip(coef, F, strict=True) if Fk is not None)
     absR0 = np.abs(R0) if extra is None else np.abs(R0) + np.abs(Yb) @ extra @ np.abs(Xb)
@@ -360,7 +366,9 @@ def _clear(S: Sample, h: float, skip=(), margins=None) -> bool:
     second-order remainder ``(s - s0)^2 (F_-1,ii / (s0^2 s) + F_2,ii)`` of the centre, as
     arrays). ``margins`` default to :attr:`Sample.margins`."""
     margins = S.margins if margins is None else margins
-    crit = np.setdiff1d(np.flatnonzero(margins[1] & S.tracked()), skip)
+    mask = margins[1] & S.tracked()
+    mask[np.asarray(skip, dtype=np.intp)] = False
+    crit = np.flatnonzero(mask)
     r = _scaling(S, h, crit, margins)
     if r is None:
         return False
@@ -421,10 +429,15 @@ def clear_radius(S: Sample, guess: float) -> float:
     return _largest(lambda h: _clear(S, h), S.s, guess)
 
 
-def crossing_radius(S: Sample, i: int) -> tuple[float, float]:
+def crossing_radius(S: Sample, i: int, first: bool = False) -> tuple[float, float]:
     """``(rho, slope)``: on ``[s0 - rho/2, s0 + rho/2]`` eigenvalue ``i`` (with its conjugate)
     is the only one that can be on the axis, and its real part is strictly monotone with
-    ``d Re / ds`` of the sign of ``slope`` (``rho = 0``: not proven)."""
+    ``d Re / ds`` of the sign of ``slope`` (``rho = 0``: not proven).
+
+    ``first``: the first ``rho`` proven of ``1e-3 s0, 4^-1 1e-3 s0, ...`` instead of about the
+    largest (each trial is a Gershgorin system of the sample's size: the block scan certifies
+    a crossing on a full sample, 2000 states for F1000, and covers the rest of the gap with
+    its near block)."""
     g = S.slope(i).real
     s0 = S.s
     f_m1, f_2 = S.diagF[0], S.diagF[2]
@@ -450,6 +463,13 @@ def crossing_radius(S: Sample, i: int) -> tuple[float, float]:
             return False
         return _clear(S, rho, skip=(i,))
 
+    if first:
+        rho = 1e-3 * s0
+        while rho > 1e-13 * s0:
+            if ok(rho):
+                return rho, g
+            rho /= 4
+        return 0.0, g
     return _largest(ok, s0, 1e-3 * s0), g
 
 
