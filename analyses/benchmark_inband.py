@@ -43,7 +43,8 @@ cost per sample times the F400 run's sample count (printed as such).
 
 Run: ``python analyses/benchmark_inband.py`` (all families, a 400-point grid: more than an
 hour, the F1000 grid alone 400 eigenvalue problems of size 2000) or ``--quick`` (F400 only, on
-5..20 rad/s, which holds its four crossings, a 50-point grid).
+5..20 rad/s, which holds its four crossings, a 50-point grid); ``--f1000-grid 40`` runs the F1000
+baseline on 40 points and estimates its 400-point time and ratio from its time per point).
 """
 
 from __future__ import annotations
@@ -336,8 +337,11 @@ def run_case(table, case, name, lo, hi, grid, *, sparse=False, friction=False,
     base = measure({**spec, "job": job})
     table.add(case, label, base, expected, ends)
     if estimate_grid and grid < estimate_grid and "error" not in base:
-        print(f"{case} {label} at {estimate_grid} points ESTIMATE: "
-              f"{base['seconds'] / grid * estimate_grid:.0f} s", flush=True)
+        full = base["seconds"] / grid * estimate_grid
+        ratio = f" = {full / out['seconds']:.2f} x brakectl" if "error" not in out and \
+            not short else ""
+        print(f"{case} {label} at {estimate_grid} points ESTIMATE: {full:.0f} s{ratio}",
+              flush=True)
     return out
 
 
@@ -351,6 +355,10 @@ def main(argv=None) -> None:
     ap.add_argument("--sparse-grid", type=int, default=GRID,
                     help="grid points of the sparse eigs baseline (its 400-point time is then "
                          "estimated from its time per point)")
+    ap.add_argument("--f1000-grid", type=int, default=GRID,
+                    help="grid points of the F1000 eigvals baseline (its 400-point time, and "
+                         "its ratio to brakectl, then estimated from its time per point: 400 "
+                         "eigenvalue problems of size 2000 take about 20 CPU minutes)")
     ap.add_argument("--only", nargs="+",
                     choices=("dense", "sparse", "friction", "F1000", "reduced"),
                     help="run these cases only")
@@ -375,8 +383,10 @@ def main(argv=None) -> None:
         run_case(table, f"F400 friction @{FRICTION_SPEED:g}", "F400", *FRICTION_RANGE, grid,
                  friction=True, timeout=args.timeout)
     if "F1000" in cases:
-        out = run_case(table, "F1000", "F1000", lo, hi, grid, brakectl_range=args.short_range,
-                       timeout=args.timeout)
+        out = run_case(table, "F1000", "F1000", lo, hi,
+                       grid if args.quick else args.f1000_grid,
+                       brakectl_range=args.short_range, timeout=args.timeout,
+                       estimate_grid=grid)
         if args.short_range and f400 and "error" not in f400 and "error" not in out \
                 and out["samples"] and f400["samples"]:
             per = out["seconds"] / out["samples"]
