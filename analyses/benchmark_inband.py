@@ -124,11 +124,18 @@ def eigvals_batched(state, x) -> np.ndarray:
                            for i in range(0, len(x), per)])
 
 
+GRID_SECONDS: list[float] = []
+"""Wall seconds of each grid's batched eigenvalues (without its ``brentq``): a shorter grid's
+time at :data:`GRID` points is estimated from them."""
+
+
 def grid_brentq(state, lo, hi, points, rtol=RTOL):
     """Crossings from the unstable counts on a log grid and ``brentq`` on the ``c+1``-th
     largest real part (module docstring), and the counts at the ends."""
     x = np.geomspace(lo, hi, points)
+    t0 = time.perf_counter()
     counts = np.sum(eigvals_batched(state, x).real > 0, axis=1)
+    GRID_SECONDS.append(time.perf_counter() - t0)
 
     def f(v, c):
         return np.sort(np.linalg.eigvals(state(np.array([v]))[0]).real)[::-1][c]
@@ -241,6 +248,7 @@ def child(spec: dict) -> dict:
     return {"seconds": wall, "cpu": cpu, "values": [float(v) for v in values],
             "ends": None if ends is None else [int(e) for e in ends], "method": method,
             "samples": samples[0], "anchors": samples[1], "rss_before_mb": before / 1024,
+            "grid_seconds": sum(GRID_SECONDS),
             "rss_peak_mb": peak / 1024}
 
 
@@ -337,7 +345,10 @@ def run_case(table, case, name, lo, hi, grid, *, sparse=False, friction=False,
     base = measure({**spec, "job": job})
     table.add(case, label, base, expected, ends)
     if estimate_grid and grid < estimate_grid and "error" not in base:
-        full = base["seconds"] / grid * estimate_grid
+        # the grid's eigenvalues scale with the points, its brentq hardly (a few more
+        # evaluations in wider cells)
+        g = base.get("grid_seconds") or base["seconds"]
+        full = g / grid * estimate_grid + (base["seconds"] - g)
         ratio = f" = {full / out['seconds']:.2f} x brakectl" if "error" not in out and \
             not short else ""
         print(f"{case} {label} at {estimate_grid} points ESTIMATE: {full:.0f} s{ratio}",
