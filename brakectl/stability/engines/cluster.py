@@ -21,6 +21,15 @@ LOCAL = "local"
 """The ``scheduler`` that starts a local cluster here (``workers`` processes)."""
 
 
+PRE_SPAWN = "distributed.nanny.pre-spawn-environ"
+"""dask's setting of the environment a worker process is spawned with."""
+
+WORKER_ENVIRON = {"MALLOC_TRIM_THRESHOLD_": None}
+"""What :func:`local_cluster` changes in :data:`PRE_SPAWN` (``None``: not set; dask's
+default sets ``MALLOC_TRIM_THRESHOLD_=65536``, which turns off glibc's dynamic mmap threshold:
+see :func:`local_cluster`). dask's ``OMP_NUM_THREADS=1``, ``OPENBLAS_NUM_THREADS=1`` stay."""
+
+
 def cores() -> int:
     """CPUs this process may run on."""
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") \
@@ -55,10 +64,17 @@ def local_cluster(workers: int | None = None):
     # The workers' statistical profiler (stack samples every 10 ms, for the dashboard) is
     # off: with it a piece of the scan took 1.6-1.8 s of CPU in a worker instead of 1.4 s
     # (the same piece 0.66 s in a plain process; 2 cores at load 14, docs/distributed.md).
+    # The workers are spawned without dask's MALLOC_TRIM_THRESHOLD_ (WORKER_ENVIRON): glibc
+    # fixes its mmap threshold at 128 kB once any such variable is set, so every array of the
+    # scan (an 800-state sample's are 10 MB) is a fresh mmap whose pages the kernel faults in
+    # and zeroes: a piece of F400 took 11 times the page faults and 4 times the system time of
+    # the same piece in a plain process (docs/distributed.md, "Where the overhead was").
     main = threading.current_thread() is threading.main_thread()
     old = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
     try:
-        with dask.config.set({"distributed.worker.profile.enabled": False}):
+        environ = {**dask.config.get(PRE_SPAWN), **WORKER_ENVIRON}
+        with dask.config.set({"distributed.worker.profile.enabled": False,
+                              PRE_SPAWN: environ}):
             cluster = LocalCluster(n_workers=workers or cores(), threads_per_worker=1,
                                    processes=True, dashboard_address=":0",
                                    silence_logs=logging.CRITICAL)
