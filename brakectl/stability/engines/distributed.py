@@ -120,7 +120,13 @@ class PieceResult:
     """What a task returns: the crossings of ``[lo, hi]`` and the counts at its ends, or why
     it could not be certified (``failure``); ``seconds`` of the engine on its worker (wall
     clock) and ``cpu_seconds`` of its process (on a loaded machine the wall clock counts the
-    waits for a core, the CPU time only the piece's own work)."""
+    waits for a core, the CPU time only the piece's own work), of which ``system_seconds``
+    in the kernel; ``page_faults``: the minor page faults of the thread that ran it (pages
+    the kernel mapped and zeroed for it: the cost of a worker that returns freed arrays to
+    the system, :data:`~brakectl.stability.engines.cluster.WORKER_ENVIRON`; -1 where the
+    system does not count them per thread); ``blas_threads``: the most threads a BLAS
+    library of the worker was set to inside the engine's BLAS limit
+    (:func:`~brakectl.models.family.one_blas_thread`)."""
 
     lo: float
     hi: float
@@ -129,21 +135,50 @@ class PieceResult:
     failure: str | None = None
     seconds: float = 0.0
     cpu_seconds: float = 0.0
+    system_seconds: float = 0.0
+    page_faults: int = -1
+    blas_threads: int = 0
+
+
+def _thread_faults() -> int:
+    """Minor page faults of the calling thread so far (-1 without ``RUSAGE_THREAD``)."""
+    import resource
+
+    who = getattr(resource, "RUSAGE_THREAD", None)
+    return -1 if who is None else resource.getrusage(who).ru_minflt
+
+
+def _blas_threads() -> int:
+    """The most threads any loaded BLAS library is set to (0: none found)."""
+    from threadpoolctl import threadpool_info
+
+    return max((d["num_threads"] for d in threadpool_info() if d["user_api"] == "blas"),
+               default=0)
 
 
 def run_piece(engine: str, family, lo: float, hi: float) -> PieceResult:
     """The engine ``engine`` on ``[lo, hi]`` (a pure function: a dask task)."""
+    import os
+
     import numpy as np
 
-    t0, c0 = time.perf_counter(), time.process_time()
+    from brakectl.models.family import one_blas_thread
+
+    with one_blas_thread():  # the engines' own limit (re-entered inside them), to report it
+        blas = _blas_threads()
+    f0 = _thread_faults()
+    t0, c0, s0 = time.perf_counter(), time.process_time(), os.times().system
     try:
         crossings, ends = ENGINES[engine](family, lo, hi)
         crossings, ends = account(family, crossings, lo, hi, ends=ends)
+        failure = None
     except (CertificationError, np.linalg.LinAlgError) as exc:
-        return PieceResult(lo, hi, failure=str(exc), seconds=time.perf_counter() - t0,
-                     cpu_seconds=time.process_time() - c0)
-    return PieceResult(lo, hi, tuple(crossings), ends, seconds=time.perf_counter() - t0,
-                 cpu_seconds=time.process_time() - c0)
+        crossings, ends, failure = (), None, str(exc)
+    f1 = _thread_faults()
+    return PieceResult(lo, hi, tuple(crossings), ends, failure,
+                       seconds=time.perf_counter() - t0, cpu_seconds=time.process_time() - c0,
+                       system_seconds=os.times().system - s0,
+                       page_faults=-1 if f0 < 0 else f1 - f0, blas_threads=blas)
 
 
 def split_points(lo: float, hi: float, pieces: int) -> list[float]:
@@ -223,8 +258,9 @@ def _bad_split(left: PieceResult, right: PieceResult, p: float) -> str | None:
 @dataclass(frozen=True)
 class Distribution:
     """How a distributed scan ran: its final split points, the seconds of each piece on its
-    worker (wall clock, and CPU time of the worker process), how many pieces were run (moved
-    split points scan two again) and the workers."""
+    worker (wall clock, and CPU time of the worker process, of which system time), its page
+    faults and BLAS threads (:class:`PieceResult`), how many pieces were run (moved split
+    points scan two again) and the workers."""
 
     split_points: tuple[float, ...]
     piece_seconds: tuple[float, ...]
@@ -234,6 +270,9 @@ class Distribution:
     pilot_speeds: tuple[float, ...] = ()
     pilot_seconds: float = 0.0
     piece_cpu_seconds: tuple[float, ...] = ()
+    piece_system_seconds: tuple[float, ...] = ()
+    piece_page_faults: tuple[int, ...] = ()
+    piece_blas_threads: tuple[int, ...] = ()
 
     def to_dict(self) -> dict:
         return {"pieces": len(self.piece_seconds), "workers": self.workers,
@@ -241,6 +280,9 @@ class Distribution:
                 "split_points": list(self.split_points),
                 "piece_seconds": list(self.piece_seconds),
                 "piece_cpu_seconds": list(self.piece_cpu_seconds),
+                "piece_system_seconds": list(self.piece_system_seconds),
+                "piece_page_faults": list(self.piece_page_faults),
+                "piece_blas_threads": list(self.piece_blas_threads),
                 "pilot_speeds": list(self.pilot_speeds), "pilot_seconds": self.pilot_seconds}
 
 
@@ -335,7 +377,10 @@ def distributed_crossings(client, family, lo: float, hi: float, engine: str = "s
     crossings, ends = account(family, crossings, lo, hi, ends=ends)
     return crossings, ends, Distribution(tuple(pts), tuple(g.seconds for g in got), tasks,
                                          sum(moves), workers, tuple(pilot), pilot_seconds,
-                                         tuple(g.cpu_seconds for g in got))
+                                         tuple(g.cpu_seconds for g in got),
+                                         tuple(g.system_seconds for g in got),
+                                         tuple(g.page_faults for g in got),
+                                         tuple(g.blas_threads for g in got))
 
 
 def distributed_run(client, problem: Problem, engine: str = "scan", pieces: int | None = None

@@ -17,7 +17,7 @@ import sys
 
 import cloudpickle
 import pytest
-from distributed import Client, LocalCluster, WorkerPlugin
+from distributed import WorkerPlugin
 
 import brakectl
 from brakectl import cli
@@ -34,10 +34,13 @@ RANGE = (1.0, 100.0)
 
 @pytest.fixture(scope="module")
 def client():
-    """Two single-threaded worker processes (real processes: a worker can be killed)."""
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                      dashboard_address=":0") as c, Client(c) as cl:
+    """brakectl's local cluster of two single-threaded worker processes (real processes: a
+    worker can be killed)."""
+    cl = cluster_module.local_cluster(2)
+    try:
         yield cl
+    finally:
+        cluster_module.close(cl)
 
 
 @pytest.fixture(scope="module")
@@ -139,6 +142,27 @@ def test_front_doors_on_the_cluster(client, hidden, serial, monkeypatch):
     assert all(r.cluster is not None for r in b_there.results)
     _same(b_there.results[0].crossings, b_here.results[0].crossings)
     _same(b_there.results[1].crossings, serial[0])
+
+
+def test_a_piece_in_a_worker_faults_no_more_pages_than_here(client):
+    """The same piece of a 100-DOF family (200 states: its arrays, 640 kB, are above glibc's
+    128 kB mmap threshold) run here and on a worker of brakectl's local cluster: the same
+    answer, one BLAS thread on both, and about the same minor page faults. Reference: this
+    process, whose allocator keeps glibc's default (dynamic) mmap threshold. Measured: 5.6k
+    faults here, 5.9k in the worker; 51k in a worker of dask's default LocalCluster
+    (MALLOC_TRIM_THRESHOLD_=65536 fixes the threshold: each array a fresh mmap, zeroed
+    page by page by the kernel)."""
+    if not hasattr(__import__("resource"), "RUSAGE_THREAD"):
+        pytest.skip("no per-thread page fault count on this system")
+    fam = brakectl.hidden_brakes(4, 92, seed=19, speed_range=(0.5, 3000),
+                                 frequency_band=(30, 5000), extra_hz=(50, 5000),
+                                 gyroscopic=0.05)[0].dense()
+    here = dist.run_piece("scan", fam, 100.0, 130.0)
+    there = client.submit(dist.run_piece, "scan", fam, 100.0, 130.0, pure=False).result()
+    assert here.failure is None and there.failure is None and there.ends == here.ends
+    _same(list(there.crossings), list(here.crossings), rtol=0)
+    assert here.blas_threads == there.blas_threads == 1
+    assert 0 < there.page_faults < 2 * here.page_faults
 
 
 def _dead_address() -> str:
