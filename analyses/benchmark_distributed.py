@@ -17,7 +17,9 @@ accuracy) with the same directions and the same end counts, and the crossings of
 brakes (their own 2-DOF Hurwitz counts, exact) are checked too.
 
 Printed per run: wall seconds, this process's CPU seconds (serial) or the workers' CPU
-seconds of each piece (distributed), the 1-minute load average before and after, and the
+seconds of each piece (distributed), with the system seconds and minor page faults among
+them (the cost of dask's default ``MALLOC_TRIM_THRESHOLD_``, which brakectl's local cluster
+leaves unset: ``docs/distributed.md``), the 1-minute load average before and after, and the
 ratio serial / distributed of the best runs. Two load-independent figures besides:
 
 * work ratio: the serial scan's CPU seconds over the sum of the pieces' CPU seconds (below 1:
@@ -78,6 +80,13 @@ def makespan(costs, workers: int) -> float:
     return max(idle)
 
 
+def faults() -> int:
+    """Minor page faults of this process so far."""
+    import resource
+
+    return resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+
+
 @contextlib.contextmanager
 def count_samples():
     """A counter of the dense certified scan's samples in the ``with`` block (wraps
@@ -101,11 +110,11 @@ def count_samples():
 def pilot(fam, lo: float, hi: float, points: int = PILOT_SPEEDS):
     """``(expected samples, CPU seconds per pilot sample)`` of the scan of ``fam`` on
     ``[lo, hi]`` from ``points`` pilot samples here."""
-    from brakectl.stability.engines.distributed import pilot_density, split_points, work_profile
+    from brakectl.stability.engines.distributed import pilot_sample, split_points, work_profile
 
     speeds = split_points(lo, hi, points - 1)
     c0 = time.process_time()
-    density = [pilot_density(fam, s) for s in speeds]
+    density = [pilot_sample(fam, s)[0] for s in speeds]
     per = (time.process_time() - c0) / len(speeds)
     return float(work_profile(lo, hi, speeds, density)[1][-1]), per
 
@@ -201,9 +210,11 @@ def main(argv=None) -> None:
                 load0 = os.getloadavg()[0]
                 with count_samples() if mode == "serial" else contextlib.nullcontext() as n:
                     t0, c0 = time.perf_counter(), time.process_time()
+                    s0, f0 = os.times().system, faults()
                     res = brakectl.critical_speeds(fam, (lo, hi), method=args.method,
                                                    scheduler=client if mode != "serial" else None)
                     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+                    sys_s, flt = os.times().system - s0, faults() - f0
                 load1 = os.getloadavg()[0]
                 reference = reference or res
                 check(res, reference, exact)
@@ -211,13 +222,16 @@ def main(argv=None) -> None:
                        "load_before": load0, "load_after": load1, "crossings": len(res.crossings),
                        "ends": res.unstable_poles}
                 if mode == "serial":
-                    row.update(cpu_s=cpu, samples=n[0])
+                    row.update(cpu_s=cpu, samples=n[0], sys_s=sys_s, page_faults=flt)
                 else:
                     info = res.cluster
                     if info is None:
                         raise SystemExit("the scan ran here, not on the cluster (model too "
                                          "small: DISTRIBUTE_ABOVE_STATES)")
                     row.update(cpu_s=sum(info["piece_cpu_seconds"]), pieces=info["pieces"],
+                               sys_s=sum(info["piece_system_seconds"]),
+                               page_faults=sum(info["piece_page_faults"]),
+                               blas_threads=max(info["piece_blas_threads"]),
                                tasks=info["tasks_run"], pilot_s=info["pilot_seconds"],
                                piece_cpu=[round(x, 2) for x in info["piece_cpu_seconds"]],
                                piece_wall=[round(x, 2) for x in info["piece_seconds"]],
@@ -225,7 +239,8 @@ def main(argv=None) -> None:
                                split_points=[round(x, 6) for x in info["split_points"]],
                                makespan_cpu=makespan(info["piece_cpu_seconds"], args.workers))
                 rows.append(row)
-                print(f"round {r} {mode:<12} {wall:8.2f} s wall  {row['cpu_s']:8.2f} s cpu  "
+                print(f"round {r} {mode:<12} {wall:8.2f} s wall  {row['cpu_s']:8.2f} s cpu "
+                      f"({row['sys_s']:.2f} s system, {row['page_faults']} page faults)  "
                       f"load {load0:.1f} -> {load1:.1f}"
                       + (f"  pilot {row['pilot_s']:.2f} s, {row['pieces']} pieces, cpu "
                          f"{row['piece_cpu']} s, wall {row['piece_wall']} s"

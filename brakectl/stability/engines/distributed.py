@@ -67,12 +67,15 @@ DISTRIBUTE_ABOVE_STATES = 200
 when a ``scheduler`` is given; smaller ones serially (the dense scan of the 200-state
 ``disk_brake100`` takes about 1 s, less than a local cluster takes to start)."""
 
-TASKS_PER_WORKER = 2
-"""Pieces per worker thread: more than one, so that a worker done with a cheap piece takes
-another while a piece the pilot underestimated is still running; not many more, since
-every piece samples its own ends and starts its steps afresh (4 pieces of the 208-state
-F100 over 0.5..3000 rad/s took 597 samples, the whole range 594; of F400 over 5..20 rad/s,
-31 and 27; 6 pieces of the 28-DOF hidden family over 0.5..3000 rad/s, 697 and 570)."""
+TASKS_PER_WORKER = {"scan": 2, "block": 1}
+"""Pieces per worker thread, by engine. For the dense scan more than one, so that a worker
+done with a cheap piece takes another while a piece the pilot underestimated is still
+running; not many more, since every piece samples its own ends and starts its steps afresh
+(4 pieces of the 208-state F100 over 0.5..3000 rad/s took 597 samples, the whole range 594;
+of F400 over 5..20 rad/s, 31 and 27; 6 pieces of the 28-DOF hidden family over 0.5..3000
+rad/s, 697 and 570). For the block scan one: each piece pays its own anchors (full
+decompositions), and F400 over 0.5..3000 rad/s took 31 s of CPU in 4 pieces, 24.8 s in 2
+(27.3 s serially), so the balance is left to the pilot's cost model."""
 
 SPLIT_GUARD = 1e-9
 """A crossing closer than this (relative) to a split point moves the split point: the
@@ -86,7 +89,21 @@ MOVE_FRACTION = 0.1
 """A moved split point goes up by this fraction of its (logarithmic) distance to the next."""
 
 PILOT_MIN = 4
-"""Pilot intervals (their ends are the pilot speeds) at least; else two per worker."""
+"""Pilot speeds at least; else two per worker (two rounds of the cluster)."""
+
+ENGINE_SHARE = {"scan": 1.0, "block": 0.04}
+"""Cost of the engine per sample of the dense scan, in full samples (one decomposition with
+its clear radius, a pilot sample): 1 for the dense scan itself; for the block scan, whose
+near-block samples are small, 0.04. With :data:`CROSSING_SAMPLES` a fit to F400 (800 states)
+over 0.5..3000 rad/s with the 4-speed pilot of 2 workers, one piece each side of a cut
+(CPU seconds, a full sample 1.05 s): cut at 277 rad/s 10.05 + 14.76, at 631 11.54 + 15.21
+(the 4 crossings below); the fit's cut, 915 rad/s, gave 14.24 + 13.09 (analyses/README.md,
+dask section). A heuristic for the balance, not a bound; on F1000 not fitted."""
+
+CROSSING_SAMPLES = 0.3
+"""Cost of a crossing in full samples per unit of change of the unstable count between two
+pilot speeds (a pair through the axis changes it by 2): its solve and certification on the
+full model. Fitted with :data:`ENGINE_SHARE`."""
 
 
 def states(family) -> int:
@@ -192,25 +209,31 @@ PILOT_CLIP = 10.0
 speed on or next to a crossing has a clear radius near 0: a spike, not a cost)."""
 
 
-def pilot_density(family, s: float) -> float:
-    """Scan samples per unit of ``log s`` near ``s``: ``s / h`` with ``h`` the certified clear
-    radius of one sample there (:func:`~brakectl.stability.engines.interval_certificate.
-    clear_radius`; a dask task). The dense scan's step is the cost proxy of any engine."""
+def pilot_sample(family, s: float) -> tuple[float, int]:
+    """``(density, count)`` at ``s`` (a dask task): the dense scan's samples per unit of
+    ``log s`` near ``s``, ``s / h`` with ``h`` the certified clear radius of one sample there
+    (:func:`~brakectl.stability.engines.interval_certificate.clear_radius`), and the unstable
+    count of that sample (where it changes between pilot speeds, crossings lie between)."""
     from brakectl.models.family import one_blas_thread
     from brakectl.stability.engines.interval_certificate import Parts, clear_radius, sample
 
     with one_blas_thread():
-        h = clear_radius(sample(Parts.of(family), s), 0.05 * s)
-    return s / h if h > 0 else math.inf
+        S = sample(Parts.of(family), s)
+        h = clear_radius(S, 0.05 * s)
+    return (s / h if h > 0 else math.inf), S.count
 
 
-def work_profile(lo: float, hi: float, speeds, densities, points: int = 257):
+def work_profile(lo: float, hi: float, speeds, densities, points: int = 257, counts=None,
+                 share: float = 1.0):
     """``(u, cum)``: ``points`` values of ``u = log s`` from ``lo`` to ``hi`` and the expected
-    scan samples from ``lo`` up to each, the pilot ``densities`` at ``speeds`` (samples per
-    unit of ``log s``, :func:`pilot_density`; spikes clipped, :data:`PILOT_CLIP`) interpolated
-    linearly in ``log`` of both and integrated by the trapezoidal rule. ``cum[-1]`` estimates
-    the samples of the whole range (``analyses/benchmark_distributed.py`` checks it against
-    a count)."""
+    work from ``lo`` up to each, in full samples: ``share`` (:data:`ENGINE_SHARE`) times the
+    dense scan's samples, the pilot ``densities`` at ``speeds`` (samples per unit of ``log
+    s``, :func:`pilot_sample`; spikes clipped, :data:`PILOT_CLIP`) interpolated linearly in
+    ``log`` of both and integrated by the trapezoidal rule; plus, with the pilot's unstable
+    ``counts``, :data:`CROSSING_SAMPLES` per unit of count change between two pilot speeds,
+    spread evenly (in ``log s``) between them. With ``share = 1`` and no counts, ``cum[-1]``
+    estimates the dense scan's samples of the whole range
+    (``analyses/benchmark_distributed.py`` checks it against a count)."""
     import numpy as np
 
     d = np.asarray(densities, dtype=float)
@@ -218,12 +241,16 @@ def work_profile(lo: float, hi: float, speeds, densities, points: int = 257):
     cap = PILOT_CLIP * (finite[-2] if finite.size > 1 else finite[-1] if finite.size else 1.0)
     d = np.clip(np.where(np.isfinite(d), d, cap), 1e-300, cap)
     u = np.linspace(math.log(lo), math.log(hi), points)
-    rho = np.exp(np.interp(u, np.log(np.asarray(speeds, dtype=float)), np.log(d)))
+    logs = np.log(np.asarray(speeds, dtype=float))
+    rho = share * np.exp(np.interp(u, logs, np.log(d)))
+    if counts is not None:
+        for a, b, jump in zip(logs[:-1], logs[1:], np.abs(np.diff(counts)), strict=True):
+            rho = rho + np.where((u >= a) & (u <= b), CROSSING_SAMPLES * jump / (b - a), 0.0)
     return u, np.concatenate([[0.0], np.cumsum(0.5 * (rho[1:] + rho[:-1]) * np.diff(u))])
 
 
-def balanced_split_points(lo: float, hi: float, pieces: int, speeds, densities
-                          ) -> list[float]:
+def balanced_split_points(lo: float, hi: float, pieces: int, speeds, densities,
+                          counts=None, share: float = 1.0) -> list[float]:
     """Split points cutting ``[lo, hi]`` into ``pieces`` of equal expected cost: the
     :func:`work_profile` of the pilot cut at equal quantiles.
 
@@ -231,10 +258,13 @@ def balanced_split_points(lo: float, hi: float, pieces: int, speeds, densities
     is bounded where a speed-proportional term (e.g. gyroscopic coupling) moves them fast:
     in 0.5..3000 rad/s of a hidden in-band family 3 samples per unit of ``log s`` at the low
     end, 900 at the top, so pieces uniform in ``log s`` leave one piece with most of the work.
+    For the block scan, whose samples are cheap, the crossings (``counts``) weigh as much:
+    without them F400's piece holding its four crossings took 11.5 s of CPU, the other three
+    6-7 s each.
     """
     import numpy as np
 
-    u, cum = work_profile(lo, hi, speeds, densities, 64 * pieces + 1)
+    u, cum = work_profile(lo, hi, speeds, densities, 64 * pieces + 1, counts, share)
     cuts = np.interp(cum[-1] * np.arange(1, pieces) / pieces, cum, u)
     inner = [float(math.exp(c)) for c in cuts]
     return [lo] + [min(max(x, lo), hi) for x in inner] + [hi]
@@ -291,7 +321,8 @@ def distributed_crossings(client, family, lo: float, hi: float, engine: str = "s
     """Every crossing in ``[lo, hi]`` with the counts at its ends, scanned piecewise on the
     cluster of ``client`` (module docstring): ``(crossings, ends, Distribution)``.
 
-    ``pieces`` defaults to :data:`TASKS_PER_WORKER` per worker thread, cut where the pilot
+    ``pieces`` defaults to :data:`TASKS_PER_WORKER` (of ``engine``) per worker thread, cut
+    where the pilot
     says the work is even; ``splits`` gives the interior split points instead (increasing,
     inside the range; still moved off a crossing).
 
@@ -309,7 +340,7 @@ def distributed_crossings(client, family, lo: float, hi: float, engine: str = "s
         raise ValueError(f"engine {engine!r} does not run on pieces of the range; these do: "
                          f"{', '.join(sorted(ENGINES))}")
     workers = worker_count(client)
-    k = max(1, pieces if pieces is not None else TASKS_PER_WORKER * workers)
+    k = max(1, pieces if pieces is not None else TASKS_PER_WORKER[engine] * workers)
     run = uuid.uuid4().hex[:8]  # fresh keys per run (as studies: no run shares another's)
     fam_f = client.scatter(family, broadcast=True, hash=False)
     pilot = ()
@@ -320,11 +351,12 @@ def distributed_crossings(client, family, lo: float, hi: float, engine: str = "s
             raise ValueError(f"split points must lie strictly inside {lo:g}..{hi:g}, "
                              f"each once, got {list(splits)!r}")
     elif k > 1:  # a pilot: the scan's step length at a few speeds, cut where the work is even
-        pilot = split_points(lo, hi, max(PILOT_MIN, 2 * workers))
-        density = client.gather([client.submit(pilot_density, fam_f, s,
-                                               key=f"brakectl-pilot-{run}-{i}")
-                                 for i, s in enumerate(pilot)])
-        pts = balanced_split_points(lo, hi, k, pilot, density)
+        pilot = split_points(lo, hi, max(PILOT_MIN, 2 * workers) - 1)
+        got = client.gather([client.submit(pilot_sample, fam_f, s,
+                                           key=f"brakectl-pilot-{run}-{i}")
+                             for i, s in enumerate(pilot)])
+        pts = balanced_split_points(lo, hi, k, pilot, [d for d, _ in got],
+                                    [c for _, c in got], ENGINE_SHARE[engine])
     else:
         pts = [lo, hi]
     pilot_seconds = time.perf_counter() - t0

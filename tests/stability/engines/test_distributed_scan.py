@@ -75,7 +75,7 @@ def test_distributed_equals_serial_and_the_hidden_brakes(client, hidden, serial)
     _same(crossings, serial[0])
     assert ends == serial[1] == (0, 8)
     assert [c.value for c in crossings] == pytest.approx(exact, rel=1e-12)
-    assert info.workers == 2 and len(info.piece_seconds) == 2 * dist.TASKS_PER_WORKER
+    assert info.workers == 2 and len(info.piece_seconds) == 2 * dist.TASKS_PER_WORKER["scan"]
     assert info.moved == 0 and info.tasks_run == len(info.piece_seconds)
     for p in info.split_points[1:-1]:  # no crossing on or next to a split point
         assert min(abs(c.value - p) for c in crossings) > dist.SPLIT_GUARD * p
@@ -108,7 +108,7 @@ def test_front_doors_on_the_cluster(client, hidden, serial, monkeypatch):
     cs = brakectl.critical_speeds(fam, RANGE, scheduler=client)
     assert cs.method == "scan" and cs.cluster["workers"] == 2
     _same(cs.crossings, serial[0])
-    assert cs.to_dict()["cluster"]["pieces"] == 2 * dist.TASKS_PER_WORKER
+    assert cs.to_dict()["cluster"]["pieces"] == 2 * dist.TASKS_PER_WORKER["scan"]
     # the block scan's pieces (helper block19's engine) against the hidden brakes
     cb = brakectl.critical_speeds(fam, RANGE, method="block", scheduler=client)
     assert cb.method == "block" and cb.cluster is not None
