@@ -183,6 +183,8 @@ def main(argv=None) -> None:
     ap.add_argument("--method", default="auto", help="critical_speeds(method=...)")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--repeat", type=int, default=1)
+    ap.add_argument("--no-pilot-check", action="store_true",
+                    help="skip the pilot's sample estimate at the end (9 full samples here)")
     ap.add_argument("--estimate", action="store_true",
                     help="the inputs of the cluster estimate only (eig times, pilot samples)")
     args = ap.parse_args(argv)
@@ -233,6 +235,7 @@ def main(argv=None) -> None:
                                page_faults=sum(info["piece_page_faults"]),
                                blas_threads=max(info["piece_blas_threads"]),
                                tasks=info["tasks_run"], pilot_s=info["pilot_seconds"],
+                               pilot_cpu=sum(info["pilot_cpu_seconds"]),
                                piece_cpu=[round(x, 2) for x in info["piece_cpu_seconds"]],
                                piece_wall=[round(x, 2) for x in info["piece_seconds"]],
                                pilot_speeds=len(info["pilot_speeds"]),
@@ -247,9 +250,13 @@ def main(argv=None) -> None:
                          if mode != "serial" else ""), flush=True)
     finally:
         close(client)
-    expected, per = pilot(fam, lo, hi)
-    print(f"samples of the serial scan: {rows[0]['samples']} counted, {expected:.0f} expected "
-          f"by the pilot ({PILOT_SPEEDS} speeds; {per:.2f} s cpu per pilot sample)")
+    if args.no_pilot_check:  # the CPU seconds of a pilot sample from the cluster's pilot
+        per = rows[1]["pilot_cpu"] / rows[1]["pilot_speeds"]
+    else:
+        expected, per = pilot(fam, lo, hi)
+        print(f"samples of the serial scan: {rows[0]['samples']} counted, {expected:.0f} "
+              f"expected by the pilot ({PILOT_SPEEDS} speeds; {per:.2f} s cpu per pilot "
+              "sample)")
     serial = min((x for x in rows if x["mode"] == "serial"), key=lambda x: x["wall_s"])
     dist = min((x for x in rows if x["mode"] != "serial"), key=lambda x: x["wall_s"])
     scpu = min(x["cpu_s"] for x in rows if x["mode"] == "serial")

@@ -209,18 +209,20 @@ PILOT_CLIP = 10.0
 speed on or next to a crossing has a clear radius near 0: a spike, not a cost)."""
 
 
-def pilot_sample(family, s: float) -> tuple[float, int]:
-    """``(density, count)`` at ``s`` (a dask task): the dense scan's samples per unit of
+def pilot_sample(family, s: float) -> tuple[float, int, float]:
+    """``(density, count, cpu)`` at ``s`` (a dask task): the dense scan's samples per unit of
     ``log s`` near ``s``, ``s / h`` with ``h`` the certified clear radius of one sample there
-    (:func:`~brakectl.stability.engines.interval_certificate.clear_radius`), and the unstable
-    count of that sample (where it changes between pilot speeds, crossings lie between)."""
+    (:func:`~brakectl.stability.engines.interval_certificate.clear_radius`), the unstable
+    count of that sample (where it changes between pilot speeds, crossings lie between), and
+    the CPU seconds of its process it took."""
     from brakectl.models.family import one_blas_thread
     from brakectl.stability.engines.interval_certificate import Parts, clear_radius, sample
 
+    c0 = time.process_time()
     with one_blas_thread():
         S = sample(Parts.of(family), s)
         h = clear_radius(S, 0.05 * s)
-    return (s / h if h > 0 else math.inf), S.count
+    return (s / h if h > 0 else math.inf), S.count, time.process_time() - c0
 
 
 def work_profile(lo: float, hi: float, speeds, densities, points: int = 257, counts=None,
@@ -290,7 +292,8 @@ class Distribution:
     """How a distributed scan ran: its final split points, the seconds of each piece on its
     worker (wall clock, and CPU time of the worker process, of which system time), its page
     faults and BLAS threads (:class:`PieceResult`), how many pieces were run (moved split
-    points scan two again) and the workers."""
+    points scan two again), the workers, and the pilot's speeds, wall seconds and the CPU
+    seconds of each of its samples."""
 
     split_points: tuple[float, ...]
     piece_seconds: tuple[float, ...]
@@ -303,6 +306,7 @@ class Distribution:
     piece_system_seconds: tuple[float, ...] = ()
     piece_page_faults: tuple[int, ...] = ()
     piece_blas_threads: tuple[int, ...] = ()
+    pilot_cpu_seconds: tuple[float, ...] = ()
 
     def to_dict(self) -> dict:
         return {"pieces": len(self.piece_seconds), "workers": self.workers,
@@ -313,7 +317,8 @@ class Distribution:
                 "piece_system_seconds": list(self.piece_system_seconds),
                 "piece_page_faults": list(self.piece_page_faults),
                 "piece_blas_threads": list(self.piece_blas_threads),
-                "pilot_speeds": list(self.pilot_speeds), "pilot_seconds": self.pilot_seconds}
+                "pilot_speeds": list(self.pilot_speeds), "pilot_seconds": self.pilot_seconds,
+                "pilot_cpu_seconds": list(self.pilot_cpu_seconds)}
 
 
 def distributed_crossings(client, family, lo: float, hi: float, engine: str = "scan",
@@ -343,7 +348,7 @@ def distributed_crossings(client, family, lo: float, hi: float, engine: str = "s
     k = max(1, pieces if pieces is not None else TASKS_PER_WORKER[engine] * workers)
     run = uuid.uuid4().hex[:8]  # fresh keys per run (as studies: no run shares another's)
     fam_f = client.scatter(family, broadcast=True, hash=False)
-    pilot = ()
+    pilot, pilot_cpu = (), ()
     t0 = time.perf_counter()
     if splits is not None:
         pts = [lo, *sorted(float(x) for x in splits), hi]
@@ -355,8 +360,9 @@ def distributed_crossings(client, family, lo: float, hi: float, engine: str = "s
         got = client.gather([client.submit(pilot_sample, fam_f, s,
                                            key=f"brakectl-pilot-{run}-{i}")
                              for i, s in enumerate(pilot)])
-        pts = balanced_split_points(lo, hi, k, pilot, [d for d, _ in got],
-                                    [c for _, c in got], ENGINE_SHARE[engine])
+        pts = balanced_split_points(lo, hi, k, pilot, [g[0] for g in got],
+                                    [g[1] for g in got], ENGINE_SHARE[engine])
+        pilot_cpu = tuple(g[2] for g in got)
     else:
         pts = [lo, hi]
     pilot_seconds = time.perf_counter() - t0
@@ -412,7 +418,7 @@ def distributed_crossings(client, family, lo: float, hi: float, engine: str = "s
                                          tuple(g.cpu_seconds for g in got),
                                          tuple(g.system_seconds for g in got),
                                          tuple(g.page_faults for g in got),
-                                         tuple(g.blas_threads for g in got))
+                                         tuple(g.blas_threads for g in got), pilot_cpu)
 
 
 def distributed_run(client, problem: Problem, engine: str = "scan", pieces: int | None = None
