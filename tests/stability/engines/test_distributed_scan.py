@@ -165,6 +165,25 @@ def test_a_piece_in_a_worker_faults_no_more_pages_than_here(client):
     assert 0 < there.page_faults < 2 * here.page_faults
 
 
+def test_work_profile_weighs_crossings_where_the_count_changes():
+    """The pilot's cost model against its closed form: a constant density ``d`` (samples per
+    unit of ``log s``) times the engine's share, plus CROSSING_SAMPLES per unit of count
+    change spread evenly in ``log s`` between the two pilot speeds around it. Over 1..1000
+    with d = 5, share 0.5 and counts 0, 4, 4, 6 at 1, 10, 100, 1000: total 2.5 ln 1000 +
+    6 C; the cut of two equal pieces where 2.5 u + 4 C = total / 2 (u = log s, in 10..100).
+    Achieved: 1.6e-5 (the trapezoidal rule on the steps at 10 and 100) and 5e-4 (65 points)."""
+    import math
+
+    speeds, dens, counts = [1.0, 10.0, 100.0, 1000.0], [5.0] * 4, [0, 4, 4, 6]
+    c = dist.CROSSING_SAMPLES
+    _, cum = dist.work_profile(1.0, 1000.0, speeds, dens, 3001, counts, share=0.5)
+    total = 2.5 * math.log(1000.0) + 6 * c
+    assert cum[-1] == pytest.approx(total, rel=3e-5)
+    cut = math.exp((total / 2 - 4 * c) / 2.5)
+    pts = dist.balanced_split_points(1.0, 1000.0, 2, speeds, dens, counts, 0.5)
+    assert pts[0] == 1.0 and pts[2] == 1000.0 and pts[1] == pytest.approx(cut, rel=1e-3)
+
+
 def _dead_address() -> str:
     with socket.socket() as s:  # a port that was free a moment ago: nothing listens there
         s.bind(("127.0.0.1", 0))
