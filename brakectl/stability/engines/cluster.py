@@ -63,7 +63,9 @@ def local_cluster(workers: int | None = None):
     # inside a task still reaches the caller through its future.
     # The workers' statistical profiler (stack samples every 10 ms, for the dashboard) is
     # off: with it a piece of the scan took 1.6-1.8 s of CPU in a worker instead of 1.4 s
-    # (the same piece 0.66 s in a plain process; 2 cores at load 14, docs/distributed.md).
+    # (the same piece 0.66 s in a plain process; 2 cores at load 14, with dask's
+    # MALLOC_TRIM_THRESHOLD_ still set; without it, 0.1 s of the worker process's CPU per 2 s
+    # of a piece of F400 at load 5, docs/distributed.md).
     # The workers are spawned without dask's MALLOC_TRIM_THRESHOLD_ (WORKER_ENVIRON): glibc
     # fixes its mmap threshold at 128 kB once any such variable is set, so every array of the
     # scan (an 800-state sample's are 10 MB) is a fresh mmap whose pages the kernel faults in

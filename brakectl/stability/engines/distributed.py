@@ -327,9 +327,8 @@ def distributed_crossings(client, family, lo: float, hi: float, engine: str = "s
     cluster of ``client`` (module docstring): ``(crossings, ends, Distribution)``.
 
     ``pieces`` defaults to :data:`TASKS_PER_WORKER` (of ``engine``) per worker thread, cut
-    where the pilot
-    says the work is even; ``splits`` gives the interior split points instead (increasing,
-    inside the range; still moved off a crossing).
+    where the pilot says the work is even; ``splits`` gives the interior split points
+    instead (increasing, inside the range; still moved off a crossing).
 
     Raises
     ------
