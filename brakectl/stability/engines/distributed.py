@@ -95,15 +95,17 @@ ENGINE_SHARE = {"scan": 1.0, "block": 0.04}
 """Cost of the engine per sample of the dense scan, in full samples (one decomposition with
 its clear radius, a pilot sample): 1 for the dense scan itself; for the block scan, whose
 near-block samples are small, 0.04. With :data:`CROSSING_SAMPLES` a fit to F400 (800 states)
-over 0.5..3000 rad/s with the 4-speed pilot of 2 workers, one piece each side of a cut
-(CPU seconds, a full sample 1.05 s): cut at 277 rad/s 10.05 + 14.76, at 631 11.54 + 15.21
-(the 4 crossings below); the fit's cut, 915 rad/s, gave 14.24 + 13.09 (analyses/README.md,
-dask section). A heuristic for the balance, not a bound; on F1000 not fitted."""
+and F1000 (2008) over 0.5..3000 rad/s with the 4-speed pilot of 2 workers, one piece each
+side of a cut (CPU seconds; the 4 crossings below the cut): F400 cut at 277 rad/s 10.05 +
+14.76, at 631 11.54 + 15.21, at 915 14.24 + 13.09, at 799 (the constants now) 12.56 +
+12.87; F1000 at 915 175.8 + 146.5 (analyses/README.md, dask section). A heuristic for the
+balance, not a bound."""
 
-CROSSING_SAMPLES = 0.3
+CROSSING_SAMPLES = 0.5
 """Cost of a crossing in full samples per unit of change of the unstable count between two
 pilot speeds (a pair through the axis changes it by 2): its solve and certification on the
-full model. Fitted with :data:`ENGINE_SHARE`."""
+full model. Fitted with :data:`ENGINE_SHARE` (0.3 put both families' cut at 915 rad/s,
+where the lower piece, holding the crossings, was 8 % and 20 % the heavier)."""
 
 
 def states(family) -> int:
