@@ -98,8 +98,8 @@ near-block samples are small, 0.04. With :data:`CROSSING_SAMPLES` a fit to F400 
 and F1000 (2008) over 0.5..3000 rad/s with the 4-speed pilot of 2 workers, one piece each
 side of a cut (CPU seconds; the 4 crossings below the cut): F400 cut at 277 rad/s 10.05 +
 14.76, at 631 11.54 + 15.21, at 915 14.24 + 13.09, at 799 (the constants now) 12.56 +
-12.87; F1000 at 915 175.8 + 146.5 (analyses/README.md, dask section). A heuristic for the
-balance, not a bound."""
+12.87; F1000 at 915 175.8 + 146.5, at 799 163.2 + 137.2 (analyses/README.md, dask
+section). A heuristic for the balance, not a bound."""
 
 CROSSING_SAMPLES = 0.5
 """Cost of a crossing in full samples per unit of change of the unstable count between two
