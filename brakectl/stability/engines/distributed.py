@@ -67,12 +67,15 @@ DISTRIBUTE_ABOVE_STATES = 200
 when a ``scheduler`` is given; smaller ones serially (the dense scan of the 200-state
 ``disk_brake100`` takes about 1 s, less than a local cluster takes to start)."""
 
-TASKS_PER_WORKER = 2
-"""Pieces per worker thread: more than one, so that a worker done with a cheap piece takes
-another while a piece the pilot underestimated is still running; not many more, since
-every piece samples its own ends and starts its steps afresh (4 pieces of the 208-state
-F100 over 0.5..3000 rad/s took 597 samples, the whole range 594; of F400 over 5..20 rad/s,
-31 and 27; 6 pieces of the 28-DOF hidden family over 0.5..3000 rad/s, 697 and 570)."""
+TASKS_PER_WORKER = {"scan": 2, "block": 1}
+"""Pieces per worker thread, by engine. For the dense scan more than one, so that a worker
+done with a cheap piece takes another while a piece the pilot underestimated is still
+running; not many more, since every piece samples its own ends and starts its steps afresh
+(4 pieces of the 208-state F100 over 0.5..3000 rad/s took 597 samples, the whole range 594;
+of F400 over 5..20 rad/s, 31 and 27; 6 pieces of the 28-DOF hidden family over 0.5..3000
+rad/s, 697 and 570). For the block scan one: each piece pays its own anchors (full
+decompositions), and F400 over 0.5..3000 rad/s took 31 s of CPU in 4 pieces, 24.8 s in 2
+(27.3 s serially), so the balance is left to the pilot's cost model."""
 
 SPLIT_GUARD = 1e-9
 """A crossing closer than this (relative) to a split point moves the split point: the
@@ -86,7 +89,23 @@ MOVE_FRACTION = 0.1
 """A moved split point goes up by this fraction of its (logarithmic) distance to the next."""
 
 PILOT_MIN = 4
-"""Pilot intervals (their ends are the pilot speeds) at least; else two per worker."""
+"""Pilot speeds at least; else two per worker (two rounds of the cluster)."""
+
+ENGINE_SHARE = {"scan": 1.0, "block": 0.04}
+"""Cost of the engine per sample of the dense scan, in full samples (one decomposition with
+its clear radius, a pilot sample): 1 for the dense scan itself; for the block scan, whose
+near-block samples are small, 0.04. With :data:`CROSSING_SAMPLES` a fit to F400 (800 states)
+and F1000 (2008) over 0.5..3000 rad/s with the 4-speed pilot of 2 workers, one piece each
+side of a cut (CPU seconds; the 4 crossings below the cut): F400 cut at 277 rad/s 10.05 +
+14.76, at 631 11.54 + 15.21, at 915 14.24 + 13.09, at 799 (the constants now) 12.56 +
+12.87; F1000 at 915 175.8 + 146.5, at 799 163.2 + 137.2 (analyses/README.md, dask
+section). A heuristic for the balance, not a bound."""
+
+CROSSING_SAMPLES = 0.5
+"""Cost of a crossing in full samples per unit of change of the unstable count between two
+pilot speeds (a pair through the axis changes it by 2): its solve and certification on the
+full model. Fitted with :data:`ENGINE_SHARE` (0.3 put both families' cut at 915 rad/s,
+where the lower piece, holding the crossings, was 8 % and 20 % the heavier)."""
 
 
 def states(family) -> int:
@@ -120,7 +139,13 @@ class PieceResult:
     """What a task returns: the crossings of ``[lo, hi]`` and the counts at its ends, or why
     it could not be certified (``failure``); ``seconds`` of the engine on its worker (wall
     clock) and ``cpu_seconds`` of its process (on a loaded machine the wall clock counts the
-    waits for a core, the CPU time only the piece's own work)."""
+    waits for a core, the CPU time only the piece's own work), of which ``system_seconds``
+    in the kernel; ``page_faults``: the minor page faults of the thread that ran it (pages
+    the kernel mapped and zeroed for it: the cost of a worker that returns freed arrays to
+    the system, :data:`~brakectl.stability.engines.cluster.WORKER_ENVIRON`; -1 where the
+    system does not count them per thread); ``blas_threads``: the most threads a BLAS
+    library of the worker was set to inside the engine's BLAS limit
+    (:func:`~brakectl.models.family.one_blas_thread`)."""
 
     lo: float
     hi: float
@@ -129,21 +154,50 @@ class PieceResult:
     failure: str | None = None
     seconds: float = 0.0
     cpu_seconds: float = 0.0
+    system_seconds: float = 0.0
+    page_faults: int = -1
+    blas_threads: int = 0
+
+
+def _thread_faults() -> int:
+    """Minor page faults of the calling thread so far (-1 without ``RUSAGE_THREAD``)."""
+    import resource
+
+    who = getattr(resource, "RUSAGE_THREAD", None)
+    return -1 if who is None else resource.getrusage(who).ru_minflt
+
+
+def _blas_threads() -> int:
+    """The most threads any loaded BLAS library is set to (0: none found)."""
+    from threadpoolctl import threadpool_info
+
+    return max((d["num_threads"] for d in threadpool_info() if d["user_api"] == "blas"),
+               default=0)
 
 
 def run_piece(engine: str, family, lo: float, hi: float) -> PieceResult:
     """The engine ``engine`` on ``[lo, hi]`` (a pure function: a dask task)."""
+    import os
+
     import numpy as np
 
-    t0, c0 = time.perf_counter(), time.process_time()
+    from brakectl.models.family import one_blas_thread
+
+    with one_blas_thread():  # the engines' own limit (re-entered inside them), to report it
+        blas = _blas_threads()
+    f0 = _thread_faults()
+    t0, c0, s0 = time.perf_counter(), time.process_time(), os.times().system
     try:
         crossings, ends = ENGINES[engine](family, lo, hi)
         crossings, ends = account(family, crossings, lo, hi, ends=ends)
+        failure = None
     except (CertificationError, np.linalg.LinAlgError) as exc:
-        return PieceResult(lo, hi, failure=str(exc), seconds=time.perf_counter() - t0,
-                     cpu_seconds=time.process_time() - c0)
-    return PieceResult(lo, hi, tuple(crossings), ends, seconds=time.perf_counter() - t0,
-                 cpu_seconds=time.process_time() - c0)
+        crossings, ends, failure = (), None, str(exc)
+    f1 = _thread_faults()
+    return PieceResult(lo, hi, tuple(crossings), ends, failure,
+                       seconds=time.perf_counter() - t0, cpu_seconds=time.process_time() - c0,
+                       system_seconds=os.times().system - s0,
+                       page_faults=-1 if f0 < 0 else f1 - f0, blas_threads=blas)
 
 
 def split_points(lo: float, hi: float, pieces: int) -> list[float]:
@@ -157,25 +211,33 @@ PILOT_CLIP = 10.0
 speed on or next to a crossing has a clear radius near 0: a spike, not a cost)."""
 
 
-def pilot_density(family, s: float) -> float:
-    """Scan samples per unit of ``log s`` near ``s``: ``s / h`` with ``h`` the certified clear
-    radius of one sample there (:func:`~brakectl.stability.engines.interval_certificate.
-    clear_radius`; a dask task). The dense scan's step is the cost proxy of any engine."""
+def pilot_sample(family, s: float) -> tuple[float, int, float]:
+    """``(density, count, cpu)`` at ``s`` (a dask task): the dense scan's samples per unit of
+    ``log s`` near ``s``, ``s / h`` with ``h`` the certified clear radius of one sample there
+    (:func:`~brakectl.stability.engines.interval_certificate.clear_radius`), the unstable
+    count of that sample (where it changes between pilot speeds, crossings lie between), and
+    the CPU seconds of its process it took."""
     from brakectl.models.family import one_blas_thread
     from brakectl.stability.engines.interval_certificate import Parts, clear_radius, sample
 
+    c0 = time.process_time()
     with one_blas_thread():
-        h = clear_radius(sample(Parts.of(family), s), 0.05 * s)
-    return s / h if h > 0 else math.inf
+        S = sample(Parts.of(family), s)
+        h = clear_radius(S, 0.05 * s)
+    return (s / h if h > 0 else math.inf), S.count, time.process_time() - c0
 
 
-def work_profile(lo: float, hi: float, speeds, densities, points: int = 257):
+def work_profile(lo: float, hi: float, speeds, densities, points: int = 257, counts=None,
+                 share: float = 1.0):
     """``(u, cum)``: ``points`` values of ``u = log s`` from ``lo`` to ``hi`` and the expected
-    scan samples from ``lo`` up to each, the pilot ``densities`` at ``speeds`` (samples per
-    unit of ``log s``, :func:`pilot_density`; spikes clipped, :data:`PILOT_CLIP`) interpolated
-    linearly in ``log`` of both and integrated by the trapezoidal rule. ``cum[-1]`` estimates
-    the samples of the whole range (``analyses/benchmark_distributed.py`` checks it against
-    a count)."""
+    work from ``lo`` up to each, in full samples: ``share`` (:data:`ENGINE_SHARE`) times the
+    dense scan's samples, the pilot ``densities`` at ``speeds`` (samples per unit of ``log
+    s``, :func:`pilot_sample`; spikes clipped, :data:`PILOT_CLIP`) interpolated linearly in
+    ``log`` of both and integrated by the trapezoidal rule; plus, with the pilot's unstable
+    ``counts``, :data:`CROSSING_SAMPLES` per unit of count change between two pilot speeds,
+    spread evenly (in ``log s``) between them. With ``share = 1`` and no counts, ``cum[-1]``
+    estimates the dense scan's samples of the whole range
+    (``analyses/benchmark_distributed.py`` checks it against a count)."""
     import numpy as np
 
     d = np.asarray(densities, dtype=float)
@@ -183,12 +245,16 @@ def work_profile(lo: float, hi: float, speeds, densities, points: int = 257):
     cap = PILOT_CLIP * (finite[-2] if finite.size > 1 else finite[-1] if finite.size else 1.0)
     d = np.clip(np.where(np.isfinite(d), d, cap), 1e-300, cap)
     u = np.linspace(math.log(lo), math.log(hi), points)
-    rho = np.exp(np.interp(u, np.log(np.asarray(speeds, dtype=float)), np.log(d)))
+    logs = np.log(np.asarray(speeds, dtype=float))
+    rho = share * np.exp(np.interp(u, logs, np.log(d)))
+    if counts is not None:
+        for a, b, jump in zip(logs[:-1], logs[1:], np.abs(np.diff(counts)), strict=True):
+            rho = rho + np.where((u >= a) & (u <= b), CROSSING_SAMPLES * jump / (b - a), 0.0)
     return u, np.concatenate([[0.0], np.cumsum(0.5 * (rho[1:] + rho[:-1]) * np.diff(u))])
 
 
-def balanced_split_points(lo: float, hi: float, pieces: int, speeds, densities
-                          ) -> list[float]:
+def balanced_split_points(lo: float, hi: float, pieces: int, speeds, densities,
+                          counts=None, share: float = 1.0) -> list[float]:
     """Split points cutting ``[lo, hi]`` into ``pieces`` of equal expected cost: the
     :func:`work_profile` of the pilot cut at equal quantiles.
 
@@ -196,10 +262,13 @@ def balanced_split_points(lo: float, hi: float, pieces: int, speeds, densities
     is bounded where a speed-proportional term (e.g. gyroscopic coupling) moves them fast:
     in 0.5..3000 rad/s of a hidden in-band family 3 samples per unit of ``log s`` at the low
     end, 900 at the top, so pieces uniform in ``log s`` leave one piece with most of the work.
+    For the block scan, whose samples are cheap, the crossings (``counts``) weigh as much:
+    without them F400's piece holding its four crossings took 11.5 s of CPU, the other three
+    6-7 s each.
     """
     import numpy as np
 
-    u, cum = work_profile(lo, hi, speeds, densities, 64 * pieces + 1)
+    u, cum = work_profile(lo, hi, speeds, densities, 64 * pieces + 1, counts, share)
     cuts = np.interp(cum[-1] * np.arange(1, pieces) / pieces, cum, u)
     inner = [float(math.exp(c)) for c in cuts]
     return [lo] + [min(max(x, lo), hi) for x in inner] + [hi]
@@ -223,8 +292,10 @@ def _bad_split(left: PieceResult, right: PieceResult, p: float) -> str | None:
 @dataclass(frozen=True)
 class Distribution:
     """How a distributed scan ran: its final split points, the seconds of each piece on its
-    worker (wall clock, and CPU time of the worker process), how many pieces were run (moved
-    split points scan two again) and the workers."""
+    worker (wall clock, and CPU time of the worker process, of which system time), its page
+    faults and BLAS threads (:class:`PieceResult`), how many pieces were run (moved split
+    points scan two again), the workers, and the pilot's speeds, wall seconds and the CPU
+    seconds of each of its samples."""
 
     split_points: tuple[float, ...]
     piece_seconds: tuple[float, ...]
@@ -234,6 +305,10 @@ class Distribution:
     pilot_speeds: tuple[float, ...] = ()
     pilot_seconds: float = 0.0
     piece_cpu_seconds: tuple[float, ...] = ()
+    piece_system_seconds: tuple[float, ...] = ()
+    piece_page_faults: tuple[int, ...] = ()
+    piece_blas_threads: tuple[int, ...] = ()
+    pilot_cpu_seconds: tuple[float, ...] = ()
 
     def to_dict(self) -> dict:
         return {"pieces": len(self.piece_seconds), "workers": self.workers,
@@ -241,7 +316,11 @@ class Distribution:
                 "split_points": list(self.split_points),
                 "piece_seconds": list(self.piece_seconds),
                 "piece_cpu_seconds": list(self.piece_cpu_seconds),
-                "pilot_speeds": list(self.pilot_speeds), "pilot_seconds": self.pilot_seconds}
+                "piece_system_seconds": list(self.piece_system_seconds),
+                "piece_page_faults": list(self.piece_page_faults),
+                "piece_blas_threads": list(self.piece_blas_threads),
+                "pilot_speeds": list(self.pilot_speeds), "pilot_seconds": self.pilot_seconds,
+                "pilot_cpu_seconds": list(self.pilot_cpu_seconds)}
 
 
 def distributed_crossings(client, family, lo: float, hi: float, engine: str = "scan",
@@ -249,9 +328,9 @@ def distributed_crossings(client, family, lo: float, hi: float, engine: str = "s
     """Every crossing in ``[lo, hi]`` with the counts at its ends, scanned piecewise on the
     cluster of ``client`` (module docstring): ``(crossings, ends, Distribution)``.
 
-    ``pieces`` defaults to :data:`TASKS_PER_WORKER` per worker thread, cut where the pilot
-    says the work is even; ``splits`` gives the interior split points instead (increasing,
-    inside the range; still moved off a crossing).
+    ``pieces`` defaults to :data:`TASKS_PER_WORKER` (of ``engine``) per worker thread, cut
+    where the pilot says the work is even; ``splits`` gives the interior split points
+    instead (increasing, inside the range; still moved off a crossing).
 
     Raises
     ------
@@ -267,10 +346,10 @@ def distributed_crossings(client, family, lo: float, hi: float, engine: str = "s
         raise ValueError(f"engine {engine!r} does not run on pieces of the range; these do: "
                          f"{', '.join(sorted(ENGINES))}")
     workers = worker_count(client)
-    k = max(1, pieces if pieces is not None else TASKS_PER_WORKER * workers)
+    k = max(1, pieces if pieces is not None else TASKS_PER_WORKER[engine] * workers)
     run = uuid.uuid4().hex[:8]  # fresh keys per run (as studies: no run shares another's)
     fam_f = client.scatter(family, broadcast=True, hash=False)
-    pilot = ()
+    pilot, pilot_cpu = (), ()
     t0 = time.perf_counter()
     if splits is not None:
         pts = [lo, *sorted(float(x) for x in splits), hi]
@@ -278,11 +357,13 @@ def distributed_crossings(client, family, lo: float, hi: float, engine: str = "s
             raise ValueError(f"split points must lie strictly inside {lo:g}..{hi:g}, "
                              f"each once, got {list(splits)!r}")
     elif k > 1:  # a pilot: the scan's step length at a few speeds, cut where the work is even
-        pilot = split_points(lo, hi, max(PILOT_MIN, 2 * workers))
-        density = client.gather([client.submit(pilot_density, fam_f, s,
-                                               key=f"brakectl-pilot-{run}-{i}")
-                                 for i, s in enumerate(pilot)])
-        pts = balanced_split_points(lo, hi, k, pilot, density)
+        pilot = split_points(lo, hi, max(PILOT_MIN, 2 * workers) - 1)
+        got = client.gather([client.submit(pilot_sample, fam_f, s,
+                                           key=f"brakectl-pilot-{run}-{i}")
+                             for i, s in enumerate(pilot)])
+        pts = balanced_split_points(lo, hi, k, pilot, [g[0] for g in got],
+                                    [g[1] for g in got], ENGINE_SHARE[engine])
+        pilot_cpu = tuple(g[2] for g in got)
     else:
         pts = [lo, hi]
     pilot_seconds = time.perf_counter() - t0
@@ -335,7 +416,10 @@ def distributed_crossings(client, family, lo: float, hi: float, engine: str = "s
     crossings, ends = account(family, crossings, lo, hi, ends=ends)
     return crossings, ends, Distribution(tuple(pts), tuple(g.seconds for g in got), tasks,
                                          sum(moves), workers, tuple(pilot), pilot_seconds,
-                                         tuple(g.cpu_seconds for g in got))
+                                         tuple(g.cpu_seconds for g in got),
+                                         tuple(g.system_seconds for g in got),
+                                         tuple(g.page_faults for g in got),
+                                         tuple(g.blas_threads for g in got), pilot_cpu)
 
 
 def distributed_run(client, problem: Problem, engine: str = "scan", pieces: int | None = None

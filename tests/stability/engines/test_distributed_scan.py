@@ -17,7 +17,7 @@ import sys
 
 import cloudpickle
 import pytest
-from distributed import Client, LocalCluster, WorkerPlugin
+from distributed import WorkerPlugin
 
 import brakectl
 from brakectl import cli
@@ -34,10 +34,13 @@ RANGE = (1.0, 100.0)
 
 @pytest.fixture(scope="module")
 def client():
-    """Two single-threaded worker processes (real processes: a worker can be killed)."""
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                      dashboard_address=":0") as c, Client(c) as cl:
+    """brakectl's local cluster of two single-threaded worker processes (real processes: a
+    worker can be killed)."""
+    cl = cluster_module.local_cluster(2)
+    try:
         yield cl
+    finally:
+        cluster_module.close(cl)
 
 
 @pytest.fixture(scope="module")
@@ -72,7 +75,7 @@ def test_distributed_equals_serial_and_the_hidden_brakes(client, hidden, serial)
     _same(crossings, serial[0])
     assert ends == serial[1] == (0, 8)
     assert [c.value for c in crossings] == pytest.approx(exact, rel=1e-12)
-    assert info.workers == 2 and len(info.piece_seconds) == 2 * dist.TASKS_PER_WORKER
+    assert info.workers == 2 and len(info.piece_seconds) == 2 * dist.TASKS_PER_WORKER["scan"]
     assert info.moved == 0 and info.tasks_run == len(info.piece_seconds)
     for p in info.split_points[1:-1]:  # no crossing on or next to a split point
         assert min(abs(c.value - p) for c in crossings) > dist.SPLIT_GUARD * p
@@ -105,7 +108,7 @@ def test_front_doors_on_the_cluster(client, hidden, serial, monkeypatch):
     cs = brakectl.critical_speeds(fam, RANGE, scheduler=client)
     assert cs.method == "scan" and cs.cluster["workers"] == 2
     _same(cs.crossings, serial[0])
-    assert cs.to_dict()["cluster"]["pieces"] == 2 * dist.TASKS_PER_WORKER
+    assert cs.to_dict()["cluster"]["pieces"] == 2 * dist.TASKS_PER_WORKER["scan"]
     # the block scan's pieces (helper block19's engine) against the hidden brakes
     cb = brakectl.critical_speeds(fam, RANGE, method="block", scheduler=client)
     assert cb.method == "block" and cb.cluster is not None
@@ -139,6 +142,46 @@ def test_front_doors_on_the_cluster(client, hidden, serial, monkeypatch):
     assert all(r.cluster is not None for r in b_there.results)
     _same(b_there.results[0].crossings, b_here.results[0].crossings)
     _same(b_there.results[1].crossings, serial[0])
+
+
+def test_a_piece_in_a_worker_faults_no_more_pages_than_here(client):
+    """The same piece of a 100-DOF family (200 states: its arrays, 640 kB, are above glibc's
+    128 kB mmap threshold) run here and on a worker of brakectl's local cluster: the same
+    answer, one BLAS thread on both, and about the same minor page faults. Reference: this
+    process, whose allocator keeps glibc's default (dynamic) mmap threshold. Measured: 5.6k
+    faults here, 5.9k in the worker; 51k in a worker of dask's default LocalCluster
+    (MALLOC_TRIM_THRESHOLD_=65536 fixes the threshold: each array a fresh mmap, zeroed
+    page by page by the kernel)."""
+    if not hasattr(__import__("resource"), "RUSAGE_THREAD"):
+        pytest.skip("no per-thread page fault count on this system")
+    fam = brakectl.hidden_brakes(4, 92, seed=19, speed_range=(0.5, 3000),
+                                 frequency_band=(30, 5000), extra_hz=(50, 5000),
+                                 gyroscopic=0.05)[0].dense()
+    here = dist.run_piece("scan", fam, 100.0, 130.0)
+    there = client.submit(dist.run_piece, "scan", fam, 100.0, 130.0, pure=False).result()
+    assert here.failure is None and there.failure is None and there.ends == here.ends
+    _same(list(there.crossings), list(here.crossings), rtol=0)
+    assert here.blas_threads == there.blas_threads == 1
+    assert 0 < there.page_faults < 2 * here.page_faults
+
+
+def test_work_profile_weighs_crossings_where_the_count_changes():
+    """The pilot's cost model against its closed form: a constant density ``d`` (samples per
+    unit of ``log s``) times the engine's share, plus CROSSING_SAMPLES per unit of count
+    change spread evenly in ``log s`` between the two pilot speeds around it. Over 1..1000
+    with d = 5, share 0.5 and counts 0, 4, 4, 6 at 1, 10, 100, 1000: total 2.5 ln 1000 +
+    6 C; the cut of two equal pieces where 2.5 u + 4 C = total / 2 (u = log s, in 10..100).
+    Achieved: 1.6e-5 (the trapezoidal rule on the steps at 10 and 100) and 5e-4 (65 points)."""
+    import math
+
+    speeds, dens, counts = [1.0, 10.0, 100.0, 1000.0], [5.0] * 4, [0, 4, 4, 6]
+    c = dist.CROSSING_SAMPLES
+    _, cum = dist.work_profile(1.0, 1000.0, speeds, dens, 3001, counts, share=0.5)
+    total = 2.5 * math.log(1000.0) + 6 * c
+    assert cum[-1] == pytest.approx(total, rel=3e-5)
+    cut = math.exp((total / 2 - 4 * c) / 2.5)
+    pts = dist.balanced_split_points(1.0, 1000.0, 2, speeds, dens, counts, 0.5)
+    assert pts[0] == 1.0 and pts[2] == 1000.0 and pts[1] == pytest.approx(cut, rel=1e-3)
 
 
 def _dead_address() -> str:
