@@ -151,13 +151,24 @@ def test_a_piece_in_a_worker_faults_no_more_pages_than_here(client):
     process, whose allocator keeps glibc's default (dynamic) mmap threshold. Measured: 5.6k
     faults here, 5.9k in the worker; 51k in a worker of dask's default LocalCluster
     (MALLOC_TRIM_THRESHOLD_=65536 fixes the threshold: each array a fresh mmap, zeroed
-    page by page by the kernel)."""
+    page by page by the kernel). "Here" is a fresh interpreter, as the worker is: a long-lived
+    test process (an xdist worker after other tests) may serve the piece from a heap that is
+    already mapped, and fault far less."""
+    import pickle
+    import subprocess
+    import sys
+
     if not hasattr(__import__("resource"), "RUSAGE_THREAD"):
         pytest.skip("no per-thread page fault count on this system")
-    fam = brakectl.hidden_brakes(4, 92, seed=19, speed_range=(0.5, 3000),
-                                 frequency_band=(30, 5000), extra_hz=(50, 5000),
-                                 gyroscopic=0.05)[0].dense()
-    here = dist.run_piece("scan", fam, 100.0, 130.0)
+    make = ("brakectl.hidden_brakes(4, 92, seed=19, speed_range=(0.5, 3000), "
+            "frequency_band=(30, 5000), extra_hz=(50, 5000), gyroscopic=0.05)[0].dense()")
+    fam = eval(make, {"brakectl": brakectl})
+    code = ("import pickle, sys, brakectl\n"
+            "from brakectl.stability.engines import distributed as dist\n"
+            f"p = dist.run_piece('scan', {make}, 100.0, 130.0)\n"
+            "sys.stdout.buffer.write(pickle.dumps(p))\n")
+    here = pickle.loads(subprocess.run([sys.executable, "-c", code], capture_output=True,
+                                       check=True).stdout)
     there = client.submit(dist.run_piece, "scan", fam, 100.0, 130.0, pure=False).result()
     assert here.failure is None and there.failure is None and there.ends == here.ends
     _same(list(there.crossings), list(here.crossings), rtol=0)
