@@ -219,7 +219,7 @@ def test_cli_poles_on_a_model_file(model_toml, capsys):
 def test_cli_critical_speed_on_a_model_file(model_toml, capsys):
     got = _json(capsys, ["critical-speed", "--model", str(model_toml), "--json"])
     assert set(got) == {"critical_speed", "unstable_poles", "crossings", "speed_range",
-                        "summary", "speed_independent"}
+                        "summary", "speed_independent", "method"}
     assert got["speed_independent"] is False
     ref = _reference(3000.0, 0.01, 1e4)
     assert [c["direction"] for c in got["crossings"]] == [c.direction for c in ref]

@@ -242,8 +242,8 @@ def test_cli_critical_value_json(tmp_path, capsys):
     out, err = capsys.readouterr()
     assert rc == 0, err
     obj = json.loads(out)
-    assert set(obj) == {"name", "speed", "value_range", "critical_value", "unstable_poles",
-                        "crossings", "summary"}
+    assert set(obj) == {"name", "unit", "speed", "value_range", "critical_value",
+                        "unstable_poles", "crossings", "summary"}
     assert obj["name"] == "friction"
     assert obj["speed"] is None
     assert obj["value_range"] == [0.0, 2.0]
