@@ -271,12 +271,27 @@ class KillOnce(WorkerPlugin):
         os.kill(os.getpid(), signal.SIGKILL)  # no cleanup: the nanny starts a new process
 
 
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    return True
+def _alive(pid: int, wait: float = 20.0) -> bool:
+    """Whether process ``pid`` still runs after up to ``wait`` seconds: a SIGKILLed worker is
+    a zombie (``os.kill(pid, 0)`` succeeds) until its nanny reaps it, which on a loaded
+    machine can take a while; a zombie counts as dead."""
+    import time
+
+    end = time.monotonic() + wait
+    while True:
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return False
+        try:
+            with open(f"/proc/{pid}/stat") as f:
+                if f.read().rsplit(")", 1)[1].split()[0] in ("Z", "X"):
+                    return False
+        except OSError:
+            return False
+        if time.monotonic() > end:
+            return True
+        time.sleep(0.1)
 
 
 def test_worker_killed_mid_scan_costs_only_its_piece(client, hidden, serial, tmp_path):
