@@ -344,7 +344,21 @@ def critical_speeds(model: Params | SpeedFamily | StateFamily, speed_range=DEFAU
         check_no_rigid_body(family, lo, hi)  # every path: a pole pinned at 0 decides no count
     if engine.name == "reduced":  # runs here (an address is still checked)
         with scan_session(scheduler, workers, family, None):
-            return _reduced_result(model, family, lo, hi, cutoff_hz, frequency_band, engine)
+            try:
+                return _reduced_result(model, family, lo, hi, cutoff_hz, frequency_band,
+                                       engine)
+            except CertificationError as exc:
+                if method != "auto":
+                    raise
+                refused = exc
+        # auto chose the reduction, which could not certify (e.g. modes above the cutoff
+        # that matter): the whole model still has an answer
+        import warnings
+
+        engine = choose("auto", Problem(family, lo, hi, cutoff_hz), exclude=("reduced",))
+        warnings.warn(f"the reduced path (cutoff {cutoff_hz:g} Hz) could not certify this "
+                      f"model ({refused}); the whole model is scanned by "
+                      f"method={engine.name!r} instead", stacklevel=2)
     family = family.dense()  # the scan and the solver are dense algorithms
     if isinstance(family, SpeedFamily) and not family.is_complex:  # complex: not mirrored
         check_damped(family, model=model)  # a first-order family has no C0, C1: its scan decides

@@ -159,12 +159,12 @@ class CriticalValues(ResultSequence):
         return text if self.note is None else f"{text} ({self.note})"
 
     def to_dict(self) -> dict:
-        """``{"name", "unit", "speed", "value_range", "critical_value", "unstable_poles",
+        """``{"name", "unit", "speed", "method", "value_range", "critical_value", "unstable_poles",
         "crossings": [{"value", "direction", "frequency_hz", "poles"}], "summary"}`` (JSON-ready;
         a complex model's pole also its signed ``"omega"``; ``"value"`` in the unit ``"unit"``
         whatever is varied, the speed too),
         for ``name="speed"`` also ``"speed_independent"`` (see there)."""
-        out = {"name": self.name, "unit": self.unit, "speed": self.speed,
+        out = {"name": self.name, "unit": self.unit, "speed": self.speed, "method": self.method,
                "value_range": [float(x) for x in self.value_range],
                "critical_value": self.critical_value,
                "unstable_poles": [int(x) for x in self.unstable_poles],

@@ -135,7 +135,7 @@ def test_critical_mu_unstable_at_zero_friction_and_the_json_shape():
     ``mu h^2 N0 / (2 r speed)`` restabilises it: the critical value is the lower end."""
     cv = brakectl.critical_values(brakectl.preset("paper"), "mu", (0.0, 1.0), speed=7.0)
     d = json.loads(json.dumps(cv.to_dict()))
-    assert set(d) == {"name", "unit", "speed", "value_range", "critical_value",
+    assert set(d) == {"name", "unit", "speed", "method", "value_range", "critical_value",
                       "unstable_poles", "crossings", "summary"}
     assert d["name"] == "mu" and d["speed"] == 7.0 and d["value_range"] == [0.0, 1.0]
     assert d["critical_value"] == 0.0 and d["unstable_poles"] == [2, 0]

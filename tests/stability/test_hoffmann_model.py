@@ -242,7 +242,7 @@ def test_cli_critical_value_json(tmp_path, capsys):
     out, err = capsys.readouterr()
     assert rc == 0, err
     obj = json.loads(out)
-    assert set(obj) == {"name", "unit", "speed", "value_range", "critical_value",
+    assert set(obj) == {"name", "unit", "speed", "method", "value_range", "critical_value",
                         "unstable_poles", "crossings", "summary"}
     assert obj["name"] == "friction"
     assert obj["speed"] is None

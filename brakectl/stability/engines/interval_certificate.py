@@ -638,9 +638,11 @@ class _Cover:
         if depth > 200 or b - a < 1e-12 * b:
             if net == 0 and depth <= 200 and self.sliver(a, b, ca):
                 return
+            digits = next(d for d in range(10, 18) if f"{a:.{d}g}" != f"{b:.{d}g}" or d == 17)
             raise CertificationError(
-                f"cannot certify {a:.10g}..{b:.10g} rad/s: an eigenvalue stays on or touches "
-                "the imaginary axis, or two crossings lie closer together than resolved")
+                f"cannot certify {a:.{digits}g}..{b:.{digits}g} rad/s (width {b - a:.2g} "
+                "rad/s): an eigenvalue stays on or touches the imaginary axis, or two "
+                "crossings lie closer together than resolved")
         if net != 0 and self.try_crossing(a, b, left, right, depth):
             return
         m = math.sqrt(a * b) if b > 2 * a else 0.5 * (a + b)

@@ -230,11 +230,13 @@ AUTO_ORDER = ("hurwitz", "reduced", "block", "scan")
 """``method="auto"``: the first engine of these whose ``auto`` accepts the problem."""
 
 
-def choose(method: str, problem: Problem):
-    """The engine ``method`` names (``"auto"``: by :data:`AUTO_ORDER`), or a one-line
-    ``ValueError``: an unknown method, or one that cannot run this problem."""
+def choose(method: str, problem: Problem, exclude: tuple[str, ...] = ()):
+    """The engine ``method`` names (``"auto"``: by :data:`AUTO_ORDER`, without the engines
+    ``exclude`` names), or a one-line ``ValueError``: an unknown method, or one that cannot
+    run this problem."""
     if method == "auto":
-        return next(ENGINES[k] for k in AUTO_ORDER if ENGINES[k].auto(problem))
+        return next(ENGINES[k] for k in AUTO_ORDER
+                    if k not in exclude and ENGINES[k].auto(problem))
     if method not in ENGINES:
         raise ValueError(f"method must be 'auto', 'hurwitz', 'scan' or a large-model engine "
                          f"('reduced', 'block'), got {method!r}")

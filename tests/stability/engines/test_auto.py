@@ -222,3 +222,31 @@ def test_the_cli_says_why_the_cutoff_is_not_used(inband, tmp_path, capsys):
     assert err.count("\n") == 1
     assert err.startswith("brakectl: note: --cutoff 10000 Hz not used: "
                           f"{count_below(fam, 10000.0)} of the model's 204 undamped modes")
+
+
+def test_auto_scans_the_whole_model_when_the_reduction_cannot_certify(monkeypatch):
+    """REVIEW19b #1: ``auto`` chose the reduced path, which refused ("raise the cutoff")
+    where the whole-model engine answers. Now ``auto`` warns and scans the whole model; an
+    explicit ``method="reduced"`` still raises. The refusal is forced (a model on which the
+    reduced path refuses takes minutes: the review's 400-DOF family, 139 CPU s); the answer is
+    checked against the hidden brakes' own Hurwitz crossings."""
+    from brakectl.stability.certification import CertificationError
+    from brakectl.stability.engines import reduced_scan as module
+
+    def refuse(*args, **kwargs):
+        raise CertificationError("the reduced model misses an unstable mode; raise the cutoff")
+
+    monkeypatch.setattr(module, "reduced_scan", refuse)
+    fam, brakes = brakectl.hidden_brakes(2, 200, seed=5, extra_hz=(1e4, 2e5))
+    lo, hi = 1.0, 1e3
+    ref, ends = brakes_reference(brakes, lo, hi)
+    with pytest.warns(UserWarning, match=r"the reduced path \(cutoff 16000 Hz\) could not "
+                      r"certify this model \(.*raise the cutoff\); the whole model is scanned "
+                      r"by method='block' instead"):
+        res = brakectl.critical_speeds(fam, (lo, hi), frequency_band=(500.0, 8000.0))
+    assert res.method == "block" and res.reduction is None  # 408 states
+    assert_crossings(res.crossings, ref)
+    assert tuple(res.unstable_poles) == ends
+    with pytest.raises(CertificationError, match="raise the cutoff"):
+        brakectl.critical_speeds(fam, (lo, hi), frequency_band=(500.0, 8000.0),
+                                 method="reduced")
