@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import sys
+import warnings
 
 import numpy as np
 
@@ -128,8 +129,15 @@ def _cmd_critical_speed(args) -> int:
     model = with_controller(args, base)
     check_outputs(args)
     scheduler, workers = cluster_from(args)
-    result = critical_speeds(model, args.range, frequency_band=args.band,
-                             cutoff_hz=args.cutoff, scheduler=scheduler, workers=workers)
+    with warnings.catch_warnings(record=True) as caught:  # auto's fallback: a note
+        warnings.simplefilter("always", UserWarning)
+        result = critical_speeds(model, args.range, frequency_band=args.band,
+                                 cutoff_hz=args.cutoff, scheduler=scheduler, workers=workers)
+    for w in caught:
+        if str(w.message).startswith("the reduced path"):
+            print(f"brakectl: note: {w.message}", file=sys.stderr)
+        else:
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
     _cutoff_note(args, [result])
     cluster_note(args, result.cluster is not None, result.model)
     write_plot(result.plot, args)

@@ -425,9 +425,13 @@ def sweep(model, name: str, value_range, speed: float | None = None) -> Sweep:
             and all(t.factors.count(name) <= 2 for t in model.terms)):  # named once or twice
         exact, dependence = _factor_family(model, name, shift, scale, speed)
     sw = Sweep(model, name, unit, (lo, hi), speed, shift, scale, dependence, 0.0, None, exact)
-    if exact is not None:  # the factor's own terms, checked against with_value at both ends
-        err = max(_misfit(sw.family.state_matrix(float(sw.variable_of(v))),
-                          sw.state_matrix(v)) for v in (lo, hi))
+    if exact is not None:  # the factor's own terms, checked against with_value at both ends:
+        # M, C and K each against its own largest entry (the state matrix's largest entry is
+        # a stiffness, ~omega^2, so a damping term lost would pass: REVIEW19b #2)
+        err = max(_misfit(a, np.asarray(b))
+                  for v in (lo, hi)
+                  for a, b in zip(sw.family.matrices(float(sw.variable_of(v))),
+                                  _matrices_at(model, name, v, speed), strict=True))
         object.__setattr__(sw, "fit_error", err)
         _check_fit(sw, err)
     if not quadratic:

@@ -129,8 +129,11 @@ def test_a_refused_large_model_prints_one_line(tmp_path, capfd):
     status = main(["critical-speed", "--model", str(path), "--range", "1:100",
                    "--cutoff", "100"])
     out, err = capfd.readouterr()  # CasADi writes from C++: capture the file descriptor
-    if status == 0:
-        assert err == "" and "20 rad/s" in out
+    if status == 0:  # auto's reduced path refuses (the divergence at 20 rad/s), the whole
+        # model answers, and one note line says so
+        assert "20 rad/s" in out and err.count("\n") == 1, err
+        assert err.startswith("brakectl: note: the reduced path (cutoff 100 Hz) could not "
+                              "certify this model"), err
     else:
         assert status == 1 and err.count("\n") == 1, err
 
