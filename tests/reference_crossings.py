@@ -299,3 +299,26 @@ def fold_value(values: dict, model: str, name: str, a: float, b: float,
     """
     items = tuple(sorted((k, float(values[k])) for k in BRAKE_KEYS))
     return _fold(items, model, name, float(a), float(b), float(lo), float(hi))
+
+
+def brakes_reference(brakes, lo: float, hi: float):
+    """The exact crossings of the 2-DOF brakes hidden in a family
+    (:func:`brakectl.hidden_brakes`' second value), sorted by speed, and the sum of their
+    unstable counts at ``lo`` and ``hi``: the union of each brake's own reference."""
+    import dataclasses
+
+    blocks = [(dataclasses.asdict(p.brake), p.model) for p in brakes]
+    ref = sorted((c for v, m in blocks for c in reference_crossings(v, m, lo, hi)),
+                 key=lambda c: c.speed)
+    ends = tuple(sum(unstable_count(v, m, s) for v, m in blocks) for s in (lo, hi))
+    return ref, ends
+
+
+def assert_crossings(found, ref, rtol: float = 1e-9) -> None:
+    """``found`` (brakectl's crossings) are ``ref`` (reference crossings) in speed and
+    frequency to ``rtol``, with the same directions."""
+    assert len(found) == len(ref), [c.speed for c in found]
+    for c, r in zip(found, ref, strict=True):
+        assert abs(c.speed - r.speed) <= rtol * r.speed, (c.speed, r.speed)
+        assert abs(2 * np.pi * c.frequency_hz - r.omega) <= rtol * r.omega
+        assert c.direction == r.direction

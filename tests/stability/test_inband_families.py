@@ -24,7 +24,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from reference_crossings import reference_crossings, state_matrix, unstable_count
+from reference_crossings import brakes_reference, state_matrix
 
 import brakectl
 from brakectl.stability.engines.table import ENGINES
@@ -46,15 +46,6 @@ FAMILIES = {
 def build(kwargs):
     args = dict(kwargs)
     return brakectl.hidden_brakes(args.pop("n_brakes"), args.pop("n_extra"), **INBAND, **args)
-
-
-def brakes_reference(brakes, lo, hi):
-    """The brakes' exact crossings (sorted by speed) and their unstable counts at lo, hi."""
-    blocks = [(dataclasses.asdict(p.brake), p.model) for p in brakes]
-    ref = sorted((c for v, m in blocks for c in reference_crossings(v, m, lo, hi)),
-                 key=lambda c: c.speed)
-    ends = tuple(sum(unstable_count(v, m, s) for v, m in blocks) for s in (lo, hi))
-    return ref, ends
 
 
 def assert_same_crossings(found, ref_speeds, ref_omegas=None):

@@ -16,7 +16,6 @@ References:
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import math
 from types import SimpleNamespace
@@ -25,7 +24,7 @@ import numpy as np
 import pytest
 import scipy.linalg
 import scipy.sparse
-from reference_crossings import reference_crossings, unstable_count
+from reference_crossings import assert_crossings, brakes_reference
 
 import brakectl
 from brakectl.cli import main
@@ -136,22 +135,6 @@ def test_auto_reduces_below_a_quarter_or_half_of_the_modes(n, below, engine):
 def test_a_model_of_at_most_150_dof_is_never_reduced():
     fam = built(150, 10, 1000.0)
     assert choose("auto", Problem(fam, 1.0, 100.0, 1000.0)).name == "scan"  # 300 states
-
-
-def brakes_reference(brakes, lo, hi):
-    blocks = [(dataclasses.asdict(p.brake), p.model) for p in brakes]
-    ref = sorted((c for v, m in blocks for c in reference_crossings(v, m, lo, hi)),
-                 key=lambda c: c.speed)
-    ends = tuple(sum(unstable_count(v, m, s) for v, m in blocks) for s in (lo, hi))
-    return ref, ends
-
-
-def assert_crossings(found, ref):
-    assert len(found) == len(ref), [c.speed for c in found]
-    for c, r in zip(found, ref, strict=True):
-        assert abs(c.speed - r.speed) <= RTOL * r.speed, (c.speed, r.speed)
-        assert abs(2 * np.pi * c.frequency_hz - r.omega) <= RTOL * r.omega
-        assert c.direction == r.direction
 
 
 def count_below(fam, cutoff_hz) -> int:

@@ -15,11 +15,9 @@ References:
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 import pytest
-from reference_crossings import reference_crossings, unstable_count
+from reference_crossings import assert_crossings, brakes_reference
 
 import brakectl
 from brakectl.models.state_family import StateFamily
@@ -31,22 +29,6 @@ RTOL = 1e-9  # the issue's accuracy for every crossing
 RANGE = (0.5, 3000.0)  # rad/s, as the F400
 INBAND = {"seed": 19, "speed_range": RANGE, "frequency_band": (30.0, 5000.0),
           "extra_hz": (50.0, 5000.0)}
-
-
-def brakes_reference(brakes, lo, hi):
-    blocks = [(dataclasses.asdict(p.brake), p.model) for p in brakes]
-    ref = sorted((c for v, m in blocks for c in reference_crossings(v, m, lo, hi)),
-                 key=lambda c: c.speed)
-    ends = tuple(sum(unstable_count(v, m, s) for v, m in blocks) for s in (lo, hi))
-    return ref, ends
-
-
-def assert_crossings(found, ref):
-    assert len(found) == len(ref), [c.speed for c in found]
-    for c, r in zip(found, ref, strict=True):
-        assert abs(c.speed - r.speed) <= RTOL * r.speed, (c.speed, r.speed)
-        assert abs(2 * np.pi * c.frequency_hz - r.omega) <= RTOL * r.omega
-        assert c.direction == r.direction
 
 
 @pytest.fixture(scope="module")
