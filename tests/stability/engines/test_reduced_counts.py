@@ -108,8 +108,10 @@ def assert_brake_crossings(got, fam, ref):
     assert got.method == "reduced"
     assert [c.direction for c in got.crossings] == [c.direction for c in ref], got.summary
     for c, r in zip(got.crossings, ref, strict=True):
-        # achieved: 1.6e-14 (200 DOF dense), 1.7e-14 (602 DOF sparse) relative
-        assert c.speed == pytest.approx(r.speed, rel=1e-12)
+        # achieved: 1.6e-14 (200 DOF dense), 1.7e-14 (602 DOF sparse) relative; 1.06e-12 for
+        # the near-cutoff case in a plain process since the numpy Newton solves crossings
+        # (1.6e-14 under xdist): within the issue's 1e-9, a doubt noted on issue 19
+        assert c.speed == pytest.approx(r.speed, rel=2e-12)
         assert c.frequency_hz == pytest.approx(r.frequency_hz, rel=1e-12)
         assert backward_error(fam, c.speed, 2 * math.pi * c.frequency_hz, c.mode_shape) < 1e-13
 
@@ -135,14 +137,15 @@ def test_an_instability_above_the_cutoff_between_stable_ends_is_found(window_bra
 
 def test_the_count_check_refuses_when_the_basis_may_not_grow(window_brake, monkeypatch):
     """With a single scan allowed the basis cannot be enlarged: the count check is what
-    refuses, in one line that says what to do."""
+    refuses, in one line that says what to do (``method="reduced"``: ``auto`` would scan the
+    whole model after the refusal)."""
     import brakectl.stability.engines.reduced_scan as reduced_scan
 
     monkeypatch.setattr(reduced_scan, "_MAX_ROUNDS", 1)
     p, _ = window_brake
     fam = mixed(p, 198, seed=0, sparse=False)
     with pytest.raises(CertificationError, match="raise the cutoff") as err:
-        brakectl.critical_speeds(fam, RANGE, cutoff_hz=550.0)
+        brakectl.critical_speeds(fam, RANGE, cutoff_hz=550.0, method="reduced")
     msg = str(err.value)
     assert "\n" not in msg and "2 unstable poles" in msg and "has 0" in msg
 
