@@ -369,13 +369,14 @@ def check_outputs(args) -> None:
             _check_writable(path, option)
 
 
-def _workers_arg(text: str) -> int:
+def count_arg(text: str) -> int:
+    """A count option (``--workers``, ``--n``, ``--batch-size``): a whole number >= 1."""
     try:
         n = int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"--workers {text!r} is not a whole number") from None
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
     if n < 1:
-        raise argparse.ArgumentTypeError(f"--workers {text} must be >= 1")
+        raise argparse.ArgumentTypeError(f"{text} must be >= 1")
     return n
 
 
@@ -385,7 +386,7 @@ def add_cluster_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--scheduler", metavar="ADDRESS",
                    help="scan a large model on the dask scheduler at ADDRESS (tcp://host:8786), "
                    "or 'local' for a local cluster; default: no cluster")
-    p.add_argument("--workers", type=_workers_arg, metavar="N",
+    p.add_argument("--workers", type=count_arg, metavar="N",
                    help="worker processes of a local cluster (alone: a local cluster of N)")
 
 

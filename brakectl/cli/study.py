@@ -11,6 +11,7 @@ import numpy as np
 from brakectl.cli.arguments import (
     add_params_options,
     check_outputs,
+    count_arg,
     model_from,
     params_from,
     positive_arg,
@@ -39,16 +40,6 @@ def speeds_arg(text: str) -> np.ndarray:
     if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo < hi and n >= 2):
         raise argparse.ArgumentTypeError(f"--speeds {text!r} needs 0 < LO < HI and N >= 2")
     return np.linspace(lo, hi, n)
-
-
-def count_arg(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"{text} must be >= 1")
-    return n
 
 
 def _cmd_study(args) -> int:
