@@ -123,18 +123,18 @@ def _with(args) -> str:
 
 
 def _cmd_critical_speed(args) -> int:
-    from brakectl.stability.critical_speed import critical_speeds
+    from brakectl.stability.critical_speed import ReductionFallbackWarning, critical_speeds
 
     base = model_from(args)
     model = with_controller(args, base)
     check_outputs(args)
     scheduler, workers = cluster_from(args)
     with warnings.catch_warnings(record=True) as caught:  # auto's fallback: a note
-        warnings.simplefilter("always", UserWarning)
+        warnings.simplefilter("always", ReductionFallbackWarning)
         result = critical_speeds(model, args.range, frequency_band=args.band,
                                  cutoff_hz=args.cutoff, scheduler=scheduler, workers=workers)
-    for w in caught:
-        if str(w.message).startswith("the reduced path"):
+    for w in caught:  # the fallback as one line; any other warning as Python shows it
+        if issubclass(w.category, ReductionFallbackWarning):
             print(f"brakectl: note: {w.message}", file=sys.stderr)
         else:
             warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)

@@ -358,7 +358,8 @@ def critical_speeds(model: Params | SpeedFamily | StateFamily, speed_range=DEFAU
         engine = choose("auto", Problem(family, lo, hi, cutoff_hz), exclude=("reduced",))
         warnings.warn(f"the reduced path (cutoff {cutoff_hz:g} Hz) could not certify this "
                       f"model ({refused}); the whole model is scanned by "
-                      f"method={engine.name!r} instead", stacklevel=2)
+                      f"method={engine.name!r} instead", ReductionFallbackWarning,
+                      stacklevel=2)
     family = family.dense()  # the scan and the solver are dense algorithms
     if isinstance(family, SpeedFamily) and not family.is_complex:  # complex: not mirrored
         check_damped(family, model=model)  # a first-order family has no C0, C1: its scan decides
@@ -375,6 +376,11 @@ def critical_speeds(model: Params | SpeedFamily | StateFamily, speed_range=DEFAU
     if isinstance(run.details, Distribution):
         result = dataclasses.replace(result, cluster=MappingProxyType(run.details.to_dict()))
     return result if frequency_band is None else restrict_to_band(result, frequency_band)
+
+
+class ReductionFallbackWarning(UserWarning):
+    """``method="auto"`` took the reduced path, which could not certify the model; the whole
+    model was scanned instead (the message says why and by which engine)."""
 
 
 def _reduced_result(model, family, lo, hi, cutoff_hz, band, engine) -> CriticalSpeeds:
